@@ -1,0 +1,1 @@
+"""URDFs, generated meshes, world descriptions and maps, installed as package data."""

@@ -1,0 +1,1 @@
+"""Behaviour-tree leaves: thin adapters between blackboard ports and skills."""

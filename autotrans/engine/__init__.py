@@ -1,0 +1,1 @@
+"""The behaviour-tree engine: node registry, XML loader, built-in nodes, runner, rendering."""
