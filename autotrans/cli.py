@@ -1,2 +1,280 @@
-def main():
-    return 0
+"""The ``autotrans`` command: list, check, render and run trees; list nodes; show the configuration.
+
+Exit status: 0 when the command did what was asked (a run: the tree returned SUCCESS), 1 when a
+run failed (FAILURE, or its time budget ran out), 2 on bad input (a broken tree file, an unknown
+node, a bad config value...), reported as one line per problem on stderr, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Sequence
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from autotrans import __version__
+from autotrans import config as config_module
+from autotrans.config import Config
+from autotrans.errors import InputError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+# --------------------------------------------------------------------------------------------------
+# Commands
+# --------------------------------------------------------------------------------------------------
+
+
+def cmd_list(args: argparse.Namespace, config: Config) -> int:
+    """Print the named trees with their files and descriptions."""
+    from autotrans.engine.catalog import named_trees
+    from autotrans.resources import trees_dir
+
+    trees, problems = named_trees(config=config.engine)
+    if not trees and not problems:
+        print(f"no named trees in {trees_dir()}")
+    width = max((len(t.tree_id) for t in trees), default=0)
+    for tree in trees:
+        marker = "*" if tree.main else " "
+        print(f"{marker} {tree.tree_id:<{width}}  {tree.file.name:<24} {tree.description}")
+    if trees:
+        print("\n* = the file's main tree; `autotrans run NAME` takes a tree ID or a file name")
+    for problem in problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_check(args: argparse.Namespace, config: Config) -> int:
+    """Check tree files as the loader does."""
+    from autotrans.engine.catalog import tree_files
+    from autotrans.engine.loader import build, choose_main, read_document
+
+    paths = [Path(p) for p in args.paths] or tree_files()
+    problems: list[str] = []
+    for path in paths:
+        if path.is_dir():
+            paths.extend(sorted(path.glob("*.xml")))
+            continue
+        try:
+            document = read_document(path, config=config.engine)
+            main = choose_main(document)
+            build(document, main)
+            print(f"{path}: ok ({len(document.trees)} tree{'s' if len(document.trees) != 1 else ''}, main {main})")
+        except InputError as error:
+            problems.extend(error.problems)
+    if problems:
+        raise InputError(problems)
+    return EXIT_OK
+
+
+def cmd_render(args: argparse.Namespace, config: Config) -> int:
+    """Render a tree as text, unicode, dot, svg or png."""
+    from autotrans.engine.render import render
+
+    loaded = _load(args.name, args.tree, config)
+    output = render(loaded.root, args.format, name=loaded.tree_id)
+    if args.output:
+        _write_atomic(Path(args.output), output)
+        print(f"wrote {args.output}")
+    elif isinstance(output, bytes):
+        raise InputError(f"--format {args.format} is binary; give -o FILE")
+    else:
+        sys.stdout.write(output if output.endswith("\n") else output + "\n")
+    return EXIT_OK
+
+
+def cmd_run(args: argparse.Namespace, config: Config) -> int:
+    """Run a tree to its end and write the run folder."""
+    from autotrans.engine.render import to_dot
+    from autotrans.engine.runner import PlainClock, Runner, Trace, write_json_atomic
+
+    if args.budget is not None:
+        config = config_module.set_value(config, "run.time_budget_s", str(args.budget), origin="--budget")
+    loaded = _load(args.name, args.tree, config)
+    seeds = _parse_bb(args.bb)
+    provided = {"clock"}
+    missing = sorted(loaded.requires - provided)
+    if missing:
+        raise InputError(f"{loaded.document.path}: tree {loaded.tree_id} needs {', '.join(missing)}, which this "
+                         f"command cannot provide yet (only trees of built-in nodes run without a world)")
+    out = Path(args.out) if args.out else Path(config.run.runs_dir) / (
+        f"{loaded.tree_id}-{datetime.now(UTC).strftime('%Y%m%d-%H%M%S')}")
+    out.mkdir(parents=True, exist_ok=True)
+    _write_atomic(out / "tree.dot", to_dot(loaded.root, loaded.tree_id))
+    clock = PlainClock(config.engine.tick_rate_hz)
+    watch = _Watch(args.speed) if args.watch else None
+    with open(out / "trace.jsonl", "w", encoding="utf-8") as stream:
+        runner = Runner(loaded, config, clock, clock.step, trace=Trace(stream), on_tick=watch)
+        runner.seed_blackboard(seeds)
+        result = runner.run()
+    write_json_atomic(out / "result.json", {"tree": loaded.tree_id, "file": str(loaded.document.path),
+                                            **result.as_dict()})
+    print(f"{loaded.tree_id}: {result.status} after {result.sim_time:.3f} s simulated ({result.ticks} ticks, "
+          f"{result.wall_time:.3f} s wall): {result.reason}")
+    print(f"run folder: {out}")
+    return EXIT_OK if result.succeeded else EXIT_FAILED
+
+
+def cmd_nodes(args: argparse.Namespace, config: Config) -> int:
+    """List the registered nodes, or write them as a Groot2 palette."""
+    from autotrans.engine.groot import treenodes_model
+    from autotrans.engine.registry import default_registry
+
+    registry = default_registry()
+    if args.groot:
+        _write_atomic(Path(args.groot), treenodes_model(registry, include_builtins=args.with_builtins))
+        print(f"wrote {args.groot} (import it in Groot2 as the node palette)")
+        return EXIT_OK
+    for spec in registry:
+        origin = "built-in" if spec.builtin else spec.factory.__module__
+        print(f"{spec.node_id}  [{spec.kind.value}, {origin}]")
+        if spec.description:
+            print(f"    {spec.description}")
+        for port in spec.ports:
+            flag = "required" if port.required else (f"default {port.default}" if port.default is not None
+                                                     else "optional")
+            about = f": {port.description}" if port.description else ""
+            print(f"    {port.direction.value:<6} {port.name} ({port.type_name}, {flag}){about}")
+    return EXIT_OK
+
+
+def cmd_config(args: argparse.Namespace, config: Config) -> int:
+    """Print the effective configuration as TOML."""
+    sys.stdout.write(config_module.to_toml(config))
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------------
+# Helpers
+# --------------------------------------------------------------------------------------------------
+
+
+def _load(name: str, tree_id: str | None, config: Config) -> Any:
+    from autotrans.engine.catalog import resolve
+    from autotrans.engine.loader import load
+
+    path, named_id = resolve(name, config=config.engine)
+    return load(path, tree_id or named_id, config=config.engine)
+
+
+def _parse_bb(entries: Sequence[str]) -> dict[str, str]:
+    values: dict[str, str] = {}
+    for entry in entries:
+        key, sep, value = entry.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"--bb {entry!r}: expected key=value, e.g. --bb goal=\"1.5;2;0\"")
+        values[key.strip()] = value
+    return values
+
+
+def _write_atomic(path: Path, content: str | bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(path.name + ".tmp")
+    if isinstance(content, bytes):
+        temporary.write_bytes(content)
+    else:
+        temporary.write_text(content, encoding="utf-8")
+    os.replace(temporary, path)
+
+
+def _unicode_ok() -> bool:
+    return (sys.stdout.encoding or "").lower().replace("-", "") == "utf8"
+
+
+class _Watch:
+    """``--watch``: redraw the tree with its statuses after each tick that changed something."""
+
+    def __init__(self, speed: float) -> None:
+        self.speed = speed
+        self.start = time.perf_counter()
+        self.last = ""
+
+    def __call__(self, runner: Any) -> None:
+        from autotrans.engine.render import to_text
+
+        picture = to_text(runner.root, unicode=_unicode_ok(), show_status=True)
+        if picture != self.last:
+            clear = "\x1b[H\x1b[2J" if sys.stdout.isatty() else "\n"
+            sys.stdout.write(f"{clear}t = {runner.clock.now():8.3f} s  tick {runner.ticks}\n{picture}")
+            sys.stdout.flush()
+            self.last = picture
+        if self.speed > 0:
+            ahead = runner.clock.now() / self.speed - (time.perf_counter() - self.start)
+            if ahead > 0:
+                time.sleep(ahead)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--config", metavar="FILE", help="TOML file of config overrides")
+    common.add_argument("--set", metavar="SECTION.KEY=VALUE", action="append", default=[],
+                        help="override one config value (repeatable), e.g. --set engine.tick_rate_hz=20")
+
+    parser = argparse.ArgumentParser(prog="autotrans", description="Open-world transport for a mobile "
+                                     "manipulator in simulation: behaviour trees over grasping and navigation.")
+    parser.add_argument("--version", action="version", version=f"autotrans {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    sub = commands.add_parser("list", parents=[common], help="list the named trees")
+    sub.set_defaults(func=cmd_list)
+
+    sub = commands.add_parser("check", parents=[common], help="check tree files (default: all of trees/)")
+    sub.add_argument("paths", nargs="*", metavar="PATH", help="tree files or folders")
+    sub.set_defaults(func=cmd_check)
+
+    sub = commands.add_parser("render", parents=[common], help="draw a tree as text, unicode, dot, svg or png")
+    sub.add_argument("name", metavar="NAME|FILE", help="a tree ID, a file stem in trees/, or a path")
+    sub.add_argument("--tree", metavar="ID", help="which tree of the file (default: its main tree)")
+    sub.add_argument("--format", default="text", choices=("text", "unicode", "dot", "svg", "png"))
+    sub.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of the terminal")
+    sub.set_defaults(func=cmd_render)
+
+    sub = commands.add_parser("run", parents=[common], help="run a tree to its end")
+    sub.add_argument("name", metavar="NAME|FILE", help="a tree ID, a file stem in trees/, or a path")
+    sub.add_argument("--tree", metavar="ID", help="which tree of the file (default: its main tree)")
+    sub.add_argument("--bb", metavar="KEY=VALUE", action="append", default=[],
+                     help="set a root blackboard entry before the run (repeatable)")
+    sub.add_argument("--out", metavar="DIR", help="run folder (default: runs/<tree>-<time>)")
+    sub.add_argument("--budget", type=float, metavar="SECONDS", help="simulated-time budget (run.time_budget_s)")
+    sub.add_argument("--watch", action="store_true", help="show the live tree with statuses")
+    sub.add_argument("--speed", type=float, default=1.0, metavar="X",
+                     help="with --watch: simulated seconds per wall second (0 = as fast as possible)")
+    sub.set_defaults(func=cmd_run)
+
+    sub = commands.add_parser("nodes", parents=[common], help="list the node types trees may use")
+    sub.add_argument("--groot", metavar="FILE", help="write a TreeNodesModel for Groot2's palette")
+    sub.add_argument("--with-builtins", action="store_true", help="with --groot: include BT.CPP's built-ins")
+    sub.set_defaults(func=cmd_nodes)
+
+    sub = commands.add_parser("config", parents=[common], help="print the effective configuration as TOML")
+    sub.set_defaults(func=cmd_config)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        config = config_module.load(args.config, args.set)
+        return int(args.func(args, config))
+    except InputError as error:
+        for problem in error.problems:
+            print(f"autotrans: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("autotrans: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # The reader went away (e.g. `autotrans nodes | head`): not an error of ours.
+        sys.stderr.close()
+        return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,310 @@
+"""Base classes of every tree node: declared ports, blackboard access, and BT.CPP's halt/reset.
+
+A node class declares, as class attributes, its BehaviorTree.CPP node ID (``NODE_ID``), its kind
+(``KIND``), its ports (``PORTS``) and the run resources it needs from ``setup()`` (``REQUIRES``,
+e.g. ``("clock",)`` or ``("robot",)``). The engine's registry finds concrete classes by their
+``NODE_ID``; a class without one is abstract and never appears in a tree.
+
+Leaves follow py_trees' lifecycle and never block: start work in ``initialise()``, poll it in
+``update()`` (RUNNING until done) and cancel it in ``terminate(Status.INVALID)``. Inputs are read
+with :meth:`PortedNode.get_input` and outputs written with :meth:`PortedNode.set_output`; an input
+that cannot be read (an entry nothing has written yet, a string that does not convert) makes the
+leaf FAIL with the reason as its feedback message, instead of raising out of the tree.
+"""
+
+from __future__ import annotations
+
+import abc
+import enum
+import typing
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any, ClassVar
+
+import py_trees
+from py_trees.common import Access, Status
+
+from autotrans.behaviours.ports import Binding, Literal, Port, PortError, Ref
+
+
+class NodeKind(enum.Enum):
+    """BT.CPP's node categories, as written in tree files and TreeNodesModel."""
+
+    ACTION = "Action"
+    CONDITION = "Condition"
+    CONTROL = "Control"
+    DECORATOR = "Decorator"
+    SUBTREE = "SubTree"
+
+
+class InputUnavailable(Exception):
+    """An input port whose value cannot be read this tick."""
+
+
+def reset(node: py_trees.behaviour.Behaviour) -> None:
+    """BT.CPP's ``haltChild``: halt the node if it is running, then mark it idle (INVALID).
+
+    Unlike py_trees' ``stop(INVALID)`` on a finished node, this does not call ``terminate`` on
+    nodes that are not running, so a leaf's cancellation code only runs for work in progress.
+    """
+    if node.status == Status.RUNNING:
+        node.stop(Status.INVALID)
+    else:
+        node.status = Status.INVALID
+
+
+def _fail_on_input(node: py_trees.behaviour.Behaviour, error: InputUnavailable) -> Iterator[
+        py_trees.behaviour.Behaviour]:
+    """End ``node`` as FAILURE, halting first whatever it had running."""
+    node.feedback_message = str(error)
+    if node.status == Status.RUNNING:
+        node.stop(Status.INVALID)
+    node.stop(Status.FAILURE)
+    yield node
+
+
+class PortedNode:
+    """Mixin for nodes with declared ports and a blackboard client bound to them."""
+
+    NODE_ID: ClassVar[str] = ""
+    KIND: ClassVar[NodeKind]
+    PORTS: ClassVar[tuple[Port, ...]] = ()
+    REQUIRES: ClassVar[tuple[str, ...]] = ()
+    #: (fewest, most) children; None = no upper bound.
+    CHILDREN: ClassVar[tuple[int, int | None]] = (0, 0)
+
+    name: str
+    feedback_message: str
+    bindings: dict[str, Binding]
+    resources: dict[str, Any]
+    #: file:line:column of the element this node was loaded from ("" when built in code).
+    source: str = ""
+
+    @classmethod
+    def port(cls, name: str) -> Port | None:
+        """The declared port called ``name``, if any."""
+        for port in cls.PORTS:
+            if port.name == name:
+                return port
+        return None
+
+    @classmethod
+    def description(cls) -> str:
+        """The first line of the class docstring: what the node does."""
+        doc = (cls.__doc__ or "").strip()
+        return doc.splitlines()[0].replace("``", "") if doc else ""
+
+    def _bind_ports(self, bindings: Mapping[str, Binding] | None) -> None:
+        self.bindings = dict(bindings or {})
+        self.resources = {}
+        unknown = set(self.bindings) - {port.name for port in self.PORTS}
+        if unknown:
+            raise ValueError(f"{self.NODE_ID} has no port(s) {sorted(unknown)}")
+        client = typing.cast(py_trees.behaviour.Behaviour, self).attach_blackboard_client(name=self.name)
+        self._blackboard = client
+        for port in self.PORTS:
+            binding = self.bindings.get(port.name)
+            if not isinstance(binding, Ref):
+                continue
+            if port.direction.reads:
+                client.register_key(binding.key, access=Access.READ)
+            if port.direction.writes:
+                client.register_key(binding.key, access=Access.WRITE)
+
+    def get_input(self, name: str) -> Any:
+        """The current value of input port ``name``.
+
+        Literals were converted when the tree was loaded. Blackboard strings are converted by the
+        port's type on read, as BT.CPP does. An unbound optional port gives its default.
+
+        Raises:
+            InputUnavailable: the entry has not been written yet, or its text does not convert.
+        """
+        port = self.port(name)
+        if port is None or not port.direction.reads:
+            raise KeyError(f"{self.NODE_ID} declares no input port {name!r}")
+        binding = self.bindings.get(name)
+        if binding is None:
+            return port.default
+        if isinstance(binding, Literal):
+            return binding.value
+        if not self._blackboard.exists(binding.key):
+            raise InputUnavailable(f"input '{name}' reads {{{binding.key}}}, which nothing has written yet")
+        value = self._blackboard.get(binding.key)
+        if isinstance(value, str) and port.port_type is not None and port.type is not str:
+            try:
+                value = port.convert(value)
+            except PortError as error:
+                raise InputUnavailable(f"input '{name}' reads {{{binding.key}}} = {error}") from None
+        return value
+
+    def set_output(self, name: str, value: Any) -> None:
+        """Write ``value`` to the blackboard entry bound to output port ``name`` (no-op when unbound)."""
+        port = self.port(name)
+        if port is None or not port.direction.writes:
+            raise KeyError(f"{self.NODE_ID} declares no output port {name!r}")
+        binding = self.bindings.get(name)
+        if isinstance(binding, Ref):
+            self._blackboard.set(binding.key, value, overwrite=True)
+
+    def _take_resources(self, kwargs: Mapping[str, Any]) -> None:
+        missing = [key for key in self.REQUIRES if kwargs.get(key) is None]
+        if missing:
+            raise RuntimeError(f"{self.NODE_ID} '{self.name}' needs {', '.join(missing)} at setup(); "
+                               f"pass them as tree.setup({missing[0]}=...)")
+        self.resources = {key: kwargs[key] for key in self.REQUIRES}
+
+
+class Leaf(PortedNode, py_trees.behaviour.Behaviour):
+    """Base of actions and conditions."""
+
+    CHILDREN = (0, 0)
+
+    def __init__(self, name: str, bindings: Mapping[str, Binding] | None = None):
+        py_trees.behaviour.Behaviour.__init__(self, name)
+        self._bind_ports(bindings)
+
+    def setup(self, **kwargs: Any) -> None:
+        """Take the resources this node REQUIRES from the tree's setup arguments."""
+        self._take_resources(kwargs)
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """py_trees' tick, turning an unreadable input into FAILURE with its reason."""
+        try:
+            yield from super().tick()
+        except InputUnavailable as error:
+            yield from _fail_on_input(self, error)
+
+
+class Action(Leaf):
+    """An action leaf: does something, possibly over many ticks."""
+
+    KIND = NodeKind.ACTION
+
+
+class Condition(Leaf):
+    """A condition leaf: answers SUCCESS or FAILURE within the tick, never RUNNING."""
+
+    KIND = NodeKind.CONDITION
+
+
+class Control(PortedNode, py_trees.composites.Composite):
+    """Base of BT.CPP control nodes: subclasses implement :meth:`decide`, a generator over child ticks.
+
+    ``decide`` ticks children with ``status = yield from self.tick_child(child)`` and returns the
+    control's new status. Halting a running control (``stop(INVALID)``) halts its children and
+    calls :meth:`on_halt`.
+    """
+
+    KIND = NodeKind.CONTROL
+    CHILDREN = (1, None)
+
+    def __init__(self, name: str, bindings: Mapping[str, Binding] | None = None,
+                 children: Sequence[py_trees.behaviour.Behaviour] = ()):
+        py_trees.composites.Composite.__init__(self, name, list(children))
+        self._bind_ports(bindings)
+
+    def setup(self, **kwargs: Any) -> None:
+        """Take the resources this node REQUIRES from the tree's setup arguments."""
+        self._take_resources(kwargs)
+
+    @abc.abstractmethod
+    def decide(self) -> typing.Generator[py_trees.behaviour.Behaviour, None, Status]:
+        """Tick children as the control's semantics say and return its status."""
+
+    def on_halt(self) -> None:
+        """Reset internal state when halted (override where BT.CPP's halt() does)."""
+
+    def tick_child(self, child: py_trees.behaviour.Behaviour) -> typing.Generator[
+            py_trees.behaviour.Behaviour, None, Status]:
+        """Tick one child (BT.CPP's executeTick) and return its new status."""
+        self.current_child = child
+        yield from child.tick()
+        return child.status
+
+    def reset_children(self) -> None:
+        """BT.CPP's resetChildren: halt running children, mark all idle."""
+        for child in self.children:
+            reset(child)
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """Run :meth:`decide` and settle this node's status."""
+        if self.status != Status.RUNNING:
+            self.initialise()
+        try:
+            status = yield from self.decide()
+        except InputUnavailable as error:
+            yield from _fail_on_input(self, error)
+            return
+        if status != Status.RUNNING:
+            self.stop(status)
+        self.status = status
+        yield self
+
+    def stop(self, new_status: Status = Status.INVALID) -> None:
+        """Finish (SUCCESS/FAILURE) or halt (INVALID): halting halts the children too."""
+        if new_status == Status.INVALID:
+            self.reset_children()
+            self.on_halt()
+            self.current_child = None
+        self.terminate(new_status)
+        self.status = new_status
+
+
+class Decorator(PortedNode, py_trees.decorators.Decorator):
+    """Base of BT.CPP decorators: subclasses implement :meth:`decide` over their one child."""
+
+    KIND = NodeKind.DECORATOR
+    CHILDREN = (1, 1)
+
+    def __init__(self, name: str, bindings: Mapping[str, Binding] | None = None,
+                 children: Sequence[py_trees.behaviour.Behaviour] = ()):
+        if len(children) != 1:
+            raise ValueError(f"{self.NODE_ID} takes exactly one child, not {len(children)}")
+        py_trees.decorators.Decorator.__init__(self, name=name, child=children[0])
+        self._bind_ports(bindings)
+
+    def setup(self, **kwargs: Any) -> None:
+        """Take the resources this node REQUIRES from the tree's setup arguments."""
+        self._take_resources(kwargs)
+
+    @abc.abstractmethod
+    def decide(self) -> typing.Generator[py_trees.behaviour.Behaviour, None, Status]:
+        """Tick the child as the decorator's semantics say and return its status."""
+
+    def on_halt(self) -> None:
+        """Reset internal state when halted (override where BT.CPP's halt() does)."""
+
+    def update(self) -> Status:
+        """Unused: a decorator's logic lives in :meth:`decide`."""
+        return self.status
+
+    def tick_child(self) -> typing.Generator[py_trees.behaviour.Behaviour, None, Status]:
+        """Tick the child and return its new status."""
+        yield from self.decorated.tick()
+        return self.decorated.status
+
+    def reset_child(self) -> None:
+        """BT.CPP's resetChild."""
+        reset(self.decorated)
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """Run :meth:`decide` and settle this node's status."""
+        if self.status != Status.RUNNING:
+            self.initialise()
+        try:
+            status = yield from self.decide()
+        except InputUnavailable as error:
+            yield from _fail_on_input(self, error)
+            return
+        if status != Status.RUNNING:
+            self.stop(status)
+        self.status = status
+        yield self
+
+    def stop(self, new_status: Status = Status.INVALID) -> None:
+        """Finish (SUCCESS/FAILURE) or halt (INVALID): halting halts the child too."""
+        if new_status == Status.INVALID:
+            self.reset_child()
+            self.on_halt()
+        self.terminate(new_status)
+        self.status = new_status

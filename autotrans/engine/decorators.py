@@ -1,0 +1,216 @@
+"""BT.CPP v4's decorators, with BT.CPP's semantics where py_trees' decorators differ.
+
+Timeout and Delay count the run's simulated clock (the ``clock`` given to ``setup()``), never the
+wall clock, so a tree takes the same simulated time however fast the machine is.
+
+Repeat and RetryUntilSuccessful follow BehaviorTree.CPP 4.x (src/decorators/repeat_node.cpp,
+retry_node.cpp): a child that completes on the tick it started counts one cycle and the decorator
+returns RUNNING, so the next cycle starts on the next tick and a forever loop stays interruptible;
+a child that was already running when it completes is re-started within the same tick.
+"""
+
+from __future__ import annotations
+
+import typing
+
+import py_trees
+from py_trees.common import Status
+
+from autotrans.behaviours.base import Decorator
+from autotrans.behaviours.ports import input_port
+from autotrans.robot import Clock
+
+TickGenerator = typing.Generator[py_trees.behaviour.Behaviour, None, Status]
+
+
+class Inverter(Decorator):
+    """SUCCESS becomes FAILURE and FAILURE becomes SUCCESS; RUNNING passes through."""
+
+    NODE_ID = "Inverter"
+
+    def decide(self) -> TickGenerator:
+        status = yield from self.tick_child()
+        if status == Status.RUNNING:
+            return Status.RUNNING
+        self.reset_child()
+        return Status.FAILURE if status == Status.SUCCESS else Status.SUCCESS
+
+
+class ForceSuccess(Decorator):
+    """Whatever the child finishes with, SUCCESS; RUNNING passes through."""
+
+    NODE_ID = "ForceSuccess"
+
+    def decide(self) -> TickGenerator:
+        status = yield from self.tick_child()
+        if status == Status.RUNNING:
+            return Status.RUNNING
+        self.reset_child()
+        return Status.SUCCESS
+
+
+class ForceFailure(Decorator):
+    """Whatever the child finishes with, FAILURE; RUNNING passes through."""
+
+    NODE_ID = "ForceFailure"
+
+    def decide(self) -> TickGenerator:
+        status = yield from self.tick_child()
+        if status == Status.RUNNING:
+            return Status.RUNNING
+        self.reset_child()
+        return Status.FAILURE
+
+
+class Repeat(Decorator):
+    """Run the child ``num_cycles`` times while it succeeds (-1 = forever); the first FAILURE fails it."""
+
+    NODE_ID = "Repeat"
+    PORTS = (input_port("num_cycles", int, required=True,
+                        description="successful runs of the child needed; -1 repeats forever"),)
+
+    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
+        super().__init__(*args, **kwargs)
+        self.count = 0
+
+    def decide(self) -> TickGenerator:
+        cycles = self.get_input("num_cycles")
+        looping = cycles == -1 or self.count < cycles
+        while looping:
+            was_running = self.decorated.status == Status.RUNNING
+            status = yield from self.tick_child()
+            if status == Status.RUNNING:
+                return Status.RUNNING
+            if status == Status.FAILURE:
+                self.count = 0
+                self.reset_child()
+                return Status.FAILURE
+            self.count += 1
+            looping = cycles == -1 or self.count < cycles
+            self.reset_child()
+            if looping and not was_running:
+                return Status.RUNNING
+        self.count = 0
+        return Status.SUCCESS
+
+    def on_halt(self) -> None:
+        self.count = 0
+
+
+class RetryUntilSuccessful(Decorator):
+    """Re-run a failing child up to ``num_attempts`` times (-1 = forever); the first SUCCESS succeeds."""
+
+    NODE_ID = "RetryUntilSuccessful"
+    PORTS = (input_port("num_attempts", int, required=True,
+                        description="attempts before giving up; -1 retries forever"),)
+
+    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
+        super().__init__(*args, **kwargs)
+        self.count = 0
+
+    def decide(self) -> TickGenerator:
+        attempts = self.get_input("num_attempts")
+        looping = attempts == -1 or self.count < attempts
+        while looping:
+            was_running = self.decorated.status == Status.RUNNING
+            status = yield from self.tick_child()
+            if status == Status.RUNNING:
+                return Status.RUNNING
+            if status == Status.SUCCESS:
+                self.count = 0
+                self.reset_child()
+                return Status.SUCCESS
+            self.count += 1
+            looping = attempts == -1 or self.count < attempts
+            self.reset_child()
+            if looping and not was_running:
+                return Status.RUNNING
+        self.count = 0
+        return Status.FAILURE
+
+    def on_halt(self) -> None:
+        self.count = 0
+
+
+class KeepRunningUntilFailure(Decorator):
+    """RUNNING while the child succeeds (it is restarted each time); FAILURE when the child fails."""
+
+    NODE_ID = "KeepRunningUntilFailure"
+
+    def decide(self) -> TickGenerator:
+        status = yield from self.tick_child()
+        if status == Status.RUNNING:
+            return Status.RUNNING
+        self.reset_child()
+        return Status.FAILURE if status == Status.FAILURE else Status.RUNNING
+
+
+class _Timed(Decorator):
+    """A decorator that measures simulated time from the run's clock."""
+
+    REQUIRES = ("clock",)
+
+    @property
+    def clock(self) -> Clock:
+        return typing.cast(Clock, self.resources["clock"])
+
+
+class Timeout(_Timed):
+    """Halt the child and FAIL if it is still running ``msec`` simulated milliseconds after it started."""
+
+    NODE_ID = "Timeout"
+    PORTS = (input_port("msec", int, required=True, description="simulated milliseconds the child may run"),)
+
+    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
+        super().__init__(*args, **kwargs)
+        self.started_at: float | None = None
+
+    def decide(self) -> TickGenerator:
+        if self.started_at is None:
+            self.started_at = self.clock.now()
+        elapsed_ms = (self.clock.now() - self.started_at) * 1000.0
+        msec = self.get_input("msec")
+        if msec > 0 and elapsed_ms >= msec - 1e-6:
+            self.started_at = None
+            self.feedback_message = f"timed out after {msec} ms"
+            self.reset_child()
+            return Status.FAILURE
+        status = yield from self.tick_child()
+        if status != Status.RUNNING:
+            self.started_at = None
+            self.reset_child()
+        return status
+
+    def on_halt(self) -> None:
+        self.started_at = None
+
+
+class Delay(_Timed):
+    """Wait ``delay_msec`` simulated milliseconds (RUNNING), then tick the child and return what it returns."""
+
+    NODE_ID = "Delay"
+    PORTS = (input_port("delay_msec", int, required=True,
+                        description="simulated milliseconds to wait before ticking the child"),)
+
+    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
+        super().__init__(*args, **kwargs)
+        self.started_at: float | None = None
+
+    def decide(self) -> TickGenerator:
+        if self.started_at is None:
+            self.started_at = self.clock.now()
+        elapsed_ms = (self.clock.now() - self.started_at) * 1000.0
+        if elapsed_ms < self.get_input("delay_msec") - 1e-6:
+            return Status.RUNNING
+        status = yield from self.tick_child()
+        if status != Status.RUNNING:
+            self.started_at = None
+            self.reset_child()
+        return status
+
+    def on_halt(self) -> None:
+        self.started_at = None
+
+
+NODES = (Inverter, ForceSuccess, ForceFailure, Repeat, RetryUntilSuccessful, KeepRunningUntilFailure, Timeout,
+         Delay)

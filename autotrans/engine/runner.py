@@ -1,0 +1,256 @@
+"""The runner: tick a tree at the control rate against a clock, within a simulated-time budget.
+
+The loop is DESIGN.md's time model: tick the tree once, then advance the world (or a plain clock
+when the tree needs no world) by one control period. It stops on SUCCESS or FAILURE, or when the
+budget of simulated time is used up (then the tree is halted and the run counts as failed).
+
+Every status change (node path, old and new status, simulated and wall time, feedback message)
+and every blackboard write goes to a JSONL trace as it happens, one object per line, flushed at
+once, so a run that is killed keeps everything it did up to that point.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from autotrans.config import Config
+from autotrans.engine.loader import LoadedTree
+
+
+class PlainClock:
+    """A simulated clock for trees that need no world: time advances only when the runner steps it."""
+
+    def __init__(self, rate_hz: float) -> None:
+        self._ticks = 0
+        self._period = 1.0 / rate_hz
+
+    def now(self) -> float:
+        """Simulated seconds since the start."""
+        return self._ticks * self._period
+
+    def step(self) -> None:
+        """Advance one control period."""
+        self._ticks += 1
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """How a run ended."""
+
+    status: str
+    reason: str
+    ticks: int
+    sim_time: float
+    wall_time: float
+
+    @property
+    def succeeded(self) -> bool:
+        """Whether the tree returned SUCCESS."""
+        return self.status == Status.SUCCESS.value
+
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-ready summary."""
+        return {"status": self.status, "reason": self.reason, "ticks": self.ticks,
+                "sim_time_s": round(self.sim_time, 6), "wall_time_s": round(self.wall_time, 6)}
+
+
+def node_paths(root: py_trees.behaviour.Behaviour) -> dict[Any, str]:
+    """A readable, unique path for every node: names joined by '/', siblings of one name numbered."""
+    paths: dict[Any, str] = {}
+
+    def walk(node: py_trees.behaviour.Behaviour, path: str) -> None:
+        paths[node.id] = path
+        seen: dict[str, int] = {}
+        for child in node.children:
+            seen[child.name] = seen.get(child.name, 0) + 1
+        counters: dict[str, int] = {}
+        for child in node.children:
+            name = child.name
+            if seen[name] > 1:
+                counters[name] = counters.get(name, 0) + 1
+                name = f"{name}[{counters[name]}]"
+            walk(child, f"{path}/{name}")
+
+    walk(root, root.name)
+    return paths
+
+
+def jsonable(value: Any) -> Any:
+    """A JSON-ready form of a blackboard value (small summaries for arrays and objects)."""
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else str(value)
+    if isinstance(value, np.ndarray):
+        return {"array": list(value.shape), "dtype": str(value.dtype)}
+    if isinstance(value, (list, tuple)):
+        if len(value) > 20:
+            return {"sequence": len(value), "first": jsonable(value[0])}
+        return [jsonable(v) for v in value]
+    if isinstance(value, Mapping):
+        return {str(k): jsonable(v) for k, v in list(value.items())[:20]}
+    return str(value)
+
+
+class Trace:
+    """The JSONL trace of a run, written line by line."""
+
+    def __init__(self, stream: IO[str] | None) -> None:
+        self._stream = stream
+
+    def write(self, record: dict[str, Any]) -> None:
+        """Append one record and flush it."""
+        if self._stream is not None:
+            self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
+            self._stream.flush()
+
+
+class _SettledVisitor(py_trees.visitors.VisitorBase):
+    """Collects each node as it yields during a tick, with the status it settled on."""
+
+    def __init__(self) -> None:
+        super().__init__(full=False)
+        self._seen: list[tuple[py_trees.behaviour.Behaviour, Status]] = []
+
+    def run(self, behaviour: py_trees.behaviour.Behaviour) -> None:
+        self._seen.append((behaviour, behaviour.status))
+
+    def take(self) -> list[tuple[py_trees.behaviour.Behaviour, Status]]:
+        seen, self._seen = self._seen, []
+        return seen
+
+
+class Runner:
+    """Ticks one loaded tree until it ends.
+
+    Args:
+        loaded: the tree to run.
+        config: the run's configuration (tick rate, time budget).
+        clock: the run's clock; the world's simulated clock, or a PlainClock.
+        step: advances the world (and so the clock) by one control period.
+        resources: passed to every node's ``setup()`` besides ``clock``.
+        trace: where status changes and blackboard writes go.
+        on_tick: called after every tick (for ``--watch``).
+    """
+
+    def __init__(self, loaded: LoadedTree, config: Config, clock: Any, step: Callable[[], None],
+                 resources: Mapping[str, Any] | None = None, trace: Trace | None = None,
+                 on_tick: Callable[[Runner], None] | None = None) -> None:
+        self.loaded = loaded
+        self.config = config
+        self.clock = clock
+        self.step = step
+        self.resources = dict(resources or {})
+        self.trace = trace or Trace(None)
+        self.on_tick = on_tick
+        self.tree = py_trees.trees.BehaviourTree(loaded.root)
+        self.paths = node_paths(loaded.root)
+        self.ticks = 0
+        self._wall_start = time.perf_counter()
+        self._last: dict[Any, Status] = {}
+        self._visitor = _SettledVisitor()
+        self.tree.visitors.append(self._visitor)
+
+    @property
+    def root(self) -> py_trees.behaviour.Behaviour:
+        """The tree's root node."""
+        return self.loaded.root
+
+    def seed_blackboard(self, values: Mapping[str, Any]) -> None:
+        """Write initial entries (``--bb key=value``) at the root scope."""
+        for key, value in values.items():
+            absolute = key if key.startswith("/") else "/" + key
+            py_trees.blackboard.Blackboard.set(absolute, value)
+            self._write({"type": "blackboard", "key": absolute, "value": jsonable(value), "by": "--bb"})
+
+    def run(self) -> RunResult:
+        """Set the tree up, tick it to the end or the budget, and return how it ended."""
+        py_trees.blackboard.Blackboard.enable_activity_stream(maximum_size=100_000)
+        try:
+            self.tree.setup(clock=self.clock, **self.resources)
+            self._write({"type": "start", "tree": self.loaded.tree_id, "file": str(self.loaded.document.path),
+                         "tick_rate_hz": self.config.engine.tick_rate_hz,
+                         "time_budget_s": self.config.run.time_budget_s})
+            return self._loop()
+        finally:
+            py_trees.blackboard.Blackboard.disable_activity_stream()
+
+    def _loop(self) -> RunResult:
+        budget = self.config.run.time_budget_s
+        period = 1.0 / self.config.engine.tick_rate_hz
+        while True:
+            self.tree.tick()
+            self.ticks += 1
+            self._record()
+            if self.on_tick is not None:
+                self.on_tick(self)
+            status = self.root.status
+            if status in (Status.SUCCESS, Status.FAILURE):
+                reason = self.root.feedback_message or f"the tree returned {status.value}"
+                return self._finish(status.value, reason)
+            if self.clock.now() + period > budget + 1e-9:
+                self.root.stop(Status.INVALID)
+                self._record()
+                return self._finish("BUDGET", f"the time budget of {budget:g} simulated seconds ran out")
+            self.step()
+
+    def _finish(self, status: str, reason: str) -> RunResult:
+        result = RunResult(status, reason, self.ticks, self.clock.now(), time.perf_counter() - self._wall_start)
+        self._write({"type": "end", **result.as_dict()})
+        return result
+
+    def _record(self) -> None:
+        # Statuses as nodes settled them during the tick (the visitor saw each yield), then halts:
+        # a node that was RUNNING and is INVALID now was halted without yielding.
+        for node, status in self._visitor.take():
+            self._note(node, status)
+        for node in self._nodes():
+            previous = self._last.get(node.id, Status.INVALID)
+            if node.status == Status.INVALID and previous == Status.RUNNING:
+                self._note(node, Status.INVALID)
+            elif node.status == Status.INVALID:
+                self._last[node.id] = Status.INVALID  # reset after finishing: not an event
+        stream = py_trees.blackboard.Blackboard.activity_stream
+        if stream is not None:
+            for item in stream.data:
+                if item.activity_type in ("WRITE", "INITIALISED"):
+                    self._write({"type": "blackboard", "key": item.key, "value": jsonable(item.current_value),
+                                 "by": item.client_name})
+            stream.clear()
+
+    def _note(self, node: py_trees.behaviour.Behaviour, status: Status) -> None:
+        previous = self._last.get(node.id, Status.INVALID)
+        if status == previous:
+            return
+        self._last[node.id] = status
+        self._write({"type": "status", "node": self.paths.get(node.id, node.name),
+                     "id": getattr(node, "subtree_id", None) or getattr(node, "NODE_ID", ""),
+                     "from": previous.value, "to": status.value, "feedback": node.feedback_message})
+
+    def _nodes(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        stack = [self.root]
+        while stack:
+            node = stack.pop()
+            yield node
+            stack.extend(reversed(node.children))
+
+    def _write(self, record: dict[str, Any]) -> None:
+        self.trace.write({"tick": self.ticks, "t_sim": round(self.clock.now(), 6),
+                          "t_wall": round(time.perf_counter() - self._wall_start, 6), **record})
+
+
+def write_json_atomic(path: Path, data: Any) -> None:
+    """Write JSON to ``path`` through a temporary file, so a reader never sees half of it."""
+    temporary = path.with_name(path.name + ".tmp")
+    temporary.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    temporary.replace(path)
