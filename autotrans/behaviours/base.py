@@ -128,13 +128,13 @@ class PortedNode:
         if isinstance(binding, Literal):
             return binding.value
         if not self._blackboard.exists(binding.key):
-            raise InputUnavailable(f"input '{name}' reads {{{binding.key}}}, which nothing has written yet")
+            raise InputUnavailable(f"input '{name}' reads {binding}, which nothing has written yet")
         value = self._blackboard.get(binding.key)
         if isinstance(value, str) and port.port_type is not None and port.type is not str:
             try:
                 value = port.convert(value)
             except PortError as error:
-                raise InputUnavailable(f"input '{name}' reads {{{binding.key}}} = {error}") from None
+                raise InputUnavailable(f"input '{name}' reads {binding} = {error}") from None
         return value
 
     def set_output(self, name: str, value: Any) -> None:

@@ -23,7 +23,7 @@ includes itself, a missing include, and a TreeNodesModel that contradicts the re
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,7 +35,7 @@ from autotrans.behaviours.base import Decorator, NodeKind, PortedNode
 from autotrans.behaviours.ports import Binding, Direction, Literal, Port, PortError, Ref, parse_reference
 from autotrans.config import EngineConfig
 from autotrans.engine.registry import NodeSpec, Registry, default_registry
-from autotrans.engine.xmldoc import Element, parse_file
+from autotrans.engine.xmldoc import Element, parse_bytes, parse_file
 from autotrans.errors import InputError
 
 EXPLICIT_FORMS = {"Action": NodeKind.ACTION, "Condition": NodeKind.CONDITION, "Control": NodeKind.CONTROL,
@@ -164,8 +164,14 @@ class _Problems:
 
 
 def read_document(path: str | Path, registry: Registry | None = None,
-                  config: EngineConfig | None = None) -> TreeDocument:
+                  config: EngineConfig | None = None, text: str | None = None) -> TreeDocument:
     """Read and check a tree file and everything it includes.
+
+    Args:
+        path: the file; with ``text``, the name used in messages and the base for includes.
+        registry: the node types (default: :func:`default_registry`).
+        config: the engine's limits.
+        text: the document itself, instead of reading ``path``.
 
     Raises:
         InputError: with every problem found, each naming file:line:column.
@@ -192,7 +198,10 @@ def read_document(path: str | Path, registry: Registry | None = None,
             problems.add(include, f"included file {file} does not exist; fix the path (it is relative to "
                                   f"{include.file.parent})")
             return
-        root = parse_file(file, config.max_tree_file_bytes)
+        if include is None and text is not None:
+            root = parse_bytes(text.encode("utf-8"), file)
+        else:
+            root = parse_file(file, config.max_tree_file_bytes)
         files.append(file)
         if root.tag != "root":
             problems.add(root, f"the top element is <{root.tag}>; a tree file starts with <root BTCPP_format=\"4\">")
@@ -602,18 +611,12 @@ def build(document: TreeDocument, tree_id: str, registry: Registry | None = None
 
 
 def load(path: str | Path, tree_id: str | None = None, registry: Registry | None = None,
-         config: EngineConfig | None = None) -> LoadedTree:
-    """Read, check and build the main tree of a file (or ``tree_id``).
+         config: EngineConfig | None = None, text: str | None = None) -> LoadedTree:
+    """Read, check and build the main tree of a file (or ``tree_id``); ``text`` stands in for the file's content.
 
     Raises:
         InputError: with every problem found.
     """
     registry = registry or default_registry()
-    document = read_document(path, registry, config)
+    document = read_document(path, registry, config, text)
     return build(document, choose_main(document, tree_id), registry)
-
-
-def node_ids(root: py_trees.behaviour.Behaviour) -> Iterable[str]:
-    """The BT.CPP IDs of every node under ``root``, in tick order."""
-    for behaviour in root.iterate():
-        yield getattr(behaviour, "subtree_id", None) or getattr(behaviour, "NODE_ID", type(behaviour).__name__)

@@ -158,6 +158,7 @@ class Runner:
         self.ticks = 0
         self._wall_start = time.perf_counter()
         self._last: dict[Any, Status] = {}
+        self._last_failure = ""
         self._visitor = _SettledVisitor()
         self.tree.visitors.append(self._visitor)
 
@@ -197,6 +198,8 @@ class Runner:
             status = self.root.status
             if status in (Status.SUCCESS, Status.FAILURE):
                 reason = self.root.feedback_message or f"the tree returned {status.value}"
+                if status == Status.FAILURE and self._last_failure and not self.root.feedback_message:
+                    reason += f"; last failure: {self._last_failure}"
                 return self._finish(status.value, reason)
             if self.clock.now() + period > budget + 1e-9:
                 self.root.stop(Status.INVALID)
@@ -233,6 +236,8 @@ class Runner:
         if status == previous:
             return
         self._last[node.id] = status
+        if status == Status.FAILURE and node.feedback_message:
+            self._last_failure = f"{self.paths.get(node.id, node.name)}: {node.feedback_message}"
         self._write({"type": "status", "node": self.paths.get(node.id, node.name),
                      "id": getattr(node, "subtree_id", None) or getattr(node, "NODE_ID", ""),
                      "from": previous.value, "to": status.value, "feedback": node.feedback_message})

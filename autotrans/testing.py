@@ -1,0 +1,146 @@
+"""Helpers for testing behaviours and trees with a mocked blackboard (the test suite uses them too).
+
+py_trees' blackboard is process-global, so tests must clear it around each test: a project's
+``conftest.py`` can make :func:`clear_blackboard` an autouse fixture::
+
+    @pytest.fixture(autouse=True)
+    def _clean_blackboard():
+        autotrans.testing.clear_blackboard()
+        yield  # the test runs here
+        autotrans.testing.clear_blackboard()
+
+Then build one node as a tree file would (ports written as the XML attribute text, so the
+literal conversion is exercised too), seed the blackboard, and tick it::
+
+    clock = FakeClock()
+    sleep = make_node("Sleep", ports={"msec": "{wait}"}, resources={"clock": clock})
+    seed_blackboard({"wait": "50"})
+    assert tick(sleep) == Status.RUNNING
+    clock.advance(0.05)
+    assert tick(sleep) == Status.SUCCESS
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import py_trees
+from py_trees.common import Status
+
+from autotrans.behaviours.ports import Binding, Literal, Ref, parse_reference
+from autotrans.engine.registry import Registry, default_registry
+
+
+def clear_blackboard() -> None:
+    """Wipe py_trees' global blackboard (entries, clients and activity stream)."""
+    py_trees.blackboard.Blackboard.clear()
+
+
+class FakeClock:
+    """A clock the test moves by hand."""
+
+    def __init__(self, start: float = 0.0) -> None:
+        self.time = start
+
+    def now(self) -> float:
+        """Current simulated time in seconds."""
+        return self.time
+
+    def advance(self, seconds: float) -> None:
+        """Move time forward."""
+        self.time += seconds
+
+
+def seed_blackboard(values: Mapping[str, Any]) -> None:
+    """Write entries at the root scope (keys without a leading '/' are taken as root keys)."""
+    for key, value in values.items():
+        py_trees.blackboard.Blackboard.set(key if key.startswith("/") else "/" + key, value)
+
+
+def read_blackboard(key: str) -> Any:
+    """Read a root-scope entry (KeyError when absent)."""
+    return py_trees.blackboard.Blackboard.get(key if key.startswith("/") else "/" + key)
+
+
+def make_node(node_id: str, ports: Mapping[str, str] | None = None,
+              children: Sequence[py_trees.behaviour.Behaviour] = (), name: str | None = None,
+              resources: Mapping[str, Any] | None = None, registry: Registry | None = None,
+              setup: bool = True) -> py_trees.behaviour.Behaviour:
+    """Build a registered node as a tree file would, with ports given as attribute text.
+
+    ``{key}`` binds a port to the root-scope entry ``/key``; anything else is a literal converted
+    by the port's type (a bad literal raises PortError). ``resources`` go to ``setup()``
+    (e.g. ``{"clock": FakeClock()}``) and are passed down to the children too.
+    """
+    registry = registry or default_registry()
+    spec = registry.get(node_id)
+    if spec is None:
+        raise KeyError(f"no node {node_id!r} in the registry")
+    bindings: dict[str, Binding] = {}
+    for port_name, text in (ports or {}).items():
+        port = spec.port(port_name)
+        if port is None:
+            raise KeyError(f"{node_id} has no port {port_name!r}")
+        key = parse_reference(text)
+        if key is None and port.key_name:
+            key = text
+        bindings[port_name] = Ref("/" + key.lstrip("@")) if key is not None else Literal(port.convert(text), text)
+    for port in spec.ports:
+        if port.name not in bindings and port.direction.writes and isinstance(port.default, str):
+            key = parse_reference(port.default)
+            if key:
+                bindings[port.name] = Ref("/" + key)
+    label = name or node_id
+    if spec.children == (0, 0):
+        node = spec.factory(label, bindings)  # type: ignore[call-arg]
+    else:
+        node = spec.factory(label, bindings, list(children))  # type: ignore[call-arg]
+    if setup:
+        for behaviour in node.iterate():  # type: ignore[attr-defined]
+            behaviour.setup(**dict(resources or {}))
+    return node  # type: ignore[return-value]
+
+
+def tick(node: py_trees.behaviour.Behaviour) -> Status:
+    """Tick a node (and its children) once and return its status."""
+    node.tick_once()
+    return node.status
+
+
+class Scripted(py_trees.behaviour.Behaviour):
+    """A leaf that returns a scripted status per tick and counts what happened to it.
+
+    Args:
+        name: the leaf's name.
+        statuses: the status of each successive tick; the last one repeats.
+
+    Attributes:
+        ticks: how often update() ran.
+        starts: how often initialise() ran.
+        halts: how often it was halted while RUNNING (terminate(INVALID)).
+    """
+
+    def __init__(self, name: str, statuses: Sequence[Status]):
+        super().__init__(name)
+        if not statuses:
+            raise ValueError("give at least one status")
+        self.script = list(statuses)
+        self.ticks = 0
+        self.starts = 0
+        self.halts = 0
+
+    def initialise(self) -> None:
+        self.starts += 1
+
+    def update(self) -> Status:
+        status = self.script[min(self.ticks, len(self.script) - 1)]
+        self.ticks += 1
+        return status
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID and self.status == Status.RUNNING:
+            self.halts += 1
+
+
+S, F, R = Status.SUCCESS, Status.FAILURE, Status.RUNNING

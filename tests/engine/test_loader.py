@@ -1,0 +1,303 @@
+"""The BT.CPP v4 XML loader: document structure, node forms, ports, scopes, main tree, errors."""
+
+from __future__ import annotations
+
+import resource
+import time
+from pathlib import Path
+
+import pytest
+from py_trees.common import Status
+
+from autotrans.behaviours.ports import Literal, Ref
+from autotrans.config import Config
+from autotrans.engine.loader import choose_main, load, read_document
+from autotrans.engine.runner import PlainClock, Runner
+from autotrans.errors import InputError
+from autotrans.testing import read_blackboard
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "trees"
+
+
+def doc(body: str, attrs: str = "") -> str:
+    return f'<root BTCPP_format="4" {attrs}>\n{body}\n</root>\n'
+
+
+def problems_of(text: str, path: Path = Path("t.xml"), tree_id: str | None = None) -> list[str]:
+    with pytest.raises(InputError) as caught:
+        load(path, tree_id, text=text)
+    return caught.value.problems
+
+
+def run_to_end(loaded, budget: float = 60.0):
+    config = Config()
+    clock = PlainClock(config.engine.tick_rate_hz)
+    from autotrans.config import set_value
+    config = set_value(config, "run.time_budget_s", str(budget), "test")
+    return Runner(loaded, config, clock, clock.step).run()
+
+
+# --- the done-when files ---------------------------------------------------------------------------
+
+
+def test_groot2_saved_file_loads_and_runs_taking_its_simulated_time():
+    loaded = load(DATA / "groot2_saved.xml")
+    assert loaded.tree_id == "MainTree"  # no main_tree_to_execute: the tree no other references
+    result = run_to_end(loaded)
+    assert result.status == "SUCCESS"
+    assert result.sim_time == pytest.approx(0.2 + 0.2 + 0.3, abs=1e-9)
+    assert result.ticks == 29  # 8 + 8 + 12 periods of 25 ms, and the first tick at t = 0
+
+
+def test_nav2_navigator_is_refused_naming_each_unknown_id_once_with_its_line():
+    with pytest.raises(InputError) as caught:
+        load(DATA / "nav2_navigator.xml")
+    problems = caught.value.problems
+    unknown = [p for p in problems if "unknown node" in p]
+    named = [p.split("unknown node '")[1].split("'")[0] for p in unknown]
+    assert sorted(named) == sorted(["PipelineSequence", "ControllerSelector", "PlannerSelector", "RateController",
+                                    "ComputePathToPose", "RecoveryNode", "FollowPath", "ClearEntireCostmap"])
+    assert len(named) == len(set(named))
+    rate = next(p for p in unknown if "'RateController'" in p)
+    assert rate.startswith(f"{DATA / 'nav2_navigator.xml'}:7:7:")
+    assert "also at line 14" in rate
+    assert problems[-1].endswith("(`autotrans nodes` lists their ports)")
+
+
+def test_malformed_xml_reports_file_line_column():
+    problems = problems_of(doc('<BehaviorTree ID="A">\n  <Sequence>\n    <AlwaysSuccess>\n  </Sequence>'))
+    assert problems == ["t.xml:5:5: malformed XML: mismatched tag"]
+
+
+def test_entity_expansion_is_refused_at_once_with_bounded_memory():
+    lol = "".join(f'<!ENTITY l{i} "{"&l" + str(i - 1) + ";" * 1 if i else "lol"}' + ("&l%d;" % (i - 1)) * 9 + '">'
+                  if i else '<!ENTITY l0 "lol">' for i in range(12))
+    bomb = f'<?xml version="1.0"?>\n<!DOCTYPE root [{lol}]>\n<root>&l11;</root>'
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    start = time.perf_counter()
+    problems = problems_of(bomb)
+    assert time.perf_counter() - start < 0.5
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 50_000  # kB
+    assert len(problems) == 1 and problems[0].startswith("t.xml:2:")
+    assert "DOCTYPE" in problems[0]
+
+
+def test_files_over_the_size_limit_are_not_read(tmp_path):
+    big = tmp_path / "big.xml"
+    big.write_text(doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>') + " " * 2_000_000)
+    with pytest.raises(InputError, match="larger than the 1048576-byte limit"):
+        load(big)
+
+
+# --- node forms and ports --------------------------------------------------------------------------
+
+
+def test_compact_and_explicit_forms_build_the_same_nodes():
+    compact = load("t.xml", text=doc('<BehaviorTree ID="A"><Sequence><Sleep msec="5"/><AlwaysSuccess name="x"/>'
+                                     '</Sequence></BehaviorTree>'))
+    explicit = load("t.xml", text=doc('<BehaviorTree ID="A"><Control ID="Sequence"><Action ID="Sleep" msec="5"/>'
+                                      '<Action ID="AlwaysSuccess" name="x"/></Control></BehaviorTree>'))
+    for one, other in zip(compact.root.iterate(), explicit.root.iterate(), strict=True):
+        assert (type(one), one.name, getattr(one, "bindings", None)) == (type(other), other.name,
+                                                                         getattr(other, "bindings", None))
+    assert compact.root.name == "Sequence"  # name defaults to the ID
+
+
+def test_literals_convert_by_port_type_and_references_bind_blackboard_keys():
+    loaded = load("t.xml", text=doc('<BehaviorTree ID="A"><Parallel success_count="1" failure_count="{f}">'
+                                    '<AlwaysSuccess/></Parallel></BehaviorTree>'))
+    assert loaded.root.bindings == {"success_count": Literal(1, "1"), "failure_count": Ref("/f")}
+
+
+@pytest.mark.parametrize(("attr", "fragment"), [
+    ('msec="soon"', "Sleep.msec: 'soon' is not a int such as '3'"),
+    ('msec="1.5"', "Sleep.msec: '1.5' is not a int"),
+    ('msec="{}"', "empty blackboard reference"),
+])
+def test_bad_literals_are_refused(attr, fragment):
+    problems = problems_of(doc(f'<BehaviorTree ID="A">\n<Sleep {attr}/>\n</BehaviorTree>'))
+    assert len(problems) == 1 and problems[0].startswith("t.xml:3:1: ") and fragment in problems[0]
+
+
+def test_missing_required_and_unknown_ports_are_refused():
+    problems = problems_of(doc('<BehaviorTree ID="A">\n<Sleep mesc="3"/>\n</BehaviorTree>'))
+    assert "t.xml:3:1: Sleep has no port 'mesc' (its ports: msec)" in problems
+    assert any(p.startswith("t.xml:3:1: Sleep needs port 'msec'") for p in problems)
+
+
+def test_output_port_with_literal_is_refused():
+    problems = problems_of(doc('<BehaviorTree ID="A"><SetBlackboard value="1" output_key="{}"/></BehaviorTree>'))
+    assert "empty blackboard reference" in problems[0]
+
+
+def test_script_and_underscore_attributes_are_refused():
+    problems = problems_of(doc('<BehaviorTree ID="A">\n<Sequence _skipIf="x==1">\n<Script code="x:=1"/>\n'
+                               '<AlwaysSuccess _autoremap="true"/>\n</Sequence>\n</BehaviorTree>'))
+    assert problems[0].startswith("t.xml:3:1: attribute '_skipIf' is a BT.CPP pre/post-condition script")
+    assert problems[1].startswith("t.xml:4:1: 'Script' is a BT.CPP node that autotrans does not support")
+    assert problems[2].startswith("t.xml:5:1: _autoremap belongs on <SubTree>")
+
+
+def test_children_counts_and_kinds_are_checked():
+    problems = problems_of(doc('<BehaviorTree ID="A">\n<Inverter>\n<AlwaysSuccess/>\n<AlwaysFailure/>\n'
+                               '</Inverter>\n</BehaviorTree>\n<BehaviorTree ID="B">\n<Condition ID="Sleep" msec="1">'
+                               '<AlwaysSuccess/></Condition>\n</BehaviorTree>'), tree_id="A")
+    assert "t.xml:3:1: Inverter takes exactly 1 child, not 2" in problems
+    assert any(p.startswith("t.xml:9:1: 'Sleep' is a Action, not a Condition") for p in problems)
+    assert "t.xml:9:1: Sleep takes no children, not 1" in problems
+
+
+def test_all_problems_are_reported_at_once():
+    problems = problems_of(doc('<BehaviorTree ID="A">\n<Sequence>\n<Sleep/>\n<Nope/>\n<Repeat num_cycles="x">'
+                               '<AlwaysSuccess/></Repeat>\n</Sequence>\n</BehaviorTree>'))
+    assert len(problems) == 4  # missing msec, bad num_cycles, unknown Nope, and the list of known nodes
+
+
+def test_unknown_ids_get_close_suggestions():
+    problems = problems_of(doc('<BehaviorTree ID="A"><Sequnce><AlwaysSuccess/></Sequnce></BehaviorTree>'))
+    assert "did you mean 'Sequence'" in problems[0]
+
+
+# --- document structure ----------------------------------------------------------------------------
+
+
+def test_main_tree_rules():
+    two = doc('<BehaviorTree ID="A"><SubTree ID="B"/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/>'
+              '</BehaviorTree>')
+    assert choose_main(read_document("t.xml", text=two)) == "A"  # the one no other tree references
+    assert choose_main(read_document("t.xml", text=two), "B") == "B"
+    marked = doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/>'
+                 '</BehaviorTree>', 'main_tree_to_execute="B"')
+    assert choose_main(read_document("t.xml", text=marked)) == "B"
+    ambiguous = doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/>'
+                    '</BehaviorTree>')
+    with pytest.raises(InputError, match="pass --tree ID or add main_tree_to_execute"):
+        choose_main(read_document("t.xml", text=ambiguous))
+    with pytest.raises(InputError, match="no BehaviorTree 'C'"):
+        choose_main(read_document("t.xml", text=ambiguous), "C")
+
+
+def test_include_is_relative_to_the_including_file():
+    loaded = load(DATA / "with_include.xml")
+    assert [p.name for p in loaded.document.files] == ["with_include.xml", "wait_lib.xml"]
+    assert run_to_end(loaded).sim_time == pytest.approx(0.25)
+
+
+def test_missing_include_and_include_cycles(tmp_path):
+    (tmp_path / "a.xml").write_text(doc('<include path="b.xml"/><include path="gone.xml"/>'
+                                        '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>'))
+    (tmp_path / "b.xml").write_text(doc('<include path="a.xml"/>'))
+    with pytest.raises(InputError) as caught:
+        load(tmp_path / "a.xml")
+    text = "\n".join(caught.value.problems)
+    assert "includes itself again" in text
+    assert f"included file {tmp_path / 'gone.xml'} does not exist" in text
+
+
+def test_subtree_that_includes_itself_is_refused():
+    problems = problems_of(doc('<BehaviorTree ID="A">\n<SubTree ID="B"/>\n</BehaviorTree>\n<BehaviorTree ID="B">\n'
+                               '<Sequence><SubTree ID="A"/></Sequence>\n</BehaviorTree>'), tree_id="A")
+    assert len([p for p in problems if "includes itself" in p]) == 1
+
+
+def test_treenodes_model_is_validated_against_the_registry():
+    problems = problems_of(doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>\n<TreeNodesModel>\n'
+                               '<Action ID="Sleep" editable="true"><input_port name="ms"/></Action>\n'
+                               '<Condition ID="Sleep"/>\n<Action ID="Teleport"/>\n</TreeNodesModel>'))
+    assert any("gives Sleep a port 'ms'" in p for p in problems)
+    assert any("declares 'Sleep' as Condition, but it is a Action" in p for p in problems)
+    assert any("declares Action 'Teleport', which autotrans does not provide" in p for p in problems)
+
+
+def test_duplicate_tree_ids_and_bad_structure():
+    problems = problems_of(doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>\n'
+                               '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>\n<Sequence/>\n'
+                               '<BehaviorTree ID="C"><AlwaysSuccess/><AlwaysSuccess/></BehaviorTree>'), tree_id="A")
+    assert any("a second BehaviorTree with ID 'A'" in p for p in problems)
+    assert any("<Sequence> cannot stand under <root>" in p for p in problems)
+    assert any("must hold exactly one root node, not 2" in p for p in problems)
+
+
+def test_version_3_files_are_refused():
+    assert "only version 4" in problems_of('<root BTCPP_format="3"><BehaviorTree ID="A"><AlwaysSuccess/>'
+                                           '</BehaviorTree></root>')[0]
+
+
+# --- SubTree scopes --------------------------------------------------------------------------------
+
+
+SCOPES = doc('''
+<BehaviorTree ID="Main">
+  <Sequence>
+    <SetBlackboard value="parent" output_key="shared"/>
+    <SubTree ID="Inner" name="private"/>
+    <SubTree ID="Inner" name="remapped" result="{out}"/>
+    <SubTree ID="Inner" name="auto" _autoremap="true"/>
+    <SubTree ID="Wait" name="literal" msec="50"/>
+    <SubTree ID="Wait" name="same_name" msec="{=}"/>
+  </Sequence>
+</BehaviorTree>
+<BehaviorTree ID="Inner">
+  <Sequence>
+    <ForceSuccess><SetBlackboard value="{shared}" output_key="seen"/></ForceSuccess>
+    <SetBlackboard value="written" output_key="{result}"/>
+  </Sequence>
+</BehaviorTree>
+<BehaviorTree ID="Wait"><Sleep msec="{msec}"/></BehaviorTree>
+''')
+
+
+def test_subtree_scopes_remaps_literals_and_autoremap():
+    loaded = load("t.xml", text=SCOPES)
+    from autotrans.testing import seed_blackboard
+    seed_blackboard({"msec": "25"})
+    result = run_to_end(loaded)
+    assert result.status == "SUCCESS"
+    assert read_blackboard("/private/result") == "written"  # private scope
+    assert read_blackboard("out") == "written"  # remapped to the parent's {out}
+    assert read_blackboard("result") == "written"  # autoremap writes the parent's same-named entry
+    assert read_blackboard("seen") == "parent"  # and reads the parent's {shared}
+    with pytest.raises(KeyError):
+        read_blackboard("/private/seen")  # the private scope could not read the parent's entry
+    assert result.sim_time == pytest.approx(0.05 + 0.025)
+
+
+def test_two_instances_of_one_name_get_separate_scopes():
+    text = doc('<BehaviorTree ID="M"><Sequence><SubTree ID="S"/><SubTree ID="S"/></Sequence></BehaviorTree>'
+               '<BehaviorTree ID="S"><SetBlackboard value="1" output_key="k"/></BehaviorTree>')
+    loaded = load("t.xml", text=text)
+    keys = [node.bindings["output_key"].key for node in loaded.root.iterate() if hasattr(node, "bindings")
+            and "output_key" in node.bindings]
+    assert sorted(keys) == ["/S/k", "/S_2/k"]
+
+
+def test_subtree_literal_that_a_port_cannot_take_is_refused():
+    text = doc('<BehaviorTree ID="M">\n<SubTree ID="W" msec="soon"/>\n</BehaviorTree>\n'
+               '<BehaviorTree ID="W"><Sleep msec="{msec}"/></BehaviorTree>')
+    problems = problems_of(text, tree_id="M")
+    assert problems == ["t.xml:5:22: Sleep.msec reads {msec}, which the SubTree sets to 'soon' is not a int such "
+                        "as '3' (not a whole number)"]
+
+
+def test_subtree_model_defaults_and_declared_ports():
+    text = doc('<BehaviorTree ID="M"><Sequence><SubTree ID="W"/><SubTree ID="W" wrong="1"/></Sequence>'
+               '</BehaviorTree><BehaviorTree ID="W"><Sleep msec="{msec}"/></BehaviorTree>'
+               '<TreeNodesModel><SubTree ID="W"><input_port name="msec" default="50"/></SubTree></TreeNodesModel>')
+    problems = problems_of(text, tree_id="M")
+    assert any("'wrong' is not one of them" in p for p in problems)
+    ok = text.replace(' wrong="1"', "")
+    assert run_to_end(load("t.xml", "M", text=ok)).sim_time == pytest.approx(0.1)
+
+
+def test_missing_blackboard_entry_fails_the_leaf_with_a_reason():
+    loaded = load("t.xml", text=doc('<BehaviorTree ID="A"><Sleep msec="{never_written}"/></BehaviorTree>'))
+    result = run_to_end(loaded)
+    assert result.status == Status.FAILURE.value
+    assert "reads {never_written}, which nothing has written yet" in result.reason
+
+
+def test_time_budget_stops_a_forever_tree():
+    loaded = load("t.xml", text=doc('<BehaviorTree ID="A"><Repeat num_cycles="-1"><AlwaysSuccess/></Repeat>'
+                                    '</BehaviorTree>'))
+    result = run_to_end(loaded, budget=1.0)
+    assert result.status == "BUDGET" and result.sim_time <= 1.0
