@@ -1,0 +1,1 @@
+"""Arm skills: UR10 kinematics, the collision scene and arm motion."""
