@@ -154,6 +154,43 @@ class RobotConfig:
 
 
 @dataclass(frozen=True)
+class RankConfig:
+    """The paper's grasp rank R = w * h * v (AutOTranS, grasp ranking; REFERENCE.md, "The paper")."""
+
+    alpha: float = param(0.005, "w: smallest aperture the gripper can use (m), the paper's alpha", min=0.0)
+    beta: float = param(0.085, "w: largest aperture the gripper can use (m), the paper's beta (2F-85 stroke)",
+                        min=0.0)
+    gamma: float = param(0.005, "w: minimum clearance from either aperture limit (m), the paper's gamma",
+                         min=1e-6)
+    height_scale: float = param(0.125, "h = height_scale * |g_z - h_min|: the paper's factor 0.125", min=0.0)
+    verticality_scale: float = param(0.25, "v = verticality_scale * |X_z|: the paper's factor 0.25", min=0.0)
+
+
+@dataclass(frozen=True)
+class FeasibilityConfig:
+    """Pruning grasps whose IK has no collision-free solution (the paper's OpenRAVE check, here on FCL).
+
+    The paper names what is checked (robot, equipment on the base, registered cloud, a flat floor at
+    the grasp area) but gives no numbers; the values below are ours.
+    """
+
+    pregrasp_distance: float = param(0.10, "pre-grasp: the grasp backed off this far against the approach (m)",
+                                     min=0.0)
+    width_margin: float = param(0.01, "the gripper is checked open at the grasp's width plus this (m), "
+                                "at most its widest", min=0.0)
+    octree_resolution: float = param(0.005, "voxel size of the registered cloud's octree (m); voxels inflate "
+                                     "obstacles by up to res * sqrt(3) / 2", min=0.001, max=0.1)
+    palm_cloud_clearance: float = param(
+        0.01, "the palm box checked against the cloud stops this far behind the hand base (m), since a "
+        "grasp puts object points right at the hand base and voxels inflate them", min=0.0)
+    palm_thickness: float = param(0.075, "palm box extent along the flange's x axis (m), a 2F-85 body",
+                                  min=0.001)
+    basket_wall_thickness: float = param(0.01, "thickness of the basket's four walls (m)", min=0.001)
+    floor_height: float = param(0.0, "height of the floor plane at the grasp area, base frame (m)")
+    wrist_singularity_q6: float = param(0.0, "q6 chosen where the wrist is singular and q6 is free (rad)")
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -162,6 +199,8 @@ class Config:
     robot: RobotConfig = section(RobotConfig)
     arm: ArmConfig = section(ArmConfig)
     gripper: GripperConfig = section(GripperConfig)
+    rank: RankConfig = section(RankConfig)
+    feasibility: FeasibilityConfig = section(FeasibilityConfig)
 
 
 # --------------------------------------------------------------------------------------------------
