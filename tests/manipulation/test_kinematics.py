@@ -73,6 +73,11 @@ def test_round_trip_on_the_quarter_turn_grid():
     q = np.array(list(itertools.product(values, repeat=6)))
     # On the grid q5 is often 0 or pi (wrist singularity): q6 is then free and only the hint recovers it.
     check_round_trip(q, q6_hint=q[:, 5])
+    # With the default hint every grid pose still gets solutions that reproduce it exactly.
+    solutions, valid = kin.inverse_many(kin.forward(q))
+    assert valid.any(axis=1).all()
+    reproduced = kin.forward(np.where(valid[..., None], solutions, 0.0))
+    assert np.abs(reproduced - kin.forward(q)[:, None]).max(axis=(-1, -2))[valid].max() < 1e-9
 
 
 def test_round_trip_on_random_configurations():

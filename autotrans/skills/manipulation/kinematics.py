@@ -111,7 +111,9 @@ def forward(q: np.ndarray, arm: ArmConfig | None = None) -> np.ndarray:
 
 def wrap_to_limits(q: np.ndarray, arm: ArmConfig | None = None,
                    q_ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Choose, per joint, the value among q and q +- 2 pi that lies within the limits, nearest ``q_ref``.
+    """Choose, per joint, the angle equal to q modulo 2 pi that lies within the limits nearest ``q_ref``.
+
+    With limits at least 2 pi wide (the UR10's) such an angle always exists; it is one of q, q +- 2 pi.
 
     Args:
         q: joint positions (rad), shape (..., 6).
