@@ -187,6 +187,9 @@ class FeasibilityConfig:
                                   min=0.001)
     basket_wall_thickness: float = param(0.01, "thickness of the basket's four walls (m)", min=0.001)
     floor_height: float = param(0.0, "height of the floor plane at the grasp area, base frame (m)")
+    cloud_crop_radius: float = param(
+        2.0, "cloud points farther than this from the arm's mount cannot touch the arm (reach 1.3 m plus the "
+        "gripper) and are left out of the octree (m)", min=0.1)
     wrist_singularity_q6: float = param(0.0, "q6 chosen where the wrist is singular and q6 is free (rad)")
 
 

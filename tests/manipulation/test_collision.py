@@ -135,3 +135,25 @@ def test_octree_stream_layout():
         octree_stream(np.zeros((0, 3)), 0.01)
     with pytest.raises(ValueError):
         octree_stream(np.array([[1e6, 0.0, 0.0]]), 0.01)
+
+
+def test_far_and_broken_cloud_points_are_left_out():
+    rng = np.random.default_rng(3)
+    flange = frames(REACH)[6]
+    inside_palm = blob((flange @ np.array([0.0, 0.0, 0.05, 1.0]))[:3], rng)
+    far = np.array([[1e6, 0.0, 0.0], [np.nan, 0.0, 0.0], [0.0, 5.0, 0.0]])
+    scene = CollisionScene.from_config(CONFIG, cloud=far)
+    assert not scene.in_collision(REACH, 0.05)
+    scene.set_cloud(np.concatenate([far, inside_palm]))
+    assert scene.in_collision(REACH, 0.05)
+
+
+def test_part_poses_follow_the_chain_and_the_opening():
+    scene = CollisionScene.from_config(CONFIG)
+    f = frames(REACH)
+    poses = scene.part_poses(REACH, 0.04)
+    assert set(poses) >= {"shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3", "palm",
+                          "finger_left", "finger_right"}
+    np.testing.assert_allclose(poses["forearm"][:3, 3], (f[2, :3, 3] + f[3, :3, 3]) / 2, atol=1e-12)
+    gap = np.linalg.norm(poses["finger_left"][:3, 3] - poses["finger_right"][:3, 3])
+    assert gap == pytest.approx(0.04 + CONFIG.gripper.finger_width)

@@ -235,11 +235,18 @@ class CollisionScene:
         return cls(config.arm, config.gripper, config.robot, config.feasibility, cloud, bin_box)
 
     def set_cloud(self, cloud: np.ndarray | None) -> None:
-        """Replace the registered cloud ((N, 3) in the robot base frame); None or empty removes it."""
-        if cloud is None or len(np.asarray(cloud).reshape(-1, 3)) == 0:
+        """Replace the registered cloud ((N, 3) in the robot base frame); None or empty removes it.
+
+        Points beyond ``cloud_crop_radius`` of the mount and non-finite points are left out. Building
+        the octree of 50 000 points takes some 40 ms, so call this once per registered cloud.
+        """
+        points = np.zeros((0, 3)) if cloud is None else np.asarray(cloud, dtype=float).reshape(-1, 3)
+        near = np.linalg.norm(points - self._mount[:3, 3], axis=1) <= self.feasibility.cloud_crop_radius
+        points = points[near]  # NaN distances compare False, so non-finite points go too
+        if len(points) == 0:
             self._cloud = None
         else:
-            tree = octree_from_points(cloud, self.feasibility.octree_resolution)
+            tree = octree_from_points(points, self.feasibility.octree_resolution)
             self._cloud = fcl.CollisionObject(tree, fcl.Transform())
         self._rebuild_pairs()
 
@@ -305,6 +312,13 @@ class CollisionScene:
         """
         self._place_gripper(flange_pose, opening)
         return self._first_hit(self._gripper_pairs)
+
+    def part_poses(self, q: np.ndarray, opening: float) -> dict[str, np.ndarray]:
+        """The 4x4 pose (robot base frame) of every moving part's primitive at ``q``, by name, e.g. for drawing."""
+        frames = self._mount @ link_frames(np.asarray(q, dtype=float), self.arm)
+        poses = frames[self._frame_index] @ self._local
+        self._place_parts(poses, opening)
+        return dict(zip(self._names, poses, strict=True))
 
     def colliding_pairs(self, q: np.ndarray, opening: float) -> list[tuple[str, str]]:
         """Every colliding pair of parts at ``q`` by name, e.g. ``("forearm", "bin")``, for diagnostics."""
