@@ -51,7 +51,18 @@ class FeasibleGrasp:
 
 
 def grasp_flange_poses(grasps: Sequence[Grasp], scene: CollisionScene) -> tuple[np.ndarray, np.ndarray]:
-    """Flange poses at the grasps and at their pre-grasps, both (K, 4, 4) in the robot base frame."""
+    """Flange poses at the grasps and at their pre-grasps.
+
+    Args:
+        grasps: grasps in the robot base frame.
+        scene: gives the palm offset and the pre-grasp distance.
+
+    Returns:
+        ``(grasp_flanges, pregrasp_flanges)``, both (K, 4, 4) in the robot base frame.
+
+    Raises:
+        ValueError: if a grasp is not in the robot base frame.
+    """
     for grasp in grasps:
         if grasp.frame != "base":
             raise ValueError(f"grasps must be in the robot base frame, not {grasp.frame!r}")

@@ -23,9 +23,9 @@ from autotrans.config import ArmConfig
 #: Number of IK branches (2 shoulder x 2 wrist x 2 elbow).
 N_BRANCHES = 8
 
-# |sin q5| below this is the wrist singularity: joint 4 and 6 axes line up and q6 is free. The
-# angle error of q6 from atan2 grows like 1e-16 / |sin q5|, but its effect on the pose shrinks
-# like |sin q5|, so any threshold well above 1e-16 keeps solutions exact.
+# |sin q5| below this is treated as the wrist singularity (joint 4 and 6 axes aligned, q6 free).
+# Treating it so moves the pose by about |sin q5|; above it, q6 from atan2 stays exact in the pose
+# (its angle error ~1e-16 / |sin q5| is taken up by q4), so 1e-10 keeps every solution within 1e-9.
 _SINGULAR_SIN_Q5 = 1e-10
 # Tolerances for roots that fall just outside [-1, 1] by rounding (stretched arm, wrist centre on
 # the shoulder-offset cylinder). Their effect on the pose is below 1e-9 m.
