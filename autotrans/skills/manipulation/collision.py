@@ -197,7 +197,7 @@ class CollisionScene:
                                      _fcl_transform(self._mount @ column_in_arm))
 
         # The environment.
-        length, width, height = robot.base_size
+        height = robot.base_size[2]
         self._static: list[tuple[str, fcl.CollisionObject]] = [
             ("robot_base", _box_object(robot.base_size, (0.0, 0.0, height / 2.0)))]
         inner_l, inner_w, inner_h = robot.basket_size
