@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from py_trees.common import Status
 
-from autotrans.testing import F, R, S, FakeClock, Scripted, make_node, read_blackboard, seed_blackboard, tick
+from autotrans.testing import F, FakeClock, R, S, Scripted, make_node, read_blackboard, seed_blackboard, tick
 
 I = Status.INVALID  # noqa: E741
 

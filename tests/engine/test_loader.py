@@ -70,8 +70,8 @@ def test_malformed_xml_reports_file_line_column():
 
 
 def test_entity_expansion_is_refused_at_once_with_bounded_memory():
-    lol = "".join(f'<!ENTITY l{i} "{"&l" + str(i - 1) + ";" * 1 if i else "lol"}' + ("&l%d;" % (i - 1)) * 9 + '">'
-                  if i else '<!ENTITY l0 "lol">' for i in range(12))
+    # Each entity is ten of the previous one: &l11; would expand to 10**11 copies of "lol".
+    lol = '<!ENTITY l0 "lol">' + "".join(f'<!ENTITY l{i} "{f"&l{i - 1};" * 10}">' for i in range(1, 12))
     bomb = f'<?xml version="1.0"?>\n<!DOCTYPE root [{lol}]>\n<root>&l11;</root>'
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     start = time.perf_counter()
