@@ -88,6 +88,11 @@ class PortedNode:
         return None
 
     @classmethod
+    def check(cls, literals: Mapping[str, Any], children: int) -> list[str]:
+        """Problems the loader can see from a node's literal port values and child count (override to add)."""
+        return []
+
+    @classmethod
     def description(cls) -> str:
         """The first line of the class docstring: what the node does."""
         doc = (cls.__doc__ or "").strip()

@@ -181,6 +181,15 @@ class Parallel(Control):
         self.successes = 0
         self.failures = 0
 
+    @classmethod
+    def check(cls, literals: typing.Mapping[str, typing.Any], children: int) -> list[str]:
+        problems = []
+        for port in ("success_count", "failure_count"):
+            count = literals.get(port)
+            if count is not None and (count > children or count == 0 or count < -children - 1):
+                problems.append(f"{port}={count} can never be reached with {children} children")
+        return problems
+
     def _threshold(self, count: int) -> int:
         return max(len(self.children) + count + 1, 0) if count < 0 else count
 

@@ -401,6 +401,7 @@ def _check_spec(element: Element, spec: NodeSpec, explicit: NodeKind | None, pro
         else:
             wanted = f"{fewest} to {most} children"
         problems.add(element, f"{spec.node_id} takes {wanted}, not {count}")
+    literals: dict[str, Any] = {}
     for attr, value in element.attrs.items():
         if attr == "name" or (attr == "ID" and explicit is not None):
             continue
@@ -418,6 +419,10 @@ def _check_spec(element: Element, spec: NodeSpec, explicit: NodeKind | None, pro
         problem = _literal_problem(port, value)
         if problem:
             problems.add(element, f"{spec.node_id}.{attr}: {problem}")
+        elif parse_reference(value) is None and not port.key_name and not port.direction.writes:
+            literals[attr] = port.convert(value)
+    for problem in spec.factory.check(literals, count):
+        problems.add(element, f"{spec.node_id}: {problem}")
     for port in spec.ports:
         if port.required and port.name not in element.attrs and port.default is None:
             about = f" ({port.description})" if port.description else ""

@@ -301,3 +301,18 @@ def test_time_budget_stops_a_forever_tree():
                                     '</BehaviorTree>'))
     result = run_to_end(loaded, budget=1.0)
     assert result.status == "BUDGET" and result.sim_time <= 1.0
+
+
+def test_parallel_counts_that_can_never_be_reached_are_refused():
+    problems = problems_of(doc('<BehaviorTree ID="A">\n<Parallel success_count="3"><AlwaysSuccess/><AlwaysSuccess/>'
+                               '</Parallel>\n</BehaviorTree>'))
+    assert problems == ["t.xml:3:1: Parallel: success_count=3 can never be reached with 2 children"]
+
+
+def test_watch_draws_the_live_tree(capsys, tmp_path):
+    from autotrans.cli import main
+    tree = tmp_path / "t.xml"
+    tree.write_text(doc('<BehaviorTree ID="T"><Sleep msec="50"/></BehaviorTree>'))
+    assert main(["run", str(tree), "--watch", "--speed", "0", "--out", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    assert "Sleep msec=50" in out and "RUNNING (0 of 50 ms)" in out and "t =    0.025 s" in out
