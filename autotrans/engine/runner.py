@@ -138,7 +138,7 @@ class Runner:
         config: the run's configuration (tick rate, time budget).
         clock: the run's clock; the world's simulated clock, or a PlainClock.
         step: advances the world (and so the clock) by one control period.
-        resources: passed to every node's ``setup()`` besides ``clock``.
+        resources: passed to every node's ``setup()`` besides ``clock`` and ``config``.
         trace: where status changes and blackboard writes go.
         on_tick: called after every tick (for ``--watch``).
     """
@@ -178,7 +178,7 @@ class Runner:
         """Set the tree up, tick it to the end or the budget, and return how it ended."""
         py_trees.blackboard.Blackboard.enable_activity_stream(maximum_size=100_000)
         try:
-            self.tree.setup(clock=self.clock, **self.resources)
+            self.tree.setup(clock=self.clock, config=self.config, **self.resources)
             self._write({"type": "start", "tree": self.loaded.tree_id, "file": str(self.loaded.document.path),
                          "tick_rate_hz": self.config.engine.tick_rate_hz,
                          "time_budget_s": self.config.run.time_budget_s})

@@ -1,0 +1,75 @@
+"""SelectGrasp on a mocked blackboard: feasibility, the paper's rank, and its failure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from autotrans.config import Config
+from autotrans.engine.loader import load
+from autotrans.errors import InputError
+from autotrans.robot import Grasp, PointCloud
+from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard, tick
+
+CONFIG = Config()
+
+
+def grasp_at(position, approach=(0.0, 0.0, -1.0), closing=(0.0, 1.0, 0.0), width=0.06) -> Grasp:
+    a = np.asarray(approach, dtype=float) / np.linalg.norm(approach)
+    c = np.asarray(closing, dtype=float)
+    c = c - a * (c @ a)
+    c /= np.linalg.norm(c)
+    return Grasp(position=np.asarray(position, dtype=float), rotation=np.column_stack([a, c, np.cross(a, c)]),
+                 width=width)
+
+
+def floor_cloud() -> PointCloud:
+    rng = np.random.default_rng(0)
+    points = np.column_stack([rng.uniform(0.8, 1.6, 5000), rng.uniform(-0.5, 0.5, 5000), np.zeros(5000)])
+    return PointCloud(points)
+
+
+def test_chooses_the_reachable_grasp_with_the_highest_rank():
+    low = grasp_at((1.1, 0.0, 0.07))
+    high = grasp_at((1.1, 0.1, 0.10))
+    unreachable = grasp_at((3.0, 0.0, 0.10))  # far beyond the UR10's reach
+    seed_blackboard({"grasps": [unreachable, low, high], "cloud": floor_cloud()})
+    node = make_node("SelectGrasp", ports={"grasps": "{grasps}", "cloud": "{cloud}", "grasp": "{grasp}"},
+                     resources={"config": CONFIG})
+    assert tick(node) == S
+    chosen = read_blackboard("grasp")
+    assert chosen.grasp is high
+    assert chosen.rank == pytest.approx(chosen.w * chosen.h * chosen.v)
+    assert "2 of 3 grasps reachable" in node.feedback_message
+
+
+def test_fails_when_nothing_is_reachable():
+    seed_blackboard({"grasps": [grasp_at((3.0, 0.0, 0.1))]})
+    node = make_node("SelectGrasp", ports={"grasps": "{grasps}", "grasp": "{grasp}"}, resources={"config": CONFIG})
+    assert tick(node) == F
+    assert "none of 1 grasps is reachable" in node.feedback_message
+    with pytest.raises(KeyError):
+        read_blackboard("grasp")
+
+
+def test_basket_support_measures_height_from_the_basket_bottom():
+    grasp = grasp_at((-0.18, 0.0, CONFIG.robot.base_size[2] + 0.12))
+    seed_blackboard({"grasps": [grasp]})
+    node = make_node("SelectGrasp", ports={"grasps": "{grasps}", "support": "basket", "grasp": "{g}"},
+                     resources={"config": CONFIG})
+    assert tick(node) == S
+    assert read_blackboard("g").h == pytest.approx(0.125 * 0.12)
+
+
+def test_a_bad_support_literal_is_refused_at_load():
+    text = ('<root BTCPP_format="4"><BehaviorTree ID="T">\n<SelectGrasp grasps="{g}" support="table" '
+            'grasp="{best}"/>\n</BehaviorTree></root>')
+    with pytest.raises(InputError) as caught:
+        load("t.xml", text=text)
+    assert caught.value.problems == ["t.xml:2:1: SelectGrasp: support='table' must be one of floor, basket"]
+
+
+def test_missing_grasps_entry_fails_with_the_reason():
+    node = make_node("SelectGrasp", ports={"grasps": "{grasps}", "grasp": "{g}"}, resources={"config": CONFIG})
+    assert tick(node) == F
+    assert "reads {grasps}, which nothing has written yet" in node.feedback_message
