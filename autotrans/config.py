@@ -100,7 +100,9 @@ class ArmConfig:
         (0.075, 0.075, 0.075, 0.06, 0.046, 0.046, 0.045),
         "collision radii of base, shoulder, upper arm, forearm, wrist 1, wrist 2, wrist 3 (m)")
     mount_xyz: tuple[float, float, float] = param(
-        (0.52, 0.0, 0.83), "position of the arm's DH base frame in the robot base frame (m): front of the top deck")
+        (0.66, 0.0, 0.83), "position of the arm's DH base frame in the robot base frame (m): on the deck, 10 cm "
+        "from its front edge, so the upper arm clears the deck when reaching down to the floor in front "
+        "(0.52 reached only a strip of floor 1.2 m ahead)")
     mount_yaw: float = param(3.141593, "yaw of the DH base frame in the base frame (rad); pi makes q = 0 reach forward")
     home: tuple[float, ...] = param(
         (0.0, -2.0, 2.3, -1.87, -1.5708, 0.0), "joint positions of the stowed pose, hand over the deck (rad)")
