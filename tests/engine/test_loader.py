@@ -316,3 +316,45 @@ def test_watch_draws_the_live_tree(capsys, tmp_path):
     assert main(["run", str(tree), "--watch", "--speed", "0", "--out", str(tmp_path / "r")]) == 0
     out = capsys.readouterr().out
     assert "Sleep msec=50" in out and "RUNNING (0 of 50 ms)" in out and "t =    0.025 s" in out
+
+
+TREE = '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>'
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("<tree/>", "t.xml:1:1: the top element is <tree>; a tree file starts with <root BTCPP_format=\"4\">"),
+    ("", "t.xml:1:1: malformed XML: no element found"),
+    (doc(""), "t.xml: the file defines no <BehaviorTree>"),
+    (doc(TREE, 'color="red"'), "t.xml:1:1: <root> has no attribute 'color'"),
+    (doc('<BehaviorTree><AlwaysSuccess/></BehaviorTree>' + TREE), "<BehaviorTree> needs an ID attribute"),
+    (doc('<BehaviorTree ID="A"><AlwaysSuccess ID="X"/></BehaviorTree>'), "ID belongs only to the explicit form"),
+    (doc('<BehaviorTree ID="A"><Action name="x"/></BehaviorTree>'), "<Action> needs an ID attribute"),
+    (doc('<BehaviorTree ID="A"><SubTree ID="B" _autoremap="yes"/></BehaviorTree><BehaviorTree ID="B">'
+         '<AlwaysSuccess/></BehaviorTree>'), "_autoremap=\"yes\" must be true or false"),
+    (doc('<BehaviorTree ID="A"><SubTree ID="B"><AlwaysSuccess/></SubTree></BehaviorTree><BehaviorTree ID="B">'
+         '<AlwaysSuccess/></BehaviorTree>'), "a <SubTree> takes no children"),
+    (doc('<BehaviorTree ID="A"><SubTree ID="Nowhere"/></BehaviorTree>'),
+     "SubTree 'Nowhere' names no BehaviorTree of this file or its includes (trees: A)"),
+    (doc('<BehaviorTree ID="A"><SubTree ID="B" _while="x"/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/>'
+         '</BehaviorTree>'), "attribute '_while' is a BT.CPP pre/post-condition script"),
+    (doc('<include/>' + TREE), "<include> needs a path attribute"),
+    (doc('<include ros_pkg="nav2" path="x.xml"/>' + TREE), "<include ros_pkg=...> needs ROS"),
+    (doc('<BehaviorTree ID="A"><B/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/></BehaviorTree>'),
+     "<B> names a tree; instantiate it with <SubTree ID=\"B\"/>"),
+    (doc(TREE + '<TreeNodesModel><Action/></TreeNodesModel>'), "<Action> in the TreeNodesModel needs an ID"),
+    (doc(TREE + '<TreeNodesModel><Action ID="Sleep"><input_port/></Action></TreeNodesModel>'),
+     "<input_port> needs a name"),
+    (doc(TREE + '<TreeNodesModel><Action ID="Sleep"><output_port name="msec"/></Action></TreeNodesModel>'),
+     "the model declares Sleep.msec as output, but it is an input port"),
+    (doc(TREE + '<TreeNodesModel><SubTree ID="Gone"/></TreeNodesModel>'),
+     "the model describes SubTree 'Gone', but no BehaviorTree has that ID"),
+    (doc(TREE + '<TreeNodesModel/><TreeNodesModel/>'), "a file may hold only one <TreeNodesModel>"),
+    (doc(TREE + '<TreeNodesModel><Thing ID="x"/></TreeNodesModel>'), "<Thing> cannot stand in a TreeNodesModel"),
+    (doc('<BehaviorTree ID="A"><SubTree ID="B" out="fixed"/></BehaviorTree><BehaviorTree ID="B">'
+         '<SetBlackboard value="1" output_key="{out}"/></BehaviorTree>'),
+     "SetBlackboard.output_key writes {out}, which the SubTree sets to the literal 'fixed'"),
+    (doc('<BehaviorTree ID="A"><SetBlackboard value="1" output_key=""/></BehaviorTree>'), "name the entry"),
+])
+def test_error_messages(text, message):
+    problems = problems_of(text, tree_id="A" if "ID=\"A\"" in text else None)
+    assert any(message in p for p in problems), problems
