@@ -480,7 +480,8 @@ def _pcd_ascii(path: Path, raw: bytes, header: PcdHeader, names: list[str]) -> d
     assert values is not None
     table = values.reshape(header.points, per_point)
     columns = header.columns()
-    return {name: table[:, columns[name]] for name in names}
+    # Store each value as its field's type, as PCL does, so ascii and binary copies of a cloud read alike.
+    return {name: table[:, columns[name]].astype(header.field(name).dtype) for name in names}
 
 
 def _explain_ascii(path: Path, text: str, header: PcdHeader, per_point: int) -> None:
