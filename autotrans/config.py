@@ -154,6 +154,28 @@ class RobotConfig:
 
 
 @dataclass(frozen=True)
+class QualityConfig:
+    """Grasp quality against known meshes: graspnet-style force closure and AP.
+
+    Sources: graspnetAPI's evaluation (REFERENCE.md "GPD", last paragraph; background/grasp_anchors.md section 4).
+    """
+
+    friction_coefficients: tuple[float, ...] = param(
+        (0.2, 0.4, 0.6, 0.8, 1.0, 1.2), "friction coefficients mu tried for force closure (graspnet's AP set)", min=0.0)
+    top_k: int = param(50, "ranks AP averages precision over, k = 1..top_k (graspnet's and the paper's K = 50)", min=1)
+    palm_depth: float = param(
+        0.02, "length of the palm box behind the hand base for the collision test (m); graspnet's depth_base", min=0.0)
+    contact_lines: int = param(
+        12, "lines of action sampled evenly across the closing region, hand base to fingertips", min=1)
+    ray_offset: float = param(
+        0.001, "contact rays start this far outside each open finger's inner face (m), so touching surfaces count",
+        min=0.0)
+    tie_tolerance: float = param(
+        0.0005, "lines whose contact separation is within this of the widest are tied; the middle one is used (m)",
+        min=0.0)
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -162,6 +184,7 @@ class Config:
     robot: RobotConfig = section(RobotConfig)
     arm: ArmConfig = section(ArmConfig)
     gripper: GripperConfig = section(GripperConfig)
+    quality: QualityConfig = section(QualityConfig)
 
 
 # --------------------------------------------------------------------------------------------------
