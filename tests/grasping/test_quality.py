@@ -170,3 +170,28 @@ def test_average_precision_defaults_follow_graspnet():
 def test_quality_section_is_in_the_config():
     assert Config().quality == QualityConfig()
     assert Config().quality.friction_coefficients == (0.2, 0.4, 0.6, 0.8, 1.0, 1.2)
+
+
+def _sphere(radius=0.03, centre=(0.0, 0.0, 0.1)) -> trimesh.Trimesh:
+    mesh = trimesh.creation.icosphere(subdivisions=4, radius=radius)
+    mesh.apply_translation(centre)
+    return mesh
+
+
+def test_grasps_through_a_sphere_centre_need_little_friction_in_any_orientation():
+    rng = np.random.default_rng(7)
+    grasps = []
+    for _ in range(10):
+        rotation, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        rotation[:, 2] = np.cross(rotation[:, 0], rotation[:, 1])
+        grasps.append(_grasp(np.array([0.0, 0.0, 0.1]) - 0.0375 * rotation[:, 0], rotation, 0.06))
+    qualities = evaluate_grasps(grasps, [_sphere()], GRIPPER, floor_z=None)
+    assert [q.mu_min for q in qualities] == [0.2] * 10
+
+
+def test_off_centre_chord_of_a_sphere_needs_tan_30_degrees():
+    # the centre line passes 15 mm from the centre of a 30 mm sphere, so the normals lean asin(1/2) = 30 degrees
+    position = np.array([-0.0375, 0.0, 0.1 - 0.015])
+    (quality,) = evaluate_grasps([_grasp(position, LEVEL, 0.05)], [_sphere()], GRIPPER)
+    assert quality.friction_needed == pytest.approx(math.tan(math.radians(30.0)), abs=0.03)
+    assert quality.mu_min == 0.6
