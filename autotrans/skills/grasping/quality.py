@@ -47,6 +47,11 @@ from autotrans.robot import Grasp
 
 # Numerical slack when comparing an angle with atan(mu), so an exact 0.2-friction case is not lost to rounding.
 _ANGLE_EPS = 1e-9
+# Ray-triangle test tolerances: boxes grow a little so flat (axis-aligned) ones still overlap, rays through an
+# edge hit both neighbours rather than neither, and rays parallel to a triangle are skipped.
+_BOX_SLACK = 1e-9
+_BARY_EPS = 1e-9
+_DET_EPS = 1e-18
 
 
 @dataclass(frozen=True)
@@ -179,29 +184,57 @@ class _Scene:
             inside |= mesh.contains(points)
         return inside
 
-    def first_entries(self, origins: np.ndarray, directions: np.ndarray, reach: float
+    def first_entries(self, origins: np.ndarray, directions: np.ndarray, reach: float, pieces: int
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per ray: distance to the first surface it enters within ``reach`` (inf if none), point, outward normal."""
+        """Per ray: distance to the first surface it enters within ``reach`` (inf if none), point, outward normal.
+
+        trimesh's ray casting bounds every ray by the whole mesh, which hands hundreds of candidate
+        triangles per ray to the exact test on a detailed mesh. Our rays are short segments, so the
+        triangle rtree is asked, in bulk, for the boxes of ``pieces`` short pieces of each segment, and the
+        candidates go through a vectorized Moller-Trumbore test.
+        """
         n = len(origins)
         distance = np.full(n, np.inf)
         points = np.full((n, 3), np.nan)
         normals = np.full((n, 3), np.nan)
         if self.combined is None or n == 0:
             return distance, points, normals
-        locations, ray_ids, tri_ids = self.combined.ray.intersects_location(origins, directions, multiple_hits=True)
-        if len(ray_ids) == 0:
+        cuts = np.linspace(0.0, reach, pieces + 1)
+        ends = origins[:, None, :] + cuts[None, :, None] * directions[:, None, :]
+        low = np.minimum(ends[:, :-1], ends[:, 1:]).reshape(-1, 3) - _BOX_SLACK
+        high = np.maximum(ends[:, :-1], ends[:, 1:]).reshape(-1, 3) + _BOX_SLACK
+        tri_ids, counts = self.combined.triangles_tree.intersection_v(low, high)
+        if len(tri_ids) == 0:
             return distance, points, normals
+        ray_ids = np.repeat(np.arange(len(low)) // pieces, counts.astype(np.int64))
+        faces = len(self.combined.faces)
+        pairs = np.unique(ray_ids.astype(np.int64) * faces + tri_ids.astype(np.int64))
+        ray_ids, tri_ids = pairs // faces, pairs % faces
         face_normals = self.combined.face_normals[tri_ids]
-        along = np.einsum("ij,ij->i", locations - origins[ray_ids], directions[ray_ids])
-        entering = np.einsum("ij,ij->i", face_normals, directions[ray_ids]) < 0.0
-        keep = entering & (along >= 0.0) & (along <= reach)
-        ray_ids, along, locations, face_normals = ray_ids[keep], along[keep], locations[keep], face_normals[keep]
-        order = np.lexsort((along, ray_ids))
-        ray_ids, along, locations, face_normals = ray_ids[order], along[order], locations[order], face_normals[order]
+        d = directions[ray_ids]
+        entering = np.einsum("ij,ij->i", face_normals, d) < 0.0
+        ray_ids, tri_ids, face_normals, d = ray_ids[entering], tri_ids[entering], face_normals[entering], d[entering]
+        triangles = self.combined.triangles[tri_ids]
+        edge1 = triangles[:, 1] - triangles[:, 0]
+        edge2 = triangles[:, 2] - triangles[:, 0]
+        p = np.cross(d, edge2)
+        det = np.einsum("ij,ij->i", edge1, p)
+        usable = np.abs(det) > _DET_EPS
+        inv = np.zeros_like(det)
+        inv[usable] = 1.0 / det[usable]
+        offset = origins[ray_ids] - triangles[:, 0]
+        u = np.einsum("ij,ij->i", offset, p) * inv
+        q = np.cross(offset, edge1)
+        v = np.einsum("ij,ij->i", d, q) * inv
+        t = np.einsum("ij,ij->i", edge2, q) * inv
+        hit = usable & (u >= -_BARY_EPS) & (v >= -_BARY_EPS) & (u + v <= 1.0 + _BARY_EPS) & (t >= 0.0) & (t <= reach)
+        ray_ids, t, face_normals = ray_ids[hit], t[hit], face_normals[hit]
+        order = np.lexsort((t, ray_ids))
+        ray_ids, t, face_normals = ray_ids[order], t[order], face_normals[order]
         first = np.ones(len(ray_ids), dtype=bool)
         first[1:] = ray_ids[1:] != ray_ids[:-1]
-        distance[ray_ids[first]] = along[first]
-        points[ray_ids[first]] = locations[first]
+        distance[ray_ids[first]] = t[first]
+        points[ray_ids[first]] = origins[ray_ids[first]] + t[first, None] * directions[ray_ids[first]]
         normals[ray_ids[first]] = face_normals[first]
         return distance, points, normals
 
@@ -261,7 +294,8 @@ def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh], 
     origins = np.stack([centres + start * closing[:, None, :], centres - start * closing[:, None, :]], axis=1)
     directions = np.stack([np.repeat(-closing[:, None, :], lines, axis=1),
                            np.repeat(closing[:, None, :], lines, axis=1)], axis=1)
-    distance, points, outward = scene.first_entries(origins.reshape(-1, 3), directions.reshape(-1, 3), reach)
+    distance, points, outward = scene.first_entries(origins.reshape(-1, 3), directions.reshape(-1, 3), reach,
+                                                    config.ray_pieces)
     shape = (len(grasps), 2, lines)
     distance, points, outward = distance.reshape(shape), points.reshape(*shape, 3), outward.reshape(*shape, 3)
 
