@@ -47,11 +47,13 @@ from autotrans.robot import Grasp
 
 # Numerical slack when comparing an angle with atan(mu), so an exact 0.2-friction case is not lost to rounding.
 _ANGLE_EPS = 1e-9
-# Ray-triangle test tolerances: boxes grow a little so flat (axis-aligned) ones still overlap, rays through an
-# edge hit both neighbours rather than neither, and rays parallel to a triangle are skipped.
+# Ray-triangle test tolerances: boxes grow a little so flat (axis-aligned) ones still overlap, the barycentric
+# slack decides edge hits, and rays parallel to a triangle are skipped.
 _BOX_SLACK = 1e-9
 _BARY_EPS = 1e-9
 _DET_EPS = 1e-18
+# An arbitrary unit direction well off the axes and the diagonals, for the inside/outside parity test.
+_PARITY_DIRECTION = np.array([0.2357, 0.4315, 0.8708]) / np.linalg.norm([0.2357, 0.4315, 0.8708])
 
 
 @dataclass(frozen=True)
@@ -151,11 +153,11 @@ def average_precision(qualities_in_rank_order: Sequence[GraspQuality], mus: Sequ
 
 
 class _Scene:
-    """The known meshes, ready for collision tests (fcl) and ray casts (trimesh with rtree)."""
+    """The known meshes, ready for collision tests (fcl) and segment casts (the triangle rtree)."""
 
-    def __init__(self, meshes: Sequence[trimesh.Trimesh]):
+    def __init__(self, meshes: Sequence[trimesh.Trimesh], pieces: int):
         self.meshes = [m for m in meshes if len(m.faces)]
-        self.solids = [m for m in self.meshes if m.is_watertight]
+        self.pieces = pieces
         objects = []
         for mesh in self.meshes:
             model = fcl.BVHModel()
@@ -168,6 +170,9 @@ class _Scene:
             self.manager.registerObjects(objects)
             self.manager.setup()
         self.combined = trimesh.util.concatenate(self.meshes) if self.meshes else None
+        # which mesh each face of the combined mesh came from, and whether that mesh is closed
+        self.face_mesh = np.repeat(np.arange(len(self.meshes)), [len(m.faces) for m in self.meshes])
+        self.watertight = np.array([m.is_watertight for m in self.meshes], dtype=bool)
 
     def hits_box(self, rotation: np.ndarray, centre: np.ndarray, size: np.ndarray) -> bool:
         if not self.meshes:
@@ -177,43 +182,30 @@ class _Scene:
         self.manager.collide(box, data, fcl.defaultCollisionCallback)
         return bool(data.result.is_collision)
 
-    def buried(self, points: np.ndarray) -> np.ndarray:
-        """Which points lie inside a watertight mesh (a box there touches no surface, so fcl misses it)."""
-        inside = np.zeros(len(points), dtype=bool)
-        for mesh in self.solids:
-            inside |= mesh.contains(points)
-        return inside
-
-    def first_entries(self, origins: np.ndarray, directions: np.ndarray, reach: float, pieces: int
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per ray: distance to the first surface it enters within ``reach`` (inf if none), point, outward normal.
+    def cast(self, origins: np.ndarray, directions: np.ndarray, reach: np.ndarray, edge_slack: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every crossing of the segments ``origin + t * direction``, 0 <= t <= reach: (segment, t, face) arrays.
 
         trimesh's ray casting bounds every ray by the whole mesh, which hands hundreds of candidate
         triangles per ray to the exact test on a detailed mesh. Our rays are short segments, so the
-        triangle rtree is asked, in bulk, for the boxes of ``pieces`` short pieces of each segment, and the
+        triangle rtree is asked, in bulk, for the boxes of a few short pieces of each segment, and the
         candidates go through a vectorized Moller-Trumbore test.
         """
-        n = len(origins)
-        distance = np.full(n, np.inf)
-        points = np.full((n, 3), np.nan)
-        normals = np.full((n, 3), np.nan)
-        if self.combined is None or n == 0:
-            return distance, points, normals
-        cuts = np.linspace(0.0, reach, pieces + 1)
-        ends = origins[:, None, :] + cuts[None, :, None] * directions[:, None, :]
+        empty = np.zeros(0, dtype=np.int64)
+        if self.combined is None or len(origins) == 0:
+            return empty, np.zeros(0), empty
+        cuts = np.linspace(0.0, 1.0, self.pieces + 1)
+        ends = origins[:, None, :] + (cuts[None, :, None] * reach[:, None, None]) * directions[:, None, :]
         low = np.minimum(ends[:, :-1], ends[:, 1:]).reshape(-1, 3) - _BOX_SLACK
         high = np.maximum(ends[:, :-1], ends[:, 1:]).reshape(-1, 3) + _BOX_SLACK
         tri_ids, counts = self.combined.triangles_tree.intersection_v(low, high)
         if len(tri_ids) == 0:
-            return distance, points, normals
-        ray_ids = np.repeat(np.arange(len(low)) // pieces, counts.astype(np.int64))
+            return empty, np.zeros(0), empty
+        ray_ids = np.repeat(np.arange(len(low)) // self.pieces, counts.astype(np.int64))
         faces = len(self.combined.faces)
         pairs = np.unique(ray_ids.astype(np.int64) * faces + tri_ids.astype(np.int64))
         ray_ids, tri_ids = pairs // faces, pairs % faces
-        face_normals = self.combined.face_normals[tri_ids]
         d = directions[ray_ids]
-        entering = np.einsum("ij,ij->i", face_normals, d) < 0.0
-        ray_ids, tri_ids, face_normals, d = ray_ids[entering], tri_ids[entering], face_normals[entering], d[entering]
         triangles = self.combined.triangles[tri_ids]
         edge1 = triangles[:, 1] - triangles[:, 0]
         edge2 = triangles[:, 2] - triangles[:, 0]
@@ -227,8 +219,24 @@ class _Scene:
         q = np.cross(offset, edge1)
         v = np.einsum("ij,ij->i", d, q) * inv
         t = np.einsum("ij,ij->i", edge2, q) * inv
-        hit = usable & (u >= -_BARY_EPS) & (v >= -_BARY_EPS) & (u + v <= 1.0 + _BARY_EPS) & (t >= 0.0) & (t <= reach)
-        ray_ids, t, face_normals = ray_ids[hit], t[hit], face_normals[hit]
+        hit = (usable & (u >= -edge_slack) & (v >= -edge_slack) & (u + v <= 1.0 + edge_slack)
+               & (t >= 0.0) & (t <= reach[ray_ids]))
+        return ray_ids[hit], t[hit], tri_ids[hit]
+
+    def first_entries(self, origins: np.ndarray, directions: np.ndarray, reach: float
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per ray: distance to the first surface it enters within ``reach`` (inf if none), point, outward normal."""
+        n = len(origins)
+        distance = np.full(n, np.inf)
+        points = np.full((n, 3), np.nan)
+        normals = np.full((n, 3), np.nan)
+        # Rays through an edge hit both neighbours rather than neither; the nearer entry wins anyway.
+        ray_ids, t, tri_ids = self.cast(origins, directions, np.full(n, reach), _BARY_EPS)
+        if len(ray_ids) == 0:
+            return distance, points, normals
+        face_normals = self.combined.face_normals[tri_ids]
+        entering = np.einsum("ij,ij->i", face_normals, directions[ray_ids]) < 0.0
+        ray_ids, t, face_normals = ray_ids[entering], t[entering], face_normals[entering]
         order = np.lexsort((t, ray_ids))
         ray_ids, t, face_normals = ray_ids[order], t[order], face_normals[order]
         first = np.ones(len(ray_ids), dtype=bool)
@@ -237,6 +245,30 @@ class _Scene:
         points[ray_ids[first]] = origins[ray_ids[first]] + t[first, None] * directions[ray_ids[first]]
         normals[ray_ids[first]] = face_normals[first]
         return distance, points, normals
+
+    def buried(self, points: np.ndarray) -> np.ndarray:
+        """Which points lie inside a watertight mesh (a box there touches no surface, so fcl misses it).
+
+        Parity test: a segment from the point out past the scene's bounds crosses a closed mesh an odd
+        number of times when the point is inside it. The direction is skewed off the axes so the segment
+        is unlikely to pass exactly through an edge, where one crossing could count twice.
+        """
+        inside = np.zeros(len(points), dtype=bool)
+        if self.combined is None or len(points) == 0 or not self.watertight.any():
+            return inside
+        low, high = self.combined.bounds
+        within = np.flatnonzero(np.all((points >= low) & (points <= high), axis=1))
+        if len(within) == 0:
+            return inside
+        direction = np.broadcast_to(_PARITY_DIRECTION, (len(within), 3))
+        reach = np.full(len(within), 2.0 * float(np.linalg.norm(high - low)) + 1.0)
+        ray_ids, _, tri_ids = self.cast(points[within], direction, reach, -_BARY_EPS)
+        mesh_ids = self.face_mesh[tri_ids]
+        closed = self.watertight[mesh_ids]
+        crossings = np.zeros((len(within), len(self.meshes)), dtype=np.int64)
+        np.add.at(crossings, (ray_ids[closed], mesh_ids[closed]), 1)
+        inside[within] = (crossings % 2 == 1).any(axis=1)
+        return inside
 
 
 def _hand_boxes(grasp: Grasp, gripper: GripperConfig, config: QualityConfig) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -279,7 +311,7 @@ def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh], 
         One :class:`GraspQuality` per grasp, in order.
     """
     config = QualityConfig() if config is None else config
-    scene = _Scene(meshes)
+    scene = _Scene(meshes, config.ray_pieces)
     gap = gripper.outer_diameter - 2.0 * gripper.finger_width
     start = gap / 2.0 + config.ray_offset
     reach = 2.0 * start
@@ -294,8 +326,7 @@ def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh], 
     origins = np.stack([centres + start * closing[:, None, :], centres - start * closing[:, None, :]], axis=1)
     directions = np.stack([np.repeat(-closing[:, None, :], lines, axis=1),
                            np.repeat(closing[:, None, :], lines, axis=1)], axis=1)
-    distance, points, outward = scene.first_entries(origins.reshape(-1, 3), directions.reshape(-1, 3), reach,
-                                                    config.ray_pieces)
+    distance, points, outward = scene.first_entries(origins.reshape(-1, 3), directions.reshape(-1, 3), reach)
     shape = (len(grasps), 2, lines)
     distance, points, outward = distance.reshape(shape), points.reshape(*shape, 3), outward.reshape(*shape, 3)
 
