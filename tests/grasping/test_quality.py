@@ -7,7 +7,7 @@ import trimesh
 
 from autotrans.config import Config, GripperConfig, QualityConfig
 from autotrans.robot import Grasp
-from autotrans.skills.grasping.quality import GraspQuality, average_precision, evaluate_grasps
+from autotrans.skills.grasping.quality import GraspQuality, MeshScene, average_precision, evaluate_grasps
 
 GRIPPER = GripperConfig()
 # approach +x (into the object from -x), closing +y, hand axis +z
@@ -195,3 +195,18 @@ def test_off_centre_chord_of_a_sphere_needs_tan_30_degrees():
     (quality,) = evaluate_grasps([_grasp(position, LEVEL, 0.05)], [_sphere()], GRIPPER)
     assert quality.friction_needed == pytest.approx(math.tan(math.radians(30.0)), abs=0.03)
     assert quality.mu_min == 0.6
+
+
+def test_a_prepared_scene_gives_the_same_result():
+    grasps = [_grasp([-0.047, 0.0, 0.05]), _grasp([-0.047, 0.03, 0.05])]
+    scene = MeshScene([_box()])
+    first = evaluate_grasps(grasps, scene, GRIPPER)
+    again = evaluate_grasps(grasps, scene, GRIPPER)
+    fresh = evaluate_grasps(grasps, [_box()], GRIPPER)
+    assert [q.mu_min for q in first] == [q.mu_min for q in again] == [q.mu_min for q in fresh] == [0.2, None]
+    assert [q.colliding for q in first] == [False, True]
+
+
+def test_no_meshes_means_every_grasp_is_empty():
+    (quality,) = evaluate_grasps([_grasp([-0.047, 0.0, 0.05])], [], GRIPPER)
+    assert quality.empty and not quality.colliding

@@ -152,12 +152,18 @@ def average_precision(qualities_in_rank_order: Sequence[GraspQuality], mus: Sequ
 # --------------------------------------------------------------------------------------------------
 
 
-class _Scene:
-    """The known meshes, ready for collision tests (fcl) and segment casts (the triangle rtree)."""
+class MeshScene:
+    """The known meshes of a scene, prepared once for collision tests (fcl) and segment casts (rtree).
 
-    def __init__(self, meshes: Sequence[trimesh.Trimesh], pieces: int):
+    Preparing takes about 0.6 s per 100 000 faces; pass a MeshScene to :func:`evaluate_grasps` to score
+    several batches of grasps against the same scene without paying that again.
+
+    Args:
+        meshes: the object meshes, all in one frame.
+    """
+
+    def __init__(self, meshes: Sequence[trimesh.Trimesh]):
         self.meshes = [m for m in meshes if len(m.faces)]
-        self.pieces = pieces
         objects = []
         for mesh in self.meshes:
             model = fcl.BVHModel()
@@ -175,6 +181,7 @@ class _Scene:
         self.watertight = np.array([m.is_watertight for m in self.meshes], dtype=bool)
 
     def hits_box(self, rotation: np.ndarray, centre: np.ndarray, size: np.ndarray) -> bool:
+        """Whether a box (size along its rotation's columns) intersects a mesh surface."""
         if not self.meshes:
             return False
         box = fcl.CollisionObject(fcl.Box(*size), fcl.Transform(rotation, centre))
@@ -182,7 +189,7 @@ class _Scene:
         self.manager.collide(box, data, fcl.defaultCollisionCallback)
         return bool(data.result.is_collision)
 
-    def cast(self, origins: np.ndarray, directions: np.ndarray, reach: np.ndarray, edge_slack: float
+    def cast(self, origins: np.ndarray, directions: np.ndarray, reach: np.ndarray, edge_slack: float, pieces: int
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every crossing of the segments ``origin + t * direction``, 0 <= t <= reach: (segment, t, face) arrays.
 
@@ -194,14 +201,14 @@ class _Scene:
         empty = np.zeros(0, dtype=np.int64)
         if self.combined is None or len(origins) == 0:
             return empty, np.zeros(0), empty
-        cuts = np.linspace(0.0, 1.0, self.pieces + 1)
+        cuts = np.linspace(0.0, 1.0, pieces + 1)
         ends = origins[:, None, :] + (cuts[None, :, None] * reach[:, None, None]) * directions[:, None, :]
         low = np.minimum(ends[:, :-1], ends[:, 1:]).reshape(-1, 3) - _BOX_SLACK
         high = np.maximum(ends[:, :-1], ends[:, 1:]).reshape(-1, 3) + _BOX_SLACK
         tri_ids, counts = self.combined.triangles_tree.intersection_v(low, high)
         if len(tri_ids) == 0:
             return empty, np.zeros(0), empty
-        ray_ids = np.repeat(np.arange(len(low)) // self.pieces, counts.astype(np.int64))
+        ray_ids = np.repeat(np.arange(len(low)) // pieces, counts.astype(np.int64))
         faces = len(self.combined.faces)
         pairs = np.unique(ray_ids.astype(np.int64) * faces + tri_ids.astype(np.int64))
         ray_ids, tri_ids = pairs // faces, pairs % faces
@@ -223,7 +230,7 @@ class _Scene:
                & (t >= 0.0) & (t <= reach[ray_ids]))
         return ray_ids[hit], t[hit], tri_ids[hit]
 
-    def first_entries(self, origins: np.ndarray, directions: np.ndarray, reach: float
+    def first_entries(self, origins: np.ndarray, directions: np.ndarray, reach: float, pieces: int
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per ray: distance to the first surface it enters within ``reach`` (inf if none), point, outward normal."""
         n = len(origins)
@@ -231,7 +238,7 @@ class _Scene:
         points = np.full((n, 3), np.nan)
         normals = np.full((n, 3), np.nan)
         # Rays through an edge hit both neighbours rather than neither; the nearer entry wins anyway.
-        ray_ids, t, tri_ids = self.cast(origins, directions, np.full(n, reach), _BARY_EPS)
+        ray_ids, t, tri_ids = self.cast(origins, directions, np.full(n, reach), _BARY_EPS, pieces)
         if len(ray_ids) == 0:
             return distance, points, normals
         face_normals = self.combined.face_normals[tri_ids]
@@ -246,7 +253,7 @@ class _Scene:
         normals[ray_ids[first]] = face_normals[first]
         return distance, points, normals
 
-    def buried(self, points: np.ndarray) -> np.ndarray:
+    def buried(self, points: np.ndarray, pieces: int) -> np.ndarray:
         """Which points lie inside a watertight mesh (a box there touches no surface, so fcl misses it).
 
         Parity test: a segment from the point out past the scene's bounds crosses a closed mesh an odd
@@ -261,8 +268,9 @@ class _Scene:
         if len(within) == 0:
             return inside
         direction = np.broadcast_to(_PARITY_DIRECTION, (len(within), 3))
-        reach = np.full(len(within), 2.0 * float(np.linalg.norm(high - low)) + 1.0)
-        ray_ids, _, tri_ids = self.cast(points[within], direction, reach, -_BARY_EPS)
+        # just past where the segment leaves the scene's box (the direction's components are all positive)
+        reach = ((high - points[within]) / _PARITY_DIRECTION).min(axis=1) * (1.0 + _BARY_EPS) + _BOX_SLACK
+        ray_ids, _, tri_ids = self.cast(points[within], direction, reach, -_BARY_EPS, pieces)
         mesh_ids = self.face_mesh[tri_ids]
         closed = self.watertight[mesh_ids]
         crossings = np.zeros((len(within), len(self.meshes)), dtype=np.int64)
@@ -296,13 +304,13 @@ def _least_mu(angle: float, mus: Sequence[float]) -> float | None:
     return None
 
 
-def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh], gripper: GripperConfig,
+def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh] | MeshScene, gripper: GripperConfig,
                     floor_z: float | None = 0.0, config: QualityConfig | None = None) -> list[GraspQuality]:
     """Score grasps against the true object meshes (see the module docstring for the exact test).
 
     Args:
         grasps: the grasps, in the meshes' frame.
-        meshes: the known object meshes of the scene.
+        meshes: the known object meshes of the scene, or a :class:`MeshScene` made from them.
         gripper: the hand geometry and the max width.
         floor_z: height of a floor plane the hand must stay above; None for no floor.
         config: the metric's parameters; default ``QualityConfig()``.
@@ -311,7 +319,7 @@ def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh], 
         One :class:`GraspQuality` per grasp, in order.
     """
     config = QualityConfig() if config is None else config
-    scene = _Scene(meshes, config.ray_pieces)
+    scene = meshes if isinstance(meshes, MeshScene) else MeshScene(meshes)
     gap = gripper.outer_diameter - 2.0 * gripper.finger_width
     start = gap / 2.0 + config.ray_offset
     reach = 2.0 * start
@@ -326,13 +334,14 @@ def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh], 
     origins = np.stack([centres + start * closing[:, None, :], centres - start * closing[:, None, :]], axis=1)
     directions = np.stack([np.repeat(-closing[:, None, :], lines, axis=1),
                            np.repeat(closing[:, None, :], lines, axis=1)], axis=1)
-    distance, points, outward = scene.first_entries(origins.reshape(-1, 3), directions.reshape(-1, 3), reach)
+    distance, points, outward = scene.first_entries(origins.reshape(-1, 3), directions.reshape(-1, 3), reach,
+                                                    config.ray_pieces)
     shape = (len(grasps), 2, lines)
     distance, points, outward = distance.reshape(shape), points.reshape(*shape, 3), outward.reshape(*shape, 3)
 
     boxes = [_hand_boxes(g, gripper, config) for g in grasps]
-    buried = scene.buried(np.array([c for hand in boxes for c, _ in hand]).reshape(-1, 3)).reshape(len(grasps), -1) \
-        if grasps else np.zeros((0, 0), dtype=bool)
+    box_centres = np.array([c for hand in boxes for c, _ in hand]).reshape(-1, 3)
+    buried = scene.buried(box_centres, config.ray_pieces).reshape(len(grasps), len(boxes[0]) if boxes else 0)
 
     results = []
     for index, grasp in enumerate(grasps):
