@@ -65,8 +65,8 @@ class GraspQuality:
         colliding: the open hand intersects a mesh or the floor.
         empty: the jaws close on nothing on at least one side, or the contacts are too far apart.
         too_wide: the grasp asks for an opening wider than the gripper's max width.
-        contacts: (2, 3) contact points, the jaw on the +closing side first; None when empty.
-        normals: (2, 3) inward unit surface normals at the contacts; None when empty.
+        contacts: (2, 3) contact points, the jaw on the +closing side first; None when a side has no contact.
+        normals: (2, 3) inward unit surface normals at the contacts; None when a side has no contact.
         friction_needed: tan of the larger contact angle, the continuous friction the grasp needs (inf beyond
             90 degrees); None when empty.
     """
