@@ -171,7 +171,7 @@ class QualityConfig:
         0.001, "contact rays start this far outside each open finger's inner face (m), so touching surfaces count",
         min=0.0)
     ray_pieces: int = param(
-        8, "pieces each contact ray is cut into to look up candidate triangles; more is faster on big meshes", min=1)
+        8, "pieces each ray is cut into to look up candidate triangles (shorter pieces, fewer candidates)", min=1)
     tie_tolerance: float = param(
         0.0005, "lines whose contact separation is within this of the widest are tied; the middle one is used (m)",
         min=0.0)
