@@ -193,6 +193,9 @@ class FeasibilityConfig:
         2.0, "cloud points farther than this from the arm's mount cannot touch the arm (reach 1.3 m plus the "
         "gripper) and are left out of the octree (m)", min=0.1)
     wrist_singularity_q6: float = param(0.0, "q6 chosen where the wrist is singular and q6 is free (rad)")
+
+
+@dataclass(frozen=True)
 class QualityConfig:
     """Grasp quality against known meshes: graspnet-style force closure and AP.
 
