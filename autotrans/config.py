@@ -154,6 +154,115 @@ class RobotConfig:
 
 
 @dataclass(frozen=True)
+class SimModelConfig:
+    """Geometry and masses of the primitive robot model that ``autotrans.sim.robot_model`` writes as URDF.
+
+    Sources: ur_description (UR10 link masses, shoulder and elbow offsets), Robotiq's 2F-85 sheet; the
+    chassis split and the palm block are ours (REFERENCE.md, "UR10", "Gripper").
+    """
+
+    chassis_bottom: float = param(0.13, "height of the chassis box's underside; wheels fill the space below (m)",
+                                  min=0.0)
+    wheel_radius: float = param(0.13, "wheel radius, drawn only: the base is driven through planar joints (m)",
+                                min=0.01)
+    wheel_width: float = param(0.25, "wheel width, drawn only (m)", min=0.01)
+    basket_wall: float = param(0.01, "basket wall thickness (m)", min=0.001)
+    basket_mass: float = param(5.0, "basket mass (kg)", min=0.01)
+    arm_masses: tuple[float, ...] = param(
+        (4.0, 7.778, 12.93, 3.87, 1.96, 1.96, 0.202),
+        "UR10 link masses base, shoulder, upper arm, forearm, wrist 1-3 (kg), from ur_description")
+    shoulder_offset: float = param(0.220941, "lateral offset of the upper-arm tube from the DH plane (m), "
+                                   "ur_description's shoulder_offset")
+    elbow_offset: float = param(0.049042, "step back of the forearm tube from the upper arm (m), "
+                                "ur_description's elbow_offset")
+    wrist_length: float = param(0.12, "length of the wrist 1 and wrist 2 housings (m), ur_description", min=0.01)
+    flange_length: float = param(0.0305, "length of the wrist 3 disc ending at the flange (m), ur_description",
+                                 min=0.001)
+    palm_size: tuple[float, float] = param(
+        (0.06, 0.105), "palm block across the tool's x and y axes (m); y spans both open fingers (outer diameter)")
+    gripper_mass: float = param(0.9, "gripper mass without the fingers (kg); the 2F-85 weighs about 0.9 kg")
+    finger_mass: float = param(0.05, "mass of each finger (kg)", min=0.001)
+    frame_mass: float = param(0.001, "mass given to sensor frames and the virtual planar-joint links (kg); "
+                              "Bullet needs a non-zero mass on moving links", min=1e-6)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """The PyBullet world: stepping, contact, and the controllers that stand in for the robot's drivers.
+
+    Sources: PyBullet's defaults (240 Hz, 50 iterations), the paper's 40 Hz controller, the grasp notes
+    (pad friction, frictionAnchor; REFERENCE.md, "Gripper", "PyBullet practicalities").
+    """
+
+    physics_hz: float = param(240.0, "physics steps per simulated second (PyBullet's default step 1/240 s)",
+                              min=60.0, max=10000.0)
+    control_hz: float = param(40.0, "control periods per simulated second: the paper's controller ran at 40 Hz; "
+                              "must divide physics_hz", min=1.0, max=1000.0)
+    solver_iterations: int = param(50, "constraint solver iterations per step (PyBullet's default)", min=1)
+    gravity: float = param(9.81, "gravity (m/s^2)", min=0.0)
+    gui: bool = param(False, "open PyBullet's window (otherwise headless DIRECT mode)")
+    ground_friction: float = param(
+        1.0, "ground friction coefficient; Bullet multiplies the two bodies' coefficients, so 1.0 lets an object's "
+        "own coefficient act as the pair's", min=0.0)
+    pad_friction: float = param(1.0, "gripper pad friction coefficient (rubber pads; the grasp notes use about 1.0)",
+                                min=0.0)
+    base_stop_margin: float = param(
+        0.02, "the base stops when moving on would bring it closer than this to anything (m); bumper distance",
+        min=0.001)
+    base_motor_force: float = param(
+        1.0e5, "force (N) and torque (N m) of the virtual planar-joint motors that carry the base along its "
+        "commanded velocity; large, so the base follows its commands whatever the arm does", min=1.0)
+    arm_position_gain: float = param(0.3, "PyBullet position-control gain of the arm joints", min=0.0, max=1.0)
+    arm_velocity_gain: float = param(1.0, "PyBullet velocity-control gain of the arm joints", min=0.0, max=1.0)
+    arm_goal_tolerance: float = param(0.005, "joint error (rad) under which a trajectory counts as reached",
+                                      min=1e-5)
+    arm_settle_time: float = param(
+        1.0, "simulated seconds after a trajectory's end the arm may take to settle before it counts as done "
+        "anyway (blocked by contact, say)", min=0.0)
+    gripper_stopped_speed: float = param(0.002, "finger speed (m/s) under which the fingers count as stopped",
+                                         min=1e-5)
+    gripper_stopped_time: float = param(0.05, "seconds the fingers must stay stopped before a close or open is done",
+                                        min=0.0)
+    gripper_open_force: float = param(100.0, "motor force used to open the fingers (N)", min=1.0)
+    gear_erp: float = param(1.0, "error reduction of the gear constraint keeping the fingers centred; gear "
+                            "constraints drift without it (bullet3 #2791)", min=0.0, max=1.0)
+    gear_max_force: float = param(1000.0, "force limit of the gear constraint between the fingers (N)", min=1.0)
+    model: SimModelConfig = section(SimModelConfig)
+
+
+@dataclass(frozen=True)
+class BaseConfig:
+    """The differential-drive base's limits and its odometry's errors.
+
+    Sources: the Warthog's spec and the paper's drive speed (REFERENCE.md, "The paper"); ROS
+    base_local_planner's acceleration limits; the odometry error magnitudes are ours.
+    """
+
+    max_linear: float = param(1.0, "forward speed limit (m/s); the Warthog tops out near 5 m/s, the paper drove at "
+                              "0.5 m/s (navigation's speed belongs to navigation)", min=0.01)
+    max_angular: float = param(1.0, "turn-rate limit (rad/s), base_local_planner's max_vel_theta", min=0.01)
+    linear_acceleration: float = param(2.5, "forward acceleration limit (m/s^2), base_local_planner's acc_lim_x",
+                                       min=0.01)
+    angular_acceleration: float = param(3.2, "angular acceleration limit (rad/s^2), base_local_planner's "
+                                        "acc_lim_theta", min=0.01)
+    caster_lag: float = param(
+        0.3, "time constant (s) with which the velocity follows the command: the rear casters keep pushing for a "
+        "moment after a turn reverses (the paper); ours", min=0.0)
+    odom_linear_scale_sigma: float = param(
+        0.01, "standard deviation of the odometry's fixed distance-scale error (wheel radius), drawn per world; ours",
+        min=0.0)
+    odom_angular_scale_sigma: float = param(
+        0.02, "standard deviation of the odometry's fixed turn-rate scale error (track width, skidding), drawn per "
+        "world; ours", min=0.0)
+    odom_trans_noise: float = param(
+        0.01, "random-walk error of distance travelled, m per sqrt(m); rate-independent; ours", min=0.0)
+    odom_rot_noise_per_trans: float = param(
+        0.005, "random-walk heading error per distance travelled, rad per sqrt(m); ours", min=0.0)
+    odom_rot_noise_per_rot: float = param(
+        0.02, "random-walk heading error per angle turned, rad per sqrt(rad); ours", min=0.0)
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -162,6 +271,8 @@ class Config:
     robot: RobotConfig = section(RobotConfig)
     arm: ArmConfig = section(ArmConfig)
     gripper: GripperConfig = section(GripperConfig)
+    sim: SimConfig = section(SimConfig)
+    base: BaseConfig = section(BaseConfig)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -1,0 +1,172 @@
+"""The differential-drive base and its wheel odometry, on PyBullet.
+
+Why planar joints: the base's root hangs on three virtual joints (prismatic x, prismatic y,
+revolute yaw) of a fixed-base multibody, each with a strong velocity motor. The base then moves
+by physics, not by teleporting (so the arm, the basket's contents and held objects feel its
+accelerations), its wheels need no ground contact (nothing to tune about tyre friction), and its
+path follows the commanded (v, w) exactly. Because a strong motor would shove anything aside,
+the base never relies on contact to stop: before every physics step it looks a little ahead,
+and when moving on would bring its envelope closer than ``sim.base_stop_margin`` to any other
+body, it stops dead and reports the collision instead.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pybullet as p
+
+from autotrans.config import BaseConfig
+from autotrans.robot import Pose2D, wrap_angle
+
+if TYPE_CHECKING:
+    from autotrans.sim.robot import SimRobot
+
+# Closest points whose normal is steeper than this are things resting on (or hanging under) the base,
+# like objects in the basket lying on the deck; they do not block driving.
+_VERTICAL_NORMAL = 0.7
+# Predict this many physics steps ahead when checking for a collision (the motor needs one to act).
+_LOOKAHEAD_STEPS = 2.0
+
+
+class SimBase:
+    """Velocity commands with limits and a caster-like lag; implements ``autotrans.robot.Base``."""
+
+    def __init__(self, robot: SimRobot, config: BaseConfig, stop_margin: float, motor_force: float) -> None:
+        self._robot = robot
+        self._config = config
+        self._margin = stop_margin
+        self._force = motor_force
+        self._client = robot.world.client
+        self._target = (0.0, 0.0)
+        self._v = 0.0
+        self._w = 0.0
+        self._blocked = False
+        self._touching = False
+        self.collision_count = 0
+        """Ground-truth count of collisions: each time the base had to stop because of an obstacle."""
+        self._candidates: list[int] = []
+        self._candidates_until = -1
+
+    def command_velocity(self, linear: float, angular: float) -> None:
+        """Ask for a forward speed (m/s) and turn rate (rad/s), clamped to the base's limits."""
+        cfg = self._config
+        self._target = (float(np.clip(linear, -cfg.max_linear, cfg.max_linear)),
+                        float(np.clip(angular, -cfg.max_angular, cfg.max_angular)))
+
+    def in_collision(self) -> bool:
+        """Whether the base is stopped against something (or touches something) it must not touch."""
+        return self._blocked or self._touching
+
+    @property
+    def velocity(self) -> tuple[float, float]:
+        """The velocity the base is driven at now: forward m/s, turn rad/s (ground truth)."""
+        return self._v, self._w
+
+    def physics_step(self, dt: float) -> None:
+        """Advance the velocity toward the command, check for collisions, and drive the planar joints."""
+        cfg = self._config
+        v, w = self._v, self._w
+        target_v, target_w = self._target
+        # First-order lag (exact for a constant command over the step), capped by the acceleration limits.
+        blend = 1.0 - math.exp(-dt / cfg.caster_lag) if cfg.caster_lag > 0 else 1.0
+        v += float(np.clip((target_v - v) * blend, -cfg.linear_acceleration * dt, cfg.linear_acceleration * dt))
+        w += float(np.clip((target_w - w) * blend, -cfg.angular_acceleration * dt, cfg.angular_acceleration * dt))
+        blocked = self._would_collide(v, w, dt) if (v != 0.0 or w != 0.0) else False
+        if blocked:
+            if not self._blocked:
+                self.collision_count += 1
+            v = w = 0.0
+        self._blocked = blocked
+        self._v, self._w = v, w
+        yaw = self._robot.base_pose().yaw
+        p.setJointMotorControlArray(self._robot.body_id, self._robot.planar_joints, p.VELOCITY_CONTROL,
+                                    targetVelocities=[v * math.cos(yaw), v * math.sin(yaw), w],
+                                    forces=[self._force] * 3, physicsClientId=self._client)
+
+    def _nearby(self, reach: float) -> list[int]:
+        """Bodies whose bounding boxes come within ``reach`` of the base's, refreshed each control period."""
+        world = self._robot.world
+        if world.clock.steps >= self._candidates_until:
+            lower, upper = p.getAABB(self._robot.body_id, self._robot.base_link, physicsClientId=self._client)
+            grow = reach + self._config.max_linear * world.substeps * world.dt * 2.0
+            found = p.getOverlappingObjects(np.subtract(lower, grow), np.add(upper, grow),
+                                            physicsClientId=self._client) or []
+            ignored = self._robot.ignored_bodies
+            self._candidates = sorted({uid for uid, _ in found if uid not in ignored})
+            self._candidates_until = world.clock.steps + world.substeps
+        return self._candidates
+
+    def _would_collide(self, v: float, w: float, dt: float) -> bool:
+        """Whether moving at (v, w) would bring the base's envelope within the stop margin of another body."""
+        lookahead = _LOOKAHEAD_STEPS * dt
+        reach = self._margin + (abs(v) + abs(w) * 1.5) * lookahead
+        pose = self._robot.base_pose()
+        heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw), 0.0])
+        centre = np.array([pose.x, pose.y, 0.0])
+        blocked = False
+        touching = False
+        for uid in self._nearby(reach):
+            points = p.getClosestPoints(self._robot.body_id, uid, reach, linkIndexA=self._robot.base_link,
+                                        physicsClientId=self._client)
+            for point in points:
+                normal = np.asarray(point[7])  # on B, pointing from B toward the base
+                if abs(normal[2]) > _VERTICAL_NORMAL:
+                    continue
+                distance = point[8]
+                touching = touching or distance <= 0.0
+                offset = np.asarray(point[5]) - centre
+                velocity = v * heading + w * np.array([-offset[1], offset[0], 0.0])
+                closing = -float(velocity @ normal)  # speed toward B
+                if closing > 0.0 and distance - closing * lookahead < self._margin:
+                    blocked = True
+        self._touching = touching
+        return blocked
+
+
+class SimOdometry:
+    """Wheel odometry that drifts; implements ``autotrans.robot.Odometry``.
+
+    The error model (all magnitudes in BaseConfig): a fixed scale error on distance and on turn rate,
+    drawn once per world (wheel radius, effective track width), plus random-walk noise whose variance
+    grows with the distance driven and the angle turned, so the drift does not depend on the step rate.
+    The pose starts at the origin of the ``odom`` frame, where the robot was spawned.
+    """
+
+    def __init__(self, robot: SimRobot, config: BaseConfig, rng: np.random.Generator) -> None:
+        self._robot = robot
+        self._config = config
+        self._rng = rng
+        self._linear_scale = 1.0 + config.odom_linear_scale_sigma * float(rng.standard_normal())
+        self._angular_scale = 1.0 + config.odom_angular_scale_sigma * float(rng.standard_normal())
+        self._x = 0.0
+        self._y = 0.0
+        self._yaw = 0.0
+        self._velocity = (0.0, 0.0)
+
+    def pose(self) -> Pose2D:
+        """The current odometry estimate, ``odom`` frame."""
+        return Pose2D(self._x, self._y, wrap_angle(self._yaw))
+
+    def velocity(self) -> tuple[float, float]:
+        """Measured forward speed (m/s) and turn rate (rad/s), with the scale errors."""
+        return self._velocity
+
+    def physics_step(self, dt: float) -> None:
+        """Integrate one step of the true base motion, with the error model."""
+        cfg = self._config
+        v, w = self._robot.measured_velocity()
+        distance = v * dt
+        turn = w * dt
+        noise = self._rng.standard_normal(2)  # always two draws, so the stream stays aligned with time
+        distance = distance * self._linear_scale + cfg.odom_trans_noise * math.sqrt(abs(distance)) * noise[0]
+        turn_sigma = math.sqrt(cfg.odom_rot_noise_per_trans ** 2 * abs(v * dt)
+                               + cfg.odom_rot_noise_per_rot ** 2 * abs(turn))
+        turn = turn * self._angular_scale + turn_sigma * noise[1]
+        heading = self._yaw + turn / 2.0
+        self._x += distance * math.cos(heading)
+        self._y += distance * math.sin(heading)
+        self._yaw += turn
+        self._velocity = (v * self._linear_scale, w * self._angular_scale)

@@ -1,0 +1,86 @@
+"""The 2F-85-like parallel gripper on PyBullet; implements ``autotrans.robot.Gripper``.
+
+Each pad rides a prismatic joint whose velocity motor moves it at half the closing speed and is
+force-limited at the commanded grip force, so once the pads meet an object they squeeze it with
+that force (the grasp notes measured pad normal force = motor limit). A gear constraint with ratio
+-1 keeps both pads at the same distance from the centre line: PyBullet ignores URDF <mimic>, and
+without the gear the two opposing motors let the fingers wander together (bullet3 #2101).
+Whether an object is held is then a matter of friction and force alone.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import pybullet as p
+
+from autotrans.config import GripperConfig, SimConfig
+
+if TYPE_CHECKING:
+    from autotrans.sim.robot import SimRobot
+
+
+class SimGripper:
+    """Open, close with a force, read the width."""
+
+    def __init__(self, robot: SimRobot, gripper: GripperConfig, sim: SimConfig) -> None:
+        self._robot = robot
+        self._config = gripper
+        self._sim = sim
+        self._client = robot.world.client
+        self._body = robot.body_id
+        self._joints = list(robot.finger_joints)
+        left, right = self._joints
+        self._gear = p.createConstraint(self._body, left, self._body, right, p.JOINT_GEAR, [0, 1, 0],
+                                        [0, 0, 0], [0, 0, 0], physicsClientId=self._client)
+        p.changeConstraint(self._gear, gearRatio=-1.0, erp=sim.gear_erp, maxForce=sim.gear_max_force,
+                           physicsClientId=self._client)
+        self._since_command = 0.0
+        self._stopped_for = 0.0
+        self._done = True
+        self._force = 0.0
+        self._drive(+1.0, sim.gripper_open_force)
+
+    def open(self) -> None:
+        """Open fully, at the finger speed."""
+        self._force = 0.0
+        self._drive(+1.0, self._sim.gripper_open_force)
+
+    def close(self, force: float) -> None:
+        """Close with at most ``force`` newtons per pad, clamped to the gripper's 20-235 N range."""
+        self._force = min(max(float(force), self._config.min_force), self._config.max_force)
+        self._drive(-1.0, self._force)
+
+    @property
+    def force(self) -> float:
+        """The grip force of the last close (0 after an open)."""
+        return self._force
+
+    def width(self) -> float:
+        """Current opening between the pads' inner faces, metres."""
+        states = p.getJointStates(self._body, self._joints, physicsClientId=self._client)
+        return float(states[0][0] + states[1][0])
+
+    def is_done(self) -> bool:
+        """Whether the fingers have stopped since the last open or close (on contact or at a limit)."""
+        return self._done
+
+    def physics_step(self, dt: float) -> None:
+        """Track whether the fingers have stopped."""
+        if self._done:
+            return
+        states = p.getJointStates(self._body, self._joints, physicsClientId=self._client)
+        speed = max(abs(states[0][1]), abs(states[1][1]))
+        self._since_command += dt
+        self._stopped_for = self._stopped_for + dt if speed < self._sim.gripper_stopped_speed else 0.0
+        # Two steps in, the motors have had the chance to start moving; a finger still then has stopped.
+        if self._since_command > 2.0 * dt and self._stopped_for >= self._sim.gripper_stopped_time:
+            self._done = True
+
+    def _drive(self, direction: float, force: float) -> None:
+        speed = direction * self._config.finger_speed / 2.0
+        p.setJointMotorControlArray(self._body, self._joints, p.VELOCITY_CONTROL, targetVelocities=[speed, speed],
+                                    forces=[force, force], physicsClientId=self._client)
+        self._since_command = 0.0
+        self._stopped_for = 0.0
+        self._done = False

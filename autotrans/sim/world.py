@@ -1,0 +1,213 @@
+"""The simulated world: one PyBullet client, its clock, the ground, and stepping.
+
+A World owns its own physics client (so several worlds can live in one process) and a simulated
+clock that advances only when the world steps. The runner's loop is: tick the tree, then
+``world.step()`` once, which runs one control period (physics_hz / control_hz physics steps).
+Every physics step first calls the registered physics callbacks (the robot's controllers, wind,
+...) with the step's length, then steps PyBullet.
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pybullet as p
+
+from autotrans.config import Config
+from autotrans.errors import InputError
+from autotrans.robot import Pose2D
+
+if TYPE_CHECKING:
+    from autotrans.sim.robot import SimRobot
+
+GROUND_HALF_EXTENT = 500.0  # half-size of the drawn ground slab (m); the collision plane itself is infinite
+GROUND_THICKNESS = 0.02  # thickness of the drawn slab (m)
+
+
+class SimClock:
+    """Simulated seconds since the world was made; implements ``autotrans.robot.Clock``.
+
+    Time is kept as a count of physics steps so it does not accumulate rounding error.
+    """
+
+    def __init__(self, physics_hz: float) -> None:
+        self._physics_hz = physics_hz
+        self._steps = 0
+
+    def now(self) -> float:
+        """Current simulated time in seconds."""
+        return self._steps / self._physics_hz
+
+    @property
+    def steps(self) -> int:
+        """Physics steps taken so far."""
+        return self._steps
+
+    def _advance(self) -> None:
+        self._steps += 1
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One ground-truth contact point between two bodies (PyBullet's getContactPoints, named).
+
+    Attributes:
+        body_a: first body id.
+        body_b: second body id.
+        link_a: link index on ``body_a`` (-1 is the base link).
+        link_b: link index on ``body_b``.
+        position_on_a: (3,) contact point on A, world frame.
+        position_on_b: (3,) contact point on B, world frame.
+        normal_on_b: (3,) unit normal on B, pointing from B toward A.
+        distance: signed separation (negative when penetrating), metres.
+        normal_force: normal force applied during the last step, newtons.
+    """
+
+    body_a: int
+    body_b: int
+    link_a: int
+    link_b: int
+    position_on_a: np.ndarray
+    position_on_b: np.ndarray
+    normal_on_b: np.ndarray
+    distance: float
+    normal_force: float
+
+
+def pose_matrix(position: tuple[float, ...] | np.ndarray, quaternion: tuple[float, ...] | np.ndarray) -> np.ndarray:
+    """A 4x4 homogeneous transform from a position and an (x, y, z, w) quaternion."""
+    matrix = np.eye(4)
+    matrix[:3, :3] = np.asarray(p.getMatrixFromQuaternion(quaternion), dtype=float).reshape(3, 3)
+    matrix[:3, 3] = position
+    return matrix
+
+
+class World:
+    """A PyBullet world with its own client, clock and seeded random streams.
+
+    Args:
+        config: the run's configuration (the ``sim`` section sets stepping and contact).
+        seed: the seed every random stream of this world derives from.
+        gui: open PyBullet's window instead of running headless.
+
+    Raises:
+        InputError: when ``sim.control_hz`` does not divide ``sim.physics_hz``.
+    """
+
+    def __init__(self, config: Config, seed: int, gui: bool = False) -> None:
+        sim = config.sim
+        ratio = sim.physics_hz / sim.control_hz
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise InputError(f"config: sim.control_hz = {sim.control_hz:g} does not divide sim.physics_hz = "
+                             f"{sim.physics_hz:g}; choose a divisor, e.g. --set sim.control_hz=40")
+        self.config = config
+        self.seed = int(seed)
+        self.substeps = int(round(ratio))
+        self.dt = 1.0 / sim.physics_hz
+        self.client: int = p.connect(p.GUI if gui else p.DIRECT)
+        self.clock = SimClock(sim.physics_hz)
+        self.robot: SimRobot | None = None
+        self._callbacks: list[Callable[[float], None]] = []
+        self._rngs: dict[str, np.random.Generator] = {}
+        p.resetSimulation(physicsClientId=self.client)
+        if gui:
+            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=sim.solver_iterations,
+                                    deterministicOverlappingPairs=1, physicsClientId=self.client)
+        p.setGravity(0.0, 0.0, -sim.gravity, physicsClientId=self.client)
+        self.ground_id = self._make_ground()
+
+    def _make_ground(self) -> int:
+        collision = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[GROUND_HALF_EXTENT, GROUND_HALF_EXTENT,
+                                                               GROUND_THICKNESS / 2],
+                                     visualFramePosition=[0.0, 0.0, -GROUND_THICKNESS / 2],
+                                     rgbaColor=[0.45, 0.45, 0.42, 1.0], physicsClientId=self.client)
+        ground = p.createMultiBody(0.0, collision, visual, physicsClientId=self.client)
+        p.changeDynamics(ground, -1, lateralFriction=self.config.sim.ground_friction, physicsClientId=self.client)
+        return ground
+
+    # ------------------------------------------------------------------ randomness
+
+    def rng(self, name: str) -> np.random.Generator:
+        """The random stream called ``name``: independent of every other name, and fixed by the seed.
+
+        Asking twice for the same name returns the same generator, which continues its stream.
+        """
+        if name not in self._rngs:
+            entropy = [self.seed & 0xFFFFFFFF, self.seed >> 32 & 0xFFFFFFFF, zlib.crc32(name.encode("utf-8"))]
+            self._rngs[name] = np.random.default_rng(np.random.SeedSequence(entropy))
+        return self._rngs[name]
+
+    # ------------------------------------------------------------------ robot
+
+    def spawn_robot(self, pose: Pose2D) -> SimRobot:
+        """Load the robot at ``pose`` (world frame), arm at its home pose and gripper open.
+
+        Raises:
+            InputError: when a robot is already in this world.
+        """
+        from autotrans.sim.robot import SimRobot
+
+        if self.robot is not None:
+            raise InputError("world: a robot is already spawned; build a new World for another robot")
+        self.robot = SimRobot(self, pose)
+        return self.robot
+
+    # ------------------------------------------------------------------ stepping
+
+    def add_physics_callback(self, fn: Callable[[float], None]) -> None:
+        """Call ``fn(dt)`` before every physics step, after the callbacks registered earlier."""
+        self._callbacks.append(fn)
+
+    def physics_step(self) -> None:
+        """One physics step: the callbacks, then PyBullet."""
+        for fn in self._callbacks:
+            fn(self.dt)
+        p.stepSimulation(physicsClientId=self.client)
+        self.clock._advance()
+
+    def step(self) -> None:
+        """One control period: ``physics_hz / control_hz`` physics steps."""
+        for _ in range(self.substeps):
+            self.physics_step()
+
+    def step_for(self, seconds: float) -> None:
+        """Step whole control periods until at least ``seconds`` of simulated time have passed."""
+        periods = int(np.ceil(seconds / (self.substeps * self.dt) - 1e-9))
+        for _ in range(max(periods, 0)):
+            self.step()
+
+    # ------------------------------------------------------------------ ground truth
+
+    def contacts(self, body_a: int, body_b: int | None = None) -> list[Contact]:
+        """Ground-truth contact points of ``body_a`` (with ``body_b`` only, when given) after the last step."""
+        if body_b is None:
+            raw = p.getContactPoints(bodyA=body_a, physicsClientId=self.client)
+        else:
+            raw = p.getContactPoints(bodyA=body_a, bodyB=body_b, physicsClientId=self.client)
+        return [Contact(c[1], c[2], c[3], c[4], np.array(c[5]), np.array(c[6]), np.array(c[7]), c[8], c[9])
+                for c in raw]
+
+    def body_pose(self, body_id: int) -> np.ndarray:
+        """The 4x4 world pose of a body's base frame."""
+        position, quaternion = p.getBasePositionAndOrientation(body_id, physicsClientId=self.client)
+        return pose_matrix(position, quaternion)
+
+    # ------------------------------------------------------------------ lifetime
+
+    def close(self) -> None:
+        """Disconnect the physics client; the world is unusable afterwards."""
+        if self.client >= 0:
+            p.disconnect(physicsClientId=self.client)
+            self.client = -1
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
