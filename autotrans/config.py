@@ -102,8 +102,11 @@ class ArmConfig:
     mount_xyz: tuple[float, float, float] = param(
         (0.52, 0.0, 0.83), "position of the arm's DH base frame in the robot base frame (m): front of the top deck")
     mount_yaw: float = param(3.141593, "yaw of the DH base frame in the base frame (rad); pi makes q = 0 reach forward")
+    # The skeleton's guess (0, -2, 2.3, -1.87, -pi/2, 0) put the hand 0.17 m in front of the base, in the
+    # fixed cameras' view; this one turns the arm back over the deck, tool down, fingertips above the basket rim.
     home: tuple[float, ...] = param(
-        (0.0, -2.0, 2.3, -1.87, -1.5708, 0.0), "joint positions of the stowed pose, hand over the deck (rad)")
+        (3.141593, -2.2, 2.3, -1.671, -1.570796, 0.0),
+        "joint positions of the stowed pose (rad): flange at (0.195, -0.164, 1.303) in the base frame, tool down")
 
 
 @dataclass(frozen=True)
@@ -212,8 +215,11 @@ class SimConfig:
     base_motor_force: float = param(
         1.0e5, "force (N) and torque (N m) of the virtual planar-joint motors that carry the base along its "
         "commanded velocity; large, so the base follows its commands whatever the arm does", min=1.0)
-    arm_position_gain: float = param(0.3, "PyBullet position-control gain of the arm joints", min=0.0, max=1.0)
-    arm_velocity_gain: float = param(1.0, "PyBullet velocity-control gain of the arm joints", min=0.0, max=1.0)
+    arm_tracking_gain: float = param(
+        20.0, "position-error gain (1/s) of the arm's trajectory tracking: joint speed = reference speed + gain x "
+        "error, clipped to the speed limits", min=0.1, max=200.0)
+    arm_hold_gain: float = param(0.3, "PyBullet position-control gain holding the arm still between trajectories",
+                                 min=0.0, max=1.0)
     arm_goal_tolerance: float = param(0.005, "joint error (rad) under which a trajectory counts as reached",
                                       min=1e-5)
     arm_settle_time: float = param(

@@ -1,9 +1,11 @@
 """The UR10's trajectory controller on PyBullet; implements ``autotrans.robot.Arm``.
 
-A trajectory is followed by interpolating its waypoints linearly, one reference per physics step,
-and handing the reference position and velocity to PyBullet's position control with the joint
-torque limits of ArmConfig. Segments that would need more than a joint's speed limit are
-stretched in time, so the reference never exceeds the limits whatever the caller asked for.
+A trajectory is followed by interpolating its waypoints linearly, one reference per physics step.
+Each step the joints' velocity motors (torque-limited by ArmConfig's efforts) get the reference
+speed plus a gain times the position error, clipped to the joint speed limits: PyBullet's own
+position control overshoots the speed limits while it catches up after a fast start (measured
+15 % over), this does not. Segments that would need more than a joint's speed limit are
+stretched in time. Between trajectories the arm holds still under PyBullet's position control.
 """
 
 from __future__ import annotations
@@ -94,24 +96,27 @@ class SimArm:
         return positions[i] + fraction * (positions[i + 1] - positions[i]), velocity
 
     def physics_step(self, dt: float) -> None:
-        """Send the reference for the end of this step to the joint motors and update done-ness."""
+        """Send this step's velocity command to the joint motors, or finish the trajectory."""
         if self._done:
-            return  # the hold target set when it finished stays in force
-        t = self._robot.world.clock.now() + dt
-        position, velocity = self.reference(t)
-        self._command(position, velocity)
-        if t >= self._times[-1]:
-            error = np.max(np.abs(self.joint_state().positions - self._positions[-1]))
-            if error < self._sim.arm_goal_tolerance or t >= self._times[-1] + self._sim.arm_settle_time:
+            return  # the hold set when it finished stays in force
+        now = self._robot.world.clock.now()
+        state = self.joint_state()
+        if now >= self._times[-1]:
+            error = np.max(np.abs(state.positions - self._positions[-1]))
+            if error < self._sim.arm_goal_tolerance or now >= self._times[-1] + self._sim.arm_settle_time:
                 self._done = True
+                self._hold(self._positions[-1])
+                return
+        position, velocity = self.reference(now)
+        command = velocity + self._sim.arm_tracking_gain * (position - state.positions)
+        command = np.clip(command, -self._max_velocity, self._max_velocity)
+        p.setJointMotorControlArray(self._robot.body_id, self._joints, p.VELOCITY_CONTROL,
+                                    targetVelocities=list(command), forces=self._forces,
+                                    physicsClientId=self._client)
 
     def _hold(self, position: np.ndarray) -> None:
-        self._command(position, np.zeros(len(self._joints)))
-
-    def _command(self, position: np.ndarray, velocity: np.ndarray) -> None:
         count = len(self._joints)
         p.setJointMotorControlArray(
             self._robot.body_id, self._joints, p.POSITION_CONTROL, targetPositions=list(position),
-            targetVelocities=list(velocity), forces=self._forces,
-            positionGains=[self._sim.arm_position_gain] * count, velocityGains=[self._sim.arm_velocity_gain] * count,
-            physicsClientId=self._client)
+            targetVelocities=[0.0] * count, forces=self._forces, positionGains=[self._sim.arm_hold_gain] * count,
+            velocityGains=[1.0] * count, physicsClientId=self._client)

@@ -29,13 +29,16 @@ if TYPE_CHECKING:
 _VERTICAL_NORMAL = 0.7
 # Predict this many physics steps ahead when checking for a collision (the motor needs one to act).
 _LOOKAHEAD_STEPS = 2.0
+_SNAP = 1e-9
 
 
 class SimBase:
     """Velocity commands with limits and a caster-like lag; implements ``autotrans.robot.Base``."""
 
-    def __init__(self, robot: SimRobot, config: BaseConfig, stop_margin: float, motor_force: float) -> None:
+    def __init__(self, robot: SimRobot, config: BaseConfig, stop_margin: float, motor_force: float,
+                 corner_radius: float) -> None:
         self._robot = robot
+        self._corner_radius = corner_radius  # how far the base's corners are from its centre: their speed per rad/s
         self._config = config
         self._margin = stop_margin
         self._force = motor_force
@@ -45,6 +48,8 @@ class SimBase:
         self._w = 0.0
         self._blocked = False
         self._touching = False
+        self._near = False
+        self._episode = False  # inside one collision: from the first stop until the base is clear again
         self.collision_count = 0
         """Ground-truth count of collisions: each time the base had to stop because of an obstacle."""
         self._candidates: list[int] = []
@@ -74,11 +79,17 @@ class SimBase:
         blend = 1.0 - math.exp(-dt / cfg.caster_lag) if cfg.caster_lag > 0 else 1.0
         v += float(np.clip((target_v - v) * blend, -cfg.linear_acceleration * dt, cfg.linear_acceleration * dt))
         w += float(np.clip((target_w - w) * blend, -cfg.angular_acceleration * dt, cfg.angular_acceleration * dt))
+        # The lag approaches the command only asymptotically; snap once the rest is far below anything measurable.
+        v = target_v if abs(target_v - v) < _SNAP else v
+        w = target_w if abs(target_w - w) < _SNAP else w
         blocked = self._would_collide(v, w, dt) if (v != 0.0 or w != 0.0) else False
         if blocked:
-            if not self._blocked:
+            if not self._episode:
                 self.collision_count += 1
+            self._episode = True
             v = w = 0.0
+        elif self._episode and not self._near:
+            self._episode = False
         self._blocked = blocked
         self._v, self._w = v, w
         yaw = self._robot.base_pose().yaw
@@ -102,12 +113,14 @@ class SimBase:
     def _would_collide(self, v: float, w: float, dt: float) -> bool:
         """Whether moving at (v, w) would bring the base's envelope within the stop margin of another body."""
         lookahead = _LOOKAHEAD_STEPS * dt
-        reach = self._margin + (abs(v) + abs(w) * 1.5) * lookahead
+        # Look as far as twice the margin: within it the base counts as still at the obstacle it stopped at.
+        reach = 2.0 * self._margin + (abs(v) + abs(w) * self._corner_radius) * lookahead
         pose = self._robot.base_pose()
         heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw), 0.0])
         centre = np.array([pose.x, pose.y, 0.0])
         blocked = False
         touching = False
+        near = False
         for uid in self._nearby(reach):
             points = p.getClosestPoints(self._robot.body_id, uid, reach, linkIndexA=self._robot.base_link,
                                         physicsClientId=self._client)
@@ -117,12 +130,14 @@ class SimBase:
                     continue
                 distance = point[8]
                 touching = touching or distance <= 0.0
+                near = near or distance < 2.0 * self._margin
                 offset = np.asarray(point[5]) - centre
                 velocity = v * heading + w * np.array([-offset[1], offset[0], 0.0])
                 closing = -float(velocity @ normal)  # speed toward B
                 if closing > 0.0 and distance - closing * lookahead < self._margin:
                     blocked = True
         self._touching = touching
+        self._near = near
         return blocked
 
 
@@ -148,7 +163,7 @@ class SimOdometry:
 
     def pose(self) -> Pose2D:
         """The current odometry estimate, ``odom`` frame."""
-        return Pose2D(self._x, self._y, wrap_angle(self._yaw))
+        return Pose2D(float(self._x), float(self._y), wrap_angle(float(self._yaw)))
 
     def velocity(self) -> tuple[float, float]:
         """Measured forward speed (m/s) and turn rate (rad/s), with the scale errors."""

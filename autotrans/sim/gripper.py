@@ -59,7 +59,8 @@ class SimGripper:
     def width(self) -> float:
         """Current opening between the pads' inner faces, metres."""
         states = p.getJointStates(self._body, self._joints, physicsClientId=self._client)
-        return float(states[0][0] + states[1][0])
+        # Joint limits are soft in Bullet by a fraction of a millimetre; report the physical range.
+        return min(max(float(states[0][0] + states[1][0]), 0.0), self._config.max_width)
 
     def is_done(self) -> bool:
         """Whether the fingers have stopped since the last open or close (on contact or at a limit)."""

@@ -78,7 +78,9 @@ class SimRobot:
             p.resetJointState(self.body_id, index, config.gripper.max_width / 2, physicsClientId=client)
 
         self.clock: SimClock = world.clock
-        self.base = SimBase(self, config.base, config.sim.base_stop_margin, config.sim.base_motor_force)
+        length, width, _ = config.robot.base_size
+        self.base = SimBase(self, config.base, config.sim.base_stop_margin, config.sim.base_motor_force,
+                            corner_radius=math.hypot(length / 2, width / 2))
         self.odometry = SimOdometry(self, config.base, world.rng("odometry"))
         self.arm = SimArm(self, config.arm, config.sim)
         self.gripper = SimGripper(self, config.gripper, config.sim)
@@ -132,7 +134,7 @@ class SimRobot:
     def base_pose(self) -> Pose2D:
         """The base's true pose in the world frame."""
         states = p.getJointStates(self.body_id, self.planar_joints, physicsClientId=self.world.client)
-        return Pose2D(states[0][0], states[1][0], wrap_angle(states[2][0]))
+        return Pose2D(float(states[0][0]), float(states[1][0]), wrap_angle(float(states[2][0])))
 
     def measured_velocity(self) -> tuple[float, float]:
         """The base's true forward speed (m/s) and turn rate (rad/s), from the planar joints."""

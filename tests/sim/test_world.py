@@ -1,0 +1,58 @@
+import numpy as np
+import pybullet as p
+import pytest
+
+from autotrans.config import load
+from autotrans.errors import InputError
+from autotrans.robot import Arm, Base, Clock, Gripper, Odometry, Pose2D
+from autotrans.sim.world import World
+
+
+def test_world_clock_and_stepping(config):
+    with World(config, seed=1) as world:
+        calls = []
+        world.add_physics_callback(calls.append)
+        world.step()
+        assert len(calls) == 6 and calls[0] == pytest.approx(1 / 240)
+        assert world.clock.now() == pytest.approx(1 / 40)
+        world.step_for(1.0)
+        assert world.clock.now() == pytest.approx(1.025)
+        assert isinstance(world.clock, Clock)
+
+
+def test_rng_streams_are_named_and_seeded(config):
+    with World(config, seed=7) as a, World(config, seed=7) as b, World(config, seed=8) as c:
+        assert a.rng("wind").random() == b.rng("wind").random()
+        assert a.rng("odometry").random() != a.rng("wind").random()
+        assert a.rng("wind") is a.rng("wind")
+        assert c.rng("wind").random() != b.rng("wind").random()
+
+
+def test_control_rate_must_divide_physics_rate():
+    with pytest.raises(InputError, match="control_hz"):
+        World(load(overrides=["sim.control_hz=70"]), seed=0)
+
+
+def test_ports_and_ground_truth(config):
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(1.0, -2.0, 0.3))
+        assert isinstance(robot.base, Base) and isinstance(robot.odometry, Odometry)
+        assert isinstance(robot.arm, Arm) and isinstance(robot.gripper, Gripper)
+        pose = robot.base_pose()
+        assert (pose.x, pose.y, pose.yaw) == pytest.approx((1.0, -2.0, 0.3), abs=1e-9)
+        base = robot.base_matrix()
+        np.testing.assert_allclose(base[:3, 3], [1.0, -2.0, 0.0], atol=1e-9)
+        assert base[0, 0] == pytest.approx(np.cos(0.3))
+        assert {"base", "tool0", "palm", "left_finger", "lidar", "hand_camera"} <= set(robot.link_names())
+        with pytest.raises(KeyError):
+            robot.link_matrix("nope")
+        with pytest.raises(InputError):
+            world.spawn_robot(Pose2D(0.0, 0.0))
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.05] * 3, physicsClientId=world.client)
+        box = p.createMultiBody(0.2, shape, basePosition=[5.0, 0.0, 0.3], physicsClientId=world.client)
+        world.step_for(1.0)
+        assert world.body_pose(box)[2, 3] == pytest.approx(0.05, abs=2e-3)
+        touching = world.contacts(box, world.ground_id)
+        assert touching and all(c.normal_force > 0 for c in touching)
+        still = robot.odometry.pose()  # standing still: no drift to speak of
+        assert abs(still.x) < 1e-4 and abs(still.y) < 1e-4 and abs(still.yaw) < 1e-4
