@@ -1,11 +1,11 @@
 import numpy as np
 import pybullet as p
+from sim_test_helpers import dh_forward
 
 from autotrans.config import Config
 from autotrans.robot import Pose2D
 from autotrans.sim import robot_model
 from autotrans.sim.world import World
-from conftest import dh_forward
 
 
 def test_committed_urdf_matches_the_default_config():

@@ -1,0 +1,117 @@
+import math
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from autotrans.robot import JointTrajectory, Pose2D
+from autotrans.sim.world import World
+
+
+def _drive(world, robot, commands):
+    trace = []
+    for linear, angular, seconds in commands:
+        robot.base.command_velocity(linear, angular)
+        for _ in range(int(round(seconds * world.config.sim.control_hz))):
+            world.step()
+            pose, odom = robot.base_pose(), robot.odometry.pose()
+            trace.append((pose.x, pose.y, pose.yaw, odom.x, odom.y, odom.yaw))
+    return np.array(trace)
+
+
+COMMANDS = [(0.5, 0.0, 2.0), (0.4, 0.6, 2.0), (-0.2, -0.5, 1.0), (0.8, 0.0, 1.0)]
+
+
+def test_same_seed_same_motion_and_odometry(config):
+    traces = []
+    for seed in (5, 5, 6):
+        with World(config, seed=seed) as world:
+            robot = world.spawn_robot(Pose2D(1.0, 1.0, 0.2))
+            robot.arm.follow(JointTrajectory([1.0], [[0.0, -1.2, 1.5, -1.9, -1.57, 0.4]]))
+            traces.append(_drive(world, robot, COMMANDS))
+    np.testing.assert_array_equal(traces[0], traces[1])
+    np.testing.assert_array_equal(traces[0][:, :3], traces[2][:, :3])  # the seed changes the odometry only
+    assert not np.array_equal(traces[0][:, 3:], traces[2][:, 3:])
+
+
+def test_odometry_follows_the_motion_and_drifts(config):
+    with World(config, seed=2) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        trace = _drive(world, robot, [(0.5, 0.0, 6.0), (0.3, 0.5, 4.0)])
+    truth, odom = trace[-1, :3], trace[-1, 3:]
+    travelled = 0.5 * 6.0 + 0.3 * 4.0
+    error = math.hypot(*(truth[:2] - odom[:2]))
+    assert 0.0 < error < 0.1 * travelled
+
+
+def test_base_drives_at_half_a_metre_per_second(config):
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.7))
+        robot.base.command_velocity(0.5, 0.0)
+        world.step_for(2.0)  # acceleration and caster lag
+        start, t0 = robot.base_pose(), world.clock.now()
+        world.step_for(3.0)
+        end, t1 = robot.base_pose(), world.clock.now()
+        speed = start.distance_to(end) / (t1 - t0)
+        assert speed == pytest.approx(0.5, rel=0.05)
+        heading = math.atan2(end.y - start.y, end.x - start.x)
+        assert heading == pytest.approx(0.7, abs=1e-3)
+        assert robot.odometry.velocity()[0] == pytest.approx(0.5, rel=0.05)
+
+
+def test_limits_and_lag(config):
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot.base.command_velocity(10.0, -10.0)
+        world.step()
+        v, w = robot.base.velocity
+        assert 0.0 < v <= config.base.linear_acceleration / 40 + 1e-9  # acceleration limit over one period
+        world.step_for(3.0)
+        v, w = robot.measured_velocity()
+        assert v == pytest.approx(config.base.max_linear, rel=1e-3)
+        assert w == pytest.approx(-config.base.max_angular, rel=1e-3)
+
+
+def _wall(world, x, half_thickness=0.1):
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half_thickness, 1.5, 0.5], physicsClientId=world.client)
+    return p.createMultiBody(0.0, shape, basePosition=[x, 0.0, 0.5], physicsClientId=world.client)
+
+
+def test_base_stops_in_front_of_a_wall_and_reports_it(config):
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        wall = _wall(world, 3.0)
+        robot.base.command_velocity(0.5, 0.0)
+        closest = math.inf
+        for _ in range(8 * 40):
+            world.step()
+            points = p.getClosestPoints(robot.body_id, wall, 1.0, linkIndexA=robot.base_link,
+                                        physicsClientId=world.client)
+            closest = min([closest, *[pt[8] for pt in points]])
+        assert robot.base.in_collision()
+        assert robot.collision_count == 1
+        assert 0.0 < closest <= 2 * config.sim.base_stop_margin
+        front = robot.base_pose().x + config.robot.base_size[0] / 2
+        assert 2.9 - 2 * config.sim.base_stop_margin < front < 2.9
+        # Turning on the spot would sweep a corner into the wall: refused too; backing off is allowed.
+        robot.base.command_velocity(0.0, 1.0)
+        world.step_for(1.0)
+        assert abs(robot.base_pose().yaw) < 0.01 and robot.base.in_collision()
+        robot.base.command_velocity(-0.3, 0.0)
+        world.step_for(2.0)
+        assert not robot.base.in_collision()
+        assert robot.base_pose().x < 1.9
+        assert robot.collision_count == 1
+
+
+def test_base_does_not_push_small_objects(config):
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.033, height=0.12, physicsClientId=world.client)
+        can = p.createMultiBody(0.05, shape, basePosition=[2.0, 0.3, 0.06], physicsClientId=world.client)
+        world.step_for(0.5)
+        before = world.body_pose(can)[:3, 3]
+        robot.base.command_velocity(0.8, 0.0)
+        world.step_for(4.0)
+        assert robot.base.in_collision() and robot.collision_count == 1
+        np.testing.assert_allclose(world.body_pose(can)[:3, 3], before, atol=1e-4)
