@@ -1,8 +1,12 @@
 """The 2F-85-like parallel gripper on PyBullet; implements ``autotrans.robot.Gripper``.
 
-Each pad rides a prismatic joint whose velocity motor moves it at half the closing speed and is
-force-limited at the commanded grip force, so once the pads meet an object they squeeze it with
-that force (the grasp notes measured pad normal force = motor limit). A gear constraint with ratio
+Each pad rides a prismatic joint whose velocity motor moves it at half the closing speed,
+force-limited at the commanded grip force. Once the fingers stop (on an object or at the limit)
+the motor is released and the commanded force is applied as a joint force every step: measured
+here, a velocity motor blocked by contact squeezes with only about 30 N whatever its limit (the
+solver does not converge to the limit at a slow target speed), while a joint force gives the
+commanded normal force to within 1 %. The fingers keep that force, so an object slipping out lets
+them close further, as a real gripper's do. A gear constraint with ratio
 -1 keeps both pads at the same distance from the centre line: PyBullet ignores URDF <mimic>, and
 without the gear the two opposing motors let the fingers wander together (bullet3 #2101).
 Whether an object is held is then a matter of friction and force alone.
@@ -39,6 +43,7 @@ class SimGripper:
         self._stopped_for = 0.0
         self._done = True
         self._force = 0.0
+        self._squeezing = False
         self._drive(+1.0, sim.gripper_open_force)
 
     def open(self) -> None:
@@ -67,7 +72,10 @@ class SimGripper:
         return self._done
 
     def physics_step(self, dt: float) -> None:
-        """Track whether the fingers have stopped."""
+        """Track whether the fingers have stopped; once a close has, squeeze with the grip force."""
+        if self._squeezing:
+            p.setJointMotorControlArray(self._body, self._joints, p.TORQUE_CONTROL, forces=[-self._force] * 2,
+                                        physicsClientId=self._client)
         if self._done:
             return
         states = p.getJointStates(self._body, self._joints, physicsClientId=self._client)
@@ -77,6 +85,11 @@ class SimGripper:
         # Two steps in, the motors have had the chance to start moving; a finger still then has stopped.
         if self._since_command > 2.0 * dt and self._stopped_for >= self._sim.gripper_stopped_time:
             self._done = True
+            if self._force > 0.0:
+                # Release the velocity motor; from the next step on the grip force acts as a joint force.
+                p.setJointMotorControlArray(self._body, self._joints, p.VELOCITY_CONTROL, targetVelocities=[0.0, 0.0],
+                                            forces=[0.0, 0.0], physicsClientId=self._client)
+                self._squeezing = True
 
     def _drive(self, direction: float, force: float) -> None:
         speed = direction * self._config.finger_speed / 2.0
@@ -85,3 +98,4 @@ class SimGripper:
         self._since_command = 0.0
         self._stopped_for = 0.0
         self._done = False
+        self._squeezing = False
