@@ -54,6 +54,9 @@ class SimBase:
         """Ground-truth count of collisions: each time the base had to stop because of an obstacle."""
         self._candidates: list[int] = []
         self._candidates_until = -1
+        # Hold still from the start (PyBullet's default joint motors are weak); physics_step only re-sends on change.
+        p.setJointMotorControlArray(robot.body_id, robot.planar_joints, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 3,
+                                    forces=[motor_force] * 3, physicsClientId=self._client)
 
     def command_velocity(self, linear: float, angular: float) -> None:
         """Ask for a forward speed (m/s) and turn rate (rad/s), clamped to the base's limits."""
@@ -77,8 +80,8 @@ class SimBase:
         target_v, target_w = self._target
         # First-order lag (exact for a constant command over the step), capped by the acceleration limits.
         blend = 1.0 - math.exp(-dt / cfg.caster_lag) if cfg.caster_lag > 0 else 1.0
-        v += float(np.clip((target_v - v) * blend, -cfg.linear_acceleration * dt, cfg.linear_acceleration * dt))
-        w += float(np.clip((target_w - w) * blend, -cfg.angular_acceleration * dt, cfg.angular_acceleration * dt))
+        v += _clamp((target_v - v) * blend, cfg.linear_acceleration * dt)
+        w += _clamp((target_w - w) * blend, cfg.angular_acceleration * dt)
         # The lag approaches the command only asymptotically; snap once the rest is far below anything measurable.
         v = target_v if abs(target_v - v) < _SNAP else v
         w = target_w if abs(target_w - w) < _SNAP else w
@@ -91,6 +94,8 @@ class SimBase:
         elif self._episode and not self._near:
             self._episode = False
         self._blocked = blocked
+        if v == self._v == 0.0 and w == self._w == 0.0:
+            return  # standing still: the zero-velocity command already set holds
         self._v, self._w = v, w
         yaw = self._robot.base_pose().yaw
         p.setJointMotorControlArray(self._robot.body_id, self._robot.planar_joints, p.VELOCITY_CONTROL,
@@ -115,13 +120,17 @@ class SimBase:
         lookahead = _LOOKAHEAD_STEPS * dt
         # Look as far as twice the margin: within it the base counts as still at the obstacle it stopped at.
         reach = 2.0 * self._margin + (abs(v) + abs(w) * self._corner_radius) * lookahead
+        nearby = self._nearby(reach)
+        if not nearby:
+            self._touching = self._near = False
+            return False
         pose = self._robot.base_pose()
         heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw), 0.0])
         centre = np.array([pose.x, pose.y, 0.0])
         blocked = False
         touching = False
         near = False
-        for uid in self._nearby(reach):
+        for uid in nearby:
             points = p.getClosestPoints(self._robot.body_id, uid, reach, linkIndexA=self._robot.base_link,
                                         physicsClientId=self._client)
             for point in points:
@@ -139,6 +148,11 @@ class SimBase:
         self._touching = touching
         self._near = near
         return blocked
+
+
+def _clamp(value: float, limit: float) -> float:
+    """``value`` limited to [-limit, limit] (plain floats: this runs every physics step)."""
+    return -limit if value < -limit else limit if value > limit else value
 
 
 class SimOdometry:
