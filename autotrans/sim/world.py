@@ -193,6 +193,11 @@ class World:
         return [Contact(c[1], c[2], c[3], c[4], np.array(c[5]), np.array(c[6]), np.array(c[7]), c[8], c[9])
                 for c in raw]
 
+    @property
+    def collision_count(self) -> int:
+        """Ground truth: how many times the robot's base had to stop against something (0 without a robot)."""
+        return 0 if self.robot is None else self.robot.collision_count
+
     def body_pose(self, body_id: int) -> np.ndarray:
         """The 4x4 world pose of a body's base frame."""
         position, quaternion = p.getBasePositionAndOrientation(body_id, physicsClientId=self.client)

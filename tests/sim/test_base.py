@@ -89,7 +89,7 @@ def test_base_stops_in_front_of_a_wall_and_reports_it(config):
                                         physicsClientId=world.client)
             closest = min([closest, *[pt[8] for pt in points]])
         assert robot.base.in_collision()
-        assert robot.collision_count == 1
+        assert robot.collision_count == 1 and world.collision_count == 1
         assert 0.0 < closest <= 2 * config.sim.base_stop_margin
         front = robot.base_pose().x + config.robot.base_size[0] / 2
         assert 2.9 - 2 * config.sim.base_stop_margin < front < 2.9
@@ -115,3 +115,33 @@ def test_base_does_not_push_small_objects(config):
         world.step_for(4.0)
         assert robot.base.in_collision() and robot.collision_count == 1
         np.testing.assert_allclose(world.body_pose(can)[:3, 3], before, atol=1e-4)
+
+
+def test_velocity_follows_the_command_with_the_caster_lag(config):
+    tau = config.base.caster_lag
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot.base.command_velocity(0.3, 0.0)  # slow enough that the acceleration limit never binds
+        for _ in range(int(round(tau * 240))):
+            world.physics_step()
+        assert robot.measured_velocity()[0] == pytest.approx(0.3 * (1 - math.exp(-1)), rel=0.03)
+        robot.base.command_velocity(0.3, 0.5)
+        world.step_for(2.0)
+        robot.base.command_velocity(0.3, -0.5)  # the turn reverses: the old turn rate lingers a moment
+        world.step()
+        assert robot.measured_velocity()[1] > 0.4
+
+
+def test_objects_in_the_basket_ride_along_and_do_not_block_the_base(config):
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        basket = robot.link_matrix("basket")[:3, 3]
+        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.033, height=0.12, physicsClientId=world.client)
+        can = p.createMultiBody(0.2, shape, basePosition=basket + [0.1, 0.1, 0.2], physicsClientId=world.client)
+        p.changeDynamics(can, -1, lateralFriction=0.5, physicsClientId=world.client)
+        world.step_for(1.0)
+        _drive(world, robot, [(0.5, 0.0, 3.0), (0.5, 0.8, 3.0), (-0.5, 0.0, 2.0), (0.0, 0.0, 1.0)])
+        assert robot.collision_count == 0 and not robot.base.in_collision()
+        inside = np.linalg.inv(robot.link_matrix("basket")) @ world.body_pose(can)[:, 3]
+        length, width, _ = config.robot.basket_size
+        assert abs(inside[0]) < length / 2 and abs(inside[1]) < width / 2 and 0.0 < inside[2] < 0.1
