@@ -174,6 +174,8 @@ class SimModelConfig:
     arm_masses: tuple[float, ...] = param(
         (4.0, 7.778, 12.93, 3.87, 1.96, 1.96, 0.202),
         "UR10 link masses base, shoulder, upper arm, forearm, wrist 1-3 (kg), from ur_description")
+    arm_base_height: float = param(0.038, "height of the UR10's base disc below the shoulder (m), ur_description",
+                                   min=0.001)
     shoulder_offset: float = param(0.220941, "lateral offset of the upper-arm tube from the DH plane (m), "
                                    "ur_description's shoulder_offset")
     elbow_offset: float = param(0.049042, "step back of the forearm tube from the upper arm (m), "

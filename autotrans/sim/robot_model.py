@@ -48,7 +48,10 @@ BODY_LINKS = ("base", "basket", "arm_base")
 # DH alpha of the UR family (fixed by the arm's design, not a tunable number).
 UR_ALPHA = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 
-_FRICTION_ANCHOR_LINKS = FINGER_LINKS
+# The virtual planar joints' range and speed limit: far beyond any world and any command, so they never bind
+# (the base's real limits are BaseConfig's, applied by autotrans.sim.base).
+PLANAR_RANGE = 1.0e4
+PLANAR_SPEED_LIMIT = 100.0
 
 
 def urdf_path() -> Path:
@@ -190,9 +193,9 @@ def build_urdf(config: Config) -> str:
     links.append(_Link("base_x", frame_mass))
     links.append(_Link("base_y", frame_mass))
     joints.append(_Joint("base_x_joint", "prismatic", "world", "base_x", axis=(1, 0, 0),
-                         limits=(-1.0e4, 1.0e4, big, 100.0)))
+                         limits=(-PLANAR_RANGE, PLANAR_RANGE, big, PLANAR_SPEED_LIMIT)))
     joints.append(_Joint("base_y_joint", "prismatic", "base_x", "base_y", axis=(0, 1, 0),
-                         limits=(-1.0e4, 1.0e4, big, 100.0)))
+                         limits=(-PLANAR_RANGE, PLANAR_RANGE, big, PLANAR_SPEED_LIMIT)))
 
     # Chassis: the collision box is the whole envelope (so short obstacles count); wheels are drawn only.
     length, width, height = robot.base_size
@@ -212,7 +215,7 @@ def build_urdf(config: Config) -> str:
                                          (math.pi / 2, 0.0, 0.0), collide=False))
     links.append(chassis)
     joints.append(_Joint("base_yaw_joint", "revolute", "base_y", "base", axis=(0, 0, 1),
-                         limits=(-1.0e4, 1.0e4, big, 100.0)))
+                         limits=(-PLANAR_RANGE, PLANAR_RANGE, big, PLANAR_SPEED_LIMIT)))
 
     # Basket: four walls standing on the deck, open at the top; its floor is the deck.
     inner_l, inner_w, inner_h = robot.basket_size
@@ -243,7 +246,7 @@ def build_urdf(config: Config) -> str:
     masses = model.arm_masses
     d = (arm.d1, 0.0, 0.0, arm.d4, arm.d5, arm.d6)
     a = (0.0, arm.a2, arm.a3, 0.0, 0.0, 0.0)
-    base_height = 0.038  # the UR10 base disc, as in ur_description's physical_parameters
+    base_height = model.arm_base_height
     upper_lateral = model.shoulder_offset
     fore_lateral = model.shoulder_offset - model.elbow_offset
     arm_base = _Link("arm_base", masses[0], [_Shape("cylinder", (radii[0], base_height), (0, 0, base_height / 2))],
