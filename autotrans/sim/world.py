@@ -109,6 +109,8 @@ class World:
         self.substeps = int(round(ratio))
         self.dt = 1.0 / sim.physics_hz
         self.client: int = p.connect(p.GUI if gui else p.DIRECT)
+        if self.client < 0:
+            raise InputError("--gui: PyBullet cannot open its window here (no display?); run without --gui")
         self.clock = SimClock(sim.physics_hz)
         self.robot: SimRobot | None = None
         self._callbacks: list[Callable[[float], None]] = []

@@ -56,3 +56,16 @@ def test_ports_and_ground_truth(config):
         assert touching and all(c.normal_force > 0 for c in touching)
         still = robot.odometry.pose()  # standing still: no drift to speak of
         assert abs(still.x) < 1e-4 and abs(still.y) < 1e-4 and abs(still.yaw) < 1e-4
+
+
+def test_floor_slabs_can_be_treated_as_ground(config):
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[3.0, 2.0, 0.05], physicsClientId=world.client)
+        slab = p.createMultiBody(0.0, shape, basePosition=[3.0, 0.0, -0.05], physicsClientId=world.client)
+        robot.treat_as_ground(slab)
+        robot.base.command_velocity(0.5, 0.0)
+        world.step_for(4.0)
+        assert world.contacts(robot.body_id, slab) == []
+        assert robot.collision_count == 0
+        assert robot.measured_velocity()[0] == pytest.approx(0.5, rel=1e-3)
