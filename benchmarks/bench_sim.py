@@ -3,10 +3,13 @@
 Two scenes, headless (DIRECT):
 - driving: the robot alone on the ground with 20 static boxes as walls along its way, driving a
   slalom at 0.5 m/s (the arm holds its stowed pose);
-- manipulating: the base still, the arm moving back and forth between two poses over the floor in
-  front and the gripper closing and opening, next to 15 small dynamic primitive objects.
+- manipulating: the base still, the arm sweeping back and forth low over the floor in front, through
+  15 small dynamic primitive objects, and the gripper closing and opening.
 
-Run: python benchmarks/bench_sim.py [--seconds 30]
+Each scene runs --repeats times; the table shows the best and the median real-time factor (the best
+is the machine's speed, the spread shows how busy it was).
+
+Run: python benchmarks/bench_sim.py [--seconds 30] [--repeats 3]
 Writes benchmarks/results/bench_sim.json.
 """
 
@@ -39,9 +42,10 @@ def _walls(world: World, count: int = 20) -> None:
                           physicsClientId=world.client)
 
 
-def _objects(world: World, rng: np.random.Generator, count: int = 15) -> None:
+def _objects(world: World, rng: np.random.Generator, count: int = 15) -> list[int]:
     """Small dynamic boxes, cylinders and spheres scattered on the floor in front of the robot."""
     client = world.client
+    bodies = []
     for i in range(count):
         kind = i % 3
         if kind == 0:
@@ -57,15 +61,21 @@ def _objects(world: World, rng: np.random.Generator, count: int = 15) -> None:
         body = p.createMultiBody(float(rng.uniform(0.05, 0.4)), shape, basePosition=[x, y, 0.1],
                                  physicsClientId=client)
         p.changeDynamics(body, -1, lateralFriction=0.6, physicsClientId=client)
+        bodies.append(body)
+    return bodies
 
 
-def _timed(world: World, seconds: float, each_period) -> float:
+def _timed(world: World, seconds: float, before, after=lambda i: None) -> float:
+    """Wall time of the world's steps (with the commands sent before each); ``after`` runs untimed."""
     periods = int(round(seconds * world.config.sim.control_hz))
-    start = time.perf_counter()
+    total = 0.0
     for i in range(periods):
-        each_period(i)
+        start = time.perf_counter()
+        before(i)
         world.step()
-    return time.perf_counter() - start
+        total += time.perf_counter() - start
+        after(i)
+    return total
 
 
 def bench_driving(config: Config, seconds: float) -> dict[str, float]:
@@ -88,9 +98,12 @@ def bench_manipulating(config: Config, seconds: float) -> dict[str, float]:
     """Real-time factor while the arm moves and the gripper cycles next to 15 dynamic objects."""
     with World(config, seed=0) as world:
         robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
-        _objects(world, world.rng("bench"))
+        objects = _objects(world, world.rng("bench"))
         world.step_for(0.5)
-        poses = [np.array([0.3, -0.6, 1.9, -2.87, -1.5708, 0.0]), np.array([-0.3, -0.3, 1.7, -2.97, -1.5708, 0.5])]
+        # Hand pointing down, fingertips 6 cm above the floor at (1.1, 0.3) and (1.4, -0.3) in the base frame
+        # (solved offline on the DH chain): the sweep between them runs through the objects.
+        poses = [np.array([0.224, 0.131, 1.598, -3.3, -1.571, 1.794]),
+                 np.array([-0.506, 0.177, 1.042, -2.79, -1.571, 1.065])]
         state = {"next": 0}
 
         def command(i: int) -> None:
@@ -103,22 +116,36 @@ def bench_manipulating(config: Config, seconds: float) -> dict[str, float]:
                 else:
                     robot.gripper.open()
 
-        wall = _timed(world, seconds, command)
-        return {"simulated_s": seconds, "wall_s": wall, "rtf": seconds / wall, "arm_moves": float(state["next"])}
+        contacts = {"periods": 0}
+
+        def count(i: int) -> None:
+            touching = any(p.getContactPoints(robot.body_id, body, physicsClientId=world.client) for body in objects)
+            contacts["periods"] += int(touching)
+
+        wall = _timed(world, seconds, command, count)
+        return {"simulated_s": seconds, "wall_s": wall, "rtf": seconds / wall, "arm_moves": float(state["next"]),
+                "periods_with_robot_object_contact": float(contacts["periods"])}
 
 
 def main() -> None:
     """Run both scenes, print the table and write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per scene")
+    parser.add_argument("--repeats", type=int, default=3, help="runs per scene")
     args = parser.parse_args()
     config = Config()
-    results = {"driving": bench_driving(config, args.seconds),
-               "manipulating": bench_manipulating(config, args.seconds)}
-    print(f"{'scene':<14}{'sim s':>8}{'wall s':>9}{'RTF':>8}{'target':>8}")
+    results = {}
+    for name, bench in (("driving", bench_driving), ("manipulating", bench_manipulating)):
+        runs = [bench(config, args.seconds) for _ in range(max(args.repeats, 1))]
+        rtfs = [run["rtf"] for run in runs]
+        results[name] = {**runs[int(np.argmax(rtfs))], "rtf_best": max(rtfs), "rtf_median": float(np.median(rtfs)),
+                         "rtf_all": rtfs}
+    print(f"{'scene':<14}{'sim s':>8}{'best wall s':>13}{'RTF best':>10}{'RTF median':>12}{'target':>8}")
     for name, row in results.items():
-        print(f"{name:<14}{row['simulated_s']:>8.1f}{row['wall_s']:>9.2f}{row['rtf']:>8.1f}{TARGETS[name]:>8.1f}")
+        print(f"{name:<14}{row['simulated_s']:>8.1f}{row['wall_s']:>13.2f}{row['rtf_best']:>10.1f}"
+              f"{row['rtf_median']:>12.1f}{TARGETS[name]:>8.1f}")
     report = {
+        "load_average": os.getloadavg(),
         "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpu_count": os.cpu_count(),
                     "pybullet_api": p.getAPIVersion()},
         "physics_hz": config.sim.physics_hz, "control_hz": config.sim.control_hz,
