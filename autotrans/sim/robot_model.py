@@ -11,6 +11,12 @@ The model's tree, root first::
     wrist_3 - tool0 (DH frame 6, the flange) - palm, hand_camera
     palm -(prismatic)- left_finger, right_finger (closing along tool0's y axis)
 
+Sensor frames (links without shapes): ``left_camera`` and ``right_camera`` are optical frames
+(x right, y down, z forward) at RobotConfig's positions looking at ``camera_target``;
+``hand_camera`` has the flange's axes (z along the tool axis) at ``hand_camera_offset``; ``lidar``
+has the base's axes. The chassis' collision box is the whole envelope ``base_size`` from the floor
+up; the wheels are drawn only.
+
 The base's root is carried on virtual planar joints of a fixed-base multibody (see
 ``autotrans.sim.base`` for why). Link ``i`` of the arm has the frame of DH frame ``i-1`` turned by
 joint ``i``: joint ``i+1`` then sits at (a_i, 0, d_i) with its axis tilted by alpha_i, so the
