@@ -257,11 +257,12 @@ class BaseConfig:
         0.3, "time constant (s) with which the velocity follows the command: the rear casters keep pushing for a "
         "moment after a turn reverses (the paper); ours", min=0.0)
     odom_linear_scale_sigma: float = param(
-        0.01, "standard deviation of the odometry's fixed distance-scale error (wheel radius), drawn per world; ours",
-        min=0.0)
+        0.01, "standard deviation of the odometry's fixed distance-scale error (wheel diameter), drawn per world; "
+        "wheel diameter and track width are the dominant systematic odometry errors (Borenstein and Feng, "
+        "UMBmark); the magnitude is ours", min=0.0)
     odom_angular_scale_sigma: float = param(
-        0.02, "standard deviation of the odometry's fixed turn-rate scale error (track width, skidding), drawn per "
-        "world; ours", min=0.0)
+        0.02, "standard deviation of the odometry's fixed turn-rate scale error (effective track width; casters and "
+        "skidding make it larger than the distance error), drawn per world; the magnitude is ours", min=0.0)
     odom_trans_noise: float = param(
         0.01, "random-walk error of distance travelled, m per sqrt(m); rate-independent; ours", min=0.0)
     odom_rot_noise_per_trans: float = param(
