@@ -10,13 +10,15 @@ the base's envelope does not touch the ground (it is carried by planar joints, s
 from __future__ import annotations
 
 import math
+import tempfile
 from collections.abc import Mapping
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import pybullet as p
 
-from autotrans.errors import InputError
+from autotrans.config import Config
 from autotrans.robot import DepthCamera, Lidar, Pose2D, wrap_angle
 from autotrans.sim import robot_model
 from autotrans.sim.arm import SimArm
@@ -52,11 +54,7 @@ class SimRobot:
         self.world = world
         config = world.config
         client = world.client
-        path = robot_model.urdf_path()
-        if not path.is_file():
-            raise InputError(f"{path}: robot URDF missing; regenerate it with python -m autotrans.sim.robot_model")
-        flags = p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT | p.URDF_USE_INERTIA_FROM_FILE
-        self.body_id: int = p.loadURDF(str(path), useFixedBase=True, flags=flags, physicsClientId=client)
+        self.body_id: int = self._load(config)
         self._links: dict[str, int] = {p.getBodyInfo(self.body_id, physicsClientId=client)[0].decode(): -1}
         joints: dict[str, int] = {}
         for index in range(p.getNumJoints(self.body_id, physicsClientId=client)):
@@ -87,6 +85,17 @@ class SimRobot:
         self.lidar: Lidar | None = None
         self.cameras: Mapping[str, DepthCamera] = {}
         world.add_physics_callback(self._physics_step)
+
+    def _load(self, config: Config) -> int:
+        """Load the committed URDF, or, when the config changes the model, one generated for it."""
+        flags = p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT | p.URDF_USE_INERTIA_FROM_FILE
+        committed = robot_model.urdf_path()
+        text = robot_model.build_urdf(config)
+        if committed.is_file() and committed.read_text(encoding="utf-8") == text:
+            return p.loadURDF(str(committed), useFixedBase=True, flags=flags, physicsClientId=self.world.client)
+        with tempfile.TemporaryDirectory(prefix="autotrans-robot-") as folder:
+            path = robot_model.write_urdf(config, Path(folder) / robot_model.URDF_NAME)
+            return p.loadURDF(str(path), useFixedBase=True, flags=flags, physicsClientId=self.world.client)
 
     def _configure_contacts(self) -> None:
         client = self.world.client

@@ -74,3 +74,14 @@ def test_home_pose_is_stowed_over_the_deck_without_self_contact(config):
         assert fingertips > height + config.robot.basket_size[2]
         assert world.contacts(robot.body_id, robot.body_id) == []
         np.testing.assert_allclose(robot.arm.joint_state().positions, config.arm.home, atol=1e-3)
+
+
+def test_a_config_that_changes_the_model_gets_its_own_urdf():
+    from autotrans.config import load
+
+    config = load(overrides=["robot.base_size=[1.2, 1.0, 0.7]", "arm.mount_xyz=[0.4, 0.0, 0.7]"])
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        lower, upper = p.getAABB(robot.body_id, robot.base_link, physicsClientId=world.client)
+        np.testing.assert_allclose(np.subtract(upper, lower), (1.2, 1.0, 0.7), atol=0.03)
+        np.testing.assert_allclose(robot.link_matrix("arm_base")[:3, 3], (0.4, 0.0, 0.7), atol=1e-9)
