@@ -2,7 +2,7 @@ import numpy as np
 import pybullet as p
 from sim_test_helpers import dh_forward
 
-from autotrans.config import Config
+from autotrans.config import Config, load
 from autotrans.robot import Pose2D
 from autotrans.sim import robot_model
 from autotrans.sim.world import World
@@ -77,8 +77,6 @@ def test_home_pose_is_stowed_over_the_deck_without_self_contact(config):
 
 
 def test_a_config_that_changes_the_model_gets_its_own_urdf():
-    from autotrans.config import load
-
     config = load(overrides=["robot.base_size=[1.2, 1.0, 0.7]", "arm.mount_xyz=[0.4, 0.0, 0.7]"])
     with World(config, seed=0) as world:
         robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
