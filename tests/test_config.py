@@ -59,7 +59,10 @@ def test_to_toml_round_trips_every_key():
     data = tomllib.loads(text)
     rebuilt = config._merge(config.Config(), data, origin="round trip", prefix="")
     assert rebuilt == config.Config()
-    assert len(config.describe()) == sum(len(section) for section in data.values())
+    def leaves(table):
+        return sum(leaves(v) if isinstance(v, dict) else 1 for v in table.values())
+
+    assert len(config.describe()) == leaves(data)
 
 
 def test_every_config_key_documents_where_it_comes_from():
