@@ -265,10 +265,8 @@ class SimConfig:
     (pad friction, frictionAnchor; REFERENCE.md, "Gripper", "PyBullet practicalities").
     """
 
-    physics_hz: float = param(240.0, "physics steps per simulated second (PyBullet's default step 1/240 s)",
-                              min=60.0, max=10000.0)
-    control_hz: float = param(40.0, "control periods per simulated second: the paper's controller ran at 40 Hz; "
-                              "must divide physics_hz", min=1.0, max=1000.0)
+    physics_hz: float = param(240.0, "physics steps per simulated second (PyBullet's default step 1/240 s); "
+                              "must be a multiple of engine.tick_rate_hz, the control rate", min=60.0, max=10000.0)
     solver_iterations: int = param(50, "constraint solver iterations per step (PyBullet's default)", min=1)
     gravity: float = param(9.81, "gravity (m/s^2)", min=0.0)
     gui: bool = param(False, "open PyBullet's window (otherwise headless DIRECT mode)")

@@ -67,7 +67,7 @@ def _objects(world: World, rng: np.random.Generator, count: int = 15) -> list[in
 
 def _timed(world: World, seconds: float, before, after=lambda i: None) -> float:
     """Wall time of the world's steps (with the commands sent before each); ``after`` runs untimed."""
-    periods = int(round(seconds * world.config.sim.control_hz))
+    periods = int(round(seconds * world.config.engine.tick_rate_hz))
     total = 0.0
     for i in range(periods):
         start = time.perf_counter()
@@ -84,7 +84,7 @@ def bench_driving(config: Config, seconds: float) -> dict[str, float]:
         robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
         _walls(world)
         world.step_for(0.5)
-        control_hz = config.sim.control_hz
+        control_hz = config.engine.tick_rate_hz
 
         def command(i: int) -> None:
             robot.base.command_velocity(0.5, 0.3 * np.cos(i / control_hz))  # heading swings +-0.3 rad
@@ -148,7 +148,7 @@ def main() -> None:
         "load_average": os.getloadavg(),
         "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpu_count": os.cpu_count(),
                     "pybullet_api": p.getAPIVersion()},
-        "physics_hz": config.sim.physics_hz, "control_hz": config.sim.control_hz,
+        "physics_hz": config.sim.physics_hz, "control_hz": config.engine.tick_rate_hz,
         "solver_iterations": config.sim.solver_iterations, "targets_rtf": TARGETS, "results": results,
     }
     RESULTS.parent.mkdir(parents=True, exist_ok=True)

@@ -2,7 +2,7 @@
 
 A World owns its own physics client (so several worlds can live in one process) and a simulated
 clock that advances only when the world steps. The runner's loop is: tick the tree, then
-``world.step()`` once, which runs one control period (physics_hz / control_hz physics steps).
+``world.step()`` once, which runs one control period (physics_hz / engine.tick_rate_hz physics steps).
 Every physics step first calls the registered physics callbacks (the robot's controllers, wind,
 ...) with the step's length, then steps PyBullet.
 """
@@ -95,15 +95,16 @@ class World:
         gui: open PyBullet's window instead of running headless.
 
     Raises:
-        InputError: when ``sim.control_hz`` does not divide ``sim.physics_hz``.
+        InputError: when the control rate ``engine.tick_rate_hz`` does not divide ``sim.physics_hz``.
     """
 
     def __init__(self, config: Config, seed: int, gui: bool = False) -> None:
         sim = config.sim
-        ratio = sim.physics_hz / sim.control_hz
+        control_hz = config.engine.tick_rate_hz
+        ratio = sim.physics_hz / control_hz
         if abs(ratio - round(ratio)) > 1e-9:
-            raise InputError(f"config: sim.control_hz = {sim.control_hz:g} does not divide sim.physics_hz = "
-                             f"{sim.physics_hz:g}; choose a divisor, e.g. --set sim.control_hz=40")
+            raise InputError(f"config: engine.tick_rate_hz = {control_hz:g} (the control rate) does not divide "
+                             f"sim.physics_hz = {sim.physics_hz:g}; choose a divisor such as 40")
         self.config = config
         self.seed = int(seed)
         self.substeps = int(round(ratio))
@@ -174,7 +175,7 @@ class World:
         self.clock._advance()
 
     def step(self) -> None:
-        """One control period: ``physics_hz / control_hz`` physics steps."""
+        """One control period: ``physics_hz / engine.tick_rate_hz`` physics steps."""
         for _ in range(self.substeps):
             self.physics_step()
 

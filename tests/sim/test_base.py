@@ -12,7 +12,7 @@ def _drive(world, robot, commands):
     trace = []
     for linear, angular, seconds in commands:
         robot.base.command_velocity(linear, angular)
-        for _ in range(int(round(seconds * world.config.sim.control_hz))):
+        for _ in range(int(round(seconds * world.config.engine.tick_rate_hz))):
             world.step()
             pose, odom = robot.base_pose(), robot.odometry.pose()
             trace.append((pose.x, pose.y, pose.yaw, odom.x, odom.y, odom.yaw))

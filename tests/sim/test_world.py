@@ -29,8 +29,8 @@ def test_rng_streams_are_named_and_seeded(config):
 
 
 def test_control_rate_must_divide_physics_rate():
-    with pytest.raises(InputError, match="control_hz"):
-        World(load(overrides=["sim.control_hz=70"]), seed=0)
+    with pytest.raises(InputError, match="tick_rate_hz"):
+        World(load(overrides=["engine.tick_rate_hz=70"]), seed=0)
 
 
 def test_ports_and_ground_truth(config):
