@@ -192,7 +192,51 @@ class Condition(Leaf):
     KIND = NodeKind.CONDITION
 
 
-class Control(PortedNode, py_trees.composites.Composite):
+class _Flow(PortedNode):
+    """What controls and decorators share: :meth:`decide` drives the children, halting resets them."""
+
+    def setup(self, **kwargs: Any) -> None:
+        """Take the resources this node REQUIRES from the tree's setup arguments."""
+        self._take_resources(kwargs)
+
+    @abc.abstractmethod
+    def decide(self) -> typing.Generator[py_trees.behaviour.Behaviour, None, Status]:
+        """Tick children as the node's semantics say and return its status."""
+
+    def on_halt(self) -> None:
+        """Reset internal state when halted (override where BT.CPP's halt() does)."""
+
+    def reset_children(self) -> None:
+        """BT.CPP's resetChildren: halt running children, mark all idle."""
+        for child in typing.cast(py_trees.behaviour.Behaviour, self).children:
+            reset(child)
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """Run :meth:`decide` and settle this node's status."""
+        node = typing.cast(py_trees.behaviour.Behaviour, self)
+        if node.status != Status.RUNNING:
+            node.initialise()
+        try:
+            status = yield from self.decide()
+        except InputUnavailable as error:
+            yield from _fail_on_input(node, error)
+            return
+        if status != Status.RUNNING:
+            node.stop(status)
+        node.status = status
+        yield node
+
+    def stop(self, new_status: Status = Status.INVALID) -> None:
+        """Finish (SUCCESS/FAILURE) or halt (INVALID): halting halts the children too."""
+        node = typing.cast(py_trees.behaviour.Behaviour, self)
+        if new_status == Status.INVALID:
+            self.reset_children()
+            self.on_halt()
+        node.terminate(new_status)
+        node.status = new_status
+
+
+class Control(_Flow, py_trees.composites.Composite):
     """Base of BT.CPP control nodes: subclasses implement :meth:`decide`, a generator over child ticks.
 
     ``decide`` ticks children with ``status = yield from self.tick_child(child)`` and returns the
@@ -208,17 +252,6 @@ class Control(PortedNode, py_trees.composites.Composite):
         py_trees.composites.Composite.__init__(self, name, list(children))
         self._bind_ports(bindings)
 
-    def setup(self, **kwargs: Any) -> None:
-        """Take the resources this node REQUIRES from the tree's setup arguments."""
-        self._take_resources(kwargs)
-
-    @abc.abstractmethod
-    def decide(self) -> typing.Generator[py_trees.behaviour.Behaviour, None, Status]:
-        """Tick children as the control's semantics say and return its status."""
-
-    def on_halt(self) -> None:
-        """Reset internal state when halted (override where BT.CPP's halt() does)."""
-
     def tick_child(self, child: py_trees.behaviour.Behaviour) -> typing.Generator[
             py_trees.behaviour.Behaviour, None, Status]:
         """Tick one child (BT.CPP's executeTick) and return its new status."""
@@ -226,36 +259,8 @@ class Control(PortedNode, py_trees.composites.Composite):
         yield from child.tick()
         return child.status
 
-    def reset_children(self) -> None:
-        """BT.CPP's resetChildren: halt running children, mark all idle."""
-        for child in self.children:
-            reset(child)
 
-    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
-        """Run :meth:`decide` and settle this node's status."""
-        if self.status != Status.RUNNING:
-            self.initialise()
-        try:
-            status = yield from self.decide()
-        except InputUnavailable as error:
-            yield from _fail_on_input(self, error)
-            return
-        if status != Status.RUNNING:
-            self.stop(status)
-        self.status = status
-        yield self
-
-    def stop(self, new_status: Status = Status.INVALID) -> None:
-        """Finish (SUCCESS/FAILURE) or halt (INVALID): halting halts the children too."""
-        if new_status == Status.INVALID:
-            self.reset_children()
-            self.on_halt()
-            self.current_child = None
-        self.terminate(new_status)
-        self.status = new_status
-
-
-class Decorator(PortedNode, py_trees.decorators.Decorator):
+class Decorator(_Flow, py_trees.decorators.Decorator):
     """Base of BT.CPP decorators: subclasses implement :meth:`decide` over their one child."""
 
     KIND = NodeKind.DECORATOR
@@ -267,17 +272,6 @@ class Decorator(PortedNode, py_trees.decorators.Decorator):
             raise ValueError(f"{self.NODE_ID} takes exactly one child, not {len(children)}")
         py_trees.decorators.Decorator.__init__(self, name=name, child=children[0])
         self._bind_ports(bindings)
-
-    def setup(self, **kwargs: Any) -> None:
-        """Take the resources this node REQUIRES from the tree's setup arguments."""
-        self._take_resources(kwargs)
-
-    @abc.abstractmethod
-    def decide(self) -> typing.Generator[py_trees.behaviour.Behaviour, None, Status]:
-        """Tick the child as the decorator's semantics say and return its status."""
-
-    def on_halt(self) -> None:
-        """Reset internal state when halted (override where BT.CPP's halt() does)."""
 
     def update(self) -> Status:
         """Unused: a decorator's logic lives in :meth:`decide`."""
@@ -291,25 +285,3 @@ class Decorator(PortedNode, py_trees.decorators.Decorator):
     def reset_child(self) -> None:
         """BT.CPP's resetChild."""
         reset(self.decorated)
-
-    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
-        """Run :meth:`decide` and settle this node's status."""
-        if self.status != Status.RUNNING:
-            self.initialise()
-        try:
-            status = yield from self.decide()
-        except InputUnavailable as error:
-            yield from _fail_on_input(self, error)
-            return
-        if status != Status.RUNNING:
-            self.stop(status)
-        self.status = status
-        yield self
-
-    def stop(self, new_status: Status = Status.INVALID) -> None:
-        """Finish (SUCCESS/FAILURE) or halt (INVALID): halting halts the child too."""
-        if new_status == Status.INVALID:
-            self.reset_child()
-            self.on_halt()
-        self.terminate(new_status)
-        self.status = new_status

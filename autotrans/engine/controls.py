@@ -18,7 +18,37 @@ from autotrans.behaviours.ports import input_port
 TickGenerator = typing.Generator[py_trees.behaviour.Behaviour, None, Status]
 
 
-class Sequence(Control):
+class _InOrder(Control):
+    """Children in order, resuming a running one; CONTINUE moves on, the other finished status ends it."""
+
+    CONTINUE: typing.ClassVar[Status]
+
+    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
+        super().__init__(*args, **kwargs)
+        self.index = 0
+
+    def decide(self) -> TickGenerator:
+        while self.index < len(self.children):
+            status = yield from self.tick_child(self.children[self.index])
+            if status == Status.RUNNING:
+                return Status.RUNNING
+            if status != self.CONTINUE:
+                return self.finish_early(status)
+            self.index += 1
+        self.reset_children()
+        self.index = 0
+        return self.CONTINUE
+
+    def finish_early(self, status: Status) -> Status:
+        self.reset_children()
+        self.index = 0
+        return status
+
+    def on_halt(self) -> None:
+        self.index = 0
+
+
+class Sequence(_InOrder):
     """Tick children in order while they succeed; resume a RUNNING child; any FAILURE restarts from the first.
 
     SUCCESS when every child has succeeded, FAILURE as soon as one fails (all children reset, the
@@ -27,30 +57,10 @@ class Sequence(Control):
     """
 
     NODE_ID = "Sequence"
-
-    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
-        super().__init__(*args, **kwargs)
-        self.index = 0
-
-    def decide(self) -> TickGenerator:
-        while self.index < len(self.children):
-            status = yield from self.tick_child(self.children[self.index])
-            if status == Status.RUNNING:
-                return Status.RUNNING
-            if status == Status.FAILURE:
-                self.reset_children()
-                self.index = 0
-                return Status.FAILURE
-            self.index += 1
-        self.reset_children()
-        self.index = 0
-        return Status.SUCCESS
-
-    def on_halt(self) -> None:
-        self.index = 0
+    CONTINUE = Status.SUCCESS
 
 
-class SequenceWithMemory(Sequence):
+class SequenceWithMemory(_InOrder):
     """A Sequence that remembers its place across FAILURE and halts: it resumes at the child that failed.
 
     Like Sequence, except that a failing child does not send it back to child 0: the children from
@@ -59,51 +69,19 @@ class SequenceWithMemory(Sequence):
     """
 
     NODE_ID = "SequenceWithMemory"
+    CONTINUE = Status.SUCCESS
 
-    def decide(self) -> TickGenerator:
-        while self.index < len(self.children):
-            status = yield from self.tick_child(self.children[self.index])
-            if status == Status.RUNNING:
-                return Status.RUNNING
-            if status == Status.FAILURE:
-                for child in self.children[self.index:]:
-                    reset(child)
-                return Status.FAILURE
-            self.index += 1
-        self.reset_children()
-        self.index = 0
-        return Status.SUCCESS
+    def finish_early(self, status: Status) -> Status:
+        for child in self.children[self.index:]:
+            reset(child)
+        return status
 
     def on_halt(self) -> None:
         # BT.CPP keeps the index on halt: that is what the memory is for.
         return None
 
 
-class ReactiveSequence(Control):
-    """Re-tick every child from the first on each tick; any FAILURE fails it; a RUNNING child halts the others.
-
-    Use it to guard a running action with conditions that are re-checked every tick: when an
-    earlier child fails, the running later child is halted and the sequence FAILS.
-    """
-
-    NODE_ID = "ReactiveSequence"
-
-    def decide(self) -> TickGenerator:
-        for index, child in enumerate(self.children):
-            status = yield from self.tick_child(child)
-            if status == Status.RUNNING:
-                for other_index, other in enumerate(self.children):
-                    if other_index != index:
-                        reset(other)
-                return Status.RUNNING
-            if status == Status.FAILURE:
-                self.reset_children()
-                return Status.FAILURE
-        self.reset_children()
-        return Status.SUCCESS
-
-
-class Fallback(Control):
+class Fallback(_InOrder):
     """Try children in order until one succeeds; resume a RUNNING child without re-trying earlier ones.
 
     SUCCESS as soon as a child succeeds (all reset, the next tick starts at child 0), FAILURE when
@@ -111,37 +89,13 @@ class Fallback(Control):
     """
 
     NODE_ID = "Fallback"
-
-    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
-        super().__init__(*args, **kwargs)
-        self.index = 0
-
-    def decide(self) -> TickGenerator:
-        while self.index < len(self.children):
-            status = yield from self.tick_child(self.children[self.index])
-            if status == Status.RUNNING:
-                return Status.RUNNING
-            if status == Status.SUCCESS:
-                self.reset_children()
-                self.index = 0
-                return Status.SUCCESS
-            self.index += 1
-        self.reset_children()
-        self.index = 0
-        return Status.FAILURE
-
-    def on_halt(self) -> None:
-        self.index = 0
+    CONTINUE = Status.FAILURE
 
 
-class ReactiveFallback(Control):
-    """Re-tick every child from the first on each tick; the first SUCCESS wins; a RUNNING child halts the others.
+class _Reactive(Control):
+    """Every child from the first on each tick; CONTINUE moves on; RUNNING resets all other children."""
 
-    A higher-priority child that starts succeeding or running pre-empts a lower one that was
-    running: the lower one is halted.
-    """
-
-    NODE_ID = "ReactiveFallback"
+    CONTINUE: typing.ClassVar[Status]
 
     def decide(self) -> TickGenerator:
         for index, child in enumerate(self.children):
@@ -151,11 +105,33 @@ class ReactiveFallback(Control):
                     if other_index != index:
                         reset(other)
                 return Status.RUNNING
-            if status == Status.SUCCESS:
+            if status != self.CONTINUE:
                 self.reset_children()
-                return Status.SUCCESS
+                return status
         self.reset_children()
-        return Status.FAILURE
+        return self.CONTINUE
+
+
+class ReactiveSequence(_Reactive):
+    """Re-tick every child from the first on each tick; any FAILURE fails it; a RUNNING child halts the others.
+
+    Use it to guard a running action with conditions that are re-checked every tick: when an
+    earlier child fails, the running later child is halted and the sequence FAILS.
+    """
+
+    NODE_ID = "ReactiveSequence"
+    CONTINUE = Status.SUCCESS
+
+
+class ReactiveFallback(_Reactive):
+    """Re-tick every child from the first on each tick; the first SUCCESS wins; a RUNNING child halts the others.
+
+    A higher-priority child that starts succeeding or running pre-empts a lower one that was
+    running: the lower one is halted.
+    """
+
+    NODE_ID = "ReactiveFallback"
+    CONTINUE = Status.FAILURE
 
 
 class Parallel(Control):

@@ -62,74 +62,58 @@ class ForceFailure(Decorator):
         return Status.FAILURE
 
 
-class Repeat(Decorator):
+class _Loop(Decorator):
+    """Re-run the child while it returns LOOP_ON, up to the count in port COUNT (-1 = forever)."""
+
+    LOOP_ON: typing.ClassVar[Status]
+    COUNT: typing.ClassVar[str]
+
+    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
+        super().__init__(*args, **kwargs)
+        self.count = 0
+
+    def decide(self) -> TickGenerator:
+        limit = self.get_input(self.COUNT)
+        looping = limit == -1 or self.count < limit
+        while looping:
+            was_running = self.decorated.status == Status.RUNNING
+            status = yield from self.tick_child()
+            if status == Status.RUNNING:
+                return Status.RUNNING
+            if status != self.LOOP_ON:
+                self.count = 0
+                self.reset_child()
+                return status
+            self.count += 1
+            looping = limit == -1 or self.count < limit
+            self.reset_child()
+            if looping and not was_running:
+                return Status.RUNNING
+        self.count = 0
+        return self.LOOP_ON
+
+    def on_halt(self) -> None:
+        self.count = 0
+
+
+class Repeat(_Loop):
     """Run the child ``num_cycles`` times while it succeeds (-1 = forever); the first FAILURE fails it."""
 
     NODE_ID = "Repeat"
     PORTS = (input_port("num_cycles", int, required=True,
                         description="successful runs of the child needed; -1 repeats forever"),)
-
-    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
-        super().__init__(*args, **kwargs)
-        self.count = 0
-
-    def decide(self) -> TickGenerator:
-        cycles = self.get_input("num_cycles")
-        looping = cycles == -1 or self.count < cycles
-        while looping:
-            was_running = self.decorated.status == Status.RUNNING
-            status = yield from self.tick_child()
-            if status == Status.RUNNING:
-                return Status.RUNNING
-            if status == Status.FAILURE:
-                self.count = 0
-                self.reset_child()
-                return Status.FAILURE
-            self.count += 1
-            looping = cycles == -1 or self.count < cycles
-            self.reset_child()
-            if looping and not was_running:
-                return Status.RUNNING
-        self.count = 0
-        return Status.SUCCESS
-
-    def on_halt(self) -> None:
-        self.count = 0
+    LOOP_ON = Status.SUCCESS
+    COUNT = "num_cycles"
 
 
-class RetryUntilSuccessful(Decorator):
+class RetryUntilSuccessful(_Loop):
     """Re-run a failing child up to ``num_attempts`` times (-1 = forever); the first SUCCESS succeeds."""
 
     NODE_ID = "RetryUntilSuccessful"
     PORTS = (input_port("num_attempts", int, required=True,
                         description="attempts before giving up; -1 retries forever"),)
-
-    def __init__(self, *args: typing.Any, **kwargs: typing.Any):
-        super().__init__(*args, **kwargs)
-        self.count = 0
-
-    def decide(self) -> TickGenerator:
-        attempts = self.get_input("num_attempts")
-        looping = attempts == -1 or self.count < attempts
-        while looping:
-            was_running = self.decorated.status == Status.RUNNING
-            status = yield from self.tick_child()
-            if status == Status.RUNNING:
-                return Status.RUNNING
-            if status == Status.SUCCESS:
-                self.count = 0
-                self.reset_child()
-                return Status.SUCCESS
-            self.count += 1
-            looping = attempts == -1 or self.count < attempts
-            self.reset_child()
-            if looping and not was_running:
-                return Status.RUNNING
-        self.count = 0
-        return Status.FAILURE
-
-    def on_halt(self) -> None:
-        self.count = 0
+    LOOP_ON = Status.FAILURE
+    COUNT = "num_attempts"
 
 
 class KeepRunningUntilFailure(Decorator):
