@@ -154,6 +154,54 @@ class RobotConfig:
 
 
 @dataclass(frozen=True)
+class GraspingConfig:
+    """GPD-style grasp candidate detection and its weights-free geometric score.
+
+    Sources: GPD's cfg/ros_eigen_params.cfg and code defaults (atenpas/gpd), the paper's 500 seeds and
+    top K = 50, the paper's aperture limits (REFERENCE.md, "GPD", "The paper"). The hand geometry
+    comes from the gripper section.
+    """
+
+    num_seeds: int = param(500, "random seed points per detection (the paper ran GPD with 500 samples)", min=1)
+    voxel_size: float = param(0.003, "voxel edge for thinning the cloud (m; GPD's 3 mm)", min=1e-4)
+    normals_radius: float = param(0.03, "neighbourhood radius for surface normals (m; GPD's 3 cm)", min=1e-4)
+    frame_radius: float = param(0.01, "radius of the normals that make a seed's local frame (m; GPD nn_radius)",
+                                min=1e-4)
+    num_orientations: int = param(8, "hand orientations about the curvature axis, over [-90, 90) degrees (GPD)",
+                                  min=1)
+    num_finger_placements: int = param(10, "lateral finger placements per orientation (GPD, hard-coded 10)", min=2)
+    init_bite: float = param(0.01, "how far the fingers first reach past the seed along the approach (m; GPD)",
+                             min=0.0)
+    deepen_step: float = param(0.005, "step for pushing the hand deeper onto the object (m; GPD)", min=1e-4)
+    friction_cone_deg: float = param(20.0, "friction cone half-angle for viable jaw contacts (deg; GPD)",
+                                     min=0.0, max=90.0)
+    min_viable: int = param(6, "viable contacts per jaw for a FULL antipodal grasp; support saturates here (GPD)",
+                            min=1)
+    extremal_threshold: float = param(0.003, "contacts lie within this of a jaw's extreme closing point (m; GPD)",
+                                      min=0.0)
+    min_width: float = param(0.005, "narrowest grasp kept (m; the paper's aperture limit alpha)", min=0.0)
+    aperture_margin: float = param(
+        0.005, "width margin to the aperture limits that counts as full (m; the paper's clearance gamma)", min=1e-6)
+    clearance_full: float = param(
+        0.005, "finger-to-nearest-point gap that counts as full clearance (m; the paper's gamma)", min=1e-6)
+    workspace_min: tuple[float, float, float] = param(
+        (-10.0, -10.0, -10.0), "lower corner of the crop box, cloud frame (m); large so nothing is cut by default")
+    workspace_max: tuple[float, float, float] = param(
+        (10.0, 10.0, 10.0), "upper corner of the crop box, cloud frame (m)")
+    nms_distance: float = param(0.03, "grasps nearer than this AND within nms_angle_deg of a better one are dropped "
+                                "(m; graspnetAPI's NMS)", min=0.0)
+    nms_angle_deg: float = param(30.0, "rotation angle for NMS (deg; graspnetAPI's NMS)", min=0.0, max=180.0)
+    top_k: int = param(50, "grasps returned, best first (the paper's K = 50)", min=1)
+    weight_antipodal: float = param(
+        2.0, "score weight of antipodal quality: force closure is what holds the object, so it counts double",
+        min=0.0)
+    weight_support: float = param(1.0, "score weight of contacts per jaw (patch size; GPD's FULL test)", min=0.0)
+    weight_bite: float = param(1.0, "score weight of bite depth (object length between the pads)", min=0.0)
+    weight_clearance: float = param(1.0, "score weight of finger clearance (tolerance to cloud noise)", min=0.0)
+    weight_aperture: float = param(1.0, "score weight of width margin to the aperture limits", min=0.0)
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -162,6 +210,7 @@ class Config:
     robot: RobotConfig = section(RobotConfig)
     arm: ArmConfig = section(ArmConfig)
     gripper: GripperConfig = section(GripperConfig)
+    grasping: GraspingConfig = section(GraspingConfig)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -1,0 +1,1 @@
+"""Grasp candidate detection, scoring, ranking, feasibility and quality metrics."""

@@ -1,0 +1,99 @@
+"""Grasp detection on an unsegmented point cloud: GPD-style candidates, geometric score, NMS, top K."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from autotrans.config import GraspingConfig, GripperConfig
+from autotrans.robot import Grasp, PointCloud
+from autotrans.skills.grasping import candidates as cand
+from autotrans.skills.grasping.scoring import non_maximum_suppression, score_candidates
+from autotrans.skills.perception import pointcloud
+
+STAGES = ("preprocess", "normals", "frames", "hand_search", "scoring", "nms")
+
+
+@dataclass(frozen=True)
+class DetectionResult:
+    """The outcome of one detection.
+
+    Attributes:
+        grasps: the best grasps after NMS, best first (at most ``top_k``), in the cloud's frame.
+        candidates_total: valid candidates scored (inside the aperture limits), before NMS.
+        timings: wall-clock seconds per stage (see :data:`STAGES`) and ``total``.
+        counts: points and hypotheses at each step (input and processed points, seeds, hypotheses,
+            palm collisions, no free placement, empty closing region, valid, width out of range,
+            scored, FULL and HALF antipodal, returned).
+        cloud: the processed cloud (cropped, voxelised, with normals) the grasps were found on.
+    """
+
+    grasps: list[Grasp]
+    candidates_total: int
+    timings: dict[str, float] = field(default_factory=dict)
+    counts: dict[str, int] = field(default_factory=dict)
+    cloud: PointCloud | None = None
+
+
+def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperConfig,
+                  rng: np.random.Generator) -> DetectionResult:
+    """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
+
+    Args:
+        cloud: the cloud (its viewpoints must be the cameras' positions in the cloud's frame).
+        config: grasping parameters.
+        gripper: the hand geometry.
+        rng: draws the seed points; the same generator state gives the same grasps.
+
+    Returns:
+        The ranked grasps and the diagnostics.
+    """
+    timings: dict[str, float] = {}
+    clock = time.perf_counter()
+    start = clock
+
+    def lap(stage: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        timings[stage] = now - clock
+        clock = now
+
+    processed = cand.preprocess(cloud, config)
+    lap("preprocess")
+    processed = pointcloud.estimate_normals(processed, config.normals_radius)
+    lap("normals")
+    seeds = cand.sample_seeds(len(processed), config.num_seeds, rng)
+    tree = cKDTree(processed.points)
+    frames = cand.local_frames(processed, tree, seeds, config.frame_radius) if len(seeds) else np.zeros((0, 3, 3))
+    lap("frames")
+    found, search = cand.hand_search(processed, tree, seeds, frames, config, gripper)
+    in_range = (found.widths >= config.min_width) & (found.widths <= gripper.max_width)
+    scored_set = found.select(in_range)
+    lap("hand_search")
+    scores, parts = score_candidates(scored_set, config, gripper)
+    lap("scoring")
+    kept = non_maximum_suppression(scored_set.positions, scored_set.rotations, scores, config.nms_distance,
+                                   math.radians(config.nms_angle_deg), config.top_k)
+    grasps = [
+        Grasp(position=scored_set.positions[i].copy(), rotation=scored_set.rotations[i].copy(),
+              width=float(scored_set.widths[i]), score=float(scores[i]),
+              parts={name: float(values[i]) for name, values in parts.items()}, frame=processed.frame)
+        for i in kept
+    ]
+    lap("nms")
+    timings["total"] = time.perf_counter() - start
+    label = parts["label"]
+    counts = {
+        "input_points": len(cloud), "processed_points": len(processed), "seeds": len(seeds),
+        "hypotheses": search.hypotheses, "palm_collision": search.palm_collision,
+        "no_free_placement": search.no_free_placement, "empty_closing_region": search.empty_closing_region,
+        "valid": search.valid, "width_out_of_range": int(np.count_nonzero(~in_range)),
+        "scored": len(scored_set), "full_antipodal": int(np.count_nonzero(label == 1.0)),
+        "half_antipodal": int(np.count_nonzero(label == 0.5)), "returned": len(grasps),
+    }
+    return DetectionResult(grasps=grasps, candidates_total=len(scored_set), timings=timings, counts=counts,
+                           cloud=processed)

@@ -1,0 +1,1 @@
+"""Point clouds: files, operations, registration, cloud-to-scan and the bin drop point."""

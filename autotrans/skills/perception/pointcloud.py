@@ -1,0 +1,206 @@
+"""Operations on :class:`autotrans.robot.PointCloud`: crop, voxelise, transform, merge, surface normals.
+
+Every function returns a new cloud and keeps each point's ``view_index`` (which camera saw it), because
+normals are oriented toward that camera and grasp detection depends on the orientation being right.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.sparse
+from scipy.spatial import cKDTree
+
+from autotrans.robot import PointCloud
+
+# Fewer neighbours than this cannot span a plane, so PCA has no normal to give.
+_MIN_PLANE_POINTS = 3
+
+
+def _subset(cloud: PointCloud, keep: np.ndarray) -> PointCloud:
+    """The cloud restricted to ``keep`` (a boolean mask or an index array), all per-point fields alike."""
+    return PointCloud(
+        points=cloud.points[keep],
+        frame=cloud.frame,
+        viewpoints=cloud.viewpoints,
+        view_index=cloud.view_index[keep],
+        normals=None if cloud.normals is None else cloud.normals[keep],
+        stamp=cloud.stamp,
+    )
+
+
+def remove_non_finite(cloud: PointCloud) -> PointCloud:
+    """Drop points with a NaN or infinite coordinate (organized clouds mark missing pixels so).
+
+    Args:
+        cloud: any cloud.
+
+    Returns:
+        The cloud without those points.
+    """
+    keep = np.isfinite(cloud.points).all(axis=1)
+    return cloud if keep.all() else _subset(cloud, keep)
+
+
+def crop_box(cloud: PointCloud, lo: Sequence[float] | np.ndarray, hi: Sequence[float] | np.ndarray) -> PointCloud:
+    """Keep the points inside an axis-aligned box of the cloud's frame (bounds included).
+
+    Args:
+        cloud: the cloud to crop.
+        lo: (3,) lower corner.
+        hi: (3,) upper corner.
+
+    Returns:
+        The points with ``lo <= p <= hi`` on every axis, with their view indices and normals.
+    """
+    lo_arr = np.asarray(lo, dtype=float).reshape(3)
+    hi_arr = np.asarray(hi, dtype=float).reshape(3)
+    keep = np.all((cloud.points >= lo_arr) & (cloud.points <= hi_arr), axis=1)
+    return _subset(cloud, keep)
+
+
+def voxel_downsample(cloud: PointCloud, size: float) -> PointCloud:
+    """Keep one point per cubic cell of edge ``size``: the measured point nearest the cell's centre.
+
+    GPD snaps the kept point to the cell corner; keeping a real measurement instead avoids shifting
+    the surface by up to one cell, and keeps that point's view index and normal.
+
+    Args:
+        cloud: the cloud to thin.
+        size: cell edge in metres (> 0).
+
+    Returns:
+        The thinned cloud, points in their original order.
+
+    Raises:
+        ValueError: if ``size`` is not positive.
+    """
+    if not size > 0.0:
+        raise ValueError(f"voxel size must be positive, got {size}")
+    if len(cloud) == 0:
+        return cloud
+    scaled = cloud.points / size
+    cells = np.floor(scaled).astype(np.int64)
+    cells -= cells.min(axis=0)
+    extent = cells.max(axis=0) + 1
+    if float(np.prod(extent.astype(float))) < 2.0**62:
+        key = (cells[:, 0] * extent[1] + cells[:, 1]) * extent[2] + cells[:, 2]
+    else:  # a huge sparse extent would overflow one int64 key: fall back to row-wise uniqueness
+        key = np.unique(cells, axis=0, return_inverse=True)[1].reshape(-1)
+    off_centre = np.sum((scaled - np.floor(scaled) - 0.5) ** 2, axis=1)
+    order = np.lexsort((off_centre, key))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = key[order[1:]] != key[order[:-1]]
+    return _subset(cloud, np.sort(order[first]))
+
+
+def transform(cloud: PointCloud, matrix: np.ndarray, frame: str) -> PointCloud:
+    """Express the cloud in another frame.
+
+    Args:
+        cloud: the cloud, in its current frame.
+        matrix: (4, 4) homogeneous transform taking current-frame coordinates to ``frame``.
+        frame: the name of the new frame.
+
+    Returns:
+        Points, viewpoints and normals (rotated only) in ``frame``.
+    """
+    matrix = np.asarray(matrix, dtype=float).reshape(4, 4)
+    rotation, translation = matrix[:3, :3], matrix[:3, 3]
+    return PointCloud(
+        points=cloud.points @ rotation.T + translation,
+        frame=frame,
+        viewpoints=cloud.viewpoints @ rotation.T + translation,
+        view_index=cloud.view_index,
+        normals=None if cloud.normals is None else cloud.normals @ rotation.T,
+        stamp=cloud.stamp,
+    )
+
+
+def merge(clouds: Sequence[PointCloud]) -> PointCloud:
+    """Concatenate clouds of one frame; each keeps its own viewpoints (view indices are shifted).
+
+    Args:
+        clouds: one or more clouds, all in the same frame.
+
+    Returns:
+        One cloud; normals are kept only if every input has them; the stamp is the latest.
+
+    Raises:
+        ValueError: on an empty list or clouds in different frames.
+    """
+    if not clouds:
+        raise ValueError("merge needs at least one cloud")
+    frames = {c.frame for c in clouds}
+    if len(frames) != 1:
+        raise ValueError(f"clouds are in different frames {sorted(frames)}; transform them into one first")
+    offsets = np.cumsum([0] + [len(c.viewpoints) for c in clouds[:-1]])
+    with_normals = all(c.normals is not None for c in clouds)
+    return PointCloud(
+        points=np.concatenate([c.points for c in clouds]),
+        frame=clouds[0].frame,
+        viewpoints=np.concatenate([c.viewpoints for c in clouds]),
+        view_index=np.concatenate([c.view_index + off for c, off in zip(clouds, offsets, strict=True)]),
+        normals=np.concatenate([c.normals for c in clouds]) if with_normals else None,  # type: ignore[misc]
+        stamp=max(c.stamp for c in clouds),
+    )
+
+
+def estimate_normals(cloud: PointCloud, radius: float) -> PointCloud:
+    """Surface normals by PCA over each point's ``radius`` neighbourhood, oriented toward its camera.
+
+    As GPD does for unorganized clouds, each camera's points are treated separately (neighbours come
+    from the same view), and every normal is flipped, if needed, to point toward the viewpoint of the
+    camera that saw the point; a wrong viewpoint would turn every normal inward. A point with fewer
+    than three neighbours spans no plane; its normal is the direction to its camera.
+
+    The neighbourhood sums are computed for all points at once: the KD-tree lists the neighbour
+    pairs, and a sparse pair matrix times the per-point moments (1, p, p p^T) gives every
+    neighbourhood's count, mean and covariance in one product (a Python loop over points would be
+    ~100 times slower).
+
+    Args:
+        cloud: any cloud with valid viewpoints.
+        radius: neighbourhood radius in metres (> 0).
+
+    Returns:
+        The same points with unit ``normals``.
+
+    Raises:
+        ValueError: if ``radius`` is not positive.
+    """
+    if not radius > 0.0:
+        raise ValueError(f"normal radius must be positive, got {radius}")
+    normals = np.zeros_like(cloud.points)
+    for view in np.unique(cloud.view_index):
+        members = np.flatnonzero(cloud.view_index == view)
+        normals[members] = _view_normals(cloud.points[members], cloud.viewpoints[view], radius)
+    return PointCloud(points=cloud.points, frame=cloud.frame, viewpoints=cloud.viewpoints,
+                      view_index=cloud.view_index, normals=normals, stamp=cloud.stamp)
+
+
+def _view_normals(points: np.ndarray, viewpoint: np.ndarray, radius: float) -> np.ndarray:
+    """Oriented PCA normals of one camera's points."""
+    count = len(points)
+    centred = points - points.mean(axis=0)  # keeps the moment sums well conditioned
+    x, y, z = centred.T
+    moments = np.column_stack([np.ones(count), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
+    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
+    upper = scipy.sparse.coo_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
+    sums = moments + upper @ moments + upper.T @ moments  # each point is its own neighbour too
+    n = sums[:, 0]
+    mean = sums[:, 1:4] / n[:, None]
+    cov = np.empty((count, 3, 3))
+    for k, (a, b) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+        cov[:, a, b] = sums[:, 4 + k] / n - mean[:, a] * mean[:, b]
+        cov[:, b, a] = cov[:, a, b]
+    normals = np.linalg.eigh(cov)[1][:, :, 0]  # eigenvector of the smallest eigenvalue
+    to_camera = viewpoint - points
+    distance = np.linalg.norm(to_camera, axis=1, keepdims=True)
+    to_camera = np.divide(to_camera, distance, out=np.zeros_like(to_camera), where=distance > 0)
+    sparse = n < _MIN_PLANE_POINTS
+    normals[sparse] = to_camera[sparse]
+    flip = np.einsum("ij,ij->i", normals, to_camera) < 0.0
+    normals[flip] *= -1.0
+    return normals
