@@ -188,10 +188,16 @@ class GraspingConfig:
         (-10.0, -10.0, -10.0), "lower corner of the crop box, cloud frame (m); large so nothing is cut by default")
     workspace_max: tuple[float, float, float] = param(
         (10.0, 10.0, 10.0), "upper corner of the crop box, cloud frame (m)")
-    nms_distance: float = param(0.03, "grasps nearer than this AND within nms_angle_deg of a better one are dropped "
-                                "(m; graspnetAPI's NMS)", min=0.0)
-    nms_angle_deg: float = param(30.0, "rotation angle for NMS (deg; graspnetAPI's NMS)", min=0.0, max=180.0)
+    nms_distance: float = param(0.02, "grasps nearer than this AND within nms_angle_deg of a better one are dropped "
+                                "(m; about one 22 mm pad width: closer grasps press on the same patch)", min=0.0)
+    nms_angle_deg: float = param(20.0, "rotation angle for NMS (deg; the friction cone half-angle)", min=0.0, max=180.0)
     top_k: int = param(50, "grasps returned, best first (the paper's K = 50)", min=1)
+    visibility_bin: float = param(
+        0.005, "angular bin of the depth maps that tell seen-free space (rad; ~1.5 voxels at 1 m)", min=1e-5)
+    visibility_margin: float = param(
+        0.005, "depth tolerance when testing whether a finger is in seen-free space (m; depth noise at ~1 m)",
+        min=0.0)
+    finger_samples: int = param(4, "points along each finger tested for seen-free space", min=1)
     weight_antipodal: float = param(
         2.0, "score weight of antipodal quality: force closure is what holds the object, so it counts double",
         min=0.0)

@@ -74,7 +74,7 @@ def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperCon
     in_range = (found.widths >= config.min_width) & (found.widths <= gripper.max_width)
     scored_set = found.select(in_range)
     lap("hand_search")
-    scores, parts = score_candidates(scored_set, config, gripper)
+    scores, parts = score_candidates(scored_set, processed, config, gripper)
     lap("scoring")
     kept = non_maximum_suppression(scored_set.positions, scored_set.rotations, scores, config.nms_distance,
                                    math.radians(config.nms_angle_deg), config.top_k)

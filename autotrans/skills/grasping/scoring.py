@@ -20,10 +20,18 @@ score is built from the same hand-frame points the network would have seen. Ever
   saturating at ``clearance_full``: room for calibration and depth noise when the fingers go in.
 - ``aperture``: the width's margin to [min_width, max_width], saturating at ``aperture_margin`` (the
   paper's w term shape): a width at a limit either cannot be grasped or leaves no slack.
+- ``visibility``: share of sample points along both fingers that a camera saw to be empty space.
+  GPD's hand search treats every unseen place as free; a finger behind a surface (in its shadow)
+  or beyond the edge of the view may hit matter the camera could not see. GPD feeds this shadow
+  to its network as an image channel; here it is scored directly.
 
-score = sum_k w_k part_k / sum_k w_k, with the weights in GraspingConfig (antipodal counts double
-as the one part about force closure; the other four are robustness margins). The weighted mean
-keeps the score graded: a grasp weak in one part still ranks by the others.
+score = visibility * sum_k w_k part_k / sum_k w_k over the other five parts, with the weights in
+GraspingConfig (antipodal counts double as the one part about force closure; the other four are
+robustness margins). The weighted mean keeps the score graded: a grasp weak in one part still ranks
+by the others. Visibility multiplies instead: it is not a quality but the share of the fingers'
+path known to be free, and a finger that hits hidden matter fails the grasp whatever its quality
+(on table_mug.pcd, the hand slid onto the table at the edge of the camera's view, one finger under
+the table, would otherwise outrank grasps on the mug).
 
 Also ``label``: GPD's antipodal label as a diagnostic, 1 FULL (both jaws have ``min_viable`` viable
 contacts over their common patch), 0.5 HALF (one jaw has viable contacts), 0 none.
@@ -37,18 +45,21 @@ import numpy as np
 
 from autotrans.config import GraspingConfig, GripperConfig
 from autotrans.errors import InputError
+from autotrans.robot import PointCloud
 from autotrans.skills.grasping.candidates import CandidateSet
+from autotrans.skills.perception.pointcloud import seen_free
 
-PART_NAMES = ("antipodal", "support", "bite", "clearance", "aperture")
+PART_NAMES = ("antipodal", "support", "bite", "clearance", "aperture", "visibility")
 LABEL_NONE, LABEL_HALF, LABEL_FULL = 0.0, 0.5, 1.0
 
 
-def score_candidates(candidates: CandidateSet, config: GraspingConfig,
+def score_candidates(candidates: CandidateSet, cloud: PointCloud, config: GraspingConfig,
                      gripper: GripperConfig) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Score every candidate from its closing-region points.
+    """Score every candidate from its closing-region points and the space its fingers sweep.
 
     Args:
         candidates: candidates with their hand-frame closing points and normals.
+        cloud: the cloud the candidates were found on (its viewpoints tell seen-free space).
         config: grasping parameters (contact thresholds, saturations, weights).
         gripper: the hand (pad length for the bite, widest opening).
 
@@ -102,12 +113,36 @@ def score_candidates(candidates: CandidateSet, config: GraspingConfig,
     clearance = np.clip(candidates.clearance / config.clearance_full, 0.0, 1.0)
     margin = np.minimum(candidates.widths - config.min_width, gripper.max_width - candidates.widths)
     aperture = np.clip(margin / config.aperture_margin, 0.0, 1.0)
+    visibility = finger_visibility(candidates, cloud, config, gripper)
 
-    stacked = np.stack([antipodal, support, bite, clearance, aperture])
-    scores = weights @ stacked / weights.sum()
+    stacked = np.stack([antipodal, support, bite, clearance, aperture, visibility])
+    scores = visibility * (weights @ stacked[:-1]) / weights.sum()
     parts = dict(zip(PART_NAMES, stacked, strict=True))
     parts.update(label=label, viable_left=n_left.astype(float), viable_right=n_right.astype(float))
     return scores, parts
+
+
+def finger_visibility(candidates: CandidateSet, cloud: PointCloud, config: GraspingConfig,
+                      gripper: GripperConfig) -> np.ndarray:
+    """Share of points along both fingers' centre lines, palm to tip, that a camera saw empty.
+
+    Args:
+        candidates: the candidates.
+        cloud: the cloud they were found on, with its viewpoints.
+        config: sample count, depth-map bin and margin.
+        gripper: the hand geometry.
+
+    Returns:
+        (C,) values in [0, 1].
+    """
+    count, samples = len(candidates), config.finger_samples
+    along = (np.arange(samples) + 0.5) / samples * gripper.hand_depth
+    lateral = 0.5 * (gripper.outer_diameter - gripper.finger_width) * np.array([-1.0, 1.0])
+    approach, closing = candidates.rotations[:, :, 0], candidates.rotations[:, :, 1]
+    queries = (candidates.positions[:, None, None, :] + along[None, :, None, None] * approach[:, None, None, :]
+               + lateral[None, None, :, None] * closing[:, None, None, :])
+    free = seen_free(cloud, queries.reshape(-1, 3), config.visibility_bin, config.visibility_margin)
+    return free.reshape(count, -1).mean(axis=1)
 
 
 def _full_antipodal(x: np.ndarray, z: np.ndarray, viable_left: np.ndarray, viable_right: np.ndarray,

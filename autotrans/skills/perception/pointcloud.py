@@ -204,3 +204,75 @@ def _view_normals(points: np.ndarray, viewpoint: np.ndarray, radius: float) -> n
     flip = np.einsum("ij,ij->i", normals, to_camera) < 0.0
     normals[flip] *= -1.0
     return normals
+
+
+def seen_free(cloud: PointCloud, queries: np.ndarray, bin_angle: float, margin: float) -> np.ndarray:
+    """Whether each query point lies in space some camera saw to be empty.
+
+    Each camera's points become a depth map: a pinhole (gnomonic) projection around the camera's
+    mean viewing direction, binned every ``bin_angle`` radians, holding the nearest range per bin. A
+    query is seen free by that camera if its bin holds a surface more than ``margin`` farther away
+    than the query: the camera looked through it. A query behind a surface, in an empty bin or
+    outside the camera's view is not known to be free (GPD calls that space the shadow).
+
+    Args:
+        cloud: the cloud with its viewpoints and view indices.
+        queries: (Q, 3) points in the cloud's frame.
+        bin_angle: angular bin size, radians (> 0).
+        margin: depth tolerance, metres.
+
+    Returns:
+        (Q,) True where at least one camera saw the point free.
+    """
+    queries = np.asarray(queries, dtype=float).reshape(-1, 3)
+    free = np.zeros(len(queries), dtype=bool)
+    for view in np.unique(cloud.view_index):
+        origin = cloud.viewpoints[view]
+        rays = cloud.points[cloud.view_index == view] - origin
+        ranges = np.linalg.norm(rays, axis=1)
+        seen = ranges > 0
+        rays, ranges = rays[seen], ranges[seen]
+        if not len(rays):
+            continue
+        forward = (rays / ranges[:, None]).mean(axis=0)
+        forward /= np.linalg.norm(forward)
+        # Any two axes perpendicular to the mean view direction make the image plane.
+        side = np.cross(forward, [1.0, 0.0, 0.0] if abs(forward[0]) < 0.9 else [0.0, 1.0, 0.0])
+        side /= np.linalg.norm(side)
+        basis = np.stack([side, np.cross(forward, side), forward])
+        map_keys, map_ranges = _depth_map(rays @ basis.T, ranges, bin_angle)
+        if not len(map_keys):
+            continue
+        query_rays = queries - origin
+        query_keys, ahead = _pixel_keys(query_rays @ basis.T, bin_angle)
+        slot = np.clip(np.searchsorted(map_keys, query_keys), 0, len(map_keys) - 1)
+        known = ahead & (map_keys[slot] == query_keys)
+        beyond = map_ranges[slot] > np.linalg.norm(query_rays, axis=1) + margin
+        free |= known & beyond
+    return free
+
+
+# Rays more than ~84 degrees off the view direction fall outside any depth camera's field of view.
+_MIN_FORWARD = 0.1
+_KEY_SPAN = 1 << 20
+
+
+def _pixel_keys(camera_rays: np.ndarray, bin_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Image-bin keys of rays in camera coordinates (z forward) and whether each ray is in front."""
+    ahead = camera_rays[:, 2] > _MIN_FORWARD * np.linalg.norm(camera_rays, axis=1)
+    depth = np.where(ahead, camera_rays[:, 2], 1.0)
+    u = np.floor(camera_rays[:, 0] / depth / bin_angle).astype(np.int64)
+    v = np.floor(camera_rays[:, 1] / depth / bin_angle).astype(np.int64)
+    half = _KEY_SPAN // 2
+    return (np.clip(u, -half, half - 1) + half) * _KEY_SPAN + np.clip(v, -half, half - 1) + half, ahead
+
+
+def _depth_map(camera_rays: np.ndarray, ranges: np.ndarray, bin_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted bin keys and the nearest range in each bin."""
+    keys, ahead = _pixel_keys(camera_rays, bin_angle)
+    keys, ranges = keys[ahead], ranges[ahead]
+    order = np.lexsort((ranges, keys))
+    keys, ranges = keys[order], ranges[order]
+    first = np.ones(len(keys), dtype=bool)
+    first[1:] = keys[1:] != keys[:-1]
+    return keys[first], ranges[first]
