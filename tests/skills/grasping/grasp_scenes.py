@@ -1,0 +1,127 @@
+"""Synthetic single-view clouds for grasp tests and benchmarks: a pinhole camera ray-cast onto a floor,
+axis-aligned boxes and upright cylinders (exact intersections, so the cloud has real occlusion)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from autotrans.robot import PointCloud
+
+
+@dataclass(frozen=True)
+class Box:
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    centre: tuple[float, float]
+    radius: float
+    height: float
+
+
+def camera_rays(position, target, width: int, height: int, fov_deg: float) -> np.ndarray:
+    """Unit ray directions of a pinhole camera (horizontal field of view fov_deg)."""
+    position, target = np.asarray(position, float), np.asarray(target, float)
+    forward = target - position
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    focal = (width / 2) / np.tan(np.radians(fov_deg) / 2)
+    u, v = np.meshgrid(np.arange(width) - width / 2 + 0.5, np.arange(height) - height / 2 + 0.5)
+    rays = forward + (u.reshape(-1, 1) * right - v.reshape(-1, 1) * up) / focal
+    return rays / np.linalg.norm(rays, axis=1, keepdims=True)
+
+
+def _hit_box(origin, rays, box: Box) -> np.ndarray:
+    lo, hi = np.asarray(box.lo), np.asarray(box.hi)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = (lo - origin) / rays, (hi - origin) / rays
+    near = np.nanmax(np.minimum(t1, t2), axis=1)
+    far = np.nanmin(np.maximum(t1, t2), axis=1)
+    return np.where((near <= far) & (near > 0), near, np.inf)
+
+
+def _hit_cylinder(origin, rays, cyl: Cylinder) -> np.ndarray:
+    ox, oy = origin[0] - cyl.centre[0], origin[1] - cyl.centre[1]
+    a = rays[:, 0] ** 2 + rays[:, 1] ** 2
+    b = 2 * (ox * rays[:, 0] + oy * rays[:, 1])
+    c = ox**2 + oy**2 - cyl.radius**2
+    disc = b * b - 4 * a * c
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_side = (-b - np.sqrt(disc)) / (2 * a)
+    z_side = origin[2] + t_side * rays[:, 2]
+    t_side = np.where((disc >= 0) & (t_side > 0) & (z_side >= 0) & (z_side <= cyl.height), t_side, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_top = (cyl.height - origin[2]) / rays[:, 2]
+    px, py = ox + t_top * rays[:, 0], oy + t_top * rays[:, 1]
+    t_top = np.where((t_top > 0) & (px**2 + py**2 <= cyl.radius**2), t_top, np.inf)
+    return np.minimum(t_side, t_top)
+
+
+def render(camera, target, shapes, width: int = 320, height: int = 240, fov_deg: float = 45.0,
+           noise: float = 0.0, rng: np.random.Generator | None = None, frame: str = "base") -> PointCloud:
+    """Ray-cast a floor (z = 0) and shapes; return the hit points with the camera as viewpoint."""
+    origin = np.asarray(camera, float)
+    rays = camera_rays(origin, target, width, height, fov_deg)
+    with np.errstate(divide="ignore"):
+        t = np.where(rays[:, 2] < 0, -origin[2] / rays[:, 2], np.inf)
+    for shape in shapes:
+        hit_shape = _hit_box if isinstance(shape, Box) else _hit_cylinder
+        t = np.minimum(t, hit_shape(origin, rays, shape))
+    hit = np.isfinite(t)
+    ranges = t[hit]
+    if noise and rng is not None:
+        ranges = ranges + rng.normal(0.0, noise, len(ranges))
+    points = origin + rays[hit] * ranges[:, None]
+    return PointCloud(points=points, frame=frame, viewpoints=origin[None, :])
+
+
+BOX = Box((0.55, -0.03, 0.0), (0.61, 0.02, 0.08))
+CYLINDER = Cylinder((0.60, 0.15, ), 0.035, 0.10)
+CAMERA = (0.0, 0.0, 0.9)
+TARGET = (0.6, 0.05, 0.0)
+
+
+def floor_scene(width: int = 320, height: int = 240, rng: np.random.Generator | None = None) -> PointCloud:
+    """A box and a cylinder on the floor, seen from a camera 0.9 m up, 0.6 m behind them."""
+    return render(CAMERA, TARGET, [BOX, CYLINDER], width, height, fov_deg=40.0, noise=0.0005 if rng else 0.0,
+                  rng=rng)
+
+
+def on_shapes(points: np.ndarray, shapes, margin: float = 0.01) -> np.ndarray:
+    """Which points lie within ``margin`` of one of the shapes (and above the floor by ``margin / 2``)."""
+    inside = np.zeros(len(points), dtype=bool)
+    for shape in shapes:
+        if isinstance(shape, Box):
+            lo, hi = np.asarray(shape.lo) - margin, np.asarray(shape.hi) + margin
+            inside |= np.all((points >= lo) & (points <= hi), axis=1)
+        else:
+            radial = np.hypot(points[:, 0] - shape.centre[0], points[:, 1] - shape.centre[1])
+            inside |= (radial <= shape.radius + margin) & (points[:, 2] <= shape.height + margin)
+    return inside & (points[:, 2] > margin / 2)
+
+
+def shared_data(start: Path, levels: int) -> Path:
+    """The project's shared data folder, found beside the repository clone."""
+    return start.resolve().parents[levels] / ".." / "shared" / "data"
+
+
+def load_ascii_pcd(path: Path) -> PointCloud:
+    """Minimal reader for an ASCII x y z PCD with one VIEWPOINT (test use only; the package has its own)."""
+    header_lines, viewpoint = 0, np.zeros(3)
+    with open(path, encoding="ascii") as handle:
+        for line in handle:
+            header_lines += 1
+            if line.startswith("VIEWPOINT"):
+                viewpoint = np.array([float(v) for v in line.split()[1:4]])
+            if line.startswith("DATA"):
+                assert line.split()[1] == "ascii", "only ASCII PCD is read here"
+                break
+    points = np.loadtxt(path, skiprows=header_lines, usecols=(0, 1, 2))
+    return PointCloud(points=points, frame="camera", viewpoints=viewpoint[None, :])
