@@ -88,10 +88,18 @@ CAMERA = (0.0, 0.0, 0.9)
 TARGET = (0.6, 0.05, 0.0)
 
 
-def floor_scene(width: int = 320, height: int = 240, rng: np.random.Generator | None = None) -> PointCloud:
+def floor_scene(width: int = 240, height: int = 180, fov_deg: float = 25.0,
+                rng: np.random.Generator | None = None) -> PointCloud:
     """A box and a cylinder on the floor, seen from a camera 0.9 m up, 0.6 m behind them."""
-    return render(CAMERA, TARGET, [BOX, CYLINDER], width, height, fov_deg=40.0, noise=0.0005 if rng else 0.0,
+    return render(CAMERA, TARGET, [BOX, CYLINDER], width, height, fov_deg=fov_deg, noise=0.0005 if rng else 0.0,
                   rng=rng)
+
+
+def grasp_on_shapes(grasps, shapes, hand_depth: float, margin: float = 0.01, samples: int = 7) -> np.ndarray:
+    """Whether each grasp's centre line, hand base to fingertips, passes within ``margin`` of a shape."""
+    steps = np.linspace(0.0, hand_depth, samples)
+    line = np.array([[g.position + s * g.approach for s in steps] for g in grasps]).reshape(-1, 3)
+    return on_shapes(line, shapes, margin).reshape(len(grasps), samples).any(axis=1)
 
 
 def on_shapes(points: np.ndarray, shapes, margin: float = 0.01) -> np.ndarray:

@@ -1,0 +1,153 @@
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from grasp_scenes import BOX, CYLINDER, floor_scene, grasp_on_shapes, load_ascii_pcd, shared_data
+
+from autotrans.config import Config
+from autotrans.robot import PointCloud
+from autotrans.skills.grasping.detector import STAGES, detect_grasps
+from autotrans.skills.grasping.scoring import PART_NAMES
+from autotrans.skills.perception.pointcloud import transform
+
+CONFIG = Config()
+
+
+def detect(cloud, seed=0, config=CONFIG.grasping):
+    return detect_grasps(cloud, config, CONFIG.gripper, np.random.default_rng(seed))
+
+
+def on_objects(grasps, shapes=(BOX, CYLINDER)) -> np.ndarray:
+    return grasp_on_shapes(grasps, shapes, CONFIG.gripper.hand_depth)
+
+
+@pytest.fixture(scope="module")
+def floor():
+    return floor_scene(rng=np.random.default_rng(5))
+
+
+@pytest.fixture(scope="module")
+def floor_result(floor):
+    return detect(floor)
+
+
+def test_objects_on_a_floor_give_many_candidates_and_the_best_lie_on_the_objects(floor_result):
+    assert floor_result.candidates_total >= 150
+    grasps = floor_result.grasps
+    assert len(grasps) == CONFIG.grasping.top_k
+    on = on_objects(grasps)
+    assert on[:10].all()
+    assert on.sum() >= 40
+
+
+def test_grasps_are_ranked_well_formed_and_explained(floor_result, floor):
+    scores = [g.score for g in floor_result.grasps]
+    assert scores == sorted(scores, reverse=True)
+    for g in floor_result.grasps:
+        assert 0.0 <= g.score <= 1.0 and g.frame == floor.frame
+        assert np.allclose(g.rotation.T @ g.rotation, np.eye(3), atol=1e-9)
+        assert np.isclose(np.linalg.det(g.rotation), 1.0)
+        assert CONFIG.grasping.min_width <= g.width <= CONFIG.gripper.max_width
+        assert set(PART_NAMES) | {"label"} <= set(g.parts)
+    assert set(floor_result.timings) == set(STAGES) | {"total"}
+    counts = floor_result.counts
+    assert counts["seeds"] == 500 and counts["hypotheses"] == 4000
+    assert counts["valid"] == counts["scored"] + counts["width_out_of_range"]
+    assert counts["palm_collision"] + counts["no_free_placement"] + counts["empty_closing_region"] \
+        + counts["valid"] == counts["hypotheses"]
+
+
+def test_same_seed_same_grasps_other_seed_other_grasps(floor, floor_result):
+    again = detect(floor, seed=0)
+    assert [g.score for g in again.grasps] == [g.score for g in floor_result.grasps]
+    assert np.array_equal(np.array([g.position for g in again.grasps]),
+                          np.array([g.position for g in floor_result.grasps]))
+    other = detect(floor, seed=1)
+    assert [g.score for g in other.grasps] != [g.score for g in floor_result.grasps]
+
+
+def test_detection_works_in_any_frame(floor):
+    # The same scene expressed in a tilted, shifted frame (as a camera frame would be).
+    angle = 0.9
+    T = np.eye(4)
+    T[:3, :3] = [[1, 0, 0], [0, np.cos(angle), -np.sin(angle)], [0, np.sin(angle), np.cos(angle)]]
+    T[:3, 3] = [0.3, -1.0, 2.0]
+    moved = transform(floor, T, "camera")
+    result = detect(moved)
+    assert all(g.frame == "camera" for g in result.grasps)
+    inverse = np.linalg.inv(T)
+    back = [dataclasses.replace(g, position=inverse[:3, :3] @ g.position + inverse[:3, 3],
+                                rotation=inverse[:3, :3] @ g.rotation) for g in result.grasps]
+    on = on_objects(back)
+    assert on[:10].all() and on.sum() >= 40
+
+
+def test_wrong_viewpoint_is_worse_than_the_right_one(floor, floor_result):
+    # A camera under the floor turns every normal inward: the antipodal part collapses.
+    wrong = PointCloud(points=floor.points, frame=floor.frame, viewpoints=[[0.6, 0.05, -1.0]])
+    right_parts = np.mean([g.parts["antipodal"] for g in floor_result.grasps[:10]])
+    wrong_grasps = detect(wrong).grasps[:10]
+    wrong_parts = np.mean([g.parts["antipodal"] for g in wrong_grasps]) if wrong_grasps else 0.0
+    assert wrong_parts < right_parts
+
+
+def test_empty_and_tiny_clouds():
+    empty = detect(PointCloud(points=np.zeros((0, 3))))
+    assert empty.grasps == [] and empty.candidates_total == 0 and empty.counts["seeds"] == 0
+    tiny = detect(PointCloud(points=[[0, 0, 0], [0.01, 0, 0], [0, 0.01, 0]], viewpoints=[[0, 0, 1]]))
+    assert tiny.counts["seeds"] == 3 and tiny.counts["processed_points"] == 3
+
+
+def test_workspace_crop_removes_grasps_outside(floor):
+    config = dataclasses.replace(CONFIG.grasping, workspace_min=(0.4, 0.07, -1.0), workspace_max=(0.8, 0.3, 1.0))
+    result = detect(floor, config=config)
+    assert result.counts["processed_points"] < len(floor)
+    assert on_objects(result.grasps[:10], [CYLINDER]).all()  # only the cylinder is left inside the box
+
+
+# --------------------------------------------------------------------------------------------------
+# Real data: GPD's tutorial scene (a mug on a table, one view, camera at the origin)
+# --------------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def table_mug():
+    path = shared_data(Path(__file__), 3) / "table_mug.pcd"
+    if not path.exists():
+        pytest.skip(f"../shared/data not present: {path}")
+    return load_ascii_pcd(path)
+
+
+def fit_table(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float]:
+    """RANSAC plane, signed so the camera (origin) is on its positive side."""
+    best, best_count = (np.zeros(3), 0.0), -1
+    for _ in range(200):
+        a, b, c = points[rng.choice(len(points), 3, replace=False)]
+        normal = np.cross(b - a, c - a)
+        if np.linalg.norm(normal) < 1e-12:
+            continue
+        normal /= np.linalg.norm(normal)
+        offset = -normal @ a
+        count = np.count_nonzero(np.abs(points @ normal + offset) < 0.005)
+        if count > best_count:
+            best, best_count = (normal, offset), count
+    normal, offset = best
+    return (normal, offset) if offset > 0 else (-normal, -offset)
+
+
+def test_table_mug_gives_hundreds_of_candidates_mostly_on_the_mug(table_mug):
+    assert len(table_mug) == 104_444
+    normal, offset = fit_table(table_mug.points, np.random.default_rng(0))
+    height = table_mug.points @ normal + offset
+    mug = table_mug.points[height > 0.01]
+    assert 5_000 < len(mug) < 30_000  # the mug stands out of the table
+    lo, hi = np.percentile(mug, 1, axis=0) - 0.02, np.percentile(mug, 99, axis=0) + 0.02
+
+    result = detect(table_mug)
+    assert result.candidates_total >= 300
+    centres = np.array([g.position + 0.5 * CONFIG.gripper.hand_depth * g.approach for g in result.grasps])
+    on_mug = np.all((centres > lo) & (centres < hi), axis=1) & (centres @ normal + offset > 0.005)
+    assert len(result.grasps) == 50
+    assert on_mug.sum() > 25
+    assert on_mug[:5].all()
