@@ -64,7 +64,7 @@ def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperCon
 
     processed = cand.preprocess(cloud, config)
     lap("preprocess")
-    processed = pointcloud.estimate_normals(processed, config.normals_radius)
+    processed = pointcloud.estimate_normals(processed, config.normals_radius, config.normals_support_voxel)
     lap("normals")
     seeds = cand.sample_seeds(len(processed), config.num_seeds, rng)
     tree = cKDTree(processed.points)

@@ -147,3 +147,17 @@ def test_seen_free_space_by_any_of_several_cameras():
     assert not pc.seen_free(view1, np.array([[0.0, 0.0, -0.5]]), 0.005, 0.005)[0]
     both = pc.seen_free(merged, np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 1.5]]), 0.005, 0.005)
     assert both.tolist() == [True, True]  # z = 1.5 lies between camera 1 and its wall at z = 0
+
+
+def test_grouped_neighbours_approximate_the_exact_normals():
+    rng = np.random.default_rng(2)
+    d = rng.normal(size=(6000, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d = d[d[:, 2] > 0.2]
+    cloud = PointCloud(points=0.08 * d, viewpoints=[[0, 0, 2.0]])
+    exact = pc.estimate_normals(cloud, 0.03).normals
+    grouped = pc.estimate_normals(cloud, 0.03, support_voxel=0.01).normals
+    angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", exact, grouped), -1, 1)))
+    assert np.median(angle) < 1.0 and np.percentile(angle, 95) < 5.0
+    plane = PointCloud(points=grid_plane(), viewpoints=[[0, 0, 1]])
+    assert np.allclose(pc.estimate_normals(plane, 0.03, support_voxel=0.01).normals, [0, 0, 1], atol=1e-9)
