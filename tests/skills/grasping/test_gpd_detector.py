@@ -3,13 +3,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from grasp_scenes import BOX, CYLINDER, floor_scene, grasp_on_shapes, load_ascii_pcd, shared_data
+from grasp_scenes import BOX, CYLINDER, floor_scene, grasp_on_shapes, load_ascii_pcd, render, shared_data
 
 from autotrans.config import Config
 from autotrans.robot import PointCloud
 from autotrans.skills.grasping.detector import STAGES, detect_grasps
 from autotrans.skills.grasping.scoring import PART_NAMES
-from autotrans.skills.perception.pointcloud import transform
+from autotrans.skills.perception.pointcloud import merge, transform
 
 CONFIG = Config()
 
@@ -90,6 +90,18 @@ def test_wrong_viewpoint_is_worse_than_the_right_one(floor, floor_result):
     wrong_grasps = detect(wrong).grasps[:10]
     wrong_parts = np.mean([g.parts["antipodal"] for g in wrong_grasps]) if wrong_grasps else 0.0
     assert wrong_parts < right_parts
+
+
+def test_two_merged_views_give_fully_antipodal_grasps(floor_result):
+    # The paper's floor pick: two fixed cameras at the front sides, clouds merged in the base frame.
+    views = [render((0.0, side, 0.9), (0.6, 0.05, 0.0), [BOX, CYLINDER], 200, 150, fov_deg=25.0, noise=0.0005,
+                    rng=np.random.default_rng(i)) for i, side in enumerate((0.4, -0.4))]
+    result = detect(merge(views))
+    assert result.counts["full_antipodal"] > 0 and floor_result.counts["full_antipodal"] == 0
+    top = result.grasps[:10]
+    assert on_objects(top).all()
+    assert np.mean([g.parts["support"] for g in top]) > 0.5
+    assert np.mean([g.parts["support"] for g in floor_result.grasps[:10]]) < 0.5
 
 
 def test_empty_and_tiny_clouds():
