@@ -81,18 +81,23 @@ def voxel_downsample(cloud: PointCloud, size: float) -> PointCloud:
     if len(cloud) == 0:
         return cloud
     scaled = cloud.points / size
-    cells = np.floor(scaled).astype(np.int64)
-    cells -= cells.min(axis=0)
-    extent = cells.max(axis=0) + 1
-    if float(np.prod(extent.astype(float))) < 2.0**62:
-        key = (cells[:, 0] * extent[1] + cells[:, 1]) * extent[2] + cells[:, 2]
-    else:  # a huge sparse extent would overflow one int64 key: fall back to row-wise uniqueness
-        key = np.unique(cells, axis=0, return_inverse=True)[1].reshape(-1)
+    key = _cell_keys(scaled)
     off_centre = np.sum((scaled - np.floor(scaled) - 0.5) ** 2, axis=1)
     order = np.lexsort((off_centre, key))
     first = np.ones(len(order), dtype=bool)
     first[1:] = key[order[1:]] != key[order[:-1]]
     return _subset(cloud, np.sort(order[first]))
+
+
+def _cell_keys(scaled: np.ndarray) -> np.ndarray:
+    """One int64 key per unit cell of ``scaled`` coordinates (equal keys, same cell)."""
+    cells = np.floor(scaled).astype(np.int64)
+    cells -= cells.min(axis=0)
+    extent = cells.max(axis=0) + 1
+    if float(np.prod(extent.astype(float))) < 2.0**62:
+        return (cells[:, 0] * extent[1] + cells[:, 1]) * extent[2] + cells[:, 2]
+    # A huge, sparse extent would overflow one int64 key: fall back to row-wise uniqueness.
+    return np.unique(cells, axis=0, return_inverse=True)[1].reshape(-1)
 
 
 def transform(cloud: PointCloud, matrix: np.ndarray, frame: str) -> PointCloud:
@@ -194,8 +199,7 @@ def _view_normals(points: np.ndarray, viewpoint: np.ndarray, radius: float, supp
     x, y, z = (points - origin).T  # centred, which keeps the moment sums well conditioned
     moments = np.column_stack([np.ones(count), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
     if support_voxel > 0.0:
-        cells = np.floor(points / support_voxel).astype(np.int64)
-        cell_of = np.unique(cells, axis=0, return_inverse=True)[1].reshape(-1)
+        cell_of = np.unique(_cell_keys(points / support_voxel), return_inverse=True)[1]
         n_cells = int(cell_of.max()) + 1
         cell_moments = np.column_stack([np.bincount(cell_of, weights=m, minlength=n_cells) for m in moments.T])
         centroids = cell_moments[:, 1:4] / cell_moments[:, :1] + origin
