@@ -10,6 +10,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from autotrans.config import GraspingConfig, GripperConfig
+from autotrans.errors import InputError
 from autotrans.robot import Grasp, PointCloud
 from autotrans.skills.grasping import candidates as cand
 from autotrans.skills.grasping.scoring import non_maximum_suppression, score_candidates
@@ -39,6 +40,32 @@ class DetectionResult:
     cloud: PointCloud | None = None
 
 
+def check_config(config: GraspingConfig, gripper: GripperConfig) -> None:
+    """Refuse parameter combinations that single-field bounds cannot catch.
+
+    Args:
+        config: grasping parameters.
+        gripper: the hand geometry.
+
+    Raises:
+        InputError: one line per problem, naming the keys and the fix.
+    """
+    problems = []
+    if config.init_bite >= gripper.hand_depth:
+        problems.append(f"grasping.init_bite = {config.init_bite} must be below gripper.hand_depth = "
+                        f"{gripper.hand_depth}; lower the bite or lengthen the fingers")
+    if config.min_width >= gripper.max_width:
+        problems.append(f"grasping.min_width = {config.min_width} must be below gripper.max_width = "
+                        f"{gripper.max_width}")
+    if gripper.outer_diameter <= 2.0 * gripper.finger_width:
+        problems.append(f"gripper.outer_diameter = {gripper.outer_diameter} leaves no room between two fingers of "
+                        f"{gripper.finger_width}; make it larger than twice the finger width")
+    if any(lo > hi for lo, hi in zip(config.workspace_min, config.workspace_max, strict=True)):
+        problems.append("grasping.workspace_min must not exceed grasping.workspace_max on any axis; swap them")
+    if problems:
+        raise InputError(problems)
+
+
 def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperConfig,
                   rng: np.random.Generator) -> DetectionResult:
     """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
@@ -51,7 +78,11 @@ def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperCon
 
     Returns:
         The ranked grasps and the diagnostics.
+
+    Raises:
+        InputError: if the configuration is inconsistent (see :func:`check_config`).
     """
+    check_config(config, gripper)
     timings: dict[str, float] = {}
     clock = time.perf_counter()
     start = clock

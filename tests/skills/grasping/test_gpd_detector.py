@@ -6,6 +6,7 @@ import pytest
 from grasp_scenes import BOX, CYLINDER, floor_scene, grasp_on_shapes, load_ascii_pcd, render, shared_data
 
 from autotrans.config import Config
+from autotrans.errors import InputError
 from autotrans.robot import PointCloud
 from autotrans.skills.grasping.detector import STAGES, detect_grasps
 from autotrans.skills.grasping.scoring import PART_NAMES
@@ -163,3 +164,12 @@ def test_table_mug_gives_hundreds_of_candidates_mostly_on_the_mug(table_mug):
     assert len(result.grasps) == 50
     assert on_mug.sum() > 25
     assert on_mug[:5].all()
+
+
+def test_inconsistent_configuration_is_refused_in_one_go():
+    config = dataclasses.replace(CONFIG.grasping, init_bite=0.07, workspace_min=(1.0, 0.0, 0.0),
+                                 workspace_max=(0.0, 1.0, 1.0))
+    with pytest.raises(InputError) as error:
+        detect(PointCloud(points=np.zeros((3, 3))), config=config)
+    assert len(error.value.problems) == 2
+    assert "grasping.init_bite" in error.value.problems[0] and "workspace" in error.value.problems[1]
