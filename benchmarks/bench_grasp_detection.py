@@ -95,7 +95,8 @@ def main() -> None:
               + f" {int(np.median(r['candidates_total'])):6d}")
     report = {
         "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
-                    "numpy": np.__version__, "scipy": scipy.__version__},
+                    "numpy": np.__version__, "scipy": scipy.__version__,
+                    "load_average_1_5_15_min": list(os.getloadavg())},
         "repeats": args.repeats, "seconds": "median wall time per stage", "results": results,
     }
     out = REPO / "benchmarks" / "results" / "bench_grasp_detection.json"

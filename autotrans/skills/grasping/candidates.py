@@ -207,7 +207,7 @@ def sample_seeds(count: int, num_seeds: int, rng: np.random.Generator) -> np.nda
 
 def _flat_neighbours(tree: cKDTree, centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """All points within ``radius`` of each centre, as flat (centre, point) arrays grouped by centre."""
-    lists = tree.query_ball_point(centres, radius, workers=-1)
+    lists = tree.query_ball_point(centres, radius, return_sorted=False)
     lengths = np.fromiter((len(item) for item in lists), dtype=np.intp, count=len(lists))
     points = np.fromiter(itertools.chain.from_iterable(lists), dtype=np.intp, count=int(lengths.sum()))
     return np.repeat(np.arange(len(centres)), lengths), points
@@ -281,7 +281,7 @@ def hand_search(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, frames: np.
     # Local coordinates [along normal, binormal, curvature] of every neighbour, one seed at a time (a
     # small product per seed is cheaper than gathering a 3 x 3 frame per neighbour). Turning about the
     # hand axis never changes z, so the height slab |z| < hand height is cut here, once for all orientations.
-    neighbours = tree.query_ball_point(cloud.points[seeds], search_radius(gripper), workers=-1)
+    neighbours = tree.query_ball_point(cloud.points[seeds], search_radius(gripper), return_sorted=False)
     member_parts, local_parts = [], []
     for s, around in enumerate(neighbours):
         index = np.asarray(around, dtype=np.intp)
@@ -292,6 +292,7 @@ def hand_search(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, frames: np.
     lengths = np.array([len(part) for part in member_parts], dtype=np.intp)
     owner = np.repeat(np.arange(n_seeds), lengths)
     members, local = np.concatenate(member_parts), np.concatenate(local_parts)
+    along_normal, along_binormal, along_axis = np.ascontiguousarray(local.T)  # rows: fast elementwise maths
     starts = np.searchsorted(owner, np.arange(n_seeds))  # the seed itself is always in its slab
     left, right = finger_slots(gripper, n_place)
     # Both fingers' slots lie on one evenly spaced grid: right[i] = left[i + n - 1].
@@ -301,7 +302,9 @@ def hand_search(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, frames: np.
 
     parts: list[dict[str, np.ndarray]] = []
     for o, turn in enumerate(rotations):
-        x_all, y_all = local @ turn[:, 0], local @ turn[:, 1]
+        # Written out: a (P, 3) @ (3,) product is several times slower than three scaled rows.
+        x_all = along_normal * turn[0, 0] + along_binormal * turn[1, 0] + along_axis * turn[2, 0]
+        y_all = along_normal * turn[0, 1] + along_binormal * turn[1, 1] + along_axis * turn[2, 1]
         nearest_all = np.minimum.reduceat(x_all, starts)
         palm_free = nearest_all >= config.init_bite - depth
         counts.palm_collision += int(np.count_nonzero(~palm_free))
@@ -311,10 +314,8 @@ def hand_search(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, frames: np.
         x, y = x_all[rows], y_all[rows]
         n_live = len(seed_rows)
         # Nearest point along the approach inside each finger slot (left slot i is grid slot i, right
-        # slot i is grid slot i + n - 1). Points beyond the deepest fingertip reach never touch a finger.
-        reach = x < depth
-        slot_x = _slot_minimum(own[reach], x[reach], y[reach], left[0], slot_spacing, 2 * n_place - 1, finger,
-                               n_live)
+        # slot i is grid slot i + n - 1).
+        slot_x = _slot_minimum(own, x, y, left[0], slot_spacing, 2 * n_place - 1, finger, n_live)
         free = slot_x >= config.init_bite
         feasible = free[:, :n_place] & free[:, n_place - 1:]
         n_feasible = feasible.sum(axis=1)
@@ -393,11 +394,12 @@ def _slot_minimum(owner: np.ndarray, x: np.ndarray, y: np.ndarray, first_edge: f
         (groups, slots) array.
     """
     nearest = np.full(groups * slots, np.inf)
-    last = np.floor((y - first_edge) / spacing).astype(np.intp)
+    offset = y - first_edge
+    last = np.floor(offset / spacing).astype(np.intp)
     for back in range(math.ceil(finger / spacing)):
         slot = last - back
-        lower = first_edge + slot * spacing
-        inside = (slot >= 0) & (slot < slots) & (y > lower) & (y < lower + finger)
+        into = offset - slot * spacing  # how far past the slot's lower edge
+        inside = (into > 0.0) & (into < finger) & (slot >= 0) & (slot < slots)
         np.minimum.at(nearest, owner[inside] * slots + slot[inside], x[inside])
     return nearest.reshape(groups, slots)
 
