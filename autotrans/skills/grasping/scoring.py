@@ -10,8 +10,8 @@ score is built from the same hand-frame points the network would have seen. Ever
   left jaw, +y for the right); the jaw's quality is their mean and the part is the mean of the two
   jaws. cos a is the share of the squeeze that pushes into the surface, so tan a is the friction
   the contact needs. The two jaws are averaged, not multiplied, because a single view rarely sees
-  both contacts (GPD's data: 0 of ~930 candidates on table_mug were fully antipodal), and a score
-  that needs both would be zero almost everywhere.
+  both contacts (on the single-view table_mug.pcd none of ~790 candidates is fully antipodal), and
+  a score that needs both would be zero almost everywhere.
 - ``support``: GPD's viable contacts (extremal, normal inside the friction cone), the fewer of the
   two jaws, saturating at ``min_viable``: a contact patch rather than a single point.
 - ``bite``: object length between the fingers along the approach (fingertips minus the nearest
