@@ -1,4 +1,16 @@
-"""Grasp detection on an unsegmented point cloud: GPD-style candidates, geometric score, NMS, top K."""
+"""Grasp detection on an unsegmented point cloud: GPD-style candidates, geometric score, NMS, top K.
+
+Usage::
+
+    config = autotrans.config.load()
+    result = detect_grasps(cloud, config.grasping, config.gripper, np.random.default_rng(seed))
+    best = result.grasps[0]          # a Grasp in cloud.frame: position = hand-base centre
+    best.parts["antipodal"]          # the score's parts, see autotrans.skills.grasping.scoring
+    result.timings["hand_search"]    # seconds per stage
+
+The stages are GPD's: preprocess (non-finite points out, workspace crop, voxels), normals toward
+each camera, seeds and local frames, hand search; then the weights-free score, NMS and the top K.
+"""
 
 from __future__ import annotations
 

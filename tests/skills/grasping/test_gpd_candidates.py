@@ -123,6 +123,14 @@ def test_a_point_behind_the_palm_rejects_the_orientation():
     assert len(found) == 0 and counts.palm_collision == 1
 
 
+def test_points_beyond_the_search_radius_are_ignored():
+    inside = [-0.06, -0.07, 0.0]  # 0.092 m from the seed, behind the palm: rejects the orientation
+    outside = [-0.06, -0.075, 0.0]  # 0.096 m: not part of the hand's neighbourhood
+    assert len(search(np.vstack([block(), inside]))[0]) == 0
+    found, _ = search(np.vstack([block(), outside]))
+    assert len(found) == 1 and found.placement[0] == 4
+
+
 def test_a_finger_slot_holding_a_point_makes_that_placement_infeasible():
     # Inside the right finger slot of placement 4 at x < bite: placement 4 is out, so the middle of
     # {1, 2, 3, 5, 6, 7} is placement 3.
