@@ -16,6 +16,7 @@ hand hypotheses of one detection cost a few dozen array operations rather than a
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
@@ -110,7 +111,7 @@ class CandidateSet:
         placement: (C,) finger placement index.
         closing_offsets: (C + 1,) candidate c's closing points are rows offsets[c]:offsets[c + 1] below.
         closing_points: (M, 3) closing-region points, in each candidate's hand frame (origin at its seed).
-        closing_normals: (M, 3) their normals, in the hand frame.
+        closing_normals: (M, 3) their normals, in the hand frame (NaN until known, see :func:`attach_normals`).
         closing_index: (M,) their rows in the processed cloud.
         frame: the cloud's frame.
     """
@@ -205,8 +206,17 @@ def sample_seeds(count: int, num_seeds: int, rng: np.random.Generator) -> np.nda
     return np.sort(rng.choice(count, size=num_seeds, replace=False))
 
 
-def _flat_neighbours(tree: cKDTree, centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """All points within ``radius`` of each centre, as flat (centre, point) arrays grouped by centre."""
+def neighbourhoods(tree: cKDTree, centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """All points within ``radius`` of each centre, as flat arrays grouped by centre.
+
+    Args:
+        tree: a KD-tree over the cloud's points.
+        centres: (S, 3) query positions.
+        radius: the ball radius.
+
+    Returns:
+        (owner, members): for every (centre, point) pair, the centre's number and the point's row.
+    """
     lists = tree.query_ball_point(centres, radius, return_sorted=False)
     lengths = np.fromiter((len(item) for item in lists), dtype=np.intp, count=len(lists))
     points = np.fromiter(itertools.chain.from_iterable(lists), dtype=np.intp, count=int(lengths.sum()))
@@ -235,9 +245,23 @@ def local_frames(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, radius: fl
     """
     if cloud.normals is None:
         raise ValueError("local frames need a cloud with normals; run estimate_normals first")
-    owner, members = _flat_neighbours(tree, cloud.points[seeds], radius)
-    normals = cloud.normals[members]
-    starts = np.searchsorted(owner, np.arange(len(seeds)))  # every seed is its own neighbour, so no group is empty
+    owner, members = neighbourhoods(tree, cloud.points[seeds], radius)
+    return frames_from_normals(cloud.normals[members], owner, len(seeds))
+
+
+def frames_from_normals(normals: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+    """Local frames from the normals around each seed (see :func:`local_frames`).
+
+    Args:
+        normals: (P, 3) the normals of each seed's neighbours, grouped by seed.
+        owner: (P,) ascending seed number of each normal; every seed has at least one.
+        count: number of seeds.
+
+    Returns:
+        (count, 3, 3) frames, columns normal, binormal, curvature axis.
+    """
+    seeds = np.arange(count)
+    starts = np.searchsorted(owner, seeds)  # every seed is its own neighbour, so no group is empty
     scatter = np.add.reduceat(normals[:, :, None] * normals[:, None, :], starts, axis=0)
     mean_normal = np.add.reduceat(normals, starts, axis=0)
     vectors = np.linalg.eigh(scatter)[1]  # eigenvalues ascending
@@ -268,10 +292,10 @@ def hand_search(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, frames: np.
         gripper: the hand geometry.
 
     Returns:
-        The valid candidates (orientation-major order) and the outcome counts.
+        The valid candidates (orientation-major order) and the outcome counts. Their closing-point
+        normals are the cloud's, turned into each hand frame; if the cloud has no normals they are
+        NaN until :func:`attach_normals` supplies them.
     """
-    if cloud.normals is None:
-        raise ValueError("hand search needs a cloud with normals; run estimate_normals first")
     n_seeds, n_place = len(seeds), config.num_finger_placements
     finger, depth, height = gripper.finger_width, gripper.hand_depth, gripper.hand_height
     counts = SearchCounts(hypotheses=n_seeds * config.num_orientations)
@@ -423,16 +447,29 @@ def _assemble(parts: list[dict[str, np.ndarray]], cloud: PointCloud, seeds: np.n
     n_closing = cat("n_closing")
     offsets = np.concatenate([[0], np.cumsum(n_closing)]).astype(np.intp)
     members = cat("members")
-    point_owner = np.repeat(np.arange(len(n_closing)), n_closing)
-    # Normals into each candidate's hand frame: n_hand = R^T n.
-    normals = np.einsum("mij,mi->mj", hand_rot[point_owner], cloud.normals[members])  # type: ignore[index]
     counts.valid = len(seed_row)
     result = CandidateSet(
         positions=positions, rotations=hand_rot, widths=cat("width"), top=top, bottom=bottom, centre=centre,
         surface=cat("surface"), clearance=cat("clearance"), seed=seeds[seed_row], orientation=orientation,
         placement=cat("placement"), closing_offsets=offsets, closing_points=cat("points"),
-        closing_normals=normals, closing_index=members, frame=cloud.frame)
+        closing_normals=np.full((len(members), 3), np.nan), closing_index=members, frame=cloud.frame)
+    if cloud.normals is not None:
+        result = attach_normals(result, cloud.normals[members])
     return result, counts
+
+
+def attach_normals(candidates: CandidateSet, normals: np.ndarray) -> CandidateSet:
+    """The candidates with their closing points' normals, given in the cloud frame, turned into each hand frame.
+
+    Args:
+        candidates: the candidates.
+        normals: (M, 3) cloud-frame normals of ``candidates.closing_index``, in that order.
+
+    Returns:
+        A copy whose ``closing_normals`` are n_hand = R^T n.
+    """
+    rotations = candidates.rotations[candidates.closing_owner]
+    return dataclasses.replace(candidates, closing_normals=np.einsum("mij,mi->mj", rotations, normals))
 
 
 def _empty_set(frame: str) -> CandidateSet:

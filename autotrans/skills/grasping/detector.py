@@ -41,8 +41,9 @@ class DetectionResult:
         timings: wall-clock seconds per stage (see :data:`STAGES`) and ``total``.
         counts: points and hypotheses at each step (input and processed points, seeds, hypotheses,
             palm collisions, no free placement, empty closing region, valid, width out of range,
-            scored, FULL and HALF antipodal, returned).
-        cloud: the processed cloud (cropped, voxelised, with normals) the grasps were found on.
+            scored, FULL and HALF antipodal, returned, normals estimated).
+        cloud: the processed cloud (cropped and voxelised) the grasps were found on. It carries no
+            normals: they are estimated only where the detector reads them (``counts["normals_estimated"]``).
     """
 
     grasps: list[Grasp]
@@ -95,28 +96,36 @@ def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperCon
         InputError: if the configuration is inconsistent (see :func:`check_config`).
     """
     check_config(config, gripper)
-    timings: dict[str, float] = {}
+    timings = dict.fromkeys(STAGES, 0.0)
     clock = time.perf_counter()
     start = clock
 
     def lap(stage: str) -> None:
         nonlocal clock
         now = time.perf_counter()
-        timings[stage] = now - clock
+        timings[stage] += now - clock
         clock = now
 
     processed = cand.preprocess(cloud, config)
-    lap("preprocess")
-    processed = pointcloud.estimate_normals(processed, config.normals_radius, config.normals_support_voxel)
-    lap("normals")
-    seeds = cand.sample_seeds(len(processed), config.num_seeds, rng)
     tree = cKDTree(processed.points)
-    frames = cand.local_frames(processed, tree, seeds, config.frame_radius) if len(seeds) else np.zeros((0, 3, 3))
+    lap("preprocess")
+    # Normals are estimated only where they are read: around the seeds (frames) and between the
+    # fingers (score). On a large floor most points are neither, so this saves most of the work.
+    normals = _LazyNormals(processed, config)
+    seeds = cand.sample_seeds(len(processed), config.num_seeds, rng)
+    owner, members = cand.neighbourhoods(tree, processed.points[seeds], config.frame_radius)
+    lap("frames")
+    around_seeds = normals.at(members)
+    lap("normals")
+    frames = cand.frames_from_normals(around_seeds, owner, len(seeds))
     lap("frames")
     found, search = cand.hand_search(processed, tree, seeds, frames, config, gripper)
     in_range = (found.widths >= config.min_width) & (found.widths <= gripper.max_width)
     scored_set = found.select(in_range)
     lap("hand_search")
+    closing_normals = normals.at(scored_set.closing_index)
+    lap("normals")
+    scored_set = cand.attach_normals(scored_set, closing_normals)
     scores, parts = score_candidates(scored_set, processed, config, gripper)
     lap("scoring")
     kept = non_maximum_suppression(scored_set.positions, scored_set.rotations, scores, config.nms_distance,
@@ -137,6 +146,40 @@ def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperCon
         "valid": search.valid, "width_out_of_range": int(np.count_nonzero(~in_range)),
         "scored": len(scored_set), "full_antipodal": int(np.count_nonzero(label == 1.0)),
         "half_antipodal": int(np.count_nonzero(label == 0.5)), "returned": len(grasps),
+        "normals_estimated": normals.estimated,
     }
     return DetectionResult(grasps=grasps, candidates_total=len(scored_set), timings=timings, counts=counts,
                            cloud=processed)
+
+
+class _LazyNormals:
+    """Normals of a cloud, estimated on first request and remembered.
+
+    When a request covers a large share of the cloud, all normals are estimated at once instead:
+    the all-points path lists each neighbour pair once and is about twice as fast per point.
+    """
+
+    _ALL_AT_ONCE = 0.4  # share of the cloud above which estimating everything is cheaper
+
+    def __init__(self, cloud: PointCloud, config: GraspingConfig):
+        self._cloud, self._config = cloud, config
+        self._normals = np.full((len(cloud), 3), np.nan)
+        self._known = np.zeros(len(cloud), dtype=bool)
+
+    @property
+    def estimated(self) -> int:
+        """How many points have a normal so far."""
+        return int(np.count_nonzero(self._known))
+
+    def at(self, rows: np.ndarray) -> np.ndarray:
+        """(len(rows), 3) normals of those points."""
+        missing = np.unique(rows[~self._known[rows]])
+        if len(missing) > self._ALL_AT_ONCE * len(self._cloud):
+            self._normals = pointcloud.normals_at(self._cloud, self._config.normals_radius, None,
+                                                  self._config.normals_support_voxel)
+            self._known[:] = True
+        elif len(missing):
+            self._normals[missing] = pointcloud.normals_at(self._cloud, self._config.normals_radius, missing,
+                                                           self._config.normals_support_voxel)
+            self._known[missing] = True
+        return self._normals[rows]

@@ -182,43 +182,74 @@ def estimate_normals(cloud: PointCloud, radius: float, support_voxel: float = 0.
     Raises:
         ValueError: if ``radius`` is not positive.
     """
-    if not radius > 0.0:
-        raise ValueError(f"normal radius must be positive, got {radius}")
-    normals = np.zeros_like(cloud.points)
-    for view in np.unique(cloud.view_index):
-        members = np.flatnonzero(cloud.view_index == view)
-        normals[members] = _view_normals(cloud.points[members], cloud.viewpoints[view], radius, support_voxel)
+    normals = normals_at(cloud, radius, None, support_voxel)
     return PointCloud(points=cloud.points, frame=cloud.frame, viewpoints=cloud.viewpoints,
                       view_index=cloud.view_index, normals=normals, stamp=cloud.stamp)
 
 
-def _view_normals(points: np.ndarray, viewpoint: np.ndarray, radius: float, support_voxel: float) -> np.ndarray:
-    """Oriented PCA normals of one camera's points."""
+def normals_at(cloud: PointCloud, radius: float, indices: np.ndarray | None = None,
+               support_voxel: float = 0.0) -> np.ndarray:
+    """The normals :func:`estimate_normals` gives, for the points at ``indices`` only.
+
+    Neighbours still come from the whole cloud (the point's own view), so the result for a point is
+    the same whether it is asked for alone or with all others. Asking only for the points that are
+    used (grasp detection needs them near its seeds and between the fingers) saves most of the work
+    on large, sparse clouds.
+
+    Args:
+        cloud: any cloud with valid viewpoints.
+        radius: neighbourhood radius in metres (> 0).
+        indices: rows of the points wanted; None for all, in order.
+        support_voxel: cell size for grouped neighbours (m); 0 uses every neighbour exactly.
+
+    Returns:
+        (len(indices), 3) unit normals (N rows when ``indices`` is None).
+
+    Raises:
+        ValueError: if ``radius`` is not positive.
+    """
+    if not radius > 0.0:
+        raise ValueError(f"normal radius must be positive, got {radius}")
+    rows = None if indices is None else np.asarray(indices, dtype=np.intp).reshape(-1)
+    wanted_view = cloud.view_index if rows is None else cloud.view_index[rows]
+    normals = np.zeros((len(wanted_view), 3))
+    for view in np.unique(wanted_view):
+        members = np.flatnonzero(cloud.view_index == view)
+        slots = np.flatnonzero(wanted_view == view)
+        queries = None if rows is None else cloud.points[rows[slots]]  # None: every point of the view
+        normals[slots] = _view_normals(cloud.points[members], queries, cloud.viewpoints[view], radius, support_voxel)
+    return normals
+
+
+def _view_normals(points: np.ndarray, queries: np.ndarray | None, viewpoint: np.ndarray, radius: float,
+                  support_voxel: float) -> np.ndarray:
+    """Oriented PCA normals at ``queries`` (None: at every point) from one camera's ``points``."""
     count = len(points)
     origin = points.mean(axis=0)
     x, y, z = (points - origin).T  # centred, which keeps the moment sums well conditioned
     moments = np.column_stack([np.ones(count), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
+    at = points if queries is None else queries
     if support_voxel > 0.0:
         cell_of = np.unique(_cell_keys(points / support_voxel), return_inverse=True)[1]
         n_cells = int(cell_of.max()) + 1
         cell_moments = np.column_stack([np.bincount(cell_of, weights=m, minlength=n_cells) for m in moments.T])
         centroids = cell_moments[:, 1:4] / cell_moments[:, :1] + origin
-        pairs = cKDTree(points).sparse_distance_matrix(cKDTree(centroids), radius, output_type="ndarray")
-        links = scipy.sparse.coo_array((np.ones(len(pairs)), (pairs["i"], pairs["j"])), shape=(count, n_cells))
-        sums = links @ cell_moments
-    else:
+        sums = _neighbour_sums(at, centroids, cell_moments, radius)
+    elif queries is None:
         pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
         upper = scipy.sparse.coo_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
         sums = moments + upper @ moments + upper.T @ moments  # each point is its own neighbour too
+    else:
+        sums = _neighbour_sums(queries, points, moments, radius)
     n = sums[:, 0]
     safe_n = np.maximum(n, 1.0)
     mean = sums[:, 1:4] / safe_n[:, None]
-    cov = np.empty((count, 3, 3))
+    cov = np.empty((len(at), 3, 3))
     for k, (a, b) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
         cov[:, a, b] = sums[:, 4 + k] / safe_n - mean[:, a] * mean[:, b]
         cov[:, b, a] = cov[:, a, b]
     normals = np.linalg.eigh(cov)[1][:, :, 0]  # eigenvector of the smallest eigenvalue
-    to_camera = viewpoint - points
+    to_camera = viewpoint - at
     distance = np.linalg.norm(to_camera, axis=1, keepdims=True)
     to_camera = np.divide(to_camera, distance, out=np.zeros_like(to_camera), where=distance > 0)
     sparse = n < _MIN_PLANE_POINTS
@@ -226,6 +257,14 @@ def _view_normals(points: np.ndarray, viewpoint: np.ndarray, radius: float, supp
     flip = np.einsum("ij,ij->i", normals, to_camera) < 0.0
     normals[flip] *= -1.0
     return normals
+
+
+def _neighbour_sums(queries: np.ndarray, sources: np.ndarray, values: np.ndarray, radius: float) -> np.ndarray:
+    """For each query, the sum of ``values`` over the sources within ``radius`` (a sparse product)."""
+    pairs = cKDTree(queries).sparse_distance_matrix(cKDTree(sources), radius, output_type="ndarray")
+    links = scipy.sparse.coo_array((np.ones(len(pairs)), (pairs["i"], pairs["j"])),
+                                   shape=(len(queries), len(sources)))
+    return links @ values
 
 
 def seen_free(cloud: PointCloud, queries: np.ndarray, bin_angle: float, margin: float) -> np.ndarray:

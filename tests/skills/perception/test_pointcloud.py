@@ -161,3 +161,17 @@ def test_grouped_neighbours_approximate_the_exact_normals():
     assert np.median(angle) < 1.0 and np.percentile(angle, 95) < 5.0
     plane = PointCloud(points=grid_plane(), viewpoints=[[0, 0, 1]])
     assert np.allclose(pc.estimate_normals(plane, 0.03, support_voxel=0.01).normals, [0, 0, 1], atol=1e-9)
+
+
+def test_normals_at_a_subset_equal_the_full_estimate():
+    rng = np.random.default_rng(4)
+    d = rng.normal(size=(3000, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    views = (d[:, 0] > 0).astype(int)
+    cloud = PointCloud(points=0.08 * d, viewpoints=[[-2.0, 0, 0], [2.0, 0, 0]], view_index=views)
+    full = pc.estimate_normals(cloud, 0.03).normals
+    subset = np.array([5, 17, 17, 400, 2999, 0])
+    assert np.allclose(pc.normals_at(cloud, 0.03, subset), full[subset], atol=1e-9)
+    grouped = pc.estimate_normals(cloud, 0.03, support_voxel=0.01).normals
+    assert np.allclose(pc.normals_at(cloud, 0.03, subset, support_voxel=0.01), grouped[subset], atol=1e-9)
+    assert pc.normals_at(cloud, 0.03, np.zeros(0, dtype=int)).shape == (0, 3)
