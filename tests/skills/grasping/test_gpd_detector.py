@@ -57,9 +57,13 @@ def test_grasps_are_ranked_well_formed_and_explained(floor_result, floor):
     assert counts["valid"] == counts["scored"] + counts["width_out_of_range"]
     assert counts["palm_collision"] + counts["no_free_placement"] + counts["empty_closing_region"] \
         + counts["valid"] == counts["hypotheses"]
-    # Normals are estimated only around the seeds and between the fingers.
-    assert 0 < counts["normals_estimated"] < counts["processed_points"]
-    assert all(np.isfinite(list(g.parts.values())).all() for g in floor_result.grasps)
+    assert counts["normals_estimated"] == counts["processed_points"]  # 500 seeds read most of this cloud
+
+
+def test_few_seeds_estimate_normals_only_where_they_are_read(floor):
+    result = detect(floor, config=dataclasses.replace(CONFIG.grasping, num_seeds=40))
+    assert 0 < result.counts["normals_estimated"] < 0.4 * result.counts["processed_points"]
+    assert result.grasps and all(np.isfinite(list(g.parts.values())).all() for g in result.grasps)
 
 
 def test_same_seed_same_grasps_other_seed_other_grasps(floor, floor_result):
