@@ -2,7 +2,9 @@
 
 Run: python benchmarks/bench_grasp_detection.py [--repeats N]
 Prints a table (median seconds per stage over the repeats) and writes
-benchmarks/results/bench_grasp_detection.json with the machine it ran on.
+benchmarks/results/bench_grasp_detection.json with the machine it ran on. The
+``detection_and_scoring`` column is frames + hand search + scoring + NMS (everything after the cloud
+is thinned and its normals are estimated); ``total`` is the whole call.
 """
 
 from __future__ import annotations
