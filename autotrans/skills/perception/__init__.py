@@ -1,1 +1,1 @@
-"""Perception: point-cloud files, cloud registration, cloud to laser scan, bin drop point."""
+"""Point clouds: files, operations, registration, cloud-to-scan and the bin drop point."""

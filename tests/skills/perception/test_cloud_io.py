@@ -18,7 +18,7 @@ from autotrans.skills.perception.cloud_io import (
     write_ply,
 )
 
-SHARED = Path(__file__).resolve().parents[2] / ".." / "shared"
+SHARED = Path(__file__).resolve().parents[3] / ".." / "shared"
 TABLE_MUG = SHARED / "data" / "table_mug.pcd"
 
 

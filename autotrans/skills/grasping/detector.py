@@ -1,0 +1,185 @@
+"""Grasp detection on an unsegmented point cloud: GPD-style candidates, geometric score, NMS, top K.
+
+Usage::
+
+    config = autotrans.config.load()
+    result = detect_grasps(cloud, config.grasping, config.gripper, np.random.default_rng(seed))
+    best = result.grasps[0]          # a Grasp in cloud.frame: position = hand-base centre
+    best.parts["antipodal"]          # the score's parts, see autotrans.skills.grasping.scoring
+    result.timings["hand_search"]    # seconds per stage
+
+The stages are GPD's: preprocess (non-finite points out, workspace crop, voxels), normals toward
+each camera, seeds and local frames, hand search; then the weights-free score, NMS and the top K.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from autotrans.config import GraspingConfig, GripperConfig
+from autotrans.errors import InputError
+from autotrans.robot import Grasp, PointCloud
+from autotrans.skills.grasping import candidates as cand
+from autotrans.skills.grasping.scoring import non_maximum_suppression, score_candidates
+from autotrans.skills.perception import pointcloud
+
+STAGES = ("preprocess", "normals", "frames", "hand_search", "scoring", "nms")
+
+
+@dataclass(frozen=True)
+class DetectionResult:
+    """The outcome of one detection.
+
+    Attributes:
+        grasps: the best grasps after NMS, best first (at most ``top_k``), in the cloud's frame.
+        candidates_total: valid candidates scored (inside the aperture limits), before NMS.
+        timings: wall-clock seconds per stage (see :data:`STAGES`) and ``total``.
+        counts: points and hypotheses at each step (input and processed points, seeds, hypotheses,
+            palm collisions, no free placement, empty closing region, valid, width out of range,
+            scored, FULL and HALF antipodal, returned, normals estimated).
+        cloud: the processed cloud (cropped and voxelised) the grasps were found on. It carries no
+            normals: they are estimated only where the detector reads them (``counts["normals_estimated"]``).
+    """
+
+    grasps: list[Grasp]
+    candidates_total: int
+    timings: dict[str, float] = field(default_factory=dict)
+    counts: dict[str, int] = field(default_factory=dict)
+    cloud: PointCloud | None = None
+
+
+def check_config(config: GraspingConfig, gripper: GripperConfig) -> None:
+    """Refuse parameter combinations that single-field bounds cannot catch.
+
+    Args:
+        config: grasping parameters.
+        gripper: the hand geometry.
+
+    Raises:
+        InputError: one line per problem, naming the keys and the fix.
+    """
+    problems = []
+    if config.init_bite >= gripper.hand_depth:
+        problems.append(f"grasping.init_bite = {config.init_bite} must be below gripper.hand_depth = "
+                        f"{gripper.hand_depth}; lower the bite or lengthen the fingers")
+    if config.min_width >= gripper.max_width:
+        problems.append(f"grasping.min_width = {config.min_width} must be below gripper.max_width = "
+                        f"{gripper.max_width}")
+    if gripper.outer_diameter <= 2.0 * gripper.finger_width:
+        problems.append(f"gripper.outer_diameter = {gripper.outer_diameter} leaves no room between two fingers of "
+                        f"{gripper.finger_width}; make it larger than twice the finger width")
+    if any(lo > hi for lo, hi in zip(config.workspace_min, config.workspace_max, strict=True)):
+        problems.append("grasping.workspace_min must not exceed grasping.workspace_max on any axis; swap them")
+    if problems:
+        raise InputError(problems)
+
+
+def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperConfig,
+                  rng: np.random.Generator) -> DetectionResult:
+    """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
+
+    Args:
+        cloud: the cloud (its viewpoints must be the cameras' positions in the cloud's frame).
+        config: grasping parameters.
+        gripper: the hand geometry.
+        rng: draws the seed points; the same generator state gives the same grasps.
+
+    Returns:
+        The ranked grasps and the diagnostics.
+
+    Raises:
+        InputError: if the configuration is inconsistent (see :func:`check_config`).
+    """
+    check_config(config, gripper)
+    timings = dict.fromkeys(STAGES, 0.0)
+    clock = time.perf_counter()
+    start = clock
+
+    def lap(stage: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        timings[stage] += now - clock
+        clock = now
+
+    processed = cand.preprocess(cloud, config)
+    tree = cKDTree(processed.points)
+    lap("preprocess")
+    # Normals are estimated only where they are read: around the seeds (frames) and between the
+    # fingers (score). On a large floor most points are neither, so this saves most of the work.
+    normals = _LazyNormals(processed, config)
+    seeds = cand.sample_seeds(len(processed), config.num_seeds, rng)
+    owner, members = cand.neighbourhoods(tree, processed.points[seeds], config.frame_radius)
+    lap("frames")
+    around_seeds = normals.at(members)
+    lap("normals")
+    frames = cand.frames_from_normals(around_seeds, owner, len(seeds))
+    lap("frames")
+    found, search = cand.hand_search(processed, tree, seeds, frames, config, gripper)
+    in_range = (found.widths >= config.min_width) & (found.widths <= gripper.max_width)
+    scored_set = found.select(in_range)
+    lap("hand_search")
+    closing_normals = normals.at(scored_set.closing_index)
+    lap("normals")
+    scored_set = cand.attach_normals(scored_set, closing_normals)
+    scores, parts = score_candidates(scored_set, processed, config, gripper)
+    lap("scoring")
+    kept = non_maximum_suppression(scored_set.positions, scored_set.rotations, scores, config.nms_distance,
+                                   math.radians(config.nms_angle_deg), config.top_k)
+    grasps = [
+        Grasp(position=scored_set.positions[i].copy(), rotation=scored_set.rotations[i].copy(),
+              width=float(scored_set.widths[i]), score=float(scores[i]),
+              parts={name: float(values[i]) for name, values in parts.items()}, frame=processed.frame)
+        for i in kept
+    ]
+    lap("nms")
+    timings["total"] = time.perf_counter() - start
+    label = parts["label"]
+    counts = {
+        "input_points": len(cloud), "processed_points": len(processed), "seeds": len(seeds),
+        "hypotheses": search.hypotheses, "palm_collision": search.palm_collision,
+        "no_free_placement": search.no_free_placement, "empty_closing_region": search.empty_closing_region,
+        "valid": search.valid, "width_out_of_range": int(np.count_nonzero(~in_range)),
+        "scored": len(scored_set), "full_antipodal": int(np.count_nonzero(label == 1.0)),
+        "half_antipodal": int(np.count_nonzero(label == 0.5)), "returned": len(grasps),
+        "normals_estimated": normals.estimated,
+    }
+    return DetectionResult(grasps=grasps, candidates_total=len(scored_set), timings=timings, counts=counts,
+                           cloud=processed)
+
+
+class _LazyNormals:
+    """Normals of a cloud, estimated on first request and remembered.
+
+    When a request covers a large share of the cloud, all normals are estimated at once instead:
+    the all-points path lists each neighbour pair once and is about twice as fast per point.
+    """
+
+    _ALL_AT_ONCE = 0.4  # share of the cloud above which estimating everything is cheaper
+
+    def __init__(self, cloud: PointCloud, config: GraspingConfig):
+        self._cloud, self._config = cloud, config
+        self._normals = np.full((len(cloud), 3), np.nan)
+        self._known = np.zeros(len(cloud), dtype=bool)
+
+    @property
+    def estimated(self) -> int:
+        """How many points have a normal so far."""
+        return int(np.count_nonzero(self._known))
+
+    def at(self, rows: np.ndarray) -> np.ndarray:
+        """(len(rows), 3) normals of those points."""
+        missing = np.unique(rows[~self._known[rows]])
+        if len(missing) > self._ALL_AT_ONCE * len(self._cloud):
+            self._normals = pointcloud.normals_at(self._cloud, self._config.normals_radius, None,
+                                                  self._config.normals_support_voxel)
+            self._known[:] = True
+        elif len(missing):
+            self._normals[missing] = pointcloud.normals_at(self._cloud, self._config.normals_radius, missing,
+                                                           self._config.normals_support_voxel)
+            self._known[missing] = True
+        return self._normals[rows]
