@@ -142,6 +142,56 @@ def cmd_nodes(args: argparse.Namespace, config: Config) -> int:
     return EXIT_OK
 
 
+def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
+    """Detect grasps in a point-cloud file and print them with the time of each stage."""
+    import numpy as np
+
+    from autotrans.randomness import RandomStreams
+    from autotrans.robot import PointCloud
+    from autotrans.skills.grasping.detector import STAGES, check_config, detect_grasps
+    from autotrans.skills.grasping.scoring import PART_NAMES
+    from autotrans.skills.perception.cloud_io import read_cloud
+
+    check_config(config.grasping, config.gripper)
+    cloud = read_cloud(args.cloud)
+    if args.viewpoint is not None:
+        viewpoint = _parse_vector(args.viewpoint, "--viewpoint")
+        cloud = PointCloud(cloud.points, cloud.frame, viewpoint[None, :], None, cloud.normals, cloud.stamp)
+    if len(cloud) == 0:
+        raise InputError(f"{args.cloud}: the cloud holds no finite point")
+    result = detect_grasps(cloud, config.grasping, config.gripper, RandomStreams(args.seed)("grasp_detection"))
+    counts = result.counts
+    print(f"{args.cloud}: {len(cloud)} points, viewpoint {np.round(cloud.viewpoints[0], 3).tolist()}; "
+          f"{result.candidates_total} valid candidates, {len(result.grasps)} after NMS")
+    names = [name[:5] for name in PART_NAMES]
+    print(f"{'#':>3} {'score':>6} " + " ".join(f"{n:>5}" for n in names)
+          + f" {'width':>6}  {'position (m)':<24} approach")
+    for index, grasp in enumerate(result.grasps[:args.top]):
+        parts = " ".join(f"{grasp.parts.get(name, 0.0):5.2f}" for name in PART_NAMES)
+        position = ", ".join(f"{v:+.3f}" for v in grasp.position)
+        approach = ", ".join(f"{v:+.2f}" for v in grasp.approach)
+        print(f"{index + 1:>3} {grasp.score:6.3f} {parts} {grasp.width * 1000:4.0f}mm  ({position})  ({approach})")
+    stages = ", ".join(f"{stage} {result.timings.get(stage, 0.0):.3f}" for stage in STAGES)
+    print(f"time (s): {stages}; total {result.timings.get('total', 0.0):.3f}")
+    if counts:
+        print("counts: " + ", ".join(f"{key} {value}" for key, value in counts.items()))
+    if args.json:
+        from autotrans.engine.runner import write_json_atomic
+
+        write_json_atomic(Path(args.json), {
+            "cloud": str(args.cloud), "points": len(cloud), "candidates": result.candidates_total,
+            "timings_s": result.timings, "counts": counts,
+            "grasps": [{"score": g.score, "parts": dict(g.parts), "width": g.width, "position": g.position.tolist(),
+                        "rotation": g.rotation.tolist(), "frame": g.frame} for g in result.grasps]})
+        print(f"wrote {args.json}")
+    if args.output:
+        from autotrans.pictures import grasp_picture
+
+        grasp_picture(cloud, result.grasps, config.gripper, args.output, highlight=args.top)
+        print(f"wrote {args.output}")
+    return EXIT_OK if result.grasps else EXIT_FAILED
+
+
 def cmd_config(args: argparse.Namespace, config: Config) -> int:
     """Print the effective configuration as TOML."""
     sys.stdout.write(config_module.to_toml(config))
@@ -169,6 +219,18 @@ def _parse_bb(entries: Sequence[str]) -> dict[str, str]:
             raise InputError(f"--bb {entry!r}: expected key=value, e.g. --bb goal=\"1.5;2;0\"")
         values[key.strip()] = value
     return values
+
+
+def _parse_vector(text: str, option: str) -> Any:
+    import numpy as np
+
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise InputError(f"{option} {text!r}: expected three numbers X,Y,Z, e.g. {option} 0,0,0")
+    return np.array(values)
 
 
 def _write_atomic(path: Path, content: str | bytes) -> None:
@@ -250,6 +312,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--groot", metavar="FILE", help="write a TreeNodesModel for Groot2's palette")
     sub.add_argument("--with-builtins", action="store_true", help="with --groot: include BT.CPP's built-ins")
     sub.set_defaults(func=cmd_nodes)
+
+    sub = commands.add_parser("grasps", parents=[common], help="detect grasps in a PCD or PLY point-cloud file")
+    sub.add_argument("cloud", metavar="CLOUD", help="a .pcd (ascii, binary, binary_compressed) or .ply file")
+    sub.add_argument("--viewpoint", metavar="X,Y,Z", help="camera position in the cloud's frame (default: "
+                     "the file's VIEWPOINT); normals are turned toward it")
+    sub.add_argument("--top", type=int, default=10, metavar="N", help="grasps to print and highlight (default 10)")
+    sub.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
+    sub.add_argument("--json", metavar="FILE", help="write every grasp, the timings and the counts as JSON")
+    sub.add_argument("-o", "--output", metavar="PICTURE.png", help="draw the cloud and the grasps")
+    sub.set_defaults(func=cmd_grasps)
 
     sub = commands.add_parser("config", parents=[common], help="print the effective configuration as TOML")
     sub.set_defaults(func=cmd_config)

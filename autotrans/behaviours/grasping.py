@@ -1,4 +1,4 @@
-"""Grasping leaves: pick the best reachable grasp (and, with detection, find grasps in a cloud).
+"""Grasping leaves: find grasps in a cloud, and pick the best one the arm reaches.
 
 Both are computations: they finish inside the tick they start in, and say in their feedback how
 long the computation took on the wall clock (the simulated clock does not move during a tick).
@@ -18,6 +18,7 @@ from autotrans.behaviours.base import Action
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
 from autotrans.robot import Grasp, PointCloud, Robot
+from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
 
@@ -29,6 +30,34 @@ def support_height(config: Config, support: str) -> float:
     if support == "basket":
         return config.robot.base_size[2]
     return config.feasibility.floor_height
+
+
+class DetectGrasps(Action):
+    """Find grasps in an unsegmented cloud: GPD-style candidates, a geometric score, the best K; FAILURE when none.
+
+    FAILURE is what ends the collect loops of the task trees: nothing graspable is left.
+    """
+
+    NODE_ID = "DetectGrasps"
+    PORTS = (
+        input_port("cloud", PointCloud, required=True, description="the registered cloud, robot base frame"),
+        output_port("grasps", list, required=True, description="the best grasps, best first"),
+    )
+    REQUIRES = ("config", "random")
+
+    def update(self) -> Status:
+        config = typing.cast(Config, self.resources["config"])
+        cloud: PointCloud = self.get_input("cloud")
+        rng = self.resources["random"]("grasp_detection")
+        result = detect_grasps(cloud, config.grasping, config.gripper, rng)
+        seconds = result.timings.get("total", 0.0)
+        if not result.grasps:
+            self.feedback_message = f"no grasp in {len(cloud)} points ({seconds:.2f} s)"
+            return Status.FAILURE
+        self.set_output("grasps", result.grasps)
+        self.feedback_message = (f"{len(result.grasps)} grasps from {result.candidates_total} candidates in "
+                                 f"{len(cloud)} points ({seconds:.2f} s)")
+        return Status.SUCCESS
 
 
 class SelectGrasp(Action):

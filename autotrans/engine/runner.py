@@ -25,6 +25,7 @@ from py_trees.common import Status
 
 from autotrans.config import Config
 from autotrans.engine.loader import LoadedTree
+from autotrans.randomness import RandomStreams
 
 
 class PlainClock:
@@ -138,7 +139,8 @@ class Runner:
         config: the run's configuration (tick rate, time budget).
         clock: the run's clock; the world's simulated clock, or a PlainClock.
         step: advances the world (and so the clock) by one control period.
-        resources: passed to every node's ``setup()`` besides ``clock`` and ``config``.
+        resources: passed to every node's ``setup()`` besides ``clock`` and ``config`` (e.g. ``robot``,
+            and ``random``: named random streams, by default fixed by seed 0).
         trace: where status changes and blackboard writes go.
         on_tick: called after every tick (for ``--watch``).
     """
@@ -150,7 +152,7 @@ class Runner:
         self.config = config
         self.clock = clock
         self.step = step
-        self.resources = dict(resources or {})
+        self.resources = {"random": RandomStreams(0), **(resources or {})}
         self.trace = trace or Trace(None)
         self.on_tick = on_tick
         self.tree = py_trees.trees.BehaviourTree(loaded.root)

@@ -9,7 +9,6 @@ Every physics step first calls the registered physics callbacks (the robot's con
 
 from __future__ import annotations
 
-import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -19,6 +18,7 @@ import pybullet as p
 
 from autotrans.config import Config
 from autotrans.errors import InputError
+from autotrans.randomness import RandomStreams
 from autotrans.robot import Pose2D
 
 if TYPE_CHECKING:
@@ -115,7 +115,7 @@ class World:
         self.clock = SimClock(sim.physics_hz)
         self.robot: SimRobot | None = None
         self._callbacks: list[Callable[[float], None]] = []
-        self._rngs: dict[str, np.random.Generator] = {}
+        self._streams = RandomStreams(self.seed)
         p.resetSimulation(physicsClientId=self.client)
         if gui:
             p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
@@ -141,10 +141,7 @@ class World:
 
         Asking twice for the same name returns the same generator, which continues its stream.
         """
-        if name not in self._rngs:
-            entropy = [self.seed & 0xFFFFFFFF, self.seed >> 32 & 0xFFFFFFFF, zlib.crc32(name.encode("utf-8"))]
-            self._rngs[name] = np.random.default_rng(np.random.SeedSequence(entropy))
-        return self._rngs[name]
+        return self._streams(name)
 
     # ------------------------------------------------------------------ robot
 

@@ -1,0 +1,82 @@
+"""Pictures of point clouds and grasps, drawn with Pillow (no display, no OpenGL).
+
+The view is a pinhole camera at the cloud's first viewpoint looking at the cloud's median point,
+so a single-view cloud is seen the way its camera saw it. Points are painted far to near, shaded
+by distance; each grasp is drawn as a gripper seen from that camera: the palm across the closing
+direction and two fingers along the approach.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from autotrans.config import GripperConfig
+from autotrans.robot import Grasp, PointCloud
+
+
+def _view(eye: np.ndarray, target: np.ndarray, up_hint: np.ndarray) -> np.ndarray:
+    forward = target - eye
+    forward /= np.linalg.norm(forward)
+    if abs(forward @ up_hint) > 0.95:
+        up_hint = np.array([0.0, 1.0, 0.0]) if abs(forward[1]) < 0.95 else np.array([1.0, 0.0, 0.0])
+    right = np.cross(forward, up_hint)
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    return np.stack([right, down, forward])  # rows: image x, image y, depth
+
+
+def grasp_picture(cloud: PointCloud, grasps: Sequence[Grasp], gripper: GripperConfig, path: str | Path,
+                  size: tuple[int, int] = (1024, 768), highlight: int = 10) -> None:
+    """Draw the cloud and the grasps (best first) and write a PNG to ``path``."""
+    width, height = size
+    points = cloud.points
+    eye = cloud.viewpoints[0]
+    target = np.median(points, axis=0)
+    # A camera-frame cloud (OpenCV axes) has "up" along -y; a robot or world frame along +z.
+    up_hint = np.array([0.0, -1.0, 0.0]) if cloud.frame == "camera" else np.array([0.0, 0.0, 1.0])
+    axes = _view(eye, target, up_hint)
+    local = (points - eye) @ axes.T
+    in_front = local[:, 2] > 1e-3
+    local = local[in_front]
+    spread = np.percentile(np.abs(local[:, :2] / local[:, 2:3]), 99, axis=0)
+    focal = 0.45 * min(width / max(spread[0], 1e-6), height / max(spread[1], 1e-6))
+
+    def project(xyz: np.ndarray) -> np.ndarray:
+        cam = (np.atleast_2d(xyz) - eye) @ axes.T
+        depth = np.maximum(cam[:, 2:3], 1e-3)
+        return cam[:, :2] / depth * focal + np.array([width / 2, height / 2])
+
+    image = Image.new("RGB", size, (250, 250, 250))
+    pixels = project(points[in_front])
+    # Shade by distance from the camera: near surfaces (objects on a table) dark, far ones light.
+    depth = local[:, 2]
+    near, far = np.percentile(depth, [2, 98])
+    shade = np.clip((depth - near) / max(far - near, 1e-6), 0.0, 1.0)
+    order = np.argsort(-depth)  # far first, so near points are painted over them
+    colours = np.stack([40 + 170 * shade, 60 + 150 * shade, 110 + 120 * shade], axis=1).astype(np.uint8)
+    canvas = np.asarray(image).copy()
+    xy = np.round(pixels[order]).astype(int)
+    for dx, dy in ((0, 0), (1, 0), (0, 1), (1, 1)):  # 2 x 2 pixel dots
+        px, py = xy[:, 0] + dx, xy[:, 1] + dy
+        inside = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+        canvas[py[inside], px[inside]] = colours[order][inside]
+    image = Image.fromarray(canvas)
+    draw = ImageDraw.Draw(image)
+    for rank, grasp in reversed(list(enumerate(grasps))):
+        colour = (220, 30, 30) if rank == 0 else (245, 140, 0) if rank < highlight else (120, 170, 230)
+        line_width = 3 if rank < highlight else 1
+        half = grasp.closing * (grasp.width / 2 + gripper.finger_width / 2)
+        tip = grasp.approach * gripper.hand_depth
+        base_left, base_right = grasp.position - half, grasp.position + half
+        outline = project(np.array([base_left + tip, base_left, base_right, base_right + tip]))
+        draw.line([tuple(p) for p in outline], fill=colour, width=line_width)
+        back = project(np.array([grasp.position, grasp.position - grasp.approach * 0.03]))
+        draw.line([tuple(p) for p in back], fill=colour, width=line_width)
+    temporary = Path(path).with_name(Path(path).name + ".tmp.png")
+    image.save(temporary)
+    os.replace(temporary, path)
