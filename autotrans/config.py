@@ -348,8 +348,8 @@ class GraspingConfig:
     voxel_size: float = param(0.003, "voxel edge for thinning the cloud (m; GPD's 3 mm)", min=1e-4)
     normals_radius: float = param(0.03, "neighbourhood radius for surface normals (m; GPD's 3 cm)", min=1e-4)
     normals_support_voxel: float = param(
-        0.0, "group normal neighbours into cells this big (m); 0 = every neighbour, as GPD; 0.01 is ~6x faster, "
-        "median error 0.2 deg", min=0.0)
+        0.01, "group normal neighbours into cells this big (m); 0 = every neighbour, as GPD. 1 cm cells are 3-6x "
+        "faster (median error 0.2 deg on table_mug.pcd) and keep a 100k-point detection under 0.5 s", min=0.0)
     frame_radius: float = param(0.01, "radius of the normals that make a seed's local frame (m; GPD nn_radius)",
                                 min=1e-4)
     num_orientations: int = param(8, "hand orientations about the curvature axis, over [-90, 90) degrees (GPD)",
