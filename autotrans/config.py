@@ -153,6 +153,134 @@ class RobotConfig:
         (0.0, 0.07, 0.04), "hand-eye camera position in the flange frame (m), looking along the tool axis")
 
 
+# --- simulated world: sensors, scenes, disturbances (helper: simscene) ----------------------------
+
+
+@dataclass(frozen=True)
+class LidarConfig:
+    """A SICK-LMS511-like planar lidar, simulated by ray casting.
+
+    Source: SICK LMS5xx operating instructions and knowledge base (REFERENCE.md, "Sensors").
+    """
+
+    fov_deg: float = param(190.0, "field of view (deg); the LMS511 scans -5 to 185 deg, centred on the forward axis",
+                           min=1.0, max=360.0)
+    beams: int = param(381, "beams per scan; 381 is the LMS511's 0.5 deg step over 190 deg", min=2, max=16384)
+    range_min: float = param(0.05, "shortest reported range (m); returns closer than this are dropped", min=0.0)
+    range_max: float = param(80.0, "longest range (m); LMS511 PRO reaches about 80 m", min=0.1)
+    bias_max: float = param(0.025, "systematic error bound (m): each scan draws a bias U(-b, b); SICK gives +-25 mm "
+                            "at 1-10 m", min=0.0)
+    noise_sigma: float = param(0.007, "statistical error 1 sigma (m); SICK gives 6-7 mm at 1-10 m", min=0.0)
+    scan_rate_hz: float = param(25.0, "scans per second; the LMS511 runs at 25-100 Hz", min=1.0, max=100.0)
+    threads: int = param(1, "rayTestBatch threads (0 lets Bullet choose); 2 halves the cost on hull shapes", min=0)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """A RealSense-D415-like depth camera rendered by PyBullet.
+
+    Sources: Intel's D415 datasheet and "Tuning depth cameras for best performance" (REFERENCE.md,
+    "Sensors"); PyBullet practicalities for the renderer.
+    """
+
+    width: int = param(
+        424, "image width (px); 424x240 is a native D415 mode and renders two fixed cameras in about 30 ms with EGL "
+        "(TinyRenderer about 50 ms) on 2 cores, well inside the 60 ms budget; 640x360 costs about twice that",
+        min=16, max=1920)
+    height: int = param(240, "image height (px); keep 16:9 with the width for the D415's fields of view",
+                        min=16, max=1080)
+    vfov_deg: float = param(40.0, "vertical field of view (deg); 40 deg at 16:9 gives the D415's HFOV of about 65 deg",
+                            min=1.0, max=170.0)
+    near: float = param(0.05, "near clipping plane of the projection (m)", min=0.001)
+    far: float = param(10.0, "far clipping plane of the projection (m); beyond max_range anyway", min=0.1)
+    min_range_1280: float = param(
+        0.45, "minimum depth Min-Z (m) at 1280 px wide (Intel tuning guide, disparity shift 0); scales with width",
+        min=0.0)
+    max_range: float = param(4.0, "farthest depth kept (m); D415 depth is useful to about 3-4 m", min=0.1)
+    subpixel: float = param(0.08, "stereo subpixel accuracy (px); Intel quotes < 0.1 on a textured target", min=0.0)
+    baseline: float = param(0.055, "stereo baseline (m); 55 mm on the D415", min=0.001)
+    renderer: str = param("auto", "auto: EGL when its plugin loads, else the TinyRenderer; egl; tiny",
+                          choices=("auto", "egl", "tiny"))
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """How a trial's scene is built: world, pile of objects, collection bin.
+
+    The paper gives no dimensions for its pile or bin; these are ours, chosen so the arm can reach
+    the pile from the readjusted base and drop into the bin from in front of the robot.
+    """
+
+    world: str = param("dock", "world description in assets/worlds/ (file stem) or a path to one")
+    object_set: str = param("garbage", "object set of the paper: bags, garbage, tools, fruits",
+                            choices=("bags", "garbage", "tools", "fruits"))
+    pile_radius: float = param(0.30, "objects are dropped within this radius of the pick point (m)", min=0.0)
+    drop_height: float = param(0.15, "height above the floor (or the object below) the pile is dropped from (m)",
+                               min=0.0)
+    settle_time_s: float = param(2.0, "simulated seconds the pile settles before the trial starts", min=0.0)
+    settle_speed: float = param(0.02, "settling ends early once every object moves slower than this (m/s)", min=0.0)
+    bin_size: tuple[float, float, float] = param(
+        (0.6, 0.6, 0.9), "collection bin outside length, width, height (m); a street bin the arm can drop into",
+        min=0.05)
+    bin_wall: float = param(0.02, "bin wall thickness (m)", min=0.002)
+    bin_mass: float = param(0.0, "bin mass (kg); 0 makes it static, as a bin chained to a post", min=0.0)
+    time_step: float = param(1.0 / 240.0, "physics step used while settling (s); PyBullet's default", min=1e-4)
+
+
+@dataclass(frozen=True)
+class DisturbanceProfileConfig:
+    """The values of one disturbance profile."""
+
+    wind_mean_speed: float = param(0.0, "mean wind speed (m/s)", min=0.0)
+    wind_gust_speed: float = param(0.0, "gust standard deviation about the mean (m/s)", min=0.0)
+    wind_gust_time_s: float = param(3.0, "correlation time of the gust process (s)", min=0.01)
+    wind_direction_deg: float = param(0.0, "mean wind direction in the world frame (deg, 0 = +x)")
+    wind_direction_spread_deg: float = param(20.0, "1-sigma wander of the wind direction (deg)", min=0.0)
+    depth_noise_k: float = param(1.0, "multiplier on the D415's RMS depth-error floor z^2*subpixel/(f*B)", min=0.0)
+    lidar_bias: bool = param(False, "draw the LMS511's per-scan systematic bias")
+    lidar_noise: bool = param(True, "add the LMS511's statistical range noise")
+    odometry_drift: float = param(0.0, "multiplier on the base's odometry noise (0 = exact odometry)", min=0.0)
+
+
+def _ideal_profile() -> DisturbanceProfileConfig:
+    # Vendor floors only: no wind, depth noise at Intel's RMS formula, unbiased lidar, exact odometry.
+    return DisturbanceProfileConfig(wind_mean_speed=0.0, wind_gust_speed=0.0, depth_noise_k=1.0,
+                                    lidar_bias=False, lidar_noise=True, odometry_drift=0.0)
+
+
+def _realistic_profile() -> DisturbanceProfileConfig:
+    # Wind: a light breeze (Beaufort 2-3, 2-4 m/s) as on the paper's outdoor test days, gusting about
+    # 1.5 m/s; it moved light objects during registration there. Depth: measured D415 noise on plain
+    # surfaces runs 3-5x Intel's floor, so 3x. Lidar: SICK's +-25 mm bias and 7 mm noise. Odometry:
+    # the base's nominal noise.
+    return DisturbanceProfileConfig(wind_mean_speed=2.5, wind_gust_speed=1.5, depth_noise_k=3.0,
+                                    lidar_bias=True, lidar_noise=True, odometry_drift=1.0)
+
+
+@dataclass(frozen=True)
+class DisturbanceConfig:
+    """Disturbances that caused the paper's failures: wind on light objects, depth noise, drift.
+
+    ``profile`` picks one of the two profiles below; each profile's values are keys of their own.
+    """
+
+    profile: str = param("realistic", "disturbance profile: ideal (vendor floors, no wind) or realistic",
+                         choices=("ideal", "realistic"))
+    air_density: float = param(1.225, "air density (kg/m^3), ISA sea level", min=0.0)
+    drag_coefficient: float = param(1.0, "drag coefficient of a bluff light object (cube ~1.05, cylinder ~1.0)",
+                                    min=0.0)
+    max_wind_mass: float = param(1.0, "wind is applied to objects up to this mass (kg); heavier ones barely move",
+                                 min=0.0)
+    ideal: DisturbanceProfileConfig = field(default_factory=_ideal_profile)
+    realistic: DisturbanceProfileConfig = field(default_factory=_realistic_profile)
+
+    def active(self) -> DisturbanceProfileConfig:
+        """The values of the selected profile."""
+        return self.ideal if self.profile == "ideal" else self.realistic
+
+# --- end simscene ---------------------------------------------------------------------------------
+
+
 @dataclass(frozen=True)
 class Config:
     """The whole configuration."""
@@ -162,6 +290,10 @@ class Config:
     robot: RobotConfig = section(RobotConfig)
     arm: ArmConfig = section(ArmConfig)
     gripper: GripperConfig = section(GripperConfig)
+    lidar: LidarConfig = section(LidarConfig)
+    camera: CameraConfig = section(CameraConfig)
+    scene: SceneConfig = section(SceneConfig)
+    disturbances: DisturbanceConfig = section(DisturbanceConfig)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -1,0 +1,1 @@
+"""The PyBullet world: robot model, sensors, scenes, object sets, disturbances."""

@@ -1,0 +1,266 @@
+"""Simulated sensors: an LMS511-like lidar (ray casting) and D415-like depth cameras (rendering).
+
+Both follow their vendor's error model (REFERENCE.md, "Sensors"), scaled by the active
+disturbance profile. Poses come from small callables so the sensors do not depend on the robot
+model: ``pose_fn()`` is the sensor's 4x4 world pose, ``base_fn()`` the robot base's.
+
+Rendering: PyBullet's EGL plugin (headless OpenGL, also on Mesa's llvmpipe) is several times
+faster than the TinyRenderer. Once loaded it serves every ``getCameraImage`` of its client and
+only draws bodies created after it was loaded, so :func:`prepare_renderer` must run right after
+``connect`` and before any body is made. Known pitfall: with the EGL plugin loaded, a
+collision-only ``GEOM_PLANE`` body crashes the process; build the ground from a thin box.
+"""
+
+from __future__ import annotations
+
+import math
+import pkgutil
+from collections.abc import Callable
+
+import numpy as np
+import pybullet as p
+
+from autotrans.config import CameraConfig, DisturbanceConfig, DisturbanceProfileConfig, LidarConfig
+from autotrans.errors import InputError
+from autotrans.robot import LaserScan, PointCloud
+
+PoseFn = Callable[[], np.ndarray]
+ClockFn = Callable[[], float]
+
+# rayTestBatch accepts at most 16 384 rays a call and has been seen to drop one at the limit (bullet3 #4215).
+_MAX_RAYS_PER_CALL = 16_000
+# A ray that hits the ignored body (the robot itself) is cast again from just past the hit.
+_RECAST_STEP = 1e-3
+_MAX_RECASTS = 4
+
+# Client id -> renderer chosen for it ("egl" or "tiny"); set by prepare_renderer.
+_RENDERERS: dict[int, str] = {}
+
+# OpenCV optical frame (x right, y down, z forward) -> OpenGL camera frame (x right, y up, z backward).
+_CV_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+def prepare_renderer(client: int, choice: str = "auto") -> str:
+    """Choose the renderer of a fresh client; call it before creating any body.
+
+    Args:
+        client: the PyBullet client id.
+        choice: "auto" (EGL when its plugin loads, else the TinyRenderer), "egl" or "tiny".
+
+    Returns:
+        "egl" or "tiny", the renderer the client's cameras will use.
+
+    Raises:
+        InputError: when "egl" is asked for and the plugin does not load.
+    """
+    if choice not in ("auto", "egl", "tiny"):
+        raise InputError(f"camera.renderer = {choice!r} is not one of 'auto', 'egl', 'tiny'")
+    chosen = "tiny"
+    if choice in ("auto", "egl"):
+        loader = pkgutil.get_loader("eglRenderer")
+        plugin = -1
+        if loader is not None:
+            plugin = p.loadPlugin(loader.get_filename(), "_eglRendererPlugin", physicsClientId=client)
+        if plugin >= 0:
+            chosen = "egl"
+        elif choice == "egl":
+            raise InputError("camera.renderer = 'egl': PyBullet's EGL plugin did not load (no libEGL/Mesa?); "
+                             "set camera.renderer to 'auto' or 'tiny'")
+    _RENDERERS[client] = chosen
+    return chosen
+
+
+def renderer_of(client: int) -> str:
+    """The renderer :func:`prepare_renderer` chose for ``client`` ("tiny" when it was never called)."""
+    return _RENDERERS.get(client, "tiny")
+
+
+def look_at(position: np.ndarray, target: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
+    """The 4x4 pose of an optical frame (x right, y down, z forward) at ``position`` looking at ``target``.
+
+    Args:
+        position: (3,) camera position.
+        target: (3,) point the optical axis passes through.
+        up: (3,) direction that should appear up in the image; world z by default.
+    """
+    position = np.asarray(position, dtype=float)
+    forward = np.asarray(target, dtype=float) - position
+    forward /= np.linalg.norm(forward)
+    up_vec = np.array([0.0, 0.0, 1.0]) if up is None else np.asarray(up, dtype=float)
+    right = np.cross(forward, up_vec)
+    if np.linalg.norm(right) < 1e-9:  # looking straight along `up`: any right vector will do
+        right = np.cross(forward, np.array([1.0, 0.0, 0.0]))
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    pose = np.eye(4)
+    pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = right, down, forward, position
+    return pose
+
+
+def _default_profile() -> DisturbanceProfileConfig:
+    return DisturbanceConfig().active()
+
+
+class SimLidar:
+    """An LMS511-like planar lidar: beams fanned about the sensor's x axis in its x-y plane.
+
+    Args:
+        client: PyBullet client id.
+        pose_fn: returns the lidar's 4x4 world pose (x forward, z up).
+        config: beam layout, range and the vendor's error figures.
+        rng: noise source (one per sensor, from the world's seeded generators).
+        ignore_body: a body the beams pass through (the robot's own).
+        profile: disturbance profile deciding whether bias and noise apply; the default config's when None.
+        clock: simulated time for the scan's stamp.
+    """
+
+    def __init__(self, client: int, pose_fn: PoseFn, config: LidarConfig, rng: np.random.Generator,
+                 ignore_body: int | None = None, profile: DisturbanceProfileConfig | None = None,
+                 clock: ClockFn | None = None):
+        self.client = client
+        self.pose_fn = pose_fn
+        self.config = config
+        self.rng = rng
+        self.ignore_body = ignore_body
+        self.profile = profile if profile is not None else _default_profile()
+        self.clock = clock
+        fov = math.radians(config.fov_deg)
+        self.angle_min = -fov / 2.0
+        self.angle_increment = fov / (config.beams - 1)
+        angles = self.angle_min + self.angle_increment * np.arange(config.beams)
+        self._directions = np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], axis=1)
+
+    def _cast(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Hit body ids, fractions and positions of a batch of rays of any size."""
+        bodies, fractions, positions = [], [], []
+        for i in range(0, len(starts), _MAX_RAYS_PER_CALL):
+            hits = p.rayTestBatch(starts[i:i + _MAX_RAYS_PER_CALL], ends[i:i + _MAX_RAYS_PER_CALL],
+                                  numThreads=self.config.threads, physicsClientId=self.client)
+            bodies.extend(h[0] for h in hits)
+            fractions.extend(h[2] for h in hits)
+            positions.extend(h[3] for h in hits)
+        return np.array(bodies, dtype=int), np.array(fractions), np.array(positions, dtype=float).reshape(-1, 3)
+
+    def true_ranges(self) -> np.ndarray:
+        """Noise-free ranges of every beam (inf where nothing is hit within range)."""
+        pose = self.pose_fn()
+        origin = pose[:3, 3]
+        directions = self._directions @ pose[:3, :3].T
+        travelled = np.zeros(len(directions))
+        ranges = np.full(len(directions), np.inf)
+        pending = np.arange(len(directions))
+        for _ in range(_MAX_RECASTS + 1):
+            starts = origin + directions[pending] * travelled[pending, None]
+            remaining = self.config.range_max - travelled[pending]
+            ends = starts + directions[pending] * remaining[:, None]
+            bodies, fractions, _ = self._cast(starts, ends)
+            hit = bodies >= 0
+            through = hit & (bodies == self.ignore_body) if self.ignore_body is not None else np.zeros_like(hit)
+            done = hit & ~through
+            ranges[pending[done]] = travelled[pending[done]] + fractions[done] * remaining[done]
+            travelled[pending[through]] += fractions[through] * remaining[through] + _RECAST_STEP
+            pending = pending[through]
+            if len(pending) == 0:
+                break
+        return ranges
+
+    def scan(self) -> LaserScan:
+        """Take one scan in the lidar frame, with the vendor's bias and noise as the profile asks."""
+        ranges = self.true_ranges()
+        finite = np.isfinite(ranges)
+        if self.profile.lidar_bias and self.config.bias_max > 0:
+            ranges[finite] += self.rng.uniform(-self.config.bias_max, self.config.bias_max)
+        if self.profile.lidar_noise and self.config.noise_sigma > 0:
+            ranges[finite] += self.rng.normal(0.0, self.config.noise_sigma, int(finite.sum()))
+        ranges[finite & ((ranges < self.config.range_min) | (ranges > self.config.range_max))] = np.inf
+        return LaserScan(ranges=ranges, angle_min=self.angle_min, angle_increment=self.angle_increment,
+                         range_min=self.config.range_min, range_max=self.config.range_max, frame="lidar",
+                         stamp=self.clock() if self.clock else 0.0)
+
+
+class SimDepthCamera:
+    """A D415-like depth camera: renders a depth image and returns its points as a cloud.
+
+    Args:
+        name: the camera's name (also the frame name of clouds captured in its own frame).
+        client: PyBullet client id.
+        pose_fn: returns the camera's optical-frame 4x4 world pose (x right, y down, z forward).
+        base_fn: returns the robot base's 4x4 world pose, for clouds in the base frame.
+        config: resolution, fields of view, ranges and the stereo error model.
+        rng: noise source.
+        ignore_body: a body whose pixels are dropped (the robot's own).
+        profile: disturbance profile giving the noise multiplier k; the default config's when None.
+        clock: simulated time for the cloud's stamp.
+        renderer: "egl" or "tiny"; by default what :func:`prepare_renderer` chose for the client.
+    """
+
+    def __init__(self, name: str, client: int, pose_fn: PoseFn, base_fn: PoseFn, config: CameraConfig,
+                 rng: np.random.Generator, ignore_body: int | None = None,
+                 profile: DisturbanceProfileConfig | None = None, clock: ClockFn | None = None,
+                 renderer: str | None = None):
+        self.name = name
+        self.client = client
+        self.pose_fn = pose_fn
+        self.base_fn = base_fn
+        self.config = config
+        self.rng = rng
+        self.ignore_body = ignore_body
+        self.profile = profile if profile is not None else _default_profile()
+        self.clock = clock
+        self.renderer = renderer if renderer is not None else renderer_of(client)
+        w, h = config.width, config.height
+        self.fy = 0.5 * h / math.tan(math.radians(config.vfov_deg) / 2.0)
+        self.fx = self.fy  # PyBullet renders square pixels
+        self.hfov_deg = math.degrees(2.0 * math.atan(0.5 * w / self.fx))
+        # D415 Min-Z grows with the disparity search range in pixels, i.e. with the image width.
+        self.min_range = config.min_range_1280 * w / 1280.0
+        self._projection = p.computeProjectionMatrixFOV(config.vfov_deg, w / h, config.near, config.far,
+                                                        physicsClientId=client)
+        u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+        self._ray_x = ((u - 0.5 * w) / self.fx).ravel()
+        self._ray_y = ((v - 0.5 * h) / self.fy).ravel()
+
+    def noise_sigma(self, z: np.ndarray) -> np.ndarray:
+        """RMS depth error at depth ``z``: k * z^2 * subpixel / (f_px * baseline)."""
+        return self.profile.depth_noise_k * z * z * self.config.subpixel / (self.fx * self.config.baseline)
+
+    def render(self) -> tuple[np.ndarray, np.ndarray]:
+        """Render one frame: metric depth (H, W) along the optical axis (inf where invalid) and segmentation."""
+        cfg = self.config
+        view = np.linalg.inv(self.pose_fn() @ _CV_TO_GL)
+        renderer = p.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else p.ER_TINY_RENDERER
+        _, _, _, depth_buffer, seg = p.getCameraImage(cfg.width, cfg.height, view.ravel(order="F").tolist(),
+                                                      self._projection, renderer=renderer,
+                                                      physicsClientId=self.client)
+        d = np.asarray(depth_buffer, dtype=float).reshape(cfg.height, cfg.width)
+        seg = np.asarray(seg, dtype=np.int64).reshape(cfg.height, cfg.width)
+        z = cfg.far * cfg.near / (cfg.far - (cfg.far - cfg.near) * d)
+        invalid = (d >= 1.0) | (seg < 0) | (z < self.min_range) | (z > cfg.max_range)
+        if self.ignore_body is not None:
+            invalid |= (seg & 0xFFFFFF) == self.ignore_body
+        z[invalid] = np.inf
+        return z, seg
+
+    def capture(self, frame: str = "base") -> PointCloud:
+        """Take one depth image and return its valid points with the camera's viewpoint.
+
+        Args:
+            frame: "base" (the robot base frame), "camera" (the optical frame; the cloud's frame is the
+                camera's name) or "world".
+        """
+        if frame not in ("base", "camera", "world"):
+            raise ValueError(f"unknown frame {frame!r}; use 'base', 'camera' or 'world'")
+        z, _ = self.render()
+        z = z.ravel()
+        valid = np.isfinite(z)
+        zv = z[valid]
+        zv = zv + self.rng.normal(0.0, 1.0, zv.shape) * self.noise_sigma(zv)
+        points = np.stack([self._ray_x[valid] * zv, self._ray_y[valid] * zv, zv], axis=1)
+        stamp = self.clock() if self.clock else 0.0
+        if frame == "camera":
+            return PointCloud(points=points, frame=self.name, viewpoints=np.zeros((1, 3)), stamp=stamp)
+        pose = self.pose_fn()
+        if frame == "base":
+            pose = np.linalg.inv(self.base_fn()) @ pose
+        points = points @ pose[:3, :3].T + pose[:3, 3]
+        return PointCloud(points=points, frame=frame, viewpoints=pose[:3, 3].reshape(1, 3), stamp=stamp)

@@ -1,0 +1,164 @@
+from __future__ import annotations
+
+import dataclasses
+import pkgutil
+
+import numpy as np
+import pybullet as p
+import pytest
+from conftest import add_box, add_floor, add_robot_box, make_client, pose
+
+from autotrans.config import CameraConfig, DisturbanceConfig, LidarConfig
+from autotrans.errors import InputError
+from autotrans.robot import DepthCamera, Lidar
+from autotrans.sim.sensors import SimDepthCamera, SimLidar, look_at, prepare_renderer
+
+REALISTIC = DisturbanceConfig().realistic
+IDEAL = DisturbanceConfig().ideal
+
+
+def lidar_at_front(client, robot, profile=REALISTIC, seed=0):
+    return SimLidar(client, lambda: pose((0.80, 0.0, 0.40)), LidarConfig(), np.random.default_rng(seed),
+                    ignore_body=robot, profile=profile)
+
+
+def test_lidar_sees_wall_at_known_distance(client):
+    add_floor(client)
+    robot = add_robot_box(client)
+    # A wall 5 m ahead of the lidar, its face at x = 5.80.
+    add_box(client, (0.1, 10.0, 1.0), (5.90, 0.0, 1.0))
+    lidar = lidar_at_front(client, robot)
+    assert isinstance(lidar, Lidar)
+    scan = lidar.scan()
+    assert len(scan.ranges) == 381
+    assert scan.angle_min == pytest.approx(-np.radians(95.0))
+    assert scan.angles[-1] == pytest.approx(np.radians(95.0))
+    ahead = np.abs(scan.angles) < np.radians(1.0)
+    # Bias at most 25 mm, noise 7 mm: the forward beams lie within 25 + 4 sigma mm of 5.0 m.
+    assert np.all(np.abs(scan.ranges[ahead] - 5.0) < 0.025 + 4 * 0.007)
+    # Beams at +-60 deg hit the same plane at 5 / cos(60) = 10 m.
+    side = np.argmin(np.abs(scan.angles - np.radians(60.0)))
+    assert scan.ranges[side] == pytest.approx(10.0, abs=0.06)
+    # Beams pointing backwards at +-95 deg do not reach the wall; they pass through the robot's own box.
+    assert np.isinf(scan.ranges[0]) and np.isinf(scan.ranges[-1])
+
+
+def test_lidar_ignores_only_its_own_body(client):
+    add_floor(client)
+    robot = add_robot_box(client)
+    add_box(client, (0.1, 10.0, 1.0), (5.90, 0.0, 1.0))
+    blind = SimLidar(client, lambda: pose((0.80, 0.0, 0.40)), LidarConfig(), np.random.default_rng(0),
+                     ignore_body=None, profile=IDEAL)
+    # Without ignoring the robot, the +-95 deg beams graze back into its box: 0.04 / sin(5 deg) = 0.46 m.
+    ranges = blind.true_ranges()
+    assert ranges[0] == pytest.approx(0.04 / np.sin(np.radians(5.0)), abs=0.01)
+    assert ranges[-1] == pytest.approx(ranges[0], abs=1e-6)
+    through = lidar_at_front(client, robot, IDEAL).true_ranges()
+    assert np.isinf(through[0]) and np.isinf(through[-1])
+    np.testing.assert_allclose(through[100:280], ranges[100:280])
+
+
+def test_lidar_bias_is_per_scan_and_switchable(client):
+    add_floor(client)
+    robot = add_robot_box(client)
+    add_box(client, (0.1, 10.0, 1.0), (5.90, 0.0, 1.0))
+    ideal = lidar_at_front(client, robot, IDEAL)
+    errors = ideal.scan().ranges[150:230] - ideal.true_ranges()[150:230]
+    assert abs(errors.mean()) < 0.004 and 0.004 < errors.std() < 0.010
+    biased = lidar_at_front(client, robot, REALISTIC, seed=3)
+    means = [np.mean(biased.scan().ranges[150:230] - biased.true_ranges()[150:230]) for _ in range(8)]
+    assert np.all(np.abs(means) < 0.025 + 0.003)
+    assert np.std(means) > 0.005  # a fresh bias every scan
+
+
+def overhead_camera(client, config=None, profile=IDEAL, seed=0, renderer=None):
+    config = config or CameraConfig()
+    cam_pose = look_at(np.array([0.0, 0.0, 1.5]), np.array([0.0, 0.0, 0.0]), up=np.array([1.0, 0.0, 0.0]))
+    return SimDepthCamera("overhead", client, lambda: cam_pose, lambda: np.eye(4), config,
+                          np.random.default_rng(seed), profile=profile, renderer=renderer)
+
+
+def test_camera_sees_box_top_at_its_height(client):
+    add_floor(client)
+    add_box(client, (0.15, 0.10, 0.10), (0.05, -0.02, 0.10))  # top face at z = 0.20
+    cam = overhead_camera(client, profile=REALISTIC)
+    assert isinstance(cam, DepthCamera)
+    assert cam.hfov_deg == pytest.approx(65.0, abs=1.5)
+    cloud = cam.capture("base")
+    assert cloud.frame == "base"
+    np.testing.assert_allclose(cloud.viewpoints[0], [0.0, 0.0, 1.5], atol=1e-9)
+    pts = cloud.points
+    on_top = (np.abs(pts[:, 0] - 0.05) < 0.13) & (np.abs(pts[:, 1] + 0.02) < 0.08) & (pts[:, 2] > 0.1)
+    assert on_top.sum() > 500
+    sigma = cam.noise_sigma(np.array([1.3]))[0]
+    assert np.median(pts[on_top, 2]) == pytest.approx(0.20, abs=0.003)
+    assert np.std(pts[on_top, 2]) == pytest.approx(sigma, rel=0.3)
+    floor = (np.abs(pts[:, 0]) > 0.3) & (pts[:, 2] < 0.1)
+    assert np.median(pts[floor, 2]) == pytest.approx(0.0, abs=0.003)
+
+
+def test_camera_frame_and_noise_scale(client):
+    add_floor(client)
+    cam = overhead_camera(client, profile=IDEAL)
+    local = cam.capture("camera")
+    assert local.frame == "overhead"
+    np.testing.assert_allclose(local.viewpoints, np.zeros((1, 3)))
+    # The floor is 1.5 m along the optical axis at the image centre.
+    centre = np.hypot(local.points[:, 0], local.points[:, 1]) < 0.05
+    assert np.median(local.points[centre, 2]) == pytest.approx(1.5, abs=0.002)
+    k3 = dataclasses.replace(IDEAL, depth_noise_k=3.0)
+    noisy = overhead_camera(client, profile=k3)
+    assert noisy.noise_sigma(np.array([2.0]))[0] == pytest.approx(3 * cam.noise_sigma(np.array([2.0]))[0])
+    # Intel's floor at 1280 wide (f ~ 1005 px): about 5.8 mm RMS at 2 m.
+    full = overhead_camera(client, config=CameraConfig(width=1280, height=720))
+    assert full.noise_sigma(np.array([2.0]))[0] == pytest.approx(0.0058, abs=0.0003)
+    assert full.min_range == pytest.approx(0.45)
+
+
+def test_camera_drops_own_body_and_too_close(client):
+    add_floor(client)
+    robot = add_box(client, (0.2, 0.2, 0.2), (0.0, 0.0, 0.2))  # top at 0.40, 1.1 m below the camera
+    cam_pose = look_at(np.array([0.0, 0.0, 1.5]), np.zeros(3), up=np.array([1.0, 0.0, 0.0]))
+    cam = SimDepthCamera("c", client, lambda: cam_pose, lambda: np.eye(4), CameraConfig(),
+                         np.random.default_rng(0), ignore_body=robot, profile=IDEAL)
+    pts = cam.capture("world").points
+    assert len(pts) > 1000 and np.all(pts[:, 2] < 0.05)
+    close_pose = look_at(np.array([0.0, 0.0, 0.50]), np.zeros(3), up=np.array([1.0, 0.0, 0.0]))
+    near = SimDepthCamera("c", client, lambda: close_pose, lambda: np.eye(4), CameraConfig(),
+                          np.random.default_rng(0), profile=IDEAL)
+    # At 424 wide Min-Z is 0.45 * 424 / 1280 = 0.149 m: the box top 0.10 m away (filling the view) is dropped.
+    assert near.min_range == pytest.approx(0.149, abs=1e-3)
+    assert len(near.capture("world").points) == 0
+
+
+def test_bad_renderer_choice_is_refused():
+    c = p.connect(p.DIRECT)
+    try:
+        with pytest.raises(InputError, match="camera.renderer"):
+            prepare_renderer(c, "vulkan")
+    finally:
+        p.disconnect(c)
+
+
+def test_egl_and_tiny_give_the_same_cloud():
+    if pkgutil.get_loader("eglRenderer") is None:
+        pytest.skip("PyBullet's eglRenderer module is not in this wheel")
+    clouds = {}
+    for name in ("tiny", "egl"):
+        c = p.connect(p.DIRECT)
+        try:
+            try:
+                got = prepare_renderer(c, name)
+            except InputError as error:
+                pytest.skip(f"EGL plugin does not load here: {error}")
+            assert got == name
+            add_floor(c)
+            add_box(c, (0.15, 0.10, 0.10), (0.05, -0.02, 0.10))
+            clouds[name] = overhead_camera(c, profile=dataclasses.replace(IDEAL, depth_noise_k=0.0)).capture("world")
+        finally:
+            p.disconnect(c)
+    a, b = clouds["tiny"].points, clouds["egl"].points
+    assert abs(len(a) - len(b)) < 0.01 * len(a)
+    from scipy.spatial import cKDTree
+    dist, _ = cKDTree(a).query(b)
+    assert np.percentile(dist, 99) < 0.01
