@@ -6,7 +6,7 @@ import pkgutil
 import numpy as np
 import pybullet as p
 import pytest
-from conftest import add_box, add_floor, add_robot_box, make_client, pose
+from sim_helpers import add_box, add_floor, add_robot_box, bare_client, pose
 
 from autotrans.config import CameraConfig, DisturbanceConfig, LidarConfig
 from autotrans.errors import InputError
@@ -15,6 +15,12 @@ from autotrans.sim.sensors import SimDepthCamera, SimLidar, look_at, prepare_ren
 
 REALISTIC = DisturbanceConfig().realistic
 IDEAL = DisturbanceConfig().ideal
+
+
+@pytest.fixture
+def client():
+    with bare_client() as c:
+        yield c
 
 
 def lidar_at_front(client, robot, profile=REALISTIC, seed=0):

@@ -1,12 +1,15 @@
-"""Fixtures for the simulated-world tests: a bare PyBullet client with a floor and a stand-in robot base."""
+"""Helpers for the simulated-world tests: a bare PyBullet client with a floor and a stand-in robot base.
+
+A uniquely named module rather than conftest.py, so it cannot clash with other test folders' helpers.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import pybullet as p
-import pytest
 
 from autotrans.sim.sensors import prepare_renderer
 
@@ -34,11 +37,13 @@ def add_robot_box(client: int) -> int:
     return add_box(client, (0.76, 0.69, 0.415), (0.0, 0.0, 0.415))
 
 
-@pytest.fixture
-def client() -> Iterator[int]:
-    c = make_client("tiny")
-    yield c
-    p.disconnect(c)
+@contextmanager
+def bare_client(renderer: str = "tiny") -> Iterator[int]:
+    c = make_client(renderer)
+    try:
+        yield c
+    finally:
+        p.disconnect(c)
 
 
 def pose(position, rotation=None) -> np.ndarray:
