@@ -29,7 +29,10 @@ def add_box(client: int, half_extents, position, mass: float = 0.0) -> int:
 
 
 def add_floor(client: int) -> int:
-    return add_box(client, (20.0, 20.0, 0.05), (0.0, 0.0, -0.05))
+    """A floor like the worlds' asphalt (lateral friction 1.0)."""
+    floor = add_box(client, (20.0, 20.0, 0.05), (0.0, 0.0, -0.05))
+    p.changeDynamics(floor, -1, lateralFriction=1.0, physicsClientId=client)
+    return floor
 
 
 def add_robot_box(client: int) -> int:
