@@ -1,0 +1,224 @@
+"""A trial's scene: the world's static geometry, a settled pile of objects at the pick point, a bin at the drop point.
+
+Everything is drawn from one seeded generator, so the same seed gives the same scene (PyBullet is
+deterministic for the same commands). The pile settles before the trial's time zero: building a
+scene steps the client directly, before the World's clock starts.
+
+Ground-truth queries (object poses, what lies in the bin, in the basket, on the floor) serve the
+metrics and tests, never the robot's skills.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+from scipy.spatial.transform import Rotation
+
+from autotrans.config import SceneConfig
+from autotrans.errors import InputError
+from autotrans.robot import Pose2D
+from autotrans.sim.frames import matrix_to_pose, planar_matrix, pose_to_matrix
+from autotrans.sim.objects import OBJECT_SETS, SET_NAMES, ObjectSpec, load_object
+from autotrans.sim.worlds import WorldSpec
+
+_BIN_RGBA = (0.1, 0.35, 0.15, 1.0)
+
+
+@dataclass
+class Scene:
+    """A built scene and its ground truth.
+
+    Attributes:
+        client: the PyBullet client it lives in.
+        world: the world description.
+        static_bodies: body ids of the world's static geometry by name.
+        objects: body id of each pile object by name.
+        specs: each pile object's spec by name.
+        bin_body: the collection bin's body id.
+        bin_pose: 4x4 world pose of the bin: origin on the ground at its centre, z up.
+        bin_inner: inside length, width and height of the bin (m).
+        pick: the pick point (x, y) the pile lies around.
+        drop: the drop point (x, y) the bin stands on.
+        start: the robot's start pose in the world.
+    """
+
+    client: int
+    world: WorldSpec
+    static_bodies: dict[str, int]
+    objects: dict[str, int]
+    specs: dict[str, ObjectSpec]
+    bin_body: int
+    bin_pose: np.ndarray
+    bin_inner: tuple[float, float, float]
+    pick: tuple[float, float]
+    drop: tuple[float, float]
+    start: Pose2D
+    bin_wall: float = 0.02
+    floor_tolerance: float = 0.03
+
+    @property
+    def start_matrix(self) -> np.ndarray:
+        """The robot's start pose as a 4x4 matrix on the ground."""
+        return planar_matrix(self.start.x, self.start.y, self.start.yaw)
+
+    def object_pose(self, name: str) -> np.ndarray:
+        """4x4 world pose of one object (its frame: centre of mass, principal axes)."""
+        position, orientation = p.getBasePositionAndOrientation(self.objects[name], physicsClientId=self.client)
+        return pose_to_matrix(position, orientation)
+
+    def object_poses(self) -> dict[str, np.ndarray]:
+        """4x4 world pose of every object, by name."""
+        return {name: self.object_pose(name) for name in self.objects}
+
+    def in_region(self, pose: np.ndarray, inner_size: Sequence[float]) -> list[str]:
+        """Objects whose centre of mass lies inside a box region.
+
+        Args:
+            pose: 4x4 world pose of the region's inside bottom centre (z up out of the region).
+            inner_size: inside length, width and height of the region (m).
+        """
+        inverse = np.linalg.inv(np.asarray(pose, dtype=float))
+        half = np.array(inner_size[:2]) / 2.0
+        inside = []
+        for name, world_pose in self.object_poses().items():
+            local = inverse[:3, :3] @ world_pose[:3, 3] + inverse[:3, 3]
+            if np.all(np.abs(local[:2]) <= half) and 0.0 <= local[2] <= inner_size[2]:
+                inside.append(name)
+        return inside
+
+    def in_bin(self) -> list[str]:
+        """Objects lying inside the collection bin."""
+        floor = self.bin_pose.copy()
+        floor[:3, 3] += floor[:3, 2] * self.bin_wall
+        return self.in_region(floor, self.bin_inner)
+
+    def on_floor(self) -> list[str]:
+        """Objects resting on the ground: their lowest point is within the floor tolerance of it."""
+        return [name for name, body in self.objects.items()
+                if p.getAABB(body, physicsClientId=self.client)[0][2] < self.floor_tolerance]
+
+    def near(self, point: Sequence[float], radius: float) -> list[str]:
+        """Objects on the floor whose centre lies within ``radius`` of a ground point (x, y)."""
+        out = []
+        for name in self.on_floor():
+            position = self.object_pose(name)[:3, 3]
+            if math.hypot(position[0] - point[0], position[1] - point[1]) <= radius:
+                out.append(name)
+        return out
+
+
+def _object_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
+    yaw = Rotation.from_euler("z", rng.uniform(-math.pi, math.pi))
+    if spec.rest == "side":
+        return (yaw * Rotation.from_euler("x", math.pi / 2)).as_matrix()
+    if spec.rest == "any":
+        return Rotation.random(random_state=rng).as_matrix()
+    return yaw.as_matrix()
+
+
+def _build_bin(client: int, config: SceneConfig, drop: Sequence[float]) -> tuple[int, np.ndarray, tuple]:
+    length, width, height = config.bin_size
+    t = config.bin_wall
+    halves = [(length / 2, width / 2, t / 2),                   # floor
+              (t / 2, width / 2, height / 2), (t / 2, width / 2, height / 2),
+              (length / 2 - t, t / 2, height / 2), (length / 2 - t, t / 2, height / 2)]
+    centres = [(0, 0, t / 2),
+               (-(length - t) / 2, 0, height / 2), ((length - t) / 2, 0, height / 2),
+               (0, -(width - t) / 2, height / 2), (0, (width - t) / 2, height / 2)]
+    col = p.createCollisionShapeArray([p.GEOM_BOX] * 5, halfExtents=halves, collisionFramePositions=centres,
+                                      physicsClientId=client)
+    vis = p.createVisualShapeArray([p.GEOM_BOX] * 5, halfExtents=halves, visualFramePositions=centres,
+                                   rgbaColors=[_BIN_RGBA] * 5, physicsClientId=client)
+    pose = planar_matrix(drop[0], drop[1], 0.0)
+    body = p.createMultiBody(config.bin_mass, col, vis, basePosition=pose[:3, 3].tolist(),
+                             physicsClientId=client)
+    return body, pose, (length - 2 * t, width - 2 * t, height - t)
+
+
+def _spawn_height(client: int, bodies: Sequence[int], lo: Sequence[float], hi: Sequence[float]) -> float:
+    """Top of the highest placed body whose footprint overlaps the box [lo, hi] in x and y (0: bare ground)."""
+    top = 0.0
+    for body in bodies:
+        (bx0, by0, _), (bx1, by1, bz1) = p.getAABB(body, physicsClientId=client)
+        if bx0 <= hi[0] and bx1 >= lo[0] and by0 <= hi[1] and by1 >= lo[1]:
+            top = max(top, bz1)
+    return top
+
+
+def build_scene(client: int, world: WorldSpec, object_set: str, seed: int | np.random.Generator,
+                pick: Sequence[float] | None = None, drop: Sequence[float] | None = None,
+                config: SceneConfig | None = None, ground: bool = True) -> Scene:
+    """Build the world's static geometry, a settled pile of ``object_set`` at the pick point and the bin.
+
+    Args:
+        client: PyBullet client id (gravity and time step already set by the caller).
+        world: the world description.
+        object_set: bags, garbage, tools or fruits.
+        seed: a seed or a generator for the pile's layout.
+        pick: pile centre (x, y); the world's default when None.
+        drop: bin centre (x, y); the world's default when None.
+        config: scene parameters; the defaults when None.
+        ground: also create the ground (leave it to the caller's world when False).
+
+    Raises:
+        InputError: for an unknown set, or a pick or drop point without room for the pile or bin.
+    """
+    config = config or SceneConfig()
+    if object_set not in SET_NAMES:
+        raise InputError(f"object set {object_set!r} is unknown; use one of {', '.join(SET_NAMES)}")
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    pick_xy = tuple(float(v) for v in (world.pick if pick is None else pick))
+    drop_xy = tuple(float(v) for v in (world.drop if drop is None else drop))
+    if not world.is_free(*pick_xy, radius=config.pile_radius):
+        raise InputError(f"pick point ({pick_xy[0]:g}, {pick_xy[1]:g}) in world {world.name!r}: no room for a pile "
+                         f"of radius {config.pile_radius:g} m (an obstacle or the block's edge is closer); move it")
+    bin_radius = math.hypot(*config.bin_size[:2]) / 2
+    if not world.is_free(*drop_xy, radius=bin_radius):
+        raise InputError(f"drop point ({drop_xy[0]:g}, {drop_xy[1]:g}) in world {world.name!r}: no room for the "
+                         f"{config.bin_size[0]:g} x {config.bin_size[1]:g} m bin; move it into free space")
+    static_bodies = world.build(client, ground=ground)
+    bin_body, bin_pose, bin_inner = _build_bin(client, config, drop_xy)
+
+    dt = p.getPhysicsEngineParameters(physicsClientId=client)["fixedTimeStep"]
+    specs = list(OBJECT_SETS[object_set])
+    order = rng.permutation(len(specs))
+    objects: dict[str, int] = {}
+    placed: list[int] = []
+    for index in order:
+        spec = specs[int(index)]
+        rotation = _object_rotation(spec, rng)
+        radius = config.pile_radius * math.sqrt(rng.uniform())
+        angle = rng.uniform(-math.pi, math.pi)
+        xy = np.array(pick_xy) + radius * np.array([math.cos(angle), math.sin(angle)])
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = rotation, (xy[0], xy[1], 0.0)
+        body = load_object(client, spec, pose)
+        # The object frame is its centre of mass, not its box centre: lift it by its actual lowest point.
+        lo, hi = p.getAABB(body, physicsClientId=client)
+        pose[2, 3] = _spawn_height(client, placed, lo, hi) + config.drop_height - lo[2]
+        position, orientation = matrix_to_pose(pose)
+        p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=client)
+        objects[spec.name] = body
+        placed.append(body)
+        for _ in range(int(round(config.spawn_interval_s / dt))):
+            p.stepSimulation(physicsClientId=client)
+    _settle(client, placed, config, dt)
+    return Scene(client=client, world=world, static_bodies=static_bodies, objects=objects,
+                 specs={s.name: s for s in specs}, bin_body=bin_body, bin_pose=bin_pose, bin_inner=bin_inner,
+                 pick=pick_xy, drop=drop_xy, start=Pose2D(*world.start), bin_wall=config.bin_wall,
+                 floor_tolerance=config.floor_tolerance)
+
+
+def _settle(client: int, bodies: Sequence[int], config: SceneConfig, dt: float) -> None:
+    """Step until every body is slower than the settle speed (checked every 0.1 s) or time runs out."""
+    check_every = max(1, int(round(0.1 / dt)))
+    for step in range(int(round(config.settle_time_s / dt))):
+        p.stepSimulation(physicsClientId=client)
+        if step % check_every == check_every - 1:
+            speeds = [np.linalg.norm(p.getBaseVelocity(b, physicsClientId=client)[0]) for b in bodies]
+            if max(speeds, default=0.0) < config.settle_speed:
+                return

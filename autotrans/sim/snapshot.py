@@ -1,0 +1,107 @@
+"""Pictures of the simulation for people: a chase-camera PNG and recorded frames as an animated GIF."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+from PIL import Image
+
+from autotrans.sim.sensors import renderer_of
+
+
+def render_rgb(client: int, target_xyz: Sequence[float], width: int = 1280, height: int = 720,
+               distance: float = 5.0, heading_deg: float = 30.0, elevation_deg: float = 45.0,
+               fov_deg: float = 50.0) -> np.ndarray:
+    """Render an (H, W, 3) uint8 image from a camera looking at ``target_xyz``.
+
+    Args:
+        client: PyBullet client id.
+        target_xyz: the point the camera looks at (the robot, say).
+        width: image width (px).
+        height: image height (px).
+        distance: camera distance from the target (m).
+        heading_deg: direction the camera looks in, in the world's x-y plane (deg from +x); the robot's
+            heading puts the camera behind the robot.
+        elevation_deg: how far the camera looks down (deg).
+        fov_deg: vertical field of view (deg).
+    """
+    heading, elevation = np.radians(heading_deg), np.radians(elevation_deg)
+    look = np.array([np.cos(elevation) * np.cos(heading), np.cos(elevation) * np.sin(heading), -np.sin(elevation)])
+    eye = np.asarray(target_xyz, dtype=float) - distance * look
+    view = p.computeViewMatrix(eye.tolist(), list(target_xyz), [0.0, 0.0, 1.0], physicsClientId=client)
+    projection = p.computeProjectionMatrixFOV(fov_deg, width / height, 0.05, 200.0, physicsClientId=client)
+    renderer = p.ER_BULLET_HARDWARE_OPENGL if renderer_of(client) == "egl" else p.ER_TINY_RENDERER
+    _, _, rgba, _, _ = p.getCameraImage(width, height, view, projection, renderer=renderer,
+                                        flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+    return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+
+def _save_atomic(image: Image.Image, path: Path, **options: object) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        image.save(tmp, **options)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def render_snapshot(client: int, target_xyz: Sequence[float], path: str | Path, width: int = 1280,
+                    height: int = 720, distance: float = 5.0, heading_deg: float = 30.0,
+                    elevation_deg: float = 45.0) -> Path:
+    """Write a chase-camera PNG of the scene around ``target_xyz`` and return its path.
+
+    A camera 5 m from the robot, behind it (``heading_deg`` = the robot's heading plus a little, to
+    see past its side) and looking down at 45 degrees, shows the robot, its basket, the pile in front
+    of it and a bin nearby.
+    """
+    image = render_rgb(client, target_xyz, width, height, distance, heading_deg, elevation_deg)
+    path = Path(path)
+    _save_atomic(Image.fromarray(image), path, format="PNG")
+    return path
+
+
+class FrameRecorder:
+    """Collects chase-camera frames during a run and writes them as an animated GIF.
+
+    Args:
+        client: PyBullet client id.
+        width: frame width (px); small frames keep long recordings light.
+        height: frame height (px).
+        distance: camera distance from the target (m).
+        elevation_deg: how far the camera looks down (deg).
+    """
+
+    def __init__(self, client: int, width: int = 480, height: int = 270, distance: float = 6.0,
+                 elevation_deg: float = 35.0):
+        self.client = client
+        self.size = (width, height)
+        self.distance = distance
+        self.elevation_deg = elevation_deg
+        self.frames: list[np.ndarray] = []
+
+    def capture(self, target_xyz: Sequence[float], heading_deg: float = 30.0) -> None:
+        """Render one frame looking at ``target_xyz`` along ``heading_deg`` and keep it."""
+        self.frames.append(render_rgb(self.client, target_xyz, *self.size, self.distance, heading_deg,
+                                      self.elevation_deg))
+
+    def save_gif(self, path: str | Path, fps: float = 10.0) -> Path:
+        """Write the frames as a looping GIF at ``fps`` frames per second and return its path.
+
+        Raises:
+            ValueError: when no frame was captured.
+        """
+        if not self.frames:
+            raise ValueError("no frames captured; call capture() during the run")
+        images = [Image.fromarray(frame) for frame in self.frames]
+        path = Path(path)
+        _save_atomic(images[0], path, format="GIF", save_all=True, append_images=images[1:],
+                     duration=int(round(1000.0 / fps)), loop=0)
+        return path
