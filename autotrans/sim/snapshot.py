@@ -80,7 +80,7 @@ class FrameRecorder:
     """
 
     def __init__(self, client: int, width: int = 480, height: int = 270, distance: float = 6.0,
-                 elevation_deg: float = 35.0):
+                 elevation_deg: float = 45.0):
         self.client = client
         self.size = (width, height)
         self.distance = distance

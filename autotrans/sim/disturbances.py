@@ -1,0 +1,111 @@
+"""Wind gusts that push light objects, one of the paper's failure causes ("wind moved the object").
+
+Each physics step the wind applies the drag force F = 0.5 * rho * Cd * A * |v| v at every light
+object's centre of mass, with v the wind's velocity relative to the object and A the object's
+area projected across the wind (from its convex hull, Cauchy's formula). The wind speed follows an
+Ornstein-Uhlenbeck process about the profile's mean (standard deviation = the gust speed,
+correlation time = the gust time) and its direction wanders about the mean direction the same way;
+both draw from the generator given, so a seed fixes the weather.
+
+The other disturbances of a profile act elsewhere: depth noise and lidar bias in
+:mod:`autotrans.sim.sensors`, odometry drift in the robot's odometry (``odometry_drift`` scales it).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+import trimesh
+
+from autotrans.config import DisturbanceConfig
+from autotrans.sim.objects import ObjectSpec
+from autotrans.sim.scene import Scene
+
+
+@cache
+def _hull_area_vectors(collision_mesh: Path) -> np.ndarray:
+    """Face normals times face areas (F, 3) of an object's convex hull, in the object frame."""
+    mesh = trimesh.load(collision_mesh, force="mesh", process=False).convex_hull
+    return mesh.face_normals * mesh.area_faces[:, None]
+
+
+def projected_area(spec: ObjectSpec, direction_in_object: np.ndarray) -> float:
+    """Area (m^2) of the object's silhouette seen along a unit direction given in the object frame.
+
+    For a convex body the silhouette area is half the sum over faces of |n . d| times the face area.
+    """
+    return 0.5 * float(np.abs(_hull_area_vectors(spec.collision_mesh) @ direction_in_object).sum())
+
+
+class Wind:
+    """A gusting horizontal wind acting on light objects; call it once per physics step with ``dt``.
+
+    Args:
+        client: PyBullet client id.
+        bodies: the objects it may push, as {body id: spec}; those heavier than ``max_wind_mass`` are skipped.
+        config: the disturbance section (air density, drag coefficient, the active profile's wind).
+        rng: source of the gust process.
+    """
+
+    def __init__(self, client: int, bodies: Mapping[int, ObjectSpec], config: DisturbanceConfig,
+                 rng: np.random.Generator):
+        self.client = client
+        self.config = config
+        self.profile = config.active()
+        self.rng = rng
+        self.bodies = {body: spec for body, spec in bodies.items() if spec.mass <= config.max_wind_mass}
+        self.speed = self.profile.wind_mean_speed
+        self.direction = math.radians(self.profile.wind_direction_deg)
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """The wind's current velocity (3,) in the world frame (m/s)."""
+        return self.speed * np.array([math.cos(self.direction), math.sin(self.direction), 0.0])
+
+    def advance(self, dt: float) -> None:
+        """Move the gust process on by ``dt`` seconds (exact Ornstein-Uhlenbeck update)."""
+        prof = self.profile
+        decay = math.exp(-dt / prof.wind_gust_time_s)
+        spread = math.sqrt(1.0 - decay * decay)
+        gust = prof.wind_gust_speed * spread * self.rng.standard_normal()
+        self.speed = max(0.0, prof.wind_mean_speed + (self.speed - prof.wind_mean_speed) * decay + gust)
+        mean_dir = math.radians(prof.wind_direction_deg)
+        wander = math.radians(prof.wind_direction_spread_deg) * spread * self.rng.standard_normal()
+        self.direction = mean_dir + (self.direction - mean_dir) * decay + wander
+
+    def force_on(self, body: int) -> np.ndarray:
+        """The drag force (3,) the current wind puts on one body, world frame (N)."""
+        spec = self.bodies.get(body)
+        if spec is None:
+            return np.zeros(3)
+        linear, _ = p.getBaseVelocity(body, physicsClientId=self.client)
+        relative = self.velocity - np.array([linear[0], linear[1], 0.0])
+        speed = float(np.linalg.norm(relative))
+        if speed < 1e-9:
+            return np.zeros(3)
+        _, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+        area = projected_area(spec, rotation.T @ (relative / speed))
+        return 0.5 * self.config.air_density * self.config.drag_coefficient * area * speed * relative
+
+    def __call__(self, dt: float) -> None:
+        """Advance the gusts and push every light object for the coming step (forces last one step)."""
+        if self.profile.wind_mean_speed <= 0.0 and self.profile.wind_gust_speed <= 0.0:
+            return
+        self.advance(dt)
+        for body in self.bodies:
+            force = self.force_on(body)
+            if np.any(force):
+                position, _ = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+                p.applyExternalForce(body, -1, force.tolist(), list(position), p.WORLD_FRAME,
+                                     physicsClientId=self.client)
+
+
+def wind_for_scene(scene: Scene, config: DisturbanceConfig, rng: np.random.Generator) -> Wind:
+    """A :class:`Wind` over a scene's pile objects; register it with ``world.add_physics_callback``."""
+    return Wind(scene.client, {body: scene.specs[name] for name, body in scene.objects.items()}, config, rng)

@@ -1,0 +1,80 @@
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pybullet as p
+import pytest
+from sim_helpers import add_floor, bare_client
+
+from autotrans.config import DisturbanceConfig
+from autotrans.sim.disturbances import Wind, projected_area
+from autotrans.sim.frames import planar_matrix
+from autotrans.sim.objects import OBJECT_SETS, load_object
+
+
+def spec(set_name, name):
+    return next(s for s in OBJECT_SETS[set_name] if s.name == name)
+
+
+def test_projected_area_of_a_can():
+    can = spec("garbage", "can_1")
+    # Side on: about diameter x height; from above: about the lid's disc.
+    assert projected_area(can, np.array([1.0, 0.0, 0.0])) == pytest.approx(0.066 * 0.122, rel=0.1)
+    assert projected_area(can, np.array([0.0, 0.0, 1.0])) == pytest.approx(np.pi * 0.033 ** 2, rel=0.05)
+
+
+def steady(speed, direction_deg=0.0):
+    config = DisturbanceConfig()
+    return dataclasses.replace(config, realistic=dataclasses.replace(
+        config.realistic, wind_mean_speed=speed, wind_gust_speed=0.0, wind_direction_deg=direction_deg,
+        wind_direction_spread_deg=0.0))
+
+
+def test_drag_force_follows_the_formula():
+    with bare_client() as client:
+        add_floor(client)
+        can = spec("garbage", "can_1")
+        body = load_object(client, can, planar_matrix(0.0, 0.0, 0.0, 0.2))
+        config = steady(4.0, 90.0)
+        wind = Wind(client, {body: can}, config, np.random.default_rng(0))
+        force = wind.force_on(body)
+        area = projected_area(can, np.array([0.0, 1.0, 0.0]))
+        assert force[1] == pytest.approx(0.5 * 1.225 * 1.0 * area * 16.0, rel=1e-6)
+        assert abs(force[0]) < 1e-9 and force[2] == 0.0
+
+
+def test_gusts_blow_a_cup_away_but_not_a_bag():
+    with bare_client() as client:
+        add_floor(client)
+        cup, bag = spec("garbage", "cup_1"), spec("bags", "bag_large")
+        cup_body = load_object(client, cup, planar_matrix(0.0, 0.0, 0.0, 0.06))
+        bag_body = load_object(client, bag, planar_matrix(0.0, 2.0, 0.0, 0.2))
+        config = steady(6.0)
+        wind = Wind(client, {cup_body: cup, bag_body: bag}, config, np.random.default_rng(0))
+        assert bag_body not in wind.bodies  # heavier than max_wind_mass
+        dt = 1.0 / 240.0
+        for _ in range(480):
+            wind(dt)
+            p.stepSimulation(physicsClientId=client)
+        cup_x = p.getBasePositionAndOrientation(cup_body, physicsClientId=client)[0][0]
+        bag_x = p.getBasePositionAndOrientation(bag_body, physicsClientId=client)[0][0]
+        assert cup_x > 0.2 and abs(bag_x) < 0.05  # the bag only settles
+
+
+def test_ideal_profile_has_no_wind_and_gusts_are_seeded():
+    ideal = dataclasses.replace(DisturbanceConfig(), profile="ideal")
+    wind = Wind(0, {}, ideal, np.random.default_rng(0))
+    wind(0.01)
+    assert wind.speed == 0.0
+    real = DisturbanceConfig()
+    series = []
+    for _ in range(2):
+        w = Wind(0, {}, real, np.random.default_rng(7))
+        speeds = []
+        for _ in range(2400):
+            w.advance(1.0 / 240.0)
+            speeds.append(w.speed)
+        series.append(np.array(speeds))
+    np.testing.assert_array_equal(series[0], series[1])
+    assert 1.0 < series[0].mean() < 4.0 and series[0].std() > 0.2
