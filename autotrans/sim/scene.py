@@ -97,9 +97,10 @@ class Scene:
         return self.in_region(floor, self.bin_inner)
 
     def on_floor(self) -> list[str]:
-        """Objects resting on the ground: their lowest point is within the floor tolerance of it."""
-        return [name for name, body in self.objects.items()
-                if p.getAABB(body, physicsClientId=self.client)[0][2] < self.floor_tolerance]
+        """Objects resting on the ground outside the bin: their lowest point is within the floor tolerance of it."""
+        in_bin = set(self.in_bin())
+        return [name for name, body in self.objects.items() if name not in in_bin
+                and p.getAABB(body, physicsClientId=self.client)[0][2] < self.floor_tolerance]
 
     def near(self, point: Sequence[float], radius: float) -> list[str]:
         """Objects on the floor whose centre lies within ``radius`` of a ground point (x, y)."""
