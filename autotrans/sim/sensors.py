@@ -145,7 +145,7 @@ class SimLidar:
         """Noise-free ranges of every beam (inf where nothing is hit within range)."""
         pose = self.pose_fn()
         origin = pose[:3, 3]
-        directions = self._directions @ pose[:3, :3].T
+        directions = self._directions @ np.ascontiguousarray(pose[:3, :3].T)
         travelled = np.zeros(len(directions))
         ranges = np.full(len(directions), np.inf)
         pending = np.arange(len(directions))
@@ -262,5 +262,6 @@ class SimDepthCamera:
         pose = self.pose_fn()
         if frame == "base":
             pose = np.linalg.inv(self.base_fn()) @ pose
-        points = points @ pose[:3, :3].T + pose[:3, 3]
+        # A contiguous right-hand side: numpy's matmul against a transposed view is ~50x slower here.
+        points = points @ np.ascontiguousarray(pose[:3, :3].T) + pose[:3, 3]
         return PointCloud(points=points, frame=frame, viewpoints=pose[:3, 3].reshape(1, 3), stamp=stamp)
