@@ -217,14 +217,17 @@ class SceneConfig:
     pile_radius: float = param(0.30, "objects are dropped within this radius of the pick point (m)", min=0.0)
     drop_height: float = param(0.15, "height above the floor (or the object below) the pile is dropped from (m)",
                                min=0.0)
-    settle_time_s: float = param(2.0, "simulated seconds the pile settles before the trial starts", min=0.0)
+    settle_time_s: float = param(3.0, "longest time the pile settles before the trial starts (simulated s)", min=0.0)
     settle_speed: float = param(0.02, "settling ends early once every object moves slower than this (m/s)", min=0.0)
     bin_size: tuple[float, float, float] = param(
         (0.6, 0.6, 0.9), "collection bin outside length, width, height (m); a street bin the arm can drop into",
         min=0.05)
     bin_wall: float = param(0.02, "bin wall thickness (m)", min=0.002)
     bin_mass: float = param(0.0, "bin mass (kg); 0 makes it static, as a bin chained to a post", min=0.0)
-    time_step: float = param(1.0 / 240.0, "physics step used while settling (s); PyBullet's default", min=1e-4)
+    floor_tolerance: float = param(0.03, "an object whose lowest point is below this height (m) lies on the floor",
+                                   min=0.0)
+    spawn_interval_s: float = param(0.15, "simulated seconds between dropping one pile object and the next",
+                                    min=0.0)
 
 
 @dataclass(frozen=True)

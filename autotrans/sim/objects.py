@@ -301,7 +301,14 @@ def _mass_properties(parts: list[Part], mass: float | None) -> tuple[float, np.n
 
 
 def _principal_rotation(inertia: np.ndarray) -> np.ndarray:
-    """Rotation whose columns are the principal axes, ordered and signed to stay close to x, y, z."""
+    """Rotation whose columns are the principal axes, ordered and signed to stay close to x, y, z.
+
+    Near-diagonal tensors (every symmetric design) keep the identity: their eigenvectors are
+    ill-defined where moments repeat and would differ between LAPACK builds.
+    """
+    off_diagonal = np.abs(inertia - np.diag(np.diag(inertia))).max()
+    if off_diagonal <= 1e-3 * np.abs(np.diag(inertia)).max():
+        return np.eye(3)
     _, vectors = np.linalg.eigh(inertia)
     order = [int(np.argmax(np.abs(vectors[i]))) for i in range(3)]
     if len(set(order)) < 3:
@@ -319,7 +326,8 @@ def _obj_text(meshes: Sequence[trimesh.Trimesh]) -> str:
     offset = 1
     for i, mesh in enumerate(meshes):
         lines.append(f"o part{i}")
-        lines.extend(f"v {x:.5f} {y:.5f} {z:.5f}" for x, y, z in mesh.vertices)
+        vertices = np.round(mesh.vertices, 5) + 0.0  # + 0.0 turns -0.0 into 0.0
+        lines.extend(f"v {x:.5f} {y:.5f} {z:.5f}" for x, y, z in vertices)
         lines.extend(f"f {a + offset} {b + offset} {c + offset}" for a, b, c in mesh.faces)
         offset += len(mesh.vertices)
     return "\n".join(lines) + "\n"

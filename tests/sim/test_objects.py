@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import re
 import time
 
 import numpy as np
@@ -17,13 +18,29 @@ def spec(set_name, name):
     return next(s for s in OBJECT_SETS[set_name] if s.name == name)
 
 
+def same_numbers_and_words(a: str, b: str) -> bool:
+    """Equal token by token; numbers within the files' last printed digit (other LAPACK/CPU builds may differ)."""
+    ta, tb = re.split(r'[\s"=,\[\]]+', a), re.split(r'[\s"=,\[\]]+', b)
+    if len(ta) != len(tb):
+        return False
+    for x, y in zip(ta, tb, strict=True):
+        if x == y:
+            continue
+        try:
+            if not np.isclose(float(x), float(y), rtol=1e-4, atol=2e-5):
+                return False
+        except ValueError:
+            return False
+    return True
+
+
 def test_generator_reproduces_the_committed_files(tmp_path):
     generate(tmp_path)
     committed = assets_dir() / "objects"
     written = sorted(f.relative_to(tmp_path) for f in tmp_path.rglob("*") if f.is_file())
     assert sorted(f.relative_to(committed) for f in committed.rglob("*") if f.is_file()) == written
     for rel in written:
-        assert (tmp_path / rel).read_bytes() == (committed / rel).read_bytes(), rel
+        assert same_numbers_and_words((tmp_path / rel).read_text(), (committed / rel).read_text()), rel
     total = sum((committed / rel).stat().st_size for rel in written)
     assert total < 3_000_000
 
