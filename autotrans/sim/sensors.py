@@ -20,7 +20,7 @@ from collections.abc import Callable
 import numpy as np
 import pybullet as p
 
-from autotrans.config import CameraConfig, DisturbanceConfig, DisturbanceProfileConfig, LidarConfig
+from autotrans.config import CameraConfig, DisturbanceConfig, DisturbanceProfileConfig, LidarConfig, RobotConfig
 from autotrans.errors import InputError
 from autotrans.robot import LaserScan, PointCloud
 
@@ -265,3 +265,54 @@ class SimDepthCamera:
         # A contiguous right-hand side: numpy's matmul against a transposed view is ~50x slower here.
         points = points @ np.ascontiguousarray(pose[:3, :3].T) + pose[:3, 3]
         return PointCloud(points=points, frame=frame, viewpoints=pose[:3, 3].reshape(1, 3), stamp=stamp)
+
+
+def mounted(parent_fn: PoseFn, offset: np.ndarray) -> PoseFn:
+    """The pose function of a sensor fixed to a moving parent: ``parent_fn() @ offset``."""
+    offset = np.array(offset, dtype=float)
+    return lambda: parent_fn() @ offset
+
+
+def robot_sensors(client: int, base_fn: PoseFn, flange_fn: PoseFn, robot: RobotConfig, lidar: LidarConfig,
+                  camera: CameraConfig, rng_fn: Callable[[str], np.random.Generator],
+                  ignore_body: int | None = None, profile: DisturbanceProfileConfig | None = None,
+                  clock: ClockFn | None = None) -> tuple[SimLidar, dict[str, SimDepthCamera]]:
+    """The paper's sensor set on a robot: the front lidar and the left, right and hand-eye cameras.
+
+    Mount points come from the robot section: the lidar at ``lidar_position`` facing forward, the two
+    fixed cameras at ``left/right_camera_position`` looking at ``camera_target`` (all in the base frame),
+    and the hand-eye camera at ``hand_camera_offset`` in the flange frame looking along the tool axis.
+
+    Args:
+        client: PyBullet client id.
+        base_fn: the robot base's 4x4 world pose (x forward, z up, origin on the floor).
+        flange_fn: the tool flange's 4x4 world pose (z = tool axis).
+        robot: mount positions.
+        lidar: lidar parameters.
+        camera: camera parameters (all three cameras share them).
+        rng_fn: a seeded generator per sensor name ("lidar", "left", "right", "hand").
+        ignore_body: the robot's own body, invisible to every sensor.
+        profile: the active disturbance profile.
+        clock: simulated time for stamps.
+
+    Returns:
+        The lidar and the cameras by name.
+    """
+    scanner = SimLidar(client, mounted(base_fn, _translation(robot.lidar_position)), lidar, rng_fn("lidar"),
+                       ignore_body=ignore_body, profile=profile, clock=clock)
+    cameras: dict[str, SimDepthCamera] = {}
+    for name, position in (("left", robot.left_camera_position), ("right", robot.right_camera_position)):
+        offset = look_at(np.array(position), np.array(robot.camera_target))
+        cameras[name] = SimDepthCamera(name, client, mounted(base_fn, offset), base_fn, camera, rng_fn(name),
+                                       ignore_body=ignore_body, profile=profile, clock=clock)
+    # The flange's own axes serve as the hand camera's optical axes: z along the tool axis.
+    cameras["hand"] = SimDepthCamera("hand", client, mounted(flange_fn, _translation(robot.hand_camera_offset)),
+                                     base_fn, camera, rng_fn("hand"), ignore_body=ignore_body, profile=profile,
+                                     clock=clock)
+    return scanner, cameras
+
+
+def _translation(xyz: tuple[float, float, float]) -> np.ndarray:
+    matrix = np.eye(4)
+    matrix[:3, 3] = xyz
+    return matrix

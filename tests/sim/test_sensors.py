@@ -168,3 +168,35 @@ def test_egl_and_tiny_give_the_same_cloud():
     from scipy.spatial import cKDTree
     dist, _ = cKDTree(a).query(b)
     assert np.percentile(dist, 99) < 0.01
+
+
+def test_robot_sensor_set_follows_the_base(client):
+    from autotrans.config import Config
+    from autotrans.sim.frames import planar_matrix
+    from autotrans.sim.sensors import robot_sensors
+
+    config = Config()
+    add_floor(client)
+    robot = add_robot_box(client)
+    add_box(client, (0.1, 0.1, 0.1), (1.35, 0.0, 0.1))  # a 20 cm cube on the fixed cameras' target
+    add_box(client, (0.1, 10.0, 1.0), (5.90, 0.0, 1.0))
+    state = {"base": np.eye(4)}
+    flange = planar_matrix(1.2, 0.0, 0.0, 0.9)
+    flange[:3, :3] = np.diag([1.0, -1.0, -1.0])  # tool axis pointing down
+    lidar, cameras = robot_sensors(client, lambda: state["base"], lambda: state["base"] @ flange, config.robot,
+                                   config.lidar, config.camera, lambda name: np.random.default_rng(len(name)),
+                                   ignore_body=robot, profile=IDEAL)
+    assert set(cameras) == {"left", "right", "hand"}
+    for name in ("left", "right"):
+        cloud = cameras[name].capture("base")
+        np.testing.assert_allclose(cloud.viewpoints[0], getattr(config.robot, f"{name}_camera_position"), atol=1e-9)
+        top = cloud.points[(np.abs(cloud.points[:, 0] - 1.35) < 0.08) & (np.abs(cloud.points[:, 1]) < 0.08)]
+        assert np.median(top[:, 2]) == pytest.approx(0.20, abs=0.005)
+    hand = cameras["hand"].capture("base")
+    assert np.median(hand.points[np.abs(hand.points[:, 0] - 1.2) < 0.03, 2]) == pytest.approx(0.0, abs=0.01)
+    assert lidar.true_ranges()[190] == pytest.approx(5.0, abs=1e-3)
+    # Turn the robot's pose by 90 degrees (the box is moved with it): the wall is out of the lidar's forward view.
+    state["base"] = planar_matrix(0.0, 0.0, np.pi / 2)
+    p.resetBasePositionAndOrientation(robot, [0, 0, 0.415], p.getQuaternionFromEuler([0, 0, np.pi / 2]),
+                                      physicsClientId=client)
+    assert lidar.true_ranges()[190] > 6.0
