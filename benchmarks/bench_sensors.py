@@ -25,7 +25,7 @@ from autotrans.sim.scene import build_scene
 from autotrans.sim.sensors import SimDepthCamera, SimLidar, look_at, prepare_renderer
 from autotrans.sim.worlds import load_world
 
-RESOLUTIONS = [("default", None), ("640x480", (640, 480)), ("1280x720", (1280, 720))]
+RESOLUTIONS = [("default", None), ("640x360", (640, 360)), ("640x480", (640, 480)), ("1280x720", (1280, 720))]
 
 
 def timed(fn, repeats: int) -> float:

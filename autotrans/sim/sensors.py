@@ -224,22 +224,29 @@ class SimDepthCamera:
         """RMS depth error at depth ``z``: k * z^2 * subpixel / (f_px * baseline)."""
         return self.profile.depth_noise_k * z * z * self.config.subpixel / (self.fx * self.config.baseline)
 
-    def render(self) -> tuple[np.ndarray, np.ndarray]:
-        """Render one frame: metric depth (H, W) along the optical axis (inf where invalid) and segmentation."""
+    def render(self, pose: np.ndarray | None = None) -> np.ndarray:
+        """Render one frame: metric depth (H, W) along the optical axis, inf where there is no valid return.
+
+        Args:
+            pose: the camera's optical-frame world pose; ``pose_fn()`` when None.
+        """
         cfg = self.config
-        view = np.linalg.inv(self.pose_fn() @ _CV_TO_GL)
+        pose = self.pose_fn() if pose is None else pose
+        view = np.linalg.inv(pose @ _CV_TO_GL)
         renderer = p.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else p.ER_TINY_RENDERER
+        # The segmentation mask is only needed to cut out the robot's own body; skipping it saves EGL a pass.
+        flags = 0 if self.ignore_body is not None else p.ER_NO_SEGMENTATION_MASK
         _, _, _, depth_buffer, seg = p.getCameraImage(cfg.width, cfg.height, view.ravel(order="F").tolist(),
-                                                      self._projection, renderer=renderer,
+                                                      self._projection, renderer=renderer, flags=flags,
                                                       physicsClientId=self.client)
         d = np.asarray(depth_buffer, dtype=float).reshape(cfg.height, cfg.width)
-        seg = np.asarray(seg, dtype=np.int64).reshape(cfg.height, cfg.width)
         z = cfg.far * cfg.near / (cfg.far - (cfg.far - cfg.near) * d)
-        invalid = (d >= 1.0) | (seg < 0) | (z < self.min_range) | (z > cfg.max_range)
+        invalid = (d >= 1.0) | (z < self.min_range) | (z > cfg.max_range)
         if self.ignore_body is not None:
-            invalid |= (seg & 0xFFFFFF) == self.ignore_body
+            seg = np.asarray(seg, dtype=np.int64).reshape(cfg.height, cfg.width)
+            invalid |= (seg < 0) | ((seg & 0xFFFFFF) == self.ignore_body)
         z[invalid] = np.inf
-        return z, seg
+        return z
 
     def capture(self, frame: str = "base") -> PointCloud:
         """Take one depth image and return its valid points with the camera's viewpoint.
@@ -250,8 +257,8 @@ class SimDepthCamera:
         """
         if frame not in ("base", "camera", "world"):
             raise ValueError(f"unknown frame {frame!r}; use 'base', 'camera' or 'world'")
-        z, _ = self.render()
-        z = z.ravel()
+        pose = self.pose_fn()
+        z = self.render(pose).ravel()
         valid = np.isfinite(z)
         zv = z[valid]
         zv = zv + self.rng.normal(0.0, 1.0, zv.shape) * self.noise_sigma(zv)
@@ -259,7 +266,6 @@ class SimDepthCamera:
         stamp = self.clock() if self.clock else 0.0
         if frame == "camera":
             return PointCloud(points=points, frame=self.name, viewpoints=np.zeros((1, 3)), stamp=stamp)
-        pose = self.pose_fn()
         if frame == "base":
             pose = np.linalg.inv(self.base_fn()) @ pose
         # A contiguous right-hand side: numpy's matmul against a transposed view is ~50x slower here.
