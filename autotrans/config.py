@@ -184,8 +184,9 @@ class CameraConfig:
     """
 
     width: int = param(
-        424, "image width (px); 424x240 is a native D415 mode and renders two fixed cameras in about 30 ms with EGL "
-        "(TinyRenderer about 50 ms) on 2 cores, well inside the 60 ms budget; 640x360 costs about twice that",
+        424, "image width (px); 424x240 is the D415's smallest 16:9 depth mode and the largest that keeps both fixed "
+        "cameras near 60 ms together on 2 cores (about 25-35 ms a frame with either renderer, benchmarks/"
+        "bench_sensors.py); 640x360 costs about twice that, and 100k points a camera is ample for 3 mm voxels",
         min=16, max=1920)
     height: int = param(240, "image height (px); keep 16:9 with the width for the D415's fields of view",
                         min=16, max=1080)

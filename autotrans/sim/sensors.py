@@ -261,17 +261,21 @@ class SimDepthCamera:
         z = self.render(pose).ravel()
         valid = np.isfinite(z)
         zv = z[valid]
-        zv = zv + self.rng.normal(0.0, 1.0, zv.shape) * self.noise_sigma(zv)
-        points = np.stack([self._ray_x[valid] * zv, self._ray_y[valid] * zv, zv], axis=1)
+        zv = zv + self.rng.standard_normal(zv.shape) * self.noise_sigma(zv)
+        rays_x, rays_y = self._ray_x[valid], self._ray_y[valid]
         stamp = self.clock() if self.clock else 0.0
         if frame == "camera":
-            return PointCloud(points=points, frame=self.name, viewpoints=np.zeros((1, 3)), stamp=stamp)
-        if frame == "base":
-            pose = np.linalg.inv(self.base_fn()) @ pose
-        # A contiguous right-hand side: numpy's matmul against a transposed view is ~50x slower here.
-        points = points @ np.ascontiguousarray(pose[:3, :3].T) + pose[:3, 3]
-        return PointCloud(points=points, frame=frame, viewpoints=pose[:3, 3].reshape(1, 3), stamp=stamp)
-
+            rotation, origin, frame_name = np.eye(3), np.zeros(3), self.name
+        else:
+            if frame == "base":
+                pose = np.linalg.inv(self.base_fn()) @ pose
+            rotation, origin, frame_name = pose[:3, :3], pose[:3, 3], frame
+        # Each output column is (R[i] . ray) * z + t[i], with ray = (x/z, y/z, 1): a few vector operations,
+        # about three times faster than stacking the optical-frame points and multiplying by R.
+        points = np.empty((len(zv), 3))
+        for i in range(3):
+            points[:, i] = (rotation[i, 0] * rays_x + rotation[i, 1] * rays_y + rotation[i, 2]) * zv + origin[i]
+        return PointCloud(points=points, frame=frame_name, viewpoints=origin.reshape(1, 3), stamp=stamp)
 
 def mounted(parent_fn: PoseFn, offset: np.ndarray) -> PoseFn:
     """The pose function of a sensor fixed to a moving parent: ``parent_fn() @ offset``."""
