@@ -166,12 +166,14 @@ class LidarConfig:
     fov_deg: float = param(190.0, "field of view (deg); the LMS511 scans -5 to 185 deg, centred on the forward axis",
                            min=1.0, max=360.0)
     beams: int = param(381, "beams per scan; 381 is the LMS511's 0.5 deg step over 190 deg", min=2, max=16384)
-    range_min: float = param(0.05, "shortest reported range (m); returns closer than this are dropped", min=0.0)
+    range_min: float = param(0.05, "shortest reported range (m), ours: closer returns (the robot itself) are dropped",
+                             min=0.0)
     range_max: float = param(80.0, "longest range (m); LMS511 PRO reaches about 80 m", min=0.1)
     bias_max: float = param(0.025, "systematic error bound (m): each scan draws a bias U(-b, b); SICK gives +-25 mm "
                             "at 1-10 m", min=0.0)
     noise_sigma: float = param(0.007, "statistical error 1 sigma (m); SICK gives 6-7 mm at 1-10 m", min=0.0)
-    scan_rate_hz: float = param(25.0, "scans per second; the LMS511 runs at 25-100 Hz", min=1.0, max=100.0)
+    scan_rate_hz: float = param(25.0, "scans per second for whoever schedules scans; the LMS511 runs at 25-100 Hz",
+                                min=1.0, max=100.0)
     threads: int = param(1, "rayTestBatch threads (0 lets Bullet choose); 2 halves the cost on hull shapes", min=0)
 
 
