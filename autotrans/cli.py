@@ -192,6 +192,23 @@ def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
     return EXIT_OK if result.grasps else EXIT_FAILED
 
 
+def cmd_sim_show(args: argparse.Namespace, config: Config) -> int:
+    """Build a scene and save a picture of it."""
+    with _open_session(args, config, robot_at=args.at) as session:
+        # Let the robot settle on its wheels and the arm reach its home pose before the picture.
+        session.world.step_for(config.scene.show_settle_s)
+        output = Path(args.output)
+        session.snapshot(output)
+        scene = session.scene
+        print(f"world {session.spec.name}: {len(scene.objects)} objects piled at "
+              f"({scene.pick[0]:g}, {scene.pick[1]:g}), bin at ({scene.drop[0]:g}, {scene.drop[1]:g}), "
+              f"robot at {session.robot.base_pose()} ({session.world.renderer} renderer)")
+        print(f"wrote {output}")
+        if args.gui:
+            input("PyBullet's window is open; press Enter to close it. ")
+    return EXIT_OK
+
+
 def cmd_config(args: argparse.Namespace, config: Config) -> int:
     """Print the effective configuration as TOML."""
     sys.stdout.write(config_module.to_toml(config))
@@ -219,6 +236,25 @@ def _parse_bb(entries: Sequence[str]) -> dict[str, str]:
             raise InputError(f"--bb {entry!r}: expected key=value, e.g. --bb goal=\"1.5;2;0\"")
         values[key.strip()] = value
     return values
+
+
+def _open_session(args: argparse.Namespace, config: Config, robot_at: str = "start") -> Any:
+    from autotrans.sim.session import open_session
+
+    pick = _parse_point(args.pick, "--pick") if args.pick else None
+    drop = _parse_point(args.drop, "--drop") if args.drop else None
+    return open_session(config, args.seed, args.world or config.scene.world, args.objects or config.scene.object_set,
+                        pick, drop, gui=args.gui or config.sim.gui, robot_at=robot_at)
+
+
+def _parse_point(text: str, option: str) -> tuple[float, float]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 2:
+        raise InputError(f"{option} {text!r}: expected two numbers X,Y in world metres, e.g. {option} 34,17.5")
+    return values  # type: ignore[return-value]
 
 
 def _parse_vector(text: str, option: str) -> Any:
@@ -322,6 +358,23 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--json", metavar="FILE", help="write every grasp, the timings and the counts as JSON")
     sub.add_argument("-o", "--output", metavar="PICTURE.png", help="draw the cloud and the grasps")
     sub.set_defaults(func=cmd_grasps)
+
+    world = argparse.ArgumentParser(add_help=False)
+    world.add_argument("--world", help="a world of assets/worlds, or a world file (default: scene.world, dock)")
+    world.add_argument("--objects", choices=("bags", "garbage", "tools", "fruits"),
+                       help="the object set piled at the pick point (default: scene.object_set, garbage)")
+    world.add_argument("--seed", type=int, default=0, help="fixes the pile, sensor noise, wind, odometry")
+    world.add_argument("--pick", metavar="X,Y", help="pick point (default: the world's)")
+    world.add_argument("--drop", metavar="X,Y", help="drop point, where the bin stands (default: the world's)")
+    world.add_argument("--gui", action="store_true", help="open PyBullet's window")
+
+    sim = commands.add_parser("sim", help="the simulated world on its own")
+    sim_commands = sim.add_subparsers(dest="sim_command", required=True, metavar="COMMAND")
+    sub = sim_commands.add_parser("show", parents=[common, world], help="build a scene and save a picture of it")
+    sub.add_argument("-o", "--output", default="scene.png", metavar="PICTURE.png", help="default scene.png")
+    sub.add_argument("--at", default="pick", choices=("start", "pick", "drop"),
+                     help="where the robot stands: the world's start, or at work at the pick or drop point")
+    sub.set_defaults(func=cmd_sim_show)
 
     sub = commands.add_parser("config", parents=[common], help="print the effective configuration as TOML")
     sub.set_defaults(func=cmd_config)

@@ -226,6 +226,8 @@ class SceneConfig:
     drop_height: float = param(0.15, "height above the floor (or the object below) the pile is dropped from (m)",
                                min=0.0)
     settle_time_s: float = param(3.0, "longest time the pile settles before the trial starts (simulated s)", min=0.0)
+    show_settle_s: float = param(1.0, "`autotrans sim show`: simulated seconds the robot settles before the picture",
+                                 min=0.0)
     settle_speed: float = param(0.02, "settling ends early once every object moves slower than this (m/s)", min=0.0)
     bin_size: tuple[float, float, float] = param(
         (0.6, 0.6, 0.9), "collection bin outside length, width, height (m); a street bin the arm can drop into",

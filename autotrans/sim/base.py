@@ -164,12 +164,14 @@ class SimOdometry:
     The pose starts at the origin of the ``odom`` frame, where the robot was spawned.
     """
 
-    def __init__(self, robot: SimRobot, config: BaseConfig, rng: np.random.Generator) -> None:
+    def __init__(self, robot: SimRobot, config: BaseConfig, rng: np.random.Generator, drift: float = 1.0) -> None:
         self._robot = robot
         self._config = config
         self._rng = rng
-        self._linear_scale = 1.0 + config.odom_linear_scale_sigma * float(rng.standard_normal())
-        self._angular_scale = 1.0 + config.odom_angular_scale_sigma * float(rng.standard_normal())
+        # The disturbance profile scales every error term (0 = exact odometry, the ideal profile).
+        self._drift = drift
+        self._linear_scale = 1.0 + drift * config.odom_linear_scale_sigma * float(rng.standard_normal())
+        self._angular_scale = 1.0 + drift * config.odom_angular_scale_sigma * float(rng.standard_normal())
         self._x = 0.0
         self._y = 0.0
         self._yaw = 0.0
@@ -190,9 +192,10 @@ class SimOdometry:
         distance = v * dt
         turn = w * dt
         noise = self._rng.standard_normal(2)  # always two draws, so the stream stays aligned with time
-        distance = distance * self._linear_scale + cfg.odom_trans_noise * math.sqrt(abs(distance)) * noise[0]
-        turn_sigma = math.sqrt(cfg.odom_rot_noise_per_trans ** 2 * abs(v * dt)
-                               + cfg.odom_rot_noise_per_rot ** 2 * abs(turn))
+        distance = (distance * self._linear_scale
+                    + self._drift * cfg.odom_trans_noise * math.sqrt(abs(distance)) * noise[0])
+        turn_sigma = self._drift * math.sqrt(cfg.odom_rot_noise_per_trans ** 2 * abs(v * dt)
+                                             + cfg.odom_rot_noise_per_rot ** 2 * abs(turn))
         turn = turn * self._angular_scale + turn_sigma * noise[1]
         heading = self._yaw + turn / 2.0
         self._x += distance * math.cos(heading)

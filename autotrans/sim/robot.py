@@ -79,7 +79,8 @@ class SimRobot:
         length, width, _ = config.robot.base_size
         self.base = SimBase(self, config.base, config.sim.base_stop_margin, config.sim.base_motor_force,
                             corner_radius=math.hypot(length / 2, width / 2))
-        self.odometry = SimOdometry(self, config.base, world.rng("odometry"))
+        self.odometry = SimOdometry(self, config.base, world.rng("odometry"),
+                                    drift=config.disturbances.active().odometry_drift)
         self.arm = SimArm(self, config.arm, config.sim)
         self.gripper = SimGripper(self, config.gripper, config.sim)
         self.lidar: Lidar | None = None

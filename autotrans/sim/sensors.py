@@ -23,6 +23,7 @@ import pybullet as p
 from autotrans.config import CameraConfig, DisturbanceConfig, DisturbanceProfileConfig, LidarConfig, RobotConfig
 from autotrans.errors import InputError
 from autotrans.robot import LaserScan, PointCloud
+from autotrans.sim import quiet_native_output
 
 PoseFn = Callable[[], np.ndarray]
 ClockFn = Callable[[], float]
@@ -60,7 +61,10 @@ def prepare_renderer(client: int, choice: str = "auto") -> str:
         loader = pkgutil.get_loader("eglRenderer")
         plugin = -1
         if loader is not None:
-            plugin = p.loadPlugin(loader.get_filename(), "_eglRendererPlugin", physicsClientId=client)
+            with quiet_native_output():
+                plugin = p.loadPlugin(loader.get_filename(), "_eglRendererPlugin", physicsClientId=client)
+                if plugin >= 0:  # the first image opens the GL context, which prints driver banners
+                    p.getCameraImage(1, 1, renderer=p.ER_BULLET_HARDWARE_OPENGL, physicsClientId=client)
         if plugin >= 0:
             chosen = "egl"
         elif choice == "egl":
@@ -236,9 +240,10 @@ class SimDepthCamera:
         renderer = p.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else p.ER_TINY_RENDERER
         # The segmentation mask is only needed to cut out the robot's own body; skipping it saves EGL a pass.
         flags = 0 if self.ignore_body is not None else p.ER_NO_SEGMENTATION_MASK
-        _, _, _, depth_buffer, seg = p.getCameraImage(cfg.width, cfg.height, view.ravel(order="F").tolist(),
-                                                      self._projection, renderer=renderer, flags=flags,
-                                                      physicsClientId=self.client)
+        with quiet_native_output():  # EGL prints its driver banner when an image size is first used
+            _, _, _, depth_buffer, seg = p.getCameraImage(cfg.width, cfg.height, view.ravel(order="F").tolist(),
+                                                          self._projection, renderer=renderer, flags=flags,
+                                                          physicsClientId=self.client)
         d = np.asarray(depth_buffer, dtype=float).reshape(cfg.height, cfg.width)
         z = cfg.far * cfg.near / (cfg.far - (cfg.far - cfg.near) * d)
         invalid = (d >= 1.0) | (z < self.min_range) | (z > cfg.max_range)

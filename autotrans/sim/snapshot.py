@@ -11,6 +11,7 @@ import numpy as np
 import pybullet as p
 from PIL import Image
 
+from autotrans.sim import quiet_native_output
 from autotrans.sim.sensors import renderer_of
 
 
@@ -36,8 +37,9 @@ def render_rgb(client: int, target_xyz: Sequence[float], width: int = 1280, heig
     view = p.computeViewMatrix(eye.tolist(), list(target_xyz), [0.0, 0.0, 1.0], physicsClientId=client)
     projection = p.computeProjectionMatrixFOV(fov_deg, width / height, 0.05, 200.0, physicsClientId=client)
     renderer = p.ER_BULLET_HARDWARE_OPENGL if renderer_of(client) == "egl" else p.ER_TINY_RENDERER
-    _, _, rgba, _, _ = p.getCameraImage(width, height, view, projection, renderer=renderer,
-                                        flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+    with quiet_native_output():  # EGL prints its driver banner when an image size is first used
+        _, _, rgba, _, _ = p.getCameraImage(width, height, view, projection, renderer=renderer,
+                                            flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
 
 

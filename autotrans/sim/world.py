@@ -20,12 +20,14 @@ from autotrans.config import Config
 from autotrans.errors import InputError
 from autotrans.randomness import RandomStreams
 from autotrans.robot import Pose2D
+from autotrans.sim import quiet_native_output
+from autotrans.sim.sensors import prepare_renderer
 
 if TYPE_CHECKING:
     from autotrans.sim.robot import SimRobot
 
-GROUND_HALF_EXTENT = 500.0  # half-size of the drawn ground slab (m); the collision plane itself is infinite
-GROUND_THICKNESS = 0.02  # thickness of the drawn slab (m)
+GROUND_HALF_EXTENT = 500.0  # half-size of the ground slab (m), far beyond any world
+GROUND_THICKNESS = 0.02  # thickness of the ground slab (m); its top is z = 0
 
 
 class SimClock:
@@ -117,6 +119,8 @@ class World:
         self._callbacks: list[Callable[[float], None]] = []
         self._streams = RandomStreams(self.seed)
         p.resetSimulation(physicsClientId=self.client)
+        # The renderer must be chosen before any body exists: EGL only draws bodies made after it loads.
+        self.renderer = prepare_renderer(self.client, config.camera.renderer)
         if gui:
             p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
         p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=sim.solver_iterations,
@@ -125,7 +129,11 @@ class World:
         self.ground_id = self._make_ground()
 
     def _make_ground(self) -> int:
-        collision = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
+        # A thin box, not a GEOM_PLANE: with the EGL renderer loaded a plane body crashes PyBullet.
+        collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=[GROUND_HALF_EXTENT, GROUND_HALF_EXTENT,
+                                                                     GROUND_THICKNESS / 2],
+                                           collisionFramePosition=[0.0, 0.0, -GROUND_THICKNESS / 2],
+                                           physicsClientId=self.client)
         visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[GROUND_HALF_EXTENT, GROUND_HALF_EXTENT,
                                                                GROUND_THICKNESS / 2],
                                      visualFramePosition=[0.0, 0.0, -GROUND_THICKNESS / 2],
@@ -208,7 +216,8 @@ class World:
     def close(self) -> None:
         """Disconnect the physics client; the world is unusable afterwards."""
         if self.client >= 0:
-            p.disconnect(physicsClientId=self.client)
+            with quiet_native_output():  # the EGL plugin says goodbye on stdout
+                p.disconnect(physicsClientId=self.client)
             self.client = -1
 
     def __enter__(self) -> World:

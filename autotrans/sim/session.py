@@ -1,0 +1,129 @@
+"""One simulated trial's world, put together: the street, the pile, the bin, the robot with its sensors, the wind.
+
+Everything is rebuilt from scratch per seed (PyBullet's restored states are not always identical),
+so a session is a pure function of (config, seed, world, object set, pick and drop points).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from autotrans.config import Config
+from autotrans.errors import InputError
+from autotrans.robot import Pose2D
+from autotrans.sim.disturbances import Wind, wind_for_scene
+from autotrans.sim.robot import SimRobot
+from autotrans.sim.scene import Scene, build_scene
+from autotrans.sim.sensors import robot_sensors
+from autotrans.sim.snapshot import render_rgb
+from autotrans.sim.world import World
+from autotrans.sim.worlds import WorldSpec, load_world
+
+ROBOT_PLACES = ("start", "pick", "drop")
+
+
+@dataclass
+class SimSession:
+    """A built world with its robot, ready to step."""
+
+    world: World
+    spec: WorldSpec
+    scene: Scene
+    robot: SimRobot
+    wind: Wind
+
+    def close(self) -> None:
+        """Disconnect from PyBullet."""
+        self.world.close()
+
+    def __enter__(self) -> SimSession:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+    def snapshot(self, path: str | Path, width: int = 1280, height: int = 720) -> Path:
+        """A picture of the scene: the robot with its basket (chase camera) beside the pile and the bin.
+
+        Two panels side by side: a chase camera behind the robot looking at the pile, and a camera
+        at the drop point looking at the bin; one panel when the robot works at the drop point.
+        """
+        robot_xy = self.robot.base_matrix()[:2, 3]
+        heading = math.degrees(self.robot.base_pose().yaw)
+        pile = np.array([*self.scene.pick, 0.0])
+        toward = pile[:2] - robot_xy
+        # Aim between the robot and the pile when they are close; at the robot otherwise.
+        aim = np.array([*(robot_xy + 0.5 * toward if np.linalg.norm(toward) < 4.0 else robot_xy), 0.5])
+        bin_xyz = self.scene.bin_pose[:3, 3] + np.array([0.0, 0.0, 0.5])
+        panel = (width // 2, height)
+        left = render_rgb(self.world.client, aim, *panel, 4.5, heading + 60.0, 50.0)
+        right = render_rgb(self.world.client, bin_xyz, *panel, 4.0, heading + 35.0, 35.0)
+        image = Image.new("RGB", (panel[0] * 2, panel[1]))
+        image.paste(Image.fromarray(left), (0, 0))
+        image.paste(Image.fromarray(right), (panel[0], 0))
+        draw = ImageDraw.Draw(image)
+        draw.text((12, 10), "robot, basket and pile at the pick point", fill=(255, 255, 255))
+        draw.text((panel[0] + 12, 10), "collection bin at the drop point", fill=(255, 255, 255))
+        target = Path(path)
+        temporary = target.with_name(target.name + ".tmp.png")
+        image.save(temporary)
+        temporary.replace(target)
+        return target
+
+
+def approach_pose(scene: Scene, config: Config, at: str = "pick") -> Pose2D:
+    """Where the robot stands to work at the pick point (or the drop point): facing it, the point in its cameras' view.
+
+    The heading is that of the straight line from the world's start to the point.
+    """
+    target = scene.pick if at == "pick" else scene.drop
+    distance = config.robot.camera_target[0]
+    yaw = math.atan2(target[1] - scene.start.y, target[0] - scene.start.x)
+    return Pose2D(target[0] - distance * math.cos(yaw), target[1] - distance * math.sin(yaw), yaw)
+
+
+def open_session(config: Config, seed: int, world: str = "dock", object_set: str = "garbage",
+                 pick: Sequence[float] | None = None, drop: Sequence[float] | None = None,
+                 gui: bool = False, robot_at: str = "start") -> SimSession:
+    """Build the world ``world`` with ``object_set`` piled at the pick point, the bin at the drop point and the robot.
+
+    Args:
+        config: the configuration.
+        seed: fixes the pile, the sensor noise, the wind and the odometry errors.
+        world: a world name (``assets/worlds``) or a world file.
+        object_set: bags, garbage, tools or fruits.
+        pick: the pile's centre (x, y); the world's default when None.
+        drop: the bin's centre (x, y); the world's default when None.
+        gui: open PyBullet's window.
+        robot_at: where the robot starts: the world's ``start``, or at work in front of the ``pick`` or ``drop``
+            point (:func:`approach_pose`).
+
+    Raises:
+        InputError: for an unknown world or object set, a broken world file, or a pick or drop point
+            without room (inside a wall, off the block).
+    """
+    if robot_at not in ROBOT_PLACES:
+        raise InputError(f"robot_at={robot_at!r}: choose one of {', '.join(ROBOT_PLACES)}")
+    spec = load_world(world)
+    sim = World(config, seed, gui=gui)
+    try:
+        scene = build_scene(sim.client, spec, object_set, sim.rng("scene"), pick, drop, config.scene, ground=False)
+        start = scene.start if robot_at == "start" else approach_pose(scene, config, robot_at)
+        robot = sim.spawn_robot(start)
+        lidar, cameras = robot_sensors(sim.client, robot.base_matrix, lambda: robot.link_matrix("tool0"),
+                                       config.robot, config.lidar, config.camera, sim.rng,
+                                       ignore_body=robot.body_id, profile=config.disturbances.active(),
+                                       clock=sim.clock.now)
+        robot.attach_sensors(lidar, cameras)
+        wind = wind_for_scene(scene, config.disturbances, sim.rng("wind"))
+        sim.add_physics_callback(wind)
+    except BaseException:
+        sim.close()
+        raise
+    return SimSession(sim, spec, scene, robot, wind)

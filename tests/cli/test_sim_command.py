@@ -1,0 +1,30 @@
+"""`autotrans sim show`: a picture of a built scene, and clear refusals of bad points."""
+
+from __future__ import annotations
+
+import numpy as np
+from PIL import Image
+
+from autotrans.cli import main
+
+
+def test_sim_show_writes_a_picture_of_robot_pile_and_bin(capsys, tmp_path):
+    picture = tmp_path / "scene.png"
+    assert main(["sim", "show", "--objects", "fruits", "--seed", "2", "-o", str(picture)]) == 0
+    out = capsys.readouterr().out
+    assert "6 objects piled at (34, 17.5), bin at (50, 5.5)" in out
+    image = np.asarray(Image.open(picture))
+    assert image.shape == (720, 1280, 3)
+    # Both panels show more than empty ground: the robot (yellow) on the left, the bin (green) on the right.
+    left, right = image[:, :640], image[:, 640:]
+    yellow = (left[..., 0] > 150) & (left[..., 1] > 120) & (left[..., 2] < 80)
+    green = (right[..., 1] > right[..., 0] + 30) & (right[..., 1] > right[..., 2] + 30)
+    assert yellow.mean() > 0.05 and green.mean() > 0.02
+
+
+def test_sim_show_refuses_a_pick_point_inside_a_wall(capsys, tmp_path):
+    assert main(["sim", "show", "--pick", "0.2,0.2", "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err
+    assert "pick point (0.2, 0.2) in world 'dock': no room" in err and not (tmp_path / "x.png").exists()
+    assert main(["sim", "show", "--pick", "nowhere", "-o", str(tmp_path / "x.png")]) == 2
+    assert "expected two numbers X,Y" in capsys.readouterr().err
