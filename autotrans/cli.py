@@ -91,32 +91,73 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
     """Run a tree to its end and write the run folder."""
     from autotrans.engine.render import to_dot
     from autotrans.engine.runner import PlainClock, Runner, Trace, write_json_atomic
+    from autotrans.randomness import RandomStreams
 
     if args.budget is not None:
         config = config_module.set_value(config, "run.time_budget_s", str(args.budget), origin="--budget")
     loaded = _load(args.name, args.tree, config)
     seeds = _parse_bb(args.bb)
-    provided = {"clock"}
-    missing = sorted(loaded.requires - provided)
+    if args.record and Path(args.record).suffix.lower() != ".gif":
+        raise InputError(f"--record {args.record}: only GIF recordings are written; name the file *.gif")
+    in_world = args.world is not None or args.record is not None or "robot" in loaded.requires
+    missing = sorted(loaded.requires - {"clock", "config", "random", "robot"})
     if missing:
-        raise InputError(f"{loaded.document.path}: tree {loaded.tree_id} needs {', '.join(missing)}, which this "
-                         f"command cannot provide yet (only trees of built-in nodes run without a world)")
-    out = Path(args.out) if args.out else Path(config.run.runs_dir) / (
-        f"{loaded.tree_id}-{datetime.now(UTC).strftime('%Y%m%d-%H%M%S')}")
-    out.mkdir(parents=True, exist_ok=True)
-    _write_atomic(out / "tree.dot", to_dot(loaded.root, loaded.tree_id))
-    clock = PlainClock(config.engine.tick_rate_hz)
-    watch = _Watch(args.speed) if args.watch else None
-    with open(out / "trace.jsonl", "w", encoding="utf-8") as stream:
-        runner = Runner(loaded, config, clock, clock.step, trace=Trace(stream), on_tick=watch)
-        runner.seed_blackboard(seeds)
-        result = runner.run()
-    write_json_atomic(out / "result.json", {"tree": loaded.tree_id, "file": str(loaded.document.path),
-                                            **result.as_dict()})
+        raise InputError(f"{loaded.document.path}: tree {loaded.tree_id} needs {', '.join(missing)}, which no "
+                         f"run provides")
+    session = _open_session(args, config, robot_at=args.at) if in_world else None
+    try:
+        out = Path(args.out) if args.out else Path(config.run.runs_dir) / (
+            f"{loaded.tree_id}-{datetime.now(UTC).strftime('%Y%m%d-%H%M%S')}")
+        out.mkdir(parents=True, exist_ok=True)
+        _write_atomic(out / "tree.dot", to_dot(loaded.root, loaded.tree_id))
+        recorder = None
+        if session is None:
+            clock: Any = PlainClock(config.engine.tick_rate_hz)
+            step = clock.step
+            resources: dict[str, Any] = {"random": RandomStreams(args.seed)}
+        else:
+            clock, step = session.world.clock, session.world.step
+            resources = {"robot": session.robot, "random": session.world.rng}
+            if args.record:
+                from autotrans.sim.snapshot import FrameRecorder
+
+                recorder = FrameRecorder(session.world.client, *config.run.record_size)
+                step = _recording_step(session, recorder, config)
+        watch = _Watch(args.speed) if args.watch else None
+        with open(out / "trace.jsonl", "w", encoding="utf-8") as stream:
+            runner = Runner(loaded, config, clock, step, resources, trace=Trace(stream), on_tick=watch)
+            runner.seed_blackboard(seeds)
+            result = runner.run()
+        summary: dict[str, Any] = {"tree": loaded.tree_id, "file": str(loaded.document.path), "seed": args.seed,
+                                   **result.as_dict()}
+        if session is not None:
+            summary["world"] = {"name": session.spec.name, **session.ground_truth()}
+        write_json_atomic(out / "result.json", summary)
+        if recorder is not None:
+            recorder.save_gif(args.record, fps=config.run.record_fps)
+    finally:
+        if session is not None:
+            session.close()
     print(f"{loaded.tree_id}: {result.status} after {result.sim_time:.3f} s simulated ({result.ticks} ticks, "
           f"{result.wall_time:.3f} s wall): {result.reason}")
     print(f"run folder: {out}")
+    if args.record:
+        print(f"recording: {args.record}")
     return EXIT_OK if result.succeeded else EXIT_FAILED
+
+
+def _recording_step(session: Any, recorder: Any, config: Config) -> Any:
+    """The world's step, adding a chase frame every 1/record_fps simulated seconds."""
+    every = max(1, round(config.engine.tick_rate_hz / config.run.record_fps))
+    ticks = [0]
+
+    def step() -> None:
+        if ticks[0] % every == 0:
+            session.chase_frame(recorder)
+        ticks[0] += 1
+        session.world.step()
+
+    return step
 
 
 def cmd_nodes(args: argparse.Namespace, config: Config) -> int:
@@ -318,6 +359,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"autotrans {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
+    world = argparse.ArgumentParser(add_help=False)
+    world.add_argument("--world", help="a world of assets/worlds, or a world file (default: scene.world, dock; "
+                       "`run` uses a world only when given one, or when the tree needs the robot)")
+    world.add_argument("--objects", choices=("bags", "garbage", "tools", "fruits"),
+                       help="the object set piled at the pick point (default: scene.object_set, garbage)")
+    world.add_argument("--seed", type=int, default=0, help="fixes the pile, sensor noise, wind, odometry")
+    world.add_argument("--pick", metavar="X,Y", help="pick point (default: the world's)")
+    world.add_argument("--drop", metavar="X,Y", help="drop point, where the bin stands (default: the world's)")
+    world.add_argument("--gui", action="store_true", help="open PyBullet's window")
+
     sub = commands.add_parser("list", parents=[common], help="list the named trees")
     sub.set_defaults(func=cmd_list)
 
@@ -332,7 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of the terminal")
     sub.set_defaults(func=cmd_render)
 
-    sub = commands.add_parser("run", parents=[common], help="run a tree to its end")
+    sub = commands.add_parser("run", parents=[common, world], help="run a tree to its end")
     sub.add_argument("name", metavar="NAME|FILE", help="a tree ID, a file stem in trees/, or a path")
     sub.add_argument("--tree", metavar="ID", help="which tree of the file (default: its main tree)")
     sub.add_argument("--bb", metavar="KEY=VALUE", action="append", default=[],
@@ -342,6 +393,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--watch", action="store_true", help="show the live tree with statuses")
     sub.add_argument("--speed", type=float, default=1.0, metavar="X",
                      help="with --watch: simulated seconds per wall second (0 = as fast as possible)")
+    sub.add_argument("--at", default="start", choices=("start", "pick", "drop"),
+                     help="in a world: where the robot starts (default: the world's start)")
+    sub.add_argument("--record", metavar="FILE.gif", help="record a chase-camera GIF of the run (implies a world)")
     sub.set_defaults(func=cmd_run)
 
     sub = commands.add_parser("nodes", parents=[common], help="list the node types trees may use")
@@ -358,15 +412,6 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--json", metavar="FILE", help="write every grasp, the timings and the counts as JSON")
     sub.add_argument("-o", "--output", metavar="PICTURE.png", help="draw the cloud and the grasps")
     sub.set_defaults(func=cmd_grasps)
-
-    world = argparse.ArgumentParser(add_help=False)
-    world.add_argument("--world", help="a world of assets/worlds, or a world file (default: scene.world, dock)")
-    world.add_argument("--objects", choices=("bags", "garbage", "tools", "fruits"),
-                       help="the object set piled at the pick point (default: scene.object_set, garbage)")
-    world.add_argument("--seed", type=int, default=0, help="fixes the pile, sensor noise, wind, odometry")
-    world.add_argument("--pick", metavar="X,Y", help="pick point (default: the world's)")
-    world.add_argument("--drop", metavar="X,Y", help="drop point, where the bin stands (default: the world's)")
-    world.add_argument("--gui", action="store_true", help="open PyBullet's window")
 
     sim = commands.add_parser("sim", help="the simulated world on its own")
     sim_commands = sim.add_subparsers(dest="sim_command", required=True, metavar="COMMAND")

@@ -72,6 +72,8 @@ class RunConfig:
     time_budget_s: float = param(3600.0, "simulated seconds a run may take before it is stopped as failed",
                                  min=0.001)
     runs_dir: str = param("runs", "where run folders are written unless --out is given")
+    record_fps: float = param(10.0, "--record: frames per simulated second of the GIF", min=0.1, max=40.0)
+    record_size: tuple[int, int] = param((480, 270), "--record: frame width and height (px)")
 
 
 @dataclass(frozen=True)

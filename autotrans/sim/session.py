@@ -21,7 +21,7 @@ from autotrans.sim.disturbances import Wind, wind_for_scene
 from autotrans.sim.robot import SimRobot
 from autotrans.sim.scene import Scene, build_scene
 from autotrans.sim.sensors import robot_sensors
-from autotrans.sim.snapshot import render_rgb
+from autotrans.sim.snapshot import FrameRecorder, render_rgb
 from autotrans.sim.world import World
 from autotrans.sim.worlds import WorldSpec, load_world
 
@@ -47,6 +47,25 @@ class SimSession:
 
     def __exit__(self, *_exc: object) -> None:
         self.close()
+
+    def basket_pose(self) -> np.ndarray:
+        """4x4 world pose of the basket's inside bottom centre (z up)."""
+        robot = self.world.config.robot
+        offset = np.eye(4)
+        offset[:3, 3] = [robot.basket_xy[0], robot.basket_xy[1], robot.base_size[2]]
+        return self.robot.base_matrix() @ offset
+
+    def ground_truth(self) -> dict[str, object]:
+        """Where every object is now (in the bin, in the basket, on the floor) and the robot's collisions."""
+        in_basket = self.scene.in_region(self.basket_pose(), self.world.config.robot.basket_size)
+        return {"objects": sorted(self.scene.objects), "in_bin": sorted(self.scene.in_bin()),
+                "in_basket": sorted(in_basket), "on_floor": sorted(self.scene.on_floor()),
+                "robot_pose": str(self.robot.base_pose()), "robot_collisions": self.robot.collision_count}
+
+    def chase_frame(self, recorder: FrameRecorder) -> None:
+        """Add one chase-camera frame of the robot to ``recorder``."""
+        aim = self.robot.base_matrix()[:3, 3] + np.array([0.0, 0.0, 0.5])
+        recorder.capture(aim, math.degrees(self.robot.base_pose().yaw) + 35.0)
 
     def snapshot(self, path: str | Path, width: int = 1280, height: int = 720) -> Path:
         """A picture of the scene: the robot with its basket (chase camera) beside the pile and the bin.

@@ -28,3 +28,23 @@ def test_sim_show_refuses_a_pick_point_inside_a_wall(capsys, tmp_path):
     assert "pick point (0.2, 0.2) in world 'dock': no room" in err and not (tmp_path / "x.png").exists()
     assert main(["sim", "show", "--pick", "nowhere", "-o", str(tmp_path / "x.png")]) == 2
     assert "expected two numbers X,Y" in capsys.readouterr().err
+
+
+def test_run_in_a_world_steps_it_records_a_gif_and_reports_ground_truth(capsys, tmp_path):
+    import json
+
+    gif = tmp_path / "run.gif"
+    code = main(["run", "timing_demo", "--world", "dock", "--objects", "fruits", "--seed", "1", "--record", str(gif),
+                 "--out", str(tmp_path / "r")])
+    assert code == 0
+    result = json.loads((tmp_path / "r" / "result.json").read_text())
+    assert result["sim_time_s"] == 1.55 and result["seed"] == 1
+    assert len(result["world"]["on_floor"]) == 6 and result["world"]["robot_collisions"] == 0
+    frames = Image.open(gif)
+    total_ms = 0
+    for index in range(frames.n_frames):  # Pillow merges identical frames, adding up their durations
+        frames.seek(index)
+        total_ms += frames.info["duration"]
+    assert total_ms == 1600  # 16 frames at 10 per simulated second over 1.55 s, the first at t = 0
+    assert main(["run", "timing_demo", "--record", str(tmp_path / "run.mp4")]) == 2
+    assert "only GIF recordings" in capsys.readouterr().err
