@@ -3,8 +3,9 @@
 Two scenes, headless (DIRECT):
 - driving: the robot alone on the ground with 20 static boxes as walls along its way, driving a
   slalom at 0.5 m/s (the arm holds its stowed pose);
-- manipulating: the base still, the arm sweeping back and forth low over the floor in front, through
-  15 small dynamic primitive objects, and the gripper closing and opening.
+- manipulating: the base still in front of the dock world's pick point, the arm sweeping back and forth
+  low over the floor through the 15-item garbage pile (the generated meshes, with wind), and the
+  gripper closing and opening.
 
 Each scene runs --repeats times; the table shows the best and the median real-time factor (the best
 is the machine's speed, the spread shows how busy it was).
@@ -27,7 +28,10 @@ import pybullet as p
 
 from autotrans.config import Config
 from autotrans.robot import JointTrajectory, Pose2D
+from autotrans.sim.session import open_session
 from autotrans.sim.world import World
+from autotrans.skills.manipulation import kinematics
+from autotrans.skills.manipulation.collision import CollisionScene
 
 RESULTS = Path(__file__).resolve().parent / "results" / "bench_sim.json"
 TARGETS = {"driving": 20.0, "manipulating": 3.0}
@@ -40,29 +44,6 @@ def _walls(world: World, count: int = 20) -> None:
         side = 1 if i % 2 else -1
         p.createMultiBody(0.0, shape, basePosition=[1.5 + 1.2 * (i // 2), side * 2.0, 0.5],
                           physicsClientId=world.client)
-
-
-def _objects(world: World, rng: np.random.Generator, count: int = 15) -> list[int]:
-    """Small dynamic boxes, cylinders and spheres scattered on the floor in front of the robot."""
-    client = world.client
-    bodies = []
-    for i in range(count):
-        kind = i % 3
-        if kind == 0:
-            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(rng.uniform(0.02, 0.05, 3)),
-                                           physicsClientId=client)
-        elif kind == 1:
-            shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=float(rng.uniform(0.02, 0.04)),
-                                           height=float(rng.uniform(0.05, 0.15)), physicsClientId=client)
-        else:
-            shape = p.createCollisionShape(p.GEOM_SPHERE, radius=float(rng.uniform(0.02, 0.04)),
-                                           physicsClientId=client)
-        x, y = rng.uniform(0.95, 1.6), rng.uniform(-0.5, 0.5)
-        body = p.createMultiBody(float(rng.uniform(0.05, 0.4)), shape, basePosition=[x, y, 0.1],
-                                 physicsClientId=client)
-        p.changeDynamics(body, -1, lateralFriction=0.6, physicsClientId=client)
-        bodies.append(body)
-    return bodies
 
 
 def _timed(world: World, seconds: float, before, after=lambda i: None) -> float:
@@ -94,16 +75,27 @@ def bench_driving(config: Config, seconds: float) -> dict[str, float]:
                 "collisions": float(robot.collision_count)}
 
 
+def _hand_down(config: Config, xy_base: tuple[float, float], height: float) -> np.ndarray:
+    """Arm joints putting the hand straight down with its base ``height`` above the floor at ``xy_base``."""
+    mount = kinematics.base_to_arm(config.arm)
+    flange = np.eye(4)
+    flange[:3, :3] = np.diag([1.0, -1.0, -1.0])  # tool axis down
+    flange[:3, 3] = [xy_base[0], xy_base[1], height + config.gripper.palm_offset]
+    solutions = kinematics.inverse(np.linalg.inv(mount) @ flange, config.arm, q_ref=np.array(config.arm.home))
+    scene = CollisionScene.from_config(config)
+    free = [q for q in solutions if not scene.in_collision(q, config.gripper.max_width)]
+    return min(free, key=lambda q: float(np.abs(q - np.array(config.arm.home)).sum()))
+
+
 def bench_manipulating(config: Config, seconds: float) -> dict[str, float]:
-    """Real-time factor while the arm moves and the gripper cycles next to 15 dynamic objects."""
-    with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
-        objects = _objects(world, world.rng("bench"))
+    """Real-time factor while the arm sweeps through the 15-item garbage pile and the gripper cycles."""
+    with open_session(config, seed=0, object_set="garbage", robot_at="pick") as session:
+        world, robot = session.world, session.robot
+        objects = list(session.scene.objects.values())
         world.step_for(0.5)
-        # Hand pointing down, fingertips 6 cm above the floor at (1.1, 0.3) and (1.4, -0.3) in the base frame
-        # (solved offline on the DH chain): the sweep between them runs through the objects.
-        poses = [np.array([0.224, 0.131, 1.598, -3.3, -1.571, 1.794]),
-                 np.array([-0.506, 0.177, 1.042, -2.79, -1.571, 1.065])]
+        # Hand down, fingertips 2 cm above the floor, sweeping across the pile (1.35 m ahead of the base centre).
+        height = config.gripper.hand_depth + 0.02
+        poses = [_hand_down(config, (1.25, 0.25), height), _hand_down(config, (1.45, -0.25), height)]
         state = {"next": 0}
 
         def command(i: int) -> None:
@@ -124,7 +116,7 @@ def bench_manipulating(config: Config, seconds: float) -> dict[str, float]:
 
         wall = _timed(world, seconds, command, count)
         return {"simulated_s": seconds, "wall_s": wall, "rtf": seconds / wall, "arm_moves": float(state["next"]),
-                "periods_with_robot_object_contact": float(contacts["periods"])}
+                "objects": float(len(objects)), "periods_with_robot_object_contact": float(contacts["periods"])}
 
 
 def main() -> None:
