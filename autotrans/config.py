@@ -207,6 +207,10 @@ class CameraConfig:
         0.45, "minimum depth Min-Z (m) at 1280 px wide (Intel tuning guide, disparity shift 0); scales with width",
         min=0.0)
     max_range: float = param(4.0, "farthest depth kept (m); D415 depth is useful to about 3-4 m", min=0.1)
+    modelled_width: int = param(
+        1280, "width (px) of the D415 mode whose errors are modelled: the paper's 1280x720. Depth noise and Min-Z "
+        "follow this mode's focal length; rendering at a smaller width only saves time (a 424-wide mode of the "
+        "real camera would be 3 times noisier)", min=16)
     subpixel: float = param(0.08, "stereo subpixel accuracy (px); Intel quotes < 0.1 on a textured target", min=0.0)
     baseline: float = param(0.055, "stereo baseline (m); 55 mm on the D415", min=0.001)
     renderer: str = param("auto", "auto: EGL when its plugin loads, else the TinyRenderer; egl; tiny",

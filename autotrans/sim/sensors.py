@@ -217,7 +217,9 @@ class SimDepthCamera:
         self.fx = self.fy  # PyBullet renders square pixels
         self.hfov_deg = math.degrees(2.0 * math.atan(0.5 * w / self.fx))
         # D415 Min-Z grows with the disparity search range in pixels, i.e. with the image width.
-        self.min_range = config.min_range_1280 * w / 1280.0
+        # Errors are those of the modelled mode (the paper's 1280x720), whatever size is rendered.
+        self.modelled_fx = self.fx * config.modelled_width / w
+        self.min_range = config.min_range_1280 * config.modelled_width / 1280.0
         self._projection = p.computeProjectionMatrixFOV(config.vfov_deg, w / h, config.near, config.far,
                                                         physicsClientId=client)
         u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
@@ -225,8 +227,8 @@ class SimDepthCamera:
         self._ray_y = ((v - 0.5 * h) / self.fy).ravel()
 
     def noise_sigma(self, z: np.ndarray) -> np.ndarray:
-        """RMS depth error at depth ``z``: k * z^2 * subpixel / (f_px * baseline)."""
-        return self.profile.depth_noise_k * z * z * self.config.subpixel / (self.fx * self.config.baseline)
+        """RMS depth error at depth ``z``: k * z^2 * subpixel / (f_px * baseline), f_px of the modelled mode."""
+        return self.profile.depth_noise_k * z * z * self.config.subpixel / (self.modelled_fx * self.config.baseline)
 
     def render(self, pose: np.ndarray | None = None) -> np.ndarray:
         """Render one frame: metric depth (H, W) along the optical axis, inf where there is no valid return.

@@ -115,10 +115,14 @@ def test_camera_frame_and_noise_scale(client):
     k3 = dataclasses.replace(IDEAL, depth_noise_k=3.0)
     noisy = overhead_camera(client, profile=k3)
     assert noisy.noise_sigma(np.array([2.0]))[0] == pytest.approx(3 * cam.noise_sigma(np.array([2.0]))[0])
-    # Intel's floor at 1280 wide (f ~ 1005 px): about 5.8 mm RMS at 2 m.
+    # Intel's floor at 1280 wide (f ~ 1005 px): about 5.8 mm RMS at 2 m, rendered at 1280 or at the default 424.
     full = overhead_camera(client, config=CameraConfig(width=1280, height=720))
     assert full.noise_sigma(np.array([2.0]))[0] == pytest.approx(0.0058, abs=0.0003)
+    assert cam.noise_sigma(np.array([2.0]))[0] == pytest.approx(0.0058, abs=0.0003)
     assert full.min_range == pytest.approx(0.45)
+    # A camera modelled as the real 424-wide mode is three times noisier.
+    small = overhead_camera(client, config=CameraConfig(modelled_width=424), profile=IDEAL)
+    assert small.noise_sigma(np.array([2.0]))[0] == pytest.approx(0.0058 * 1280 / 424, rel=0.05)
 
 
 def test_camera_drops_own_body_and_too_close(client):
@@ -132,8 +136,8 @@ def test_camera_drops_own_body_and_too_close(client):
     close_pose = look_at(np.array([0.0, 0.0, 0.50]), np.zeros(3), up=np.array([1.0, 0.0, 0.0]))
     near = SimDepthCamera("c", client, lambda: close_pose, lambda: np.eye(4), CameraConfig(),
                           np.random.default_rng(0), profile=IDEAL)
-    # At 424 wide Min-Z is 0.45 * 424 / 1280 = 0.149 m: the box top 0.10 m away (filling the view) is dropped.
-    assert near.min_range == pytest.approx(0.149, abs=1e-3)
+    # Min-Z is the modelled 1280-wide mode's 0.45 m, whatever the render size: the box top 0.10 m away is dropped.
+    assert near.min_range == pytest.approx(0.45, abs=1e-3)
     assert len(near.capture("world").points) == 0
 
 
