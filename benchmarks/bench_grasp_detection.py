@@ -11,15 +11,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
-import os
-import platform
 import statistics
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
+import report  # benchmarks/report.py, beside this script
 import scipy
 
 from autotrans.config import Config
@@ -82,18 +79,9 @@ def main() -> None:
         print(f"{name:46s} {r['points']:7d} {r['processed_points']:7d} "
               + " ".join(f"{r['median_s'][c]:11.3f}" for c in columns)
               + f" {int(np.median(r['candidates_total'])):6d}")
-    report = {
-        "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
-                    "numpy": np.__version__, "scipy": scipy.__version__,
-                    "load_average_1_5_15_min": list(os.getloadavg())},
-        "repeats": args.repeats, "seconds": "median wall time per stage", "results": results,
-    }
-    out = REPO / "benchmarks" / "results" / "bench_grasp_detection.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile("w", dir=out.parent, delete=False, suffix=".tmp") as handle:
-        json.dump(report, handle, indent=2)
-    os.replace(handle.name, out)
-    print(f"wrote {out}")
+    report.write("bench_grasp_detection", {"numpy": np.__version__, "scipy": scipy.__version__,
+                                           "repeats": args.repeats, "seconds": "median wall time per stage",
+                                           "results": results})
 
 
 if __name__ == "__main__":

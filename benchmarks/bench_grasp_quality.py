@@ -15,13 +15,10 @@ Writes benchmarks/results/bench_grasp_quality.json.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import statistics
-from pathlib import Path
 
 import numpy as np
+import report  # benchmarks/report.py, beside this script
 import trimesh
 
 from autotrans.config import Config
@@ -34,7 +31,6 @@ from autotrans.skills.manipulation import kinematics
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.perception.pointcloud import crop_box, merge
 
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_grasp_quality.json"
 # The picking area in the base frame: the floor in front of the robot around the pile.
 AREA_LO, AREA_HI = (0.8, -0.8, -0.05), (2.2, 0.8, 1.0)
 
@@ -119,15 +115,8 @@ def main() -> None:
             print(f"mean over {len(rows)} scenes, {view}: AP {statistics.mean(r['ap'] for r in rows):.3f} "
                   f"(random order {statistics.mean(r['ap_random_order'] for r in rows):.3f}), "
                   f"total time {statistics.mean(r['timings_s']['total'] for r in rows):.3f} s")
-    report = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
-                          "cpu_count": os.cpu_count()},
-              "load_average": os.getloadavg(), "camera": [config.camera.width, config.camera.height],
-              "results": results}
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    temporary = RESULTS.with_suffix(".json.tmp")
-    temporary.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-    os.replace(temporary, RESULTS)
-    print(f"wrote {RESULTS}")
+    report.write("bench_grasp_quality", {"camera": [config.camera.width, config.camera.height],
+                                         "results": results})
 
 
 if __name__ == "__main__":

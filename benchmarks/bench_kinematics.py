@@ -8,15 +8,11 @@ Targets on 2 cores: IK >= 100 000 poses/s; one collision check well under 1 ms; 
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import statistics
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
+import report  # benchmarks/report.py, beside this script
 
 from autotrans.config import Config
 from autotrans.robot import Grasp
@@ -104,18 +100,8 @@ def main() -> None:
     for name, value, unit, target in rows:
         print(f"{name:<{width}}  {value:>14,.3f}  {unit:<10} {target}")
 
-    out = {
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "cpu_count": os.cpu_count(), "processor": platform.processor()},
-        "seed": args.seed,
-        "results": [{"measure": n, "value": v, "unit": u, "target": tg} for n, v, u, tg in rows],
-    }
-    folder = Path(__file__).resolve().parent / "results"
-    folder.mkdir(exist_ok=True)
-    with tempfile.NamedTemporaryFile("w", dir=folder, suffix=".tmp", delete=False) as handle:
-        json.dump(out, handle, indent=2)
-    os.replace(handle.name, folder / "bench_kinematics.json")
-    print(f"wrote {folder / 'bench_kinematics.json'}")
+    report.write("bench_kinematics", {"seed": args.seed, "results": [
+        {"measure": n, "value": v, "unit": u, "target": tg} for n, v, u, tg in rows]})
 
 
 if __name__ == "__main__":

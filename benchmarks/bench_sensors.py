@@ -9,15 +9,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
-import platform
 import statistics
 import time
-from pathlib import Path
 
 import numpy as np
 import pybullet as p
+import report  # benchmarks/report.py, beside this script
 
 from autotrans.config import Config
 from autotrans.sim.frames import planar_matrix
@@ -109,10 +107,7 @@ def main() -> int:
                                    "scan_ms": round(timed(lidar.scan, 50), 3),
                                    "hits": int(np.isfinite(lidar.scan().ranges).sum())})
         p.disconnect(client)
-    result = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
-                          "cpu_count": os.cpu_count(), "load_average_before": load_before,
-                          "load_average_after": os.getloadavg()},
-              "default_resolution": f"{config.camera.width}x{config.camera.height}",
+    result = {"load_average_before": load_before, "default_resolution": f"{config.camera.width}x{config.camera.height}",
               "target_fixed_pair_ms": 60.0, "cameras": rows, "lidar": lidar_rows}
     print(f"load average before: {load_before}, after: {os.getloadavg()}")
     print(f"{'renderer':8} {'resolution':10} {'2 fixed (ms)':>12} {'best':>8} {'render only':>12} {'hand (ms)':>10} "
@@ -122,12 +117,7 @@ def main() -> int:
               f"{r['fixed_pair_render_only_ms']:12.1f} {r['hand_ms']:10.1f} {r['fixed_pair_points']:8d}")
     for r in lidar_rows:
         print(f"lidar {r['beams']} beams, {r['threads']} thread(s): {r['scan_ms']:.3f} ms ({r['hits']} hits)")
-    out = Path(__file__).resolve().parent / "results" / "bench_sensors.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=1) + "\n")
-    os.replace(tmp, out)
-    print(f"wrote {out}")
+    report.write("bench_sensors", result)
     return 0
 
 

@@ -17,14 +17,11 @@ Writes benchmarks/results/bench_sim.json.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import numpy as np
 import pybullet as p
+import report  # benchmarks/report.py, beside this script
 
 from autotrans.config import Config
 from autotrans.robot import JointTrajectory, Pose2D
@@ -33,7 +30,6 @@ from autotrans.sim.world import World
 from autotrans.skills.manipulation import kinematics
 from autotrans.skills.manipulation.collision import CollisionScene
 
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_sim.json"
 TARGETS = {"driving": 20.0, "manipulating": 3.0}
 
 
@@ -136,18 +132,10 @@ def main() -> None:
     for name, row in results.items():
         print(f"{name:<14}{row['simulated_s']:>8.1f}{row['wall_s']:>13.2f}{row['rtf_best']:>10.1f}"
               f"{row['rtf_median']:>12.1f}{TARGETS[name]:>8.1f}")
-    report = {
-        "load_average": os.getloadavg(),
-        "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpu_count": os.cpu_count(),
-                    "pybullet_api": p.getAPIVersion()},
-        "physics_hz": config.sim.physics_hz, "control_hz": config.engine.tick_rate_hz,
-        "solver_iterations": config.sim.solver_iterations, "targets_rtf": TARGETS, "results": results,
-    }
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    temporary = RESULTS.with_suffix(".json.tmp")
-    temporary.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-    os.replace(temporary, RESULTS)
-    print(f"wrote {RESULTS}")
+    report.write("bench_sim", {"pybullet_api": p.getAPIVersion(), "physics_hz": config.sim.physics_hz,
+                               "control_hz": config.engine.tick_rate_hz,
+                               "solver_iterations": config.sim.solver_iterations, "targets_rtf": TARGETS,
+                               "results": results})
 
 
 if __name__ == "__main__":

@@ -23,43 +23,38 @@ from autotrans.robot import Clock
 TickGenerator = typing.Generator[py_trees.behaviour.Behaviour, None, Status]
 
 
-class Inverter(Decorator):
+class _Mapped(Decorator):
+    """RUNNING passes through; a finished child's status is mapped by MAP (and the child reset)."""
+
+    MAP: typing.ClassVar[dict[Status, Status]]
+
+    def decide(self) -> TickGenerator:
+        status = yield from self.tick_child()
+        if status == Status.RUNNING:
+            return Status.RUNNING
+        self.reset_child()
+        return self.MAP[status]
+
+
+class Inverter(_Mapped):
     """SUCCESS becomes FAILURE and FAILURE becomes SUCCESS; RUNNING passes through."""
 
     NODE_ID = "Inverter"
-
-    def decide(self) -> TickGenerator:
-        status = yield from self.tick_child()
-        if status == Status.RUNNING:
-            return Status.RUNNING
-        self.reset_child()
-        return Status.FAILURE if status == Status.SUCCESS else Status.SUCCESS
+    MAP = {Status.SUCCESS: Status.FAILURE, Status.FAILURE: Status.SUCCESS}
 
 
-class ForceSuccess(Decorator):
+class ForceSuccess(_Mapped):
     """Whatever the child finishes with, SUCCESS; RUNNING passes through."""
 
     NODE_ID = "ForceSuccess"
-
-    def decide(self) -> TickGenerator:
-        status = yield from self.tick_child()
-        if status == Status.RUNNING:
-            return Status.RUNNING
-        self.reset_child()
-        return Status.SUCCESS
+    MAP = {Status.SUCCESS: Status.SUCCESS, Status.FAILURE: Status.SUCCESS}
 
 
-class ForceFailure(Decorator):
+class ForceFailure(_Mapped):
     """Whatever the child finishes with, FAILURE; RUNNING passes through."""
 
     NODE_ID = "ForceFailure"
-
-    def decide(self) -> TickGenerator:
-        status = yield from self.tick_child()
-        if status == Status.RUNNING:
-            return Status.RUNNING
-        self.reset_child()
-        return Status.FAILURE
+    MAP = {Status.SUCCESS: Status.FAILURE, Status.FAILURE: Status.FAILURE}
 
 
 class _Loop(Decorator):
@@ -116,17 +111,11 @@ class RetryUntilSuccessful(_Loop):
     COUNT = "num_attempts"
 
 
-class KeepRunningUntilFailure(Decorator):
+class KeepRunningUntilFailure(_Mapped):
     """RUNNING while the child succeeds (it is restarted each time); FAILURE when the child fails."""
 
     NODE_ID = "KeepRunningUntilFailure"
-
-    def decide(self) -> TickGenerator:
-        status = yield from self.tick_child()
-        if status == Status.RUNNING:
-            return Status.RUNNING
-        self.reset_child()
-        return Status.FAILURE if status == Status.FAILURE else Status.RUNNING
+    MAP = {Status.SUCCESS: Status.RUNNING, Status.FAILURE: Status.FAILURE}
 
 
 class _Timed(Decorator):

@@ -1,0 +1,28 @@
+"""What every benchmark writes beside its table: the results with the machine they ran on, atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+from pathlib import Path
+from typing import Any
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def machine() -> dict[str, Any]:
+    """The machine and its load, so numbers from different runs can be told apart."""
+    return {"platform": platform.platform(), "python": platform.python_version(), "processor": platform.processor(),
+            "cpu_count": os.cpu_count(), "load_average": os.getloadavg()}
+
+
+def write(name: str, data: dict[str, Any]) -> Path:
+    """Write ``{"machine": ..., **data}`` to benchmarks/results/<name>.json and return the path."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    target = RESULTS / f"{name}.json"
+    temporary = target.with_suffix(".json.tmp")
+    temporary.write_text(json.dumps({"machine": machine(), **data}, indent=2, default=str) + "\n", encoding="utf-8")
+    os.replace(temporary, target)
+    print(f"wrote {target}")
+    return target
