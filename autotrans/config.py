@@ -160,7 +160,6 @@ class RobotConfig:
         (0.0, 0.07, 0.04), "hand-eye camera position in the flange frame (m), looking along the tool axis")
 
 
-# --- simulated world: sensors, scenes, disturbances (helper: simscene) ----------------------------
 
 
 @dataclass(frozen=True)
@@ -297,7 +296,6 @@ class DisturbanceConfig:
         """The values of the selected profile."""
         return self.ideal if self.profile == "ideal" else self.realistic
 
-# --- end simscene ---------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
