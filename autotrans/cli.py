@@ -245,9 +245,29 @@ def cmd_sim_show(args: argparse.Namespace, config: Config) -> int:
               f"({scene.pick[0]:g}, {scene.pick[1]:g}), bin at ({scene.drop[0]:g}, {scene.drop[1]:g}), "
               f"robot at {session.robot.base_pose()} ({session.world.renderer} renderer)")
         print(f"wrote {output}")
+        if args.clouds:
+            _save_clouds(session, Path(args.clouds))
         if args.gui:
             input("PyBullet's window is open; press Enter to close it. ")
     return EXIT_OK
+
+
+def _save_clouds(session: Any, folder: Path) -> None:
+    """Write what the robot's cameras see now as PCD files, robot base frame, with their viewpoints."""
+    from autotrans.skills.perception.cloud_io import write_pcd
+    from autotrans.skills.perception.pointcloud import merge
+
+    folder.mkdir(parents=True, exist_ok=True)
+    cameras = session.robot.cameras
+    clouds = {"fixed_cameras.pcd": merge([cameras["left"].capture("base"), cameras["right"].capture("base")]),
+              "hand_camera.pcd": cameras["hand"].capture("base")}
+    for name, cloud in clouds.items():
+        if len(cloud) == 0:
+            print(f"{name}: the camera sees nothing but the robot itself (masked out); not written")
+            continue
+        write_pcd(folder / name, cloud, encoding="binary_compressed")
+        print(f"wrote {folder / name} ({len(cloud)} points, robot base frame); try `autotrans grasps "
+              f"{folder / name}`")
 
 
 def cmd_config(args: argparse.Namespace, config: Config) -> int:
@@ -419,6 +439,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("-o", "--output", default="scene.png", metavar="PICTURE.png", help="default scene.png")
     sub.add_argument("--at", default="pick", choices=("start", "pick", "drop"),
                      help="where the robot stands: the world's start, or at work at the pick or drop point")
+    sub.add_argument("--clouds", metavar="DIR", help="also save the fixed cameras' and the hand camera's clouds "
+                     "as PCD files (robot base frame)")
     sub.set_defaults(func=cmd_sim_show)
 
     sub = commands.add_parser("config", parents=[common], help="print the effective configuration as TOML")

@@ -22,6 +22,14 @@ def test_sim_show_writes_a_picture_of_robot_pile_and_bin(capsys, tmp_path):
     assert yellow.mean() > 0.05 and green.mean() > 0.02
 
 
+def test_sim_show_saves_the_camera_clouds_that_grasps_reads(capsys, tmp_path):
+    assert main(["sim", "show", "--objects", "garbage", "-o", str(tmp_path / "s.png"), "--clouds", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert main(["grasps", str(tmp_path / "fixed_cameras.pcd"), "--top", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "viewpoint [0.72, 0.52, 0.95]" in out  # the left camera, in the robot base frame
+
+
 def test_sim_show_refuses_a_pick_point_inside_a_wall(capsys, tmp_path):
     assert main(["sim", "show", "--pick", "0.2,0.2", "-o", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err
