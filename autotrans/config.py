@@ -299,6 +299,18 @@ class DisturbanceConfig:
 
 
 @dataclass(frozen=True)
+class RegistrationConfig:
+    """Cloud registration from the robot's cameras (the paper's floor and basket registration)."""
+
+    pick_area_min: tuple[float, float, float] = param(
+        (0.76, -0.9, -0.05), "picking area, lower corner in the base frame (m): from the base's front edge, "
+        "a little below the floor")
+    pick_area_max: tuple[float, float, float] = param(
+        (2.2, 0.9, 1.0), "picking area, upper corner in the base frame (m): beyond the arm's reach on the floor "
+        "(about 1.9 m ahead), up to 1 m high")
+
+
+@dataclass(frozen=True)
 class RankConfig:
     """The paper's grasp rank R = w * h * v (AutOTranS, grasp ranking; REFERENCE.md, "The paper")."""
 
@@ -541,6 +553,7 @@ class Config:
     robot: RobotConfig = section(RobotConfig)
     arm: ArmConfig = section(ArmConfig)
     gripper: GripperConfig = section(GripperConfig)
+    registration: RegistrationConfig = section(RegistrationConfig)
     rank: RankConfig = section(RankConfig)
     feasibility: FeasibilityConfig = section(FeasibilityConfig)
     quality: QualityConfig = section(QualityConfig)

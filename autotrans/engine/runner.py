@@ -11,6 +11,7 @@ once, so a run that is killed keeps everything it did up to that point.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -26,6 +27,7 @@ from py_trees.common import Status
 from autotrans.config import Config
 from autotrans.engine.loader import LoadedTree
 from autotrans.randomness import RandomStreams
+from autotrans.robot import Pose2D
 
 
 class PlainClock:
@@ -86,20 +88,29 @@ def node_paths(root: py_trees.behaviour.Behaviour) -> dict[Any, str]:
     return paths
 
 
-def jsonable(value: Any) -> Any:
-    """A JSON-ready form of a blackboard value (small summaries for arrays and objects)."""
+def jsonable(value: Any, depth: int = 0) -> Any:
+    """A JSON-ready form of a blackboard value: small arrays as lists, big ones and deep objects as summaries."""
     if value is None or isinstance(value, (bool, int, str)):
         return value
     if isinstance(value, float):
-        return value if math.isfinite(value) else str(value)
+        return round(value, 6) if math.isfinite(value) else str(value)
+    if isinstance(value, Pose2D):
+        return str(value)
     if isinstance(value, np.ndarray):
+        if value.size <= 16:
+            return np.round(value.astype(float), 6).tolist()
         return {"array": list(value.shape), "dtype": str(value.dtype)}
+    if depth >= 3:
+        return type(value).__name__
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        fields = {f.name: jsonable(getattr(value, f.name), depth + 1) for f in dataclasses.fields(value)}
+        return {"type": type(value).__name__, **fields}
     if isinstance(value, (list, tuple)):
         if len(value) > 20:
-            return {"sequence": len(value), "first": jsonable(value[0])}
-        return [jsonable(v) for v in value]
+            return {"sequence": len(value), "first": jsonable(value[0], depth + 1)}
+        return [jsonable(v, depth + 1) for v in value]
     if isinstance(value, Mapping):
-        return {str(k): jsonable(v) for k, v in list(value.items())[:20]}
+        return {str(k): jsonable(v, depth + 1) for k, v in list(value.items())[:20]}
     return str(value)
 
 

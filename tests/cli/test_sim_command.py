@@ -56,3 +56,14 @@ def test_run_in_a_world_steps_it_records_a_gif_and_reports_ground_truth(capsys, 
     assert total_ms == 1600  # 16 frames at 10 per simulated second over 1.55 s, the first at t = 0
     assert main(["run", "timing_demo", "--record", str(tmp_path / "run.mp4")]) == 2
     assert "only GIF recordings" in capsys.readouterr().err
+
+
+def test_plan_grasp_runs_in_the_world_and_chooses_a_reachable_grasp(capsys, tmp_path):
+    import json
+
+    assert main(["run", "plan_grasp", "--at", "pick", "--objects", "garbage", "--out", str(tmp_path / "r")]) == 0
+    records = [json.loads(line) for line in (tmp_path / "r" / "trace.jsonl").read_text().splitlines()]
+    chosen = next(r for r in records if r["type"] == "blackboard" and r["key"] == "/grasp")["value"]
+    assert chosen["type"] == "FeasibleGrasp" and len(chosen["q_grasp"]) == 6
+    assert chosen["rank"] == round(chosen["w"] * chosen["h"] * chosen["v"], 6)
+    capsys.readouterr()
