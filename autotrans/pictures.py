@@ -1,7 +1,8 @@
 """Pictures of point clouds and grasps, drawn with Pillow (no display, no OpenGL).
 
-The view is a pinhole camera at the cloud's first viewpoint looking at the cloud's median point,
-so a single-view cloud is seen the way its camera saw it. Points are painted far to near, shaded
+The view is a pinhole camera at the cloud's first viewpoint looking at the best grasps (or at the
+cloud's median point when there are none), so a single-view cloud is seen the way its camera saw
+it. Points are painted far to near, shaded
 by distance; each grasp is drawn as a gripper seen from that camera: the palm across the closing
 direction and two fingers along the approach.
 """
@@ -36,14 +37,21 @@ def grasp_picture(cloud: PointCloud, grasps: Sequence[Grasp], gripper: GripperCo
     width, height = size
     points = cloud.points
     eye = cloud.viewpoints[0]
-    target = np.median(points, axis=0)
+    # Frame the best grasps (with some of their surroundings) when there are any, else the whole cloud.
+    focus = np.array([g.position for g in grasps[:max(highlight, 1)]]) if len(grasps) else points
+    target = np.median(focus, axis=0)
     # A camera-frame cloud (OpenCV axes) has "up" along -y; a robot or world frame along +z.
     up_hint = np.array([0.0, -1.0, 0.0]) if cloud.frame == "camera" else np.array([0.0, 0.0, 1.0])
     axes = _view(eye, target, up_hint)
     local = (points - eye) @ axes.T
     in_front = local[:, 2] > 1e-3
     local = local[in_front]
-    spread = np.percentile(np.abs(local[:, :2] / local[:, 2:3]), 99, axis=0)
+    if len(grasps):
+        around = (focus - eye) @ axes.T
+        margin = 0.25 / np.maximum(around[:, 2:3], 1e-3)  # a quarter metre beyond the grasps
+        spread = np.abs(around[:, :2] / around[:, 2:3]).max(axis=0) + margin.max()
+    else:
+        spread = np.percentile(np.abs(local[:, :2] / local[:, 2:3]), 99, axis=0)
     focal = 0.45 * min(width / max(spread[0], 1e-6), height / max(spread[1], 1e-6))
 
     def project(xyz: np.ndarray) -> np.ndarray:
