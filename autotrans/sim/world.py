@@ -9,6 +9,8 @@ Every physics step first calls the registered physics callbacks (the robot's con
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -111,6 +113,9 @@ class World:
         self.seed = int(seed)
         self.substeps = int(round(ratio))
         self.dt = 1.0 / sim.physics_hz
+        if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+            # PyBullet's window would end the whole process on a missing X server; refuse first.
+            raise InputError("--gui needs a display, and DISPLAY is not set; run without --gui, or under xvfb-run")
         self.client: int = p.connect(p.GUI if gui else p.DIRECT)
         if self.client < 0:
             raise InputError("--gui: PyBullet cannot open its window here (no display?); run without --gui")

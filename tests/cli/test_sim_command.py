@@ -67,3 +67,9 @@ def test_plan_grasp_runs_in_the_world_and_chooses_a_reachable_grasp(capsys, tmp_
     assert chosen["type"] == "FeasibleGrasp" and len(chosen["q_grasp"]) == 6
     assert chosen["rank"] == round(chosen["w"] * chosen["h"] * chosen["v"], 6)
     capsys.readouterr()
+
+
+def test_gui_without_a_display_is_refused_instead_of_killing_the_process(capsys, tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    assert main(["sim", "show", "--gui", "-o", str(tmp_path / "g.png")]) == 2
+    assert "--gui needs a display" in capsys.readouterr().err
