@@ -98,6 +98,10 @@ class ArmConfig:
         (2.094395, 2.094395, 3.141593, 3.141593, 3.141593, 3.141593),
         "joint speed limits (rad/s): 120 deg/s base and shoulder, 180 deg/s the others")
     max_effort: tuple[float, ...] = param((330.0, 330.0, 150.0, 56.0, 56.0, 56.0), "joint torque limits (N m)")
+    shoulder_offset: float = param(0.220941, "lateral offset of the upper-arm tube from the DH plane, along the "
+                                   "joint axes (m), ur_description's shoulder_offset; the DH chain leaves it out")
+    elbow_offset: float = param(0.049042, "step back of the forearm tube from the upper arm, along the joint axes "
+                                "(m), ur_description's elbow_offset")
     link_radii: tuple[float, ...] = param(
         (0.075, 0.075, 0.075, 0.06, 0.046, 0.046, 0.045),
         "collision radii of base, shoulder, upper arm, forearm, wrist 1, wrist 2, wrist 3 (m)")
@@ -394,10 +398,6 @@ class SimModelConfig:
         "UR10 link masses base, shoulder, upper arm, forearm, wrist 1-3 (kg), from ur_description")
     arm_base_height: float = param(0.038, "height of the UR10's base disc below the shoulder (m), ur_description",
                                    min=0.001)
-    shoulder_offset: float = param(0.220941, "lateral offset of the upper-arm tube from the DH plane (m), "
-                                   "ur_description's shoulder_offset")
-    elbow_offset: float = param(0.049042, "step back of the forearm tube from the upper arm (m), "
-                                "ur_description's elbow_offset")
     wrist_length: float = param(0.12, "length of the wrist 1 and wrist 2 housings (m), ur_description", min=0.01)
     flange_length: float = param(0.0305, "length of the wrist 3 disc ending at the flange (m), ur_description",
                                  min=0.001)

@@ -253,8 +253,8 @@ def build_urdf(config: Config) -> str:
     d = (arm.d1, 0.0, 0.0, arm.d4, arm.d5, arm.d6)
     a = (0.0, arm.a2, arm.a3, 0.0, 0.0, 0.0)
     base_height = model.arm_base_height
-    upper_lateral = model.shoulder_offset
-    fore_lateral = model.shoulder_offset - model.elbow_offset
+    upper_lateral = arm.shoulder_offset
+    fore_lateral = arm.shoulder_offset - arm.elbow_offset
     arm_base = _Link("arm_base", masses[0], [_Shape("cylinder", (radii[0], base_height), (0, 0, base_height / 2))],
                      colour="grey")
     links.append(arm_base)

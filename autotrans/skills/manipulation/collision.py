@@ -40,15 +40,17 @@ _OCCUPIED_LEAF = 0b10
 _INNER_NODE = 0b11
 
 # Indices into the moving parts, in chain order.
-_ARM_PARTS = ("shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3")
+_ARM_PARTS = ("shoulder", "upper_arm", "elbow", "forearm", "wrist_1", "wrist_2", "wrist_3")
 _GRIPPER_PARTS = ("palm", "finger_left", "finger_right")
 _MOVING = _ARM_PARTS + _GRIPPER_PARTS
 _CHAIN = ("base_column",) + _MOVING
-# Pairs that touch at a joint or cannot meet, and are never checked against each other.
+# Pairs that touch at a joint or cannot meet, and are never checked against each other (the forearm tube
+# ends in the wrist-1 housing, which wrist 2 turns against).
 _ADJACENT = {
     frozenset(pair) for pair in (
         ("base_column", "shoulder"), ("base_column", "upper_arm"), ("shoulder", "upper_arm"),
-        ("upper_arm", "forearm"), ("forearm", "wrist_1"), ("wrist_1", "wrist_2"), ("wrist_2", "wrist_3"),
+        ("upper_arm", "elbow"), ("elbow", "forearm"), ("upper_arm", "forearm"), ("forearm", "wrist_1"),
+        ("elbow", "wrist_1"), ("forearm", "wrist_2"), ("wrist_1", "wrist_2"), ("wrist_2", "wrist_3"),
         ("wrist_3", "palm"), ("palm", "finger_left"), ("palm", "finger_right"),
         ("finger_left", "finger_right"),
     )
@@ -165,11 +167,16 @@ class CollisionScene:
         d1, a2, a3, d4, d5, d6 = arm.d1, arm.a2, arm.a3, arm.d4, arm.d5, arm.d6
         zero = np.zeros(3)
         column_top = max(d1 - radii[1], 1e-3)
+        # The real upper arm and forearm tubes sit beside the DH plane, along the parallel joint-2/3/4 axes
+        # (the z axes of DH frames 1 to 3): by shoulder_offset, and by shoulder_offset - elbow_offset.
+        upper = arm.shoulder_offset
+        fore = arm.shoulder_offset - arm.elbow_offset
         specs: list[tuple[int, np.ndarray, fcl.CollisionGeometry]] = [
-            (1, _segment_transform((0.0, 0.0, -radii[1]), (0.0, 0.0, radii[1])),
-             fcl.Cylinder(radii[1], 2.0 * radii[1])),
-            (2, _segment_transform((-a2, 0.0, 0.0), zero), fcl.Capsule(radii[2], abs(a2))),
-            (3, _segment_transform((-a3, 0.0, 0.0), zero), fcl.Capsule(radii[3], abs(a3))),
+            (1, _segment_transform((0.0, 0.0, -radii[1]), (0.0, 0.0, upper)),
+             fcl.Cylinder(radii[1], upper + radii[1])),
+            (2, _segment_transform((-a2, 0.0, upper), (0.0, 0.0, upper)), fcl.Capsule(radii[2], abs(a2))),
+            (2, _segment_transform((0.0, 0.0, fore), (0.0, 0.0, upper)), fcl.Cylinder(radii[3], upper - fore)),
+            (3, _segment_transform((-a3, 0.0, fore), (0.0, 0.0, fore)), fcl.Capsule(radii[3], abs(a3))),
             (3, _segment_transform(zero, (0.0, 0.0, d4)), fcl.Cylinder(radii[4], d4)),
             (4, _segment_transform(zero, (0.0, 0.0, d5)), fcl.Cylinder(radii[5], d5)),
             (5, _segment_transform(zero, (0.0, 0.0, d6)), fcl.Cylinder(radii[6], d6)),
@@ -190,7 +197,8 @@ class CollisionScene:
             fcl.Box(palm_size[0], palm_size[1], cloud_palm_length),
         ]
         self._objects = [fcl.CollisionObject(g, fcl.Transform()) for g in geometries]
-        self._finger_rows = (7, 8)
+        self._gripper_first = len(specs)  # palm, then the two fingers, then the palm used against the cloud
+        self._finger_rows = (self._gripper_first + 1, self._gripper_first + 2)
         self._names = _MOVING + ("palm_for_cloud",)
         column_in_arm = _segment_transform(zero, (0.0, 0.0, column_top))
         column = fcl.CollisionObject(fcl.Cylinder(radii[0], column_top),
@@ -274,7 +282,8 @@ class CollisionScene:
         self._place_parts(frames[self._frame_index] @ self._local, opening)
 
     def _place_gripper(self, flange: np.ndarray, opening: float) -> None:
-        self._place_parts(np.asarray(flange, dtype=float) @ self._local[6:], opening, first=6)
+        first = self._gripper_first
+        self._place_parts(np.asarray(flange, dtype=float) @ self._local[first:], opening, first=first)
 
     def _place_parts(self, poses: np.ndarray, opening: float, first: int = 0) -> None:
         offset = min(max(opening, 0.0), self.gripper.max_width) / 2.0 + self.gripper.finger_width / 2.0

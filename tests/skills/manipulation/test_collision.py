@@ -10,7 +10,10 @@ from autotrans.skills.manipulation.collision import CollisionScene, octree_from_
 
 CONFIG = Config()
 # Arm reaching forward and down over the floor in front of the robot; touches nothing.
-REACH = np.array([0.0, -0.5, 1.7, 0.5, -1.57, 0.0])
+# The forearm tube lies beside the DH line, along the joint axes (ur_description's offsets).
+FOREARM_LATERAL = CONFIG.arm.shoulder_offset - CONFIG.arm.elbow_offset
+# Reaching forward, tool straight down, free of self-collision with the UR10's lateral tube offsets.
+REACH = np.array([0.0, -0.5, 1.7, -2.75, -1.57, 0.0])
 
 
 def frames(q: np.ndarray) -> np.ndarray:
@@ -31,7 +34,7 @@ def test_free_poses_are_free():
 def test_box_where_the_forearm_passes():
     scene = CollisionScene.from_config(CONFIG)
     f = frames(REACH)
-    middle = (f[2, :3, 3] + f[3, :3, 3]) / 2.0
+    middle = (f[2, :3, 3] + f[3, :3, 3]) / 2.0 + FOREARM_LATERAL * f[3, :3, 2]
     scene.set_bin((middle, (0.05, 0.05, 0.05)))
     assert scene.in_collision(REACH, 0.05)
     assert ("forearm", "bin") in scene.colliding_pairs(REACH, 0.05)
@@ -154,6 +157,7 @@ def test_part_poses_follow_the_chain_and_the_opening():
     poses = scene.part_poses(REACH, 0.04)
     assert set(poses) >= {"shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3", "palm",
                           "finger_left", "finger_right"}
-    np.testing.assert_allclose(poses["forearm"][:3, 3], (f[2, :3, 3] + f[3, :3, 3]) / 2, atol=1e-12)
+    np.testing.assert_allclose(poses["forearm"][:3, 3],
+                               (f[2, :3, 3] + f[3, :3, 3]) / 2 + FOREARM_LATERAL * f[3, :3, 2], atol=1e-12)
     gap = np.linalg.norm(poses["finger_left"][:3, 3] - poses["finger_right"][:3, 3])
     assert gap == pytest.approx(0.04 + CONFIG.gripper.finger_width)
