@@ -592,7 +592,28 @@ def load(config_file: str | Path | None = None, overrides: typing.Sequence[str] 
         if not sep or not key.strip():
             raise InputError(f"--set {override!r}: expected section.key=value, e.g. --set engine.tick_rate_hz=20")
         config = set_value(config, key.strip(), text.strip(), origin=f"--set {override}")
+    problems = consistency_problems(config)
+    if problems:
+        raise InputError(problems)
     return config
+
+
+def consistency_problems(config: Config) -> list[str]:
+    """Values in different sections that describe one physical quantity and must agree."""
+    problems = []
+    gripper = config.gripper
+    if abs(config.rank.beta - gripper.max_width) > 1e-9:
+        problems.append(f"config: rank.beta = {config.rank.beta:g} but gripper.max_width = {gripper.max_width:g}; "
+                        f"the paper's beta is the gripper's widest opening, so set both")
+    if abs(config.rank.alpha - config.grasping.min_width) > 1e-9:
+        problems.append(f"config: rank.alpha = {config.rank.alpha:g} but grasping.min_width = "
+                        f"{config.grasping.min_width:g}; both are the narrowest usable opening, so set both")
+    opening = gripper.outer_diameter - 2.0 * gripper.finger_width
+    if abs(opening - gripper.max_width) > 1e-9:
+        problems.append(f"config: gripper.outer_diameter - 2 * gripper.finger_width = {opening:g} but "
+                        f"gripper.max_width = {gripper.max_width:g}; the hand geometry must open exactly as wide "
+                        f"as the gripper")
+    return problems
 
 
 def set_value(config: Any, dotted_key: str, text: str, origin: str, prefix: str = "") -> Any:

@@ -68,3 +68,19 @@ def test_to_toml_round_trips_every_key():
 def test_every_config_key_documents_where_it_comes_from():
     for key, _value, help_text in config.describe():
         assert help_text, f"{key} has no help"
+
+
+@pytest.mark.parametrize(("overrides", "message"), [
+    (["gripper.max_width=0.09"], "rank.beta = 0.085 but gripper.max_width = 0.09"),
+    (["grasping.min_width=0.01"], "rank.alpha = 0.005 but grasping.min_width = 0.01"),
+    (["gripper.finger_width=0.02"], "gripper.outer_diameter - 2 * gripper.finger_width = 0.065"),
+])
+def test_values_that_describe_one_quantity_must_agree(overrides, message):
+    with pytest.raises(InputError) as caught:
+        config.load(overrides=overrides)
+    assert any(message in problem for problem in caught.value.problems)
+
+
+def test_consistent_changes_are_accepted():
+    changed = config.load(overrides=["gripper.max_width=0.09", "rank.beta=0.09", "gripper.outer_diameter=0.11"])
+    assert changed.gripper.max_width == changed.rank.beta == 0.09

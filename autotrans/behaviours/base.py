@@ -129,6 +129,9 @@ class PortedNode:
             raise KeyError(f"{self.NODE_ID} declares no input port {name!r}")
         binding = self.bindings.get(name)
         if binding is None:
+            # A text default means what the same text would mean in a tree file.
+            if isinstance(port.default, str) and port.port_type is not None and port.type is not str:
+                return port.convert(port.default)
             return port.default
         if isinstance(binding, Literal):
             return binding.value

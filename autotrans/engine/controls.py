@@ -1,6 +1,6 @@
 """BT.CPP v4's control nodes, with BT.CPP's semantics where py_trees' composites differ.
 
-Each class documents its meaning tick by tick; docs/nodes.md collects them in one place. The
+Each class documents its meaning tick by tick; docs/trees.md collects them in one place. The
 logic follows BehaviorTree.CPP 4.x (src/controls/*.cpp); "reset" means BT.CPP's haltChild: a
 running child is halted (``terminate(INVALID)``), a finished one is marked idle.
 """
@@ -162,7 +162,8 @@ class Parallel(Control):
         problems = []
         for port in ("success_count", "failure_count"):
             count = literals.get(port)
-            if count is not None and (count > children or count == 0 or count < -children - 1):
+            # Negative counts count from the number of children (-1 = all); both ways 0 can never be met.
+            if count is not None and (count > children or count == 0 or count < -children):
                 problems.append(f"{port}={count} can never be reached with {children} children")
         return problems
 

@@ -164,6 +164,13 @@ def test_parallel_failure_count_two_tolerates_one_failure():
     assert tick(par) == S
 
 
+def test_parallel_fails_when_failure_count_is_reached_while_success_is_still_possible():
+    a, b, c, d = Scripted("a", [F]), Scripted("b", [F]), Scripted("c", [R]), Scripted("d", [R])
+    par = make_node("Parallel", ports={"success_count": "1", "failure_count": "2"}, children=[c, d, a, b])
+    assert tick(par) == F  # two failures; two running children could still have given the one success
+    assert c.halts == 1 and d.halts == 1
+
+
 def test_parallel_fails_early_when_success_became_impossible():
     a, b, c = Scripted("a", [F]), Scripted("b", [F]), Scripted("c", [R])
     par = make_node("Parallel", ports={"success_count": "2", "failure_count": "3"}, children=[a, b, c])

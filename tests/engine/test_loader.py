@@ -307,6 +307,9 @@ def test_parallel_counts_that_can_never_be_reached_are_refused():
     problems = problems_of(doc('<BehaviorTree ID="A">\n<Parallel success_count="3"><AlwaysSuccess/><AlwaysSuccess/>'
                                '</Parallel>\n</BehaviorTree>'))
     assert problems == ["t.xml:3:1: Parallel: success_count=3 can never be reached with 2 children"]
+    problems = problems_of(doc('<BehaviorTree ID="A">\n<Parallel failure_count="-3"><AlwaysSuccess/><AlwaysSuccess/>'
+                               '</Parallel>\n</BehaviorTree>'))
+    assert problems == ["t.xml:3:1: Parallel: failure_count=-3 can never be reached with 2 children"]
 
 
 def test_watch_draws_the_live_tree(capsys, tmp_path):

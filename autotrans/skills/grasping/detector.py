@@ -42,8 +42,9 @@ class DetectionResult:
         counts: points and hypotheses at each step (input and processed points, seeds, hypotheses,
             palm collisions, no free placement, empty closing region, valid, width out of range,
             scored, FULL and HALF antipodal, returned, normals estimated).
-        cloud: the processed cloud (cropped and voxelised) the grasps were found on. It carries no
-            normals: they are estimated only where the detector reads them (``counts["normals_estimated"]``).
+        cloud: the processed cloud (cropped and voxelised) the grasps were found on. Normals that came
+            with the input are passed through but not used: the detector estimates its own, only where it
+            reads them (``counts["normals_estimated"]``).
     """
 
     grasps: list[Grasp]
