@@ -23,8 +23,9 @@ from autotrans.robot import DepthCamera, Lidar, Pose2D, wrap_angle
 from autotrans.sim import robot_model
 from autotrans.sim.arm import SimArm
 from autotrans.sim.base import SimBase, SimOdometry
+from autotrans.sim.frames import pose_to_matrix
 from autotrans.sim.gripper import SimGripper
-from autotrans.sim.world import SimClock, pose_matrix
+from autotrans.sim.world import SimClock
 
 if TYPE_CHECKING:
     from autotrans.sim.world import World
@@ -171,7 +172,7 @@ class SimRobot:
         else:
             state = p.getLinkState(self.body_id, index, computeForwardKinematics=True, physicsClientId=client)
             position, quaternion = state[4], state[5]
-        return pose_matrix(position, quaternion)
+        return pose_to_matrix(position, quaternion)
 
     def link_index(self, link: str) -> int:
         """PyBullet's index of the named link (-1 for the root)."""

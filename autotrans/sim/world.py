@@ -23,6 +23,7 @@ from autotrans.errors import InputError
 from autotrans.randomness import RandomStreams
 from autotrans.robot import Pose2D
 from autotrans.sim import quiet_native_output
+from autotrans.sim.frames import pose_to_matrix
 from autotrans.sim.sensors import prepare_renderer
 
 if TYPE_CHECKING:
@@ -80,14 +81,6 @@ class Contact:
     normal_on_b: np.ndarray
     distance: float
     normal_force: float
-
-
-def pose_matrix(position: tuple[float, ...] | np.ndarray, quaternion: tuple[float, ...] | np.ndarray) -> np.ndarray:
-    """A 4x4 homogeneous transform from a position and an (x, y, z, w) quaternion."""
-    matrix = np.eye(4)
-    matrix[:3, :3] = np.asarray(p.getMatrixFromQuaternion(quaternion), dtype=float).reshape(3, 3)
-    matrix[:3, 3] = position
-    return matrix
 
 
 class World:
@@ -214,7 +207,7 @@ class World:
     def body_pose(self, body_id: int) -> np.ndarray:
         """The 4x4 world pose of a body's base frame."""
         position, quaternion = p.getBasePositionAndOrientation(body_id, physicsClientId=self.client)
-        return pose_matrix(position, quaternion)
+        return pose_to_matrix(position, quaternion)
 
     # ------------------------------------------------------------------ lifetime
 
