@@ -1,7 +1,6 @@
 from __future__ import annotations
 
 import re
-import time
 
 import numpy as np
 import pybullet as p
@@ -9,6 +8,7 @@ import pytest
 import trimesh
 from sim_helpers import add_floor, bare_client
 
+from autotrans.config import SceneConfig
 from autotrans.resources import assets_dir
 from autotrans.sim.frames import planar_matrix
 from autotrans.sim.objects import OBJECT_SETS, SET_NAMES, generate, load_object
@@ -108,20 +108,19 @@ def test_inertia_matches_bullet_and_mesh():
     assert can.inertia[2] == pytest.approx(0.5 * 0.015 * 0.033 ** 2, rel=0.1)
 
 
-def test_garbage_pile_settles_fast():
-    """15 garbage items dropped together come to rest, and simulate well above real time."""
+def test_garbage_pile_settles_within_the_settle_time():
+    """15 garbage items dropped together come to rest within the scene's settle time (speed is a benchmark's job)."""
+    config = SceneConfig()
     with bare_client() as client:
         add_floor(client)
         rng = np.random.default_rng(0)
         bodies = [load_object(client, s, planar_matrix(*rng.uniform(-0.2, 0.2, 2), rng.uniform(-3, 3),
                                                         0.15 + 0.12 * i))
                   for i, s in enumerate(OBJECT_SETS["garbage"])]
-        start = time.perf_counter()
-        for _ in range(720):
+        dt = p.getPhysicsEngineParameters(physicsClientId=client)["fixedTimeStep"]
+        for _ in range(int(round(config.settle_time_s / dt))):
             p.stepSimulation(physicsClientId=client)
-        elapsed = time.perf_counter() - start
         speeds = [np.linalg.norm(p.getBaseVelocity(b, physicsClientId=client)[0]) for b in bodies]
         heights = [p.getBasePositionAndOrientation(b, physicsClientId=client)[0][2] for b in bodies]
-        assert max(speeds) < 0.05
+        assert max(speeds) < config.settle_speed
         assert max(heights) < 0.3 and min(heights) > 0.0
-        assert elapsed < 1.0  # 3 simulated seconds in under a third of that
