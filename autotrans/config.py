@@ -175,8 +175,8 @@ class LidarConfig:
     range_min: float = param(0.05, "shortest reported range (m), ours: closer returns (the robot itself) are dropped",
                              min=0.0)
     range_max: float = param(80.0, "longest range (m); LMS511 PRO reaches about 80 m", min=0.1)
-    bias_max: float = param(0.025, "systematic error bound (m): each scan draws a bias U(-b, b); SICK gives +-25 mm "
-                            "at 1-10 m", min=0.0)
+    bias_max: float = param(0.025, "systematic error bound (m): each sensor draws one bias U(-b, b) for all its scans "
+                            "(a calibration offset, not noise); SICK gives +-25 mm at 1-10 m", min=0.0)
     noise_sigma: float = param(0.007, "statistical error 1 sigma (m); SICK gives 6-7 mm at 1-10 m", min=0.0)
     scan_rate_hz: float = param(25.0, "scans per second for whoever schedules scans; the LMS511 runs at 25-100 Hz",
                                 min=1.0, max=100.0)

@@ -108,6 +108,9 @@ def _default_profile() -> DisturbanceProfileConfig:
 class SimLidar:
     """An LMS511-like planar lidar: beams fanned about the sensor's x axis in its x-y plane.
 
+    The vendor's systematic error is one bias per sensor, drawn from ``rng`` when it is made; the
+    statistical error is fresh noise on every beam of every scan.
+
     Args:
         client: PyBullet client id.
         pose_fn: returns the lidar's 4x4 world pose (x forward, z up).
@@ -133,6 +136,10 @@ class SimLidar:
         self.angle_increment = fov / (config.beams - 1)
         angles = self.angle_min + self.angle_increment * np.arange(config.beams)
         self._directions = np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], axis=1)
+        # The systematic error belongs to the unit (its calibration), not to one scan: drawn once, and drawn
+        # whatever the profile says so the noise stream that follows does not depend on the profile.
+        self.bias = config.bias_max * float(rng.uniform(-1.0, 1.0))
+        """This sensor's systematic range error (m), added to every scan when the profile asks for it."""
 
     def _cast(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Hit body ids, fractions and positions of a batch of rays of any size."""
@@ -173,7 +180,7 @@ class SimLidar:
         ranges = self.true_ranges()
         finite = np.isfinite(ranges)
         if self.profile.lidar_bias and self.config.bias_max > 0:
-            ranges[finite] += self.rng.uniform(-self.config.bias_max, self.config.bias_max)
+            ranges[finite] += self.bias
         if self.profile.lidar_noise and self.config.noise_sigma > 0:
             ranges[finite] += self.rng.normal(0.0, self.config.noise_sigma, int(finite.sum()))
         ranges[finite & ((ranges < self.config.range_min) | (ranges > self.config.range_max))] = np.inf

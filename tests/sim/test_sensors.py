@@ -64,7 +64,7 @@ def test_lidar_ignores_only_its_own_body(client):
     np.testing.assert_allclose(through[100:280], ranges[100:280])
 
 
-def test_lidar_bias_is_per_scan_and_switchable(client):
+def test_lidar_bias_is_per_sensor_and_switchable(client):
     add_floor(client)
     robot = add_robot_box(client)
     add_box(client, (0.1, 10.0, 1.0), (5.90, 0.0, 1.0))
@@ -73,8 +73,12 @@ def test_lidar_bias_is_per_scan_and_switchable(client):
     assert abs(errors.mean()) < 0.004 and 0.004 < errors.std() < 0.010
     biased = lidar_at_front(client, robot, REALISTIC, seed=3)
     means = [np.mean(biased.scan().ranges[150:230] - biased.true_ranges()[150:230]) for _ in range(8)]
-    assert np.all(np.abs(means) < 0.025 + 0.003)
-    assert np.std(means) > 0.005  # a fresh bias every scan
+    # One bias for every scan of a sensor: the scan means differ only by the noise's mean (7 mm / sqrt(80)).
+    assert np.std(means) < 0.002
+    assert np.mean(means) == pytest.approx(biased.bias, abs=0.002)
+    biases = [lidar_at_front(client, robot, REALISTIC, seed=seed).bias for seed in range(6)]
+    assert all(abs(b) <= 0.025 for b in biases)
+    assert np.std(biases) > 0.005  # another sensor (seed), another bias
 
 
 def overhead_camera(client, config=None, profile=IDEAL, seed=0, renderer=None):
