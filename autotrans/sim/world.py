@@ -92,7 +92,9 @@ class World:
         gui: open PyBullet's window instead of running headless.
 
     Raises:
-        InputError: when the control rate ``engine.tick_rate_hz`` does not divide ``sim.physics_hz``.
+        InputError: when the control rate ``engine.tick_rate_hz`` does not divide ``sim.physics_hz``, or
+            the renderer asked for cannot be loaded. The physics client is disconnected again when making
+            the world fails after connecting.
     """
 
     def __init__(self, config: Config, seed: int, gui: bool = False) -> None:
@@ -109,22 +111,27 @@ class World:
         if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
             # PyBullet's window would end the whole process on a missing X server; refuse first.
             raise InputError("--gui needs a display, and DISPLAY is not set; run without --gui, or under xvfb-run")
-        self.client: int = p.connect(p.GUI if gui else p.DIRECT)
-        if self.client < 0:
-            raise InputError("--gui: PyBullet cannot open its window here (no display?); run without --gui")
         self.clock = SimClock(sim.physics_hz)
         self.robot: SimRobot | None = None
         self._callbacks: list[Callable[[float], None]] = []
         self._streams = RandomStreams(self.seed)
-        p.resetSimulation(physicsClientId=self.client)
-        # The renderer must be chosen before any body exists: EGL only draws bodies made after it loads.
-        self.renderer = prepare_renderer(self.client, config.camera.renderer)
-        if gui:
-            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
-        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=sim.solver_iterations,
-                                    deterministicOverlappingPairs=1, physicsClientId=self.client)
-        p.setGravity(0.0, 0.0, -sim.gravity, physicsClientId=self.client)
-        self.ground_id = self._make_ground()
+        self.client: int = p.connect(p.GUI if gui else p.DIRECT)
+        if self.client < 0:
+            raise InputError("--gui: PyBullet cannot open its window here (no display?); run without --gui")
+        try:
+            p.resetSimulation(physicsClientId=self.client)
+            # The renderer must be chosen before any body exists: EGL only draws bodies made after it loads.
+            self.renderer = prepare_renderer(self.client, config.camera.renderer)
+            if gui:
+                p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
+            p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=sim.solver_iterations,
+                                        deterministicOverlappingPairs=1, physicsClientId=self.client)
+            p.setGravity(0.0, 0.0, -sim.gravity, physicsClientId=self.client)
+            self.ground_id = self._make_ground()
+        except BaseException:
+            # Whatever fails after connect (an EGL plugin that does not load, say) must not leak the client.
+            self.close()
+            raise
 
     def _make_ground(self) -> int:
         # A thin box, not a GEOM_PLANE: with the EGL renderer loaded a plane body crashes PyBullet.

@@ -69,3 +69,24 @@ def test_floor_slabs_can_be_treated_as_ground(config):
         assert world.contacts(robot.body_id, slab) == []
         assert robot.collision_count == 0
         assert robot.measured_velocity()[0] == pytest.approx(0.5, rel=1e-3)
+
+
+def test_a_failing_world_disconnects_its_client(config, monkeypatch):
+    import autotrans.sim.world as world_module
+
+    connected: list[int] = []
+    real_connect = p.connect
+
+    def connect(*args, **kwargs):
+        connected.append(real_connect(*args, **kwargs))
+        return connected[-1]
+
+    def failing_renderer(client, choice):
+        raise InputError("camera.renderer = 'egl': PyBullet's EGL plugin did not load")
+
+    monkeypatch.setattr(world_module.p, "connect", connect)
+    monkeypatch.setattr(world_module, "prepare_renderer", failing_renderer)
+    with pytest.raises(InputError, match="EGL"):
+        World(config, seed=0)
+    assert len(connected) == 1
+    assert not p.isConnected(connected[0])
