@@ -39,7 +39,6 @@ class Scene:
         objects: body id of each pile object by name.
         specs: each pile object's spec by name.
         bin_body: the collection bin's body id.
-        bin_pose: 4x4 world pose of the bin: origin on the ground at its centre, z up.
         bin_inner: inside length, width and height of the bin (m).
         pick: the pick point (x, y) the pile lies around.
         drop: the drop point (x, y) the bin stands on.
@@ -52,7 +51,6 @@ class Scene:
     objects: dict[str, int]
     specs: dict[str, ObjectSpec]
     bin_body: int
-    bin_pose: np.ndarray
     bin_inner: tuple[float, float, float]
     pick: tuple[float, float]
     drop: tuple[float, float]
@@ -64,6 +62,12 @@ class Scene:
     def start_matrix(self) -> np.ndarray:
         """The robot's start pose as a 4x4 matrix on the ground."""
         return planar_matrix(self.start.x, self.start.y, self.start.yaw)
+
+    @property
+    def bin_pose(self) -> np.ndarray:
+        """4x4 world pose of the bin now (it may have been pushed): origin on its bottom at its centre, z up."""
+        position, orientation = p.getBasePositionAndOrientation(self.bin_body, physicsClientId=self.client)
+        return pose_to_matrix(position, orientation)
 
     def object_pose(self, name: str) -> np.ndarray:
         """4x4 world pose of one object (its frame: centre of mass, principal axes)."""
@@ -121,7 +125,7 @@ def _object_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
     return yaw.as_matrix()
 
 
-def _build_bin(client: int, config: SceneConfig, drop: Sequence[float]) -> tuple[int, np.ndarray, tuple]:
+def _build_bin(client: int, config: SceneConfig, drop: Sequence[float]) -> tuple[int, tuple]:
     length, width, height = config.bin_size
     t = config.bin_wall
     halves = [(length / 2, width / 2, t / 2),                   # floor
@@ -137,7 +141,7 @@ def _build_bin(client: int, config: SceneConfig, drop: Sequence[float]) -> tuple
     pose = planar_matrix(drop[0], drop[1], 0.0)
     body = p.createMultiBody(config.bin_mass, col, vis, basePosition=pose[:3, 3].tolist(),
                              physicsClientId=client)
-    return body, pose, (length - 2 * t, width - 2 * t, height - t)
+    return body, (length - 2 * t, width - 2 * t, height - t)
 
 
 def _spawn_height(client: int, bodies: Sequence[int], lo: Sequence[float], hi: Sequence[float]) -> float:
@@ -182,7 +186,7 @@ def build_scene(client: int, world: WorldSpec, object_set: str, seed: int | np.r
         raise InputError(f"drop point ({drop_xy[0]:g}, {drop_xy[1]:g}) in world {world.name!r}: no room for the "
                          f"{config.bin_size[0]:g} x {config.bin_size[1]:g} m bin; move it into free space")
     static_bodies = world.build(client, ground=ground)
-    bin_body, bin_pose, bin_inner = _build_bin(client, config, drop_xy)
+    bin_body, bin_inner = _build_bin(client, config, drop_xy)
 
     dt = p.getPhysicsEngineParameters(physicsClientId=client)["fixedTimeStep"]
     specs = list(OBJECT_SETS[object_set])
@@ -209,7 +213,7 @@ def build_scene(client: int, world: WorldSpec, object_set: str, seed: int | np.r
             p.stepSimulation(physicsClientId=client)
     _settle(client, placed, config, dt)
     return Scene(client=client, world=world, static_bodies=static_bodies, objects=objects,
-                 specs={s.name: s for s in specs}, bin_body=bin_body, bin_pose=bin_pose, bin_inner=bin_inner,
+                 specs={s.name: s for s in specs}, bin_body=bin_body, bin_inner=bin_inner,
                  pick=pick_xy, drop=drop_xy, start=Pose2D(*world.start), bin_wall=config.bin_wall,
                  floor_tolerance=config.floor_tolerance)
 

@@ -102,3 +102,20 @@ def test_realistic_and_ideal_profiles_differ_only_in_noise():
     assert not config.ideal.lidar_bias and config.realistic.lidar_bias
     assert config.ideal.wind_mean_speed == 0.0 < config.realistic.wind_mean_speed
     assert config.ideal.odometry_drift == 0.0 < config.realistic.odometry_drift
+
+
+def test_in_bin_follows_the_bin_when_it_moves():
+    with bare_client() as client:
+        scene = build_scene(client, WORLD, "fruits", 5)
+        bx, by = scene.drop
+        moved = (bx + 1.5, by + 0.5)
+        p.resetBasePositionAndOrientation(scene.bin_body, [moved[0], moved[1], 0.0],
+                                          p.getQuaternionFromEuler([0.0, 0.0, 0.4]), physicsClientId=client)
+        name = sorted(scene.objects)[0]
+        p.resetBasePositionAndOrientation(scene.objects[name], [moved[0] + 0.05, moved[1] - 0.05, 1.2],
+                                          [0, 0, 0, 1], physicsClientId=client)
+        for _ in range(360):
+            p.stepSimulation(physicsClientId=client)
+        np.testing.assert_allclose(scene.bin_pose[:2, 3], moved, atol=1e-9)
+        assert scene.in_bin() == [name]
+        assert name not in scene.on_floor()
