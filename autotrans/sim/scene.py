@@ -10,12 +10,15 @@ metrics and tests, never the robot's skills.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
+import trimesh
 from scipy.spatial.transform import Rotation
 
 from autotrans.config import SceneConfig
@@ -100,11 +103,21 @@ class Scene:
         floor[:3, 3] += floor[:3, 2] * self.bin_wall
         return self.in_region(floor, self.bin_inner)
 
+    def lowest_point(self, name: str) -> float:
+        """Height of an object's lowest collision-mesh vertex now (m).
+
+        PyBullet's AABB is no substitute: for a rotated compound mesh it is the box of the pieces' rotated boxes,
+        up to 0.14 m below the real lowest point (a rake lifted 0.12 m would still count as on the floor).
+        """
+        vertices = _collision_vertices(self.specs[name].collision_mesh)
+        pose = self.object_pose(name)
+        return float(np.min(vertices @ pose[2, :3] + pose[2, 3]))
+
     def on_floor(self) -> list[str]:
         """Objects resting on the ground outside the bin: their lowest point is within the floor tolerance of it."""
         in_bin = set(self.in_bin())
-        return [name for name, body in self.objects.items() if name not in in_bin
-                and p.getAABB(body, physicsClientId=self.client)[0][2] < self.floor_tolerance]
+        return [name for name in self.objects if name not in in_bin
+                and self.lowest_point(name) < self.floor_tolerance]
 
     def near(self, point: Sequence[float], radius: float) -> list[str]:
         """Objects on the floor whose centre lies within ``radius`` of a ground point (x, y)."""
@@ -114,6 +127,13 @@ class Scene:
             if math.hypot(position[0] - point[0], position[1] - point[1]) <= radius:
                 out.append(name)
         return out
+
+
+@functools.cache
+def _collision_vertices(path: Path) -> np.ndarray:
+    """The vertices (n, 3) of an object's collision pieces in its own frame, read once per file."""
+    mesh = trimesh.load(path, force="mesh", process=False)
+    return np.ascontiguousarray(mesh.vertices, dtype=float)
 
 
 def _object_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:

@@ -3,6 +3,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 import pytest
+import trimesh
 from sim_helpers import bare_client
 
 from autotrans.config import CameraConfig, DisturbanceConfig, LidarConfig, SceneConfig
@@ -119,3 +120,23 @@ def test_in_bin_follows_the_bin_when_it_moves():
         np.testing.assert_allclose(scene.bin_pose[:2, 3], moved, atol=1e-9)
         assert scene.in_bin() == [name]
         assert name not in scene.on_floor()
+
+
+def test_on_floor_uses_the_real_lowest_point_of_a_rotated_rake():
+    with bare_client() as client:
+        scene = build_scene(client, WORLD, "tools", 2)
+        body = scene.objects["rake"]
+        vertices = trimesh.load(scene.specs["rake"].collision_mesh, force="mesh", process=False).vertices
+        x, y = WORLD.start[:2]  # free ground away from the pile
+        tilted = p.getQuaternionFromEuler([0.3, 0.2, 0.7])
+        rotation = np.array(p.getMatrixFromQuaternion(tilted)).reshape(3, 3)
+        height = 0.12 - np.min(vertices @ rotation[2])  # the mesh's lowest point 0.12 m above the floor
+        p.resetBasePositionAndOrientation(body, [x, y, height], tilted, physicsClientId=client)
+        # PyBullet's loose box reaches below the floor tolerance, the mesh does not.
+        assert p.getAABB(body, physicsClientId=client)[0][2] < scene.floor_tolerance
+        assert "rake" not in scene.on_floor()
+        for _ in range(720):
+            p.stepSimulation(physicsClientId=client)
+        pose = scene.object_pose("rake")
+        assert abs(np.min(vertices @ pose[2, :3]) + pose[2, 3]) < 0.01  # resting
+        assert "rake" in scene.on_floor()
