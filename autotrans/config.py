@@ -423,8 +423,9 @@ class SimConfig:
     gravity: float = param(9.81, "gravity (m/s^2)", min=0.0)
     gui: bool = param(False, "open PyBullet's window (otherwise headless DIRECT mode)")
     ground_friction: float = param(
-        1.0, "ground friction coefficient; Bullet multiplies the two bodies' coefficients, so 1.0 lets an object's "
-        "own coefficient act as the pair's", min=0.0)
+        1.0, "ground friction coefficient of a World built without a world file (a session uses the world file's "
+        "ground.friction); Bullet multiplies the two bodies' coefficients, so 1.0 lets an object's own coefficient "
+        "act as the pair's", min=0.0)
     pad_friction: float = param(1.0, "gripper pad friction coefficient (rubber pads; the grasp notes use about 1.0)",
                                 min=0.0)
     base_stop_margin: float = param(

@@ -132,6 +132,8 @@ def open_session(config: Config, seed: int, world: str = "dock", object_set: str
     spec = load_world(world)
     sim = World(config, seed, gui=gui)
     try:
+        # One ground, the World's, with the world file's asphalt.
+        sim.set_ground_friction(spec.ground_friction)
         scene = build_scene(sim.client, spec, object_set, sim.rng("scene"), pick, drop, config.scene, ground=False)
         start = scene.start if robot_at == "start" else approach_pose(scene, config, robot_at)
         robot = sim.spawn_robot(start)

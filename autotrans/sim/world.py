@@ -25,12 +25,11 @@ from autotrans.robot import Pose2D
 from autotrans.sim import quiet_native_output
 from autotrans.sim.frames import pose_to_matrix
 from autotrans.sim.sensors import prepare_renderer
+from autotrans.sim.worlds import make_ground
 
 if TYPE_CHECKING:
     from autotrans.sim.robot import SimRobot
 
-GROUND_HALF_EXTENT = 500.0  # half-size of the ground slab (m), far beyond any world
-GROUND_THICKNESS = 0.02  # thickness of the ground slab (m); its top is z = 0
 
 
 class SimClock:
@@ -127,25 +126,15 @@ class World:
             p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=sim.solver_iterations,
                                         deterministicOverlappingPairs=1, physicsClientId=self.client)
             p.setGravity(0.0, 0.0, -sim.gravity, physicsClientId=self.client)
-            self.ground_id = self._make_ground()
+            self.ground_id = make_ground(self.client, sim.ground_friction)
         except BaseException:
             # Whatever fails after connect (an EGL plugin that does not load, say) must not leak the client.
             self.close()
             raise
 
-    def _make_ground(self) -> int:
-        # A thin box, not a GEOM_PLANE: with the EGL renderer loaded a plane body crashes PyBullet.
-        collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=[GROUND_HALF_EXTENT, GROUND_HALF_EXTENT,
-                                                                     GROUND_THICKNESS / 2],
-                                           collisionFramePosition=[0.0, 0.0, -GROUND_THICKNESS / 2],
-                                           physicsClientId=self.client)
-        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[GROUND_HALF_EXTENT, GROUND_HALF_EXTENT,
-                                                               GROUND_THICKNESS / 2],
-                                     visualFramePosition=[0.0, 0.0, -GROUND_THICKNESS / 2],
-                                     rgbaColor=[0.45, 0.45, 0.42, 1.0], physicsClientId=self.client)
-        ground = p.createMultiBody(0.0, collision, visual, physicsClientId=self.client)
-        p.changeDynamics(ground, -1, lateralFriction=self.config.sim.ground_friction, physicsClientId=self.client)
-        return ground
+    def set_ground_friction(self, friction: float) -> None:
+        """Give the ground another friction coefficient (a world file's ``ground.friction``, say)."""
+        p.changeDynamics(self.ground_id, -1, lateralFriction=friction, physicsClientId=self.client)
 
     # ------------------------------------------------------------------ randomness
 

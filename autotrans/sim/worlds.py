@@ -33,7 +33,7 @@ from autotrans.sim.frames import matrix_to_pose, planar_matrix
 
 # Display colours by kind; only snapshots see them.
 _COLOURS: dict[str, tuple[float, float, float, float]] = {
-    "ground": (0.33, 0.33, 0.35, 1.0),
+    "ground": (0.45, 0.45, 0.42, 1.0),
     "wall": (0.72, 0.66, 0.58, 1.0),
     "kerb": (0.6, 0.6, 0.6, 1.0),
     "building": (0.68, 0.55, 0.45, 1.0),
@@ -42,8 +42,8 @@ _COLOURS: dict[str, tuple[float, float, float, float]] = {
     "container": (0.15, 0.35, 0.6, 1.0),
     "crate": (0.6, 0.45, 0.25, 1.0),
 }
-_GROUND_THICKNESS = 0.2
-_GROUND_MARGIN = 5.0  # the ground reaches past the block so nothing falls off its edge
+GROUND_HALF_EXTENT = 500.0  # half-size of the ground slab (m), far beyond any world
+GROUND_THICKNESS = 0.02  # thickness of the ground slab (m); its top is z = 0
 
 
 @dataclass(frozen=True)
@@ -115,22 +115,35 @@ class WorldSpec:
 
         Args:
             client: PyBullet client id.
-            ground: also create the ground (a thin box whose top is z = 0, with the world's friction).
+            ground: also create the ground (:func:`make_ground` with the world's friction); a World has its
+                own, so only bare clients (tests, benchmarks) ask for it.
 
         Returns:
             Body ids by obstacle name (and "ground").
         """
         bodies: dict[str, int] = {}
         if ground:
-            x0, y0, x1, y1 = self.bounds
-            size = (x1 - x0 + 2 * _GROUND_MARGIN, y1 - y0 + 2 * _GROUND_MARGIN, _GROUND_THICKNESS)
-            bodies["ground"] = _static_box(client, ((x0 + x1) / 2, (y0 + y1) / 2, -_GROUND_THICKNESS / 2), 0.0,
-                                           size, _COLOURS["ground"])
-            p.changeDynamics(bodies["ground"], -1, lateralFriction=self.ground_friction, physicsClientId=client)
+            bodies["ground"] = make_ground(client, self.ground_friction)
         for box in self.obstacles:
             bodies[box.name] = _static_box(client, (*box.center, box.size[2] / 2), box.yaw, box.size,
                                            _COLOURS.get(box.kind, _COLOURS["wall"]))
         return bodies
+
+
+def make_ground(client: int, friction: float) -> int:
+    """The ground: a static slab whose top is z = 0, reaching far beyond any world, with ``friction``.
+
+    The one ground builder (a World makes its ground with it too). A thin box, not a GEOM_PLANE: with
+    the EGL renderer loaded a plane body crashes PyBullet.
+    """
+    half = [GROUND_HALF_EXTENT, GROUND_HALF_EXTENT, GROUND_THICKNESS / 2]
+    collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, collisionFramePosition=[0.0, 0.0, -half[2]],
+                                       physicsClientId=client)
+    visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, visualFramePosition=[0.0, 0.0, -half[2]],
+                                 rgbaColor=list(_COLOURS["ground"]), physicsClientId=client)
+    ground = p.createMultiBody(0.0, collision, visual, physicsClientId=client)
+    p.changeDynamics(ground, -1, lateralFriction=friction, physicsClientId=client)
+    return ground
 
 
 def _static_box(client: int, centre: Sequence[float], yaw: float, size: Sequence[float],
