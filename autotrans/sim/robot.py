@@ -2,9 +2,10 @@
 
 ``SimRobot`` implements ``autotrans.robot.Robot``; its ``lidar`` and ``cameras`` are attached
 later with ``attach_sensors`` by the sensor code. Collision groups keep the contact pairs few:
-the arm and the hand collide with the base, the basket and the world, not with each other, and
-the base's envelope does not touch the ground (it is carried by planar joints, see
-``autotrans.sim.base``).
+the chassis, the basket, the arm and the hand all collide with the world's dynamic and static
+bodies (PyBullet's filter groups 1 and 2), the arm and the hand with the chassis and the basket
+but not with each other, and the base's envelope does not touch the ground (it is carried by
+planar joints, see ``autotrans.sim.base``).
 """
 
 from __future__ import annotations
@@ -30,11 +31,12 @@ from autotrans.sim.world import SimClock
 if TYPE_CHECKING:
     from autotrans.sim.world import World
 
-# Collision filter groups (bit masks). The environment keeps PyBullet's default group 1 / mask all.
-_ENVIRONMENT = 1
-_BODY = 2
-_ARM = 4
-_HAND = 8
+# Collision filter groups (bit masks). PyBullet puts dynamic bodies in group 1 and static (mass 0) bodies in
+# group 2, both with a mask that takes every other group; the robot's links use groups above those two.
+_ENVIRONMENT = 1 | 2
+_BODY = 4
+_ARM = 8
+_HAND = 16
 
 
 class SimRobot:

@@ -90,3 +90,18 @@ def test_a_failing_world_disconnects_its_client(config, monkeypatch):
         World(config, seed=0)
     assert len(connected) == 1
     assert not p.isConnected(connected[0])
+
+
+@pytest.mark.parametrize("link", ["base", "basket"])
+def test_static_geometry_touches_the_chassis_and_the_basket(config, link):
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        centre = robot.link_matrix(link)[:3, 3]
+        if link == "basket":  # on its front wall, clear of the deck (the chassis)
+            length, _, height = config.robot.basket_size
+            centre = centre + [length / 2, 0.0, height / 2 + 0.05]
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.05] * 3, physicsClientId=world.client)
+        box = p.createMultiBody(0.0, shape, basePosition=centre.tolist(), physicsClientId=world.client)
+        world.physics_step()
+        touching = world.contacts(robot.body_id, box)
+        assert touching and {c.link_a for c in touching} == {robot.link_index(link)}
