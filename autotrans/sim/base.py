@@ -6,8 +6,9 @@ by physics, not by teleporting (so the arm, the basket's contents and held objec
 accelerations), its wheels need no ground contact (nothing to tune about tyre friction), and its
 path follows the commanded (v, w) exactly. Because a strong motor would shove anything aside,
 the base never relies on contact to stop: before every physics step it looks a little ahead,
-and when moving on would bring its envelope closer than ``sim.base_stop_margin`` to any other
-body, it stops dead and reports the collision instead.
+and when moving on would bring its chassis closer than ``sim.base_stop_margin`` to any other
+body, or its basket, arm or hand that close to a static one (a wall, a kerb, the bin: the arm at
+home sticks out past the chassis front), it stops dead and reports the collision instead.
 """
 
 from __future__ import annotations
@@ -54,6 +55,8 @@ class SimBase:
         """Ground-truth count of collisions: each time the base had to stop because of an obstacle."""
         self._candidates: list[int] = []
         self._candidates_until = -1
+        self._radius = corner_radius  # the whole robot's horizontal reach from the base centre, set by _nearby
+        self._static: dict[int, bool] = {}
         # Hold still from the start (PyBullet's default joint motors are weak); physics_step only re-sends on change.
         p.setJointMotorControlArray(robot.body_id, robot.planar_joints, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 3,
                                     forces=[motor_force] * 3, physicsClientId=self._client)
@@ -103,23 +106,45 @@ class SimBase:
                                     forces=[self._force] * 3, physicsClientId=self._client)
 
     def _nearby(self, reach: float) -> list[int]:
-        """Bodies whose bounding boxes come within ``reach`` of the base's, refreshed each control period."""
+        """Bodies whose bounding boxes come within ``reach`` of the robot's, refreshed each control period.
+
+        The box is the union of every checked link's (chassis, basket, arm, hand), so obstacles the arm
+        could reach are candidates too; it also sets the envelope's radius for the turn look-ahead.
+        """
         world = self._robot.world
         if world.clock.steps >= self._candidates_until:
-            lower, upper = p.getAABB(self._robot.body_id, self._robot.base_link, physicsClientId=self._client)
-            grow = reach + self._config.max_linear * world.substeps * world.dt * 2.0
-            found = p.getOverlappingObjects(np.subtract(lower, grow), np.add(upper, grow),
-                                            physicsClientId=self._client) or []
+            boxes = np.array([p.getAABB(self._robot.body_id, link, physicsClientId=self._client)
+                              for link in self._robot.static_check_links])
+            lower, upper = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
+            pose = self._robot.base_pose()
+            corners = np.array([[x, y] for x in (lower[0], upper[0]) for y in (lower[1], upper[1])])
+            # The arm may stick out past the chassis: the farthest corner of the box bounds every link's turn speed.
+            self._radius = max(self._corner_radius, float(np.max(np.hypot(corners[:, 0] - pose.x,
+                                                                            corners[:, 1] - pose.y))))
+            period = world.substeps * world.dt
+            grow = reach + (self._config.max_linear + self._config.max_angular * self._radius) * period * 2.0
+            found = p.getOverlappingObjects(lower - grow, upper + grow, physicsClientId=self._client) or []
             ignored = self._robot.ignored_bodies
             self._candidates = sorted({uid for uid, _ in found if uid not in ignored})
             self._candidates_until = world.clock.steps + world.substeps
         return self._candidates
 
+    def _is_static(self, uid: int) -> bool:
+        """Whether a body is static (mass 0: walls, kerbs, parked obstacles, the bin); cached per body."""
+        static = self._static.get(uid)
+        if static is None:
+            static = self._static[uid] = p.getDynamicsInfo(uid, -1, physicsClientId=self._client)[0] == 0.0
+        return static
+
     def _would_collide(self, v: float, w: float, dt: float) -> bool:
-        """Whether moving at (v, w) would bring the base's envelope within the stop margin of another body."""
+        """Whether moving at (v, w) would bring the robot within the stop margin of another body.
+
+        The chassis is checked against every body; the basket, the arm and the hand only against static
+        ones, so what the hand holds or the basket carries (dynamic objects) never blocks the base.
+        """
         lookahead = _LOOKAHEAD_STEPS * dt
         # Look as far as twice the margin: within it the base counts as still at the obstacle it stopped at.
-        reach = 2.0 * self._margin + (abs(v) + abs(w) * self._corner_radius) * lookahead
+        reach = 2.0 * self._margin + (abs(v) + abs(w) * self._radius) * lookahead
         nearby = self._nearby(reach)
         if not nearby:
             self._touching = self._near = False
@@ -127,14 +152,22 @@ class SimBase:
         pose = self._robot.base_pose()
         heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw), 0.0])
         centre = np.array([pose.x, pose.y, 0.0])
+        chassis = self._robot.base_link
+        static_links = self._robot.static_check_links
         blocked = False
         touching = False
         near = False
         for uid in nearby:
-            points = p.getClosestPoints(self._robot.body_id, uid, reach, linkIndexA=self._robot.base_link,
-                                        physicsClientId=self._client)
+            if self._is_static(uid):
+                # One query for every link; the links that do not count are skipped below.
+                points = p.getClosestPoints(self._robot.body_id, uid, reach, physicsClientId=self._client)
+            else:
+                points = p.getClosestPoints(self._robot.body_id, uid, reach, linkIndexA=chassis,
+                                            physicsClientId=self._client)
             for point in points:
-                normal = np.asarray(point[7])  # on B, pointing from B toward the base
+                if point[3] not in static_links:
+                    continue
+                normal = np.asarray(point[7])  # on B, pointing from B toward the robot
                 if abs(normal[2]) > _VERTICAL_NORMAL:
                     continue
                 distance = point[8]

@@ -68,6 +68,9 @@ class SimRobot:
         self.arm_joints = [joints[name] for name in robot_model.ARM_JOINTS]
         self.finger_joints = [joints[name] for name in robot_model.FINGER_JOINTS]
         self.base_link = self._links[robot_model.BASE_LINK]
+        # The links the base's stop check watches against static bodies (the chassis also against dynamic ones).
+        self.static_check_links: frozenset[int] = frozenset(
+            self._links[name] for name in (*robot_model.BODY_LINKS, *robot_model.ARM_LINKS, *robot_model.HAND_LINKS))
         self.ignored_bodies: set[int] = {self.body_id, world.ground_id}
         self._configure_contacts()
 

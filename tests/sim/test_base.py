@@ -72,9 +72,11 @@ def test_limits_and_lag(config):
         assert w == pytest.approx(-config.base.max_angular, rel=1e-3)
 
 
-def _wall(world, x, half_thickness=0.1):
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half_thickness, 1.5, 0.5], physicsClientId=world.client)
-    return p.createMultiBody(0.0, shape, basePosition=[x, 0.0, 0.5], physicsClientId=world.client)
+def _wall(world, x, half_thickness=0.1, height=0.8):
+    # 0.8 m: lower than the home pose's upper arm (0.85 m up where it sticks out), so the chassis meets it first.
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half_thickness, 1.5, height / 2],
+                                   physicsClientId=world.client)
+    return p.createMultiBody(0.0, shape, basePosition=[x, 0.0, height / 2], physicsClientId=world.client)
 
 
 def test_base_stops_in_front_of_a_wall_and_reports_it(config):
@@ -145,3 +147,22 @@ def test_objects_in_the_basket_ride_along_and_do_not_block_the_base(config):
         inside = np.linalg.inv(robot.link_matrix("basket")) @ world.body_pose(can)[:, 3]
         length, width, _ = config.robot.basket_size
         assert abs(inside[0]) < length / 2 and abs(inside[1]) < width / 2 and 0.0 < inside[2] < 0.1
+
+
+def test_base_stops_before_the_arm_reaches_a_tall_wall(config):
+    with World(config, seed=0) as world:
+        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        wall = _wall(world, 3.0, height=3.0)
+        home = robot.arm.joint_state().positions
+        # At home the arm sticks out past the chassis front: the arm, not the chassis, comes to the wall first.
+        arm_front = max(p.getAABB(robot.body_id, robot.link_index(name), physicsClientId=world.client)[1][0]
+                        for name in ("upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3", "palm"))
+        assert arm_front > config.robot.base_size[0] / 2
+        robot.base.command_velocity(0.5, 0.0)
+        world.step_for(8.0)
+        assert robot.base.in_collision() and robot.collision_count == 1
+        np.testing.assert_allclose(robot.arm.joint_state().positions, home, atol=0.01)
+        points = p.getClosestPoints(robot.body_id, wall, 1.0, physicsClientId=world.client)
+        assert min(pt[8] for pt in points) > 0.0  # stopped clear of the wall
+        front = robot.base_pose().x + config.robot.base_size[0] / 2
+        assert front < 2.9 - 0.05  # the chassis itself is still well short of the wall
