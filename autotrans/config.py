@@ -243,6 +243,10 @@ class SceneConfig:
                                    min=0.0)
     spawn_interval_s: float = param(0.15, "simulated seconds between dropping one pile object and the next",
                                     min=0.0)
+    basket_heap_height: float = param(
+        0.3, "how far above the basket's rim an object's centre may be and still count as in the basket (m): the "
+        "basket is only 0.195 m deep and the bags reach 0.36 m, so a bag heaped on another sticks out; 0.3 m takes "
+        "an object resting on one in the basket (the hand at home is outside the basket's footprint)", min=0.0)
 
 
 @dataclass(frozen=True)

@@ -81,19 +81,20 @@ class Scene:
         """4x4 world pose of every object, by name."""
         return {name: self.object_pose(name) for name in self.objects}
 
-    def in_region(self, pose: np.ndarray, inner_size: Sequence[float]) -> list[str]:
+    def in_region(self, pose: np.ndarray, inner_size: Sequence[float], above: float = 0.0) -> list[str]:
         """Objects whose centre of mass lies inside a box region.
 
         Args:
             pose: 4x4 world pose of the region's inside bottom centre (z up out of the region).
             inner_size: inside length, width and height of the region (m).
+            above: how far above the region's top (its rim) a centre may be and still count (a heap, m).
         """
         inverse = np.linalg.inv(np.asarray(pose, dtype=float))
         half = np.array(inner_size[:2]) / 2.0
         inside = []
         for name, world_pose in self.object_poses().items():
             local = inverse[:3, :3] @ world_pose[:3, 3] + inverse[:3, 3]
-            if np.all(np.abs(local[:2]) <= half) and 0.0 <= local[2] <= inner_size[2]:
+            if np.all(np.abs(local[:2]) <= half) and 0.0 <= local[2] <= inner_size[2] + above:
                 inside.append(name)
         return inside
 

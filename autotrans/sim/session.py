@@ -56,8 +56,15 @@ class SimSession:
         return self.robot.base_matrix() @ offset
 
     def ground_truth(self) -> dict[str, object]:
-        """Where every object is now (in the bin, in the basket, on the floor) and the robot's collisions."""
-        in_basket = self.scene.in_region(self.basket_pose(), self.world.config.robot.basket_size)
+        """Where every object is now (in the bin, in the basket, on the floor) and the robot's collisions.
+
+        An object counts as in the basket when its centre lies over the basket's floor and at most
+        ``scene.basket_heap_height`` above its rim.
+        """
+        config = self.world.config
+        # Objects heaped above the shallow basket's rim are in it too.
+        in_basket = self.scene.in_region(self.basket_pose(), config.robot.basket_size,
+                                         above=config.scene.basket_heap_height)
         return {"objects": sorted(self.scene.objects), "in_bin": sorted(self.scene.in_bin()),
                 "in_basket": sorted(in_basket), "on_floor": sorted(self.scene.on_floor()),
                 "robot_pose": str(self.robot.base_pose()), "robot_collisions": self.robot.collision_count}
