@@ -208,3 +208,19 @@ def test_robot_sensor_set_follows_the_base(client):
     p.resetBasePositionAndOrientation(robot, [0, 0, 0.415], p.getQuaternionFromEuler([0, 0, np.pi / 2]),
                                       physicsClientId=client)
     assert lidar.true_ranges()[190] > 6.0
+
+
+@pytest.mark.parametrize("frame", ["world", "base", "camera"])
+def test_camera_puts_an_off_centre_box_where_it_is(client, frame):
+    # Off centre in both image axes, so a cloud mirrored left-right or up-down lands elsewhere.
+    centre = np.array([0.3, 0.15, 0.01])
+    add_box(client, (0.05, 0.05, 0.01), centre)  # thin: the points are its top face
+    cam = overhead_camera(client, profile=IDEAL)
+    cloud = cam.capture(frame)
+    points = cloud.points
+    if frame == "camera":  # back to the world: the optical frame's pose
+        pose = cam.pose_fn()
+        points = points @ pose[:3, :3].T + pose[:3, 3]
+    assert len(points) > 200
+    np.testing.assert_allclose(points.mean(axis=0)[:2], centre[:2], atol=0.01)
+    assert points.mean(axis=0)[2] == pytest.approx(0.02, abs=0.005)
