@@ -233,6 +233,9 @@ class SceneConfig:
     settle_time_s: float = param(3.0, "longest time the pile settles before the trial starts (simulated s)", min=0.0)
     show_settle_s: float = param(1.0, "`autotrans sim show`: simulated seconds the robot settles before the picture",
                                  min=0.0)
+    settle_check_s: float = param(
+        0.1, "how often (simulated s) settling checks whether the pile is still: often enough to stop soon after it "
+        "is, rarely enough that reading every body's velocity costs little", min=0.001)
     settle_speed: float = param(0.02, "settling ends early once every object moves slower than this (m/s)", min=0.0)
     bin_size: tuple[float, float, float] = param(
         (0.6, 0.6, 0.9), "collection bin outside length, width, height (m); a street bin the arm can drop into",
@@ -435,6 +438,21 @@ class SimConfig:
     base_stop_margin: float = param(
         0.02, "the base stops when moving on would bring it closer than this to anything (m); bumper distance",
         min=0.001)
+    base_lookahead_steps: int = param(
+        2, "physics steps the base's stop check looks ahead: a velocity motor needs one step to act on a new "
+        "command, so one step more than that is the least that stops the base in time", min=1)
+    base_near_factor: float = param(
+        2.0, "within this many stop margins of an obstacle the base still counts as at the obstacle it stopped at "
+        "(one collision, not a new one each time it edges closer); 2 leaves a margin's width of hysteresis",
+        min=1.0)
+    base_candidate_periods: float = param(
+        2.0, "the stop check's candidate bodies (refreshed once a control period) are those the robot could reach "
+        "in this many control periods at full speed: 2 keeps a body that enters during the period a candidate",
+        min=1.0)
+    base_vertical_normal: float = param(
+        0.7, "closest points whose normal's vertical component exceeds this (about 45 deg from horizontal) are "
+        "things resting on or hanging under the robot, like objects in the basket; they do not block driving",
+        min=0.0, max=1.0)
     base_motor_force: float = param(
         1.0e5, "force (N) and torque (N m) of the virtual planar-joint motors that carry the base along its "
         "commanded velocity; large, so the base follows its commands whatever the arm does", min=1.0)
@@ -443,6 +461,9 @@ class SimConfig:
         "error, clipped to the speed limits", min=0.1, max=200.0)
     arm_hold_gain: float = param(0.3, "PyBullet position-control gain holding the arm still between trajectories",
                                  min=0.0, max=1.0)
+    arm_hold_velocity_gain: float = param(
+        1.0, "PyBullet position-control velocity gain holding the arm still (PyBullet's default 1.0: full damping "
+        "of the joint speed toward zero)", min=0.0, max=1.0)
     arm_goal_tolerance: float = param(0.005, "joint error (rad) under which a trajectory counts as reached",
                                       min=1e-5)
     arm_settle_time: float = param(
@@ -452,6 +473,9 @@ class SimConfig:
                                          min=1e-5)
     gripper_stopped_time: float = param(0.05, "seconds the fingers must stay stopped before a close or open is done",
                                         min=0.0)
+    gripper_start_steps: int = param(
+        2, "physics steps after an open or close before stopped fingers count as done: the motors start moving "
+        "in the step after the command, so two steps in a finger that is still has stopped", min=1)
     gripper_open_force: float = param(100.0, "motor force used to open the fingers (N)", min=1.0)
     gear_erp: float = param(1.0, "error reduction of the gear constraint keeping the fingers centred; gear "
                             "constraints drift without it (bullet3 #2791)", min=0.0, max=1.0)

@@ -119,4 +119,4 @@ class SimArm:
         p.setJointMotorControlArray(
             self._robot.body_id, self._joints, p.POSITION_CONTROL, targetPositions=list(position),
             targetVelocities=[0.0] * count, forces=self._forces, positionGains=[self._sim.arm_hold_gain] * count,
-            velocityGains=[1.0] * count, physicsClientId=self._client)
+            velocityGains=[self._sim.arm_hold_velocity_gain] * count, physicsClientId=self._client)

@@ -19,30 +19,25 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pybullet as p
 
-from autotrans.config import BaseConfig
+from autotrans.config import BaseConfig, SimConfig
 from autotrans.robot import Pose2D, wrap_angle
 
 if TYPE_CHECKING:
     from autotrans.sim.robot import SimRobot
 
-# Closest points whose normal is steeper than this are things resting on (or hanging under) the base,
-# like objects in the basket lying on the deck; they do not block driving.
-_VERTICAL_NORMAL = 0.7
-# Predict this many physics steps ahead when checking for a collision (the motor needs one to act).
-_LOOKAHEAD_STEPS = 2.0
 _SNAP = 1e-9
 
 
 class SimBase:
     """Velocity commands with limits and a caster-like lag; implements ``autotrans.robot.Base``."""
 
-    def __init__(self, robot: SimRobot, config: BaseConfig, stop_margin: float, motor_force: float,
-                 corner_radius: float) -> None:
+    def __init__(self, robot: SimRobot, config: BaseConfig, sim: SimConfig, corner_radius: float) -> None:
         self._robot = robot
         self._corner_radius = corner_radius  # how far the base's corners are from its centre: their speed per rad/s
         self._config = config
-        self._margin = stop_margin
-        self._force = motor_force
+        self._sim = sim
+        self._margin = sim.base_stop_margin
+        self._force = sim.base_motor_force
         self._client = robot.world.client
         self._target = (0.0, 0.0)
         self._v = 0.0
@@ -59,7 +54,7 @@ class SimBase:
         self._static: dict[int, bool] = {}
         # Hold still from the start (PyBullet's default joint motors are weak); physics_step only re-sends on change.
         p.setJointMotorControlArray(robot.body_id, robot.planar_joints, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 3,
-                                    forces=[motor_force] * 3, physicsClientId=self._client)
+                                    forces=[self._force] * 3, physicsClientId=self._client)
 
     def command_velocity(self, linear: float, angular: float) -> None:
         """Ask for a forward speed (m/s) and turn rate (rad/s), clamped to the base's limits."""
@@ -122,7 +117,8 @@ class SimBase:
             self._radius = max(self._corner_radius, float(np.max(np.hypot(corners[:, 0] - pose.x,
                                                                             corners[:, 1] - pose.y))))
             period = world.substeps * world.dt
-            grow = reach + (self._config.max_linear + self._config.max_angular * self._radius) * period * 2.0
+            grow = reach + ((self._config.max_linear + self._config.max_angular * self._radius) * period
+                            * self._sim.base_candidate_periods)
             found = p.getOverlappingObjects(lower - grow, upper + grow, physicsClientId=self._client) or []
             ignored = self._robot.ignored_bodies
             self._candidates = sorted({uid for uid, _ in found if uid not in ignored})
@@ -142,9 +138,11 @@ class SimBase:
         The chassis is checked against every body; the basket, the arm and the hand only against static
         ones, so what the hand holds or the basket carries (dynamic objects) never blocks the base.
         """
-        lookahead = _LOOKAHEAD_STEPS * dt
-        # Look as far as twice the margin: within it the base counts as still at the obstacle it stopped at.
-        reach = 2.0 * self._margin + (abs(v) + abs(w) * self._radius) * lookahead
+        lookahead = self._sim.base_lookahead_steps * dt
+        # Look as far as the near zone: within it the base counts as still at the obstacle it stopped at.
+        near_zone = self._sim.base_near_factor * self._margin
+        reach = near_zone + (abs(v) + abs(w) * self._radius) * lookahead
+        vertical = self._sim.base_vertical_normal
         nearby = self._nearby(reach)
         if not nearby:
             self._touching = self._near = False
@@ -168,11 +166,11 @@ class SimBase:
                 if point[3] not in static_links:
                     continue
                 normal = np.asarray(point[7])  # on B, pointing from B toward the robot
-                if abs(normal[2]) > _VERTICAL_NORMAL:
+                if abs(normal[2]) > vertical:
                     continue
                 distance = point[8]
                 touching = touching or distance <= 0.0
-                near = near or distance < 2.0 * self._margin
+                near = near or distance < near_zone
                 offset = np.asarray(point[5]) - centre
                 velocity = v * heading + w * np.array([-offset[1], offset[0], 0.0])
                 closing = -float(velocity @ normal)  # speed toward B

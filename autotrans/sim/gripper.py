@@ -82,8 +82,9 @@ class SimGripper:
         speed = max(abs(states[0][1]), abs(states[1][1]))
         self._since_command += dt
         self._stopped_for = self._stopped_for + dt if speed < self._sim.gripper_stopped_speed else 0.0
-        # Two steps in, the motors have had the chance to start moving; a finger still then has stopped.
-        if self._since_command > 2.0 * dt and self._stopped_for >= self._sim.gripper_stopped_time:
+        # A few steps in, the motors have had the chance to start moving; a finger still then has stopped.
+        started = self._since_command > self._sim.gripper_start_steps * dt
+        if started and self._stopped_for >= self._sim.gripper_stopped_time:
             self._done = True
             if self._force > 0.0:
                 # Release the velocity motor; from the next step on the grip force acts as a joint force.

@@ -83,8 +83,7 @@ class SimRobot:
 
         self.clock: SimClock = world.clock
         length, width, _ = config.robot.base_size
-        self.base = SimBase(self, config.base, config.sim.base_stop_margin, config.sim.base_motor_force,
-                            corner_radius=math.hypot(length / 2, width / 2))
+        self.base = SimBase(self, config.base, config.sim, corner_radius=math.hypot(length / 2, width / 2))
         self.odometry = SimOdometry(self, config.base, world.rng("odometry"),
                                     drift=config.disturbances.active().odometry_drift)
         self.arm = SimArm(self, config.arm, config.sim)

@@ -46,6 +46,7 @@ class Scene:
         pick: the pick point (x, y) the pile lies around.
         drop: the drop point (x, y) the bin stands on.
         start: the robot's start pose in the world.
+        config: the scene parameters it was built with (bin wall, floor tolerance).
     """
 
     client: int
@@ -58,8 +59,7 @@ class Scene:
     pick: tuple[float, float]
     drop: tuple[float, float]
     start: Pose2D
-    bin_wall: float = 0.02
-    floor_tolerance: float = 0.03
+    config: SceneConfig
 
     @property
     def start_matrix(self) -> np.ndarray:
@@ -101,7 +101,7 @@ class Scene:
     def in_bin(self) -> list[str]:
         """Objects lying inside the collection bin."""
         floor = self.bin_pose.copy()
-        floor[:3, 3] += floor[:3, 2] * self.bin_wall
+        floor[:3, 3] += floor[:3, 2] * self.config.bin_wall
         return self.in_region(floor, self.bin_inner)
 
     def lowest_point(self, name: str) -> float:
@@ -118,7 +118,7 @@ class Scene:
         """Objects resting on the ground outside the bin: their lowest point is within the floor tolerance of it."""
         in_bin = set(self.in_bin())
         return [name for name in self.objects if name not in in_bin
-                and self.lowest_point(name) < self.floor_tolerance]
+                and self.lowest_point(name) < self.config.floor_tolerance]
 
     def near(self, point: Sequence[float], radius: float) -> list[str]:
         """Objects on the floor whose centre lies within ``radius`` of a ground point (x, y)."""
@@ -235,13 +235,12 @@ def build_scene(client: int, world: WorldSpec, object_set: str, seed: int | np.r
     _settle(client, placed, config, dt)
     return Scene(client=client, world=world, static_bodies=static_bodies, objects=objects,
                  specs={s.name: s for s in specs}, bin_body=bin_body, bin_inner=bin_inner,
-                 pick=pick_xy, drop=drop_xy, start=Pose2D(*world.start), bin_wall=config.bin_wall,
-                 floor_tolerance=config.floor_tolerance)
+                 pick=pick_xy, drop=drop_xy, start=Pose2D(*world.start), config=config)
 
 
 def _settle(client: int, bodies: Sequence[int], config: SceneConfig, dt: float) -> None:
-    """Step until every body is slower than the settle speed (checked every 0.1 s) or time runs out."""
-    check_every = max(1, int(round(0.1 / dt)))
+    """Step until every body is slower than the settle speed (checked every settle_check_s) or time runs out."""
+    check_every = max(1, int(round(config.settle_check_s / dt)))
     for step in range(int(round(config.settle_time_s / dt))):
         p.stepSimulation(physicsClientId=client)
         if step % check_every == check_every - 1:

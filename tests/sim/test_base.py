@@ -166,3 +166,26 @@ def test_base_stops_before_the_arm_reaches_a_tall_wall(config):
         assert min(pt[8] for pt in points) > 0.0  # stopped clear of the wall
         front = robot.base_pose().x + config.robot.base_size[0] / 2
         assert front < 2.9 - 0.05  # the chassis itself is still well short of the wall
+
+
+def test_the_vertical_normal_threshold_comes_from_the_config(config):
+    """With the threshold at 1 nothing counts as resting on the base: a can on the deck is then a touch."""
+    import dataclasses
+
+    strict = dataclasses.replace(config, sim=dataclasses.replace(config.sim, base_vertical_normal=1.0))
+    touched = {}
+    for name, cfg in (("default", config), ("strict", strict)):
+        with World(cfg, seed=0) as world:
+            robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+            basket = robot.link_matrix("basket")[:3, 3]
+            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.05] * 3, physicsClientId=world.client)
+            p.createMultiBody(0.5, shape, basePosition=(basket + [0.0, 0.0, 0.06]).tolist(),
+                              physicsClientId=world.client)
+            world.step_for(0.5)
+            robot.base.command_velocity(0.3, 0.0)
+            seen = False
+            for _ in range(40):
+                world.step()
+                seen = seen or robot.base.in_collision()
+            touched[name] = seen
+    assert touched == {"default": False, "strict": True}

@@ -133,10 +133,21 @@ def test_on_floor_uses_the_real_lowest_point_of_a_rotated_rake():
         height = 0.12 - np.min(vertices @ rotation[2])  # the mesh's lowest point 0.12 m above the floor
         p.resetBasePositionAndOrientation(body, [x, y, height], tilted, physicsClientId=client)
         # PyBullet's loose box reaches below the floor tolerance, the mesh does not.
-        assert p.getAABB(body, physicsClientId=client)[0][2] < scene.floor_tolerance
+        assert p.getAABB(body, physicsClientId=client)[0][2] < scene.config.floor_tolerance
         assert "rake" not in scene.on_floor()
         for _ in range(720):
             p.stepSimulation(physicsClientId=client)
         pose = scene.object_pose("rake")
         assert abs(np.min(vertices @ pose[2, :3]) + pose[2, 3]) < 0.01  # resting
         assert "rake" in scene.on_floor()
+
+
+def test_scene_queries_take_their_tolerances_from_the_scene_config():
+    config = SceneConfig(floor_tolerance=0.5)
+    with bare_client() as client:
+        scene = build_scene(client, WORLD, "fruits", 1, config=config)
+        assert scene.config is config
+        name = sorted(scene.objects)[0]
+        x, y = WORLD.start[:2]
+        p.resetBasePositionAndOrientation(scene.objects[name], [x, y, 0.3], [0, 0, 0, 1], physicsClientId=client)
+        assert name in scene.on_floor()  # 0.3 m up, within the 0.5 m tolerance
