@@ -2,9 +2,10 @@
 
 ``SimRobot`` implements ``autotrans.robot.Robot``; its ``lidar`` and ``cameras`` are attached
 later with ``attach_sensors`` by the sensor code. Collision groups keep the contact pairs few:
-the arm and the hand collide with the base, the basket and the world, not with each other, and
-the base's envelope does not touch the ground (it is carried by planar joints, see
-``autotrans.sim.base``).
+the chassis, the basket, the arm and the hand all collide with the world's dynamic and static
+bodies (PyBullet's filter groups 1 and 2), the arm and the hand with the chassis and the basket
+but not with each other, and the base's envelope does not touch the ground (it is carried by
+planar joints, see ``autotrans.sim.base``).
 """
 
 from __future__ import annotations
@@ -23,17 +24,19 @@ from autotrans.robot import DepthCamera, Lidar, Pose2D, wrap_angle
 from autotrans.sim import robot_model
 from autotrans.sim.arm import SimArm
 from autotrans.sim.base import SimBase, SimOdometry
+from autotrans.sim.frames import pose_to_matrix
 from autotrans.sim.gripper import SimGripper
-from autotrans.sim.world import SimClock, pose_matrix
+from autotrans.sim.world import SimClock
 
 if TYPE_CHECKING:
     from autotrans.sim.world import World
 
-# Collision filter groups (bit masks). The environment keeps PyBullet's default group 1 / mask all.
-_ENVIRONMENT = 1
-_BODY = 2
-_ARM = 4
-_HAND = 8
+# Collision filter groups (bit masks). PyBullet puts dynamic bodies in group 1 and static (mass 0) bodies in
+# group 2, both with a mask that takes every other group; the robot's links use groups above those two.
+_ENVIRONMENT = 1 | 2
+_BODY = 4
+_ARM = 8
+_HAND = 16
 
 
 class SimRobot:
@@ -65,6 +68,9 @@ class SimRobot:
         self.arm_joints = [joints[name] for name in robot_model.ARM_JOINTS]
         self.finger_joints = [joints[name] for name in robot_model.FINGER_JOINTS]
         self.base_link = self._links[robot_model.BASE_LINK]
+        # The links the base's stop check watches against static bodies (the chassis also against dynamic ones).
+        self.static_check_links: frozenset[int] = frozenset(
+            self._links[name] for name in (*robot_model.BODY_LINKS, *robot_model.ARM_LINKS, *robot_model.HAND_LINKS))
         self.ignored_bodies: set[int] = {self.body_id, world.ground_id}
         self._configure_contacts()
 
@@ -77,8 +83,7 @@ class SimRobot:
 
         self.clock: SimClock = world.clock
         length, width, _ = config.robot.base_size
-        self.base = SimBase(self, config.base, config.sim.base_stop_margin, config.sim.base_motor_force,
-                            corner_radius=math.hypot(length / 2, width / 2))
+        self.base = SimBase(self, config.base, config.sim, corner_radius=math.hypot(length / 2, width / 2))
         self.odometry = SimOdometry(self, config.base, world.rng("odometry"),
                                     drift=config.disturbances.active().odometry_drift)
         self.arm = SimArm(self, config.arm, config.sim)
@@ -171,7 +176,7 @@ class SimRobot:
         else:
             state = p.getLinkState(self.body_id, index, computeForwardKinematics=True, physicsClientId=client)
             position, quaternion = state[4], state[5]
-        return pose_matrix(position, quaternion)
+        return pose_to_matrix(position, quaternion)
 
     def link_index(self, link: str) -> int:
         """PyBullet's index of the named link (-1 for the root)."""

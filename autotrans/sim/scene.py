@@ -10,12 +10,15 @@ metrics and tests, never the robot's skills.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
+import trimesh
 from scipy.spatial.transform import Rotation
 
 from autotrans.config import SceneConfig
@@ -39,11 +42,11 @@ class Scene:
         objects: body id of each pile object by name.
         specs: each pile object's spec by name.
         bin_body: the collection bin's body id.
-        bin_pose: 4x4 world pose of the bin: origin on the ground at its centre, z up.
         bin_inner: inside length, width and height of the bin (m).
         pick: the pick point (x, y) the pile lies around.
         drop: the drop point (x, y) the bin stands on.
         start: the robot's start pose in the world.
+        config: the scene parameters it was built with (bin wall, floor tolerance).
     """
 
     client: int
@@ -52,18 +55,22 @@ class Scene:
     objects: dict[str, int]
     specs: dict[str, ObjectSpec]
     bin_body: int
-    bin_pose: np.ndarray
     bin_inner: tuple[float, float, float]
     pick: tuple[float, float]
     drop: tuple[float, float]
     start: Pose2D
-    bin_wall: float = 0.02
-    floor_tolerance: float = 0.03
+    config: SceneConfig
 
     @property
     def start_matrix(self) -> np.ndarray:
         """The robot's start pose as a 4x4 matrix on the ground."""
         return planar_matrix(self.start.x, self.start.y, self.start.yaw)
+
+    @property
+    def bin_pose(self) -> np.ndarray:
+        """4x4 world pose of the bin now (it may have been pushed): origin on its bottom at its centre, z up."""
+        position, orientation = p.getBasePositionAndOrientation(self.bin_body, physicsClientId=self.client)
+        return pose_to_matrix(position, orientation)
 
     def object_pose(self, name: str) -> np.ndarray:
         """4x4 world pose of one object (its frame: centre of mass, principal axes)."""
@@ -74,33 +81,44 @@ class Scene:
         """4x4 world pose of every object, by name."""
         return {name: self.object_pose(name) for name in self.objects}
 
-    def in_region(self, pose: np.ndarray, inner_size: Sequence[float]) -> list[str]:
+    def in_region(self, pose: np.ndarray, inner_size: Sequence[float], above: float = 0.0) -> list[str]:
         """Objects whose centre of mass lies inside a box region.
 
         Args:
             pose: 4x4 world pose of the region's inside bottom centre (z up out of the region).
             inner_size: inside length, width and height of the region (m).
+            above: how far above the region's top (its rim) a centre may be and still count (a heap, m).
         """
         inverse = np.linalg.inv(np.asarray(pose, dtype=float))
         half = np.array(inner_size[:2]) / 2.0
         inside = []
         for name, world_pose in self.object_poses().items():
             local = inverse[:3, :3] @ world_pose[:3, 3] + inverse[:3, 3]
-            if np.all(np.abs(local[:2]) <= half) and 0.0 <= local[2] <= inner_size[2]:
+            if np.all(np.abs(local[:2]) <= half) and 0.0 <= local[2] <= inner_size[2] + above:
                 inside.append(name)
         return inside
 
     def in_bin(self) -> list[str]:
         """Objects lying inside the collection bin."""
         floor = self.bin_pose.copy()
-        floor[:3, 3] += floor[:3, 2] * self.bin_wall
+        floor[:3, 3] += floor[:3, 2] * self.config.bin_wall
         return self.in_region(floor, self.bin_inner)
+
+    def lowest_point(self, name: str) -> float:
+        """Height of an object's lowest collision-mesh vertex now (m).
+
+        PyBullet's AABB is no substitute: for a rotated compound mesh it is the box of the pieces' rotated boxes,
+        up to 0.14 m below the real lowest point (a rake lifted 0.12 m would still count as on the floor).
+        """
+        vertices = _collision_vertices(self.specs[name].collision_mesh)
+        pose = self.object_pose(name)
+        return float(np.min(vertices @ pose[2, :3] + pose[2, 3]))
 
     def on_floor(self) -> list[str]:
         """Objects resting on the ground outside the bin: their lowest point is within the floor tolerance of it."""
         in_bin = set(self.in_bin())
-        return [name for name, body in self.objects.items() if name not in in_bin
-                and p.getAABB(body, physicsClientId=self.client)[0][2] < self.floor_tolerance]
+        return [name for name in self.objects if name not in in_bin
+                and self.lowest_point(name) < self.config.floor_tolerance]
 
     def near(self, point: Sequence[float], radius: float) -> list[str]:
         """Objects on the floor whose centre lies within ``radius`` of a ground point (x, y)."""
@@ -112,6 +130,13 @@ class Scene:
         return out
 
 
+@functools.cache
+def _collision_vertices(path: Path) -> np.ndarray:
+    """The vertices (n, 3) of an object's collision pieces in its own frame, read once per file."""
+    mesh = trimesh.load(path, force="mesh", process=False)
+    return np.ascontiguousarray(mesh.vertices, dtype=float)
+
+
 def _object_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
     yaw = Rotation.from_euler("z", rng.uniform(-math.pi, math.pi))
     if spec.rest == "side":
@@ -121,7 +146,7 @@ def _object_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
     return yaw.as_matrix()
 
 
-def _build_bin(client: int, config: SceneConfig, drop: Sequence[float]) -> tuple[int, np.ndarray, tuple]:
+def _build_bin(client: int, config: SceneConfig, drop: Sequence[float]) -> tuple[int, tuple]:
     length, width, height = config.bin_size
     t = config.bin_wall
     halves = [(length / 2, width / 2, t / 2),                   # floor
@@ -137,7 +162,7 @@ def _build_bin(client: int, config: SceneConfig, drop: Sequence[float]) -> tuple
     pose = planar_matrix(drop[0], drop[1], 0.0)
     body = p.createMultiBody(config.bin_mass, col, vis, basePosition=pose[:3, 3].tolist(),
                              physicsClientId=client)
-    return body, pose, (length - 2 * t, width - 2 * t, height - t)
+    return body, (length - 2 * t, width - 2 * t, height - t)
 
 
 def _spawn_height(client: int, bodies: Sequence[int], lo: Sequence[float], hi: Sequence[float]) -> float:
@@ -182,7 +207,7 @@ def build_scene(client: int, world: WorldSpec, object_set: str, seed: int | np.r
         raise InputError(f"drop point ({drop_xy[0]:g}, {drop_xy[1]:g}) in world {world.name!r}: no room for the "
                          f"{config.bin_size[0]:g} x {config.bin_size[1]:g} m bin; move it into free space")
     static_bodies = world.build(client, ground=ground)
-    bin_body, bin_pose, bin_inner = _build_bin(client, config, drop_xy)
+    bin_body, bin_inner = _build_bin(client, config, drop_xy)
 
     dt = p.getPhysicsEngineParameters(physicsClientId=client)["fixedTimeStep"]
     specs = list(OBJECT_SETS[object_set])
@@ -209,14 +234,13 @@ def build_scene(client: int, world: WorldSpec, object_set: str, seed: int | np.r
             p.stepSimulation(physicsClientId=client)
     _settle(client, placed, config, dt)
     return Scene(client=client, world=world, static_bodies=static_bodies, objects=objects,
-                 specs={s.name: s for s in specs}, bin_body=bin_body, bin_pose=bin_pose, bin_inner=bin_inner,
-                 pick=pick_xy, drop=drop_xy, start=Pose2D(*world.start), bin_wall=config.bin_wall,
-                 floor_tolerance=config.floor_tolerance)
+                 specs={s.name: s for s in specs}, bin_body=bin_body, bin_inner=bin_inner,
+                 pick=pick_xy, drop=drop_xy, start=Pose2D(*world.start), config=config)
 
 
 def _settle(client: int, bodies: Sequence[int], config: SceneConfig, dt: float) -> None:
-    """Step until every body is slower than the settle speed (checked every 0.1 s) or time runs out."""
-    check_every = max(1, int(round(0.1 / dt)))
+    """Step until every body is slower than the settle speed (checked every settle_check_s) or time runs out."""
+    check_every = max(1, int(round(config.settle_check_s / dt)))
     for step in range(int(round(config.settle_time_s / dt))):
         p.stepSimulation(physicsClientId=client)
         if step % check_every == check_every - 1:

@@ -23,13 +23,13 @@ from autotrans.errors import InputError
 from autotrans.randomness import RandomStreams
 from autotrans.robot import Pose2D
 from autotrans.sim import quiet_native_output
+from autotrans.sim.frames import pose_to_matrix
 from autotrans.sim.sensors import prepare_renderer
+from autotrans.sim.worlds import make_ground
 
 if TYPE_CHECKING:
     from autotrans.sim.robot import SimRobot
 
-GROUND_HALF_EXTENT = 500.0  # half-size of the ground slab (m), far beyond any world
-GROUND_THICKNESS = 0.02  # thickness of the ground slab (m); its top is z = 0
 
 
 class SimClock:
@@ -82,14 +82,6 @@ class Contact:
     normal_force: float
 
 
-def pose_matrix(position: tuple[float, ...] | np.ndarray, quaternion: tuple[float, ...] | np.ndarray) -> np.ndarray:
-    """A 4x4 homogeneous transform from a position and an (x, y, z, w) quaternion."""
-    matrix = np.eye(4)
-    matrix[:3, :3] = np.asarray(p.getMatrixFromQuaternion(quaternion), dtype=float).reshape(3, 3)
-    matrix[:3, 3] = position
-    return matrix
-
-
 class World:
     """A PyBullet world with its own client, clock and seeded random streams.
 
@@ -99,7 +91,9 @@ class World:
         gui: open PyBullet's window instead of running headless.
 
     Raises:
-        InputError: when the control rate ``engine.tick_rate_hz`` does not divide ``sim.physics_hz``.
+        InputError: when the control rate ``engine.tick_rate_hz`` does not divide ``sim.physics_hz``, or
+            the renderer asked for cannot be loaded. The physics client is disconnected again when making
+            the world fails after connecting.
     """
 
     def __init__(self, config: Config, seed: int, gui: bool = False) -> None:
@@ -116,36 +110,31 @@ class World:
         if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
             # PyBullet's window would end the whole process on a missing X server; refuse first.
             raise InputError("--gui needs a display, and DISPLAY is not set; run without --gui, or under xvfb-run")
-        self.client: int = p.connect(p.GUI if gui else p.DIRECT)
-        if self.client < 0:
-            raise InputError("--gui: PyBullet cannot open its window here (no display?); run without --gui")
         self.clock = SimClock(sim.physics_hz)
         self.robot: SimRobot | None = None
         self._callbacks: list[Callable[[float], None]] = []
         self._streams = RandomStreams(self.seed)
-        p.resetSimulation(physicsClientId=self.client)
-        # The renderer must be chosen before any body exists: EGL only draws bodies made after it loads.
-        self.renderer = prepare_renderer(self.client, config.camera.renderer)
-        if gui:
-            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
-        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=sim.solver_iterations,
-                                    deterministicOverlappingPairs=1, physicsClientId=self.client)
-        p.setGravity(0.0, 0.0, -sim.gravity, physicsClientId=self.client)
-        self.ground_id = self._make_ground()
+        self.client: int = p.connect(p.GUI if gui else p.DIRECT)
+        if self.client < 0:
+            raise InputError("--gui: PyBullet cannot open its window here (no display?); run without --gui")
+        try:
+            p.resetSimulation(physicsClientId=self.client)
+            # The renderer must be chosen before any body exists: EGL only draws bodies made after it loads.
+            self.renderer = prepare_renderer(self.client, config.camera.renderer)
+            if gui:
+                p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
+            p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=sim.solver_iterations,
+                                        deterministicOverlappingPairs=1, physicsClientId=self.client)
+            p.setGravity(0.0, 0.0, -sim.gravity, physicsClientId=self.client)
+            self.ground_id = make_ground(self.client, sim.ground_friction)
+        except BaseException:
+            # Whatever fails after connect (an EGL plugin that does not load, say) must not leak the client.
+            self.close()
+            raise
 
-    def _make_ground(self) -> int:
-        # A thin box, not a GEOM_PLANE: with the EGL renderer loaded a plane body crashes PyBullet.
-        collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=[GROUND_HALF_EXTENT, GROUND_HALF_EXTENT,
-                                                                     GROUND_THICKNESS / 2],
-                                           collisionFramePosition=[0.0, 0.0, -GROUND_THICKNESS / 2],
-                                           physicsClientId=self.client)
-        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[GROUND_HALF_EXTENT, GROUND_HALF_EXTENT,
-                                                               GROUND_THICKNESS / 2],
-                                     visualFramePosition=[0.0, 0.0, -GROUND_THICKNESS / 2],
-                                     rgbaColor=[0.45, 0.45, 0.42, 1.0], physicsClientId=self.client)
-        ground = p.createMultiBody(0.0, collision, visual, physicsClientId=self.client)
-        p.changeDynamics(ground, -1, lateralFriction=self.config.sim.ground_friction, physicsClientId=self.client)
-        return ground
+    def set_ground_friction(self, friction: float) -> None:
+        """Give the ground another friction coefficient (a world file's ``ground.friction``, say)."""
+        p.changeDynamics(self.ground_id, -1, lateralFriction=friction, physicsClientId=self.client)
 
     # ------------------------------------------------------------------ randomness
 
@@ -214,7 +203,7 @@ class World:
     def body_pose(self, body_id: int) -> np.ndarray:
         """The 4x4 world pose of a body's base frame."""
         position, quaternion = p.getBasePositionAndOrientation(body_id, physicsClientId=self.client)
-        return pose_matrix(position, quaternion)
+        return pose_to_matrix(position, quaternion)
 
     # ------------------------------------------------------------------ lifetime
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 import pytest
+import trimesh
 from sim_helpers import bare_client
 
 from autotrans.config import CameraConfig, DisturbanceConfig, LidarConfig, SceneConfig
@@ -102,3 +103,51 @@ def test_realistic_and_ideal_profiles_differ_only_in_noise():
     assert not config.ideal.lidar_bias and config.realistic.lidar_bias
     assert config.ideal.wind_mean_speed == 0.0 < config.realistic.wind_mean_speed
     assert config.ideal.odometry_drift == 0.0 < config.realistic.odometry_drift
+
+
+def test_in_bin_follows_the_bin_when_it_moves():
+    with bare_client() as client:
+        scene = build_scene(client, WORLD, "fruits", 5)
+        bx, by = scene.drop
+        moved = (bx + 1.5, by + 0.5)
+        p.resetBasePositionAndOrientation(scene.bin_body, [moved[0], moved[1], 0.0],
+                                          p.getQuaternionFromEuler([0.0, 0.0, 0.4]), physicsClientId=client)
+        name = sorted(scene.objects)[0]
+        p.resetBasePositionAndOrientation(scene.objects[name], [moved[0] + 0.05, moved[1] - 0.05, 1.2],
+                                          [0, 0, 0, 1], physicsClientId=client)
+        for _ in range(360):
+            p.stepSimulation(physicsClientId=client)
+        np.testing.assert_allclose(scene.bin_pose[:2, 3], moved, atol=1e-9)
+        assert scene.in_bin() == [name]
+        assert name not in scene.on_floor()
+
+
+def test_on_floor_uses_the_real_lowest_point_of_a_rotated_rake():
+    with bare_client() as client:
+        scene = build_scene(client, WORLD, "tools", 2)
+        body = scene.objects["rake"]
+        vertices = trimesh.load(scene.specs["rake"].collision_mesh, force="mesh", process=False).vertices
+        x, y = WORLD.start[:2]  # free ground away from the pile
+        tilted = p.getQuaternionFromEuler([0.3, 0.2, 0.7])
+        rotation = np.array(p.getMatrixFromQuaternion(tilted)).reshape(3, 3)
+        height = 0.12 - np.min(vertices @ rotation[2])  # the mesh's lowest point 0.12 m above the floor
+        p.resetBasePositionAndOrientation(body, [x, y, height], tilted, physicsClientId=client)
+        # PyBullet's loose box reaches below the floor tolerance, the mesh does not.
+        assert p.getAABB(body, physicsClientId=client)[0][2] < scene.config.floor_tolerance
+        assert "rake" not in scene.on_floor()
+        for _ in range(720):
+            p.stepSimulation(physicsClientId=client)
+        pose = scene.object_pose("rake")
+        assert abs(np.min(vertices @ pose[2, :3]) + pose[2, 3]) < 0.01  # resting
+        assert "rake" in scene.on_floor()
+
+
+def test_scene_queries_take_their_tolerances_from_the_scene_config():
+    config = SceneConfig(floor_tolerance=0.5)
+    with bare_client() as client:
+        scene = build_scene(client, WORLD, "fruits", 1, config=config)
+        assert scene.config is config
+        name = sorted(scene.objects)[0]
+        x, y = WORLD.start[:2]
+        p.resetBasePositionAndOrientation(scene.objects[name], [x, y, 0.3], [0, 0, 0, 1], physicsClientId=client)
+        assert name in scene.on_floor()  # 0.3 m up, within the 0.5 m tolerance

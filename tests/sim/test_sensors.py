@@ -64,7 +64,7 @@ def test_lidar_ignores_only_its_own_body(client):
     np.testing.assert_allclose(through[100:280], ranges[100:280])
 
 
-def test_lidar_bias_is_per_scan_and_switchable(client):
+def test_lidar_bias_is_per_sensor_and_switchable(client):
     add_floor(client)
     robot = add_robot_box(client)
     add_box(client, (0.1, 10.0, 1.0), (5.90, 0.0, 1.0))
@@ -73,8 +73,12 @@ def test_lidar_bias_is_per_scan_and_switchable(client):
     assert abs(errors.mean()) < 0.004 and 0.004 < errors.std() < 0.010
     biased = lidar_at_front(client, robot, REALISTIC, seed=3)
     means = [np.mean(biased.scan().ranges[150:230] - biased.true_ranges()[150:230]) for _ in range(8)]
-    assert np.all(np.abs(means) < 0.025 + 0.003)
-    assert np.std(means) > 0.005  # a fresh bias every scan
+    # One bias for every scan of a sensor: the scan means differ only by the noise's mean (7 mm / sqrt(80)).
+    assert np.std(means) < 0.002
+    assert np.mean(means) == pytest.approx(biased.bias, abs=0.002)
+    biases = [lidar_at_front(client, robot, REALISTIC, seed=seed).bias for seed in range(6)]
+    assert all(abs(b) <= 0.025 for b in biases)
+    assert np.std(biases) > 0.005  # another sensor (seed), another bias
 
 
 def overhead_camera(client, config=None, profile=IDEAL, seed=0, renderer=None):
@@ -204,3 +208,19 @@ def test_robot_sensor_set_follows_the_base(client):
     p.resetBasePositionAndOrientation(robot, [0, 0, 0.415], p.getQuaternionFromEuler([0, 0, np.pi / 2]),
                                       physicsClientId=client)
     assert lidar.true_ranges()[190] > 6.0
+
+
+@pytest.mark.parametrize("frame", ["world", "base", "camera"])
+def test_camera_puts_an_off_centre_box_where_it_is(client, frame):
+    # Off centre in both image axes, so a cloud mirrored left-right or up-down lands elsewhere.
+    centre = np.array([0.3, 0.15, 0.01])
+    add_box(client, (0.05, 0.05, 0.01), centre)  # thin: the points are its top face
+    cam = overhead_camera(client, profile=IDEAL)
+    cloud = cam.capture(frame)
+    points = cloud.points
+    if frame == "camera":  # back to the world: the optical frame's pose
+        pose = cam.pose_fn()
+        points = points @ pose[:3, :3].T + pose[:3, 3]
+    assert len(points) > 200
+    np.testing.assert_allclose(points.mean(axis=0)[:2], centre[:2], atol=0.01)
+    assert points.mean(axis=0)[2] == pytest.approx(0.02, abs=0.005)
