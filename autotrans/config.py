@@ -266,7 +266,7 @@ class DisturbanceProfileConfig:
     wind_direction_deg: float = param(0.0, "mean wind direction in the world frame (deg, 0 = +x)")
     wind_direction_spread_deg: float = param(20.0, "1-sigma wander of the wind direction (deg)", min=0.0)
     depth_noise_k: float = param(1.0, "multiplier on the D415's RMS depth-error floor z^2*subpixel/(f*B)", min=0.0)
-    lidar_bias: bool = param(False, "draw the LMS511's per-scan systematic bias")
+    lidar_bias: bool = param(False, "draw the LMS511's systematic bias, once per sensor")
     lidar_noise: bool = param(True, "add the LMS511's statistical range noise")
     odometry_drift: float = param(0.0, "multiplier on the base's odometry noise (0 = exact odometry)", min=0.0)
 
