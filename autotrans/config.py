@@ -196,11 +196,12 @@ class CameraConfig:
     """
 
     width: int = param(
-        424, "image width (px); 424x240 is the D415's smallest 16:9 depth mode and the largest that keeps both fixed "
-        "cameras near 60 ms together on 2 cores (about 25-35 ms a frame with either renderer, benchmarks/"
-        "bench_sensors.py); 640x360 costs about twice that, and 100k points a camera is ample for 3 mm voxels",
-        min=16, max=1920)
-    height: int = param(240, "image height (px); keep 16:9 with the width for the D415's fields of view",
+        320, "rendered image width (px). Depth errors follow the modelled 1280x720 mode whatever is rendered, "
+        "so this only sets how densely the view is sampled (4.8 mm per pixel at 1.2 m). 320x180 keeps both fixed "
+        "cameras under 60 ms on 2 cores (47 ms with the TinyRenderer in a full session); 424x240 gives "
+        "grasp detection about 10 % more AP@50 but takes about 80 ms (benchmarks/bench_sensors.py, "
+        "bench_grasp_quality.py)", min=16, max=1920)
+    height: int = param(180, "rendered image height (px); keep 16:9 with the width for the D415's fields of view",
                         min=16, max=1080)
     vfov_deg: float = param(40.0, "vertical field of view (deg); 40 deg at 16:9 gives the D415's HFOV of about 65 deg",
                             min=1.0, max=170.0)
@@ -216,8 +217,12 @@ class CameraConfig:
         "real camera would be 3 times noisier)", min=16)
     subpixel: float = param(0.08, "stereo subpixel accuracy (px); Intel quotes < 0.1 on a textured target", min=0.0)
     baseline: float = param(0.055, "stereo baseline (m); 55 mm on the D415", min=0.001)
-    renderer: str = param("auto", "auto: EGL when its plugin loads, else the TinyRenderer; egl; tiny",
+    renderer: str = param("auto", "auto: the faster renderer for the cameras' image size: EGL when its plugin "
+                          "loads and images have at least egl_min_pixels, else the TinyRenderer; egl; tiny",
                           choices=("auto", "egl", "tiny"))
+    egl_min_pixels: int = param(
+        230_400, "image size (px) from which `auto` prefers EGL: on Mesa's llvmpipe an EGL frame costs about 25 ms "
+        "at any size, the TinyRenderer about 240 ns a pixel, so they cross near 640x360", min=1)
 
 
 @dataclass(frozen=True)

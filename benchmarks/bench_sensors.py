@@ -21,9 +21,11 @@ from autotrans.config import Config
 from autotrans.sim.frames import planar_matrix
 from autotrans.sim.scene import build_scene
 from autotrans.sim.sensors import SimDepthCamera, SimLidar, look_at, prepare_renderer
+from autotrans.sim.session import open_session
 from autotrans.sim.worlds import load_world
 
-RESOLUTIONS = [("default", None), ("640x360", (640, 360)), ("640x480", (640, 480)), ("1280x720", (1280, 720))]
+RESOLUTIONS = [("default", None), ("424x240", (424, 240)), ("640x360", (640, 360)), ("640x480", (640, 480)),
+               ("1280x720", (1280, 720))]
 
 
 def timed(fn, repeats: int) -> float:
@@ -69,6 +71,20 @@ def cameras(client, robot, base, config: Config, size):
     return fixed, hand, camera
 
 
+def session_row(config: Config, repeats: int) -> dict:
+    """The cameras as a trial uses them: the World's renderer choice, the real robot in the dock world."""
+    with open_session(config, seed=0, object_set="garbage", robot_at="pick") as session:
+        cameras = session.robot.cameras
+        fixed = [cameras["left"], cameras["right"]]
+        for _ in range(3):
+            for cam in cameras.values():
+                cam.capture("base")
+        both = timed(lambda: [cam.capture("base") for cam in fixed], repeats)
+        return {"renderer": session.world.renderer, "fixed_pair_ms": round(both, 1),
+                "fixed_pair_best_ms": round(timed.best, 1),
+                "hand_ms": round(timed(lambda: cameras["hand"].capture("base"), repeats), 1)}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=15)
@@ -107,14 +123,18 @@ def main() -> int:
                                    "scan_ms": round(timed(lidar.scan, 50), 3),
                                    "hits": int(np.isfinite(lidar.scan().ranges).sum())})
         p.disconnect(client)
+    session = session_row(config, args.repeats)
     result = {"load_average_before": load_before, "default_resolution": f"{config.camera.width}x{config.camera.height}",
-              "target_fixed_pair_ms": 60.0, "cameras": rows, "lidar": lidar_rows}
+              "target_fixed_pair_ms": 60.0, "cameras": rows, "lidar": lidar_rows, "session": session}
     print(f"load average before: {load_before}, after: {os.getloadavg()}")
     print(f"{'renderer':8} {'resolution':10} {'2 fixed (ms)':>12} {'best':>8} {'render only':>12} {'hand (ms)':>10} "
           f"{'points':>8}")
     for r in rows:
         print(f"{r['renderer']:8} {r['resolution']:10} {r['fixed_pair_ms']:12.1f} {r['fixed_pair_best_ms']:8.1f} "
               f"{r['fixed_pair_render_only_ms']:12.1f} {r['hand_ms']:10.1f} {r['fixed_pair_points']:8d}")
+    print(f"full session (dock world, garbage pile, the robot; default config, {session['renderer']} renderer): "
+          f"both fixed cameras {session['fixed_pair_ms']:.1f} ms (best {session['fixed_pair_best_ms']:.1f}), "
+          f"hand camera {session['hand_ms']:.1f} ms")
     for r in lidar_rows:
         print(f"lidar {r['beams']} beams, {r['threads']} thread(s): {r['scan_ms']:.3f} ms ({r['hits']} hits)")
     report.write("bench_sensors", result)

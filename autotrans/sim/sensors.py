@@ -41,12 +41,18 @@ _RENDERERS: dict[int, str] = {}
 _CV_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
 
 
-def prepare_renderer(client: int, choice: str = "auto") -> str:
+def prepare_renderer(client: int, choice: str = "auto", pixels: int | None = None,
+                     egl_min_pixels: int = 230_400) -> str:
     """Choose the renderer of a fresh client; call it before creating any body.
 
     Args:
         client: the PyBullet client id.
-        choice: "auto" (EGL when its plugin loads, else the TinyRenderer), "egl" or "tiny".
+        choice: "egl", "tiny", or "auto": EGL when its plugin loads and the cameras' images have at least
+            ``egl_min_pixels`` pixels, else the TinyRenderer. (On Mesa's llvmpipe an EGL frame costs about
+            25 ms whatever its size, while the TinyRenderer's cost grows with the pixels, so below about
+            640 x 360 the TinyRenderer is the faster one; benchmarks/bench_sensors.py measures both.)
+        pixels: pixels of the cameras' images; None counts as large (EGL when it loads).
+        egl_min_pixels: the image size from which "auto" prefers EGL.
 
     Returns:
         "egl" or "tiny", the renderer the client's cameras will use.
@@ -57,7 +63,8 @@ def prepare_renderer(client: int, choice: str = "auto") -> str:
     if choice not in ("auto", "egl", "tiny"):
         raise InputError(f"camera.renderer = {choice!r} is not one of 'auto', 'egl', 'tiny'")
     chosen = "tiny"
-    if choice in ("auto", "egl"):
+    small = pixels is not None and pixels < egl_min_pixels
+    if choice == "egl" or (choice == "auto" and not small):
         loader = pkgutil.get_loader("eglRenderer")
         plugin = -1
         if loader is not None:

@@ -120,7 +120,9 @@ class World:
         try:
             p.resetSimulation(physicsClientId=self.client)
             # The renderer must be chosen before any body exists: EGL only draws bodies made after it loads.
-            self.renderer = prepare_renderer(self.client, config.camera.renderer)
+            camera = config.camera
+            self.renderer = prepare_renderer(self.client, camera.renderer, camera.width * camera.height,
+                                             camera.egl_min_pixels)
             if gui:
                 p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
             p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=sim.solver_iterations,

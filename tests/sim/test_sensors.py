@@ -224,3 +224,20 @@ def test_camera_puts_an_off_centre_box_where_it_is(client, frame):
     assert len(points) > 200
     np.testing.assert_allclose(points.mean(axis=0)[:2], centre[:2], atol=0.01)
     assert points.mean(axis=0)[2] == pytest.approx(0.02, abs=0.005)
+
+
+def test_auto_renderer_takes_the_tinyrenderer_for_small_images_and_egl_for_large_ones():
+    c = p.connect(p.DIRECT)
+    try:
+        assert prepare_renderer(c, "auto", pixels=320 * 180, egl_min_pixels=230_400) == "tiny"
+    finally:
+        p.disconnect(c)
+    c = p.connect(p.DIRECT)
+    try:
+        large = prepare_renderer(c, "auto", pixels=1280 * 720, egl_min_pixels=230_400)
+        assert large in ("egl", "tiny")  # tiny only where the EGL plugin cannot load
+        import pkgutil
+        if pkgutil.get_loader("eglRenderer") is not None:
+            assert large == "egl"
+    finally:
+        p.disconnect(c)

@@ -81,7 +81,7 @@ def test_a_failing_world_disconnects_its_client(config, monkeypatch):
         connected.append(real_connect(*args, **kwargs))
         return connected[-1]
 
-    def failing_renderer(client, choice):
+    def failing_renderer(client, choice, *args):
         raise InputError("camera.renderer = 'egl': PyBullet's EGL plugin did not load")
 
     monkeypatch.setattr(world_module.p, "connect", connect)
