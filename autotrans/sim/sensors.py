@@ -81,6 +81,11 @@ def prepare_renderer(client: int, choice: str = "auto", pixels: int | None = Non
     return chosen
 
 
+def forget_renderer(client: int) -> None:
+    """Drop the renderer choice of a client that is being disconnected (PyBullet reuses client ids)."""
+    _RENDERERS.pop(client, None)
+
+
 def renderer_of(client: int) -> str:
     """The renderer :func:`prepare_renderer` chose for ``client`` ("tiny" when it was never called)."""
     return _RENDERERS.get(client, "tiny")

@@ -24,7 +24,7 @@ from autotrans.randomness import RandomStreams
 from autotrans.robot import Pose2D
 from autotrans.sim import quiet_native_output
 from autotrans.sim.frames import pose_to_matrix
-from autotrans.sim.sensors import prepare_renderer
+from autotrans.sim.sensors import forget_renderer, prepare_renderer
 from autotrans.sim.worlds import make_ground
 
 if TYPE_CHECKING:
@@ -214,6 +214,7 @@ class World:
         if self.client >= 0:
             with quiet_native_output():  # the EGL plugin says goodbye on stdout
                 p.disconnect(physicsClientId=self.client)
+            forget_renderer(self.client)
             self.client = -1
 
     def __enter__(self) -> World:
