@@ -129,7 +129,7 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
             runner.seed_blackboard(seeds)
             result = runner.run()
         summary: dict[str, Any] = {"tree": loaded.tree_id, "file": str(loaded.document.path), "seed": args.seed,
-                                   **result.as_dict()}
+                                   **result.as_dict(), "blackboard": runner.blackboard_snapshot()}
         if session is not None:
             summary["world"] = {"name": session.spec.name, **session.ground_truth()}
         write_json_atomic(out / "result.json", summary)

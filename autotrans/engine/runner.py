@@ -187,6 +187,11 @@ class Runner:
             py_trees.blackboard.Blackboard.set(absolute, value)
             self._write({"type": "blackboard", "key": absolute, "value": jsonable(value), "by": "--bb"})
 
+    def blackboard_snapshot(self) -> dict[str, Any]:
+        """Every blackboard entry now, in its JSON-ready form (big arrays summarised)."""
+        storage = py_trees.blackboard.Blackboard.storage
+        return {key: jsonable(value) for key, value in sorted(storage.items())}
+
     def run(self) -> RunResult:
         """Set the tree up, tick it to the end or the budget, and return how it ended."""
         py_trees.blackboard.Blackboard.enable_activity_stream(maximum_size=100_000)

@@ -66,6 +66,8 @@ def test_plan_grasp_runs_in_the_world_and_chooses_a_reachable_grasp(capsys, tmp_
     chosen = next(r for r in records if r["type"] == "blackboard" and r["key"] == "/grasp")["value"]
     assert chosen["type"] == "FeasibleGrasp" and len(chosen["q_grasp"]) == 6
     assert chosen["rank"] == round(chosen["w"] * chosen["h"] * chosen["v"], 6)
+    final = json.loads((tmp_path / "r" / "result.json").read_text())["blackboard"]
+    assert final["/grasp"] == chosen and final["/cloud"]["type"] == "PointCloud"
     capsys.readouterr()
 
 
