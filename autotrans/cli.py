@@ -99,7 +99,9 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
     seeds = _parse_bb(args.bb)
     if args.record and Path(args.record).suffix.lower() != ".gif":
         raise InputError(f"--record {args.record}: only GIF recordings are written; name the file *.gif")
-    in_world = args.world is not None or args.record is not None or "robot" in loaded.requires
+    # Any world option asks for the world, as does a tree whose nodes need the robot.
+    world_options = (args.world, args.objects, args.pick, args.drop, args.record)
+    in_world = any(option is not None for option in world_options) or args.gui or "robot" in loaded.requires
     missing = sorted(loaded.requires - {"clock", "config", "random", "robot"})
     if missing:
         raise InputError(f"{loaded.document.path}: tree {loaded.tree_id} needs {', '.join(missing)}, which no "
@@ -381,7 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     world = argparse.ArgumentParser(add_help=False)
     world.add_argument("--world", help="a world of assets/worlds, or a world file (default: scene.world, dock; "
-                       "`run` uses a world only when given one, or when the tree needs the robot)")
+                       "`run` uses a world when any of these options is given, or when the tree needs the robot)")
     world.add_argument("--objects", choices=("bags", "garbage", "tools", "fruits"),
                        help="the object set piled at the pick point (default: scene.object_set, garbage)")
     world.add_argument("--seed", type=int, default=0, help="fixes the pile, sensor noise, wind, odometry")
