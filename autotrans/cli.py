@@ -8,7 +8,6 @@ node, a bad config value...), reported as one line per problem on stderr, withou
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from collections.abc import Sequence
@@ -20,6 +19,7 @@ from autotrans import __version__
 from autotrans import config as config_module
 from autotrans.config import Config
 from autotrans.errors import InputError
+from autotrans.files import write_atomic, write_json_atomic
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -78,7 +78,7 @@ def cmd_render(args: argparse.Namespace, config: Config) -> int:
     loaded = _load(args.name, args.tree, config)
     output = render(loaded.root, args.format, name=loaded.tree_id)
     if args.output:
-        _write_atomic(Path(args.output), output)
+        write_atomic(Path(args.output), output)
         print(f"wrote {args.output}")
     elif isinstance(output, bytes):
         raise InputError(f"--format {args.format} is binary; give -o FILE")
@@ -90,7 +90,7 @@ def cmd_render(args: argparse.Namespace, config: Config) -> int:
 def cmd_run(args: argparse.Namespace, config: Config) -> int:
     """Run a tree to its end and write the run folder."""
     from autotrans.engine.render import to_dot
-    from autotrans.engine.runner import PlainClock, Runner, Trace, write_json_atomic
+    from autotrans.engine.runner import PlainClock, Runner, Trace
     from autotrans.randomness import RandomStreams
 
     if args.budget is not None:
@@ -111,7 +111,7 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
         out = Path(args.out) if args.out else Path(config.run.runs_dir) / (
             f"{loaded.tree_id}-{datetime.now(UTC).strftime('%Y%m%d-%H%M%S')}")
         out.mkdir(parents=True, exist_ok=True)
-        _write_atomic(out / "tree.dot", to_dot(loaded.root, loaded.tree_id))
+        write_atomic(out / "tree.dot", to_dot(loaded.root, loaded.tree_id))
         recorder = None
         if session is None:
             clock: Any = PlainClock(config.engine.tick_rate_hz)
@@ -169,7 +169,7 @@ def cmd_nodes(args: argparse.Namespace, config: Config) -> int:
 
     registry = default_registry()
     if args.groot:
-        _write_atomic(Path(args.groot), treenodes_model(registry, include_builtins=args.with_builtins))
+        write_atomic(Path(args.groot), treenodes_model(registry, include_builtins=args.with_builtins))
         print(f"wrote {args.groot} (import it in Groot2 as the node palette)")
         return EXIT_OK
     for spec in registry:
@@ -198,7 +198,7 @@ def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
     check_config(config.grasping, config.gripper)
     cloud = read_cloud(args.cloud)
     if args.viewpoint is not None:
-        viewpoint = _parse_vector(args.viewpoint, "--viewpoint")
+        viewpoint = np.array(_parse_numbers(args.viewpoint, "--viewpoint", "three numbers X,Y,Z", "0,0,0"))
         cloud = PointCloud(cloud.points, cloud.frame, viewpoint[None, :], None, cloud.normals, cloud.stamp)
     if len(cloud) == 0:
         raise InputError(f"{args.cloud}: the cloud holds no finite point")
@@ -219,8 +219,6 @@ def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
     if counts:
         print("counts: " + ", ".join(f"{key} {value}" for key, value in counts.items()))
     if args.json:
-        from autotrans.engine.runner import write_json_atomic
-
         write_json_atomic(Path(args.json), {
             "cloud": str(args.cloud), "points": len(cloud), "candidates": result.candidates_total,
             "timings_s": result.timings, "counts": counts,
@@ -304,42 +302,22 @@ def _parse_bb(entries: Sequence[str]) -> dict[str, str]:
 def _open_session(args: argparse.Namespace, config: Config, robot_at: str = "start") -> Any:
     from autotrans.sim.session import open_session
 
-    pick = _parse_point(args.pick, "--pick") if args.pick else None
-    drop = _parse_point(args.drop, "--drop") if args.drop else None
+    where = "two numbers X,Y in world metres"
+    pick = _parse_numbers(args.pick, "--pick", where, "34,17.5") if args.pick else None
+    drop = _parse_numbers(args.drop, "--drop", where, "50,5.5") if args.drop else None
     return open_session(config, args.seed, args.world or config.scene.world, args.objects or config.scene.object_set,
                         pick, drop, gui=args.gui or config.sim.gui, robot_at=robot_at)
 
 
-def _parse_point(text: str, option: str) -> tuple[float, float]:
+def _parse_numbers(text: str, option: str, what: str, example: str) -> tuple[float, ...]:
+    """Comma-separated numbers of an option; ``what`` names how many and which (e.g. "two numbers X,Y")."""
     try:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         values = ()
-    if len(values) != 2:
-        raise InputError(f"{option} {text!r}: expected two numbers X,Y in world metres, e.g. {option} 34,17.5")
-    return values  # type: ignore[return-value]
-
-
-def _parse_vector(text: str, option: str) -> Any:
-    import numpy as np
-
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) != 3:
-        raise InputError(f"{option} {text!r}: expected three numbers X,Y,Z, e.g. {option} 0,0,0")
-    return np.array(values)
-
-
-def _write_atomic(path: Path, content: str | bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(path.name + ".tmp")
-    if isinstance(content, bytes):
-        temporary.write_bytes(content)
-    else:
-        temporary.write_text(content, encoding="utf-8")
-    os.replace(temporary, path)
+    if len(values) != what.count(",") + 1:
+        raise InputError(f"{option} {text!r}: expected {what}, e.g. {option} {example}")
+    return values
 
 
 def _unicode_ok() -> bool:

@@ -9,7 +9,6 @@ direction and two fingers along the approach.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -17,6 +16,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from autotrans.config import GripperConfig
+from autotrans.files import save_image_atomic
 from autotrans.robot import Grasp, PointCloud
 
 
@@ -85,6 +85,4 @@ def grasp_picture(cloud: PointCloud, grasps: Sequence[Grasp], gripper: GripperCo
         draw.line([tuple(p) for p in outline], fill=colour, width=line_width)
         back = project(np.array([grasp.position, grasp.position - grasp.approach * 0.03]))
         draw.line([tuple(p) for p in back], fill=colour, width=line_width)
-    temporary = Path(path).with_name(Path(path).name + ".tmp.png")
-    image.save(temporary)
-    os.replace(temporary, path)
+    save_image_atomic(image, path, format="PNG")

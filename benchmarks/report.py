@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 from pathlib import Path
 from typing import Any
+
+from autotrans.files import write_json_atomic
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -19,10 +20,6 @@ def machine() -> dict[str, Any]:
 
 def write(name: str, data: dict[str, Any]) -> Path:
     """Write ``{"machine": ..., **data}`` to benchmarks/results/<name>.json and return the path."""
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    target = RESULTS / f"{name}.json"
-    temporary = target.with_suffix(".json.tmp")
-    temporary.write_text(json.dumps({"machine": machine(), **data}, indent=2, default=str) + "\n", encoding="utf-8")
-    os.replace(temporary, target)
+    target = write_json_atomic(RESULTS / f"{name}.json", {"machine": machine(), **data})
     print(f"wrote {target}")
     return target

@@ -17,7 +17,6 @@ import math
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
@@ -270,10 +269,3 @@ class Runner:
     def _write(self, record: dict[str, Any]) -> None:
         self.trace.write({"tick": self.ticks, "t_sim": round(self.clock.now(), 6),
                           "t_wall": round(time.perf_counter() - self._wall_start, 6), **record})
-
-
-def write_json_atomic(path: Path, data: Any) -> None:
-    """Write JSON to ``path`` through a temporary file, so a reader never sees half of it."""
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-    temporary.replace(path)

@@ -19,8 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +28,7 @@ import pybullet as p
 import trimesh
 
 from autotrans.errors import InputError
+from autotrans.files import write_atomic
 from autotrans.resources import assets_dir
 from autotrans.sim.frames import matrix_to_pose
 
@@ -362,14 +361,6 @@ def _urdf_text(name: str, mass: float, inertia: np.ndarray, material: Material, 
 """
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
-        handle.write(text)
-    os.replace(tmp, path)
-
-
 def generate(out_dir: Path | None = None, seed: int = 415) -> dict[str, list[ObjectSpec]]:
     """Write every object set under ``out_dir`` (``assets/objects`` by default) and return their specs.
 
@@ -400,9 +391,9 @@ def generate(out_dir: Path | None = None, seed: int = 415) -> dict[str, list[Obj
             principal = np.diag(rotation.T @ inertia @ rotation)
             material = MATERIALS[design.material]
             rgba = design.rgba or material.rgba
-            _write_atomic(folder / f"{design.name}.obj", _obj_text([visual]))
-            _write_atomic(folder / f"{design.name}_collision.obj", _obj_text(pieces))
-            _write_atomic(folder / f"{design.name}.urdf",
+            write_atomic(folder / f"{design.name}.obj", _obj_text([visual]))
+            write_atomic(folder / f"{design.name}_collision.obj", _obj_text(pieces))
+            write_atomic(folder / f"{design.name}.urdf",
                           _urdf_text(design.name, mass, principal, material, rgba))
             extents = visual.bounds[1] - visual.bounds[0]
             specs.append(ObjectSpec(
@@ -412,7 +403,7 @@ def generate(out_dir: Path | None = None, seed: int = 415) -> dict[str, list[Obj
                 rolling_friction=material.rolling,
                 rest=design.rest, folder=folder))
         index_rows = [{k: v for k, v in vars(s).items() if k != "folder"} for s in specs]
-        _write_atomic(folder / "index.json", json.dumps(index_rows, indent=1) + "\n")
+        write_atomic(folder / "index.json", json.dumps(index_rows, indent=1) + "\n")
         result[set_name] = specs
     return result
 

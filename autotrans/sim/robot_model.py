@@ -26,8 +26,6 @@ chain is exactly the official standard-DH chain.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,6 +33,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from autotrans.config import Config
+from autotrans.files import write_atomic
 from autotrans.resources import assets_dir
 
 URDF_NAME = "autotrans_robot.urdf"
@@ -329,17 +328,7 @@ def build_urdf(config: Config) -> str:
 
 def write_urdf(config: Config, path: Path | None = None) -> Path:
     """Write the URDF for ``config`` atomically and return its path (the packaged asset by default)."""
-    target = urdf_path() if path is None else Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8", newline="\n") as stream:
-            stream.write(build_urdf(config))
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return target
+    return write_atomic(urdf_path() if path is None else path, build_urdf(config))
 
 
 def main() -> None:

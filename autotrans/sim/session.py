@@ -16,6 +16,7 @@ from PIL import Image, ImageDraw
 
 from autotrans.config import Config
 from autotrans.errors import InputError
+from autotrans.files import save_image_atomic
 from autotrans.robot import Pose2D
 from autotrans.sim.disturbances import Wind, wind_for_scene
 from autotrans.sim.robot import SimRobot
@@ -96,11 +97,7 @@ class SimSession:
         draw = ImageDraw.Draw(image)
         draw.text((12, 10), "robot, basket and pile at the pick point", fill=(255, 255, 255))
         draw.text((panel[0] + 12, 10), "collection bin at the drop point", fill=(255, 255, 255))
-        target = Path(path)
-        temporary = target.with_name(target.name + ".tmp.png")
-        image.save(temporary)
-        temporary.replace(target)
-        return target
+        return save_image_atomic(image, path, format="PNG")
 
 
 def approach_pose(scene: Scene, config: Config, at: str = "pick") -> Pose2D:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -11,6 +9,7 @@ import numpy as np
 import pybullet as p
 from PIL import Image
 
+from autotrans.files import save_image_atomic
 from autotrans.sim import quiet_native_output
 from autotrans.sim.sensors import renderer_of
 
@@ -43,18 +42,6 @@ def render_rgb(client: int, target_xyz: Sequence[float], width: int = 1280, heig
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
 
 
-def _save_atomic(image: Image.Image, path: Path, **options: object) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        image.save(tmp, **options)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 def render_snapshot(client: int, target_xyz: Sequence[float], path: str | Path, width: int = 1280,
                     height: int = 720, distance: float = 5.0, heading_deg: float = 30.0,
                     elevation_deg: float = 45.0) -> Path:
@@ -66,7 +53,7 @@ def render_snapshot(client: int, target_xyz: Sequence[float], path: str | Path, 
     """
     image = render_rgb(client, target_xyz, width, height, distance, heading_deg, elevation_deg)
     path = Path(path)
-    _save_atomic(Image.fromarray(image), path, format="PNG")
+    save_image_atomic(Image.fromarray(image), path, format="PNG")
     return path
 
 
@@ -104,6 +91,6 @@ class FrameRecorder:
             raise ValueError("no frames captured; call capture() during the run")
         images = [Image.fromarray(frame) for frame in self.frames]
         path = Path(path)
-        _save_atomic(images[0], path, format="GIF", save_all=True, append_images=images[1:],
+        save_image_atomic(images[0], path, format="GIF", save_all=True, append_images=images[1:],
                      duration=int(round(1000.0 / fps)), loop=0)
         return path

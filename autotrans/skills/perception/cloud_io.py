@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import bisect
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from autotrans.errors import InputError
+from autotrans.files import write_atomic
 from autotrans.robot import PointCloud
 
 PCD_ENCODINGS = ("ascii", "binary", "binary_compressed")
@@ -68,20 +67,6 @@ def _read_bytes(path: Path) -> bytes:
     if not raw.strip():
         raise InputError(f"{path}: the file is empty (byte 0); write a point cloud with a header and points")
     return raw
-
-
-def _atomic_write(path: Path, payload: bytes) -> None:
-    """Write via a temporary file in the same folder, so readers never see half a file."""
-    handle, temp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.",
-                                    suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(payload)
-        os.replace(temp, path)
-    except BaseException:
-        if os.path.exists(temp):
-            os.unlink(temp)
-        raise
 
 
 def _assemble(path: Path, xyz: np.ndarray, normals: np.ndarray | None, viewpoints: np.ndarray,
@@ -612,7 +597,7 @@ def write_pcd(path: str | Path, cloud: PointCloud, encoding: str = "binary",
             block = b"".join(np.ascontiguousarray(table[name]).tobytes() for name, _ in columns)
             packed = lzf_compress(block)
             body = np.array([len(packed), len(block)], dtype="<u4").tobytes() + packed
-    _atomic_write(Path(path), head + body)
+    write_atomic(path, head + body)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -850,4 +835,4 @@ def write_ply(path: str | Path, cloud: PointCloud, binary: bool = True) -> None:
         rows = [" ".join(f"{v:.9g}" for v in row) for row in table.tolist()]
         rows += [" ".join(f"{v:.9g}" for v in row) for row in cameras.tolist()]
         body = ("\n".join(rows) + "\n").encode("ascii") if rows else b""
-    _atomic_write(Path(path), head + body)
+    write_atomic(path, head + body)
