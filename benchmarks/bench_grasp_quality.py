@@ -20,6 +20,7 @@ import statistics
 import numpy as np
 import report  # benchmarks/report.py, beside this script
 import trimesh
+from arm_poses import tool_down
 
 from autotrans.config import Config
 from autotrans.robot import JointTrajectory
@@ -27,8 +28,6 @@ from autotrans.sim.objects import OBJECT_SETS
 from autotrans.sim.session import SimSession, open_session
 from autotrans.skills.grasping.detector import STAGES, detect_grasps
 from autotrans.skills.grasping.quality import MeshScene, average_precision, evaluate_grasps
-from autotrans.skills.manipulation import kinematics
-from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.perception.pointcloud import crop_box, merge
 
 # The picking area in the base frame: the floor in front of the robot around the pile.
@@ -44,19 +43,6 @@ def meshes_in_base(session: SimSession) -> list[trimesh.Trimesh]:
         mesh.apply_transform(to_base @ session.scene.object_pose(name))
         meshes.append(mesh)
     return meshes
-
-
-def hand_camera_pose(config: Config, session: SimSession) -> np.ndarray:
-    """Arm joints putting the hand 0.75 m above the pile's centre, tool axis (and hand camera) down."""
-    mount = kinematics.base_to_arm(config.arm)
-    flange = np.eye(4)
-    flange[:3, :3] = np.diag([1.0, -1.0, -1.0])
-    flange[:3, 3] = [config.robot.camera_target[0], 0.0, 0.75]
-    home = np.array(config.arm.home)
-    solutions = kinematics.inverse(np.linalg.inv(mount) @ flange, config.arm, q_ref=home)
-    scene = CollisionScene.from_config(config)
-    free = [q for q in solutions if not scene.in_collision(q, config.gripper.max_width)]
-    return min(free, key=lambda q: float(np.abs(q - home).sum()))
 
 
 def evaluate(cloud, config: Config, meshes: MeshScene, seed: int) -> dict:
@@ -80,7 +66,8 @@ def bench(object_set: str, seed: int, config: Config) -> dict[str, dict]:
         cameras = session.robot.cameras
         fixed = crop_box(merge([cameras["left"].capture("base"), cameras["right"].capture("base")]), AREA_LO, AREA_HI)
         rows = {"fixed cameras": evaluate(fixed, config, meshes, seed)}
-        target = hand_camera_pose(config, session)
+        # The hand 0.75 m above the pile's centre, the tool axis (and the hand camera) down.
+        target = tool_down(config, (config.robot.camera_target[0], 0.0, 0.75))
         session.robot.arm.follow(JointTrajectory([4.0], [target]))
         session.world.step_for(4.5)
         # The hand-eye view is taken with the objects where they are now (the arm may have nudged none).

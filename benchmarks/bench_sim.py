@@ -22,13 +22,12 @@ import time
 import numpy as np
 import pybullet as p
 import report  # benchmarks/report.py, beside this script
+from arm_poses import tool_down
 
 from autotrans.config import Config
 from autotrans.robot import JointTrajectory, Pose2D
 from autotrans.sim.session import open_session
 from autotrans.sim.world import World
-from autotrans.skills.manipulation import kinematics
-from autotrans.skills.manipulation.collision import CollisionScene
 
 TARGETS = {"driving": 20.0, "manipulating": 3.0}
 
@@ -71,18 +70,6 @@ def bench_driving(config: Config, seconds: float) -> dict[str, float]:
                 "collisions": float(robot.collision_count)}
 
 
-def _hand_down(config: Config, xy_base: tuple[float, float], height: float) -> np.ndarray:
-    """Arm joints putting the hand straight down with its base ``height`` above the floor at ``xy_base``."""
-    mount = kinematics.base_to_arm(config.arm)
-    flange = np.eye(4)
-    flange[:3, :3] = np.diag([1.0, -1.0, -1.0])  # tool axis down
-    flange[:3, 3] = [xy_base[0], xy_base[1], height + config.gripper.palm_offset]
-    solutions = kinematics.inverse(np.linalg.inv(mount) @ flange, config.arm, q_ref=np.array(config.arm.home))
-    scene = CollisionScene.from_config(config)
-    free = [q for q in solutions if not scene.in_collision(q, config.gripper.max_width)]
-    return min(free, key=lambda q: float(np.abs(q - np.array(config.arm.home)).sum()))
-
-
 def bench_manipulating(config: Config, seconds: float) -> dict[str, float]:
     """Real-time factor while the arm sweeps through the 15-item garbage pile and the gripper cycles."""
     with open_session(config, seed=0, object_set="garbage", robot_at="pick") as session:
@@ -91,7 +78,8 @@ def bench_manipulating(config: Config, seconds: float) -> dict[str, float]:
         world.step_for(0.5)
         # Hand down, fingertips 2 cm above the floor, sweeping across the pile (1.35 m ahead of the base centre).
         height = config.gripper.hand_depth + 0.02
-        poses = [_hand_down(config, (1.25, 0.25), height), _hand_down(config, (1.45, -0.25), height)]
+        reach = height + config.gripper.palm_offset
+        poses = [tool_down(config, (1.25, 0.25, reach)), tool_down(config, (1.45, -0.25, reach))]
         state = {"next": 0}
 
         def command(i: int) -> None:
