@@ -104,12 +104,16 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
     in_world = any(option is not None for option in world_options) or args.gui or "robot" in loaded.requires
     missing = sorted(loaded.requires - {"clock", "config", "random", "robot"})
     if missing:
-        raise InputError(f"{loaded.document.path}: tree {loaded.tree_id} needs {', '.join(missing)}, which no "
-                         f"run provides")
+        raise InputError(
+            f"{loaded.document.path}: tree {loaded.tree_id} needs {', '.join(missing)}, which no run provides"
+        )
     session = _open_session(args, config, robot_at=args.at) if in_world else None
     try:
-        out = Path(args.out) if args.out else Path(config.run.runs_dir) / (
-            f"{loaded.tree_id}-{datetime.now(UTC).strftime('%Y%m%d-%H%M%S')}")
+        out = (
+            Path(args.out)
+            if args.out
+            else Path(config.run.runs_dir) / (f"{loaded.tree_id}-{datetime.now(UTC).strftime('%Y%m%d-%H%M%S')}")
+        )
         out.mkdir(parents=True, exist_ok=True)
         write_atomic(out / "tree.dot", to_dot(loaded.root, loaded.tree_id))
         recorder = None
@@ -130,8 +134,13 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
             runner = Runner(loaded, config, clock, step, resources, trace=Trace(stream), on_tick=watch)
             runner.seed_blackboard(seeds)
             result = runner.run()
-        summary: dict[str, Any] = {"tree": loaded.tree_id, "file": str(loaded.document.path), "seed": args.seed,
-                                   **result.as_dict(), "blackboard": runner.blackboard_snapshot()}
+        summary: dict[str, Any] = {
+            "tree": loaded.tree_id,
+            "file": str(loaded.document.path),
+            "seed": args.seed,
+            **result.as_dict(),
+            "blackboard": runner.blackboard_snapshot(),
+        }
         if session is not None:
             summary["world"] = {"name": session.spec.name, **session.ground_truth()}
         write_json_atomic(out / "result.json", summary)
@@ -140,8 +149,10 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
     finally:
         if session is not None:
             session.close()
-    print(f"{loaded.tree_id}: {result.status} after {result.sim_time:.3f} s simulated ({result.ticks} ticks, "
-          f"{result.wall_time:.3f} s wall): {result.reason}")
+    print(
+        f"{loaded.tree_id}: {result.status} after {result.sim_time:.3f} s simulated ({result.ticks} ticks, "
+        f"{result.wall_time:.3f} s wall): {result.reason}"
+    )
     print(f"run folder: {out}")
     if args.record:
         print(f"recording: {args.record}")
@@ -178,8 +189,9 @@ def cmd_nodes(args: argparse.Namespace, config: Config) -> int:
         if spec.description:
             print(f"    {spec.description}")
         for port in spec.ports:
-            flag = "required" if port.required else (f"default {port.default}" if port.default is not None
-                                                     else "optional")
+            flag = (
+                "required" if port.required else (f"default {port.default}" if port.default is not None else "optional")
+            )
             about = f": {port.description}" if port.description else ""
             print(f"    {port.direction.value:<6} {port.name} ({port.type_name}, {flag}){about}")
     return EXIT_OK
@@ -204,12 +216,15 @@ def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
         raise InputError(f"{args.cloud}: the cloud holds no finite point")
     result = detect_grasps(cloud, config.grasping, config.gripper, RandomStreams(args.seed)("grasp_detection"))
     counts = result.counts
-    print(f"{args.cloud}: {len(cloud)} points, viewpoint {np.round(cloud.viewpoints[0], 3).tolist()}; "
-          f"{result.candidates_total} valid candidates, {len(result.grasps)} after NMS")
+    print(
+        f"{args.cloud}: {len(cloud)} points, viewpoint {np.round(cloud.viewpoints[0], 3).tolist()}; "
+        f"{result.candidates_total} valid candidates, {len(result.grasps)} after NMS"
+    )
     names = [name[:5] for name in PART_NAMES]
-    print(f"{'#':>3} {'score':>6} " + " ".join(f"{n:>5}" for n in names)
-          + f" {'width':>6}  {'position (m)':<24} approach")
-    for index, grasp in enumerate(result.grasps[:args.top]):
+    print(
+        f"{'#':>3} {'score':>6} " + " ".join(f"{n:>5}" for n in names) + f" {'width':>6}  {'position (m)':<24} approach"
+    )
+    for index, grasp in enumerate(result.grasps[: args.top]):
         parts = " ".join(f"{grasp.parts.get(name, 0.0):5.2f}" for name in PART_NAMES)
         position = ", ".join(f"{v:+.3f}" for v in grasp.position)
         approach = ", ".join(f"{v:+.2f}" for v in grasp.approach)
@@ -219,11 +234,27 @@ def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
     if counts:
         print("counts: " + ", ".join(f"{key} {value}" for key, value in counts.items()))
     if args.json:
-        write_json_atomic(Path(args.json), {
-            "cloud": str(args.cloud), "points": len(cloud), "candidates": result.candidates_total,
-            "timings_s": result.timings, "counts": counts,
-            "grasps": [{"score": g.score, "parts": dict(g.parts), "width": g.width, "position": g.position.tolist(),
-                        "rotation": g.rotation.tolist(), "frame": g.frame} for g in result.grasps]})
+        write_json_atomic(
+            Path(args.json),
+            {
+                "cloud": str(args.cloud),
+                "points": len(cloud),
+                "candidates": result.candidates_total,
+                "timings_s": result.timings,
+                "counts": counts,
+                "grasps": [
+                    {
+                        "score": g.score,
+                        "parts": dict(g.parts),
+                        "width": g.width,
+                        "position": g.position.tolist(),
+                        "rotation": g.rotation.tolist(),
+                        "frame": g.frame,
+                    }
+                    for g in result.grasps
+                ],
+            },
+        )
         print(f"wrote {args.json}")
     if args.output:
         from autotrans.pictures import grasp_picture
@@ -241,9 +272,11 @@ def cmd_sim_show(args: argparse.Namespace, config: Config) -> int:
         output = Path(args.output)
         session.snapshot(output)
         scene = session.scene
-        print(f"world {session.spec.name}: {len(scene.objects)} objects piled at "
-              f"({scene.pick[0]:g}, {scene.pick[1]:g}), bin at ({scene.drop[0]:g}, {scene.drop[1]:g}), "
-              f"robot at {session.robot.base_pose()} ({session.world.renderer} renderer)")
+        print(
+            f"world {session.spec.name}: {len(scene.objects)} objects piled at "
+            f"({scene.pick[0]:g}, {scene.pick[1]:g}), bin at ({scene.drop[0]:g}, {scene.drop[1]:g}), "
+            f"robot at {session.robot.base_pose()} ({session.world.renderer} renderer)"
+        )
         print(f"wrote {output}")
         if args.clouds:
             _save_clouds(session, Path(args.clouds))
@@ -259,15 +292,16 @@ def _save_clouds(session: Any, folder: Path) -> None:
 
     folder.mkdir(parents=True, exist_ok=True)
     cameras = session.robot.cameras
-    clouds = {"fixed_cameras.pcd": merge([cameras["left"].capture("base"), cameras["right"].capture("base")]),
-              "hand_camera.pcd": cameras["hand"].capture("base")}
+    clouds = {
+        "fixed_cameras.pcd": merge([cameras["left"].capture("base"), cameras["right"].capture("base")]),
+        "hand_camera.pcd": cameras["hand"].capture("base"),
+    }
     for name, cloud in clouds.items():
         if len(cloud) == 0:
             print(f"{name}: the camera sees nothing but the robot itself (masked out); not written")
             continue
         write_pcd(folder / name, cloud, encoding="binary_compressed")
-        print(f"wrote {folder / name} ({len(cloud)} points, robot base frame); try `autotrans grasps "
-              f"{folder / name}`")
+        print(f"wrote {folder / name} ({len(cloud)} points, robot base frame); try `autotrans grasps {folder / name}`")
 
 
 def cmd_config(args: argparse.Namespace, config: Config) -> int:
@@ -294,7 +328,7 @@ def _parse_bb(entries: Sequence[str]) -> dict[str, str]:
     for entry in entries:
         key, sep, value = entry.partition("=")
         if not sep or not key.strip():
-            raise InputError(f"--bb {entry!r}: expected key=value, e.g. --bb goal=\"1.5;2;0\"")
+            raise InputError(f'--bb {entry!r}: expected key=value, e.g. --bb goal="1.5;2;0"')
         values[key.strip()] = value
     return values
 
@@ -305,8 +339,16 @@ def _open_session(args: argparse.Namespace, config: Config, robot_at: str = "sta
     where = "two numbers X,Y in world metres"
     pick = _parse_numbers(args.pick, "--pick", where, "34,17.5") if args.pick else None
     drop = _parse_numbers(args.drop, "--drop", where, "50,5.5") if args.drop else None
-    return open_session(config, args.seed, args.world or config.scene.world, args.objects or config.scene.object_set,
-                        pick, drop, gui=args.gui or config.sim.gui, robot_at=robot_at)
+    return open_session(
+        config,
+        args.seed,
+        args.world or config.scene.world,
+        args.objects or config.scene.object_set,
+        pick,
+        drop,
+        gui=args.gui or config.sim.gui,
+        robot_at=robot_at,
+    )
 
 
 def _parse_numbers(text: str, option: str, what: str, example: str) -> tuple[float, ...]:
@@ -351,19 +393,33 @@ def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--config", metavar="FILE", help="TOML file of config overrides")
-    common.add_argument("--set", metavar="SECTION.KEY=VALUE", action="append", default=[],
-                        help="override one config value (repeatable), e.g. --set engine.tick_rate_hz=20")
+    common.add_argument(
+        "--set",
+        metavar="SECTION.KEY=VALUE",
+        action="append",
+        default=[],
+        help="override one config value (repeatable), e.g. --set engine.tick_rate_hz=20",
+    )
 
-    parser = argparse.ArgumentParser(prog="autotrans", description="Open-world transport for a mobile "
-                                     "manipulator in simulation: behaviour trees over grasping and navigation.")
+    parser = argparse.ArgumentParser(
+        prog="autotrans",
+        description="Open-world transport for a mobile "
+        "manipulator in simulation: behaviour trees over grasping and navigation.",
+    )
     parser.add_argument("--version", action="version", version=f"autotrans {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     world = argparse.ArgumentParser(add_help=False)
-    world.add_argument("--world", help="a world of assets/worlds, or a world file (default: scene.world, dock; "
-                       "`run` uses a world when any of these options is given, or when the tree needs the robot)")
-    world.add_argument("--objects", choices=("bags", "garbage", "tools", "fruits"),
-                       help="the object set piled at the pick point (default: scene.object_set, garbage)")
+    world.add_argument(
+        "--world",
+        help="a world of assets/worlds, or a world file (default: scene.world, dock; "
+        "`run` uses a world when any of these options is given, or when the tree needs the robot)",
+    )
+    world.add_argument(
+        "--objects",
+        choices=("bags", "garbage", "tools", "fruits"),
+        help="the object set piled at the pick point (default: scene.object_set, garbage)",
+    )
     world.add_argument("--seed", type=int, default=0, help="fixes the pile, sensor noise, wind, odometry")
     world.add_argument("--pick", metavar="X,Y", help="pick point (default: the world's)")
     world.add_argument("--drop", metavar="X,Y", help="drop point, where the bin stands (default: the world's)")
@@ -386,15 +442,29 @@ def build_parser() -> argparse.ArgumentParser:
     sub = commands.add_parser("run", parents=[common, world], help="run a tree to its end")
     sub.add_argument("name", metavar="NAME|FILE", help="a tree ID, a file stem in trees/, or a path")
     sub.add_argument("--tree", metavar="ID", help="which tree of the file (default: its main tree)")
-    sub.add_argument("--bb", metavar="KEY=VALUE", action="append", default=[],
-                     help="set a root blackboard entry before the run (repeatable)")
+    sub.add_argument(
+        "--bb",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="set a root blackboard entry before the run (repeatable)",
+    )
     sub.add_argument("--out", metavar="DIR", help="run folder (default: runs/<tree>-<time>)")
     sub.add_argument("--budget", type=float, metavar="SECONDS", help="simulated-time budget (run.time_budget_s)")
     sub.add_argument("--watch", action="store_true", help="show the live tree with statuses")
-    sub.add_argument("--speed", type=float, default=1.0, metavar="X",
-                     help="with --watch: simulated seconds per wall second (0 = as fast as possible)")
-    sub.add_argument("--at", default="start", choices=("start", "pick", "drop"),
-                     help="in a world: where the robot starts (default: the world's start)")
+    sub.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="with --watch: simulated seconds per wall second (0 = as fast as possible)",
+    )
+    sub.add_argument(
+        "--at",
+        default="start",
+        choices=("start", "pick", "drop"),
+        help="in a world: where the robot starts (default: the world's start)",
+    )
     sub.add_argument("--record", metavar="FILE.gif", help="record a chase-camera GIF of the run (implies a world)")
     sub.set_defaults(func=cmd_run)
 
@@ -405,8 +475,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub = commands.add_parser("grasps", parents=[common], help="detect grasps in a PCD or PLY point-cloud file")
     sub.add_argument("cloud", metavar="CLOUD", help="a .pcd (ascii, binary, binary_compressed) or .ply file")
-    sub.add_argument("--viewpoint", metavar="X,Y,Z", help="camera position in the cloud's frame (default: "
-                     "the file's VIEWPOINT); normals are turned toward it")
+    sub.add_argument(
+        "--viewpoint",
+        metavar="X,Y,Z",
+        help="camera position in the cloud's frame (default: the file's VIEWPOINT); normals are turned toward it",
+    )
     sub.add_argument("--top", type=int, default=10, metavar="N", help="grasps to print and highlight (default 10)")
     sub.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
     sub.add_argument("--json", metavar="FILE", help="write every grasp, the timings and the counts as JSON")
@@ -417,10 +490,17 @@ def build_parser() -> argparse.ArgumentParser:
     sim_commands = sim.add_subparsers(dest="sim_command", required=True, metavar="COMMAND")
     sub = sim_commands.add_parser("show", parents=[common, world], help="build a scene and save a picture of it")
     sub.add_argument("-o", "--output", default="scene.png", metavar="PICTURE.png", help="default scene.png")
-    sub.add_argument("--at", default="pick", choices=("start", "pick", "drop"),
-                     help="where the robot stands: the world's start, or at work at the pick or drop point")
-    sub.add_argument("--clouds", metavar="DIR", help="also save the fixed cameras' and the hand camera's clouds "
-                     "as PCD files (robot base frame)")
+    sub.add_argument(
+        "--at",
+        default="pick",
+        choices=("start", "pick", "drop"),
+        help="where the robot stands: the world's start, or at work at the pick or drop point",
+    )
+    sub.add_argument(
+        "--clouds",
+        metavar="DIR",
+        help="also save the fixed cameras' and the hand camera's clouds as PCD files (robot base frame)",
+    )
     sub.set_defaults(func=cmd_sim_show)
 
     sub = commands.add_parser("config", parents=[common], help="print the effective configuration as TOML")

@@ -25,8 +25,14 @@ from typing import Any
 from autotrans.errors import InputError
 
 
-def param(default: Any, help: str, *, min: float | None = None, max: float | None = None,
-          choices: tuple[Any, ...] | None = None) -> Any:
+def param(
+    default: Any,
+    help: str,
+    *,
+    min: float | None = None,
+    max: float | None = None,
+    choices: tuple[Any, ...] | None = None,
+) -> Any:
     """A config field with its one-line help and its bounds."""
     metadata: dict[str, Any] = {"help": help}
     if min is not None:
@@ -54,8 +60,9 @@ def section(cls: type) -> Any:
 class EngineConfig:
     """The tree engine: loading and ticking."""
 
-    tick_rate_hz: float = param(40.0, "tree ticks per simulated second (the paper's controller ran at 40 Hz)",
-                                min=1.0, max=1000.0)
+    tick_rate_hz: float = param(
+        40.0, "tree ticks per simulated second (the paper's controller ran at 40 Hz)", min=1.0, max=1000.0
+    )
     max_tree_file_bytes: int = param(1_048_576, "largest tree file the loader reads", min=1024)
     max_loops_per_tick: int = param(
         10_000,
@@ -69,8 +76,7 @@ class EngineConfig:
 class RunConfig:
     """One run of a tree."""
 
-    time_budget_s: float = param(3600.0, "simulated seconds a run may take before it is stopped as failed",
-                                 min=0.001)
+    time_budget_s: float = param(3600.0, "simulated seconds a run may take before it is stopped as failed", min=0.001)
     runs_dir: str = param("runs", "where run folders are written unless --out is given")
     record_fps: float = param(10.0, "--record: frames per simulated second of the GIF", min=0.1, max=40.0)
     record_size: tuple[int, int] = param((480, 270), "--record: frame width and height (px)")
@@ -91,30 +97,42 @@ class ArmConfig:
     d6: float = param(0.0922, "DH d6 (m)")
     joint_min: tuple[float, ...] = param(
         (-6.283185, -6.283185, -3.141593, -6.283185, -6.283185, -6.283185),
-        "lower joint limits (rad); the elbow is +-180 degrees as in the ROS model")
+        "lower joint limits (rad); the elbow is +-180 degrees as in the ROS model",
+    )
     joint_max: tuple[float, ...] = param(
-        (6.283185, 6.283185, 3.141593, 6.283185, 6.283185, 6.283185), "upper joint limits (rad)")
+        (6.283185, 6.283185, 3.141593, 6.283185, 6.283185, 6.283185), "upper joint limits (rad)"
+    )
     max_velocity: tuple[float, ...] = param(
         (2.094395, 2.094395, 3.141593, 3.141593, 3.141593, 3.141593),
-        "joint speed limits (rad/s): 120 deg/s base and shoulder, 180 deg/s the others")
+        "joint speed limits (rad/s): 120 deg/s base and shoulder, 180 deg/s the others",
+    )
     max_effort: tuple[float, ...] = param((330.0, 330.0, 150.0, 56.0, 56.0, 56.0), "joint torque limits (N m)")
-    shoulder_offset: float = param(0.220941, "lateral offset of the upper-arm tube from the DH plane, along the "
-                                   "joint axes (m), ur_description's shoulder_offset; the DH chain leaves it out")
-    elbow_offset: float = param(0.049042, "step back of the forearm tube from the upper arm, along the joint axes "
-                                "(m), ur_description's elbow_offset")
+    shoulder_offset: float = param(
+        0.220941,
+        "lateral offset of the upper-arm tube from the DH plane, along the "
+        "joint axes (m), ur_description's shoulder_offset; the DH chain leaves it out",
+    )
+    elbow_offset: float = param(
+        0.049042,
+        "step back of the forearm tube from the upper arm, along the joint axes (m), ur_description's elbow_offset",
+    )
     link_radii: tuple[float, ...] = param(
         (0.075, 0.075, 0.075, 0.06, 0.046, 0.046, 0.045),
-        "collision radii of base, shoulder, upper arm, forearm, wrist 1, wrist 2, wrist 3 (m)")
+        "collision radii of base, shoulder, upper arm, forearm, wrist 1, wrist 2, wrist 3 (m)",
+    )
     mount_xyz: tuple[float, float, float] = param(
-        (0.66, 0.0, 0.83), "position of the arm's DH base frame in the robot base frame (m): on the deck, 10 cm "
+        (0.66, 0.0, 0.83),
+        "position of the arm's DH base frame in the robot base frame (m): on the deck, 10 cm "
         "from its front edge, so the upper arm clears the deck when reaching down to the floor in front "
-        "(0.52 reached only a strip of floor 1.2 m ahead)")
+        "(0.52 reached only a strip of floor 1.2 m ahead)",
+    )
     mount_yaw: float = param(3.141593, "yaw of the DH base frame in the base frame (rad); pi makes q = 0 reach forward")
     # The skeleton's guess (0, -2, 2.3, -1.87, -pi/2, 0) put the hand 0.17 m in front of the base, in the
     # fixed cameras' view; this one turns the arm back over the deck, tool down, fingertips above the basket rim.
     home: tuple[float, ...] = param(
         (3.141593, -2.2, 2.3, -1.671, -1.570796, 0.0),
-        "joint positions of the stowed pose (rad): flange at (0.335, -0.164, 1.303) in the base frame, tool down")
+        "joint positions of the stowed pose (rad): flange at (0.335, -0.164, 1.303) in the base frame, tool down",
+    )
 
 
 @dataclass(frozen=True)
@@ -131,7 +149,8 @@ class GripperConfig:
     payload: float = param(5.0, "rated payload (kg)", min=0.0)
     finger_speed: float = param(0.15, "pad closing speed (m/s)", min=0.001)
     pad_size: tuple[float, float, float] = param(
-        (0.022, 0.00635, 0.0375), "pad box: width across the finger, thickness, length along the approach (m)")
+        (0.022, 0.00635, 0.0375), "pad box: width across the finger, thickness, length along the approach (m)"
+    )
     finger_width: float = param(0.01, "finger thickness along the closing direction, for grasp detection (m)")
     outer_diameter: float = param(0.105, "distance across the outside of both open fingers (m)")
     hand_depth: float = param(0.06, "finger length from the hand base to the tips (m)")
@@ -150,20 +169,22 @@ class RobotConfig:
     base_size: tuple[float, float, float] = param((1.52, 1.38, 0.83), "base length, width, height (m)")
     base_mass: float = param(280.0, "base mass (kg); a Warthog weighs about 280 kg", min=1.0)
     basket_size: tuple[float, float, float] = param(
-        (0.51, 0.605, 0.195), "basket inside length, width, height (m), open at the top")
+        (0.51, 0.605, 0.195), "basket inside length, width, height (m), open at the top"
+    )
     basket_xy: tuple[float, float] = param((-0.18, 0.0), "basket centre on the top deck, base frame (m)")
     left_camera_position: tuple[float, float, float] = param(
-        (0.72, 0.52, 0.95), "left fixed camera position, base frame (m)")
+        (0.72, 0.52, 0.95), "left fixed camera position, base frame (m)"
+    )
     right_camera_position: tuple[float, float, float] = param(
-        (0.72, -0.52, 0.95), "right fixed camera position, base frame (m)")
+        (0.72, -0.52, 0.95), "right fixed camera position, base frame (m)"
+    )
     camera_target: tuple[float, float, float] = param(
-        (1.35, 0.0, 0.0), "point on the floor both fixed cameras look at, base frame (m)")
-    lidar_position: tuple[float, float, float] = param(
-        (0.80, 0.0, 0.40), "lidar position at the front, base frame (m)")
+        (1.35, 0.0, 0.0), "point on the floor both fixed cameras look at, base frame (m)"
+    )
+    lidar_position: tuple[float, float, float] = param((0.80, 0.0, 0.40), "lidar position at the front, base frame (m)")
     hand_camera_offset: tuple[float, float, float] = param(
-        (0.0, 0.07, 0.04), "hand-eye camera position in the flange frame (m), looking along the tool axis")
-
-
+        (0.0, 0.07, 0.04), "hand-eye camera position in the flange frame (m), looking along the tool axis"
+    )
 
 
 @dataclass(frozen=True)
@@ -173,17 +194,24 @@ class LidarConfig:
     Source: SICK LMS5xx operating instructions and knowledge base (REFERENCE.md, "Sensors").
     """
 
-    fov_deg: float = param(190.0, "field of view (deg); the LMS511 scans -5 to 185 deg, centred on the forward axis",
-                           min=1.0, max=360.0)
+    fov_deg: float = param(
+        190.0, "field of view (deg); the LMS511 scans -5 to 185 deg, centred on the forward axis", min=1.0, max=360.0
+    )
     beams: int = param(381, "beams per scan; 381 is the LMS511's 0.5 deg step over 190 deg", min=2, max=16384)
-    range_min: float = param(0.05, "shortest reported range (m), ours: closer returns (the robot itself) are dropped",
-                             min=0.0)
+    range_min: float = param(
+        0.05, "shortest reported range (m), ours: closer returns (the robot itself) are dropped", min=0.0
+    )
     range_max: float = param(80.0, "longest range (m); LMS511 PRO reaches about 80 m", min=0.1)
-    bias_max: float = param(0.025, "systematic error bound (m): each sensor draws one bias U(-b, b) for all its scans "
-                            "(a calibration offset, not noise); SICK gives +-25 mm at 1-10 m", min=0.0)
+    bias_max: float = param(
+        0.025,
+        "systematic error bound (m): each sensor draws one bias U(-b, b) for all its scans "
+        "(a calibration offset, not noise); SICK gives +-25 mm at 1-10 m",
+        min=0.0,
+    )
     noise_sigma: float = param(0.007, "statistical error 1 sigma (m); SICK gives 6-7 mm at 1-10 m", min=0.0)
-    scan_rate_hz: float = param(25.0, "scans per second for whoever schedules scans; the LMS511 runs at 25-100 Hz",
-                                min=1.0, max=100.0)
+    scan_rate_hz: float = param(
+        25.0, "scans per second for whoever schedules scans; the LMS511 runs at 25-100 Hz", min=1.0, max=100.0
+    )
     threads: int = param(1, "rayTestBatch threads (0 lets Bullet choose); 2 halves the cost on hull shapes", min=0)
 
 
@@ -196,33 +224,50 @@ class CameraConfig:
     """
 
     width: int = param(
-        320, "rendered image width (px). Depth errors follow the modelled 1280x720 mode whatever is rendered, "
+        320,
+        "rendered image width (px). Depth errors follow the modelled 1280x720 mode whatever is rendered, "
         "so this only sets how densely the view is sampled (4.8 mm per pixel at 1.2 m). 320x180 keeps both fixed "
         "cameras under 60 ms on 2 cores (47 ms with the TinyRenderer in a full session); 424x240 gives "
         "grasp detection about 10 % more AP@50 but takes about 80 ms (benchmarks/bench_sensors.py, "
-        "bench_grasp_quality.py)", min=16, max=1920)
-    height: int = param(180, "rendered image height (px); keep 16:9 with the width for the D415's fields of view",
-                        min=16, max=1080)
-    vfov_deg: float = param(40.0, "vertical field of view (deg); 40 deg at 16:9 gives the D415's HFOV of about 65 deg",
-                            min=1.0, max=170.0)
+        "bench_grasp_quality.py)",
+        min=16,
+        max=1920,
+    )
+    height: int = param(
+        180, "rendered image height (px); keep 16:9 with the width for the D415's fields of view", min=16, max=1080
+    )
+    vfov_deg: float = param(
+        40.0, "vertical field of view (deg); 40 deg at 16:9 gives the D415's HFOV of about 65 deg", min=1.0, max=170.0
+    )
     near: float = param(0.05, "near clipping plane of the projection (m)", min=0.001)
     far: float = param(10.0, "far clipping plane of the projection (m); beyond max_range anyway", min=0.1)
     min_range_1280: float = param(
-        0.45, "minimum depth Min-Z (m) at 1280 px wide (Intel tuning guide, disparity shift 0); scales with width",
-        min=0.0)
+        0.45,
+        "minimum depth Min-Z (m) at 1280 px wide (Intel tuning guide, disparity shift 0); scales with width",
+        min=0.0,
+    )
     max_range: float = param(4.0, "farthest depth kept (m); D415 depth is useful to about 3-4 m", min=0.1)
     modelled_width: int = param(
-        1280, "width (px) of the D415 mode whose errors are modelled: the paper's 1280x720. Depth noise and Min-Z "
+        1280,
+        "width (px) of the D415 mode whose errors are modelled: the paper's 1280x720. Depth noise and Min-Z "
         "follow this mode's focal length; rendering at a smaller width only saves time (a 424-wide mode of the "
-        "real camera would be 3 times noisier)", min=16)
+        "real camera would be 3 times noisier)",
+        min=16,
+    )
     subpixel: float = param(0.08, "stereo subpixel accuracy (px); Intel quotes < 0.1 on a textured target", min=0.0)
     baseline: float = param(0.055, "stereo baseline (m); 55 mm on the D415", min=0.001)
-    renderer: str = param("auto", "auto: the faster renderer for the cameras' image size: EGL when its plugin "
-                          "loads and images have at least egl_min_pixels, else the TinyRenderer; egl; tiny",
-                          choices=("auto", "egl", "tiny"))
+    renderer: str = param(
+        "auto",
+        "auto: the faster renderer for the cameras' image size: EGL when its plugin "
+        "loads and images have at least egl_min_pixels, else the TinyRenderer; egl; tiny",
+        choices=("auto", "egl", "tiny"),
+    )
     egl_min_pixels: int = param(
-        230_400, "image size (px) from which `auto` prefers EGL: on Mesa's llvmpipe an EGL frame costs about 25 ms "
-        "at any size, the TinyRenderer about 240 ns a pixel, so they cross near 640x360", min=1)
+        230_400,
+        "image size (px) from which `auto` prefers EGL: on Mesa's llvmpipe an EGL frame costs about 25 ms "
+        "at any size, the TinyRenderer about 240 ns a pixel, so they cross near 640x360",
+        min=1,
+    )
 
 
 @dataclass(frozen=True)
@@ -234,31 +279,44 @@ class SceneConfig:
     """
 
     world: str = param("dock", "world description in assets/worlds/ (file stem) or a path to one")
-    object_set: str = param("garbage", "object set of the paper: bags, garbage, tools, fruits",
-                            choices=("bags", "garbage", "tools", "fruits"))
+    object_set: str = param(
+        "garbage",
+        "object set of the paper: bags, garbage, tools, fruits",
+        choices=("bags", "garbage", "tools", "fruits"),
+    )
     pile_radius: float = param(0.30, "objects are dropped within this radius of the pick point (m)", min=0.0)
-    drop_height: float = param(0.15, "height above the floor (or the object below) the pile is dropped from (m)",
-                               min=0.0)
+    drop_height: float = param(
+        0.15, "height above the floor (or the object below) the pile is dropped from (m)", min=0.0
+    )
     settle_time_s: float = param(3.0, "longest time the pile settles before the trial starts (simulated s)", min=0.0)
-    show_settle_s: float = param(1.0, "`autotrans sim show`: simulated seconds the robot settles before the picture",
-                                 min=0.0)
+    show_settle_s: float = param(
+        1.0, "`autotrans sim show`: simulated seconds the robot settles before the picture", min=0.0
+    )
     settle_check_s: float = param(
-        0.1, "how often (simulated s) settling checks whether the pile is still: often enough to stop soon after it "
-        "is, rarely enough that reading every body's velocity costs little", min=0.001)
+        0.1,
+        "how often (simulated s) settling checks whether the pile is still: often enough to stop soon after it "
+        "is, rarely enough that reading every body's velocity costs little",
+        min=0.001,
+    )
     settle_speed: float = param(0.02, "settling ends early once every object moves slower than this (m/s)", min=0.0)
     bin_size: tuple[float, float, float] = param(
-        (0.6, 0.6, 0.9), "collection bin outside length, width, height (m); a street bin the arm can drop into",
-        min=0.05)
+        (0.6, 0.6, 0.9),
+        "collection bin outside length, width, height (m); a street bin the arm can drop into",
+        min=0.05,
+    )
     bin_wall: float = param(0.02, "bin wall thickness (m)", min=0.002)
     bin_mass: float = param(0.0, "bin mass (kg); 0 makes it static, as a bin chained to a post", min=0.0)
-    floor_tolerance: float = param(0.03, "an object whose lowest point is below this height (m) lies on the floor",
-                                   min=0.0)
-    spawn_interval_s: float = param(0.15, "simulated seconds between dropping one pile object and the next",
-                                    min=0.0)
+    floor_tolerance: float = param(
+        0.03, "an object whose lowest point is below this height (m) lies on the floor", min=0.0
+    )
+    spawn_interval_s: float = param(0.15, "simulated seconds between dropping one pile object and the next", min=0.0)
     basket_heap_height: float = param(
-        0.3, "how far above the basket's rim an object's centre may be and still count as in the basket (m): the "
+        0.3,
+        "how far above the basket's rim an object's centre may be and still count as in the basket (m): the "
         "basket is only 0.195 m deep and the bags reach 0.36 m, so a bag heaped on another sticks out; 0.3 m takes "
-        "an object resting on one in the basket (the hand at home is outside the basket's footprint)", min=0.0)
+        "an object resting on one in the basket (the hand at home is outside the basket's footprint)",
+        min=0.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -278,8 +336,14 @@ class DisturbanceProfileConfig:
 
 def _ideal_profile() -> DisturbanceProfileConfig:
     # Vendor floors only: no wind, depth noise at Intel's RMS formula, unbiased lidar, exact odometry.
-    return DisturbanceProfileConfig(wind_mean_speed=0.0, wind_gust_speed=0.0, depth_noise_k=1.0,
-                                    lidar_bias=False, lidar_noise=True, odometry_drift=0.0)
+    return DisturbanceProfileConfig(
+        wind_mean_speed=0.0,
+        wind_gust_speed=0.0,
+        depth_noise_k=1.0,
+        lidar_bias=False,
+        lidar_noise=True,
+        odometry_drift=0.0,
+    )
 
 
 def _realistic_profile() -> DisturbanceProfileConfig:
@@ -287,8 +351,14 @@ def _realistic_profile() -> DisturbanceProfileConfig:
     # 1.5 m/s; it moved light objects during registration there. Depth: measured D415 noise on plain
     # surfaces runs 3-5x Intel's floor, so 3x. Lidar: SICK's +-25 mm bias and 7 mm noise. Odometry:
     # the base's nominal noise.
-    return DisturbanceProfileConfig(wind_mean_speed=2.5, wind_gust_speed=1.5, depth_noise_k=3.0,
-                                    lidar_bias=True, lidar_noise=True, odometry_drift=1.0)
+    return DisturbanceProfileConfig(
+        wind_mean_speed=2.5,
+        wind_gust_speed=1.5,
+        depth_noise_k=3.0,
+        lidar_bias=True,
+        lidar_noise=True,
+        odometry_drift=1.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -298,13 +368,16 @@ class DisturbanceConfig:
     ``profile`` picks one of the two profiles below; each profile's values are keys of their own.
     """
 
-    profile: str = param("realistic", "disturbance profile: ideal (vendor floors, no wind) or realistic",
-                         choices=("ideal", "realistic"))
+    profile: str = param(
+        "realistic", "disturbance profile: ideal (vendor floors, no wind) or realistic", choices=("ideal", "realistic")
+    )
     air_density: float = param(1.225, "air density (kg/m^3), ISA sea level", min=0.0)
-    drag_coefficient: float = param(1.0, "drag coefficient of a bluff light object (cube ~1.05, cylinder ~1.0)",
-                                    min=0.0)
-    max_wind_mass: float = param(1.0, "wind is applied to objects up to this mass (kg); heavier ones barely move",
-                                 min=0.0)
+    drag_coefficient: float = param(
+        1.0, "drag coefficient of a bluff light object (cube ~1.05, cylinder ~1.0)", min=0.0
+    )
+    max_wind_mass: float = param(
+        1.0, "wind is applied to objects up to this mass (kg); heavier ones barely move", min=0.0
+    )
     ideal: DisturbanceProfileConfig = field(default_factory=_ideal_profile)
     realistic: DisturbanceProfileConfig = field(default_factory=_realistic_profile)
 
@@ -313,17 +386,19 @@ class DisturbanceConfig:
         return self.ideal if self.profile == "ideal" else self.realistic
 
 
-
 @dataclass(frozen=True)
 class RegistrationConfig:
     """Cloud registration from the robot's cameras (the paper's floor and basket registration)."""
 
     pick_area_min: tuple[float, float, float] = param(
-        (0.76, -0.9, -0.05), "picking area, lower corner in the base frame (m): from the base's front edge, "
-        "a little below the floor")
+        (0.76, -0.9, -0.05),
+        "picking area, lower corner in the base frame (m): from the base's front edge, a little below the floor",
+    )
     pick_area_max: tuple[float, float, float] = param(
-        (2.2, 0.9, 1.0), "picking area, upper corner in the base frame (m): beyond the arm's reach on the floor "
-        "(about 1.9 m ahead), up to 1 m high")
+        (2.2, 0.9, 1.0),
+        "picking area, upper corner in the base frame (m): beyond the arm's reach on the floor "
+        "(about 1.9 m ahead), up to 1 m high",
+    )
 
 
 @dataclass(frozen=True)
@@ -331,10 +406,8 @@ class RankConfig:
     """The paper's grasp rank R = w * h * v (AutOTranS, grasp ranking; REFERENCE.md, "The paper")."""
 
     alpha: float = param(0.005, "w: smallest aperture the gripper can use (m), the paper's alpha", min=0.0)
-    beta: float = param(0.085, "w: largest aperture the gripper can use (m), the paper's beta (2F-85 stroke)",
-                        min=0.0)
-    gamma: float = param(0.005, "w: minimum clearance from either aperture limit (m), the paper's gamma",
-                         min=1e-6)
+    beta: float = param(0.085, "w: largest aperture the gripper can use (m), the paper's beta (2F-85 stroke)", min=0.0)
+    gamma: float = param(0.005, "w: minimum clearance from either aperture limit (m), the paper's gamma", min=1e-6)
     height_scale: float = param(0.125, "h = height_scale * |g_z - h_min|: the paper's factor 0.125", min=0.0)
     verticality_scale: float = param(0.25, "v = verticality_scale * |X_z|: the paper's factor 0.25", min=0.0)
 
@@ -347,22 +420,31 @@ class FeasibilityConfig:
     the grasp area) but gives no numbers; the values below are ours.
     """
 
-    pregrasp_distance: float = param(0.10, "pre-grasp: the grasp backed off this far against the approach (m)",
-                                     min=0.0)
-    width_margin: float = param(0.01, "the gripper is checked open at the grasp's width plus this (m), "
-                                "at most its widest", min=0.0)
-    octree_resolution: float = param(0.005, "voxel size of the registered cloud's octree (m); voxels inflate "
-                                     "obstacles by up to res * sqrt(3) / 2", min=0.001, max=0.1)
+    pregrasp_distance: float = param(0.10, "pre-grasp: the grasp backed off this far against the approach (m)", min=0.0)
+    width_margin: float = param(
+        0.01, "the gripper is checked open at the grasp's width plus this (m), at most its widest", min=0.0
+    )
+    octree_resolution: float = param(
+        0.005,
+        "voxel size of the registered cloud's octree (m); voxels inflate obstacles by up to res * sqrt(3) / 2",
+        min=0.001,
+        max=0.1,
+    )
     palm_cloud_clearance: float = param(
-        0.01, "the palm box checked against the cloud stops this far behind the hand base (m), since a "
-        "grasp puts object points right at the hand base and voxels inflate them", min=0.0)
-    palm_thickness: float = param(0.075, "palm box extent along the flange's x axis (m), a 2F-85 body",
-                                  min=0.001)
+        0.01,
+        "the palm box checked against the cloud stops this far behind the hand base (m), since a "
+        "grasp puts object points right at the hand base and voxels inflate them",
+        min=0.0,
+    )
+    palm_thickness: float = param(0.075, "palm box extent along the flange's x axis (m), a 2F-85 body", min=0.001)
     basket_wall_thickness: float = param(0.01, "thickness of the basket's four walls (m)", min=0.001)
     floor_height: float = param(0.0, "height of the floor plane at the grasp area, base frame (m)")
     cloud_crop_radius: float = param(
-        2.0, "cloud points farther than this from the arm's mount cannot touch the arm (reach 1.3 m plus the "
-        "gripper) and are left out of the octree (m)", min=0.1)
+        2.0,
+        "cloud points farther than this from the arm's mount cannot touch the arm (reach 1.3 m plus the "
+        "gripper) and are left out of the octree (m)",
+        min=0.1,
+    )
     wrist_singularity_q6: float = param(0.0, "q6 chosen where the wrist is singular and q6 is free (rad)")
 
 
@@ -374,20 +456,28 @@ class QualityConfig:
     """
 
     friction_coefficients: tuple[float, ...] = param(
-        (0.2, 0.4, 0.6, 0.8, 1.0, 1.2), "friction coefficients mu tried for force closure (graspnet's AP set)", min=0.0)
+        (0.2, 0.4, 0.6, 0.8, 1.0, 1.2), "friction coefficients mu tried for force closure (graspnet's AP set)", min=0.0
+    )
     top_k: int = param(50, "ranks AP averages precision over, k = 1..top_k (graspnet's and the paper's K = 50)", min=1)
     palm_depth: float = param(
-        0.02, "length of the palm box behind the hand base for the collision test (m); graspnet's depth_base", min=0.0)
+        0.02, "length of the palm box behind the hand base for the collision test (m); graspnet's depth_base", min=0.0
+    )
     contact_lines: int = param(
-        12, "lines of action sampled evenly across the closing region, hand base to fingertips", min=1)
+        12, "lines of action sampled evenly across the closing region, hand base to fingertips", min=1
+    )
     ray_offset: float = param(
-        0.001, "contact rays start this far outside each open finger's inner face (m), so touching surfaces count",
-        min=0.0)
+        0.001,
+        "contact rays start this far outside each open finger's inner face (m), so touching surfaces count",
+        min=0.0,
+    )
     ray_pieces: int = param(
-        8, "pieces each ray is cut into to look up candidate triangles (shorter pieces, fewer candidates)", min=1)
+        8, "pieces each ray is cut into to look up candidate triangles (shorter pieces, fewer candidates)", min=1
+    )
     tie_tolerance: float = param(
-        0.0005, "lines whose contact separation is within this of the widest are tied; the middle one is used (m)",
-        min=0.0)
+        0.0005,
+        "lines whose contact separation is within this of the widest are tied; the middle one is used (m)",
+        min=0.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -398,27 +488,37 @@ class SimModelConfig:
     chassis split and the palm block are ours (REFERENCE.md, "UR10", "Gripper").
     """
 
-    chassis_bottom: float = param(0.13, "height of the chassis box's underside; wheels fill the space below (m)",
-                                  min=0.0)
-    wheel_radius: float = param(0.13, "wheel radius, drawn only: the base is driven through planar joints (m)",
-                                min=0.01)
+    chassis_bottom: float = param(
+        0.13, "height of the chassis box's underside; wheels fill the space below (m)", min=0.0
+    )
+    wheel_radius: float = param(
+        0.13, "wheel radius, drawn only: the base is driven through planar joints (m)", min=0.01
+    )
     wheel_width: float = param(0.25, "wheel width, drawn only (m)", min=0.01)
     basket_wall: float = param(0.01, "basket wall thickness (m)", min=0.001)
     basket_mass: float = param(5.0, "basket mass (kg)", min=0.01)
     arm_masses: tuple[float, ...] = param(
         (4.0, 7.778, 12.93, 3.87, 1.96, 1.96, 0.202),
-        "UR10 link masses base, shoulder, upper arm, forearm, wrist 1-3 (kg), from ur_description")
-    arm_base_height: float = param(0.038, "height of the UR10's base disc below the shoulder (m), ur_description",
-                                   min=0.001)
+        "UR10 link masses base, shoulder, upper arm, forearm, wrist 1-3 (kg), from ur_description",
+    )
+    arm_base_height: float = param(
+        0.038, "height of the UR10's base disc below the shoulder (m), ur_description", min=0.001
+    )
     wrist_length: float = param(0.12, "length of the wrist 1 and wrist 2 housings (m), ur_description", min=0.01)
-    flange_length: float = param(0.0305, "length of the wrist 3 disc ending at the flange (m), ur_description",
-                                 min=0.001)
+    flange_length: float = param(
+        0.0305, "length of the wrist 3 disc ending at the flange (m), ur_description", min=0.001
+    )
     palm_size: tuple[float, float] = param(
-        (0.06, 0.105), "palm block across the tool's x and y axes (m); y spans both open fingers (outer diameter)")
+        (0.06, 0.105), "palm block across the tool's x and y axes (m); y spans both open fingers (outer diameter)"
+    )
     gripper_mass: float = param(0.9, "gripper mass without the fingers (kg); the 2F-85 weighs about 0.9 kg")
     finger_mass: float = param(0.05, "mass of each finger (kg)", min=0.001)
-    frame_mass: float = param(0.001, "mass given to sensor frames and the virtual planar-joint links (kg); "
-                              "Bullet needs a non-zero mass on moving links", min=1e-6)
+    frame_mass: float = param(
+        0.001,
+        "mass given to sensor frames and the virtual planar-joint links (kg); "
+        "Bullet needs a non-zero mass on moving links",
+        min=1e-6,
+    )
 
 
 @dataclass(frozen=True)
@@ -429,61 +529,104 @@ class SimConfig:
     (pad friction, frictionAnchor; REFERENCE.md, "Gripper", "PyBullet practicalities").
     """
 
-    physics_hz: float = param(240.0, "physics steps per simulated second (PyBullet's default step 1/240 s); "
-                              "must be a multiple of engine.tick_rate_hz, the control rate", min=60.0, max=10000.0)
+    physics_hz: float = param(
+        240.0,
+        "physics steps per simulated second (PyBullet's default step 1/240 s); "
+        "must be a multiple of engine.tick_rate_hz, the control rate",
+        min=60.0,
+        max=10000.0,
+    )
     solver_iterations: int = param(50, "constraint solver iterations per step (PyBullet's default)", min=1)
     gravity: float = param(9.81, "gravity (m/s^2)", min=0.0)
     gui: bool = param(False, "open PyBullet's window (otherwise headless DIRECT mode)")
     ground_friction: float = param(
-        1.0, "ground friction coefficient of a World built without a world file (a session uses the world file's "
+        1.0,
+        "ground friction coefficient of a World built without a world file (a session uses the world file's "
         "ground.friction); Bullet multiplies the two bodies' coefficients, so 1.0 lets an object's own coefficient "
-        "act as the pair's", min=0.0)
-    pad_friction: float = param(1.0, "gripper pad friction coefficient (rubber pads; the grasp notes use about 1.0)",
-                                min=0.0)
+        "act as the pair's",
+        min=0.0,
+    )
+    pad_friction: float = param(
+        1.0, "gripper pad friction coefficient (rubber pads; the grasp notes use about 1.0)", min=0.0
+    )
     base_stop_margin: float = param(
-        0.02, "the base stops when moving on would bring it closer than this to anything (m); bumper distance",
-        min=0.001)
+        0.02,
+        "the base stops when moving on would bring it closer than this to anything (m); bumper distance",
+        min=0.001,
+    )
     base_lookahead_steps: int = param(
-        2, "physics steps the base's stop check looks ahead: a velocity motor needs one step to act on a new "
-        "command, so one step more than that is the least that stops the base in time", min=1)
+        2,
+        "physics steps the base's stop check looks ahead: a velocity motor needs one step to act on a new "
+        "command, so one step more than that is the least that stops the base in time",
+        min=1,
+    )
     base_near_factor: float = param(
-        2.0, "within this many stop margins of an obstacle the base still counts as at the obstacle it stopped at "
+        2.0,
+        "within this many stop margins of an obstacle the base still counts as at the obstacle it stopped at "
         "(one collision, not a new one each time it edges closer); 2 leaves a margin's width of hysteresis",
-        min=1.0)
+        min=1.0,
+    )
     base_candidate_periods: float = param(
-        2.0, "the stop check's candidate bodies (refreshed once a control period) are those the robot could reach "
+        2.0,
+        "the stop check's candidate bodies (refreshed once a control period) are those the robot could reach "
         "in this many control periods at full speed: 2 keeps a body that enters during the period a candidate",
-        min=1.0)
+        min=1.0,
+    )
     base_vertical_normal: float = param(
-        0.7, "closest points whose normal's vertical component exceeds this (about 45 deg from horizontal) are "
+        0.7,
+        "closest points whose normal's vertical component exceeds this (about 45 deg from horizontal) are "
         "things resting on or hanging under the robot, like objects in the basket; they do not block driving",
-        min=0.0, max=1.0)
+        min=0.0,
+        max=1.0,
+    )
     base_motor_force: float = param(
-        1.0e5, "force (N) and torque (N m) of the virtual planar-joint motors that carry the base along its "
-        "commanded velocity; large, so the base follows its commands whatever the arm does", min=1.0)
+        1.0e5,
+        "force (N) and torque (N m) of the virtual planar-joint motors that carry the base along its "
+        "commanded velocity; large, so the base follows its commands whatever the arm does",
+        min=1.0,
+    )
     arm_tracking_gain: float = param(
-        20.0, "position-error gain (1/s) of the arm's trajectory tracking: joint speed = reference speed + gain x "
-        "error, clipped to the speed limits", min=0.1, max=200.0)
-    arm_hold_gain: float = param(0.3, "PyBullet position-control gain holding the arm still between trajectories",
-                                 min=0.0, max=1.0)
+        20.0,
+        "position-error gain (1/s) of the arm's trajectory tracking: joint speed = reference speed + gain x "
+        "error, clipped to the speed limits",
+        min=0.1,
+        max=200.0,
+    )
+    arm_hold_gain: float = param(
+        0.3, "PyBullet position-control gain holding the arm still between trajectories", min=0.0, max=1.0
+    )
     arm_hold_velocity_gain: float = param(
-        1.0, "PyBullet position-control velocity gain holding the arm still (PyBullet's default 1.0: full damping "
-        "of the joint speed toward zero)", min=0.0, max=1.0)
-    arm_goal_tolerance: float = param(0.005, "joint error (rad) under which a trajectory counts as reached",
-                                      min=1e-5)
+        1.0,
+        "PyBullet position-control velocity gain holding the arm still (PyBullet's default 1.0: full damping "
+        "of the joint speed toward zero)",
+        min=0.0,
+        max=1.0,
+    )
+    arm_goal_tolerance: float = param(0.005, "joint error (rad) under which a trajectory counts as reached", min=1e-5)
     arm_settle_time: float = param(
-        1.0, "simulated seconds after a trajectory's end the arm may take to settle before it counts as done "
-        "anyway (blocked by contact, say)", min=0.0)
-    gripper_stopped_speed: float = param(0.002, "finger speed (m/s) under which the fingers count as stopped",
-                                         min=1e-5)
-    gripper_stopped_time: float = param(0.05, "seconds the fingers must stay stopped before a close or open is done",
-                                        min=0.0)
+        1.0,
+        "simulated seconds after a trajectory's end the arm may take to settle before it counts as done "
+        "anyway (blocked by contact, say)",
+        min=0.0,
+    )
+    gripper_stopped_speed: float = param(0.002, "finger speed (m/s) under which the fingers count as stopped", min=1e-5)
+    gripper_stopped_time: float = param(
+        0.05, "seconds the fingers must stay stopped before a close or open is done", min=0.0
+    )
     gripper_start_steps: int = param(
-        2, "physics steps after an open or close before stopped fingers count as done: the motors start moving "
-        "in the step after the command, so two steps in a finger that is still has stopped", min=1)
+        2,
+        "physics steps after an open or close before stopped fingers count as done: the motors start moving "
+        "in the step after the command, so two steps in a finger that is still has stopped",
+        min=1,
+    )
     gripper_open_force: float = param(100.0, "motor force used to open the fingers (N)", min=1.0)
-    gear_erp: float = param(1.0, "error reduction of the gear constraint keeping the fingers centred; gear "
-                            "constraints drift without it (bullet3 #2791)", min=0.0, max=1.0)
+    gear_erp: float = param(
+        1.0,
+        "error reduction of the gear constraint keeping the fingers centred; gear "
+        "constraints drift without it (bullet3 #2791)",
+        min=0.0,
+        max=1.0,
+    )
     gear_max_force: float = param(1000.0, "force limit of the gear constraint between the fingers (N)", min=1.0)
     model: SimModelConfig = section(SimModelConfig)
 
@@ -496,29 +639,47 @@ class BaseConfig:
     base_local_planner's acceleration limits; the odometry error magnitudes are ours.
     """
 
-    max_linear: float = param(1.0, "forward speed limit (m/s); the Warthog tops out near 5 m/s, the paper drove at "
-                              "0.5 m/s (navigation's speed belongs to navigation)", min=0.01)
+    max_linear: float = param(
+        1.0,
+        "forward speed limit (m/s); the Warthog tops out near 5 m/s, the paper drove at "
+        "0.5 m/s (navigation's speed belongs to navigation)",
+        min=0.01,
+    )
     max_angular: float = param(1.0, "turn-rate limit (rad/s), base_local_planner's max_vel_theta", min=0.01)
-    linear_acceleration: float = param(2.5, "forward acceleration limit (m/s^2), base_local_planner's acc_lim_x",
-                                       min=0.01)
-    angular_acceleration: float = param(3.2, "angular acceleration limit (rad/s^2), base_local_planner's "
-                                        "acc_lim_theta", min=0.01)
+    linear_acceleration: float = param(
+        2.5, "forward acceleration limit (m/s^2), base_local_planner's acc_lim_x", min=0.01
+    )
+    angular_acceleration: float = param(
+        3.2, "angular acceleration limit (rad/s^2), base_local_planner's acc_lim_theta", min=0.01
+    )
     caster_lag: float = param(
-        0.3, "time constant (s) with which the velocity follows the command: the rear casters keep pushing for a "
-        "moment after a turn reverses (the paper); ours", min=0.0)
+        0.3,
+        "time constant (s) with which the velocity follows the command: the rear casters keep pushing for a "
+        "moment after a turn reverses (the paper); ours",
+        min=0.0,
+    )
     odom_linear_scale_sigma: float = param(
-        0.01, "standard deviation of the odometry's fixed distance-scale error (wheel diameter), drawn per world; "
+        0.01,
+        "standard deviation of the odometry's fixed distance-scale error (wheel diameter), drawn per world; "
         "wheel diameter and track width are the dominant systematic odometry errors (Borenstein and Feng, "
-        "UMBmark); the magnitude is ours", min=0.0)
+        "UMBmark); the magnitude is ours",
+        min=0.0,
+    )
     odom_angular_scale_sigma: float = param(
-        0.02, "standard deviation of the odometry's fixed turn-rate scale error (effective track width; casters and "
-        "skidding make it larger than the distance error), drawn per world; the magnitude is ours", min=0.0)
+        0.02,
+        "standard deviation of the odometry's fixed turn-rate scale error (effective track width; casters and "
+        "skidding make it larger than the distance error), drawn per world; the magnitude is ours",
+        min=0.0,
+    )
     odom_trans_noise: float = param(
-        0.01, "random-walk error of distance travelled, m per sqrt(m); rate-independent; ours", min=0.0)
+        0.01, "random-walk error of distance travelled, m per sqrt(m); rate-independent; ours", min=0.0
+    )
     odom_rot_noise_per_trans: float = param(
-        0.005, "random-walk heading error per distance travelled, rad per sqrt(m); ours", min=0.0)
+        0.005, "random-walk heading error per distance travelled, rad per sqrt(m); ours", min=0.0
+    )
     odom_rot_noise_per_rot: float = param(
-        0.02, "random-walk heading error per angle turned, rad per sqrt(rad); ours", min=0.0)
+        0.02, "random-walk heading error per angle turned, rad per sqrt(rad); ours", min=0.0
+    )
 
 
 @dataclass(frozen=True)
@@ -534,44 +695,58 @@ class GraspingConfig:
     voxel_size: float = param(0.003, "voxel edge for thinning the cloud (m; GPD's 3 mm)", min=1e-4)
     normals_radius: float = param(0.03, "neighbourhood radius for surface normals (m; GPD's 3 cm)", min=1e-4)
     normals_support_voxel: float = param(
-        0.01, "group normal neighbours into cells this big (m); 0 = every neighbour, as GPD. 1 cm cells are 3-6x "
-        "faster (median error 0.2 deg on table_mug.pcd) and keep a 100k-point detection under 0.5 s", min=0.0)
-    frame_radius: float = param(0.01, "radius of the normals that make a seed's local frame (m; GPD nn_radius)",
-                                min=1e-4)
-    num_orientations: int = param(8, "hand orientations about the curvature axis, over [-90, 90) degrees (GPD)",
-                                  min=1)
+        0.01,
+        "group normal neighbours into cells this big (m); 0 = every neighbour, as GPD. 1 cm cells are 3-6x "
+        "faster (median error 0.2 deg on table_mug.pcd) and keep a 100k-point detection under 0.5 s",
+        min=0.0,
+    )
+    frame_radius: float = param(
+        0.01, "radius of the normals that make a seed's local frame (m; GPD nn_radius)", min=1e-4
+    )
+    num_orientations: int = param(8, "hand orientations about the curvature axis, over [-90, 90) degrees (GPD)", min=1)
     num_finger_placements: int = param(10, "lateral finger placements per orientation (GPD, hard-coded 10)", min=2)
-    init_bite: float = param(0.01, "how far the fingers first reach past the seed along the approach (m; GPD)",
-                             min=0.0)
+    init_bite: float = param(0.01, "how far the fingers first reach past the seed along the approach (m; GPD)", min=0.0)
     deepen_step: float = param(0.005, "step for pushing the hand deeper onto the object (m; GPD)", min=1e-4)
-    friction_cone_deg: float = param(20.0, "friction cone half-angle for viable jaw contacts (deg; GPD)",
-                                     min=0.0, max=90.0)
-    min_viable: int = param(6, "viable contacts per jaw for a FULL antipodal grasp; support saturates here (GPD)",
-                            min=1)
-    extremal_threshold: float = param(0.003, "contacts lie within this of a jaw's extreme closing point (m; GPD)",
-                                      min=0.0)
+    friction_cone_deg: float = param(
+        20.0, "friction cone half-angle for viable jaw contacts (deg; GPD)", min=0.0, max=90.0
+    )
+    min_viable: int = param(
+        6, "viable contacts per jaw for a FULL antipodal grasp; support saturates here (GPD)", min=1
+    )
+    extremal_threshold: float = param(
+        0.003, "contacts lie within this of a jaw's extreme closing point (m; GPD)", min=0.0
+    )
     min_width: float = param(0.005, "narrowest grasp kept (m; the paper's aperture limit alpha)", min=0.0)
     aperture_margin: float = param(
-        0.005, "width margin to the aperture limits that counts as full (m; the paper's clearance gamma)", min=1e-6)
+        0.005, "width margin to the aperture limits that counts as full (m; the paper's clearance gamma)", min=1e-6
+    )
     clearance_full: float = param(
-        0.005, "finger-to-nearest-point gap that counts as full clearance (m; the paper's gamma)", min=1e-6)
+        0.005, "finger-to-nearest-point gap that counts as full clearance (m; the paper's gamma)", min=1e-6
+    )
     workspace_min: tuple[float, float, float] = param(
-        (-10.0, -10.0, -10.0), "lower corner of the crop box, cloud frame (m); large so nothing is cut by default")
+        (-10.0, -10.0, -10.0), "lower corner of the crop box, cloud frame (m); large so nothing is cut by default"
+    )
     workspace_max: tuple[float, float, float] = param(
-        (10.0, 10.0, 10.0), "upper corner of the crop box, cloud frame (m)")
-    nms_distance: float = param(0.02, "grasps nearer than this AND within nms_angle_deg of a better one are dropped "
-                                "(m; about one 22 mm pad width: closer grasps press on the same patch)", min=0.0)
+        (10.0, 10.0, 10.0), "upper corner of the crop box, cloud frame (m)"
+    )
+    nms_distance: float = param(
+        0.02,
+        "grasps nearer than this AND within nms_angle_deg of a better one are dropped "
+        "(m; about one 22 mm pad width: closer grasps press on the same patch)",
+        min=0.0,
+    )
     nms_angle_deg: float = param(20.0, "rotation angle for NMS (deg; the friction cone half-angle)", min=0.0, max=180.0)
     top_k: int = param(50, "grasps returned, best first (the paper's K = 50)", min=1)
     visibility_bin: float = param(
-        0.005, "angular bin of the depth maps that tell seen-free space (rad; ~1.5 voxels at 1 m)", min=1e-5)
+        0.005, "angular bin of the depth maps that tell seen-free space (rad; ~1.5 voxels at 1 m)", min=1e-5
+    )
     visibility_margin: float = param(
-        0.005, "depth tolerance when testing whether a finger is in seen-free space (m; depth noise at ~1 m)",
-        min=0.0)
+        0.005, "depth tolerance when testing whether a finger is in seen-free space (m; depth noise at ~1 m)", min=0.0
+    )
     finger_samples: int = param(4, "points along each finger tested for seen-free space", min=1)
     weight_antipodal: float = param(
-        2.0, "score weight of antipodal quality: force closure is what holds the object, so it counts double",
-        min=0.0)
+        2.0, "score weight of antipodal quality: force closure is what holds the object, so it counts double", min=0.0
+    )
     weight_support: float = param(1.0, "score weight of contacts per jaw (patch size; GPD's FULL test)", min=0.0)
     weight_bite: float = param(1.0, "score weight of bite depth (object length between the pads)", min=0.0)
     weight_clearance: float = param(1.0, "score weight of finger clearance (tolerance to cloud noise)", min=0.0)
@@ -637,16 +812,22 @@ def consistency_problems(config: Config) -> list[str]:
     problems = []
     gripper = config.gripper
     if abs(config.rank.beta - gripper.max_width) > 1e-9:
-        problems.append(f"config: rank.beta = {config.rank.beta:g} but gripper.max_width = {gripper.max_width:g}; "
-                        f"the paper's beta is the gripper's widest opening, so set both")
+        problems.append(
+            f"config: rank.beta = {config.rank.beta:g} but gripper.max_width = {gripper.max_width:g}; "
+            f"the paper's beta is the gripper's widest opening, so set both"
+        )
     if abs(config.rank.alpha - config.grasping.min_width) > 1e-9:
-        problems.append(f"config: rank.alpha = {config.rank.alpha:g} but grasping.min_width = "
-                        f"{config.grasping.min_width:g}; both are the narrowest usable opening, so set both")
+        problems.append(
+            f"config: rank.alpha = {config.rank.alpha:g} but grasping.min_width = "
+            f"{config.grasping.min_width:g}; both are the narrowest usable opening, so set both"
+        )
     opening = gripper.outer_diameter - 2.0 * gripper.finger_width
     if abs(opening - gripper.max_width) > 1e-9:
-        problems.append(f"config: gripper.outer_diameter - 2 * gripper.finger_width = {opening:g} but "
-                        f"gripper.max_width = {gripper.max_width:g}; the hand geometry must open exactly as wide "
-                        f"as the gripper")
+        problems.append(
+            f"config: gripper.outer_diameter - 2 * gripper.finger_width = {opening:g} but "
+            f"gripper.max_width = {gripper.max_width:g}; the hand geometry must open exactly as wide "
+            f"as the gripper"
+        )
     return problems
 
 
@@ -660,8 +841,10 @@ def set_value(config: Any, dotted_key: str, text: str, origin: str, prefix: str 
     current = getattr(config, head)
     if dataclasses.is_dataclass(current):
         if not rest:
-            raise InputError(f"{origin}: {name!r} is a section; name one of its keys, e.g. {name}."
-                             f"{dataclasses.fields(current)[0].name}")
+            raise InputError(
+                f"{origin}: {name!r} is a section; name one of its keys, e.g. {name}."
+                f"{dataclasses.fields(current)[0].name}"
+            )
         return dataclasses.replace(config, **{head: set_value(current, rest, text, origin, f"{name}.")})
     if rest:
         raise InputError(f"{origin}: {name!r} is a value, not a section; drop '.{rest}'")
@@ -804,4 +987,3 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, tuple):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     return repr(value)
-

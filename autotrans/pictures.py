@@ -31,14 +31,20 @@ def _view(eye: np.ndarray, target: np.ndarray, up_hint: np.ndarray) -> np.ndarra
     return np.stack([right, down, forward])  # rows: image x, image y, depth
 
 
-def grasp_picture(cloud: PointCloud, grasps: Sequence[Grasp], gripper: GripperConfig, path: str | Path,
-                  size: tuple[int, int] = (1024, 768), highlight: int = 10) -> None:
+def grasp_picture(
+    cloud: PointCloud,
+    grasps: Sequence[Grasp],
+    gripper: GripperConfig,
+    path: str | Path,
+    size: tuple[int, int] = (1024, 768),
+    highlight: int = 10,
+) -> None:
     """Draw the cloud and the grasps (best first) and write a PNG to ``path``."""
     width, height = size
     points = cloud.points
     eye = cloud.viewpoints[0]
     # Frame the best grasps (with some of their surroundings) when there are any, else the whole cloud.
-    focus = np.array([g.position for g in grasps[:max(highlight, 1)]]) if len(grasps) else points
+    focus = np.array([g.position for g in grasps[: max(highlight, 1)]]) if len(grasps) else points
     target = np.median(focus, axis=0)
     # A camera-frame cloud (OpenCV axes) has "up" along -y; a robot or world frame along +z.
     up_hint = np.array([0.0, -1.0, 0.0]) if cloud.frame == "camera" else np.array([0.0, 0.0, 1.0])

@@ -38,8 +38,9 @@ class Pose2D:
     def compose(self, other: Pose2D) -> Pose2D:
         """Compose: ``other``, expressed in this pose's frame, seen from this pose's parent frame."""
         c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return Pose2D(self.x + c * other.x - s * other.y, self.y + s * other.x + c * other.y,
-                      wrap_angle(self.yaw + other.yaw))
+        return Pose2D(
+            self.x + c * other.x - s * other.y, self.y + s * other.x + c * other.y, wrap_angle(self.yaw + other.yaw)
+        )
 
     def inverse(self) -> Pose2D:
         """The pose that undoes this one."""

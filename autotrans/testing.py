@@ -63,10 +63,15 @@ def read_blackboard(key: str) -> Any:
     return py_trees.blackboard.Blackboard.get(key if key.startswith("/") else "/" + key)
 
 
-def make_node(node_id: str, ports: Mapping[str, str] | None = None,
-              children: Sequence[py_trees.behaviour.Behaviour] = (), name: str | None = None,
-              resources: Mapping[str, Any] | None = None, registry: Registry | None = None,
-              setup: bool = True) -> py_trees.behaviour.Behaviour:
+def make_node(
+    node_id: str,
+    ports: Mapping[str, str] | None = None,
+    children: Sequence[py_trees.behaviour.Behaviour] = (),
+    name: str | None = None,
+    resources: Mapping[str, Any] | None = None,
+    registry: Registry | None = None,
+    setup: bool = True,
+) -> py_trees.behaviour.Behaviour:
     """Build a registered node as a tree file would, with ports given as attribute text.
 
     ``{key}`` binds a port to the root-scope entry ``/key``; anything else is a literal converted

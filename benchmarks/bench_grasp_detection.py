@@ -40,19 +40,34 @@ def synthetic_d415_cloud() -> PointCloud:
         grasp_scenes.Cylinder((1.45, 0.12), 0.033, 0.12),
         grasp_scenes.Cylinder((1.15, -0.15), 0.04, 0.07),
     ]
-    return grasp_scenes.render(robot.left_camera_position, robot.camera_target, shapes, width=424, height=240,
-                               fov_deg=65.0, noise=0.001, rng=np.random.default_rng(0))
+    return grasp_scenes.render(
+        robot.left_camera_position,
+        robot.camera_target,
+        shapes,
+        width=424,
+        height=240,
+        fov_deg=65.0,
+        noise=0.001,
+        rng=np.random.default_rng(0),
+    )
 
 
 def run(cloud: PointCloud, config: Config, repeats: int) -> dict:
     runs = [detect_grasps(cloud, config.grasping, config.gripper, np.random.default_rng(i)) for i in range(repeats)]
     stages = {s: statistics.median(r.timings[s] for r in runs) for s in (*STAGES, "total")}
     stages["detection_and_scoring"] = statistics.median(
-        r.timings["frames"] + r.timings["hand_search"] + r.timings["scoring"] + r.timings["nms"] for r in runs)
+        r.timings["frames"] + r.timings["hand_search"] + r.timings["scoring"] + r.timings["nms"] for r in runs
+    )
     counts = runs[0].counts
-    return {"points": len(cloud), "processed_points": counts["processed_points"], "median_s": stages,
-            "candidates_total": [r.candidates_total for r in runs], "returned": counts["returned"],
-            "full_antipodal": counts["full_antipodal"], "half_antipodal": counts["half_antipodal"]}
+    return {
+        "points": len(cloud),
+        "processed_points": counts["processed_points"],
+        "median_s": stages,
+        "candidates_total": [r.candidates_total for r in runs],
+        "returned": counts["returned"],
+        "full_antipodal": counts["full_antipodal"],
+        "half_antipodal": counts["half_antipodal"],
+    }
 
 
 def main() -> None:
@@ -73,15 +88,27 @@ def main() -> None:
             results[f"{name} / {label}"] = run(cloud, config, args.repeats)
 
     columns = (*STAGES, "total", "detection_and_scoring")
-    print(f"{'cloud / normals':46s} {'pts':>7s} {'voxels':>7s} " + " ".join(f"{c[:11]:>11s}" for c in columns)
-          + f" {'cands':>6s}")
+    print(
+        f"{'cloud / normals':46s} {'pts':>7s} {'voxels':>7s} "
+        + " ".join(f"{c[:11]:>11s}" for c in columns)
+        + f" {'cands':>6s}"
+    )
     for name, r in results.items():
-        print(f"{name:46s} {r['points']:7d} {r['processed_points']:7d} "
-              + " ".join(f"{r['median_s'][c]:11.3f}" for c in columns)
-              + f" {int(np.median(r['candidates_total'])):6d}")
-    report.write("bench_grasp_detection", {"numpy": np.__version__, "scipy": scipy.__version__,
-                                           "repeats": args.repeats, "seconds": "median wall time per stage",
-                                           "results": results})
+        print(
+            f"{name:46s} {r['points']:7d} {r['processed_points']:7d} "
+            + " ".join(f"{r['median_s'][c]:11.3f}" for c in columns)
+            + f" {int(np.median(r['candidates_total'])):6d}"
+        )
+    report.write(
+        "bench_grasp_detection",
+        {
+            "numpy": np.__version__,
+            "scipy": scipy.__version__,
+            "repeats": args.repeats,
+            "seconds": "median wall time per stage",
+            "results": results,
+        },
+    )
 
 
 if __name__ == "__main__":

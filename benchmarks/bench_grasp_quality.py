@@ -47,16 +47,29 @@ def meshes_in_base(session: SimSession) -> list[trimesh.Trimesh]:
 
 def evaluate(cloud, config: Config, meshes: MeshScene, seed: int) -> dict:
     result = detect_grasps(cloud, config.grasping, config.gripper, np.random.default_rng(seed))
-    top = result.grasps[:config.quality.top_k]
+    top = result.grasps[: config.quality.top_k]
     qualities = evaluate_grasps(top, meshes, config.gripper, floor_z=0.0, config=config.quality)
     ap = average_precision(qualities, top_k=config.quality.top_k)
     rng = np.random.default_rng(1000 + seed)
-    shuffled = [average_precision([qualities[i] for i in rng.permutation(len(qualities))],
-                                  top_k=config.quality.top_k).ap for _ in range(20)] if qualities else [0.0]
-    return {"points": len(cloud), "candidates": result.candidates_total, "grasps": len(top),
-            "timings_s": {stage: result.timings.get(stage, 0.0) for stage in (*STAGES, "total")},
-            "ap": ap.ap, "ap04": ap.ap04, "ap08": ap.ap08, "ap_random_order": float(np.mean(shuffled)),
-            "force_closure_at_0.8": sum(q.positive(0.8) for q in qualities)}
+    shuffled = (
+        [
+            average_precision([qualities[i] for i in rng.permutation(len(qualities))], top_k=config.quality.top_k).ap
+            for _ in range(20)
+        ]
+        if qualities
+        else [0.0]
+    )
+    return {
+        "points": len(cloud),
+        "candidates": result.candidates_total,
+        "grasps": len(top),
+        "timings_s": {stage: result.timings.get(stage, 0.0) for stage in (*STAGES, "total")},
+        "ap": ap.ap,
+        "ap04": ap.ap04,
+        "ap08": ap.ap08,
+        "ap_random_order": float(np.mean(shuffled)),
+        "force_closure_at_0.8": sum(q.positive(0.8) for q in qualities),
+    }
 
 
 def bench(object_set: str, seed: int, config: Config) -> dict[str, dict]:
@@ -85,25 +98,30 @@ def main() -> None:
     args = parser.parse_args()
     config = Config()
     results = []
-    header = (f"{'set':<8}{'seed':>5} {'view':<16}{'points':>8}{'cands':>7}{'normals':>8}{'search':>8}"
-              f"{'score':>7}{'total s':>8}{'AP':>7}{'AP0.4':>7}{'AP0.8':>7}{'AP rnd':>7}")
+    header = (
+        f"{'set':<8}{'seed':>5} {'view':<16}{'points':>8}{'cands':>7}{'normals':>8}{'search':>8}"
+        f"{'score':>7}{'total s':>8}{'AP':>7}{'AP0.4':>7}{'AP0.8':>7}{'AP rnd':>7}"
+    )
     print(header)
     for object_set in args.sets:
         for seed in args.seeds:
             for view, row in bench(object_set, seed, config).items():
                 results.append({"set": object_set, "seed": seed, "view": view, **row})
                 t = row["timings_s"]
-                print(f"{object_set:<8}{seed:>5} {view:<16}{row['points']:>8}{row['candidates']:>7}"
-                      f"{t['normals']:>8.3f}{t['hand_search']:>8.3f}{t['scoring']:>7.3f}{t['total']:>8.3f}"
-                      f"{row['ap']:>7.3f}{row['ap04']:>7.3f}{row['ap08']:>7.3f}{row['ap_random_order']:>7.3f}")
+                print(
+                    f"{object_set:<8}{seed:>5} {view:<16}{row['points']:>8}{row['candidates']:>7}"
+                    f"{t['normals']:>8.3f}{t['hand_search']:>8.3f}{t['scoring']:>7.3f}{t['total']:>8.3f}"
+                    f"{row['ap']:>7.3f}{row['ap04']:>7.3f}{row['ap08']:>7.3f}{row['ap_random_order']:>7.3f}"
+                )
     for view in ("fixed cameras", "hand-eye camera"):
         rows = [r for r in results if r["view"] == view]
         if rows:
-            print(f"mean over {len(rows)} scenes, {view}: AP {statistics.mean(r['ap'] for r in rows):.3f} "
-                  f"(random order {statistics.mean(r['ap_random_order'] for r in rows):.3f}), "
-                  f"total time {statistics.mean(r['timings_s']['total'] for r in rows):.3f} s")
-    report.write("bench_grasp_quality", {"camera": [config.camera.width, config.camera.height],
-                                         "results": results})
+            print(
+                f"mean over {len(rows)} scenes, {view}: AP {statistics.mean(r['ap'] for r in rows):.3f} "
+                f"(random order {statistics.mean(r['ap_random_order'] for r in rows):.3f}), "
+                f"total time {statistics.mean(r['timings_s']['total'] for r in rows):.3f} s"
+            )
+    report.write("bench_grasp_quality", {"camera": [config.camera.width, config.camera.height], "results": results})
 
 
 if __name__ == "__main__":

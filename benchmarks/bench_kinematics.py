@@ -33,14 +33,14 @@ def best_of(fn, repeats: int) -> float:
 def synthetic_scene(rng: np.random.Generator, n_points: int = 50_000, n_objects: int = 10, per_object: int = 5):
     """A floor patch in front of the robot with can-like objects, and top-ish grasps on them."""
     n_floor = n_points - n_objects * 1000
-    floor = np.column_stack([rng.uniform(0.9, 1.9, n_floor), rng.uniform(-0.6, 0.6, n_floor),
-                             rng.normal(0.0, 0.001, n_floor)])
+    floor = np.column_stack(
+        [rng.uniform(0.9, 1.9, n_floor), rng.uniform(-0.6, 0.6, n_floor), rng.normal(0.0, 0.001, n_floor)]
+    )
     parts, grasps = [floor], []
     centres = np.column_stack([rng.uniform(1.0, 1.6, n_objects), rng.uniform(-0.4, 0.4, n_objects)])
     for cx, cy in centres:
         angle = rng.uniform(0, 2 * np.pi, 1000)
-        parts.append(np.column_stack([cx + 0.03 * np.cos(angle), cy + 0.03 * np.sin(angle),
-                                      rng.uniform(0, 0.1, 1000)]))
+        parts.append(np.column_stack([cx + 0.03 * np.cos(angle), cy + 0.03 * np.sin(angle), rng.uniform(0, 0.1, 1000)]))
         for _ in range(per_object):
             yaw, tilt = rng.uniform(0, np.pi), rng.uniform(0, 0.6)
             approach = np.array([np.sin(tilt) * np.cos(yaw + 1), np.sin(tilt) * np.sin(yaw + 1), -np.cos(tilt)])
@@ -91,8 +91,7 @@ def main() -> None:
         free.append(time.perf_counter() - start)
     rows.append(("collision check, free q = home (median)", statistics.median(free) * 1e3, "ms", "<< 1"))
     results = feasible_grasps(grasps, scene, 0.0, config.rank)
-    t = statistics.median(
-        [best_of(lambda: feasible_grasps(grasps, scene, 0.0, config.rank), 1) for _ in range(7)])
+    t = statistics.median([best_of(lambda: feasible_grasps(grasps, scene, 0.0, config.rank), 1) for _ in range(7)])
     rows.append((f"feasibility of {len(grasps)} grasps ({len(results)} feasible), median", t, "s", "<= 0.1"))
 
     width = max(len(r[0]) for r in rows)
@@ -100,8 +99,10 @@ def main() -> None:
     for name, value, unit, target in rows:
         print(f"{name:<{width}}  {value:>14,.3f}  {unit:<10} {target}")
 
-    report.write("bench_kinematics", {"seed": args.seed, "results": [
-        {"measure": n, "value": v, "unit": u, "target": tg} for n, v, u, tg in rows]})
+    report.write(
+        "bench_kinematics",
+        {"seed": args.seed, "results": [{"measure": n, "value": v, "unit": u, "target": tg} for n, v, u, tg in rows]},
+    )
 
 
 if __name__ == "__main__":

@@ -24,8 +24,13 @@ from autotrans.sim.sensors import SimDepthCamera, SimLidar, look_at, prepare_ren
 from autotrans.sim.session import open_session
 from autotrans.sim.worlds import load_world
 
-RESOLUTIONS = [("default", None), ("424x240", (424, 240)), ("640x360", (640, 360)), ("640x480", (640, 480)),
-               ("1280x720", (1280, 720))]
+RESOLUTIONS = [
+    ("default", None),
+    ("424x240", (424, 240)),
+    ("640x360", (640, 360)),
+    ("640x480", (640, 480)),
+    ("1280x720", (1280, 720)),
+]
 
 
 def timed(fn, repeats: int) -> float:
@@ -62,12 +67,17 @@ def cameras(client, robot, base, config: Config, size):
     for name, position in (("left", config.robot.left_camera_position), ("right", config.robot.right_camera_position)):
         world_pos = base[:3, :3] @ np.array(position) + base[:3, 3]
         pose = look_at(world_pos, target)
-        fixed.append(SimDepthCamera(name, client, lambda pose=pose: pose, lambda: base, camera,
-                                    np.random.default_rng(0), ignore_body=robot))
-    hand_pose = look_at(base[:3, 3] + np.array([1.3, 0.0, 0.7]), base[:3, 3] + np.array([1.35, 0.0, 0.0]),
-                        up=np.array([1.0, 0.0, 0.0]))
-    hand = SimDepthCamera("hand", client, lambda: hand_pose, lambda: base, camera, np.random.default_rng(0),
-                          ignore_body=robot)
+        fixed.append(
+            SimDepthCamera(
+                name, client, lambda pose=pose: pose, lambda: base, camera, np.random.default_rng(0), ignore_body=robot
+            )
+        )
+    hand_pose = look_at(
+        base[:3, 3] + np.array([1.3, 0.0, 0.7]), base[:3, 3] + np.array([1.35, 0.0, 0.0]), up=np.array([1.0, 0.0, 0.0])
+    )
+    hand = SimDepthCamera(
+        "hand", client, lambda: hand_pose, lambda: base, camera, np.random.default_rng(0), ignore_body=robot
+    )
     return fixed, hand, camera
 
 
@@ -80,9 +90,12 @@ def session_row(config: Config, repeats: int) -> dict:
             for cam in cameras.values():
                 cam.capture("base")
         both = timed(lambda: [cam.capture("base") for cam in fixed], repeats)
-        return {"renderer": session.world.renderer, "fixed_pair_ms": round(both, 1),
-                "fixed_pair_best_ms": round(timed.best, 1),
-                "hand_ms": round(timed(lambda: cameras["hand"].capture("base"), repeats), 1)}
+        return {
+            "renderer": session.world.renderer,
+            "fixed_pair_ms": round(both, 1),
+            "fixed_pair_best_ms": round(timed.best, 1),
+            "hand_ms": round(timed(lambda: cameras["hand"].capture("base"), repeats), 1),
+        }
 
 
 def main() -> int:
@@ -108,33 +121,59 @@ def main() -> int:
             render_only = timed(lambda fixed=fixed: [cam.render() for cam in fixed], args.repeats)
             hand_ms = timed(lambda hand=hand: hand.capture("base"), args.repeats)
             points = sum(len(cam.capture("base")) for cam in fixed)
-            rows.append({"renderer": got, "resolution": f"{camera.width}x{camera.height}", "label": label,
-                         "fixed_pair_ms": round(both, 1), "fixed_pair_best_ms": round(both_best, 1),
-                         "fixed_pair_render_only_ms": round(render_only, 1),
-                         "hand_ms": round(hand_ms, 1), "fixed_pair_points": points})
+            rows.append(
+                {
+                    "renderer": got,
+                    "resolution": f"{camera.width}x{camera.height}",
+                    "label": label,
+                    "fixed_pair_ms": round(both, 1),
+                    "fixed_pair_best_ms": round(both_best, 1),
+                    "fixed_pair_render_only_ms": round(render_only, 1),
+                    "hand_ms": round(hand_ms, 1),
+                    "fixed_pair_points": points,
+                }
+            )
         if got == "egl" or renderer == "tiny":
             lidar_rows = []
             for threads in (1, 2):
                 lidar_config = dataclasses.replace(config.lidar, threads=threads)
                 lidar_pose = base @ planar_matrix(*config.robot.lidar_position[:2], 0.0, config.robot.lidar_position[2])
-                lidar = SimLidar(client, lambda pose=lidar_pose: pose, lidar_config, np.random.default_rng(0),
-                                 ignore_body=robot)
-                lidar_rows.append({"threads": threads, "beams": lidar_config.beams,
-                                   "scan_ms": round(timed(lidar.scan, 50), 3),
-                                   "hits": int(np.isfinite(lidar.scan().ranges).sum())})
+                lidar = SimLidar(
+                    client, lambda pose=lidar_pose: pose, lidar_config, np.random.default_rng(0), ignore_body=robot
+                )
+                lidar_rows.append(
+                    {
+                        "threads": threads,
+                        "beams": lidar_config.beams,
+                        "scan_ms": round(timed(lidar.scan, 50), 3),
+                        "hits": int(np.isfinite(lidar.scan().ranges).sum()),
+                    }
+                )
         p.disconnect(client)
     session = session_row(config, args.repeats)
-    result = {"load_average_before": load_before, "default_resolution": f"{config.camera.width}x{config.camera.height}",
-              "target_fixed_pair_ms": 60.0, "cameras": rows, "lidar": lidar_rows, "session": session}
+    result = {
+        "load_average_before": load_before,
+        "default_resolution": f"{config.camera.width}x{config.camera.height}",
+        "target_fixed_pair_ms": 60.0,
+        "cameras": rows,
+        "lidar": lidar_rows,
+        "session": session,
+    }
     print(f"load average before: {load_before}, after: {os.getloadavg()}")
-    print(f"{'renderer':8} {'resolution':10} {'2 fixed (ms)':>12} {'best':>8} {'render only':>12} {'hand (ms)':>10} "
-          f"{'points':>8}")
+    print(
+        f"{'renderer':8} {'resolution':10} {'2 fixed (ms)':>12} {'best':>8} {'render only':>12} {'hand (ms)':>10} "
+        f"{'points':>8}"
+    )
     for r in rows:
-        print(f"{r['renderer']:8} {r['resolution']:10} {r['fixed_pair_ms']:12.1f} {r['fixed_pair_best_ms']:8.1f} "
-              f"{r['fixed_pair_render_only_ms']:12.1f} {r['hand_ms']:10.1f} {r['fixed_pair_points']:8d}")
-    print(f"full session (dock world, garbage pile, the robot; default config, {session['renderer']} renderer): "
-          f"both fixed cameras {session['fixed_pair_ms']:.1f} ms (best {session['fixed_pair_best_ms']:.1f}), "
-          f"hand camera {session['hand_ms']:.1f} ms")
+        print(
+            f"{r['renderer']:8} {r['resolution']:10} {r['fixed_pair_ms']:12.1f} {r['fixed_pair_best_ms']:8.1f} "
+            f"{r['fixed_pair_render_only_ms']:12.1f} {r['hand_ms']:10.1f} {r['fixed_pair_points']:8d}"
+        )
+    print(
+        f"full session (dock world, garbage pile, the robot; default config, {session['renderer']} renderer): "
+        f"both fixed cameras {session['fixed_pair_ms']:.1f} ms (best {session['fixed_pair_best_ms']:.1f}), "
+        f"hand camera {session['hand_ms']:.1f} ms"
+    )
     for r in lidar_rows:
         print(f"lidar {r['beams']} beams, {r['threads']} thread(s): {r['scan_ms']:.3f} ms ({r['hits']} hits)")
     report.write("bench_sensors", result)

@@ -37,8 +37,9 @@ def _walls(world: World, count: int = 20) -> None:
     shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.5, 0.1, 0.5], physicsClientId=world.client)
     for i in range(count):
         side = 1 if i % 2 else -1
-        p.createMultiBody(0.0, shape, basePosition=[1.5 + 1.2 * (i // 2), side * 2.0, 0.5],
-                          physicsClientId=world.client)
+        p.createMultiBody(
+            0.0, shape, basePosition=[1.5 + 1.2 * (i // 2), side * 2.0, 0.5], physicsClientId=world.client
+        )
 
 
 def _timed(world: World, seconds: float, before, after=lambda i: None) -> float:
@@ -66,8 +67,12 @@ def bench_driving(config: Config, seconds: float) -> dict[str, float]:
             robot.base.command_velocity(0.5, 0.3 * np.cos(i / control_hz))  # heading swings +-0.3 rad
 
         wall = _timed(world, seconds, command)
-        return {"simulated_s": seconds, "wall_s": wall, "rtf": seconds / wall,
-                "collisions": float(robot.collision_count)}
+        return {
+            "simulated_s": seconds,
+            "wall_s": wall,
+            "rtf": seconds / wall,
+            "collisions": float(robot.collision_count),
+        }
 
 
 def bench_manipulating(config: Config, seconds: float) -> dict[str, float]:
@@ -99,8 +104,14 @@ def bench_manipulating(config: Config, seconds: float) -> dict[str, float]:
             contacts["periods"] += int(touching)
 
         wall = _timed(world, seconds, command, count)
-        return {"simulated_s": seconds, "wall_s": wall, "rtf": seconds / wall, "arm_moves": float(state["next"]),
-                "objects": float(len(objects)), "periods_with_robot_object_contact": float(contacts["periods"])}
+        return {
+            "simulated_s": seconds,
+            "wall_s": wall,
+            "rtf": seconds / wall,
+            "arm_moves": float(state["next"]),
+            "objects": float(len(objects)),
+            "periods_with_robot_object_contact": float(contacts["periods"]),
+        }
 
 
 def main() -> None:
@@ -114,16 +125,29 @@ def main() -> None:
     for name, bench in (("driving", bench_driving), ("manipulating", bench_manipulating)):
         runs = [bench(config, args.seconds) for _ in range(max(args.repeats, 1))]
         rtfs = [run["rtf"] for run in runs]
-        results[name] = {**runs[int(np.argmax(rtfs))], "rtf_best": max(rtfs), "rtf_median": float(np.median(rtfs)),
-                         "rtf_all": rtfs}
+        results[name] = {
+            **runs[int(np.argmax(rtfs))],
+            "rtf_best": max(rtfs),
+            "rtf_median": float(np.median(rtfs)),
+            "rtf_all": rtfs,
+        }
     print(f"{'scene':<14}{'sim s':>8}{'best wall s':>13}{'RTF best':>10}{'RTF median':>12}{'target':>8}")
     for name, row in results.items():
-        print(f"{name:<14}{row['simulated_s']:>8.1f}{row['wall_s']:>13.2f}{row['rtf_best']:>10.1f}"
-              f"{row['rtf_median']:>12.1f}{TARGETS[name]:>8.1f}")
-    report.write("bench_sim", {"pybullet_api": p.getAPIVersion(), "physics_hz": config.sim.physics_hz,
-                               "control_hz": config.engine.tick_rate_hz,
-                               "solver_iterations": config.sim.solver_iterations, "targets_rtf": TARGETS,
-                               "results": results})
+        print(
+            f"{name:<14}{row['simulated_s']:>8.1f}{row['wall_s']:>13.2f}{row['rtf_best']:>10.1f}"
+            f"{row['rtf_median']:>12.1f}{TARGETS[name]:>8.1f}"
+        )
+    report.write(
+        "bench_sim",
+        {
+            "pybullet_api": p.getAPIVersion(),
+            "physics_hz": config.sim.physics_hz,
+            "control_hz": config.engine.tick_rate_hz,
+            "solver_iterations": config.sim.solver_iterations,
+            "targets_rtf": TARGETS,
+            "results": results,
+        },
+    )
 
 
 if __name__ == "__main__":

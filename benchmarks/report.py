@@ -14,8 +14,13 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 def machine() -> dict[str, Any]:
     """The machine and its load, so numbers from different runs can be told apart."""
-    return {"platform": platform.platform(), "python": platform.python_version(), "processor": platform.processor(),
-            "cpu_count": os.cpu_count(), "load_average": os.getloadavg()}
+    return {
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "processor": platform.processor(),
+        "cpu_count": os.cpu_count(),
+        "load_average": os.getloadavg(),
+    }
 
 
 def write(name: str, data: dict[str, Any]) -> Path:

@@ -25,16 +25,22 @@ def test_toml_file_and_set_overrides_apply_in_order(tmp_path):
     assert loaded.engine.tick_rate_hz == 10.0 and loaded.robot.basket_xy == (0.1, 0.2)
 
 
-@pytest.mark.parametrize(("override", "message"), [
-    ("engine.tick_rate_hz=fast", "--set engine.tick_rate_hz=fast: engine.tick_rate_hz must be a number, not 'fast'"),
-    ("engine.tick_rate_hz=0", "engine.tick_rate_hz = 0.0 is below its minimum 1.0"),
-    ("engine.nope=1", "unknown key 'engine.nope'; known here: tick_rate_hz"),
-    ("nope.x=1", "unknown key 'nope'"),
-    ("engine=1", "'engine' is a section"),
-    ("engine.max_tree_file_bytes=1.5", "must be a whole number"),
-    ("robot.basket_xy=[1]", "must have 2 values"),
-    ("noequals", "expected section.key=value"),
-])
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        (
+            "engine.tick_rate_hz=fast",
+            "--set engine.tick_rate_hz=fast: engine.tick_rate_hz must be a number, not 'fast'",
+        ),
+        ("engine.tick_rate_hz=0", "engine.tick_rate_hz = 0.0 is below its minimum 1.0"),
+        ("engine.nope=1", "unknown key 'engine.nope'; known here: tick_rate_hz"),
+        ("nope.x=1", "unknown key 'nope'"),
+        ("engine=1", "'engine' is a section"),
+        ("engine.max_tree_file_bytes=1.5", "must be a whole number"),
+        ("robot.basket_xy=[1]", "must have 2 values"),
+        ("noequals", "expected section.key=value"),
+    ],
+)
 def test_bad_overrides_are_refused_with_one_clear_line(override, message):
     with pytest.raises(InputError) as caught:
         config.load(overrides=[override])
@@ -59,6 +65,7 @@ def test_to_toml_round_trips_every_key():
     data = tomllib.loads(text)
     rebuilt = config._merge(config.Config(), data, origin="round trip", prefix="")
     assert rebuilt == config.Config()
+
     def leaves(table):
         return sum(leaves(v) if isinstance(v, dict) else 1 for v in table.values())
 
@@ -70,11 +77,14 @@ def test_every_config_key_documents_where_it_comes_from():
         assert help_text, f"{key} has no help"
 
 
-@pytest.mark.parametrize(("overrides", "message"), [
-    (["gripper.max_width=0.09"], "rank.beta = 0.085 but gripper.max_width = 0.09"),
-    (["grasping.min_width=0.01"], "rank.alpha = 0.005 but grasping.min_width = 0.01"),
-    (["gripper.finger_width=0.02"], "gripper.outer_diameter - 2 * gripper.finger_width = 0.065"),
-])
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (["gripper.max_width=0.09"], "rank.beta = 0.085 but gripper.max_width = 0.09"),
+        (["grasping.min_width=0.01"], "rank.alpha = 0.005 but grasping.min_width = 0.01"),
+        (["gripper.finger_width=0.02"], "gripper.outer_diameter - 2 * gripper.finger_width = 0.065"),
+    ],
+)
 def test_values_that_describe_one_quantity_must_agree(overrides, message):
     with pytest.raises(InputError) as caught:
         config.load(overrides=overrides)

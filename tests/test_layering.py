@@ -25,7 +25,10 @@ def test_engine_builds_nodes_only_through_the_registry():
     # The loader may know the node base classes, never a concrete behaviour module.
     for module in ("loader", "runner", "render", "catalog", "groot"):
         source = (REPO / "autotrans" / "engine" / f"{module}.py").read_text()
-        imports = [line for line in source.splitlines() if line.startswith(("from autotrans.behaviours",
-                                                                             "import autotrans.behaviours"))]
+        imports = [
+            line
+            for line in source.splitlines()
+            if line.startswith(("from autotrans.behaviours", "import autotrans.behaviours"))
+        ]
         for line in imports:
             assert line.startswith(("from autotrans.behaviours.base ", "from autotrans.behaviours.ports ")), line

@@ -22,8 +22,12 @@ def test_every_subpackage_is_listed_in_pyproject():
 
 @pytest.mark.slow
 def test_wheel_carries_trees_and_assets(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
-                           "-w", str(tmp_path), str(REPO)], capture_output=True, text=True, check=False)
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(REPO)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert done.returncode == 0, done.stderr
     wheel = next(tmp_path.glob("autotrans-*.whl"))
     names = set(zipfile.ZipFile(wheel).namelist())

@@ -52,8 +52,9 @@ def reset(node: py_trees.behaviour.Behaviour) -> None:
         node.status = Status.INVALID
 
 
-def _fail_on_input(node: py_trees.behaviour.Behaviour, error: InputUnavailable) -> Iterator[
-        py_trees.behaviour.Behaviour]:
+def _fail_on_input(
+    node: py_trees.behaviour.Behaviour, error: InputUnavailable
+) -> Iterator[py_trees.behaviour.Behaviour]:
     """End ``node`` as FAILURE, halting first whatever it had running."""
     node.feedback_message = str(error)
     if node.status == Status.RUNNING:
@@ -157,8 +158,10 @@ class PortedNode:
     def _take_resources(self, kwargs: Mapping[str, Any]) -> None:
         missing = [key for key in self.REQUIRES if kwargs.get(key) is None]
         if missing:
-            raise RuntimeError(f"{self.NODE_ID} '{self.name}' needs {', '.join(missing)} at setup(); "
-                               f"pass them as tree.setup({missing[0]}=...)")
+            raise RuntimeError(
+                f"{self.NODE_ID} '{self.name}' needs {', '.join(missing)} at setup(); "
+                f"pass them as tree.setup({missing[0]}=...)"
+            )
         self.resources = {key: kwargs[key] for key in self.REQUIRES}
 
 
@@ -250,13 +253,18 @@ class Control(_Flow, py_trees.composites.Composite):
     KIND = NodeKind.CONTROL
     CHILDREN = (1, None)
 
-    def __init__(self, name: str, bindings: Mapping[str, Binding] | None = None,
-                 children: Sequence[py_trees.behaviour.Behaviour] = ()):
+    def __init__(
+        self,
+        name: str,
+        bindings: Mapping[str, Binding] | None = None,
+        children: Sequence[py_trees.behaviour.Behaviour] = (),
+    ):
         py_trees.composites.Composite.__init__(self, name, list(children))
         self._bind_ports(bindings)
 
-    def tick_child(self, child: py_trees.behaviour.Behaviour) -> typing.Generator[
-            py_trees.behaviour.Behaviour, None, Status]:
+    def tick_child(
+        self, child: py_trees.behaviour.Behaviour
+    ) -> typing.Generator[py_trees.behaviour.Behaviour, None, Status]:
         """Tick one child (BT.CPP's executeTick) and return its new status."""
         self.current_child = child
         yield from child.tick()
@@ -269,8 +277,12 @@ class Decorator(_Flow, py_trees.decorators.Decorator):
     KIND = NodeKind.DECORATOR
     CHILDREN = (1, 1)
 
-    def __init__(self, name: str, bindings: Mapping[str, Binding] | None = None,
-                 children: Sequence[py_trees.behaviour.Behaviour] = ()):
+    def __init__(
+        self,
+        name: str,
+        bindings: Mapping[str, Binding] | None = None,
+        children: Sequence[py_trees.behaviour.Behaviour] = (),
+    ):
         if len(children) != 1:
             raise ValueError(f"{self.NODE_ID} takes exactly one child, not {len(children)}")
         py_trees.decorators.Decorator.__init__(self, name=name, child=children[0])

@@ -55,8 +55,10 @@ class DetectGrasps(Action):
             self.feedback_message = f"no grasp in {len(cloud)} points ({seconds:.2f} s)"
             return Status.FAILURE
         self.set_output("grasps", result.grasps)
-        self.feedback_message = (f"{len(result.grasps)} grasps from {result.candidates_total} candidates in "
-                                 f"{len(cloud)} points ({seconds:.2f} s)")
+        self.feedback_message = (
+            f"{len(result.grasps)} grasps from {result.candidates_total} candidates in "
+            f"{len(cloud)} points ({seconds:.2f} s)"
+        )
         return Status.SUCCESS
 
 
@@ -72,8 +74,12 @@ class SelectGrasp(Action):
         input_port("grasps", list, required=True, description="candidate grasps, robot base frame"),
         input_port("support", str, default="floor", description="what the objects lie on: floor or basket"),
         input_port("cloud", PointCloud, description="the registered cloud to avoid (robot base frame)"),
-        output_port("grasp", FeasibleGrasp, required=True,
-                    description="the chosen grasp with its pre-grasp and grasp arm configurations"),
+        output_port(
+            "grasp",
+            FeasibleGrasp,
+            required=True,
+            description="the chosen grasp with its pre-grasp and grasp arm configurations",
+        ),
     )
     REQUIRES = ("config",)
 
@@ -111,6 +117,8 @@ class SelectGrasp(Action):
             return Status.FAILURE
         best = chosen[0]
         self.set_output("grasp", best)
-        self.feedback_message = (f"{len(chosen)} of {len(grasps)} grasps reachable; best R = {best.rank:.4f} "
-                                 f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}) in {elapsed:.3f} s")
+        self.feedback_message = (
+            f"{len(chosen)} of {len(grasps)} grasps reachable; best R = {best.rank:.4f} "
+            f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}) in {elapsed:.3f} s"
+        )
         return Status.SUCCESS

@@ -167,8 +167,10 @@ class Port:
         """
         port_type = self.port_type
         if port_type is None:
-            raise PortError(f"a {self.type.__name__} cannot be written as text; bind it to a blackboard entry "
-                            f"such as {{{self.name}}}")
+            raise PortError(
+                f"a {self.type.__name__} cannot be written as text; bind it to a blackboard entry "
+                f"such as {{{self.name}}}"
+            )
         return port_type.convert(text)
 
 
@@ -177,8 +179,7 @@ def input_port(name: str, type: type, *, default: Any = None, required: bool = F
     return Port(name, Direction.INPUT, type, default, required, description)
 
 
-def output_port(name: str, type: type, *, default: Any = None, required: bool = False,
-                description: str = "") -> Port:
+def output_port(name: str, type: type, *, default: Any = None, required: bool = False, description: str = "") -> Port:
     """Declare an output port; ``default`` is a blackboard reference such as ``"{grasp}"``."""
     return Port(name, Direction.OUTPUT, type, default, required, description)
 

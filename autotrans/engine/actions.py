@@ -60,8 +60,14 @@ class SetBlackboard(Action):
     PORTS = (
         input_port("value", str, required=True, description="text to store, or {key} to copy an entry"),
         # BT.CPP names the target entry here, written either as a plain key or as {key}.
-        Port("output_key", Direction.OUTPUT, str, required=True, key_name=True,
-             description="the entry to write, e.g. goal or {goal}"),
+        Port(
+            "output_key",
+            Direction.OUTPUT,
+            str,
+            required=True,
+            key_name=True,
+            description="the entry to write, e.g. goal or {goal}",
+        ),
     )
 
     def update(self) -> Status:

@@ -27,8 +27,9 @@ def tree_files(folder: Path | None = None) -> list[Path]:
     return sorted((folder or trees_dir()).glob("*.xml"))
 
 
-def named_trees(registry: Registry | None = None, config: EngineConfig | None = None,
-                folder: Path | None = None) -> tuple[list[NamedTree], list[str]]:
+def named_trees(
+    registry: Registry | None = None, config: EngineConfig | None = None, folder: Path | None = None
+) -> tuple[list[NamedTree], list[str]]:
     """Every tree of every file in ``trees/``, and the problems of files that do not load."""
     found: list[NamedTree] = []
     problems: list[str] = []
@@ -52,8 +53,9 @@ def _main_or_none(document: TreeDocument) -> str | None:
         return None
 
 
-def resolve(name: str, registry: Registry | None = None, config: EngineConfig | None = None,
-            folder: Path | None = None) -> tuple[Path, str | None]:
+def resolve(
+    name: str, registry: Registry | None = None, config: EngineConfig | None = None, folder: Path | None = None
+) -> tuple[Path, str | None]:
     """Find what ``name`` means: a path to an XML file, a file stem in ``trees/``, or a tree ID there.
 
     Returns:
@@ -76,5 +78,6 @@ def resolve(name: str, registry: Registry | None = None, config: EngineConfig | 
         if tree.tree_id == name:
             return tree.file, tree.tree_id
     known = ", ".join(sorted({t.tree_id for t in trees} | {f.stem for f in tree_files(folder)})) or "none yet"
-    raise InputError(f"{name}: not a tree file, nor a named tree in {folder} (named trees: {known}); "
-                     f"`autotrans list` shows them")
+    raise InputError(
+        f"{name}: not a tree file, nor a named tree in {folder} (named trees: {known}); `autotrans list` shows them"
+    )

@@ -72,7 +72,7 @@ class SequenceWithMemory(_InOrder):
     CONTINUE = Status.SUCCESS
 
     def finish_early(self, status: Status) -> Status:
-        for child in self.children[self.index:]:
+        for child in self.children[self.index :]:
             reset(child)
         return status
 
@@ -145,10 +145,8 @@ class Parallel(Control):
 
     NODE_ID = "Parallel"
     PORTS = (
-        input_port("success_count", int, default=-1,
-                   description="successes needed to succeed; -1 = all children"),
-        input_port("failure_count", int, default=1,
-                   description="failures that make it fail; -1 = all children"),
+        input_port("success_count", int, default=-1, description="successes needed to succeed; -1 = all children"),
+        input_port("failure_count", int, default=1, description="failures that make it fail; -1 = all children"),
     )
 
     def __init__(self, *args: typing.Any, **kwargs: typing.Any):
@@ -268,5 +266,4 @@ class WhileDoElse(Control):
         return status
 
 
-NODES = (Sequence, SequenceWithMemory, ReactiveSequence, Fallback, ReactiveFallback, Parallel, IfThenElse,
-         WhileDoElse)
+NODES = (Sequence, SequenceWithMemory, ReactiveSequence, Fallback, ReactiveFallback, Parallel, IfThenElse, WhileDoElse)

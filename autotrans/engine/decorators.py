@@ -95,8 +95,11 @@ class Repeat(_Loop):
     """Run the child ``num_cycles`` times while it succeeds (-1 = forever); the first FAILURE fails it."""
 
     NODE_ID = "Repeat"
-    PORTS = (input_port("num_cycles", int, required=True,
-                        description="successful runs of the child needed; -1 repeats forever"),)
+    PORTS = (
+        input_port(
+            "num_cycles", int, required=True, description="successful runs of the child needed; -1 repeats forever"
+        ),
+    )
     LOOP_ON = Status.SUCCESS
     COUNT = "num_cycles"
 
@@ -105,8 +108,9 @@ class RetryUntilSuccessful(_Loop):
     """Re-run a failing child up to ``num_attempts`` times (-1 = forever); the first SUCCESS succeeds."""
 
     NODE_ID = "RetryUntilSuccessful"
-    PORTS = (input_port("num_attempts", int, required=True,
-                        description="attempts before giving up; -1 retries forever"),)
+    PORTS = (
+        input_port("num_attempts", int, required=True, description="attempts before giving up; -1 retries forever"),
+    )
     LOOP_ON = Status.FAILURE
     COUNT = "num_attempts"
 
@@ -162,8 +166,11 @@ class Delay(_Timed):
     """Wait ``delay_msec`` simulated milliseconds (RUNNING), then tick the child and return what it returns."""
 
     NODE_ID = "Delay"
-    PORTS = (input_port("delay_msec", int, required=True,
-                        description="simulated milliseconds to wait before ticking the child"),)
+    PORTS = (
+        input_port(
+            "delay_msec", int, required=True, description="simulated milliseconds to wait before ticking the child"
+        ),
+    )
 
     def __init__(self, *args: typing.Any, **kwargs: typing.Any):
         super().__init__(*args, **kwargs)
@@ -185,5 +192,4 @@ class Delay(_Timed):
         self.started_at = None
 
 
-NODES = (Inverter, ForceSuccess, ForceFailure, Repeat, RetryUntilSuccessful, KeepRunningUntilFailure, Timeout,
-         Delay)
+NODES = (Inverter, ForceSuccess, ForceFailure, Repeat, RetryUntilSuccessful, KeepRunningUntilFailure, Timeout, Delay)

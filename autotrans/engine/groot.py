@@ -18,8 +18,9 @@ def treenodes_model(registry: Registry, include_builtins: bool = False) -> str:
             attrs = f"name={quoteattr(port.name)} type={quoteattr(port.type_name)}"
             if port.default is not None:
                 attrs += f" default={quoteattr(str(port.default))}"
-            lines.append(f"      <{port.direction.value}_port {attrs}>{escape(port.description)}"
-                         f"</{port.direction.value}_port>")
+            lines.append(
+                f"      <{port.direction.value}_port {attrs}>{escape(port.description)}</{port.direction.value}_port>"
+            )
         lines.append(f"    </{spec.kind.value}>")
     lines += ["  </TreeNodesModel>", "</root>", ""]
     return "\n".join(lines)

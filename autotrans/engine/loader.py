@@ -38,13 +38,18 @@ from autotrans.engine.registry import NodeSpec, Registry, default_registry
 from autotrans.engine.xmldoc import Element, parse_bytes, parse_file
 from autotrans.errors import InputError
 
-EXPLICIT_FORMS = {"Action": NodeKind.ACTION, "Condition": NodeKind.CONDITION, "Control": NodeKind.CONTROL,
-                  "Decorator": NodeKind.DECORATOR, "SubTree": NodeKind.SUBTREE}
+EXPLICIT_FORMS = {
+    "Action": NodeKind.ACTION,
+    "Condition": NodeKind.CONDITION,
+    "Control": NodeKind.CONTROL,
+    "Decorator": NodeKind.DECORATOR,
+    "SubTree": NodeKind.SUBTREE,
+}
 
 #: BT.CPP nodes that autotrans deliberately does not provide, with the reason and the way out.
 UNSUPPORTED: dict[str, str] = {
     "Script": "it runs code written in the tree file, and autotrans trees are data only; "
-              "set entries with SetBlackboard",
+    "set entries with SetBlackboard",
     "ScriptCondition": "it evaluates code written in the tree file; write the check as a condition node",
     "Precondition": "it evaluates code written in the tree file; use IfThenElse with a condition node",
     "RunOnce": "BT.CPP's SKIPPED status has no py_trees equivalent",
@@ -110,8 +115,10 @@ class TreeDocument:
 
     def references(self) -> dict[str, set[str]]:
         """For each tree, the IDs of the trees its SubTree nodes instantiate."""
-        return {tree_id: {el.attrs.get("ID", "") for el in _subtree_elements(tree.element)}
-                for tree_id, tree in self.trees.items()}
+        return {
+            tree_id: {el.attrs.get("ID", "") for el in _subtree_elements(tree.element)}
+            for tree_id, tree in self.trees.items()
+        }
 
 
 @dataclass
@@ -157,14 +164,17 @@ class _Problems:
             hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
             lines.append(f"{first.place}: unknown node '{node_id}'{also}{hint}")
         if self.unknown:
-            lines.append(f"{path}: autotrans knows these nodes: {', '.join(registry.ids())} "
-                         f"(`autotrans nodes` lists their ports)")
+            lines.append(
+                f"{path}: autotrans knows these nodes: {', '.join(registry.ids())} "
+                f"(`autotrans nodes` lists their ports)"
+            )
         if lines:
             raise InputError(lines)
 
 
-def read_document(path: str | Path, registry: Registry | None = None,
-                  config: EngineConfig | None = None, text: str | None = None) -> TreeDocument:
+def read_document(
+    path: str | Path, registry: Registry | None = None, config: EngineConfig | None = None, text: str | None = None
+) -> TreeDocument:
     """Read and check a tree file and everything it includes.
 
     Args:
@@ -195,8 +205,9 @@ def read_document(path: str | Path, registry: Registry | None = None,
         if resolved in (f.resolve() for f in files):
             return
         if include is not None and not file.is_file():
-            problems.add(include, f"included file {file} does not exist; fix the path (it is relative to "
-                                  f"{include.file.parent})")
+            problems.add(
+                include, f"included file {file} does not exist; fix the path (it is relative to {include.file.parent})"
+            )
             return
         if include is None and text is not None:
             root = parse_bytes(text.encode("utf-8"), file)
@@ -204,12 +215,13 @@ def read_document(path: str | Path, registry: Registry | None = None,
             root = parse_file(file, config.max_tree_file_bytes)
         files.append(file)
         if root.tag != "root":
-            problems.add(root, f"the top element is <{root.tag}>; a tree file starts with <root BTCPP_format=\"4\">")
+            problems.add(root, f'the top element is <{root.tag}>; a tree file starts with <root BTCPP_format="4">')
             return
         version = root.attrs.get("BTCPP_format")
         if version is not None and version.strip() != "4":
-            problems.add(root, f"BTCPP_format=\"{version}\": only version 4 files are supported; "
-                               f"migrate the file to BT.CPP v4")
+            problems.add(
+                root, f'BTCPP_format="{version}": only version 4 files are supported; migrate the file to BT.CPP v4'
+            )
         for attr in root.attrs:
             if attr not in ("BTCPP_format", "main_tree_to_execute"):
                 problems.add(root, f"<root> has no attribute '{attr}'")
@@ -225,8 +237,10 @@ def read_document(path: str | Path, registry: Registry | None = None,
                     problems.add(child, "a file may hold only one <TreeNodesModel>; merge them")
                 model_elements.append(child)
             else:
-                problems.add(child, f"<{child.tag}> cannot stand under <root>; expected <BehaviorTree>, "
-                                    f"<include> or <TreeNodesModel>")
+                problems.add(
+                    child,
+                    f"<{child.tag}> cannot stand under <root>; expected <BehaviorTree>, <include> or <TreeNodesModel>",
+                )
 
     read(top, None, ())
     if not trees and not problems.lines:
@@ -244,18 +258,24 @@ def read_document(path: str | Path, registry: Registry | None = None,
 def _read_tree(element: Element, trees: dict[str, TreeDef], problems: _Problems) -> None:
     tree_id = element.attrs.get("ID", "").strip()
     if not tree_id:
-        problems.add(element, "<BehaviorTree> needs an ID attribute, e.g. <BehaviorTree ID=\"MainTree\">")
+        problems.add(element, '<BehaviorTree> needs an ID attribute, e.g. <BehaviorTree ID="MainTree">')
         return
     if tree_id in trees:
-        problems.add(element, f"a second BehaviorTree with ID '{tree_id}' (the first is at "
-                              f"{trees[tree_id].element.place}); give each tree its own ID")
+        problems.add(
+            element,
+            f"a second BehaviorTree with ID '{tree_id}' (the first is at "
+            f"{trees[tree_id].element.place}); give each tree its own ID",
+        )
         return
     for attr in element.attrs:
         if attr != "ID" and not attr.startswith("_"):
             problems.add(element, f"<BehaviorTree> has no attribute '{attr}'")
     if len(element.children) != 1:
-        problems.add(element, f"BehaviorTree '{tree_id}' must hold exactly one root node, not {len(element.children)}; "
-                              f"wrap them in a <Sequence>")
+        problems.add(
+            element,
+            f"BehaviorTree '{tree_id}' must hold exactly one root node, not {len(element.children)}; "
+            f"wrap them in a <Sequence>",
+        )
     trees[tree_id] = TreeDef(tree_id, element, element.comment)
 
 
@@ -265,32 +285,46 @@ def _read_include(element: Element, file: Path, chain: tuple[Path, ...], read: A
         return
     target = element.attrs.get("path")
     if not target:
-        problems.add(element, "<include> needs a path attribute, e.g. <include path=\"subtrees.xml\"/>")
+        problems.add(element, '<include> needs a path attribute, e.g. <include path="subtrees.xml"/>')
         return
     read(file.parent / target, element, chain)
 
 
-def _check_model(model: Element, registry: Registry, trees: Mapping[str, TreeDef],
-                 subtree_models: dict[str, SubTreeModel], problems: _Problems) -> None:
+def _check_model(
+    model: Element,
+    registry: Registry,
+    trees: Mapping[str, TreeDef],
+    subtree_models: dict[str, SubTreeModel],
+    problems: _Problems,
+) -> None:
     for entry in model.children:
         kind = EXPLICIT_FORMS.get(entry.tag)
         node_id = entry.attrs.get("ID", "")
         if kind is None:
             if entry.tag != "MetadataFields":
-                problems.add(entry, f"<{entry.tag}> cannot stand in a TreeNodesModel; expected "
-                                    f"{', '.join('<' + k + '>' for k in EXPLICIT_FORMS)}")
+                problems.add(
+                    entry,
+                    f"<{entry.tag}> cannot stand in a TreeNodesModel; expected "
+                    f"{', '.join('<' + k + '>' for k in EXPLICIT_FORMS)}",
+                )
             continue
         if not node_id:
             problems.add(entry, f"<{entry.tag}> in the TreeNodesModel needs an ID")
             continue
         declared: dict[str, tuple[Direction, str | None]] = {}
         for port_el in entry.children:
-            direction = {"input_port": Direction.INPUT, "output_port": Direction.OUTPUT,
-                         "inout_port": Direction.INOUT}.get(port_el.tag)
+            direction = {
+                "input_port": Direction.INPUT,
+                "output_port": Direction.OUTPUT,
+                "inout_port": Direction.INOUT,
+            }.get(port_el.tag)
             if direction is None:
                 if port_el.tag != "MetadataFields":
-                    problems.add(port_el, f"<{port_el.tag}> cannot stand in a model entry; expected "
-                                          f"<input_port>, <output_port> or <inout_port>")
+                    problems.add(
+                        port_el,
+                        f"<{port_el.tag}> cannot stand in a model entry; expected "
+                        f"<input_port>, <output_port> or <inout_port>",
+                    )
                 continue
             name = port_el.attrs.get("name", "")
             if not name:
@@ -302,11 +336,17 @@ def _check_model(model: Element, registry: Registry, trees: Mapping[str, TreeDef
                 port = spec.port(name) if spec else None
                 if spec is not None and port is None:
                     known = ", ".join(p.name for p in spec.ports) or "none"
-                    problems.add(port_el, f"the model gives {node_id} a port '{name}' that autotrans' {node_id} does "
-                                          f"not have (its ports: {known}); fix or drop the model entry")
+                    problems.add(
+                        port_el,
+                        f"the model gives {node_id} a port '{name}' that autotrans' {node_id} does "
+                        f"not have (its ports: {known}); fix or drop the model entry",
+                    )
                 elif port is not None and port.direction is not direction:
-                    problems.add(port_el, f"the model declares {node_id}.{name} as {direction.value}, but it is "
-                                          f"an {port.direction.value} port; fix the model entry")
+                    problems.add(
+                        port_el,
+                        f"the model declares {node_id}.{name} as {direction.value}, but it is "
+                        f"an {port.direction.value} port; fix the model entry",
+                    )
         if kind is NodeKind.SUBTREE:
             if node_id not in trees:
                 problems.add(entry, f"the model describes SubTree '{node_id}', but no BehaviorTree has that ID")
@@ -314,8 +354,11 @@ def _check_model(model: Element, registry: Registry, trees: Mapping[str, TreeDef
             continue
         spec = registry.get(node_id)
         if spec is None:
-            problems.add(entry, f"the model declares {entry.tag} '{node_id}', which autotrans does not provide; "
-                                f"drop the entry or add the node")
+            problems.add(
+                entry,
+                f"the model declares {entry.tag} '{node_id}', which autotrans does not provide; "
+                f"drop the entry or add the node",
+            )
         elif spec.kind is not kind:
             problems.add(entry, f"the model declares '{node_id}' as {entry.tag}, but it is a {spec.kind.value}")
 
@@ -325,18 +368,26 @@ def _node_id(element: Element, problems: _Problems) -> tuple[str, NodeKind | Non
     if explicit is not None:
         node_id = element.attrs.get("ID", "").strip()
         if not node_id:
-            problems.add(element, f"<{element.tag}> needs an ID attribute naming the node, e.g. "
-                                  f"<{element.tag} ID=\"...\"/>")
+            problems.add(
+                element, f'<{element.tag}> needs an ID attribute naming the node, e.g. <{element.tag} ID="..."/>'
+            )
             return None
         return node_id, explicit
     if "ID" in element.attrs:
-        problems.add(element, f"<{element.tag}> has an ID attribute; ID belongs only to the explicit form "
-                              f"(<Action ID=\"...\"/>); drop it")
+        problems.add(
+            element,
+            f'<{element.tag}> has an ID attribute; ID belongs only to the explicit form (<Action ID="..."/>); drop it',
+        )
     return element.tag, None
 
 
-def _check_node(element: Element, registry: Registry, trees: Mapping[str, TreeDef],
-                subtree_models: Mapping[str, SubTreeModel], problems: _Problems) -> None:
+def _check_node(
+    element: Element,
+    registry: Registry,
+    trees: Mapping[str, TreeDef],
+    subtree_models: Mapping[str, SubTreeModel],
+    problems: _Problems,
+) -> None:
     identified = _node_id(element, problems)
     if identified is None:
         return
@@ -349,19 +400,25 @@ def _check_node(element: Element, registry: Registry, trees: Mapping[str, TreeDe
     elif node_id in registry:
         _check_spec(element, registry.get(node_id), explicit, problems)  # type: ignore[arg-type]
     elif node_id in trees:
-        problems.add(element, f"<{node_id}> names a tree; instantiate it with <SubTree ID=\"{node_id}\"/>")
+        problems.add(element, f'<{node_id}> names a tree; instantiate it with <SubTree ID="{node_id}"/>')
     else:
         problems.unknown.setdefault(node_id, []).append(element)
     for child in element.children:
         _check_node(child, registry, trees, subtree_models, problems)
 
 
-def _check_subtree(element: Element, tree_id: str, trees: Mapping[str, TreeDef],
-                   subtree_models: Mapping[str, SubTreeModel], problems: _Problems) -> None:
+def _check_subtree(
+    element: Element,
+    tree_id: str,
+    trees: Mapping[str, TreeDef],
+    subtree_models: Mapping[str, SubTreeModel],
+    problems: _Problems,
+) -> None:
     if tree_id not in trees:
         known = ", ".join(sorted(trees)) or "none"
-        problems.add(element, f"SubTree '{tree_id}' names no BehaviorTree of this file or its includes "
-                              f"(trees: {known})")
+        problems.add(
+            element, f"SubTree '{tree_id}' names no BehaviorTree of this file or its includes (trees: {known})"
+        )
     if element.children:
         problems.add(element, "a <SubTree> takes no children; its content is the BehaviorTree it names")
     model = subtree_models.get(tree_id)
@@ -370,25 +427,33 @@ def _check_subtree(element: Element, tree_id: str, trees: Mapping[str, TreeDef],
             continue
         if attr == "_autoremap":
             if value.strip().lower() not in ("true", "false", "1", "0"):
-                problems.add(element, f"_autoremap=\"{value}\" must be true or false")
+                problems.add(element, f'_autoremap="{value}" must be true or false')
             continue
         if attr.startswith("_"):
             problems.add(element, _underscore_message(attr))
             continue
         if model is not None and attr not in model.ports:
-            problems.add(element, f"SubTree '{tree_id}' declares the ports {', '.join(model.ports) or 'none'} in "
-                                  f"its TreeNodesModel; '{attr}' is not one of them")
+            problems.add(
+                element,
+                f"SubTree '{tree_id}' declares the ports {', '.join(model.ports) or 'none'} in "
+                f"its TreeNodesModel; '{attr}' is not one of them",
+            )
 
 
 def _underscore_message(attr: str) -> str:
-    return (f"attribute '{attr}' is a BT.CPP pre/post-condition script, and autotrans runs no code from tree "
-            f"files; express the condition as a node (only _autoremap is accepted, on SubTree)")
+    return (
+        f"attribute '{attr}' is a BT.CPP pre/post-condition script, and autotrans runs no code from tree "
+        f"files; express the condition as a node (only _autoremap is accepted, on SubTree)"
+    )
 
 
 def _check_spec(element: Element, spec: NodeSpec, explicit: NodeKind | None, problems: _Problems) -> None:
     if explicit is not None and explicit is not spec.kind:
-        problems.add(element, f"'{spec.node_id}' is a {spec.kind.value}, not a {explicit.value}; write "
-                              f"<{spec.kind.value} ID=\"{spec.node_id}\"> or <{spec.node_id}>")
+        problems.add(
+            element,
+            f"'{spec.node_id}' is a {spec.kind.value}, not a {explicit.value}; write "
+            f'<{spec.kind.value} ID="{spec.node_id}"> or <{spec.node_id}>',
+        )
     fewest, most = spec.children
     count = len(element.children)
     if count < fewest or (most is not None and count > most):
@@ -439,8 +504,10 @@ def _literal_problem(port: Port, text: str) -> str | None:
     if port.key_name:
         return None if text.strip() else "name the entry, e.g. goal or {goal}"
     if port.direction.writes:
-        return (f"an {port.direction.value} port must name a blackboard entry such as "
-                f"{port.name}=\"{{{port.name}}}\", not the literal {text!r}")
+        return (
+            f"an {port.direction.value} port must name a blackboard entry such as "
+            f'{port.name}="{{{port.name}}}", not the literal {text!r}'
+        )
     try:
         port.convert(text)
     except PortError as error:
@@ -458,12 +525,14 @@ def _check_recursion(trees: Mapping[str, TreeDef], problems: _Problems) -> None:
         for element in _subtree_elements(tree.element):
             target = element.attrs.get("ID", "")
             if target in chain:
-                cycle = chain[chain.index(target):] + [target]
+                cycle = chain[chain.index(target) :] + [target]
                 key = frozenset(cycle)
                 if key not in reported:
                     reported.add(key)
-                    problems.add(element, f"SubTree '{target}' includes itself ({' -> '.join(cycle)}); "
-                                          f"a tree cannot contain itself")
+                    problems.add(
+                        element,
+                        f"SubTree '{target}' includes itself ({' -> '.join(cycle)}); a tree cannot contain itself",
+                    )
                 continue
             visit(target, chain + [target])
 
@@ -489,8 +558,10 @@ def choose_main(document: TreeDocument, requested: str | None = None) -> str:
         return requested
     if document.main_tree_attr:
         if document.main_tree_attr not in document.trees:
-            raise InputError(f"{document.path}: main_tree_to_execute=\"{document.main_tree_attr}\" names no tree "
-                             f"(trees: {', '.join(ids)})")
+            raise InputError(
+                f'{document.path}: main_tree_to_execute="{document.main_tree_attr}" names no tree '
+                f"(trees: {', '.join(ids)})"
+            )
         return document.main_tree_attr
     if len(ids) == 1:
         return ids[0]
@@ -498,8 +569,10 @@ def choose_main(document: TreeDocument, requested: str | None = None) -> str:
     roots = [tree_id for tree_id in ids if tree_id not in referenced]
     if len(roots) == 1:
         return roots[0]
-    raise InputError(f"{document.path}: {len(ids)} trees and no main one ({', '.join(roots or ids)} could each be "
-                     f"it); pass --tree ID or add main_tree_to_execute to <root>")
+    raise InputError(
+        f"{document.path}: {len(ids)} trees and no main one ({', '.join(roots or ids)} could each be "
+        f"it); pass --tree ID or add main_tree_to_execute to <root>"
+    )
 
 
 class _Scope:
@@ -554,14 +627,18 @@ def build(document: TreeDocument, tree_id: str, registry: Registry | None = None
             binding = scope.resolve(name)
             if isinstance(binding, Literal):
                 if port.direction.writes:
-                    problems.add(element, f"{spec.node_id}.{port.name} writes {{{name}}}, which the SubTree sets "
-                                          f"to the literal {binding.text!r}; remap it to a blackboard entry")
+                    problems.add(
+                        element,
+                        f"{spec.node_id}.{port.name} writes {{{name}}}, which the SubTree sets "
+                        f"to the literal {binding.text!r}; remap it to a blackboard entry",
+                    )
                     continue
                 try:
                     binding = Literal(port.convert(binding.text), binding.text)
                 except PortError as error:
-                    problems.add(element, f"{spec.node_id}.{port.name} reads {{{name}}}, which the SubTree sets "
-                                          f"to {error}")
+                    problems.add(
+                        element, f"{spec.node_id}.{port.name} reads {{{name}}}, which the SubTree sets to {error}"
+                    )
                     continue
             bindings[port.name] = binding
         return bindings
@@ -600,8 +677,11 @@ def build(document: TreeDocument, tree_id: str, registry: Registry | None = None
             for port_name, (_direction, default) in model.ports.items():
                 if port_name not in remaps and default is not None:
                     reference = parse_reference(default)
-                    remaps[port_name] = (Literal(default, default) if reference is None
-                                         else scope.resolve(port_name if reference == "=" else reference))
+                    remaps[port_name] = (
+                        Literal(default, default)
+                        if reference is None
+                        else scope.resolve(port_name if reference == "=" else reference)
+                    )
         inner_scope = _Scope(scope.child_prefix(name), scope, remaps, autoremap)
         inner = node(document.trees[target].element.children[0], inner_scope)
         instance = SubTreeNode(name, None, [inner])
@@ -615,8 +695,13 @@ def build(document: TreeDocument, tree_id: str, registry: Registry | None = None
     return LoadedTree(root, tree_id, document, requires)
 
 
-def load(path: str | Path, tree_id: str | None = None, registry: Registry | None = None,
-         config: EngineConfig | None = None, text: str | None = None) -> LoadedTree:
+def load(
+    path: str | Path,
+    tree_id: str | None = None,
+    registry: Registry | None = None,
+    config: EngineConfig | None = None,
+    text: str | None = None,
+) -> LoadedTree:
     """Read, check and build the main tree of a file (or ``tree_id``); ``text`` stands in for the file's content.
 
     Raises:

@@ -52,13 +52,15 @@ class Registry:
             raise ValueError(f"{cls.__qualname__} has no NODE_ID")
         known = self._specs.get(cls.NODE_ID)
         if known is not None and known.factory is not cls:
-            raise ValueError(f"node ID {cls.NODE_ID!r} is taken by {known.factory.__module__}."
-                             f"{known.factory.__qualname__}")
+            raise ValueError(
+                f"node ID {cls.NODE_ID!r} is taken by {known.factory.__module__}.{known.factory.__qualname__}"
+            )
         names = [port.name for port in cls.PORTS]
         if len(set(names)) != len(names) or "name" in names or "ID" in names:
             raise ValueError(f"{cls.NODE_ID}: port names must be unique and not 'name' or 'ID'")
-        self._specs[cls.NODE_ID] = NodeSpec(cls.NODE_ID, cls.KIND, tuple(cls.PORTS), cls, cls.description(),
-                                            cls.CHILDREN, tuple(cls.REQUIRES), builtin)
+        self._specs[cls.NODE_ID] = NodeSpec(
+            cls.NODE_ID, cls.KIND, tuple(cls.PORTS), cls, cls.description(), cls.CHILDREN, tuple(cls.REQUIRES), builtin
+        )
         return cls
 
     def get(self, node_id: str) -> NodeSpec | None:

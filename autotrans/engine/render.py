@@ -39,9 +39,13 @@ def node_label(node: py_trees.behaviour.Behaviour, separator: str = "\n") -> str
 
 # Shapes and colours as py_trees draws its own composites, by what each BT.CPP control does.
 _STYLE = {
-    "Sequence": ("box", "orange"), "SequenceWithMemory": ("box", "orange"), "ReactiveSequence": ("box", "orange"),
-    "Fallback": ("octagon", "cyan"), "ReactiveFallback": ("octagon", "cyan"),
-    "IfThenElse": ("octagon", "cyan"), "WhileDoElse": ("octagon", "cyan"),
+    "Sequence": ("box", "orange"),
+    "SequenceWithMemory": ("box", "orange"),
+    "ReactiveSequence": ("box", "orange"),
+    "Fallback": ("octagon", "cyan"),
+    "ReactiveFallback": ("octagon", "cyan"),
+    "IfThenElse": ("octagon", "cyan"),
+    "WhileDoElse": ("octagon", "cyan"),
     "Parallel": ("parallelogram", "gold"),
 }
 
@@ -73,8 +77,12 @@ def to_dot(root: py_trees.behaviour.Behaviour, name: str = "tree") -> str:
     return str(_dot_graph(root, name).to_string())
 
 
-_STATUS_MARK = {Status.SUCCESS: ("[+]", "✔"), Status.FAILURE: ("[x]", "✕"), Status.RUNNING: ("[*]", "*"),
-                Status.INVALID: ("", "")}
+_STATUS_MARK = {
+    Status.SUCCESS: ("[+]", "✔"),
+    Status.FAILURE: ("[x]", "✕"),
+    Status.RUNNING: ("[*]", "*"),
+    Status.INVALID: ("", ""),
+}
 
 
 def to_text(root: py_trees.behaviour.Behaviour, unicode: bool = False, show_status: bool = False) -> str:
@@ -112,7 +120,9 @@ def render(root: py_trees.behaviour.Behaviour, fmt: str, name: str = "tree") -> 
         return to_dot(root, name)
     if fmt in ("svg", "png"):
         if shutil.which("dot") is None:
-            raise InputError(f"--format {fmt} needs Graphviz's `dot` program, which is not on PATH; install "
-                             f"Graphviz (e.g. `apt-get install graphviz`) or use --format dot")
+            raise InputError(
+                f"--format {fmt} needs Graphviz's `dot` program, which is not on PATH; install "
+                f"Graphviz (e.g. `apt-get install graphviz`) or use --format dot"
+            )
         return bytes(_dot_graph(root, name).create(prog="dot", format=fmt))
     raise InputError(f"--format {fmt!r}: choose one of {', '.join(FORMATS)}")

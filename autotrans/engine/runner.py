@@ -62,8 +62,13 @@ class RunResult:
 
     def as_dict(self) -> dict[str, Any]:
         """A JSON-ready summary."""
-        return {"status": self.status, "reason": self.reason, "ticks": self.ticks,
-                "sim_time_s": round(self.sim_time, 6), "wall_time_s": round(self.wall_time, 6)}
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "ticks": self.ticks,
+            "sim_time_s": round(self.sim_time, 6),
+            "wall_time_s": round(self.wall_time, 6),
+        }
 
 
 def node_paths(root: py_trees.behaviour.Behaviour) -> dict[Any, str]:
@@ -155,9 +160,16 @@ class Runner:
         on_tick: called after every tick (for ``--watch``).
     """
 
-    def __init__(self, loaded: LoadedTree, config: Config, clock: Any, step: Callable[[], None],
-                 resources: Mapping[str, Any] | None = None, trace: Trace | None = None,
-                 on_tick: Callable[[Runner], None] | None = None) -> None:
+    def __init__(
+        self,
+        loaded: LoadedTree,
+        config: Config,
+        clock: Any,
+        step: Callable[[], None],
+        resources: Mapping[str, Any] | None = None,
+        trace: Trace | None = None,
+        on_tick: Callable[[Runner], None] | None = None,
+    ) -> None:
         self.loaded = loaded
         self.config = config
         self.clock = clock
@@ -196,9 +208,15 @@ class Runner:
         py_trees.blackboard.Blackboard.enable_activity_stream(maximum_size=100_000)
         try:
             self.tree.setup(clock=self.clock, config=self.config, **self.resources)
-            self._write({"type": "start", "tree": self.loaded.tree_id, "file": str(self.loaded.document.path),
-                         "tick_rate_hz": self.config.engine.tick_rate_hz,
-                         "time_budget_s": self.config.run.time_budget_s})
+            self._write(
+                {
+                    "type": "start",
+                    "tree": self.loaded.tree_id,
+                    "file": str(self.loaded.document.path),
+                    "tick_rate_hz": self.config.engine.tick_rate_hz,
+                    "time_budget_s": self.config.run.time_budget_s,
+                }
+            )
             return self._loop()
         finally:
             py_trees.blackboard.Blackboard.disable_activity_stream()
@@ -244,8 +262,14 @@ class Runner:
         if stream is not None:
             for item in stream.data:
                 if item.activity_type in ("WRITE", "INITIALISED"):
-                    self._write({"type": "blackboard", "key": item.key, "value": jsonable(item.current_value),
-                                 "by": item.client_name})
+                    self._write(
+                        {
+                            "type": "blackboard",
+                            "key": item.key,
+                            "value": jsonable(item.current_value),
+                            "by": item.client_name,
+                        }
+                    )
             stream.clear()
 
     def _note(self, node: py_trees.behaviour.Behaviour, status: Status) -> None:
@@ -255,9 +279,16 @@ class Runner:
         self._last[node.id] = status
         if status == Status.FAILURE and node.feedback_message:
             self._last_failure = f"{self.paths.get(node.id, node.name)}: {node.feedback_message}"
-        self._write({"type": "status", "node": self.paths.get(node.id, node.name),
-                     "id": getattr(node, "subtree_id", None) or getattr(node, "NODE_ID", ""),
-                     "from": previous.value, "to": status.value, "feedback": node.feedback_message})
+        self._write(
+            {
+                "type": "status",
+                "node": self.paths.get(node.id, node.name),
+                "id": getattr(node, "subtree_id", None) or getattr(node, "NODE_ID", ""),
+                "from": previous.value,
+                "to": status.value,
+                "feedback": node.feedback_message,
+            }
+        )
 
     def _nodes(self) -> Iterator[py_trees.behaviour.Behaviour]:
         stack = [self.root]
@@ -267,5 +298,11 @@ class Runner:
             stack.extend(reversed(node.children))
 
     def _write(self, record: dict[str, Any]) -> None:
-        self.trace.write({"tick": self.ticks, "t_sim": round(self.clock.now(), 6),
-                          "t_wall": round(time.perf_counter() - self._wall_start, 6), **record})
+        self.trace.write(
+            {
+                "tick": self.ticks,
+                "t_sim": round(self.clock.now(), 6),
+                "t_wall": round(time.perf_counter() - self._wall_start, 6),
+                **record,
+            }
+        )

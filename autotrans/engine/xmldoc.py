@@ -56,8 +56,10 @@ def parse_file(path: Path, max_bytes: int) -> Element:
     except OSError as error:
         raise InputError(f"{path}: cannot read the tree file ({error.strerror}); check the path") from None
     if size > max_bytes:
-        raise InputError(f"{path}: {size} bytes is larger than the {max_bytes}-byte limit for tree files; "
-                         f"split it with <include> or raise engine.max_tree_file_bytes")
+        raise InputError(
+            f"{path}: {size} bytes is larger than the {max_bytes}-byte limit for tree files; "
+            f"split it with <include> or raise engine.max_tree_file_bytes"
+        )
     try:
         data = path.read_bytes()
     except OSError as error:
@@ -78,8 +80,12 @@ def parse_bytes(data: bytes, path: Path) -> Element:
 
     def refuse_doctype(*_args: object) -> None:
         line, column = position()
-        raise _Refused("DOCTYPE declarations are not accepted in tree files (no DTDs, no entities); "
-                       "remove the <!DOCTYPE ...> block", line, column)
+        raise _Refused(
+            "DOCTYPE declarations are not accepted in tree files (no DTDs, no entities); "
+            "remove the <!DOCTYPE ...> block",
+            line,
+            column,
+        )
 
     def refuse_entity(*_args: object) -> None:
         line, column = position()
@@ -119,8 +125,9 @@ def parse_bytes(data: bytes, path: Path) -> Element:
     except _Refused as refused:
         raise InputError(f"{where(str(path), refused.line, refused.column)}: {refused}") from None
     except expat.ExpatError as error:
-        raise InputError(f"{where(str(path), error.lineno, error.offset + 1)}: malformed XML: "
-                         f"{expat.ErrorString(error.code)}") from None
+        raise InputError(
+            f"{where(str(path), error.lineno, error.offset + 1)}: malformed XML: {expat.ErrorString(error.code)}"
+        ) from None
     if not roots:
-        raise InputError(f"{path}: the file holds no XML element; a tree file starts with <root BTCPP_format=\"4\">")
+        raise InputError(f'{path}: the file holds no XML element; a tree file starts with <root BTCPP_format="4">')
     return roots[0]

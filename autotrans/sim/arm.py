@@ -110,13 +110,25 @@ class SimArm:
         position, velocity = self.reference(now)
         command = velocity + self._sim.arm_tracking_gain * (position - state.positions)
         command = np.clip(command, -self._max_velocity, self._max_velocity)
-        p.setJointMotorControlArray(self._robot.body_id, self._joints, p.VELOCITY_CONTROL,
-                                    targetVelocities=list(command), forces=self._forces,
-                                    physicsClientId=self._client)
+        p.setJointMotorControlArray(
+            self._robot.body_id,
+            self._joints,
+            p.VELOCITY_CONTROL,
+            targetVelocities=list(command),
+            forces=self._forces,
+            physicsClientId=self._client,
+        )
 
     def _hold(self, position: np.ndarray) -> None:
         count = len(self._joints)
         p.setJointMotorControlArray(
-            self._robot.body_id, self._joints, p.POSITION_CONTROL, targetPositions=list(position),
-            targetVelocities=[0.0] * count, forces=self._forces, positionGains=[self._sim.arm_hold_gain] * count,
-            velocityGains=[self._sim.arm_hold_velocity_gain] * count, physicsClientId=self._client)
+            self._robot.body_id,
+            self._joints,
+            p.POSITION_CONTROL,
+            targetPositions=list(position),
+            targetVelocities=[0.0] * count,
+            forces=self._forces,
+            positionGains=[self._sim.arm_hold_gain] * count,
+            velocityGains=[self._sim.arm_hold_velocity_gain] * count,
+            physicsClientId=self._client,
+        )

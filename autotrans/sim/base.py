@@ -53,14 +53,22 @@ class SimBase:
         self._radius = corner_radius  # the whole robot's horizontal reach from the base centre, set by _nearby
         self._static: dict[int, bool] = {}
         # Hold still from the start (PyBullet's default joint motors are weak); physics_step only re-sends on change.
-        p.setJointMotorControlArray(robot.body_id, robot.planar_joints, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 3,
-                                    forces=[self._force] * 3, physicsClientId=self._client)
+        p.setJointMotorControlArray(
+            robot.body_id,
+            robot.planar_joints,
+            p.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * 3,
+            forces=[self._force] * 3,
+            physicsClientId=self._client,
+        )
 
     def command_velocity(self, linear: float, angular: float) -> None:
         """Ask for a forward speed (m/s) and turn rate (rad/s), clamped to the base's limits."""
         cfg = self._config
-        self._target = (float(np.clip(linear, -cfg.max_linear, cfg.max_linear)),
-                        float(np.clip(angular, -cfg.max_angular, cfg.max_angular)))
+        self._target = (
+            float(np.clip(linear, -cfg.max_linear, cfg.max_linear)),
+            float(np.clip(angular, -cfg.max_angular, cfg.max_angular)),
+        )
 
     def in_collision(self) -> bool:
         """Whether the base is stopped against something (or touches something) it must not touch."""
@@ -96,9 +104,14 @@ class SimBase:
             return  # standing still: the zero-velocity command already set holds
         self._v, self._w = v, w
         yaw = self._robot.base_pose().yaw
-        p.setJointMotorControlArray(self._robot.body_id, self._robot.planar_joints, p.VELOCITY_CONTROL,
-                                    targetVelocities=[v * math.cos(yaw), v * math.sin(yaw), w],
-                                    forces=[self._force] * 3, physicsClientId=self._client)
+        p.setJointMotorControlArray(
+            self._robot.body_id,
+            self._robot.planar_joints,
+            p.VELOCITY_CONTROL,
+            targetVelocities=[v * math.cos(yaw), v * math.sin(yaw), w],
+            forces=[self._force] * 3,
+            physicsClientId=self._client,
+        )
 
     def _nearby(self, reach: float) -> list[int]:
         """Bodies whose bounding boxes come within ``reach`` of the robot's, refreshed each control period.
@@ -108,17 +121,25 @@ class SimBase:
         """
         world = self._robot.world
         if world.clock.steps >= self._candidates_until:
-            boxes = np.array([p.getAABB(self._robot.body_id, link, physicsClientId=self._client)
-                              for link in self._robot.static_check_links])
+            boxes = np.array(
+                [
+                    p.getAABB(self._robot.body_id, link, physicsClientId=self._client)
+                    for link in self._robot.static_check_links
+                ]
+            )
             lower, upper = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
             pose = self._robot.base_pose()
             corners = np.array([[x, y] for x in (lower[0], upper[0]) for y in (lower[1], upper[1])])
             # The arm may stick out past the chassis: the farthest corner of the box bounds every link's turn speed.
-            self._radius = max(self._corner_radius, float(np.max(np.hypot(corners[:, 0] - pose.x,
-                                                                            corners[:, 1] - pose.y))))
+            self._radius = max(
+                self._corner_radius, float(np.max(np.hypot(corners[:, 0] - pose.x, corners[:, 1] - pose.y)))
+            )
             period = world.substeps * world.dt
-            grow = reach + ((self._config.max_linear + self._config.max_angular * self._radius) * period
-                            * self._sim.base_candidate_periods)
+            grow = reach + (
+                (self._config.max_linear + self._config.max_angular * self._radius)
+                * period
+                * self._sim.base_candidate_periods
+            )
             found = p.getOverlappingObjects(lower - grow, upper + grow, physicsClientId=self._client) or []
             ignored = self._robot.ignored_bodies
             self._candidates = sorted({uid for uid, _ in found if uid not in ignored})
@@ -160,8 +181,9 @@ class SimBase:
                 # One query for every link; the links that do not count are skipped below.
                 points = p.getClosestPoints(self._robot.body_id, uid, reach, physicsClientId=self._client)
             else:
-                points = p.getClosestPoints(self._robot.body_id, uid, reach, linkIndexA=chassis,
-                                            physicsClientId=self._client)
+                points = p.getClosestPoints(
+                    self._robot.body_id, uid, reach, linkIndexA=chassis, physicsClientId=self._client
+                )
             for point in points:
                 if point[3] not in static_links:
                     continue
@@ -223,10 +245,12 @@ class SimOdometry:
         distance = v * dt
         turn = w * dt
         noise = self._rng.standard_normal(2)  # always two draws, so the stream stays aligned with time
-        distance = (distance * self._linear_scale
-                    + self._drift * cfg.odom_trans_noise * math.sqrt(abs(distance)) * noise[0])
-        turn_sigma = self._drift * math.sqrt(cfg.odom_rot_noise_per_trans ** 2 * abs(v * dt)
-                                             + cfg.odom_rot_noise_per_rot ** 2 * abs(turn))
+        distance = (
+            distance * self._linear_scale + self._drift * cfg.odom_trans_noise * math.sqrt(abs(distance)) * noise[0]
+        )
+        turn_sigma = self._drift * math.sqrt(
+            cfg.odom_rot_noise_per_trans**2 * abs(v * dt) + cfg.odom_rot_noise_per_rot**2 * abs(turn)
+        )
         turn = turn * self._angular_scale + turn_sigma * noise[1]
         heading = self._yaw + turn / 2.0
         self._x += distance * math.cos(heading)

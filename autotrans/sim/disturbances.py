@@ -52,8 +52,9 @@ class Wind:
         rng: source of the gust process.
     """
 
-    def __init__(self, client: int, bodies: Mapping[int, ObjectSpec], config: DisturbanceConfig,
-                 rng: np.random.Generator):
+    def __init__(
+        self, client: int, bodies: Mapping[int, ObjectSpec], config: DisturbanceConfig, rng: np.random.Generator
+    ):
         self.client = client
         self.config = config
         self.profile = config.active()
@@ -102,8 +103,9 @@ class Wind:
             force = self.force_on(body)
             if np.any(force):
                 position, _ = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
-                p.applyExternalForce(body, -1, force.tolist(), list(position), p.WORLD_FRAME,
-                                     physicsClientId=self.client)
+                p.applyExternalForce(
+                    body, -1, force.tolist(), list(position), p.WORLD_FRAME, physicsClientId=self.client
+                )
 
 
 def wind_for_scene(scene: Scene, config: DisturbanceConfig, rng: np.random.Generator) -> Wind:

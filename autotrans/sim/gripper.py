@@ -35,10 +35,20 @@ class SimGripper:
         self._body = robot.body_id
         self._joints = list(robot.finger_joints)
         left, right = self._joints
-        self._gear = p.createConstraint(self._body, left, self._body, right, p.JOINT_GEAR, [0, 1, 0],
-                                        [0, 0, 0], [0, 0, 0], physicsClientId=self._client)
-        p.changeConstraint(self._gear, gearRatio=-1.0, erp=sim.gear_erp, maxForce=sim.gear_max_force,
-                           physicsClientId=self._client)
+        self._gear = p.createConstraint(
+            self._body,
+            left,
+            self._body,
+            right,
+            p.JOINT_GEAR,
+            [0, 1, 0],
+            [0, 0, 0],
+            [0, 0, 0],
+            physicsClientId=self._client,
+        )
+        p.changeConstraint(
+            self._gear, gearRatio=-1.0, erp=sim.gear_erp, maxForce=sim.gear_max_force, physicsClientId=self._client
+        )
         self._since_command = 0.0
         self._stopped_for = 0.0
         self._done = True
@@ -74,8 +84,9 @@ class SimGripper:
     def physics_step(self, dt: float) -> None:
         """Track whether the fingers have stopped; once a close has, squeeze with the grip force."""
         if self._squeezing:
-            p.setJointMotorControlArray(self._body, self._joints, p.TORQUE_CONTROL, forces=[-self._force] * 2,
-                                        physicsClientId=self._client)
+            p.setJointMotorControlArray(
+                self._body, self._joints, p.TORQUE_CONTROL, forces=[-self._force] * 2, physicsClientId=self._client
+            )
         if self._done:
             return
         states = p.getJointStates(self._body, self._joints, physicsClientId=self._client)
@@ -88,14 +99,26 @@ class SimGripper:
             self._done = True
             if self._force > 0.0:
                 # Release the velocity motor; from the next step on the grip force acts as a joint force.
-                p.setJointMotorControlArray(self._body, self._joints, p.VELOCITY_CONTROL, targetVelocities=[0.0, 0.0],
-                                            forces=[0.0, 0.0], physicsClientId=self._client)
+                p.setJointMotorControlArray(
+                    self._body,
+                    self._joints,
+                    p.VELOCITY_CONTROL,
+                    targetVelocities=[0.0, 0.0],
+                    forces=[0.0, 0.0],
+                    physicsClientId=self._client,
+                )
                 self._squeezing = True
 
     def _drive(self, direction: float, force: float) -> None:
         speed = direction * self._config.finger_speed / 2.0
-        p.setJointMotorControlArray(self._body, self._joints, p.VELOCITY_CONTROL, targetVelocities=[speed, speed],
-                                    forces=[force, force], physicsClientId=self._client)
+        p.setJointMotorControlArray(
+            self._body,
+            self._joints,
+            p.VELOCITY_CONTROL,
+            targetVelocities=[speed, speed],
+            forces=[force, force],
+            physicsClientId=self._client,
+        )
         self._since_command = 0.0
         self._stopped_for = 0.0
         self._done = False

@@ -55,16 +55,16 @@ class Material:
 # Dry friction against rubber from engineering tables (approximate). Rolling: a light hollow thing on
 # asphalt has a rolling-resistance coefficient of about 0.03-0.05; times a 3-4 cm radius gives ~1.5 mm.
 MATERIALS: dict[str, Material] = {
-    "plastic_film": Material(0.6, 0.005, 920.0, (0.04, 0.04, 0.05, 1.0)),   # LDPE trash bag, sags: no rolling
-    "plastic": Material(0.4, 0.0015, 1380.0, (0.55, 0.75, 0.85, 1.0)),      # PET bottle
-    "aluminium": Material(0.45, 0.0015, 2700.0, (0.75, 0.1, 0.1, 1.0)),     # painted can
-    "paper": Material(0.5, 0.0015, 800.0, (0.95, 0.93, 0.88, 1.0)),         # coated paper cup
+    "plastic_film": Material(0.6, 0.005, 920.0, (0.04, 0.04, 0.05, 1.0)),  # LDPE trash bag, sags: no rolling
+    "plastic": Material(0.4, 0.0015, 1380.0, (0.55, 0.75, 0.85, 1.0)),  # PET bottle
+    "aluminium": Material(0.45, 0.0015, 2700.0, (0.75, 0.1, 0.1, 1.0)),  # painted can
+    "paper": Material(0.5, 0.0015, 800.0, (0.95, 0.93, 0.88, 1.0)),  # coated paper cup
     "steel": Material(0.45, 0.0, 7850.0, (0.45, 0.47, 0.5, 1.0)),
     # A 2-3 mm steel socket around the handle's end, averaged over the solid cylinder it is modelled as.
     "steel_tube": Material(0.45, 0.0, 2700.0, (0.45, 0.47, 0.5, 1.0)),
-    "wood": Material(0.55, 0.0005, 600.0, (0.65, 0.45, 0.25, 1.0)),         # ash handle
+    "wood": Material(0.55, 0.0005, 600.0, (0.65, 0.45, 0.25, 1.0)),  # ash handle
     "rubber": Material(0.9, 0.001, 1100.0, (0.15, 0.35, 0.15, 1.0)),
-    "fruit_skin": Material(0.45, 0.0015, 850.0, (0.45, 0.75, 0.2, 1.0)),    # waxy apple/orange skin
+    "fruit_skin": Material(0.45, 0.0015, 850.0, (0.45, 0.75, 0.2, 1.0)),  # waxy apple/orange skin
 }
 
 
@@ -137,8 +137,9 @@ def _revolve(profile: Sequence[tuple[float, float]], sections: int = 24) -> trim
     return trimesh.creation.revolve(line, sections=sections)
 
 
-def _lumpy_ellipsoid(rng: np.random.Generator, radii: Sequence[float], lumpiness: float,
-                     subdivisions: int = 3) -> trimesh.Trimesh:
+def _lumpy_ellipsoid(
+    rng: np.random.Generator, radii: Sequence[float], lumpiness: float, subdivisions: int = 3
+) -> trimesh.Trimesh:
     """An icosphere scaled to ``radii`` with smooth random bumps (a few low-order waves)."""
     sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
     directions = sphere.vertices.copy()
@@ -146,8 +147,9 @@ def _lumpy_ellipsoid(rng: np.random.Generator, radii: Sequence[float], lumpiness
     for _ in range(6):
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
-        bumps += rng.uniform(0.3, 1.0) * np.cos(rng.integers(2, 5) * np.arccos(np.clip(directions @ axis, -1, 1))
-                                                + rng.uniform(0, 2 * math.pi))
+        bumps += rng.uniform(0.3, 1.0) * np.cos(
+            rng.integers(2, 5) * np.arccos(np.clip(directions @ axis, -1, 1)) + rng.uniform(0, 2 * math.pi)
+        )
     bumps /= np.abs(bumps).max()
     vertices = directions * (1.0 + lumpiness * bumps)[:, None] * np.asarray(radii)
     return trimesh.Trimesh(vertices=vertices, faces=sphere.faces, process=True)
@@ -167,8 +169,9 @@ def _bag(rng: np.random.Generator, size: Sequence[float]) -> tuple[trimesh.Trime
 
 def _bottle(crushed: float) -> tuple[trimesh.Trimesh, list[Part]]:
     r = 0.0325
-    bottle = _revolve([(r * 0.92, 0.0), (r, 0.01), (r, 0.15), (0.0135, 0.185), (0.0135, 0.198), (0.0155, 0.2),
-                       (0.0155, 0.21)])
+    bottle = _revolve(
+        [(r * 0.92, 0.0), (r, 0.01), (r, 0.15), (0.0135, 0.185), (0.0135, 0.198), (0.0155, 0.2), (0.0155, 0.21)]
+    )
     return _crush(bottle, crushed, "plastic")
 
 
@@ -269,10 +272,14 @@ def _designs() -> dict[str, list[_Design]]:
     ]
     apple = (0.45, 0.75, 0.2, 1.0)
     orange = (0.95, 0.55, 0.05, 1.0)
-    fruits = [_Design(f"apple_{i + 1}", "apple", lambda g: _fruit(g, 0.075, 0.1), "fruit_skin", 0.18, "any", apple)
-              for i in range(3)]
-    fruits += [_Design(f"orange_{i + 1}", "orange", lambda g: _fruit(g, 0.080, 0.04), "fruit_skin", 0.20, "any",
-                       orange) for i in range(3)]
+    fruits = [
+        _Design(f"apple_{i + 1}", "apple", lambda g: _fruit(g, 0.075, 0.1), "fruit_skin", 0.18, "any", apple)
+        for i in range(3)
+    ]
+    fruits += [
+        _Design(f"orange_{i + 1}", "orange", lambda g: _fruit(g, 0.080, 0.04), "fruit_skin", 0.20, "any", orange)
+        for i in range(3)
+    ]
     return {"bags": bags, "garbage": garbage, "tools": tools, "fruits": fruits}
 
 
@@ -393,15 +400,23 @@ def generate(out_dir: Path | None = None, seed: int = 415) -> dict[str, list[Obj
             rgba = design.rgba or material.rgba
             write_atomic(folder / f"{design.name}.obj", _obj_text([visual]))
             write_atomic(folder / f"{design.name}_collision.obj", _obj_text(pieces))
-            write_atomic(folder / f"{design.name}.urdf",
-                          _urdf_text(design.name, mass, principal, material, rgba))
+            write_atomic(folder / f"{design.name}.urdf", _urdf_text(design.name, mass, principal, material, rgba))
             extents = visual.bounds[1] - visual.bounds[0]
-            specs.append(ObjectSpec(
-                name=design.name, set_name=set_name, kind=design.kind, material=design.material,
-                mass=round(mass, 6), extents=tuple(round(float(e), 5) for e in extents),
-                inertia=tuple(float(f"{i:.6e}") for i in principal), friction=material.friction,
-                rolling_friction=material.rolling,
-                rest=design.rest, folder=folder))
+            specs.append(
+                ObjectSpec(
+                    name=design.name,
+                    set_name=set_name,
+                    kind=design.kind,
+                    material=design.material,
+                    mass=round(mass, 6),
+                    extents=tuple(round(float(e), 5) for e in extents),
+                    inertia=tuple(float(f"{i:.6e}") for i in principal),
+                    friction=material.friction,
+                    rolling_friction=material.rolling,
+                    rest=design.rest,
+                    folder=folder,
+                )
+            )
         index_rows = [{k: v for k, v in vars(s).items() if k != "folder"} for s in specs]
         write_atomic(folder / "index.json", json.dumps(index_rows, indent=1) + "\n")
         result[set_name] = specs
@@ -422,11 +437,22 @@ def read_set(folder: Path, set_name: str) -> list[ObjectSpec]:
     index = folder / "index.json"
     try:
         rows = json.loads(index.read_text(encoding="utf-8"))
-        return [ObjectSpec(**{**row, "extents": tuple(row["extents"]), "inertia": tuple(row["inertia"]),
-                              "set_name": set_name, "folder": folder}) for row in rows]
+        return [
+            ObjectSpec(
+                **{
+                    **row,
+                    "extents": tuple(row["extents"]),
+                    "inertia": tuple(row["inertia"]),
+                    "set_name": set_name,
+                    "folder": folder,
+                }
+            )
+            for row in rows
+        ]
     except OSError:
-        raise InputError(f"{index}: missing; regenerate the object sets with `python -m autotrans.sim.objects`") \
-            from None
+        raise InputError(
+            f"{index}: missing; regenerate the object sets with `python -m autotrans.sim.objects`"
+        ) from None
     except (ValueError, TypeError, KeyError) as error:
         raise InputError(f"{index}: malformed ({error}); regenerate with `python -m autotrans.sim.objects`") from None
 
@@ -457,8 +483,7 @@ def load_object(client: int, spec: ObjectSpec, pose: np.ndarray) -> int:
     """
     position, orientation = matrix_to_pose(pose)
     # Keep the inertia computed from the collision pieces rather than Bullet's bounding-box estimate.
-    return p.loadURDF(str(spec.urdf), position, orientation, flags=p.URDF_USE_INERTIA_FROM_FILE,
-                      physicsClientId=client)
+    return p.loadURDF(str(spec.urdf), position, orientation, flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

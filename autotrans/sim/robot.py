@@ -70,7 +70,8 @@ class SimRobot:
         self.base_link = self._links[robot_model.BASE_LINK]
         # The links the base's stop check watches against static bodies (the chassis also against dynamic ones).
         self.static_check_links: frozenset[int] = frozenset(
-            self._links[name] for name in (*robot_model.BODY_LINKS, *robot_model.ARM_LINKS, *robot_model.HAND_LINKS))
+            self._links[name] for name in (*robot_model.BODY_LINKS, *robot_model.ARM_LINKS, *robot_model.HAND_LINKS)
+        )
         self.ignored_bodies: set[int] = {self.body_id, world.ground_id}
         self._configure_contacts()
 
@@ -84,8 +85,9 @@ class SimRobot:
         self.clock: SimClock = world.clock
         length, width, _ = config.robot.base_size
         self.base = SimBase(self, config.base, config.sim, corner_radius=math.hypot(length / 2, width / 2))
-        self.odometry = SimOdometry(self, config.base, world.rng("odometry"),
-                                    drift=config.disturbances.active().odometry_drift)
+        self.odometry = SimOdometry(
+            self, config.base, world.rng("odometry"), drift=config.disturbances.active().odometry_drift
+        )
         self.arm = SimArm(self, config.arm, config.sim)
         self.gripper = SimGripper(self, config.gripper, config.sim)
         self.lidar: Lidar | None = None
@@ -111,12 +113,18 @@ class SimRobot:
         for name, (group, mask) in groups.items():
             p.setCollisionFilterGroupMask(self.body_id, self._links[name], group, mask, physicsClientId=client)
         # The shoulder pillar stands on the arm's base disc: touching by construction.
-        p.setCollisionFilterPair(self.body_id, self.body_id, self._links["arm_base"], self._links["shoulder"], 0,
-                                 physicsClientId=client)
+        p.setCollisionFilterPair(
+            self.body_id, self.body_id, self._links["arm_base"], self._links["shoulder"], 0, physicsClientId=client
+        )
         self.treat_as_ground(self.world.ground_id)
         for name in robot_model.FINGER_LINKS:
-            p.changeDynamics(self.body_id, self._links[name], lateralFriction=self.world.config.sim.pad_friction,
-                             frictionAnchor=1, physicsClientId=client)
+            p.changeDynamics(
+                self.body_id,
+                self._links[name],
+                lateralFriction=self.world.config.sim.pad_friction,
+                frictionAnchor=1,
+                physicsClientId=client,
+            )
         # No air drag on the robot: its motions are commanded.
         for index in self._links.values():
             p.changeDynamics(self.body_id, index, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)

@@ -42,8 +42,14 @@ URDF_NAME = "autotrans_robot.urdf"
 BASE_LINK = "base"
 TOOL_LINK = "tool0"
 PLANAR_JOINTS = ("base_x_joint", "base_y_joint", "base_yaw_joint")
-ARM_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-              "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
+ARM_JOINTS = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
 ARM_LINKS = ("shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3")
 FINGER_JOINTS = ("left_finger_joint", "right_finger_joint")
 FINGER_LINKS = ("left_finger", "right_finger")
@@ -154,16 +160,19 @@ class _Joint:
     limits: tuple[float, float, float, float] | None = None  # lower, upper, effort, velocity
 
     def xml(self) -> str:
-        lines = [f'  <joint name="{self.name}" type="{self.kind}">',
-                 f'    <parent link="{self.parent}"/>',
-                 f'    <child link="{self.child}"/>',
-                 f'    <origin xyz="{_v(tuple(self.xyz))}" rpy="{_v(tuple(self.rpy))}"/>']
+        lines = [
+            f'  <joint name="{self.name}" type="{self.kind}">',
+            f'    <parent link="{self.parent}"/>',
+            f'    <child link="{self.child}"/>',
+            f'    <origin xyz="{_v(tuple(self.xyz))}" rpy="{_v(tuple(self.rpy))}"/>',
+        ]
         if self.kind != "fixed":
             lines.append(f'    <axis xyz="{_v(self.axis)}"/>')
         if self.limits is not None:
             lower, upper, effort, velocity = self.limits
-            lines.append(f'    <limit lower="{_f(lower)}" upper="{_f(upper)}" effort="{_f(effort)}" '
-                         f'velocity="{_f(velocity)}"/>')
+            lines.append(
+                f'    <limit lower="{_f(lower)}" upper="{_f(upper)}" effort="{_f(effort)}" velocity="{_f(velocity)}"/>'
+            )
         lines.append("  </joint>")
         return "\n".join(lines)
 
@@ -197,30 +206,71 @@ def build_urdf(config: Config) -> str:
     links.append(_Link("world", 0.0))
     links.append(_Link("base_x", frame_mass))
     links.append(_Link("base_y", frame_mass))
-    joints.append(_Joint("base_x_joint", "prismatic", "world", "base_x", axis=(1, 0, 0),
-                         limits=(-PLANAR_RANGE, PLANAR_RANGE, big, PLANAR_SPEED_LIMIT)))
-    joints.append(_Joint("base_y_joint", "prismatic", "base_x", "base_y", axis=(0, 1, 0),
-                         limits=(-PLANAR_RANGE, PLANAR_RANGE, big, PLANAR_SPEED_LIMIT)))
+    joints.append(
+        _Joint(
+            "base_x_joint",
+            "prismatic",
+            "world",
+            "base_x",
+            axis=(1, 0, 0),
+            limits=(-PLANAR_RANGE, PLANAR_RANGE, big, PLANAR_SPEED_LIMIT),
+        )
+    )
+    joints.append(
+        _Joint(
+            "base_y_joint",
+            "prismatic",
+            "base_x",
+            "base_y",
+            axis=(0, 1, 0),
+            limits=(-PLANAR_RANGE, PLANAR_RANGE, big, PLANAR_SPEED_LIMIT),
+        )
+    )
 
     # Chassis: the collision box is the whole envelope (so short obstacles count); wheels are drawn only.
     length, width, height = robot.base_size
-    chassis = _Link("base", robot.base_mass, colour="yellow", shapes=[
-        _Shape("box", (length, width, height), (0.0, 0.0, height / 2), collide=True),
-    ])
+    chassis = _Link(
+        "base",
+        robot.base_mass,
+        colour="yellow",
+        shapes=[
+            _Shape("box", (length, width, height), (0.0, 0.0, height / 2), collide=True),
+        ],
+    )
     # The first shape gives the inertia; draw the whole box only as collision, the body above the wheels as visual.
     chassis.shapes[0].visual = False
-    chassis.shapes.append(_Shape("box", (length, width, height - model.chassis_bottom),
-                                 (0.0, 0.0, (height + model.chassis_bottom) / 2), collide=False))
+    chassis.shapes.append(
+        _Shape(
+            "box",
+            (length, width, height - model.chassis_bottom),
+            (0.0, 0.0, (height + model.chassis_bottom) / 2),
+            collide=False,
+        )
+    )
     wheel_x = length / 2 - model.wheel_radius
     wheel_y = width / 2 - model.wheel_width / 2
     for sx in (1, -1):
         for sy in (1, -1):
-            chassis.shapes.append(_Shape("cylinder", (model.wheel_radius, model.wheel_width),
-                                         (sx * wheel_x, sy * wheel_y, model.wheel_radius),
-                                         (math.pi / 2, 0.0, 0.0), collide=False))
+            chassis.shapes.append(
+                _Shape(
+                    "cylinder",
+                    (model.wheel_radius, model.wheel_width),
+                    (sx * wheel_x, sy * wheel_y, model.wheel_radius),
+                    (math.pi / 2, 0.0, 0.0),
+                    collide=False,
+                )
+            )
     links.append(chassis)
-    joints.append(_Joint("base_yaw_joint", "revolute", "base_y", "base", axis=(0, 0, 1),
-                         limits=(-PLANAR_RANGE, PLANAR_RANGE, big, PLANAR_SPEED_LIMIT)))
+    joints.append(
+        _Joint(
+            "base_yaw_joint",
+            "revolute",
+            "base_y",
+            "base",
+            axis=(0, 0, 1),
+            limits=(-PLANAR_RANGE, PLANAR_RANGE, big, PLANAR_SPEED_LIMIT),
+        )
+    )
 
     # Basket: four walls standing on the deck, open at the top; its floor is the deck.
     inner_l, inner_w, inner_h = robot.basket_size
@@ -234,17 +284,20 @@ def build_urdf(config: Config) -> str:
         _Shape("box", (inner_l, wall, inner_h), (0.0, -inner_w / 2 - wall / 2, z)),
     ]
     links.append(basket)
-    joints.append(_Joint("basket_joint", "fixed", "base", "basket",
-                         xyz=(robot.basket_xy[0], robot.basket_xy[1], height)))
+    joints.append(
+        _Joint("basket_joint", "fixed", "base", "basket", xyz=(robot.basket_xy[0], robot.basket_xy[1], height))
+    )
 
     # Sensor frames (massless in spirit): lidar with the base's axes, cameras as optical frames.
     links.append(_Link("lidar", frame_mass))
     joints.append(_Joint("lidar_joint", "fixed", "base", "lidar", xyz=robot.lidar_position))
-    for name, position in (("left_camera", robot.left_camera_position),
-                           ("right_camera", robot.right_camera_position)):
+    for name, position in (("left_camera", robot.left_camera_position), ("right_camera", robot.right_camera_position)):
         links.append(_Link(name, frame_mass))
-        joints.append(_Joint(f"{name}_joint", "fixed", "base", name, xyz=position,
-                             rpy=_look_at_rpy(position, robot.camera_target)))
+        joints.append(
+            _Joint(
+                f"{name}_joint", "fixed", "base", name, xyz=position, rpy=_look_at_rpy(position, robot.camera_target)
+            )
+        )
 
     # UR10 on the standard DH chain.
     radii = arm.link_radii
@@ -254,17 +307,21 @@ def build_urdf(config: Config) -> str:
     base_height = model.arm_base_height
     upper_lateral = arm.shoulder_offset
     fore_lateral = arm.shoulder_offset - arm.elbow_offset
-    arm_base = _Link("arm_base", masses[0], [_Shape("cylinder", (radii[0], base_height), (0, 0, base_height / 2))],
-                     colour="grey")
+    arm_base = _Link(
+        "arm_base", masses[0], [_Shape("cylinder", (radii[0], base_height), (0, 0, base_height / 2))], colour="grey"
+    )
     links.append(arm_base)
     joints.append(_Joint("arm_mount", "fixed", "base", "arm_base", xyz=arm.mount_xyz, rpy=(0, 0, arm.mount_yaw)))
 
     shoulder_span = upper_lateral + radii[1]
     shapes: list[list[_Shape]] = [
         # shoulder: the pillar up to joint 2 and the joint-2 housing along its axis (-y here) out to the upper arm
-        [_Shape("cylinder", (radii[1], arm.d1 - base_height), (0, 0, (arm.d1 + base_height) / 2)),
-         _Shape("cylinder", (radii[1], shoulder_span), (0, -(upper_lateral - radii[1]) / 2, arm.d1),
-                (math.pi / 2, 0, 0))],
+        [
+            _Shape("cylinder", (radii[1], arm.d1 - base_height), (0, 0, (arm.d1 + base_height) / 2)),
+            _Shape(
+                "cylinder", (radii[1], shoulder_span), (0, -(upper_lateral - radii[1]) / 2, arm.d1), (math.pi / 2, 0, 0)
+            ),
+        ],
         # upper arm: a capsule from joint 2 to joint 3 (along x), offset along the joint axis
         [_Shape("capsule", (radii[2], abs(arm.a2)), (arm.a2 / 2, 0, upper_lateral), (0, math.pi / 2, 0))],
         # forearm: a capsule from joint 3 to joint 4
@@ -281,8 +338,17 @@ def build_urdf(config: Config) -> str:
     origin_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     for i, (joint_name, link_name) in enumerate(zip(ARM_JOINTS, ARM_LINKS, strict=True)):
         links.append(_Link(link_name, masses[i + 1], shapes[i], colour="silver"))
-        joints.append(_Joint(joint_name, "revolute", parent, link_name, xyz=origin_xyz, rpy=origin_rpy,
-                             limits=(arm.joint_min[i], arm.joint_max[i], arm.max_effort[i], arm.max_velocity[i])))
+        joints.append(
+            _Joint(
+                joint_name,
+                "revolute",
+                parent,
+                link_name,
+                xyz=origin_xyz,
+                rpy=origin_rpy,
+                limits=(arm.joint_min[i], arm.joint_max[i], arm.max_effort[i], arm.max_velocity[i]),
+            )
+        )
         parent = link_name
         origin_xyz = (a[i], 0.0, d[i])
         origin_rpy = (UR_ALPHA[i], 0.0, 0.0)
@@ -293,31 +359,60 @@ def build_urdf(config: Config) -> str:
 
     # Gripper: palm block from the flange to the hand base, two prismatic fingers closing along tool y.
     palm_x, palm_y = model.palm_size
-    links.append(_Link("palm", model.gripper_mass,
-                       [_Shape("box", (palm_x, palm_y, grip.palm_offset), (0, 0, grip.palm_offset / 2))],
-                       colour="dark"))
+    links.append(
+        _Link(
+            "palm",
+            model.gripper_mass,
+            [_Shape("box", (palm_x, palm_y, grip.palm_offset), (0, 0, grip.palm_offset / 2))],
+            colour="dark",
+        )
+    )
     joints.append(_Joint("palm_joint", "fixed", TOOL_LINK, "palm"))
     pad_w, pad_t, pad_l = grip.pad_size
     back_t = max(grip.finger_width - pad_t, 1e-3)
-    contact = (f'    <contact>\n      <lateral_friction value="{_f(config.sim.pad_friction)}"/>\n'
-               "      <friction_anchor/>\n    </contact>")
+    contact = (
+        f'    <contact>\n      <lateral_friction value="{_f(config.sim.pad_friction)}"/>\n'
+        "      <friction_anchor/>\n    </contact>"
+    )
     half_open = grip.max_width / 2
     for joint_name, link_name, yaw in zip(FINGER_JOINTS, FINGER_LINKS, (0.0, math.pi), strict=True):
         # Joint position = distance of the pad's inner face from the centre line; pad at the finger's tip.
-        finger = _Link(link_name, model.finger_mass, [
-            _Shape("box", (pad_w, pad_t, pad_l), (0, pad_t / 2, grip.hand_depth - pad_l / 2)),
-            _Shape("box", (pad_w, back_t, grip.hand_depth), (0, pad_t + back_t / 2, grip.hand_depth / 2)),
-        ], colour="dark", contact=contact)
+        finger = _Link(
+            link_name,
+            model.finger_mass,
+            [
+                _Shape("box", (pad_w, pad_t, pad_l), (0, pad_t / 2, grip.hand_depth - pad_l / 2)),
+                _Shape("box", (pad_w, back_t, grip.hand_depth), (0, pad_t + back_t / 2, grip.hand_depth / 2)),
+            ],
+            colour="dark",
+            contact=contact,
+        )
         links.append(finger)
-        joints.append(_Joint(joint_name, "prismatic", "palm", link_name, xyz=(0, 0, grip.palm_offset),
-                             rpy=(0, 0, yaw), axis=(0, 1, 0),
-                             limits=(0.0, half_open, grip.max_force, grip.finger_speed)))
+        joints.append(
+            _Joint(
+                joint_name,
+                "prismatic",
+                "palm",
+                link_name,
+                xyz=(0, 0, grip.palm_offset),
+                rpy=(0, 0, yaw),
+                axis=(0, 1, 0),
+                limits=(0.0, half_open, grip.max_force, grip.finger_speed),
+            )
+        )
 
-    materials = {"grey": "0.5 0.5 0.5 1", "yellow": "0.85 0.7 0.1 1", "blue": "0.2 0.3 0.7 1",
-                 "silver": "0.75 0.75 0.78 1", "dark": "0.15 0.15 0.15 1"}
-    out = ['<?xml version="1.0"?>',
-           "<!-- Generated by autotrans.sim.robot_model from the default configuration; do not edit. -->",
-           '<robot name="autotrans_robot">']
+    materials = {
+        "grey": "0.5 0.5 0.5 1",
+        "yellow": "0.85 0.7 0.1 1",
+        "blue": "0.2 0.3 0.7 1",
+        "silver": "0.75 0.75 0.78 1",
+        "dark": "0.15 0.15 0.15 1",
+    }
+    out = [
+        '<?xml version="1.0"?>',
+        "<!-- Generated by autotrans.sim.robot_model from the default configuration; do not edit. -->",
+        '<robot name="autotrans_robot">',
+    ]
     for name, rgba in materials.items():
         out.append(f'  <material name="{name}"><color rgba="{rgba}"/></material>')
     out += [link.xml() for link in links]

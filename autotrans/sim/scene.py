@@ -117,8 +117,11 @@ class Scene:
     def on_floor(self) -> list[str]:
         """Objects resting on the ground outside the bin: their lowest point is within the floor tolerance of it."""
         in_bin = set(self.in_bin())
-        return [name for name in self.objects if name not in in_bin
-                and self.lowest_point(name) < self.config.floor_tolerance]
+        return [
+            name
+            for name in self.objects
+            if name not in in_bin and self.lowest_point(name) < self.config.floor_tolerance
+        ]
 
     def near(self, point: Sequence[float], radius: float) -> list[str]:
         """Objects on the floor whose centre lies within ``radius`` of a ground point (x, y)."""
@@ -149,19 +152,32 @@ def _object_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
 def _build_bin(client: int, config: SceneConfig, drop: Sequence[float]) -> tuple[int, tuple]:
     length, width, height = config.bin_size
     t = config.bin_wall
-    halves = [(length / 2, width / 2, t / 2),                   # floor
-              (t / 2, width / 2, height / 2), (t / 2, width / 2, height / 2),
-              (length / 2 - t, t / 2, height / 2), (length / 2 - t, t / 2, height / 2)]
-    centres = [(0, 0, t / 2),
-               (-(length - t) / 2, 0, height / 2), ((length - t) / 2, 0, height / 2),
-               (0, -(width - t) / 2, height / 2), (0, (width - t) / 2, height / 2)]
-    col = p.createCollisionShapeArray([p.GEOM_BOX] * 5, halfExtents=halves, collisionFramePositions=centres,
-                                      physicsClientId=client)
-    vis = p.createVisualShapeArray([p.GEOM_BOX] * 5, halfExtents=halves, visualFramePositions=centres,
-                                   rgbaColors=[_BIN_RGBA] * 5, physicsClientId=client)
+    halves = [
+        (length / 2, width / 2, t / 2),  # floor
+        (t / 2, width / 2, height / 2),
+        (t / 2, width / 2, height / 2),
+        (length / 2 - t, t / 2, height / 2),
+        (length / 2 - t, t / 2, height / 2),
+    ]
+    centres = [
+        (0, 0, t / 2),
+        (-(length - t) / 2, 0, height / 2),
+        ((length - t) / 2, 0, height / 2),
+        (0, -(width - t) / 2, height / 2),
+        (0, (width - t) / 2, height / 2),
+    ]
+    col = p.createCollisionShapeArray(
+        [p.GEOM_BOX] * 5, halfExtents=halves, collisionFramePositions=centres, physicsClientId=client
+    )
+    vis = p.createVisualShapeArray(
+        [p.GEOM_BOX] * 5,
+        halfExtents=halves,
+        visualFramePositions=centres,
+        rgbaColors=[_BIN_RGBA] * 5,
+        physicsClientId=client,
+    )
     pose = planar_matrix(drop[0], drop[1], 0.0)
-    body = p.createMultiBody(config.bin_mass, col, vis, basePosition=pose[:3, 3].tolist(),
-                             physicsClientId=client)
+    body = p.createMultiBody(config.bin_mass, col, vis, basePosition=pose[:3, 3].tolist(), physicsClientId=client)
     return body, (length - 2 * t, width - 2 * t, height - t)
 
 
@@ -175,9 +191,16 @@ def _spawn_height(client: int, bodies: Sequence[int], lo: Sequence[float], hi: S
     return top
 
 
-def build_scene(client: int, world: WorldSpec, object_set: str, seed: int | np.random.Generator,
-                pick: Sequence[float] | None = None, drop: Sequence[float] | None = None,
-                config: SceneConfig | None = None, ground: bool = True) -> Scene:
+def build_scene(
+    client: int,
+    world: WorldSpec,
+    object_set: str,
+    seed: int | np.random.Generator,
+    pick: Sequence[float] | None = None,
+    drop: Sequence[float] | None = None,
+    config: SceneConfig | None = None,
+    ground: bool = True,
+) -> Scene:
     """Build the world's static geometry, a settled pile of ``object_set`` at the pick point and the bin.
 
     Args:
@@ -200,12 +223,16 @@ def build_scene(client: int, world: WorldSpec, object_set: str, seed: int | np.r
     pick_xy = tuple(float(v) for v in (world.pick if pick is None else pick))
     drop_xy = tuple(float(v) for v in (world.drop if drop is None else drop))
     if not world.is_free(*pick_xy, radius=config.pile_radius):
-        raise InputError(f"pick point ({pick_xy[0]:g}, {pick_xy[1]:g}) in world {world.name!r}: no room for a pile "
-                         f"of radius {config.pile_radius:g} m (an obstacle or the block's edge is closer); move it")
+        raise InputError(
+            f"pick point ({pick_xy[0]:g}, {pick_xy[1]:g}) in world {world.name!r}: no room for a pile "
+            f"of radius {config.pile_radius:g} m (an obstacle or the block's edge is closer); move it"
+        )
     bin_radius = math.hypot(*config.bin_size[:2]) / 2
     if not world.is_free(*drop_xy, radius=bin_radius):
-        raise InputError(f"drop point ({drop_xy[0]:g}, {drop_xy[1]:g}) in world {world.name!r}: no room for the "
-                         f"{config.bin_size[0]:g} x {config.bin_size[1]:g} m bin; move it into free space")
+        raise InputError(
+            f"drop point ({drop_xy[0]:g}, {drop_xy[1]:g}) in world {world.name!r}: no room for the "
+            f"{config.bin_size[0]:g} x {config.bin_size[1]:g} m bin; move it into free space"
+        )
     static_bodies = world.build(client, ground=ground)
     bin_body, bin_inner = _build_bin(client, config, drop_xy)
 
@@ -233,9 +260,19 @@ def build_scene(client: int, world: WorldSpec, object_set: str, seed: int | np.r
         for _ in range(int(round(config.spawn_interval_s / dt))):
             p.stepSimulation(physicsClientId=client)
     _settle(client, placed, config, dt)
-    return Scene(client=client, world=world, static_bodies=static_bodies, objects=objects,
-                 specs={s.name: s for s in specs}, bin_body=bin_body, bin_inner=bin_inner,
-                 pick=pick_xy, drop=drop_xy, start=Pose2D(*world.start), config=config)
+    return Scene(
+        client=client,
+        world=world,
+        static_bodies=static_bodies,
+        objects=objects,
+        specs={s.name: s for s in specs},
+        bin_body=bin_body,
+        bin_inner=bin_inner,
+        pick=pick_xy,
+        drop=drop_xy,
+        start=Pose2D(*world.start),
+        config=config,
+    )
 
 
 def _settle(client: int, bodies: Sequence[int], config: SceneConfig, dt: float) -> None:

@@ -41,8 +41,9 @@ _RENDERERS: dict[int, str] = {}
 _CV_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
 
 
-def prepare_renderer(client: int, choice: str = "auto", pixels: int | None = None,
-                     egl_min_pixels: int = 230_400) -> str:
+def prepare_renderer(
+    client: int, choice: str = "auto", pixels: int | None = None, egl_min_pixels: int = 230_400
+) -> str:
     """Choose the renderer of a fresh client; call it before creating any body.
 
     Args:
@@ -75,8 +76,10 @@ def prepare_renderer(client: int, choice: str = "auto", pixels: int | None = Non
         if plugin >= 0:
             chosen = "egl"
         elif choice == "egl":
-            raise InputError("camera.renderer = 'egl': PyBullet's EGL plugin did not load (no libEGL/Mesa?); "
-                             "set camera.renderer to 'auto' or 'tiny'")
+            raise InputError(
+                "camera.renderer = 'egl': PyBullet's EGL plugin did not load (no libEGL/Mesa?); "
+                "set camera.renderer to 'auto' or 'tiny'"
+            )
     _RENDERERS[client] = chosen
     return chosen
 
@@ -133,9 +136,16 @@ class SimLidar:
         clock: simulated time for the scan's stamp.
     """
 
-    def __init__(self, client: int, pose_fn: PoseFn, config: LidarConfig, rng: np.random.Generator,
-                 ignore_body: int | None = None, profile: DisturbanceProfileConfig | None = None,
-                 clock: ClockFn | None = None):
+    def __init__(
+        self,
+        client: int,
+        pose_fn: PoseFn,
+        config: LidarConfig,
+        rng: np.random.Generator,
+        ignore_body: int | None = None,
+        profile: DisturbanceProfileConfig | None = None,
+        clock: ClockFn | None = None,
+    ):
         self.client = client
         self.pose_fn = pose_fn
         self.config = config
@@ -157,8 +167,12 @@ class SimLidar:
         """Hit body ids, fractions and positions of a batch of rays of any size."""
         bodies, fractions, positions = [], [], []
         for i in range(0, len(starts), _MAX_RAYS_PER_CALL):
-            hits = p.rayTestBatch(starts[i:i + _MAX_RAYS_PER_CALL], ends[i:i + _MAX_RAYS_PER_CALL],
-                                  numThreads=self.config.threads, physicsClientId=self.client)
+            hits = p.rayTestBatch(
+                starts[i : i + _MAX_RAYS_PER_CALL],
+                ends[i : i + _MAX_RAYS_PER_CALL],
+                numThreads=self.config.threads,
+                physicsClientId=self.client,
+            )
             bodies.extend(h[0] for h in hits)
             fractions.extend(h[2] for h in hits)
             positions.extend(h[3] for h in hits)
@@ -196,9 +210,15 @@ class SimLidar:
         if self.profile.lidar_noise and self.config.noise_sigma > 0:
             ranges[finite] += self.rng.normal(0.0, self.config.noise_sigma, int(finite.sum()))
         ranges[finite & ((ranges < self.config.range_min) | (ranges > self.config.range_max))] = np.inf
-        return LaserScan(ranges=ranges, angle_min=self.angle_min, angle_increment=self.angle_increment,
-                         range_min=self.config.range_min, range_max=self.config.range_max, frame="lidar",
-                         stamp=self.clock() if self.clock else 0.0)
+        return LaserScan(
+            ranges=ranges,
+            angle_min=self.angle_min,
+            angle_increment=self.angle_increment,
+            range_min=self.config.range_min,
+            range_max=self.config.range_max,
+            frame="lidar",
+            stamp=self.clock() if self.clock else 0.0,
+        )
 
 
 class SimDepthCamera:
@@ -217,10 +237,19 @@ class SimDepthCamera:
         renderer: "egl" or "tiny"; by default what :func:`prepare_renderer` chose for the client.
     """
 
-    def __init__(self, name: str, client: int, pose_fn: PoseFn, base_fn: PoseFn, config: CameraConfig,
-                 rng: np.random.Generator, ignore_body: int | None = None,
-                 profile: DisturbanceProfileConfig | None = None, clock: ClockFn | None = None,
-                 renderer: str | None = None):
+    def __init__(
+        self,
+        name: str,
+        client: int,
+        pose_fn: PoseFn,
+        base_fn: PoseFn,
+        config: CameraConfig,
+        rng: np.random.Generator,
+        ignore_body: int | None = None,
+        profile: DisturbanceProfileConfig | None = None,
+        clock: ClockFn | None = None,
+        renderer: str | None = None,
+    ):
         self.name = name
         self.client = client
         self.pose_fn = pose_fn
@@ -239,8 +268,9 @@ class SimDepthCamera:
         # Errors are those of the modelled mode (the paper's 1280x720), whatever size is rendered.
         self.modelled_fx = self.fx * config.modelled_width / w
         self.min_range = config.min_range_1280 * config.modelled_width / 1280.0
-        self._projection = p.computeProjectionMatrixFOV(config.vfov_deg, w / h, config.near, config.far,
-                                                        physicsClientId=client)
+        self._projection = p.computeProjectionMatrixFOV(
+            config.vfov_deg, w / h, config.near, config.far, physicsClientId=client
+        )
         u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
         self._ray_x = ((u - 0.5 * w) / self.fx).ravel()
         self._ray_y = ((v - 0.5 * h) / self.fy).ravel()
@@ -262,9 +292,15 @@ class SimDepthCamera:
         # The segmentation mask is only needed to cut out the robot's own body; skipping it saves EGL a pass.
         flags = 0 if self.ignore_body is not None else p.ER_NO_SEGMENTATION_MASK
         with quiet_native_output():  # EGL prints its driver banner when an image size is first used
-            _, _, _, depth_buffer, seg = p.getCameraImage(cfg.width, cfg.height, view.ravel(order="F").tolist(),
-                                                          self._projection, renderer=renderer, flags=flags,
-                                                          physicsClientId=self.client)
+            _, _, _, depth_buffer, seg = p.getCameraImage(
+                cfg.width,
+                cfg.height,
+                view.ravel(order="F").tolist(),
+                self._projection,
+                renderer=renderer,
+                flags=flags,
+                physicsClientId=self.client,
+            )
         d = np.asarray(depth_buffer, dtype=float).reshape(cfg.height, cfg.width)
         z = cfg.far * cfg.near / (cfg.far - (cfg.far - cfg.near) * d)
         invalid = (d >= 1.0) | (z < self.min_range) | (z > cfg.max_range)
@@ -303,16 +339,25 @@ class SimDepthCamera:
             points[:, i] = (rotation[i, 0] * rays_x + rotation[i, 1] * rays_y + rotation[i, 2]) * zv + origin[i]
         return PointCloud(points=points, frame=frame_name, viewpoints=origin.reshape(1, 3), stamp=stamp)
 
+
 def mounted(parent_fn: PoseFn, offset: np.ndarray) -> PoseFn:
     """The pose function of a sensor fixed to a moving parent: ``parent_fn() @ offset``."""
     offset = np.array(offset, dtype=float)
     return lambda: parent_fn() @ offset
 
 
-def robot_sensors(client: int, base_fn: PoseFn, flange_fn: PoseFn, robot: RobotConfig, lidar: LidarConfig,
-                  camera: CameraConfig, rng_fn: Callable[[str], np.random.Generator],
-                  ignore_body: int | None = None, profile: DisturbanceProfileConfig | None = None,
-                  clock: ClockFn | None = None) -> tuple[SimLidar, dict[str, SimDepthCamera]]:
+def robot_sensors(
+    client: int,
+    base_fn: PoseFn,
+    flange_fn: PoseFn,
+    robot: RobotConfig,
+    lidar: LidarConfig,
+    camera: CameraConfig,
+    rng_fn: Callable[[str], np.random.Generator],
+    ignore_body: int | None = None,
+    profile: DisturbanceProfileConfig | None = None,
+    clock: ClockFn | None = None,
+) -> tuple[SimLidar, dict[str, SimDepthCamera]]:
     """The paper's sensor set on a robot: the front lidar and the left, right and hand-eye cameras.
 
     Mount points come from the robot section: the lidar at ``lidar_position`` facing forward, the two
@@ -334,17 +379,41 @@ def robot_sensors(client: int, base_fn: PoseFn, flange_fn: PoseFn, robot: RobotC
     Returns:
         The lidar and the cameras by name.
     """
-    scanner = SimLidar(client, mounted(base_fn, _translation(robot.lidar_position)), lidar, rng_fn("lidar"),
-                       ignore_body=ignore_body, profile=profile, clock=clock)
+    scanner = SimLidar(
+        client,
+        mounted(base_fn, _translation(robot.lidar_position)),
+        lidar,
+        rng_fn("lidar"),
+        ignore_body=ignore_body,
+        profile=profile,
+        clock=clock,
+    )
     cameras: dict[str, SimDepthCamera] = {}
     for name, position in (("left", robot.left_camera_position), ("right", robot.right_camera_position)):
         offset = look_at(np.array(position), np.array(robot.camera_target))
-        cameras[name] = SimDepthCamera(name, client, mounted(base_fn, offset), base_fn, camera, rng_fn(name),
-                                       ignore_body=ignore_body, profile=profile, clock=clock)
+        cameras[name] = SimDepthCamera(
+            name,
+            client,
+            mounted(base_fn, offset),
+            base_fn,
+            camera,
+            rng_fn(name),
+            ignore_body=ignore_body,
+            profile=profile,
+            clock=clock,
+        )
     # The flange's own axes serve as the hand camera's optical axes: z along the tool axis.
-    cameras["hand"] = SimDepthCamera("hand", client, mounted(flange_fn, _translation(robot.hand_camera_offset)),
-                                     base_fn, camera, rng_fn("hand"), ignore_body=ignore_body, profile=profile,
-                                     clock=clock)
+    cameras["hand"] = SimDepthCamera(
+        "hand",
+        client,
+        mounted(flange_fn, _translation(robot.hand_camera_offset)),
+        base_fn,
+        camera,
+        rng_fn("hand"),
+        ignore_body=ignore_body,
+        profile=profile,
+        clock=clock,
+    )
     return scanner, cameras
 
 

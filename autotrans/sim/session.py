@@ -64,11 +64,17 @@ class SimSession:
         """
         config = self.world.config
         # Objects heaped above the shallow basket's rim are in it too.
-        in_basket = self.scene.in_region(self.basket_pose(), config.robot.basket_size,
-                                         above=config.scene.basket_heap_height)
-        return {"objects": sorted(self.scene.objects), "in_bin": sorted(self.scene.in_bin()),
-                "in_basket": sorted(in_basket), "on_floor": sorted(self.scene.on_floor()),
-                "robot_pose": str(self.robot.base_pose()), "robot_collisions": self.robot.collision_count}
+        in_basket = self.scene.in_region(
+            self.basket_pose(), config.robot.basket_size, above=config.scene.basket_heap_height
+        )
+        return {
+            "objects": sorted(self.scene.objects),
+            "in_bin": sorted(self.scene.in_bin()),
+            "in_basket": sorted(in_basket),
+            "on_floor": sorted(self.scene.on_floor()),
+            "robot_pose": str(self.robot.base_pose()),
+            "robot_collisions": self.robot.collision_count,
+        }
 
     def chase_frame(self, recorder: FrameRecorder) -> None:
         """Add one chase-camera frame of the robot to ``recorder``."""
@@ -111,9 +117,16 @@ def approach_pose(scene: Scene, config: Config, at: str = "pick") -> Pose2D:
     return Pose2D(target[0] - distance * math.cos(yaw), target[1] - distance * math.sin(yaw), yaw)
 
 
-def open_session(config: Config, seed: int, world: str = "dock", object_set: str = "garbage",
-                 pick: Sequence[float] | None = None, drop: Sequence[float] | None = None,
-                 gui: bool = False, robot_at: str = "start") -> SimSession:
+def open_session(
+    config: Config,
+    seed: int,
+    world: str = "dock",
+    object_set: str = "garbage",
+    pick: Sequence[float] | None = None,
+    drop: Sequence[float] | None = None,
+    gui: bool = False,
+    robot_at: str = "start",
+) -> SimSession:
     """Build the world ``world`` with ``object_set`` piled at the pick point, the bin at the drop point and the robot.
 
     Args:
@@ -141,10 +154,18 @@ def open_session(config: Config, seed: int, world: str = "dock", object_set: str
         scene = build_scene(sim.client, spec, object_set, sim.rng("scene"), pick, drop, config.scene, ground=False)
         start = scene.start if robot_at == "start" else approach_pose(scene, config, robot_at)
         robot = sim.spawn_robot(start)
-        lidar, cameras = robot_sensors(sim.client, robot.base_matrix, lambda: robot.link_matrix("tool0"),
-                                       config.robot, config.lidar, config.camera, sim.rng,
-                                       ignore_body=robot.body_id, profile=config.disturbances.active(),
-                                       clock=sim.clock.now)
+        lidar, cameras = robot_sensors(
+            sim.client,
+            robot.base_matrix,
+            lambda: robot.link_matrix("tool0"),
+            config.robot,
+            config.lidar,
+            config.camera,
+            sim.rng,
+            ignore_body=robot.body_id,
+            profile=config.disturbances.active(),
+            clock=sim.clock.now,
+        )
         robot.attach_sensors(lidar, cameras)
         wind = wind_for_scene(scene, config.disturbances, sim.rng("wind"))
         sim.add_physics_callback(wind)

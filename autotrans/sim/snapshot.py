@@ -14,9 +14,16 @@ from autotrans.sim import quiet_native_output
 from autotrans.sim.sensors import renderer_of
 
 
-def render_rgb(client: int, target_xyz: Sequence[float], width: int = 1280, height: int = 720,
-               distance: float = 5.0, heading_deg: float = 30.0, elevation_deg: float = 45.0,
-               fov_deg: float = 50.0) -> np.ndarray:
+def render_rgb(
+    client: int,
+    target_xyz: Sequence[float],
+    width: int = 1280,
+    height: int = 720,
+    distance: float = 5.0,
+    heading_deg: float = 30.0,
+    elevation_deg: float = 45.0,
+    fov_deg: float = 50.0,
+) -> np.ndarray:
     """Render an (H, W, 3) uint8 image from a camera looking at ``target_xyz``.
 
     Args:
@@ -37,14 +44,22 @@ def render_rgb(client: int, target_xyz: Sequence[float], width: int = 1280, heig
     projection = p.computeProjectionMatrixFOV(fov_deg, width / height, 0.05, 200.0, physicsClientId=client)
     renderer = p.ER_BULLET_HARDWARE_OPENGL if renderer_of(client) == "egl" else p.ER_TINY_RENDERER
     with quiet_native_output():  # EGL prints its driver banner when an image size is first used
-        _, _, rgba, _, _ = p.getCameraImage(width, height, view, projection, renderer=renderer,
-                                            flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+        _, _, rgba, _, _ = p.getCameraImage(
+            width, height, view, projection, renderer=renderer, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client
+        )
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
 
 
-def render_snapshot(client: int, target_xyz: Sequence[float], path: str | Path, width: int = 1280,
-                    height: int = 720, distance: float = 5.0, heading_deg: float = 30.0,
-                    elevation_deg: float = 45.0) -> Path:
+def render_snapshot(
+    client: int,
+    target_xyz: Sequence[float],
+    path: str | Path,
+    width: int = 1280,
+    height: int = 720,
+    distance: float = 5.0,
+    heading_deg: float = 30.0,
+    elevation_deg: float = 45.0,
+) -> Path:
     """Write a chase-camera PNG of the scene around ``target_xyz`` and return its path.
 
     A camera 5 m from the robot, behind it (``heading_deg`` = the robot's heading plus a little, to
@@ -68,8 +83,9 @@ class FrameRecorder:
         elevation_deg: how far the camera looks down (deg).
     """
 
-    def __init__(self, client: int, width: int = 480, height: int = 270, distance: float = 6.0,
-                 elevation_deg: float = 45.0):
+    def __init__(
+        self, client: int, width: int = 480, height: int = 270, distance: float = 6.0, elevation_deg: float = 45.0
+    ):
         self.client = client
         self.size = (width, height)
         self.distance = distance
@@ -78,8 +94,9 @@ class FrameRecorder:
 
     def capture(self, target_xyz: Sequence[float], heading_deg: float = 30.0) -> None:
         """Render one frame looking at ``target_xyz`` along ``heading_deg`` and keep it."""
-        self.frames.append(render_rgb(self.client, target_xyz, *self.size, self.distance, heading_deg,
-                                      self.elevation_deg))
+        self.frames.append(
+            render_rgb(self.client, target_xyz, *self.size, self.distance, heading_deg, self.elevation_deg)
+        )
 
     def save_gif(self, path: str | Path, fps: float = 10.0) -> Path:
         """Write the frames as a looping GIF at ``fps`` frames per second and return its path.
@@ -91,6 +108,13 @@ class FrameRecorder:
             raise ValueError("no frames captured; call capture() during the run")
         images = [Image.fromarray(frame) for frame in self.frames]
         path = Path(path)
-        save_image_atomic(images[0], path, format="GIF", save_all=True, append_images=images[1:],
-                     duration=int(round(1000.0 / fps)), loop=0)
+        save_image_atomic(
+            images[0],
+            path,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=int(round(1000.0 / fps)),
+            loop=0,
+        )
         return path

@@ -31,7 +31,6 @@ if TYPE_CHECKING:
     from autotrans.sim.robot import SimRobot
 
 
-
 class SimClock:
     """Simulated seconds since the world was made; implements ``autotrans.robot.Clock``.
 
@@ -101,8 +100,10 @@ class World:
         control_hz = config.engine.tick_rate_hz
         ratio = sim.physics_hz / control_hz
         if abs(ratio - round(ratio)) > 1e-9:
-            raise InputError(f"config: engine.tick_rate_hz = {control_hz:g} (the control rate) does not divide "
-                             f"sim.physics_hz = {sim.physics_hz:g}; choose a divisor such as 40")
+            raise InputError(
+                f"config: engine.tick_rate_hz = {control_hz:g} (the control rate) does not divide "
+                f"sim.physics_hz = {sim.physics_hz:g}; choose a divisor such as 40"
+            )
         self.config = config
         self.seed = int(seed)
         self.substeps = int(round(ratio))
@@ -121,12 +122,17 @@ class World:
             p.resetSimulation(physicsClientId=self.client)
             # The renderer must be chosen before any body exists: EGL only draws bodies made after it loads.
             camera = config.camera
-            self.renderer = prepare_renderer(self.client, camera.renderer, camera.width * camera.height,
-                                             camera.egl_min_pixels)
+            self.renderer = prepare_renderer(
+                self.client, camera.renderer, camera.width * camera.height, camera.egl_min_pixels
+            )
             if gui:
                 p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
-            p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=sim.solver_iterations,
-                                        deterministicOverlappingPairs=1, physicsClientId=self.client)
+            p.setPhysicsEngineParameter(
+                fixedTimeStep=self.dt,
+                numSolverIterations=sim.solver_iterations,
+                deterministicOverlappingPairs=1,
+                physicsClientId=self.client,
+            )
             p.setGravity(0.0, 0.0, -sim.gravity, physicsClientId=self.client)
             self.ground_id = make_ground(self.client, sim.ground_friction)
         except BaseException:
@@ -194,8 +200,9 @@ class World:
             raw = p.getContactPoints(bodyA=body_a, physicsClientId=self.client)
         else:
             raw = p.getContactPoints(bodyA=body_a, bodyB=body_b, physicsClientId=self.client)
-        return [Contact(c[1], c[2], c[3], c[4], np.array(c[5]), np.array(c[6]), np.array(c[7]), c[8], c[9])
-                for c in raw]
+        return [
+            Contact(c[1], c[2], c[3], c[4], np.array(c[5]), np.array(c[6]), np.array(c[7]), c[8], c[9]) for c in raw
+        ]
 
     @property
     def collision_count(self) -> int:

@@ -125,8 +125,9 @@ class WorldSpec:
         if ground:
             bodies["ground"] = make_ground(client, self.ground_friction)
         for box in self.obstacles:
-            bodies[box.name] = _static_box(client, (*box.center, box.size[2] / 2), box.yaw, box.size,
-                                           _COLOURS.get(box.kind, _COLOURS["wall"]))
+            bodies[box.name] = _static_box(
+                client, (*box.center, box.size[2] / 2), box.yaw, box.size, _COLOURS.get(box.kind, _COLOURS["wall"])
+            )
         return bodies
 
 
@@ -137,23 +138,27 @@ def make_ground(client: int, friction: float) -> int:
     the EGL renderer loaded a plane body crashes PyBullet.
     """
     half = [GROUND_HALF_EXTENT, GROUND_HALF_EXTENT, GROUND_THICKNESS / 2]
-    collision = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, collisionFramePosition=[0.0, 0.0, -half[2]],
-                                       physicsClientId=client)
-    visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, visualFramePosition=[0.0, 0.0, -half[2]],
-                                 rgbaColor=list(_COLOURS["ground"]), physicsClientId=client)
+    collision = p.createCollisionShape(
+        p.GEOM_BOX, halfExtents=half, collisionFramePosition=[0.0, 0.0, -half[2]], physicsClientId=client
+    )
+    visual = p.createVisualShape(
+        p.GEOM_BOX,
+        halfExtents=half,
+        visualFramePosition=[0.0, 0.0, -half[2]],
+        rgbaColor=list(_COLOURS["ground"]),
+        physicsClientId=client,
+    )
     ground = p.createMultiBody(0.0, collision, visual, physicsClientId=client)
     p.changeDynamics(ground, -1, lateralFriction=friction, physicsClientId=client)
     return ground
 
 
-def _static_box(client: int, centre: Sequence[float], yaw: float, size: Sequence[float],
-                rgba: Sequence[float]) -> int:
+def _static_box(client: int, centre: Sequence[float], yaw: float, size: Sequence[float], rgba: Sequence[float]) -> int:
     half = [s / 2 for s in size]
     col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
     vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba), physicsClientId=client)
     position, orientation = matrix_to_pose(planar_matrix(centre[0], centre[1], yaw, centre[2]))
-    return p.createMultiBody(0.0, col, vis, basePosition=position, baseOrientation=orientation,
-                             physicsClientId=client)
+    return p.createMultiBody(0.0, col, vis, basePosition=position, baseOrientation=orientation, physicsClientId=client)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -181,8 +186,10 @@ def load_world(name_or_path: str | Path) -> WorldSpec:
     if path.suffix != ".json" and not path.exists():
         path = worlds_dir() / f"{name_or_path}.json"
         if not path.exists():
-            raise InputError(f"world {name_or_path!r}: no such world; known: {', '.join(available())}, "
-                             "or give a path to a .json world file")
+            raise InputError(
+                f"world {name_or_path!r}: no such world; known: {', '.join(available())}, "
+                "or give a path to a .json world file"
+            )
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
@@ -190,8 +197,7 @@ def load_world(name_or_path: str | Path) -> WorldSpec:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:
-        raise InputError(f"{path}:{error.lineno}:{error.colno}: not valid JSON ({error.msg}); fix the syntax") \
-            from None
+        raise InputError(f"{path}:{error.lineno}:{error.colno}: not valid JSON ({error.msg}); fix the syntax") from None
     return parse_world(data, str(path))
 
 
@@ -224,9 +230,11 @@ class _Checker:
             self.fail(f"{where}{key}", f"missing; add a list of {length} numbers")
             return (0.0,) * length
         value = obj[key]
-        if (not isinstance(value, list) or len(value) != length
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                           for v in value)):
+        if (
+            not isinstance(value, list)
+            or len(value) != length
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+        ):
             self.fail(f"{where}{key}", f"must be a list of {length} numbers, not {value!r}")
             return (0.0,) * length
         if positive and any(v <= 0 for v in value):
@@ -255,18 +263,22 @@ class _Checker:
 
 
 _TOP_KEYS = {"name", "description", "bounds", "ground", "walls", "kerbs", "boxes", "pick", "drop", "start"}
-_ITEM_KEYS = {"walls": {"name", "from", "to", "height", "thickness"},
-              "kerbs": {"name", "from", "to", "height", "width"},
-              "boxes": {"name", "kind", "center", "size", "yaw"}}
+_ITEM_KEYS = {
+    "walls": {"name", "from", "to", "height", "thickness"},
+    "kerbs": {"name", "from", "to", "height", "width"},
+    "boxes": {"name", "kind", "center", "size", "yaw"},
+}
 
 
-def _segment_box(name: str, kind: str, start: Sequence[float], end: Sequence[float], width: float,
-                 height: float) -> StaticBox:
+def _segment_box(
+    name: str, kind: str, start: Sequence[float], end: Sequence[float], width: float, height: float
+) -> StaticBox:
     dx, dy = end[0] - start[0], end[1] - start[1]
     # A wall's box runs past both end points by half its thickness so corners close.
     length = math.hypot(dx, dy) + width
-    return StaticBox(name, kind, ((start[0] + end[0]) / 2, (start[1] + end[1]) / 2), (length, width, height),
-                     math.atan2(dy, dx))
+    return StaticBox(
+        name, kind, ((start[0] + end[0]) / 2, (start[1] + end[1]) / 2), (length, width, height), math.atan2(dy, dx)
+    )
 
 
 def parse_world(data: Any, origin: str) -> WorldSpec:
@@ -325,9 +337,17 @@ def parse_world(data: Any, origin: str) -> WorldSpec:
     start = check.vector(data, "start", "", 3)
     if check.problems:
         raise InputError(check.problems)
-    spec = WorldSpec(name=name, description=description, bounds=(bounds[0], bounds[1], bounds[2], bounds[3]),
-                     ground_friction=friction, obstacles=tuple(obstacles), pick=(pick[0], pick[1]),
-                     drop=(drop[0], drop[1]), start=(start[0], start[1], start[2]), source=origin)
+    spec = WorldSpec(
+        name=name,
+        description=description,
+        bounds=(bounds[0], bounds[1], bounds[2], bounds[3]),
+        ground_friction=friction,
+        obstacles=tuple(obstacles),
+        pick=(pick[0], pick[1]),
+        drop=(drop[0], drop[1]),
+        start=(start[0], start[1], start[2]),
+        source=origin,
+    )
     for key, (x, y) in (("pick", pick), ("drop", drop), ("start", start[:2])):
         if not spec.is_free(x, y):
             check.fail(key, f"({x:g}, {y:g}) lies inside an obstacle or outside the bounds; move it into free space")

@@ -14,8 +14,11 @@ CONFIG = Config()
 
 
 def detector():
-    return make_node("DetectGrasps", ports={"cloud": "{cloud}", "grasps": "{grasps}"},
-                     resources={"config": CONFIG, "random": RandomStreams(3)})
+    return make_node(
+        "DetectGrasps",
+        ports={"cloud": "{cloud}", "grasps": "{grasps}"},
+        resources={"config": CONFIG, "random": RandomStreams(3)},
+    )
 
 
 def test_writes_grasps_that_lie_on_the_objects():

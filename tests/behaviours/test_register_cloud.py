@@ -35,14 +35,20 @@ class FakeRobot:
 
 
 def robot_with(left_points, right_points) -> FakeRobot:
-    return FakeRobot({"left": FakeCamera("left", np.asarray(left_points, float), (0.72, 0.52, 0.95)),
-                      "right": FakeCamera("right", np.asarray(right_points, float), (0.72, -0.52, 0.95)),
-                      "hand": FakeCamera("hand", np.zeros((0, 3)), (0.0, 0.0, 1.3))})
+    return FakeRobot(
+        {
+            "left": FakeCamera("left", np.asarray(left_points, float), (0.72, 0.52, 0.95)),
+            "right": FakeCamera("right", np.asarray(right_points, float), (0.72, -0.52, 0.95)),
+            "hand": FakeCamera("hand", np.zeros((0, 3)), (0.0, 0.0, 1.3)),
+        }
+    )
 
 
 def test_merges_both_views_on_the_picking_area_keeping_each_viewpoint():
-    robot = robot_with([[1.2, 0.1, 0.0], [0.3, 0.0, 0.9]],  # the second lies on the robot's own deck
-                       [[1.5, -0.2, 0.05], [5.0, 0.0, 0.0]])  # the second is far beyond the area
+    robot = robot_with(
+        [[1.2, 0.1, 0.0], [0.3, 0.0, 0.9]],  # the second lies on the robot's own deck
+        [[1.5, -0.2, 0.05], [5.0, 0.0, 0.0]],
+    )  # the second is far beyond the area
     node = make_node("RegisterCloud", ports={"cloud": "{cloud}"}, resources={"robot": robot, "config": CONFIG})
     assert tick(node) == S
     cloud = read_blackboard("cloud")
@@ -56,13 +62,15 @@ def test_fails_when_nothing_is_in_the_area_or_a_camera_is_missing():
     robot = robot_with([[5.0, 0.0, 0.0]], [[0.0, 0.0, 0.9]])
     node = make_node("RegisterCloud", ports={"cloud": "{cloud}"}, resources={"robot": robot, "config": CONFIG})
     assert tick(node) == F and "no point of the picking area" in node.feedback_message
-    node = make_node("RegisterCloud", ports={"cameras": "left;top", "cloud": "{cloud}"},
-                     resources={"robot": robot, "config": CONFIG})
+    node = make_node(
+        "RegisterCloud", ports={"cameras": "left;top", "cloud": "{cloud}"}, resources={"robot": robot, "config": CONFIG}
+    )
     assert tick(node) == F and "camera(s) top not on the robot" in node.feedback_message
 
 
 def test_an_empty_camera_list_is_refused_at_load():
-    text = ('<root BTCPP_format="4"><BehaviorTree ID="T"><RegisterCloud cameras=" ; " cloud="{c}"/>'
-            '</BehaviorTree></root>')
+    text = (
+        '<root BTCPP_format="4"><BehaviorTree ID="T"><RegisterCloud cameras=" ; " cloud="{c}"/></BehaviorTree></root>'
+    )
     with pytest.raises(InputError, match="cameras must name at least one camera"):
         load("t.xml", text=text)

@@ -19,8 +19,9 @@ def grasp_at(position, approach=(0.0, 0.0, -1.0), closing=(0.0, 1.0, 0.0), width
     c = np.asarray(closing, dtype=float)
     c = c - a * (c @ a)
     c /= np.linalg.norm(c)
-    return Grasp(position=np.asarray(position, dtype=float), rotation=np.column_stack([a, c, np.cross(a, c)]),
-                 width=width)
+    return Grasp(
+        position=np.asarray(position, dtype=float), rotation=np.column_stack([a, c, np.cross(a, c)]), width=width
+    )
 
 
 def floor_cloud() -> PointCloud:
@@ -34,8 +35,11 @@ def test_chooses_the_reachable_grasp_with_the_highest_rank():
     high = grasp_at((1.1, 0.1, 0.10))
     unreachable = grasp_at((3.0, 0.0, 0.10))  # far beyond the UR10's reach
     seed_blackboard({"grasps": [unreachable, low, high], "cloud": floor_cloud()})
-    node = make_node("SelectGrasp", ports={"grasps": "{grasps}", "cloud": "{cloud}", "grasp": "{grasp}"},
-                     resources={"config": CONFIG})
+    node = make_node(
+        "SelectGrasp",
+        ports={"grasps": "{grasps}", "cloud": "{cloud}", "grasp": "{grasp}"},
+        resources={"config": CONFIG},
+    )
     assert tick(node) == S
     chosen = read_blackboard("grasp")
     assert chosen.grasp is high
@@ -55,15 +59,18 @@ def test_fails_when_nothing_is_reachable():
 def test_basket_support_measures_height_from_the_basket_bottom():
     grasp = grasp_at((-0.18, 0.0, CONFIG.robot.base_size[2] + 0.12))
     seed_blackboard({"grasps": [grasp]})
-    node = make_node("SelectGrasp", ports={"grasps": "{grasps}", "support": "basket", "grasp": "{g}"},
-                     resources={"config": CONFIG})
+    node = make_node(
+        "SelectGrasp", ports={"grasps": "{grasps}", "support": "basket", "grasp": "{g}"}, resources={"config": CONFIG}
+    )
     assert tick(node) == S
     assert read_blackboard("g").h == pytest.approx(0.125 * 0.12)
 
 
 def test_a_bad_support_literal_is_refused_at_load():
-    text = ('<root BTCPP_format="4"><BehaviorTree ID="T">\n<SelectGrasp grasps="{g}" support="table" '
-            'grasp="{best}"/>\n</BehaviorTree></root>')
+    text = (
+        '<root BTCPP_format="4"><BehaviorTree ID="T">\n<SelectGrasp grasps="{g}" support="table" '
+        'grasp="{best}"/>\n</BehaviorTree></root>'
+    )
     with pytest.raises(InputError) as caught:
         load("t.xml", text=text)
     assert caught.value.problems == ["t.xml:2:1: SelectGrasp: support='table' must be one of floor, basket"]

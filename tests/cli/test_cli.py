@@ -39,7 +39,7 @@ def test_check_accepts_the_named_trees_and_refuses_bad_files_with_exit_2(capsys)
 
 def test_render_formats(capsys, tmp_path):
     code, out, _ = run(capsys, "render", "timing_demo", "--format", "text")
-    assert code == 0 and "SubTree Wait \"first_wait\"" in out and "Sleep msec={short_wait}" in out
+    assert code == 0 and 'SubTree Wait "first_wait"' in out and "Sleep msec={short_wait}" in out
     code, out, _ = run(capsys, "render", "TimingDemo", "--format", "dot")
     assert code == 0 and out.startswith("digraph TimingDemo {") and "msec=600" in out
     target = tmp_path / "tree.dot"
@@ -76,8 +76,10 @@ def test_run_writes_the_run_folder_and_exits_0_on_success(capsys, tmp_path):
 
 def test_run_exits_1_on_failure_and_seeds_the_blackboard(capsys, tmp_path):
     tree = tmp_path / "t.xml"
-    tree.write_text('<root BTCPP_format="4"><BehaviorTree ID="T"><Sequence><Sleep msec="{wait}"/>'
-                    '<AlwaysFailure/></Sequence></BehaviorTree></root>')
+    tree.write_text(
+        '<root BTCPP_format="4"><BehaviorTree ID="T"><Sequence><Sleep msec="{wait}"/>'
+        "<AlwaysFailure/></Sequence></BehaviorTree></root>"
+    )
     code, out, _ = run(capsys, "run", str(tree), "--bb", "wait=100", "--out", str(tmp_path / "r"))
     assert code == 1 and "T: FAILURE after 0.100 s" in out
 
@@ -133,6 +135,6 @@ def test_nodes_lists_ports_and_exports_a_groot_palette(capsys, tmp_path):
 def test_python_dash_m_runs_the_cli():
     import subprocess
     import sys
-    done = subprocess.run([sys.executable, "-m", "autotrans", "--version"], capture_output=True, text=True,
-                          check=False)
+
+    done = subprocess.run([sys.executable, "-m", "autotrans", "--version"], capture_output=True, text=True, check=False)
     assert done.returncode == 0 and done.stdout.startswith("autotrans ")

@@ -13,8 +13,9 @@ from autotrans.skills.perception.cloud_io import read_cloud, write_pcd
 
 def test_table_mug_gives_hundreds_of_candidates_a_table_json_and_a_picture(capsys, tmp_path, shared_data):
     out_json, picture = tmp_path / "g.json", tmp_path / "g.png"
-    code = main(["grasps", str(shared_data / "table_mug.pcd"), "--top", "5", "--json", str(out_json),
-                 "-o", str(picture)])
+    code = main(
+        ["grasps", str(shared_data / "table_mug.pcd"), "--top", "5", "--json", str(out_json), "-o", str(picture)]
+    )
     out = capsys.readouterr().out
     assert code == 0
     report = json.loads(out_json.read_text())
@@ -52,4 +53,5 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path):
 
 def read_cloud_like():
     from autotrans.robot import PointCloud
+
     return PointCloud(np.random.default_rng(0).uniform(-0.1, 0.1, (200, 3)) + [0, 0, 0.8])

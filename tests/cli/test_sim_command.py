@@ -42,8 +42,22 @@ def test_run_in_a_world_steps_it_records_a_gif_and_reports_ground_truth(capsys, 
     import json
 
     gif = tmp_path / "run.gif"
-    code = main(["run", "timing_demo", "--world", "dock", "--objects", "fruits", "--seed", "1", "--record", str(gif),
-                 "--out", str(tmp_path / "r")])
+    code = main(
+        [
+            "run",
+            "timing_demo",
+            "--world",
+            "dock",
+            "--objects",
+            "fruits",
+            "--seed",
+            "1",
+            "--record",
+            str(gif),
+            "--out",
+            str(tmp_path / "r"),
+        ]
+    )
     assert code == 0
     result = json.loads((tmp_path / "r" / "result.json").read_text())
     assert result["sim_time_s"] == 1.55 and result["seed"] == 1

@@ -220,8 +220,9 @@ def test_while_do_else_two_children_fails_on_false_condition():
     assert do.halts == 1
 
 
-@pytest.mark.parametrize("node_id", ["Sequence", "SequenceWithMemory", "ReactiveSequence", "Fallback",
-                                     "ReactiveFallback", "Parallel"])
+@pytest.mark.parametrize(
+    "node_id", ["Sequence", "SequenceWithMemory", "ReactiveSequence", "Fallback", "ReactiveFallback", "Parallel"]
+)
 def test_running_child_is_halted_when_the_control_is_halted(node_id):
     runner = Scripted("runner", [R])
     control = make_node(node_id, children=[runner])

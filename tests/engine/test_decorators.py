@@ -10,11 +10,20 @@ from autotrans.testing import F, FakeClock, R, S, Scripted, make_node, read_blac
 I = Status.INVALID  # noqa: E741
 
 
-@pytest.mark.parametrize(("node_id", "child", "expected"), [
-    ("Inverter", S, F), ("Inverter", F, S), ("Inverter", R, R),
-    ("ForceSuccess", F, S), ("ForceSuccess", S, S), ("ForceSuccess", R, R),
-    ("ForceFailure", S, F), ("ForceFailure", F, F), ("ForceFailure", R, R),
-])
+@pytest.mark.parametrize(
+    ("node_id", "child", "expected"),
+    [
+        ("Inverter", S, F),
+        ("Inverter", F, S),
+        ("Inverter", R, R),
+        ("ForceSuccess", F, S),
+        ("ForceSuccess", S, S),
+        ("ForceSuccess", R, R),
+        ("ForceFailure", S, F),
+        ("ForceFailure", F, F),
+        ("ForceFailure", R, R),
+    ],
+)
 def test_status_mapping_decorators(node_id, child, expected):
     leaf = Scripted("leaf", [child])
     node = make_node(node_id, children=[leaf])

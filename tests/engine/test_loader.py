@@ -33,6 +33,7 @@ def run_to_end(loaded, budget: float = 60.0):
     config = Config()
     clock = PlainClock(config.engine.tick_rate_hz)
     from autotrans.config import set_value
+
     config = set_value(config, "run.time_budget_s", str(budget), "test")
     return Runner(loaded, config, clock, clock.step).run()
 
@@ -55,8 +56,18 @@ def test_nav2_navigator_is_refused_naming_each_unknown_id_once_with_its_line():
     problems = caught.value.problems
     unknown = [p for p in problems if "unknown node" in p]
     named = [p.split("unknown node '")[1].split("'")[0] for p in unknown]
-    assert sorted(named) == sorted(["PipelineSequence", "ControllerSelector", "PlannerSelector", "RateController",
-                                    "ComputePathToPose", "RecoveryNode", "FollowPath", "ClearEntireCostmap"])
+    assert sorted(named) == sorted(
+        [
+            "PipelineSequence",
+            "ControllerSelector",
+            "PlannerSelector",
+            "RateController",
+            "ComputePathToPose",
+            "RecoveryNode",
+            "FollowPath",
+            "ClearEntireCostmap",
+        ]
+    )
     assert len(named) == len(set(named))
     rate = next(p for p in unknown if "'RateController'" in p)
     assert rate.startswith(f"{DATA / 'nav2_navigator.xml'}:7:7:")
@@ -93,27 +104,45 @@ def test_files_over_the_size_limit_are_not_read(tmp_path):
 
 
 def test_compact_and_explicit_forms_build_the_same_nodes():
-    compact = load("t.xml", text=doc('<BehaviorTree ID="A"><Sequence><Sleep msec="5"/><AlwaysSuccess name="x"/>'
-                                     '</Sequence></BehaviorTree>'))
-    explicit = load("t.xml", text=doc('<BehaviorTree ID="A"><Control ID="Sequence"><Action ID="Sleep" msec="5"/>'
-                                      '<Action ID="AlwaysSuccess" name="x"/></Control></BehaviorTree>'))
+    compact = load(
+        "t.xml",
+        text=doc('<BehaviorTree ID="A"><Sequence><Sleep msec="5"/><AlwaysSuccess name="x"/></Sequence></BehaviorTree>'),
+    )
+    explicit = load(
+        "t.xml",
+        text=doc(
+            '<BehaviorTree ID="A"><Control ID="Sequence"><Action ID="Sleep" msec="5"/>'
+            '<Action ID="AlwaysSuccess" name="x"/></Control></BehaviorTree>'
+        ),
+    )
     for one, other in zip(compact.root.iterate(), explicit.root.iterate(), strict=True):
-        assert (type(one), one.name, getattr(one, "bindings", None)) == (type(other), other.name,
-                                                                         getattr(other, "bindings", None))
+        assert (type(one), one.name, getattr(one, "bindings", None)) == (
+            type(other),
+            other.name,
+            getattr(other, "bindings", None),
+        )
     assert compact.root.name == "Sequence"  # name defaults to the ID
 
 
 def test_literals_convert_by_port_type_and_references_bind_blackboard_keys():
-    loaded = load("t.xml", text=doc('<BehaviorTree ID="A"><Parallel success_count="1" failure_count="{f}">'
-                                    '<AlwaysSuccess/></Parallel></BehaviorTree>'))
+    loaded = load(
+        "t.xml",
+        text=doc(
+            '<BehaviorTree ID="A"><Parallel success_count="1" failure_count="{f}">'
+            "<AlwaysSuccess/></Parallel></BehaviorTree>"
+        ),
+    )
     assert loaded.root.bindings == {"success_count": Literal(1, "1"), "failure_count": Ref("/f")}
 
 
-@pytest.mark.parametrize(("attr", "fragment"), [
-    ('msec="soon"', "Sleep.msec: 'soon' is not a int such as '3'"),
-    ('msec="1.5"', "Sleep.msec: '1.5' is not a int"),
-    ('msec="{}"', "empty blackboard reference"),
-])
+@pytest.mark.parametrize(
+    ("attr", "fragment"),
+    [
+        ('msec="soon"', "Sleep.msec: 'soon' is not a int such as '3'"),
+        ('msec="1.5"', "Sleep.msec: '1.5' is not a int"),
+        ('msec="{}"', "empty blackboard reference"),
+    ],
+)
 def test_bad_literals_are_refused(attr, fragment):
     problems = problems_of(doc(f'<BehaviorTree ID="A">\n<Sleep {attr}/>\n</BehaviorTree>'))
     assert len(problems) == 1 and problems[0].startswith("t.xml:3:1: ") and fragment in problems[0]
@@ -131,25 +160,38 @@ def test_output_port_with_literal_is_refused():
 
 
 def test_script_and_underscore_attributes_are_refused():
-    problems = problems_of(doc('<BehaviorTree ID="A">\n<Sequence _skipIf="x==1">\n<Script code="x:=1"/>\n'
-                               '<AlwaysSuccess _autoremap="true"/>\n</Sequence>\n</BehaviorTree>'))
+    problems = problems_of(
+        doc(
+            '<BehaviorTree ID="A">\n<Sequence _skipIf="x==1">\n<Script code="x:=1"/>\n'
+            '<AlwaysSuccess _autoremap="true"/>\n</Sequence>\n</BehaviorTree>'
+        )
+    )
     assert problems[0].startswith("t.xml:3:1: attribute '_skipIf' is a BT.CPP pre/post-condition script")
     assert problems[1].startswith("t.xml:4:1: 'Script' is a BT.CPP node that autotrans does not support")
     assert problems[2].startswith("t.xml:5:1: _autoremap belongs on <SubTree>")
 
 
 def test_children_counts_and_kinds_are_checked():
-    problems = problems_of(doc('<BehaviorTree ID="A">\n<Inverter>\n<AlwaysSuccess/>\n<AlwaysFailure/>\n'
-                               '</Inverter>\n</BehaviorTree>\n<BehaviorTree ID="B">\n<Condition ID="Sleep" msec="1">'
-                               '<AlwaysSuccess/></Condition>\n</BehaviorTree>'), tree_id="A")
+    problems = problems_of(
+        doc(
+            '<BehaviorTree ID="A">\n<Inverter>\n<AlwaysSuccess/>\n<AlwaysFailure/>\n'
+            '</Inverter>\n</BehaviorTree>\n<BehaviorTree ID="B">\n<Condition ID="Sleep" msec="1">'
+            "<AlwaysSuccess/></Condition>\n</BehaviorTree>"
+        ),
+        tree_id="A",
+    )
     assert "t.xml:3:1: Inverter takes exactly 1 child, not 2" in problems
     assert any(p.startswith("t.xml:9:1: 'Sleep' is a Action, not a Condition") for p in problems)
     assert "t.xml:9:1: Sleep takes no children, not 1" in problems
 
 
 def test_all_problems_are_reported_at_once():
-    problems = problems_of(doc('<BehaviorTree ID="A">\n<Sequence>\n<Sleep/>\n<Nope/>\n<Repeat num_cycles="x">'
-                               '<AlwaysSuccess/></Repeat>\n</Sequence>\n</BehaviorTree>'))
+    problems = problems_of(
+        doc(
+            '<BehaviorTree ID="A">\n<Sequence>\n<Sleep/>\n<Nope/>\n<Repeat num_cycles="x">'
+            "<AlwaysSuccess/></Repeat>\n</Sequence>\n</BehaviorTree>"
+        )
+    )
     assert len(problems) == 4  # missing msec, bad num_cycles, unknown Nope, and the list of known nodes
 
 
@@ -162,15 +204,19 @@ def test_unknown_ids_get_close_suggestions():
 
 
 def test_main_tree_rules():
-    two = doc('<BehaviorTree ID="A"><SubTree ID="B"/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/>'
-              '</BehaviorTree>')
+    two = doc(
+        '<BehaviorTree ID="A"><SubTree ID="B"/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/></BehaviorTree>'
+    )
     assert choose_main(read_document("t.xml", text=two)) == "A"  # the one no other tree references
     assert choose_main(read_document("t.xml", text=two), "B") == "B"
-    marked = doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/>'
-                 '</BehaviorTree>', 'main_tree_to_execute="B"')
+    marked = doc(
+        '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/></BehaviorTree>',
+        'main_tree_to_execute="B"',
+    )
     assert choose_main(read_document("t.xml", text=marked)) == "B"
-    ambiguous = doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/>'
-                    '</BehaviorTree>')
+    ambiguous = doc(
+        '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/></BehaviorTree>'
+    )
     with pytest.raises(InputError, match="pass --tree ID or add main_tree_to_execute"):
         choose_main(read_document("t.xml", text=ambiguous))
     with pytest.raises(InputError, match="no BehaviorTree 'C'"):
@@ -184,8 +230,9 @@ def test_include_is_relative_to_the_including_file():
 
 
 def test_missing_include_and_include_cycles(tmp_path):
-    (tmp_path / "a.xml").write_text(doc('<include path="b.xml"/><include path="gone.xml"/>'
-                                        '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>'))
+    (tmp_path / "a.xml").write_text(
+        doc('<include path="b.xml"/><include path="gone.xml"/><BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>')
+    )
     (tmp_path / "b.xml").write_text(doc('<include path="a.xml"/>'))
     with pytest.raises(InputError) as caught:
         load(tmp_path / "a.xml")
@@ -195,38 +242,54 @@ def test_missing_include_and_include_cycles(tmp_path):
 
 
 def test_subtree_that_includes_itself_is_refused():
-    problems = problems_of(doc('<BehaviorTree ID="A">\n<SubTree ID="B"/>\n</BehaviorTree>\n<BehaviorTree ID="B">\n'
-                               '<Sequence><SubTree ID="A"/></Sequence>\n</BehaviorTree>'), tree_id="A")
+    problems = problems_of(
+        doc(
+            '<BehaviorTree ID="A">\n<SubTree ID="B"/>\n</BehaviorTree>\n<BehaviorTree ID="B">\n'
+            '<Sequence><SubTree ID="A"/></Sequence>\n</BehaviorTree>'
+        ),
+        tree_id="A",
+    )
     assert len([p for p in problems if "includes itself" in p]) == 1
 
 
 def test_treenodes_model_is_validated_against_the_registry():
-    problems = problems_of(doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>\n<TreeNodesModel>\n'
-                               '<Action ID="Sleep" editable="true"><input_port name="ms"/></Action>\n'
-                               '<Condition ID="Sleep"/>\n<Action ID="Teleport"/>\n</TreeNodesModel>'))
+    problems = problems_of(
+        doc(
+            '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>\n<TreeNodesModel>\n'
+            '<Action ID="Sleep" editable="true"><input_port name="ms"/></Action>\n'
+            '<Condition ID="Sleep"/>\n<Action ID="Teleport"/>\n</TreeNodesModel>'
+        )
+    )
     assert any("gives Sleep a port 'ms'" in p for p in problems)
     assert any("declares 'Sleep' as Condition, but it is a Action" in p for p in problems)
     assert any("declares Action 'Teleport', which autotrans does not provide" in p for p in problems)
 
 
 def test_duplicate_tree_ids_and_bad_structure():
-    problems = problems_of(doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>\n'
-                               '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>\n<Sequence/>\n'
-                               '<BehaviorTree ID="C"><AlwaysSuccess/><AlwaysSuccess/></BehaviorTree>'), tree_id="A")
+    problems = problems_of(
+        doc(
+            '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>\n'
+            '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>\n<Sequence/>\n'
+            '<BehaviorTree ID="C"><AlwaysSuccess/><AlwaysSuccess/></BehaviorTree>'
+        ),
+        tree_id="A",
+    )
     assert any("a second BehaviorTree with ID 'A'" in p for p in problems)
     assert any("<Sequence> cannot stand under <root>" in p for p in problems)
     assert any("must hold exactly one root node, not 2" in p for p in problems)
 
 
 def test_version_3_files_are_refused():
-    assert "only version 4" in problems_of('<root BTCPP_format="3"><BehaviorTree ID="A"><AlwaysSuccess/>'
-                                           '</BehaviorTree></root>')[0]
+    assert (
+        "only version 4"
+        in problems_of('<root BTCPP_format="3"><BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree></root>')[0]
+    )
 
 
 # --- SubTree scopes --------------------------------------------------------------------------------
 
 
-SCOPES = doc('''
+SCOPES = doc("""
 <BehaviorTree ID="Main">
   <Sequence>
     <SetBlackboard value="parent" output_key="shared"/>
@@ -244,12 +307,13 @@ SCOPES = doc('''
   </Sequence>
 </BehaviorTree>
 <BehaviorTree ID="Wait"><Sleep msec="{msec}"/></BehaviorTree>
-''')
+""")
 
 
 def test_subtree_scopes_remaps_literals_and_autoremap():
     loaded = load("t.xml", text=SCOPES)
     from autotrans.testing import seed_blackboard
+
     seed_blackboard({"msec": "25"})
     result = run_to_end(loaded)
     assert result.status == "SUCCESS"
@@ -263,26 +327,37 @@ def test_subtree_scopes_remaps_literals_and_autoremap():
 
 
 def test_two_instances_of_one_name_get_separate_scopes():
-    text = doc('<BehaviorTree ID="M"><Sequence><SubTree ID="S"/><SubTree ID="S"/></Sequence></BehaviorTree>'
-               '<BehaviorTree ID="S"><SetBlackboard value="1" output_key="k"/></BehaviorTree>')
+    text = doc(
+        '<BehaviorTree ID="M"><Sequence><SubTree ID="S"/><SubTree ID="S"/></Sequence></BehaviorTree>'
+        '<BehaviorTree ID="S"><SetBlackboard value="1" output_key="k"/></BehaviorTree>'
+    )
     loaded = load("t.xml", text=text)
-    keys = [node.bindings["output_key"].key for node in loaded.root.iterate() if hasattr(node, "bindings")
-            and "output_key" in node.bindings]
+    keys = [
+        node.bindings["output_key"].key
+        for node in loaded.root.iterate()
+        if hasattr(node, "bindings") and "output_key" in node.bindings
+    ]
     assert sorted(keys) == ["/S/k", "/S_2/k"]
 
 
 def test_subtree_literal_that_a_port_cannot_take_is_refused():
-    text = doc('<BehaviorTree ID="M">\n<SubTree ID="W" msec="soon"/>\n</BehaviorTree>\n'
-               '<BehaviorTree ID="W"><Sleep msec="{msec}"/></BehaviorTree>')
+    text = doc(
+        '<BehaviorTree ID="M">\n<SubTree ID="W" msec="soon"/>\n</BehaviorTree>\n'
+        '<BehaviorTree ID="W"><Sleep msec="{msec}"/></BehaviorTree>'
+    )
     problems = problems_of(text, tree_id="M")
-    assert problems == ["t.xml:5:22: Sleep.msec reads {msec}, which the SubTree sets to 'soon' is not a int such "
-                        "as '3' (not a whole number)"]
+    assert problems == [
+        "t.xml:5:22: Sleep.msec reads {msec}, which the SubTree sets to 'soon' is not a int such "
+        "as '3' (not a whole number)"
+    ]
 
 
 def test_subtree_model_defaults_and_declared_ports():
-    text = doc('<BehaviorTree ID="M"><Sequence><SubTree ID="W"/><SubTree ID="W" wrong="1"/></Sequence>'
-               '</BehaviorTree><BehaviorTree ID="W"><Sleep msec="{msec}"/></BehaviorTree>'
-               '<TreeNodesModel><SubTree ID="W"><input_port name="msec" default="50"/></SubTree></TreeNodesModel>')
+    text = doc(
+        '<BehaviorTree ID="M"><Sequence><SubTree ID="W"/><SubTree ID="W" wrong="1"/></Sequence>'
+        '</BehaviorTree><BehaviorTree ID="W"><Sleep msec="{msec}"/></BehaviorTree>'
+        '<TreeNodesModel><SubTree ID="W"><input_port name="msec" default="50"/></SubTree></TreeNodesModel>'
+    )
     problems = problems_of(text, tree_id="M")
     assert any("'wrong' is not one of them" in p for p in problems)
     ok = text.replace(' wrong="1"', "")
@@ -297,23 +372,33 @@ def test_missing_blackboard_entry_fails_the_leaf_with_a_reason():
 
 
 def test_time_budget_stops_a_forever_tree():
-    loaded = load("t.xml", text=doc('<BehaviorTree ID="A"><Repeat num_cycles="-1"><AlwaysSuccess/></Repeat>'
-                                    '</BehaviorTree>'))
+    loaded = load(
+        "t.xml", text=doc('<BehaviorTree ID="A"><Repeat num_cycles="-1"><AlwaysSuccess/></Repeat></BehaviorTree>')
+    )
     result = run_to_end(loaded, budget=1.0)
     assert result.status == "BUDGET" and result.sim_time <= 1.0
 
 
 def test_parallel_counts_that_can_never_be_reached_are_refused():
-    problems = problems_of(doc('<BehaviorTree ID="A">\n<Parallel success_count="3"><AlwaysSuccess/><AlwaysSuccess/>'
-                               '</Parallel>\n</BehaviorTree>'))
+    problems = problems_of(
+        doc(
+            '<BehaviorTree ID="A">\n<Parallel success_count="3"><AlwaysSuccess/><AlwaysSuccess/>'
+            "</Parallel>\n</BehaviorTree>"
+        )
+    )
     assert problems == ["t.xml:3:1: Parallel: success_count=3 can never be reached with 2 children"]
-    problems = problems_of(doc('<BehaviorTree ID="A">\n<Parallel failure_count="-3"><AlwaysSuccess/><AlwaysSuccess/>'
-                               '</Parallel>\n</BehaviorTree>'))
+    problems = problems_of(
+        doc(
+            '<BehaviorTree ID="A">\n<Parallel failure_count="-3"><AlwaysSuccess/><AlwaysSuccess/>'
+            "</Parallel>\n</BehaviorTree>"
+        )
+    )
     assert problems == ["t.xml:3:1: Parallel: failure_count=-3 can never be reached with 2 children"]
 
 
 def test_watch_draws_the_live_tree(capsys, tmp_path):
     from autotrans.cli import main
+
     tree = tmp_path / "t.xml"
     tree.write_text(doc('<BehaviorTree ID="T"><Sleep msec="50"/></BehaviorTree>'))
     assert main(["run", str(tree), "--watch", "--speed", "0", "--out", str(tmp_path / "r")]) == 0
@@ -324,40 +409,72 @@ def test_watch_draws_the_live_tree(capsys, tmp_path):
 TREE = '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>'
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("<tree/>", "t.xml:1:1: the top element is <tree>; a tree file starts with <root BTCPP_format=\"4\">"),
-    ("", "t.xml:1:1: malformed XML: no element found"),
-    (doc(""), "t.xml: the file defines no <BehaviorTree>"),
-    (doc(TREE, 'color="red"'), "t.xml:1:1: <root> has no attribute 'color'"),
-    (doc('<BehaviorTree><AlwaysSuccess/></BehaviorTree>' + TREE), "<BehaviorTree> needs an ID attribute"),
-    (doc('<BehaviorTree ID="A"><AlwaysSuccess ID="X"/></BehaviorTree>'), "ID belongs only to the explicit form"),
-    (doc('<BehaviorTree ID="A"><Action name="x"/></BehaviorTree>'), "<Action> needs an ID attribute"),
-    (doc('<BehaviorTree ID="A"><SubTree ID="B" _autoremap="yes"/></BehaviorTree><BehaviorTree ID="B">'
-         '<AlwaysSuccess/></BehaviorTree>'), "_autoremap=\"yes\" must be true or false"),
-    (doc('<BehaviorTree ID="A"><SubTree ID="B"><AlwaysSuccess/></SubTree></BehaviorTree><BehaviorTree ID="B">'
-         '<AlwaysSuccess/></BehaviorTree>'), "a <SubTree> takes no children"),
-    (doc('<BehaviorTree ID="A"><SubTree ID="Nowhere"/></BehaviorTree>'),
-     "SubTree 'Nowhere' names no BehaviorTree of this file or its includes (trees: A)"),
-    (doc('<BehaviorTree ID="A"><SubTree ID="B" _while="x"/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/>'
-         '</BehaviorTree>'), "attribute '_while' is a BT.CPP pre/post-condition script"),
-    (doc('<include/>' + TREE), "<include> needs a path attribute"),
-    (doc('<include ros_pkg="nav2" path="x.xml"/>' + TREE), "<include ros_pkg=...> needs ROS"),
-    (doc('<BehaviorTree ID="A"><B/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/></BehaviorTree>'),
-     "<B> names a tree; instantiate it with <SubTree ID=\"B\"/>"),
-    (doc(TREE + '<TreeNodesModel><Action/></TreeNodesModel>'), "<Action> in the TreeNodesModel needs an ID"),
-    (doc(TREE + '<TreeNodesModel><Action ID="Sleep"><input_port/></Action></TreeNodesModel>'),
-     "<input_port> needs a name"),
-    (doc(TREE + '<TreeNodesModel><Action ID="Sleep"><output_port name="msec"/></Action></TreeNodesModel>'),
-     "the model declares Sleep.msec as output, but it is an input port"),
-    (doc(TREE + '<TreeNodesModel><SubTree ID="Gone"/></TreeNodesModel>'),
-     "the model describes SubTree 'Gone', but no BehaviorTree has that ID"),
-    (doc(TREE + '<TreeNodesModel/><TreeNodesModel/>'), "a file may hold only one <TreeNodesModel>"),
-    (doc(TREE + '<TreeNodesModel><Thing ID="x"/></TreeNodesModel>'), "<Thing> cannot stand in a TreeNodesModel"),
-    (doc('<BehaviorTree ID="A"><SubTree ID="B" out="fixed"/></BehaviorTree><BehaviorTree ID="B">'
-         '<SetBlackboard value="1" output_key="{out}"/></BehaviorTree>'),
-     "SetBlackboard.output_key writes {out}, which the SubTree sets to the literal 'fixed'"),
-    (doc('<BehaviorTree ID="A"><SetBlackboard value="1" output_key=""/></BehaviorTree>'), "name the entry"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("<tree/>", 't.xml:1:1: the top element is <tree>; a tree file starts with <root BTCPP_format="4">'),
+        ("", "t.xml:1:1: malformed XML: no element found"),
+        (doc(""), "t.xml: the file defines no <BehaviorTree>"),
+        (doc(TREE, 'color="red"'), "t.xml:1:1: <root> has no attribute 'color'"),
+        (doc("<BehaviorTree><AlwaysSuccess/></BehaviorTree>" + TREE), "<BehaviorTree> needs an ID attribute"),
+        (doc('<BehaviorTree ID="A"><AlwaysSuccess ID="X"/></BehaviorTree>'), "ID belongs only to the explicit form"),
+        (doc('<BehaviorTree ID="A"><Action name="x"/></BehaviorTree>'), "<Action> needs an ID attribute"),
+        (
+            doc(
+                '<BehaviorTree ID="A"><SubTree ID="B" _autoremap="yes"/></BehaviorTree><BehaviorTree ID="B">'
+                "<AlwaysSuccess/></BehaviorTree>"
+            ),
+            '_autoremap="yes" must be true or false',
+        ),
+        (
+            doc(
+                '<BehaviorTree ID="A"><SubTree ID="B"><AlwaysSuccess/></SubTree></BehaviorTree><BehaviorTree ID="B">'
+                "<AlwaysSuccess/></BehaviorTree>"
+            ),
+            "a <SubTree> takes no children",
+        ),
+        (
+            doc('<BehaviorTree ID="A"><SubTree ID="Nowhere"/></BehaviorTree>'),
+            "SubTree 'Nowhere' names no BehaviorTree of this file or its includes (trees: A)",
+        ),
+        (
+            doc(
+                '<BehaviorTree ID="A"><SubTree ID="B" _while="x"/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/>'
+                "</BehaviorTree>"
+            ),
+            "attribute '_while' is a BT.CPP pre/post-condition script",
+        ),
+        (doc("<include/>" + TREE), "<include> needs a path attribute"),
+        (doc('<include ros_pkg="nav2" path="x.xml"/>' + TREE), "<include ros_pkg=...> needs ROS"),
+        (
+            doc('<BehaviorTree ID="A"><B/></BehaviorTree><BehaviorTree ID="B"><AlwaysSuccess/></BehaviorTree>'),
+            '<B> names a tree; instantiate it with <SubTree ID="B"/>',
+        ),
+        (doc(TREE + "<TreeNodesModel><Action/></TreeNodesModel>"), "<Action> in the TreeNodesModel needs an ID"),
+        (
+            doc(TREE + '<TreeNodesModel><Action ID="Sleep"><input_port/></Action></TreeNodesModel>'),
+            "<input_port> needs a name",
+        ),
+        (
+            doc(TREE + '<TreeNodesModel><Action ID="Sleep"><output_port name="msec"/></Action></TreeNodesModel>'),
+            "the model declares Sleep.msec as output, but it is an input port",
+        ),
+        (
+            doc(TREE + '<TreeNodesModel><SubTree ID="Gone"/></TreeNodesModel>'),
+            "the model describes SubTree 'Gone', but no BehaviorTree has that ID",
+        ),
+        (doc(TREE + "<TreeNodesModel/><TreeNodesModel/>"), "a file may hold only one <TreeNodesModel>"),
+        (doc(TREE + '<TreeNodesModel><Thing ID="x"/></TreeNodesModel>'), "<Thing> cannot stand in a TreeNodesModel"),
+        (
+            doc(
+                '<BehaviorTree ID="A"><SubTree ID="B" out="fixed"/></BehaviorTree><BehaviorTree ID="B">'
+                '<SetBlackboard value="1" output_key="{out}"/></BehaviorTree>'
+            ),
+            "SetBlackboard.output_key writes {out}, which the SubTree sets to the literal 'fixed'",
+        ),
+        (doc('<BehaviorTree ID="A"><SetBlackboard value="1" output_key=""/></BehaviorTree>'), "name the entry"),
+    ],
+)
 def test_error_messages(text, message):
-    problems = problems_of(text, tree_id="A" if "ID=\"A\"" in text else None)
+    problems = problems_of(text, tree_id="A" if 'ID="A"' in text else None)
     assert any(message in p for p in problems), problems

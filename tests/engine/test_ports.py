@@ -11,16 +11,26 @@ from autotrans.robot import Pose2D
 from autotrans.testing import seed_blackboard
 
 
-@pytest.mark.parametrize(("port_type", "text", "value"), [
-    (FLOAT, " 0.25 ", 0.25), (FLOAT, "1e3", 1000.0), (INT, "-3", -3), (BOOL, "TRUE", True), (BOOL, "0", False),
-    (POSE2D, "1.5;-2;0.3", Pose2D(1.5, -2.0, 0.3)), (POSE2D, "1;2", Pose2D(1.0, 2.0, 0.0)),
-])
+@pytest.mark.parametrize(
+    ("port_type", "text", "value"),
+    [
+        (FLOAT, " 0.25 ", 0.25),
+        (FLOAT, "1e3", 1000.0),
+        (INT, "-3", -3),
+        (BOOL, "TRUE", True),
+        (BOOL, "0", False),
+        (POSE2D, "1.5;-2;0.3", Pose2D(1.5, -2.0, 0.3)),
+        (POSE2D, "1;2", Pose2D(1.0, 2.0, 0.0)),
+    ],
+)
 def test_literals_convert(port_type, text, value):
     assert port_type.convert(text) == value
 
 
-@pytest.mark.parametrize(("port_type", "text"), [(FLOAT, "nan"), (FLOAT, ""), (INT, "2.0"), (BOOL, "yes"),
-                                                  (POSE2D, "1;2;3;4"), (POSE2D, "a;b")])
+@pytest.mark.parametrize(
+    ("port_type", "text"),
+    [(FLOAT, "nan"), (FLOAT, ""), (INT, "2.0"), (BOOL, "yes"), (POSE2D, "1;2;3;4"), (POSE2D, "a;b")],
+)
 def test_bad_literals_are_refused(port_type, text):
     with pytest.raises(PortError, match=repr(text).replace("(", r"\(")):
         port_type.convert(text)
@@ -41,6 +51,7 @@ def test_a_text_default_converts_like_a_literal_and_blackboard_text_on_read():
     leaf.tick_once()
     assert leaf.seen == Pose2D(1.0, 2.0, 0.5)
     from autotrans.behaviours.ports import Ref
+
     seed_blackboard({"g": "3;4;0"})
     bound = _Goal("bound", {"goal": Ref("/g")})
     bound.tick_once()

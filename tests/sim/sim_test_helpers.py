@@ -16,13 +16,15 @@ def dh_forward(config: Config, q: np.ndarray) -> np.ndarray:
     d = (arm.d1, 0.0, 0.0, arm.d4, arm.d5, arm.d6)
     a = (0.0, arm.a2, arm.a3, 0.0, 0.0, 0.0)
     c, s = np.cos(arm.mount_yaw), np.sin(arm.mount_yaw)
-    pose = np.array([[c, -s, 0, arm.mount_xyz[0]], [s, c, 0, arm.mount_xyz[1]], [0, 0, 1, arm.mount_xyz[2]],
-                     [0, 0, 0, 1.0]])
+    pose = np.array(
+        [[c, -s, 0, arm.mount_xyz[0]], [s, c, 0, arm.mount_xyz[1]], [0, 0, 1, arm.mount_xyz[2]], [0, 0, 0, 1.0]]
+    )
     for i in range(6):
         ct, st = np.cos(q[i]), np.sin(q[i])
         ca, sa = np.cos(UR_ALPHA[i]), np.sin(UR_ALPHA[i])
-        pose = pose @ np.array([[ct, -st * ca, st * sa, a[i] * ct], [st, ct * ca, -ct * sa, a[i] * st],
-                                [0, sa, ca, d[i]], [0, 0, 0, 1.0]])
+        pose = pose @ np.array(
+            [[ct, -st * ca, st * sa, a[i] * ct], [st, ct * ca, -ct * sa, a[i] * st], [0, sa, ca, d[i]], [0, 0, 0, 1.0]]
+        )
     return pose
 
 

@@ -74,8 +74,9 @@ def test_limits_and_lag(config):
 
 def _wall(world, x, half_thickness=0.1, height=0.8):
     # 0.8 m: lower than the home pose's upper arm (0.85 m up where it sticks out), so the chassis meets it first.
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[half_thickness, 1.5, height / 2],
-                                   physicsClientId=world.client)
+    shape = p.createCollisionShape(
+        p.GEOM_BOX, halfExtents=[half_thickness, 1.5, height / 2], physicsClientId=world.client
+    )
     return p.createMultiBody(0.0, shape, basePosition=[x, 0.0, height / 2], physicsClientId=world.client)
 
 
@@ -87,8 +88,9 @@ def test_base_stops_in_front_of_a_wall_and_reports_it(config):
         closest = math.inf
         for _ in range(8 * 40):
             world.step()
-            points = p.getClosestPoints(robot.body_id, wall, 1.0, linkIndexA=robot.base_link,
-                                        physicsClientId=world.client)
+            points = p.getClosestPoints(
+                robot.body_id, wall, 1.0, linkIndexA=robot.base_link, physicsClientId=world.client
+            )
             closest = min([closest, *[pt[8] for pt in points]])
         assert robot.base.in_collision()
         assert robot.collision_count == 1 and world.collision_count == 1
@@ -155,8 +157,10 @@ def test_base_stops_before_the_arm_reaches_a_tall_wall(config):
         wall = _wall(world, 3.0, height=3.0)
         home = robot.arm.joint_state().positions
         # At home the arm sticks out past the chassis front: the arm, not the chassis, comes to the wall first.
-        arm_front = max(p.getAABB(robot.body_id, robot.link_index(name), physicsClientId=world.client)[1][0]
-                        for name in ("upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3", "palm"))
+        arm_front = max(
+            p.getAABB(robot.body_id, robot.link_index(name), physicsClientId=world.client)[1][0]
+            for name in ("upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3", "palm")
+        )
         assert arm_front > config.robot.base_size[0] / 2
         robot.base.command_velocity(0.5, 0.0)
         world.step_for(8.0)
@@ -179,8 +183,9 @@ def test_the_vertical_normal_threshold_comes_from_the_config(config):
             robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
             basket = robot.link_matrix("basket")[:3, 3]
             shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.05] * 3, physicsClientId=world.client)
-            p.createMultiBody(0.5, shape, basePosition=(basket + [0.0, 0.0, 0.06]).tolist(),
-                              physicsClientId=world.client)
+            p.createMultiBody(
+                0.5, shape, basePosition=(basket + [0.0, 0.0, 0.06]).tolist(), physicsClientId=world.client
+            )
             world.step_for(0.5)
             robot.base.command_velocity(0.3, 0.0)
             seen = False

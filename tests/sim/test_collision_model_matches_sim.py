@@ -14,8 +14,7 @@ from autotrans.skills.manipulation.collision import CollisionScene
 def test_upper_arm_and_forearm_tubes_match_the_urdf():
     config = Config()
     scene = CollisionScene.from_config(config)
-    lateral = {"upper_arm": config.arm.shoulder_offset,
-               "forearm": config.arm.shoulder_offset - config.arm.elbow_offset}
+    lateral = {"upper_arm": config.arm.shoulder_offset, "forearm": config.arm.shoulder_offset - config.arm.elbow_offset}
     length = {"upper_arm": config.arm.a2, "forearm": config.arm.a3}
     with World(config, seed=0) as world:
         robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))

@@ -21,14 +21,21 @@ def test_projected_area_of_a_can():
     can = spec("garbage", "can_1")
     # Side on: about diameter x height; from above: about the lid's disc.
     assert projected_area(can, np.array([1.0, 0.0, 0.0])) == pytest.approx(0.066 * 0.122, rel=0.1)
-    assert projected_area(can, np.array([0.0, 0.0, 1.0])) == pytest.approx(np.pi * 0.033 ** 2, rel=0.05)
+    assert projected_area(can, np.array([0.0, 0.0, 1.0])) == pytest.approx(np.pi * 0.033**2, rel=0.05)
 
 
 def steady(speed, direction_deg=0.0):
     config = DisturbanceConfig()
-    return dataclasses.replace(config, realistic=dataclasses.replace(
-        config.realistic, wind_mean_speed=speed, wind_gust_speed=0.0, wind_direction_deg=direction_deg,
-        wind_direction_spread_deg=0.0))
+    return dataclasses.replace(
+        config,
+        realistic=dataclasses.replace(
+            config.realistic,
+            wind_mean_speed=speed,
+            wind_gust_speed=0.0,
+            wind_direction_deg=direction_deg,
+            wind_direction_spread_deg=0.0,
+        ),
+    )
 
 
 def test_drag_force_follows_the_formula():

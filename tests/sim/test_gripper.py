@@ -60,8 +60,7 @@ def test_close_is_clamped_centred_and_reports_width(config):
         robot.gripper.open()
         run_until(world, robot.gripper.is_done, 2.0)
         assert robot.gripper.width() == pytest.approx(config.gripper.max_width, abs=1e-3)
-        left, right = (s[0] for s in p.getJointStates(robot.body_id, robot.finger_joints,
-                                                       physicsClientId=world.client))
+        left, right = (s[0] for s in p.getJointStates(robot.body_id, robot.finger_joints, physicsClientId=world.client))
         assert left == pytest.approx(right, abs=5e-4)
 
 

@@ -46,18 +46,20 @@ def test_generator_reproduces_the_committed_files(tmp_path):
 
 
 def test_sets_have_the_papers_counts():
-    assert {name: len(OBJECT_SETS[name]) for name in SET_NAMES} == {"bags": 3, "garbage": 15, "tools": 4,
-                                                                   "fruits": 6}
+    assert {name: len(OBJECT_SETS[name]) for name in SET_NAMES} == {"bags": 3, "garbage": 15, "tools": 4, "fruits": 6}
     kinds = [s.kind for s in OBJECT_SETS["garbage"]]
     assert {k: kinds.count(k) for k in set(kinds)} == {"bottle": 5, "can": 5, "cup": 5}
     assert sum(s.rest == "side" for s in OBJECT_SETS["garbage"]) >= 3
 
 
-@pytest.mark.parametrize("name, size, mass", [
-    ("bottle_1", (0.065, 0.065, 0.21), 0.025),
-    ("can_1", (0.066, 0.066, 0.122), 0.015),
-    ("cup_1", (0.09, 0.09, 0.11), 0.010),
-])
+@pytest.mark.parametrize(
+    "name, size, mass",
+    [
+        ("bottle_1", (0.065, 0.065, 0.21), 0.025),
+        ("can_1", (0.066, 0.066, 0.122), 0.015),
+        ("cup_1", (0.09, 0.09, 0.11), 0.010),
+    ],
+)
 def test_garbage_sizes_and_masses(name, size, mass):
     s = spec("garbage", name)
     np.testing.assert_allclose(s.extents, size, atol=2e-3)
@@ -105,7 +107,7 @@ def test_inertia_matches_bullet_and_mesh():
                 p.removeBody(body, physicsClientId=client)
     # An upright can: solid cylinder approximation, Izz = m r^2 / 2 within the chamfers.
     can = spec("garbage", "can_1")
-    assert can.inertia[2] == pytest.approx(0.5 * 0.015 * 0.033 ** 2, rel=0.1)
+    assert can.inertia[2] == pytest.approx(0.5 * 0.015 * 0.033**2, rel=0.1)
 
 
 def test_garbage_pile_settles_within_the_settle_time():
@@ -114,9 +116,10 @@ def test_garbage_pile_settles_within_the_settle_time():
     with bare_client() as client:
         add_floor(client)
         rng = np.random.default_rng(0)
-        bodies = [load_object(client, s, planar_matrix(*rng.uniform(-0.2, 0.2, 2), rng.uniform(-3, 3),
-                                                        0.15 + 0.12 * i))
-                  for i, s in enumerate(OBJECT_SETS["garbage"])]
+        bodies = [
+            load_object(client, s, planar_matrix(*rng.uniform(-0.2, 0.2, 2), rng.uniform(-3, 3), 0.15 + 0.12 * i))
+            for i, s in enumerate(OBJECT_SETS["garbage"])
+        ]
         dt = p.getPhysicsEngineParameters(physicsClientId=client)["fixedTimeStep"]
         for _ in range(int(round(config.settle_time_s / dt))):
             p.stepSimulation(physicsClientId=client)

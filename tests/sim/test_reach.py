@@ -39,8 +39,14 @@ def _clear_of_robot(world, robot, clearance):
     nearest = np.inf
     for mover in (*robot_model.ARM_LINKS[1:], *robot_model.HAND_LINKS):
         for fixed in ("base", "basket"):
-            points = p.getClosestPoints(robot.body_id, robot.body_id, clearance, robot.link_index(mover),
-                                        robot.link_index(fixed), physicsClientId=world.client)
+            points = p.getClosestPoints(
+                robot.body_id,
+                robot.body_id,
+                clearance,
+                robot.link_index(mover),
+                robot.link_index(fixed),
+                physicsClientId=world.client,
+            )
             nearest = min([nearest, *[pt[8] for pt in points]])
     return nearest
 
@@ -57,8 +63,9 @@ def _reachable(config, world, robot, hand_base, floor_clearance=None):
             if _clear_of_robot(world, robot, 0.05) < 0.005:
                 continue
             if floor_clearance is not None:
-                points = p.getClosestPoints(robot.body_id, world.ground_id, 0.05, robot.link_index("left_finger"),
-                                            physicsClientId=world.client)
+                points = p.getClosestPoints(
+                    robot.body_id, world.ground_id, 0.05, robot.link_index("left_finger"), physicsClientId=world.client
+                )
                 if points and min(pt[8] for pt in points) < floor_clearance / 2:
                     continue
             return True

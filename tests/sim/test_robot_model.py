@@ -10,8 +10,9 @@ from autotrans.sim.world import World
 
 def test_committed_urdf_matches_the_default_config():
     committed = robot_model.urdf_path().read_bytes()
-    assert robot_model.build_urdf(Config()).encode("utf-8") == committed, \
+    assert robot_model.build_urdf(Config()).encode("utf-8") == committed, (
         "regenerate with: python -m autotrans.sim.robot_model"
+    )
 
 
 def test_write_urdf_is_atomic_and_identical(tmp_path):

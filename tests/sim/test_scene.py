@@ -21,11 +21,13 @@ def observe(object_set, seed):
     with bare_client() as client:
         scene = build_scene(client, WORLD, object_set, seed)
         px, py = scene.pick
-        lidar = SimLidar(client, lambda: planar_matrix(px - 1.2, py, 0.0, 0.05), LidarConfig(),
-                         np.random.default_rng(seed))
+        lidar = SimLidar(
+            client, lambda: planar_matrix(px - 1.2, py, 0.0, 0.05), LidarConfig(), np.random.default_rng(seed)
+        )
         cam_pose = look_at(np.array([px - 1.0, py, 1.0]), np.array([px, py, 0.0]))
-        camera = SimDepthCamera("front", client, lambda: cam_pose, lambda: np.eye(4), CameraConfig(),
-                                np.random.default_rng(seed))
+        camera = SimDepthCamera(
+            "front", client, lambda: cam_pose, lambda: np.eye(4), CameraConfig(), np.random.default_rng(seed)
+        )
         return scene.object_poses(), lidar.scan().ranges, camera.capture("world").points
 
 
@@ -63,14 +65,16 @@ def test_bin_and_basket_queries():
         names = sorted(scene.objects)
         into_bin, into_basket = names[0], names[1]
         bx, by = scene.drop
-        p.resetBasePositionAndOrientation(scene.objects[into_bin], [bx + 0.05, by - 0.05, 1.2], [0, 0, 0, 1],
-                                          physicsClientId=client)
+        p.resetBasePositionAndOrientation(
+            scene.objects[into_bin], [bx + 0.05, by - 0.05, 1.2], [0, 0, 0, 1], physicsClientId=client
+        )
         # A stand-in basket: an open region on a static platform 0.8 m high, away from the pile.
         basket = planar_matrix(scene.pick[0] - 3.0, scene.pick[1], 0.3, 0.8)
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.3, 0.35, 0.4], physicsClientId=client)
         p.createMultiBody(0, col, basePosition=[basket[0, 3], basket[1, 3], 0.4], physicsClientId=client)
-        p.resetBasePositionAndOrientation(scene.objects[into_basket], [basket[0, 3], basket[1, 3], 0.9],
-                                          [0, 0, 0, 1], physicsClientId=client)
+        p.resetBasePositionAndOrientation(
+            scene.objects[into_basket], [basket[0, 3], basket[1, 3], 0.9], [0, 0, 0, 1], physicsClientId=client
+        )
         for _ in range(360):
             p.stepSimulation(physicsClientId=client)
         assert scene.in_bin() == [into_bin]
@@ -110,11 +114,13 @@ def test_in_bin_follows_the_bin_when_it_moves():
         scene = build_scene(client, WORLD, "fruits", 5)
         bx, by = scene.drop
         moved = (bx + 1.5, by + 0.5)
-        p.resetBasePositionAndOrientation(scene.bin_body, [moved[0], moved[1], 0.0],
-                                          p.getQuaternionFromEuler([0.0, 0.0, 0.4]), physicsClientId=client)
+        p.resetBasePositionAndOrientation(
+            scene.bin_body, [moved[0], moved[1], 0.0], p.getQuaternionFromEuler([0.0, 0.0, 0.4]), physicsClientId=client
+        )
         name = sorted(scene.objects)[0]
-        p.resetBasePositionAndOrientation(scene.objects[name], [moved[0] + 0.05, moved[1] - 0.05, 1.2],
-                                          [0, 0, 0, 1], physicsClientId=client)
+        p.resetBasePositionAndOrientation(
+            scene.objects[name], [moved[0] + 0.05, moved[1] - 0.05, 1.2], [0, 0, 0, 1], physicsClientId=client
+        )
         for _ in range(360):
             p.stepSimulation(physicsClientId=client)
         np.testing.assert_allclose(scene.bin_pose[:2, 3], moved, atol=1e-9)

@@ -24,8 +24,14 @@ def client():
 
 
 def lidar_at_front(client, robot, profile=REALISTIC, seed=0):
-    return SimLidar(client, lambda: pose((0.80, 0.0, 0.40)), LidarConfig(), np.random.default_rng(seed),
-                    ignore_body=robot, profile=profile)
+    return SimLidar(
+        client,
+        lambda: pose((0.80, 0.0, 0.40)),
+        LidarConfig(),
+        np.random.default_rng(seed),
+        ignore_body=robot,
+        profile=profile,
+    )
 
 
 def test_lidar_sees_wall_at_known_distance(client):
@@ -53,8 +59,14 @@ def test_lidar_ignores_only_its_own_body(client):
     add_floor(client)
     robot = add_robot_box(client)
     add_box(client, (0.1, 10.0, 1.0), (5.90, 0.0, 1.0))
-    blind = SimLidar(client, lambda: pose((0.80, 0.0, 0.40)), LidarConfig(), np.random.default_rng(0),
-                     ignore_body=None, profile=IDEAL)
+    blind = SimLidar(
+        client,
+        lambda: pose((0.80, 0.0, 0.40)),
+        LidarConfig(),
+        np.random.default_rng(0),
+        ignore_body=None,
+        profile=IDEAL,
+    )
     # Without ignoring the robot, the +-95 deg beams graze back into its box: 0.04 / sin(5 deg) = 0.46 m.
     ranges = blind.true_ranges()
     assert ranges[0] == pytest.approx(0.04 / np.sin(np.radians(5.0)), abs=0.01)
@@ -84,8 +96,16 @@ def test_lidar_bias_is_per_sensor_and_switchable(client):
 def overhead_camera(client, config=None, profile=IDEAL, seed=0, renderer=None):
     config = config or CameraConfig()
     cam_pose = look_at(np.array([0.0, 0.0, 1.5]), np.array([0.0, 0.0, 0.0]), up=np.array([1.0, 0.0, 0.0]))
-    return SimDepthCamera("overhead", client, lambda: cam_pose, lambda: np.eye(4), config,
-                          np.random.default_rng(seed), profile=profile, renderer=renderer)
+    return SimDepthCamera(
+        "overhead",
+        client,
+        lambda: cam_pose,
+        lambda: np.eye(4),
+        config,
+        np.random.default_rng(seed),
+        profile=profile,
+        renderer=renderer,
+    )
 
 
 def test_camera_sees_box_top_at_its_height(client):
@@ -133,13 +153,22 @@ def test_camera_drops_own_body_and_too_close(client):
     add_floor(client)
     robot = add_box(client, (0.2, 0.2, 0.2), (0.0, 0.0, 0.2))  # top at 0.40, 1.1 m below the camera
     cam_pose = look_at(np.array([0.0, 0.0, 1.5]), np.zeros(3), up=np.array([1.0, 0.0, 0.0]))
-    cam = SimDepthCamera("c", client, lambda: cam_pose, lambda: np.eye(4), CameraConfig(),
-                         np.random.default_rng(0), ignore_body=robot, profile=IDEAL)
+    cam = SimDepthCamera(
+        "c",
+        client,
+        lambda: cam_pose,
+        lambda: np.eye(4),
+        CameraConfig(),
+        np.random.default_rng(0),
+        ignore_body=robot,
+        profile=IDEAL,
+    )
     pts = cam.capture("world").points
     assert len(pts) > 1000 and np.all(pts[:, 2] < 0.05)
     close_pose = look_at(np.array([0.0, 0.0, 0.50]), np.zeros(3), up=np.array([1.0, 0.0, 0.0]))
-    near = SimDepthCamera("c", client, lambda: close_pose, lambda: np.eye(4), CameraConfig(),
-                          np.random.default_rng(0), profile=IDEAL)
+    near = SimDepthCamera(
+        "c", client, lambda: close_pose, lambda: np.eye(4), CameraConfig(), np.random.default_rng(0), profile=IDEAL
+    )
     # Min-Z is the modelled 1280-wide mode's 0.45 m, whatever the render size: the box top 0.10 m away is dropped.
     assert near.min_range == pytest.approx(0.45, abs=1e-3)
     assert len(near.capture("world").points) == 0
@@ -174,6 +203,7 @@ def test_egl_and_tiny_give_the_same_cloud():
     a, b = clouds["tiny"].points, clouds["egl"].points
     assert abs(len(a) - len(b)) < 0.01 * len(a)
     from scipy.spatial import cKDTree
+
     dist, _ = cKDTree(a).query(b)
     assert np.percentile(dist, 99) < 0.01
 
@@ -191,9 +221,17 @@ def test_robot_sensor_set_follows_the_base(client):
     state = {"base": np.eye(4)}
     flange = planar_matrix(1.2, 0.0, 0.0, 0.9)
     flange[:3, :3] = np.diag([1.0, -1.0, -1.0])  # tool axis pointing down
-    lidar, cameras = robot_sensors(client, lambda: state["base"], lambda: state["base"] @ flange, config.robot,
-                                   config.lidar, config.camera, lambda name: np.random.default_rng(len(name)),
-                                   ignore_body=robot, profile=IDEAL)
+    lidar, cameras = robot_sensors(
+        client,
+        lambda: state["base"],
+        lambda: state["base"] @ flange,
+        config.robot,
+        config.lidar,
+        config.camera,
+        lambda name: np.random.default_rng(len(name)),
+        ignore_body=robot,
+        profile=IDEAL,
+    )
     assert set(cameras) == {"left", "right", "hand"}
     for name in ("left", "right"):
         cloud = cameras[name].capture("base")
@@ -205,8 +243,9 @@ def test_robot_sensor_set_follows_the_base(client):
     assert lidar.true_ranges()[190] == pytest.approx(5.0, abs=1e-3)
     # Turn the robot's pose by 90 degrees (the box is moved with it): the wall is out of the lidar's forward view.
     state["base"] = planar_matrix(0.0, 0.0, np.pi / 2)
-    p.resetBasePositionAndOrientation(robot, [0, 0, 0.415], p.getQuaternionFromEuler([0, 0, np.pi / 2]),
-                                      physicsClientId=client)
+    p.resetBasePositionAndOrientation(
+        robot, [0, 0, 0.415], p.getQuaternionFromEuler([0, 0, np.pi / 2]), physicsClientId=client
+    )
     assert lidar.true_ranges()[190] > 6.0
 
 
@@ -237,6 +276,7 @@ def test_auto_renderer_takes_the_tinyrenderer_for_small_images_and_egl_for_large
         large = prepare_renderer(c, "auto", pixels=1280 * 720, egl_min_pixels=230_400)
         assert large in ("egl", "tiny")  # tiny only where the EGL plugin cannot load
         import pkgutil
+
         if pkgutil.get_loader("eglRenderer") is not None:
             assert large == "egl"
     finally:

@@ -31,11 +31,16 @@ def test_an_object_heaped_above_the_basket_rim_is_in_the_basket(config):
         height = config.robot.basket_size[2]
         # A box filling the basket to its rim, and a fruit resting on it.
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.2, 0.25, height / 2], physicsClientId=world.client)
-        p.createMultiBody(2.0, shape, basePosition=(floor + [0.0, 0.0, height / 2 + 0.002]).tolist(),
-                          physicsClientId=world.client)
+        p.createMultiBody(
+            2.0, shape, basePosition=(floor + [0.0, 0.0, height / 2 + 0.002]).tolist(), physicsClientId=world.client
+        )
         name = sorted(session.scene.objects)[0]
-        p.resetBasePositionAndOrientation(session.scene.objects[name], (floor + [0.0, 0.0, height + 0.1]).tolist(),
-                                          [0, 0, 0, 1], physicsClientId=world.client)
+        p.resetBasePositionAndOrientation(
+            session.scene.objects[name],
+            (floor + [0.0, 0.0, height + 0.1]).tolist(),
+            [0, 0, 0, 1],
+            physicsClientId=world.client,
+        )
         world.step_for(1.0)
         centre = session.scene.object_pose(name)[:3, 3]
         assert height < centre[2] - floor[2] < height + 0.1  # above the rim, resting on the box

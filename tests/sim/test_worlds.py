@@ -43,7 +43,7 @@ def test_dock_is_available_and_shaped_like_the_test_area():
 def test_is_free_and_occupancy_agree():
     world = load_world("dock")
     assert not world.is_free(10.0, 27.0)  # inside building_west
-    assert not world.is_free(-1.0, 5.0)   # outside the block
+    assert not world.is_free(-1.0, 5.0)  # outside the block
     assert not world.is_free(12.0, 5.0, radius=0.7)  # brushing the parked van (y 2.4 .. 4.4)
     assert world.is_free(12.0, 5.0, radius=0.5)
     grid, (ox, oy) = world.occupancy(0.5)
@@ -61,8 +61,13 @@ def test_lidar_sees_the_built_world():
         bodies = world.build(client)
         assert set(bodies) == {"ground"} | {b.name for b in world.obstacles}
         # At (10, 8) facing north, the building_west facade (y = 14) is 6 m ahead; the kerb is too low to see.
-        lidar = SimLidar(client, lambda: planar_matrix(10.0, 8.0, np.pi / 2, 0.4), LidarConfig(),
-                         np.random.default_rng(0), profile=DisturbanceConfig().ideal)
+        lidar = SimLidar(
+            client,
+            lambda: planar_matrix(10.0, 8.0, np.pi / 2, 0.4),
+            LidarConfig(),
+            np.random.default_rng(0),
+            profile=DisturbanceConfig().ideal,
+        )
         scan = lidar.scan()
         ahead = np.abs(scan.angles) < np.radians(2)
         assert np.all(np.abs(scan.ranges[ahead] - 6.0) < 0.03)
@@ -82,17 +87,20 @@ def test_bad_json_names_file_and_line(tmp_path):
         load_world(path)
 
 
-@pytest.mark.parametrize("edit, message", [
-    (lambda d: d["walls"][1].__setitem__("height", -2), r"walls\[1\]\.height: must be positive"),
-    (lambda d: d["boxes"][0].pop("size"), r"boxes\[0\]\.size: missing"),
-    (lambda d: d["boxes"][2].__setitem__("center", [1, "a"]), r"boxes\[2\]\.center: must be a list of 2 numbers"),
-    (lambda d: d.__setitem__("colour", "red"), r"colour: unknown key"),
-    (lambda d: d["kerbs"][0].__setitem__("hieght", 1), r"kerbs\[0\]\.hieght: unknown key"),
-    (lambda d: d.__setitem__("pick", [10.0, 27.0]), r"pick: \(10, 27\) lies inside an obstacle"),
-    (lambda d: d.__setitem__("start", [100.0, 8.0, 0.0]), r"start: .* outside the bounds"),
-    (lambda d: d["walls"].append(dict(d["walls"][0])), r"'south_facade' is used twice"),
-    (lambda d: d.__setitem__("bounds", [0, 0, -5, 40]), r"bounds: must be \[x_min"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda d: d["walls"][1].__setitem__("height", -2), r"walls\[1\]\.height: must be positive"),
+        (lambda d: d["boxes"][0].pop("size"), r"boxes\[0\]\.size: missing"),
+        (lambda d: d["boxes"][2].__setitem__("center", [1, "a"]), r"boxes\[2\]\.center: must be a list of 2 numbers"),
+        (lambda d: d.__setitem__("colour", "red"), r"colour: unknown key"),
+        (lambda d: d["kerbs"][0].__setitem__("hieght", 1), r"kerbs\[0\]\.hieght: unknown key"),
+        (lambda d: d.__setitem__("pick", [10.0, 27.0]), r"pick: \(10, 27\) lies inside an obstacle"),
+        (lambda d: d.__setitem__("start", [100.0, 8.0, 0.0]), r"start: .* outside the bounds"),
+        (lambda d: d["walls"].append(dict(d["walls"][0])), r"'south_facade' is used twice"),
+        (lambda d: d.__setitem__("bounds", [0, 0, -5, 40]), r"bounds: must be \[x_min"),
+    ],
+)
 def test_validation_names_file_and_key(tmp_path, edit, message):
     data = dock_data()
     edit(data)

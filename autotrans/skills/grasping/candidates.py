@@ -156,12 +156,23 @@ class CandidateSet:
         offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.intp)
         rows = np.repeat(starts - offsets[:-1], lengths) + np.arange(offsets[-1])
         return CandidateSet(
-            positions=self.positions[index], rotations=self.rotations[index], widths=self.widths[index],
-            top=self.top[index], bottom=self.bottom[index], centre=self.centre[index],
-            surface=self.surface[index], clearance=self.clearance[index], seed=self.seed[index],
-            orientation=self.orientation[index], placement=self.placement[index], closing_offsets=offsets,
-            closing_points=self.closing_points[rows], closing_normals=self.closing_normals[rows],
-            closing_index=self.closing_index[rows], frame=self.frame)
+            positions=self.positions[index],
+            rotations=self.rotations[index],
+            widths=self.widths[index],
+            top=self.top[index],
+            bottom=self.bottom[index],
+            centre=self.centre[index],
+            surface=self.surface[index],
+            clearance=self.clearance[index],
+            seed=self.seed[index],
+            orientation=self.orientation[index],
+            placement=self.placement[index],
+            closing_offsets=offsets,
+            closing_points=self.closing_points[rows],
+            closing_normals=self.closing_normals[rows],
+            closing_index=self.closing_index[rows],
+            frame=self.frame,
+        )
 
 
 @dataclass
@@ -272,8 +283,14 @@ def frames_from_normals(normals: np.ndarray, owner: np.ndarray, count: int) -> n
     return np.stack([normal, binormal, curvature], axis=2)
 
 
-def hand_search(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, frames: np.ndarray,
-                config: GraspingConfig, gripper: GripperConfig) -> tuple[CandidateSet, SearchCounts]:
+def hand_search(
+    cloud: PointCloud,
+    tree: cKDTree,
+    seeds: np.ndarray,
+    frames: np.ndarray,
+    config: GraspingConfig,
+    gripper: GripperConfig,
+) -> tuple[CandidateSet, SearchCounts]:
     """Try the hand at every seed and orientation; keep the valid candidates.
 
     For each seed and orientation: take the points within :func:`search_radius`, in the hand frame,
@@ -341,7 +358,7 @@ def hand_search(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, frames: np.
         # slot i is grid slot i + n - 1).
         slot_x = _slot_minimum(own, x, y, left[0], slot_spacing, 2 * n_place - 1, finger, n_live)
         free = slot_x >= config.init_bite
-        feasible = free[:, :n_place] & free[:, n_place - 1:]
+        feasible = free[:, :n_place] & free[:, n_place - 1 :]
         n_feasible = feasible.sum(axis=1)
         hit = n_feasible > 0
         counts.no_free_placement += int(np.count_nonzero(~hit))
@@ -358,8 +375,10 @@ def hand_search(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, frames: np.
         # Deepest step at which the fingers (free while their nearest x >= bite) and the palm (free
         # while nearest >= bite - depth) stay free; both only get worse deeper, so this equals stepping.
         room = np.minimum(finger_x - config.init_bite, nearest + depth - config.init_bite)
-        top = config.init_bite + np.clip(np.floor(room / config.deepen_step + _STEP_EPS), 0, max_steps) * \
-            config.deepen_step
+        top = (
+            config.init_bite
+            + np.clip(np.floor(room / config.deepen_step + _STEP_EPS), 0, max_steps) * config.deepen_step
+        )
         bottom = top - depth
         inner_lo, inner_hi = left[chosen] + finger, right[chosen]
         top_p, bottom_p = top[own], bottom[own]
@@ -377,13 +396,22 @@ def hand_search(cloud: PointCloud, tree: cKDTree, seeds: np.ndarray, frames: np.
         gap = np.minimum(_interval_gap(y, left[chosen][own], finger), _interval_gap(y, right[chosen][own], finger))
         clearance = np.minimum.reduceat(np.where(along, gap, np.inf), first)
         keep_point = closing & valid[own]
-        parts.append({
-            "seed_row": seed_rows[valid], "orientation": np.full(np.count_nonzero(valid), o),
-            "placement": chosen[valid], "top": top[valid], "bottom": bottom[valid],
-            "centre": 0.5 * (inner_lo + inner_hi)[valid], "width": (y_hi - y_lo)[valid],
-            "surface": surface[valid], "clearance": clearance[valid], "n_closing": n_closing[valid],
-            "points": local[rows[keep_point]] @ turn, "members": members[rows[keep_point]],
-        })
+        parts.append(
+            {
+                "seed_row": seed_rows[valid],
+                "orientation": np.full(np.count_nonzero(valid), o),
+                "placement": chosen[valid],
+                "top": top[valid],
+                "bottom": bottom[valid],
+                "centre": 0.5 * (inner_lo + inner_hi)[valid],
+                "width": (y_hi - y_lo)[valid],
+                "surface": surface[valid],
+                "clearance": clearance[valid],
+                "n_closing": n_closing[valid],
+                "points": local[rows[keep_point]] @ turn,
+                "members": members[rows[keep_point]],
+            }
+        )
     if not parts:
         return _empty_set(cloud.frame), counts
     return _assemble(parts, cloud, seeds, frames, rotations, counts)
@@ -406,8 +434,16 @@ def _restrict(keep: np.ndarray, owner: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return rows, new_owner, np.searchsorted(new_owner, np.arange(int(np.count_nonzero(keep))))
 
 
-def _slot_minimum(owner: np.ndarray, x: np.ndarray, y: np.ndarray, first_edge: float, spacing: float,
-                  slots: int, finger: float, groups: int) -> np.ndarray:
+def _slot_minimum(
+    owner: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    first_edge: float,
+    spacing: float,
+    slots: int,
+    finger: float,
+    groups: int,
+) -> np.ndarray:
     """Smallest x of the points inside each finger slot of each group (inf where a slot is empty).
 
     Slot k spans (first_edge + k * spacing, that + finger) on y (open: a point on an edge only touches).
@@ -433,9 +469,16 @@ def _interval_gap(y: np.ndarray, lower: np.ndarray, width: float) -> np.ndarray:
     return np.maximum(np.maximum(lower - y, y - (lower + width)), 0.0)
 
 
-def _assemble(parts: list[dict[str, np.ndarray]], cloud: PointCloud, seeds: np.ndarray, frames: np.ndarray,
-              rotations: np.ndarray, counts: SearchCounts) -> tuple[CandidateSet, SearchCounts]:
+def _assemble(
+    parts: list[dict[str, np.ndarray]],
+    cloud: PointCloud,
+    seeds: np.ndarray,
+    frames: np.ndarray,
+    rotations: np.ndarray,
+    counts: SearchCounts,
+) -> tuple[CandidateSet, SearchCounts]:
     """Join the per-orientation results into one candidate set in the cloud frame."""
+
     def cat(key: str) -> np.ndarray:
         return np.concatenate([p[key] for p in parts])
 
@@ -449,10 +492,23 @@ def _assemble(parts: list[dict[str, np.ndarray]], cloud: PointCloud, seeds: np.n
     members = cat("members")
     counts.valid = len(seed_row)
     result = CandidateSet(
-        positions=positions, rotations=hand_rot, widths=cat("width"), top=top, bottom=bottom, centre=centre,
-        surface=cat("surface"), clearance=cat("clearance"), seed=seeds[seed_row], orientation=orientation,
-        placement=cat("placement"), closing_offsets=offsets, closing_points=cat("points"),
-        closing_normals=np.full((len(members), 3), np.nan), closing_index=members, frame=cloud.frame)
+        positions=positions,
+        rotations=hand_rot,
+        widths=cat("width"),
+        top=top,
+        bottom=bottom,
+        centre=centre,
+        surface=cat("surface"),
+        clearance=cat("clearance"),
+        seed=seeds[seed_row],
+        orientation=orientation,
+        placement=cat("placement"),
+        closing_offsets=offsets,
+        closing_points=cat("points"),
+        closing_normals=np.full((len(members), 3), np.nan),
+        closing_index=members,
+        frame=cloud.frame,
+    )
     if cloud.normals is not None:
         result = attach_normals(result, cloud.normals[members])
     return result, counts
@@ -476,7 +532,20 @@ def _empty_set(frame: str) -> CandidateSet:
     """A candidate set with no candidates."""
     none_f, none_i = np.zeros(0), np.zeros(0, dtype=np.intp)
     return CandidateSet(
-        positions=np.zeros((0, 3)), rotations=np.zeros((0, 3, 3)), widths=none_f, top=none_f, bottom=none_f,
-        centre=none_f, surface=none_f, clearance=none_f, seed=none_i, orientation=none_i, placement=none_i,
-        closing_offsets=np.zeros(1, dtype=np.intp), closing_points=np.zeros((0, 3)),
-        closing_normals=np.zeros((0, 3)), closing_index=none_i, frame=frame)
+        positions=np.zeros((0, 3)),
+        rotations=np.zeros((0, 3, 3)),
+        widths=none_f,
+        top=none_f,
+        bottom=none_f,
+        centre=none_f,
+        surface=none_f,
+        clearance=none_f,
+        seed=none_i,
+        orientation=none_i,
+        placement=none_i,
+        closing_offsets=np.zeros(1, dtype=np.intp),
+        closing_points=np.zeros((0, 3)),
+        closing_normals=np.zeros((0, 3)),
+        closing_index=none_i,
+        frame=frame,
+    )

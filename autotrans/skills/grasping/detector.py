@@ -66,22 +66,28 @@ def check_config(config: GraspingConfig, gripper: GripperConfig) -> None:
     """
     problems = []
     if config.init_bite >= gripper.hand_depth:
-        problems.append(f"grasping.init_bite = {config.init_bite} must be below gripper.hand_depth = "
-                        f"{gripper.hand_depth}; lower the bite or lengthen the fingers")
+        problems.append(
+            f"grasping.init_bite = {config.init_bite} must be below gripper.hand_depth = "
+            f"{gripper.hand_depth}; lower the bite or lengthen the fingers"
+        )
     if config.min_width >= gripper.max_width:
-        problems.append(f"grasping.min_width = {config.min_width} must be below gripper.max_width = "
-                        f"{gripper.max_width}")
+        problems.append(
+            f"grasping.min_width = {config.min_width} must be below gripper.max_width = {gripper.max_width}"
+        )
     if gripper.outer_diameter <= 2.0 * gripper.finger_width:
-        problems.append(f"gripper.outer_diameter = {gripper.outer_diameter} leaves no room between two fingers of "
-                        f"{gripper.finger_width}; make it larger than twice the finger width")
+        problems.append(
+            f"gripper.outer_diameter = {gripper.outer_diameter} leaves no room between two fingers of "
+            f"{gripper.finger_width}; make it larger than twice the finger width"
+        )
     if any(lo > hi for lo, hi in zip(config.workspace_min, config.workspace_max, strict=True)):
         problems.append("grasping.workspace_min must not exceed grasping.workspace_max on any axis; swap them")
     if problems:
         raise InputError(problems)
 
 
-def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperConfig,
-                  rng: np.random.Generator) -> DetectionResult:
+def detect_grasps(
+    cloud: PointCloud, config: GraspingConfig, gripper: GripperConfig, rng: np.random.Generator
+) -> DetectionResult:
     """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
 
     Args:
@@ -129,28 +135,47 @@ def detect_grasps(cloud: PointCloud, config: GraspingConfig, gripper: GripperCon
     scored_set = cand.attach_normals(scored_set, closing_normals)
     scores, parts = score_candidates(scored_set, processed, config, gripper)
     lap("scoring")
-    kept = non_maximum_suppression(scored_set.positions, scored_set.rotations, scores, config.nms_distance,
-                                   math.radians(config.nms_angle_deg), config.top_k)
+    kept = non_maximum_suppression(
+        scored_set.positions,
+        scored_set.rotations,
+        scores,
+        config.nms_distance,
+        math.radians(config.nms_angle_deg),
+        config.top_k,
+    )
     grasps = [
-        Grasp(position=scored_set.positions[i].copy(), rotation=scored_set.rotations[i].copy(),
-              width=float(scored_set.widths[i]), score=float(scores[i]),
-              parts={name: float(values[i]) for name, values in parts.items()}, frame=processed.frame)
+        Grasp(
+            position=scored_set.positions[i].copy(),
+            rotation=scored_set.rotations[i].copy(),
+            width=float(scored_set.widths[i]),
+            score=float(scores[i]),
+            parts={name: float(values[i]) for name, values in parts.items()},
+            frame=processed.frame,
+        )
         for i in kept
     ]
     lap("nms")
     timings["total"] = time.perf_counter() - start
     label = parts["label"]
     counts = {
-        "input_points": len(cloud), "processed_points": len(processed), "seeds": len(seeds),
-        "hypotheses": search.hypotheses, "palm_collision": search.palm_collision,
-        "no_free_placement": search.no_free_placement, "empty_closing_region": search.empty_closing_region,
-        "valid": search.valid, "width_out_of_range": int(np.count_nonzero(~in_range)),
-        "scored": len(scored_set), "full_antipodal": int(np.count_nonzero(label == 1.0)),
-        "half_antipodal": int(np.count_nonzero(label == 0.5)), "returned": len(grasps),
+        "input_points": len(cloud),
+        "processed_points": len(processed),
+        "seeds": len(seeds),
+        "hypotheses": search.hypotheses,
+        "palm_collision": search.palm_collision,
+        "no_free_placement": search.no_free_placement,
+        "empty_closing_region": search.empty_closing_region,
+        "valid": search.valid,
+        "width_out_of_range": int(np.count_nonzero(~in_range)),
+        "scored": len(scored_set),
+        "full_antipodal": int(np.count_nonzero(label == 1.0)),
+        "half_antipodal": int(np.count_nonzero(label == 0.5)),
+        "returned": len(grasps),
         "normals_estimated": normals.estimated,
     }
-    return DetectionResult(grasps=grasps, candidates_total=len(scored_set), timings=timings, counts=counts,
-                           cloud=processed)
+    return DetectionResult(
+        grasps=grasps, candidates_total=len(scored_set), timings=timings, counts=counts, cloud=processed
+    )
 
 
 class _LazyNormals:
@@ -176,11 +201,13 @@ class _LazyNormals:
         """(len(rows), 3) normals of those points."""
         missing = np.unique(rows[~self._known[rows]])
         if len(missing) > self._ALL_AT_ONCE * len(self._cloud):
-            self._normals = pointcloud.normals_at(self._cloud, self._config.normals_radius, None,
-                                                  self._config.normals_support_voxel)
+            self._normals = pointcloud.normals_at(
+                self._cloud, self._config.normals_radius, None, self._config.normals_support_voxel
+            )
             self._known[:] = True
         elif len(missing):
-            self._normals[missing] = pointcloud.normals_at(self._cloud, self._config.normals_radius, missing,
-                                                           self._config.normals_support_voxel)
+            self._normals[missing] = pointcloud.normals_at(
+                self._cloud, self._config.normals_radius, missing, self._config.normals_support_voxel
+            )
             self._known[missing] = True
         return self._normals[rows]

@@ -71,8 +71,13 @@ def grasp_flange_poses(grasps: Sequence[Grasp], scene: CollisionScene) -> tuple[
     return flanges, back_off(flanges, scene.feasibility.pregrasp_distance)
 
 
-def feasible_grasps(grasps: Sequence[Grasp], scene: CollisionScene, support_height: float, rank: RankConfig,
-                    q_reference: np.ndarray | None = None) -> list[FeasibleGrasp]:
+def feasible_grasps(
+    grasps: Sequence[Grasp],
+    scene: CollisionScene,
+    support_height: float,
+    rank: RankConfig,
+    q_reference: np.ndarray | None = None,
+) -> list[FeasibleGrasp]:
     """The grasps that have a collision-free IK solution at grasp and pre-grasp, ranked best first.
 
     Args:
@@ -103,8 +108,9 @@ def feasible_grasps(grasps: Sequence[Grasp], scene: CollisionScene, support_heig
     max_width = scene.gripper.max_width
 
     widths = np.array([grasp.width for grasp in grasps])
-    w, h, v, r = rank_terms(widths, [g.position[2] for g in grasps], [g.approach[2] for g in grasps],
-                            support_height, rank)
+    w, h, v, r = rank_terms(
+        widths, [g.position[2] for g in grasps], [g.approach[2] for g in grasps], support_height, rank
+    )
     results: list[FeasibleGrasp] = []
     for k, grasp in enumerate(grasps):
         if not both[k].any():
@@ -120,8 +126,18 @@ def feasible_grasps(grasps: Sequence[Grasp], scene: CollisionScene, support_heig
                 continue
             if scene.arm_in_collision(q_pre[k, branch], opening):
                 continue
-            results.append(FeasibleGrasp(grasp, q_pre[k, branch].copy(), q_grasp[k, branch].copy(),
-                                         float(w[k]), float(h[k]), float(v[k]), float(r[k]), int(branch)))
+            results.append(
+                FeasibleGrasp(
+                    grasp,
+                    q_pre[k, branch].copy(),
+                    q_grasp[k, branch].copy(),
+                    float(w[k]),
+                    float(h[k]),
+                    float(v[k]),
+                    float(r[k]),
+                    int(branch),
+                )
+            )
             break
     results.sort(key=lambda record: -record.rank)
     return results

@@ -122,12 +122,13 @@ class APResult:
 def _precision_at_k(mu_mins: Sequence[float | None], mu: float, top_k: int) -> np.ndarray:
     hits = np.zeros(top_k)
     flags = [m is not None and m <= mu + _ANGLE_EPS for m in mu_mins[:top_k]]
-    hits[:len(flags)] = flags
+    hits[: len(flags)] = flags
     return np.cumsum(hits) / np.arange(1, top_k + 1)
 
 
-def average_precision(qualities_in_rank_order: Sequence[GraspQuality], mus: Sequence[float] | None = None,
-                      top_k: int | None = None) -> APResult:
+def average_precision(
+    qualities_in_rank_order: Sequence[GraspQuality], mus: Sequence[float] | None = None, top_k: int | None = None
+) -> APResult:
     """The graspnet AP of a ranking (see the module docstring for the definition).
 
     Args:
@@ -143,8 +144,9 @@ def average_precision(qualities_in_rank_order: Sequence[GraspQuality], mus: Sequ
     mu_mins = tuple(q.mu_min for q in qualities_in_rank_order)
     precision = np.column_stack([_precision_at_k(mu_mins, mu, top_k) for mu in mus])
     by_mu = {mu: float(precision[:, i].mean()) for i, mu in enumerate(mus)}
-    return APResult(ap=float(precision.mean()), ap_by_mu=by_mu, precision=precision, mus=mus, top_k=top_k,
-                    mu_mins=mu_mins)
+    return APResult(
+        ap=float(precision.mean()), ap_by_mu=by_mu, precision=precision, mus=mus, top_k=top_k, mu_mins=mu_mins
+    )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -189,8 +191,9 @@ class MeshScene:
         self.manager.collide(box, data, fcl.defaultCollisionCallback)
         return bool(data.result.is_collision)
 
-    def cast(self, origins: np.ndarray, directions: np.ndarray, reach: np.ndarray, edge_slack: float, pieces: int
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def cast(
+        self, origins: np.ndarray, directions: np.ndarray, reach: np.ndarray, edge_slack: float, pieces: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every crossing of the segments ``origin + t * direction``, 0 <= t <= reach: (segment, t, face) arrays.
 
         trimesh's ray casting bounds every ray by the whole mesh, which hands hundreds of candidate
@@ -226,12 +229,19 @@ class MeshScene:
         q = np.cross(offset, edge1)
         v = np.einsum("ij,ij->i", d, q) * inv
         t = np.einsum("ij,ij->i", edge2, q) * inv
-        hit = (usable & (u >= -edge_slack) & (v >= -edge_slack) & (u + v <= 1.0 + edge_slack)
-               & (t >= 0.0) & (t <= reach[ray_ids]))
+        hit = (
+            usable
+            & (u >= -edge_slack)
+            & (v >= -edge_slack)
+            & (u + v <= 1.0 + edge_slack)
+            & (t >= 0.0)
+            & (t <= reach[ray_ids])
+        )
         return ray_ids[hit], t[hit], tri_ids[hit]
 
-    def first_entries(self, origins: np.ndarray, directions: np.ndarray, reach: float, pieces: int
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def first_entries(
+        self, origins: np.ndarray, directions: np.ndarray, reach: float, pieces: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per ray: distance to the first surface it enters within ``reach`` (inf if none), point, outward normal."""
         n = len(origins)
         distance = np.full(n, np.inf)
@@ -304,8 +314,13 @@ def _least_mu(angle: float, mus: Sequence[float]) -> float | None:
     return None
 
 
-def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh] | MeshScene, gripper: GripperConfig,
-                    floor_z: float | None = 0.0, config: QualityConfig | None = None) -> list[GraspQuality]:
+def evaluate_grasps(
+    grasps: Sequence[Grasp],
+    meshes: Sequence[trimesh.Trimesh] | MeshScene,
+    gripper: GripperConfig,
+    floor_z: float | None = 0.0,
+    config: QualityConfig | None = None,
+) -> list[GraspQuality]:
     """Score grasps against the true object meshes (see the module docstring for the exact test).
 
     Args:
@@ -332,10 +347,12 @@ def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh] |
     approach, closing = rotations[:, :, 0], rotations[:, :, 1]
     centres = positions[:, None, :] + depths[None, :, None] * approach[:, None, :]  # (G, K, 3)
     origins = np.stack([centres + start * closing[:, None, :], centres - start * closing[:, None, :]], axis=1)
-    directions = np.stack([np.repeat(-closing[:, None, :], lines, axis=1),
-                           np.repeat(closing[:, None, :], lines, axis=1)], axis=1)
-    distance, points, outward = scene.first_entries(origins.reshape(-1, 3), directions.reshape(-1, 3), reach,
-                                                    config.ray_pieces)
+    directions = np.stack(
+        [np.repeat(-closing[:, None, :], lines, axis=1), np.repeat(closing[:, None, :], lines, axis=1)], axis=1
+    )
+    distance, points, outward = scene.first_entries(
+        origins.reshape(-1, 3), directions.reshape(-1, 3), reach, config.ray_pieces
+    )
     shape = (len(grasps), 2, lines)
     distance, points, outward = distance.reshape(shape), points.reshape(*shape, 3), outward.reshape(*shape, 3)
 
@@ -349,7 +366,8 @@ def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh] |
         colliding = bool(buried[index].any()) or any(
             scene.hits_box(rotation, centre, size)
             or (floor_z is not None and _below_floor(rotation, centre, size, floor_z))
-            for centre, size in boxes[index])
+            for centre, size in boxes[index]
+        )
         too_wide = grasp.width > gripper.max_width
         separation = reach - distance[index, 0] - distance[index, 1]  # inf sums give -inf: no pair on that line
         valid = np.isfinite(separation) & (separation > 0.0)
@@ -365,14 +383,26 @@ def evaluate_grasps(grasps: Sequence[Grasp], meshes: Sequence[trimesh.Trimesh] |
         joining = contacts[1] - contacts[0]
         length = float(np.linalg.norm(joining))
         if length > gripper.max_width:
-            results.append(GraspQuality(mu_min=None, colliding=colliding, empty=True, too_wide=too_wide,
-                                        contacts=contacts, normals=inward))
+            results.append(
+                GraspQuality(
+                    mu_min=None, colliding=colliding, empty=True, too_wide=too_wide, contacts=contacts, normals=inward
+                )
+            )
             continue
         joining /= length
         angles = np.arccos(np.clip([inward[0] @ joining, -(inward[1] @ joining)], -1.0, 1.0))
         worst = float(angles.max())
         needed = math.tan(worst) if worst < math.pi / 2.0 else math.inf
         mu_min = None if colliding or too_wide else _least_mu(worst, config.friction_coefficients)
-        results.append(GraspQuality(mu_min=mu_min, colliding=colliding, empty=False, too_wide=too_wide,
-                                    contacts=contacts, normals=inward, friction_needed=needed))
+        results.append(
+            GraspQuality(
+                mu_min=mu_min,
+                colliding=colliding,
+                empty=False,
+                too_wide=too_wide,
+                contacts=contacts,
+                normals=inward,
+                friction_needed=needed,
+            )
+        )
     return results

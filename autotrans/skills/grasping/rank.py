@@ -48,8 +48,13 @@ def verticality_term(approach_z: np.ndarray | float, config: RankConfig) -> np.n
     return config.verticality_scale * np.abs(np.asarray(approach_z, dtype=float))
 
 
-def rank_terms(width: np.ndarray | float, grasp_z: np.ndarray | float, approach_z: np.ndarray | float,
-               support_height: float, config: RankConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def rank_terms(
+    width: np.ndarray | float,
+    grasp_z: np.ndarray | float,
+    approach_z: np.ndarray | float,
+    support_height: float,
+    config: RankConfig,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """w, h, v and R = w * h * v, element-wise over arrays of grasps.
 
     Args:
@@ -74,8 +79,7 @@ def grasp_rank(grasp: Grasp, support_height: float, config: RankConfig) -> RankT
     return RankTerms(float(w), float(h), float(v), float(rank))
 
 
-def rank_grasps(grasps: Sequence[Grasp], support_height: float,
-                config: RankConfig) -> list[tuple[Grasp, RankTerms]]:
+def rank_grasps(grasps: Sequence[Grasp], support_height: float, config: RankConfig) -> list[tuple[Grasp, RankTerms]]:
     """Grasps (robot base frame) with their rank, best first; ties keep the input order.
 
     Args:

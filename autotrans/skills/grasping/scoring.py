@@ -53,8 +53,9 @@ PART_NAMES = ("antipodal", "support", "bite", "clearance", "aperture", "visibili
 LABEL_NONE, LABEL_HALF, LABEL_FULL = 0.0, 0.5, 1.0
 
 
-def score_candidates(candidates: CandidateSet, cloud: PointCloud, config: GraspingConfig,
-                     gripper: GripperConfig) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def score_candidates(
+    candidates: CandidateSet, cloud: PointCloud, config: GraspingConfig, gripper: GripperConfig
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Score every candidate from its closing-region points and the space its fingers sweep.
 
     Args:
@@ -70,8 +71,15 @@ def score_candidates(candidates: CandidateSet, cloud: PointCloud, config: Graspi
     Raises:
         InputError: if every score weight is zero.
     """
-    weights = np.array([config.weight_antipodal, config.weight_support, config.weight_bite,
-                        config.weight_clearance, config.weight_aperture])
+    weights = np.array(
+        [
+            config.weight_antipodal,
+            config.weight_support,
+            config.weight_bite,
+            config.weight_clearance,
+            config.weight_aperture,
+        ]
+    )
     if weights.sum() <= 0.0:
         raise InputError("grasping.weight_*: every score weight is zero; set at least one above 0")
     count = len(candidates)
@@ -93,9 +101,11 @@ def score_candidates(candidates: CandidateSet, cloud: PointCloud, config: Graspi
         return np.add.reduceat(values, starts)
 
     quality_left = per_candidate(np.where(left_contact, np.maximum(facing_left, 0.0), 0.0)) / np.maximum(
-        per_candidate(left_contact.astype(float)), 1.0)
+        per_candidate(left_contact.astype(float)), 1.0
+    )
     quality_right = per_candidate(np.where(right_contact, np.maximum(facing_right, 0.0), 0.0)) / np.maximum(
-        per_candidate(right_contact.astype(float)), 1.0)
+        per_candidate(right_contact.astype(float)), 1.0
+    )
     antipodal = 0.5 * (quality_left + quality_right)
 
     cos_cone = math.cos(math.radians(config.friction_cone_deg))
@@ -122,8 +132,9 @@ def score_candidates(candidates: CandidateSet, cloud: PointCloud, config: Graspi
     return scores, parts
 
 
-def finger_visibility(candidates: CandidateSet, cloud: PointCloud, config: GraspingConfig,
-                      gripper: GripperConfig) -> np.ndarray:
+def finger_visibility(
+    candidates: CandidateSet, cloud: PointCloud, config: GraspingConfig, gripper: GripperConfig
+) -> np.ndarray:
     """Share of points along both fingers' centre lines, palm to tip, that a camera saw empty.
 
     Args:
@@ -139,18 +150,31 @@ def finger_visibility(candidates: CandidateSet, cloud: PointCloud, config: Grasp
     along = (np.arange(samples) + 0.5) / samples * gripper.hand_depth
     lateral = 0.5 * (gripper.outer_diameter - gripper.finger_width) * np.array([-1.0, 1.0])
     approach, closing = candidates.rotations[:, :, 0], candidates.rotations[:, :, 1]
-    queries = (candidates.positions[:, None, None, :] + along[None, :, None, None] * approach[:, None, None, :]
-               + lateral[None, None, :, None] * closing[:, None, None, :])
+    queries = (
+        candidates.positions[:, None, None, :]
+        + along[None, :, None, None] * approach[:, None, None, :]
+        + lateral[None, None, :, None] * closing[:, None, None, :]
+    )
     free = seen_free(cloud, queries.reshape(-1, 3), config.visibility_bin, config.visibility_margin)
     return free.reshape(count, -1).mean(axis=1)
 
 
-def _full_antipodal(x: np.ndarray, z: np.ndarray, viable_left: np.ndarray, viable_right: np.ndarray,
-                    owner: np.ndarray, starts: np.ndarray, min_viable: int) -> np.ndarray:
+def _full_antipodal(
+    x: np.ndarray,
+    z: np.ndarray,
+    viable_left: np.ndarray,
+    viable_right: np.ndarray,
+    owner: np.ndarray,
+    starts: np.ndarray,
+    min_viable: int,
+) -> np.ndarray:
     """GPD's FULL test: within the x and z extents both jaws' viable contacts share, each has enough."""
+
     def extent(values: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return (np.minimum.reduceat(np.where(mask, values, np.inf), starts),
-                np.maximum.reduceat(np.where(mask, values, -np.inf), starts))
+        return (
+            np.minimum.reduceat(np.where(mask, values, np.inf), starts),
+            np.maximum.reduceat(np.where(mask, values, -np.inf), starts),
+        )
 
     (lx0, lx1), (rx0, rx1) = extent(x, viable_left), extent(x, viable_right)
     (lz0, lz1), (rz0, rz1) = extent(z, viable_left), extent(z, viable_right)
@@ -180,8 +204,9 @@ def grasp_angle(rotation: np.ndarray, others: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip((trace - 1.0) / 2.0, -1.0, 1.0))
 
 
-def non_maximum_suppression(positions: np.ndarray, rotations: np.ndarray, scores: np.ndarray,
-                            distance: float, angle: float, limit: int) -> np.ndarray:
+def non_maximum_suppression(
+    positions: np.ndarray, rotations: np.ndarray, scores: np.ndarray, distance: float, angle: float, limit: int
+) -> np.ndarray:
     """Keep the best grasps, dropping any within ``distance`` AND ``angle`` of a better kept one.
 
     Args:

@@ -47,11 +47,22 @@ _CHAIN = ("base_column",) + _MOVING
 # Pairs that touch at a joint or cannot meet, and are never checked against each other (the forearm tube
 # ends in the wrist-1 housing, which wrist 2 turns against).
 _ADJACENT = {
-    frozenset(pair) for pair in (
-        ("base_column", "shoulder"), ("base_column", "upper_arm"), ("shoulder", "upper_arm"),
-        ("upper_arm", "elbow"), ("elbow", "forearm"), ("upper_arm", "forearm"), ("forearm", "wrist_1"),
-        ("elbow", "wrist_1"), ("forearm", "wrist_2"), ("wrist_1", "wrist_2"), ("wrist_2", "wrist_3"),
-        ("wrist_3", "palm"), ("palm", "finger_left"), ("palm", "finger_right"),
+    frozenset(pair)
+    for pair in (
+        ("base_column", "shoulder"),
+        ("base_column", "upper_arm"),
+        ("shoulder", "upper_arm"),
+        ("upper_arm", "elbow"),
+        ("elbow", "forearm"),
+        ("upper_arm", "forearm"),
+        ("forearm", "wrist_1"),
+        ("elbow", "wrist_1"),
+        ("forearm", "wrist_2"),
+        ("wrist_1", "wrist_2"),
+        ("wrist_2", "wrist_3"),
+        ("wrist_3", "palm"),
+        ("palm", "finger_left"),
+        ("palm", "finger_right"),
         ("finger_left", "finger_right"),
     )
 }
@@ -153,9 +164,15 @@ class CollisionScene:
         bin_box: optional ``(centre, size)`` of a bin box in the robot base frame.
     """
 
-    def __init__(self, arm: ArmConfig, gripper: GripperConfig, robot: RobotConfig, feasibility: FeasibilityConfig,
-                 cloud: np.ndarray | None = None,
-                 bin_box: tuple[Sequence[float], Sequence[float]] | None = None) -> None:
+    def __init__(
+        self,
+        arm: ArmConfig,
+        gripper: GripperConfig,
+        robot: RobotConfig,
+        feasibility: FeasibilityConfig,
+        cloud: np.ndarray | None = None,
+        bin_box: tuple[Sequence[float], Sequence[float]] | None = None,
+    ) -> None:
         self.arm = arm
         self.gripper = gripper
         self.robot = robot
@@ -172,8 +189,7 @@ class CollisionScene:
         upper = arm.shoulder_offset
         fore = arm.shoulder_offset - arm.elbow_offset
         specs: list[tuple[int, np.ndarray, fcl.CollisionGeometry]] = [
-            (1, _segment_transform((0.0, 0.0, -radii[1]), (0.0, 0.0, upper)),
-             fcl.Cylinder(radii[1], upper + radii[1])),
+            (1, _segment_transform((0.0, 0.0, -radii[1]), (0.0, 0.0, upper)), fcl.Cylinder(radii[1], upper + radii[1])),
             (2, _segment_transform((-a2, 0.0, upper), (0.0, 0.0, upper)), fcl.Capsule(radii[2], abs(a2))),
             (2, _segment_transform((0.0, 0.0, fore), (0.0, 0.0, upper)), fcl.Cylinder(radii[3], upper - fore)),
             (3, _segment_transform((-a3, 0.0, fore), (0.0, 0.0, fore)), fcl.Capsule(radii[3], abs(a3))),
@@ -186,14 +202,19 @@ class CollisionScene:
         palm_size = (feasibility.palm_thickness, gripper.outer_diameter, palm_length)
         finger_size = (gripper.hand_height, gripper.finger_width, gripper.hand_depth)
         self._frame_index = np.array([s[0] for s in specs] + [6, 6, 6, 6])
-        self._local = np.stack([s[1] for s in specs] + [
-            _translation(0.0, 0.0, palm_length / 2.0),
-            _translation(0.0, 0.0, palm_length + gripper.hand_depth / 2.0),
-            _translation(0.0, 0.0, palm_length + gripper.hand_depth / 2.0),
-            _translation(0.0, 0.0, cloud_palm_length / 2.0),
-        ])
+        self._local = np.stack(
+            [s[1] for s in specs]
+            + [
+                _translation(0.0, 0.0, palm_length / 2.0),
+                _translation(0.0, 0.0, palm_length + gripper.hand_depth / 2.0),
+                _translation(0.0, 0.0, palm_length + gripper.hand_depth / 2.0),
+                _translation(0.0, 0.0, cloud_palm_length / 2.0),
+            ]
+        )
         geometries = [s[2] for s in specs] + [
-            fcl.Box(*palm_size), fcl.Box(*finger_size), fcl.Box(*finger_size),
+            fcl.Box(*palm_size),
+            fcl.Box(*finger_size),
+            fcl.Box(*finger_size),
             fcl.Box(palm_size[0], palm_size[1], cloud_palm_length),
         ]
         self._objects = [fcl.CollisionObject(g, fcl.Transform()) for g in geometries]
@@ -201,13 +222,13 @@ class CollisionScene:
         self._finger_rows = (self._gripper_first + 1, self._gripper_first + 2)
         self._names = _MOVING + ("palm_for_cloud",)
         column_in_arm = _segment_transform(zero, (0.0, 0.0, column_top))
-        column = fcl.CollisionObject(fcl.Cylinder(radii[0], column_top),
-                                     _fcl_transform(self._mount @ column_in_arm))
+        column = fcl.CollisionObject(fcl.Cylinder(radii[0], column_top), _fcl_transform(self._mount @ column_in_arm))
 
         # The environment.
         height = robot.base_size[2]
         self._static: list[tuple[str, fcl.CollisionObject]] = [
-            ("robot_base", _box_object(robot.base_size, (0.0, 0.0, height / 2.0)))]
+            ("robot_base", _box_object(robot.base_size, (0.0, 0.0, height / 2.0)))
+        ]
         inner_l, inner_w, inner_h = robot.basket_size
         t = feasibility.basket_wall_thickness
         bx, by = robot.basket_xy
@@ -219,26 +240,37 @@ class CollisionScene:
             ("basket_wall", _box_object((t, inner_w, inner_h), (bx + sign * (inner_l + t) / 2.0, by, z)))
             for sign in (-1.0, 1.0)
         ]
-        self._static.append(("floor", fcl.CollisionObject(
-            fcl.Halfspace(np.array([0.0, 0.0, 1.0]), float(feasibility.floor_height)), fcl.Transform())))
+        self._static.append(
+            (
+                "floor",
+                fcl.CollisionObject(
+                    fcl.Halfspace(np.array([0.0, 0.0, 1.0]), float(feasibility.floor_height)), fcl.Transform()
+                ),
+            )
+        )
         self._bin: fcl.CollisionObject | None = None
         self._cloud: fcl.CollisionObject | None = None
         self._request = fcl.CollisionRequest()
 
         # Self-collision pairs among non-adjacent parts.
-        parts = {name: obj for name, obj in zip(_MOVING, self._objects[:len(_MOVING)], strict=True)}
+        parts = {name: obj for name, obj in zip(_MOVING, self._objects[: len(_MOVING)], strict=True)}
         parts["base_column"] = column
         self._self_pairs = [
             (a, b, parts[a], parts[b])
-            for i, a in enumerate(_CHAIN) for b in _CHAIN[i + 1:]
+            for i, a in enumerate(_CHAIN)
+            for b in _CHAIN[i + 1 :]
             if frozenset((a, b)) not in _ADJACENT
         ]
         self.set_cloud(cloud)
         self.set_bin(bin_box)
 
     @classmethod
-    def from_config(cls, config: Config, cloud: np.ndarray | None = None,
-                    bin_box: tuple[Sequence[float], Sequence[float]] | None = None) -> CollisionScene:
+    def from_config(
+        cls,
+        config: Config,
+        cloud: np.ndarray | None = None,
+        bin_box: tuple[Sequence[float], Sequence[float]] | None = None,
+    ) -> CollisionScene:
         """A scene from the whole configuration (sections arm, gripper, robot, feasibility)."""
         return cls(config.arm, config.gripper, config.robot, config.feasibility, cloud, bin_box)
 
@@ -265,17 +297,20 @@ class CollisionScene:
 
     def _rebuild_pairs(self) -> None:
         static = list(self._static) + ([("bin", self._bin)] if self._bin is not None else [])
-        moving = list(zip(_MOVING, self._objects[:len(_MOVING)], strict=True))
+        moving = list(zip(_MOVING, self._objects[: len(_MOVING)], strict=True))
         gripper = [(n, o) for n, o in moving if n in _GRIPPER_PARTS]
         arm = [(n, o) for n, o in moving if n in _ARM_PARTS]
         cloud = [("cloud", self._cloud)] if self._cloud is not None else []
         cloud_palm = ("palm_for_cloud", self._objects[len(_MOVING)])
         # Cheap, likely hits first: the gripper against the cloud and the floor.
-        self._gripper_pairs = ([(cloud_palm[0], c[0], cloud_palm[1], c[1]) for c in cloud]
-                               + [(g[0], s[0], g[1], s[1]) for s in reversed(static) for g in gripper])
-        self._arm_pairs = ([(a[0], c[0], a[1], c[1]) for c in cloud for a in reversed(arm)]
-                           + [(a[0], s[0], a[1], s[1]) for s in reversed(static) for a in reversed(arm)]
-                           + self._self_pairs)
+        self._gripper_pairs = [(cloud_palm[0], c[0], cloud_palm[1], c[1]) for c in cloud] + [
+            (g[0], s[0], g[1], s[1]) for s in reversed(static) for g in gripper
+        ]
+        self._arm_pairs = (
+            [(a[0], c[0], a[1], c[1]) for c in cloud for a in reversed(arm)]
+            + [(a[0], s[0], a[1], s[1]) for s in reversed(static) for a in reversed(arm)]
+            + self._self_pairs
+        )
 
     def _place(self, q: np.ndarray, opening: float) -> None:
         frames = self._mount @ link_frames(np.asarray(q, dtype=float), self.arm)
@@ -333,8 +368,11 @@ class CollisionScene:
         """Every colliding pair of parts at ``q`` by name, e.g. ``("forearm", "bin")``, for diagnostics."""
         self._place(q, opening)
         request = self._request
-        return [(name_a, name_b) for name_a, name_b, a, b in self._gripper_pairs + self._arm_pairs
-                if fcl.collide(a, b, request)]
+        return [
+            (name_a, name_b)
+            for name_a, name_b, a, b in self._gripper_pairs + self._arm_pairs
+            if fcl.collide(a, b, request)
+        ]
 
 
 def _translation(x: float, y: float, z: float) -> np.ndarray:

@@ -109,8 +109,9 @@ def forward(q: np.ndarray, arm: ArmConfig | None = None) -> np.ndarray:
     return pose
 
 
-def wrap_to_limits(q: np.ndarray, arm: ArmConfig | None = None,
-                   q_ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def wrap_to_limits(
+    q: np.ndarray, arm: ArmConfig | None = None, q_ref: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Choose, per joint, the angle equal to q modulo 2 pi that lies within the limits nearest ``q_ref``.
 
     With limits at least 2 pi wide (the UR10's) such an angle always exists; it is one of q, q +- 2 pi.
@@ -142,14 +143,16 @@ def wrap_to_limits(q: np.ndarray, arm: ArmConfig | None = None,
     return wrapped, ok
 
 
-def _singular_q6(p05: np.ndarray, x6: np.ndarray, y6: np.ndarray, s1: np.ndarray, c1: np.ndarray,
-                 arm: ArmConfig, q6_hint: float) -> np.ndarray:
+def _singular_q6(
+    p05: np.ndarray, x6: np.ndarray, y6: np.ndarray, s1: np.ndarray, c1: np.ndarray, arm: ArmConfig, q6_hint: float
+) -> np.ndarray:
     """q6 at the wrist singularity: the hint, or the nearest value that the elbow can still reach.
 
     With sin q5 = 0, q6 only turns frame 4's origin on a circle of radius d5 about the wrist-2 centre,
     in the arm's plane; for some hints (a stretched or folded arm) that point leaves the elbow's reach.
     Returns an (n, 2) array, one value per shoulder root.
     """
+
     # Planar coordinates in the arm's plane, basis x1 = (c1, s1, 0), y1 = (0, 0, 1).
     def planar(v: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return c1 * v[:, None, 0] + s1 * v[:, None, 1], np.broadcast_to(z[:, None], c1.shape)
@@ -178,8 +181,9 @@ def _singular_q6(p05: np.ndarray, x6: np.ndarray, y6: np.ndarray, s1: np.ndarray
     return np.where(reachable, sigma * (phi + side * gap - theta0), q6_hint)
 
 
-def inverse_many(poses: np.ndarray, arm: ArmConfig | None = None, q6_hint: float = 0.0,
-                 q_ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def inverse_many(
+    poses: np.ndarray, arm: ArmConfig | None = None, q6_hint: float = 0.0, q_ref: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Every IK solution of many flange poses at once (no Python loop over poses).
 
     Args:
@@ -252,14 +256,17 @@ def inverse_many(poses: np.ndarray, arm: ArmConfig | None = None, q6_hint: float
     q4 = q234[..., None] - q2 - q3
 
     shape = (n, 2, 2, 2)
-    raw = np.stack([
-        np.broadcast_to(q1[:, :, None, None], shape),
-        q2,
-        q3,
-        q4,
-        np.broadcast_to(q5[..., None], shape),
-        np.broadcast_to(q6[..., None], shape),
-    ], axis=-1).reshape(n, N_BRANCHES, 6)
+    raw = np.stack(
+        [
+            np.broadcast_to(q1[:, :, None, None], shape),
+            q2,
+            q3,
+            q4,
+            np.broadcast_to(q5[..., None], shape),
+            np.broadcast_to(q6[..., None], shape),
+        ],
+        axis=-1,
+    ).reshape(n, N_BRANCHES, 6)
     reach = np.broadcast_to(shoulder_ok[:, None, None, None] & elbow_ok[..., None], shape).reshape(n, N_BRANCHES)
 
     if q_ref is not None:
@@ -272,8 +279,9 @@ def inverse_many(poses: np.ndarray, arm: ArmConfig | None = None, q6_hint: float
     return solutions, valid
 
 
-def inverse(pose: np.ndarray, arm: ArmConfig | None = None, q6_hint: float = 0.0,
-            q_ref: np.ndarray | None = None) -> np.ndarray:
+def inverse(
+    pose: np.ndarray, arm: ArmConfig | None = None, q6_hint: float = 0.0, q_ref: np.ndarray | None = None
+) -> np.ndarray:
     """Every distinct IK solution of one flange pose.
 
     Args:

@@ -55,8 +55,9 @@ def read_cloud(path: str | Path, frame: str = "camera") -> PointCloud:
         return read_pcd(path, frame)
     if suffix == ".ply":
         return read_ply(path, frame)
-    raise InputError(f"{path}: unknown point-cloud format {suffix or '(no suffix)'!r} (file name); "
-                     "give a .pcd or .ply file")
+    raise InputError(
+        f"{path}: unknown point-cloud format {suffix or '(no suffix)'!r} (file name); give a .pcd or .ply file"
+    )
 
 
 def _read_bytes(path: Path) -> bytes:
@@ -69,8 +70,14 @@ def _read_bytes(path: Path) -> bytes:
     return raw
 
 
-def _assemble(path: Path, xyz: np.ndarray, normals: np.ndarray | None, viewpoints: np.ndarray,
-              view_index: np.ndarray | None, frame: str) -> PointCloud:
+def _assemble(
+    path: Path,
+    xyz: np.ndarray,
+    normals: np.ndarray | None,
+    viewpoints: np.ndarray,
+    view_index: np.ndarray | None,
+    frame: str,
+) -> PointCloud:
     """Drop non-finite points and build the cloud; normals are all-or-nothing (see read_pcd)."""
     xyz = np.asarray(xyz, dtype=float).reshape(-1, 3)
     keep = np.isfinite(xyz).all(axis=1)
@@ -83,8 +90,10 @@ def _assemble(path: Path, xyz: np.ndarray, normals: np.ndarray | None, viewpoint
         view_index = np.asarray(view_index).reshape(-1)[keep]
         if len(view_index) and (view_index.min() < 0 or view_index.max() >= len(viewpoints)):
             bad = int(np.flatnonzero((view_index < 0) | (view_index >= len(viewpoints)))[0])
-            raise InputError(f"{path}: the view field names a viewpoint that does not exist (point {bad}); "
-                             f"use indices below {len(viewpoints)} or drop the field")
+            raise InputError(
+                f"{path}: the view field names a viewpoint that does not exist (point {bad}); "
+                f"use indices below {len(viewpoints)} or drop the field"
+            )
     return PointCloud(points=xyz, frame=frame, viewpoints=viewpoints, view_index=view_index, normals=normals)
 
 
@@ -123,7 +132,7 @@ def lzf_decompress(data: bytes, size: int) -> bytes:
                 raise LzfError(f"a literal run of {run} bytes passes the end of the stream at byte {ip}")
             if op + run > size:
                 raise LzfError(f"the data expands past the {size} bytes announced")
-            out[op:op + run] = data[ip:ip + run]
+            out[op : op + run] = data[ip : ip + run]
             ip += run
             op += run
             continue
@@ -143,11 +152,11 @@ def lzf_decompress(data: bytes, size: int) -> bytes:
         if op + length > size:
             raise LzfError(f"the data expands past the {size} bytes announced")
         if ref + length <= op:
-            out[op:op + length] = out[ref:ref + length]
+            out[op : op + length] = out[ref : ref + length]
         else:
             # Overlapping copy: the source repeats with period op - ref.
             period = bytes(out[ref:op])
-            out[op:op + length] = (period * (length // len(period) + 1))[:length]
+            out[op : op + length] = (period * (length // len(period) + 1))[:length]
         op += length
     if op != size:
         raise LzfError(f"the data expands to {op} bytes, not the {size} announced")
@@ -208,10 +217,19 @@ def lzf_compress(data: bytes) -> bytes:
 # PCD
 # --------------------------------------------------------------------------------------------------
 
-_PCD_KEYS = ("VERSION", "FIELDS", "COLUMNS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS",
-             "DATA")
-_PCD_TYPES = {("F", 4): "<f4", ("F", 8): "<f8", ("I", 1): "i1", ("I", 2): "<i2", ("I", 4): "<i4", ("I", 8): "<i8",
-              ("U", 1): "u1", ("U", 2): "<u2", ("U", 4): "<u4", ("U", 8): "<u8"}
+_PCD_KEYS = ("VERSION", "FIELDS", "COLUMNS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA")
+_PCD_TYPES = {
+    ("F", 4): "<f4",
+    ("F", 8): "<f8",
+    ("I", 1): "i1",
+    ("I", 2): "<i2",
+    ("I", 4): "<i4",
+    ("I", 8): "<i8",
+    ("U", 1): "u1",
+    ("U", 2): "<u2",
+    ("U", 4): "<u4",
+    ("U", 8): "<u8",
+}
 
 
 @dataclass(frozen=True)
@@ -283,8 +301,10 @@ def _parse_pcd_header(path: Path, raw: bytes) -> PcdHeader:
     pos, line_no = 0, 0
     while True:
         if pos >= len(raw):
-            raise InputError(f"{path}: the header ends without a DATA line (header line {line_no}); "
-                             "end the header with 'DATA ascii', 'DATA binary' or 'DATA binary_compressed'")
+            raise InputError(
+                f"{path}: the header ends without a DATA line (header line {line_no}); "
+                "end the header with 'DATA ascii', 'DATA binary' or 'DATA binary_compressed'"
+            )
         end = raw.find(b"\n", pos)
         end = len(raw) if end < 0 else end
         line = raw[pos:end].decode("latin-1").strip()
@@ -295,19 +315,25 @@ def _parse_pcd_header(path: Path, raw: bytes) -> PcdHeader:
         if line.startswith("#"):
             if line.startswith(_VIEWS_COMMENT):
                 try:
-                    extra_views = [float(v) for v in line[len(_VIEWS_COMMENT):].split()]
+                    extra_views = [float(v) for v in line[len(_VIEWS_COMMENT) :].split()]
                 except ValueError:
-                    raise InputError(f"{path}: the viewpoints comment holds a non-number (header line {line_no}); "
-                                     "write x y z per extra viewpoint") from None
+                    raise InputError(
+                        f"{path}: the viewpoints comment holds a non-number (header line {line_no}); "
+                        "write x y z per extra viewpoint"
+                    ) from None
                 if len(extra_views) % 3:
-                    raise InputError(f"{path}: the viewpoints comment holds {len(extra_views)} numbers "
-                                     f"(header line {line_no}); write three (x y z) per extra viewpoint")
+                    raise InputError(
+                        f"{path}: the viewpoints comment holds {len(extra_views)} numbers "
+                        f"(header line {line_no}); write three (x y z) per extra viewpoint"
+                    )
             continue
         key, *values = line.split()
         key = key.upper()
         if key not in _PCD_KEYS:
-            raise InputError(f"{path}: unknown header key {key[:40]!r} (header line {line_no}); a PCD header holds "
-                             "VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS and DATA")
+            raise InputError(
+                f"{path}: unknown header key {key[:40]!r} (header line {line_no}); a PCD header holds "
+                "VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS and DATA"
+            )
         if key == "COLUMNS":  # the name FIELDS had before PCD v0.6
             key = "FIELDS"
         entries[key] = (values, line_no)
@@ -316,8 +342,10 @@ def _parse_pcd_header(path: Path, raw: bytes) -> PcdHeader:
     data_values, data_line = entries["DATA"]
     for required in ("FIELDS", "SIZE", "TYPE"):
         if required not in entries:
-            raise InputError(f"{path}: the header has no {required} line (header line {data_line}, before DATA); "
-                             f"add {required} before DATA")
+            raise InputError(
+                f"{path}: the header has no {required} line (header line {data_line}, before DATA); "
+                f"add {required} before DATA"
+            )
     names, fields_line = entries["FIELDS"]
     if not names:
         raise InputError(f"{path}: FIELDS names no field (header line {fields_line}); list the fields, e.g. x y z")
@@ -331,48 +359,61 @@ def _parse_pcd_header(path: Path, raw: bytes) -> PcdHeader:
         except ValueError:
             raise InputError(f"{path}: {key} holds a non-integer (header line {line}); write whole numbers") from None
         if len(numbers) != len(names):
-            raise InputError(f"{path}: {key} has {len(numbers)} values for {len(names)} fields (header line {line}); "
-                             f"give one per field of FIELDS")
+            raise InputError(
+                f"{path}: {key} has {len(numbers)} values for {len(names)} fields (header line {line}); "
+                f"give one per field of FIELDS"
+            )
         return numbers
 
     sizes, counts = integers("SIZE"), integers("COUNT", default=1)
     types, types_line = entries["TYPE"]
     if len(types) != len(names):
-        raise InputError(f"{path}: TYPE has {len(types)} values for {len(names)} fields (header line {types_line}); "
-                         "give one per field of FIELDS")
+        raise InputError(
+            f"{path}: TYPE has {len(types)} values for {len(names)} fields (header line {types_line}); "
+            "give one per field of FIELDS"
+        )
     fields = []
     for name, size, kind, count in zip(names, sizes, types, counts, strict=True):
         kind = kind.upper()
         if (kind, size) not in _PCD_TYPES:
-            raise InputError(f"{path}: field {name!r} has TYPE {kind} with SIZE {size} "
-                             f"(header line {entries['SIZE'][1]}); use F 4/8, I or U 1/2/4/8")
+            raise InputError(
+                f"{path}: field {name!r} has TYPE {kind} with SIZE {size} "
+                f"(header line {entries['SIZE'][1]}); use F 4/8, I or U 1/2/4/8"
+            )
         if count < 1:
-            raise InputError(f"{path}: field {name!r} has COUNT {count} (header line {entries['COUNT'][1]}); "
-                             "give at least 1")
+            raise InputError(
+                f"{path}: field {name!r} has COUNT {count} (header line {entries['COUNT'][1]}); give at least 1"
+            )
         fields.append(PcdField(name, size, kind, count))
     for axis in ("x", "y", "z"):
         field = next((f for f in fields if f.name == axis), None)
         if field is None:
-            raise InputError(f"{path}: FIELDS has no {axis!r} field (header line {fields_line}); "
-                             "a point cloud needs x, y and z")
+            raise InputError(
+                f"{path}: FIELDS has no {axis!r} field (header line {fields_line}); a point cloud needs x, y and z"
+            )
         if field.count != 1:
-            raise InputError(f"{path}: field {axis!r} has COUNT {field.count} (header line {entries['COUNT'][1]}); "
-                             "positions take one value per axis")
+            raise InputError(
+                f"{path}: field {axis!r} has COUNT {field.count} (header line {entries['COUNT'][1]}); "
+                "positions take one value per axis"
+            )
 
     def scalar(key: str) -> int | None:
         if key not in entries:
             return None
         values, line = entries[key]
         if len(values) != 1 or not values[0].isdigit():
-            raise InputError(f"{path}: {key} must be one non-negative whole number (header line {line}); "
-                             f"fix it, e.g. '{key} 1'")
+            raise InputError(
+                f"{path}: {key} must be one non-negative whole number (header line {line}); fix it, e.g. '{key} 1'"
+            )
         return int(values[0])
 
     width, height, points = scalar("WIDTH"), scalar("HEIGHT"), scalar("POINTS")
     height = 1 if height is None else height
     if width is None and points is None:
-        raise InputError(f"{path}: the header has neither WIDTH nor POINTS (header line {data_line}, before DATA); "
-                         "add 'WIDTH n', 'HEIGHT 1' and 'POINTS n'")
+        raise InputError(
+            f"{path}: the header has neither WIDTH nor POINTS (header line {data_line}, before DATA); "
+            "add 'WIDTH n', 'HEIGHT 1' and 'POINTS n'"
+        )
     if width is None:
         assert points is not None
         width = points // height if height else 0
@@ -380,8 +421,10 @@ def _parse_pcd_header(path: Path, raw: bytes) -> PcdHeader:
         points = width * height
     if points != width * height:
         line = entries["POINTS"][1] if "POINTS" in entries else data_line
-        raise InputError(f"{path}: POINTS is {points} but WIDTH x HEIGHT is {width} x {height} = {width * height} "
-                         f"(header line {line}); make POINTS equal WIDTH x HEIGHT")
+        raise InputError(
+            f"{path}: POINTS is {points} but WIDTH x HEIGHT is {width} x {height} = {width * height} "
+            f"(header line {line}); make POINTS equal WIDTH x HEIGHT"
+        )
     viewpoint = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
     if "VIEWPOINT" in entries:
         values, line = entries["VIEWPOINT"]
@@ -390,17 +433,29 @@ def _parse_pcd_header(path: Path, raw: bytes) -> PcdHeader:
         except ValueError:
             numbers = ()
         if len(numbers) != 7 or not all(math.isfinite(v) for v in numbers):
-            raise InputError(f"{path}: VIEWPOINT must be 7 numbers tx ty tz qw qx qy qz (header line {line}); "
-                             "e.g. 'VIEWPOINT 0 0 0 1 0 0 0'")
+            raise InputError(
+                f"{path}: VIEWPOINT must be 7 numbers tx ty tz qw qx qy qz (header line {line}); "
+                "e.g. 'VIEWPOINT 0 0 0 1 0 0 0'"
+            )
         viewpoint = numbers  # type: ignore[assignment]
     if len(data_values) != 1 or data_values[0].lower() not in PCD_ENCODINGS:
         kind = " ".join(data_values) or "(nothing)"
-        raise InputError(f"{path}: unknown DATA kind {kind[:40]!r} (header line {data_line}); "
-                         "use ascii, binary or binary_compressed")
+        raise InputError(
+            f"{path}: unknown DATA kind {kind[:40]!r} (header line {data_line}); use ascii, binary or binary_compressed"
+        )
     version = entries["VERSION"][0][0] if entries.get("VERSION", ([], 0))[0] else ""
-    return PcdHeader(version=version, fields=tuple(fields), width=width, height=height, points=points,
-                     viewpoint=viewpoint, data=data_values[0].lower(), data_offset=pos, data_line=data_line,
-                     extra_viewpoints=np.asarray(extra_views, dtype=float).reshape(-1, 3))
+    return PcdHeader(
+        version=version,
+        fields=tuple(fields),
+        width=width,
+        height=height,
+        points=points,
+        viewpoint=viewpoint,
+        data=data_values[0].lower(),
+        data_offset=pos,
+        data_line=data_line,
+        extra_viewpoints=np.asarray(extra_views, dtype=float).reshape(-1, 3),
+    )
 
 
 def read_pcd_header(path: str | Path) -> PcdHeader:
@@ -454,7 +509,7 @@ def read_pcd(path: str | Path, frame: str = "camera") -> PointCloud:
 
 def _pcd_ascii(path: Path, raw: bytes, header: PcdHeader, names: list[str]) -> dict[str, np.ndarray]:
     per_point = sum(f.count for f in header.fields)
-    text = raw[header.data_offset:].decode("latin-1")
+    text = raw[header.data_offset :].decode("latin-1")
     tokens = text.split()
     try:
         values = np.array(tokens, dtype=float)
@@ -478,20 +533,28 @@ def _explain_ascii(path: Path, text: str, header: PcdHeader, per_point: int) -> 
             continue
         file_line = header.data_line + 1 + offset
         if point >= header.points:
-            raise InputError(f"{path}: more data lines than the {header.points} points the header announces "
-                             f"(point {point}, file line {file_line}); fix POINTS/WIDTH or remove the extra lines")
+            raise InputError(
+                f"{path}: more data lines than the {header.points} points the header announces "
+                f"(point {point}, file line {file_line}); fix POINTS/WIDTH or remove the extra lines"
+            )
         if len(tokens) != per_point:
-            raise InputError(f"{path}: {len(tokens)} values where the fields need {per_point} (point {point}, "
-                             f"file line {file_line}); write one value per field and COUNT on each line")
+            raise InputError(
+                f"{path}: {len(tokens)} values where the fields need {per_point} (point {point}, "
+                f"file line {file_line}); write one value per field and COUNT on each line"
+            )
         for token in tokens:
             try:
                 float(token)
             except ValueError:
-                raise InputError(f"{path}: {token[:30]!r} is not a number (point {point}, file line {file_line}); "
-                                 "write plain decimal numbers (nan for missing values)") from None
+                raise InputError(
+                    f"{path}: {token[:30]!r} is not a number (point {point}, file line {file_line}); "
+                    "write plain decimal numbers (nan for missing values)"
+                ) from None
         point += 1
-    raise InputError(f"{path}: the data is truncated: {point} of {header.points} points (point {point}); "
-                     "write the missing points or fix POINTS/WIDTH/HEIGHT")
+    raise InputError(
+        f"{path}: the data is truncated: {point} of {header.points} points (point {point}); "
+        "write the missing points or fix POINTS/WIDTH/HEIGHT"
+    )
 
 
 def _pcd_record(header: PcdHeader) -> np.dtype:
@@ -507,9 +570,11 @@ def _pcd_binary(path: Path, raw: bytes, header: PcdHeader, names: list[str]) -> 
     record = _pcd_record(header)
     available = len(raw) - header.data_offset
     if available < record.itemsize * header.points:
-        raise InputError(f"{path}: the binary data is truncated: {available} bytes for {header.points} points of "
-                         f"{record.itemsize} bytes (point {available // record.itemsize}); "
-                         "write the whole file or fix POINTS/WIDTH/HEIGHT")
+        raise InputError(
+            f"{path}: the binary data is truncated: {available} bytes for {header.points} points of "
+            f"{record.itemsize} bytes (point {available // record.itemsize}); "
+            "write the whole file or fix POINTS/WIDTH/HEIGHT"
+        )
     table = np.frombuffer(raw, dtype=record, count=header.points, offset=header.data_offset)
     return {name: table[name] for name in names}
 
@@ -518,18 +583,23 @@ def _pcd_compressed(path: Path, raw: bytes, header: PcdHeader, names: list[str])
     start = header.data_offset
     where = f"header line {header.data_line}, after DATA"
     if len(raw) - start < 8:
-        raise InputError(f"{path}: the compressed data is truncated before its two size words ({where}); "
-                         "write the whole file")
+        raise InputError(
+            f"{path}: the compressed data is truncated before its two size words ({where}); write the whole file"
+        )
     compressed_size, raw_size = (int(v) for v in np.frombuffer(raw, dtype="<u4", count=2, offset=start))
     fields = [f for f in header.fields if not f.is_padding]  # PCL leaves padding out of the compressed block
     expected = header.points * sum(f.size * f.count for f in fields)
     if raw_size != expected:
-        raise InputError(f"{path}: the LZF block says it holds {raw_size} bytes but {header.points} points of these "
-                         f"fields need {expected} ({where}); rewrite the file, it does not match its header")
-    block = raw[start + 8:start + 8 + compressed_size]
+        raise InputError(
+            f"{path}: the LZF block says it holds {raw_size} bytes but {header.points} points of these "
+            f"fields need {expected} ({where}); rewrite the file, it does not match its header"
+        )
+    block = raw[start + 8 : start + 8 + compressed_size]
     if len(block) < compressed_size:
-        raise InputError(f"{path}: the compressed data is truncated: {len(block)} of {compressed_size} bytes "
-                         f"({where}); write the whole file")
+        raise InputError(
+            f"{path}: the compressed data is truncated: {len(block)} of {compressed_size} bytes "
+            f"({where}); write the whole file"
+        )
     try:
         data = lzf_decompress(block, raw_size) if raw_size else b""
     except LzfError as error:
@@ -544,8 +614,12 @@ def _pcd_compressed(path: Path, raw: bytes, header: PcdHeader, names: list[str])
     return out
 
 
-def write_pcd(path: str | Path, cloud: PointCloud, encoding: str = "binary",
-              viewpoint_orientation: Sequence[float] = (1.0, 0.0, 0.0, 0.0)) -> None:
+def write_pcd(
+    path: str | Path,
+    cloud: PointCloud,
+    encoding: str = "binary",
+    viewpoint_orientation: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
+) -> None:
     """Write a cloud as a PCD v0.7 file (fields x y z, normal_x normal_y normal_z when it has normals).
 
     Args:
@@ -575,11 +649,18 @@ def write_pcd(path: str | Path, cloud: PointCloud, encoding: str = "binary",
     if multi_view:
         lines.append(_VIEWS_COMMENT + " " + " ".join(f"{v:.9g}" for v in cloud.viewpoints[1:].reshape(-1)))
     viewpoint = [*cloud.viewpoints[0].tolist(), *orientation]
-    lines += ["VERSION 0.7", "FIELDS " + " ".join(name for name, _ in columns),
-              "SIZE " + " ".join("4" for _ in columns),
-              "TYPE " + " ".join(kind for kind, _ in kinds), "COUNT " + " ".join("1" for _ in columns),
-              f"WIDTH {n}", "HEIGHT 1", "VIEWPOINT " + " ".join(f"{v:.9g}" for v in viewpoint), f"POINTS {n}",
-              f"DATA {encoding}"]
+    lines += [
+        "VERSION 0.7",
+        "FIELDS " + " ".join(name for name, _ in columns),
+        "SIZE " + " ".join("4" for _ in columns),
+        "TYPE " + " ".join(kind for kind, _ in kinds),
+        "COUNT " + " ".join("1" for _ in columns),
+        f"WIDTH {n}",
+        "HEIGHT 1",
+        "VIEWPOINT " + " ".join(f"{v:.9g}" for v in viewpoint),
+        f"POINTS {n}",
+        f"DATA {encoding}",
+    ]
     head = ("\n".join(lines) + "\n").encode("ascii")
     if encoding == "ascii":
         # float32 first, then 9 significant digits: enough to read back the very same float32.
@@ -604,9 +685,24 @@ def write_pcd(path: str | Path, cloud: PointCloud, encoding: str = "binary",
 # PLY
 # --------------------------------------------------------------------------------------------------
 
-_PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
-              "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
-              "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+_PLY_TYPES = {
+    "char": "i1",
+    "int8": "i1",
+    "uchar": "u1",
+    "uint8": "u1",
+    "short": "i2",
+    "int16": "i2",
+    "ushort": "u2",
+    "uint16": "u2",
+    "int": "i4",
+    "int32": "i4",
+    "uint": "u4",
+    "uint32": "u4",
+    "float": "f4",
+    "float32": "f4",
+    "double": "f8",
+    "float64": "f8",
+}
 _PLY_FORMATS = {"ascii": "", "binary_little_endian": "<", "binary_big_endian": ">"}
 
 
@@ -625,12 +721,15 @@ def _parse_ply_header(path: Path, raw: bytes) -> tuple[str, list[_PlyElement], i
     """The format, the elements, the byte offset of the body and the line count of the header."""
     marker = raw.find(b"end_header")
     if not raw.startswith(b"ply"):
-        raise InputError(f"{path}: not a PLY file: the first line is not 'ply' (header line 1); "
-                         "give a PLY file or use the .pcd suffix for PCD")
+        raise InputError(
+            f"{path}: not a PLY file: the first line is not 'ply' (header line 1); "
+            "give a PLY file or use the .pcd suffix for PCD"
+        )
     if marker < 0:
         last_line = raw.count(b"\n") + 1
-        raise InputError(f"{path}: the header has no end_header line (header line {last_line}); "
-                         "end the header with 'end_header'")
+        raise InputError(
+            f"{path}: the header has no end_header line (header line {last_line}); end the header with 'end_header'"
+        )
     newline = raw.find(b"\n", marker)
     body = len(raw) if newline < 0 else newline + 1
     lines = raw[:marker].decode("latin-1").splitlines()
@@ -642,31 +741,41 @@ def _parse_ply_header(path: Path, raw: bytes) -> tuple[str, list[_PlyElement], i
             continue
         if words[0] == "format":
             if len(words) < 2 or words[1] not in _PLY_FORMATS:
-                raise InputError(f"{path}: unknown PLY format {' '.join(words[1:2])!r} (header line {number}); "
-                                 "use ascii, binary_little_endian or binary_big_endian")
+                raise InputError(
+                    f"{path}: unknown PLY format {' '.join(words[1:2])!r} (header line {number}); "
+                    "use ascii, binary_little_endian or binary_big_endian"
+                )
             fmt = words[1]
         elif words[0] == "element":
             if len(words) != 3 or not words[2].isdigit():
-                raise InputError(f"{path}: bad element line {line.strip()[:60]!r} (header line {number}); "
-                                 "write 'element NAME COUNT'")
+                raise InputError(
+                    f"{path}: bad element line {line.strip()[:60]!r} (header line {number}); write 'element NAME COUNT'"
+                )
             elements.append(_PlyElement(words[1], int(words[2]), number, []))
         elif words[0] == "property":
             if not elements:
-                raise InputError(f"{path}: a property before any element (header line {number}); "
-                                 "put 'element NAME COUNT' first")
+                raise InputError(
+                    f"{path}: a property before any element (header line {number}); put 'element NAME COUNT' first"
+                )
             if len(words) == 5 and words[1] == "list" and words[2] in _PLY_TYPES and words[3] in _PLY_TYPES:
                 elements[-1].properties.append((words[4], _PLY_TYPES[words[3]], _PLY_TYPES[words[2]]))
             elif len(words) == 3 and words[1] in _PLY_TYPES:
                 elements[-1].properties.append((words[2], _PLY_TYPES[words[1]], None))
             else:
-                raise InputError(f"{path}: bad property line {line.strip()[:60]!r} (header line {number}); "
-                                 f"write 'property TYPE NAME' with TYPE one of {', '.join(sorted(_PLY_TYPES))}")
+                raise InputError(
+                    f"{path}: bad property line {line.strip()[:60]!r} (header line {number}); "
+                    f"write 'property TYPE NAME' with TYPE one of {', '.join(sorted(_PLY_TYPES))}"
+                )
         else:
-            raise InputError(f"{path}: unknown header line {line.strip()[:60]!r} (header line {number}); "
-                             "a PLY header holds format, comment, obj_info, element and property lines")
+            raise InputError(
+                f"{path}: unknown header line {line.strip()[:60]!r} (header line {number}); "
+                "a PLY header holds format, comment, obj_info, element and property lines"
+            )
     if fmt is None:
-        raise InputError(f"{path}: the header has no format line (header line 2); "
-                         "add 'format binary_little_endian 1.0' or 'format ascii 1.0'")
+        raise InputError(
+            f"{path}: the header has no format line (header line 2); "
+            "add 'format binary_little_endian 1.0' or 'format ascii 1.0'"
+        )
     return fmt, elements, body, len(lines) + 1
 
 
@@ -693,23 +802,35 @@ def read_ply(path: str | Path, frame: str = "camera") -> PointCloud:
     fmt, elements, body, header_lines = _parse_ply_header(path, raw)
     vertex = next((e for e in elements if e.name == "vertex"), None)
     if vertex is None:
-        raise InputError(f"{path}: the header has no vertex element (header line {header_lines}); "
-                         "add 'element vertex N' with x, y, z properties")
+        raise InputError(
+            f"{path}: the header has no vertex element (header line {header_lines}); "
+            "add 'element vertex N' with x, y, z properties"
+        )
     names = {name for name, _, _ in vertex.properties}
     for axis in ("x", "y", "z"):
         if axis not in names:
-            raise InputError(f"{path}: the vertex element has no {axis!r} property (header line {vertex.line}); "
-                             "give the vertices x, y and z")
+            raise InputError(
+                f"{path}: the vertex element has no {axis!r} property (header line {vertex.line}); "
+                "give the vertices x, y and z"
+            )
     if not vertex.is_fixed():
-        raise InputError(f"{path}: the vertex element has a list property (header line {vertex.line}); "
-                         "give the vertices scalar properties only")
+        raise InputError(
+            f"{path}: the vertex element has a list property (header line {vertex.line}); "
+            "give the vertices scalar properties only"
+        )
     wanted = {"vertex", "camera"}
-    tables = (_ply_ascii(path, raw, elements, body, header_lines, wanted) if fmt == "ascii"
-              else _ply_binary(path, raw, elements, body, _PLY_FORMATS[fmt], wanted))
+    tables = (
+        _ply_ascii(path, raw, elements, body, header_lines, wanted)
+        if fmt == "ascii"
+        else _ply_binary(path, raw, elements, body, _PLY_FORMATS[fmt], wanted)
+    )
     table = tables["vertex"]
     xyz = np.column_stack([table["x"], table["y"], table["z"]]).astype(float)
-    normals = (np.column_stack([table[n] for n in _PLY_NORMALS]).astype(float)
-               if all(n in names for n in _PLY_NORMALS) else None)
+    normals = (
+        np.column_stack([table[n] for n in _PLY_NORMALS]).astype(float)
+        if all(n in names for n in _PLY_NORMALS)
+        else None
+    )
     viewpoints = np.zeros((1, 3))
     camera = tables.get("camera")
     if camera is not None and len(camera) and all(n in camera.dtype.names for n in _PLY_VIEWPOINT):
@@ -720,13 +841,14 @@ def read_ply(path: str | Path, frame: str = "camera") -> PointCloud:
     return _assemble(path, xyz, normals, viewpoints, view_index, frame)
 
 
-def _ply_ascii(path: Path, raw: bytes, elements: list[_PlyElement], body: int, header_lines: int,
-               wanted: set[str]) -> dict[str, np.ndarray]:
+def _ply_ascii(
+    path: Path, raw: bytes, elements: list[_PlyElement], body: int, header_lines: int, wanted: set[str]
+) -> dict[str, np.ndarray]:
     lines = raw[body:].decode("latin-1").splitlines()
     tables: dict[str, np.ndarray] = {}
     start = 0
     for element in elements:
-        rows = lines[start:start + element.count]
+        rows = lines[start : start + element.count]
         if element.name in wanted and element.is_fixed():
             width = len(element.properties)
             tokens = " ".join(rows).split()
@@ -752,21 +874,28 @@ def _explain_ply_ascii(path: Path, rows: list[str], element: _PlyElement, first_
     for index, row in enumerate(rows):
         tokens = row.split()
         if len(tokens) != width:
-            raise InputError(f"{path}: {len(tokens)} values where the {element.name} properties need {width} "
-                             f"({element.name} {index}, file line {first_line + index}); "
-                             "write one value per property on each line")
+            raise InputError(
+                f"{path}: {len(tokens)} values where the {element.name} properties need {width} "
+                f"({element.name} {index}, file line {first_line + index}); "
+                "write one value per property on each line"
+            )
         for token in tokens:
             try:
                 float(token)
             except ValueError:
-                raise InputError(f"{path}: {token[:30]!r} is not a number ({element.name} {index}, file line "
-                                 f"{first_line + index}); write plain decimal numbers") from None
-    raise InputError(f"{path}: the data is truncated: {len(rows)} of {element.count} {element.name} rows "
-                     f"({element.name} {len(rows)}); write the missing rows or fix the element count")
+                raise InputError(
+                    f"{path}: {token[:30]!r} is not a number ({element.name} {index}, file line "
+                    f"{first_line + index}); write plain decimal numbers"
+                ) from None
+    raise InputError(
+        f"{path}: the data is truncated: {len(rows)} of {element.count} {element.name} rows "
+        f"({element.name} {len(rows)}); write the missing rows or fix the element count"
+    )
 
 
-def _ply_binary(path: Path, raw: bytes, elements: list[_PlyElement], body: int, order: str,
-                wanted: set[str]) -> dict[str, np.ndarray]:
+def _ply_binary(
+    path: Path, raw: bytes, elements: list[_PlyElement], body: int, order: str, wanted: set[str]
+) -> dict[str, np.ndarray]:
     tables: dict[str, np.ndarray] = {}
     offset = body
     for element in elements:
@@ -776,9 +905,11 @@ def _ply_binary(path: Path, raw: bytes, elements: list[_PlyElement], body: int, 
             record = _ply_record(element, order)
             available = len(raw) - offset
             if available < record.itemsize * element.count:
-                raise InputError(f"{path}: the binary data is truncated: {element.count} {element.name} rows of "
-                                 f"{record.itemsize} bytes do not fit in {max(available, 0)} bytes ({element.name} "
-                                 f"{max(available, 0) // max(record.itemsize, 1)}); write the whole file")
+                raise InputError(
+                    f"{path}: the binary data is truncated: {element.count} {element.name} rows of "
+                    f"{record.itemsize} bytes do not fit in {max(available, 0)} bytes ({element.name} "
+                    f"{max(available, 0) // max(record.itemsize, 1)}); write the whole file"
+                )
             if element.name in wanted:
                 tables[element.name] = np.frombuffer(raw, dtype=record, count=element.count, offset=offset)
             offset += record.itemsize * element.count
@@ -819,10 +950,16 @@ def write_ply(path: str | Path, cloud: PointCloud, binary: bool = True) -> None:
         assert cloud.view_index is not None
         columns.append(("view", cloud.view_index, "uint"))
     n = len(cloud)
-    lines = ["ply", f"format {'binary_little_endian' if binary else 'ascii'} 1.0", "comment written by autotrans",
-             f"element vertex {n}", *(f"property {kind} {name}" for name, _, kind in columns),
-             f"element camera {len(cloud.viewpoints)}", *(f"property float {name}" for name in _PLY_VIEWPOINT),
-             "end_header"]
+    lines = [
+        "ply",
+        f"format {'binary_little_endian' if binary else 'ascii'} 1.0",
+        "comment written by autotrans",
+        f"element vertex {n}",
+        *(f"property {kind} {name}" for name, _, kind in columns),
+        f"element camera {len(cloud.viewpoints)}",
+        *(f"property float {name}" for name in _PLY_VIEWPOINT),
+        "end_header",
+    ]
     head = ("\n".join(lines) + "\n").encode("ascii")
     record = np.dtype([(name, "<" + _PLY_TYPES[kind]) for name, _, kind in columns])
     table = np.empty(n, dtype=record)

@@ -183,12 +183,19 @@ def estimate_normals(cloud: PointCloud, radius: float, support_voxel: float = 0.
         ValueError: if ``radius`` is not positive.
     """
     normals = normals_at(cloud, radius, None, support_voxel)
-    return PointCloud(points=cloud.points, frame=cloud.frame, viewpoints=cloud.viewpoints,
-                      view_index=cloud.view_index, normals=normals, stamp=cloud.stamp)
+    return PointCloud(
+        points=cloud.points,
+        frame=cloud.frame,
+        viewpoints=cloud.viewpoints,
+        view_index=cloud.view_index,
+        normals=normals,
+        stamp=cloud.stamp,
+    )
 
 
-def normals_at(cloud: PointCloud, radius: float, indices: np.ndarray | None = None,
-               support_voxel: float = 0.0) -> np.ndarray:
+def normals_at(
+    cloud: PointCloud, radius: float, indices: np.ndarray | None = None, support_voxel: float = 0.0
+) -> np.ndarray:
     """The normals :func:`estimate_normals` gives, for the points at ``indices`` only.
 
     Neighbours still come from the whole cloud (the point's own view), so the result for a point is
@@ -221,8 +228,9 @@ def normals_at(cloud: PointCloud, radius: float, indices: np.ndarray | None = No
     return normals
 
 
-def _view_normals(points: np.ndarray, queries: np.ndarray | None, viewpoint: np.ndarray, radius: float,
-                  support_voxel: float) -> np.ndarray:
+def _view_normals(
+    points: np.ndarray, queries: np.ndarray | None, viewpoint: np.ndarray, radius: float, support_voxel: float
+) -> np.ndarray:
     """Oriented PCA normals at ``queries`` (None: at every point) from one camera's ``points``."""
     count = len(points)
     origin = points.mean(axis=0)
@@ -262,8 +270,7 @@ def _view_normals(points: np.ndarray, queries: np.ndarray | None, viewpoint: np.
 def _neighbour_sums(queries: np.ndarray, sources: np.ndarray, values: np.ndarray, radius: float) -> np.ndarray:
     """For each query, the sum of ``values`` over the sources within ``radius`` (a sparse product)."""
     pairs = cKDTree(queries).sparse_distance_matrix(cKDTree(sources), radius, output_type="ndarray")
-    links = scipy.sparse.coo_array((np.ones(len(pairs)), (pairs["i"], pairs["j"])),
-                                   shape=(len(queries), len(sources)))
+    links = scipy.sparse.coo_array((np.ones(len(pairs)), (pairs["i"], pairs["j"])), shape=(len(queries), len(sources)))
     return links @ values
 
 

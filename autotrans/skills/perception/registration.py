@@ -21,8 +21,9 @@ def register_views(views: Sequence[PointCloud], lo: Sequence[float], hi: Sequenc
     return crop_box(merge(views), lo, hi)
 
 
-def register_fixed_cameras(cameras: dict[str, DepthCamera], names: Sequence[str],
-                           config: RegistrationConfig) -> PointCloud:
+def register_fixed_cameras(
+    cameras: dict[str, DepthCamera], names: Sequence[str], config: RegistrationConfig
+) -> PointCloud:
     """Capture the named cameras now and register their clouds on the picking area (robot base frame).
 
     Raises:
@@ -31,5 +32,4 @@ def register_fixed_cameras(cameras: dict[str, DepthCamera], names: Sequence[str]
     missing = [name for name in names if name not in cameras]
     if missing:
         raise InputError(f"camera(s) {', '.join(missing)} not on the robot (it has {', '.join(sorted(cameras))})")
-    return register_views([cameras[name].capture("base") for name in names], config.pick_area_min,
-                          config.pick_area_max)
+    return register_views([cameras[name].capture("base") for name in names], config.pick_area_min, config.pick_area_max)

@@ -64,8 +64,17 @@ def _hit_cylinder(origin, rays, cyl: Cylinder) -> np.ndarray:
     return np.minimum(t_side, t_top)
 
 
-def render(camera, target, shapes, width: int = 320, height: int = 240, fov_deg: float = 45.0,
-           noise: float = 0.0, rng: np.random.Generator | None = None, frame: str = "base") -> PointCloud:
+def render(
+    camera,
+    target,
+    shapes,
+    width: int = 320,
+    height: int = 240,
+    fov_deg: float = 45.0,
+    noise: float = 0.0,
+    rng: np.random.Generator | None = None,
+    frame: str = "base",
+) -> PointCloud:
     """Ray-cast a floor (z = 0) and shapes; return the hit points with the camera as viewpoint."""
     origin = np.asarray(camera, float)
     rays = camera_rays(origin, target, width, height, fov_deg)
@@ -83,16 +92,25 @@ def render(camera, target, shapes, width: int = 320, height: int = 240, fov_deg:
 
 
 BOX = Box((0.55, -0.03, 0.0), (0.61, 0.02, 0.08))
-CYLINDER = Cylinder((0.60, 0.15, ), 0.035, 0.10)
+CYLINDER = Cylinder(
+    (
+        0.60,
+        0.15,
+    ),
+    0.035,
+    0.10,
+)
 CAMERA = (0.0, 0.0, 0.9)
 TARGET = (0.6, 0.05, 0.0)
 
 
-def floor_scene(width: int = 240, height: int = 180, fov_deg: float = 25.0,
-                rng: np.random.Generator | None = None) -> PointCloud:
+def floor_scene(
+    width: int = 240, height: int = 180, fov_deg: float = 25.0, rng: np.random.Generator | None = None
+) -> PointCloud:
     """A box and a cylinder on the floor, seen from a camera 0.9 m up, 0.6 m behind them."""
-    return render(CAMERA, TARGET, [BOX, CYLINDER], width, height, fov_deg=fov_deg, noise=0.0005 if rng else 0.0,
-                  rng=rng)
+    return render(
+        CAMERA, TARGET, [BOX, CYLINDER], width, height, fov_deg=fov_deg, noise=0.0005 if rng else 0.0, rng=rng
+    )
 
 
 def grasp_on_shapes(grasps, shapes, hand_depth: float, margin: float = 0.01, samples: int = 7) -> np.ndarray:

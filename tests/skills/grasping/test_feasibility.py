@@ -13,8 +13,9 @@ CONFIG = Config()
 
 
 def floor_and_can(rng: np.random.Generator, center=(1.1, 0.0), height=0.1, radius=0.03) -> np.ndarray:
-    floor = np.column_stack([rng.uniform(0.8, 1.6, 20000), rng.uniform(-0.5, 0.5, 20000),
-                             rng.normal(0.0, 0.001, 20000)])
+    floor = np.column_stack(
+        [rng.uniform(0.8, 1.6, 20000), rng.uniform(-0.5, 0.5, 20000), rng.normal(0.0, 0.001, 20000)]
+    )
     angle = rng.uniform(0, 2 * np.pi, 2000)
     z = rng.uniform(0, height, 2000)
     can = np.column_stack([center[0] + radius * np.cos(angle), center[1] + radius * np.sin(angle), z])
@@ -27,8 +28,9 @@ def grasp_at(position, approach=(0.0, 0.0, -1.0), closing=(0.0, 1.0, 0.0), width
     c = np.asarray(closing, dtype=float)
     c -= a * (c @ a)
     c /= np.linalg.norm(c)
-    return Grasp(position=np.asarray(position, dtype=float), rotation=np.column_stack([a, c, np.cross(a, c)]),
-                 width=width)
+    return Grasp(
+        position=np.asarray(position, dtype=float), rotation=np.column_stack([a, c, np.cross(a, c)]), width=width
+    )
 
 
 @pytest.fixture(scope="module")
@@ -102,12 +104,14 @@ def test_results_are_sorted_by_rank(scene):
 def test_wider_margin_can_make_a_grasp_collide(scene):
     grasp = grasp_at((1.1, 0.0, 0.11), width=0.04)
     wall = np.array([1.1, 0.035 + CONFIG.gripper.finger_width / 2, 0.08])
-    narrow_scene = CollisionScene.from_config(CONFIG, cloud=floor_and_can(np.random.default_rng(0)),
-                                              bin_box=(wall, (0.05, 0.004, 0.02)))
+    narrow_scene = CollisionScene.from_config(
+        CONFIG, cloud=floor_and_can(np.random.default_rng(0)), bin_box=(wall, (0.05, 0.004, 0.02))
+    )
     assert len(feasible_grasps([grasp], narrow_scene, 0.0, CONFIG.rank)) == 1  # opens to 5 cm
     wide = dataclasses.replace(CONFIG, feasibility=dataclasses.replace(CONFIG.feasibility, width_margin=0.03))
-    wide_scene = CollisionScene.from_config(wide, cloud=floor_and_can(np.random.default_rng(0)),
-                                            bin_box=(wall, (0.05, 0.004, 0.02)))
+    wide_scene = CollisionScene.from_config(
+        wide, cloud=floor_and_can(np.random.default_rng(0)), bin_box=(wall, (0.05, 0.004, 0.02))
+    )
     assert feasible_grasps([grasp], wide_scene, 0.0, CONFIG.rank) == []
 
 

@@ -56,8 +56,10 @@ def test_grasps_are_ranked_well_formed_and_explained(floor_result, floor):
     counts = floor_result.counts
     assert counts["seeds"] == 500 and counts["hypotheses"] == 4000
     assert counts["valid"] == counts["scored"] + counts["width_out_of_range"]
-    assert counts["palm_collision"] + counts["no_free_placement"] + counts["empty_closing_region"] \
-        + counts["valid"] == counts["hypotheses"]
+    assert (
+        counts["palm_collision"] + counts["no_free_placement"] + counts["empty_closing_region"] + counts["valid"]
+        == counts["hypotheses"]
+    )
     assert counts["normals_estimated"] == counts["processed_points"]  # 500 seeds read most of this cloud
 
 
@@ -70,8 +72,9 @@ def test_few_seeds_estimate_normals_only_where_they_are_read(floor):
 def test_same_seed_same_grasps_other_seed_other_grasps(floor, floor_result):
     again = detect(floor, seed=0)
     assert [g.score for g in again.grasps] == [g.score for g in floor_result.grasps]
-    assert np.array_equal(np.array([g.position for g in again.grasps]),
-                          np.array([g.position for g in floor_result.grasps]))
+    assert np.array_equal(
+        np.array([g.position for g in again.grasps]), np.array([g.position for g in floor_result.grasps])
+    )
     other = detect(floor, seed=1)
     assert [g.score for g in other.grasps] != [g.score for g in floor_result.grasps]
 
@@ -86,8 +89,12 @@ def test_detection_works_in_any_frame(floor):
     result = detect(moved)
     assert all(g.frame == "camera" for g in result.grasps)
     inverse = np.linalg.inv(T)
-    back = [dataclasses.replace(g, position=inverse[:3, :3] @ g.position + inverse[:3, 3],
-                                rotation=inverse[:3, :3] @ g.rotation) for g in result.grasps]
+    back = [
+        dataclasses.replace(
+            g, position=inverse[:3, :3] @ g.position + inverse[:3, 3], rotation=inverse[:3, :3] @ g.rotation
+        )
+        for g in result.grasps
+    ]
     on = on_objects(back)
     assert on[:10].all() and on.sum() >= 40
 
@@ -103,8 +110,19 @@ def test_wrong_viewpoint_is_worse_than_the_right_one(floor, floor_result):
 
 def test_two_merged_views_give_fully_antipodal_grasps(floor_result):
     # The paper's floor pick: two fixed cameras at the front sides, clouds merged in the base frame.
-    views = [render((0.0, side, 0.9), (0.6, 0.05, 0.0), [BOX, CYLINDER], 200, 150, fov_deg=25.0, noise=0.0005,
-                    rng=np.random.default_rng(i)) for i, side in enumerate((0.4, -0.4))]
+    views = [
+        render(
+            (0.0, side, 0.9),
+            (0.6, 0.05, 0.0),
+            [BOX, CYLINDER],
+            200,
+            150,
+            fov_deg=25.0,
+            noise=0.0005,
+            rng=np.random.default_rng(i),
+        )
+        for i, side in enumerate((0.4, -0.4))
+    ]
     result = detect(merge(views))
     assert result.counts["full_antipodal"] > 0 and floor_result.counts["full_antipodal"] == 0
     top = result.grasps[:10]
@@ -175,8 +193,9 @@ def test_table_mug_gives_hundreds_of_candidates_mostly_on_the_mug(table_mug):
 
 
 def test_inconsistent_configuration_is_refused_in_one_go():
-    config = dataclasses.replace(CONFIG.grasping, init_bite=0.07, workspace_min=(1.0, 0.0, 0.0),
-                                 workspace_max=(0.0, 1.0, 1.0))
+    config = dataclasses.replace(
+        CONFIG.grasping, init_bite=0.07, workspace_min=(1.0, 0.0, 0.0), workspace_max=(0.0, 1.0, 1.0)
+    )
     with pytest.raises(InputError) as error:
         detect(PointCloud(points=np.zeros((3, 3))), config=config)
     assert len(error.value.problems) == 2

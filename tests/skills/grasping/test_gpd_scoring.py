@@ -91,8 +91,14 @@ def test_bite_saturates_at_the_pad_length():
 
 
 def test_all_zero_weights_are_refused():
-    config = dataclasses.replace(ONE_ORIENTATION, weight_antipodal=0.0, weight_support=0.0, weight_bite=0.0,
-                                 weight_clearance=0.0, weight_aperture=0.0)
+    config = dataclasses.replace(
+        ONE_ORIENTATION,
+        weight_antipodal=0.0,
+        weight_support=0.0,
+        weight_bite=0.0,
+        weight_clearance=0.0,
+        weight_aperture=0.0,
+    )
     with pytest.raises(InputError):
         score_candidates(cand._empty_set("base"), PointCloud(points=np.zeros((0, 3))), config, GRIPPER)
 

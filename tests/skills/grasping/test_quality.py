@@ -112,8 +112,7 @@ def test_grasp_wider_than_the_max_width_fails():
 
 def test_contacts_farther_apart_than_the_max_width_are_empty():
     wide_hand = dataclasses.replace(GRIPPER, outer_diameter=0.125)  # opens 0.105 but max_width stays 0.085
-    (quality,) = evaluate_grasps([_grasp([-0.047, 0.0, 0.05], width=0.08)], [_box((0.04, 0.095, 0.1))],
-                                 wide_hand)
+    (quality,) = evaluate_grasps([_grasp([-0.047, 0.0, 0.05], width=0.08)], [_box((0.04, 0.095, 0.1))], wide_hand)
     assert quality.empty and quality.mu_min is None
     assert quality.contacts is not None
 
@@ -130,8 +129,9 @@ def test_batch_keeps_order_and_matches_single_evaluation():
 
 def test_friction_set_comes_from_config():
     config = dataclasses.replace(QualityConfig(), friction_coefficients=(0.5, 1.0))
-    (quality,) = evaluate_grasps([_grasp([-0.0375, 0.0, 0.06], _tilted(20.0), 0.065)], [_cylinder()], GRIPPER,
-                                 config=config)
+    (quality,) = evaluate_grasps(
+        [_grasp([-0.0375, 0.0, 0.06], _tilted(20.0), 0.065)], [_cylinder()], GRIPPER, config=config
+    )
     assert quality.mu_min == 0.5
 
 
@@ -143,8 +143,11 @@ def test_average_precision_of_a_hand_made_ranking():
     ranking = [_q(0.2), _q(None), _q(0.6), _q(1.2)]
     result = average_precision(ranking, mus=(0.4, 0.8, 1.2), top_k=4)
     # precision@k for k = 1..4: mu 0.4: 1, 1/2, 1/3, 1/4; mu 0.8: 1, 1/2, 2/3, 2/4; mu 1.2: 1, 1/2, 2/3, 3/4
-    by_hand = {0.4: (1 + 1 / 2 + 1 / 3 + 1 / 4) / 4, 0.8: (1 + 1 / 2 + 2 / 3 + 2 / 4) / 4,
-               1.2: (1 + 1 / 2 + 2 / 3 + 3 / 4) / 4}
+    by_hand = {
+        0.4: (1 + 1 / 2 + 1 / 3 + 1 / 4) / 4,
+        0.8: (1 + 1 / 2 + 2 / 3 + 2 / 4) / 4,
+        1.2: (1 + 1 / 2 + 2 / 3 + 3 / 4) / 4,
+    }
     for mu, value in by_hand.items():
         assert result.ap_by_mu[mu] == pytest.approx(value)
     assert result.ap == pytest.approx(sum(by_hand.values()) / 3)

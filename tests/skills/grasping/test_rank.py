@@ -21,19 +21,23 @@ def make_grasp(width: float, z: float, approach: tuple[float, float, float]) -> 
     helper = np.array([0.0, 1.0, 0.0]) if abs(a[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
     closing = np.cross(a, helper)
     closing /= np.linalg.norm(closing)
-    return Grasp(position=np.array([1.2, 0.0, z]), rotation=np.column_stack([a, closing, np.cross(a, closing)]),
-                 width=width)
+    return Grasp(
+        position=np.array([1.2, 0.0, z]), rotation=np.column_stack([a, closing, np.cross(a, closing)]), width=width
+    )
 
 
-@pytest.mark.parametrize(("width", "expected"), [
-    (0.005, 0.0),      # at alpha
-    (0.085, 0.0),      # at beta
-    (0.0075, 0.5),     # half of gamma from alpha
-    (0.0825, 0.5),     # half of gamma from beta
-    (0.010, 1.0),      # gamma from alpha
-    (0.045, 1.0),      # mid width
-    (0.080, 1.0),      # gamma from beta
-])
+@pytest.mark.parametrize(
+    ("width", "expected"),
+    [
+        (0.005, 0.0),  # at alpha
+        (0.085, 0.0),  # at beta
+        (0.0075, 0.5),  # half of gamma from alpha
+        (0.0825, 0.5),  # half of gamma from beta
+        (0.010, 1.0),  # gamma from alpha
+        (0.045, 1.0),  # mid width
+        (0.080, 1.0),  # gamma from beta
+    ],
+)
 def test_width_term(width, expected):
     assert width_term(width, RANK) == pytest.approx(expected, abs=1e-12)
 
@@ -67,8 +71,12 @@ def test_rank_is_the_product_and_sorting_is_descending():
     w, h, v, r = rank_terms(np.array([0.04, 0.0075]), np.array([0.2, 0.1]), np.array([-1.0, -0.5]), 0.0, RANK)
     np.testing.assert_allclose(r, w * h * v)
     np.testing.assert_allclose(r, [1.0 * 0.025 * 0.25, 0.5 * 0.0125 * 0.125])
-    grasps = [make_grasp(0.04, 0.05, (0, 0, -1)), make_grasp(0.04, 0.2, (0, 0, -1)),
-              make_grasp(0.005, 0.3, (0, 0, -1)), make_grasp(0.04, 0.1, (0, 0, -1))]
+    grasps = [
+        make_grasp(0.04, 0.05, (0, 0, -1)),
+        make_grasp(0.04, 0.2, (0, 0, -1)),
+        make_grasp(0.005, 0.3, (0, 0, -1)),
+        make_grasp(0.04, 0.1, (0, 0, -1)),
+    ]
     ranked = rank_grasps(grasps, 0.0, RANK)
     assert [pair[0] for pair in ranked] == [grasps[1], grasps[3], grasps[0], grasps[2]]
     assert ranked[0][1].rank == pytest.approx(1.0 * 0.025 * 0.25)

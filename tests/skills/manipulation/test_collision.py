@@ -155,9 +155,19 @@ def test_part_poses_follow_the_chain_and_the_opening():
     scene = CollisionScene.from_config(CONFIG)
     f = frames(REACH)
     poses = scene.part_poses(REACH, 0.04)
-    assert set(poses) >= {"shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3", "palm",
-                          "finger_left", "finger_right"}
-    np.testing.assert_allclose(poses["forearm"][:3, 3],
-                               (f[2, :3, 3] + f[3, :3, 3]) / 2 + FOREARM_LATERAL * f[3, :3, 2], atol=1e-12)
+    assert set(poses) >= {
+        "shoulder",
+        "upper_arm",
+        "forearm",
+        "wrist_1",
+        "wrist_2",
+        "wrist_3",
+        "palm",
+        "finger_left",
+        "finger_right",
+    }
+    np.testing.assert_allclose(
+        poses["forearm"][:3, 3], (f[2, :3, 3] + f[3, :3, 3]) / 2 + FOREARM_LATERAL * f[3, :3, 2], atol=1e-12
+    )
     gap = np.linalg.norm(poses["finger_left"][:3, 3] - poses["finger_right"][:3, 3])
     assert gap == pytest.approx(0.04 + CONFIG.gripper.finger_width)

@@ -14,13 +14,16 @@ def angle_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(np.mod(a - b + np.pi, 2 * np.pi) - np.pi).max(axis=-1)
 
 
-@pytest.mark.parametrize(("q", "p"), [
-    ([0, 0, 0, 0, 0, 0], (-1.18430, -0.25614, 0.01160)),
-    ([0, 0, 1, 0, 1, 0], (-0.86578, -0.21376, -0.48207)),
-    ([0, -np.pi / 2, 0, -np.pi / 2, 0, 0], (0.0, -0.25614, 1.42730)),
-    ([0.3, -1.2, 1.5, -1.9, -1.57, 0.4], (-0.79877, -0.41877, 0.43980)),
-    ([0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0], (-0.6880, -0.1639, 0.6471)),
-])
+@pytest.mark.parametrize(
+    ("q", "p"),
+    [
+        ([0, 0, 0, 0, 0, 0], (-1.18430, -0.25614, 0.01160)),
+        ([0, 0, 1, 0, 1, 0], (-0.86578, -0.21376, -0.48207)),
+        ([0, -np.pi / 2, 0, -np.pi / 2, 0, 0], (0.0, -0.25614, 1.42730)),
+        ([0.3, -1.2, 1.5, -1.9, -1.57, 0.4], (-0.79877, -0.41877, 0.43980)),
+        ([0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0], (-0.6880, -0.1639, 0.6471)),
+    ],
+)
 def test_forward_matches_reference_table(q, p):
     pose = kin.forward(np.array(q, dtype=float))
     assert pose.shape == (4, 4)
@@ -96,11 +99,14 @@ def test_generic_pose_has_eight_solutions_in_branch_order():
     assert len({tuple(np.round(s, 6)) for s in solutions}) == 8
 
 
-@pytest.mark.parametrize(("q", "hint_is_free"), [
-    ([0, -np.pi / 2, 0, -np.pi / 2, 0, 0], False),  # stretched straight up: only q6 = 0 keeps the elbow in reach
-    ([0.4, -1.0, 1.2, -0.7, 0.0, 0.0], True),
-    ([0.4, -1.0, 1.2, -0.7, np.pi, 0.3], True),
-])
+@pytest.mark.parametrize(
+    ("q", "hint_is_free"),
+    [
+        ([0, -np.pi / 2, 0, -np.pi / 2, 0, 0], False),  # stretched straight up: only q6 = 0 keeps the elbow in reach
+        ([0.4, -1.0, 1.2, -0.7, 0.0, 0.0], True),
+        ([0.4, -1.0, 1.2, -0.7, np.pi, 0.3], True),
+    ],
+)
 def test_wrist_singularity_still_gives_exact_solutions(q, hint_is_free):
     q = np.array(q, dtype=float)
     pose = kin.forward(q)

@@ -22,8 +22,9 @@ def brute_force_normals(points: np.ndarray, viewpoint: np.ndarray, radius: float
 
 def test_crop_box_keeps_inside_points_with_their_fields():
     points = np.array([[0, 0, 0], [1, 1, 1], [0.5, 0.5, 0.5], [2, 0, 0]], float)
-    cloud = PointCloud(points=points, viewpoints=[[0, 0, 5], [5, 0, 0]], view_index=[0, 1, 1, 0],
-                       normals=np.eye(3)[[0, 1, 2, 0]])
+    cloud = PointCloud(
+        points=points, viewpoints=[[0, 0, 5], [5, 0, 0]], view_index=[0, 1, 1, 0], normals=np.eye(3)[[0, 1, 2, 0]]
+    )
     out = pc.crop_box(cloud, (0, 0, 0), (1, 1, 1))
     assert np.array_equal(out.points, points[:3])
     assert out.view_index.tolist() == [0, 1, 1]
