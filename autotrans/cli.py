@@ -201,8 +201,8 @@ def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
     """Detect grasps in a point-cloud file and print them with the time of each stage."""
     import numpy as np
 
+    from autotrans.interfaces import PointCloud
     from autotrans.randomness import RandomStreams
-    from autotrans.robot import PointCloud
     from autotrans.skills.grasping.detector import STAGES, check_config, detect_grasps
     from autotrans.skills.grasping.scoring import PART_NAMES
     from autotrans.skills.perception.cloud_io import read_cloud

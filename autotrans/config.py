@@ -482,7 +482,7 @@ class QualityConfig:
 
 @dataclass(frozen=True)
 class SimModelConfig:
-    """Geometry and masses of the primitive robot model that ``autotrans.sim.robot_model`` writes as URDF.
+    """Geometry and masses of the primitive robot model that ``autotrans.sim.urdf`` writes as URDF.
 
     Sources: ur_description (UR10 link masses, shoulder and elbow offsets), Robotiq's 2F-85 sheet; the
     chassis split and the palm block are ours (REFERENCE.md, "UR10", "Gripper").

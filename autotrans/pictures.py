@@ -17,7 +17,7 @@ from PIL import Image, ImageDraw
 
 from autotrans.config import GripperConfig
 from autotrans.files import save_image_atomic
-from autotrans.robot import Grasp, PointCloud
+from autotrans.interfaces import Grasp, PointCloud
 
 
 def _view(eye: np.ndarray, target: np.ndarray, up_hint: np.ndarray) -> np.ndarray:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import statistics
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,14 +19,13 @@ import report  # benchmarks/report.py, beside this script
 import scipy
 
 from autotrans.config import Config
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 from autotrans.skills.grasping.detector import STAGES, detect_grasps
+from autotrans.skills.perception import synthetic as grasp_scenes
 from autotrans.skills.perception.cloud_io import read_cloud
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / ".." / "shared" / "data" / "table_mug.pcd"
-sys.path.insert(0, str(REPO / "tests" / "skills" / "grasping"))  # the synthetic scene renderer the tests use
-import grasp_scenes  # noqa: E402
 
 
 def synthetic_d415_cloud() -> PointCloud:

@@ -23,7 +23,7 @@ import trimesh
 from arm_poses import tool_down
 
 from autotrans.config import Config
-from autotrans.robot import JointTrajectory
+from autotrans.interfaces import JointTrajectory
 from autotrans.sim.objects import OBJECT_SETS
 from autotrans.sim.session import SimSession, open_session
 from autotrans.skills.grasping.detector import STAGES, detect_grasps

@@ -15,7 +15,7 @@ import numpy as np
 import report  # benchmarks/report.py, beside this script
 
 from autotrans.config import Config
-from autotrans.robot import Grasp
+from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.feasibility import feasible_grasps
 from autotrans.skills.manipulation import kinematics as kin
 from autotrans.skills.manipulation.collision import CollisionScene, octree_from_points

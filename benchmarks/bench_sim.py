@@ -25,8 +25,9 @@ import report  # benchmarks/report.py, beside this script
 from arm_poses import tool_down
 
 from autotrans.config import Config
-from autotrans.robot import JointTrajectory, Pose2D
+from autotrans.interfaces import JointTrajectory, Pose2D
 from autotrans.sim.session import open_session
+from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
 
 TARGETS = {"driving": 20.0, "manipulating": 3.0}
@@ -58,7 +59,7 @@ def _timed(world: World, seconds: float, before, after=lambda i: None) -> float:
 def bench_driving(config: Config, seconds: float) -> dict[str, float]:
     """Real-time factor while the base drives a slalom between walls."""
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         _walls(world)
         world.step_for(0.5)
         control_hz = config.engine.tick_rate_hz

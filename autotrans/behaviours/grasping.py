@@ -17,7 +17,7 @@ from py_trees.common import Status
 from autotrans.behaviours.base import Action
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
-from autotrans.robot import Grasp, PointCloud, Robot
+from autotrans.interfaces import Grasp, PointCloud, Robot
 from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
 from autotrans.skills.manipulation.collision import CollisionScene

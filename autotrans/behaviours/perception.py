@@ -13,7 +13,7 @@ from autotrans.behaviours.base import Action
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
 from autotrans.errors import InputError
-from autotrans.robot import PointCloud, Robot
+from autotrans.interfaces import PointCloud, Robot
 from autotrans.skills.perception.registration import register_fixed_cameras
 
 

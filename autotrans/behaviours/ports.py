@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from autotrans.robot import Pose2D
+from autotrans.interfaces import Pose2D
 
 
 class PortError(ValueError):

@@ -8,7 +8,7 @@ from py_trees.common import Status
 
 from autotrans.behaviours.base import Action
 from autotrans.behaviours.ports import Direction, Port, input_port
-from autotrans.robot import Clock
+from autotrans.interfaces import Clock
 
 
 class AlwaysSuccess(Action):

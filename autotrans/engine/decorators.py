@@ -18,7 +18,7 @@ from py_trees.common import Status
 
 from autotrans.behaviours.base import Decorator
 from autotrans.behaviours.ports import input_port
-from autotrans.robot import Clock
+from autotrans.interfaces import Clock
 
 TickGenerator = typing.Generator[py_trees.behaviour.Behaviour, None, Status]
 

@@ -25,8 +25,8 @@ from py_trees.common import Status
 
 from autotrans.config import Config
 from autotrans.engine.loader import LoadedTree
+from autotrans.interfaces import Pose2D
 from autotrans.randomness import RandomStreams
-from autotrans.robot import Pose2D
 
 
 class PlainClock:

@@ -1,4 +1,4 @@
-"""The UR10's trajectory controller on PyBullet; implements ``autotrans.robot.Arm``.
+"""The UR10's trajectory controller on PyBullet; implements ``autotrans.interfaces.Arm``.
 
 A trajectory is followed by interpolating its waypoints linearly, one reference per physics step.
 Each step the joints' velocity motors (torque-limited by ArmConfig's efforts) get the reference
@@ -16,10 +16,10 @@ import numpy as np
 import pybullet as p
 
 from autotrans.config import ArmConfig, SimConfig
-from autotrans.robot import JointState, JointTrajectory
+from autotrans.interfaces import JointState, JointTrajectory
 
 if TYPE_CHECKING:
-    from autotrans.sim.robot import SimRobot
+    from autotrans.sim.simulated_robot import SimRobot
 
 
 class SimArm:

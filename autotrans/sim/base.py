@@ -20,16 +20,16 @@ import numpy as np
 import pybullet as p
 
 from autotrans.config import BaseConfig, SimConfig
-from autotrans.robot import Pose2D, wrap_angle
+from autotrans.interfaces import Pose2D, wrap_angle
 
 if TYPE_CHECKING:
-    from autotrans.sim.robot import SimRobot
+    from autotrans.sim.simulated_robot import SimRobot
 
 _SNAP = 1e-9
 
 
 class SimBase:
-    """Velocity commands with limits and a caster-like lag; implements ``autotrans.robot.Base``."""
+    """Velocity commands with limits and a caster-like lag; implements ``autotrans.interfaces.Base``."""
 
     def __init__(self, robot: SimRobot, config: BaseConfig, sim: SimConfig, corner_radius: float) -> None:
         self._robot = robot
@@ -209,7 +209,7 @@ def _clamp(value: float, limit: float) -> float:
 
 
 class SimOdometry:
-    """Wheel odometry that drifts; implements ``autotrans.robot.Odometry``.
+    """Wheel odometry that drifts; implements ``autotrans.interfaces.Odometry``.
 
     The error model (all magnitudes in BaseConfig): a fixed scale error on distance and on turn rate,
     drawn once per world (wheel radius, effective track width), plus random-walk noise whose variance

@@ -1,4 +1,4 @@
-"""The 2F-85-like parallel gripper on PyBullet; implements ``autotrans.robot.Gripper``.
+"""The 2F-85-like parallel gripper on PyBullet; implements ``autotrans.interfaces.Gripper``.
 
 Each pad rides a prismatic joint whose velocity motor moves it at half the closing speed,
 force-limited at the commanded grip force. Once the fingers stop (on an object or at the limit)
@@ -21,7 +21,7 @@ import pybullet as p
 from autotrans.config import GripperConfig, SimConfig
 
 if TYPE_CHECKING:
-    from autotrans.sim.robot import SimRobot
+    from autotrans.sim.simulated_robot import SimRobot
 
 
 class SimGripper:

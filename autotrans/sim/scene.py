@@ -23,7 +23,7 @@ from scipy.spatial.transform import Rotation
 
 from autotrans.config import SceneConfig
 from autotrans.errors import InputError
-from autotrans.robot import Pose2D
+from autotrans.interfaces import Pose2D
 from autotrans.sim.frames import matrix_to_pose, planar_matrix, pose_to_matrix
 from autotrans.sim.objects import OBJECT_SETS, SET_NAMES, ObjectSpec, load_object
 from autotrans.sim.worlds import WorldSpec

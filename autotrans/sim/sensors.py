@@ -22,7 +22,7 @@ import pybullet as p
 
 from autotrans.config import CameraConfig, DisturbanceConfig, DisturbanceProfileConfig, LidarConfig, RobotConfig
 from autotrans.errors import InputError
-from autotrans.robot import LaserScan, PointCloud
+from autotrans.interfaces import LaserScan, PointCloud
 from autotrans.sim import quiet_native_output
 
 PoseFn = Callable[[], np.ndarray]

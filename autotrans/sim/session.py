@@ -17,11 +17,11 @@ from PIL import Image, ImageDraw
 from autotrans.config import Config
 from autotrans.errors import InputError
 from autotrans.files import save_image_atomic
-from autotrans.robot import Pose2D
+from autotrans.interfaces import Pose2D
 from autotrans.sim.disturbances import Wind, wind_for_scene
-from autotrans.sim.robot import SimRobot
 from autotrans.sim.scene import Scene, build_scene
 from autotrans.sim.sensors import robot_sensors
+from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.snapshot import FrameRecorder, render_rgb
 from autotrans.sim.world import World
 from autotrans.sim.worlds import WorldSpec, load_world
@@ -153,7 +153,7 @@ def open_session(
         sim.set_ground_friction(spec.ground_friction)
         scene = build_scene(sim.client, spec, object_set, sim.rng("scene"), pick, drop, config.scene, ground=False)
         start = scene.start if robot_at == "start" else approach_pose(scene, config, robot_at)
-        robot = sim.spawn_robot(start)
+        robot = SimRobot(sim, start)
         lidar, cameras = robot_sensors(
             sim.client,
             robot.base_matrix,

@@ -13,7 +13,6 @@ import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pybullet as p
@@ -21,37 +20,11 @@ import pybullet as p
 from autotrans.config import Config
 from autotrans.errors import InputError
 from autotrans.randomness import RandomStreams
-from autotrans.robot import Pose2D
 from autotrans.sim import quiet_native_output
+from autotrans.sim.clock import SimClock
 from autotrans.sim.frames import pose_to_matrix
 from autotrans.sim.sensors import forget_renderer, prepare_renderer
 from autotrans.sim.worlds import make_ground
-
-if TYPE_CHECKING:
-    from autotrans.sim.robot import SimRobot
-
-
-class SimClock:
-    """Simulated seconds since the world was made; implements ``autotrans.robot.Clock``.
-
-    Time is kept as a count of physics steps so it does not accumulate rounding error.
-    """
-
-    def __init__(self, physics_hz: float) -> None:
-        self._physics_hz = physics_hz
-        self._steps = 0
-
-    def now(self) -> float:
-        """Current simulated time in seconds."""
-        return self._steps / self._physics_hz
-
-    @property
-    def steps(self) -> int:
-        """Physics steps taken so far."""
-        return self._steps
-
-    def _advance(self) -> None:
-        self._steps += 1
 
 
 @dataclass(frozen=True)
@@ -112,7 +85,8 @@ class World:
             # PyBullet's window would end the whole process on a missing X server; refuse first.
             raise InputError("--gui needs a display, and DISPLAY is not set; run without --gui, or under xvfb-run")
         self.clock = SimClock(sim.physics_hz)
-        self.robot: SimRobot | None = None
+        #: Set by the SimRobot built in this world: one robot per world.
+        self.has_robot = False
         self._callbacks: list[Callable[[float], None]] = []
         self._streams = RandomStreams(self.seed)
         self.client: int = p.connect(p.GUI if gui else p.DIRECT)
@@ -153,21 +127,6 @@ class World:
         """
         return self._streams(name)
 
-    # ------------------------------------------------------------------ robot
-
-    def spawn_robot(self, pose: Pose2D) -> SimRobot:
-        """Load the robot at ``pose`` (world frame), arm at its home pose and gripper open.
-
-        Raises:
-            InputError: when a robot is already in this world.
-        """
-        from autotrans.sim.robot import SimRobot
-
-        if self.robot is not None:
-            raise InputError("world: a robot is already spawned; build a new World for another robot")
-        self.robot = SimRobot(self, pose)
-        return self.robot
-
     # ------------------------------------------------------------------ stepping
 
     def add_physics_callback(self, fn: Callable[[float], None]) -> None:
@@ -203,11 +162,6 @@ class World:
         return [
             Contact(c[1], c[2], c[3], c[4], np.array(c[5]), np.array(c[6]), np.array(c[7]), c[8], c[9]) for c in raw
         ]
-
-    @property
-    def collision_count(self) -> int:
-        """Ground truth: how many times the robot's base had to stop against something (0 without a robot)."""
-        return 0 if self.robot is None else self.robot.collision_count
 
     def body_pose(self, body_id: int) -> np.ndarray:
         """The 4x4 world pose of a body's base frame."""

@@ -1,1 +1,1 @@
-"""What the robot can do: numpy/scipy/fcl/trimesh only, on the ports of autotrans.robot."""
+"""What the robot can do: numpy/scipy/fcl/trimesh only, on the ports of autotrans.interfaces."""

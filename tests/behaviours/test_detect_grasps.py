@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-from grasp_scenes import BOX, CYLINDER, floor_scene, grasp_on_shapes
 
 from autotrans.config import Config
+from autotrans.interfaces import PointCloud
 from autotrans.randomness import RandomStreams
-from autotrans.robot import PointCloud
+from autotrans.skills.perception.synthetic import BOX, CYLINDER, floor_scene, grasp_on_shapes
 from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard, tick
 
 CONFIG = Config()

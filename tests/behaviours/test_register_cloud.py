@@ -10,7 +10,7 @@ import pytest
 from autotrans.config import Config
 from autotrans.engine.loader import load
 from autotrans.errors import InputError
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 from autotrans.testing import F, S, make_node, read_blackboard, tick
 
 CONFIG = Config()

@@ -8,7 +8,7 @@ import pytest
 from autotrans.config import Config
 from autotrans.engine.loader import load
 from autotrans.errors import InputError
-from autotrans.robot import Grasp, PointCloud
+from autotrans.interfaces import Grasp, PointCloud
 from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard, tick
 
 CONFIG = Config()

@@ -52,6 +52,6 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path):
 
 
 def read_cloud_like():
-    from autotrans.robot import PointCloud
+    from autotrans.interfaces import PointCloud
 
     return PointCloud(np.random.default_rng(0).uniform(-0.1, 0.1, (200, 3)) + [0, 0, 0.8])

@@ -7,7 +7,7 @@ from py_trees.common import Status
 
 from autotrans.behaviours.base import Action
 from autotrans.behaviours.ports import BOOL, FLOAT, INT, POSE2D, PortError, input_port
-from autotrans.robot import Pose2D
+from autotrans.interfaces import Pose2D
 from autotrans.testing import seed_blackboard
 
 

@@ -1,14 +1,15 @@
 import numpy as np
 import pytest
 
-from autotrans.robot import JointTrajectory, Pose2D
+from autotrans.interfaces import JointTrajectory, Pose2D
+from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
 
 
 def test_arm_follows_a_trajectory_within_limits(config):
     vmax = np.array(config.arm.max_velocity)
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         home = np.array(config.arm.home)
         goal = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.4])
         middle = np.array([1.6, -1.8, 2.0, -1.8, -1.57, 0.2])
@@ -29,7 +30,7 @@ def test_arm_follows_a_trajectory_within_limits(config):
 
 def test_arm_cancel_stops_and_holds(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         robot.arm.follow(JointTrajectory([3.0], [[0.0, -1.2, 1.5, -1.9, -1.57, 0.4]]))
         world.step_for(1.0)
         robot.arm.cancel()

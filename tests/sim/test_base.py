@@ -4,7 +4,8 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from autotrans.robot import JointTrajectory, Pose2D
+from autotrans.interfaces import JointTrajectory, Pose2D
+from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
 
 
@@ -26,7 +27,7 @@ def test_same_seed_same_motion_and_odometry(config):
     traces = []
     for seed in (5, 5, 6):
         with World(config, seed=seed) as world:
-            robot = world.spawn_robot(Pose2D(1.0, 1.0, 0.2))
+            robot = SimRobot(world, Pose2D(1.0, 1.0, 0.2))
             robot.arm.follow(JointTrajectory([1.0], [[0.0, -1.2, 1.5, -1.9, -1.57, 0.4]]))
             traces.append(_drive(world, robot, COMMANDS))
     np.testing.assert_array_equal(traces[0], traces[1])
@@ -36,7 +37,7 @@ def test_same_seed_same_motion_and_odometry(config):
 
 def test_odometry_follows_the_motion_and_drifts(config):
     with World(config, seed=2) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         trace = _drive(world, robot, [(0.5, 0.0, 6.0), (0.3, 0.5, 4.0)])
     truth, odom = trace[-1, :3], trace[-1, 3:]
     travelled = 0.5 * 6.0 + 0.3 * 4.0
@@ -46,7 +47,7 @@ def test_odometry_follows_the_motion_and_drifts(config):
 
 def test_base_drives_at_half_a_metre_per_second(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.7))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.7))
         robot.base.command_velocity(0.5, 0.0)
         world.step_for(2.0)  # acceleration and caster lag
         start, t0 = robot.base_pose(), world.clock.now()
@@ -61,7 +62,7 @@ def test_base_drives_at_half_a_metre_per_second(config):
 
 def test_limits_and_lag(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         robot.base.command_velocity(10.0, -10.0)
         world.step()
         v, w = robot.base.velocity
@@ -82,7 +83,7 @@ def _wall(world, x, half_thickness=0.1, height=0.8):
 
 def test_base_stops_in_front_of_a_wall_and_reports_it(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         wall = _wall(world, 3.0)
         robot.base.command_velocity(0.5, 0.0)
         closest = math.inf
@@ -93,7 +94,7 @@ def test_base_stops_in_front_of_a_wall_and_reports_it(config):
             )
             closest = min([closest, *[pt[8] for pt in points]])
         assert robot.base.in_collision()
-        assert robot.collision_count == 1 and world.collision_count == 1
+        assert robot.collision_count == 1
         assert 0.0 < closest <= 2 * config.sim.base_stop_margin
         front = robot.base_pose().x + config.robot.base_size[0] / 2
         assert 2.9 - 2 * config.sim.base_stop_margin < front < 2.9
@@ -110,7 +111,7 @@ def test_base_stops_in_front_of_a_wall_and_reports_it(config):
 
 def test_base_does_not_push_small_objects(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.033, height=0.12, physicsClientId=world.client)
         can = p.createMultiBody(0.05, shape, basePosition=[2.0, 0.3, 0.06], physicsClientId=world.client)
         world.step_for(0.5)
@@ -124,7 +125,7 @@ def test_base_does_not_push_small_objects(config):
 def test_velocity_follows_the_command_with_the_caster_lag(config):
     tau = config.base.caster_lag
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         robot.base.command_velocity(0.3, 0.0)  # slow enough that the acceleration limit never binds
         for _ in range(int(round(tau * 240))):
             world.physics_step()
@@ -138,7 +139,7 @@ def test_velocity_follows_the_command_with_the_caster_lag(config):
 
 def test_objects_in_the_basket_ride_along_and_do_not_block_the_base(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         basket = robot.link_matrix("basket")[:3, 3]
         shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.033, height=0.12, physicsClientId=world.client)
         can = p.createMultiBody(0.2, shape, basePosition=basket + [0.1, 0.1, 0.2], physicsClientId=world.client)
@@ -153,7 +154,7 @@ def test_objects_in_the_basket_ride_along_and_do_not_block_the_base(config):
 
 def test_base_stops_before_the_arm_reaches_a_tall_wall(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         wall = _wall(world, 3.0, height=3.0)
         home = robot.arm.joint_state().positions
         # At home the arm sticks out past the chassis front: the arm, not the chassis, comes to the wall first.
@@ -180,7 +181,7 @@ def test_the_vertical_normal_threshold_comes_from_the_config(config):
     touched = {}
     for name, cfg in (("default", config), ("strict", strict)):
         with World(cfg, seed=0) as world:
-            robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+            robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
             basket = robot.link_matrix("basket")[:3, 3]
             shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.05] * 3, physicsClientId=world.client)
             p.createMultiBody(

@@ -6,7 +6,8 @@ import numpy as np
 import pybullet as p
 
 from autotrans.config import Config
-from autotrans.robot import Pose2D
+from autotrans.interfaces import Pose2D
+from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
 from autotrans.skills.manipulation.collision import CollisionScene
 
@@ -17,7 +18,7 @@ def test_upper_arm_and_forearm_tubes_match_the_urdf():
     lateral = {"upper_arm": config.arm.shoulder_offset, "forearm": config.arm.shoulder_offset - config.arm.elbow_offset}
     length = {"upper_arm": config.arm.a2, "forearm": config.arm.a3}
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         rng = np.random.default_rng(4)
         for _ in range(5):
             q = rng.uniform(-2.5, 2.5, 6)

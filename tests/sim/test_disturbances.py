@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pybullet as p
 import pytest
-from sim_helpers import add_floor, bare_client
+from bare_client import add_floor, bare_client
 
 from autotrans.config import DisturbanceConfig
 from autotrans.sim.disturbances import Wind, projected_area

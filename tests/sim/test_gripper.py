@@ -1,9 +1,10 @@
 import numpy as np
 import pybullet as p
 import pytest
-from sim_test_helpers import FRONT_SEED, grasp_flange, run_until, solve_near
+from dh_reference import FRONT_SEED, grasp_flange, run_until, solve_near
 
-from autotrans.robot import JointTrajectory, Pose2D
+from autotrans.interfaces import JointTrajectory, Pose2D
+from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
 
 DOWN = np.array([0.0, 0.0, -1.0])
@@ -46,7 +47,7 @@ def _can(world, position, mass, friction=0.5):
 
 def test_close_is_clamped_centred_and_reports_width(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         assert robot.gripper.width() == pytest.approx(config.gripper.max_width, abs=1e-3)
         robot.gripper.close(1000.0)
         assert robot.gripper.force == config.gripper.max_force
@@ -67,7 +68,7 @@ def test_close_is_clamped_centred_and_reports_width(config):
 @pytest.mark.slow
 def test_gripper_lifts_a_can_and_loses_a_heavy_tool_at_low_force(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         can = _can(world, [1.15, 0.0, 0.06], mass=0.35)
         world.step_for(0.5)
         width = _pick(config, world, robot, np.array([1.15, 0.0, 0.13]), force=60.0)
@@ -80,7 +81,7 @@ def test_gripper_lifts_a_can_and_loses_a_heavy_tool_at_low_force(config):
     outcomes = {}
     for force in (20.0, 235.0):
         with World(config, seed=0) as world:
-            robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+            robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
             shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.25, 0.015, 0.015], physicsClientId=world.client)
             handle = p.createMultiBody(2.0, shape, basePosition=[1.15, 0.0, 0.015], physicsClientId=world.client)
             p.changeDynamics(handle, -1, lateralFriction=0.4, physicsClientId=world.client)

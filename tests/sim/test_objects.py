@@ -6,7 +6,7 @@ import numpy as np
 import pybullet as p
 import pytest
 import trimesh
-from sim_helpers import add_floor, bare_client
+from bare_client import add_floor, bare_client
 
 from autotrans.config import SceneConfig
 from autotrans.resources import assets_dir

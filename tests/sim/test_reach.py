@@ -10,10 +10,11 @@ import itertools
 import numpy as np
 import pybullet as p
 import pytest
-from sim_test_helpers import FRONT_SEED, grasp_flange, solve_flange
+from dh_reference import FRONT_SEED, grasp_flange, solve_flange
 
-from autotrans.robot import Pose2D
-from autotrans.sim import robot_model
+from autotrans.interfaces import Pose2D
+from autotrans.sim import urdf
+from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
 
 DOWN = np.array([0.0, 0.0, -1.0])
@@ -37,7 +38,7 @@ CLOSINGS = [np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0])]
 def _clear_of_robot(world, robot, clearance):
     """The smallest distance from any arm or hand link to the base and basket."""
     nearest = np.inf
-    for mover in (*robot_model.ARM_LINKS[1:], *robot_model.HAND_LINKS):
+    for mover in (*urdf.ARM_LINKS[1:], *urdf.HAND_LINKS):
         for fixed in ("base", "basket"):
             points = p.getClosestPoints(
                 robot.body_id,
@@ -75,7 +76,7 @@ def _reachable(config, world, robot, hand_base, floor_clearance=None):
 @pytest.fixture
 def scene(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(2.0, -1.0, 0.4))
+        robot = SimRobot(world, Pose2D(2.0, -1.0, 0.4))
         yield world, robot
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pybullet as p
 import pytest
 import trimesh
-from sim_helpers import bare_client
+from bare_client import bare_client
 
 from autotrans.config import CameraConfig, DisturbanceConfig, LidarConfig, SceneConfig
 from autotrans.errors import InputError

@@ -6,11 +6,11 @@ import pkgutil
 import numpy as np
 import pybullet as p
 import pytest
-from sim_helpers import add_box, add_floor, add_robot_box, bare_client, pose
+from bare_client import add_box, add_floor, add_robot_box, bare_client, pose
 
 from autotrans.config import CameraConfig, DisturbanceConfig, LidarConfig
 from autotrans.errors import InputError
-from autotrans.robot import DepthCamera, Lidar
+from autotrans.interfaces import DepthCamera, Lidar
 from autotrans.sim.sensors import SimDepthCamera, SimLidar, look_at, prepare_renderer
 
 REALISTIC = DisturbanceConfig().realistic

@@ -1,8 +1,8 @@
 from __future__ import annotations
 
 import numpy as np
+from bare_client import add_box, bare_client
 from PIL import Image
-from sim_helpers import add_box, bare_client
 
 from autotrans.sim.scene import build_scene
 from autotrans.sim.snapshot import FrameRecorder, render_rgb, render_snapshot

@@ -4,7 +4,8 @@ import pytest
 
 from autotrans.config import load
 from autotrans.errors import InputError
-from autotrans.robot import Arm, Base, Clock, Gripper, Odometry, Pose2D
+from autotrans.interfaces import Arm, Base, Clock, Gripper, Odometry, Pose2D
+from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
 
 
@@ -35,7 +36,7 @@ def test_control_rate_must_divide_physics_rate():
 
 def test_ports_and_ground_truth(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(1.0, -2.0, 0.3))
+        robot = SimRobot(world, Pose2D(1.0, -2.0, 0.3))
         assert isinstance(robot.base, Base) and isinstance(robot.odometry, Odometry)
         assert isinstance(robot.arm, Arm) and isinstance(robot.gripper, Gripper)
         pose = robot.base_pose()
@@ -47,7 +48,7 @@ def test_ports_and_ground_truth(config):
         with pytest.raises(KeyError):
             robot.link_matrix("nope")
         with pytest.raises(InputError):
-            world.spawn_robot(Pose2D(0.0, 0.0))
+            SimRobot(world, Pose2D(0.0, 0.0))
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.05] * 3, physicsClientId=world.client)
         box = p.createMultiBody(0.2, shape, basePosition=[5.0, 0.0, 0.3], physicsClientId=world.client)
         world.step_for(1.0)
@@ -60,7 +61,7 @@ def test_ports_and_ground_truth(config):
 
 def test_floor_slabs_can_be_treated_as_ground(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[3.0, 2.0, 0.05], physicsClientId=world.client)
         slab = p.createMultiBody(0.0, shape, basePosition=[3.0, 0.0, -0.05], physicsClientId=world.client)
         robot.treat_as_ground(slab)
@@ -95,7 +96,7 @@ def test_a_failing_world_disconnects_its_client(config, monkeypatch):
 @pytest.mark.parametrize("link", ["base", "basket"])
 def test_static_geometry_touches_the_chassis_and_the_basket(config, link):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         centre = robot.link_matrix(link)[:3, 3]
         if link == "basket":  # on its front wall, clear of the deck (the chassis)
             length, _, height = config.robot.basket_size

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pybullet as p
 import pytest
-from sim_helpers import bare_client
+from bare_client import bare_client
 
 from autotrans.config import DisturbanceConfig, LidarConfig
 from autotrans.errors import InputError

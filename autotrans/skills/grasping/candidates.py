@@ -25,7 +25,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from autotrans.config import GraspingConfig, GripperConfig
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 from autotrans.skills.perception import pointcloud
 
 # Rot_y(pi): turns the local frame [normal, binormal, curvature] so that x points into the surface.

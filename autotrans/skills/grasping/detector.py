@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 
 from autotrans.config import GraspingConfig, GripperConfig
 from autotrans.errors import InputError
-from autotrans.robot import Grasp, PointCloud
+from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping import candidates as cand
 from autotrans.skills.grasping.scoring import non_maximum_suppression, score_candidates
 from autotrans.skills.perception import pointcloud

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from autotrans.config import RankConfig
-from autotrans.robot import Grasp
+from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.rank import rank_terms
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.manipulation.kinematics import back_off, base_to_arm, flange_from_grasp, inverse_many

@@ -43,7 +43,7 @@ import numpy as np
 import trimesh
 
 from autotrans.config import GripperConfig, QualityConfig
-from autotrans.robot import Grasp
+from autotrans.interfaces import Grasp
 
 # Numerical slack when comparing an angle with atan(mu), so an exact 0.2-friction case is not lost to rounding.
 _ANGLE_EPS = 1e-9

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from autotrans.config import RankConfig
-from autotrans.robot import Grasp
+from autotrans.interfaces import Grasp
 
 
 @dataclass(frozen=True)

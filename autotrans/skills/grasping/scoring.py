@@ -45,7 +45,7 @@ import numpy as np
 
 from autotrans.config import GraspingConfig, GripperConfig
 from autotrans.errors import InputError
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 from autotrans.skills.grasping.candidates import CandidateSet
 from autotrans.skills.perception.pointcloud import seen_free
 

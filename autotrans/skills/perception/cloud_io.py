@@ -1,6 +1,6 @@
 """Point-cloud files: PCL's PCD (ascii, binary, binary_compressed) and PLY (ascii and binary).
 
-Reading gives an :class:`autotrans.robot.PointCloud`; only positions, normals and viewpoints are kept (colour,
+Reading gives an :class:`autotrans.interfaces.PointCloud`; only positions, normals and viewpoints are kept (colour,
 intensity and other fields are read past). Non-finite points (the NaN holes of organized clouds) are dropped.
 
 Viewpoints. A PCD file's ``VIEWPOINT tx ty tz qw qx qy qz`` is the sensor's pose as PCL stores it
@@ -30,7 +30,7 @@ import numpy as np
 
 from autotrans.errors import InputError
 from autotrans.files import write_atomic
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 
 PCD_ENCODINGS = ("ascii", "binary", "binary_compressed")
 _VIEWS_COMMENT = "# autotrans-viewpoints"

@@ -1,4 +1,4 @@
-"""Operations on :class:`autotrans.robot.PointCloud`: crop, voxelise, transform, merge, surface normals.
+"""Operations on :class:`autotrans.interfaces.PointCloud`: crop, voxelise, transform, merge, surface normals.
 
 Every function returns a new cloud and keeps each point's ``view_index`` (which camera saw it), because
 normals are oriented toward that camera and grasp detection depends on the orientation being right.
@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse
 from scipy.spatial import cKDTree
 
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 
 # Fewer neighbours than this cannot span a plane, so PCA has no normal to give.
 _MIN_PLANE_POINTS = 3

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 from autotrans.config import RegistrationConfig
 from autotrans.errors import InputError
-from autotrans.robot import DepthCamera, PointCloud
+from autotrans.interfaces import DepthCamera, PointCloud
 from autotrans.skills.perception.pointcloud import crop_box, merge
 
 

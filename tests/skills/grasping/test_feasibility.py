@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from autotrans.config import Config
-from autotrans.robot import Grasp
+from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.feasibility import feasible_grasps, grasp_flange_poses
 from autotrans.skills.manipulation import kinematics as kin
 from autotrans.skills.manipulation.collision import CollisionScene

@@ -14,7 +14,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from autotrans.config import Config
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 from autotrans.skills.grasping import candidates as cand
 
 CONFIG = Config()

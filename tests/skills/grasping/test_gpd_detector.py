@@ -3,17 +3,22 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from grasp_scenes import BOX, CYLINDER, floor_scene, grasp_on_shapes, render, shared_data
 
 from autotrans.config import Config
 from autotrans.errors import InputError
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 from autotrans.skills.grasping.detector import STAGES, detect_grasps
 from autotrans.skills.grasping.scoring import PART_NAMES
 from autotrans.skills.perception.cloud_io import read_cloud
 from autotrans.skills.perception.pointcloud import merge, transform
+from autotrans.skills.perception.synthetic import BOX, CYLINDER, floor_scene, grasp_on_shapes, render
 
 CONFIG = Config()
+
+
+def shared_data(start: Path, levels: int) -> Path:
+    """The project's shared data folder, found beside the repository clone."""
+    return start.resolve().parents[levels] / ".." / "shared" / "data"
 
 
 def detect(cloud, seed=0, config=CONFIG.grasping):

@@ -7,7 +7,7 @@ from scipy.spatial import cKDTree
 from test_gpd_candidates import FS, GRIPPER, IDENTITY_LOCAL, ONE_ORIENTATION
 
 from autotrans.errors import InputError
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 from autotrans.skills.grasping import candidates as cand
 from autotrans.skills.grasping.scoring import (
     LABEL_FULL,

@@ -6,7 +6,7 @@ import pytest
 import trimesh
 
 from autotrans.config import Config, GripperConfig, QualityConfig
-from autotrans.robot import Grasp
+from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.quality import GraspQuality, MeshScene, average_precision, evaluate_grasps
 
 GRIPPER = GripperConfig()

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from autotrans.config import RankConfig
-from autotrans.robot import Grasp
+from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.rank import (
     grasp_rank,
     height_term,

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from autotrans.errors import InputError
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 from autotrans.skills.perception.cloud_io import (
     LzfError,
     lzf_compress,

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 from autotrans.skills.perception import pointcloud as pc
 
 

@@ -1,24 +1,30 @@
-"""Synthetic single-view clouds for grasp tests and benchmarks: a pinhole camera ray-cast onto a floor,
-axis-aligned boxes and upright cylinders (exact intersections, so the cloud has real occlusion)."""
+"""Synthetic single-view clouds of known shapes, for grasp tests and benchmarks.
+
+A pinhole camera is ray-cast onto a floor, axis-aligned boxes and upright cylinders (exact
+intersections, so the cloud has real occlusion).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from autotrans.robot import PointCloud
+from autotrans.interfaces import PointCloud
 
 
 @dataclass(frozen=True)
 class Box:
+    """An axis-aligned box standing between its low and high corners (metres)."""
+
     lo: tuple[float, float, float]
     hi: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
 class Cylinder:
+    """An upright cylinder standing on the floor at ``centre``."""
+
     centre: tuple[float, float]
     radius: float
     height: float
@@ -131,8 +137,3 @@ def on_shapes(points: np.ndarray, shapes, margin: float = 0.01) -> np.ndarray:
             radial = np.hypot(points[:, 0] - shape.centre[0], points[:, 1] - shape.centre[1])
             inside |= (radial <= shape.radius + margin) & (points[:, 2] <= shape.height + margin)
     return inside & (points[:, 2] > margin / 2)
-
-
-def shared_data(start: Path, levels: int) -> Path:
-    """The project's shared data folder, found beside the repository clone."""
-    return start.resolve().parents[levels] / ".." / "shared" / "data"

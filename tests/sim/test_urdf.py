@@ -1,30 +1,29 @@
 import numpy as np
 import pybullet as p
-from sim_test_helpers import dh_forward
+from dh_reference import dh_forward
 
 from autotrans.config import Config, load
-from autotrans.robot import Pose2D
-from autotrans.sim import robot_model
+from autotrans.interfaces import Pose2D
+from autotrans.sim import urdf
+from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
 
 
 def test_committed_urdf_matches_the_default_config():
-    committed = robot_model.urdf_path().read_bytes()
-    assert robot_model.build_urdf(Config()).encode("utf-8") == committed, (
-        "regenerate with: python -m autotrans.sim.robot_model"
-    )
+    committed = urdf.urdf_path().read_bytes()
+    assert urdf.build_urdf(Config()).encode("utf-8") == committed, "regenerate with: python -m autotrans.sim.urdf"
 
 
 def test_write_urdf_is_atomic_and_identical(tmp_path):
-    target = robot_model.write_urdf(Config(), tmp_path / "robot.urdf")
-    assert target.read_bytes() == robot_model.urdf_path().read_bytes()
+    target = urdf.write_urdf(Config(), tmp_path / "robot.urdf")
+    assert target.read_bytes() == urdf.urdf_path().read_bytes()
     assert [f.name for f in tmp_path.iterdir()] == ["robot.urdf"]
 
 
 def test_pybullet_flange_matches_standard_dh(config):
     rng = np.random.default_rng(3)
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         for _ in range(20):
             q = rng.uniform(-np.pi, np.pi, 6)
             for index, value in zip(robot.arm_joints, q, strict=True):
@@ -36,7 +35,7 @@ def test_pybullet_flange_matches_standard_dh(config):
 
 def test_base_envelope_and_basket(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         lower, upper = p.getAABB(robot.body_id, robot.base_link, physicsClientId=world.client)
         size = np.subtract(upper, lower)
         # PyBullet pads AABBs by the collision margin; allow it.
@@ -51,7 +50,7 @@ def test_base_envelope_and_basket(config):
 
 def test_camera_frames_look_at_the_target(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(1.0, 2.0, 0.5))
+        robot = SimRobot(world, Pose2D(1.0, 2.0, 0.5))
         base = robot.base_matrix()
         target = base @ np.array([*config.robot.camera_target, 1.0])
         for name in ("left_camera", "right_camera"):
@@ -66,7 +65,7 @@ def test_camera_frames_look_at_the_target(config):
 
 def test_home_pose_is_stowed_over_the_deck_without_self_contact(config):
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         world.step_for(1.0)
         flange = robot.link_matrix("tool0")
         length, width, height = config.robot.base_size
@@ -80,7 +79,7 @@ def test_home_pose_is_stowed_over_the_deck_without_self_contact(config):
 def test_a_config_that_changes_the_model_gets_its_own_urdf():
     config = load(overrides=["robot.base_size=[1.2, 1.0, 0.7]", "arm.mount_xyz=[0.4, 0.0, 0.7]"])
     with World(config, seed=0) as world:
-        robot = world.spawn_robot(Pose2D(0.0, 0.0, 0.0))
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         lower, upper = p.getAABB(robot.body_id, robot.base_link, physicsClientId=world.client)
         np.testing.assert_allclose(np.subtract(upper, lower), (1.2, 1.0, 0.7), atol=0.03)
         np.testing.assert_allclose(robot.link_matrix("arm_base")[:3, 3], (0.4, 0.0, 0.7), atol=1e-9)

@@ -1,6 +1,6 @@
 """The simulated mobile manipulator: the URDF in a World, and every port except the sensors.
 
-``SimRobot`` implements ``autotrans.robot.Robot``; its ``lidar`` and ``cameras`` are attached
+``SimRobot`` implements ``autotrans.interfaces.Robot``; its ``lidar`` and ``cameras`` are attached
 later with ``attach_sensors`` by the sensor code. Collision groups keep the contact pairs few:
 the chassis, the basket, the arm and the hand all collide with the world's dynamic and static
 bodies (PyBullet's filter groups 1 and 2), the arm and the hand with the chassis and the basket
@@ -20,13 +20,14 @@ import numpy as np
 import pybullet as p
 
 from autotrans.config import Config
-from autotrans.robot import DepthCamera, Lidar, Pose2D, wrap_angle
-from autotrans.sim import robot_model
+from autotrans.errors import InputError
+from autotrans.interfaces import DepthCamera, Lidar, Pose2D, wrap_angle
+from autotrans.sim import urdf
 from autotrans.sim.arm import SimArm
 from autotrans.sim.base import SimBase, SimOdometry
+from autotrans.sim.clock import SimClock
 from autotrans.sim.frames import pose_to_matrix
 from autotrans.sim.gripper import SimGripper
-from autotrans.sim.world import SimClock
 
 if TYPE_CHECKING:
     from autotrans.sim.world import World
@@ -54,6 +55,9 @@ class SimRobot:
     """
 
     def __init__(self, world: World, pose: Pose2D) -> None:
+        if world.has_robot:
+            raise InputError("world: a robot is already spawned; build a new World for another robot")
+        world.has_robot = True
         self.world = world
         config = world.config
         client = world.client
@@ -64,13 +68,13 @@ class SimRobot:
             info = p.getJointInfo(self.body_id, index, physicsClientId=client)
             joints[info[1].decode()] = index
             self._links[info[12].decode()] = index
-        self.planar_joints = [joints[name] for name in robot_model.PLANAR_JOINTS]
-        self.arm_joints = [joints[name] for name in robot_model.ARM_JOINTS]
-        self.finger_joints = [joints[name] for name in robot_model.FINGER_JOINTS]
-        self.base_link = self._links[robot_model.BASE_LINK]
+        self.planar_joints = [joints[name] for name in urdf.PLANAR_JOINTS]
+        self.arm_joints = [joints[name] for name in urdf.ARM_JOINTS]
+        self.finger_joints = [joints[name] for name in urdf.FINGER_JOINTS]
+        self.base_link = self._links[urdf.BASE_LINK]
         # The links the base's stop check watches against static bodies (the chassis also against dynamic ones).
         self.static_check_links: frozenset[int] = frozenset(
-            self._links[name] for name in (*robot_model.BODY_LINKS, *robot_model.ARM_LINKS, *robot_model.HAND_LINKS)
+            self._links[name] for name in (*urdf.BODY_LINKS, *urdf.ARM_LINKS, *urdf.HAND_LINKS)
         )
         self.ignored_bodies: set[int] = {self.body_id, world.ground_id}
         self._configure_contacts()
@@ -97,19 +101,19 @@ class SimRobot:
     def _load(self, config: Config) -> int:
         """Load the committed URDF, or, when the config changes the model, one generated for it."""
         flags = p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT | p.URDF_USE_INERTIA_FROM_FILE
-        committed = robot_model.urdf_path()
-        text = robot_model.build_urdf(config)
+        committed = urdf.urdf_path()
+        text = urdf.build_urdf(config)
         if committed.is_file() and committed.read_text(encoding="utf-8") == text:
             return p.loadURDF(str(committed), useFixedBase=True, flags=flags, physicsClientId=self.world.client)
         with tempfile.TemporaryDirectory(prefix="autotrans-robot-") as folder:
-            path = robot_model.write_urdf(config, Path(folder) / robot_model.URDF_NAME)
+            path = urdf.write_urdf(config, Path(folder) / urdf.URDF_NAME)
             return p.loadURDF(str(path), useFixedBase=True, flags=flags, physicsClientId=self.world.client)
 
     def _configure_contacts(self) -> None:
         client = self.world.client
-        groups = {name: (_BODY, _ENVIRONMENT | _ARM | _HAND) for name in robot_model.BODY_LINKS}
-        groups.update({name: (_ARM, _ENVIRONMENT | _BODY) for name in robot_model.ARM_LINKS})
-        groups.update({name: (_HAND, _ENVIRONMENT | _BODY) for name in robot_model.HAND_LINKS})
+        groups = {name: (_BODY, _ENVIRONMENT | _ARM | _HAND) for name in urdf.BODY_LINKS}
+        groups.update({name: (_ARM, _ENVIRONMENT | _BODY) for name in urdf.ARM_LINKS})
+        groups.update({name: (_HAND, _ENVIRONMENT | _BODY) for name in urdf.HAND_LINKS})
         for name, (group, mask) in groups.items():
             p.setCollisionFilterGroupMask(self.body_id, self._links[name], group, mask, physicsClientId=client)
         # The shoulder pillar stands on the arm's base disc: touching by construction.
@@ -117,7 +121,7 @@ class SimRobot:
             self.body_id, self.body_id, self._links["arm_base"], self._links["shoulder"], 0, physicsClientId=client
         )
         self.treat_as_ground(self.world.ground_id)
-        for name in robot_model.FINGER_LINKS:
+        for name in urdf.FINGER_LINKS:
             p.changeDynamics(
                 self.body_id,
                 self._links[name],
@@ -167,7 +171,7 @@ class SimRobot:
 
     def base_matrix(self) -> np.ndarray:
         """The 4x4 world pose of the base frame (origin on the floor under the base centre)."""
-        return self.link_matrix(robot_model.BASE_LINK)
+        return self.link_matrix(urdf.BASE_LINK)
 
     def link_matrix(self, link: str) -> np.ndarray:
         """The 4x4 world pose of the named link's frame, e.g. "base", "tool0", "left_camera".
