@@ -94,7 +94,8 @@ class PointCloud:
         points: (N, 3) positions in ``frame``.
         frame: the frame the points are expressed in.
         viewpoints: (K, 3) positions, in ``frame``, of the cameras that saw the points.
-        view_index: (N,) index into ``viewpoints`` of the camera that saw each point.
+        view_index: (N,) index into ``viewpoints`` of the camera that saw each point; left empty, every
+            point belongs to the first viewpoint.
         normals: (N, 3) unit surface normals pointing toward the camera, when estimated.
         stamp: simulated time of capture.
     """
@@ -102,7 +103,7 @@ class PointCloud:
     points: np.ndarray
     frame: str = "base"
     viewpoints: np.ndarray = field(default_factory=lambda: np.zeros((1, 3)))
-    view_index: np.ndarray | None = None
+    view_index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int32))
     normals: np.ndarray | None = None
     stamp: float = 0.0
 
@@ -111,10 +112,9 @@ class PointCloud:
         viewpoints = np.asarray(self.viewpoints, dtype=float).reshape(-1, 3)
         object.__setattr__(self, "points", points)
         object.__setattr__(self, "viewpoints", viewpoints)
-        view_index = self.view_index
-        if view_index is None:
+        view_index = np.asarray(self.view_index, dtype=np.int32).reshape(-1)
+        if view_index.size == 0:
             view_index = np.zeros(len(points), dtype=np.int32)
-        view_index = np.asarray(view_index, dtype=np.int32).reshape(-1)
         if len(view_index) != len(points):
             raise ValueError(f"view_index has {len(view_index)} entries for {len(points)} points")
         if len(points) and (view_index.min() < 0 or view_index.max() >= len(viewpoints)):

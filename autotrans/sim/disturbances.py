@@ -20,17 +20,16 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as p
-import trimesh
 
 from autotrans.config import DisturbanceConfig
-from autotrans.sim.objects import ObjectSpec
+from autotrans.sim.objects import ObjectSpec, load_mesh
 from autotrans.sim.scene import Scene
 
 
 @cache
 def _hull_area_vectors(collision_mesh: Path) -> np.ndarray:
     """Face normals times face areas (F, 3) of an object's convex hull, in the object frame."""
-    mesh = trimesh.load(collision_mesh, force="mesh", process=False).convex_hull
+    mesh = load_mesh(collision_mesh).convex_hull
     return mesh.face_normals * mesh.area_faces[:, None]
 
 

@@ -17,8 +17,10 @@ centre of mass, so PyBullet's base pose is the object frame.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
+import typing
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -121,6 +123,21 @@ class ObjectSpec:
 Part = tuple[trimesh.Trimesh, str]  # a convex piece and its material
 
 
+def load_mesh(path: Path) -> trimesh.Trimesh:
+    """One mesh file as a single Trimesh, exactly as written (no merging or repair)."""
+    return typing.cast(trimesh.Trimesh, trimesh.load(path, force="mesh", process=False))
+
+
+def _concatenate(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+    """One mesh of several (trimesh types this as any Geometry; of Trimesh parts it makes a Trimesh)."""
+    return typing.cast(trimesh.Trimesh, trimesh.util.concatenate(meshes))
+
+
+def _triple(values: typing.Iterable[float]) -> tuple[float, float, float]:
+    x, y, z = values
+    return (x, y, z)
+
+
 def _cylinder(radius: float, height: float, sections: int = 20) -> trimesh.Trimesh:
     return trimesh.creation.cylinder(radius=radius, height=height, sections=sections)
 
@@ -163,7 +180,7 @@ def _bag(rng: np.random.Generator, size: Sequence[float]) -> tuple[trimesh.Trime
     # The knot: gathered neck and two ears of film, thin enough for the 85 mm gripper.
     neck = _revolve([(0.035, top - 0.03), (0.018, top), (0.014, top + 0.03), (0.022, top + 0.06)], sections=12)
     ears = _box((0.09, 0.012, 0.03), (0.0, 0.0, top + 0.065))
-    visual = trimesh.util.concatenate([body, neck, ears])
+    visual = _concatenate([body, neck, ears])
     return visual, [(body.convex_hull, "plastic_film"), (neck.convex_hull, "plastic_film"), (ears, "plastic_film")]
 
 
@@ -214,7 +231,7 @@ def _long_tool(kind: str, length: float, handle_radius: float) -> tuple[trimesh.
         parts.append((_box((0.004, 0.15, 0.10), (-0.052, 0.0, -0.045)), "steel"))  # the blade, square to the handle
     else:
         raise ValueError(f"unknown long tool {kind!r}")
-    return trimesh.util.concatenate([m for m, _ in parts]), parts
+    return _concatenate([m for m, _ in parts]), parts
 
 
 def _hand_fork() -> tuple[trimesh.Trimesh, list[Part]]:
@@ -227,13 +244,20 @@ def _hand_fork() -> tuple[trimesh.Trimesh, list[Part]]:
     parts: list[Part] = [(grip, "rubber"), (shaft, "steel"), (bridge, "steel")]
     for y in (-0.025, 0.0, 0.025):
         parts.append((_box((0.115, 0.008, 0.005), (0.0575, y, 0.0)), "steel"))
-    return trimesh.util.concatenate([m for m, _ in parts]), parts
+    return _concatenate([m for m, _ in parts]), parts
 
 
 def _fruit(rng: np.random.Generator, diameter: float, oblate: float) -> tuple[trimesh.Trimesh, list[Part]]:
     r = diameter / 2
     fruit = _lumpy_ellipsoid(rng, (r, r, r * (1.0 - oblate)), lumpiness=0.02, subdivisions=2)
     return fruit, [(fruit.convex_hull, "fruit_skin")]
+
+
+def _without_rng(
+    build: Callable[[], tuple[trimesh.Trimesh, list[Part]]],
+) -> Callable[[np.random.Generator], tuple[trimesh.Trimesh, list[Part]]]:
+    """A design's builder for shapes that draw nothing at random."""
+    return lambda _rng: build()
 
 
 @dataclass(frozen=True)
@@ -257,13 +281,21 @@ def _designs() -> dict[str, list[_Design]]:
     garbage: list[_Design] = []
     for i, crushed in enumerate((0.0, 0.0, 0.0, 0.0, 0.5)):
         rest = "upright" if i < 2 else "side"
-        garbage.append(_Design(f"bottle_{i + 1}", "bottle", lambda g, c=crushed: _bottle(c), "plastic", 0.025, rest))
+        garbage.append(
+            _Design(
+                f"bottle_{i + 1}", "bottle", _without_rng(functools.partial(_bottle, crushed)), "plastic", 0.025, rest
+            )
+        )
     for i, crushed in enumerate((0.0, 0.0, 0.0, 0.55, 0.6)):
         rest = "upright" if i < 2 else "side"
-        garbage.append(_Design(f"can_{i + 1}", "can", lambda g, c=crushed: _can(c), "aluminium", 0.015, rest))
+        garbage.append(
+            _Design(f"can_{i + 1}", "can", _without_rng(functools.partial(_can, crushed)), "aluminium", 0.015, rest)
+        )
     for i, crushed in enumerate((0.0, 0.0, 0.0, 0.0, 0.45)):
         rest = "upright" if i < 2 else "side"
-        garbage.append(_Design(f"cup_{i + 1}", "cup", lambda g, c=crushed: _cup(c), "paper", 0.010, rest))
+        garbage.append(
+            _Design(f"cup_{i + 1}", "cup", _without_rng(functools.partial(_cup, crushed)), "paper", 0.010, rest)
+        )
     tools = [
         _Design("rake", "rake", lambda g: _long_tool("rake", 1.50, 0.014), "wood", None, "flat"),
         _Design("shovel", "shovel", lambda g: _long_tool("shovel", 1.05, 0.016), "wood", None, "flat"),
@@ -409,8 +441,8 @@ def generate(out_dir: Path | None = None, seed: int = 415) -> dict[str, list[Obj
                     kind=design.kind,
                     material=design.material,
                     mass=round(mass, 6),
-                    extents=tuple(round(float(e), 5) for e in extents),
-                    inertia=tuple(float(f"{i:.6e}") for i in principal),
+                    extents=_triple(round(float(e), 5) for e in extents),
+                    inertia=_triple(float(f"{i:.6e}") for i in principal),
                     friction=material.friction,
                     rolling_friction=material.rolling,
                     rest=design.rest,

@@ -18,14 +18,13 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as p
-import trimesh
 from scipy.spatial.transform import Rotation
 
 from autotrans.config import SceneConfig
 from autotrans.errors import InputError
 from autotrans.interfaces import Pose2D
 from autotrans.sim.frames import matrix_to_pose, planar_matrix, pose_to_matrix
-from autotrans.sim.objects import OBJECT_SETS, SET_NAMES, ObjectSpec, load_object
+from autotrans.sim.objects import OBJECT_SETS, SET_NAMES, ObjectSpec, load_mesh, load_object
 from autotrans.sim.worlds import WorldSpec
 
 _BIN_RGBA = (0.1, 0.35, 0.15, 1.0)
@@ -136,7 +135,7 @@ class Scene:
 @functools.cache
 def _collision_vertices(path: Path) -> np.ndarray:
     """The vertices (n, 3) of an object's collision pieces in its own frame, read once per file."""
-    mesh = trimesh.load(path, force="mesh", process=False)
+    mesh = load_mesh(path)
     return np.ascontiguousarray(mesh.vertices, dtype=float)
 
 
@@ -220,8 +219,9 @@ def build_scene(
     if object_set not in SET_NAMES:
         raise InputError(f"object set {object_set!r} is unknown; use one of {', '.join(SET_NAMES)}")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    pick_xy = tuple(float(v) for v in (world.pick if pick is None else pick))
-    drop_xy = tuple(float(v) for v in (world.drop if drop is None else drop))
+    pick_x, pick_y = (float(v) for v in (world.pick if pick is None else pick))
+    drop_x, drop_y = (float(v) for v in (world.drop if drop is None else drop))
+    pick_xy, drop_xy = (pick_x, pick_y), (drop_x, drop_y)
     if not world.is_free(*pick_xy, radius=config.pile_radius):
         raise InputError(
             f"pick point ({pick_xy[0]:g}, {pick_xy[1]:g}) in world {world.name!r}: no room for a pile "

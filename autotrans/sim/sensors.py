@@ -13,8 +13,8 @@ collision-only ``GEOM_PLANE`` body crashes the process; build the ground from a 
 
 from __future__ import annotations
 
+import importlib.util
 import math
-import pkgutil
 from collections.abc import Callable
 
 import numpy as np
@@ -66,11 +66,11 @@ def prepare_renderer(
     chosen = "tiny"
     small = pixels is not None and pixels < egl_min_pixels
     if choice == "egl" or (choice == "auto" and not small):
-        loader = pkgutil.get_loader("eglRenderer")
+        spec = importlib.util.find_spec("eglRenderer")
         plugin = -1
-        if loader is not None:
+        if spec is not None and spec.origin is not None:
             with quiet_native_output():
-                plugin = p.loadPlugin(loader.get_filename(), "_eglRendererPlugin", physicsClientId=client)
+                plugin = p.loadPlugin(spec.origin, "_eglRendererPlugin", physicsClientId=client)
                 if plugin >= 0:  # the first image opens the GL context, which prints driver banners
                     p.getCameraImage(1, 1, renderer=p.ER_BULLET_HARDWARE_OPENGL, physicsClientId=client)
         if plugin >= 0:
@@ -165,7 +165,9 @@ class SimLidar:
 
     def _cast(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Hit body ids, fractions and positions of a batch of rays of any size."""
-        bodies, fractions, positions = [], [], []
+        bodies: list[int] = []
+        fractions: list[float] = []
+        positions: list[tuple[float, float, float]] = []
         for i in range(0, len(starts), _MAX_RAYS_PER_CALL):
             hits = p.rayTestBatch(
                 starts[i : i + _MAX_RAYS_PER_CALL],

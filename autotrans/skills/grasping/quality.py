@@ -35,6 +35,7 @@ mu = 0.4 and 0.8 alone. All are fractions in [0, 1] (graspnet prints them times 
 from __future__ import annotations
 
 import math
+import typing
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -177,7 +178,10 @@ class MeshScene:
         if objects:
             self.manager.registerObjects(objects)
             self.manager.setup()
-        self.combined = trimesh.util.concatenate(self.meshes) if self.meshes else None
+        # concatenate() is typed as returning any Geometry; of Trimesh inputs it makes a Trimesh.
+        self.combined: trimesh.Trimesh | None = (
+            typing.cast(trimesh.Trimesh, trimesh.util.concatenate(self.meshes)) if self.meshes else None
+        )
         # which mesh each face of the combined mesh came from, and whether that mesh is closed
         self.face_mesh = np.repeat(np.arange(len(self.meshes)), [len(m.faces) for m in self.meshes])
         self.watertight = np.array([m.is_watertight for m in self.meshes], dtype=bool)
@@ -251,6 +255,7 @@ class MeshScene:
         ray_ids, t, tri_ids = self.cast(origins, directions, np.full(n, reach), _BARY_EPS, pieces)
         if len(ray_ids) == 0:
             return distance, points, normals
+        assert self.combined is not None  # cast() found hits, so there is a mesh
         face_normals = self.combined.face_normals[tri_ids]
         entering = np.einsum("ij,ij->i", face_normals, directions[ray_ids]) < 0.0
         ray_ids, t, face_normals = ray_ids[entering], t[entering], face_normals[entering]

@@ -139,7 +139,7 @@ def wrap_to_limits(
     # (2 pi the other way) is the nearest one inside them, if any.
     wrapped -= np.where(wrapped > hi, _TWO_PI, 0.0)
     wrapped += np.where(wrapped < lo, _TWO_PI, 0.0)
-    ok = ((wrapped >= lo) & (wrapped <= hi)).all(axis=-1)
+    ok = np.asarray(((wrapped >= lo) & (wrapped <= hi)).all(axis=-1))
     return wrapped, ok
 
 

@@ -94,6 +94,8 @@ def _assemble(
                 f"{path}: the view field names a viewpoint that does not exist (point {bad}); "
                 f"use indices below {len(viewpoints)} or drop the field"
             )
+    if view_index is None:
+        return PointCloud(points=xyz, frame=frame, viewpoints=viewpoints, normals=normals)
     return PointCloud(points=xyz, frame=frame, viewpoints=viewpoints, view_index=view_index, normals=normals)
 
 
@@ -274,7 +276,7 @@ class PcdHeader:
     width: int
     height: int
     points: int
-    viewpoint: tuple[float, float, float, float, float, float, float]
+    viewpoint: tuple[float, ...]
     data: str
     data_offset: int
     data_line: int
@@ -283,6 +285,13 @@ class PcdHeader:
     def field(self, name: str) -> PcdField | None:
         """The field of that name, if the file has one."""
         return next((f for f in self.fields if f.name == name), None)
+
+    def require_field(self, name: str) -> PcdField:
+        """The field of that name, which the caller knows the file has."""
+        found = self.field(name)
+        if found is None:
+            raise KeyError(f"the PCD header has no field {name!r}")
+        return found
 
     def columns(self) -> dict[str, int]:
         """The first value column of each named field in a point's flat list of values."""
@@ -420,24 +429,24 @@ def _parse_pcd_header(path: Path, raw: bytes) -> PcdHeader:
     if points is None:
         points = width * height
     if points != width * height:
-        line = entries["POINTS"][1] if "POINTS" in entries else data_line
+        points_line = entries["POINTS"][1] if "POINTS" in entries else data_line
         raise InputError(
             f"{path}: POINTS is {points} but WIDTH x HEIGHT is {width} x {height} = {width * height} "
-            f"(header line {line}); make POINTS equal WIDTH x HEIGHT"
+            f"(header line {points_line}); make POINTS equal WIDTH x HEIGHT"
         )
-    viewpoint = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    viewpoint: tuple[float, ...] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
     if "VIEWPOINT" in entries:
-        values, line = entries["VIEWPOINT"]
+        values, viewpoint_line = entries["VIEWPOINT"]
         try:
             numbers = tuple(float(v) for v in values)
         except ValueError:
             numbers = ()
         if len(numbers) != 7 or not all(math.isfinite(v) for v in numbers):
             raise InputError(
-                f"{path}: VIEWPOINT must be 7 numbers tx ty tz qw qx qy qz (header line {line}); "
+                f"{path}: VIEWPOINT must be 7 numbers tx ty tz qw qx qy qz (header line {viewpoint_line}); "
                 "e.g. 'VIEWPOINT 0 0 0 1 0 0 0'"
             )
-        viewpoint = numbers  # type: ignore[assignment]
+        viewpoint = numbers
     if len(data_values) != 1 or data_values[0].lower() not in PCD_ENCODINGS:
         kind = " ".join(data_values) or "(nothing)"
         raise InputError(
@@ -521,7 +530,7 @@ def _pcd_ascii(path: Path, raw: bytes, header: PcdHeader, names: list[str]) -> d
     table = values.reshape(header.points, per_point)
     columns = header.columns()
     # Store each value as its field's type, as PCL does, so ascii and binary copies of a cloud read alike.
-    return {name: table[:, columns[name]].astype(header.field(name).dtype) for name in names}
+    return {name: table[:, columns[name]].astype(header.require_field(name).dtype) for name in names}
 
 
 def _explain_ascii(path: Path, text: str, header: PcdHeader, per_point: int) -> None:
@@ -833,7 +842,7 @@ def read_ply(path: str | Path, frame: str = "camera") -> PointCloud:
     )
     viewpoints = np.zeros((1, 3))
     camera = tables.get("camera")
-    if camera is not None and len(camera) and all(n in camera.dtype.names for n in _PLY_VIEWPOINT):
+    if camera is not None and len(camera) and all(n in (camera.dtype.names or ()) for n in _PLY_VIEWPOINT):
         viewpoints = np.column_stack([camera[n] for n in _PLY_VIEWPOINT]).astype(float)
     view_index = table["view"].astype(np.int64) if len(viewpoints) > 1 and "view" in names else None
     if view_index is None:

@@ -6,6 +6,7 @@ normals are oriented toward that camera and grasp detection depends on the orien
 
 from __future__ import annotations
 
+import typing
 from collections.abc import Sequence
 
 import numpy as np
@@ -147,7 +148,7 @@ def merge(clouds: Sequence[PointCloud]) -> PointCloud:
         frame=clouds[0].frame,
         viewpoints=np.concatenate([c.viewpoints for c in clouds]),
         view_index=np.concatenate([c.view_index + off for c, off in zip(clouds, offsets, strict=True)]),
-        normals=np.concatenate([c.normals for c in clouds]) if with_normals else None,  # type: ignore[misc]
+        normals=np.concatenate([typing.cast(np.ndarray, c.normals) for c in clouds]) if with_normals else None,
         stamp=max(c.stamp for c in clouds),
     )
 

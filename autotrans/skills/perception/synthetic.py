@@ -123,7 +123,7 @@ def grasp_on_shapes(grasps, shapes, hand_depth: float, margin: float = 0.01, sam
     """Whether each grasp's centre line, hand base to fingertips, passes within ``margin`` of a shape."""
     steps = np.linspace(0.0, hand_depth, samples)
     line = np.array([[g.position + s * g.approach for s in steps] for g in grasps]).reshape(-1, 3)
-    return on_shapes(line, shapes, margin).reshape(len(grasps), samples).any(axis=1)
+    return np.asarray(on_shapes(line, shapes, margin).reshape(len(grasps), samples).any(axis=1))
 
 
 def on_shapes(points: np.ndarray, shapes, margin: float = 0.01) -> np.ndarray:
