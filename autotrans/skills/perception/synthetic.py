@@ -6,11 +6,12 @@ intersections, so the cloud has real occlusion).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from autotrans.interfaces import PointCloud
+from autotrans.interfaces import Grasp, PointCloud
 
 
 @dataclass(frozen=True)
@@ -30,10 +31,20 @@ class Cylinder:
     height: float
 
 
-def camera_rays(position, target, width: int, height: int, fov_deg: float) -> np.ndarray:
+#: A shape the synthetic camera sees.
+Shape = Box | Cylinder
+
+
+def camera_rays(
+    position: Sequence[float] | np.ndarray,
+    target: Sequence[float] | np.ndarray,
+    width: int,
+    height: int,
+    fov_deg: float,
+) -> np.ndarray:
     """Unit ray directions of a pinhole camera (horizontal field of view fov_deg)."""
-    position, target = np.asarray(position, float), np.asarray(target, float)
-    forward = target - position
+    eye, aim = np.asarray(position, float), np.asarray(target, float)
+    forward = aim - eye
     forward /= np.linalg.norm(forward)
     right = np.cross(forward, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
@@ -44,7 +55,7 @@ def camera_rays(position, target, width: int, height: int, fov_deg: float) -> np
     return rays / np.linalg.norm(rays, axis=1, keepdims=True)
 
 
-def _hit_box(origin, rays, box: Box) -> np.ndarray:
+def _hit_box(origin: np.ndarray, rays: np.ndarray, box: Box) -> np.ndarray:
     lo, hi = np.asarray(box.lo), np.asarray(box.hi)
     with np.errstate(divide="ignore", invalid="ignore"):
         t1, t2 = (lo - origin) / rays, (hi - origin) / rays
@@ -53,7 +64,7 @@ def _hit_box(origin, rays, box: Box) -> np.ndarray:
     return np.where((near <= far) & (near > 0), near, np.inf)
 
 
-def _hit_cylinder(origin, rays, cyl: Cylinder) -> np.ndarray:
+def _hit_cylinder(origin: np.ndarray, rays: np.ndarray, cyl: Cylinder) -> np.ndarray:
     ox, oy = origin[0] - cyl.centre[0], origin[1] - cyl.centre[1]
     a = rays[:, 0] ** 2 + rays[:, 1] ** 2
     b = 2 * (ox * rays[:, 0] + oy * rays[:, 1])
@@ -71,9 +82,9 @@ def _hit_cylinder(origin, rays, cyl: Cylinder) -> np.ndarray:
 
 
 def render(
-    camera,
-    target,
-    shapes,
+    camera: Sequence[float],
+    target: Sequence[float],
+    shapes: Sequence[Shape],
     width: int = 320,
     height: int = 240,
     fov_deg: float = 45.0,
@@ -87,8 +98,8 @@ def render(
     with np.errstate(divide="ignore"):
         t = np.where(rays[:, 2] < 0, -origin[2] / rays[:, 2], np.inf)
     for shape in shapes:
-        hit_shape = _hit_box if isinstance(shape, Box) else _hit_cylinder
-        t = np.minimum(t, hit_shape(origin, rays, shape))
+        hits = _hit_box(origin, rays, shape) if isinstance(shape, Box) else _hit_cylinder(origin, rays, shape)
+        t = np.minimum(t, hits)
     hit = np.isfinite(t)
     ranges = t[hit]
     if noise and rng is not None:
@@ -119,14 +130,16 @@ def floor_scene(
     )
 
 
-def grasp_on_shapes(grasps, shapes, hand_depth: float, margin: float = 0.01, samples: int = 7) -> np.ndarray:
+def grasp_on_shapes(
+    grasps: Sequence[Grasp], shapes: Sequence[Shape], hand_depth: float, margin: float = 0.01, samples: int = 7
+) -> np.ndarray:
     """Whether each grasp's centre line, hand base to fingertips, passes within ``margin`` of a shape."""
     steps = np.linspace(0.0, hand_depth, samples)
     line = np.array([[g.position + s * g.approach for s in steps] for g in grasps]).reshape(-1, 3)
     return np.asarray(on_shapes(line, shapes, margin).reshape(len(grasps), samples).any(axis=1))
 
 
-def on_shapes(points: np.ndarray, shapes, margin: float = 0.01) -> np.ndarray:
+def on_shapes(points: np.ndarray, shapes: Sequence[Shape], margin: float = 0.01) -> np.ndarray:
     """Which points lie within ``margin`` of one of the shapes (and above the floor by ``margin / 2``)."""
     inside = np.zeros(len(points), dtype=bool)
     for shape in shapes:
