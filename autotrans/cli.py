@@ -15,8 +15,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from autotrans import __version__
-from autotrans import config as config_module
+from autotrans import __version__, config_loading
 from autotrans.config import Config
 from autotrans.errors import InputError
 from autotrans.files import write_atomic, write_json_atomic
@@ -94,7 +93,7 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
     from autotrans.randomness import RandomStreams
 
     if args.budget is not None:
-        config = config_module.set_value(config, "run.time_budget_s", str(args.budget), origin="--budget")
+        config = config_loading.set_value(config, "run.time_budget_s", str(args.budget), origin="--budget")
     loaded = _load(args.name, args.tree, config)
     seeds = _parse_bb(args.bb)
     if args.record and Path(args.record).suffix.lower() != ".gif":
@@ -306,7 +305,7 @@ def _save_clouds(session: Any, folder: Path) -> None:
 
 def cmd_config(args: argparse.Namespace, config: Config) -> int:
     """Print the effective configuration as TOML."""
-    sys.stdout.write(config_module.to_toml(config))
+    sys.stdout.write(config_loading.to_toml(config))
     return EXIT_OK
 
 
@@ -513,7 +512,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        config = config_module.load(args.config, args.set)
+        config = config_loading.load(args.config, args.set)
         return int(args.func(args, config))
     except InputError as error:
         for problem in error.problems:

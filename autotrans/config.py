@@ -1,9 +1,12 @@
 """Every tunable number of autotrans, with the paper's value as the default.
 
-Parameters are typed dataclasses, one section per concern. A run's configuration is the defaults,
-then a TOML file (``--config FILE``), then ``--set section.key=value`` overrides, in that order.
-Unknown keys, wrong types and values out of range are refused with one clear line naming the
-file (or the ``--set``), the key and the fix.
+Parameters are typed dataclasses, one section per concern; this module holds the data (defaults,
+help lines, bounds) and nothing else. ``autotrans.config_loading`` builds a run's configuration from
+the defaults, then a TOML file (``--config FILE``), then ``--set section.key=value`` overrides, and
+refuses unknown keys, wrong types, non-finite numbers and values out of range with one clear line.
+
+Each physical quantity is one key; values that follow from others are properties of their section
+(``GripperConfig.outer_diameter``), not keys.
 
 Each field may carry metadata: ``help`` (one line, shown by ``autotrans config``), ``min`` /
 ``max`` (inclusive bounds) and ``choices``. Sections may nest: ``grasping.hand.depth``.
@@ -14,15 +17,8 @@ project's shared material holds the sources.
 
 from __future__ import annotations
 
-import dataclasses
-import tomllib
-import types
-import typing
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
-
-from autotrans.errors import InputError
 
 
 def param(
@@ -120,11 +116,17 @@ class ArmConfig:
         (0.075, 0.075, 0.075, 0.06, 0.046, 0.046, 0.045),
         "collision radii of base, shoulder, upper arm, forearm, wrist 1, wrist 2, wrist 3 (m)",
     )
+    base_height: float = param(
+        0.038, "height of the UR10's base disc below the shoulder (m), ur_description", min=0.001
+    )
+    wrist_length: float = param(0.12, "length of the wrist 1 and wrist 2 housings (m), ur_description", min=0.01)
+    flange_length: float = param(
+        0.0305, "length of the wrist 3 disc ending at the flange (m), ur_description", min=0.001
+    )
     mount_xyz: tuple[float, float, float] = param(
         (0.66, 0.0, 0.83),
-        "position of the arm's DH base frame in the robot base frame (m): on the deck, 10 cm "
-        "from its front edge, so the upper arm clears the deck when reaching down to the floor in front "
-        "(0.52 reached only a strip of floor 1.2 m ahead)",
+        "position of the arm's DH base frame in the robot base frame (m), ours: on the deck, 10 cm "
+        "from its front edge, so the upper arm clears the deck when reaching down to the floor in front",
     )
     mount_yaw: float = param(3.141593, "yaw of the DH base frame in the base frame (rad); pi makes q = 0 reach forward")
     # The skeleton's guess (0, -2, 2.3, -1.87, -pi/2, 0) put the hand 0.17 m in front of the base, in the
@@ -140,22 +142,40 @@ class GripperConfig:
     """A Robotiq-2F-85-like parallel gripper, and the hand geometry grasp detection assumes.
 
     Sources: Robotiq's sheet (stroke 0-85 mm, grip force 20-235 N, payload 5 kg); GPD's UR5 hand
-    geometry for an 85 mm hand (REFERENCE.md, "GPD", "Gripper").
+    geometry for an 85 mm hand (REFERENCE.md, "GPD", "Gripper"). GPD's outer diameter (0.105 m) and
+    hand height are derived: ``outer_diameter`` and ``hand_height`` are properties, not keys.
     """
 
-    max_width: float = param(0.085, "widest opening between the pads (m)", min=0.0)
+    max_width: float = param(
+        0.085, "widest opening between the pads (m): the 2F-85's stroke, the paper's aperture limit beta", min=0.0
+    )
     min_force: float = param(20.0, "weakest grip (N)", min=0.0)
     max_force: float = param(235.0, "strongest grip (N)", min=0.0)
-    payload: float = param(5.0, "rated payload (kg)", min=0.0)
     finger_speed: float = param(0.15, "pad closing speed (m/s)", min=0.001)
     pad_size: tuple[float, float, float] = param(
-        (0.022, 0.00635, 0.0375), "pad box: width across the finger, thickness, length along the approach (m)"
+        (0.02, 0.00635, 0.0375),
+        "pad box (m): width across the finger (GPD's hand height for an 85 mm hand, 0.02), thickness, "
+        "length along the approach",
+        min=0.0,
     )
-    finger_width: float = param(0.01, "finger thickness along the closing direction, for grasp detection (m)")
-    outer_diameter: float = param(0.105, "distance across the outside of both open fingers (m)")
-    hand_depth: float = param(0.06, "finger length from the hand base to the tips (m)")
-    hand_height: float = param(0.02, "finger extent along the hand axis (m)")
-    palm_offset: float = param(0.10, "distance from the arm's flange to the hand base along the tool axis (m)")
+    finger_width: float = param(
+        0.01, "finger thickness along the closing direction, pad included (m; GPD's finger width)", min=0.0
+    )
+    hand_depth: float = param(0.06, "finger length from the hand base to the tips (m; GPD's hand depth)", min=0.0)
+    palm_offset: float = param(
+        0.10, "distance from the arm's flange to the hand base along the tool axis (m)", min=0.001
+    )
+    palm_thickness: float = param(0.075, "palm block's extent along the flange's x axis (m), a 2F-85 body", min=0.001)
+
+    @property
+    def outer_diameter(self) -> float:
+        """Distance across the outside of both open fingers (m): the widest opening and two fingers."""
+        return self.max_width + 2.0 * self.finger_width
+
+    @property
+    def hand_height(self) -> float:
+        """The fingers' extent along the hand axis, across the closing direction (m): the pads' width."""
+        return self.pad_size[0]
 
 
 @dataclass(frozen=True)
@@ -172,6 +192,14 @@ class RobotConfig:
         (0.51, 0.605, 0.195), "basket inside length, width, height (m), open at the top"
     )
     basket_xy: tuple[float, float] = param((-0.18, 0.0), "basket centre on the top deck, base frame (m)")
+    basket_wall: float = param(0.01, "thickness of the basket's four walls (m), ours", min=0.001)
+    chassis_bottom: float = param(
+        0.13, "height of the chassis body's underside; wheels fill the space below, drawn only (m)", min=0.0
+    )
+    wheel_radius: float = param(
+        0.13, "wheel radius, drawn only: the base is driven through planar joints (m)", min=0.01
+    )
+    wheel_width: float = param(0.25, "wheel width, drawn only (m)", min=0.01)
     left_camera_position: tuple[float, float, float] = param(
         (0.72, 0.52, 0.95), "left fixed camera position, base frame (m)"
     )
@@ -209,10 +237,7 @@ class LidarConfig:
         min=0.0,
     )
     noise_sigma: float = param(0.007, "statistical error 1 sigma (m); SICK gives 6-7 mm at 1-10 m", min=0.0)
-    scan_rate_hz: float = param(
-        25.0, "scans per second for whoever schedules scans; the LMS511 runs at 25-100 Hz", min=1.0, max=100.0
-    )
-    threads: int = param(1, "rayTestBatch threads (0 lets Bullet choose); 2 halves the cost on hull shapes", min=0)
+    threads: int = param(1, "rayTestBatch threads (0 lets Bullet choose); ours", min=0)
 
 
 @dataclass(frozen=True)
@@ -225,11 +250,9 @@ class CameraConfig:
 
     width: int = param(
         320,
-        "rendered image width (px). Depth errors follow the modelled 1280x720 mode whatever is rendered, "
-        "so this only sets how densely the view is sampled (4.8 mm per pixel at 1.2 m). 320x180 keeps both fixed "
-        "cameras under 60 ms on 2 cores (47 ms with the TinyRenderer in a full session); 424x240 gives "
-        "grasp detection about 10 % more AP@50 but takes about 80 ms (benchmarks/bench_sensors.py, "
-        "bench_grasp_quality.py)",
+        "rendered image width (px), ours: depth errors follow the modelled 1280x720 mode whatever is rendered, "
+        "so this only sets how densely the view is sampled (4.8 mm per pixel at 1.2 m) and what rendering costs "
+        "(benchmarks/bench_sensors.py and bench_grasp_quality.py measure the trade-off)",
         min=16,
         max=1920,
     )
@@ -264,8 +287,8 @@ class CameraConfig:
     )
     egl_min_pixels: int = param(
         230_400,
-        "image size (px) from which `auto` prefers EGL: on Mesa's llvmpipe an EGL frame costs about 25 ms "
-        "at any size, the TinyRenderer about 240 ns a pixel, so they cross near 640x360",
+        "image size (px) from which `auto` prefers EGL, ours: an EGL frame costs about the same at any size "
+        "on a software renderer while the TinyRenderer's cost grows with the pixels, so they cross near 640x360",
         min=1,
     )
 
@@ -403,11 +426,12 @@ class RegistrationConfig:
 
 @dataclass(frozen=True)
 class RankConfig:
-    """The paper's grasp rank R = w * h * v (AutOTranS, grasp ranking; REFERENCE.md, "The paper")."""
+    """The paper's grasp rank R = w * h * v (AutOTranS, grasp ranking; REFERENCE.md, "The paper").
 
-    alpha: float = param(0.005, "w: smallest aperture the gripper can use (m), the paper's alpha", min=0.0)
-    beta: float = param(0.085, "w: largest aperture the gripper can use (m), the paper's beta (2F-85 stroke)", min=0.0)
-    gamma: float = param(0.005, "w: minimum clearance from either aperture limit (m), the paper's gamma", min=1e-6)
+    The width term's constants are not keys here: alpha is ``grasping.min_width``, beta
+    ``gripper.max_width`` and gamma ``grasping.aperture_margin`` (``autotrans.skills.grasping.rank``).
+    """
+
     height_scale: float = param(0.125, "h = height_scale * |g_z - h_min|: the paper's factor 0.125", min=0.0)
     verticality_scale: float = param(0.25, "v = verticality_scale * |X_z|: the paper's factor 0.25", min=0.0)
 
@@ -436,8 +460,6 @@ class FeasibilityConfig:
         "grasp puts object points right at the hand base and voxels inflate them",
         min=0.0,
     )
-    palm_thickness: float = param(0.075, "palm box extent along the flange's x axis (m), a 2F-85 body", min=0.001)
-    basket_wall_thickness: float = param(0.01, "thickness of the basket's four walls (m)", min=0.001)
     floor_height: float = param(0.0, "height of the floor plane at the grasp area, base frame (m)")
     cloud_crop_radius: float = param(
         2.0,
@@ -482,36 +504,18 @@ class QualityConfig:
 
 @dataclass(frozen=True)
 class SimModelConfig:
-    """Geometry and masses of the primitive robot model that ``autotrans.sim.urdf`` writes as URDF.
+    """Masses of the simulated robot model that ``autotrans.sim.urdf`` writes as URDF.
 
-    Sources: ur_description (UR10 link masses, shoulder and elbow offsets), Robotiq's 2F-85 sheet; the
-    chassis split and the palm block are ours (REFERENCE.md, "UR10", "Gripper").
+    The model's shapes are ``autotrans.robot_geometry``'s, from the robot, arm and gripper sections.
+    Sources: ur_description (UR10 link masses), Robotiq's 2F-85 sheet (REFERENCE.md, "UR10", "Gripper").
     """
 
-    chassis_bottom: float = param(
-        0.13, "height of the chassis box's underside; wheels fill the space below (m)", min=0.0
-    )
-    wheel_radius: float = param(
-        0.13, "wheel radius, drawn only: the base is driven through planar joints (m)", min=0.01
-    )
-    wheel_width: float = param(0.25, "wheel width, drawn only (m)", min=0.01)
-    basket_wall: float = param(0.01, "basket wall thickness (m)", min=0.001)
     basket_mass: float = param(5.0, "basket mass (kg)", min=0.01)
     arm_masses: tuple[float, ...] = param(
         (4.0, 7.778, 12.93, 3.87, 1.96, 1.96, 0.202),
         "UR10 link masses base, shoulder, upper arm, forearm, wrist 1-3 (kg), from ur_description",
     )
-    arm_base_height: float = param(
-        0.038, "height of the UR10's base disc below the shoulder (m), ur_description", min=0.001
-    )
-    wrist_length: float = param(0.12, "length of the wrist 1 and wrist 2 housings (m), ur_description", min=0.01)
-    flange_length: float = param(
-        0.0305, "length of the wrist 3 disc ending at the flange (m), ur_description", min=0.001
-    )
-    palm_size: tuple[float, float] = param(
-        (0.06, 0.105), "palm block across the tool's x and y axes (m); y spans both open fingers (outer diameter)"
-    )
-    gripper_mass: float = param(0.9, "gripper mass without the fingers (kg); the 2F-85 weighs about 0.9 kg")
+    gripper_mass: float = param(0.9, "gripper mass without the fingers (kg); the 2F-85 weighs about 0.9 kg", min=0.001)
     finger_mass: float = param(0.05, "mass of each finger (kg)", min=0.001)
     frame_mass: float = param(
         0.001,
@@ -696,8 +700,8 @@ class GraspingConfig:
     normals_radius: float = param(0.03, "neighbourhood radius for surface normals (m; GPD's 3 cm)", min=1e-4)
     normals_support_voxel: float = param(
         0.01,
-        "group normal neighbours into cells this big (m); 0 = every neighbour, as GPD. 1 cm cells are 3-6x "
-        "faster (median error 0.2 deg on table_mug.pcd) and keep a 100k-point detection under 0.5 s",
+        "group normal neighbours into cells this big (m), ours; 0 = every neighbour, as GPD. Coarser cells are "
+        "faster and less exact (benchmarks/bench_grasp_detection.py measures both)",
         min=0.0,
     )
     frame_radius: float = param(
@@ -716,12 +720,20 @@ class GraspingConfig:
     extremal_threshold: float = param(
         0.003, "contacts lie within this of a jaw's extreme closing point (m; GPD)", min=0.0
     )
-    min_width: float = param(0.005, "narrowest grasp kept (m; the paper's aperture limit alpha)", min=0.0)
+    min_width: float = param(
+        0.005, "narrowest grasp kept (m): the paper's aperture limit alpha, also the grasp rank's", min=0.0
+    )
     aperture_margin: float = param(
-        0.005, "width margin to the aperture limits that counts as full (m; the paper's clearance gamma)", min=1e-6
+        0.005,
+        "width margin to the aperture limits [min_width, gripper.max_width] that counts as full (m): the paper's "
+        "gamma, used by the detector's score and the grasp rank's w",
+        min=1e-6,
     )
     clearance_full: float = param(
-        0.005, "finger-to-nearest-point gap that counts as full clearance (m; the paper's gamma)", min=1e-6
+        0.005,
+        "finger-to-nearest-point gap that counts as full clearance in the detector's score (m), ours: the same "
+        "5 mm as the paper's gamma",
+        min=1e-6,
     )
     workspace_min: tuple[float, float, float] = param(
         (-10.0, -10.0, -10.0), "lower corner of the crop box, cloud frame (m); large so nothing is cut by default"
@@ -773,217 +785,3 @@ class Config:
     camera: CameraConfig = section(CameraConfig)
     scene: SceneConfig = section(SceneConfig)
     disturbances: DisturbanceConfig = section(DisturbanceConfig)
-
-
-# --------------------------------------------------------------------------------------------------
-# Loading and overriding
-# --------------------------------------------------------------------------------------------------
-
-
-def load(config_file: str | Path | None = None, overrides: typing.Sequence[str] = ()) -> Config:
-    """Build a configuration from the defaults, an optional TOML file and ``section.key=value`` overrides.
-
-    Raises:
-        InputError: on an unreadable file, an unknown key, a wrong type or a value out of range.
-    """
-    config = Config()
-    if config_file is not None:
-        path = Path(config_file)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except OSError as error:
-            raise InputError(f"{path}: cannot read the config file ({error.strerror}); check the path") from None
-        except tomllib.TOMLDecodeError as error:
-            raise InputError(f"{path}: not valid TOML ({error}); fix the syntax") from None
-        config = _merge(config, data, origin=str(path), prefix="")
-    for override in overrides:
-        key, sep, text = override.partition("=")
-        if not sep or not key.strip():
-            raise InputError(f"--set {override!r}: expected section.key=value, e.g. --set engine.tick_rate_hz=20")
-        config = set_value(config, key.strip(), text.strip(), origin=f"--set {override}")
-    problems = consistency_problems(config)
-    if problems:
-        raise InputError(problems)
-    return config
-
-
-def consistency_problems(config: Config) -> list[str]:
-    """Values in different sections that describe one physical quantity and must agree."""
-    problems = []
-    gripper = config.gripper
-    if abs(config.rank.beta - gripper.max_width) > 1e-9:
-        problems.append(
-            f"config: rank.beta = {config.rank.beta:g} but gripper.max_width = {gripper.max_width:g}; "
-            f"the paper's beta is the gripper's widest opening, so set both"
-        )
-    if abs(config.rank.alpha - config.grasping.min_width) > 1e-9:
-        problems.append(
-            f"config: rank.alpha = {config.rank.alpha:g} but grasping.min_width = "
-            f"{config.grasping.min_width:g}; both are the narrowest usable opening, so set both"
-        )
-    opening = gripper.outer_diameter - 2.0 * gripper.finger_width
-    if abs(opening - gripper.max_width) > 1e-9:
-        problems.append(
-            f"config: gripper.outer_diameter - 2 * gripper.finger_width = {opening:g} but "
-            f"gripper.max_width = {gripper.max_width:g}; the hand geometry must open exactly as wide "
-            f"as the gripper"
-        )
-    return problems
-
-
-def set_value(config: Any, dotted_key: str, text: str, origin: str, prefix: str = "") -> Any:
-    """Return a copy of ``config`` with ``dotted_key`` set from its text form."""
-    head, _, rest = dotted_key.partition(".")
-    name = f"{prefix}{head}"
-    fields = {f.name: f for f in dataclasses.fields(config)}
-    if head not in fields:
-        raise InputError(f"{origin}: unknown key {name!r}; known here: {', '.join(fields)}")
-    current = getattr(config, head)
-    if dataclasses.is_dataclass(current):
-        if not rest:
-            raise InputError(
-                f"{origin}: {name!r} is a section; name one of its keys, e.g. {name}."
-                f"{dataclasses.fields(current)[0].name}"
-            )
-        return dataclasses.replace(config, **{head: set_value(current, rest, text, origin, f"{name}.")})
-    if rest:
-        raise InputError(f"{origin}: {name!r} is a value, not a section; drop '.{rest}'")
-    value = _parse_text(typing.get_type_hints(type(config))[head], name, text, origin)
-    return dataclasses.replace(config, **{head: _checked(fields[head], value, origin, name)})
-
-
-def _merge(config: Any, data: dict[str, Any], origin: str, prefix: str) -> Any:
-    fields = {f.name: f for f in dataclasses.fields(config)}
-    hints = typing.get_type_hints(type(config))
-    changes: dict[str, Any] = {}
-    for key, value in data.items():
-        name = f"{prefix}{key}"
-        if key not in fields:
-            raise InputError(f"{origin}: unknown key {name!r}; known here: {', '.join(fields)}")
-        current = getattr(config, key)
-        if dataclasses.is_dataclass(current):
-            if not isinstance(value, dict):
-                raise InputError(f"{origin}: {name!r} is a section; write it as a [{name}] table")
-            changes[key] = _merge(current, value, origin, f"{name}.")
-        else:
-            if isinstance(value, dict):
-                raise InputError(f"{origin}: {name!r} is a value, not a section")
-            changes[key] = _checked(fields[key], _coerce(hints[key], name, value, origin), origin, name)
-    return dataclasses.replace(config, **changes)
-
-
-def _parse_text(kind: Any, name: str, text: str, origin: str) -> Any:
-    """Parse a ``--set`` value: TOML syntax if it parses, else a bare string."""
-    try:
-        value = tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = text
-    return _coerce(kind, name, value, origin)
-
-
-def _coerce(kind: Any, name: str, value: Any, origin: str) -> Any:
-    origin_type = typing.get_origin(kind)
-    if kind is bool:
-        if isinstance(value, bool):
-            return value
-        raise InputError(f"{origin}: {name} must be true or false, not {value!r}")
-    if kind is int:
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-        raise InputError(f"{origin}: {name} must be a whole number, not {value!r}")
-    if kind is float:
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return float(value)
-        raise InputError(f"{origin}: {name} must be a number, not {value!r}")
-    if kind is str:
-        if isinstance(value, str):
-            return value
-        raise InputError(f"{origin}: {name} must be a string, not {value!r}")
-    if origin_type is tuple:
-        args = typing.get_args(kind)
-        if not isinstance(value, (list, tuple)):
-            raise InputError(f"{origin}: {name} must be a list like [1.0, 2.0], not {value!r}")
-        element = args[0]
-        if len(args) == 2 and args[1] is Ellipsis:
-            types_ = [element] * len(value)
-        else:
-            if len(value) != len(args):
-                raise InputError(f"{origin}: {name} must have {len(args)} values, not {len(value)}")
-            types_ = list(args)
-        out = []
-        for item, item_type in zip(value, types_, strict=True):
-            if item_type is float and isinstance(item, (int, float)) and not isinstance(item, bool):
-                out.append(float(item))
-            elif item_type is int and isinstance(item, int) and not isinstance(item, bool):
-                out.append(item)
-            elif item_type is str and isinstance(item, str):
-                out.append(item)
-            else:
-                raise InputError(f"{origin}: {name} holds {item!r}, which is not a {item_type.__name__}")
-        return tuple(out)
-    if isinstance(kind, types.UnionType) or origin_type is typing.Union:
-        raise TypeError(f"config field {name} uses a union type; give it one type")
-    raise TypeError(f"config field {name} has unsupported type {kind!r}")
-
-
-def _checked(f: dataclasses.Field[Any], value: Any, origin: str, name: str | None = None) -> Any:
-    name = name or f.name
-    meta = f.metadata
-    numbers = value if isinstance(value, tuple) else (value,)
-    for number in numbers:
-        if isinstance(number, (int, float)) and not isinstance(number, bool):
-            if "min" in meta and number < meta["min"]:
-                raise InputError(f"{origin}: {name} = {number!r} is below its minimum {meta['min']}")
-            if "max" in meta and number > meta["max"]:
-                raise InputError(f"{origin}: {name} = {number!r} is above its maximum {meta['max']}")
-    if "choices" in meta and value not in meta["choices"]:
-        choices = ", ".join(repr(c) for c in meta["choices"])
-        raise InputError(f"{origin}: {name} = {value!r} is not one of {choices}")
-    return value
-
-
-def describe(config: Any | None = None, prefix: str = "") -> list[tuple[str, Any, str]]:
-    """Every key of the configuration as (dotted key, value, help), in declaration order."""
-    config = Config() if config is None else config
-    rows: list[tuple[str, Any, str]] = []
-    for f in dataclasses.fields(config):
-        value = getattr(config, f.name)
-        if dataclasses.is_dataclass(value):
-            rows.extend(describe(value, f"{prefix}{f.name}."))
-        else:
-            rows.append((f"{prefix}{f.name}", value, f.metadata.get("help", "")))
-    return rows
-
-
-def to_toml(config: Any | None = None) -> str:
-    """The configuration as a TOML document with each key's help as a comment."""
-    config = Config() if config is None else config
-    lines: list[str] = []
-
-    def emit(obj: Any, table: str) -> None:
-        scalars = [f for f in dataclasses.fields(obj) if not dataclasses.is_dataclass(getattr(obj, f.name))]
-        if scalars and table:
-            lines.append(f"[{table}]")
-        for f in scalars:
-            if f.metadata.get("help"):
-                lines.append(f"# {f.metadata['help']}")
-            lines.append(f"{f.name} = {_toml_value(getattr(obj, f.name))}")
-        if scalars:
-            lines.append("")
-        for f in dataclasses.fields(obj):
-            value = getattr(obj, f.name)
-            if dataclasses.is_dataclass(value):
-                emit(value, f"{table}.{f.name}" if table else f.name)
-
-    emit(config, "")
-    return "\n".join(lines)
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    return repr(value)

@@ -17,6 +17,7 @@ import report  # benchmarks/report.py, beside this script
 from autotrans.config import Config
 from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.feasibility import feasible_grasps
+from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.manipulation import kinematics as kin
 from autotrans.skills.manipulation.collision import CollisionScene, octree_from_points
 
@@ -90,8 +91,9 @@ def main() -> None:
         scene.in_collision(home, 0.07)
         free.append(time.perf_counter() - start)
     rows.append(("collision check, free q = home (median)", statistics.median(free) * 1e3, "ms", "<< 1"))
-    results = feasible_grasps(grasps, scene, 0.0, config.rank)
-    t = statistics.median([best_of(lambda: feasible_grasps(grasps, scene, 0.0, config.rank), 1) for _ in range(7)])
+    rank = RankConstants.from_config(config)
+    results = feasible_grasps(grasps, scene, 0.0, rank)
+    t = statistics.median([best_of(lambda: feasible_grasps(grasps, scene, 0.0, rank), 1) for _ in range(7)])
     rows.append((f"feasibility of {len(grasps)} grasps ({len(results)} feasible), median", t, "s", "<= 0.1"))
 
     width = max(len(r[0]) for r in rows)

@@ -194,6 +194,15 @@
       <origin xyz="-0.28615 0 0.171899" rpy="0 1.57079633 0"/>
       <geometry><capsule radius="0.06" length="0.5723"/></geometry>
     </collision>
+    <visual>
+      <origin xyz="0 0 0.19642" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.049042"/></geometry>
+      <material name="silver"/>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.19642" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.049042"/></geometry>
+    </collision>
   </link>
   <link name="wrist_1">
     <inertial>
@@ -261,41 +270,41 @@
     <inertial>
       <origin xyz="0 0 0.05" rpy="0 0 0"/>
       <mass value="0.9"/>
-      <inertia ixx="0.001576875" ixy="0" ixz="0" iyy="0.00102" iyz="0" izz="0.001096875"/>
+      <inertia ixx="0.001576875" ixy="0" ixz="0" iyy="0.001171875" iyz="0" izz="0.00124875"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.05" rpy="0 0 0"/>
-      <geometry><box size="0.06 0.105 0.1"/></geometry>
+      <geometry><box size="0.075 0.105 0.1"/></geometry>
       <material name="dark"/>
     </visual>
     <collision>
       <origin xyz="0 0 0.05" rpy="0 0 0"/>
-      <geometry><box size="0.06 0.105 0.1"/></geometry>
+      <geometry><box size="0.075 0.105 0.1"/></geometry>
     </collision>
   </link>
   <link name="left_finger">
     <inertial>
       <origin xyz="0 0.003175 0.04125" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="6.02738542e-06" ixy="0" ixz="0" iyy="7.87604167e-06" iyz="0" izz="2.18467708e-06"/>
+      <inertia ixx="6.02738542e-06" ixy="0" ixz="0" iyy="7.52604167e-06" iyz="0" izz="1.83467708e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0.003175 0.04125" rpy="0 0 0"/>
-      <geometry><box size="0.022 0.00635 0.0375"/></geometry>
+      <geometry><box size="0.02 0.00635 0.0375"/></geometry>
       <material name="dark"/>
     </visual>
     <collision>
       <origin xyz="0 0.003175 0.04125" rpy="0 0 0"/>
-      <geometry><box size="0.022 0.00635 0.0375"/></geometry>
+      <geometry><box size="0.02 0.00635 0.0375"/></geometry>
     </collision>
     <visual>
       <origin xyz="0 0.008175 0.03" rpy="0 0 0"/>
-      <geometry><box size="0.022 0.00365 0.06"/></geometry>
+      <geometry><box size="0.02 0.00365 0.06"/></geometry>
       <material name="dark"/>
     </visual>
     <collision>
       <origin xyz="0 0.008175 0.03" rpy="0 0 0"/>
-      <geometry><box size="0.022 0.00365 0.06"/></geometry>
+      <geometry><box size="0.02 0.00365 0.06"/></geometry>
     </collision>
     <contact>
       <lateral_friction value="1"/>
@@ -306,25 +315,25 @@
     <inertial>
       <origin xyz="0 0.003175 0.04125" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="6.02738542e-06" ixy="0" ixz="0" iyy="7.87604167e-06" iyz="0" izz="2.18467708e-06"/>
+      <inertia ixx="6.02738542e-06" ixy="0" ixz="0" iyy="7.52604167e-06" iyz="0" izz="1.83467708e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0.003175 0.04125" rpy="0 0 0"/>
-      <geometry><box size="0.022 0.00635 0.0375"/></geometry>
+      <geometry><box size="0.02 0.00635 0.0375"/></geometry>
       <material name="dark"/>
     </visual>
     <collision>
       <origin xyz="0 0.003175 0.04125" rpy="0 0 0"/>
-      <geometry><box size="0.022 0.00635 0.0375"/></geometry>
+      <geometry><box size="0.02 0.00635 0.0375"/></geometry>
     </collision>
     <visual>
       <origin xyz="0 0.008175 0.03" rpy="0 0 0"/>
-      <geometry><box size="0.022 0.00365 0.06"/></geometry>
+      <geometry><box size="0.02 0.00365 0.06"/></geometry>
       <material name="dark"/>
     </visual>
     <collision>
       <origin xyz="0 0.008175 0.03" rpy="0 0 0"/>
-      <geometry><box size="0.022 0.00365 0.06"/></geometry>
+      <geometry><box size="0.02 0.00365 0.06"/></geometry>
     </collision>
     <contact>
       <lateral_friction value="1"/>

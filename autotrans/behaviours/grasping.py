@@ -20,6 +20,7 @@ from autotrans.config import Config
 from autotrans.interfaces import Grasp, PointCloud, Robot
 from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
+from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.manipulation.collision import CollisionScene
 
 SUPPORTS = ("floor", "basket")
@@ -110,7 +111,9 @@ class SelectGrasp(Action):
         reference = None
         if self._robot is not None:
             reference = np.asarray(self._robot.arm.joint_state().positions, dtype=float)
-        chosen = feasible_grasps(grasps, self._scene, support_height(config, support), config.rank, reference)
+        chosen = feasible_grasps(
+            grasps, self._scene, support_height(config, support), RankConstants.from_config(config), reference
+        )
         elapsed = time.perf_counter() - started
         if not chosen:
             self.feedback_message = f"none of {len(grasps)} grasps is reachable without collision ({elapsed:.3f} s)"

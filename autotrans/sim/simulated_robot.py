@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pybullet as p
+import pybullet as p  # type: ignore[import-not-found]
 
 from autotrans.config import Config
 from autotrans.errors import InputError

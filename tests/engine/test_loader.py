@@ -32,7 +32,7 @@ def problems_of(text: str, path: Path = Path("t.xml"), tree_id: str | None = Non
 def run_to_end(loaded, budget: float = 60.0):
     config = Config()
     clock = PlainClock(config.engine.tick_rate_hz)
-    from autotrans.config import set_value
+    from autotrans.config_loading import set_value
 
     config = set_value(config, "run.time_budget_s", str(budget), "test")
     return Runner(loaded, config, clock, clock.step).run()

@@ -7,7 +7,7 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from autotrans.config import Config
-from autotrans.sim.urdf import UR_ALPHA
+from autotrans.robot_geometry import UR_ALPHA
 
 
 def dh_forward(config: Config, q: np.ndarray) -> np.ndarray:

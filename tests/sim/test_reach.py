@@ -91,7 +91,7 @@ def test_reaches_the_floor_in_front(config, scene):
 def test_reaches_the_whole_basket(config, scene):
     world, robot = scene
     (cx, cy), (length, width, _) = config.robot.basket_xy, config.robot.basket_size
-    inset = config.sim.model.palm_size[1] / 2 + 0.01  # the hand's half-width and a centimetre
+    inset = config.gripper.outer_diameter / 2 + 0.01  # the hand's half-width and a centimetre
     z = config.robot.base_size[2] + config.gripper.hand_depth + 0.01  # fingertips 1 cm above the bottom
     xs = (cx - length / 2 + inset, cx, cx + length / 2 - inset)
     ys = (cy - width / 2 + inset, cy, cy + width / 2 - inset)

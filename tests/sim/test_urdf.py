@@ -2,7 +2,8 @@ import numpy as np
 import pybullet as p
 from dh_reference import dh_forward
 
-from autotrans.config import Config, load
+from autotrans.config import Config
+from autotrans.config_loading import load
 from autotrans.interfaces import Pose2D
 from autotrans.sim import urdf
 from autotrans.sim.simulated_robot import SimRobot
@@ -42,7 +43,7 @@ def test_base_envelope_and_basket(config):
         np.testing.assert_allclose(size, config.robot.base_size, atol=0.03)
         assert abs(lower[2]) < 0.02
         lower, upper = p.getAABB(robot.body_id, robot.link_index("basket"), physicsClientId=world.client)
-        inside = np.subtract(upper, lower)[:2] - 2 * config.sim.model.basket_wall
+        inside = np.subtract(upper, lower)[:2] - 2 * config.robot.basket_wall
         np.testing.assert_allclose(inside, config.robot.basket_size[:2], atol=0.03)
         basket = robot.link_matrix("basket")
         np.testing.assert_allclose(basket[:3, 3], [*config.robot.basket_xy, config.robot.base_size[2]], atol=1e-6)

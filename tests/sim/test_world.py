@@ -2,7 +2,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from autotrans.config import load
+from autotrans.config_loading import load
 from autotrans.errors import InputError
 from autotrans.interfaces import Arm, Base, Clock, Gripper, Odometry, Pose2D
 from autotrans.sim.simulated_robot import SimRobot

@@ -2,7 +2,7 @@
 
 Usage::
 
-    config = autotrans.config.load()
+    config = autotrans.config_loading.load()
     result = detect_grasps(cloud, config.grasping, config.gripper, np.random.default_rng(seed))
     best = result.grasps[0]          # a Grasp in cloud.frame: position = hand-base centre
     best.parts["antipodal"]          # the score's parts, see autotrans.skills.grasping.scoring

@@ -18,9 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autotrans.config import RankConfig
 from autotrans.interfaces import Grasp
-from autotrans.skills.grasping.rank import rank_terms
+from autotrans.skills.grasping.rank import RankConstants, rank_terms
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.manipulation.kinematics import back_off, base_to_arm, flange_from_grasp, inverse_many
 
@@ -75,7 +74,7 @@ def feasible_grasps(
     grasps: Sequence[Grasp],
     scene: CollisionScene,
     support_height: float,
-    rank: RankConfig,
+    rank: RankConstants,
     q_reference: np.ndarray | None = None,
 ) -> list[FeasibleGrasp]:
     """The grasps that have a collision-free IK solution at grasp and pre-grasp, ranked best first.
@@ -85,7 +84,7 @@ def feasible_grasps(
         scene: the collision scene (arm, gripper, robot, basket, cloud, floor), whose config sections
             also give the pre-grasp distance, width margin and q6 at the wrist singularity.
         support_height: h_min for the rank (m): the floor or the basket bottom.
-        rank: the rank's constants.
+        rank: the rank's constants (``RankConstants.from_config(config)``).
         q_reference: the arm's current joint positions (6,); the home pose when None.
 
     Returns:
@@ -108,9 +107,9 @@ def feasible_grasps(
     max_width = scene.gripper.max_width
 
     widths = np.array([grasp.width for grasp in grasps])
-    w, h, v, r = rank_terms(
-        widths, [g.position[2] for g in grasps], [g.approach[2] for g in grasps], support_height, rank
-    )
+    heights = np.array([grasp.position[2] for grasp in grasps])
+    approach_z = np.array([grasp.approach[2] for grasp in grasps])
+    w, h, v, r = rank_terms(widths, heights, approach_z, support_height, rank)
     results: list[FeasibleGrasp] = []
     for k, grasp in enumerate(grasps):
         if not both[k].any():

@@ -8,6 +8,9 @@
 
 The formula is applied as the paper writes it; in particular w is 1 for widths more than gamma
 outside [alpha, beta] too, which a detector limited to the hand's aperture does not produce.
+
+alpha and beta are the widths the detector keeps and the gripper opens to, and gamma the detector's
+aperture margin, so they are read from those sections (``RankConstants.from_config``), not set twice.
 """
 
 from __future__ import annotations
@@ -17,8 +20,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autotrans.config import RankConfig
+from autotrans.config import Config
 from autotrans.interfaces import Grasp
+
+
+@dataclass(frozen=True)
+class RankConstants:
+    """The rank's constants.
+
+    Attributes:
+        alpha: w's smallest usable aperture (m), the paper's alpha.
+        beta: w's largest usable aperture (m), the paper's beta.
+        gamma: w's clearance from either aperture limit that counts as full (m), the paper's gamma.
+        height_scale: h's factor (the paper's 0.125).
+        verticality_scale: v's factor (the paper's 0.25).
+    """
+
+    alpha: float
+    beta: float
+    gamma: float
+    height_scale: float
+    verticality_scale: float
+
+    @classmethod
+    def from_config(cls, config: Config) -> RankConstants:
+        """The constants of ``config``: alpha = grasping.min_width, beta = gripper.max_width, gamma = its margin."""
+        return cls(
+            alpha=config.grasping.min_width,
+            beta=config.gripper.max_width,
+            gamma=config.grasping.aperture_margin,
+            height_scale=config.rank.height_scale,
+            verticality_scale=config.rank.verticality_scale,
+        )
 
 
 @dataclass(frozen=True)
@@ -31,21 +64,21 @@ class RankTerms:
     rank: float
 
 
-def width_term(width: np.ndarray | float, config: RankConfig) -> np.ndarray:
+def width_term(width: np.ndarray | float, constants: RankConstants) -> np.ndarray:
     """The paper's w for grasp width(s) theta (m)."""
     theta = np.asarray(width, dtype=float)
-    margin = np.minimum(np.abs(theta - config.alpha), np.abs(theta - config.beta))
-    return 1.0 - np.maximum(0.0, config.gamma - margin) / config.gamma
+    margin = np.minimum(np.abs(theta - constants.alpha), np.abs(theta - constants.beta))
+    return 1.0 - np.maximum(0.0, constants.gamma - margin) / constants.gamma
 
 
-def height_term(grasp_z: np.ndarray | float, support_height: float, config: RankConfig) -> np.ndarray:
+def height_term(grasp_z: np.ndarray | float, support_height: float, constants: RankConstants) -> np.ndarray:
     """The paper's h for grasp position height(s) g_z above the support height h_min (m)."""
-    return config.height_scale * np.abs(np.asarray(grasp_z, dtype=float) - support_height)
+    return constants.height_scale * np.abs(np.asarray(grasp_z, dtype=float) - support_height)
 
 
-def verticality_term(approach_z: np.ndarray | float, config: RankConfig) -> np.ndarray:
+def verticality_term(approach_z: np.ndarray | float, constants: RankConstants) -> np.ndarray:
     """The paper's v for the approach axis' z component(s) X_z."""
-    return config.verticality_scale * np.abs(np.asarray(approach_z, dtype=float))
+    return constants.verticality_scale * np.abs(np.asarray(approach_z, dtype=float))
 
 
 def rank_terms(
@@ -53,7 +86,7 @@ def rank_terms(
     grasp_z: np.ndarray | float,
     approach_z: np.ndarray | float,
     support_height: float,
-    config: RankConfig,
+    constants: RankConstants,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """w, h, v and R = w * h * v, element-wise over arrays of grasps.
 
@@ -62,33 +95,35 @@ def rank_terms(
         grasp_z: grasp position height(s) g_z in the robot base frame (m).
         approach_z: z component(s) of the approach axis in the robot base frame.
         support_height: h_min, the height of what the objects lie on (floor or basket bottom), m.
-        config: the rank's constants.
+        constants: the rank's constants.
 
     Returns:
         ``(w, h, v, rank)`` arrays.
     """
-    w = width_term(width, config)
-    h = height_term(grasp_z, support_height, config)
-    v = verticality_term(approach_z, config)
+    w = width_term(width, constants)
+    h = height_term(grasp_z, support_height, constants)
+    v = verticality_term(approach_z, constants)
     return w, h, v, w * h * v
 
 
-def grasp_rank(grasp: Grasp, support_height: float, config: RankConfig) -> RankTerms:
+def grasp_rank(grasp: Grasp, support_height: float, constants: RankConstants) -> RankTerms:
     """The rank of one grasp given in the robot base frame."""
-    w, h, v, rank = rank_terms(grasp.width, grasp.position[2], grasp.approach[2], support_height, config)
+    w, h, v, rank = rank_terms(grasp.width, grasp.position[2], grasp.approach[2], support_height, constants)
     return RankTerms(float(w), float(h), float(v), float(rank))
 
 
-def rank_grasps(grasps: Sequence[Grasp], support_height: float, config: RankConfig) -> list[tuple[Grasp, RankTerms]]:
+def rank_grasps(
+    grasps: Sequence[Grasp], support_height: float, constants: RankConstants
+) -> list[tuple[Grasp, RankTerms]]:
     """Grasps (robot base frame) with their rank, best first; ties keep the input order.
 
     Args:
         grasps: the grasps, in the robot base frame.
         support_height: h_min (m): the floor or the basket bottom.
-        config: the rank's constants.
+        constants: the rank's constants.
 
     Returns:
         ``(grasp, terms)`` pairs sorted by descending R.
     """
-    ranked = [(grasp, grasp_rank(grasp, support_height, config)) for grasp in grasps]
+    ranked = [(grasp, grasp_rank(grasp, support_height, constants)) for grasp in grasps]
     return sorted(ranked, key=lambda pair: -pair[1].rank)

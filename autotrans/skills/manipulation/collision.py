@@ -1,23 +1,22 @@
 """A collision scene for the UR10 and its gripper on the robot, built on python-fcl.
 
-Geometry (all in the robot base frame):
+The robot's shapes are ``autotrans.robot_geometry``'s, the same the simulator's URDF is written from:
+every collision shape of every link, posed where the link is. In the robot base frame:
 
-- the arm, as primitives along the DH chain with the radii of ``ArmConfig.link_radii``: a base column
-  up the first joint axis, a shoulder cylinder on the second joint axis, capsules for the upper arm
-  (frame 1 to 2) and the forearm (frame 2 to 3, "link 3"), cylinders for the three wrists (frame 3 to
-  4, 4 to 5, 5 to 6);
-- the gripper on the flange: a palm box from the flange to the hand base and two finger boxes at a
-  given opening (``GripperConfig`` hand geometry, ``FeasibilityConfig.palm_thickness``);
-- the robot base box (``RobotConfig.base_size``), the basket's four walls on the deck, an optional bin
-  box, the floor as an ``fcl.Halfspace`` and the registered cloud as an ``fcl.OcTree``.
+- static: the chassis envelope (link ``base``), the basket's four walls (``basket``) and the arm's base
+  disc (``arm_base``); an optional bin box; the floor as an ``fcl.Halfspace``; the registered cloud
+  as an ``fcl.OcTree``;
+- moving with the arm's joints: ``shoulder``, ``upper_arm``, ``forearm`` (with the elbow housing),
+  ``wrist_1``, ``wrist_2``, ``wrist_3`` along the DH chain, and on the flange the ``palm`` and the two
+  fingers (``left_finger``, ``right_finger``) at a given opening.
 
-What is checked against what: every moving part (shoulder to fingers) against the robot base, the
-basket, the bin and the floor; the arm links and a shortened palm against the cloud; non-adjacent
-arm and gripper parts against each other. Not checked: adjacent links (they touch at their joints),
-the arm's base column against the robot base it stands on, and the **fingers against the cloud**:
+What is checked against what: every moving link against the static links, the bin and the floor;
+the arm links and a shortened palm against the cloud; non-adjacent moving links against each other.
+Not checked: links that touch at their joints (``_ADJACENT``), and the **fingers against the cloud**:
 the fingers close around cloud points by design (grasp detection already kept the finger slots
-empty), and the palm box used for the cloud stops ``palm_cloud_clearance`` short of the hand base,
-because the object's own points lie right at the hand base.
+empty), and the palm used against the cloud stops ``palm_cloud_clearance`` short of the hand base,
+because the object's own points lie right at the hand base. Pairs are named by link (``"forearm"``,
+``"basket"``), the environment as ``"bin"``, ``"floor"`` and ``"cloud"``.
 
 FCL objects are created once and moved with ``setTransform``; one configuration costs about a tenth
 of a millisecond.
@@ -27,11 +26,21 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import fcl
+import fcl  # type: ignore[import-untyped]
 import numpy as np
 
 from autotrans.config import ArmConfig, Config, FeasibilityConfig, GripperConfig, RobotConfig
-from autotrans.skills.manipulation.kinematics import base_to_arm, link_frames
+from autotrans.robot_geometry import (
+    ARM_JOINTS,
+    ARM_LINKS,
+    BODY_LINKS,
+    FINGER_JOINTS,
+    HAND_LINKS,
+    TOOL_LINK,
+    Shape,
+    robot_geometry,
+)
+from autotrans.skills.manipulation.kinematics import link_frames
 
 # octomap's key space: 16 levels, keys offset by 2^15 so that 0 lies at the centre.
 _OCTREE_DEPTH = 16
@@ -39,33 +48,28 @@ _OCTREE_KEY_OFFSET = 1 << (_OCTREE_DEPTH - 1)
 _OCCUPIED_LEAF = 0b10
 _INNER_NODE = 0b11
 
-# Indices into the moving parts, in chain order.
-_ARM_PARTS = ("shoulder", "upper_arm", "elbow", "forearm", "wrist_1", "wrist_2", "wrist_3")
-_GRIPPER_PARTS = ("palm", "finger_left", "finger_right")
-_MOVING = _ARM_PARTS + _GRIPPER_PARTS
-_CHAIN = ("base_column",) + _MOVING
-# Pairs that touch at a joint or cannot meet, and are never checked against each other (the forearm tube
-# ends in the wrist-1 housing, which wrist 2 turns against).
+_MOVING_LINKS = ARM_LINKS + HAND_LINKS
+# Links that touch at a joint or cannot meet, never checked against each other (the forearm tube ends
+# in the wrist-1 housing, which wrist 2 turns against).
 _ADJACENT = {
     frozenset(pair)
     for pair in (
-        ("base_column", "shoulder"),
-        ("base_column", "upper_arm"),
+        ("arm_base", "shoulder"),
+        ("arm_base", "upper_arm"),
         ("shoulder", "upper_arm"),
-        ("upper_arm", "elbow"),
-        ("elbow", "forearm"),
         ("upper_arm", "forearm"),
         ("forearm", "wrist_1"),
-        ("elbow", "wrist_1"),
         ("forearm", "wrist_2"),
         ("wrist_1", "wrist_2"),
         ("wrist_2", "wrist_3"),
         ("wrist_3", "palm"),
-        ("palm", "finger_left"),
-        ("palm", "finger_right"),
-        ("finger_left", "finger_right"),
+        ("palm", "left_finger"),
+        ("palm", "right_finger"),
+        ("left_finger", "right_finger"),
     )
 }
+
+Pair = tuple[str, str, fcl.CollisionObject, fcl.CollisionObject]
 
 
 def octree_stream(points: np.ndarray, resolution: float) -> bytes:
@@ -135,31 +139,35 @@ def octree_from_points(points: np.ndarray, resolution: float) -> fcl.OcTree:
     return fcl.OcTree(resolution, stream.tolist())
 
 
-def _segment_transform(start: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """Local pose of a primitive whose z axis runs from ``start`` to ``end``, centred between them."""
-    axis = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
-    z = axis / np.linalg.norm(axis)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    transform = np.eye(4)
-    transform[:3, :3] = np.column_stack([x, np.cross(z, x), z])
-    transform[:3, 3] = (np.asarray(start) + np.asarray(end)) / 2.0
-    return transform
+def _fcl_geometry(shape: Shape) -> fcl.CollisionGeometry:
+    if shape.kind == "box":
+        return fcl.Box(*map(float, shape.size))
+    radius, length = (float(v) for v in shape.size)
+    return fcl.Cylinder(radius, length) if shape.kind == "cylinder" else fcl.Capsule(radius, length)
+
+
+def _fcl_transform(pose: np.ndarray) -> fcl.Transform:
+    return fcl.Transform(pose[:3, :3], pose[:3, 3])
 
 
 def _box_object(size: Sequence[float], center: Sequence[float]) -> fcl.CollisionObject:
     return fcl.CollisionObject(fcl.Box(*map(float, size)), fcl.Transform(np.asarray(center, dtype=float)))
 
 
+def _translation(x: float, y: float, z: float) -> np.ndarray:
+    transform = np.eye(4)
+    transform[:3, 3] = (x, y, z)
+    return transform
+
+
 class CollisionScene:
-    """The arm, gripper, robot, basket, optional bin, floor and registered cloud, for collision queries.
+    """The robot's links (arm, gripper, chassis, basket), optional bin, floor and registered cloud.
 
     Args:
-        arm: the arm (DH parameters, link radii, mount).
-        gripper: the hand geometry (finger width, depth, height, palm offset, outer diameter).
-        robot: the base box and the basket.
-        feasibility: palm thickness, basket wall thickness, octree resolution, palm clearance, floor height.
+        arm: the arm (DH parameters, link radii and housings, mount).
+        gripper: the palm and fingers, and the widest opening.
+        robot: the chassis and the basket.
+        feasibility: octree resolution, palm clearance to the cloud, floor height, cloud crop radius.
         cloud: the registered cloud (N, 3) in the robot base frame, or None.
         bin_box: optional ``(centre, size)`` of a bin box in the robot base frame.
     """
@@ -177,90 +185,59 @@ class CollisionScene:
         self.gripper = gripper
         self.robot = robot
         self.feasibility = feasibility
-        self._mount = base_to_arm(arm)
-        radii = arm.link_radii
+        self.geometry = robot_geometry(robot, arm, gripper)
+        geometry = self.geometry
+        self._mount = geometry.fixed_pose("arm_base")
+        self._palm_origin = geometry.joint("palm_joint").origin()
+        self._tool_link = TOOL_LINK
+        self._finger_joints = [geometry.joint(name) for name in FINGER_JOINTS]
+        for name in ARM_JOINTS:
+            if geometry.joint(name).axis != (0.0, 0.0, 1.0):
+                raise ValueError(f"joint {name} must turn about its z axis, as a DH joint does")
 
-        # Arm parts: (DH frame the part moves with, local pose, geometry).
-        d1, a2, a3, d4, d5, d6 = arm.d1, arm.a2, arm.a3, arm.d4, arm.d5, arm.d6
-        zero = np.zeros(3)
-        column_top = max(d1 - radii[1], 1e-3)
-        # The real upper arm and forearm tubes sit beside the DH plane, along the parallel joint-2/3/4 axes
-        # (the z axes of DH frames 1 to 3): by shoulder_offset, and by shoulder_offset - elbow_offset.
-        upper = arm.shoulder_offset
-        fore = arm.shoulder_offset - arm.elbow_offset
-        specs: list[tuple[int, np.ndarray, fcl.CollisionGeometry]] = [
-            (1, _segment_transform((0.0, 0.0, -radii[1]), (0.0, 0.0, upper)), fcl.Cylinder(radii[1], upper + radii[1])),
-            (2, _segment_transform((-a2, 0.0, upper), (0.0, 0.0, upper)), fcl.Capsule(radii[2], abs(a2))),
-            (2, _segment_transform((0.0, 0.0, fore), (0.0, 0.0, upper)), fcl.Cylinder(radii[3], upper - fore)),
-            (3, _segment_transform((-a3, 0.0, fore), (0.0, 0.0, fore)), fcl.Capsule(radii[3], abs(a3))),
-            (3, _segment_transform(zero, (0.0, 0.0, d4)), fcl.Cylinder(radii[4], d4)),
-            (4, _segment_transform(zero, (0.0, 0.0, d5)), fcl.Cylinder(radii[5], d5)),
-            (5, _segment_transform(zero, (0.0, 0.0, d6)), fcl.Cylinder(radii[6], d6)),
+        # Moving shapes: (index of the link in _MOVING_LINKS, local pose in the link, the shape).
+        rows = [
+            (index, shape) for index, name in enumerate(_MOVING_LINKS) for shape in geometry.link(name).collision_shapes
         ]
-        palm_length = gripper.palm_offset
-        cloud_palm_length = max(palm_length - feasibility.palm_cloud_clearance, 1e-3)
-        palm_size = (feasibility.palm_thickness, gripper.outer_diameter, palm_length)
-        finger_size = (gripper.hand_height, gripper.finger_width, gripper.hand_depth)
-        self._frame_index = np.array([s[0] for s in specs] + [6, 6, 6, 6])
-        self._local = np.stack(
-            [s[1] for s in specs]
-            + [
-                _translation(0.0, 0.0, palm_length / 2.0),
-                _translation(0.0, 0.0, palm_length + gripper.hand_depth / 2.0),
-                _translation(0.0, 0.0, palm_length + gripper.hand_depth / 2.0),
-                _translation(0.0, 0.0, cloud_palm_length / 2.0),
-            ]
-        )
-        geometries = [s[2] for s in specs] + [
-            fcl.Box(*palm_size),
-            fcl.Box(*finger_size),
-            fcl.Box(*finger_size),
-            fcl.Box(palm_size[0], palm_size[1], cloud_palm_length),
+        self._shape_link = np.array([index for index, _ in rows])
+        self._shape_local = np.stack([shape.matrix() for _, shape in rows])
+        self._shapes = [shape for _, shape in rows]
+        self._moving = [
+            (_MOVING_LINKS[index], fcl.CollisionObject(_fcl_geometry(shape), fcl.Transform())) for index, shape in rows
         ]
-        self._objects = [fcl.CollisionObject(g, fcl.Transform()) for g in geometries]
-        self._gripper_first = len(specs)  # palm, then the two fingers, then the palm used against the cloud
-        self._finger_rows = (self._gripper_first + 1, self._gripper_first + 2)
-        self._names = _MOVING + ("palm_for_cloud",)
-        column_in_arm = _segment_transform(zero, (0.0, 0.0, column_top))
-        column = fcl.CollisionObject(fcl.Cylinder(radii[0], column_top), _fcl_transform(self._mount @ column_in_arm))
+        # The palm used against the cloud: the palm box less palm_cloud_clearance at the hand base's end.
+        palm_index = _MOVING_LINKS.index("palm")
+        [palm] = geometry.link("palm").collision_shapes
+        clearance = feasibility.palm_cloud_clearance
+        self._cloud_palm: fcl.CollisionObject | None = None
+        self._cloud_palm_local = palm.matrix() @ _translation(0.0, 0.0, -clearance / 2.0)
+        if palm.size[2] > clearance:
+            short = (palm.size[0], palm.size[1], palm.size[2] - clearance)
+            self._cloud_palm = fcl.CollisionObject(fcl.Box(*short), fcl.Transform())
+        self._palm_index = palm_index
 
-        # The environment.
-        height = robot.base_size[2]
-        self._static: list[tuple[str, fcl.CollisionObject]] = [
-            ("robot_base", _box_object(robot.base_size, (0.0, 0.0, height / 2.0)))
-        ]
-        inner_l, inner_w, inner_h = robot.basket_size
-        t = feasibility.basket_wall_thickness
-        bx, by = robot.basket_xy
-        z = height + inner_h / 2.0
-        self._static += [
-            ("basket_wall", _box_object((inner_l + 2 * t, t, inner_h), (bx, by + sign * (inner_w + t) / 2.0, z)))
-            for sign in (-1.0, 1.0)
-        ] + [
-            ("basket_wall", _box_object((t, inner_w, inner_h), (bx + sign * (inner_l + t) / 2.0, by, z)))
-            for sign in (-1.0, 1.0)
-        ]
-        self._static.append(
-            (
-                "floor",
-                fcl.CollisionObject(
-                    fcl.Halfspace(np.array([0.0, 0.0, 1.0]), float(feasibility.floor_height)), fcl.Transform()
-                ),
-            )
-        )
+        # The environment: the links fixed to the base, the floor; the bin and the cloud come and go.
+        self._static: list[tuple[str, fcl.CollisionObject]] = []
+        for name in BODY_LINKS:
+            pose = geometry.fixed_pose(name)
+            for shape in geometry.link(name).collision_shapes:
+                placed = fcl.CollisionObject(_fcl_geometry(shape), _fcl_transform(pose @ shape.matrix()))
+                self._static.append((name, placed))
+        floor = fcl.Halfspace(np.array([0.0, 0.0, 1.0]), float(feasibility.floor_height))
+        self._static.append(("floor", fcl.CollisionObject(floor, fcl.Transform())))
         self._bin: fcl.CollisionObject | None = None
         self._cloud: fcl.CollisionObject | None = None
         self._request = fcl.CollisionRequest()
 
-        # Self-collision pairs among non-adjacent parts.
-        parts = {name: obj for name, obj in zip(_MOVING, self._objects[: len(_MOVING)], strict=True)}
-        parts["base_column"] = column
-        self._self_pairs = [
-            (a, b, parts[a], parts[b])
-            for i, a in enumerate(_CHAIN)
-            for b in _CHAIN[i + 1 :]
-            if frozenset((a, b)) not in _ADJACENT
+        # Self-collision pairs among non-adjacent moving links.
+        self._self_pairs: list[Pair] = [
+            (name_a, name_b, a, b)
+            for i, (name_a, a) in enumerate(self._moving)
+            for name_b, b in self._moving[i + 1 :]
+            if name_a != name_b and frozenset((name_a, name_b)) not in _ADJACENT
         ]
+        self._gripper_pairs: list[Pair] = []
+        self._arm_pairs: list[Pair] = []
         self.set_cloud(cloud)
         self.set_bin(bin_box)
 
@@ -297,37 +274,81 @@ class CollisionScene:
 
     def _rebuild_pairs(self) -> None:
         static = list(self._static) + ([("bin", self._bin)] if self._bin is not None else [])
-        moving = list(zip(_MOVING, self._objects[: len(_MOVING)], strict=True))
-        gripper = [(n, o) for n, o in moving if n in _GRIPPER_PARTS]
-        arm = [(n, o) for n, o in moving if n in _ARM_PARTS]
+        gripper = [(n, o) for n, o in self._moving if n in HAND_LINKS]
+        arm = [(n, o) for n, o in self._moving if n in ARM_LINKS]
         cloud = [("cloud", self._cloud)] if self._cloud is not None else []
-        cloud_palm = ("palm_for_cloud", self._objects[len(_MOVING)])
+        cloud_palm = [("palm", self._cloud_palm)] if self._cloud_palm is not None else []
+
+        def against(
+            moving: list[tuple[str, fcl.CollisionObject]], others: list[tuple[str, fcl.CollisionObject]]
+        ) -> list[Pair]:
+            return [
+                (m[0], o[0], m[1], o[1]) for o in others for m in moving if frozenset((m[0], o[0])) not in _ADJACENT
+            ]
+
         # Cheap, likely hits first: the gripper against the cloud and the floor.
-        self._gripper_pairs = [(cloud_palm[0], c[0], cloud_palm[1], c[1]) for c in cloud] + [
-            (g[0], s[0], g[1], s[1]) for s in reversed(static) for g in gripper
-        ]
+        self._gripper_pairs = against(cloud_palm, cloud) + against(gripper, list(reversed(static)))
         self._arm_pairs = (
-            [(a[0], c[0], a[1], c[1]) for c in cloud for a in reversed(arm)]
-            + [(a[0], s[0], a[1], s[1]) for s in reversed(static) for a in reversed(arm)]
+            against(list(reversed(arm)), cloud)
+            + against(list(reversed(arm)), list(reversed(static)))
             + self._self_pairs
         )
 
-    def _place(self, q: np.ndarray, opening: float) -> None:
-        frames = self._mount @ link_frames(np.asarray(q, dtype=float), self.arm)
-        self._place_parts(frames[self._frame_index] @ self._local, opening)
+    def link_poses(self, q: np.ndarray, opening: float) -> dict[str, np.ndarray]:
+        """The 4x4 pose (robot base frame) of every link of the scene at ``q`` and ``opening``, by name."""
+        poses = self._moving_link_poses(np.asarray(q, dtype=float), opening)
+        fixed = {name: self.geometry.fixed_pose(name) for name in BODY_LINKS}
+        return fixed | dict(zip(_MOVING_LINKS, poses, strict=True))
 
-    def _place_gripper(self, flange: np.ndarray, opening: float) -> None:
-        first = self._gripper_first
-        self._place_parts(np.asarray(flange, dtype=float) @ self._local[first:], opening, first=first)
+    def shape_poses(self, q: np.ndarray, opening: float) -> list[tuple[str, Shape, np.ndarray]]:
+        """Every collision shape of the robot at ``q`` and ``opening``: (link, shape, 4x4 pose in the base frame).
 
-    def _place_parts(self, poses: np.ndarray, opening: float, first: int = 0) -> None:
-        offset = min(max(opening, 0.0), self.gripper.max_width) / 2.0 + self.gripper.finger_width / 2.0
-        for row, sign in zip(self._finger_rows, (1.0, -1.0), strict=True):
-            poses[row - first, :3, 3] += sign * offset * poses[row - first, :3, 1]
-        for obj, pose in zip(self._objects[first:], poses, strict=True):
-            obj.setTransform(fcl.Transform(pose[:3, :3], pose[:3, 3]))
+        Static links first, then the moving ones in chain order; each link's shapes in declaration order.
+        """
+        rows: list[tuple[str, Shape, np.ndarray]] = []
+        for name in BODY_LINKS:
+            pose = self.geometry.fixed_pose(name)
+            rows += [(name, shape, pose @ shape.matrix()) for shape in self.geometry.link(name).collision_shapes]
+        links = self._moving_link_poses(np.asarray(q, dtype=float), opening)
+        poses = links[self._shape_link] @ self._shape_local
+        rows += [
+            (_MOVING_LINKS[index], shape, pose)
+            for index, shape, pose in zip(self._shape_link, self._shapes, poses, strict=True)
+        ]
+        return rows
 
-    def _first_hit(self, pairs: list[tuple[str, str, fcl.CollisionObject, fcl.CollisionObject]]) -> bool:
+    def _moving_link_poses(self, q: np.ndarray, opening: float) -> np.ndarray:
+        """Poses of the arm links and the hand links, (9, 4, 4) in _MOVING_LINKS order."""
+        frames = self._mount @ link_frames(q, self.arm)
+        # Arm link i has the frame of DH frame i-1 turned by joint i about its z axis.
+        turn = np.zeros((6, 4, 4))
+        cos, sin = np.cos(q), np.sin(q)
+        turn[:, 0, 0], turn[:, 0, 1], turn[:, 1, 0], turn[:, 1, 1] = cos, -sin, sin, cos
+        turn[:, 2, 2] = turn[:, 3, 3] = 1.0
+        arm = frames[:6] @ turn
+        return np.concatenate([arm, self._hand_poses(frames[6], opening)])
+
+    def _hand_poses(self, flange: np.ndarray, opening: float) -> np.ndarray:
+        """Poses of the palm and the two fingers, (3, 4, 4), with the flange at ``flange``."""
+        palm = np.asarray(flange, dtype=float) @ self._palm_origin
+        half = min(max(opening, 0.0), self.gripper.max_width) / 2.0
+        fingers = [palm @ joint.origin() @ joint.motion(half) for joint in self._finger_joints]
+        return np.stack([palm, *fingers])
+
+    def _place(self, links: np.ndarray, first_link: int = 0) -> None:
+        """Move the shapes of the links from ``first_link`` on to ``links`` (their poses, in order)."""
+        rows = self._shape_link >= first_link
+        poses = links[self._shape_link[rows] - first_link] @ self._shape_local[rows]
+        moving = [obj for (_, obj), keep in zip(self._moving, rows, strict=True) if keep]
+        for obj, pose in zip(moving, poses, strict=True):
+            obj.setTransform(_fcl_transform(pose))
+        if self._cloud_palm is not None:
+            self._cloud_palm.setTransform(_fcl_transform(links[self._palm_index - first_link] @ self._cloud_palm_local))
+
+    def _place_arm(self, q: np.ndarray, opening: float) -> None:
+        self._place(self._moving_link_poses(np.asarray(q, dtype=float), opening))
+
+    def _first_hit(self, pairs: list[Pair]) -> bool:
         request = self._request
         return any(fcl.collide(a, b, request) for _, _, a, b in pairs)
 
@@ -341,12 +362,12 @@ class CollisionScene:
         Returns:
             True on any collision (see the module docstring for what is checked against what).
         """
-        self._place(q, opening)
+        self._place_arm(q, opening)
         return self._first_hit(self._gripper_pairs) or self._first_hit(self._arm_pairs)
 
     def arm_in_collision(self, q: np.ndarray, opening: float) -> bool:
         """Like ``in_collision`` but without the gripper-against-environment pairs (already known free)."""
-        self._place(q, opening)
+        self._place_arm(q, opening)
         return self._first_hit(self._arm_pairs)
 
     def gripper_in_collision(self, flange_pose: np.ndarray, opening: float) -> bool:
@@ -354,32 +375,15 @@ class CollisionScene:
 
         It does not depend on the arm's configuration, so feasibility checks it once per pose.
         """
-        self._place_gripper(flange_pose, opening)
+        self._place(self._hand_poses(flange_pose, opening), first_link=self._palm_index)
         return self._first_hit(self._gripper_pairs)
 
-    def part_poses(self, q: np.ndarray, opening: float) -> dict[str, np.ndarray]:
-        """The 4x4 pose (robot base frame) of every moving part's primitive at ``q``, by name, e.g. for drawing."""
-        frames = self._mount @ link_frames(np.asarray(q, dtype=float), self.arm)
-        poses = frames[self._frame_index] @ self._local
-        self._place_parts(poses, opening)
-        return dict(zip(self._names, poses, strict=True))
-
     def colliding_pairs(self, q: np.ndarray, opening: float) -> list[tuple[str, str]]:
-        """Every colliding pair of parts at ``q`` by name, e.g. ``("forearm", "bin")``, for diagnostics."""
-        self._place(q, opening)
+        """Every colliding pair at ``q`` by name, e.g. ``("forearm", "bin")``, once each, for diagnostics."""
+        self._place_arm(q, opening)
         request = self._request
-        return [
-            (name_a, name_b)
-            for name_a, name_b, a, b in self._gripper_pairs + self._arm_pairs
-            if fcl.collide(a, b, request)
-        ]
-
-
-def _translation(x: float, y: float, z: float) -> np.ndarray:
-    transform = np.eye(4)
-    transform[:3, 3] = (x, y, z)
-    return transform
-
-
-def _fcl_transform(pose: np.ndarray) -> fcl.Transform:
-    return fcl.Transform(pose[:3, :3], pose[:3, 3])
+        pairs: list[tuple[str, str]] = []
+        for name_a, name_b, a, b in self._gripper_pairs + self._arm_pairs:
+            if (name_a, name_b) not in pairs and fcl.collide(a, b, request):
+                pairs.append((name_a, name_b))
+        return pairs

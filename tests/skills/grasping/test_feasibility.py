@@ -6,10 +6,12 @@ import pytest
 from autotrans.config import Config
 from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.feasibility import feasible_grasps, grasp_flange_poses
+from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.manipulation import kinematics as kin
 from autotrans.skills.manipulation.collision import CollisionScene
 
 CONFIG = Config()
+RANK = RankConstants.from_config(CONFIG)
 
 
 def floor_and_can(rng: np.random.Generator, center=(1.1, 0.0), height=0.1, radius=0.03) -> np.ndarray:
@@ -40,7 +42,7 @@ def scene() -> CollisionScene:
 
 def test_a_top_grasp_on_a_can_is_feasible(scene):
     grasp = grasp_at((1.1, 0.0, 0.11))
-    [record] = feasible_grasps([grasp], scene, 0.0, CONFIG.rank)
+    [record] = feasible_grasps([grasp], scene, 0.0, RANK)
     assert record.grasp is grasp
     mount = kin.base_to_arm(CONFIG.arm)
     flange, pregrasp = grasp_flange_poses([grasp], scene)
@@ -64,7 +66,7 @@ def test_kept_branch_is_the_feasible_one_closest_to_the_reference(scene):
     flange, pregrasp = grasp_flange_poses([grasp], scene)
     to_arm = np.linalg.inv(kin.base_to_arm(CONFIG.arm))
     for reference in (np.array(CONFIG.arm.home), np.array([0.5, -1.0, 1.0, -1.5, -1.5, 3.0])):
-        [record] = feasible_grasps([grasp], scene, 0.0, CONFIG.rank, q_reference=reference)
+        [record] = feasible_grasps([grasp], scene, 0.0, RANK, q_reference=reference)
         pre = kin.inverse(to_arm @ pregrasp[0], CONFIG.arm, q_ref=reference)
         free = [q for q in pre if not scene.in_collision(q, 0.07)]
         best = min(np.linalg.norm(q - reference) for q in free)
@@ -76,7 +78,7 @@ def test_unreachable_and_colliding_grasps_are_pruned(scene):
     into_can = grasp_at((1.1, 0.0, 0.03))  # palm inside the can
     into_floor = grasp_at((1.3, 0.2, -0.02))
     good = grasp_at((1.1, 0.0, 0.11))
-    records = feasible_grasps([far, into_can, into_floor, good], scene, 0.0, CONFIG.rank)
+    records = feasible_grasps([far, into_can, into_floor, good], scene, 0.0, RANK)
     assert [r.grasp for r in records] == [good]
 
 
@@ -85,18 +87,18 @@ def test_obstacle_over_the_approach_prunes_the_grasp():
     cloud = floor_and_can(rng)
     grasp = grasp_at((1.1, 0.0, 0.11))
     scene = CollisionScene.from_config(CONFIG, cloud=cloud)
-    assert len(feasible_grasps([grasp], scene, 0.0, CONFIG.rank)) == 1
+    assert len(feasible_grasps([grasp], scene, 0.0, RANK)) == 1
     # A shelf where the pre-grasp's palm would be.
     pregrasp_palm = np.array([1.1, 0.0, 0.11 + CONFIG.feasibility.pregrasp_distance + 0.05])
     scene.set_bin((pregrasp_palm, (0.3, 0.3, 0.02)))
-    assert feasible_grasps([grasp], scene, 0.0, CONFIG.rank) == []
+    assert feasible_grasps([grasp], scene, 0.0, RANK) == []
 
 
 def test_results_are_sorted_by_rank(scene):
     tilted = grasp_at((1.1, 0.0, 0.11), approach=(0.4, 0.0, -1.0))
     vertical = grasp_at((1.1, 0.0, 0.11))
     narrow = grasp_at((1.1, 0.0, 0.11), width=0.007)
-    records = feasible_grasps([narrow, tilted, vertical], scene, 0.0, CONFIG.rank)
+    records = feasible_grasps([narrow, tilted, vertical], scene, 0.0, RANK)
     assert [r.grasp for r in records] == [vertical, tilted, narrow]
     assert all(a.rank >= b.rank for a, b in zip(records, records[1:], strict=False))
 
@@ -107,16 +109,16 @@ def test_wider_margin_can_make_a_grasp_collide(scene):
     narrow_scene = CollisionScene.from_config(
         CONFIG, cloud=floor_and_can(np.random.default_rng(0)), bin_box=(wall, (0.05, 0.004, 0.02))
     )
-    assert len(feasible_grasps([grasp], narrow_scene, 0.0, CONFIG.rank)) == 1  # opens to 5 cm
+    assert len(feasible_grasps([grasp], narrow_scene, 0.0, RANK)) == 1  # opens to 5 cm
     wide = dataclasses.replace(CONFIG, feasibility=dataclasses.replace(CONFIG.feasibility, width_margin=0.03))
     wide_scene = CollisionScene.from_config(
         wide, cloud=floor_and_can(np.random.default_rng(0)), bin_box=(wall, (0.05, 0.004, 0.02))
     )
-    assert feasible_grasps([grasp], wide_scene, 0.0, CONFIG.rank) == []
+    assert feasible_grasps([grasp], wide_scene, 0.0, RANK) == []
 
 
 def test_grasps_must_be_in_the_base_frame(scene):
     grasp = dataclasses.replace(grasp_at((1.1, 0.0, 0.11)), frame="camera")
     with pytest.raises(ValueError):
-        feasible_grasps([grasp], scene, 0.0, CONFIG.rank)
-    assert feasible_grasps([], scene, 0.0, CONFIG.rank) == []
+        feasible_grasps([grasp], scene, 0.0, RANK)
+    assert feasible_grasps([], scene, 0.0, RANK) == []

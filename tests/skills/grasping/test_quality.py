@@ -111,8 +111,8 @@ def test_grasp_wider_than_the_max_width_fails():
 
 
 def test_contacts_farther_apart_than_the_max_width_are_empty():
-    wide_hand = dataclasses.replace(GRIPPER, outer_diameter=0.125)  # opens 0.105 but max_width stays 0.085
-    (quality,) = evaluate_grasps([_grasp([-0.047, 0.0, 0.05], width=0.08)], [_box((0.04, 0.095, 0.1))], wide_hand)
+    # Rays start ray_offset outside the open fingers, so faces just beyond the opening are still found.
+    (quality,) = evaluate_grasps([_grasp([-0.047, 0.0, 0.05], width=0.08)], [_box((0.04, 0.086, 0.1))], GRIPPER)
     assert quality.empty and quality.mu_min is None
     assert quality.contacts is not None
 

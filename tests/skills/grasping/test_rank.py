@@ -1,9 +1,12 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
-from autotrans.config import RankConfig
+from autotrans.config import Config
 from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.rank import (
+    RankConstants,
     grasp_rank,
     height_term,
     rank_grasps,
@@ -12,7 +15,7 @@ from autotrans.skills.grasping.rank import (
     width_term,
 )
 
-RANK = RankConfig()
+RANK = RankConstants.from_config(Config())
 
 
 def make_grasp(width: float, z: float, approach: tuple[float, float, float]) -> Grasp:
@@ -83,6 +86,17 @@ def test_rank_is_the_product_and_sorting_is_descending():
 
 
 def test_config_changes_the_constants():
-    wide = RankConfig(beta=0.1)
+    wide = dataclasses.replace(RANK, beta=0.1)
     assert width_term(0.085, wide) == pytest.approx(1.0)
     assert width_term(0.1, wide) == 0.0
+
+
+def test_alpha_beta_gamma_are_the_detector_s_and_the_gripper_s():
+    config = Config()
+    assert (RANK.alpha, RANK.beta, RANK.gamma) == (
+        config.grasping.min_width,
+        config.gripper.max_width,
+        config.grasping.aperture_margin,
+    )
+    # The paper's values: alpha 5 mm, beta the 2F-85's 85 mm stroke, gamma 5 mm.
+    assert (RANK.alpha, RANK.beta, RANK.gamma) == (0.005, 0.085, 0.005)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from autotrans.config import Config
+from autotrans.robot_geometry import ARM_LINKS, robot_geometry
 from autotrans.skills.manipulation import kinematics as kin
 from autotrans.skills.manipulation.collision import CollisionScene, octree_from_points, octree_stream
 
@@ -51,9 +52,9 @@ def test_folded_arm_hits_itself_and_the_base():
     assert ("shoulder", "forearm") in pairs
     assert scene.in_collision(folded, 0.085)
     into_deck = np.array([0.0, 0.6, 0.0, 0.0, 0.0, 0.0])  # upper arm pointing down through the deck edge
-    assert ("upper_arm", "robot_base") in scene.colliding_pairs(into_deck, 0.085)
+    assert ("upper_arm", "base") in scene.colliding_pairs(into_deck, 0.085)
     backwards = np.array([np.pi, 0.0, 0.0, 0.0, 0.0, 0.0])  # reaching back through the basket
-    assert ("upper_arm", "basket_wall") in scene.colliding_pairs(backwards, 0.085)
+    assert ("upper_arm", "basket") in scene.colliding_pairs(backwards, 0.085)
 
 
 def test_floor_below_the_wrist():
@@ -77,7 +78,7 @@ def test_cloud_against_palm_but_not_between_or_at_the_fingers():
 
     inside_palm = blob(at(0.0, 0.0, g.palm_offset / 2.0), rng)
     scene = CollisionScene.from_config(CONFIG, cloud=inside_palm)
-    assert ("palm_for_cloud", "cloud") in scene.colliding_pairs(REACH, opening)
+    assert ("palm", "cloud") in scene.colliding_pairs(REACH, opening)
     just_in_front = blob(at(0.0, 0.0, g.palm_offset - 0.015), rng)
     scene.set_cloud(just_in_front)
     assert scene.in_collision(REACH, opening)
@@ -98,7 +99,7 @@ def test_fingers_follow_the_opening():
     wall_y = 0.03 + g.finger_width  # a thin box beside the closing region, touched by a finger opened to 6 cm
     center = (flange @ np.array([0.0, wall_y, g.palm_offset + 0.03, 1.0]))[:3]
     scene.set_bin((center, (0.005, 0.005, 0.005)))
-    assert ("finger_left", "bin") in scene.colliding_pairs(REACH, 0.06)
+    assert ("left_finger", "bin") in scene.colliding_pairs(REACH, 0.06)
     assert not scene.in_collision(REACH, 0.02)
 
 
@@ -151,23 +152,49 @@ def test_far_and_broken_cloud_points_are_left_out():
     assert scene.in_collision(REACH, 0.05)
 
 
-def test_part_poses_follow_the_chain_and_the_opening():
+def test_link_poses_follow_the_chain_and_the_opening():
     scene = CollisionScene.from_config(CONFIG)
     f = frames(REACH)
-    poses = scene.part_poses(REACH, 0.04)
-    assert set(poses) >= {
-        "shoulder",
-        "upper_arm",
-        "forearm",
-        "wrist_1",
-        "wrist_2",
-        "wrist_3",
-        "palm",
-        "finger_left",
-        "finger_right",
-    }
+    poses = scene.link_poses(REACH, 0.04)
+    assert set(poses) == {"base", "basket", "arm_base", *ARM_LINKS, "palm", "left_finger", "right_finger"}
+    # Arm link i has DH frame i-1 turned by joint i: same origin and z axis as frame i-1.
+    for i, link in enumerate(ARM_LINKS):
+        np.testing.assert_allclose(poses[link][:3, 3], f[i, :3, 3], atol=1e-12)
+        np.testing.assert_allclose(poses[link][:3, 2], f[i, :3, 2], atol=1e-12)
+    np.testing.assert_allclose(poses["palm"], f[6], atol=1e-12)
+    # The fingers' frames lie on their pads' inner faces, the opening apart.
+    gap = np.linalg.norm(poses["left_finger"][:3, 3] - poses["right_finger"][:3, 3])
+    assert gap == pytest.approx(0.04)
+    capsules = [
+        pose for link, shape, pose in scene.shape_poses(REACH, 0.04) if link == "forearm" and shape.kind == "capsule"
+    ]
     np.testing.assert_allclose(
-        poses["forearm"][:3, 3], (f[2, :3, 3] + f[3, :3, 3]) / 2 + FOREARM_LATERAL * f[3, :3, 2], atol=1e-12
+        capsules[0][:3, 3], (f[2, :3, 3] + f[3, :3, 3]) / 2 + FOREARM_LATERAL * f[3, :3, 2], atol=1e-12
     )
-    gap = np.linalg.norm(poses["finger_left"][:3, 3] - poses["finger_right"][:3, 3])
-    assert gap == pytest.approx(0.04 + CONFIG.gripper.finger_width)
+
+
+def test_opening_is_clamped_to_the_gripper_s_range():
+    scene = CollisionScene.from_config(CONFIG)
+    widest = scene.link_poses(REACH, CONFIG.gripper.max_width)
+    beyond = scene.link_poses(REACH, 1.0)
+    np.testing.assert_allclose(widest["left_finger"], beyond["left_finger"], atol=1e-12)
+    closed = scene.link_poses(REACH, -0.1)
+    assert np.linalg.norm(closed["left_finger"][:3, 3] - closed["right_finger"][:3, 3]) == pytest.approx(0.0)
+
+
+def test_scene_shapes_are_the_robot_geometry_s():
+    scene = CollisionScene.from_config(CONFIG)
+    geometry = robot_geometry(CONFIG.robot, CONFIG.arm, CONFIG.gripper)
+    placed = [(link, shape) for link, shape, _ in scene.shape_poses(REACH, 0.05)]
+    expected = [(link.name, shape) for link in geometry.links for shape in link.collision_shapes]
+    assert sorted(placed, key=str) == sorted(expected, key=str)
+
+
+def test_a_palm_clearance_beyond_the_palm_leaves_the_palm_out_of_the_cloud_check():
+    rng = np.random.default_rng(5)
+    flange = frames(REACH)[6]
+    inside_palm = blob((flange @ np.array([0.0, 0.0, CONFIG.gripper.palm_offset / 2, 1.0]))[:3], rng)
+    assert CollisionScene.from_config(CONFIG, cloud=inside_palm).in_collision(REACH, 0.05)
+    cleared = dataclasses.replace(CONFIG.feasibility, palm_cloud_clearance=CONFIG.gripper.palm_offset)
+    scene = CollisionScene(CONFIG.arm, CONFIG.gripper, CONFIG.robot, cleared, cloud=inside_palm)
+    assert not scene.in_collision(REACH, 0.05)
