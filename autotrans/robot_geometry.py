@@ -57,10 +57,6 @@ BODY_LINKS = ("base", "basket", "arm_base")
 # DH alpha of the UR family (fixed by the arm's design, not a tunable number).
 UR_ALPHA = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 
-# The back of a finger behind its pad is kept at least this thick (m), so that a pad as thick as the finger
-# still leaves a well-formed box.
-_THINNEST_FINGER_BACK = 1e-3
-
 SHAPE_KINDS = ("box", "cylinder", "capsule")
 
 
@@ -266,6 +262,10 @@ def robot_geometry(robot: RobotConfig, arm: ArmConfig, gripper: GripperConfig) -
 
     Returns:
         The geometry, deterministic in its inputs.
+
+    Raises:
+        ValueError: when the pads are as thick as the fingers (``config_loading.load`` refuses such a
+            configuration beforehand).
     """
     links: list[Link] = []
     joints: list[Joint] = []
@@ -387,7 +387,12 @@ def robot_geometry(robot: RobotConfig, arm: ArmConfig, gripper: GripperConfig) -
     links.append(Link("palm", (palm,)))
     joints.append(Joint("palm_joint", "fixed", TOOL_LINK, "palm"))
     pad_w, pad_t, pad_l = gripper.pad_size
-    back_t = max(gripper.finger_width - pad_t, _THINNEST_FINGER_BACK)
+    back_t = gripper.finger_width - pad_t
+    if back_t <= 0.0:
+        raise ValueError(
+            f"gripper.pad_size's thickness {pad_t:g} leaves no finger behind the pad; keep it below "
+            f"gripper.finger_width = {gripper.finger_width:g}"
+        )
     finger = (
         Shape("box", (pad_w, pad_t, pad_l), (0.0, pad_t / 2, gripper.hand_depth - pad_l / 2)),
         Shape("box", (pad_w, back_t, gripper.hand_depth), (0.0, pad_t + back_t / 2, gripper.hand_depth / 2)),

@@ -1,3 +1,5 @@
+import xml.etree.ElementTree as ET
+
 import numpy as np
 import pybullet as p
 from dh_reference import dh_forward
@@ -5,6 +7,7 @@ from dh_reference import dh_forward
 from autotrans.config import Config
 from autotrans.config_loading import load
 from autotrans.interfaces import Pose2D
+from autotrans.robot_geometry import robot_geometry
 from autotrans.sim import urdf
 from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
@@ -84,3 +87,23 @@ def test_a_config_that_changes_the_model_gets_its_own_urdf():
         lower, upper = p.getAABB(robot.body_id, robot.base_link, physicsClientId=world.client)
         np.testing.assert_allclose(np.subtract(upper, lower), (1.2, 1.0, 0.7), atol=0.03)
         np.testing.assert_allclose(robot.link_matrix("arm_base")[:3, 3], (0.4, 0.0, 0.7), atol=1e-9)
+
+
+def test_urdf_joints_are_the_geometry_s():
+    config = Config()
+    root = ET.fromstring(urdf.build_urdf(config))
+    written = {joint.attrib["name"]: joint for joint in root.iter("joint")}
+    geometry = robot_geometry(config.robot, config.arm, config.gripper)
+    assert set(written) == {joint.name for joint in geometry.joints} | set(urdf.PLANAR_JOINTS)
+    for joint in geometry.joints:
+        element = written[joint.name]
+        assert element.attrib["type"] == joint.kind
+        assert (element.find("parent").attrib["link"], element.find("child").attrib["link"]) == (
+            joint.parent,
+            joint.child,
+        )
+        origin = element.find("origin").attrib
+        np.testing.assert_allclose([float(v) for v in origin["xyz"].split()], joint.xyz, atol=1e-9)
+        np.testing.assert_allclose([float(v) for v in origin["rpy"].split()], joint.rpy, atol=1e-9)
+        if joint.kind != "fixed":
+            np.testing.assert_allclose([float(v) for v in element.find("axis").attrib["xyz"].split()], joint.axis)

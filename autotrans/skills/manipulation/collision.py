@@ -18,8 +18,8 @@ empty), and the palm used against the cloud stops ``palm_cloud_clearance`` short
 because the object's own points lie right at the hand base. Pairs are named by link (``"forearm"``,
 ``"basket"``), the environment as ``"bin"``, ``"floor"`` and ``"cloud"``.
 
-FCL objects are created once and moved with ``setTransform``; one configuration costs about a tenth
-of a millisecond.
+FCL objects are created once and moved with ``setTransform``, so checking one configuration costs
+no more than moving and testing a few dozen primitives (``benchmarks/bench_kinematics.py`` times it).
 """
 
 from __future__ import annotations
@@ -36,7 +36,6 @@ from autotrans.robot_geometry import (
     BODY_LINKS,
     FINGER_JOINTS,
     HAND_LINKS,
-    TOOL_LINK,
     Shape,
     robot_geometry,
 )
@@ -189,7 +188,6 @@ class CollisionScene:
         geometry = self.geometry
         self._mount = geometry.fixed_pose("arm_base")
         self._palm_origin = geometry.joint("palm_joint").origin()
-        self._tool_link = TOOL_LINK
         self._finger_joints = [geometry.joint(name) for name in FINGER_JOINTS]
         for name in ARM_JOINTS:
             if geometry.joint(name).axis != (0.0, 0.0, 1.0):
