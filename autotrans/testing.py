@@ -23,13 +23,17 @@ literal conversion is exercised too), seed the blackboard, and tick it::
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+import typing
 from typing import Any
 
 import py_trees
 from py_trees.common import Status
 
-from autotrans.behaviours.ports import Binding, Literal, Ref, parse_reference
+from autotrans.behaviours.base import PortedNode
+from autotrans.behaviours.ports import ROOT_SCOPE, Binding, Literal, Scope, parse_reference
+from autotrans.config import EngineConfig
 from autotrans.engine.registry import Registry, default_registry
+from autotrans.engine.runner import tick_period
 
 
 def clear_blackboard() -> None:
@@ -53,14 +57,18 @@ class FakeClock:
 
 
 def seed_blackboard(values: Mapping[str, Any]) -> None:
-    """Write entries at the root scope (keys without a leading '/' are taken as root keys)."""
+    """Write entries of the root scope (``goal`` or ``@goal``; a leading '/' is dropped)."""
     for key, value in values.items():
-        py_trees.blackboard.Blackboard.set(key if key.startswith("/") else "/" + key, value)
+        py_trees.blackboard.Blackboard.set(ROOT_SCOPE.resolve(key.removeprefix("/")).key, value)
 
 
-def read_blackboard(key: str) -> Any:
-    """Read a root-scope entry (KeyError when absent)."""
-    return py_trees.blackboard.Blackboard.get(key if key.startswith("/") else "/" + key)
+def read_blackboard(key: str, scope: Scope | None = None) -> Any:
+    """Read an entry of the root scope, or of ``scope`` (a SubTree instance's: ``loaded.scopes['pick']``).
+
+    Raises:
+        KeyError: when the entry does not exist.
+    """
+    return py_trees.blackboard.Blackboard.get((scope or ROOT_SCOPE).resolve(key.removeprefix("/")).key)
 
 
 def make_node(
@@ -76,7 +84,8 @@ def make_node(
 
     ``{key}`` binds a port to the root-scope entry ``/key``; anything else is a literal converted
     by the port's type (a bad literal raises PortError). ``resources`` go to ``setup()``
-    (e.g. ``{"clock": FakeClock()}``) and are passed down to the children too.
+    (e.g. ``{"clock": FakeClock()}``) and to the children that have not been given theirs yet:
+    a child built with ``make_node(..., resources=...)`` keeps its own.
     """
     registry = registry or default_registry()
     spec = registry.get(node_id)
@@ -88,28 +97,56 @@ def make_node(
         if port is None:
             raise KeyError(f"{node_id} has no port {port_name!r}")
         key = parse_reference(text)
-        if key is None and port.key_name:
-            key = text
-        bindings[port_name] = Ref("/" + key.lstrip("@")) if key is not None else Literal(port.convert(text), text)
+        if key is None:
+            bindings[port_name] = Literal(port.convert(text), text)
+        else:
+            bindings[port_name] = ROOT_SCOPE.resolve(port_name if key == "=" else key)
     for port in spec.ports:
         if port.name not in bindings and port.direction.writes and isinstance(port.default, str):
             key = parse_reference(port.default)
             if key:
-                bindings[port.name] = Ref("/" + key)
+                bindings[port.name] = ROOT_SCOPE.resolve(key)
     label = name or node_id
     if spec.children == (0, 0):
         node = spec.factory(label, bindings)  # type: ignore[call-arg]
     else:
         node = spec.factory(label, bindings, list(children))  # type: ignore[call-arg]
     if setup:
-        for behaviour in node.iterate():  # type: ignore[attr-defined]
-            behaviour.setup(**dict(resources or {}))
+        built = typing.cast(py_trees.behaviour.Behaviour, node)
+        built.setup(**dict(resources or {}))
+        for behaviour in built.iterate():
+            # Children built (and set up) before keep their resources; the others get these.
+            if behaviour is not built and isinstance(behaviour, PortedNode) and _lacks_resources(behaviour):
+                behaviour.setup(**dict(resources or {}))
     return node  # type: ignore[return-value]
 
 
-def tick(node: py_trees.behaviour.Behaviour) -> Status:
-    """Tick a node (and its children) once and return its status."""
-    node.tick_once()
+def _lacks_resources(node: PortedNode) -> bool:
+    return any(key not in node.resources for key in node.REQUIRES)
+
+
+def tick(node: py_trees.behaviour.Behaviour, max_loops: int | None = None) -> Status:
+    """Tick a node (and its children) as one control period of the runner does, and return its status.
+
+    That is BT.CPP's ``tickOnce``: the node is ticked, and ticked again at once while a node under
+    it asked to be woken (up to ``max_loops`` ticks, by default ``engine.max_loops_per_tick``).
+    Use :func:`tick_exactly_once` to see the ticks one by one.
+
+    Raises:
+        TreeError: a node returned INVALID (or broke another rule of BT.CPP).
+    """
+    limit = EngineConfig().max_loops_per_tick if max_loops is None else max_loops
+    tick_period(node.tick_once, node, limit)
+    return node.status
+
+
+def tick_exactly_once(node: py_trees.behaviour.Behaviour) -> Status:
+    """Tick a node once, ignoring wake-up requests (BT.CPP's ``tickExactlyOnce``), and return its status.
+
+    Raises:
+        TreeError: a node returned INVALID (or broke another rule of BT.CPP).
+    """
+    tick_period(node.tick_once, node, 1)
     return node.status
 
 

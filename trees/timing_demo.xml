@@ -5,11 +5,11 @@
   <!-- Built-ins only: two waits through a shared subtree, a timeout that holds, a retry that gives up -->
   <BehaviorTree ID="TimingDemo">
     <Sequence>
-      <SetBlackboard value="400" output_key="{short_wait}"/>
+      <SetBlackboard value="400" output_key="short_wait"/>
       <SubTree ID="Wait" name="first_wait" msec="{short_wait}"/>
       <SubTree ID="Wait" name="second_wait" msec="600"/>
       <Timeout msec="1000">
-        <Delay delay_msec="500">
+        <Delay delay_msec="550">
           <AlwaysSuccess name="after_delay"/>
         </Delay>
       </Timeout>

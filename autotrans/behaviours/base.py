@@ -23,7 +23,7 @@ from typing import Any, ClassVar
 import py_trees
 from py_trees.common import Access, Status
 
-from autotrans.behaviours.ports import Binding, Literal, Port, PortError, Ref
+from autotrans.behaviours.ports import ROOT_SCOPE, Binding, Literal, Port, PortError, Ref, Scope
 
 
 class NodeKind(enum.Enum):
@@ -38,6 +38,63 @@ class NodeKind(enum.Enum):
 
 class InputUnavailable(Exception):
     """An input port whose value cannot be read this tick."""
+
+
+# --------------------------------------------------------------------------------------------------
+# The tick model (BT.CPP's emitWakeUpSignal / tickOnce) and errors of a running tree
+# --------------------------------------------------------------------------------------------------
+
+
+class TreeError(Exception):
+    """A running tree broke BT.CPP's rules (a child returned INVALID, a count no child set can meet).
+
+    BT.CPP throws a LogicError/RuntimeError here; the runner ends the run as an error with this
+    message, which names the node (its file:line:column when it was loaded from a file).
+    """
+
+
+_WAKE_UP = "_autotrans_wake_up"
+
+
+def _top(node: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behaviour:
+    while node.parent is not None:
+        node = node.parent
+    return node
+
+
+def emit_wake_up_signal(node: py_trees.behaviour.Behaviour) -> None:
+    """Ask that the tree holding ``node`` be ticked again at once, within the same control period.
+
+    BT.CPP's ``TreeNode::emitWakeUpSignal``: Repeat, RetryUntilSuccessful and SequenceWithMemory
+    return RUNNING after a synchronous child finishes and ask for this, so whoever ticks the tree
+    (the runner, :func:`autotrans.testing.tick`) re-ticks it before time moves on.
+    """
+    setattr(_top(node), _WAKE_UP, True)
+
+
+def take_wake_up_signal(root: py_trees.behaviour.Behaviour) -> bool:
+    """Whether a node under ``root`` asked to be woken since the last call (and clear the request)."""
+    requested = bool(getattr(root, _WAKE_UP, False))
+    setattr(root, _WAKE_UP, False)
+    return requested
+
+
+def describe_node(node: py_trees.behaviour.Behaviour) -> str:
+    """How messages name a node: its ID and name, and the place in the tree file it came from."""
+    node_id = getattr(node, "NODE_ID", "") or type(node).__name__
+    label = node_id if node.name == node_id else f"{node_id} '{node.name}'"
+    source = getattr(node, "source", "")
+    return f"{source}: {label}" if source else label
+
+
+def check_ticked(node: py_trees.behaviour.Behaviour) -> Status:
+    """The status ``node`` settled on in its tick; a node left INVALID (idle) is a TreeError, as in BT.CPP."""
+    if node.status == Status.INVALID:
+        raise TreeError(
+            f"{describe_node(node)} returned INVALID from its tick; a tick must end in SUCCESS, FAILURE or "
+            f"RUNNING (fix the node's update())"
+        )
+    return node.status
 
 
 def reset(node: py_trees.behaviour.Behaviour) -> None:
@@ -79,6 +136,8 @@ class PortedNode:
     resources: dict[str, Any]
     #: file:line:column of the element this node was loaded from ("" when built in code).
     source: str = ""
+    #: the blackboard scope the node was built in (its SubTree instance's, or the root's).
+    scope: Scope = ROOT_SCOPE
 
     @classmethod
     def port(cls, name: str) -> Port | None:
@@ -137,14 +196,14 @@ class PortedNode:
         if isinstance(binding, Literal):
             return binding.value
         if not self._blackboard.exists(binding.key):
-            raise InputUnavailable(f"input '{name}' reads {binding}, which nothing has written yet")
+            raise InputUnavailable(f"input '{name}' reads {binding.describe()}, which nothing has written yet")
         value = self._blackboard.get(binding.key)
-        if isinstance(value, str) and port.port_type is not None and port.type is not str:
-            try:
-                value = port.convert(value)
-            except PortError as error:
-                raise InputUnavailable(f"input '{name}' reads {binding} = {error}") from None
-        return value
+        try:
+            if isinstance(value, str) and port.port_type is not None and port.type is not str:
+                return port.convert(value)
+            return port.validate(value)
+        except PortError as error:
+            raise InputUnavailable(f"input '{name}' reads {binding.describe()} = {error}") from None
 
     def set_output(self, name: str, value: Any) -> None:
         """Write ``value`` to the blackboard entry bound to output port ``name`` (no-op when unbound)."""
@@ -154,6 +213,12 @@ class PortedNode:
         binding = self.bindings.get(name)
         if isinstance(binding, Ref):
             self._blackboard.set(binding.key, value, overwrite=True)
+
+    def write_entry(self, entry: Ref, value: Any) -> None:
+        """Write ``value`` to an entry chosen while running (SetBlackboard's ``output_key``)."""
+        if not self._blackboard.is_registered(entry.key, access=Access.WRITE):
+            self._blackboard.register_key(entry.key, access=Access.WRITE)
+        self._blackboard.set(entry.key, value, overwrite=True)
 
     def _take_resources(self, kwargs: Mapping[str, Any]) -> None:
         missing = [key for key in self.REQUIRES if kwargs.get(key) is None]
@@ -212,6 +277,10 @@ class _Flow(PortedNode):
     def on_halt(self) -> None:
         """Reset internal state when halted (override where BT.CPP's halt() does)."""
 
+    def emit_wake_up_signal(self) -> None:
+        """Ask to be ticked again within this control period (see :func:`emit_wake_up_signal`)."""
+        emit_wake_up_signal(typing.cast(py_trees.behaviour.Behaviour, self))
+
     def reset_children(self) -> None:
         """BT.CPP's resetChildren: halt running children, mark all idle."""
         for child in typing.cast(py_trees.behaviour.Behaviour, self).children:
@@ -251,7 +320,7 @@ class Control(_Flow, py_trees.composites.Composite):
     """
 
     KIND = NodeKind.CONTROL
-    CHILDREN = (1, None)
+    CHILDREN: ClassVar[tuple[int, int | None]] = (1, None)
 
     def __init__(
         self,
@@ -265,10 +334,10 @@ class Control(_Flow, py_trees.composites.Composite):
     def tick_child(
         self, child: py_trees.behaviour.Behaviour
     ) -> typing.Generator[py_trees.behaviour.Behaviour, None, Status]:
-        """Tick one child (BT.CPP's executeTick) and return its new status."""
+        """Tick one child (BT.CPP's executeTick) and return its new status (a TreeError if it is INVALID)."""
         self.current_child = child
         yield from child.tick()
-        return child.status
+        return check_ticked(child)
 
 
 class Decorator(_Flow, py_trees.decorators.Decorator):
@@ -293,9 +362,9 @@ class Decorator(_Flow, py_trees.decorators.Decorator):
         return self.status
 
     def tick_child(self) -> typing.Generator[py_trees.behaviour.Behaviour, None, Status]:
-        """Tick the child and return its new status."""
+        """Tick the child and return its new status (a TreeError if it is INVALID)."""
         yield from self.decorated.tick()
-        return self.decorated.status
+        return check_ticked(self.decorated)
 
     def reset_child(self) -> None:
         """BT.CPP's resetChild."""

@@ -63,18 +63,30 @@ class PortType:
 
     def describe(self) -> str:
         """How this type is written, for error messages."""
-        return f"a {self.name} such as {self.example!r}"
+        return f"{article(self.name)} {self.name} such as {self.example!r}"
+
+
+def article(word: str) -> str:
+    """'a' or 'an', as English puts it before ``word`` (by its first letter: 'an int', 'a Pose2D')."""
+    return "an" if word[:1].lower() in "aeiou" and word[:1] else "a"
+
+
+def _ascii_number(text: str) -> str:
+    # Python's int() and float() take any Unicode digits ('٣'); BT.CPP's from_chars takes ASCII only.
+    if not text.isascii():
+        raise ValueError("write the number with ASCII digits")
+    return text
 
 
 def _parse_float(text: str) -> float:
-    value = float(text.strip())
+    value = float(_ascii_number(text.strip()))
     if not math.isfinite(value):
         raise ValueError("not a finite number")
     return value
 
 
 def _parse_int(text: str) -> int:
-    stripped = text.strip()
+    stripped = _ascii_number(text.strip())
     if not stripped.lstrip("+-").isdigit():
         raise ValueError("not a whole number")
     return int(stripped)
@@ -136,8 +148,8 @@ class Port:
             by the type like a literal.
         required: whether the tree must bind the port.
         description: one line for ``autotrans nodes`` and Groot2's palette.
-        key_name: the port names a blackboard entry, so a plain literal such as ``goal`` means
-            the entry ``{goal}`` (BT.CPP's SetBlackboard ``output_key``).
+        minimum: the smallest value a number may take (0 for BT.CPP's unsigned ports such as
+            Sleep's ``msec``), or None.
     """
 
     name: str
@@ -146,7 +158,7 @@ class Port:
     default: Any = None
     required: bool = False
     description: str = ""
-    key_name: bool = False
+    minimum: float | None = None
 
     @property
     def port_type(self) -> PortType | None:
@@ -168,15 +180,34 @@ class Port:
         port_type = self.port_type
         if port_type is None:
             raise PortError(
-                f"a {self.type.__name__} cannot be written as text; bind it to a blackboard entry "
-                f"such as {{{self.name}}}"
+                f"{article(self.type.__name__)} {self.type.__name__} cannot be written as text; bind it to a "
+                f"blackboard entry such as {{{self.name}}}"
             )
-        return port_type.convert(text)
+        return self.validate(port_type.convert(text), text)
+
+    def validate(self, value: Any, text: str | None = None) -> Any:
+        """``value`` itself when this port accepts it.
+
+        Raises:
+            PortError: a number below the port's minimum.
+        """
+        if self.minimum is not None and isinstance(value, (int, float)) and value < self.minimum:
+            shown = repr(text) if text is not None else repr(value)
+            raise PortError(f"{shown} is below {self.minimum:g}; {self.name} cannot be negative")
+        return value
 
 
-def input_port(name: str, type: type, *, default: Any = None, required: bool = False, description: str = "") -> Port:
+def input_port(
+    name: str,
+    type: type,
+    *,
+    default: Any = None,
+    required: bool = False,
+    description: str = "",
+    minimum: float | None = None,
+) -> Port:
     """Declare an input port."""
-    return Port(name, Direction.INPUT, type, default, required, description)
+    return Port(name, Direction.INPUT, type, default, required, description, minimum)
 
 
 def output_port(name: str, type: type, *, default: Any = None, required: bool = False, description: str = "") -> Port:
@@ -207,16 +238,93 @@ class Literal:
 
 @dataclass(frozen=True)
 class Ref:
-    """A port bound to a blackboard entry, by its absolute key (``/scope/key``)."""
+    """A port bound to a blackboard entry.
+
+    Attributes:
+        key: the entry's key in py_trees' (process-global) blackboard. Entries of a SubTree
+            instance live under a scope key (``/@3/``) that no user key can spell.
+        name: the entry's name as tree files write it, in the scope that holds it.
+        scope: the path of the SubTree instance that holds it ("" for the root scope).
+    """
 
     key: str
+    name: str = ""
+    scope: str = ""
 
     def __str__(self) -> str:
-        # Root-scope keys print as the tree file wrote them; subtree keys keep their scope path.
-        return "{" + self.key.removeprefix("/") + "}"
+        return "{" + (self.name or self.key.removeprefix("/")) + "}"
+
+    def describe(self) -> str:
+        """The entry as messages name it: ``{msg}``, or ``{msg} of SubTree instance 'pick'``."""
+        return f"{self} of SubTree instance '{self.scope}'" if self.scope else str(self)
+
+    @property
+    def user_key(self) -> str:
+        """The entry as traces and snapshots show it: ``msg`` at the root, ``pick:msg`` in a SubTree."""
+        name = self.name or self.key.removeprefix("/")
+        return f"{self.scope}:{name}" if self.scope else name
 
 
 Binding = Literal | Ref
+
+
+class Scope:
+    """One blackboard of BT.CPP's tree of blackboards: the root's, or a SubTree instance's.
+
+    A key resolves to this scope's own entry unless the SubTree remapped it to an entry of the
+    parent, ``_autoremap`` hands it to the parent (keys starting with '_' stay private), or it
+    starts with '@' (the root scope's entry). Resolution happens when the tree is built, except
+    for SetBlackboard's ``output_key``, whose entry name is only known while it runs.
+
+    Args:
+        prefix: the py_trees key prefix of this scope's own entries: "/" for the root, "/@<n>/"
+            for a SubTree instance. User keys never start with '@' (``{@k}`` means the root's
+            ``k``), so no user key can reach into a scope.
+        path: the instance path (names joined by '/'), "" for the root.
+        parent: the enclosing scope.
+        remaps: this scope's keys that name entries of the parent.
+        autoremap: whether unmapped, non-private keys are the parent's entries.
+    """
+
+    def __init__(
+        self,
+        prefix: str = "/",
+        path: str = "",
+        parent: Scope | None = None,
+        remaps: dict[str, Ref] | None = None,
+        autoremap: bool = False,
+    ):
+        self.prefix = prefix
+        self.path = path
+        self.parent = parent
+        self.remaps = dict(remaps or {})
+        self.autoremap = autoremap
+
+    @property
+    def root(self) -> Scope:
+        """The root scope."""
+        scope = self
+        while scope.parent is not None:
+            scope = scope.parent
+        return scope
+
+    def resolve(self, key: str) -> Ref:
+        """The entry that ``key`` names in this scope (iteratively: scopes may nest deeply)."""
+        scope: Scope = self
+        while True:
+            if key.startswith("@"):
+                scope, key = scope.root, key[1:]
+                continue
+            if key in scope.remaps:
+                return scope.remaps[key]
+            if scope.autoremap and scope.parent is not None and not key.startswith("_"):
+                scope = scope.parent
+                continue
+            return Ref(scope.prefix + key, key, scope.path)
+
+
+ROOT_SCOPE = Scope()
+"""The scope of nodes built outside a tree file (autotrans.testing.make_node): root entries only."""
 
 
 def parse_reference(text: str) -> str | None:

@@ -6,7 +6,7 @@ import typing
 
 from py_trees.common import Status
 
-from autotrans.behaviours.base import Action
+from autotrans.behaviours.base import Action, InputUnavailable
 from autotrans.behaviours.ports import Direction, Port, input_port
 from autotrans.interfaces import Clock
 
@@ -33,7 +33,7 @@ class Sleep(Action):
     """RUNNING for ``msec`` simulated milliseconds, then SUCCESS."""
 
     NODE_ID = "Sleep"
-    PORTS = (input_port("msec", int, required=True, description="simulated milliseconds to wait"),)
+    PORTS = (input_port("msec", int, required=True, minimum=0, description="simulated milliseconds to wait"),)
     REQUIRES = ("clock",)
 
     def __init__(self, *args: typing.Any, **kwargs: typing.Any):
@@ -54,25 +54,28 @@ class Sleep(Action):
 
 
 class SetBlackboard(Action):
-    """Write ``value`` to the entry ``output_key``: a literal is stored as text, ``{key}`` copies that entry."""
+    """Write ``value`` to the entry named by ``output_key``: a literal is stored as text, ``{key}`` copies that entry.
+
+    As BT.CPP's set_blackboard_node.h: ``output_key`` is an inout port whose value is the name of
+    the entry to write, looked up in the node's blackboard scope. ``output_key="goal"`` writes the
+    entry ``goal``; ``output_key="{k}"`` writes the entry whose name is the value of entry ``k``.
+    """
 
     NODE_ID = "SetBlackboard"
     PORTS = (
         input_port("value", str, required=True, description="text to store, or {key} to copy an entry"),
-        # BT.CPP names the target entry here, written either as a plain key or as {key}.
         Port(
             "output_key",
-            Direction.OUTPUT,
+            Direction.INOUT,
             str,
             required=True,
-            key_name=True,
-            description="the entry to write, e.g. goal or {goal}",
+            description="the name of the entry to write: goal, or {k} for the entry named by k's value",
         ),
     )
 
     def update(self) -> Status:
-        self.set_output("output_key", self.get_input("value"))
+        target = self.get_input("output_key")
+        if not isinstance(target, str) or not target.strip():
+            raise InputUnavailable(f"output_key is {target!r}, which names no blackboard entry; give an entry name")
+        self.write_entry(self.scope.resolve(target.strip()), self.get_input("value"))
         return Status.SUCCESS
-
-
-NODES = (AlwaysSuccess, AlwaysFailure, Sleep, SetBlackboard)

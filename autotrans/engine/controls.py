@@ -12,10 +12,14 @@ import typing
 import py_trees
 from py_trees.common import Status
 
-from autotrans.behaviours.base import Control, reset
+from autotrans.behaviours.base import Control, TreeError, describe_node, reset
 from autotrans.behaviours.ports import input_port
 
 TickGenerator = typing.Generator[py_trees.behaviour.Behaviour, None, Status]
+
+
+def _children(count: int) -> str:
+    return f"{count} child" if count == 1 else f"{count} children"
 
 
 class _InOrder(Control):
@@ -27,14 +31,23 @@ class _InOrder(Control):
         super().__init__(*args, **kwargs)
         self.index = 0
 
+    #: BT.CPP's wake-up after a synchronous child (SequenceWithMemory; Sequence and Fallback only when asynch).
+    YIELDS_BETWEEN_CHILDREN: typing.ClassVar[bool] = False
+
     def decide(self) -> TickGenerator:
         while self.index < len(self.children):
-            status = yield from self.tick_child(self.children[self.index])
+            child = self.children[self.index]
+            was_idle = child.status == Status.INVALID
+            status = yield from self.tick_child(child)
             if status == Status.RUNNING:
                 return Status.RUNNING
             if status != self.CONTINUE:
                 return self.finish_early(status)
             self.index += 1
+            if self.YIELDS_BETWEEN_CHILDREN and was_idle and self.index < len(self.children):
+                # A child that finished on its first tick: give the tick back, and ask to be re-ticked at once.
+                self.emit_wake_up_signal()
+                return Status.RUNNING
         self.reset_children()
         self.index = 0
         return self.CONTINUE
@@ -53,7 +66,8 @@ class Sequence(_InOrder):
 
     SUCCESS when every child has succeeded, FAILURE as soon as one fails (all children reset, the
     next tick starts again at child 0), RUNNING while the current child runs (the next tick resumes
-    it without re-ticking the earlier ones). Halting restarts it at child 0.
+    it without re-ticking the earlier ones). Children that finish at once are all ticked within
+    one tick (BT.CPP's Sequence is not asynch). Halting restarts it at child 0.
     """
 
     NODE_ID = "Sequence"
@@ -65,11 +79,14 @@ class SequenceWithMemory(_InOrder):
 
     Like Sequence, except that a failing child does not send it back to child 0: the children from
     the failed one on are reset, and the next tick re-ticks the failed child. Halting keeps the
-    index too. The index returns to 0 only when all children have succeeded.
+    index too. The index returns to 0 only when all children have succeeded. A child that
+    succeeds on its first tick is followed by RUNNING and a wake-up request (the runner re-ticks
+    at once, within the same control period), as BT.CPP's sequence_with_memory_node.cpp does.
     """
 
     NODE_ID = "SequenceWithMemory"
     CONTINUE = Status.SUCCESS
+    YIELDS_BETWEEN_CHILDREN = True
 
     def finish_early(self, status: Status) -> Status:
         for child in self.children[self.index :]:
@@ -85,7 +102,7 @@ class Fallback(_InOrder):
     """Try children in order until one succeeds; resume a RUNNING child without re-trying earlier ones.
 
     SUCCESS as soon as a child succeeds (all reset, the next tick starts at child 0), FAILURE when
-    every child has failed, RUNNING while the current child runs.
+    every child has failed, RUNNING while the current child runs. Halting restarts it at child 0.
     """
 
     NODE_ID = "Fallback"
@@ -138,9 +155,12 @@ class Parallel(Control):
     """Tick unfinished children every tick; ``success_count`` successes succeed, ``failure_count`` failures fail.
 
     Negative counts count from the number of children, Python style: -1 means all of them (the
-    default for success_count). A child that has finished is not ticked again until the Parallel
-    finishes. It fails early once enough successes have become impossible. On finishing, the
-    running children are halted.
+    default for success_count), and counts below -(n+1) mean 0. The counts are checked after each
+    child is ticked, so a count of 0 is met right after the first child. A child that has finished
+    is not ticked again until the Parallel finishes. It fails early once enough successes have
+    become impossible. On finishing, the running children are halted. A count above the number of
+    children is refused when the file is loaded, and is a TreeError when read from the blackboard
+    (BT.CPP's parallel_node.cpp throws in both cases).
     """
 
     NODE_ID = "Parallel"
@@ -160,18 +180,28 @@ class Parallel(Control):
         problems = []
         for port in ("success_count", "failure_count"):
             count = literals.get(port)
-            # Negative counts count from the number of children (-1 = all); both ways 0 can never be met.
-            if count is not None and (count > children or count == 0 or count < -children):
-                problems.append(f"{port}={count} can never be reached with {children} children")
+            # BT.CPP throws only when the threshold exceeds the child count (negative counts map to >= 0).
+            if count is not None and cls.threshold(count, children) > children:
+                problems.append(f"{port}={count} can never be reached with {_children(children)}")
         return problems
 
-    def _threshold(self, count: int) -> int:
-        return max(len(self.children) + count + 1, 0) if count < 0 else count
+    @staticmethod
+    def threshold(count: int, children: int) -> int:
+        """BT.CPP's successThreshold/failureThreshold: a negative count counts from the child count, floored at 0."""
+        return max(children + count + 1, 0) if count < 0 else count
 
     def decide(self) -> TickGenerator:
-        success_needed = self._threshold(self.get_input("success_count"))
-        failure_limit = self._threshold(self.get_input("failure_count"))
         children = len(self.children)
+        thresholds = {}
+        for port in ("success_count", "failure_count"):
+            count = self.get_input(port)
+            thresholds[port] = self.threshold(count, children)
+            if thresholds[port] > children:
+                raise TreeError(
+                    f"{describe_node(self)}: {port} is {count}, more than its {_children(children)}, so it can "
+                    f"never be reached (BT.CPP refuses this too); bind {port} to a smaller number"
+                )
+        success_needed, failure_limit = thresholds["success_count"], thresholds["failure_count"]
         for index, child in enumerate(self.children):
             if index not in self.completed:
                 status = yield from self.tick_child(child)
@@ -181,6 +211,7 @@ class Parallel(Control):
                 elif status == Status.FAILURE:
                     self.completed.add(index)
                     self.failures += 1
+            # Checked after every child, as BT.CPP does: a threshold of 0 is met after the first child.
             if self.successes >= success_needed:
                 self._finish()
                 return Status.SUCCESS
@@ -204,7 +235,8 @@ class IfThenElse(Control):
 
     The condition (first child) is ticked once per activation; a running branch keeps running
     without re-checking it. A failing THEN branch makes the node FAIL: it never falls through to
-    ELSE (which a Fallback over a Sequence would do).
+    ELSE (which a Fallback over a Sequence would do). With two children a failing condition makes
+    it FAIL at once, leaving the children as they are (BT.CPP's if_then_else_node.cpp).
     """
 
     NODE_ID = "IfThenElse"
@@ -224,7 +256,7 @@ class IfThenElse(Control):
             elif len(self.children) == 3:
                 self.branch = 2
             else:
-                self.reset_children()
+                # BT.CPP returns the condition's FAILURE as it is, without resetting the children.
                 return Status.FAILURE
         status = yield from self.tick_child(self.children[self.branch])
         if status == Status.RUNNING:
@@ -241,7 +273,9 @@ class WhileDoElse(Control):
     """Two or three children, reactive: every tick re-checks the first; SUCCESS runs the second, FAILURE the third.
 
     When the condition's answer changes, the branch that was running is halted and the other one
-    runs. With two children a failing condition makes the node FAIL.
+    runs, within the same tick. With two children a failing condition makes the node FAIL and
+    halts the running DO branch. A RUNNING condition makes it RUNNING without touching the
+    branches (BT.CPP's while_do_else_node.cpp).
     """
 
     NODE_ID = "WhileDoElse"

@@ -5,8 +5,9 @@ wall clock, so a tree takes the same simulated time however fast the machine is.
 
 Repeat and RetryUntilSuccessful follow BehaviorTree.CPP 4.x (src/decorators/repeat_node.cpp,
 retry_node.cpp): a child that completes on the tick it started counts one cycle and the decorator
-returns RUNNING, so the next cycle starts on the next tick and a forever loop stays interruptible;
-a child that was already running when it completes is re-started within the same tick.
+returns RUNNING with a wake-up request, so the runner ticks again within the same control period
+(up to ``engine.max_loops_per_tick`` ticks, which keeps a forever loop interruptible); a child
+that was already running when it completes is re-started within the same tick.
 """
 
 from __future__ import annotations
@@ -58,10 +59,19 @@ class ForceFailure(_Mapped):
 
 
 class _Loop(Decorator):
-    """Re-run the child while it returns LOOP_ON, up to the count in port COUNT (-1 = forever)."""
+    """Re-run the child while it returns LOOP_ON, up to the count in port COUNT (-1 = forever).
+
+    BT.CPP's loop (repeat_node.cpp, retry_node.cpp): a child that finishes with LOOP_ON on the tick
+    it started is reset, and if another cycle is due the node returns RUNNING and asks to be woken,
+    so the runner re-ticks it within the same control period; a child that was already RUNNING
+    when it finished is restarted within the same tick. When no cycle is due the node ends,
+    halting a child still running (which happens when the count shrank meanwhile).
+    """
 
     LOOP_ON: typing.ClassVar[Status]
     COUNT: typing.ClassVar[str]
+    #: whether the count is read again after each cycle (BT.CPP's Retry does, its Repeat does not).
+    REREAD_AFTER_CYCLE: typing.ClassVar[bool] = False
 
     def __init__(self, *args: typing.Any, **kwargs: typing.Any):
         super().__init__(*args, **kwargs)
@@ -71,7 +81,7 @@ class _Loop(Decorator):
         limit = self.get_input(self.COUNT)
         looping = limit == -1 or self.count < limit
         while looping:
-            was_running = self.decorated.status == Status.RUNNING
+            was_idle = self.decorated.status == Status.INVALID
             status = yield from self.tick_child()
             if status == Status.RUNNING:
                 return Status.RUNNING
@@ -80,11 +90,15 @@ class _Loop(Decorator):
                 self.reset_child()
                 return status
             self.count += 1
+            if self.REREAD_AFTER_CYCLE:
+                limit = self.get_input(self.COUNT)
             looping = limit == -1 or self.count < limit
             self.reset_child()
-            if looping and not was_running:
+            if looping and was_idle:
+                self.emit_wake_up_signal()
                 return Status.RUNNING
         self.count = 0
+        self.reset_child()
         return self.LOOP_ON
 
     def on_halt(self) -> None:
@@ -105,7 +119,11 @@ class Repeat(_Loop):
 
 
 class RetryUntilSuccessful(_Loop):
-    """Re-run a failing child up to ``num_attempts`` times (-1 = forever); the first SUCCESS succeeds."""
+    """Re-run a failing child up to ``num_attempts`` times (-1 = forever); the first SUCCESS succeeds.
+
+    ``num_attempts`` is read again after every failure, so a blackboard entry can change the limit
+    while it retries; giving up halts a child that is still running.
+    """
 
     NODE_ID = "RetryUntilSuccessful"
     PORTS = (
@@ -113,6 +131,7 @@ class RetryUntilSuccessful(_Loop):
     )
     LOOP_ON = Status.FAILURE
     COUNT = "num_attempts"
+    REREAD_AFTER_CYCLE = True
 
 
 class KeepRunningUntilFailure(_Mapped):
@@ -136,7 +155,7 @@ class Timeout(_Timed):
     """Halt the child and FAIL if it is still running ``msec`` simulated milliseconds after it started."""
 
     NODE_ID = "Timeout"
-    PORTS = (input_port("msec", int, required=True, description="simulated milliseconds the child may run"),)
+    PORTS = (input_port("msec", int, required=True, minimum=0, description="simulated milliseconds the child may run"),)
 
     def __init__(self, *args: typing.Any, **kwargs: typing.Any):
         super().__init__(*args, **kwargs)
@@ -168,7 +187,11 @@ class Delay(_Timed):
     NODE_ID = "Delay"
     PORTS = (
         input_port(
-            "delay_msec", int, required=True, description="simulated milliseconds to wait before ticking the child"
+            "delay_msec",
+            int,
+            required=True,
+            minimum=0,
+            description="simulated milliseconds to wait before ticking the child",
         ),
     )
 

@@ -23,7 +23,7 @@ includes itself, a missing include, and a TreeNodesModel that contradicts the re
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterator, Mapping
+from collections.abc import Generator, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,7 +32,17 @@ import py_trees
 from py_trees.common import Status
 
 from autotrans.behaviours.base import Decorator, NodeKind, PortedNode
-from autotrans.behaviours.ports import Binding, Direction, Literal, Port, PortError, Ref, parse_reference
+from autotrans.behaviours.ports import (
+    ROOT_SCOPE,
+    Binding,
+    Direction,
+    Literal,
+    Port,
+    PortError,
+    Scope,
+    article,
+    parse_reference,
+)
 from autotrans.config import EngineConfig
 from autotrans.engine.registry import NodeSpec, Registry, default_registry
 from autotrans.engine.xmldoc import Element, parse_bytes, parse_file
@@ -70,17 +80,44 @@ UNSUPPORTED: dict[str, str] = {
     "WasEntryUpdated": "blackboard entry versions are not tracked",
     "SkipUnlessUpdated": "blackboard entry versions are not tracked",
     "WaitValueUpdate": "blackboard entry versions are not tracked",
+    "TryCatch": "BT.CPP 4.10's TryCatch is not provided yet; a Fallback whose last child does the cleanup "
+    "covers failure, but not the cleanup on halt that TryCatch adds",
     "SequenceStar": "that is the BT.CPP v3 name; write SequenceWithMemory",
     "SubTreePlus": "that is the BT.CPP v3 name; write SubTree (v4 remaps ports the same way)",
 }
+
+
+#: BT.CPP's limit on how deeply nodes nest (kMaxNestingDepth in xml_parsing.cpp).
+MAX_DEPTH = 256
+
+#: BT.CPP's pre- and post-condition attributes: scripts, which autotrans refuses.
+SCRIPT_ATTRIBUTES = ("_failureIf", "_successIf", "_skipIf", "_while", "_onHalted", "_onFailure", "_onSuccess", "_post")
+
+#: Characters BT.CPP does not allow in a port name (findForbiddenChar in basic_types.cpp).
+_FORBIDDEN_IN_PORT_NAMES = set(" \t\n\r<>&\"'/\\:*?|.")
+
+
+def _is_port_name(attr: str) -> bool:
+    """BT.CPP's IsAllowedPortName, less the reserved names: other attributes are metadata it ignores."""
+    return bool(attr) and attr[0].isascii() and attr[0].isalpha() and not (set(attr) & _FORBIDDEN_IN_PORT_NAMES)
 
 
 class SubTreeNode(Decorator):
     """One instance of a SubTree: ticks the subtree's root and returns its status."""
 
     KIND = NodeKind.SUBTREE
+    #: the scope's entries that the SubTree element (or its model's defaults) set to literals.
+    initial_entries: dict[str, str]
+    #: the instance's port settings as written (``msec="600"``, ``goal="{target}"``), for rendering.
+    remapping: dict[str, str]
 
-    def decide(self) -> Iterator[py_trees.behaviour.Behaviour]:  # type: ignore[override]
+    def setup(self, **kwargs: Any) -> None:
+        """Write the entries the instance sets to literals (BT.CPP does when it creates the tree)."""
+        super().setup(**kwargs)
+        for key, text in getattr(self, "initial_entries", {}).items():
+            py_trees.blackboard.Blackboard.set(key, text)
+
+    def decide(self) -> Generator[py_trees.behaviour.Behaviour, None, Status]:
         status = yield from self.tick_child()
         if status != Status.RUNNING:
             self.reset_child()
@@ -98,9 +135,10 @@ class TreeDef:
 
 @dataclass
 class SubTreeModel:
-    """A ``<SubTree>`` entry of a TreeNodesModel: declared ports and their defaults."""
+    """A ``<SubTree>`` entry of a TreeNodesModel: declared ports, their defaults, and the port elements."""
 
     ports: dict[str, tuple[Direction, str | None]]
+    elements: dict[str, Element] = field(default_factory=dict)
 
 
 @dataclass
@@ -129,13 +167,25 @@ class LoadedTree:
     tree_id: str
     document: TreeDocument
     requires: set[str] = field(default_factory=set)
+    #: each SubTree instance's blackboard scope, by instance path ("pick", "pick/approach").
+    scopes: dict[str, Scope] = field(default_factory=dict)
+
+    def user_key(self, key: str) -> str:
+        """A py_trees blackboard key as the tree's author knows it: ``goal``, or ``pick:goal`` in a SubTree."""
+        for scope in self.scopes.values():
+            if key.startswith(scope.prefix):
+                return f"{scope.path}:{key[len(scope.prefix) :]}"
+        return key.removeprefix("/")
 
 
 def _subtree_elements(element: Element) -> Iterator[Element]:
-    for child in element.children:
+    # Iterative, so no tree depth reaches Python's recursion limit.
+    stack = list(reversed(element.children))
+    while stack:
+        child = stack.pop()
         if child.tag == "SubTree":
             yield child
-        yield from _subtree_elements(child)
+        stack.extend(reversed(child.children))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -223,13 +273,15 @@ def read_document(
                 root, f'BTCPP_format="{version}": only version 4 files are supported; migrate the file to BT.CPP v4'
             )
         for attr in root.attrs:
-            if attr not in ("BTCPP_format", "main_tree_to_execute"):
+            # Namespace declarations and namespaced attributes (xmlns:xsi, xsi:...) are XML's, not BT.CPP's.
+            if attr not in ("BTCPP_format", "main_tree_to_execute") and attr != "xmlns" and ":" not in attr:
                 problems.add(root, f"<root> has no attribute '{attr}'")
         if include is None:
             main_tree_attr = root.attrs.get("main_tree_to_execute")
+        unnamed_allowed = sum(child.tag == "BehaviorTree" for child in root.children) == 1
         for child in root.children:
             if child.tag == "BehaviorTree":
-                _read_tree(child, trees, problems)
+                _read_tree(child, trees, registry, unnamed_allowed, problems)
             elif child.tag == "include":
                 _read_include(child, file, chain + (resolved,), read, problems)
             elif child.tag == "TreeNodesModel":
@@ -247,18 +299,36 @@ def read_document(
         problems.add(None, "the file defines no <BehaviorTree>", file=top)
     for model in model_elements:
         _check_model(model, registry, trees, subtree_models, problems)
+    shallow = _check_depth(trees, problems)
     for tree in trees.values():
-        if len(tree.element.children) == 1:
+        if len(tree.element.children) == 1 and tree.tree_id in shallow:
             _check_node(tree.element.children[0], registry, trees, subtree_models, problems)
+            _check_instance_names(tree, problems)
     _check_recursion(trees, problems)
+    if not problems.lines:
+        _check_instantiated_depth(trees, problems)
     problems.raise_if_any(registry, top)
     return TreeDocument(top, files, trees, main_tree_attr, subtree_models)
 
 
-def _read_tree(element: Element, trees: dict[str, TreeDef], problems: _Problems) -> None:
+def _read_tree(
+    element: Element, trees: dict[str, TreeDef], registry: Registry, unnamed_allowed: bool, problems: _Problems
+) -> None:
     tree_id = element.attrs.get("ID", "").strip()
     if not tree_id:
-        problems.add(element, '<BehaviorTree> needs an ID attribute, e.g. <BehaviorTree ID="MainTree">')
+        if not unnamed_allowed:
+            problems.add(
+                element,
+                "<BehaviorTree> needs an ID attribute when a file holds several trees, "
+                'e.g. <BehaviorTree ID="MainTree">',
+            )
+            return
+        tree_id = "BehaviorTree_0"  # BT.CPP's name for a file's only, unnamed tree
+    if tree_id in registry or tree_id in UNSUPPORTED or tree_id in EXPLICIT_FORMS:
+        problems.add(
+            element,
+            f"BehaviorTree ID '{tree_id}' is the name of a node; BT.CPP refuses that too, so give the tree another ID",
+        )
         return
     if tree_id in trees:
         problems.add(
@@ -312,6 +382,7 @@ def _check_model(
             problems.add(entry, f"<{entry.tag}> in the TreeNodesModel needs an ID")
             continue
         declared: dict[str, tuple[Direction, str | None]] = {}
+        declared_elements: dict[str, Element] = {}
         for port_el in entry.children:
             direction = {
                 "input_port": Direction.INPUT,
@@ -331,6 +402,7 @@ def _check_model(
                 problems.add(port_el, f"<{port_el.tag}> needs a name")
                 continue
             declared[name] = (direction, port_el.attrs.get("default"))
+            declared_elements[name] = port_el
             if kind is not NodeKind.SUBTREE:
                 spec = registry.get(node_id)
                 port = spec.port(name) if spec else None
@@ -345,22 +417,21 @@ def _check_model(
                     problems.add(
                         port_el,
                         f"the model declares {node_id}.{name} as {direction.value}, but it is "
-                        f"an {port.direction.value} port; fix the model entry",
+                        f"{article(port.direction.value)} {port.direction.value} port; fix the model entry",
                     )
         if kind is NodeKind.SUBTREE:
-            if node_id not in trees:
-                problems.add(entry, f"the model describes SubTree '{node_id}', but no BehaviorTree has that ID")
-            subtree_models[node_id] = SubTreeModel(declared)
+            # A model of a tree that no file here defines describes nothing in use: BT.CPP accepts it.
+            subtree_models[node_id] = SubTreeModel(declared, declared_elements)
             continue
         spec = registry.get(node_id)
-        if spec is None:
+        # Entries for nodes autotrans does not have (BT.CPP's own model lists Script, Switch2, ...)
+        # are accepted: a tree that uses such a node is refused where it uses it.
+        if spec is not None and spec.kind is not kind:
             problems.add(
                 entry,
-                f"the model declares {entry.tag} '{node_id}', which autotrans does not provide; "
-                f"drop the entry or add the node",
+                f"the model declares '{node_id}' as {article(entry.tag)} {entry.tag}, but it is "
+                f"{article(spec.kind.value)} {spec.kind.value}",
             )
-        elif spec.kind is not kind:
-            problems.add(entry, f"the model declares '{node_id}' as {entry.tag}, but it is a {spec.kind.value}")
 
 
 def _node_id(element: Element, problems: _Problems) -> tuple[str, NodeKind | None] | None:
@@ -382,29 +453,35 @@ def _node_id(element: Element, problems: _Problems) -> tuple[str, NodeKind | Non
 
 
 def _check_node(
-    element: Element,
+    top: Element,
     registry: Registry,
     trees: Mapping[str, TreeDef],
     subtree_models: Mapping[str, SubTreeModel],
     problems: _Problems,
 ) -> None:
-    identified = _node_id(element, problems)
-    if identified is None:
-        return
-    node_id, explicit = identified
-    if explicit is NodeKind.SUBTREE:
-        _check_subtree(element, node_id, trees, subtree_models, problems)
-        return
-    if node_id in UNSUPPORTED:
-        problems.add(element, f"'{node_id}' is a BT.CPP node that autotrans does not support: {UNSUPPORTED[node_id]}")
-    elif node_id in registry:
-        _check_spec(element, registry.get(node_id), explicit, problems)  # type: ignore[arg-type]
-    elif node_id in trees:
-        problems.add(element, f'<{node_id}> names a tree; instantiate it with <SubTree ID="{node_id}"/>')
-    else:
-        problems.unknown.setdefault(node_id, []).append(element)
-    for child in element.children:
-        _check_node(child, registry, trees, subtree_models, problems)
+    # Iterative, so no tree depth reaches Python's recursion limit.
+    stack = [top]
+    while stack:
+        element = stack.pop()
+        stack.extend(reversed(element.children))
+        identified = _node_id(element, problems)
+        if identified is None:
+            continue
+        node_id, explicit = identified
+        if explicit is NodeKind.SUBTREE:
+            _check_subtree(element, node_id, trees, subtree_models, problems)
+            stack = stack[: len(stack) - len(element.children)]  # a SubTree's children are refused, not checked
+            continue
+        if node_id in UNSUPPORTED:
+            problems.add(
+                element, f"'{node_id}' is a BT.CPP node that autotrans does not support: {UNSUPPORTED[node_id]}"
+            )
+        elif node_id in registry:
+            _check_spec(element, registry.get(node_id), problems)  # type: ignore[arg-type]
+        elif node_id in trees:
+            problems.add(element, f'<{node_id}> names a tree; instantiate it with <SubTree ID="{node_id}"/>')
+        else:
+            problems.unknown.setdefault(node_id, []).append(element)
 
 
 def _check_subtree(
@@ -421,61 +498,74 @@ def _check_subtree(
         )
     if element.children:
         problems.add(element, "a <SubTree> takes no children; its content is the BehaviorTree it names")
-    model = subtree_models.get(tree_id)
+    autoremap = False
+    remapped: set[str] = set()
     for attr, value in element.attrs.items():
         if attr in ("ID", "name"):
             continue
         if attr == "_autoremap":
-            if value.strip().lower() not in ("true", "false", "1", "0"):
+            if value.strip().lower() not in _BOOLEANS:
                 problems.add(element, f'_autoremap="{value}" must be true or false')
+            autoremap = value.strip().lower() in ("true", "1")
             continue
-        if attr.startswith("_"):
+        if attr in SCRIPT_ATTRIBUTES:
             problems.add(element, _underscore_message(attr))
             continue
-        if model is not None and attr not in model.ports:
-            problems.add(
-                element,
-                f"SubTree '{tree_id}' declares the ports {', '.join(model.ports) or 'none'} in "
-                f"its TreeNodesModel; '{attr}' is not one of them",
-            )
+        if not _is_port_name(attr):
+            continue  # metadata such as Groot2's _uid and _fullpath: BT.CPP ignores it
+        remapped.add(attr)
+        problem = _reference_problem(value)
+        if problem:
+            problems.add(element, f"SubTree {tree_id}, {attr}: {problem}")
+    model = subtree_models.get(tree_id)
+    if model is not None and not autoremap:
+        for port_name, (_direction, default) in model.ports.items():
+            if port_name not in remapped and default is None:
+                port_place = model.elements[port_name].place if port_name in model.elements else "the model"
+                problems.add(
+                    element,
+                    f"SubTree '{tree_id}' leaves port '{port_name}' unmapped, and its model ({port_place}) gives "
+                    f'it no default; add {port_name}="{{...}}" here or a default to the model',
+                )
+
+
+_BOOLEANS = ("true", "false", "1", "0")
 
 
 def _underscore_message(attr: str) -> str:
     return (
         f"attribute '{attr}' is a BT.CPP pre/post-condition script, and autotrans runs no code from tree "
-        f"files; express the condition as a node (only _autoremap is accepted, on SubTree)"
+        f"files; express the condition as a node"
     )
 
 
-def _check_spec(element: Element, spec: NodeSpec, explicit: NodeKind | None, problems: _Problems) -> None:
-    if explicit is not None and explicit is not spec.kind:
-        problems.add(
-            element,
-            f"'{spec.node_id}' is a {spec.kind.value}, not a {explicit.value}; write "
-            f'<{spec.kind.value} ID="{spec.node_id}"> or <{spec.node_id}>',
-        )
+def _children_phrase(count: int) -> str:
+    return f"{count} child" if count == 1 else f"{count} children"
+
+
+def _check_spec(element: Element, spec: NodeSpec, problems: _Problems) -> None:
+    # The explicit form's kind (<Condition ID="AlwaysSuccess"/>) is not checked: BT.CPP looks the ID up only.
     fewest, most = spec.children
     count = len(element.children)
     if count < fewest or (most is not None and count > most):
         if most == 0:
             wanted = "no children"
         elif most == fewest:
-            wanted = f"exactly {fewest} child{'ren' if fewest != 1 else ''}"
+            wanted = f"exactly {_children_phrase(fewest)}"
         elif most is None:
-            wanted = f"at least {fewest} child{'ren' if fewest != 1 else ''}"
+            wanted = f"at least {_children_phrase(fewest)}"
         else:
             wanted = f"{fewest} to {most} children"
         problems.add(element, f"{spec.node_id} takes {wanted}, not {count}")
     literals: dict[str, Any] = {}
     for attr, value in element.attrs.items():
-        if attr == "name" or (attr == "ID" and explicit is not None):
+        if attr == "name" or attr == "ID":
             continue
-        if attr.startswith("_"):
-            if attr == "_autoremap":
-                problems.add(element, f"_autoremap belongs on <SubTree>, not on {spec.node_id}")
-            else:
-                problems.add(element, _underscore_message(attr))
+        if attr in SCRIPT_ATTRIBUTES:
+            problems.add(element, _underscore_message(attr))
             continue
+        if not _is_port_name(attr):
+            continue  # metadata (_uid, _fullpath, _autoremap off a SubTree, xmlns:...): BT.CPP ignores it
         port = spec.port(attr)
         if port is None:
             known = ", ".join(p.name for p in spec.ports) or "none"
@@ -484,7 +574,7 @@ def _check_spec(element: Element, spec: NodeSpec, explicit: NodeKind | None, pro
         problem = _literal_problem(port, value)
         if problem:
             problems.add(element, f"{spec.node_id}.{attr}: {problem}")
-        elif parse_reference(value) is None and not port.key_name and not port.direction.writes:
+        elif parse_reference(value) is None and port.direction is Direction.INPUT:
             literals[attr] = port.convert(value)
     for problem in spec.factory.check(literals, count):
         problems.add(element, f"{spec.node_id}: {problem}")
@@ -494,18 +584,35 @@ def _check_spec(element: Element, spec: NodeSpec, explicit: NodeKind | None, pro
             problems.add(element, f"{spec.node_id} needs port '{port.name}'{about}; add {port.name}=\"...\"")
 
 
+def _reference_problem(text: str) -> str | None:
+    """What is wrong with a ``{key}`` reference, or None (also for literals)."""
+    key = parse_reference(text)
+    if key is None:
+        return None
+    if not key:
+        return "empty blackboard reference {}; write {key}"
+    if key.startswith("@@"):
+        return f"{{{key}}} is not a key: '@' names the root scope once; write {{{key[1:]}}}"
+    if key.startswith("@") and len(key) == 1:
+        return "{@} names no entry; write {@key}"
+    return None
+
+
 def _literal_problem(port: Port, text: str) -> str | None:
     """What is wrong with ``text`` as this port's value, or None."""
-    key = parse_reference(text)
-    if key is not None:
-        if not key:
-            return "empty blackboard reference {}; write {key}"
-        return None
-    if port.key_name:
-        return None if text.strip() else "name the entry, e.g. goal or {goal}"
-    if port.direction.writes:
+    if parse_reference(text) is not None:
+        return _reference_problem(text)
+    if port.direction is Direction.OUTPUT:
         return (
-            f"an {port.direction.value} port must name a blackboard entry such as "
+            f"an output port must name a blackboard entry such as "
+            f'{port.name}="{{{port.name}}}", not the literal {text!r}'
+        )
+    if port.direction is Direction.INOUT and port.type is str:
+        # SetBlackboard's output_key: the literal is the name of the entry to write.
+        return None if text.strip() else "name the entry, e.g. goal or {goal}"
+    if port.direction is Direction.INOUT:
+        return (
+            f"an inout port must name a blackboard entry such as "
             f'{port.name}="{{{port.name}}}", not the literal {text!r}'
         )
     try:
@@ -513,6 +620,92 @@ def _literal_problem(port: Port, text: str) -> str | None:
     except PortError as error:
         return str(error)
     return None
+
+
+def _element_depths(top: Element) -> Iterator[tuple[Element, int]]:
+    """Every element under ``top`` with its depth (``top`` is 1), without recursion."""
+    stack = [(top, 1)]
+    while stack:
+        element, depth = stack.pop()
+        yield element, depth
+        stack.extend((child, depth + 1) for child in reversed(element.children))
+
+
+def _check_depth(trees: Mapping[str, TreeDef], problems: _Problems) -> set[str]:
+    """The trees whose nodes nest at most MAX_DEPTH deep; each deeper one is reported once."""
+    shallow = set()
+    for tree in trees.values():
+        too_deep = next(
+            (el for child in tree.element.children for el, depth in _element_depths(child) if depth > MAX_DEPTH), None
+        )
+        if too_deep is None:
+            shallow.add(tree.tree_id)
+        else:
+            problems.add(
+                too_deep,
+                f"BehaviorTree '{tree.tree_id}' nests nodes more than {MAX_DEPTH} deep (BT.CPP's limit); "
+                f"split it into SubTrees",
+            )
+    return shallow
+
+
+def _check_instantiated_depth(trees: Mapping[str, TreeDef], problems: _Problems) -> None:
+    """Refuse trees whose nodes, counted through their SubTree instances, nest more than MAX_DEPTH deep.
+
+    BT.CPP counts each subtree's nesting on its own; autotrans counts the whole instantiated tree,
+    so that building, ticking, rendering and tracing stay far from Python's recursion limit.
+    Runs after the recursion check (there are no SubTree cycles).
+    """
+    depth_of: dict[str, int] = {}
+    # Trees in an order where every tree comes after the trees its SubTrees name (no cycles here).
+    order: list[str] = []
+    state: dict[str, int] = {}
+    for start in trees:
+        stack = [(start, False)]
+        while stack:
+            tree_id, done = stack.pop()
+            if done:
+                if state.get(tree_id) != 2:
+                    state[tree_id] = 2
+                    order.append(tree_id)
+                continue
+            if state.get(tree_id) or tree_id not in trees:
+                continue
+            state[tree_id] = 1
+            stack.append((tree_id, True))
+            for element in _subtree_elements(trees[tree_id].element):
+                stack.append((element.attrs.get("ID", ""), False))
+    for tree_id in order:
+        deepest, at = 0, None
+        for child in trees[tree_id].element.children:
+            for element, depth in _element_depths(child):
+                total = depth + depth_of.get(element.attrs.get("ID", ""), 0) if element.tag == "SubTree" else depth
+                if total > deepest:
+                    deepest, at = total, element
+        depth_of[tree_id] = deepest
+        if deepest > MAX_DEPTH and at is not None:
+            problems.add(
+                at,
+                f"BehaviorTree '{tree_id}' nests nodes {deepest} deep counting its SubTrees, more than "
+                f"{MAX_DEPTH}; flatten the nesting",
+            )
+
+
+def _check_instance_names(tree: TreeDef, problems: _Problems) -> None:
+    """Refuse two SubTree instances of one name in one tree: they would have one instance path (BT.CPP refuses it)."""
+    first: dict[str, Element] = {}
+    for element in _subtree_elements(tree.element):
+        name = element.attrs.get("name")
+        if name is None:
+            continue
+        if name in first:
+            problems.add(
+                element,
+                f"a second SubTree instance named '{name}' in BehaviorTree '{tree.tree_id}' (the first is at "
+                f"{first[name].place}); give each instance its own name, or none",
+            )
+        else:
+            first[name] = element
 
 
 def _check_recursion(trees: Mapping[str, TreeDef], problems: _Problems) -> None:
@@ -575,42 +768,26 @@ def choose_main(document: TreeDocument, requested: str | None = None) -> str:
     )
 
 
-class _Scope:
-    """A SubTree instance's blackboard scope: how its entry names map to absolute keys or literals."""
-
-    def __init__(self, prefix: str, parent: _Scope | None, remaps: dict[str, Binding], autoremap: bool):
-        self.prefix = prefix
-        self.parent = parent
-        self.remaps = remaps
-        self.autoremap = autoremap
-        self.instance_names: dict[str, int] = {}
-
-    def resolve(self, key: str) -> Binding:
-        if key.startswith("@"):
-            return Ref("/" + key[1:])
-        if key in self.remaps:
-            return self.remaps[key]
-        if self.autoremap and self.parent is not None:
-            return self.parent.resolve(key)
-        return Ref(self.prefix + key)
-
-    def child_prefix(self, name: str) -> str:
-        count = self.instance_names.get(name, 0) + 1
-        self.instance_names[name] = count
-        return f"{self.prefix}{name if count == 1 else f'{name}_{count}'}/"
-
-
 def build(document: TreeDocument, tree_id: str, registry: Registry | None = None) -> LoadedTree:
     """Instantiate ``tree_id`` of a checked document as a py_trees tree.
 
+    Every SubTree instance gets its own blackboard scope (:class:`Scope`), as BT.CPP's
+    ``Blackboard::create(parent)``: its attributes remap its entries to the parent's (``{key}``) or
+    set them to literals (a literal becomes the instance's own entry, which nodes inside may
+    overwrite); without ``_autoremap`` its TreeNodesModel's defaults fill the ports left unmapped.
+
     Raises:
-        InputError: when a SubTree sets an entry to a literal that a port inside cannot take.
+        InputError: when a SubTree sets an entry to a literal that a port inside cannot read.
     """
     registry = registry or default_registry()
     problems = _Problems()
     requires: set[str] = set()
+    scopes: dict[str, Scope] = {}
+    #: absolute key -> (literal text, what set it: the SubTree element or the model's port element)
+    initial: dict[str, tuple[str, Element]] = {}
+    unnamed = [0]
 
-    def bind(element: Element, spec: NodeSpec, scope: _Scope) -> dict[str, Binding]:
+    def bind(element: Element, spec: NodeSpec, scope: Scope) -> dict[str, Binding]:
         bindings: dict[str, Binding] = {}
         for port in spec.ports:
             text = element.attrs.get(port.name)
@@ -620,79 +797,87 @@ def build(document: TreeDocument, tree_id: str, registry: Registry | None = None
                 else:
                     continue
             key = parse_reference(text)
-            if key is None and not port.key_name:
+            if key is None:
                 bindings[port.name] = Literal(port.convert(text), text)
                 continue
-            name = port.name if key == "=" else (key if key is not None else text.strip())
-            binding = scope.resolve(name)
-            if isinstance(binding, Literal):
-                if port.direction.writes:
-                    problems.add(
-                        element,
-                        f"{spec.node_id}.{port.name} writes {{{name}}}, which the SubTree sets "
-                        f"to the literal {binding.text!r}; remap it to a blackboard entry",
-                    )
-                    continue
+            binding = scope.resolve(port.name if key == "=" else key)
+            preset = initial.get(binding.key)
+            if preset is not None and port.direction.reads:
                 try:
-                    binding = Literal(port.convert(binding.text), binding.text)
+                    port.convert(preset[0])
                 except PortError as error:
+                    by = "its model's default" if preset[1].tag.endswith("_port") else "the SubTree"
                     problems.add(
-                        element, f"{spec.node_id}.{port.name} reads {{{name}}}, which the SubTree sets to {error}"
+                        preset[1],
+                        f"{spec.node_id}.{port.name} (at {element.place}) reads {binding.describe()}, which {by} "
+                        f"sets to {error}",
                     )
                     continue
             bindings[port.name] = binding
         return bindings
 
-    def node(element: Element, scope: _Scope) -> py_trees.behaviour.Behaviour:
+    def node(element: Element, scope: Scope, path: str) -> py_trees.behaviour.Behaviour:
         explicit = EXPLICIT_FORMS.get(element.tag)
         node_id = element.attrs["ID"] if explicit is not None else element.tag
         name = element.attrs.get("name", node_id)
         if explicit is NodeKind.SUBTREE:
-            return subtree(element, node_id, name, scope)
+            return subtree(element, node_id, scope, path)
         spec = registry.get(node_id)
         assert spec is not None  # read_document refused unknown IDs
         requires.update(spec.requires)
-        children = [node(child, scope) for child in element.children]
+        children = [node(child, scope, path) for child in element.children]
         bindings = bind(element, spec, scope)
         if spec.kind in (NodeKind.ACTION, NodeKind.CONDITION):
             made: PortedNode = spec.factory(name, bindings)  # type: ignore[call-arg]
         else:
             made = spec.factory(name, bindings, children)  # type: ignore[call-arg]
         made.source = element.place
+        made.scope = scope
         return made  # type: ignore[return-value]
 
-    def subtree(element: Element, target: str, name: str, scope: _Scope) -> py_trees.behaviour.Behaviour:
+    def subtree(element: Element, target: str, parent: Scope, parent_path: str) -> py_trees.behaviour.Behaviour:
+        name = element.attrs.get("name")
+        if name is None:
+            unnamed[0] += 1
+            own = f"{target}::{unnamed[0]}"  # BT.CPP's path of an unnamed instance: ID::uid
+        else:
+            own = name
+        path = f"{parent_path}/{own}" if parent_path else own
         autoremap = element.attrs.get("_autoremap", "false").strip().lower() in ("true", "1")
-        remaps: dict[str, Binding] = {}
+        scope = Scope(f"/@{len(scopes) + 1}/", path, parent, autoremap=autoremap)
+        scopes[path] = scope
+        settings: dict[str, tuple[str, Element]] = {}
         for attr, value in element.attrs.items():
-            if attr in ("ID", "name") or attr.startswith("_"):
+            if attr in ("ID", "name") or not _is_port_name(attr):
                 continue
+            settings[attr] = (value, element)
+        model = document.subtree_models.get(target)
+        if model is not None and not autoremap:
+            for port_name, (_direction, default) in model.ports.items():
+                if port_name not in settings and default is not None:
+                    settings[port_name] = (default, model.elements.get(port_name, element))
+        for attr, (value, source) in settings.items():
             key = parse_reference(value)
             if key is None:
-                remaps[attr] = Literal(value, value)
+                initial[scope.prefix + attr] = (value, source)
             else:
-                remaps[attr] = scope.resolve(attr if key == "=" else key)
-        model = document.subtree_models.get(target)
-        if model is not None:
-            for port_name, (_direction, default) in model.ports.items():
-                if port_name not in remaps and default is not None:
-                    reference = parse_reference(default)
-                    remaps[port_name] = (
-                        Literal(default, default)
-                        if reference is None
-                        else scope.resolve(port_name if reference == "=" else reference)
-                    )
-        inner_scope = _Scope(scope.child_prefix(name), scope, remaps, autoremap)
-        inner = node(document.trees[target].element.children[0], inner_scope)
-        instance = SubTreeNode(name, None, [inner])
+                scope.remaps[attr] = parent.resolve(attr if key == "=" else key)
+        inner = node(document.trees[target].element.children[0], scope, path)
+        instance = SubTreeNode(name or target, None, [inner])
         instance.source = element.place
+        instance.scope = parent
         instance.subtree_id = target  # type: ignore[attr-defined]
+        instance.remapping = {attr: value for attr, (value, _source) in settings.items()}
+        instance.initial_entries = {
+            key: text for key, (text, _source) in initial.items() if key.startswith(scope.prefix)
+        }
         return instance
 
-    root_scope = _Scope("/", None, {}, autoremap=False)
-    root = node(document.trees[tree_id].element.children[0], root_scope)
+    root = node(document.trees[tree_id].element.children[0], ROOT_SCOPE, "")
     problems.raise_if_any(registry, document.path)
-    return LoadedTree(root, tree_id, document, requires)
+    for key, (text, _source) in initial.items():
+        py_trees.blackboard.Blackboard.set(key, text)
+    return LoadedTree(root, tree_id, document, requires, scopes)
 
 
 def load(

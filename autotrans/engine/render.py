@@ -8,6 +8,7 @@ its own, and its port bindings. svg and png need Graphviz's ``dot`` program.
 from __future__ import annotations
 
 import shutil
+import typing
 
 import py_trees
 import pydot
@@ -34,6 +35,8 @@ def node_label(node: py_trees.behaviour.Behaviour, separator: str = "\n") -> str
         parts.append(f'"{node.name}"')
     for port, binding in getattr(node, "bindings", {}).items():
         parts.append(f"{port}={binding}")
+    for port, text in getattr(node, "remapping", {}).items():
+        parts.append(f"{port}={text}")
     return separator.join(parts)
 
 
@@ -64,11 +67,11 @@ def _dot_graph(root: py_trees.behaviour.Behaviour, name: str) -> pydot.Dot:
     # set_node_defaults() and friends are stored as pseudo-nodes named node/edge/graph.
     drawn = [n for n in graph.get_nodes() if n.get_name().strip('"') not in ("node", "edge", "graph")]
     for dot_node, behaviour in zip(drawn, _preorder(root), strict=True):
-        dot_node.set_label(node_label(behaviour))
+        dot_node.set("label", node_label(behaviour))
         style = _STYLE.get(getattr(behaviour, "NODE_ID", ""))
         if style is not None:
-            dot_node.set_shape(style[0])
-            dot_node.set_fillcolor(style[1])
+            dot_node.set("shape", style[0])
+            dot_node.set("fillcolor", style[1])
     return graph
 
 
@@ -124,5 +127,6 @@ def render(root: py_trees.behaviour.Behaviour, fmt: str, name: str = "tree") -> 
                 f"--format {fmt} needs Graphviz's `dot` program, which is not on PATH; install "
                 f"Graphviz (e.g. `apt-get install graphviz`) or use --format dot"
             )
-        return bytes(_dot_graph(root, name).create(prog="dot", format=fmt))
+        # pydot types create() as str; with a binary format it returns bytes.
+        return typing.cast(bytes, _dot_graph(root, name).create(prog="dot", format=fmt))
     raise InputError(f"--format {fmt!r}: choose one of {', '.join(FORMATS)}")

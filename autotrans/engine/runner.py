@@ -1,8 +1,11 @@
 """The runner: tick a tree at the control rate against a clock, within a simulated-time budget.
 
-The loop is DESIGN.md's time model: tick the tree once, then advance the world (or a plain clock
-when the tree needs no world) by one control period. It stops on SUCCESS or FAILURE, or when the
-budget of simulated time is used up (then the tree is halted and the run counts as failed).
+The loop is DESIGN.md's time model, BT.CPP's ``tickOnce``: tick the tree, tick it again at once
+while a node asked to be woken (up to ``engine.max_loops_per_tick`` ticks), then advance the world
+(or a plain clock when the tree needs no world) by one control period. It stops on SUCCESS or
+FAILURE, when the budget of simulated time is used up (then the tree is halted and the run counts
+as failed), or on a TreeError (a node returned INVALID, say: the tree is halted, the run is an
+ERROR naming the node).
 
 Every status change (node path, old and new status, simulated and wall time, feedback message)
 and every blackboard write goes to a JSONL trace as it happens, one object per line, flushed at
@@ -23,6 +26,8 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from autotrans.behaviours.base import TreeError, check_ticked, take_wake_up_signal
+from autotrans.behaviours.ports import ROOT_SCOPE
 from autotrans.config import Config
 from autotrans.engine.loader import LoadedTree
 from autotrans.interfaces import Pose2D
@@ -146,6 +151,30 @@ class _SettledVisitor(py_trees.visitors.VisitorBase):
         return seen
 
 
+def tick_period(tick: Callable[[], None], root: py_trees.behaviour.Behaviour, max_loops: int) -> int:
+    """One control period of BT.CPP's ``Tree::tickOnce``: tick, and tick again while a node asked to be woken.
+
+    ``tick`` ticks the tree once (BT.CPP's ``tickExactlyOnce``). While the root is RUNNING and a
+    node emitted a wake-up signal during the last tick (Repeat, RetryUntilSuccessful and
+    SequenceWithMemory after a synchronous child), the tree is ticked again at once, up to
+    ``max_loops`` ticks in all, so a forever loop over synchronous children still lets time move.
+
+    Returns:
+        How many times the tree was ticked.
+
+    Raises:
+        TreeError: a node (the root included) returned INVALID, or broke another rule of BT.CPP.
+    """
+    take_wake_up_signal(root)  # a request left over from a tick that finished the tree is stale
+    loops = 0
+    while True:
+        tick()
+        loops += 1
+        check_ticked(root)
+        if root.status != Status.RUNNING or not take_wake_up_signal(root) or loops >= max_loops:
+            return loops
+
+
 class Runner:
     """Ticks one loaded tree until it ends.
 
@@ -194,14 +223,18 @@ class Runner:
     def seed_blackboard(self, values: Mapping[str, Any]) -> None:
         """Write initial entries (``--bb key=value``) at the root scope."""
         for key, value in values.items():
-            absolute = key if key.startswith("/") else "/" + key
-            py_trees.blackboard.Blackboard.set(absolute, value)
-            self._write({"type": "blackboard", "key": absolute, "value": jsonable(value), "by": "--bb"})
+            entry = ROOT_SCOPE.resolve(key.removeprefix("/"))
+            py_trees.blackboard.Blackboard.set(entry.key, value)
+            self._write({"type": "blackboard", "key": entry.user_key, "value": jsonable(value), "by": "--bb"})
 
     def blackboard_snapshot(self) -> dict[str, Any]:
-        """Every blackboard entry now, in its JSON-ready form (big arrays summarised)."""
+        """Every blackboard entry now, in its JSON-ready form (big arrays summarised).
+
+        Keys are as the tree's author knows them: ``goal`` at the root, ``pick:goal`` for the entry
+        ``goal`` of the SubTree instance ``pick``.
+        """
         storage = py_trees.blackboard.Blackboard.storage
-        return {key: jsonable(value) for key, value in sorted(storage.items())}
+        return {self.loaded.user_key(key): jsonable(value) for key, value in sorted(storage.items())}
 
     def run(self) -> RunResult:
         """Set the tree up, tick it to the end or the budget, and return how it ended."""
@@ -224,10 +257,14 @@ class Runner:
     def _loop(self) -> RunResult:
         budget = self.config.run.time_budget_s
         period = 1.0 / self.config.engine.tick_rate_hz
+        max_loops = self.config.engine.max_loops_per_tick
         while True:
-            self.tree.tick()
+            try:
+                tick_period(self._tick_and_record, self.root, max_loops)
+            except TreeError as error:
+                self._halt()
+                return self._finish("ERROR", str(error))
             self.ticks += 1
-            self._record()
             if self.on_tick is not None:
                 self.on_tick(self)
             status = self.root.status
@@ -237,10 +274,17 @@ class Runner:
                     reason += f"; last failure: {self._last_failure}"
                 return self._finish(status.value, reason)
             if self.clock.now() + period > budget + 1e-9:
-                self.root.stop(Status.INVALID)
-                self._record()
+                self._halt()
                 return self._finish("BUDGET", f"the time budget of {budget:g} simulated seconds ran out")
             self.step()
+
+    def _tick_and_record(self) -> None:
+        self.tree.tick()
+        self._record()
+
+    def _halt(self) -> None:
+        self.root.stop(Status.INVALID)
+        self._record()
 
     def _finish(self, status: str, reason: str) -> RunResult:
         result = RunResult(status, reason, self.ticks, self.clock.now(), time.perf_counter() - self._wall_start)
@@ -265,7 +309,7 @@ class Runner:
                     self._write(
                         {
                             "type": "blackboard",
-                            "key": item.key,
+                            "key": self.loaded.user_key(item.key),
                             "value": jsonable(item.current_value),
                             "by": item.client_name,
                         }

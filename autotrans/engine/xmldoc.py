@@ -91,6 +91,10 @@ def parse_bytes(data: bytes, path: Path) -> Element:
         line, column = position()
         raise _Refused("entity declarations are not accepted in tree files; remove them", line, column)
 
+    def refuse_external_entity(*_args: object) -> int:
+        refuse_entity()
+        return 0  # never reached: expat's handler type wants a status
+
     def start(tag: str, attrs: dict[str, str]) -> None:
         line, column = position()
         element = Element(tag, dict(attrs), path, line, column, comment=" ".join(pending_comment).strip())
@@ -115,7 +119,7 @@ def parse_bytes(data: bytes, path: Path) -> Element:
     parser.StartDoctypeDeclHandler = refuse_doctype
     parser.EntityDeclHandler = refuse_entity
     parser.UnparsedEntityDeclHandler = refuse_entity
-    parser.ExternalEntityRefHandler = refuse_entity
+    parser.ExternalEntityRefHandler = refuse_external_entity
     parser.StartElementHandler = start
     parser.EndElementHandler = end
     parser.CharacterDataHandler = characters

@@ -70,7 +70,7 @@ def test_run_writes_the_run_folder_and_exits_0_on_success(capsys, tmp_path):
     sleeps = [r for r in records if r["type"] == "status" and r["id"] == "Sleep" and r["to"] == "SUCCESS"]
     assert [round(r["t_sim"], 3) for r in sleeps] == [0.4, 1.0]
     writes = [r for r in records if r["type"] == "blackboard"]
-    assert writes[0]["key"] == "/short_wait" and writes[0]["value"] == "400"
+    assert writes[0]["key"] == "short_wait" and writes[0]["value"] == "400"
     assert (out_dir / "tree.dot").read_text().startswith("digraph TimingDemo")
 
 

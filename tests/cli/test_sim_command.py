@@ -77,11 +77,11 @@ def test_plan_grasp_runs_in_the_world_and_chooses_a_reachable_grasp(capsys, tmp_
 
     assert main(["run", "plan_grasp", "--at", "pick", "--objects", "garbage", "--out", str(tmp_path / "r")]) == 0
     records = [json.loads(line) for line in (tmp_path / "r" / "trace.jsonl").read_text().splitlines()]
-    chosen = next(r for r in records if r["type"] == "blackboard" and r["key"] == "/grasp")["value"]
+    chosen = next(r for r in records if r["type"] == "blackboard" and r["key"] == "grasp")["value"]
     assert chosen["type"] == "FeasibleGrasp" and len(chosen["q_grasp"]) == 6
     assert chosen["rank"] == round(chosen["w"] * chosen["h"] * chosen["v"], 6)
     final = json.loads((tmp_path / "r" / "result.json").read_text())["blackboard"]
-    assert final["/grasp"] == chosen and final["/cloud"]["type"] == "PointCloud"
+    assert final["grasp"] == chosen and final["cloud"]["type"] == "PointCloud"
     capsys.readouterr()
 
 
