@@ -171,7 +171,7 @@ def tick_period(tick: Callable[[], None], root: py_trees.behaviour.Behaviour, ma
         tick()
         loops += 1
         check_ticked(root)
-        if root.status != Status.RUNNING or not take_wake_up_signal(root) or loops >= max_loops:
+        if root.status != Status.RUNNING or loops >= max_loops or not take_wake_up_signal(root):
             return loops
 
 

@@ -5,7 +5,19 @@ from __future__ import annotations
 import pytest
 from py_trees.common import Status
 
-from autotrans.testing import F, FakeClock, R, S, Scripted, make_node, read_blackboard, seed_blackboard, tick
+from autotrans.behaviours.base import take_wake_up_signal
+from autotrans.testing import (
+    F,
+    FakeClock,
+    R,
+    S,
+    Scripted,
+    make_node,
+    read_blackboard,
+    seed_blackboard,
+    tick,
+    tick_exactly_once,
+)
 
 I = Status.INVALID  # noqa: E741
 
@@ -31,65 +43,103 @@ def test_status_mapping_decorators(node_id, child, expected):
     assert leaf.status == (R if child == R else I)
 
 
-def test_repeat_counts_successes_one_cycle_per_tick_for_synchronous_children():
+def test_repeat_yields_and_asks_to_be_woken_after_each_synchronous_cycle():
+    # gtest_decorator's RepeatTest with a synchronous child, one tickExactlyOnce at a time.
     leaf = Scripted("leaf", [S])
     node = make_node("Repeat", ports={"num_cycles": "3"}, children=[leaf])
-    assert [tick(node) for _ in range(3)] == [R, R, S]
+    statuses, wake_ups = [], []
+    for _ in range(3):
+        statuses.append(tick_exactly_once(node))
+        wake_ups.append(take_wake_up_signal(node))
+    assert statuses == [R, R, S]
+    assert wake_ups == [True, True, False]  # no wake-up after the last cycle
+    assert leaf.ticks == 3 and leaf.status == I
+
+
+def test_repeat_runs_all_synchronous_cycles_within_one_runner_period():
+    leaf = Scripted("leaf", [S])
+    node = make_node("Repeat", ports={"num_cycles": "3"}, children=[leaf])
+    assert tick(node) == S  # the period re-ticks at once while Repeat asks to be woken
     assert leaf.ticks == 3
-    assert tick(node) == R  # a new run starts counting from zero
-    assert leaf.ticks == 4
+    assert tick(node) == S  # a new run counts from zero
+    assert leaf.ticks == 6
 
 
 def test_repeat_restarts_within_the_tick_after_an_asynchronous_child_completes():
     leaf = Scripted("leaf", [R, S, S])
     node = make_node("Repeat", ports={"num_cycles": "2"}, children=[leaf])
-    assert tick(node) == R
-    assert tick(node) == S  # the running child finished (cycle 1), cycle 2 ran within the same tick
+    assert tick_exactly_once(node) == R
+    assert tick_exactly_once(node) == S  # the running child finished (cycle 1), cycle 2 ran within the same tick
     assert leaf.ticks == 3
+    assert not take_wake_up_signal(node)  # the cycle after an asynchronous child needs no wake-up
 
 
 def test_repeat_failure_fails_and_resets_count():
     leaf = Scripted("leaf", [S, F, S])
     node = make_node("Repeat", ports={"num_cycles": "3"}, children=[leaf])
-    assert [tick(node) for _ in range(2)] == [R, F]
-    assert [tick(node) for _ in range(3)] == [R, R, S]
+    assert [tick_exactly_once(node) for _ in range(2)] == [R, F]
+    assert [tick_exactly_once(node) for _ in range(3)] == [R, R, S]
 
 
-def test_repeat_minus_one_is_forever_but_yields_every_tick():
+def test_repeat_minus_one_is_forever_bounded_by_the_loops_per_period():
     leaf = Scripted("leaf", [S])
     node = make_node("Repeat", ports={"num_cycles": "-1"}, children=[leaf])
-    assert all(tick(node) == R for _ in range(50))
-    assert leaf.ticks == 50
+    assert all(tick(node, max_loops=7) == R for _ in range(5))
+    assert leaf.ticks == 35  # 7 ticks per period, then time may move on
 
 
 def test_retry_until_successful_gives_up_after_num_attempts():
     leaf = Scripted("leaf", [F])
     node = make_node("RetryUntilSuccessful", ports={"num_attempts": "3"}, children=[leaf])
-    assert [tick(node) for _ in range(3)] == [R, R, F]
+    assert [tick_exactly_once(node) for _ in range(3)] == [R, R, F]
     assert leaf.ticks == 3
+    assert tick(node) == F and leaf.ticks == 6  # one period runs all three attempts
 
 
 def test_retry_until_successful_succeeds_on_first_success():
     leaf = Scripted("leaf", [F, S])
     node = make_node("RetryUntilSuccessful", ports={"num_attempts": "5"}, children=[leaf])
-    assert [tick(node) for _ in range(2)] == [R, S]
+    assert [tick_exactly_once(node) for _ in range(2)] == [R, S]
 
 
 def test_retry_minus_one_is_forever_unlike_py_trees():
     leaf = Scripted("leaf", [F])
     node = make_node("RetryUntilSuccessful", ports={"num_attempts": "-1"}, children=[leaf])
-    assert all(tick(node) == R for _ in range(100))
+    assert all(tick(node, max_loops=3) == R for _ in range(100))
+    assert leaf.ticks == 300
 
 
 def test_retry_halt_halts_child_and_resets_attempts():
     leaf = Scripted("leaf", [F, R, F, F, F])
     node = make_node("RetryUntilSuccessful", ports={"num_attempts": "2"}, children=[leaf])
-    assert tick(node) == R  # attempt 1 failed
-    assert tick(node) == R  # attempt 2 running
+    assert tick_exactly_once(node) == R  # attempt 1 failed
+    assert tick_exactly_once(node) == R  # attempt 2 running
     node.stop(Status.INVALID)
     assert leaf.halts == 1
-    assert tick(node) == R  # counting starts again: attempt 1 of 2 fails
-    assert tick(node) == F
+    assert tick_exactly_once(node) == R  # counting starts again: attempt 1 of 2 fails
+    assert tick_exactly_once(node) == F
+
+
+def test_retry_reads_num_attempts_again_after_each_failure():
+    # retry_node.cpp calls getInput(num_attempts) after every failure.
+    leaf = Scripted("leaf", [F])
+    node = make_node("RetryUntilSuccessful", ports={"num_attempts": "{attempts}"}, children=[leaf])
+    seed_blackboard({"attempts": "5"})
+    assert tick_exactly_once(node) == R
+    seed_blackboard({"attempts": "2"})
+    assert tick_exactly_once(node) == F  # the second failure meets the new limit
+    assert leaf.ticks == 2
+
+
+def test_retry_halts_a_running_child_when_it_gives_up():
+    leaf = Scripted("leaf", [F, R])
+    node = make_node("RetryUntilSuccessful", ports={"num_attempts": "{attempts}"}, children=[leaf])
+    seed_blackboard({"attempts": "3"})
+    assert tick_exactly_once(node) == R  # attempt 1 failed
+    assert tick_exactly_once(node) == R and leaf.status == R  # attempt 2 running
+    seed_blackboard({"attempts": "1"})
+    assert tick_exactly_once(node) == F  # no attempt is left: give up
+    assert leaf.halts == 1 and leaf.status == I
 
 
 def test_keep_running_until_failure():
@@ -163,5 +213,20 @@ def test_set_blackboard_stores_literal_text_and_copies_entries():
     tick(make_node("SetBlackboard", ports={"value": "1;2;0.5", "output_key": "goal"}))
     assert read_blackboard("goal") == "1;2;0.5"
     seed_blackboard({"source": 42})
-    tick(make_node("SetBlackboard", ports={"value": "{source}", "output_key": "{copy}"}))
+    tick(make_node("SetBlackboard", ports={"value": "{source}", "output_key": "copy"}))
     assert read_blackboard("copy") == 42
+
+
+def test_set_blackboard_output_key_reference_names_the_entry_by_its_value():
+    # set_blackboard_node.h: output_key is an inout port; {k} reads k, whose value is the entry to write.
+    seed_blackboard({"target": "chosen"})
+    node = make_node("SetBlackboard", ports={"value": "7", "output_key": "{target}"})
+    assert tick(node) == S
+    assert read_blackboard("chosen") == "7"
+    assert read_blackboard("target") == "chosen"  # the entry holding the name is left alone
+
+
+def test_set_blackboard_fails_with_its_reason_when_the_name_entry_is_missing():
+    node = make_node("SetBlackboard", ports={"value": "7", "output_key": "{target}"})
+    assert tick(node) == F
+    assert "input 'output_key' reads {target}, which nothing has written yet" in node.feedback_message

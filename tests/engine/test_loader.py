@@ -132,14 +132,17 @@ def test_literals_convert_by_port_type_and_references_bind_blackboard_keys():
             "<AlwaysSuccess/></Parallel></BehaviorTree>"
         ),
     )
-    assert loaded.root.bindings == {"success_count": Literal(1, "1"), "failure_count": Ref("/f")}
+    assert loaded.root.bindings == {"success_count": Literal(1, "1"), "failure_count": Ref("/f", "f", "")}
 
 
 @pytest.mark.parametrize(
     ("attr", "fragment"),
     [
-        ('msec="soon"', "Sleep.msec: 'soon' is not a int such as '3'"),
-        ('msec="1.5"', "Sleep.msec: '1.5' is not a int"),
+        ('msec="soon"', "Sleep.msec: 'soon' is not an int such as '3'"),
+        ('msec="1.5"', "Sleep.msec: '1.5' is not an int"),
+        ('msec="-5"', "Sleep.msec: '-5' is below 0; msec cannot be negative"),
+        ('msec="\u0663"', "Sleep.msec: '\u0663' is not an int such as '3' (write the number with ASCII digits)"),
+        ('msec="{@@k}"', "{@@k} is not a key"),
         ('msec="{}"', "empty blackboard reference"),
     ],
 )
@@ -168,7 +171,7 @@ def test_script_and_underscore_attributes_are_refused():
     )
     assert problems[0].startswith("t.xml:3:1: attribute '_skipIf' is a BT.CPP pre/post-condition script")
     assert problems[1].startswith("t.xml:4:1: 'Script' is a BT.CPP node that autotrans does not support")
-    assert problems[2].startswith("t.xml:5:1: _autoremap belongs on <SubTree>")
+    assert len(problems) == 2  # _autoremap off a SubTree is not a port: BT.CPP ignores it, and so do we
 
 
 def test_children_counts_and_kinds_are_checked():
@@ -181,8 +184,9 @@ def test_children_counts_and_kinds_are_checked():
         tree_id="A",
     )
     assert "t.xml:3:1: Inverter takes exactly 1 child, not 2" in problems
-    assert any(p.startswith("t.xml:9:1: 'Sleep' is a Action, not a Condition") for p in problems)
     assert "t.xml:9:1: Sleep takes no children, not 1" in problems
+    # BT.CPP looks the ID up and ignores the explicit form's kind, so <Condition ID="Sleep"> is Sleep.
+    assert not any("not a Condition" in p for p in problems)
 
 
 def test_all_problems_are_reported_at_once():
@@ -261,8 +265,9 @@ def test_treenodes_model_is_validated_against_the_registry():
         )
     )
     assert any("gives Sleep a port 'ms'" in p for p in problems)
-    assert any("declares 'Sleep' as Condition, but it is a Action" in p for p in problems)
-    assert any("declares Action 'Teleport', which autotrans does not provide" in p for p in problems)
+    assert any("declares 'Sleep' as a Condition, but it is an Action" in p for p in problems)
+    # A model entry for a node the tree does not use is accepted, as BT.CPP does.
+    assert not any("Teleport" in p for p in problems)
 
 
 def test_duplicate_tree_ids_and_bad_structure():
@@ -303,7 +308,7 @@ SCOPES = doc("""
 <BehaviorTree ID="Inner">
   <Sequence>
     <ForceSuccess><SetBlackboard value="{shared}" output_key="seen"/></ForceSuccess>
-    <SetBlackboard value="written" output_key="{result}"/>
+    <SetBlackboard value="written" output_key="result"/>
   </Sequence>
 </BehaviorTree>
 <BehaviorTree ID="Wait"><Sleep msec="{msec}"/></BehaviorTree>
@@ -317,19 +322,34 @@ def test_subtree_scopes_remaps_literals_and_autoremap():
     seed_blackboard({"msec": "25"})
     result = run_to_end(loaded)
     assert result.status == "SUCCESS"
-    assert read_blackboard("/private/result") == "written"  # private scope
+    assert read_blackboard("result", loaded.scopes["private"]) == "written"  # private scope
     assert read_blackboard("out") == "written"  # remapped to the parent's {out}
     assert read_blackboard("result") == "written"  # autoremap writes the parent's same-named entry
     assert read_blackboard("seen") == "parent"  # and reads the parent's {shared}
     with pytest.raises(KeyError):
-        read_blackboard("/private/seen")  # the private scope could not read the parent's entry
+        read_blackboard("seen", loaded.scopes["private"])  # the private scope could not read the parent's entry
+    assert read_blackboard("msec", loaded.scopes["literal"]) == "50"  # a literal is the instance's own entry
     assert result.sim_time == pytest.approx(0.05 + 0.025)
 
 
-def test_two_instances_of_one_name_get_separate_scopes():
+def test_a_root_key_with_a_slash_is_not_a_subtree_entry():
+    # gtest_subtree's scoping, in our terms: the root's "sub/msg" and instance sub's "msg" are two entries.
+    text = doc(
+        '<BehaviorTree ID="M"><Sequence><SetBlackboard value="root" output_key="sub/msg"/>'
+        '<SubTree ID="S" name="sub"/></Sequence></BehaviorTree>'
+        '<BehaviorTree ID="S"><SetBlackboard value="inner" output_key="msg"/></BehaviorTree>'
+    )
+    loaded = load("t.xml", "M", text=text)
+    runner_result = run_to_end(loaded)
+    assert runner_result.status == "SUCCESS"
+    assert read_blackboard("sub/msg") == "root"
+    assert read_blackboard("msg", loaded.scopes["sub"]) == "inner"
+
+
+def test_two_instances_never_share_state():
     text = doc(
         '<BehaviorTree ID="M"><Sequence><SubTree ID="S"/><SubTree ID="S"/></Sequence></BehaviorTree>'
-        '<BehaviorTree ID="S"><SetBlackboard value="1" output_key="k"/></BehaviorTree>'
+        '<BehaviorTree ID="S"><SetBlackboard value="1" output_key="{=}"/></BehaviorTree>'
     )
     loaded = load("t.xml", text=text)
     keys = [
@@ -337,7 +357,49 @@ def test_two_instances_of_one_name_get_separate_scopes():
         for node in loaded.root.iterate()
         if hasattr(node, "bindings") and "output_key" in node.bindings
     ]
-    assert sorted(keys) == ["/S/k", "/S_2/k"]
+    assert len(set(keys)) == 2 and all(key.startswith("/@") for key in keys)
+    assert sorted(loaded.scopes) == ["S::1", "S::2"]  # BT.CPP's paths of unnamed instances: ID::uid
+
+
+def test_duplicate_instance_names_are_refused():
+    text = doc(
+        '<BehaviorTree ID="M">\n<Sequence><SubTree ID="S" name="x"/>\n<SubTree ID="S" name="x"/></Sequence>'
+        '</BehaviorTree><BehaviorTree ID="S"><AlwaysSuccess/></BehaviorTree>'
+    )
+    problems = problems_of(text, tree_id="M")
+    assert problems == [
+        "t.xml:4:1: a second SubTree instance named 'x' in BehaviorTree 'M' (the first is at t.xml:3:11); "
+        "give each instance its own name, or none"
+    ]
+
+
+def test_autoremap_keeps_private_keys_and_ignores_model_defaults():
+    # blackboard.cpp: autoremapping skips keys starting with '_'; xml_parsing.cpp applies model defaults
+    # only without _autoremap.
+    text = doc(
+        '<BehaviorTree ID="M"><Sequence><SetBlackboard value="outer" output_key="_hidden"/>'
+        '<SetBlackboard value="40" output_key="msec"/>'
+        '<SubTree ID="S" name="auto" _autoremap="true"/></Sequence></BehaviorTree>'
+        '<BehaviorTree ID="S"><Sequence><SetBlackboard value="inner" output_key="_hidden"/>'
+        '<Sleep msec="{msec}"/></Sequence></BehaviorTree>'
+        '<TreeNodesModel><SubTree ID="S"><input_port name="msec" default="500"/></SubTree></TreeNodesModel>'
+    )
+    loaded = load("t.xml", "M", text=text)
+    result = run_to_end(loaded)
+    assert result.status == "SUCCESS" and result.sim_time == pytest.approx(0.05)  # 40 ms, not the default 500
+    assert read_blackboard("_hidden") == "outer"
+    assert read_blackboard("_hidden", loaded.scopes["auto"]) == "inner"
+
+
+def test_writes_to_an_entry_set_by_a_literal_are_accepted():
+    text = doc(
+        '<BehaviorTree ID="A"><SubTree ID="B" name="b" out="fixed"/></BehaviorTree><BehaviorTree ID="B">'
+        '<SetBlackboard value="1" output_key="out"/></BehaviorTree>'
+    )
+    loaded = load("t.xml", "A", text=text)
+    assert read_blackboard("out", loaded.scopes["b"]) == "fixed"
+    assert run_to_end(loaded).status == "SUCCESS"
+    assert read_blackboard("out", loaded.scopes["b"]) == "1"
 
 
 def test_subtree_literal_that_a_port_cannot_take_is_refused():
@@ -347,21 +409,34 @@ def test_subtree_literal_that_a_port_cannot_take_is_refused():
     )
     problems = problems_of(text, tree_id="M")
     assert problems == [
-        "t.xml:5:22: Sleep.msec reads {msec}, which the SubTree sets to 'soon' is not a int such "
-        "as '3' (not a whole number)"
+        "t.xml:3:1: Sleep.msec (at t.xml:5:22) reads {msec} of SubTree instance 'W::1', which the SubTree sets "
+        "to 'soon' is not an int such as '3' (not a whole number)"
     ]
 
 
-def test_subtree_model_defaults_and_declared_ports():
+def test_a_bad_model_default_names_the_model_line():
+    text = doc(
+        '<BehaviorTree ID="M"><SubTree ID="W"/></BehaviorTree>\n'
+        '<BehaviorTree ID="W"><Sleep msec="{msec}"/></BehaviorTree>\n'
+        '<TreeNodesModel><SubTree ID="W">\n<input_port name="msec" default="later"/></SubTree></TreeNodesModel>'
+    )
+    problems = problems_of(text, tree_id="M")
+    assert len(problems) == 1 and problems[0].startswith("t.xml:5:1: Sleep.msec (at t.xml:3:22)")
+    assert "which its model's default sets to 'later' is not an int" in problems[0]
+
+
+def test_subtree_model_defaults_and_mandatory_ports():
     text = doc(
         '<BehaviorTree ID="M"><Sequence><SubTree ID="W"/><SubTree ID="W" wrong="1"/></Sequence>'
         '</BehaviorTree><BehaviorTree ID="W"><Sleep msec="{msec}"/></BehaviorTree>'
         '<TreeNodesModel><SubTree ID="W"><input_port name="msec" default="50"/></SubTree></TreeNodesModel>'
     )
-    problems = problems_of(text, tree_id="M")
-    assert any("'wrong' is not one of them" in p for p in problems)
-    ok = text.replace(' wrong="1"', "")
-    assert run_to_end(load("t.xml", "M", text=ok)).sim_time == pytest.approx(0.1)
+    # A remap the model does not declare is accepted, as BT.CPP does; the default fills msec.
+    assert run_to_end(load("t.xml", "M", text=text)).sim_time == pytest.approx(0.1)
+    mandatory = text.replace(' default="50"', "")
+    problems = problems_of(mandatory, tree_id="M")
+    assert len(problems) == 2 and all("leaves port 'msec' unmapped" in p for p in problems)
+    assert "and its model (t.xml:2:" in problems[0]
 
 
 def test_missing_blackboard_entry_fails_the_leaf_with_a_reason():
@@ -387,13 +462,24 @@ def test_parallel_counts_that_can_never_be_reached_are_refused():
         )
     )
     assert problems == ["t.xml:3:1: Parallel: success_count=3 can never be reached with 2 children"]
-    problems = problems_of(
-        doc(
-            '<BehaviorTree ID="A">\n<Parallel failure_count="-3"><AlwaysSuccess/><AlwaysSuccess/>'
-            "</Parallel>\n</BehaviorTree>"
-        )
+    # Zero and counts below -(n+1) are thresholds of 0 in BT.CPP's parallel_node.cpp: accepted.
+    for count in ('success_count="0"', 'failure_count="-3"', 'success_count="-9"'):
+        load("t.xml", text=doc(f'<BehaviorTree ID="A"><Parallel {count}><AlwaysSuccess/></Parallel></BehaviorTree>'))
+
+
+def test_a_parallel_threshold_read_from_the_blackboard_above_the_children_is_an_error():
+    from autotrans.testing import seed_blackboard
+
+    loaded = load(
+        "t.xml",
+        text=doc(
+            '<BehaviorTree ID="A">\n<Parallel success_count="{need}"><AlwaysSuccess/></Parallel>\n</BehaviorTree>'
+        ),
     )
-    assert problems == ["t.xml:3:1: Parallel: failure_count=-3 can never be reached with 2 children"]
+    seed_blackboard({"need": "2"})
+    result = run_to_end(loaded)
+    assert result.status == "ERROR"
+    assert result.reason.startswith("t.xml:3:1: Parallel: success_count is 2, more than its 1 child")
 
 
 def test_watch_draws_the_live_tree(capsys, tmp_path):
@@ -459,19 +545,8 @@ TREE = '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>'
             doc(TREE + '<TreeNodesModel><Action ID="Sleep"><output_port name="msec"/></Action></TreeNodesModel>'),
             "the model declares Sleep.msec as output, but it is an input port",
         ),
-        (
-            doc(TREE + '<TreeNodesModel><SubTree ID="Gone"/></TreeNodesModel>'),
-            "the model describes SubTree 'Gone', but no BehaviorTree has that ID",
-        ),
         (doc(TREE + "<TreeNodesModel/><TreeNodesModel/>"), "a file may hold only one <TreeNodesModel>"),
         (doc(TREE + '<TreeNodesModel><Thing ID="x"/></TreeNodesModel>'), "<Thing> cannot stand in a TreeNodesModel"),
-        (
-            doc(
-                '<BehaviorTree ID="A"><SubTree ID="B" out="fixed"/></BehaviorTree><BehaviorTree ID="B">'
-                '<SetBlackboard value="1" output_key="{out}"/></BehaviorTree>'
-            ),
-            "SetBlackboard.output_key writes {out}, which the SubTree sets to the literal 'fixed'",
-        ),
         (doc('<BehaviorTree ID="A"><SetBlackboard value="1" output_key=""/></BehaviorTree>'), "name the entry"),
     ],
 )
