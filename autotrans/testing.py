@@ -22,8 +22,8 @@ literal conversion is exercised too), seed the blackboard, and tick it::
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
 import typing
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import py_trees

@@ -63,7 +63,7 @@ BT_CPP_MODEL = """
   <Action ID="AlwaysSuccess"/>
   <Action ID="SetBlackboard">
     <input_port name="value" type="std::string">Value to be written into the output_key</input_port>
-    <inout_port name="output_key" type="std::string">Name of the blackboard entry where the value should be written</inout_port>
+    <inout_port name="output_key" type="std::string">Name of the blackboard entry to write</inout_port>
   </Action>
   <Action ID="Sleep"><input_port name="msec" type="unsigned int"/></Action>
   <Action ID="Script"><input_port name="code" type="std::string"/></Action>

@@ -88,7 +88,7 @@ def test_tick_period_stops_at_max_loops_and_when_the_root_finishes():
 def test_the_runner_re_ticks_within_one_control_period():
     text = doc(
         '<BehaviorTree ID="A"><Sequence><RetryUntilSuccessful num_attempts="5"><AlwaysFailure/>'
-        '</RetryUntilSuccessful></Sequence></BehaviorTree>'
+        "</RetryUntilSuccessful></Sequence></BehaviorTree>"
     )
     result = runner_for(text).run()
     assert result.status == "FAILURE" and result.ticks == 1 and result.sim_time == 0.0
