@@ -657,6 +657,7 @@ def _check_instantiated_depth(trees: Mapping[str, TreeDef], problems: _Problems)
     Runs after the recursion check (there are no SubTree cycles).
     """
     depth_of: dict[str, int] = {}
+    too_deep: set[str] = set()
     # Trees in an order where every tree comes after the trees its SubTrees name (no cycles here).
     order: list[str] = []
     state: dict[str, int] = {}
@@ -683,7 +684,11 @@ def _check_instantiated_depth(trees: Mapping[str, TreeDef], problems: _Problems)
                 if total > deepest:
                     deepest, at = total, element
         depth_of[tree_id] = deepest
-        if deepest > MAX_DEPTH and at is not None:
+        # One line per cause: a tree too deep only through a SubTree already reported is not reported again.
+        through_reported = at is not None and at.tag == "SubTree" and at.attrs.get("ID", "") in too_deep
+        if deepest > MAX_DEPTH:
+            too_deep.add(tree_id)
+        if deepest > MAX_DEPTH and at is not None and not through_reported:
             problems.add(
                 at,
                 f"BehaviorTree '{tree_id}' nests nodes {deepest} deep counting its SubTrees, more than "
@@ -709,13 +714,20 @@ def _check_instance_names(tree: TreeDef, problems: _Problems) -> None:
 
 
 def _check_recursion(trees: Mapping[str, TreeDef], problems: _Problems) -> None:
+    """Report SubTree cycles: a depth-first walk over the trees, without recursion, each tree walked once."""
     reported: set[frozenset[str]] = set()
-
-    def visit(tree_id: str, chain: list[str]) -> None:
-        tree = trees.get(tree_id)
-        if tree is None:
-            return
-        for element in _subtree_elements(tree.element):
+    finished: set[str] = set()
+    for start in trees:
+        if start in finished:
+            continue
+        chain = [start]
+        pending = [iter(list(_subtree_elements(trees[start].element)))]
+        while pending:
+            element = next(pending[-1], None)
+            if element is None:
+                pending.pop()
+                finished.add(chain.pop())
+                continue
             target = element.attrs.get("ID", "")
             if target in chain:
                 cycle = chain[chain.index(target) :] + [target]
@@ -727,10 +739,10 @@ def _check_recursion(trees: Mapping[str, TreeDef], problems: _Problems) -> None:
                         f"SubTree '{target}' includes itself ({' -> '.join(cycle)}); a tree cannot contain itself",
                     )
                 continue
-            visit(target, chain + [target])
-
-    for tree_id in trees:
-        visit(tree_id, [tree_id])
+            if target in finished or target not in trees:
+                continue
+            chain.append(target)
+            pending.append(iter(list(_subtree_elements(trees[target].element))))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -825,7 +837,9 @@ def build(document: TreeDocument, tree_id: str, registry: Registry | None = None
         spec = registry.get(node_id)
         assert spec is not None  # read_document refused unknown IDs
         requires.update(spec.requires)
-        children = [node(child, scope, path) for child in element.children]
+        children = []
+        for child in element.children:  # a loop, not a comprehension: one frame less per level
+            children.append(node(child, scope, path))
         bindings = bind(element, spec, scope)
         if spec.kind in (NodeKind.ACTION, NodeKind.CONDITION):
             made: PortedNode = spec.factory(name, bindings)  # type: ignore[call-arg]

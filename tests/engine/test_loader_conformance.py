@@ -130,3 +130,48 @@ def test_depth_counts_through_subtree_instances():
     )
     problems = problems_of(text, tree_id="A")
     assert len(problems) == 1 and "BehaviorTree 'A' nests nodes 300 deep counting its SubTrees" in problems[0]
+
+
+def test_a_long_chain_of_subtrees_is_refused_in_one_line_without_recursion():
+    count = 1500  # deeper than Python's recursion limit, were any check recursive
+    trees = "".join(f'<BehaviorTree ID="T{i}"><SubTree ID="T{i + 1}"/></BehaviorTree>' for i in range(count))
+    text = doc(
+        trees + f'<BehaviorTree ID="T{count}"><AlwaysSuccess/></BehaviorTree>', attrs='main_tree_to_execute="T0"'
+    )
+    with pytest.raises(InputError) as caught:
+        read_document("t.xml", text=text)
+    assert len(caught.value.problems) == 1 and "nests nodes 257 deep counting its SubTrees" in caught.value.problems[0]
+
+
+def test_trace_and_snapshot_show_user_keys_never_scope_keys(tmp_path):
+    import io
+    import json
+
+    from autotrans.engine.runner import Trace
+
+    text = doc(
+        '<BehaviorTree ID="M"><Sequence><SetBlackboard value="root" output_key="msg"/>'
+        '<SubTree ID="S" name="sub"/></Sequence></BehaviorTree>'
+        '<BehaviorTree ID="S"><SetBlackboard value="inner" output_key="msg"/></BehaviorTree>'
+    )
+    config = set_value(Config(), "run.time_budget_s", "5", "test")
+    clock = PlainClock(config.engine.tick_rate_hz)
+    stream = io.StringIO()
+    runner = Runner(load("t.xml", "M", text=text), config, clock, clock.step, trace=Trace(stream))
+    assert runner.run().status == "SUCCESS"
+    keys = [json.loads(line)["key"] for line in stream.getvalue().splitlines() if '"blackboard"' in line]
+    assert keys == ["msg", "sub:msg"]
+    assert runner.blackboard_snapshot() == {"msg": "root", "sub:msg": "inner"}
+
+
+def test_runtime_messages_name_the_users_key_and_its_instance():
+    text = doc(
+        '<BehaviorTree ID="M"><SubTree ID="S" name="sub"/></BehaviorTree>'
+        '<BehaviorTree ID="S"><Sleep msec="{wait}"/></BehaviorTree>'
+    )
+    config = set_value(Config(), "run.time_budget_s", "5", "test")
+    clock = PlainClock(config.engine.tick_rate_hz)
+    result = Runner(load("t.xml", "M", text=text), config, clock, clock.step).run()
+    assert result.status == "FAILURE"
+    assert "input 'msec' reads {wait} of SubTree instance 'sub', which nothing has written yet" in result.reason
+    assert "@" not in result.reason
