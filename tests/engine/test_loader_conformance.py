@@ -175,3 +175,30 @@ def test_runtime_messages_name_the_users_key_and_its_instance():
     assert result.status == "FAILURE"
     assert "input 'msec' reads {wait} of SubTree instance 'sub', which nothing has written yet" in result.reason
     assert "@" not in result.reason
+
+
+def test_the_exported_groot_palette_with_built_ins_loads_as_a_model():
+    from autotrans.engine.groot import treenodes_model
+    from autotrans.engine.registry import default_registry
+
+    palette = treenodes_model(default_registry(), include_builtins=True)
+    model = palette.split('<root BTCPP_format="4">')[1].split("</root>")[0]
+    assert '<inout_port name="output_key"' in model
+    assert run(doc('<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>' + model)) == "SUCCESS"
+
+
+def test_root_references_inside_a_subtree_and_seeded_keys_reach_the_root_only():
+    from autotrans.testing import read_blackboard, seed_blackboard
+
+    text = doc(
+        '<BehaviorTree ID="M"><SubTree ID="S" name="sub"/></BehaviorTree>'
+        '<BehaviorTree ID="S"><SetBlackboard value="{@source}" output_key="@copied"/></BehaviorTree>'
+    )
+    loaded = load("t.xml", "M", text=text)
+    seed_blackboard({"@source": "from the root"})  # '@' names the root: it cannot reach a scope
+    config = set_value(Config(), "run.time_budget_s", "5", "test")
+    clock = PlainClock(config.engine.tick_rate_hz)
+    assert Runner(loaded, config, clock, clock.step).run().status == "SUCCESS"
+    assert read_blackboard("copied") == "from the root"
+    with pytest.raises(KeyError):
+        read_blackboard("copied", loaded.scopes["sub"])
