@@ -1,23 +1,29 @@
 """Load BehaviorTree.CPP v4 XML into py_trees: a documented subset, refused whole when anything is wrong.
 
-What a file may hold (docs/trees.md has the full description):
+What a file may hold (docs/trees.md has the full description; BT.CPP's src/xml_parsing.cpp is the
+reference for what is accepted):
 
 - ``<root BTCPP_format="4" [main_tree_to_execute="ID"]>`` with one or more
-  ``<BehaviorTree ID="...">`` (exactly one child each), ``<include path="..."/>`` (relative to
-  the including file) and at most one ``<TreeNodesModel>``.
+  ``<BehaviorTree ID="...">`` (exactly one child each; the ID may be left out when the file holds
+  only one tree), ``<include path="..."/>`` (relative to the including file) and at most one
+  ``<TreeNodesModel>``.
 - Nodes in either form: ``<Sleep msec="300"/>`` or ``<Action ID="Sleep" msec="300"/>``; ``name``
-  is optional and defaults to the ID.
+  is optional and defaults to the ID. Attributes BT.CPP ignores (``_uid``, ``_fullpath``, anything
+  that is not a valid port name) are ignored; its pre/post-condition scripts are refused.
 - Port values: ``{key}`` (an entry of the current tree's blackboard scope), ``{=}`` (the entry
   named like the port), ``{@key}`` (the root scope), or a literal converted by the port's type.
 - ``<SubTree ID="X" [name] [_autoremap="true"] port="{key}" other="literal"/>``: each instance
-  gets its own scope; its attributes remap the subtree's entries to the parent's entries or set
-  them to literals; ``_autoremap`` exposes every other entry of the same name.
+  gets its own blackboard scope (:class:`~autotrans.behaviours.ports.Scope`); its attributes
+  remap the subtree's entries to the parent's entries or set its own entries to literals;
+  ``_autoremap`` hands every other non-private entry to the parent.
 
 Before anything runs, every tree in the file and its includes is checked, and all problems are
 reported together, each with file:line:column: malformed XML, unknown node IDs (each named once,
 with the closest known IDs), nodes of BT.CPP that autotrans does not support, missing required
-ports, unknown ports, bad literals, ``_``-attributes other than ``_autoremap``, a SubTree that
-includes itself, a missing include, and a TreeNodesModel that contradicts the registry.
+ports, unknown ports, bad literals, scripts, a SubTree that includes itself, SubTree ports a
+model declares mandatory but no instance maps, duplicate instance names, nesting deeper than
+BT.CPP's 256 levels, a missing include, and a TreeNodesModel that contradicts the registry. No
+check recurses, so no tree can reach Python's recursion limit while it is checked.
 """
 
 from __future__ import annotations
