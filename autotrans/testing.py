@@ -18,6 +18,9 @@ literal conversion is exercised too), seed the blackboard, and tick it::
     assert tick(sleep) == Status.RUNNING
     clock.advance(0.05)
     assert tick(sleep) == Status.SUCCESS
+
+:func:`tick` ticks as one period of the runner does (BT.CPP's ``tickOnce``: again at once while a
+node asked to be woken); :func:`tick_exactly_once` ticks once, to check a node tick by tick.
 """
 
 from __future__ import annotations

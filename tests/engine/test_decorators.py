@@ -230,3 +230,11 @@ def test_set_blackboard_fails_with_its_reason_when_the_name_entry_is_missing():
     node = make_node("SetBlackboard", ports={"value": "7", "output_key": "{target}"})
     assert tick(node) == F
     assert "input 'output_key' reads {target}, which nothing has written yet" in node.feedback_message
+
+
+def test_a_negative_wait_read_from_the_blackboard_fails_with_its_reason():
+    # BT.CPP's msec ports are unsigned: a negative value does not convert.
+    sleep = make_node("Sleep", ports={"msec": "{wait}"}, resources={"clock": FakeClock()})
+    seed_blackboard({"wait": -5})
+    assert tick(sleep) == F
+    assert sleep.feedback_message == "input 'msec' reads {wait} = -5 is below 0; msec cannot be negative"
