@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from autotrans.config import Config, set_value
+from autotrans.config import Config
+from autotrans.config_loading import set_value
 from autotrans.engine.loader import MAX_DEPTH, load, read_document
 from autotrans.engine.render import to_dot, to_text
 from autotrans.engine.runner import PlainClock, Runner

@@ -11,7 +11,8 @@ import pytest
 from py_trees.common import Status
 
 from autotrans.behaviours.base import Action, TreeError, take_wake_up_signal
-from autotrans.config import Config, set_value
+from autotrans.config import Config
+from autotrans.config_loading import set_value
 from autotrans.engine.loader import load
 from autotrans.engine.runner import PlainClock, Runner, tick_period
 from autotrans.testing import F, FakeClock, R, S, Scripted, make_node, tick, tick_exactly_once
