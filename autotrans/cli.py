@@ -11,7 +11,6 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +21,7 @@ from autotrans.errors import InputError
 from autotrans.files import write_atomic, write_json_atomic
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report a run ended by Ctrl-C
 
 
 # --------------------------------------------------------------------------------------------------
@@ -88,89 +88,54 @@ def cmd_render(args: argparse.Namespace, config: Config) -> int:
 
 
 def cmd_run(args: argparse.Namespace, config: Config) -> int:
-    """Run a tree to its end and write the run folder."""
-    from autotrans.engine.render import to_dot
-    from autotrans.engine.runner import PlainClock, Runner, Trace
-    from autotrans.randomness import RandomStreams
+    """Run a tree as one trial (``autotrans.experiments``) and print how it ended and what it found."""
+    from autotrans.experiments import TrialInterrupted, TrialSpec, run_trial
 
-    if args.budget is not None:
-        config = config_module.set_value(config, "run.time_budget_s", str(args.budget), origin="--budget")
-    loaded = _load(args.name, args.tree, config)
-    seeds = _parse_bb(args.bb)
-    if args.record and Path(args.record).suffix.lower() != ".gif":
-        raise InputError(f"--record {args.record}: only GIF recordings are written; name the file *.gif")
-    # Any world option asks for the world, as does a tree whose nodes need the robot.
-    world_options = (args.world, args.objects, args.pick, args.drop, args.record)
-    in_world = any(option is not None for option in world_options) or args.gui or "robot" in loaded.requires
-    missing = sorted(loaded.requires - {"clock", "config", "random", "robot"})
-    if missing:
-        raise InputError(
-            f"{loaded.document.path}: tree {loaded.tree_id} needs {', '.join(missing)}, which no run provides"
-        )
-    session = _open_session(args, config, robot_at=args.at) if in_world else None
-    try:
-        out = (
-            Path(args.out)
-            if args.out
-            else Path(config.run.runs_dir) / (f"{loaded.tree_id}-{datetime.now(UTC).strftime('%Y%m%d-%H%M%S')}")
-        )
-        out.mkdir(parents=True, exist_ok=True)
-        write_atomic(out / "tree.dot", to_dot(loaded.root, loaded.tree_id))
-        recorder = None
-        if session is None:
-            clock: Any = PlainClock(config.engine.tick_rate_hz)
-            step = clock.step
-            resources: dict[str, Any] = {"random": RandomStreams(args.seed)}
-        else:
-            clock, step = session.world.clock, session.world.step
-            resources = {"robot": session.robot, "random": session.world.rng}
-            if args.record:
-                from autotrans.sim.snapshot import FrameRecorder
-
-                recorder = FrameRecorder(session.world.client, *config.run.record_size)
-                step = _recording_step(session, recorder, config)
-        watch = _Watch(args.speed) if args.watch else None
-        with open(out / "trace.jsonl", "w", encoding="utf-8") as stream:
-            runner = Runner(loaded, config, clock, step, resources, trace=Trace(stream), on_tick=watch)
-            runner.seed_blackboard(seeds)
-            result = runner.run()
-        summary: dict[str, Any] = {
-            "tree": loaded.tree_id,
-            "file": str(loaded.document.path),
-            "seed": args.seed,
-            **result.as_dict(),
-            "blackboard": runner.blackboard_snapshot(),
-        }
-        if session is not None:
-            summary["world"] = {"name": session.spec.name, **session.ground_truth()}
-        write_json_atomic(out / "result.json", summary)
-        if recorder is not None:
-            recorder.save_gif(args.record, fps=config.run.record_fps)
-    finally:
-        if session is not None:
-            session.close()
-    print(
-        f"{loaded.tree_id}: {result.status} after {result.sim_time:.3f} s simulated ({result.ticks} ticks, "
-        f"{result.wall_time:.3f} s wall): {result.reason}"
+    where = "two numbers X,Y in world metres"
+    spec = TrialSpec(
+        tree=args.name,
+        tree_id=args.tree,
+        config=config,
+        seed=args.seed,
+        world=args.world,
+        objects=args.objects,
+        pick=_point(_parse_numbers(args.pick, "--pick", where, "34,17.5")) if args.pick else None,
+        drop=_point(_parse_numbers(args.drop, "--drop", where, "50,5.5")) if args.drop else None,
+        start=args.at,
+        gui=args.gui,
+        blackboard=_parse_bb(args.bb),
+        time_budget_s=args.budget,
+        out=Path(args.out) if args.out else None,
+        force=args.force,
+        record=Path(args.record) if args.record else None,
     )
-    print(f"run folder: {out}")
-    if args.record:
-        print(f"recording: {args.record}")
+    try:
+        result = run_trial(spec, on_tick=_Watch(args.speed) if args.watch else None)
+    except TrialInterrupted as interrupted:
+        _print_trial(interrupted.result)
+        return EXIT_INTERRUPTED
+    _print_trial(result)
     return EXIT_OK if result.succeeded else EXIT_FAILED
 
 
-def _recording_step(session: Any, recorder: Any, config: Config) -> Any:
-    """The world's step, adding a chase frame every 1/record_fps simulated seconds."""
-    every = max(1, round(config.engine.tick_rate_hz / config.run.record_fps))
-    ticks = [0]
+def _print_trial(result: Any) -> None:
+    """The status line, each node's one-line summary, the error codes of failed nodes, and the folder."""
+    run = result.run
+    print(
+        f"{result.tree_id}: {run.status} after {run.sim_time:.3f} s simulated ({run.ticks} ticks, "
+        f"{run.wall_time:.3f} s wall): {run.reason}"
+    )
+    for node, line in run.summaries:
+        print(f"  {node}: {line}")
+    for error in run.errors:
+        print(f"  {error['node']}: {error['error_name']} ({error['error_code']}): {error['error_msg']}")
+    print(f"run folder: {result.folder}")
+    if result.recording is not None:
+        print(f"recording: {result.recording}")
 
-    def step() -> None:
-        if ticks[0] % every == 0:
-            session.chase_frame(recorder)
-        ticks[0] += 1
-        session.world.step()
 
-    return step
+def _point(values: tuple[float, ...]) -> tuple[float, float]:
+    return values[0], values[1]
 
 
 def cmd_nodes(args: argparse.Namespace, config: Config) -> int:
@@ -323,14 +288,15 @@ def _load(name: str, tree_id: str | None, config: Config) -> Any:
     return load(path, tree_id or named_id, config=config.engine)
 
 
-def _parse_bb(entries: Sequence[str]) -> dict[str, str]:
+def _parse_bb(entries: Sequence[str]) -> tuple[tuple[str, str], ...]:
+    """``--bb key=value`` entries as (key, value) pairs; the trial checks keys and values against the tree."""
     values: dict[str, str] = {}
     for entry in entries:
         key, sep, value = entry.partition("=")
         if not sep or not key.strip():
             raise InputError(f'--bb {entry!r}: expected key=value, e.g. --bb goal="1.5;2;0"')
         values[key.strip()] = value
-    return values
+    return tuple(values.items())
 
 
 def _open_session(args: argparse.Namespace, config: Config, robot_at: str = "start") -> Any:
@@ -450,6 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="set a root blackboard entry before the run (repeatable)",
     )
     sub.add_argument("--out", metavar="DIR", help="run folder (default: runs/<tree>-<time>)")
+    sub.add_argument("--force", action="store_true", help="write into --out even when the folder is not empty")
     sub.add_argument("--budget", type=float, metavar="SECONDS", help="simulated-time budget (run.time_budget_s)")
     sub.add_argument("--watch", action="store_true", help="show the live tree with statuses")
     sub.add_argument(

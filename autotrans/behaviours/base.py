@@ -1,9 +1,15 @@
 """Base classes of every tree node: declared ports, blackboard access, and BT.CPP's halt/reset.
 
 A node class declares, as class attributes, its BehaviorTree.CPP node ID (``NODE_ID``), its kind
-(``KIND``), its ports (``PORTS``) and the run resources it needs from ``setup()`` (``REQUIRES``,
-e.g. ``("clock",)`` or ``("robot",)``). The engine's registry finds concrete classes by their
+(``KIND``), its ports (``PORTS``), the run resources it needs (``REQUIRES``, e.g. ``("clock",)`` or
+``("robot",)``) and those it reads when the run has them (``USES``): fields of
+:class:`~autotrans.behaviours.resources.RunResources`, which ``setup(resources=...)`` hands over and
+the node keeps as ``self.resources``. The engine's registry finds concrete classes by their
 ``NODE_ID``; a class without one is abstract and never appears in a tree.
+
+After a run, a node can say in one line what it produced (:meth:`PortedNode.summary`, printed by
+``autotrans run``) and add machine-readable fields to its trace records (:meth:`PortedNode.trace_fields`,
+e.g. an error code).
 
 Leaves follow py_trees' lifecycle and never block: start work in ``initialise()``, poll it in
 ``update()`` (RUNNING until done) and cancel it in ``terminate(Status.INVALID)``. Inputs are read
@@ -24,6 +30,7 @@ import py_trees
 from py_trees.common import Access, Status
 
 from autotrans.behaviours.ports import Binding, Literal, Port, PortError, Ref
+from autotrans.behaviours.resources import RunResources as RunResources  # re-exported for the engine
 
 
 class NodeKind(enum.Enum):
@@ -57,6 +64,8 @@ def _fail_on_input(
 ) -> Iterator[py_trees.behaviour.Behaviour]:
     """End ``node`` as FAILURE, halting first whatever it had running."""
     node.feedback_message = str(error)
+    if isinstance(node, PortedNode):
+        node.input_failed(str(error))
     if node.status == Status.RUNNING:
         node.stop(Status.INVALID)
     node.stop(Status.FAILURE)
@@ -69,14 +78,17 @@ class PortedNode:
     NODE_ID: ClassVar[str] = ""
     KIND: ClassVar[NodeKind]
     PORTS: ClassVar[tuple[Port, ...]] = ()
+    #: RunResources fields the node cannot work without (the run is refused before it starts).
     REQUIRES: ClassVar[tuple[str, ...]] = ()
+    #: RunResources fields the node reads when the run has them.
+    USES: ClassVar[tuple[str, ...]] = ()
     #: (fewest, most) children; None = no upper bound.
     CHILDREN: ClassVar[tuple[int, int | None]] = (0, 0)
 
     name: str
     feedback_message: str
     bindings: dict[str, Binding]
-    resources: dict[str, Any]
+    resources: RunResources
     #: file:line:column of the element this node was loaded from ("" when built in code).
     source: str = ""
 
@@ -101,7 +113,7 @@ class PortedNode:
 
     def _bind_ports(self, bindings: Mapping[str, Binding] | None) -> None:
         self.bindings = dict(bindings or {})
-        self.resources = {}
+        self.resources = RunResources()
         unknown = set(self.bindings) - {port.name for port in self.PORTS}
         if unknown:
             raise ValueError(f"{self.NODE_ID} has no port(s) {sorted(unknown)}")
@@ -155,14 +167,31 @@ class PortedNode:
         if isinstance(binding, Ref):
             self._blackboard.set(binding.key, value, overwrite=True)
 
+    def summary(self) -> str:
+        """One line on what the node produced in its last run ("" for nothing to say); override to add."""
+        return ""
+
+    def trace_fields(self) -> dict[str, Any]:
+        """Machine-readable fields added to the trace record of the node's last finish; override to add."""
+        return {}
+
+    def input_failed(self, message: str) -> None:
+        """Called when the node fails because an input could not be read (override to record it)."""
+
     def _take_resources(self, kwargs: Mapping[str, Any]) -> None:
-        missing = [key for key in self.REQUIRES if kwargs.get(key) is None]
+        given = kwargs.get("resources")
+        if given is None:
+            # Resources passed one by one (``tree.setup(clock=...)``), as py_trees' own setup does.
+            given = RunResources.from_mapping({k: v for k, v in kwargs.items() if k in RunResources.names()})
+        if not isinstance(given, RunResources):
+            raise TypeError(f"{self.NODE_ID} '{self.name}': setup(resources=...) takes a RunResources")
+        missing = sorted(set(self.REQUIRES) - given.provided())
         if missing:
             raise RuntimeError(
-                f"{self.NODE_ID} '{self.name}' needs {', '.join(missing)} at setup(); "
-                f"pass them as tree.setup({missing[0]}=...)"
+                f"{self.NODE_ID} '{self.name}'{' at ' + self.source if self.source else ''} needs "
+                f"{', '.join(missing)}, which this run does not provide"
             )
-        self.resources = {key: kwargs[key] for key in self.REQUIRES}
+        self.resources = given
 
 
 class Leaf(PortedNode, py_trees.behaviour.Behaviour):

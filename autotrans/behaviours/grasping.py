@@ -2,12 +2,20 @@
 
 Both are computations: they finish inside the tick they start in, and say in their feedback how
 long the computation took on the wall clock (the simulated clock does not move during a tick).
+They fail for machine-readable reasons, reported as error codes (:mod:`autotrans.behaviours.long_running`):
+
+DetectGrasps (``DetectGraspsError``): 0 NONE; 201 INVALID_INPUT (no cloud to read); 202 EMPTY_CLOUD (the
+cloud holds no point); 203 NO_GRASP (no graspable spot in the cloud).
+
+SelectGrasp (``SelectGraspError``): 0 NONE; 301 INVALID_INPUT (no grasps or cloud to read); 302 BAD_SUPPORT
+(``support`` is neither floor nor basket); 303 NO_CANDIDATES (the grasp list is empty); 304 NONE_REACHABLE
+(no grasp is reachable without collision).
 """
 
 from __future__ import annotations
 
+import enum
 import time
-import typing
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -15,9 +23,10 @@ import numpy as np
 from py_trees.common import Status
 
 from autotrans.behaviours.base import Action
+from autotrans.behaviours.long_running import ReportsErrors, error_ports
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
-from autotrans.interfaces import Grasp, PointCloud, Robot
+from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -32,41 +41,74 @@ def support_height(config: Config, support: str) -> float:
     return config.feasibility.floor_height
 
 
-class DetectGrasps(Action):
+class DetectGraspsError(enum.IntEnum):
+    """Why DetectGrasps failed."""
+
+    NONE = 0
+    INVALID_INPUT = 201
+    EMPTY_CLOUD = 202
+    NO_GRASP = 203
+
+
+class DetectGrasps(ReportsErrors, Action):
     """Find grasps in an unsegmented cloud: GPD-style candidates, a geometric score, the best K; FAILURE when none.
 
-    FAILURE is what ends the collect loops of the task trees: nothing graspable is left.
+    FAILURE is what ends the collect loops of the task trees: nothing graspable is left
+    (error code NO_GRASP, 203).
     """
 
     NODE_ID = "DetectGrasps"
     PORTS = (
         input_port("cloud", PointCloud, required=True, description="the registered cloud, robot base frame"),
         output_port("grasps", list, required=True, description="the best grasps, best first"),
+        *error_ports(),
     )
     REQUIRES = ("config", "random")
+    ERROR_CODES = DetectGraspsError
+
+    def initialise(self) -> None:
+        self.clear_outcome()
+        self._found = ""
 
     def update(self) -> Status:
-        config = typing.cast(Config, self.resources["config"])
+        config = self.resources.config
         cloud: PointCloud = self.get_input("cloud")
-        rng = self.resources["random"]("grasp_detection")
+        if len(cloud) == 0:
+            return self.fail(DetectGraspsError.EMPTY_CLOUD, "the cloud holds no point")
+        rng = self.resources.random("grasp_detection")
         result = detect_grasps(cloud, config.grasping, config.gripper, rng)
         seconds = result.timings.get("total", 0.0)
         if not result.grasps:
-            self.feedback_message = f"no grasp in {len(cloud)} points ({seconds:.2f} s)"
-            return Status.FAILURE
+            status = self.fail(
+                DetectGraspsError.NO_GRASP, f"no grasp in {len(cloud)} points ({result.candidates_total} candidates)"
+            )
+            self.feedback_message += f" ({seconds:.2f} s)"
+            return status
         self.set_output("grasps", result.grasps)
-        self.feedback_message = (
-            f"{len(result.grasps)} grasps from {result.candidates_total} candidates in "
-            f"{len(cloud)} points ({seconds:.2f} s)"
-        )
-        return Status.SUCCESS
+        self._found = f"{len(result.grasps)} grasps from {result.candidates_total} candidates in {len(cloud)} points"
+        self.feedback_message = f"{self._found} ({seconds:.2f} s)"
+        return self.succeed()
+
+    def summary(self) -> str:
+        return self._found if self.error_code == DetectGraspsError.NONE else ""
 
 
-class SelectGrasp(Action):
+class SelectGraspError(enum.IntEnum):
+    """Why SelectGrasp failed."""
+
+    NONE = 0
+    INVALID_INPUT = 301
+    BAD_SUPPORT = 302
+    NO_CANDIDATES = 303
+    NONE_REACHABLE = 304
+
+
+class SelectGrasp(ReportsErrors, Action):
     """Keep the grasps the arm reaches without collision and choose the best by the paper's rank R = w*h*v.
 
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
-    trajectory"); the feedback says how many grasps were tried.
+    trajectory", error code NONE_REACHABLE, 304); the message says how many grasps were tried.
+    With a robot, the arm's current joint positions choose between equally good IK solutions.
     """
 
     NODE_ID = "SelectGrasp"
@@ -80,8 +122,11 @@ class SelectGrasp(Action):
             required=True,
             description="the chosen grasp with its pre-grasp and grasp arm configurations",
         ),
+        *error_ports(),
     )
     REQUIRES = ("config",)
+    USES = ("robot",)
+    ERROR_CODES = SelectGraspError
 
     @classmethod
     def check(cls, literals: Mapping[str, Any], children: int) -> list[str]:
@@ -92,33 +137,55 @@ class SelectGrasp(Action):
 
     def setup(self, **kwargs: Any) -> None:
         super().setup(**kwargs)
-        self._robot: Robot | None = kwargs.get("robot")
         self._scene: CollisionScene | None = None
 
+    def initialise(self) -> None:
+        self.clear_outcome()
+        self._chosen = ""
+
     def update(self) -> Status:
-        config = typing.cast(Config, self.resources["config"])
+        config = self.resources.config
         grasps: Sequence[Grasp] = self.get_input("grasps")
         support = self.get_input("support")
         if support not in SUPPORTS:
-            self.feedback_message = f"support {support!r} is not one of {', '.join(SUPPORTS)}"
-            return Status.FAILURE
+            return self.fail(SelectGraspError.BAD_SUPPORT, f"support {support!r} is not one of {', '.join(SUPPORTS)}")
         cloud: PointCloud | None = self.get_input("cloud")
+        if not grasps:
+            return self.fail(SelectGraspError.NO_CANDIDATES, "the grasp list is empty")
         started = time.perf_counter()
         if self._scene is None:
             self._scene = CollisionScene.from_config(config)
         self._scene.set_cloud(None if cloud is None else cloud.points)
         reference = None
-        if self._robot is not None:
-            reference = np.asarray(self._robot.arm.joint_state().positions, dtype=float)
+        if self.resources.robot is not None:
+            reference = np.asarray(self.resources.robot.arm.joint_state().positions, dtype=float)
         chosen = feasible_grasps(grasps, self._scene, support_height(config, support), config.rank, reference)
         elapsed = time.perf_counter() - started
         if not chosen:
-            self.feedback_message = f"none of {len(grasps)} grasps is reachable without collision ({elapsed:.3f} s)"
-            return Status.FAILURE
+            status = self.fail(
+                SelectGraspError.NONE_REACHABLE, f"none of {len(grasps)} grasps is reachable without collision"
+            )
+            self.feedback_message += f" ({elapsed:.3f} s)"
+            return status
         best = chosen[0]
         self.set_output("grasp", best)
+        self._chosen = describe_choice(best, grasps, len(chosen))
         self.feedback_message = (
             f"{len(chosen)} of {len(grasps)} grasps reachable; best R = {best.rank:.4f} "
             f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}) in {elapsed:.3f} s"
         )
-        return Status.SUCCESS
+        return self.succeed()
+
+    def summary(self) -> str:
+        return self._chosen if self.error_code == SelectGraspError.NONE else ""
+
+
+def describe_choice(best: FeasibleGrasp, grasps: Sequence[Grasp], reachable: int) -> str:
+    """One line on a chosen grasp: where, how wide, its rank, and how many grasps were reachable of how many."""
+    position = ", ".join(f"{v:+.3f}" for v in best.grasp.position)
+    detector_rank = next((i + 1 for i, g in enumerate(grasps) if g is best.grasp), 0)
+    return (
+        f"grasp at ({position}) m ({best.grasp.frame} frame), width {best.grasp.width * 1000:.0f} mm, "
+        f"R = {best.rank:.4f} (w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}), detector's #{detector_rank}; "
+        f"{reachable} of {len(grasps)} grasps reachable"
+    )

@@ -41,11 +41,11 @@ class Sleep(Action):
         self.started_at = 0.0
 
     def initialise(self) -> None:
-        self.started_at = typing.cast(Clock, self.resources["clock"]).now()
+        self.started_at = typing.cast(Clock, self.resources.clock).now()
 
     def update(self) -> Status:
         msec = self.get_input("msec")
-        elapsed_ms = (typing.cast(Clock, self.resources["clock"]).now() - self.started_at) * 1000.0
+        elapsed_ms = (typing.cast(Clock, self.resources.clock).now() - self.started_at) * 1000.0
         if elapsed_ms >= msec - 1e-6:
             self.feedback_message = f"slept {msec} ms"
             return Status.SUCCESS

@@ -129,7 +129,7 @@ class _Timed(Decorator):
 
     @property
     def clock(self) -> Clock:
-        return typing.cast(Clock, self.resources["clock"])
+        return typing.cast(Clock, self.resources.clock)
 
 
 class Timeout(_Timed):

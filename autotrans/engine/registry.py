@@ -15,7 +15,9 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 from autotrans.behaviours.base import NodeKind, PortedNode
+from autotrans.behaviours.long_running import check_error_codes
 from autotrans.behaviours.ports import Port
+from autotrans.behaviours.resources import RunResources
 
 
 @dataclass(frozen=True)
@@ -30,6 +32,8 @@ class NodeSpec:
     children: tuple[int, int | None]
     requires: tuple[str, ...]
     builtin: bool
+    #: run resources the node reads when present (``USES``), besides those it requires.
+    uses: tuple[str, ...] = ()
 
     def port(self, name: str) -> Port | None:
         """The port called ``name``, if declared."""
@@ -46,7 +50,9 @@ class Registry:
         """Add a node class under its ``NODE_ID``.
 
         Raises:
-            ValueError: when the class has no NODE_ID or another class already has it.
+            ValueError: when the class has no NODE_ID or another class already has it, when its ports
+                clash, when REQUIRES or USES name something that is no run resource, or when its
+                error codes are malformed.
         """
         if not cls.NODE_ID:
             raise ValueError(f"{cls.__qualname__} has no NODE_ID")
@@ -58,8 +64,23 @@ class Registry:
         names = [port.name for port in cls.PORTS]
         if len(set(names)) != len(names) or "name" in names or "ID" in names:
             raise ValueError(f"{cls.NODE_ID}: port names must be unique and not 'name' or 'ID'")
+        unknown = sorted((set(cls.REQUIRES) | set(cls.USES)) - RunResources.names())
+        if unknown:
+            raise ValueError(
+                f"{cls.NODE_ID}: REQUIRES/USES name {', '.join(unknown)}, which are no run resources "
+                f"(known: {', '.join(sorted(RunResources.names()))})"
+            )
+        check_error_codes(cls)
         self._specs[cls.NODE_ID] = NodeSpec(
-            cls.NODE_ID, cls.KIND, tuple(cls.PORTS), cls, cls.description(), cls.CHILDREN, tuple(cls.REQUIRES), builtin
+            cls.NODE_ID,
+            cls.KIND,
+            tuple(cls.PORTS),
+            cls,
+            cls.description(),
+            cls.CHILDREN,
+            tuple(cls.REQUIRES),
+            builtin,
+            tuple(cls.USES),
         )
         return cls
 

@@ -4,9 +4,14 @@ The loop is DESIGN.md's time model: tick the tree once, then advance the world (
 when the tree needs no world) by one control period. It stops on SUCCESS or FAILURE, or when the
 budget of simulated time is used up (then the tree is halted and the run counts as failed).
 
-Every status change (node path, old and new status, simulated and wall time, feedback message)
-and every blackboard write goes to a JSONL trace as it happens, one object per line, flushed at
-once, so a run that is killed keeps everything it did up to that point.
+Every status change (node path, old and new status, simulated and wall time, feedback message,
+and the node's own fields such as an error code) and every blackboard write goes to a JSONL trace
+as it happens, one object per line, flushed at once, so a run that is killed keeps everything it
+did up to that point. The trace opens with a ``start`` record and closes with an ``end`` record
+(also when the run is interrupted: status INTERRUPTED).
+
+Nodes receive the run's typed resources (:class:`~autotrans.behaviours.resources.RunResources`);
+:func:`unmet_requirements` says, before anything runs, which node needs what the run lacks.
 """
 
 from __future__ import annotations
@@ -23,10 +28,14 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from autotrans.behaviours.base import PortedNode, RunResources
 from autotrans.config import Config
 from autotrans.engine.loader import LoadedTree
-from autotrans.interfaces import Pose2D
+from autotrans.errors import InputError
+from autotrans.interfaces import Clock, Pose2D, Robot
 from autotrans.randomness import RandomStreams
+
+INTERRUPTED = "INTERRUPTED"
 
 
 class PlainClock:
@@ -47,13 +56,25 @@ class PlainClock:
 
 @dataclass(frozen=True)
 class RunResult:
-    """How a run ended."""
+    """How a run ended.
+
+    Attributes:
+        status: SUCCESS, FAILURE, BUDGET (the time budget ran out) or INTERRUPTED (Ctrl-C).
+        reason: why, in words.
+        ticks: ticks done.
+        sim_time: simulated seconds.
+        wall_time: wall-clock seconds.
+        summaries: (node path, one line) for each node that said what it produced, in order of finishing.
+        errors: the error codes nodes finished with, in order: node path, code, name and message.
+    """
 
     status: str
     reason: str
     ticks: int
     sim_time: float
     wall_time: float
+    summaries: tuple[tuple[str, str], ...] = ()
+    errors: tuple[dict[str, Any], ...] = ()
 
     @property
     def succeeded(self) -> bool:
@@ -68,7 +89,36 @@ class RunResult:
             "ticks": self.ticks,
             "sim_time_s": round(self.sim_time, 6),
             "wall_time_s": round(self.wall_time, 6),
+            "summaries": [{"node": node, "summary": line} for node, line in self.summaries],
+            "errors": list(self.errors),
         }
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :meth:`Runner.run`: the tree was halted and the trace closed; ``result`` says where it stopped."""
+
+    def __init__(self, result: RunResult) -> None:
+        super().__init__(result.reason)
+        self.result = result
+
+
+def unmet_requirements(root: py_trees.behaviour.Behaviour, provided: frozenset[str], lacking: str) -> list[str]:
+    """One problem per node that REQUIRES a resource not in ``provided``, naming the node and its file:line.
+
+    Args:
+        root: the built tree.
+        provided: the resources the run has (``RunResources.provided()``).
+        lacking: what the run is, for the message, e.g. "a run without a world".
+    """
+    problems = []
+    for node in root.iterate():
+        if not isinstance(node, PortedNode):
+            continue
+        missing = sorted(set(node.REQUIRES) - provided)
+        if missing:
+            place = f"{node.source}: " if node.source else ""
+            problems.append(f"{place}{node.NODE_ID} '{node.name}' needs {', '.join(missing)}, which {lacking} lacks")
+    return problems
 
 
 def node_paths(root: py_trees.behaviour.Behaviour) -> dict[Any, str]:
@@ -154,19 +204,24 @@ class Runner:
         config: the run's configuration (tick rate, time budget).
         clock: the run's clock; the world's simulated clock, or a PlainClock.
         step: advances the world (and so the clock) by one control period.
-        resources: passed to every node's ``setup()`` besides ``clock`` and ``config`` (e.g. ``robot``,
-            and ``random``: named random streams, by default fixed by seed 0).
+        robot: the robot's ports, in a run with a world.
+        random: the run's named random streams (default: fixed by seed 0).
         trace: where status changes and blackboard writes go.
         on_tick: called after every tick (for ``--watch``).
+
+    Raises:
+        InputError: when a node REQUIRES a resource this run lacks (e.g. the robot, without a world).
     """
 
     def __init__(
         self,
         loaded: LoadedTree,
         config: Config,
-        clock: Any,
+        clock: Clock,
         step: Callable[[], None],
-        resources: Mapping[str, Any] | None = None,
+        *,
+        robot: Robot | None = None,
+        random: RandomStreams | None = None,
         trace: Trace | None = None,
         on_tick: Callable[[Runner], None] | None = None,
     ) -> None:
@@ -174,7 +229,12 @@ class Runner:
         self.config = config
         self.clock = clock
         self.step = step
-        self.resources = {"random": RandomStreams(0), **(resources or {})}
+        self.resources = RunResources(clock=clock, config=config, random=random or RandomStreams(0), robot=robot)
+        problems = unmet_requirements(
+            loaded.root, self.resources.provided(), "a run without a world" if robot is None else "this run"
+        )
+        if problems:
+            raise InputError(problems)
         self.trace = trace or Trace(None)
         self.on_tick = on_tick
         self.tree = py_trees.trees.BehaviourTree(loaded.root)
@@ -183,6 +243,8 @@ class Runner:
         self._wall_start = time.perf_counter()
         self._last: dict[Any, Status] = {}
         self._last_failure = ""
+        self._summaries: dict[str, str] = {}
+        self._errors: list[dict[str, Any]] = []
         self._visitor = _SettledVisitor()
         self.tree.visitors.append(self._visitor)
 
@@ -204,10 +266,14 @@ class Runner:
         return {key: jsonable(value) for key, value in sorted(storage.items())}
 
     def run(self) -> RunResult:
-        """Set the tree up, tick it to the end or the budget, and return how it ended."""
+        """Set the tree up, tick it to the end or the budget, and return how it ended.
+
+        Raises:
+            RunInterrupted: on Ctrl-C; the tree was halted and the trace's ``end`` record says INTERRUPTED.
+        """
         py_trees.blackboard.Blackboard.enable_activity_stream(maximum_size=100_000)
         try:
-            self.tree.setup(clock=self.clock, config=self.config, **self.resources)
+            self.tree.setup(resources=self.resources)
             self._write(
                 {
                     "type": "start",
@@ -218,6 +284,8 @@ class Runner:
                 }
             )
             return self._loop()
+        except KeyboardInterrupt:
+            raise RunInterrupted(self.interrupt()) from None
         finally:
             py_trees.blackboard.Blackboard.disable_activity_stream()
 
@@ -242,9 +310,26 @@ class Runner:
                 return self._finish("BUDGET", f"the time budget of {budget:g} simulated seconds ran out")
             self.step()
 
+    def interrupt(self) -> RunResult:
+        """Halt the tree (running leaves cancel their work), record it, and close the trace as INTERRUPTED."""
+        if self.root.status == Status.RUNNING:
+            self.root.stop(Status.INVALID)
+        self._record()
+        return self._finish(INTERRUPTED, f"interrupted (Ctrl-C) at tick {self.ticks}")
+
     def _finish(self, status: str, reason: str) -> RunResult:
-        result = RunResult(status, reason, self.ticks, self.clock.now(), time.perf_counter() - self._wall_start)
-        self._write({"type": "end", **result.as_dict()})
+        result = RunResult(
+            status,
+            reason,
+            self.ticks,
+            self.clock.now(),
+            time.perf_counter() - self._wall_start,
+            tuple(self._summaries.items()),
+            tuple(self._errors),
+        )
+        record = result.as_dict()
+        del record["summaries"], record["errors"]  # already in the nodes' own records
+        self._write({"type": "end", **record})
         return result
 
     def _record(self) -> None:
@@ -277,16 +362,27 @@ class Runner:
         if status == previous:
             return
         self._last[node.id] = status
+        path = self.paths.get(node.id, node.name)
         if status == Status.FAILURE and node.feedback_message:
-            self._last_failure = f"{self.paths.get(node.id, node.name)}: {node.feedback_message}"
+            self._last_failure = f"{path}: {node.feedback_message}"
+        fields: dict[str, Any] = {}
+        if isinstance(node, PortedNode) and status in (Status.SUCCESS, Status.FAILURE):
+            fields = node.trace_fields()
+            if fields.get("error_code"):
+                self._errors.append({"node": path, **fields})
+            summary = node.summary() if status == Status.SUCCESS else ""
+            if summary:
+                self._summaries.pop(path, None)  # keep the order of the latest finish
+                self._summaries[path] = summary
         self._write(
             {
                 "type": "status",
-                "node": self.paths.get(node.id, node.name),
+                "node": path,
                 "id": getattr(node, "subtree_id", None) or getattr(node, "NODE_ID", ""),
                 "from": previous.value,
                 "to": status.value,
                 "feedback": node.feedback_message,
+                **fields,
             }
         )
 

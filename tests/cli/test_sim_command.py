@@ -67,7 +67,8 @@ def test_run_in_a_world_steps_it_records_a_gif_and_reports_ground_truth(capsys, 
     for index in range(frames.n_frames):  # Pillow merges identical frames, adding up their durations
         frames.seek(index)
         total_ms += frames.info["duration"]
-    assert total_ms == 1600  # 16 frames at 10 per simulated second over 1.55 s, the first at t = 0
+    # 16 frames at 10 per simulated second over 1.55 s (the first at t = 0), and the final state at t = 1.55
+    assert total_ms == 1700
     assert main(["run", "timing_demo", "--record", str(tmp_path / "run.mp4")]) == 2
     assert "only GIF recordings" in capsys.readouterr().err
 

@@ -1,0 +1,453 @@
+"""One trial: a typed spec in, a typed result out, the run folder written on the way.
+
+:func:`run_trial` is the trial protocol that the command line (``autotrans run``) and campaigns share:
+check every input and output path, load the tree, decide whether it needs the world, build the world
+(or a plain clock), run the tree, and write the run folder (``tree.dot``, ``trace.jsonl``,
+``result.json``, and the recording when asked). A :class:`TrialSpec` is a frozen, picklable value and
+the result is a pure function of it: the same spec gives the same ``result.json`` apart from the
+wall-clock fields (``wall_time_s``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import py_trees
+
+from autotrans.behaviours.base import PortedNode
+from autotrans.behaviours.ports import PortError, Ref
+from autotrans.config import Config
+from autotrans.engine.loader import LoadedTree
+from autotrans.engine.runner import (
+    INTERRUPTED,
+    PlainClock,
+    RunInterrupted,
+    Runner,
+    RunResult,
+    Trace,
+    unmet_requirements,
+)
+from autotrans.errors import InputError
+from autotrans.experiments.outputs import (
+    check_output_file,
+    check_run_folder,
+    check_runs_dir,
+    make_unique_run_folder,
+    write_failure,
+)
+from autotrans.files import write_atomic, write_json_atomic
+from autotrans.randomness import RandomStreams
+
+#: A blackboard name as a tree file writes it inside {...}: identifiers separated by '/', '@' for the root scope.
+BLACKBOARD_NAME = re.compile(r"^@?/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$")
+
+#: What a run without a world provides to the nodes.
+PLAIN_RESOURCES = frozenset({"clock", "config", "random"})
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """Everything that fixes a trial (frozen and picklable, so a campaign can make one per trial).
+
+    Attributes:
+        tree: a tree ID, a file stem in ``trees/``, or a path to a tree file.
+        tree_id: which tree of the file (default: its main tree).
+        config: the configuration.
+        seed: fixes the pile, the sensor noise, the wind, the odometry and the nodes' random streams.
+        world: a world name or file; None = ``scene.world`` when the trial uses a world.
+        objects: the object set piled at the pick point; None = ``scene.object_set``.
+        pick: the pick point (x, y) in world metres; None = the world's.
+        drop: the drop point (x, y), where the bin stands; None = the world's.
+        start: where the robot starts: the world's ``start``, or at work at the ``pick`` or ``drop`` point.
+        gui: open PyBullet's window.
+        blackboard: root blackboard entries set before the run, as (key, text) pairs.
+        time_budget_s: the simulated-time budget; None = ``run.time_budget_s``.
+        out: the run folder; None = a new folder ``<run.runs_dir>/<tree>-<UTC time>``.
+        force: write into ``out`` even when it is not empty.
+        record: write a chase-camera GIF of the run here (the trial then uses a world).
+    """
+
+    tree: str
+    tree_id: str | None = None
+    config: Config = field(default_factory=Config)
+    seed: int = 0
+    world: str | None = None
+    objects: str | None = None
+    pick: tuple[float, float] | None = None
+    drop: tuple[float, float] | None = None
+    start: str = "start"
+    gui: bool = False
+    blackboard: tuple[tuple[str, str], ...] = ()
+    time_budget_s: float | None = None
+    out: Path | None = None
+    force: bool = False
+    record: Path | None = None
+
+    def world_asked(self) -> bool:
+        """Whether an option asks for the world (any world option, the window, or a recording)."""
+        options = (self.world, self.objects, self.pick, self.drop, self.record)
+        return any(option is not None for option in options) or self.gui
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """How a trial ended, and where its folder is.
+
+    Attributes:
+        spec: the trial's spec.
+        tree_id: the tree that ran.
+        file: its file.
+        folder: the run folder.
+        run: the runner's result (status, reason, ticks, times, node summaries and error codes).
+        blackboard: every blackboard entry at the end, JSON-ready.
+        world: the world's name and ground truth at the end (objects in the bin, basket, on the floor;
+            the robot's pose and collisions); None without a world.
+        recording: the GIF written, if any.
+    """
+
+    spec: TrialSpec
+    tree_id: str
+    file: str
+    folder: Path
+    run: RunResult
+    blackboard: dict[str, Any]
+    world: dict[str, Any] | None
+    recording: Path | None
+
+    @property
+    def status(self) -> str:
+        """SUCCESS, FAILURE, BUDGET or INTERRUPTED."""
+        return self.run.status
+
+    @property
+    def succeeded(self) -> bool:
+        """Whether the tree returned SUCCESS."""
+        return self.run.succeeded
+
+    def as_dict(self) -> dict[str, Any]:
+        """The content of ``result.json``."""
+        spec = self.spec
+        summary: dict[str, Any] = {
+            "tree": self.tree_id,
+            "file": self.file,
+            "seed": spec.seed,
+            **self.run.as_dict(),
+            "trial": {
+                "world": spec.world,
+                "objects": spec.objects,
+                "pick": list(spec.pick) if spec.pick else None,
+                "drop": list(spec.drop) if spec.drop else None,
+                "start": spec.start,
+                "time_budget_s": _budget(spec),
+                "blackboard": dict(spec.blackboard),
+            },
+            "blackboard": self.blackboard,
+        }
+        if self.world is not None:
+            summary["world"] = self.world
+        if self.recording is not None:
+            summary["recording"] = str(self.recording)
+        return summary
+
+
+class TrialInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a trial: ``result.json`` says INTERRUPTED and the trace is closed; ``result`` is the trial's."""
+
+    def __init__(self, result: TrialResult) -> None:
+        super().__init__(result.run.reason)
+        self.result = result
+
+
+def _budget(spec: TrialSpec) -> float:
+    return spec.config.run.time_budget_s if spec.time_budget_s is None else spec.time_budget_s
+
+
+def _checked_config(spec: TrialSpec) -> Config:
+    budget = _budget(spec)
+    if not math.isfinite(budget) or budget <= 0:
+        raise InputError(f"time budget {budget}: give a finite number of simulated seconds above 0, e.g. --budget 60")
+    if spec.time_budget_s is None:
+        return spec.config
+    return dataclasses.replace(spec.config, run=dataclasses.replace(spec.config.run, time_budget_s=budget))
+
+
+def _root_key(key: str) -> str:
+    return "/" + key.removeprefix("@").lstrip("/")
+
+
+def check_blackboard(spec: TrialSpec, loaded: LoadedTree) -> dict[str, str]:
+    """The spec's blackboard entries by absolute key, each checked against the ports that read it.
+
+    Raises:
+        InputError: for a key that is no blackboard name, or a value a reading port cannot convert
+            (naming the node and its file:line).
+    """
+    values: dict[str, str] = {}
+    problems: list[str] = []
+    for key, text in spec.blackboard:
+        if not BLACKBOARD_NAME.match(key):
+            problems.append(
+                f"--bb {key}={text}: {key!r} is not a blackboard name; use letters, digits and _ "
+                "(not starting with a digit), e.g. --bb goal=1;2;0"
+            )
+            continue
+        values[_root_key(key)] = text
+    for node in loaded.root.iterate():
+        if not isinstance(node, PortedNode):
+            continue
+        for port in node.PORTS:
+            binding = node.bindings.get(port.name)
+            if not (port.direction.reads and isinstance(binding, Ref) and binding.key in values):
+                continue
+            if port.type is str or port.port_type is None:
+                continue
+            text = values[binding.key]
+            try:
+                port.convert(text)
+            except PortError as error:
+                place = f"{node.source}: " if node.source else ""
+                problems.append(
+                    f"--bb {binding.key.lstrip('/')}={text}: {place}{node.NODE_ID} '{node.name}' reads it "
+                    f"as {port.name}, and {error}"
+                )
+    if problems:
+        raise InputError(problems)
+    return values
+
+
+def _load(spec: TrialSpec, config: Config) -> LoadedTree:
+    from autotrans.engine.catalog import resolve
+    from autotrans.engine.loader import load
+
+    path, named_id = resolve(spec.tree, config=config.engine)
+    return load(path, spec.tree_id or named_id, config=config.engine)
+
+
+def check_outputs(spec: TrialSpec, config: Config) -> None:
+    """Check every path the trial would write, before any work.
+
+    Raises:
+        InputError: naming the path and the fix.
+    """
+    if spec.out is not None:
+        check_run_folder(spec.out, "run folder (--out)", spec.force)
+    else:
+        check_runs_dir(Path(config.run.runs_dir), "runs folder (run.runs_dir)")
+    if spec.record is not None:
+        check_output_file(spec.record, "recording (--record)", ".gif", "GIF recordings")
+
+
+class _Folder:
+    """The run folder being written: what was made, so a refused trial can take it back."""
+
+    def __init__(self, spec: TrialSpec, config: Config, tree_id: str) -> None:
+        if spec.out is not None:
+            self.created = not spec.out.exists()
+            self.path = spec.out
+            self.path.mkdir(parents=True, exist_ok=True)
+        else:
+            self.path = make_unique_run_folder(Path(config.run.runs_dir), tree_id)
+            self.created = True
+        self.written: list[Path] = []
+
+    def write(self, name: str, content: str) -> None:
+        write_atomic(self.path / name, content)
+        self.written.append(self.path / name)
+
+    def write_json(self, name: str, data: Any) -> None:
+        write_json_atomic(self.path / name, data)
+        self.written.append(self.path / name)
+
+    def open_trace(self) -> IO[str]:
+        path = self.path / "trace.jsonl"
+        stream = open(path, "w", encoding="utf-8")  # noqa: SIM115 - closed by run_trial
+        self.written.append(path)
+        return stream
+
+    def take_back(self) -> None:
+        """Remove what this trial wrote (the trial was refused: nothing half-written stays)."""
+        for path in self.written:
+            path.unlink(missing_ok=True)
+        if self.created:
+            try:
+                self.path.rmdir()
+            except OSError:
+                pass  # someone else put files there meanwhile; leave them
+
+
+@contextmanager
+def _writing(path: Path) -> Iterator[None]:
+    """Turn a write error under ``path`` into one line for the user."""
+    try:
+        yield
+    except OSError as error:
+        raise write_failure(Path(error.filename) if error.filename else path, error) from None
+
+
+def run_trial(spec: TrialSpec, on_tick: Callable[[Runner], None] | None = None) -> TrialResult:
+    """Run one trial and write its run folder.
+
+    Args:
+        spec: the trial.
+        on_tick: called after every tick with the runner (``--watch`` draws the tree); not part of the
+            result.
+
+    Returns:
+        How the trial ended; ``result.json`` in ``result.folder`` holds :meth:`TrialResult.as_dict`.
+
+    Raises:
+        InputError: for bad input (tree, blackboard values, world options, output paths) before the run
+            starts, with nothing left written; or when a file cannot be written.
+        TrialInterrupted: on Ctrl-C, from the moment the run folder exists (world construction included),
+            after ``result.json`` (status INTERRUPTED) and the trace's closing record were written.
+    """
+    config = _checked_config(spec)
+    check_outputs(spec, config)
+    # py_trees' blackboard is process-global: a trial starts from an empty one, so earlier trials
+    # in the same process cannot leak into its result.
+    py_trees.blackboard.Blackboard.clear()
+    loaded = _load(spec, config)
+    seeds = check_blackboard(spec, loaded)
+    in_world = spec.world_asked() or "robot" in loaded.requires
+    if not in_world:
+        problems = unmet_requirements(loaded.root, PLAIN_RESOURCES, "a run without a world")
+        if problems:
+            raise InputError(problems)
+    with _writing(spec.out or Path(config.run.runs_dir)):
+        folder = _Folder(spec, config, loaded.tree_id)
+    try:
+        return _run_in_folder(spec, config, loaded, seeds, in_world, folder, on_tick)
+    except InputError:
+        folder.take_back()
+        raise
+
+
+def _run_in_folder(
+    spec: TrialSpec,
+    config: Config,
+    loaded: LoadedTree,
+    seeds: dict[str, str],
+    in_world: bool,
+    folder: _Folder,
+    on_tick: Callable[[Runner], None] | None,
+) -> TrialResult:
+    from autotrans.engine.render import to_dot
+
+    with _writing(folder.path):
+        folder.write("tree.dot", to_dot(loaded.root, loaded.tree_id))
+        stream = folder.open_trace()
+    trace = Trace(stream)
+    session: Any = None
+    recorder: Any = None
+    try:
+        try:
+            if in_world:
+                session = _open_session(spec, config)
+            runner, recorder = _make_runner(spec, config, loaded, session, trace, on_tick)
+            runner.seed_blackboard(seeds)
+            run = runner.run()
+        except RunInterrupted as interrupted:
+            run = interrupted.result
+        except KeyboardInterrupt:
+            # Before the runner started (building the world): close the trace here.
+            when = "while building the world" if in_world and session is None else "before the first tick"
+            run = RunResult(INTERRUPTED, f"interrupted (Ctrl-C) {when}", 0, 0.0, 0.0)
+            opened = {"tick": 0, "t_sim": 0.0, "tree": loaded.tree_id, "file": str(loaded.document.path)}
+            trace.write({"type": "start", **opened})
+            closing = run.as_dict()
+            del closing["summaries"], closing["errors"]
+            trace.write({"type": "end", **opened, **closing})
+        world = None if session is None else {"name": session.spec.name, **session.ground_truth()}
+        recording = None
+        if recorder is not None and spec.record is not None and run.status != INTERRUPTED:
+            session.chase_frame(recorder)  # the last frame, also for trees that take no simulated time
+            with _writing(spec.record):
+                recording = recorder.save_gif(spec.record, fps=config.run.record_fps)
+        result = TrialResult(
+            spec,
+            loaded.tree_id,
+            str(loaded.document.path),
+            folder.path,
+            run,
+            _blackboard_snapshot(),
+            world,
+            recording,
+        )
+        with _writing(folder.path):
+            folder.write_json("result.json", result.as_dict())
+    finally:
+        stream.close()
+        if session is not None:
+            session.close()
+    if run.status == INTERRUPTED:
+        raise TrialInterrupted(result)
+    return result
+
+
+def _blackboard_snapshot() -> dict[str, Any]:
+    from autotrans.engine.runner import jsonable
+
+    storage = py_trees.blackboard.Blackboard.storage
+    return {key: jsonable(value) for key, value in sorted(storage.items())}
+
+
+def _open_session(spec: TrialSpec, config: Config) -> Any:
+    from autotrans.sim.session import open_session
+
+    return open_session(
+        config,
+        spec.seed,
+        spec.world or config.scene.world,
+        spec.objects or config.scene.object_set,
+        spec.pick,
+        spec.drop,
+        gui=spec.gui or config.sim.gui,
+        robot_at=spec.start,
+    )
+
+
+def _make_runner(
+    spec: TrialSpec,
+    config: Config,
+    loaded: LoadedTree,
+    session: Any,
+    trace: Trace,
+    on_tick: Callable[[Runner], None] | None,
+) -> tuple[Runner, Any]:
+    random = RandomStreams(spec.seed)
+    if session is None:
+        clock = PlainClock(config.engine.tick_rate_hz)
+        return Runner(loaded, config, clock, clock.step, random=random, trace=trace, on_tick=on_tick), None
+    step: Callable[[], None] = session.world.step
+    recorder = None
+    if spec.record is not None:
+        from autotrans.sim.snapshot import FrameRecorder
+
+        recorder = FrameRecorder(session.world.client, *config.run.record_size)
+        session.chase_frame(recorder)  # the first frame, before the first tick
+        step = _recording_step(session, recorder, config)
+    runner = Runner(
+        loaded, config, session.world.clock, step, robot=session.robot, random=random, trace=trace, on_tick=on_tick
+    )
+    return runner, recorder
+
+
+def _recording_step(session: Any, recorder: Any, config: Config) -> Callable[[], None]:
+    """The world's step, adding a chase frame every 1/record_fps simulated seconds."""
+    every = max(1, round(config.engine.tick_rate_hz / config.run.record_fps))
+    steps = [0]
+
+    def step() -> None:
+        session.world.step()
+        steps[0] += 1
+        if steps[0] % every == 0:
+            session.chase_frame(recorder)
+
+    return step
