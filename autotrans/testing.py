@@ -125,7 +125,7 @@ def make_node(
 
 
 def _lacks_resources(node: PortedNode) -> bool:
-    return any(key not in node.resources for key in node.REQUIRES)
+    return bool(set(node.REQUIRES) - node.resources.provided())
 
 
 def tick(node: py_trees.behaviour.Behaviour, max_loops: int | None = None) -> Status:

@@ -219,7 +219,7 @@ def test_make_node_keeps_the_resources_of_children_built_before():
     own_clock, other_clock = FakeClock(), FakeClock()
     sleep = make_node("Sleep", ports={"msec": "50"}, resources={"clock": own_clock})
     timeout = make_node("Timeout", ports={"msec": "1000"}, children=[sleep], resources={"clock": other_clock})
-    assert sleep.resources["clock"] is own_clock and timeout.resources["clock"] is other_clock
+    assert sleep.resources.clock is own_clock and timeout.resources.clock is other_clock
     assert tick(timeout) == R
     own_clock.advance(0.05)
     assert tick(timeout) == S
@@ -229,4 +229,4 @@ def test_make_node_gives_its_resources_to_children_built_without_theirs():
     clock = FakeClock()
     sleep = make_node("Sleep", ports={"msec": "50"}, setup=False)
     parent = make_node("Inverter", children=[sleep], resources={"clock": clock})
-    assert sleep.resources["clock"] is clock and tick(parent) == R
+    assert sleep.resources.clock is clock and tick(parent) == R

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import fcl  # type: ignore[import-untyped]
+import fcl
 import numpy as np
 
 from autotrans.config import ArmConfig, Config, FeasibilityConfig, GripperConfig, RobotConfig
