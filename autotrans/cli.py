@@ -2,26 +2,48 @@
 
 Exit status: 0 when the command did what was asked (a run: the tree returned SUCCESS), 1 when a
 run failed (FAILURE, or its time budget ran out), 2 on bad input (a broken tree file, an unknown
-node, a bad config value...), reported as one line per problem on stderr, without a traceback.
+node, a bad config value, an output path that cannot be written...), reported as one line per
+problem on stderr, without a traceback, and 130 when interrupted (Ctrl-C), at any moment.
+
+Start-up is kept short: this module imports only the standard library and the small
+``autotrans.config``/``files``/``errors``; every command imports what it needs when it runs, so
+``autotrans --version`` and ``autotrans list`` never load scipy, trimesh or PyBullet.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
+import math
+import re
+import signal
 import sys
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from autotrans import __version__
 from autotrans import config as config_module
-from autotrans.config import Config
 from autotrans.errors import InputError
-from autotrans.files import write_atomic, write_json_atomic
+from autotrans.files import check_output_dir, check_output_file, image_format, write_atomic, write_json_atomic
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+if TYPE_CHECKING:
+    from autotrans.config import Config
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+# What `render -o FILE` writes for each suffix, and the formats that suffix allows.
+RENDER_SUFFIXES = {
+    ".txt": ("text", "unicode"),
+    ".dot": ("dot",),
+    ".gv": ("dot",),
+    ".svg": ("svg",),
+    ".png": ("png",),
+}
 
 
 # --------------------------------------------------------------------------------------------------
@@ -30,19 +52,28 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def cmd_list(args: argparse.Namespace, config: Config) -> int:
-    """Print the named trees with their files and descriptions."""
+    """Print the named trees with their files, where they come from, and their descriptions."""
     from autotrans.engine.catalog import named_trees
-    from autotrans.resources import trees_dir
 
-    trees, problems = named_trees(config=config.engine)
+    folders = args.tree_search_path
+    trees, problems = named_trees(config=config.engine, folders=folders)
     if not trees and not problems:
-        print(f"no named trees in {trees_dir()}")
-    width = max((len(t.tree_id) for t in trees), default=0)
+        print("no named trees on the tree search path")
+    id_width = max((len(t.tree_id) for t in trees), default=0)
+    file_width = max((len(t.file.name) for t in trees), default=0)
+    origin_width = max((len(t.origin) for t in trees), default=0) + 2
     for tree in trees:
         marker = "*" if tree.main else " "
-        print(f"{marker} {tree.tree_id:<{width}}  {tree.file.name:<24} {tree.description}")
+        origin = f"[{tree.origin}]"
+        print(
+            f"{marker} {tree.tree_id:<{id_width}}  {tree.file.name:<{file_width}}  {origin:<{origin_width}}  "
+            f"{tree.description}"
+        )
     if trees:
         print("\n* = the file's main tree; `autotrans run NAME` takes a tree ID or a file name")
+    print("tree search path (first match wins):")
+    for folder in folders:
+        print(f"  [{folder.origin}] {folder.path}")
     for problem in problems:
         print(f"warning: {problem}", file=sys.stderr)
     return EXIT_OK
@@ -53,7 +84,7 @@ def cmd_check(args: argparse.Namespace, config: Config) -> int:
     from autotrans.engine.catalog import tree_files
     from autotrans.engine.loader import build, choose_main, read_document
 
-    paths = [Path(p) for p in args.paths] or tree_files()
+    paths = [Path(p) for p in args.paths] or tree_files(args.tree_search_path)
     problems: list[str] = []
     for path in paths:
         if path.is_dir():
@@ -71,17 +102,38 @@ def cmd_check(args: argparse.Namespace, config: Config) -> int:
     return EXIT_OK
 
 
+def render_format(out: str | None, given: str | None) -> str:
+    """The format ``render`` writes: ``--format``, else the suffix of ``-o FILE``, else text.
+
+    Raises:
+        InputError: for an unknown suffix, or a suffix that contradicts ``--format``.
+    """
+    if out is None:
+        return given or "text"
+    suffix = Path(out).suffix.lower()
+    allowed = RENDER_SUFFIXES.get(suffix)
+    if allowed is None:
+        shown = f"unknown suffix {suffix!r}" if suffix else "no suffix"
+        raise InputError(f"-o {out}: {shown}; `render` writes {', '.join(RENDER_SUFFIXES)} files: name it so")
+    if given is not None and given not in allowed:
+        raise InputError(f"-o {out} holds {' or '.join(allowed)}, not --format {given}; change the suffix or --format")
+    return given or allowed[0]
+
+
 def cmd_render(args: argparse.Namespace, config: Config) -> int:
     """Render a tree as text, unicode, dot, svg or png."""
+    if args.out:
+        check_output_file(args.out, "-o")
+    fmt = render_format(args.out, args.format)
     from autotrans.engine.render import render
 
     loaded = _load(args.name, args.tree, config)
-    output = render(loaded.root, args.format, name=loaded.tree_id)
-    if args.output:
-        write_atomic(Path(args.output), output)
-        print(f"wrote {args.output}")
+    output = render(loaded.root, fmt, name=loaded.tree_id)
+    if args.out:
+        write_atomic(Path(args.out), output)
+        print(f"wrote {args.out}")
     elif isinstance(output, bytes):
-        raise InputError(f"--format {args.format} is binary; give -o FILE")
+        raise InputError(f"--format {fmt} is binary; give -o FILE")
     else:
         sys.stdout.write(output if output.endswith("\n") else output + "\n")
     return EXIT_OK
@@ -175,6 +227,8 @@ def _recording_step(session: Any, recorder: Any, config: Config) -> Any:
 
 def cmd_nodes(args: argparse.Namespace, config: Config) -> int:
     """List the registered nodes, or write them as a Groot2 palette."""
+    if args.groot:
+        check_output_file(args.groot, "--groot")
     from autotrans.engine.groot import treenodes_model
     from autotrans.engine.registry import default_registry
 
@@ -199,6 +253,15 @@ def cmd_nodes(args: argparse.Namespace, config: Config) -> int:
 
 def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
     """Detect grasps in a point-cloud file and print them with the time of each stage."""
+    if args.json:
+        check_output_file(args.json, "--json")
+    if args.out:
+        check_output_file(args.out, "-o")
+        image_format(args.out, "-o")
+    cloud_path = Path(args.cloud)
+    if not cloud_path.is_file():
+        what = "is a folder" if cloud_path.is_dir() else "does not exist"
+        raise InputError(f"{args.cloud}: {what}; give a .pcd or .ply file")
     import numpy as np
 
     from autotrans.interfaces import PointCloud
@@ -210,7 +273,7 @@ def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
     check_config(config.grasping, config.gripper)
     cloud = read_cloud(args.cloud)
     if args.viewpoint is not None:
-        viewpoint = np.array(_parse_numbers(args.viewpoint, "--viewpoint", "three numbers X,Y,Z", "0,0,0"))
+        viewpoint = np.array(args.viewpoint, dtype=float)
         cloud = PointCloud(cloud.points, cloud.frame, viewpoint[None, :], None, cloud.normals, cloud.stamp)
     if len(cloud) == 0:
         raise InputError(f"{args.cloud}: the cloud holds no finite point")
@@ -256,20 +319,24 @@ def cmd_grasps(args: argparse.Namespace, config: Config) -> int:
             },
         )
         print(f"wrote {args.json}")
-    if args.output:
+    if args.out:
         from autotrans.pictures import grasp_picture
 
-        grasp_picture(cloud, result.grasps, config.gripper, args.output, highlight=args.top)
-        print(f"wrote {args.output}")
+        grasp_picture(cloud, result.grasps, config.gripper, args.out, highlight=args.top)
+        print(f"wrote {args.out}")
     return EXIT_OK if result.grasps else EXIT_FAILED
 
 
 def cmd_sim_show(args: argparse.Namespace, config: Config) -> int:
     """Build a scene and save a picture of it."""
+    output = check_output_file(args.out, "-o")
+    image_format(args.out, "-o")
+    if args.clouds:
+        check_output_dir(args.clouds, "--clouds")
     with _open_session(args, config, robot_at=args.at) as session:
+        _INTERRUPTS.check()  # native code may have swallowed a Ctrl-C while the world was built
         # Let the robot settle on its wheels and the arm reach its home pose before the picture.
         session.world.step_for(config.scene.show_settle_s)
-        output = Path(args.output)
         session.snapshot(output)
         scene = session.scene
         print(
@@ -290,7 +357,6 @@ def _save_clouds(session: Any, folder: Path) -> None:
     from autotrans.skills.perception.cloud_io import write_pcd
     from autotrans.skills.perception.pointcloud import merge
 
-    folder.mkdir(parents=True, exist_ok=True)
     cameras = session.robot.cameras
     clouds = {
         "fixed_cameras.pcd": merge([cameras["left"].capture("base"), cameras["right"].capture("base")]),
@@ -323,6 +389,15 @@ def _load(name: str, tree_id: str | None, config: Config) -> Any:
     return load(path, tree_id or named_id, config=config.engine)
 
 
+def _resolve_tree_name(args: argparse.Namespace, config: Config) -> None:
+    """Turn a command's tree name into its file (and tree ID) on the tree search path, once, for every command."""
+    from autotrans.engine.catalog import resolve
+
+    path, named_id = resolve(args.name, config=config.engine, folders=args.tree_search_path)
+    args.name = str(path)
+    args.tree = args.tree or named_id
+
+
 def _parse_bb(entries: Sequence[str]) -> dict[str, str]:
     values: dict[str, str] = {}
     for entry in entries:
@@ -351,15 +426,86 @@ def _open_session(args: argparse.Namespace, config: Config, robot_at: str = "sta
     )
 
 
-def _parse_numbers(text: str, option: str, what: str, example: str) -> tuple[float, ...]:
-    """Comma-separated numbers of an option; ``what`` names how many and which (e.g. "two numbers X,Y")."""
+def _numbers(text: str, count: int) -> tuple[float, ...] | None:
+    """``count`` comma-separated finite numbers, or None when ``text`` is not that."""
     try:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
-        values = ()
-    if len(values) != what.count(",") + 1:
-        raise InputError(f"{option} {text!r}: expected {what}, e.g. {option} {example}")
+        return None
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        return None
     return values
+
+
+def _parse_numbers(text: str, option: str, what: str, example: str) -> tuple[float, ...]:
+    """Comma-separated finite numbers of an option; ``what`` names how many and which (e.g. "two numbers X,Y")."""
+    values = _numbers(text, what.count(",") + 1)
+    if values is None:
+        raise InputError(f"{option} {text!r}: expected {what} (finite), e.g. {option} {example}")
+    return values
+
+
+# --------------------------------------------------------------------------------------------------
+# Argument types: one per kind of number, each refusing what is not one (nan and inf included)
+# --------------------------------------------------------------------------------------------------
+
+
+def finite_float(text: str) -> float:
+    """A finite number (``nan``, ``inf`` refused): the argparse type of every real-valued option."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (a duration, a budget)."""
+    value = finite_float(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be greater than 0")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    """A finite number >= 0 (a speed factor where 0 means as fast as possible)."""
+    value = finite_float(text)
+    if value < 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be 0 or more")
+    return value
+
+
+def _whole(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+
+
+def positive_int(text: str) -> int:
+    """A whole number >= 1 (a count such as ``--top``)."""
+    value = _whole(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be 1 or more")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """A whole number >= 0 (a seed)."""
+    value = _whole(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be 0 or more")
+    return value
+
+
+def xyz(text: str) -> tuple[float, float, float]:
+    """Three finite numbers X,Y,Z (a point)."""
+    values = _numbers(text, 3)
+    if values is None:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers X,Y,Z (finite), e.g. 0,0,0")
+    return values[0], values[1], values[2]
 
 
 def _unicode_ok() -> bool:
@@ -389,25 +535,80 @@ class _Watch:
                 time.sleep(ahead)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The command-line parser."""
+# --------------------------------------------------------------------------------------------------
+# The parser
+# --------------------------------------------------------------------------------------------------
+
+
+class UsageError(Exception):
+    """A command line argparse refuses; main() prints it as one line (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors as one line (usage is one ``--help`` away) and "did you mean" for commands."""
+
+    def error(self, message: str) -> Any:  # noqa: D102 (argparse's hook)
+        choice = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if choice:
+            known = re.findall(r"'([^']*)'", choice.group(2))
+            close = difflib.get_close_matches(choice.group(1), known, n=1, cutoff=0.5)
+            hint = f"; did you mean `{self.prog} {close[0]}`?" if close else f"; the commands are {', '.join(known)}"
+            raise UsageError(f"{self.prog}: unknown command '{choice.group(1)}'{hint}")
+        raise UsageError(f"{self.prog}: {message} (see `{self.prog} --help`)")
+
+
+_FORMATTER = argparse.RawDescriptionHelpFormatter
+
+
+def _add_command(
+    commands: Any, name: str, summary: str, description: str, examples: Sequence[str], parents: Sequence[Any] = ()
+) -> argparse.ArgumentParser:
+    """A subcommand with its one-line summary, its description and examples in ``--help``."""
+    epilog = "examples:\n" + "\n".join(f"  {example}" for example in examples)
+    parser: argparse.ArgumentParser = commands.add_parser(
+        name, parents=list(parents), help=summary, description=description, epilog=epilog, formatter_class=_FORMATTER
+    )
+    return parser
+
+
+def _common_options(prefix: str = "") -> argparse.ArgumentParser:
+    """--config, --set and --trees; the top-level parser stores them under ``prefix``-ed names."""
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--config", metavar="FILE", help="TOML file of config overrides")
+    common.add_argument("--config", dest=f"{prefix}config", metavar="FILE", help="TOML file of config overrides")
     common.add_argument(
         "--set",
+        dest=f"{prefix}set",
         metavar="SECTION.KEY=VALUE",
         action="append",
         default=[],
         help="override one config value (repeatable), e.g. --set engine.tick_rate_hz=20",
     )
+    common.add_argument(
+        "--trees",
+        dest=f"{prefix}trees",
+        metavar="DIR",
+        action="append",
+        default=[],
+        help="look for named trees in DIR first (repeatable; then $AUTOTRANS_TREES, ./trees, the installed trees)",
+    )
+    return common
 
-    parser = argparse.ArgumentParser(
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser."""
+    common = _common_options()
+    parser = _Parser(
         prog="autotrans",
-        description="Open-world transport for a mobile "
-        "manipulator in simulation: behaviour trees over grasping and navigation.",
+        description="Open-world transport for a mobile manipulator in simulation: behaviour trees "
+        "(BehaviorTree.CPP v4 XML) over grasping and navigation skills.\n\n"
+        "--config, --set and --trees may stand before the command (as `git -c`) or after it.",
+        epilog="examples:\n  autotrans list\n  autotrans run timing_demo --watch\n"
+        "  autotrans --set engine.tick_rate_hz=20 run timing_demo\n  autotrans COMMAND --help",
+        formatter_class=_FORMATTER,
+        parents=[_common_options(prefix="global_")],
     )
     parser.add_argument("--version", action="version", version=f"autotrans {__version__}")
-    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     world = argparse.ArgumentParser(add_help=False)
     world.add_argument(
@@ -420,27 +621,71 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("bags", "garbage", "tools", "fruits"),
         help="the object set piled at the pick point (default: scene.object_set, garbage)",
     )
-    world.add_argument("--seed", type=int, default=0, help="fixes the pile, sensor noise, wind, odometry")
+    world.add_argument(
+        "--seed", type=non_negative_int, default=0, help="fixes the pile, sensor noise, wind, odometry (default 0)"
+    )
     world.add_argument("--pick", metavar="X,Y", help="pick point (default: the world's)")
     world.add_argument("--drop", metavar="X,Y", help="drop point, where the bin stands (default: the world's)")
     world.add_argument("--gui", action="store_true", help="open PyBullet's window")
 
-    sub = commands.add_parser("list", parents=[common], help="list the named trees")
+    sub = _add_command(
+        commands,
+        "list",
+        "list the named trees",
+        "List every tree of every file on the tree search path: its ID (* marks a file's main tree), its "
+        "file, where that file comes from (--trees, AUTOTRANS_TREES, ./trees, installed) and its description.\n"
+        "A tree ID or file name found in two folders is reported; the first folder on the path wins.",
+        ["autotrans list", "autotrans list --trees my_trees/"],
+        [common],
+    )
     sub.set_defaults(func=cmd_list)
 
-    sub = commands.add_parser("check", parents=[common], help="check tree files (default: all of trees/)")
-    sub.add_argument("paths", nargs="*", metavar="PATH", help="tree files or folders")
+    sub = _add_command(
+        commands,
+        "check",
+        "check tree files (default: every named tree)",
+        "Check tree files as the loader does, before anything runs: every problem at once, each as "
+        "file:line:column; exit status 2 when there is any.",
+        ["autotrans check", "autotrans check my_tree.xml trees/"],
+        [common],
+    )
+    sub.add_argument("paths", nargs="*", metavar="PATH", help="tree files or folders (default: the tree search path)")
     sub.set_defaults(func=cmd_check)
 
-    sub = commands.add_parser("render", parents=[common], help="draw a tree as text, unicode, dot, svg or png")
-    sub.add_argument("name", metavar="NAME|FILE", help="a tree ID, a file stem in trees/, or a path")
+    sub = _add_command(
+        commands,
+        "render",
+        "draw a tree as text, unicode, dot, svg or png",
+        "Draw a tree on the terminal, or into a file whose suffix names the format "
+        f"({', '.join(RENDER_SUFFIXES)}); svg and png need Graphviz's `dot`.",
+        ["autotrans render timing_demo --format unicode", "autotrans render timing_demo -o tree.dot"],
+        [common],
+    )
+    sub.add_argument("name", metavar="NAME|FILE", help="a tree ID, a file stem on the tree search path, or a path")
     sub.add_argument("--tree", metavar="ID", help="which tree of the file (default: its main tree)")
-    sub.add_argument("--format", default="text", choices=("text", "unicode", "dot", "svg", "png"))
-    sub.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of the terminal")
-    sub.set_defaults(func=cmd_render)
+    sub.add_argument(
+        "--format",
+        choices=("text", "unicode", "dot", "svg", "png"),
+        help="default: from the suffix of -o, else text",
+    )
+    sub.add_argument("-o", "--out", metavar="FILE", help="write to FILE instead of the terminal")
+    sub.set_defaults(func=cmd_render, uses_tree=True)
 
-    sub = commands.add_parser("run", parents=[common, world], help="run a tree to its end")
-    sub.add_argument("name", metavar="NAME|FILE", help="a tree ID, a file stem in trees/, or a path")
+    sub = _add_command(
+        commands,
+        "run",
+        "run a tree to its end",
+        "Run a tree on the simulated clock, with or without a world, and write the run folder "
+        "(tree.dot, trace.jsonl, result.json). Exit status 0 on SUCCESS, 1 on FAILURE or when the "
+        "time budget runs out, 2 on bad input.",
+        [
+            "autotrans run timing_demo --watch",
+            "autotrans run plan_grasp --at pick --objects tools --seed 2",
+            'autotrans run my_tree.xml --tree Main --bb goal="1.5;-2;0.3" --budget 60 -o runs/mine',
+        ],
+        [common, world],
+    )
+    sub.add_argument("name", metavar="NAME|FILE", help="a tree ID, a file stem on the tree search path, or a path")
     sub.add_argument("--tree", metavar="ID", help="which tree of the file (default: its main tree)")
     sub.add_argument(
         "--bb",
@@ -449,12 +694,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         help="set a root blackboard entry before the run (repeatable)",
     )
-    sub.add_argument("--out", metavar="DIR", help="run folder (default: runs/<tree>-<time>)")
-    sub.add_argument("--budget", type=float, metavar="SECONDS", help="simulated-time budget (run.time_budget_s)")
+    sub.add_argument("-o", "--out", metavar="DIR", help="run folder (default: runs/<tree>-<time>)")
+    sub.add_argument(
+        "--budget", type=positive_float, metavar="SECONDS", help="simulated-time budget (run.time_budget_s)"
+    )
     sub.add_argument("--watch", action="store_true", help="show the live tree with statuses")
     sub.add_argument(
         "--speed",
-        type=float,
+        type=non_negative_float,
         default=1.0,
         metavar="X",
         help="with --watch: simulated seconds per wall second (0 = as fast as possible)",
@@ -466,30 +713,78 @@ def build_parser() -> argparse.ArgumentParser:
         help="in a world: where the robot starts (default: the world's start)",
     )
     sub.add_argument("--record", metavar="FILE.gif", help="record a chase-camera GIF of the run (implies a world)")
-    sub.set_defaults(func=cmd_run)
+    sub.set_defaults(func=cmd_run, uses_tree=True)
 
-    sub = commands.add_parser("nodes", parents=[common], help="list the node types trees may use")
+    sub = _add_command(
+        commands,
+        "nodes",
+        "list the node types trees may use",
+        "List every node type (BT.CPP's built-ins and autotrans' own) with its ports, or write them as a "
+        "TreeNodesModel that Groot2 imports as its palette.",
+        ["autotrans nodes", "autotrans nodes --groot palette.xml --with-builtins"],
+        [common],
+    )
     sub.add_argument("--groot", metavar="FILE", help="write a TreeNodesModel for Groot2's palette")
     sub.add_argument("--with-builtins", action="store_true", help="with --groot: include BT.CPP's built-ins")
     sub.set_defaults(func=cmd_nodes)
 
-    sub = commands.add_parser("grasps", parents=[common], help="detect grasps in a PCD or PLY point-cloud file")
+    sub = _add_command(
+        commands,
+        "grasps",
+        "detect grasps in a PCD or PLY point-cloud file",
+        "Detect parallel-jaw grasps in a point cloud (PCL's PCD or PLY) the way GPD does, and print the best "
+        "ones with the parts of their score and the time of each stage.",
+        [
+            "autotrans grasps ../shared/data/table_mug.pcd --top 5",
+            "autotrans grasps scene.pcd -o grasps.png --json grasps.json --viewpoint 0,0,0",
+        ],
+        [common],
+    )
     sub.add_argument("cloud", metavar="CLOUD", help="a .pcd (ascii, binary, binary_compressed) or .ply file")
     sub.add_argument(
         "--viewpoint",
+        type=xyz,
         metavar="X,Y,Z",
         help="camera position in the cloud's frame (default: the file's VIEWPOINT); normals are turned toward it",
     )
-    sub.add_argument("--top", type=int, default=10, metavar="N", help="grasps to print and highlight (default 10)")
-    sub.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
+    sub.add_argument(
+        "--top", type=positive_int, default=10, metavar="N", help="grasps to print and highlight (default 10)"
+    )
+    sub.add_argument("--seed", type=non_negative_int, default=0, help="seed of the sampling (default 0)")
     sub.add_argument("--json", metavar="FILE", help="write every grasp, the timings and the counts as JSON")
-    sub.add_argument("-o", "--output", metavar="PICTURE.png", help="draw the cloud and the grasps")
+    sub.add_argument(
+        "-o", "--out", metavar="PICTURE", help="draw the cloud and the grasps (.png, .jpg, ...: from the suffix)"
+    )
     sub.set_defaults(func=cmd_grasps)
 
-    sim = commands.add_parser("sim", help="the simulated world on its own")
-    sim_commands = sim.add_subparsers(dest="sim_command", required=True, metavar="COMMAND")
-    sub = sim_commands.add_parser("show", parents=[common, world], help="build a scene and save a picture of it")
-    sub.add_argument("-o", "--output", default="scene.png", metavar="PICTURE.png", help="default scene.png")
+    sim = _add_command(
+        commands,
+        "sim",
+        "the simulated world on its own",
+        "The simulated world without a tree.",
+        ["autotrans sim show --objects tools --seed 3 -o scene.png"],
+    )
+    sim_commands = sim.add_subparsers(dest="sim_command", metavar="COMMAND", parser_class=_Parser)
+    sim.set_defaults(func=None, subcommands=sim)
+    sub = _add_command(
+        sim_commands,
+        "show",
+        "build a scene and save a picture of it",
+        "Build a world with its object pile and bin, let it settle, and save a picture of it (and, with "
+        "--clouds, what the robot's cameras see, as PCD files for `autotrans grasps`).",
+        [
+            "autotrans sim show --objects tools --seed 3 -o scene.png",
+            "autotrans sim show --clouds clouds/ -o scene.jpg",
+        ],
+        [common, world],
+    )
+    sub.add_argument(
+        "-o",
+        "--out",
+        default="scene.png",
+        metavar="PICTURE",
+        help="the picture (default scene.png; .png, .jpg, ...: from the suffix)",
+    )
     sub.add_argument(
         "--at",
         default="pick",
@@ -503,25 +798,118 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub.set_defaults(func=cmd_sim_show)
 
-    sub = commands.add_parser("config", parents=[common], help="print the effective configuration as TOML")
+    sub = _add_command(
+        commands,
+        "config",
+        "print the effective configuration as TOML",
+        "Print every configuration value after --config and --set, as TOML (a file --config reads back).",
+        ["autotrans config", "autotrans config --set engine.tick_rate_hz=20 > my.toml"],
+        [common],
+    )
     sub.set_defaults(func=cmd_config)
     return parser
 
 
+# --------------------------------------------------------------------------------------------------
+# main
+# --------------------------------------------------------------------------------------------------
+
+
+class _Interrupts:
+    """Ctrl-C, noted as well as raised: some native imports (numpy inside PyBullet's) swallow a KeyboardInterrupt.
+
+    main() is the one place a KeyboardInterrupt ends in exit status 130; :meth:`check` re-raises a
+    swallowed one at the next safe point, and main() returns 130 for it in any case.
+    """
+
+    def __init__(self) -> None:
+        self.seen = False
+
+    def handler(self, signum: int, frame: Any) -> None:
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def check(self) -> None:
+        """Raise KeyboardInterrupt if Ctrl-C was pressed and something swallowed it."""
+        if self.seen:
+            raise KeyboardInterrupt
+
+    @contextmanager
+    def installed(self) -> Iterator[None]:
+        """Install the handler for the duration (main thread only; an ignored SIGINT stays ignored)."""
+        self.seen = False
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        previous = signal.getsignal(signal.SIGINT)
+        if previous is not signal.default_int_handler:
+            yield  # a parent that ignores SIGINT (nohup), or a host with its own handler, keeps its choice
+            return
+        signal.signal(signal.SIGINT, self.handler)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+
+_INTERRUPTS = _Interrupts()
+
+
+def _print_problems(problems: Sequence[str]) -> None:
+    for problem in problems:
+        print(f"autotrans: {problem}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Run the command line; returns the exit status.
+
+    This is the one place where a KeyboardInterrupt (Ctrl-C, at any moment after start-up) becomes
+    exit status 130 with one line, where InputError becomes its lines and exit status 2, and where
+    argparse's errors become one line and exit status 2.
+    """
     try:
-        config = config_module.load(args.config, args.set)
-        return int(args.func(args, config))
-    except InputError as error:
-        for problem in error.problems:
-            print(f"autotrans: {problem}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        with _INTERRUPTS.installed():
+            code = _main(list(sys.argv[1:] if argv is None else argv))
+            _INTERRUPTS.check()
+            return code
     except KeyboardInterrupt:
         print("autotrans: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    except BaseException:
+        if _INTERRUPTS.seen:  # e.g. an ImportError that a swallowed Ctrl-C left behind
+            print("autotrans: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        raise
+
+
+def _main(argv: list[str]) -> int:
+    parser = build_parser()
+    if not argv:
+        parser.print_help()
+        return EXIT_BAD_INPUT  # as argparse does for a missing argument: no command is a usage error
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as error:
+        print(error, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SystemExit as stop:  # --help and --version
+        return int(stop.code or 0) if not isinstance(stop.code, str) else EXIT_BAD_INPUT
+    if getattr(args, "func", None) is None:
+        helped = getattr(args, "subcommands", parser)  # `autotrans sim` alone: the group's help
+        helped.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        from autotrans.engine.catalog import tree_search_path
+
+        config_file = args.config if args.config is not None else args.global_config
+        config = config_module.load(config_file, [*args.global_set, *args.set])
+        args.tree_search_path = tree_search_path([*args.global_trees, *args.trees])
+        if getattr(args, "uses_tree", False):
+            _resolve_tree_name(args, config)
+        return int(args.func(args, config))
+    except InputError as error:
+        _print_problems(error.problems)
+        return EXIT_BAD_INPUT
     except BrokenPipeError:
         # The reader went away (e.g. `autotrans nodes | head`): not an error of ours.
         sys.stderr.close()

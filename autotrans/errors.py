@@ -25,6 +25,13 @@ class InputError(Exception):
         super().__init__("\n".join(self.problems))
 
 
+class OutputError(InputError):
+    """An output path that cannot be written (a folder named as a file, a file under a file, no permission).
+
+    A kind of :class:`InputError`: the path is the user's input, so it is one line and exit status 2.
+    """
+
+
 def where(file: str, line: int | None = None, column: int | None = None) -> str:
     """Format a place as ``file:line:column`` (the parts that are known)."""
     parts = [str(file)]

@@ -39,7 +39,7 @@ def grasp_picture(
     size: tuple[int, int] = (1024, 768),
     highlight: int = 10,
 ) -> None:
-    """Draw the cloud and the grasps (best first) and write a PNG to ``path``."""
+    """Draw the cloud and the grasps (best first) and write the picture to ``path`` (its suffix names the format)."""
     width, height = size
     points = cloud.points
     eye = cloud.viewpoints[0]
@@ -91,4 +91,4 @@ def grasp_picture(
         draw.line([tuple(p) for p in outline], fill=colour, width=line_width)
         back = project(np.array([grasp.position, grasp.position - grasp.approach * 0.03]))
         draw.line([tuple(p) for p in back], fill=colour, width=line_width)
-    save_image_atomic(image, path, format="PNG")
+    save_image_atomic(image, path)

@@ -103,7 +103,7 @@ class SimSession:
         draw = ImageDraw.Draw(image)
         draw.text((12, 10), "robot, basket and pile at the pick point", fill=(255, 255, 255))
         draw.text((panel[0] + 12, 10), "collection bin at the drop point", fill=(255, 255, 255))
-        return save_image_atomic(image, path, format="PNG")
+        return save_image_atomic(image, path)
 
 
 def approach_pose(scene: Scene, config: Config, at: str = "pick") -> Pose2D:

@@ -68,7 +68,7 @@ def render_snapshot(
     """
     image = render_rgb(client, target_xyz, width, height, distance, heading_deg, elevation_deg)
     path = Path(path)
-    save_image_atomic(Image.fromarray(image), path, format="PNG")
+    save_image_atomic(Image.fromarray(image), path)
     return path
 
 

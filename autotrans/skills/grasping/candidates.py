@@ -20,13 +20,16 @@ import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from autotrans.config import GraspingConfig, GripperConfig
 from autotrans.interfaces import PointCloud
 from autotrans.skills.perception import pointcloud
+
+if TYPE_CHECKING:  # scipy is imported where it is used: importing it costs 0.2 s
+    from scipy.spatial import cKDTree
 
 # Rot_y(pi): turns the local frame [normal, binormal, curvature] so that x points into the surface.
 _FLIP_Y = np.diag([-1.0, 1.0, -1.0])

@@ -19,7 +19,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from autotrans.config import GraspingConfig, GripperConfig
 from autotrans.errors import InputError
@@ -102,6 +101,8 @@ def detect_grasps(
     Raises:
         InputError: if the configuration is inconsistent (see :func:`check_config`).
     """
+    from scipy.spatial import cKDTree  # here, not at the top: importing scipy costs 0.2 s
+
     check_config(config, gripper)
     timings = dict.fromkeys(STAGES, 0.0)
     clock = time.perf_counter()

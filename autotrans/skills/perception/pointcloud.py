@@ -9,8 +9,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import scipy.sparse
-from scipy.spatial import cKDTree
 
 from autotrans.interfaces import PointCloud
 
@@ -244,6 +242,9 @@ def _view_normals(
         centroids = cell_moments[:, 1:4] / cell_moments[:, :1] + origin
         sums = _neighbour_sums(at, centroids, cell_moments, radius)
     elif queries is None:
+        import scipy.sparse  # here, not at the top: importing scipy costs 0.2 s
+        from scipy.spatial import cKDTree
+
         pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
         upper = scipy.sparse.coo_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
         sums = moments + upper @ moments + upper.T @ moments  # each point is its own neighbour too
@@ -269,6 +270,9 @@ def _view_normals(
 
 def _neighbour_sums(queries: np.ndarray, sources: np.ndarray, values: np.ndarray, radius: float) -> np.ndarray:
     """For each query, the sum of ``values`` over the sources within ``radius`` (a sparse product)."""
+    import scipy.sparse  # here, not at the top: importing scipy costs 0.2 s
+    from scipy.spatial import cKDTree
+
     pairs = cKDTree(queries).sparse_distance_matrix(cKDTree(sources), radius, output_type="ndarray")
     links = scipy.sparse.coo_array((np.ones(len(pairs)), (pairs["i"], pairs["j"])), shape=(len(queries), len(sources)))
     return links @ values
