@@ -16,12 +16,9 @@ import argparse
 import difflib
 import math
 import re
-import signal
 import sys
-import threading
 import time
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -30,6 +27,7 @@ from autotrans import __version__
 from autotrans import config as config_module
 from autotrans.errors import InputError
 from autotrans.files import check_output_dir, check_output_file, image_format, write_atomic, write_json_atomic
+from autotrans.interrupts import INTERRUPTS
 
 if TYPE_CHECKING:
     from autotrans.config import Config
@@ -334,7 +332,7 @@ def cmd_sim_show(args: argparse.Namespace, config: Config) -> int:
     if args.clouds:
         check_output_dir(args.clouds, "--clouds")
     with _open_session(args, config, robot_at=args.at) as session:
-        _INTERRUPTS.check()  # native code may have swallowed a Ctrl-C while the world was built
+        INTERRUPTS.check()  # native code may have swallowed a Ctrl-C while the world was built
         # Let the robot settle on its wheels and the arm reach its home pose before the picture.
         session.world.step_for(config.scene.show_settle_s)
         session.snapshot(output)
@@ -815,46 +813,6 @@ def build_parser() -> argparse.ArgumentParser:
 # --------------------------------------------------------------------------------------------------
 
 
-class _Interrupts:
-    """Ctrl-C, noted as well as raised: some native imports (numpy inside PyBullet's) swallow a KeyboardInterrupt.
-
-    main() is the one place a KeyboardInterrupt ends in exit status 130; :meth:`check` re-raises a
-    swallowed one at the next safe point, and main() returns 130 for it in any case.
-    """
-
-    def __init__(self) -> None:
-        self.seen = False
-
-    def handler(self, signum: int, frame: Any) -> None:
-        self.seen = True
-        raise KeyboardInterrupt
-
-    def check(self) -> None:
-        """Raise KeyboardInterrupt if Ctrl-C was pressed and something swallowed it."""
-        if self.seen:
-            raise KeyboardInterrupt
-
-    @contextmanager
-    def installed(self) -> Iterator[None]:
-        """Install the handler for the duration (main thread only; an ignored SIGINT stays ignored)."""
-        self.seen = False
-        if threading.current_thread() is not threading.main_thread():
-            yield
-            return
-        previous = signal.getsignal(signal.SIGINT)
-        if previous is not signal.default_int_handler:
-            yield  # a parent that ignores SIGINT (nohup), or a host with its own handler, keeps its choice
-            return
-        signal.signal(signal.SIGINT, self.handler)
-        try:
-            yield
-        finally:
-            signal.signal(signal.SIGINT, previous)
-
-
-_INTERRUPTS = _Interrupts()
-
-
 def _print_problems(problems: Sequence[str]) -> None:
     for problem in problems:
         print(f"autotrans: {problem}", file=sys.stderr)
@@ -868,15 +826,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     argparse's errors become one line and exit status 2.
     """
     try:
-        with _INTERRUPTS.installed():
+        with INTERRUPTS.installed():
+            INTERRUPTS.check()  # a Ctrl-C that an import swallowed before main() began
             code = _main(list(sys.argv[1:] if argv is None else argv))
-            _INTERRUPTS.check()
+            INTERRUPTS.check()
             return code
     except KeyboardInterrupt:
         print("autotrans: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BaseException:
-        if _INTERRUPTS.seen:  # e.g. an ImportError that a swallowed Ctrl-C left behind
+        if INTERRUPTS.seen:  # e.g. an ImportError that a swallowed Ctrl-C left behind
             print("autotrans: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
         raise

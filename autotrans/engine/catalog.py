@@ -13,12 +13,15 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from autotrans.config import EngineConfig
-from autotrans.engine.loader import TreeDocument, choose_main, read_document
-from autotrans.engine.registry import Registry
 from autotrans.errors import InputError
 from autotrans.resources import trees_dir
+
+if TYPE_CHECKING:  # the loader (py_trees, numpy) is imported only when a tree file is read
+    from autotrans.config import EngineConfig
+    from autotrans.engine.loader import TreeDocument
+    from autotrans.engine.registry import Registry
 
 TREES_VARIABLE = "AUTOTRANS_TREES"
 
@@ -100,6 +103,8 @@ def named_trees(
     Problems are files that do not load, and tree IDs or file stems defined in more than one
     folder (the first on the search path wins; both are listed, the shadowed one is never run).
     """
+    from autotrans.engine.loader import read_document
+
     found: list[NamedTree] = []
     problems: list[str] = []
     first_file: dict[str, tuple[Path, str]] = {}
@@ -144,6 +149,8 @@ def _shadowed(what: str, loser: Path, loser_origin: str, winner: Path, winner_or
 
 
 def _main_or_none(document: TreeDocument) -> str | None:
+    from autotrans.engine.loader import choose_main
+
     try:
         return choose_main(document)
     except InputError:
