@@ -86,7 +86,10 @@ def cmd_check(args: argparse.Namespace, config: Config) -> int:
     problems: list[str] = []
     for path in paths:
         if path.is_dir():
-            paths.extend(sorted(path.glob("*.xml")))
+            found = sorted(path.glob("*.xml"))
+            if not found:
+                problems.append(f"{path}: no tree files (*.xml) in this folder; give tree files or their folders")
+            paths.extend(found)
             continue
         try:
             document = read_document(path, config=config.engine)
@@ -873,6 +876,13 @@ def _main(argv: list[str]) -> int:
         # The reader went away (e.g. `autotrans nodes | head`): not an error of ours.
         sys.stderr.close()
         return EXIT_OK
+    except OSError as error:
+        # The last net for a file the commands did not check first (a folder made or a file opened
+        # by hand): still one line naming it. Errors without a file are bugs, and keep their traceback.
+        if error.filename is None:
+            raise
+        print(f"autotrans: {error.filename}: {error.strerror or error}; check the path", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

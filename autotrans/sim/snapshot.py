@@ -60,7 +60,7 @@ def render_snapshot(
     heading_deg: float = 30.0,
     elevation_deg: float = 45.0,
 ) -> Path:
-    """Write a chase-camera PNG of the scene around ``target_xyz`` and return its path.
+    """Write a chase-camera picture of the scene around ``target_xyz`` (format from the suffix); return its path.
 
     A camera 5 m from the robot, behind it (``heading_deg`` = the robot's heading plus a little, to
     see past its side) and looking down at 45 degrees, shows the robot, its basket, the pile in front

@@ -56,6 +56,7 @@ CASES = {
     ),
     # inputs that are not what they should be
     "grasps on a folder": (["grasps", "{dir}"], "is a folder"),
+    "check a folder without trees": (["check", "{dir}"], "no tree files (*.xml) in this folder"),
     "grasps on a missing file": (["grasps", "{tmp}/none.pcd"], "does not exist"),
     "--config a folder": (["config", "--config", "{dir}"], "cannot read the config file"),
     "--trees not a folder": (["list", "--trees", "{file}"], "no such folder"),
@@ -100,6 +101,18 @@ def test_a_bad_picture_path_is_refused_before_the_json_is_written(tmp_path, caps
     code = main(["grasps", str(shared_data / "table_mug.pcd"), "--json", str(report), "-o", str(tmp_path / "g.webm")])
     assert code == 2 and len(capsys.readouterr().err.splitlines()) == 1
     assert not report.exists()
+
+
+def test_a_file_error_no_check_caught_is_still_one_line(tmp_path, capsys, monkeypatch):
+    from autotrans import cli
+
+    def opens_a_folder(args, config):
+        open(tmp_path, "w")  # noqa: SIM115 (IsADirectoryError, as a command that forgot to check would raise)
+
+    monkeypatch.setattr(cli, "cmd_config", opens_a_folder)
+    assert main(["config"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"autotrans: {tmp_path}: Is a directory; check the path\n"
 
 
 def test_a_write_that_fails_during_the_work_is_one_line_too(tmp_path, capsys, monkeypatch):
