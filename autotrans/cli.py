@@ -555,7 +555,23 @@ class _Parser(argparse.ArgumentParser):
             close = difflib.get_close_matches(choice.group(1), known, n=1, cutoff=0.5)
             hint = f"; did you mean `{self.prog} {close[0]}`?" if close else f"; the commands are {', '.join(known)}"
             raise UsageError(f"{self.prog}: unknown command '{choice.group(1)}'{hint}")
+        unknown = re.fullmatch(r"unrecognized arguments: (-\S+)(.*)", message)
+        if unknown:
+            close = difflib.get_close_matches(unknown.group(1).split("=")[0], _option_strings(self), n=1, cutoff=0.75)
+            if close:
+                raise UsageError(f"{self.prog}: unknown option {unknown.group(1)}; did you mean {close[0]}?")
         raise UsageError(f"{self.prog}: {message} (see `{self.prog} --help`)")
+
+
+def _option_strings(parser: argparse.ArgumentParser) -> list[str]:
+    """Every option of ``parser`` and of its subcommands (the top parser reports a subcommand's unknown options)."""
+    found: list[str] = []
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                found.extend(_option_strings(sub))
+        found.extend(option for option in action.option_strings if option.startswith("--"))
+    return sorted(set(found))
 
 
 _FORMATTER = argparse.RawDescriptionHelpFormatter

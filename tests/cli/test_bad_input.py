@@ -77,7 +77,8 @@ CASES = {
     # the command line itself
     "mistyped command": (["lsit"], "did you mean `autotrans list`?"),
     "mistyped sim command": (["sim", "shwo"], "did you mean `autotrans sim show`?"),
-    "unknown option": (["list", "--nope"], "unrecognized arguments: --nope"),
+    "unknown option": (["list", "--xyzzy"], "unrecognized arguments: --xyzzy"),
+    "mistyped option": (["render", "timing_demo", "--fromat", "dot"], "--fromat; did you mean --format?"),
     "option without its value": (["--config"], "expected one argument"),
     "bad --set before the command": (["--set", "engine.nope=1", "config"], "unknown key 'engine.nope'"),
 }
