@@ -17,6 +17,7 @@ import difflib
 import math
 import re
 import sys
+import textwrap
 import time
 from collections.abc import Sequence
 from datetime import UTC, datetime
@@ -582,8 +583,10 @@ def _add_command(
 ) -> argparse.ArgumentParser:
     """A subcommand with its one-line summary, its description and examples in ``--help``."""
     epilog = "examples:\n" + "\n".join(f"  {example}" for example in examples)
+    # Paragraphs wrapped here: the raw formatter keeps the examples' lines as written.
+    paragraphs = "\n".join(textwrap.fill(paragraph, 88) for paragraph in description.split("\n"))
     parser: argparse.ArgumentParser = commands.add_parser(
-        name, parents=list(parents), help=summary, description=description, epilog=epilog, formatter_class=_FORMATTER
+        name, parents=list(parents), help=summary, description=paragraphs, epilog=epilog, formatter_class=_FORMATTER
     )
     return parser
 
@@ -616,7 +619,7 @@ def build_parser() -> argparse.ArgumentParser:
     common = _common_options()
     parser = _Parser(
         prog="autotrans",
-        description="Open-world transport for a mobile manipulator in simulation: behaviour trees "
+        description="Open-world transport for a mobile manipulator in simulation: behaviour trees\n"
         "(BehaviorTree.CPP v4 XML) over grasping and navigation skills.\n\n"
         "--config, --set and --trees may stand before the command (as `git -c`) or after it.",
         epilog="examples:\n  autotrans list\n  autotrans run timing_demo --watch\n"

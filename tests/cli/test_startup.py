@@ -52,6 +52,10 @@ def test_list_imports_neither_scipy_nor_trimesh_nor_pybullet():
     assert not modules & HEAVY
 
 
+@pytest.mark.skipif(
+    signal.getsignal(signal.SIGINT) is not signal.default_int_handler,
+    reason="the test process handles SIGINT itself; a real SIGINT would stop the test run",
+)
 def test_a_ctrl_c_that_something_swallowed_still_ends_in_130(capsys, monkeypatch):
     def swallowing_command(args, config):
         try:
