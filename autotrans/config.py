@@ -62,8 +62,9 @@ class EngineConfig:
     max_tree_file_bytes: int = param(1_048_576, "largest tree file the loader reads", min=1024)
     max_loops_per_tick: int = param(
         10_000,
-        "cap on the cycles Repeat/RetryUntilSuccessful run inside one tick before yielding RUNNING, "
-        "so a forever loop over a synchronous child cannot hang a run",
+        "most ticks in one control period: as BT.CPP's tickOnce, the tree is ticked again at once while a "
+        "node asked to be woken (Repeat, RetryUntilSuccessful, SequenceWithMemory after a synchronous "
+        "child); the cap keeps a forever loop over a synchronous child from hanging a period (ours)",
         min=1,
     )
 

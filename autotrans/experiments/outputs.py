@@ -8,27 +8,12 @@ is not empty (unless forced), a parent that is a file or cannot be written. Writ
 
 from __future__ import annotations
 
-import os
 from datetime import UTC, datetime
 from pathlib import Path
 
+from autotrans import files
 from autotrans.errors import InputError
-
-
-def _nearest_existing(path: Path) -> Path:
-    for candidate in (path, *path.parents):
-        if candidate.exists():
-            return candidate
-    return Path(".")
-
-
-def _check_can_create(path: Path, what: str) -> None:
-    """``path`` does not exist yet: its nearest existing ancestor must be a folder we may write in."""
-    ancestor = _nearest_existing(path.absolute().parent)
-    if not ancestor.is_dir():
-        raise InputError(f"{what} {path}: {ancestor} is a file, not a folder; choose a path under a folder")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise InputError(f"{what} {path}: cannot write in {ancestor} (permission denied); choose another place")
+from autotrans.files import check_output_dir
 
 
 def check_run_folder(path: Path, what: str, force: bool) -> None:
@@ -37,15 +22,9 @@ def check_run_folder(path: Path, what: str, force: bool) -> None:
     Raises:
         InputError: naming the path and the fix.
     """
-    if path.exists():
-        if not path.is_dir():
-            raise InputError(f"{what} {path}: is a file; give a folder (new, or empty)")
-        if not force and any(path.iterdir()):
-            raise InputError(f"{what} {path}: the folder is not empty; give a new folder, or --force to write into it")
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise InputError(f"{what} {path}: cannot write in it (permission denied); choose another folder")
-        return
-    _check_can_create(path, what)
+    if not force and path.is_dir() and any(path.iterdir()):
+        raise InputError(f"{what} {path}: the folder is not empty; give a new folder, or --force to write into it")
+    check_output_dir(path, what)
 
 
 def check_runs_dir(path: Path, what: str) -> None:
@@ -54,13 +33,7 @@ def check_runs_dir(path: Path, what: str) -> None:
     Raises:
         InputError: naming the path and the fix.
     """
-    if path.exists():
-        if not path.is_dir():
-            raise InputError(f"{what} {path}: is a file; set it to a folder")
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise InputError(f"{what} {path}: cannot write in it (permission denied); set it to another folder")
-        return
-    _check_can_create(path, what)
+    check_output_dir(path, what)
 
 
 def check_output_file(path: Path, what: str, suffix: str, kind: str) -> None:
@@ -71,13 +44,7 @@ def check_output_file(path: Path, what: str, suffix: str, kind: str) -> None:
     """
     if path.suffix.lower() != suffix:
         raise InputError(f"{what} {path}: only {kind} are written; name the file *{suffix}")
-    if path.is_dir():
-        raise InputError(f"{what} {path}: is a folder; give a file name")
-    if path.exists():
-        if not os.access(path, os.W_OK) or not os.access(path.parent, os.W_OK | os.X_OK):
-            raise InputError(f"{what} {path}: cannot write it (permission denied); choose another file")
-        return
-    _check_can_create(path, what)
+    files.check_output_file(path, what)
 
 
 def make_unique_run_folder(runs_dir: Path, stem: str) -> Path:

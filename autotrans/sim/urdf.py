@@ -32,6 +32,7 @@ from autotrans.robot_geometry import (
     FINGER_LINKS,
     HAND_LINKS,
     TOOL_LINK,
+    Joint,
     Shape,
     robot_geometry,
 )
@@ -141,33 +142,23 @@ class _Link:
         return "\n".join(lines)
 
 
-@dataclass
-class _Joint:
-    name: str
-    kind: str
-    parent: str
-    child: str
-    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    limits: tuple[float, float, float, float] | None = None  # lower, upper, effort, velocity
-
-    def xml(self) -> str:
-        lines = [
-            f'  <joint name="{self.name}" type="{self.kind}">',
-            f'    <parent link="{self.parent}"/>',
-            f'    <child link="{self.child}"/>',
-            f'    <origin xyz="{_v(self.xyz)}" rpy="{_v(self.rpy)}"/>',
-        ]
-        if self.kind != "fixed":
-            lines.append(f'    <axis xyz="{_v(self.axis)}"/>')
-        if self.limits is not None:
-            lower, upper, effort, velocity = self.limits
-            lines.append(
-                f'    <limit lower="{_f(lower)}" upper="{_f(upper)}" effort="{_f(effort)}" velocity="{_f(velocity)}"/>'
-            )
-        lines.append("  </joint>")
-        return "\n".join(lines)
+def _joint_xml(joint: Joint, limits: tuple[float, float, float, float] | None) -> str:
+    """A joint as URDF; ``limits`` are (lower, upper, effort, velocity) for a moving joint."""
+    lines = [
+        f'  <joint name="{joint.name}" type="{joint.kind}">',
+        f'    <parent link="{joint.parent}"/>',
+        f'    <child link="{joint.child}"/>',
+        f'    <origin xyz="{_v(joint.xyz)}" rpy="{_v(joint.rpy)}"/>',
+    ]
+    if joint.kind != "fixed":
+        lines.append(f'    <axis xyz="{_v(joint.axis)}"/>')
+    if limits is not None:
+        lower, upper, effort, velocity = limits
+        lines.append(
+            f'    <limit lower="{_f(lower)}" upper="{_f(upper)}" effort="{_f(effort)}" velocity="{_f(velocity)}"/>'
+        )
+    lines.append("  </joint>")
+    return "\n".join(lines)
 
 
 def _masses(config: Config) -> dict[str, float]:
@@ -197,10 +188,10 @@ def build_urdf(config: Config) -> str:
 
     # Virtual planar joints: the base is carried by velocity motors on these (autotrans.sim.base).
     links = [_Link("world", 0.0), _Link("base_x", frame_mass), _Link("base_y", frame_mass)]
-    joints = [
-        _Joint("base_x_joint", "prismatic", "world", "base_x", axis=(1, 0, 0), limits=planar_limits),
-        _Joint("base_y_joint", "prismatic", "base_x", "base_y", axis=(0, 1, 0), limits=planar_limits),
-        _Joint("base_yaw_joint", "revolute", "base_y", BASE_LINK, axis=(0, 0, 1), limits=planar_limits),
+    planar = [
+        Joint("base_x_joint", "prismatic", "world", "base_x", axis=(1, 0, 0)),
+        Joint("base_y_joint", "prismatic", "base_x", "base_y", axis=(0, 1, 0)),
+        Joint("base_yaw_joint", "revolute", "base_y", BASE_LINK, axis=(0, 0, 1)),
     ]
 
     masses = _masses(config)
@@ -225,20 +216,6 @@ def build_urdf(config: Config) -> str:
         for i, name in enumerate(ARM_JOINTS)
     }
     limits |= {name: (0.0, grip.max_width / 2, grip.max_force, grip.finger_speed) for name in FINGER_JOINTS}
-    for joint in geometry.joints:
-        joints.append(
-            _Joint(
-                joint.name,
-                joint.kind,
-                joint.parent,
-                joint.child,
-                xyz=joint.xyz,
-                rpy=joint.rpy,
-                axis=joint.axis,
-                limits=limits.get(joint.name),
-            )
-        )
-
     materials = {
         "grey": "0.5 0.5 0.5 1",
         "yellow": "0.85 0.7 0.1 1",
@@ -254,7 +231,8 @@ def build_urdf(config: Config) -> str:
     for name, rgba in materials.items():
         out.append(f'  <material name="{name}"><color rgba="{rgba}"/></material>')
     out += [link.xml() for link in links]
-    out += [joint.xml() for joint in joints]
+    out += [_joint_xml(joint, planar_limits) for joint in planar]
+    out += [_joint_xml(joint, limits.get(joint.name)) for joint in geometry.joints]
     out.append("</robot>")
     return "\n".join(out) + "\n"
 

@@ -49,7 +49,7 @@ def bad_inputs(tmp_path: Path) -> list[tuple[list[str], str]]:
     tree = wait_tree(tmp_path)
     out = ["--out", str(tmp_path / "new")]
     return [
-        (["timing_demo", "--out", str(a_file)], "is a file; give a folder"),
+        (["timing_demo", "--out", str(a_file)], "is a file, not a folder; give a folder"),
         (["timing_demo", "--out", str(a_file / "run")], "is a file, not a folder"),
         (["timing_demo", "--out", str(full)], "the folder is not empty; give a new folder, or --force"),
         (["timing_demo", "--set", f"run.runs_dir={a_file}"], "runs folder (run.runs_dir)"),
