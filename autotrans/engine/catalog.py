@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from autotrans.errors import InputError
-from autotrans.resources import trees_dir
+from autotrans.package_data import trees_dir
 
 if TYPE_CHECKING:  # the loader (py_trees, numpy) is imported only when a tree file is read
     from autotrans.config import EngineConfig

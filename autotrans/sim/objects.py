@@ -31,7 +31,7 @@ import trimesh
 
 from autotrans.errors import InputError
 from autotrans.files import write_atomic
-from autotrans.resources import assets_dir
+from autotrans.package_data import assets_dir
 from autotrans.sim.frames import matrix_to_pose
 
 

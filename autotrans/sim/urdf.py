@@ -22,7 +22,7 @@ from pathlib import Path
 
 from autotrans.config import Config
 from autotrans.files import write_atomic
-from autotrans.resources import assets_dir
+from autotrans.package_data import assets_dir
 from autotrans.robot_geometry import (
     ARM_JOINTS,
     ARM_LINKS,

@@ -28,7 +28,7 @@ import numpy as np
 import pybullet as p
 
 from autotrans.errors import InputError
-from autotrans.resources import assets_dir
+from autotrans.package_data import assets_dir
 from autotrans.sim.frames import matrix_to_pose, planar_matrix
 
 # Display colours by kind; only snapshots see them.

@@ -9,7 +9,7 @@ import pytest
 
 from autotrans.cli import main
 from autotrans.engine import catalog
-from autotrans.resources import trees_dir
+from autotrans.package_data import trees_dir
 
 
 def tree_file(folder: Path, stem: str, tree_id: str, msec: int, comment: str) -> Path:

@@ -9,7 +9,7 @@ import trimesh
 from bare_client import add_floor, bare_client
 
 from autotrans.config import SceneConfig
-from autotrans.resources import assets_dir
+from autotrans.package_data import assets_dir
 from autotrans.sim.frames import planar_matrix
 from autotrans.sim.objects import OBJECT_SETS, SET_NAMES, generate, load_object
 
