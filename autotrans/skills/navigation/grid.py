@@ -109,3 +109,37 @@ class OccupancyGrid:
     def unknown(self) -> np.ndarray:
         """(height, width) bool: cells of unknown occupancy."""
         return np.asarray(self.data == UNKNOWN)
+
+
+#: costmap_2d's cost values (cost_values.h): free space, the inscribed band, an obstacle, no information.
+FREE_SPACE = 0
+INSCRIBED_INFLATED_OBSTACLE = 253
+LETHAL_OBSTACLE = 254
+NO_INFORMATION = 255
+
+
+@dataclass(frozen=True)
+class Costmap:
+    """A costmap as costmap_2d keeps one: per cell a cost from 0 (free) to 254 (lethal), 255 unknown.
+
+    Attributes:
+        geometry: where the cells lie.
+        costs: (height, width) uint8 costs, indexed ``[row, col]``.
+    """
+
+    geometry: GridGeometry
+    costs: np.ndarray
+
+    def __post_init__(self) -> None:
+        costs = np.asarray(self.costs)
+        if costs.shape != self.geometry.shape:
+            raise ValueError(f"costs have shape {costs.shape}, but the geometry says {self.geometry.shape}")
+        object.__setattr__(self, "costs", costs.astype(np.uint8, copy=False))
+
+    def cost_at(self, xy: np.ndarray) -> np.ndarray:
+        """The cost under each (N, 2) world point; NO_INFORMATION off the grid."""
+        rows, cols = self.geometry.world_to_cell(xy)
+        inside = self.geometry.contains(rows, cols)
+        out = np.full(len(rows), NO_INFORMATION, dtype=np.uint8)
+        out[inside] = self.costs[rows[inside], cols[inside]]
+        return out

@@ -42,3 +42,10 @@ def test_occupied_and_unknown_cells():
     grid = OccupancyGrid(GridGeometry(3, 1, 0.1), np.array([[-1, 0, 100]]))
     assert grid.occupied().tolist() == [[False, False, True]]
     assert grid.unknown().tolist() == [[True, False, False]]
+
+
+def test_costmap_cost_at_points_on_and_off_the_grid():
+    from autotrans.skills.navigation.grid import NO_INFORMATION, Costmap
+
+    costmap = Costmap(GridGeometry(2, 1, 1.0), np.array([[7, 254]]))
+    assert costmap.cost_at(np.array([[0.5, 0.5], [1.5, 0.2], [2.5, 0.5]])).tolist() == [7, 254, NO_INFORMATION]
