@@ -767,6 +767,103 @@ class GraspingConfig:
 
 
 @dataclass(frozen=True)
+class GlobalCostmapConfig:
+    """The global costmap: costmap_2d's static layer from the map, then its inflation layer.
+
+    Sources: the paper's 2.0 m global inflation; ROS costmap_2d's static layer (lethal_cost_threshold,
+    track_unknown_space) and inflation layer (REFERENCE.md, "ROS navigation semantics").
+    """
+
+    inflation_radius: float = param(
+        2.0, "distance from an obstacle out to which the global costmap inflates (m; the paper's 2.0 m)", min=0.0
+    )
+    cost_scaling_factor: float = param(
+        4.0,
+        "decay rate k of the global inflation cost 252 exp(-k (d - inscribed)) (1/m); ours: with the 0.69 m "
+        "inscribed radius the cost still reaches 1 at the 2.0 m band's edge (ln 252 / 1.31 = 4.2), where ROS "
+        "costmap_2d's default 10 reaches 0 by 1.25 m",
+        min=0.0,
+    )
+    track_unknown: bool = param(
+        True,
+        "unknown map cells stay NO_INFORMATION (255; the planner's allow_unknown decides) instead of free; "
+        "ROS costmap_2d static layer's track_unknown_space default",
+    )
+    lethal_threshold: int = param(
+        100,
+        "map occupancy at or above which a cell is lethal (0..100); other known cells are free (trinary); "
+        "ROS costmap_2d static layer's lethal_cost_threshold",
+        min=1,
+        max=100,
+    )
+
+
+@dataclass(frozen=True)
+class LocalCostmapConfig:
+    """The local costmap: a rolling window around the robot with an obstacle layer and inflation.
+
+    Sources: the paper's 0.5 m local inflation; ROS costmap_2d's rolling window (Costmap2DROS width,
+    height, resolution) and obstacle layer (obstacle_range, raytrace_range) (REFERENCE.md).
+    """
+
+    window_size: float = param(10.0, "side of the square rolling window (m); ROS costmap_2d's 10 m", min=0.5)
+    window_resolution: float = param(0.05, "cell side of the rolling window (m); ROS costmap_2d's 0.05", min=0.005)
+    window_inflation_radius: float = param(
+        0.5,
+        "distance from an obstacle out to which the local costmap inflates (m; the paper's 0.5 m, below the "
+        "0.69 m inscribed radius, so the local planner checks the footprint polygon)",
+        min=0.0,
+    )
+    window_cost_scaling_factor: float = param(
+        10.0,
+        "decay rate of the local inflation cost (1/m); ROS costmap_2d inflation layer's default (it only matters "
+        "when the local inflation radius exceeds the inscribed radius)",
+        min=0.0,
+    )
+    obstacle_range: float = param(
+        4.5,
+        "hits farther than this from their sensor are not marked (m); ours: inside the half window, where ROS "
+        "costmap_2d's 2.5 m suits short indoor sensors",
+        min=0.0,
+    )
+    raytrace_range: float = param(
+        5.0,
+        "rays clear free space out to this distance from their sensor (m); ours: the half window, where ROS "
+        "costmap_2d's 3.0 m suits short indoor sensors",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
+class GlobalPlannerConfig:
+    """The global planner: navfn's traversal cost, searched by an 8-connected Dijkstra.
+
+    Sources: ROS navfn (COST_NEUTRAL, COST_FACTOR, allow_unknown, default_tolerance; REFERENCE.md and the
+    navigation background notes); the path's smoothing and spacing are ours.
+    """
+
+    neutral_cost: float = param(50.0, "cost of crossing one free cell (navfn's COST_NEUTRAL)", min=1.0)
+    cost_factor: float = param(
+        0.8, "traversal cost per unit of costmap value: neutral + factor * c (navfn's COST_FACTOR)", min=0.0
+    )
+    allow_unknown: bool = param(
+        True, "plan through NO_INFORMATION cells at the highest passable cost (navfn's allow_unknown)"
+    )
+    default_tolerance: float = param(
+        0.0,
+        "when the goal cell cannot be reached, end at the reachable cell nearest the goal within this "
+        "square half-size (m; navfn's default_tolerance)",
+        min=0.0,
+    )
+    smoothing_cells: int = param(
+        5, "moving-average window over the cell path, in cells (1 = the raw 8-connected path); ours", min=1
+    )
+    max_point_gap: float = param(
+        0.5, "largest distance between consecutive path points (m); the navigation parts' contract", min=0.01, max=0.5
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -786,3 +883,6 @@ class Config:
     camera: CameraConfig = section(CameraConfig)
     scene: SceneConfig = section(SceneConfig)
     disturbances: DisturbanceConfig = section(DisturbanceConfig)
+    global_costmap: GlobalCostmapConfig = section(GlobalCostmapConfig)
+    local_costmap: LocalCostmapConfig = section(LocalCostmapConfig)
+    global_planner: GlobalPlannerConfig = section(GlobalPlannerConfig)
