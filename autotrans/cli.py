@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import json
 import math
 import re
 import sys
@@ -335,6 +336,109 @@ def _save_clouds(session: Any, folder: Path) -> None:
         print(f"wrote {folder / name} ({len(cloud)} points, robot base frame); try `autotrans grasps {folder / name}`")
 
 
+# --- map show / map plan (the global costmap and planner on a map_server map) ---------------------
+
+
+def _plan_on_map(map_file: str, start: tuple[float, float], goal: tuple[float, float], config: Config) -> Any:
+    """Load a map, build its global costmap and plan on it: (grid, costmap, path); bad ends are InputError."""
+    from autotrans.interfaces import Pose2D
+    from autotrans.skills.navigation.costmap import footprint_polygon, global_costmap, inscribed_radius
+    from autotrans.skills.navigation.global_planner import PlanningError, PlanningErrorCode, plan_path
+    from autotrans.skills.navigation.map_io import load_map
+
+    grid = load_map(map_file)
+    length, width = config.robot.base_size[0], config.robot.base_size[1]
+    costmap = global_costmap(grid, config.global_costmap, inscribed_radius(footprint_polygon(length, width)))
+    try:
+        path = plan_path(costmap, Pose2D(*start, 0.0), Pose2D(*goal, 0.0), config.global_planner)
+    except PlanningError as error:
+        if error.code == PlanningErrorCode.NO_PATH:
+            print(f"autotrans: {map_file}: {error.message}", file=sys.stderr)
+            return grid, costmap, None
+        raise InputError(f"{map_file}: {error.message}; give a start and a goal on free cells of the map") from None
+    return grid, costmap, path
+
+
+def _path_json(path: Any, start: tuple[float, float], goal: tuple[float, float]) -> dict[str, Any]:
+    return {
+        "path": [[float(x), float(y)] for x, y in path.points],
+        "length_m": path.length,
+        "cost": path.cost,
+        "planning_time_s": path.planning_time_s,
+        "start": list(start),
+        "goal": list(goal),
+    }
+
+
+def _print_path(path: Any) -> None:
+    print(
+        f"path: {path.length:.2f} m, cost {path.cost:.0f}, {len(path.points)} points, "
+        f"planned in {path.planning_time_s * 1000:.1f} ms"
+    )
+
+
+def cmd_map_plan(args: argparse.Namespace, config: Config) -> int:
+    """Plan a global path on a map and print its length, cost and planning time (or all of it as JSON)."""
+    if args.out:
+        check_output_file(args.out, "-o")
+    _grid, _costmap, path = _plan_on_map(args.map, args.start, args.goal, config)
+    if path is None:
+        return EXIT_FAILED
+    report = _path_json(path, args.start, args.goal)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        _print_path(path)
+    if args.out:
+        write_json_atomic(Path(args.out), report)
+        if not args.json:
+            print(f"wrote {args.out}")
+    return EXIT_OK
+
+
+def cmd_map_show(args: argparse.Namespace, config: Config) -> int:
+    """Draw a map, optionally with its global costmap and a planned path."""
+    check_output_file(args.out, "-o")
+    image_format(args.out, "-o")
+    from autotrans.pictures import map_picture
+
+    if args.plan:
+        start, goal = args.plan
+        grid, costmap, path = _plan_on_map(args.map, start, goal, config)
+    else:
+        from autotrans.skills.navigation.costmap import footprint_polygon, global_costmap, inscribed_radius
+        from autotrans.skills.navigation.map_io import load_map
+
+        grid, costmap, path = load_map(args.map), None, None
+        if args.costmap == "global":
+            length, width = config.robot.base_size[0], config.robot.base_size[1]
+            radius = inscribed_radius(footprint_polygon(length, width))
+            costmap = global_costmap(grid, config.global_costmap, radius)
+    geometry = grid.geometry
+    known = grid.data >= 0
+    print(
+        f"{args.map}: {geometry.width} x {geometry.height} cells of {geometry.resolution:g} m, corner at "
+        f"({geometry.origin.x:g}, {geometry.origin.y:g}, yaw {geometry.origin.yaw:g}); "
+        f"{(known & ~grid.occupied()).mean():.0%} free, {grid.occupied().mean():.0%} occupied, "
+        f"{(~known).mean():.0%} unknown"
+    )
+    if path is not None:
+        _print_path(path)
+    map_picture(
+        grid,
+        args.out,
+        costs=costmap.costs if (costmap is not None and args.costmap == "global") else None,
+        route=None if path is None else path.points,
+        points=args.plan or (),
+        labels=("start", "goal") if args.plan else (),
+    )
+    print(f"wrote {args.out}")
+    return EXIT_OK if (path is not None or not args.plan) else EXIT_FAILED
+
+
+# --- end of map show / map plan -------------------------------------------------------------------
+
+
 def cmd_config(args: argparse.Namespace, config: Config) -> int:
     """Print the effective configuration as TOML."""
     sys.stdout.write(config_loading.to_toml(config))
@@ -472,6 +576,14 @@ def xyz(text: str) -> tuple[float, float, float]:
     if values is None:
         raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers X,Y,Z (finite), e.g. 0,0,0")
     return values[0], values[1], values[2]
+
+
+def xy(text: str) -> tuple[float, float]:
+    """Two finite numbers X,Y (a point on a map)."""
+    values = _numbers(text, 2)
+    if values is None:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected two numbers X,Y (finite), e.g. 1.5,-2")
+    return values[0], values[1]
 
 
 def _unicode_ok() -> bool:
@@ -782,6 +894,66 @@ def build_parser() -> argparse.ArgumentParser:
         help="also save the fixed cameras' and the hand camera's clouds as PCD files (robot base frame)",
     )
     sub.set_defaults(func=cmd_sim_show)
+
+    # --- map show / map plan ----------------------------------------------------------------------
+    map_group = _add_command(
+        commands,
+        "map",
+        "maps in ROS map_server format: draw them, plan on them",
+        "Maps in ROS map_server format (a YAML file and its PGM image), such as `map_saver` writes.",
+        [
+            "autotrans map show ../shared/data/tb3_sandbox.yaml --plan -1,-1 1,1 -o map.png",
+            "autotrans map plan ../shared/data/tb3_sandbox.yaml -1,-1 1,1 --json",
+        ],
+    )
+    map_commands = map_group.add_subparsers(dest="map_command", metavar="COMMAND", parser_class=_Parser)
+    # Map points such as -1.5,-2 are values, not options: argparse takes arguments that look like negative
+    # numbers as values, and this widens what it counts as one to X,Y pairs.
+    point_like = re.compile(r"^-\d+$|^-\d*\.\d+$|^-?(\d+\.?\d*|\.\d+),-?(\d+\.?\d*|\.\d+)$")
+    map_group.set_defaults(func=None, subcommands=map_group)
+    sub = _add_command(
+        map_commands,
+        "show",
+        "draw a map, its global costmap and a planned path",
+        "Draw a map seen from above (free white, occupied black, unknown grey), optionally tinted with its global "
+        "costmap (yellow low cost to red at the inscribed radius) and with a global path from X,Y to X,Y.",
+        [
+            "autotrans map show ../shared/data/tb3_sandbox.yaml -o map.png",
+            "autotrans map show ../shared/data/tb3_sandbox.yaml --plan -1,-1 1,1 --costmap global -o plan.jpg",
+        ],
+        [common],
+    )
+    sub.add_argument("map", metavar="FILE.yaml", help="the map's YAML file")
+    sub.add_argument(
+        "--plan", nargs=2, type=xy, metavar=("X,Y", "X,Y"), help="plan from the first point to the second and draw it"
+    )
+    sub.add_argument("--costmap", choices=("global",), help="tint the map with its global costmap")
+    sub.add_argument(
+        "-o", "--out", default="map.png", metavar="PICTURE", help="the picture (default map.png; .png, .jpg, ...)"
+    )
+    sub._negative_number_matcher = point_like
+    sub.set_defaults(func=cmd_map_show)
+    sub = _add_command(
+        map_commands,
+        "plan",
+        "plan a global path on a map",
+        "Plan a global path on a map's global costmap (inflation 2.0 m, navfn's costs, Dijkstra) and print its "
+        "length, cost and planning time; --json prints one JSON object with the path as [x, y] points at most "
+        "0.5 m apart. A start or goal off the map or in an obstacle is bad input (exit 2); no path is exit 1.",
+        [
+            "autotrans map plan ../shared/data/tb3_sandbox.yaml -1,-1 1,1",
+            "autotrans map plan ../shared/data/tb3_sandbox.yaml -1,-1 1,1 --json -o path.json",
+        ],
+        [common],
+    )
+    sub.add_argument("map", metavar="FILE.yaml", help="the map's YAML file")
+    sub.add_argument("start", type=xy, metavar="X,Y", help="where the path starts (world frame, m)")
+    sub.add_argument("goal", type=xy, metavar="X,Y", help="where the path ends (world frame, m)")
+    sub.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
+    sub.add_argument("-o", "--out", metavar="FILE.json", help="also write the JSON object to FILE.json")
+    sub._negative_number_matcher = point_like
+    sub.set_defaults(func=cmd_map_plan)
+    # --- end of map show / map plan ---------------------------------------------------------------
 
     sub = _add_command(
         commands,

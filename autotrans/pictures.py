@@ -1,4 +1,4 @@
-"""Pictures of point clouds and grasps, drawn with Pillow (no display, no OpenGL).
+"""Pictures of point clouds and grasps, and of maps, drawn with Pillow (no display, no OpenGL).
 
 The view is a pinhole camera at the cloud's first viewpoint looking at the best grasps (or at the
 cloud's median point when there are none), so a single-view cloud is seen the way its camera saw
@@ -18,6 +18,7 @@ from PIL import Image, ImageDraw
 from autotrans.config import GripperConfig
 from autotrans.files import save_image_atomic
 from autotrans.interfaces import Grasp, PointCloud
+from autotrans.skills.navigation.grid import OccupancyGrid
 
 
 def _view(eye: np.ndarray, target: np.ndarray, up_hint: np.ndarray) -> np.ndarray:
@@ -91,4 +92,64 @@ def grasp_picture(
         draw.line([tuple(p) for p in outline], fill=colour, width=line_width)
         back = project(np.array([grasp.position, grasp.position - grasp.approach * 0.03]))
         draw.line([tuple(p) for p in back], fill=colour, width=line_width)
+    save_image_atomic(image, path)
+
+
+def map_picture(
+    grid: OccupancyGrid,
+    path: str | Path,
+    *,
+    costs: np.ndarray | None = None,
+    route: np.ndarray | None = None,
+    points: Sequence[tuple[float, float]] = (),
+    labels: Sequence[str] = (),
+    max_side: int = 1600,
+) -> None:
+    """Draw a map seen from above (x right, y up) and write the picture to ``path`` (its suffix names the format).
+
+    Args:
+        grid: the map: free cells white, occupied black, unknown grey, in-between occupancies in grey levels.
+        path: the picture file.
+        costs: optional (height, width) uint8 costmap of the same cells, laid over the map as a tint from
+            yellow (low cost) to red (inscribed); lethal and unknown cells keep the map's colours.
+        route: optional (N, 2) world points of a path, drawn as a blue line.
+        points: world points to mark (e.g. the start and the goal), each with a ring.
+        labels: a label per point (fewer labels than points leave the rest unlabelled).
+        max_side: the picture's longer side in pixels at most; small maps are scaled up by whole pixels.
+    """
+    data = grid.data.astype(int)
+    grey = np.where(data < 0, 205, 255 - np.clip(data, 0, 100) * 255 // 100).astype(np.uint8)
+    rgb = np.repeat(grey[:, :, None], 3, axis=2)
+    if costs is not None:
+        tinted = (costs > 0) & (costs < 254) & (data >= 0)
+        level = costs[tinted].astype(float) / 253.0
+        rgb[tinted] = np.stack([255 - 40 * level, 235 - 200 * level, 150 - 120 * level], axis=1).astype(np.uint8)
+    geometry = grid.geometry
+    scale = max(1, min(8, max_side // max(geometry.width, geometry.height)))
+    # Rows grow along y, which points up in the picture: flip them.
+    image = Image.fromarray(rgb[::-1]).resize(
+        (geometry.width * scale, geometry.height * scale), Image.Resampling.NEAREST
+    )
+    if image.width > max_side or image.height > max_side:
+        factor = max_side / max(image.width, image.height)
+        image = image.resize(
+            (max(1, round(image.width * factor)), max(1, round(image.height * factor))), Image.Resampling.NEAREST
+        )
+    pixel_x, pixel_y = image.width / geometry.width, image.height / geometry.height
+
+    def to_pixels(xy: np.ndarray) -> list[tuple[float, float]]:
+        local = geometry.world_to_grid(np.asarray(xy, dtype=float).reshape(-1, 2)) / geometry.resolution
+        return [(float(gx * pixel_x), float(image.height - gy * pixel_y)) for gx, gy in local]
+
+    draw = ImageDraw.Draw(image)
+    line_width = max(2, image.width // 400)
+    if route is not None and len(route) > 1:
+        draw.line(to_pixels(route), fill=(30, 90, 220), width=line_width)
+    radius = max(4, image.width // 150)
+    marks = ((40, 170, 60), (220, 40, 40))  # the first point (a start) green, the others (goals) red
+    for index, (px, py) in enumerate(to_pixels(np.array(points).reshape(-1, 2))):
+        colour = marks[0] if index == 0 else marks[1]
+        draw.ellipse((px - radius, py - radius, px + radius, py + radius), outline=colour, width=line_width)
+        if index < len(labels):
+            draw.text((px + radius + 2, py - radius - 2), labels[index], fill=colour)
     save_image_atomic(image, path)
