@@ -115,20 +115,24 @@ def _build_graph(cell_cost: np.ndarray) -> _Graph:
     passable = np.isfinite(cell_cost).ravel()
     node_of_cell = np.full(height * width, -1, dtype=np.int64)
     cell_of_node = np.flatnonzero(passable)
-    node_of_cell[cell_of_node] = np.arange(len(cell_of_node))
-    padded_cost = np.pad(cell_cost, 1, constant_values=np.inf)
-    padded_node = np.pad(node_of_cell.reshape(height, width), 1, constant_values=-1)
-    targets = np.empty((len(cell_of_node), len(NEIGHBOURS)), dtype=np.int64)
-    weights = np.empty((len(cell_of_node), len(NEIGHBOURS)), dtype=float)
-    own = cell_cost.ravel()[cell_of_node]
-    for k, (dr, dc) in enumerate(NEIGHBOURS):
-        window = (slice(1 + dr, 1 + dr + height), slice(1 + dc, 1 + dc + width))
-        targets[:, k] = padded_node[window].ravel()[cell_of_node]
-        weights[:, k] = 0.5 * (own + padded_cost[window].ravel()[cell_of_node]) * math.hypot(dr, dc)
+    count = len(cell_of_node)
+    node_of_cell[cell_of_node] = np.arange(count)
+    # Neighbours are looked up in grids padded by one impassable cell, so none falls off the edge; only
+    # steps between passable cells become edges (Dijkstra's time grows with the edges it relaxes).
+    padded_width = width + 2
+    padded_cost = np.pad(cell_cost, 1, constant_values=np.inf).ravel()
+    padded_node = np.pad(node_of_cell.reshape(height, width), 1, constant_values=-1).ravel()
+    rows, cols = np.divmod(cell_of_node, width)
+    padded_index = (rows + 1) * padded_width + (cols + 1)
+    offsets = np.array([dr * padded_width + dc for dr, dc in NEIGHBOURS])
+    half_lengths = np.array([0.5 * math.hypot(dr, dc) for dr, dc in NEIGHBOURS])
+    neighbours = padded_index[:, None] + offsets[None, :]
+    targets = padded_node[neighbours]
     valid = targets >= 0
-    indptr = np.zeros(len(cell_of_node) + 1, dtype=np.int64)
+    weights = half_lengths[None, :] * (cell_cost.ravel()[cell_of_node][:, None] + padded_cost[neighbours])
+    indptr = np.zeros(count + 1, dtype=np.int64)
     np.cumsum(valid.sum(axis=1), out=indptr[1:])
-    matrix = csr_matrix((weights[valid], targets[valid], indptr), shape=(len(cell_of_node), len(cell_of_node)))
+    matrix = csr_matrix((weights[valid], targets[valid].astype(np.int32), indptr), shape=(count, count))
     return _Graph(matrix, node_of_cell, cell_of_node)
 
 

@@ -1,0 +1,192 @@
+"""Global planning time and path cost, each path checked against an independent Dijkstra.
+
+Run: python benchmarks/bench_global_planner.py [--seed N] [--queries N]
+Prints a table and writes benchmarks/results/bench_global_planner.json.
+Maps: the shipped dock map (assets/maps/dock.yaml; when it is absent, the dock world's boxes rasterised
+at 0.05 m, said so in the output), ../shared/data/tb3_sandbox.yaml (a real ROS map; planned for a
+TurtleBot-sized footprint, since the Warthog fits nowhere between its pillars), and a synthetic
+1000 x 1000 grid of random rectangles. Times: "cold" builds the search graph of the costmap,
+"warm" reuses it (the global costmap is the static map, so a navigation run builds it once).
+The reference is a plain heapq Dijkstra over the same cost model (navfn cell costs, 8 neighbours, a
+step costs its length times the mean of its two cells), stopping when the goal is popped.
+Target on 2 cores: a plan on the 1000 x 1000 grid in <= 100 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import report  # benchmarks/report.py, beside this script
+
+from autotrans.config import Config
+from autotrans.interfaces import Pose2D
+from autotrans.skills.navigation import global_planner
+from autotrans.skills.navigation.costmap import footprint_polygon, global_costmap, inscribed_radius
+from autotrans.skills.navigation.global_planner import PlanningError, plan_path, traversal_costs
+from autotrans.skills.navigation.grid import OCCUPIED, Costmap, GridGeometry, OccupancyGrid
+from autotrans.skills.navigation.map_io import load_map
+
+REPO = Path(__file__).resolve().parents[1]
+SANDBOX = REPO.parent / "shared" / "data" / "tb3_sandbox.yaml"
+TURTLEBOT_SIZE = (0.28, 0.28)  # TurtleBot3 Burger-like footprint for the sandbox (m)
+
+
+def reference_cost(costmap: Costmap, start: tuple[int, int], goal: tuple[int, int], config) -> float:
+    """A plain heapq Dijkstra of the same cost model, independent of the planner's graph and of scipy."""
+    cells = traversal_costs(costmap.costs, config)
+    height, width = cells.shape
+    flat = [c if math.isfinite(c) else -1.0 for c in cells.ravel().tolist()]
+    s, g = start[0] * width + start[1], goal[0] * width + goal[1]
+    if flat[s] < 0:
+        flat[s] = global_planner.HIGHEST_PASSABLE_COST
+    steps = [(dr, dc, math.hypot(dr, dc)) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
+    best = {s: 0.0}
+    queue = [(0.0, s)]
+    while queue:
+        d, u = heapq.heappop(queue)
+        if u == g:
+            return d
+        if d > best[u]:
+            continue
+        r, c = divmod(u, width)
+        here = flat[u]
+        for dr, dc, length in steps:
+            nr, nc = r + dr, c + dc
+            if 0 <= nr < height and 0 <= nc < width:
+                v = nr * width + nc
+                there = flat[v]
+                if there < 0:
+                    continue
+                nd = d + 0.5 * (here + there) * length
+                if nd < best.get(v, math.inf):
+                    best[v] = nd
+                    heapq.heappush(queue, (nd, v))
+    return math.inf
+
+
+def dock_map() -> tuple[OccupancyGrid, str]:
+    shipped = REPO / "assets" / "maps" / "dock.yaml"
+    if shipped.is_file():
+        return load_map(shipped), f"dock ({shipped.relative_to(REPO)})"
+    from autotrans.sim.worlds import load_world
+
+    world = load_world("dock")
+    occupied, (x0, y0) = world.occupancy(0.05)
+    grid = OccupancyGrid(
+        GridGeometry(occupied.shape[1], occupied.shape[0], 0.05, Pose2D(x0, y0, 0.0)),
+        np.where(occupied, OCCUPIED, 0).astype(np.int8),
+    )
+    return grid, "dock (assets/maps/dock.yaml absent: the dock world's boxes rasterised)"
+
+
+def synthetic_map(rng: np.random.Generator, size: int = 1000) -> OccupancyGrid:
+    data = np.zeros((size, size), dtype=np.int8)
+    for _ in range(60):
+        r, c = rng.integers(0, size, 2)
+        h, w = rng.integers(5, 60, 2)
+        data[r : r + h, c : c + w] = OCCUPIED
+    data[:60, :60] = data[-60:, -60:] = 0  # free corners for the corner-to-corner query
+    return OccupancyGrid(GridGeometry(size, size, 0.05), data)
+
+
+def free_points(rng: np.random.Generator, costmap: Costmap, count: int) -> list[tuple[float, float]]:
+    rows, cols = np.nonzero(costmap.costs < 253)
+    picks = rng.choice(len(rows), size=count, replace=False)
+    return [tuple(p) for p in costmap.geometry.cell_to_world(rows[picks], cols[picks]).tolist()]
+
+
+def measure(name: str, costmap: Costmap, start, goal, config, rows: list[dict]) -> None:
+    global_planner._GRAPHS = global_planner._GraphCache(size=2)  # a cold first plan
+    try:
+        cold = plan_path(costmap, Pose2D(*start, 0.0), Pose2D(*goal, 0.0), config)
+    except PlanningError as error:
+        rows.append({"map": name, "start": start, "goal": goal, "error": error.code.name})
+        return
+    warm = min(plan_path(costmap, Pose2D(*start, 0.0), Pose2D(*goal, 0.0), config).planning_time_s for _ in range(3))
+    cells = [tuple(int(v[0]) for v in costmap.geometry.world_to_cell(np.array([p]))) for p in (start, goal)]
+    began = time.perf_counter()
+    expected = reference_cost(costmap, cells[0], cells[1], config)
+    rows.append(
+        {
+            "map": name,
+            "cells": f"{costmap.geometry.width}x{costmap.geometry.height}",
+            "start": start,
+            "goal": goal,
+            "cold_ms": cold.planning_time_s * 1e3,
+            "warm_ms": warm * 1e3,
+            "cost": cold.cost,
+            "reference_cost": expected,
+            "relative_difference": abs(cold.cost - expected) / max(expected, 1e-12),
+            "reference_s": time.perf_counter() - began,
+            "length_m": cold.length,
+            "points": len(cold.points),
+        }
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--queries", type=int, default=2, help="random start/goal pairs per map (default 2)")
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    config = Config()
+    warthog = inscribed_radius(footprint_polygon(*config.robot.base_size[:2]))
+    rows: list[dict] = []
+
+    grid, dock_name = dock_map()
+    print(f"map: {dock_name}")
+    costmap = global_costmap(grid, config.global_costmap, warthog)
+    from autotrans.sim.worlds import load_world
+
+    world = load_world("dock")
+    named = [(world.start[:2], world.pick), (world.pick, world.drop), (world.start[:2], world.drop)]
+    for start, goal in named:
+        measure("dock", costmap, tuple(start), tuple(goal), config.global_planner, rows)
+
+    if SANDBOX.is_file():
+        sandbox = load_map(SANDBOX)
+        costmap = global_costmap(sandbox, config.global_costmap, inscribed_radius(footprint_polygon(*TURTLEBOT_SIZE)))
+        print(f"map: {SANDBOX.name} (TurtleBot-sized footprint {TURTLEBOT_SIZE[0]} x {TURTLEBOT_SIZE[1]} m)")
+        points = free_points(rng, costmap, 2 * args.queries)
+        for start, goal in zip(points[::2], points[1::2], strict=True):
+            measure("tb3_sandbox", costmap, start, goal, config.global_planner, rows)
+    else:
+        print(f"{SANDBOX} absent: the sandbox rows are skipped")
+
+    synthetic = synthetic_map(rng)
+    costmap = global_costmap(synthetic, config.global_costmap, warthog)
+    measure("synthetic", costmap, (1.0, 1.0), (49.0, 49.0), config.global_planner, rows)
+    points = free_points(rng, costmap, 2 * args.queries)
+    for start, goal in zip(points[::2], points[1::2], strict=True):
+        measure("synthetic", costmap, start, goal, config.global_planner, rows)
+
+    print(
+        f"{'map':<12} {'cells':>9} {'start':>16} {'goal':>16} {'cold ms':>8} {'warm ms':>8} "
+        f"{'cost':>10} {'reference':>10} {'rel diff':>9} {'length m':>9}"
+    )
+    for row in rows:
+        ends = f"{row['map']:<12} {row.get('cells', ''):>9} {str(tuple(round(v, 2) for v in row['start'])):>16} "
+        ends += f"{str(tuple(round(v, 2) for v in row['goal'])):>16}"
+        if "error" in row:
+            print(f"{ends} {row['error']}")
+            continue
+        print(
+            f"{ends} {row['cold_ms']:8.1f} {row['warm_ms']:8.1f} {row['cost']:10.0f} {row['reference_cost']:10.0f} "
+            f"{row['relative_difference']:9.1e} {row['length_m']:9.2f}"
+        )
+    big = [row["warm_ms"] for row in rows if row["map"] == "synthetic" and "warm_ms" in row]
+    print(
+        f"target: a plan on 1000 x 1000 in <= 100 ms; warm worst {max(big):.1f} ms, cold worst "
+        f"{max(row['cold_ms'] for row in rows if row['map'] == 'synthetic' and 'cold_ms' in row):.1f} ms"
+    )
+    report.write("bench_global_planner", {"dock_map": dock_name, "rows": rows})
+
+
+if __name__ == "__main__":
+    main()
