@@ -9,6 +9,7 @@ direction and two fingers along the approach.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -17,8 +18,8 @@ from PIL import Image, ImageDraw
 
 from autotrans.config import GripperConfig
 from autotrans.files import save_image_atomic
-from autotrans.interfaces import Grasp, PointCloud
-from autotrans.skills.navigation.grid import OccupancyGrid
+from autotrans.interfaces import Grasp, PointCloud, Pose2D
+from autotrans.skills.navigation.grid import GridGeometry, OccupancyGrid
 
 
 def _view(eye: np.ndarray, target: np.ndarray, up_hint: np.ndarray) -> np.ndarray:
@@ -116,7 +117,11 @@ def map_picture(
         points: world points to mark (e.g. the start and the goal), each with a ring.
         labels: a label per point (fewer labels than points leave the rest unlabelled).
         max_side: the picture's longer side in pixels at most; small maps are scaled up by whole pixels.
+
+    The picture shows the known part of the map (and the path and points) with a margin, not the unknown
+    space around it that map_saver's maps often hold.
     """
+    grid, costs = _crop_to_known(grid, costs, route, points)
     data = grid.data.astype(int)
     grey = np.where(data < 0, 205, 255 - np.clip(data, 0, 100) * 255 // 100).astype(np.uint8)
     rgb = np.repeat(grey[:, :, None], 3, axis=2)
@@ -153,3 +158,32 @@ def map_picture(
         if index < len(labels):
             draw.text((px + radius + 2, py - radius - 2), labels[index], fill=colour)
     save_image_atomic(image, path)
+
+
+def _crop_to_known(
+    grid: OccupancyGrid,
+    costs: np.ndarray | None,
+    route: np.ndarray | None,
+    points: Sequence[tuple[float, float]],
+    margin: int = 20,
+) -> tuple[OccupancyGrid, np.ndarray | None]:
+    """The map (and costs) cut to the known cells, the route and the points, with ``margin`` cells around."""
+    keep = grid.data >= 0
+    extra = [np.asarray(route, dtype=float).reshape(-1, 2), np.asarray(points, dtype=float).reshape(-1, 2)]
+    rows, cols = np.nonzero(keep)
+    marked_rows, marked_cols = grid.geometry.world_to_cell(np.concatenate(extra))
+    rows, cols = np.concatenate([rows, marked_rows]), np.concatenate([cols, marked_cols])
+    if len(rows) == 0:
+        return grid, costs
+    geometry = grid.geometry
+    r0, r1 = max(0, int(rows.min()) - margin), min(geometry.height, int(rows.max()) + margin + 1)
+    c0, c1 = max(0, int(cols.min()) - margin), min(geometry.width, int(cols.max()) + margin + 1)
+    if r0 >= r1 or c0 >= c1:
+        return grid, costs
+    # The new corner is cell (r0, c0)'s outer corner: its centre less half a cell along the grid's axes.
+    centre = geometry.cell_to_world(np.array([r0]), np.array([c0]))[0]
+    half = geometry.resolution / 2.0
+    c, s = math.cos(geometry.origin.yaw), math.sin(geometry.origin.yaw)
+    corner = Pose2D(centre[0] - half * (c - s), centre[1] - half * (s + c), geometry.origin.yaw)
+    cropped = OccupancyGrid(GridGeometry(c1 - c0, r1 - r0, geometry.resolution, corner), grid.data[r0:r1, c0:c1])
+    return cropped, None if costs is None else costs[r0:r1, c0:c1]
