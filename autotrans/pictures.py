@@ -169,7 +169,9 @@ def _crop_to_known(
 ) -> tuple[OccupancyGrid, np.ndarray | None]:
     """The map (and costs) cut to the known cells, the route and the points, with ``margin`` cells around."""
     keep = grid.data >= 0
-    extra = [np.asarray(route, dtype=float).reshape(-1, 2), np.asarray(points, dtype=float).reshape(-1, 2)]
+    extra = [np.asarray(points, dtype=float).reshape(-1, 2)]
+    if route is not None:
+        extra.append(np.asarray(route, dtype=float).reshape(-1, 2))
     rows, cols = np.nonzero(keep)
     marked_rows, marked_cols = grid.geometry.world_to_cell(np.concatenate(extra))
     rows, cols = np.concatenate([rows, marked_rows]), np.concatenate([cols, marked_cols])
