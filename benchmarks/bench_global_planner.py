@@ -25,9 +25,14 @@ import report  # benchmarks/report.py, beside this script
 
 from autotrans.config import Config
 from autotrans.interfaces import Pose2D
-from autotrans.skills.navigation import global_planner
 from autotrans.skills.navigation.costmap import footprint_polygon, global_costmap, inscribed_radius
-from autotrans.skills.navigation.global_planner import PlanningError, plan_path, traversal_costs
+from autotrans.skills.navigation.global_planner import (
+    HIGHEST_PASSABLE_COST,
+    PlanningError,
+    clear_graph_cache,
+    plan_path,
+    traversal_costs,
+)
 from autotrans.skills.navigation.grid import OCCUPIED, Costmap, GridGeometry, OccupancyGrid
 from autotrans.skills.navigation.map_io import load_map
 
@@ -43,7 +48,7 @@ def reference_cost(costmap: Costmap, start: tuple[int, int], goal: tuple[int, in
     flat = [c if math.isfinite(c) else -1.0 for c in cells.ravel().tolist()]
     s, g = start[0] * width + start[1], goal[0] * width + goal[1]
     if flat[s] < 0:
-        flat[s] = global_planner.HIGHEST_PASSABLE_COST
+        flat[s] = HIGHEST_PASSABLE_COST
     steps = [(dr, dc, math.hypot(dr, dc)) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
     best = {s: 0.0}
     queue = [(0.0, s)]
@@ -101,7 +106,7 @@ def free_points(rng: np.random.Generator, costmap: Costmap, count: int) -> list[
 
 
 def measure(name: str, costmap: Costmap, start, goal, config, rows: list[dict]) -> None:
-    global_planner._GRAPHS = global_planner._GraphCache(size=2)  # a cold first plan
+    clear_graph_cache()  # a cold first plan
     try:
         cold = plan_path(costmap, Pose2D(*start, 0.0), Pose2D(*goal, 0.0), config)
     except PlanningError as error:

@@ -190,6 +190,9 @@ def bresenham_cells(start: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np
 class LocalCostmap:
     """The local costmap: a rolling window centred on the robot with an obstacle layer, static walls and inflation.
 
+    The window is axis-aligned in the world frame and its corner lies on whole cells; until the first
+    :meth:`update` it is centred on the world's origin.
+
     Args:
         config: window size and resolution, ranges, inflation.
         inscribed_radius: the footprint's inscribed radius (m).

@@ -143,6 +143,9 @@ class _GraphCache:
         self._size = size
         self._entries: dict[tuple[object, ...], _Graph] = {}
 
+    def clear(self) -> None:
+        self._entries.clear()
+
     def get(self, cell_cost: np.ndarray, key: tuple[object, ...]) -> _Graph:
         graph = self._entries.pop(key, None)
         if graph is None:
@@ -153,8 +156,14 @@ class _GraphCache:
         return graph
 
 
-# The global costmap changes rarely (it is the static map): keep the graphs of the last two.
-_GRAPHS = _GraphCache(size=2)
+# The global costmap changes rarely (it is the static map): keep the graph of the last one (a 1000 x 1000
+# grid's graph holds about 80 MB).
+_GRAPHS = _GraphCache(size=1)
+
+
+def clear_graph_cache() -> None:
+    """Forget the kept search graph, so the next plan builds its own (as a first plan on a new map does)."""
+    _GRAPHS.clear()
 
 
 def _cell_of(costmap: Costmap, pose: Pose2D) -> tuple[int, int] | None:

@@ -174,3 +174,20 @@ def test_coarse_maps_still_give_points_at_most_half_a_metre_apart():
     path = plan_path(costmap, Pose2D(0.5, 0.5, 0.0), Pose2D(9.5, 6.5, 0.0), GlobalPlannerConfig(smoothing_cells=1))
     assert np.hypot(*np.diff(path.points, axis=0).T).max() <= 0.5 + 1e-9
     assert path.cost == pytest.approx(6 * 50 * math.sqrt(2) + 3 * 50)
+
+
+def test_a_changed_costmap_is_planned_on_afresh_not_from_the_kept_graph():
+    costmap = plain(width=30, height=20)
+    start, goal = Pose2D(0.5, 1.0, 0.0), Pose2D(2.5, 1.0, 0.0)
+    first = plan_path(costmap, start, goal, GlobalPlannerConfig())
+    again = plan_path(costmap, start, goal, GlobalPlannerConfig())
+    np.testing.assert_array_equal(first.points, again.points)
+    assert first.cost == pytest.approx(20 * 50)
+    blocked = Costmap(costmap.geometry, costmap.costs.copy())
+    blocked.costs[:15, 15] = LETHAL_OBSTACLE  # a wall across the straight line, open at the top
+    detour = plan_path(blocked, start, goal, GlobalPlannerConfig())
+    assert detour.cost > first.cost and detour.points[:, 1].max() > 1.5
+    assert not (blocked.cost_at(detour.points) == LETHAL_OBSTACLE).any()
+    # A cheaper traversal model is a different graph too.
+    cheap = plan_path(costmap, start, goal, GlobalPlannerConfig(neutral_cost=10.0))
+    assert cheap.cost == pytest.approx(20 * 10)
