@@ -900,10 +900,12 @@ def build_parser() -> argparse.ArgumentParser:
         commands,
         "map",
         "maps in ROS map_server format: draw them, plan on them",
-        "Maps in ROS map_server format (a YAML file and its PGM image), such as `map_saver` writes.",
+        "Maps in ROS map_server format (a YAML file and its PGM image), such as `map_saver` writes. The global "
+        "costmap inflates obstacles for the robot's footprint, robot.base_size (the Warthog, 1.52 x 1.38 m); "
+        'for a small indoor map give a smaller one, e.g. --set "robot.base_size=[0.28, 0.28, 0.2]".',
         [
-            "autotrans map show ../shared/data/tb3_sandbox.yaml --plan -1,-1 1,1 -o map.png",
-            "autotrans map plan ../shared/data/tb3_sandbox.yaml -1,-1 1,1 --json",
+            "autotrans map show ../shared/data/tb3_sandbox.yaml -o map.png",
+            "autotrans map plan my_map.yaml 2,3.5 20,-4 --json",
         ],
     )
     map_commands = map_group.add_subparsers(dest="map_command", metavar="COMMAND", parser_class=_Parser)
@@ -919,7 +921,8 @@ def build_parser() -> argparse.ArgumentParser:
         "costmap (yellow low cost to red at the inscribed radius) and with a global path from X,Y to X,Y.",
         [
             "autotrans map show ../shared/data/tb3_sandbox.yaml -o map.png",
-            "autotrans map show ../shared/data/tb3_sandbox.yaml --plan -1,-1 1,1 --costmap global -o plan.jpg",
+            "autotrans map show ../shared/data/tb3_sandbox.yaml --plan -1.6,-0.5 1.6,0.5 --costmap global -o plan.jpg "
+            '--set "robot.base_size=[0.28, 0.28, 0.2]"',
         ],
         [common],
     )
@@ -941,8 +944,9 @@ def build_parser() -> argparse.ArgumentParser:
         "length, cost and planning time; --json prints one JSON object with the path as [x, y] points at most "
         "0.5 m apart. A start or goal off the map or in an obstacle is bad input (exit 2); no path is exit 1.",
         [
-            "autotrans map plan ../shared/data/tb3_sandbox.yaml -1,-1 1,1",
-            "autotrans map plan ../shared/data/tb3_sandbox.yaml -1,-1 1,1 --json -o path.json",
+            "autotrans map plan my_map.yaml 2,3.5 20,-4",
+            "autotrans map plan ../shared/data/tb3_sandbox.yaml -1.6,-0.5 1.6,0.5 --json -o path.json "
+            '--set "robot.base_size=[0.28, 0.28, 0.2]"',
         ],
         [common],
     )
