@@ -17,8 +17,7 @@ Written here (no maintained Python library does costmap_2d's layers) after costm
   line from the sensor to each ray end (shortened to ``raytrace_range``, clipped to the window; the
   end cell included), then mark each hit nearer than ``obstacle_range``, so a hit stays lethal although
   its own ray cleared it. Marks persist until a ray clears them or :meth:`LocalCostmap.clear`.
-  costmap_2d's footprint clearing is left to the caller (the lidar's ``range_min`` already drops
-  returns from the robot itself).
+  Given the footprint, the cells under the robot are then cleared (costmap_2d's footprint clearing).
 - **Rolling window**: the local map is a square window whose corner stays on whole cells of the world
   (costmap_2d's ``updateOrigin``), so marks keep their cells while the window moves with the robot;
   marks that leave the window are forgotten. The static map's lethal cells inside the window are added,
@@ -199,6 +198,8 @@ class LocalCostmap:
         static_map: optional map whose lethal cells (at or above ``static_lethal_threshold``) are laid into
             the window, so known walls show before they are seen.
         static_lethal_threshold: map occupancy counted as lethal (ROS static layer's lethal_cost_threshold).
+        footprint: optional (K, 2) convex footprint polygon in the base frame; the marks under it are
+            cleared after each update (costmap_2d's footprint_clearing_enabled).
     """
 
     def __init__(
@@ -207,6 +208,7 @@ class LocalCostmap:
         inscribed_radius: float,
         static_map: OccupancyGrid | None = None,
         static_lethal_threshold: int = OCCUPIED,
+        footprint: np.ndarray | None = None,
     ) -> None:
         self._config = config
         self._inscribed_radius = inscribed_radius
@@ -216,6 +218,7 @@ class LocalCostmap:
         self._cells = max(1, round(config.window_size / self._resolution))
         self._marked = np.zeros((self._cells, self._cells), dtype=bool)
         self._corner = self._corner_for(Pose2D(0.0, 0.0, 0.0))  # (col, row) of the window's corner in world cells
+        self._footprint = None if footprint is None else np.asarray(footprint, dtype=float).reshape(-1, 2)
         self._costmap: Costmap | None = None
 
     @property
@@ -285,7 +288,33 @@ class LocalCostmap:
             rows, cols = geometry.world_to_cell(points[near])
             inside = geometry.contains(rows, cols)
             self._marked[rows[inside], cols[inside]] = True
+        if self._footprint is not None:
+            self._marked[self._under_footprint(robot_pose, self._footprint)] = False
         self._costmap = None
+
+    def _under_footprint(self, pose: Pose2D, footprint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of the window cells whose centres lie inside the footprint at ``pose``."""
+        reach = float(np.hypot(footprint[:, 0], footprint[:, 1]).max())
+        geometry = self.geometry
+        low_rows, low_cols = geometry.world_to_cell(np.array([[pose.x - reach, pose.y - reach]]))
+        high_rows, high_cols = geometry.world_to_cell(np.array([[pose.x + reach, pose.y + reach]]))
+        rows, cols = np.mgrid[
+            max(0, low_rows[0]) : min(self._cells, high_rows[0] + 1),
+            max(0, low_cols[0]) : min(self._cells, high_cols[0] + 1),
+        ]
+        rows, cols = rows.ravel(), cols.ravel()
+        centres = geometry.cell_to_world(rows, cols)
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        dx, dy = centres[:, 0] - pose.x, centres[:, 1] - pose.y
+        local = np.column_stack([c * dx + s * dy, -s * dx + c * dy])
+        # Inside a convex polygon: on the same side of every edge as the polygon's own orientation says.
+        starts, ends = footprint, np.roll(footprint, -1, axis=0)
+        cross = (ends[:, 0] - starts[:, 0])[None, :] * (local[:, 1:2] - starts[None, :, 1]) - (
+            ends[:, 1] - starts[:, 1]
+        )[None, :] * (local[:, 0:1] - starts[None, :, 0])
+        area = float(np.sum(starts[:, 0] * ends[:, 1] - ends[:, 0] * starts[:, 1]))
+        inside = (cross * math.copysign(1.0, area) >= 0.0).all(axis=1)
+        return rows[inside], cols[inside]
 
     def clear(self) -> None:
         """Forget every mark of the obstacle layer (move_base's clear-costmap recovery); static walls stay."""

@@ -172,3 +172,14 @@ def test_static_walls_are_in_the_window_before_they_are_seen_and_survive_clear()
     costmap = local.costmap()
     assert costmap.cost_at(np.array([[-1.0, 0.5]]))[0] == 0
     assert costmap.cost_at(np.array([[1.05, 0.0]]))[0] == LETHAL_OBSTACLE
+
+
+def test_marks_under_the_footprint_are_cleared():
+    footprint = footprint_polygon(1.0, 0.6)
+    local = LocalCostmap(local_config(), inscribed_radius=0.3, footprint=footprint)
+    robot = Pose2D(0.0, 0.0, math.pi / 2)  # the long side along y
+    hits = [[0.05, 0.45], [0.45, 0.05], [0.05, 0.75]]
+    local.update(robot, [Observation((0.0, 0.0), hits, [])])
+    costs = local.costmap().cost_at(np.array(hits)).tolist()
+    # (0.05, 0.45) lies under the turned footprint, (0.45, 0.05) beside it, (0.05, 0.75) ahead of it.
+    assert costs == [0, LETHAL_OBSTACLE, LETHAL_OBSTACLE]
