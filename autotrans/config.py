@@ -767,6 +767,118 @@ class GraspingConfig:
 
 
 @dataclass(frozen=True)
+class LocalPlannerConfig:
+    """Trajectory rollout, as ROS base_local_planner's TrajectoryPlannerROS drives a differential base.
+
+    Sources: base_local_planner's cfg/BaseLocalPlanner.cfg and trajectory_planner_ros.cpp defaults, the
+    paper's speed and pdist_scale > gdist_scale (REFERENCE.md, "The paper", "ROS navigation semantics").
+    The acceleration limits are the base's (``base.linear_acceleration``, ``base.angular_acceleration``).
+    """
+
+    max_vel_x: float = param(0.5, "navigation's forward speed limit (m/s): the paper drove at 0.5 m/s", min=0.01)
+    min_vel_x: float = param(
+        0.1, "slowest forward speed sampled (m/s), base_local_planner's code default min_vel_x", min=0.0
+    )
+    max_vel_theta: float = param(1.0, "turn-rate limit of the samples (rad/s), base_local_planner's", min=0.01)
+    min_in_place_vel_theta: float = param(
+        0.4, "slowest in-place turn sampled (rad/s), base_local_planner's min_in_place_vel_theta", min=0.0
+    )
+    escape_vel: float = param(
+        -0.1, "backing-up speed when no trajectory is valid (m/s), base_local_planner's escape_vel", max=0.0
+    )
+    sim_time: float = param(1.7, "seconds each sampled velocity is simulated, base_local_planner's .cfg", min=0.05)
+    sim_granularity: float = param(
+        0.025, "largest distance between checked poses of a trajectory (m), base_local_planner's", min=0.001
+    )
+    angular_sim_granularity: float = param(
+        0.025, "largest turn between checked poses of a trajectory (rad), base_local_planner's .cfg", min=0.001
+    )
+    vx_samples: int = param(
+        6,
+        "forward speeds sampled in the window reachable in one control period, ours: ROS's .cfg has 20, but "
+        "the 40 Hz window is only 2 * acc_lim_x / 40 wide",
+        min=1,
+    )
+    vtheta_samples: int = param(20, "turn rates sampled per forward speed, base_local_planner's vtheta_samples", min=1)
+    pdist_scale: float = param(
+        0.8,
+        "weight of the distance to the global path (per cell), ours: ROS's .cfg pair 0.6 / 0.8 swapped, "
+        "since the paper sets pdist_scale > gdist_scale",
+        min=0.0,
+    )
+    gdist_scale: float = param(
+        0.6, "weight of the distance to the local goal (per cell), ours (see pdist_scale)", min=0.0
+    )
+    occdist_scale: float = param(
+        0.01, "weight of the highest cost under the footprint along a trajectory, base_local_planner's", min=0.0
+    )
+    oscillation_reset_dist: float = param(
+        0.05, "distance after which the in-place oscillation flags clear (m), base_local_planner's", min=0.0
+    )
+    escape_reset_dist: float = param(
+        0.10, "distance backed up before forward motion is allowed again (m), base_local_planner's", min=0.0
+    )
+    escape_reset_theta: float = param(
+        1.570796,
+        "turn after which escaping ends (rad), base_local_planner's .cfg escape_reset_theta (pi/2)",
+        min=0.0,
+    )
+    xy_goal_tolerance: float = param(0.10, "goal position tolerance (m), base_local_planner's", min=0.001)
+    yaw_goal_tolerance: float = param(0.05, "goal heading tolerance (rad), base_local_planner's", min=0.001)
+    latch_xy_goal_tolerance: bool = param(
+        False, "once inside the position tolerance only rotate, even if the robot drifts out (ROS's default off)"
+    )
+    trans_stopped_vel: float = param(
+        0.01, "forward speed under which the robot counts as stopped (m/s), base_local_planner's", min=0.0
+    )
+    rot_stopped_vel: float = param(
+        0.01, "turn rate under which the robot counts as stopped (rad/s), base_local_planner's", min=0.0
+    )
+    prune_distance: float = param(
+        1.0,
+        "the plan is followed from its first point this near the robot (m); ROS's prunePlan hard-codes 1 m",
+        min=0.0,
+    )
+    lethal_cost_threshold: int = param(
+        253,
+        "a footprint over a cell of this cost or more is a collision: costmap_2d's inscribed value (253), so "
+        "lethal (254) and unknown (255) cells also reject, as in base_local_planner's footprintCost",
+        min=1,
+        max=255,
+    )
+    footprint_cover_spacing: float = param(
+        0.2,
+        "side of the squares whose circles cover the footprint polygon for the collision check (m), ours: "
+        "the check is conservative by at most about half of this plus half a cell's diagonal",
+        min=0.01,
+    )
+
+
+@dataclass(frozen=True)
+class ReadjustConfig:
+    """The paper's base readjust on the mean distances of the two fixed cameras' scans, and its bounds.
+
+    Sources: the paper's thresholds (REFERENCE.md, "The paper"); speeds and bounds are ours.
+    """
+
+    forward_sum_threshold: float = param(
+        1.75, "drive forward while mu_left + mu_right is at least this (m): the paper's 1.75 m", min=0.0
+    )
+    turn_difference_threshold: float = param(
+        0.3, "turn while |mu_left - mu_right| is at least this (m): the paper's 0.3 m", min=0.0
+    )
+    readjust_speed: float = param(0.1, "forward speed while readjusting (m/s), ours: a slow creep", min=0.001)
+    readjust_turn_rate: float = param(0.2, "turn rate while readjusting (rad/s), ours", min=0.001)
+    readjust_time_limit_s: float = param(
+        30.0, "simulated seconds a readjust may take before it stops as bounded (s), ours", min=0.0
+    )
+    readjust_distance_limit: float = param(
+        1.0, "farthest the base may drive forward while readjusting (m), ours: about the arm's reach", min=0.0
+    )
+    readjust_angle_limit: float = param(1.047198, "largest turn while readjusting (rad), ours: 60 degrees", min=0.0)
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -786,3 +898,5 @@ class Config:
     camera: CameraConfig = section(CameraConfig)
     scene: SceneConfig = section(SceneConfig)
     disturbances: DisturbanceConfig = section(DisturbanceConfig)
+    local_planner: LocalPlannerConfig = section(LocalPlannerConfig)
+    readjust: ReadjustConfig = section(ReadjustConfig)

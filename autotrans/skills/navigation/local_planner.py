@@ -1,0 +1,562 @@
+"""Trajectory rollout, the local planner of ROS base_local_planner (TrajectoryPlannerROS), in numpy.
+
+Each control period the planner samples velocity pairs (v, w) that the base can reach within one
+control period from its current velocity (the acceleration limits over 1 / 40 s, as
+base_local_planner's DWA window), simulates each one at constant velocity for ``sim_time`` seconds,
+drops the ones whose footprint touches a cell costing ``lethal_cost_threshold`` or more (inscribed,
+lethal, unknown, or off the costmap), scores the rest and returns the cheapest:
+
+    cost = pdist_scale * path_distance + gdist_scale * goal_distance + occdist_scale * occupancy
+
+with ``path_distance`` the distance in cells from the trajectory's end to the global path (an exact
+Euclidean distance transform from the path's cells in the local window, where base_local_planner
+runs a 4-connected breadth-first search), ``goal_distance`` the distance in cells from the end to the
+local goal (where the path leaves the local window, or its end), and ``occupancy`` the highest cost
+under the footprint along the trajectory. Heading scoring is off, as in the paper. End points on
+cells that base_local_planner's grid cannot reach (inscribed, lethal or unknown) are invalid.
+
+As base_local_planner does: forward speeds from ``min_vel_x``, the speed capped at
+``distance to goal / sim_time``; in-place rotations of at least ``min_in_place_vel_theta`` (only when
+standing still is reachable), chosen only when at least as good as the best forward trajectory;
+oscillation flags that forbid turning in place back the way the robot just turned, cleared after
+``oscillation_reset_dist`` of travel; when nothing is valid, backing up at ``escape_vel`` (forward
+motion forbidden until it has backed ``escape_reset_dist`` or turned ``escape_reset_theta``); inside
+``xy_goal_tolerance`` it brakes and turns in place to the goal heading (latched if configured).
+
+Differences from ROS, on purpose:
+
+- The footprint polygon is checked over its whole area, not its outline: it is covered by circles
+  (one inscribed circle plus one per ``footprint_cover_spacing`` square of the polygon), and each
+  circle is tested against a Euclidean distance transform of the blocked cells, one lookup per circle
+  and pose. The test is conservative (it may refuse a pose that clears an obstacle by a few
+  centimetres, never accepts one that touches it): a cell counts as under the footprint when its
+  centre is within the circle, allowing half a cell's diagonal for where the pose lies in its cell.
+- A controller failure is ``valid=False``, also while backing up (ROS reports the back-up as a valid
+  command): move_base replans on it, and the back-up motion is offered in the command for an
+  executive that wants to drive it.
+- Trajectories are integrated exactly (arcs), not by Euler steps.
+
+Written for autotrans from base_local_planner's documented semantics; no maintained Python library
+implements it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from autotrans.config import BaseConfig, LocalPlannerConfig
+from autotrans.interfaces import Pose2D, wrap_angle
+from autotrans.skills.navigation.grid import Costmap, GridGeometry
+
+#: Turn rates below this (rad/s) are integrated as straight lines, to avoid dividing by ~0.
+_STRAIGHT_TURN_RATE = 1e-9
+
+
+@dataclass(frozen=True)
+class VelocityCommand:
+    """The planner's answer for one control period.
+
+    Attributes:
+        linear: forward speed (m/s).
+        angular: turn rate (rad/s), positive counter-clockwise.
+        valid: False when the controller failed (no valid trajectory): move_base's cue to replan.
+        reason: what the planner did, in a few words.
+    """
+
+    linear: float
+    angular: float
+    valid: bool
+    reason: str
+
+
+@dataclass(frozen=True)
+class FootprintCover:
+    """Circles that together cover a convex footprint polygon (robot frame).
+
+    Attributes:
+        centres: (C, 2) circle centres in the robot frame; the first is the robot's origin.
+        radii: (C,) circle radii (m); the first is the polygon's inscribed radius about the origin.
+        circumscribed_radius: the farthest polygon point from the origin (m).
+    """
+
+    centres: np.ndarray
+    radii: np.ndarray
+    circumscribed_radius: float
+
+
+def _convex_check(polygon: np.ndarray) -> np.ndarray:
+    """The polygon counter-clockwise, after checking it is a convex polygon around the origin."""
+    if polygon.ndim != 2 or polygon.shape[1] != 2 or len(polygon) < 3 or not np.isfinite(polygon).all():
+        raise ValueError(f"a footprint is a (K >= 3, 2) polygon, not an array of shape {polygon.shape}")
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    area2 = float(np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1) - np.roll(polygon[:, 0], -1) * polygon[:, 1]))
+    if area2 < 0.0:
+        polygon, edges = polygon[::-1].copy(), None
+        edges = np.roll(polygon, -1, axis=0) - polygon
+    turns = edges[:, 0] * np.roll(edges[:, 1], -1) - edges[:, 1] * np.roll(edges[:, 0], -1)
+    if area2 == 0.0 or (turns < -1e-12).any():
+        raise ValueError("the footprint must be a convex polygon")
+    # The robot's origin must lie inside, as costmap_2d's inscribed radius assumes.
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+    if (np.einsum("ij,ij->i", normals, -polygon) > 0.0).any():
+        raise ValueError("the footprint polygon must contain the robot's origin")
+    return polygon
+
+
+def _separated(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two convex polygons are apart (separating axis test on both polygons' edge normals)."""
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        for nx, ny in np.column_stack([-edges[:, 1], edges[:, 0]]):
+            pa, pb = a @ (nx, ny), b @ (nx, ny)
+            if pa.max() < pb.min() or pb.max() < pa.min():
+                return True
+    return False
+
+
+def footprint_cover(polygon: np.ndarray, spacing: float) -> FootprintCover:
+    """Cover a convex footprint polygon with circles: the inscribed one and one per square it touches.
+
+    Args:
+        polygon: (K, 2) footprint corners in the robot frame, around the origin.
+        spacing: side of the squares (m) the polygon's bounding box is cut into.
+
+    Raises:
+        ValueError: the polygon is not convex, or does not contain the origin.
+    """
+    poly = _convex_check(np.asarray(polygon, dtype=float))
+    edges = np.roll(poly, -1, axis=0) - poly
+    # Distance from the origin to each edge's line: the smallest is costmap_2d's inscribed radius.
+    inscribed = float(np.min(np.abs(edges[:, 0] * poly[:, 1] - edges[:, 1] * poly[:, 0]) / np.hypot(*edges.T)))
+    circumscribed = float(np.hypot(poly[:, 0], poly[:, 1]).max())
+    low, high = poly.min(axis=0), poly.max(axis=0)
+    counts = np.maximum(np.ceil((high - low) / spacing).astype(int), 1)
+    side = (high - low) / counts
+    radius = float(np.hypot(*side)) / 2.0
+    centres, radii = [np.zeros(2)], [inscribed]
+    for i in range(counts[0]):
+        for j in range(counts[1]):
+            corner = low + side * (i, j)
+            square = np.array([corner, corner + (side[0], 0.0), corner + side, corner + (0.0, side[1])])
+            centre = corner + side / 2.0
+            if float(np.hypot(*centre)) + radius <= inscribed or _separated(square, poly):
+                continue  # inside the inscribed circle already, or outside the polygon
+            centres.append(centre)
+            radii.append(radius)
+    return FootprintCover(np.array(centres), np.array(radii), circumscribed)
+
+
+@dataclass
+class _CostmapView:
+    """What the planner derives from one costmap, kept while the costmap stays the same."""
+
+    costmap: Costmap
+    blocked: np.ndarray  # (H, W) bool: cost >= threshold
+    clearance: np.ndarray  # (H + 2, W + 2) m from each cell centre to the nearest blocked one; border blocked
+    graded: bool  # whether any cell costs between free and the threshold (occupancy then varies)
+
+
+@dataclass
+class _PathView:
+    """The global path seen from one local window."""
+
+    distance: np.ndarray  # (H, W) cells from the path's cells in the window
+    local_goal: np.ndarray  # (2,) world point
+
+
+@dataclass(frozen=True)
+class _Samples:
+    """Sampled velocities and their simulated poses."""
+
+    linear: np.ndarray  # (S,)
+    angular: np.ndarray  # (S,)
+    in_place: np.ndarray  # (S,) bool
+    x: np.ndarray  # (S, T) poses after each step
+    y: np.ndarray
+    yaw: np.ndarray
+
+
+def _window(current: float, accel: float, period: float, low: float, high: float) -> tuple[float, float]:
+    """The part of [low, high] reachable from ``current`` within one period; else the reachable value nearest it."""
+    reach_low, reach_high = current - accel * period, current + accel * period
+    lo, hi = max(low, reach_low), min(high, reach_high)
+    if lo <= hi:
+        return lo, hi
+    nearest = reach_high if reach_high < low else reach_low
+    return nearest, nearest
+
+
+def _densify(points: np.ndarray, step: float) -> np.ndarray:
+    """The polyline with points inserted so that consecutive points are at most ``step`` apart."""
+    if len(points) < 2:
+        return points
+    seg = np.diff(points, axis=0)
+    pieces = np.maximum(np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / step).astype(int), 1)
+    starts = np.repeat(points[:-1], pieces, axis=0)
+    fractions = np.concatenate([np.arange(n) / n for n in pieces])
+    return np.vstack([starts + np.repeat(seg, pieces, axis=0) * fractions[:, None], points[-1:]])
+
+
+class TrajectoryRollout:
+    """base_local_planner's trajectory rollout for a differential-drive base.
+
+    Args:
+        config: the planner's parameters.
+        footprint: (K, 2) convex footprint polygon in the robot frame.
+        control_period: seconds between calls of :meth:`compute_velocity` (1 / 40 s in the paper).
+        base: the base's limits; the acceleration limits bound the sampled velocities and the speed
+            limits cap navigation's. Defaults to the default base.
+    """
+
+    def __init__(
+        self,
+        config: LocalPlannerConfig,
+        footprint: np.ndarray,
+        control_period: float,
+        base: BaseConfig | None = None,
+    ) -> None:
+        if not (math.isfinite(control_period) and control_period > 0.0):
+            raise ValueError(f"control_period must be a positive number of seconds, not {control_period}")
+        base = base if base is not None else BaseConfig()
+        self._config = config
+        self._period = control_period
+        self._linear_acceleration = base.linear_acceleration
+        self._angular_acceleration = base.angular_acceleration
+        self._max_linear = min(config.max_vel_x, base.max_linear)
+        self._max_angular = min(config.max_vel_theta, base.max_angular)
+        self._cover = footprint_cover(footprint, config.footprint_cover_spacing)
+        self._costmap_view: _CostmapView | None = None
+        self._path_key: tuple[GridGeometry, bytes] | None = None
+        self._path_view: _PathView | None = None
+        self._plan: np.ndarray | None = None
+        self.reset()
+
+    @property
+    def cover(self) -> FootprintCover:
+        """The circles the footprint check uses."""
+        return self._cover
+
+    def reset(self) -> None:
+        """Forget oscillation, escape and goal-latch state (a new goal or plan)."""
+        self._rotating_left = self._rotating_right = False
+        self._stuck_left = self._stuck_right = False
+        self._oscillation_origin: tuple[float, float] | None = None
+        self._escaping = False
+        self._escape_origin = Pose2D(0.0, 0.0, 0.0)
+        self._latched = False
+        self._rotating_to_goal = False
+
+    # ---------------------------------------------------------------------------------------- goal
+
+    def goal_reached(self, pose: Pose2D, velocity: tuple[float, float], goal: Pose2D) -> bool:
+        """Inside both goal tolerances (the position one latched if so configured) and stopped."""
+        inside_xy = self._latched or pose.distance_to(goal) <= self._config.xy_goal_tolerance
+        inside_yaw = abs(wrap_angle(goal.yaw - pose.yaw)) <= self._config.yaw_goal_tolerance
+        return inside_xy and inside_yaw and self._stopped(velocity)
+
+    def _stopped(self, velocity: tuple[float, float]) -> bool:
+        return abs(velocity[0]) <= self._config.trans_stopped_vel and abs(velocity[1]) <= self._config.rot_stopped_vel
+
+    # ------------------------------------------------------------------------------------- control
+
+    def compute_velocity(
+        self,
+        pose: Pose2D,
+        velocity: tuple[float, float],
+        path: np.ndarray,
+        costmap: Costmap,
+        goal_yaw: float | None = None,
+    ) -> VelocityCommand:
+        """The command for this control period.
+
+        Args:
+            pose: the robot's pose in the costmap's (world) frame.
+            velocity: its current (forward speed, turn rate).
+            path: (N, 2) global path in the world frame, start first, goal last. A path with other
+                points than the last call's counts as a new plan (oscillation and escape state reset).
+            costmap: the local costmap.
+            goal_yaw: heading to reach at the goal; defaults to the path's last direction.
+
+        Raises:
+            ValueError: the path is empty or not (N, 2) finite points.
+        """
+        plan = np.asarray(path, dtype=float)
+        if plan.ndim != 2 or plan.shape[1] != 2 or len(plan) == 0 or not np.isfinite(plan).all():
+            raise ValueError(f"a path is (N >= 1, 2) finite world points, not an array of shape {plan.shape}")
+        if self._plan is None or not np.array_equal(plan, self._plan):
+            self.reset()
+            self._plan = plan.copy()
+        self._update_flags(pose)
+        goal = Pose2D(float(plan[-1, 0]), float(plan[-1, 1]), self._goal_yaw(plan, pose, goal_yaw))
+        view = self._view(costmap)
+        if self._latched or pose.distance_to(goal) <= self._config.xy_goal_tolerance:
+            if self._config.latch_xy_goal_tolerance:
+                self._latched = True
+            return self._at_goal(pose, velocity, goal, view)
+        self._rotating_to_goal = False
+
+        path_view = self._path(plan, pose, costmap.geometry, view)
+        if path_view is None:
+            return VelocityCommand(0.0, 0.0, False, "the plan does not cross the local costmap")
+        samples = self._sample(pose, velocity, pose.distance_to(goal))
+        cost = self._score(samples, view, path_view)
+        if np.isfinite(cost).any():
+            return self._choose(pose, samples, cost)
+        return self._escape(pose, view)
+
+    def _goal_yaw(self, plan: np.ndarray, pose: Pose2D, goal_yaw: float | None) -> float:
+        if goal_yaw is not None:
+            return float(goal_yaw)
+        for i in range(len(plan) - 1, 0, -1):
+            d = plan[i] - plan[i - 1]
+            if np.hypot(*d) > 0.0:
+                return float(math.atan2(d[1], d[0]))
+        return pose.yaw
+
+    def _update_flags(self, pose: Pose2D) -> None:
+        """Clear the oscillation flags and the escape once the robot has moved far enough from where they began."""
+        origin = self._oscillation_origin
+        if origin is not None and math.hypot(pose.x - origin[0], pose.y - origin[1]) >= (
+            self._config.oscillation_reset_dist
+        ):
+            self._rotating_left = self._rotating_right = self._stuck_left = self._stuck_right = False
+            self._oscillation_origin = None
+        if self._escaping and (
+            pose.distance_to(self._escape_origin) >= self._config.escape_reset_dist
+            or abs(wrap_angle(pose.yaw - self._escape_origin.yaw)) >= self._config.escape_reset_theta
+        ):
+            self._escaping = False
+
+    # --------------------------------------------------------------------------------- the costmap
+
+    def _view(self, costmap: Costmap) -> _CostmapView:
+        cached = self._costmap_view
+        if cached is not None and (
+            cached.costmap is costmap
+            or (cached.costmap.geometry == costmap.geometry and np.array_equal(cached.costmap.costs, costmap.costs))
+        ):
+            return cached
+        threshold = self._config.lethal_cost_threshold
+        blocked = costmap.costs >= threshold
+        # Off the costmap is unknown, so a blocked border: the footprint may not leave the window.
+        padded = np.pad(blocked, 1, constant_values=True)
+        clearance = ndimage.distance_transform_edt(~padded, sampling=costmap.geometry.resolution)
+        graded = bool(((costmap.costs > 0) & ~blocked).any())
+        self._costmap_view = _CostmapView(costmap, blocked, np.asarray(clearance, dtype=float), graded)
+        return self._costmap_view
+
+    def _path(self, plan: np.ndarray, pose: Pose2D, geometry: GridGeometry, view: _CostmapView) -> _PathView | None:
+        """Path distance field and local goal, from the plan pruned behind the robot (ROS's prunePlan)."""
+        near = np.hypot(plan[:, 0] - pose.x, plan[:, 1] - pose.y) < self._config.prune_distance
+        pruned = plan[int(np.argmax(near)) :] if near.any() else plan
+        key = (geometry, pruned.tobytes())
+        if key == self._path_key and self._path_view is not None:
+            return self._path_view
+        dense = _densify(pruned, geometry.resolution / 2.0)
+        rows, cols = geometry.world_to_cell(dense)
+        inside = geometry.contains(rows, cols)
+        if not inside.any():
+            return None
+        # The local goal: the last point of the path's first stretch inside the window (ROS's setLocalGoal).
+        first = int(np.argmax(inside))
+        leaves = np.flatnonzero(~inside[first:])
+        last = first + (int(leaves[0]) - 1 if len(leaves) else len(inside) - first - 1)
+        sources = np.ones(geometry.shape, dtype=bool)
+        sources[rows[inside], cols[inside]] = False
+        distance = np.asarray(ndimage.distance_transform_edt(sources), dtype=float)
+        self._path_key = key
+        self._path_view = _PathView(distance, dense[last].copy())
+        return self._path_view
+
+    # ----------------------------------------------------------------------------------- sampling
+
+    def _sample(self, pose: Pose2D, velocity: tuple[float, float], goal_distance: float) -> _Samples:
+        cfg = self._config
+        v, w = velocity
+        linear: list[float] = []
+        angular: list[float] = []
+        in_place: list[bool] = []
+        if not self._escaping:
+            # base_local_planner caps the speed so that a trajectory does not run past the goal.
+            top = max(min(self._max_linear, goal_distance / cfg.sim_time), cfg.min_vel_x)
+            v_lo, v_hi = _window(v, self._linear_acceleration, self._period, cfg.min_vel_x, top)
+            w_lo, w_hi = _window(w, self._angular_acceleration, self._period, -self._max_angular, self._max_angular)
+            turns = np.linspace(w_lo, w_hi, cfg.vtheta_samples)
+            if w_lo <= 0.0 <= w_hi:
+                turns = np.concatenate([[0.0], turns])  # straight ahead first, as base_local_planner samples
+            for speed in np.unique(np.linspace(v_lo, v_hi, cfg.vx_samples)):
+                linear.extend([speed] * len(turns))
+                angular.extend(turns)
+                in_place.extend([False] * len(turns))
+        if abs(v) <= self._linear_acceleration * self._period:  # standing still is reachable: turn in place
+            candidates: list[float] = []
+            for low, high in (
+                (cfg.min_in_place_vel_theta, self._max_angular),
+                (-self._max_angular, -cfg.min_in_place_vel_theta),
+            ):
+                lo, hi = _window(w, self._angular_acceleration, self._period, low, high)
+                candidates.extend(np.linspace(lo, hi, max(cfg.vtheta_samples // 2, 1)))
+            # The oscillation flags forbid turning in place back the way the robot turned before.
+            rates = [
+                float(r)
+                for r in np.unique(candidates)
+                if r != 0.0 and not (r > 0.0 and self._stuck_left) and not (r < 0.0 and self._stuck_right)
+            ]
+            linear.extend([0.0] * len(rates))
+            angular.extend(rates)
+            in_place.extend([True] * len(rates))
+        return self._simulate(pose, np.array(linear), np.array(angular), np.array(in_place, dtype=bool))
+
+    def _simulate(self, pose: Pose2D, linear: np.ndarray, angular: np.ndarray, in_place: np.ndarray) -> _Samples:
+        """Poses along constant-velocity arcs, one step per sim_granularity metres or angular granularity radians."""
+        cfg = self._config
+        if len(linear) == 0:
+            empty = np.zeros((0, 1))
+            return _Samples(linear, angular, in_place, empty, empty, empty)
+        reach = max(float(np.abs(linear).max()) * cfg.sim_time / cfg.sim_granularity, 1.0)
+        turn = float(np.abs(angular).max()) * cfg.sim_time / cfg.angular_sim_granularity
+        steps = int(math.ceil(max(reach, turn)))
+        t = cfg.sim_time * np.arange(1, steps + 1) / steps
+        yaw = pose.yaw + angular[:, None] * t[None, :]
+        straight = np.abs(angular) < _STRAIGHT_TURN_RATE
+        safe_w = np.where(straight, 1.0, angular)[:, None]
+        arc_x = (np.sin(yaw) - math.sin(pose.yaw)) * linear[:, None] / safe_w
+        arc_y = (math.cos(pose.yaw) - np.cos(yaw)) * linear[:, None] / safe_w
+        line_x = linear[:, None] * t[None, :] * math.cos(pose.yaw)
+        line_y = linear[:, None] * t[None, :] * math.sin(pose.yaw)
+        x = pose.x + np.where(straight[:, None], line_x, arc_x)
+        y = pose.y + np.where(straight[:, None], line_y, arc_y)
+        return _Samples(linear, angular, in_place, x, y, yaw)
+
+    # ------------------------------------------------------------------------------------ scoring
+
+    def collides(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, costmap: Costmap) -> np.ndarray:
+        """Whether the footprint at each pose may touch a blocked cell (conservatively); same shape as ``x``."""
+        return self._collisions(np.asarray(x, float), np.asarray(y, float), np.asarray(yaw, float), self._view(costmap))
+
+    def _clearance_at(self, xy: np.ndarray, view: _CostmapView) -> np.ndarray:
+        rows, cols = view.costmap.geometry.world_to_cell(xy)
+        height, width = view.clearance.shape
+        r, c = rows + 1, cols + 1  # the clearance grid has a one-cell border
+        inside = (r >= 0) & (r < height) & (c >= 0) & (c < width)
+        out = np.zeros(len(r))
+        out[inside] = view.clearance[r[inside], c[inside]]
+        return out
+
+    def _collisions(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, view: _CostmapView) -> np.ndarray:
+        shape = x.shape
+        px, py, pyaw = x.reshape(-1), y.reshape(-1), yaw.reshape(-1)
+        # A pose's cell centre lies up to half a cell's diagonal from the pose.
+        slack = view.costmap.geometry.resolution * math.sqrt(0.5)
+        centre = self._clearance_at(np.column_stack([px, py]), view)
+        hit = np.zeros(len(px), dtype=bool)
+        near = centre <= self._cover.circumscribed_radius + slack  # farther poses are clear at once
+        if near.any():
+            idx = np.flatnonzero(near)
+            c, s = np.cos(pyaw[idx])[:, None], np.sin(pyaw[idx])[:, None]
+            ox, oy = self._cover.centres[:, 0][None, :], self._cover.centres[:, 1][None, :]
+            wx = px[idx][:, None] + c * ox - s * oy
+            wy = py[idx][:, None] + s * ox + c * oy
+            d = self._clearance_at(np.column_stack([wx.reshape(-1), wy.reshape(-1)]), view).reshape(wx.shape)
+            hit[idx] = (d <= self._cover.radii[None, :] + slack).any(axis=1)
+        return hit.reshape(shape)
+
+    def _occupancy(self, samples: _Samples, view: _CostmapView) -> np.ndarray:
+        """Highest cost under the footprint's circle centres along each trajectory (0 with no graded costs)."""
+        if not view.graded or samples.x.size == 0:
+            return np.zeros(len(samples.linear))
+        c, s = np.cos(samples.yaw)[..., None], np.sin(samples.yaw)[..., None]
+        ox, oy = self._cover.centres[:, 0], self._cover.centres[:, 1]
+        wx = samples.x[..., None] + c * ox - s * oy
+        wy = samples.y[..., None] + s * ox + c * oy
+        costs = view.costmap.cost_at(np.column_stack([wx.reshape(-1), wy.reshape(-1)])).reshape(wx.shape)
+        return costs.reshape(len(samples.linear), -1).max(axis=1).astype(float)
+
+    def _score(self, samples: _Samples, view: _CostmapView, path_view: _PathView) -> np.ndarray:
+        """Each trajectory's cost; inf for invalid ones."""
+        if len(samples.linear) == 0:
+            return np.zeros(0)
+        cfg = self._config
+        geometry = view.costmap.geometry
+        invalid = self._collisions(samples.x, samples.y, samples.yaw, view).any(axis=1)
+        end = np.column_stack([samples.x[:, -1], samples.y[:, -1]])
+        rows, cols = geometry.world_to_cell(end)
+        inside = geometry.contains(rows, cols)
+        invalid |= ~inside
+        r, c = np.where(inside, rows, 0), np.where(inside, cols, 0)
+        invalid |= view.blocked[r, c]  # unreachable in base_local_planner's map grid
+        path_distance = path_view.distance[r, c]
+        goal_distance = np.hypot(end[:, 0] - path_view.local_goal[0], end[:, 1] - path_view.local_goal[1])
+        cost = (
+            cfg.pdist_scale * path_distance
+            + cfg.gdist_scale * goal_distance / geometry.resolution
+            + cfg.occdist_scale * self._occupancy(samples, view)
+        )
+        return np.where(invalid, np.inf, cost)
+
+    def _choose(self, pose: Pose2D, samples: _Samples, cost: np.ndarray) -> VelocityCommand:
+        forward = np.where(samples.in_place, np.inf, cost)
+        rotate = np.where(samples.in_place, cost, np.inf)
+        best_forward, best_rotate = int(np.argmin(forward)), int(np.argmin(rotate))
+        # An in-place turn wins only when at least as good as the best forward trajectory (ROS).
+        if np.isfinite(rotate[best_rotate]) and rotate[best_rotate] <= forward[best_forward]:
+            rate = float(samples.angular[best_rotate])
+            self._note_rotation(rate, pose)
+            return VelocityCommand(0.0, rate, True, "turning in place")
+        return VelocityCommand(
+            float(samples.linear[best_forward]), float(samples.angular[best_forward]), True, "following the plan"
+        )
+
+    def _note_rotation(self, rate: float, pose: Pose2D) -> None:
+        """Oscillation flags: turning in place back the way the robot just turned forbids the first direction."""
+        if rate > 0.0:
+            if self._rotating_right:
+                self._stuck_right = True
+            self._rotating_left = True
+        else:
+            if self._rotating_left:
+                self._stuck_left = True
+            self._rotating_right = True
+        if self._oscillation_origin is None:
+            self._oscillation_origin = (pose.x, pose.y)
+
+    def _escape(self, pose: Pose2D, view: _CostmapView) -> VelocityCommand:
+        """No valid trajectory: back up at escape_vel if that is clear, reported as a controller failure."""
+        back = self._simulate(pose, np.array([self._config.escape_vel]), np.zeros(1), np.zeros(1, dtype=bool))
+        if self._config.escape_vel < 0.0 and not self._collisions(back.x, back.y, back.yaw, view).any():
+            if not self._escaping:
+                self._escaping = True
+                self._escape_origin = pose
+            return VelocityCommand(self._config.escape_vel, 0.0, False, "no valid trajectory: backing up")
+        return VelocityCommand(0.0, 0.0, False, "no valid trajectory")
+
+    # ----------------------------------------------------------------------------------- the goal
+
+    def _at_goal(
+        self, pose: Pose2D, velocity: tuple[float, float], goal: Pose2D, view: _CostmapView
+    ) -> VelocityCommand:
+        """Inside the position tolerance: brake, then turn in place to the goal heading."""
+        cfg = self._config
+        v, w = velocity
+        error = wrap_angle(goal.yaw - pose.yaw)
+        # Brake first; once turning to the goal heading, keep turning (ROS's rotating_to_goal).
+        if abs(error) <= cfg.yaw_goal_tolerance or not (self._rotating_to_goal or self._stopped(velocity)):
+            linear = math.copysign(max(0.0, abs(v) - self._linear_acceleration * self._period), v)
+            angular = math.copysign(max(0.0, abs(w) - self._angular_acceleration * self._period), w)
+            reason = "at the goal" if abs(error) <= cfg.yaw_goal_tolerance else "braking at the goal"
+            return VelocityCommand(linear, angular, True, reason)
+        # Turn no faster than lets the base stop at the goal heading, and at least min_in_place_vel_theta.
+        stop_rate = math.sqrt(2.0 * self._angular_acceleration * abs(error))
+        rate = max(cfg.min_in_place_vel_theta, min(self._max_angular, stop_rate))
+        lo, hi = w - self._angular_acceleration * self._period, w + self._angular_acceleration * self._period
+        rate = float(np.clip(math.copysign(rate, error), lo, hi))
+        steps = max(int(math.ceil(abs(error) / cfg.angular_sim_granularity)), 1)
+        yaws = pose.yaw + error * np.arange(1, steps + 1) / steps
+        if self._collisions(np.full(steps, pose.x), np.full(steps, pose.y), yaws, view).any():
+            return VelocityCommand(0.0, 0.0, False, "cannot turn to the goal heading")
+        self._rotating_to_goal = True
+        return VelocityCommand(0.0, rate, True, "turning to the goal heading")

@@ -1,0 +1,196 @@
+"""The paper's base readjust: after a goal, bring the objects (or the bin) into the arm's workspace.
+
+The two fixed front cameras' clouds become laser scans; ``mu_left`` and ``mu_right`` are their mean
+ranges. The paper's rule, in order:
+
+1. If either mean is infinite (that camera sees nothing) or ``mu_left + mu_right`` is below the
+   forward threshold (1.75 m), no forward adjustment; otherwise drive forward until that holds.
+2. Then, if ``|mu_left - mu_right|`` is below the turn threshold (0.3 m), no turn; otherwise, when
+   ``mu_left > mu_right`` (the objects are closer on the right) turn clockwise until it holds, and
+   counter-clockwise in the opposite case. A camera that sees nothing counts as infinitely far, so the
+   base turns toward the camera that does see something; when neither sees anything it does not turn.
+
+:func:`readjust_step` is the rule as a pure function; :class:`BaseReadjuster` applies it over time
+(forward phase, then turn phase, as the paper orders them) from successive means and odometry, and
+stops when the rule holds or a time, distance or angle bound is reached, saying which. Written for
+autotrans from the paper's description; no library implements it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from autotrans.config import ReadjustConfig
+from autotrans.interfaces import LaserScan, Pose2D, wrap_angle
+
+
+class ReadjustAction(Enum):
+    """What the rule asks the base to do next."""
+
+    FORWARD = "forward"
+    TURN_CLOCKWISE = "turn_clockwise"
+    TURN_COUNTERCLOCKWISE = "turn_counterclockwise"
+    DONE = "done"
+
+
+class ReadjustOutcome(Enum):
+    """Why a readjust ended."""
+
+    SATISFIED = "satisfied"
+    TIME_LIMIT = "time_limit"
+    DISTANCE_LIMIT = "distance_limit"
+    ANGLE_LIMIT = "angle_limit"
+
+
+def _check_mean(name: str, value: float) -> None:
+    if math.isnan(value) or value < 0.0:
+        raise ValueError(f"{name} must be a distance >= 0 or inf, not {value}")
+
+
+def needs_forward(mu_left: float, mu_right: float, config: ReadjustConfig) -> bool:
+    """Step 1 of the rule: drive forward when both cameras see something and the sum is not yet small."""
+    _check_mean("mu_left", mu_left)
+    _check_mean("mu_right", mu_right)
+    if math.isinf(mu_left) or math.isinf(mu_right):
+        return False
+    return mu_left + mu_right >= config.forward_sum_threshold
+
+
+def turn_action(mu_left: float, mu_right: float, config: ReadjustConfig) -> ReadjustAction:
+    """Step 2 of the rule: the turn toward the nearer side, or DONE when the means are balanced."""
+    _check_mean("mu_left", mu_left)
+    _check_mean("mu_right", mu_right)
+    if math.isinf(mu_left) and math.isinf(mu_right):
+        return ReadjustAction.DONE  # neither camera sees anything: no side to turn toward
+    if abs(mu_left - mu_right) < config.turn_difference_threshold:
+        return ReadjustAction.DONE
+    return ReadjustAction.TURN_CLOCKWISE if mu_left > mu_right else ReadjustAction.TURN_COUNTERCLOCKWISE
+
+
+def readjust_step(mu_left: float, mu_right: float, config: ReadjustConfig) -> ReadjustAction:
+    """The paper's rule on one pair of means: forward first, then the turn, else DONE.
+
+    Args:
+        mu_left: mean range of the left camera's scan (m), ``inf`` when it sees nothing.
+        mu_right: the same for the right camera.
+        config: the thresholds.
+
+    Raises:
+        ValueError: a mean is NaN or negative.
+    """
+    if needs_forward(mu_left, mu_right, config):
+        return ReadjustAction.FORWARD
+    return turn_action(mu_left, mu_right, config)
+
+
+def mean_scan_distance(scan: LaserScan) -> float:
+    """Mean range of the beams with a return inside [range_min, range_max]; ``inf`` when there is none."""
+    ranges = np.asarray(scan.ranges, dtype=float)
+    valid = np.isfinite(ranges) & (ranges >= scan.range_min) & (ranges <= scan.range_max)
+    if not valid.any():
+        return math.inf
+    return float(ranges[valid].mean())
+
+
+@dataclass(frozen=True)
+class ReadjustCommand:
+    """One control period of a readjust.
+
+    Attributes:
+        linear: forward speed to command (m/s).
+        angular: turn rate to command (rad/s), positive counter-clockwise.
+        action: what the rule asked for in this period.
+        outcome: None while the readjust runs; why it ended once it has (the command is then zero).
+    """
+
+    linear: float
+    angular: float
+    action: ReadjustAction
+    outcome: ReadjustOutcome | None = None
+
+    @property
+    def finished(self) -> bool:
+        """Whether the readjust has ended."""
+        return self.outcome is not None
+
+
+class BaseReadjuster:
+    """Applies the rule over successive scans: forward phase, then turn phase, within the bounds.
+
+    The forward phase runs while :func:`needs_forward` holds; after it the readjuster only turns (the
+    paper's "then"), so a turn that changes the sum does not start the forward phase again.
+    Odometry gives the distance driven and the angle turned since :meth:`start`.
+    """
+
+    def __init__(self, config: ReadjustConfig) -> None:
+        self._config = config
+        self._start_time: float | None = None
+        self._start_pose = Pose2D(0.0, 0.0, 0.0)
+        self._previous_yaw = 0.0
+        self._turned = 0.0
+        self._forward_done = False
+        self._outcome: ReadjustOutcome | None = None
+
+    @property
+    def outcome(self) -> ReadjustOutcome | None:
+        """Why the readjust ended, or None while it runs (or before it started)."""
+        return self._outcome
+
+    def start(self, now: float, odom_pose: Pose2D) -> None:
+        """Begin a readjust at simulated time ``now`` from the odometry pose ``odom_pose``."""
+        self._start_time = now
+        self._start_pose = odom_pose
+        self._previous_yaw = odom_pose.yaw
+        self._turned = 0.0
+        self._forward_done = False
+        self._outcome = None
+
+    def update(self, now: float, mu_left: float, mu_right: float, odom_pose: Pose2D) -> ReadjustCommand:
+        """One control period: the command for the current means and pose.
+
+        Raises:
+            RuntimeError: called before :meth:`start`.
+            ValueError: a mean is NaN or negative.
+        """
+        if self._start_time is None:
+            raise RuntimeError("BaseReadjuster.update called before start")
+        self._turned += abs(wrap_angle(odom_pose.yaw - self._previous_yaw))
+        self._previous_yaw = odom_pose.yaw
+        if self._outcome is not None:
+            return ReadjustCommand(0.0, 0.0, ReadjustAction.DONE, self._outcome)
+
+        if not self._forward_done and needs_forward(mu_left, mu_right, self._config):
+            action = ReadjustAction.FORWARD
+        else:
+            self._forward_done = True
+            action = turn_action(mu_left, mu_right, self._config)
+
+        if action is ReadjustAction.DONE:
+            return self._finish(ReadjustOutcome.SATISFIED)
+        bound = self._bound_reached(now, odom_pose, action)
+        if bound is not None:
+            return self._finish(bound, action)
+        if action is ReadjustAction.FORWARD:
+            return ReadjustCommand(self._config.readjust_speed, 0.0, action)
+        rate = self._config.readjust_turn_rate
+        return ReadjustCommand(0.0, -rate if action is ReadjustAction.TURN_CLOCKWISE else rate, action)
+
+    def _bound_reached(self, now: float, odom_pose: Pose2D, action: ReadjustAction) -> ReadjustOutcome | None:
+        assert self._start_time is not None
+        if now - self._start_time >= self._config.readjust_time_limit_s:
+            return ReadjustOutcome.TIME_LIMIT
+        if action is ReadjustAction.FORWARD and (
+            self._start_pose.distance_to(odom_pose) >= self._config.readjust_distance_limit
+        ):
+            return ReadjustOutcome.DISTANCE_LIMIT
+        if action is not ReadjustAction.FORWARD and self._turned >= self._config.readjust_angle_limit:
+            return ReadjustOutcome.ANGLE_LIMIT
+        return None
+
+    def _finish(self, outcome: ReadjustOutcome, action: ReadjustAction = ReadjustAction.DONE) -> ReadjustCommand:
+        self._outcome = outcome
+        return ReadjustCommand(0.0, 0.0, action, outcome)
