@@ -157,6 +157,7 @@ class _CostmapView:
     costmap: Costmap
     blocked: np.ndarray  # (H, W) bool: cost >= threshold
     clearance: np.ndarray  # (H + 2, W + 2) m from each cell centre to the nearest blocked one; border blocked
+    clearance_flat: np.ndarray  # the same, raveled, for flat lookups
     graded: bool  # whether any cell costs between free and the threshold (occupancy then varies)
 
 
@@ -346,7 +347,8 @@ class TrajectoryRollout:
         padded = np.pad(blocked, 1, constant_values=True)
         clearance = ndimage.distance_transform_edt(~padded, sampling=costmap.geometry.resolution)
         graded = bool(((costmap.costs > 0) & ~blocked).any())
-        self._costmap_view = _CostmapView(costmap, blocked, np.asarray(clearance, dtype=float), graded)
+        clearance = np.asarray(clearance, dtype=float)
+        self._costmap_view = _CostmapView(costmap, blocked, clearance, clearance.ravel(), graded)
         return self._costmap_view
 
     def _path(self, plan: np.ndarray, pose: Pose2D, geometry: GridGeometry, view: _CostmapView) -> _PathView | None:
@@ -438,31 +440,33 @@ class TrajectoryRollout:
         """Whether the footprint at each pose may touch a blocked cell (conservatively); same shape as ``x``."""
         return self._collisions(np.asarray(x, float), np.asarray(y, float), np.asarray(yaw, float), self._view(costmap))
 
-    def _clearance_at(self, xy: np.ndarray, view: _CostmapView) -> np.ndarray:
-        rows, cols = view.costmap.geometry.world_to_cell(xy)
+    def _clearance_at(self, gx: np.ndarray, gy: np.ndarray, view: _CostmapView) -> np.ndarray:
+        """Clearance of the cells holding grid-frame points (metres from the origin corner); 0 off the costmap."""
         height, width = view.clearance.shape
-        r, c = rows + 1, cols + 1  # the clearance grid has a one-cell border
-        inside = (r >= 0) & (r < height) & (c >= 0) & (c < width)
-        out = np.zeros(len(r))
-        out[inside] = view.clearance[r[inside], c[inside]]
-        return out
+        scale = 1.0 / view.costmap.geometry.resolution
+        # +1 for the clearance grid's border; truncation is the floor for the points that matter (>= -1 cell),
+        # and everything farther off the map lands on the blocked border after clipping.
+        cols = np.clip((gx * scale + 1.0).astype(np.int64), 0, width - 1)
+        rows = np.clip((gy * scale + 1.0).astype(np.int64), 0, height - 1)
+        return np.asarray(view.clearance_flat[rows * width + cols])
 
     def _collisions(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, view: _CostmapView) -> np.ndarray:
         shape = x.shape
-        px, py, pyaw = x.reshape(-1), y.reshape(-1), yaw.reshape(-1)
+        origin = view.costmap.geometry.origin
+        c0, s0 = math.cos(origin.yaw), math.sin(origin.yaw)
+        dx, dy = x.reshape(-1) - origin.x, y.reshape(-1) - origin.y
+        gx, gy = c0 * dx + s0 * dy, -s0 * dx + c0 * dy  # the poses in the grid's frame
+        gyaw = yaw.reshape(-1) - origin.yaw
         # A pose's cell centre lies up to half a cell's diagonal from the pose.
         slack = view.costmap.geometry.resolution * math.sqrt(0.5)
-        centre = self._clearance_at(np.column_stack([px, py]), view)
-        hit = np.zeros(len(px), dtype=bool)
-        near = centre <= self._cover.circumscribed_radius + slack  # farther poses are clear at once
-        if near.any():
-            idx = np.flatnonzero(near)
-            c, s = np.cos(pyaw[idx])[:, None], np.sin(pyaw[idx])[:, None]
+        centre = self._clearance_at(gx, gy, view)
+        hit = np.zeros(len(gx), dtype=bool)
+        near = np.flatnonzero(centre <= self._cover.circumscribed_radius + slack)  # farther poses are clear
+        if len(near):
+            c, s = np.cos(gyaw[near])[:, None], np.sin(gyaw[near])[:, None]
             ox, oy = self._cover.centres[:, 0][None, :], self._cover.centres[:, 1][None, :]
-            wx = px[idx][:, None] + c * ox - s * oy
-            wy = py[idx][:, None] + s * ox + c * oy
-            d = self._clearance_at(np.column_stack([wx.reshape(-1), wy.reshape(-1)]), view).reshape(wx.shape)
-            hit[idx] = (d <= self._cover.radii[None, :] + slack).any(axis=1)
+            d = self._clearance_at(gx[near][:, None] + c * ox - s * oy, gy[near][:, None] + s * ox + c * oy, view)
+            hit[near] = (d <= self._cover.radii[None, :] + slack).any(axis=1)
         return hit.reshape(shape)
 
     def _occupancy(self, samples: _Samples, view: _CostmapView) -> np.ndarray:

@@ -291,3 +291,37 @@ def test_a_plan_outside_the_window_or_a_bad_path_is_refused():
         rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0), np.zeros((0, 2)), costmap)
     with pytest.raises(ValueError, match="control_period"):
         TrajectoryRollout(LocalPlannerConfig(), FOOTPRINT, 0.0)
+
+
+def _distance_to_footprint(pose: Pose2D, points: np.ndarray) -> np.ndarray:
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    dx, dy = points[:, 0] - pose.x, points[:, 1] - pose.y
+    bx, by = np.abs(c * dx + s * dy), np.abs(-s * dx + c * dy)
+    return np.hypot(np.maximum(bx - LENGTH / 2, 0.0), np.maximum(by - WIDTH / 2, 0.0))
+
+
+def test_the_footprint_check_never_misses_a_touch_and_refuses_only_near_misses_on_a_rotated_grid():
+    rng = np.random.default_rng(3)
+    rollout = planner()
+    geometry = GridGeometry(120, 120, RESOLUTION, Pose2D(-2.5, -3.5, 0.3))
+    slack = RESOLUTION * math.sqrt(0.5)
+    bound = float(rollout.cover.radii[1:].max()) + 2 * slack  # how conservative the check may be
+    for _ in range(40):
+        costs = np.zeros(geometry.shape, dtype=np.uint8)
+        rows, cols = rng.integers(0, 120, 6), rng.integers(0, 120, 6)
+        costs[rows, cols] = LETHAL_OBSTACLE
+        costmap = Costmap(geometry, costs)
+        centres = geometry.cell_to_world(rows, cols)
+        poses = [Pose2D(*(centres[0] + rng.uniform(-1.2, 1.2, 2)), rng.uniform(-math.pi, math.pi)) for _ in range(25)]
+        hits = rollout.collides(
+            np.array([p.x for p in poses]), np.array([p.y for p in poses]), np.array([p.yaw for p in poses]), costmap
+        )
+        for pose, hit in zip(poses, hits, strict=True):
+            if footprint_touches(pose, costmap, LETHAL_OBSTACLE):
+                assert hit
+            elif _distance_to_footprint(pose, centres).min() > bound and geometry.contains_point(pose.x, pose.y):
+                inside = geometry.world_to_grid(
+                    np.array([[pose.x + dx, pose.y + dy] for dx in (-1.1, 1.1) for dy in (-1.1, 1.1)])
+                )
+                if (inside >= 0).all() and (inside <= 120 * RESOLUTION).all():  # the footprint stays on the map
+                    assert not hit
