@@ -54,6 +54,8 @@ from autotrans.skills.navigation.grid import Costmap, GridGeometry
 
 #: Turn rates below this (rad/s) are integrated as straight lines, to avoid dividing by ~0.
 _STRAIGHT_TURN_RATE = 1e-9
+#: Speeds (m/s) and turn rates (rad/s) below this count as standing still.
+_STANDING_STILL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -336,11 +338,14 @@ class TrajectoryRollout:
 
     def _view(self, costmap: Costmap) -> _CostmapView:
         cached = self._costmap_view
-        if cached is not None and (
-            cached.costmap is costmap
-            or (cached.costmap.geometry == costmap.geometry and np.array_equal(cached.costmap.costs, costmap.costs))
+        # Compared by content, against a copy: a costmap layer may update its array in place.
+        if (
+            cached is not None
+            and cached.costmap.geometry == costmap.geometry
+            and np.array_equal(cached.costmap.costs, costmap.costs)
         ):
             return cached
+        costmap = Costmap(costmap.geometry, costmap.costs.copy())
         threshold = self._config.lethal_cost_threshold
         blocked = costmap.costs >= threshold
         # Off the costmap is unknown, so a blocked border: the footprint may not leave the window.
@@ -411,7 +416,10 @@ class TrajectoryRollout:
             linear.extend([0.0] * len(rates))
             angular.extend(rates)
             in_place.extend([True] * len(rates))
-        return self._simulate(pose, np.array(linear), np.array(angular), np.array(in_place, dtype=bool))
+        # Standing still is no trajectory (base_local_planner never samples it): it would always be valid.
+        speed, rate, turning = np.array(linear), np.array(angular), np.array(in_place, dtype=bool)
+        keep = ~((np.abs(speed) < _STANDING_STILL) & (np.abs(rate) < _STANDING_STILL))
+        return self._simulate(pose, speed[keep], rate[keep], turning[keep])
 
     def _simulate(self, pose: Pose2D, linear: np.ndarray, angular: np.ndarray, in_place: np.ndarray) -> _Samples:
         """Poses along constant-velocity arcs, one step per sim_granularity metres or angular granularity radians."""

@@ -325,3 +325,20 @@ def test_the_footprint_check_never_misses_a_touch_and_refuses_only_near_misses_o
                 )
                 if (inside >= 0).all() and (inside <= 120 * RESOLUTION).all():  # the footprint stays on the map
                     assert not hit
+
+
+def test_standing_still_is_never_a_sample():
+    rollout = planner()
+    # From -0.0625 m/s the window reaches exactly 0 m/s; with no turn that would be a trajectory always valid.
+    samples = rollout._sample(Pose2D(0.0, 0.0, 0.0), (-BaseConfig().linear_acceleration * PERIOD, 0.0), 4.0)
+    assert len(samples.linear) > 0
+    assert not ((samples.linear == 0.0) & (samples.angular == 0.0)).any()
+
+
+def test_a_costmap_changed_in_place_is_seen():
+    rollout = planner()
+    costmap = empty_costmap()
+    path = np.column_stack([np.linspace(0.0, 6.0, 13), np.zeros(13)])
+    assert rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0), path, costmap).linear > 0.0
+    costmap.costs[:] = with_wall(costmap, LENGTH / 2 + 0.55, 3.0).costs  # the layer writes into the same array
+    assert rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0), path, costmap).linear <= 0.0
