@@ -829,10 +829,14 @@ class LocalPlannerConfig:
         False, "once inside the position tolerance only rotate, even if the robot drifts out (ROS's default off)"
     )
     trans_stopped_vel: float = param(
-        0.01, "forward speed under which the robot counts as stopped (m/s), base_local_planner's", min=0.0
+        0.01,
+        "forward speed under which the robot counts as stopped (m/s); TrajectoryPlannerROS hard-codes 0.01",
+        min=0.0,
     )
     rot_stopped_vel: float = param(
-        0.01, "turn rate under which the robot counts as stopped (rad/s), base_local_planner's", min=0.0
+        0.01,
+        "turn rate under which the robot counts as stopped (rad/s); TrajectoryPlannerROS hard-codes 0.01",
+        min=0.0,
     )
     prune_distance: float = param(
         1.0,

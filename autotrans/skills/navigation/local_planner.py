@@ -256,8 +256,8 @@ class TrajectoryRollout:
     # ---------------------------------------------------------------------------------------- goal
 
     def goal_reached(self, pose: Pose2D, velocity: tuple[float, float], goal: Pose2D) -> bool:
-        """Inside both goal tolerances (the position one latched if so configured) and stopped."""
-        inside_xy = self._latched or pose.distance_to(goal) <= self._config.xy_goal_tolerance
+        """Inside both goal tolerances and stopped (base_local_planner's isGoalReached: no latch here)."""
+        inside_xy = pose.distance_to(goal) <= self._config.xy_goal_tolerance
         inside_yaw = abs(wrap_angle(goal.yaw - pose.yaw)) <= self._config.yaw_goal_tolerance
         return inside_xy and inside_yaw and self._stopped(velocity)
 
@@ -551,21 +551,28 @@ class TrajectoryRollout:
     def _at_goal(
         self, pose: Pose2D, velocity: tuple[float, float], goal: Pose2D, view: _CostmapView
     ) -> VelocityCommand:
-        """Inside the position tolerance: brake, then turn in place to the goal heading."""
+        """Inside the position tolerance: brake, then turn in place to the goal heading (TrajectoryPlannerROS)."""
         cfg = self._config
         v, w = velocity
         error = wrap_angle(goal.yaw - pose.yaw)
-        # Brake first; once turning to the goal heading, keep turning (ROS's rotating_to_goal).
-        if abs(error) <= cfg.yaw_goal_tolerance or not (self._rotating_to_goal or self._stopped(velocity)):
+        if abs(error) <= cfg.yaw_goal_tolerance:
+            # As ROS: a zero command, and the latch and the turn end with the goal.
+            self._rotating_to_goal = self._latched = False
+            return VelocityCommand(0.0, 0.0, True, "at the goal")
+        if not (self._rotating_to_goal or self._stopped(velocity)):
             linear = math.copysign(max(0.0, abs(v) - self._linear_acceleration * self._period), v)
             angular = math.copysign(max(0.0, abs(w) - self._angular_acceleration * self._period), w)
-            reason = "at the goal" if abs(error) <= cfg.yaw_goal_tolerance else "braking at the goal"
-            return VelocityCommand(linear, angular, True, reason)
-        # Turn no faster than lets the base stop at the goal heading, and at least min_in_place_vel_theta.
-        stop_rate = math.sqrt(2.0 * self._angular_acceleration * abs(error))
-        rate = max(cfg.min_in_place_vel_theta, min(self._max_angular, stop_rate))
-        lo, hi = w - self._angular_acceleration * self._period, w + self._angular_acceleration * self._period
-        rate = float(np.clip(math.copysign(rate, error), lo, hi))
+            braking = self._simulate(pose, np.array([linear]), np.array([angular]), np.zeros(1, dtype=bool))
+            if self._collisions(braking.x, braking.y, braking.yaw, view).any():
+                return VelocityCommand(0.0, 0.0, False, "cannot brake at the goal without touching an obstacle")
+            return VelocityCommand(linear, angular, True, "braking at the goal")
+        # ROS's rotateToGoal: the heading error as a rate, within [min_in_place_vel_theta, max_vel_theta],
+        # within one period's acceleration, and no faster than lets the base stop at the goal heading.
+        rate = min(max(abs(error), cfg.min_in_place_vel_theta), self._max_angular)
+        step = self._angular_acceleration * self._period
+        rate = float(np.clip(math.copysign(rate, error), w - step, w + step))
+        rate = math.copysign(min(abs(rate), math.sqrt(2.0 * self._angular_acceleration * abs(error))), rate)
+        # Checked over the turn still to go (ROS checks one sim_time of the turn).
         steps = max(int(math.ceil(abs(error) / cfg.angular_sim_granularity)), 1)
         yaws = pose.yaw + error * np.arange(1, steps + 1) / steps
         if self._collisions(np.full(steps, pose.x), np.full(steps, pose.y), yaws, view).any():

@@ -274,10 +274,12 @@ def test_goal_handling_brakes_then_rotates_and_latches_when_configured():
     assert rollout.compute_velocity(drifted, (0.0, 0.0), path, costmap, goal.yaw).reason == "following the plan"
     latched = planner(latch_xy_goal_tolerance=True)
     latched.compute_velocity(near, (0.0, 0.0), path, costmap, goal.yaw)
-    assert latched.compute_velocity(drifted, (0.0, 0.0), path, costmap, goal.yaw).linear == 0.0
-    assert latched.goal_reached(Pose2D(0.85, 0.0, math.pi / 2), (0.0, 0.0), goal)
-    latched.reset()
-    assert not latched.goal_reached(Pose2D(0.85, 0.0, math.pi / 2), (0.0, 0.0), goal)
+    still_turning = latched.compute_velocity(drifted, (0.0, 0.0), path, costmap, goal.yaw)
+    assert still_turning.linear == 0.0 and still_turning.angular > 0.0
+    # Reaching the heading ends the latch with a zero command, as in ROS.
+    done = latched.compute_velocity(Pose2D(0.85, 0.0, math.pi / 2), (0.0, 0.0), path, costmap, goal.yaw)
+    assert (done.linear, done.angular, done.valid) == (0.0, 0.0, True)
+    assert latched.compute_velocity(drifted, (0.0, 0.0), path, costmap, goal.yaw).reason == "following the plan"
     assert config.xy_goal_tolerance == 0.10 and config.yaw_goal_tolerance == 0.05
 
 
