@@ -31,9 +31,11 @@ Differences from ROS, on purpose:
   and pose. The test is conservative (it may refuse a pose that clears an obstacle by a few
   centimetres, never accepts one that touches it): a cell counts as under the footprint when its
   centre is within the circle, allowing half a cell's diagonal for where the pose lies in its cell.
-- A controller failure is ``valid=False``, also while backing up (ROS reports the back-up as a valid
-  command): move_base replans on it, and the back-up motion is offered in the command for an
-  executive that wants to drive it.
+- No valid trajectory is always a controller failure, ``valid=False``, also when backing up is clear:
+  move_base replans on it, and the back-up motion is offered in the command for an executive that
+  wants to drive it.
+- A path with other points than the last call's is a new plan: it clears the oscillation, escape and
+  latch state (ROS's setPlan clears the latch only).
 - Trajectories are integrated exactly (arcs), not by Euler steps.
 
 Written for autotrans from base_local_planner's documented semantics; no maintained Python library

@@ -149,9 +149,8 @@ def test_stops_short_of_an_obstacle_across_the_path_without_ever_touching_it():
     def watch(pose, command):
         poses.append(pose)
 
-    commands = drive(
-        rollout, robot, path, lambda p: with_wall(empty_costmap(centre=(p.x, p.y)), 3.0, 3.2), goal, 20.0, watch
-    )
+    local = with_wall(empty_costmap(12.0, (2.0, 0.0)), 3.0, 3.2)  # the robot stays within its window's middle
+    commands = drive(rollout, robot, path, lambda p: local, goal, 20.0, watch)
     poses.append(robot.pose)
     lethal = with_wall(empty_costmap(10.0, (3.0, 0.0)), 3.0, 3.2, inflation=0.0)
     assert not any(footprint_touches(p, lethal, LETHAL_OBSTACLE) for p in poses)
