@@ -343,3 +343,14 @@ def test_a_costmap_changed_in_place_is_seen():
     assert rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0), path, costmap).linear > 0.0
     costmap.costs[:] = with_wall(costmap, LENGTH / 2 + 0.55, 3.0).costs  # the layer writes into the same array
     assert rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0), path, costmap).linear <= 0.0
+
+
+def test_starting_turned_away_from_the_path_it_turns_round_and_still_reaches_the_goal():
+    rollout = planner()
+    robot = Unicycle(Pose2D(0.0, 0.0, math.pi), BaseConfig())
+    goal = Pose2D(4.0, 1.0, 0.5)
+    path = np.column_stack([np.linspace(0.0, 4.0, 9), np.linspace(0.0, 1.0, 9)])
+    commands = drive(rollout, robot, path, lambda p: empty_costmap(centre=(p.x, p.y)), goal, 40.0)
+    assert rollout.goal_reached(robot.pose, robot.velocity, goal)
+    assert any(c.reason == "turning in place" for c in commands)
+    assert all(c.valid for c in commands)
