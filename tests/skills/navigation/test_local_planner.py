@@ -130,7 +130,8 @@ def test_follows_a_curved_path_and_turns_to_the_goal_heading():
     def watch(pose, command):
         deviations.append(abs(math.hypot(pose.x, pose.y - radius) - radius))
 
-    drive(rollout, robot, path, lambda p: empty_costmap(centre=(p.x, p.y)), goal, 40.0, watch)
+    window = empty_costmap(12.0, (1.5, 1.5))  # one local window over the whole quarter circle
+    drive(rollout, robot, path, lambda p: window, goal, 40.0, watch)
     assert rollout.goal_reached(robot.pose, robot.velocity, goal)
     assert robot.pose.distance_to(goal) <= config.xy_goal_tolerance
     assert abs(wrap_angle(robot.pose.yaw - goal.yaw)) <= config.yaw_goal_tolerance
@@ -350,7 +351,8 @@ def test_starting_turned_away_from_the_path_it_turns_round_and_still_reaches_the
     robot = Unicycle(Pose2D(0.0, 0.0, math.pi), BaseConfig())
     goal = Pose2D(4.0, 1.0, 0.5)
     path = np.column_stack([np.linspace(0.0, 4.0, 9), np.linspace(0.0, 1.0, 9)])
-    commands = drive(rollout, robot, path, lambda p: empty_costmap(centre=(p.x, p.y)), goal, 40.0)
+    window = empty_costmap(12.0, (2.0, 0.5))
+    commands = drive(rollout, robot, path, lambda p: window, goal, 40.0)
     assert rollout.goal_reached(robot.pose, robot.velocity, goal)
     assert any(c.reason == "turning in place" for c in commands)
     assert all(c.valid for c in commands)
