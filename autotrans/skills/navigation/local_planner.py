@@ -8,9 +8,10 @@ lethal, unknown, or off the costmap), scores the rest and returns the cheapest:
 
     cost = pdist_scale * path_distance + gdist_scale * goal_distance + occdist_scale * occupancy
 
-with ``path_distance`` the distance in cells from the trajectory's end to the global path (an exact
-Euclidean distance transform from the path's cells in the local window, where base_local_planner
-runs a 4-connected breadth-first search), ``goal_distance`` the distance in cells from the end to the
+with ``path_distance`` the distance in cells from the trajectory's end cell to the nearest cell of the
+global path inside the local window (what a Euclidean distance transform from the path's cells holds,
+looked up with a k-d tree at the end cells only; base_local_planner propagates a 4-connected
+breadth-first search around obstacles instead), ``goal_distance`` the distance in cells from the end to the
 local goal (where the path leaves the local window, or its end), and ``occupancy`` the highest cost
 under the footprint along the trajectory. Heading scoring is off, as in the paper. End points on
 cells that base_local_planner's grid cannot reach (inscribed, lethal or unknown) are invalid.
@@ -27,8 +28,8 @@ Differences from ROS, on purpose:
 
 - The footprint polygon is checked over its whole area, not its outline: it is covered by circles
   (one inscribed circle plus one per ``footprint_cover_spacing`` square of the polygon), and each
-  circle is tested against a Euclidean distance transform of the blocked cells, one lookup per circle
-  and pose. The test is conservative (it may refuse a pose that clears an obstacle by a few
+  circle is tested against a Euclidean distance transform of the blocked cells (computed over the
+  robot's neighbourhood only, which decides as the whole window would), one lookup per circle and pose. The test is conservative (it may refuse a pose that clears an obstacle by a few
   centimetres, never accepts one that touches it): a cell counts as under the footprint when its
   centre is within the circle, allowing half a cell's diagonal for where the pose lies in its cell.
 - No valid trajectory is always a controller failure, ``valid=False``, also when backing up is clear:
@@ -45,10 +46,11 @@ implements it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from autotrans.config import BaseConfig, LocalPlannerConfig
 from autotrans.interfaces import Pose2D, wrap_angle
@@ -58,6 +60,8 @@ from autotrans.skills.navigation.grid import Costmap, GridGeometry
 _STRAIGHT_TURN_RATE = 1e-9
 #: Speeds (m/s) and turn rates (rad/s) below this count as standing still.
 _STANDING_STILL = 1e-9
+#: How far (m) the robot may move before the clearance around it is computed again for the same costmap.
+_CROP_REUSE = 0.5
 
 
 @dataclass(frozen=True)
@@ -90,6 +94,11 @@ class FootprintCover:
     centres: np.ndarray
     radii: np.ndarray
     circumscribed_radius: float
+
+    @property
+    def reach(self) -> float:
+        """The farthest any circle reaches from the origin (m); at least the circumscribed radius."""
+        return float((np.hypot(self.centres[:, 0], self.centres[:, 1]) + self.radii).max())
 
 
 def _convex_check(polygon: np.ndarray) -> np.ndarray:
@@ -155,21 +164,46 @@ def footprint_cover(polygon: np.ndarray, spacing: float) -> FootprintCover:
 
 
 @dataclass
+class _Clearance:
+    """Distances (m) from cell centres to the nearest blocked cell centre, over a crop of the padded grid."""
+
+    row0: int  # the crop's first row and column in the padded grid (the costmap plus a blocked border)
+    col0: int
+    values: np.ndarray  # (rows, cols) of the crop
+    ringed: np.ndarray = field(init=False)  # the crop in a ring of zeros: lookups off the crop read 0
+    ringed_flat: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.ringed = np.pad(self.values, 1, constant_values=0.0)
+        self.ringed_flat = self.ringed.ravel()
+
+    def covers(self, rows: tuple[int, int], cols: tuple[int, int]) -> bool:
+        """Whether the crop holds the padded-grid rows [rows[0], rows[1]) and cols [cols[0], cols[1])."""
+        height, width = self.values.shape
+        return (
+            self.row0 <= rows[0]
+            and rows[1] <= self.row0 + height
+            and self.col0 <= cols[0]
+            and cols[1] <= self.col0 + width
+        )
+
+
+@dataclass
 class _CostmapView:
     """What the planner derives from one costmap, kept while the costmap stays the same."""
 
     costmap: Costmap
     blocked: np.ndarray  # (H, W) bool: cost >= threshold
-    clearance: np.ndarray  # (H + 2, W + 2) m from each cell centre to the nearest blocked one; border blocked
-    clearance_flat: np.ndarray  # the same, raveled, for flat lookups
+    padded: np.ndarray  # (H + 2, W + 2) bool: blocked, with a blocked border (off the costmap is unknown)
     graded: bool  # whether any cell costs between free and the threshold (occupancy then varies)
+    clearance: _Clearance | None = None  # computed around the robot on demand
 
 
 @dataclass
 class _PathView:
     """The global path seen from one local window."""
 
-    distance: np.ndarray  # (H, W) cells from the path's cells in the window
+    cells: cKDTree  # (row, col) of the path's cells in the window
     local_goal: np.ndarray  # (2,) world point
 
 
@@ -234,6 +268,7 @@ class TrajectoryRollout:
         self._max_linear = min(config.max_vel_x, base.max_linear)
         self._max_angular = min(config.max_vel_theta, base.max_angular)
         self._cover = footprint_cover(footprint, config.footprint_cover_spacing)
+        self._circle_reach = np.hypot(self._cover.centres[:, 0], self._cover.centres[:, 1]) + self._cover.radii
         self._costmap_view: _CostmapView | None = None
         self._path_key: tuple[GridGeometry, bytes] | None = None
         self._path_view: _PathView | None = None
@@ -350,13 +385,43 @@ class TrajectoryRollout:
         costmap = Costmap(costmap.geometry, costmap.costs.copy())
         threshold = self._config.lethal_cost_threshold
         blocked = costmap.costs >= threshold
-        # Off the costmap is unknown, so a blocked border: the footprint may not leave the window.
         padded = np.pad(blocked, 1, constant_values=True)
-        clearance = ndimage.distance_transform_edt(~padded, sampling=costmap.geometry.resolution)
         graded = bool(((costmap.costs > 0) & ~blocked).any())
-        clearance = np.asarray(clearance, dtype=float)
-        self._costmap_view = _CostmapView(costmap, blocked, clearance, clearance.ravel(), graded)
+        self._costmap_view = _CostmapView(costmap, blocked, padded, graded)
         return self._costmap_view
+
+    def _clearance(self, view: _CostmapView, gx: np.ndarray, gy: np.ndarray) -> _Clearance:
+        """The clearance over the query points' neighbourhood (grid-frame metres), from the cache when it covers it.
+
+        ``gx``, ``gy`` are the poses. Every lookup lies within the cover's reach of a pose and compares with a
+        distance of at most that reach plus three slacks, so blocked cells farther than the reach plus four
+        slacks (and a cell for rounding) from every pose cannot change a decision: a crop that far around
+        the poses decides as the whole window would. A crop is computed with room for the robot to move
+        on (``_CROP_REUSE`` metres) before the next one is needed.
+        """
+        resolution = view.costmap.geometry.resolution
+        reach = self._cover.reach + resolution * (4.0 * math.sqrt(0.5) + 1.0)
+        height, width = view.padded.shape
+
+        def span(low: float, high: float, margin: float, size: int) -> tuple[int, int]:
+            first = math.floor((low - margin) / resolution) + 1  # +1: the padded grid's border
+            last = math.floor((high + margin) / resolution) + 2
+            return max(first, 0), min(max(last, 1), size)
+
+        rows = span(float(gy.min()), float(gy.max()), reach, height)
+        cols = span(float(gx.min()), float(gx.max()), reach, width)
+        cached = view.clearance
+        if cached is not None and cached.covers(rows, cols):
+            return cached
+        rows = span(float(gy.min()), float(gy.max()), reach + _CROP_REUSE, height)
+        cols = span(float(gx.min()), float(gx.max()), reach + _CROP_REUSE, width)
+        crop = view.padded[rows[0] : rows[1], cols[0] : cols[1]]
+        if crop.size == 0 or not crop.any():
+            values = np.full(crop.shape, np.inf)  # nothing blocked near: everything is clear
+        else:
+            values = np.asarray(ndimage.distance_transform_edt(~crop, sampling=resolution), dtype=float)
+        view.clearance = _Clearance(rows[0], cols[0], values)
+        return view.clearance
 
     def _path(self, plan: np.ndarray, pose: Pose2D, geometry: GridGeometry, view: _CostmapView) -> _PathView | None:
         """Path distance field and local goal, from the plan pruned behind the robot (ROS's prunePlan)."""
@@ -374,11 +439,11 @@ class TrajectoryRollout:
         first = int(np.argmax(inside))
         leaves = np.flatnonzero(~inside[first:])
         last = first + (int(leaves[0]) - 1 if len(leaves) else len(inside) - first - 1)
-        sources = np.ones(geometry.shape, dtype=bool)
-        sources[rows[inside], cols[inside]] = False
-        distance = np.asarray(ndimage.distance_transform_edt(sources), dtype=float)
+        # base_local_planner propagates distances from these cells over the window; only the trajectories'
+        # end cells are read, so the nearest path cell is looked up there (the values an EDT would hold).
+        cells = np.unique(np.column_stack([rows[inside], cols[inside]]), axis=0)
         self._path_key = key
-        self._path_view = _PathView(distance, dense[last].copy())
+        self._path_view = _PathView(cKDTree(cells), dense[last].copy())
         return self._path_view
 
     # ----------------------------------------------------------------------------------- sampling
@@ -450,33 +515,45 @@ class TrajectoryRollout:
         """Whether the footprint at each pose may touch a blocked cell (conservatively); same shape as ``x``."""
         return self._collisions(np.asarray(x, float), np.asarray(y, float), np.asarray(yaw, float), self._view(costmap))
 
-    def _clearance_at(self, gx: np.ndarray, gy: np.ndarray, view: _CostmapView) -> np.ndarray:
-        """Clearance of the cells holding grid-frame points (metres from the origin corner); 0 off the costmap."""
-        height, width = view.clearance.shape
-        scale = 1.0 / view.costmap.geometry.resolution
-        # +1 for the clearance grid's border; truncation is the floor for the points that matter (>= -1 cell),
-        # and everything farther off the map lands on the blocked border after clipping.
-        cols = np.clip((gx * scale + 1.0).astype(np.int64), 0, width - 1)
-        rows = np.clip((gy * scale + 1.0).astype(np.int64), 0, height - 1)
-        return np.asarray(view.clearance_flat[rows * width + cols])
+    @staticmethod
+    def _clearance_at(gx: np.ndarray, gy: np.ndarray, clearance: _Clearance, resolution: float) -> np.ndarray:
+        """Clearance of the cells holding grid-frame points (metres from the origin corner); 0 off the crop."""
+        height, width = clearance.ringed.shape
+        # Index in the ringed crop: +1 for the padded grid's border, +1 for the ring. Truncation is the floor
+        # for every index >= 0; anything farther off lands on the ring (clearance 0) after clipping.
+        rows = np.clip((gy * (1.0 / resolution) + (2 - clearance.row0)).astype(np.int64), 0, height - 1)
+        cols = np.clip((gx * (1.0 / resolution) + (2 - clearance.col0)).astype(np.int64), 0, width - 1)
+        return np.asarray(clearance.ringed_flat[rows * width + cols])
 
     def _collisions(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, view: _CostmapView) -> np.ndarray:
         shape = x.shape
+        hit = np.zeros(x.size, dtype=bool)
+        if x.size == 0:
+            return hit.reshape(shape)
         origin = view.costmap.geometry.origin
+        resolution = view.costmap.geometry.resolution
         c0, s0 = math.cos(origin.yaw), math.sin(origin.yaw)
         dx, dy = x.reshape(-1) - origin.x, y.reshape(-1) - origin.y
         gx, gy = c0 * dx + s0 * dy, -s0 * dx + c0 * dy  # the poses in the grid's frame
         gyaw = yaw.reshape(-1) - origin.yaw
+        clearance = self._clearance(view, gx, gy)
         # A pose's cell centre lies up to half a cell's diagonal from the pose.
-        slack = view.costmap.geometry.resolution * math.sqrt(0.5)
-        centre = self._clearance_at(gx, gy, view)
-        hit = np.zeros(len(gx), dtype=bool)
+        slack = resolution * math.sqrt(0.5)
+        centre = self._clearance_at(gx, gy, clearance, resolution)
         near = np.flatnonzero(centre <= self._cover.circumscribed_radius + slack)  # farther poses are clear
         if len(near):
-            c, s = np.cos(gyaw[near])[:, None], np.sin(gyaw[near])[:, None]
-            ox, oy = self._cover.centres[:, 0][None, :], self._cover.centres[:, 1][None, :]
-            d = self._clearance_at(gx[near][:, None] + c * ox - s * oy, gy[near][:, None] + s * ox + c * oy, view)
-            hit[near] = (d <= self._cover.radii[None, :] + slack).any(axis=1)
+            # A circle can only touch a blocked cell within its offset plus radius of the pose (plus three
+            # slacks for the cells of pose, circle and obstacle): only those (pose, circle) pairs are looked up.
+            reach = self._circle_reach + 3 * slack
+            pose_index, circle = np.nonzero(reach[None, :] >= centre[near][:, None])
+            pose_index = near[pose_index]
+            c, s = np.cos(gyaw[pose_index]), np.sin(gyaw[pose_index])
+            ox, oy = self._cover.centres[circle, 0], self._cover.centres[circle, 1]
+            d = self._clearance_at(
+                gx[pose_index] + c * ox - s * oy, gy[pose_index] + s * ox + c * oy, clearance, resolution
+            )
+            touching = d <= self._cover.radii[circle] + slack
+            hit[pose_index[touching]] = True
         return hit.reshape(shape)
 
     def _occupancy(self, samples: _Samples, view: _CostmapView) -> np.ndarray:
@@ -503,7 +580,7 @@ class TrajectoryRollout:
         invalid |= ~inside
         r, c = np.where(inside, rows, 0), np.where(inside, cols, 0)
         invalid |= view.blocked[r, c]  # unreachable in base_local_planner's map grid
-        path_distance = path_view.distance[r, c]
+        path_distance, _ = path_view.cells.query(np.column_stack([r, c]))
         goal_distance = np.hypot(end[:, 0] - path_view.local_goal[0], end[:, 1] - path_view.local_goal[1])
         cost = (
             cfg.pdist_scale * path_distance

@@ -305,12 +305,13 @@ def _distance_to_footprint(pose: Pose2D, points: np.ndarray) -> np.ndarray:
 def test_the_footprint_check_never_misses_a_touch_and_refuses_only_near_misses_on_a_rotated_grid():
     rng = np.random.default_rng(3)
     rollout = planner()
-    geometry = GridGeometry(120, 120, RESOLUTION, Pose2D(-2.5, -3.5, 0.3))
+    geometry = GridGeometry(200, 200, RESOLUTION, Pose2D(-4.5, -5.5, 0.3))
     slack = RESOLUTION * math.sqrt(0.5)
     bound = float(rollout.cover.radii[1:].max()) + 2 * slack  # how conservative the check may be
+    # A 10 m window with obstacles all over it: the check looks at the poses' neighbourhood only.
     for _ in range(40):
         costs = np.zeros(geometry.shape, dtype=np.uint8)
-        rows, cols = rng.integers(0, 120, 6), rng.integers(0, 120, 6)
+        rows, cols = rng.integers(0, 200, 40), rng.integers(0, 200, 40)
         costs[rows, cols] = LETHAL_OBSTACLE
         costmap = Costmap(geometry, costs)
         centres = geometry.cell_to_world(rows, cols)
@@ -325,7 +326,7 @@ def test_the_footprint_check_never_misses_a_touch_and_refuses_only_near_misses_o
                 inside = geometry.world_to_grid(
                     np.array([[pose.x + dx, pose.y + dy] for dx in (-1.1, 1.1) for dy in (-1.1, 1.1)])
                 )
-                if (inside >= 0).all() and (inside <= 120 * RESOLUTION).all():  # the footprint stays on the map
+                if (inside >= 0).all() and (inside <= 200 * RESOLUTION).all():  # the footprint stays on the map
                     assert not hit
 
 
