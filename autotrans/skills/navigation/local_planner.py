@@ -29,9 +29,10 @@ Differences from ROS, on purpose:
 - The footprint polygon is checked over its whole area, not its outline: it is covered by circles
   (one inscribed circle plus one per ``footprint_cover_spacing`` square of the polygon), and each
   circle is tested against a Euclidean distance transform of the blocked cells (computed over the
-  robot's neighbourhood only, which decides as the whole window would), one lookup per circle and pose. The test is conservative (it may refuse a pose that clears an obstacle by a few
-  centimetres, never accepts one that touches it): a cell counts as under the footprint when its
-  centre is within the circle, allowing half a cell's diagonal for where the pose lies in its cell.
+  robot's neighbourhood only, which decides as the whole window would), one lookup per circle and
+  pose. The test is conservative (it may refuse a pose that clears an obstacle by a few centimetres,
+  never accepts one that touches it): a cell counts as under the footprint when its centre is within
+  the circle, allowing half a cell's diagonal for where the pose lies in its cell.
 - No valid trajectory is always a controller failure, ``valid=False``, also when backing up is clear:
   move_base replans on it, and the back-up motion is offered in the command for an executive that
   wants to drive it.
