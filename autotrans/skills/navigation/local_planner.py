@@ -61,8 +61,6 @@ from autotrans.skills.navigation.grid import Costmap, GridGeometry
 _STRAIGHT_TURN_RATE = 1e-9
 #: Speeds (m/s) and turn rates (rad/s) below this count as standing still.
 _STANDING_STILL = 1e-9
-#: How far (m) the robot may move before the clearance around it is computed again for the same costmap.
-_CROP_REUSE = 0.5
 
 
 @dataclass(frozen=True)
@@ -398,7 +396,7 @@ class TrajectoryRollout:
         distance of at most that reach plus three slacks, so blocked cells farther than the reach plus four
         slacks (and a cell for rounding) from every pose cannot change a decision: a crop that far around
         the poses decides as the whole window would. A crop is computed with room for the robot to move
-        on (``_CROP_REUSE`` metres) before the next one is needed.
+        on by one trajectory's length (``max_vel_x * sim_time``) before the next one is needed.
         """
         resolution = view.costmap.geometry.resolution
         reach = self._cover.reach + resolution * (4.0 * math.sqrt(0.5) + 1.0)
@@ -414,8 +412,9 @@ class TrajectoryRollout:
         cached = view.clearance
         if cached is not None and cached.covers(rows, cols):
             return cached
-        rows = span(float(gy.min()), float(gy.max()), reach + _CROP_REUSE, height)
-        cols = span(float(gx.min()), float(gx.max()), reach + _CROP_REUSE, width)
+        room = reach + self._max_linear * self._config.sim_time
+        rows = span(float(gy.min()), float(gy.max()), room, height)
+        cols = span(float(gx.min()), float(gx.max()), room, width)
         crop = view.padded[rows[0] : rows[1], cols[0] : cols[1]]
         if crop.size == 0 or not crop.any():
             values = np.full(crop.shape, np.inf)  # nothing blocked near: everything is clear
