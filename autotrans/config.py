@@ -767,6 +767,125 @@ class GraspingConfig:
 
 
 @dataclass(frozen=True)
+class AmclConfig:
+    """Localisation on the prior map: an AMCL-style particle filter.
+
+    Sources: ROS amcl (navigation noetic, ``amcl_node.cpp``, ``amcl_laser.cpp``, ``amcl_odom.cpp``,
+    ``pf/pf.c``, ``pf/pf_kdtree.c``); where its code and its ``cfg/AMCL.cfg`` differ, the value the
+    node runs with (REFERENCE.md, "ROS navigation semantics").
+    """
+
+    min_particles: int = param(100, "fewest particles KLD sampling keeps, amcl's min_particles", min=1)
+    max_particles: int = param(
+        5000, "most particles, also the size of the initial set, amcl's max_particles", min=1, max=1_000_000
+    )
+    kld_err: float = param(
+        0.01, "KLD sampling: bound on the error between true and sampled distribution, amcl's kld_err", min=1e-6
+    )
+    kld_z: float = param(
+        0.99,
+        "KLD sampling: the normal quantile of the bound; amcl's kld_z, used as the quantile itself as pf.c does",
+        min=0.0,
+    )
+    kld_bin_xy: float = param(0.5, "KLD and cluster histogram bin side (m), pf_kdtree's hard-coded 0.5", min=1e-3)
+    kld_bin_yaw_deg: float = param(
+        10.0, "KLD and cluster histogram bin in heading (deg), pf_kdtree's hard-coded 10", min=0.1, max=360.0
+    )
+    update_min_d: float = param(
+        0.2, "odometry travel along x or y (m) before the filter updates, amcl's update_min_d", min=0.0
+    )
+    update_min_a: float = param(
+        0.523599, "odometry turn (rad) before the filter updates, amcl's update_min_a (pi/6)", min=0.0
+    )
+    resample_interval: int = param(2, "filter updates between resamplings, amcl's resample_interval", min=1)
+    laser_max_beams: int = param(
+        30, "beams of each scan the sensor model uses, evenly spaced, amcl's laser_max_beams", min=2
+    )
+    laser_z_hit: float = param(0.95, "likelihood field: weight of the Gaussian hit term, amcl's laser_z_hit", min=0.0)
+    laser_z_rand: float = param(
+        0.05, "likelihood field: weight of the uniform random term, amcl's laser_z_rand", min=0.0
+    )
+    laser_sigma_hit: float = param(
+        0.2, "likelihood field: std dev of the hit term (m), amcl's laser_sigma_hit", min=1e-4
+    )
+    laser_likelihood_max_dist: float = param(
+        2.0, "likelihood field: distance to the nearest obstacle is capped here (m), amcl's value", min=0.0
+    )
+    odom_model_type: str = param(
+        "diff",
+        "odometry motion model, amcl's odom_model_type: diff (amcl's default, which uses the variance "
+        "expressions as standard deviations) or diff-corrected (their square roots)",
+        choices=("diff", "diff-corrected"),
+    )
+    odom_alpha1: float = param(0.2, "rotation noise from rotation, amcl's odom_alpha1", min=0.0)
+    odom_alpha2: float = param(0.2, "rotation noise from translation, amcl's odom_alpha2", min=0.0)
+    odom_alpha3: float = param(0.2, "translation noise from translation, amcl's odom_alpha3", min=0.0)
+    odom_alpha4: float = param(0.2, "translation noise from rotation, amcl's odom_alpha4", min=0.0)
+    odom_min_bearing_travel: float = param(
+        0.01,
+        "below this odometry travel (m) the motion counts as a turn in place (no bearing), amcl_odom.cpp's 0.01",
+        min=0.0,
+    )
+    recovery_alpha_slow: float = param(
+        0.001,
+        "decay of the slow average of the measurement likelihood, amcl's recovery_alpha_slow (the node's code "
+        "default; the .cfg says 0 = off)",
+        min=0.0,
+        max=1.0,
+    )
+    recovery_alpha_fast: float = param(
+        0.1, "decay of the fast average of the measurement likelihood, amcl's recovery_alpha_fast", min=0.0, max=1.0
+    )
+    recovery_reset_averages: bool = param(
+        False,
+        "restart both likelihood averages after random particles were drawn, as amcl's pf.c does; ours: off, as "
+        "Thrun's Augmented MCL, since after the restart a kidnapped filter that settles on a wrong hypothesis "
+        "never draws random particles again",
+    )
+
+
+@dataclass(frozen=True)
+class CloudToScanConfig:
+    """A camera cloud flattened to a planar scan, as ROS pointcloud_to_laserscan does.
+
+    Sources: pointcloud_to_laserscan (ROS 1 nodelet and ROS 2 node, the same parameters); the height
+    band's lower edge from the D415 noise model (camera.*) and the fixed cameras' placement (robot.*).
+    """
+
+    band_min_height: float = param(
+        0.05,
+        "lowest point kept (m above the floor), pointcloud_to_laserscan's min_height; ours: over 6 sigma of the "
+        "floor's height noise where the fixed cameras see it farthest (under 8 mm with the realistic profile's "
+        "3x D415 floor), half a 10 cm can's height",
+        min=0.0,
+    )
+    band_max_height: float = param(
+        2.0, "highest point kept (m), pointcloud_to_laserscan's max_height; ours: costmap_2d's max_obstacle_height"
+    )
+    band_min_range: float = param(
+        0.0,
+        "nearest point kept, horizontal distance from the base origin (m), pointcloud_to_laserscan's range_min",
+        min=0.0,
+    )
+    band_max_range: float = param(
+        4.0,
+        "farthest point kept (m); pointcloud_to_laserscan's range_max is unbounded, ours: the D415's useful depth",
+        min=0.0,
+    )
+    bin_angle_min: float = param(-3.141593, "first bin's angle (rad), pointcloud_to_laserscan's angle_min (-pi)")
+    bin_angle_max: float = param(3.141593, "last bin's angle (rad), pointcloud_to_laserscan's angle_max (pi)")
+    bin_angle_increment: float = param(
+        0.0174533, "bin width (rad), pointcloud_to_laserscan's angle_increment (1 deg)", min=1e-5
+    )
+    use_inf: bool = param(True, "empty bins are +inf, else band_max_range + inf_epsilon; pointcloud_to_laserscan's")
+    inf_epsilon: float = param(
+        1.0,
+        "with use_inf false, empty bins are this far beyond band_max_range (m), pointcloud_to_laserscan's",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -786,3 +905,5 @@ class Config:
     camera: CameraConfig = section(CameraConfig)
     scene: SceneConfig = section(SceneConfig)
     disturbances: DisturbanceConfig = section(DisturbanceConfig)
+    amcl: AmclConfig = section(AmclConfig)
+    cloud_to_scan: CloudToScanConfig = section(CloudToScanConfig)
