@@ -134,6 +134,79 @@ class Cluster:
     covariance: np.ndarray
 
 
+def histogram_bins(poses: np.ndarray, config: AmclConfig) -> tuple[np.ndarray, int, int]:
+    """pf_kdtree's histogram: one integer per pose naming its bin of kld_bin_xy x kld_bin_xy x kld_bin_yaw_deg.
+
+    Returns:
+        The (N,) bin codes, and (span_y, yaw_bins) to decode a code into (kx, ky, kyaw):
+        ``code = (kx * span_y + ky) * yaw_bins + kyaw``, kx and ky counted from one bin before the smallest.
+    """
+    # The float slack keeps 360 / 10 from rounding up to 37 bins.
+    yaw_bins = math.ceil(360.0 / config.kld_bin_yaw_deg - 1e-9)
+    kx = np.floor(poses[:, 0] / config.kld_bin_xy).astype(np.int64)
+    ky = np.floor(poses[:, 1] / config.kld_bin_xy).astype(np.int64)
+    kyaw = np.floor((poses[:, 2] + math.pi) / math.radians(config.kld_bin_yaw_deg)).astype(np.int64)
+    kyaw = np.clip(kyaw, 0, yaw_bins - 1)
+    # Offsets of one bin leave room for the neighbours of the outermost bins.
+    x0, y0 = int(kx.min()) - 1, int(ky.min()) - 1
+    span_y = int(ky.max()) - y0 + 2
+    return ((kx - x0) * span_y + (ky - y0)) * yaw_bins + kyaw, span_y, yaw_bins
+
+
+def cluster_particles(poses: np.ndarray, weights: np.ndarray, config: AmclConfig) -> list[Cluster]:
+    """Clusters of a weighted particle set, heaviest first: pf_kdtree's, occupied bins that touch (26-connected).
+
+    Args:
+        poses: (N, 3) particle poses, N >= 1.
+        weights: (N,) their weights, summing to one.
+        config: the histogram's bin sizes.
+    """
+    codes, span_y, yaw_bins = histogram_bins(poses, config)
+    bins, member = np.unique(codes, return_inverse=True)
+    kyaw = bins % yaw_bins
+    ky = (bins // yaw_bins) % span_y
+    kx = bins // (yaw_bins * span_y)
+    sources, targets = [], []
+    for ox in (-1, 0, 1):
+        for oy in (-1, 0, 1):
+            for oyaw in (-1, 0, 1):
+                if ox == oy == oyaw == 0:
+                    continue
+                # Heading wraps around: the bins on either side of +-pi touch.
+                neighbour = ((kx + ox) * span_y + (ky + oy)) * yaw_bins + (kyaw + oyaw) % yaw_bins
+                at = np.minimum(np.searchsorted(bins, neighbour), len(bins) - 1)
+                found = bins[at] == neighbour
+                sources.append(np.flatnonzero(found))
+                targets.append(at[found])
+    source, target = np.concatenate(sources), np.concatenate(targets)
+    adjacency = coo_matrix((np.ones(len(source)), (source, target)), shape=(len(bins), len(bins)))
+    _, bin_label = connected_components(adjacency, directed=False)
+    label = bin_label[member]
+    labels = int(label.max()) + 1
+    total = np.bincount(label, weights, labels)
+    count = np.bincount(label, minlength=labels)
+
+    def weighted_mean(values: np.ndarray) -> np.ndarray:
+        return np.asarray(np.bincount(label, weights * values, labels) / np.where(total > 0.0, total, 1.0))
+
+    x, y, yaw = poses[:, 0], poses[:, 1], poses[:, 2]
+    mx, my = weighted_mean(x), weighted_mean(y)
+    cos_mean, sin_mean = weighted_mean(np.cos(yaw)), weighted_mean(np.sin(yaw))
+    dx, dy = x - mx[label], y - my[label]
+    var_x, var_y, cov_xy = weighted_mean(dx * dx), weighted_mean(dy * dy), weighted_mean(dx * dy)
+    resultant = np.hypot(cos_mean, sin_mean)
+    with np.errstate(divide="ignore"):
+        var_yaw = -2.0 * np.log(resultant)  # headings that cancel out: infinite
+    result = []
+    for index in np.argsort(-total, kind="stable"):
+        cov = np.zeros((3, 3))
+        cov[0, 0], cov[1, 1], cov[2, 2] = var_x[index], var_y[index], max(float(var_yaw[index]), 0.0)
+        cov[0, 1] = cov[1, 0] = cov_xy[index]
+        mean = Pose2D(float(mx[index]), float(my[index]), wrap_angle(math.atan2(sin_mean[index], cos_mean[index])))
+        result.append(Cluster(weight=float(total[index]), count=int(count[index]), mean=mean, covariance=cov))
+    return result
+
+
 class LikelihoodField:
     """amcl's likelihood field of a map: per cell, exp(-z^2 / 2 sigma^2) for z the capped distance to an obstacle.
 
@@ -196,7 +269,6 @@ class ParticleFilter:
         origin = grid.geometry.origin
         self._origin = origin
         self._map_in_grid = origin.inverse()
-        self._yaw_bins = math.ceil(360.0 / config.kld_bin_yaw_deg - 1e-9)
         self._poses = np.zeros((0, 3))
         self._weights = np.zeros(0)
         self._w_slow = 0.0
@@ -367,7 +439,7 @@ class ParticleFilter:
             start = self.rng.uniform(0.0, 1.0 / draws) if draws else 0.0
             picks = np.searchsorted(cumulative, start + np.arange(draws) / max(draws, 1), side="right")
             poses = np.concatenate([self._poses[np.minimum(picks, len(cumulative) - 1)], self._random_poses(n_random)])
-            needed = kld_limit(len(np.unique(self._bin_codes(poses)[0])), config)
+            needed = kld_limit(len(np.unique(histogram_bins(poses, config)[0])), config)
             if count >= needed or count >= config.max_particles:
                 break
             count = needed
@@ -397,75 +469,11 @@ class ParticleFilter:
 
     # -- the estimate -----------------------------------------------------------------------------------
 
-    def _bin_codes(self, poses: np.ndarray) -> tuple[np.ndarray, tuple[int, int, int, int]]:
-        """One integer per particle naming its histogram bin, and (x0, y0, span_y, yaw bins) to decode it."""
-        kx = np.floor(poses[:, 0] / self.config.kld_bin_xy).astype(np.int64)
-        ky = np.floor(poses[:, 1] / self.config.kld_bin_xy).astype(np.int64)
-        kyaw = np.floor((poses[:, 2] + math.pi) / math.radians(self.config.kld_bin_yaw_deg)).astype(np.int64)
-        kyaw = np.clip(kyaw, 0, self._yaw_bins - 1)
-        # Offsets of one bin leave room for the neighbours of the outermost bins.
-        x0, y0 = int(kx.min()) - 1, int(ky.min()) - 1
-        span_y = int(ky.max()) - y0 + 2
-        codes = ((kx - x0) * span_y + (ky - y0)) * self._yaw_bins + kyaw
-        return codes, (x0, y0, span_y, self._yaw_bins)
-
     def clusters(self) -> list[Cluster]:
-        """The particle set's clusters, heaviest first (pf_kdtree's: occupied bins that touch, 26-connected)."""
-        if self._clusters is not None:
-            return self._clusters
-        poses, weights = self._poses, self._weights
-        codes, (_x0, _y0, span_y, yaw_bins) = self._bin_codes(poses)
-        bins, member = np.unique(codes, return_inverse=True)
-        kyaw = bins % yaw_bins
-        ky = (bins // yaw_bins) % span_y
-        kx = bins // (yaw_bins * span_y)
-        sources, targets = [], []
-        for ox in (-1, 0, 1):
-            for oy in (-1, 0, 1):
-                for oyaw in (-1, 0, 1):
-                    if ox == oy == oyaw == 0:
-                        continue
-                    # Heading wraps around: the bins on either side of +-pi touch.
-                    neighbour = ((kx + ox) * span_y + (ky + oy)) * yaw_bins + (kyaw + oyaw) % yaw_bins
-                    at = np.minimum(np.searchsorted(bins, neighbour), len(bins) - 1)
-                    found = bins[at] == neighbour
-                    sources.append(np.flatnonzero(found))
-                    targets.append(at[found])
-        source, target = np.concatenate(sources), np.concatenate(targets)
-        adjacency = coo_matrix((np.ones(len(source)), (source, target)), shape=(len(bins), len(bins)))
-        _, bin_label = connected_components(adjacency, directed=False)
-        label = bin_label[member]
-        labels = int(label.max()) + 1
-        total = np.bincount(label, weights, labels)
-        count = np.bincount(label, minlength=labels)
-        result = []
-        for index in np.argsort(-total, kind="stable"):
-            inside = label == index
-            w = weights[inside]
-            cluster_weight = float(total[index])
-            if cluster_weight <= 0.0:
-                w = np.full(int(count[index]), 1.0)
-                cluster_weight = float(len(w))
-            w = w / w.sum()
-            x, y, yaw = poses[inside, 0], poses[inside, 1], poses[inside, 2]
-            mx, my = float(w @ x), float(w @ y)
-            cos_mean, sin_mean = float(w @ np.cos(yaw)), float(w @ np.sin(yaw))
-            cov = np.zeros((3, 3))
-            dx, dy = x - mx, y - my
-            cov[0, 0], cov[1, 1] = float(w @ (dx * dx)), float(w @ (dy * dy))
-            cov[0, 1] = cov[1, 0] = float(w @ (dx * dy))
-            resultant = math.hypot(cos_mean, sin_mean)
-            cov[2, 2] = -2.0 * math.log(resultant) if resultant > 0.0 else math.inf
-            result.append(
-                Cluster(
-                    weight=float(total[index]),
-                    count=int(count[index]),
-                    mean=Pose2D(mx, my, wrap_angle(math.atan2(sin_mean, cos_mean))),
-                    covariance=cov,
-                )
-            )
-        self._clusters = result
-        return result
+        """The particle set's clusters, heaviest first (see :func:`cluster_particles`)."""
+        if self._clusters is None:
+            self._clusters = cluster_particles(self._poses, self._weights, self.config)
+        return self._clusters
 
     def estimate(self) -> tuple[Pose2D, np.ndarray]:
         """The pose estimate and its (3, 3) covariance: the heaviest cluster's (amcl's published pose).

@@ -8,7 +8,7 @@ import pytest
 
 from autotrans.config import AmclConfig, Config
 from autotrans.interfaces import LaserScan, Pose2D, wrap_angle
-from autotrans.skills.navigation.amcl import ParticleFilter, kld_limit, sample_odometry_motion
+from autotrans.skills.navigation.amcl import ParticleFilter, cluster_particles, kld_limit, sample_odometry_motion
 from autotrans.skills.navigation.grid import GridGeometry, OccupancyGrid
 
 RESOLUTION = 0.05
@@ -245,22 +245,24 @@ def test_the_same_rng_gives_the_same_filter():
     assert np.array_equal(once(), once())
 
 
-def test_clusters_split_separate_hypotheses_and_the_heaviest_is_the_estimate():
-    pf = ParticleFilter(room_map(), Config().amcl, np.random.default_rng(0))
-    pf.initialise(Pose2D(2.0, 2.0, 0.0), np.diag([0.0, 0.0, 0.0]))
-    # Two tight groups far apart; the heading group straddles +-pi, which must stay one cluster.
+def test_clusters_split_separate_hypotheses_heaviest_first():
+    # Two tight groups far apart; the second's headings straddle +-pi, which must stay one cluster.
     rng = np.random.default_rng(1)
     a = np.column_stack([rng.normal(2.0, 0.05, 300), rng.normal(2.0, 0.05, 300), rng.normal(0.1, 0.02, 300)])
     b = np.column_stack([rng.normal(7.0, 0.05, 700), rng.normal(5.0, 0.05, 700), rng.normal(math.pi, 0.05, 700)])
     b[:, 2] = (b[:, 2] + math.pi) % (2 * math.pi) - math.pi
-    pf._start(np.concatenate([a, b]))
-    clusters = pf.clusters()
+    assert (b[:, 2] > 3.0).any() and (b[:, 2] < -3.0).any()
+    poses = np.concatenate([a, b])
+    clusters = cluster_particles(poses, np.full(1000, 1e-3), AmclConfig())
     assert [c.count for c in clusters] == [700, 300]
     assert clusters[0].weight == pytest.approx(0.7)
-    mean, covariance = pf.estimate()
+    mean, covariance = clusters[0].mean, clusters[0].covariance
     assert mean.distance_to(Pose2D(7.0, 5.0)) < 0.02 and abs(wrap_angle(mean.yaw - math.pi)) < 0.02
     assert math.sqrt(covariance[0, 0]) == pytest.approx(0.05, rel=0.2)
     assert math.sqrt(covariance[2, 2]) == pytest.approx(0.05, rel=0.2)
+    # Weights decide which is heaviest.
+    weights = np.concatenate([np.full(300, 0.8 / 300), np.full(700, 0.2 / 700)])
+    assert [c.count for c in cluster_particles(poses, weights, AmclConfig())] == [300, 700]
 
 
 def test_bad_initial_covariance_and_use_before_initialising_are_refused():
@@ -275,3 +277,26 @@ def test_bad_initial_covariance_and_use_before_initialising_are_refused():
         ParticleFilter(
             room_map(), dataclasses.replace(AmclConfig(), min_particles=10, max_particles=5), np.random.default_rng(0)
         )
+
+
+@pytest.mark.parametrize("reset", [False, True])
+def test_the_likelihood_averages_restart_after_random_particles_only_with_pf_cs_reset(reset):
+    config = dataclasses.replace(Config().amcl, recovery_reset_averages=reset)
+    rng = np.random.default_rng(7)
+    truth = Pose2D(2.0, 2.0, 0.0)
+    pf = ParticleFilter(room_map(), config, np.random.default_rng(3))
+    pf.initialise(truth, np.diag([0.05**2, 0.05**2, 0.03**2]))
+    drive = Drive(truth, rng)
+    run(pf, drive, 5.0, rng)
+    drive.true = Pose2D(7.2, 4.2, 2.5)
+    drive.target = 4
+    for _ in range(200):
+        drive.step()
+        if pf.update(drive.odom, cast(drive.true, rng), LIDAR_IN_BASE) and pf.random_particles:
+            break
+    assert pf.random_particles > 0
+    w_slow, w_fast = pf.likelihood_averages
+    if reset:
+        assert w_slow == w_fast == 0.0
+    else:
+        assert w_slow > w_fast > 0.0
