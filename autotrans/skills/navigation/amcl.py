@@ -14,12 +14,16 @@ What runs, and where it follows ROS amcl (navigation noetic) or departs from it:
   the beam end's distance z to the nearest occupied map cell (scipy's exact EDT, capped at
   ``laser_likelihood_max_dist``; off the map counts as the cap) gives ``pz = z_hit exp(-z^2 / 2 sigma^2) +
   z_rand / range_max`` and a particle's weight is multiplied by ``1 + sum(pz^3)``. Occupied cells are those at
-  100, free cells those at 0 (amcl's ``convertMap``).
+  100, free cells those at 0 (amcl's ``convertMap``). As in amcl, a beam that ends inside a filled obstacle
+  counts as a hit, so the map should hold surfaces, as a lidar maps them, not filled solids.
 - **Recovery** (``pf.c``): slow and fast averages of the measurement likelihood; at resampling each particle
-  is a random pose in a free cell with probability ``max(0, 1 - w_fast / w_slow)``, and the averages restart
-  after random particles were drawn. *Departure:* the average is the likelihood of the scan under the
-  weighted set, ``sum(w_i p_i)``; pf.c divides that by the particle count, so its averages jump whenever KLD
-  sampling changes the count. Random particles lie anywhere in their free cell (pf.c: at its centre).
+  is a random pose in a free cell with probability ``max(0, 1 - w_fast / w_slow)``. *Departures:* pf.c restarts
+  both averages whenever it drew random particles, after which a kidnapped filter that settles on any wrong
+  hypothesis better than the random set never draws again (it does so in this module's tests); that restart is
+  ``recovery_reset_averages``, off by default, which leaves Thrun's Augmented MCL. The average is the scan's
+  likelihood under the weighted set, ``sum(w_i p_i)``; pf.c divides it by the particle count, so its averages
+  jump whenever KLD sampling changes the count. Random particles lie anywhere in their free cell (pf.c: at its
+  centre).
 - **Resampling and KLD** (``pf.c``, ``pf_kdtree.c``): the set is drawn by low-variance (systematic) resampling,
   and its size is the smallest n with ``n >= kld_limit(k)``, k the bins of 0.5 m x 0.5 m x 10 deg the drawn set
   occupies (``kld_limit`` is Fox's bound with ``kld_z`` used as the quantile, as pf.c does), found by redrawing
