@@ -15,7 +15,7 @@ The map: assets/maps/dock.yaml when it exists; otherwise the dock world's obstac
 0.05 m as a map built from this lidar would hold them: only those that reach the lidar's height (kerbs
 lower than the scan plane are left out), their outlines occupied and their insides unknown.
 
-Run: python benchmarks/bench_localisation.py [--seed 0] [--repeats 200] [--no-drive]
+Run: python benchmarks/bench_localisation.py [--seeds 0 1 2] [--repeats 200]   (--seeds with no seed: time only)
 Prints a table and writes benchmarks/results/bench_localisation.json.
 """
 
@@ -100,8 +100,8 @@ def bench_update(grid: OccupancyGrid, scan: LaserScan, lidar: Pose2D, count: int
     return {"particles": count, "median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95))}
 
 
-def bench_drive(config: Config, seed: int, grid: OccupancyGrid) -> dict[str, object]:
-    """Drive the route with the filter running; errors against the true pose at every scan."""
+def bench_drive(config: Config, seed: int, grid: OccupancyGrid) -> tuple[list[float], list[float], dict[str, float]]:
+    """Drive the route with the filter running: position (m) and heading (deg) errors at every scan, and a summary."""
     lidar = Pose2D(config.robot.lidar_position[0], config.robot.lidar_position[1], 0.0)
     with open_session(config, seed, world="dock", object_set="tools") as session:
         robot, world = session.robot, session.world
@@ -137,37 +137,46 @@ def bench_drive(config: Config, seed: int, grid: OccupancyGrid) -> dict[str, obj
         odom_error = robot.odometry.pose()  # odometry's own error at the end, for comparison
         start = session.scene.start
         odom_in_map = start.compose(odom_error)
-        return {
-            "seed": seed,
-            "simulated_s": period / config.engine.tick_rate_hz,
-            "travelled_m": travelled,
-            "scans": len(position),
-            "filter_updates": len(update_ms),
-            "position_median_m": statistics.median(position),
-            "position_p95_m": float(np.percentile(position, 95)),
-            "position_max_m": max(position),
-            "heading_median_deg": statistics.median(heading),
-            "heading_p95_deg": float(np.percentile(heading, 95)),
-            "heading_max_deg": max(heading),
-            "odometry_only_final_error_m": odom_in_map.distance_to(robot.base_pose()),
-            "update_median_ms": statistics.median(update_ms),
-            "update_p95_ms": float(np.percentile(update_ms, 95)),
-            "particles_median": statistics.median(counts),
-            "particles_max": max(counts),
-        }
+        return (
+            position,
+            heading,
+            {
+                "seed": seed,
+                "simulated_s": period / config.engine.tick_rate_hz,
+                "travelled_m": travelled,
+                "scans": len(position),
+                "filter_updates": len(update_ms),
+                "position_median_m": statistics.median(position),
+                "position_p95_m": float(np.percentile(position, 95)),
+                "position_max_m": max(position),
+                "heading_median_deg": statistics.median(heading),
+                "heading_p95_deg": float(np.percentile(heading, 95)),
+                "heading_max_deg": max(heading),
+                "odometry_only_final_error_m": odom_in_map.distance_to(robot.base_pose()),
+                "update_median_ms": statistics.median(update_ms),
+                "update_p95_ms": float(np.percentile(update_ms, 95)),
+                "particles_median": statistics.median(counts),
+                "particles_max": max(counts),
+            },
+        )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0, help="world seed (noise, odometry errors) and filter seed")
+    parser.add_argument(
+        "--seeds",
+        type=int,
+        nargs="*",
+        default=[0, 1, 2],
+        help="world seeds (noise, odometry errors; also the filter's)",
+    )
     parser.add_argument("--repeats", type=int, default=200, help="updates timed per particle count")
-    parser.add_argument("--no-drive", action="store_true", help="time the update only")
     args = parser.parse_args()
     config = Config()
     spec = load_world("dock")
     grid, source = dock_map(spec, config.robot.lidar_position[2])
     lidar = Pose2D(config.robot.lidar_position[0], config.robot.lidar_position[1], 0.0)
-    with open_session(config, args.seed, world="dock", object_set="tools") as session:
+    with open_session(config, 0, world="dock", object_set="tools") as session:
         assert session.robot.lidar is not None
         scan = session.robot.lidar.scan()
     print(f"map: {source} ({grid.geometry.width} x {grid.geometry.height} cells at {grid.geometry.resolution} m)")
@@ -184,27 +193,46 @@ def main() -> None:
         "update": timings,
         "update_target_ms_at_500": TARGET_UPDATE_MS,
     }
-    if not args.no_drive:
-        drive = bench_drive(config, args.seed, grid)
-        data["drive"] = drive
+    if args.seeds:
+        rows, all_position, all_heading = [], [], []
+        for seed in args.seeds:
+            position, heading, row = bench_drive(config, seed, grid)
+            rows.append(row)
+            all_position += position
+            all_heading += heading
+        pooled = {
+            "position_median_m": statistics.median(all_position),
+            "position_p95_m": float(np.percentile(all_position, 95)),
+            "heading_median_deg": statistics.median(all_heading),
+            "heading_p95_deg": float(np.percentile(all_heading, 95)),
+        }
+        data["drive"] = rows
+        data["drive_pooled"] = pooled
         data["drive_targets"] = {"position_median_m": TARGET_POSITION_M, "heading_median_deg": TARGET_HEADING_DEG}
+        first = rows[0]
+        scan_period = SCAN_PERIODS / config.engine.tick_rate_hz
         print(
-            f"\ndriving the dock loop, profile {config.disturbances.profile}: {drive['travelled_m']:.1f} m in "
-            f"{drive['simulated_s']:.0f} s simulated, {drive['scans']} scans, {drive['filter_updates']} filter updates"
-        )
-        print(f"{'error':>10} {'median':>8} {'p95':>8} {'max':>8} {'target (median)':>16}")
-        print(
-            f"{'position':>10} {drive['position_median_m']:>7.3f}m {drive['position_p95_m']:>7.3f}m "
-            f"{drive['position_max_m']:>7.3f}m {TARGET_POSITION_M:>15.2f}m"
+            f"\ndriving the dock loop, profile {config.disturbances.profile}: {first['travelled_m']:.1f} m in "
+            f"{first['simulated_s']:.0f} s simulated per seed, a scan every {scan_period:g} s"
         )
         print(
-            f"{'heading':>10} {drive['heading_median_deg']:>6.2f}deg {drive['heading_p95_deg']:>6.2f}deg "
-            f"{drive['heading_max_deg']:>6.2f}deg {TARGET_HEADING_DEG:>13.1f}deg"
+            f"{'seed':>6} {'pos med':>8} {'pos p95':>8} {'pos max':>8} {'yaw med':>8} {'yaw p95':>8} {'yaw max':>8} "
+            f"{'odom end':>9} {'upd ms':>7} {'particles':>10}"
+        )
+        for row in rows:
+            print(
+                f"{row['seed']:>6} {row['position_median_m']:>7.3f}m {row['position_p95_m']:>7.3f}m "
+                f"{row['position_max_m']:>7.3f}m {row['heading_median_deg']:>6.2f}dg {row['heading_p95_deg']:>6.2f}dg "
+                f"{row['heading_max_deg']:>6.2f}dg {row['odometry_only_final_error_m']:>8.2f}m "
+                f"{row['update_median_ms']:>7.2f} {row['particles_median']:>5.0f}/{row['particles_max']:<4.0f}"
+            )
+        print(
+            f"{'all':>6} {pooled['position_median_m']:>7.3f}m {pooled['position_p95_m']:>7.3f}m {'':>8} "
+            f"{pooled['heading_median_deg']:>6.2f}dg {pooled['heading_p95_deg']:>6.2f}dg"
         )
         print(
-            f"odometry alone ends {drive['odometry_only_final_error_m']:.2f} m off; filter updates "
-            f"{drive['update_median_ms']:.2f} ms median ({drive['update_p95_ms']:.2f} p95) with "
-            f"{drive['particles_median']} particles median ({drive['particles_max']} max)"
+            f"targets: median position <= {TARGET_POSITION_M} m, median heading <= {TARGET_HEADING_DEG} deg; "
+            "odom end: odometry's own error at the end of the loop; particles: median/max"
         )
     report.write("bench_localisation", data)
 
