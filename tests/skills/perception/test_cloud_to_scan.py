@@ -35,9 +35,10 @@ def test_each_bin_keeps_its_nearest_point_and_empty_bins_are_inf():
     assert scan.ranges[bin_of(math.radians(170.3), config)] == pytest.approx(1.0)
     seen = np.isfinite(scan.ranges)
     assert seen.sum() == 3 and np.isposinf(scan.ranges[~seen]).all()
-    # The bin's angle is the bearing of its points: binning round-trips.
-    for index in np.flatnonzero(seen):
-        assert scan.angles[index] <= math.radians({1.5: 10.7, 3.0: -45.5, 1.0: 170.3}[round(scan.ranges[index], 1)])
+    # Each seen bin [angle, angle + increment) holds the bearing of the point it kept.
+    for bearing in (10.7, -45.5, 170.3):
+        angle = scan.angles[bin_of(math.radians(bearing), config)]
+        assert angle <= math.radians(bearing) < angle + scan.angle_increment
 
 
 def test_the_height_band_drops_floor_and_overhead_points():
