@@ -767,6 +767,103 @@ class GraspingConfig:
 
 
 @dataclass(frozen=True)
+class MoveBaseConfig:
+    """The navigation executive (move_base's state machine, autotrans.skills.navigation.executive).
+
+    Sources: move_base's parameters (move_base/src/move_base.cpp, cfg/MoveBase.cfg, noetic) and
+    RotateRecovery's (rotate_recovery/src/rotate_recovery.cpp); the blocked-path replanning is Nav2's
+    idea (its tree replans); the rest is ours, each said so.
+    """
+
+    planner_patience_s: float = param(
+        5.0,
+        "simulated seconds the planner may keep failing before recoveries start (move_base planner_patience)",
+        min=0.0,
+    )
+    controller_patience_s: float = param(
+        15.0,
+        "simulated seconds without a valid command before recoveries start (move_base controller_patience, "
+        "its code default)",
+        min=0.0,
+    )
+    planner_retry_period_s: float = param(
+        0.5,
+        "simulated seconds between planning attempts while planning fails; ours: move_base retries at once "
+        "(planner_frequency 0), but a deterministic planner on an unchanged costmap answers the same",
+        min=0.0,
+    )
+    recovery_behavior_enabled: bool = param(True, "run recovery behaviours before aborting (move_base)")
+    clearing_rotation_allowed: bool = param(True, "the recoveries include rotating in place (move_base)")
+    oscillation_timeout_s: float = param(
+        0.0, "recover when the robot has not moved oscillation_distance in this time; 0 = off (move_base)", min=0.0
+    )
+    oscillation_distance: float = param(
+        0.5, "how far the robot must move to count as not oscillating (m; move_base)", min=0.0
+    )
+    replan_on_blocked_path: bool = param(
+        True, "plan anew when the path ahead runs into an obstacle of the local costmap; ours, as Nav2 replans"
+    )
+    blocked_path_lookahead: float = param(
+        2.5,
+        "how far along the path the blocked-path check looks (m); ours: costmap_2d's obstacle_range, how far "
+        "obstacles are marked",
+        min=0.0,
+    )
+    rotate_min_speed: float = param(
+        0.4,
+        "slowest in-place rotation of the rotate recovery (rad/s; base_local_planner min_in_place_vel_theta)",
+        min=0.0,
+    )
+    rotate_yaw_tolerance: float = param(
+        0.10, "heading tolerance that ends the rotate recovery (rad; base_local_planner yaw_goal_tolerance)", min=1e-4
+    )
+    rotate_check_step: float = param(
+        0.017, "heading step of the rotate recovery's collision check (rad; rotate_recovery sim_granularity)", min=1e-4
+    )
+    rotate_timeout_s: float = param(
+        30.0,
+        "simulated seconds after which a rotate recovery that cannot finish gives up; ours (ROS has none)",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
+class NavigationStackConfig:
+    """How the navigation stack is put together on the robot (autotrans.skills.navigation.navigation_stack).
+
+    Sources: amcl's initial pose covariance, costmap_2d's update rate and obstacle-layer default,
+    the paper's two fixed cameras; the map path and the camera rate are ours.
+    """
+
+    map_file: str = param(
+        "maps/dock.yaml",
+        "the prior map (map_server YAML); a path that does not exist as given is looked up in the package's "
+        "assets (assets/maps/dock.yaml is written by autotrans map build)",
+    )
+    initial_sigma_xy: float = param(
+        0.5, "standard deviation of the initial pose in x and y (m); amcl's initial_cov_xx = 0.5 * 0.5", min=0.0
+    )
+    initial_sigma_yaw: float = param(
+        0.2618, "standard deviation of the initial heading (rad); amcl's initial_cov_aa = (pi/12)^2", min=0.0
+    )
+    local_costmap_rate_hz: float = param(
+        5.0, "how often the local costmap takes the sensors' observations (Hz; costmap_2d update_frequency)", min=0.1
+    )
+    camera_scan_rate_hz: float = param(
+        5.0,
+        "how often the fixed cameras' clouds become scans for the local costmap and the readjust (Hz); ours: one "
+        "rendering per camera per costmap update",
+        min=0.1,
+    )
+    camera_scan_sources: tuple[str, ...] = param(
+        ("left", "right"), "the fixed cameras whose clouds become scans, left first (the paper's mu_l, mu_r)"
+    )
+    clear_along_no_return: bool = param(
+        False, "beams with no return clear the local costmap to their range limit (costmap_2d inf_is_valid, false)"
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -786,3 +883,5 @@ class Config:
     camera: CameraConfig = section(CameraConfig)
     scene: SceneConfig = section(SceneConfig)
     disturbances: DisturbanceConfig = section(DisturbanceConfig)
+    move_base: MoveBaseConfig = section(MoveBaseConfig)
+    navigation: NavigationStackConfig = section(NavigationStackConfig)

@@ -30,6 +30,7 @@ import py_trees
 from py_trees.common import Access, Status
 
 from autotrans.behaviours.ports import ROOT_SCOPE, Binding, Literal, Port, PortError, Ref, Scope
+from autotrans.behaviours.resources import Navigation as Navigation  # re-exported for the engine
 from autotrans.behaviours.resources import RunResources as RunResources  # re-exported for the engine
 
 

@@ -119,7 +119,7 @@ class LongRunningAction(ReportsErrors, Action):
     ``NONE``, ``INVALID_INPUT`` and ``TIMEOUT``) and declare ``PORTS = (..., *long_running_ports())``.
     """
 
-    REQUIRES = ("clock",)
+    REQUIRES: ClassVar[tuple[str, ...]] = ("clock",)
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)

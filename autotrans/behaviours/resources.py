@@ -10,11 +10,59 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from autotrans.config import Config
-from autotrans.interfaces import Clock, Robot
+from autotrans.interfaces import Clock, Pose2D, Robot
 from autotrans.randomness import RandomStreams
+
+if TYPE_CHECKING:
+    from autotrans.skills.navigation.executive import NavigationError, NavigationStatus, PlanReason
+    from autotrans.skills.navigation.navigation_stack import ReadjustState
+
+
+class Navigation(Protocol):
+    """The navigation stack as nodes drive it (``autotrans.skills.navigation.navigation_stack.NavigationStack``)."""
+
+    def start(self, goal: Pose2D) -> None:
+        """Drive to ``goal`` (map frame), replacing any goal or readjust in progress."""
+        ...
+
+    def status(self) -> NavigationStatus:
+        """The goal's status."""
+        ...
+
+    def cancel(self) -> None:
+        """Give up the goal in progress and stop the base."""
+        ...
+
+    def pose(self) -> Pose2D:
+        """The robot's pose estimate (map frame)."""
+        ...
+
+    def plans(self) -> int:
+        """How many plans the current goal has needed."""
+        ...
+
+    def plan_reasons(self) -> tuple[PlanReason, ...]:
+        """Why each plan of the current goal was made."""
+        ...
+
+    def error(self) -> tuple[NavigationError, str]:
+        """Why the goal was aborted (NONE when it was not) and the executive's last message."""
+        ...
+
+    def start_readjust(self, target: str) -> None:
+        """Readjust the base toward ``target`` ("objects" or "bin") as the fixed cameras see it."""
+        ...
+
+    def readjust_state(self) -> ReadjustState:
+        """How the readjust stands."""
+        ...
+
+    def cancel_readjust(self) -> None:
+        """Stop a readjust in progress and the base."""
+        ...
 
 
 def _default_streams() -> RandomStreams:
@@ -30,12 +78,14 @@ class RunResources:
         config: the run's configuration.
         random: named random streams fixed by the run's seed.
         robot: the robot's device ports; None in a run without a world.
+        navigation: the navigation stack on the robot's prior map; None unless the tree navigates.
     """
 
     clock: Clock | None = None
     config: Config = field(default_factory=Config)
     random: RandomStreams = field(default_factory=_default_streams)
     robot: Robot | None = None
+    navigation: Navigation | None = None
 
     @classmethod
     def names(cls) -> frozenset[str]:
@@ -63,6 +113,12 @@ class RunResources:
         if self.clock is None:
             raise RuntimeError("this run has no clock; declare 'clock' in the node's REQUIRES")
         return self.clock
+
+    def need_navigation(self) -> Navigation:
+        """The navigation stack, for nodes that declared it in REQUIRES (setup() checked it is there)."""
+        if self.navigation is None:
+            raise RuntimeError("this run has no navigation stack; declare 'navigation' in the node's REQUIRES")
+        return self.navigation
 
     def need_robot(self) -> Robot:
         """The robot, for nodes that declared it in REQUIRES (setup() checked it is there)."""

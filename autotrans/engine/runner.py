@@ -31,7 +31,14 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from autotrans.behaviours.base import PortedNode, RunResources, TreeError, check_ticked, take_wake_up_signal
+from autotrans.behaviours.base import (
+    Navigation,
+    PortedNode,
+    RunResources,
+    TreeError,
+    check_ticked,
+    take_wake_up_signal,
+)
 from autotrans.behaviours.ports import ROOT_SCOPE
 from autotrans.config import Config
 from autotrans.engine.loader import LoadedTree
@@ -233,6 +240,7 @@ class Runner:
         clock: the run's clock; the world's simulated clock, or a PlainClock.
         step: advances the world (and so the clock) by one control period.
         robot: the robot's ports, in a run with a world.
+        navigation: the navigation stack, in a run whose tree navigates.
         random: the run's named random streams (default: fixed by seed 0).
         trace: where status changes and blackboard writes go.
         on_tick: called after every tick (for ``--watch``).
@@ -249,6 +257,7 @@ class Runner:
         step: Callable[[], None],
         *,
         robot: Robot | None = None,
+        navigation: Navigation | None = None,
         random: RandomStreams | None = None,
         trace: Trace | None = None,
         on_tick: Callable[[Runner], None] | None = None,
@@ -257,7 +266,9 @@ class Runner:
         self.config = config
         self.clock = clock
         self.step = step
-        self.resources = RunResources(clock=clock, config=config, random=random or RandomStreams(0), robot=robot)
+        self.resources = RunResources(
+            clock=clock, config=config, random=random or RandomStreams(0), robot=robot, navigation=navigation
+        )
         problems = unmet_requirements(
             loaded.root, self.resources.provided(), "a run without a world" if robot is None else "this run"
         )

@@ -315,7 +315,8 @@ def run_trial(spec: TrialSpec, on_tick: Callable[[Runner], None] | None = None) 
     py_trees.blackboard.Blackboard.clear()
     loaded = _load(spec, config)
     seeds = check_blackboard(spec, loaded)
-    in_world = spec.world_asked() or "robot" in loaded.requires
+    prior_map = _navigation_map(config) if "navigation" in loaded.requires else None
+    in_world = spec.world_asked() or bool({"robot", "navigation"} & loaded.requires)
     if not in_world:
         problems = unmet_requirements(loaded.root, PLAIN_RESOURCES, "a run without a world")
         if problems:
@@ -323,7 +324,7 @@ def run_trial(spec: TrialSpec, on_tick: Callable[[Runner], None] | None = None) 
     with _writing(spec.out or Path(config.run.runs_dir)):
         folder = _Folder(spec, config, loaded.tree_id)
     try:
-        return _run_in_folder(spec, config, loaded, seeds, in_world, folder, on_tick)
+        return _run_in_folder(spec, config, loaded, seeds, in_world, folder, on_tick, prior_map)
     except InputError:
         folder.take_back()
         raise
@@ -337,6 +338,7 @@ def _run_in_folder(
     in_world: bool,
     folder: _Folder,
     on_tick: Callable[[Runner], None] | None,
+    prior_map: Any = None,
 ) -> TrialResult:
     from autotrans.engine.render import to_dot
 
@@ -351,7 +353,7 @@ def _run_in_folder(
         try:
             if in_world:
                 session = _open_session(spec, config)
-            runner, recorder = _make_runner(spec, config, loaded, session, trace, on_tick)
+            runner, recorder = _make_runner(spec, config, loaded, session, trace, on_tick, prior_map)
             runner.seed_blackboard(seeds)
             run = runner.run()
         except RunInterrupted as interrupted:
@@ -414,6 +416,7 @@ def _make_runner(
     session: Any,
     trace: Trace,
     on_tick: Callable[[Runner], None] | None,
+    prior_map: Any = None,
 ) -> tuple[Runner, Any]:
     random = RandomStreams(spec.seed)
     if session is None:
@@ -427,10 +430,63 @@ def _make_runner(
         recorder = FrameRecorder(session.world.client, *config.run.record_size)
         session.chase_frame(recorder)  # the first frame, before the first tick
         step = _recording_step(session, recorder, config)
+    navigation = None
+    if prior_map is not None:
+        navigation, step = _with_navigation(session, config, prior_map, random, step)
     runner = Runner(
-        loaded, config, session.world.clock, step, robot=session.robot, random=random, trace=trace, on_tick=on_tick
+        loaded,
+        config,
+        session.world.clock,
+        step,
+        robot=session.robot,
+        navigation=navigation,
+        random=random,
+        trace=trace,
+        on_tick=on_tick,
     )
     return runner, recorder
+
+
+def _navigation_map(config: Config) -> Any:
+    """The prior map of ``navigation.map_file`` (as given, else in the package's assets), checked before any work.
+
+    Raises:
+        InputError: the file is missing (saying how to build it) or broken.
+    """
+    from autotrans.package_data import assets_dir
+    from autotrans.skills.navigation.map_io import load_map
+
+    given = Path(config.navigation.map_file)
+    path = given if given.is_absolute() or given.exists() else assets_dir() / given
+    if not path.is_file():
+        raise InputError(
+            f"navigation map {config.navigation.map_file}: no such file (nor {path}); build it with "
+            f"`autotrans map build -o {path}`, or give one with --set navigation.map_file=FILE.yaml"
+        )
+    return load_map(path)
+
+
+def _with_navigation(
+    session: Any, config: Config, prior_map: Any, random: RandomStreams, step: Callable[[], None]
+) -> tuple[Any, Callable[[], None]]:
+    """The navigation stack on the robot, localised at its start pose, and ``step`` updating it every period first.
+
+    The start pose is the one the trial put the robot at: what an operator gives amcl as its initial pose.
+    """
+    from autotrans.skills.navigation.assembly import NavigationUnavailable, build_navigation_stack
+
+    try:
+        stack = build_navigation_stack(session.robot, prior_map, config, random("localisation"))
+    except NavigationUnavailable as missing:
+        raise InputError(f"this installation cannot navigate: {missing}") from None
+    stack.initialise(session.robot.base_pose())
+    clock = session.world.clock
+
+    def step_with_navigation() -> None:
+        stack.update(clock.now())
+        step()
+
+    return stack, step_with_navigation
 
 
 def _recording_step(session: Any, recorder: Any, config: Config) -> Callable[[], None]:

@@ -1,0 +1,137 @@
+"""The navigation stack built from the real parts: costmaps, global planner, AMCL, local planner, readjust.
+
+:func:`build_navigation_stack` is the one place that knows the concrete classes; everything else
+sees them through the Protocols of :mod:`~autotrans.skills.navigation.executive` and
+:mod:`~autotrans.skills.navigation.navigation_stack`. The parts' modules and config sections are
+looked up by name when the stack is built (:func:`_part`, :func:`_section`), so this module imports
+before every part is in the package; once they all are, plain imports and attribute access can
+replace the two look-ups with no other change.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from autotrans.config import Config
+from autotrans.interfaces import LaserScan, PointCloud, Pose2D, Robot
+from autotrans.skills.navigation.executive import MoveBase, NavigationError, PlanFailure, PlannedPath
+from autotrans.skills.navigation.grid import OccupancyGrid
+from autotrans.skills.navigation.navigation_stack import NavigationParts, NavigationStack, ObstacleOverlay
+
+#: The global planner's PlanningErrorCode names, as the executive's codes.
+PLANNING_CODES = {
+    "START_OFF_MAP": NavigationError.START_OFF_MAP,
+    "GOAL_OFF_MAP": NavigationError.GOAL_OFF_MAP,
+    "START_IN_OBSTACLE": NavigationError.START_IN_OBSTACLE,
+    "GOAL_IN_OBSTACLE": NavigationError.GOAL_IN_OBSTACLE,
+    "NO_PATH": NavigationError.NO_PLAN,
+}
+
+
+class NavigationUnavailable(RuntimeError):
+    """A part of the navigation stack is not in this installation."""
+
+
+def _part(module: str) -> ModuleType:
+    try:
+        return importlib.import_module(f"autotrans.skills.{module}")
+    except ModuleNotFoundError as missing:
+        raise NavigationUnavailable(f"the navigation stack needs autotrans.skills.{module}: {missing}") from None
+
+
+def _section(config: Config, name: str) -> Any:
+    try:
+        return getattr(config, name)
+    except AttributeError:
+        raise NavigationUnavailable(f"the configuration has no section {name!r} for the navigation stack") from None
+
+
+def build_navigation_stack(
+    robot: Robot, grid: OccupancyGrid, config: Config, rng: np.random.Generator
+) -> NavigationStack:
+    """The navigation stack of ``robot`` on the prior map ``grid`` (localisation not yet initialised).
+
+    Args:
+        robot: the robot's devices.
+        grid: the prior map.
+        config: the run's configuration.
+        rng: the localiser's random source.
+
+    Raises:
+        NavigationUnavailable: a part's module or config section is missing.
+    """
+    costmaps = _part("navigation.costmap")
+    planner_module = _part("navigation.global_planner")
+    amcl = _part("navigation.amcl")
+    local_planner = _part("navigation.local_planner")
+    readjust = _part("navigation.readjust")
+    to_scan = _part("perception.cloud_to_scan")
+    global_config = _section(config, "global_costmap")
+    planner_config = _section(config, "global_planner")
+    readjust_config = _section(config, "readjust")
+    scan_config = _section(config, "cloud_to_scan")
+
+    length, width = config.robot.base_size[0], config.robot.base_size[1]
+    footprint = costmaps.footprint_polygon(length, width)
+    inscribed = float(costmaps.inscribed_radius(footprint))
+    static = costmaps.global_costmap(grid, global_config, inscribed)
+    local = costmaps.LocalCostmap(
+        _section(config, "local_costmap"),
+        inscribed,
+        static_map=grid,
+        static_lethal_threshold=global_config.lethal_threshold,
+    )
+
+    def reinflate(lethal: np.ndarray) -> np.ndarray:
+        return np.asarray(
+            costmaps.inflate(
+                lethal, static.geometry, inscribed, global_config.inflation_radius, global_config.cost_scaling_factor
+            )
+        )
+
+    overlay = ObstacleOverlay(static, reinflate)
+
+    def plan(start: Pose2D, goal: Pose2D) -> PlannedPath:
+        try:
+            path: PlannedPath = planner_module.plan_path(overlay.costmap(local.costmap()), start, goal, planner_config)
+        except planner_module.PlanningError as error:
+            raise PlanFailure(PLANNING_CODES.get(error.code.name, NavigationError.NO_PLAN), error.message) from None
+        return path
+
+    period = 1.0 / config.engine.tick_rate_hz
+    controller = local_planner.TrajectoryRollout(_section(config, "local_planner"), footprint, period, config.base)
+    move_base = MoveBase(
+        plan,
+        controller,
+        local,
+        config.move_base,
+        footprint,
+        max_rotation_speed=config.base.max_angular,
+        rotation_acceleration=config.base.angular_acceleration,
+    )
+
+    def cloud_to_scan(cloud: PointCloud) -> LaserScan:
+        scan: LaserScan = to_scan.cloud_to_scan(cloud, scan_config)
+        return scan
+
+    def mean_distance(scan: LaserScan) -> float:
+        return float(readjust.mean_scan_distance(scan))
+
+    def make_readjuster(target: str) -> Any:
+        # The rule is the same toward the objects and toward the bin (the paper); the target names what is seen.
+        return readjust.BaseReadjuster(readjust_config)
+
+    parts = NavigationParts(
+        localiser=amcl.ParticleFilter(grid, _section(config, "amcl"), rng),
+        local_costmap=local,
+        move_base=move_base,
+        cloud_to_scan=cloud_to_scan,
+        mean_distance=mean_distance,
+        make_readjuster=make_readjuster,
+        make_observation=costmaps.Observation,
+    )
+    return NavigationStack(robot, parts, config)

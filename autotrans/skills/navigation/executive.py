@@ -1,0 +1,566 @@
+"""The navigation executive: move_base's state machine, stepped once per control period.
+
+A re-implementation of ROS move_base (``move_base/src/move_base.cpp``, noetic), written here because
+no maintained Python library does it. It never blocks: :meth:`MoveBase.step` runs one cycle of
+``executeCycle`` with the current time, pose estimate and measured velocity, and returns the velocity
+to command. The global planner is called synchronously inside the cycle that needs a plan (planning
+takes wall time, not simulated time), where move_base runs it in its own thread.
+
+States and transitions, as move_base (``planner_frequency`` 0: plan once per goal):
+
+- PLANNING: ask the planner for a path from the pose estimate to the goal. On success the path goes
+  to the controller (its ``reset()``, move_base's ``setPlan``) and the state is CONTROLLING. A
+  failure is retried (every ``planner_retry_period_s``) until ``planner_patience_s`` has passed since
+  PLANNING began; then CLEARING, triggered by planning. A goal off the map aborts at once (no
+  recovery can move the map's edge; move_base would spend its recoveries first).
+- CONTROLLING: the goal is reached when the controller says so (its goal tolerances): SUCCEEDED.
+  Otherwise the controller computes a command. A valid command is sent and marks the last valid
+  control. An invalid one stops the robot and goes back to PLANNING (a new plan) while less than
+  ``controller_patience_s`` has passed since the last valid control, else CLEARING, triggered by
+  control. With ``replan_on_blocked_path`` a path that runs through an obstacle of the local costmap
+  within ``blocked_path_lookahead`` metres ahead also means a new plan (Nav2 replans so; move_base
+  waits for the controller to fail). With ``oscillation_timeout_s`` > 0, not moving
+  ``oscillation_distance`` within that time also means CLEARING.
+- CLEARING: run the next recovery behaviour, then PLANNING (a new plan). The behaviours are
+  move_base's default list: clear the costmap (conservative reset), rotate in place 360 degrees,
+  clear the costmap (aggressive reset), rotate again. When none is left, the goal is ABORTED with the
+  cause: the last planning error, CONTROLLER_FAILED or OSCILLATING. The recovery index starts again
+  at the first behaviour once the step that failed works again (a plan found after a planning
+  trigger, a valid command after a control trigger, motion after an oscillation trigger).
+
+Both resets clear the whole local window (``clear()`` of the local costmap): move_base's
+conservative reset keeps the obstacles within 3 m of the robot, which a rolling window of a few
+metres would keep almost entirely anyway. The in-place rotation is RotateRecovery's: speed
+``sqrt(2 * a * remaining)`` clipped to [``rotate_min_speed``, ``base.max_angular``], done when it
+has turned past half a turn and come back within ``rotate_yaw_tolerance`` of the start heading;
+it stops early when the footprint would touch a lethal or inscribed cell of the local costmap at a
+heading still to come (unknown cells do not stop it: the lidar does not see behind the robot).
+
+Plans are counted per goal (the paper's navigation metric is 1 / plans), each with the reason it
+was needed: INITIAL, CONTROLLER_FAILED, BLOCKED_PATH or AFTER_RECOVERY.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from autotrans.config import MoveBaseConfig
+from autotrans.interfaces import Pose2D, wrap_angle
+from autotrans.skills.navigation.grid import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION, Costmap
+
+
+class NavigationStatus(enum.Enum):
+    """Where a navigation goal stands (actionlib's goal states that matter here)."""
+
+    IDLE = "IDLE"
+    ACTIVE = "ACTIVE"
+    SUCCEEDED = "SUCCEEDED"
+    ABORTED = "ABORTED"
+    PREEMPTED = "PREEMPTED"
+
+    @property
+    def finished(self) -> bool:
+        """Whether the goal has ended (reached, given up or cancelled)."""
+        return self in (NavigationStatus.SUCCEEDED, NavigationStatus.ABORTED, NavigationStatus.PREEMPTED)
+
+
+class NavigationError(enum.IntEnum):
+    """Why a goal was aborted (0 while it is not)."""
+
+    NONE = 0
+    NO_PLAN = 1
+    START_OFF_MAP = 2
+    GOAL_OFF_MAP = 3
+    START_IN_OBSTACLE = 4
+    GOAL_IN_OBSTACLE = 5
+    CONTROLLER_FAILED = 6
+    OSCILLATING = 7
+
+
+class PlanReason(enum.Enum):
+    """Why a plan was made for the goal."""
+
+    INITIAL = "initial"
+    CONTROLLER_FAILED = "controller failed"
+    BLOCKED_PATH = "blocked path"
+    AFTER_RECOVERY = "after recovery"
+
+
+class PlanFailure(Exception):
+    """Raised by a :class:`Planner` that finds no path: a code of :class:`NavigationError` and a message."""
+
+    def __init__(self, code: NavigationError, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+        self.message = message
+
+
+# --------------------------------------------------------------------------------------------------
+# What the executive drives (the global planner, the local planner, the local costmap)
+# --------------------------------------------------------------------------------------------------
+
+
+class PlannedPath(Protocol):
+    """A global path: (N, 2) world points, start first, goal last, and its length."""
+
+    @property
+    def points(self) -> np.ndarray:
+        """(N, 2) world points."""
+        ...
+
+    @property
+    def length(self) -> float:
+        """Length in metres."""
+        ...
+
+
+class Planner(Protocol):
+    """Plans a path from the robot's pose to the goal; raises :class:`PlanFailure` when there is none."""
+
+    def __call__(self, start: Pose2D, goal: Pose2D) -> PlannedPath:
+        """The path from ``start`` to ``goal``."""
+        ...
+
+
+class ControllerCommand(Protocol):
+    """What the local planner returns: a velocity and whether a valid trajectory gave it."""
+
+    @property
+    def linear(self) -> float:
+        """Forward speed (m/s)."""
+        ...
+
+    @property
+    def angular(self) -> float:
+        """Turn rate (rad/s)."""
+        ...
+
+    @property
+    def valid(self) -> bool:
+        """Whether a valid trajectory was found."""
+        ...
+
+    @property
+    def reason(self) -> str:
+        """Why not, when it is not valid."""
+        ...
+
+
+class Controller(Protocol):
+    """The local planner (base_local_planner's interface as move_base uses it)."""
+
+    def compute_velocity(
+        self, pose: Pose2D, velocity: tuple[float, float], path: np.ndarray, costmap: Costmap
+    ) -> ControllerCommand:
+        """The command that follows ``path`` from ``pose`` on ``costmap``."""
+        ...
+
+    def goal_reached(self, pose: Pose2D, velocity: tuple[float, float], goal: Pose2D) -> bool:
+        """Whether the robot is at the goal within the controller's tolerances."""
+        ...
+
+    def reset(self) -> None:
+        """Forget the state kept for the last path (a new plan begins)."""
+        ...
+
+
+class ClearableCostmap(Protocol):
+    """The local costmap as the executive sees it: read, and clear in a recovery."""
+
+    def costmap(self) -> Costmap:
+        """The current window."""
+        ...
+
+    def clear(self) -> None:
+        """Forget every obstacle seen."""
+        ...
+
+
+# --------------------------------------------------------------------------------------------------
+# The state machine
+# --------------------------------------------------------------------------------------------------
+
+
+class _State(enum.Enum):
+    PLANNING = "planning"
+    CONTROLLING = "controlling"
+    CLEARING = "clearing"
+
+
+class _Trigger(enum.Enum):
+    PLANNING = "planning"
+    CONTROLLING = "controlling"
+    OSCILLATION = "oscillation"
+
+
+class Recovery(enum.Enum):
+    """move_base's default recovery behaviours."""
+
+    CONSERVATIVE_RESET = "conservative reset"
+    ROTATE = "rotate"
+    AGGRESSIVE_RESET = "aggressive reset"
+
+
+#: move_base's loadDefaultRecoveryBehaviors, in order; the rotations only when clearing_rotation_allowed.
+DEFAULT_RECOVERIES = (Recovery.CONSERVATIVE_RESET, Recovery.ROTATE, Recovery.AGGRESSIVE_RESET, Recovery.ROTATE)
+
+
+@dataclass(frozen=True)
+class Command:
+    """One cycle's output: the velocity to send and the goal's status after the cycle."""
+
+    linear: float
+    angular: float
+    status: NavigationStatus
+
+
+@dataclass(frozen=True)
+class PlanRecord:
+    """One plan made for the goal: why, when (simulated s), and its length (m)."""
+
+    reason: PlanReason
+    time: float
+    length: float
+
+
+@dataclass
+class _Rotation:
+    """A RotateRecovery in progress."""
+
+    start_yaw: float
+    last_yaw: float
+    started: float
+    turned: float = 0.0
+    past_half: bool = False
+
+
+class MoveBase:
+    """move_base: plan, follow, replan when the controller fails, recover, abort (see the module docstring).
+
+    Args:
+        planner: the global planner.
+        controller: the local planner.
+        local_costmap: the local costmap (read by the blocked-path and rotation checks, cleared by recoveries).
+        config: the executive's parameters.
+        footprint: (K, 2) the robot's footprint polygon in the base frame (checked while rotating in place).
+        max_rotation_speed: fastest in-place rotation (rad/s), the local planner's max_vel_theta.
+        rotation_acceleration: angular acceleration limit (rad/s^2), the local planner's acc_lim_theta.
+    """
+
+    def __init__(
+        self,
+        planner: Planner,
+        controller: Controller,
+        local_costmap: ClearableCostmap,
+        config: MoveBaseConfig,
+        footprint: np.ndarray,
+        max_rotation_speed: float,
+        rotation_acceleration: float,
+    ) -> None:
+        self.planner = planner
+        self.controller = controller
+        self.local_costmap = local_costmap
+        self.config = config
+        self.footprint = np.asarray(footprint, dtype=float).reshape(-1, 2)
+        if len(self.footprint) < 3:
+            raise ValueError("the footprint needs at least three corners")
+        self.max_rotation_speed = max_rotation_speed
+        self.rotation_acceleration = rotation_acceleration
+        self.recoveries: tuple[Recovery, ...] = tuple(
+            r for r in DEFAULT_RECOVERIES if config.clearing_rotation_allowed or r != Recovery.ROTATE
+        )
+        self._status = NavigationStatus.IDLE
+        self._goal: Pose2D | None = None
+        self._path: PlannedPath | None = None
+        self._plans: list[PlanRecord] = []
+        self._error = NavigationError.NONE
+        self._message = ""
+        self._rotation: _Rotation | None = None
+        self._reset_goal_state(0.0, None)
+
+    # -- the goal ----------------------------------------------------------------------------------
+
+    @property
+    def status(self) -> NavigationStatus:
+        """The current goal's status (IDLE before the first goal)."""
+        return self._status
+
+    @property
+    def goal(self) -> Pose2D | None:
+        """The current (or last) goal."""
+        return self._goal
+
+    @property
+    def error(self) -> NavigationError:
+        """Why the goal was aborted; NONE otherwise."""
+        return self._error
+
+    @property
+    def message(self) -> str:
+        """What happened last, in words (why it aborted, or what it does now)."""
+        return self._message
+
+    @property
+    def path(self) -> PlannedPath | None:
+        """The plan being followed."""
+        return self._path
+
+    @property
+    def plans(self) -> tuple[PlanRecord, ...]:
+        """Every plan made for the current goal, in order."""
+        return tuple(self._plans)
+
+    @property
+    def plan_reasons(self) -> tuple[PlanReason, ...]:
+        """Why each plan for the current goal was made."""
+        return tuple(record.reason for record in self._plans)
+
+    def start(self, goal: Pose2D, now: float, pose: Pose2D | None = None) -> None:
+        """Take a new goal (replacing any goal in progress, as move_base's preemption by a new goal).
+
+        Args:
+            goal: where to go, map frame.
+            now: the current time (simulated s).
+            pose: the current pose estimate, where the oscillation check starts from.
+        """
+        self._goal = goal
+        self._status = NavigationStatus.ACTIVE
+        self._path = None
+        self._plans = []
+        self._error = NavigationError.NONE
+        self._message = "planning"
+        self._reset_goal_state(now, pose)
+        self.controller.reset()
+
+    def cancel(self) -> None:
+        """Give up the goal in progress (PREEMPTED); the caller stops the base."""
+        if self._status == NavigationStatus.ACTIVE:
+            self._status = NavigationStatus.PREEMPTED
+            self._message = "cancelled"
+            self._rotation = None
+
+    def _reset_goal_state(self, now: float, pose: Pose2D | None) -> None:
+        self._state = _State.PLANNING
+        self._reason = PlanReason.INITIAL
+        self._trigger = _Trigger.PLANNING
+        self._recovery_index = 0
+        self._rotation = None
+        self._last_valid_plan = now  # when PLANNING began (planner patience)
+        self._last_valid_control = now  # controller patience
+        self._next_planning_attempt = now
+        self._last_planning_error = NavigationError.NO_PLAN
+        self._last_oscillation_reset = now
+        self._oscillation_pose = pose
+        self._progress = 0  # index of the path point nearest the robot
+
+    # -- one cycle ---------------------------------------------------------------------------------
+
+    def step(self, now: float, pose: Pose2D, velocity: tuple[float, float]) -> Command:
+        """Run one control cycle: returns the velocity to command and the goal's status.
+
+        Args:
+            now: the current time (simulated s).
+            pose: the pose estimate (map frame).
+            velocity: the measured forward speed and turn rate.
+        """
+        if self._status != NavigationStatus.ACTIVE or self._goal is None:
+            return self._stop()
+        self._check_oscillation_progress(now, pose)
+        if self._state == _State.CLEARING:
+            return self._clear(now, pose)
+        if self._state == _State.PLANNING:
+            if not self._plan(now, pose):
+                return self._stop()
+        return self._control(now, pose, velocity)
+
+    def _stop(self) -> Command:
+        return Command(0.0, 0.0, self._status)
+
+    def _check_oscillation_progress(self, now: float, pose: Pose2D) -> None:
+        if self._oscillation_pose is None:
+            self._oscillation_pose = pose
+        if pose.distance_to(self._oscillation_pose) >= self.config.oscillation_distance:
+            self._last_oscillation_reset = now
+            self._oscillation_pose = pose
+            if self._trigger == _Trigger.OSCILLATION:
+                self._recovery_index = 0
+
+    def _enter_planning(self, now: float, reason: PlanReason) -> None:
+        self._state = _State.PLANNING
+        self._reason = reason
+        self._last_valid_plan = now
+        self._next_planning_attempt = now
+
+    def _enter_clearing(self, trigger: _Trigger) -> None:
+        self._state = _State.CLEARING
+        self._trigger = trigger
+
+    def _plan(self, now: float, pose: Pose2D) -> bool:
+        """Try for a plan; True when there is one to follow now."""
+        assert self._goal is not None
+        if now + 1e-9 < self._next_planning_attempt:
+            return False
+        self._next_planning_attempt = now + self.config.planner_retry_period_s
+        try:
+            path = self.planner(pose, self._goal)
+        except PlanFailure as failure:
+            self._last_planning_error = failure.code
+            self._message = failure.message
+            if failure.code == NavigationError.GOAL_OFF_MAP:
+                self._abort(failure.code, failure.message)
+            elif now > self._last_valid_plan + self.config.planner_patience_s:
+                self._enter_clearing(_Trigger.PLANNING)
+            return False
+        self._plans.append(PlanRecord(self._reason, now, float(path.length)))
+        self._path = path
+        self._progress = 0
+        self.controller.reset()
+        self._state = _State.CONTROLLING
+        self._message = f"following plan {len(self._plans)} ({self._reason.value}, {path.length:.1f} m)"
+        if self._trigger == _Trigger.PLANNING:
+            self._recovery_index = 0
+        return True
+
+    def _control(self, now: float, pose: Pose2D, velocity: tuple[float, float]) -> Command:
+        assert self._goal is not None and self._path is not None
+        if self.controller.goal_reached(pose, velocity, self._goal):
+            self._status = NavigationStatus.SUCCEEDED
+            self._message = f"goal reached with {len(self._plans)} plan(s)"
+            return self._stop()
+        timeout = self.config.oscillation_timeout_s
+        if timeout > 0.0 and now > self._last_oscillation_reset + timeout:
+            self._enter_clearing(_Trigger.OSCILLATION)
+            self._message = f"oscillating: moved less than {self.config.oscillation_distance:g} m in {timeout:g} s"
+            return self._stop()
+        costmap = self.local_costmap.costmap()
+        if self.config.replan_on_blocked_path and self._path_blocked(pose, costmap):
+            self._message = "the path ahead is blocked; replanning"
+            self._enter_planning(now, PlanReason.BLOCKED_PATH)
+            return self._stop()
+        command = self.controller.compute_velocity(pose, velocity, self._path.points, costmap)
+        if command.valid:
+            self._last_valid_control = now
+            if self._trigger == _Trigger.CONTROLLING:
+                self._recovery_index = 0
+            return Command(float(command.linear), float(command.angular), self._status)
+        if now > self._last_valid_control + self.config.controller_patience_s:
+            self._enter_clearing(_Trigger.CONTROLLING)
+            self._message = f"no valid control for {self.config.controller_patience_s:g} s: {command.reason}"
+        else:
+            self._enter_planning(now, PlanReason.CONTROLLER_FAILED)
+            self._message = f"the controller failed ({command.reason}); replanning"
+        return self._stop()
+
+    def _path_blocked(self, pose: Pose2D, costmap: Costmap) -> bool:
+        """Whether the path within the lookahead, from the point nearest the robot on, crosses an obstacle."""
+        assert self._path is not None
+        points = np.asarray(self._path.points, dtype=float).reshape(-1, 2)
+        if len(points) == 0:
+            return False
+        # Progress only moves forward, so a path that loops back near the robot is not cut short.
+        ahead = points[self._progress :]
+        nearest = int(np.argmin(np.hypot(ahead[:, 0] - pose.x, ahead[:, 1] - pose.y)))
+        self._progress += nearest
+        ahead = points[self._progress :]
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ahead, axis=0).T))])
+        window = densify(ahead[along <= self.config.blocked_path_lookahead], costmap.geometry.resolution)
+        costs = costmap.cost_at(window)
+        return bool(np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)))
+
+    def _clear(self, now: float, pose: Pose2D) -> Command:
+        if not self.config.recovery_behavior_enabled or self._recovery_index >= len(self.recoveries):
+            code = {
+                _Trigger.PLANNING: self._last_planning_error,
+                _Trigger.CONTROLLING: NavigationError.CONTROLLER_FAILED,
+                _Trigger.OSCILLATION: NavigationError.OSCILLATING,
+            }[self._trigger]
+            what = {
+                _Trigger.PLANNING: "find a valid plan",
+                _Trigger.CONTROLLING: "find a valid control",
+                _Trigger.OSCILLATION: "stop oscillating",
+            }[self._trigger]
+            self._abort(
+                code, f"failed to {what}, even after {self._recovery_index} recovery behaviour(s): {self._message}"
+            )
+            return self._stop()
+        recovery = self.recoveries[self._recovery_index]
+        if recovery == Recovery.ROTATE:
+            command = self._rotate(now, pose)
+            if command is not None:
+                return command
+        else:
+            self.local_costmap.clear()
+        self._recovery_index += 1
+        self._last_oscillation_reset = now  # give the robot time after the behaviour, as move_base does
+        self._enter_planning(now, PlanReason.AFTER_RECOVERY)
+        self._message = f"recovery {recovery.value} done; replanning"
+        return self._stop()
+
+    def _rotate(self, now: float, pose: Pose2D) -> Command | None:
+        """One cycle of RotateRecovery: the command, or None when the rotation is over."""
+        if self._rotation is None:
+            self._rotation = _Rotation(pose.yaw, pose.yaw, now)
+        rotation = self._rotation
+        rotation.turned += abs(wrap_angle(pose.yaw - rotation.last_yaw))
+        rotation.last_yaw = pose.yaw
+        back = abs(wrap_angle(pose.yaw - rotation.start_yaw))
+        tolerance = self.config.rotate_yaw_tolerance
+        if back > math.pi - tolerance:
+            rotation.past_half = True
+        remaining = (2.0 * math.pi - back) if not rotation.past_half else back
+        done = rotation.past_half and back < tolerance
+        timed_out = now - rotation.started >= self.config.rotate_timeout_s
+        if done or timed_out or not self._can_rotate(pose, remaining, costmap=self.local_costmap.costmap()):
+            self._rotation = None
+            return None
+        speed = math.sqrt(2.0 * self.rotation_acceleration * remaining)
+        speed = min(max(speed, self.config.rotate_min_speed), self.max_rotation_speed)
+        self._message = f"recovery: rotating in place ({math.degrees(rotation.turned):.0f} deg turned)"
+        return Command(0.0, speed, self._status)
+
+    def _can_rotate(self, pose: Pose2D, remaining: float, costmap: Costmap) -> bool:
+        """Whether the footprint stays clear at every heading still to come (counter-clockwise)."""
+        steps = np.arange(0.0, max(remaining, 0.0) + 1e-9, self.config.rotate_check_step)
+        outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
+        return footprint_clear(costmap, pose, outline, pose.yaw + steps)
+
+    def _abort(self, code: NavigationError, message: str) -> None:
+        self._status = NavigationStatus.ABORTED
+        self._error = code
+        self._message = message
+        self._rotation = None
+
+
+def densify(points: np.ndarray, spacing: float) -> np.ndarray:
+    """A polyline with points added so that neighbours are at most ``spacing`` apart (ends kept)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(points) < 2:
+        return points
+    pieces = [points[:1]]
+    for start, end in zip(points[:-1], points[1:], strict=True):
+        count = max(1, math.ceil(float(np.hypot(*(end - start))) / spacing))
+        fractions = np.arange(1, count + 1)[:, None] / count
+        pieces.append(start + fractions * (end - start))
+    return np.vstack(pieces)
+
+
+def footprint_clear(
+    costmap: Costmap, pose: Pose2D, outline: np.ndarray, headings: Sequence[float] | np.ndarray
+) -> bool:
+    """Whether the outline (base frame points) at ``pose``'s position and each heading touches no obstacle.
+
+    An outline cell at LETHAL or INSCRIBED cost is a collision, as costmap_2d's footprintCost says;
+    unknown cells are not.
+    """
+    yaws = np.asarray(headings, dtype=float).reshape(-1, 1)
+    c, s = np.cos(yaws), np.sin(yaws)
+    xs = pose.x + c * outline[:, 0] - s * outline[:, 1]
+    ys = pose.y + s * outline[:, 0] + c * outline[:, 1]
+    costs = costmap.cost_at(np.column_stack([xs.ravel(), ys.ravel()]))
+    return not bool(np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)))

@@ -1,0 +1,449 @@
+"""The navigation stack on the robot: localisation, costmaps, planners and move_base, stepped once per control period.
+
+:class:`NavigationStack` plays the part of the ROS nodes the paper ran (amcl, move_base with its
+costmaps, pointcloud_to_laserscan): the trial calls :meth:`NavigationStack.update` once per control
+period with the simulated time, and the stack reads the robot's devices through
+:mod:`autotrans.interfaces` only (odometry, lidar, the fixed depth cameras; never the simulator's
+ground truth) and commands the base.
+
+Each update:
+
+1. Odometry and a lidar scan go to the localiser, which updates itself when the robot has moved
+   enough (amcl's update_min_d / update_min_a). After an update the map -> odom correction is
+   taken anew, so the pose estimate between updates is that correction composed with the current
+   odometry, as amcl's map -> odom transform gives it in ROS.
+2. While a goal or a readjust is active: the fixed cameras' clouds become planar scans
+   (pointcloud_to_laserscan) every 1 / ``navigation.camera_scan_rate_hz`` s, and the local
+   costmap takes the latest lidar and camera observations every 1 / ``navigation.local_costmap_rate_hz``
+   s (each source's latest observation, as costmap_2d's observation buffers with persistence 0).
+   A lidar beam clears from the sensor to its hit; a beam with no return clears to the range limit
+   only with ``navigation.clear_along_no_return`` (costmap_2d's inf_is_valid); camera beams with no
+   return never clear (a camera bin is empty also where the camera does not look).
+3. move_base (:class:`~autotrans.skills.navigation.executive.MoveBase`) or the base readjuster gives
+   the velocity, which goes to the base; a finished goal leaves the base stopped.
+
+The parts are handed in through small Protocols (:class:`Localiser`, :class:`LocalCostmapLike`,
+:class:`Readjuster`), so the stack is tested with fakes; ``autotrans.skills.navigation.assembly``
+builds it from the real parts.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from autotrans.config import Config
+from autotrans.interfaces import LaserScan, PointCloud, Pose2D, Robot
+from autotrans.skills.navigation.executive import (
+    ClearableCostmap,
+    MoveBase,
+    NavigationError,
+    NavigationStatus,
+    PlanReason,
+)
+from autotrans.skills.navigation.grid import LETHAL_OBSTACLE, Costmap
+
+# --------------------------------------------------------------------------------------------------
+# The parts, as the stack sees them
+# --------------------------------------------------------------------------------------------------
+
+
+class Localiser(Protocol):
+    """The particle filter (amcl): map-frame pose from odometry and laser scans."""
+
+    def initialise(self, pose: Pose2D, covariance: np.ndarray) -> None:
+        """Start from ``pose`` with a (3, 3) covariance over x, y, yaw."""
+        ...
+
+    def update(self, odom_pose: Pose2D, scan: LaserScan, lidar_in_base: Pose2D) -> bool:
+        """Take odometry and a scan; True when the filter updated (it moved enough)."""
+        ...
+
+    def estimate(self) -> tuple[Pose2D, np.ndarray]:
+        """The pose estimate (map frame) and its (3, 3) covariance."""
+        ...
+
+
+class LocalCostmapLike(ClearableCostmap, Protocol):
+    """The local costmap: a rolling window around the robot fed with observations."""
+
+    def update(self, robot_pose: Pose2D, observations: Sequence[Any]) -> None:
+        """Move the window to ``robot_pose`` and clear, then mark, the observations."""
+        ...
+
+
+class ObservationFactory(Protocol):
+    """Makes one local-costmap observation: the sensor's origin, the hits to mark, the ray ends to clear to."""
+
+    def __call__(self, origin: tuple[float, float], points: np.ndarray, clear_to: np.ndarray) -> Any:
+        """The observation (world frame)."""
+        ...
+
+
+class ReadjusterCommand(Protocol):
+    """One period of a readjust: the velocity, and once it has ended, why (``outcome``, an enum member)."""
+
+    @property
+    def linear(self) -> float:
+        """Forward speed (m/s)."""
+        ...
+
+    @property
+    def angular(self) -> float:
+        """Turn rate (rad/s)."""
+        ...
+
+    @property
+    def finished(self) -> bool:
+        """Whether the readjust has ended."""
+        ...
+
+    @property
+    def outcome(self) -> enum.Enum | None:
+        """Why it ended (SATISFIED, TIME_LIMIT, DISTANCE_LIMIT, ANGLE_LIMIT), None while it runs."""
+        ...
+
+
+class Readjuster(Protocol):
+    """The base readjust (readjust.BaseReadjuster): the paper's rule on the camera scans' means, bounded."""
+
+    def start(self, now: float, odom_pose: Pose2D) -> None:
+        """Begin at ``now`` from the odometry pose ``odom_pose``."""
+        ...
+
+    def update(self, now: float, mu_left: float, mu_right: float, odom_pose: Pose2D) -> ReadjusterCommand:
+        """The command for the latest mean distances (m) of the left and right camera scans."""
+        ...
+
+
+@dataclass
+class NavigationParts:
+    """Everything the stack composes, built by ``assembly.build_navigation_stack`` (or by a test).
+
+    Attributes:
+        localiser: the particle filter on the prior map.
+        local_costmap: the rolling local costmap (move_base reads and clears it too).
+        move_base: the executive, with the global planner and the local planner inside.
+        cloud_to_scan: a base-frame cloud to a base-frame planar scan (pointcloud_to_laserscan).
+        mean_distance: a scan's mean distance, inf when it has no return (the readjust rule's mu).
+        make_readjuster: a fresh readjuster for a target ("objects" or "bin"), started by the stack.
+        make_observation: builds the local costmap's observations.
+    """
+
+    localiser: Localiser
+    local_costmap: LocalCostmapLike
+    move_base: MoveBase
+    cloud_to_scan: Callable[[PointCloud], LaserScan]
+    mean_distance: Callable[[LaserScan], float]
+    make_readjuster: Callable[[str], Readjuster]
+    make_observation: ObservationFactory
+
+
+#: The readjust's outcome while it runs, and when it was cancelled (the readjuster's own outcomes end it otherwise).
+RUNNING = "RUNNING"
+CANCELLED = "CANCELLED"
+
+
+@dataclass(frozen=True)
+class ReadjustState:
+    """How the readjust stands: RUNNING, CANCELLED or the readjuster's outcome (SATISFIED, TIME_LIMIT, ...).
+
+    Attributes:
+        outcome: the outcome's name.
+        message: what happened, in words.
+        mu_left: the left camera scan's mean distance it last saw (m; inf when it saw nothing).
+        mu_right: the same for the right camera.
+    """
+
+    outcome: str
+    message: str
+    mu_left: float = math.inf
+    mu_right: float = math.inf
+
+    @property
+    def running(self) -> bool:
+        """Whether the readjust goes on."""
+        return self.outcome == RUNNING
+
+
+# --------------------------------------------------------------------------------------------------
+# Helpers
+# --------------------------------------------------------------------------------------------------
+
+
+def initial_covariance(sigma_xy: float, sigma_yaw: float) -> np.ndarray:
+    """The (3, 3) diagonal covariance of an initial pose (amcl's initial_cov_xx, _yy, _aa)."""
+    return np.diag([sigma_xy**2, sigma_xy**2, sigma_yaw**2])
+
+
+def scan_points(scan: LaserScan, sensor: Pose2D, clear_no_return: bool) -> tuple[np.ndarray, np.ndarray]:
+    """A scan's hits and clearing ray ends in the world, given the sensor's world pose.
+
+    Returns:
+        ``(hits, clear_to)``: (N, 2) world points of the beams with a return inside the scan's range
+        band, and the (M, 2) ends to clear to: the hits, plus the beams with no return at the range
+        limit when ``clear_no_return``.
+    """
+    ranges = np.asarray(scan.ranges, dtype=float)
+    angles = scan.angles
+    hit = np.isfinite(ranges) & (ranges >= scan.range_min) & (ranges <= scan.range_max)
+    reach = np.where(hit, ranges, scan.range_max)
+    keep_clear = hit.copy()
+    if clear_no_return and math.isfinite(scan.range_max):
+        keep_clear |= np.isposinf(ranges) | (np.isfinite(ranges) & (ranges > scan.range_max))
+    c, s = math.cos(sensor.yaw), math.sin(sensor.yaw)
+    local_x, local_y = reach * np.cos(angles), reach * np.sin(angles)
+    world = np.column_stack([sensor.x + c * local_x - s * local_y, sensor.y + s * local_x + c * local_y])
+    return world[hit], world[keep_clear]
+
+
+class ObstacleOverlay:
+    """The global costmap with the local costmap's obstacles added: what the global planner plans on.
+
+    move_base's global costmap has an obstacle layer too, so a replanned path goes around an obstacle
+    the prior map lacks. Local LETHAL cells more than one cell from every static obstacle are added
+    to the static map's obstacles and the whole is inflated anew with the global costmap's inflation;
+    the result keeps the static map's unknown cells (combined by maximum, as costmap_2d's layers).
+
+    Args:
+        static: the global costmap of the prior map.
+        reinflate: the global costmap's inflation of a (rows, cols) lethal mask, e.g. ``costmap.inflate``
+            with the global radii.
+    """
+
+    def __init__(self, static: Costmap, reinflate: Callable[[np.ndarray], np.ndarray]) -> None:
+        self.static = static
+        self.reinflate = reinflate
+        from scipy import (
+            ndimage,
+        )  # here, not at the top: the tree registry imports this module, and `list` must stay light
+
+        self.static_lethal = np.asarray(static.costs == LETHAL_OBSTACLE)
+        # The local window's copy of a wall may fall one cell off the global grid's: not a new obstacle.
+        self._near_static = ndimage.binary_dilation(self.static_lethal, structure=np.ones((3, 3), dtype=bool))
+
+    def costmap(self, local: Costmap) -> Costmap:
+        """The planning costmap with the obstacles of ``local`` (the static one when it adds none)."""
+        rows, cols = np.nonzero(local.costs == LETHAL_OBSTACLE)
+        if rows.size == 0:
+            return self.static
+        points = local.geometry.cell_to_world(rows, cols)
+        grid_rows, grid_cols = self.static.geometry.world_to_cell(points)
+        inside = self.static.geometry.contains(grid_rows, grid_cols)
+        grid_rows, grid_cols = grid_rows[inside], grid_cols[inside]
+        new = ~self._near_static[grid_rows, grid_cols]
+        if not new.any():
+            return self.static
+        lethal = self.static_lethal.copy()
+        lethal[grid_rows[new], grid_cols[new]] = True
+        costs = np.maximum(self.static.costs, np.asarray(self.reinflate(lethal), dtype=np.uint8))
+        return Costmap(self.static.geometry, costs)
+
+
+# --------------------------------------------------------------------------------------------------
+# The stack
+# --------------------------------------------------------------------------------------------------
+
+
+class NavigationStack:
+    """Localisation, local costmap, move_base and the base readjust on one robot (see the module docstring).
+
+    Args:
+        robot: the robot's devices.
+        parts: the navigation parts.
+        config: the run's configuration (``navigation``, ``robot.lidar_position``).
+    """
+
+    def __init__(self, robot: Robot, parts: NavigationParts, config: Config) -> None:
+        self.robot = robot
+        self.parts = parts
+        self.config = config.navigation
+        lidar = config.robot.lidar_position
+        self.lidar_in_base = Pose2D(lidar[0], lidar[1], 0.0)
+        missing = [name for name in self.config.camera_scan_sources if name not in robot.cameras]
+        if missing:
+            raise ValueError(
+                f"navigation.camera_scan_sources names {', '.join(missing)}, which the robot lacks "
+                f"(it has {', '.join(sorted(robot.cameras))})"
+            )
+        self._map_from_odom = Pose2D(0.0, 0.0, 0.0)
+        self._localised = False
+        self._next_costmap = 0.0
+        self._next_cameras = 0.0
+        self._fresh_cameras = False
+        self._lidar_observation: Any = None
+        self._camera_scans: dict[str, LaserScan] = {}
+        self._camera_observations: dict[str, Any] = {}
+        self._readjuster: Readjuster | None = None
+        self._readjust_target = ""
+        self._readjust = ReadjustState(CANCELLED, "no readjust yet")
+        self._readjust_command = (0.0, 0.0)
+
+    @property
+    def move_base(self) -> MoveBase:
+        """The executive."""
+        return self.parts.move_base
+
+    # -- localisation ------------------------------------------------------------------------------
+
+    def initialise(self, pose: Pose2D, covariance: np.ndarray | None = None) -> None:
+        """Start localisation at ``pose`` (map frame); the covariance defaults to ``navigation.initial_sigma_*``."""
+        if covariance is None:
+            covariance = initial_covariance(self.config.initial_sigma_xy, self.config.initial_sigma_yaw)
+        self.parts.localiser.initialise(pose, covariance)
+        self._map_from_odom = pose.compose(self.robot.odometry.pose().inverse())
+        self._localised = True
+
+    def pose(self) -> Pose2D:
+        """The robot's pose estimate (map frame): the localiser's correction composed with the odometry."""
+        return self._map_from_odom.compose(self.robot.odometry.pose())
+
+    def covariance(self) -> np.ndarray:
+        """The localiser's (3, 3) covariance of its last estimate."""
+        return self.parts.localiser.estimate()[1]
+
+    # -- goals -------------------------------------------------------------------------------------
+
+    def start(self, goal: Pose2D) -> None:
+        """Drive to ``goal`` (map frame), replacing any goal or readjust in progress."""
+        self._stop_readjust()
+        now = self.robot.clock.now()
+        self.move_base.start(goal, now, self.pose())
+        self._observe_now(now)
+
+    def status(self) -> NavigationStatus:
+        """The goal's status."""
+        return self.move_base.status
+
+    def cancel(self) -> None:
+        """Give up the goal in progress and stop the base."""
+        if self.move_base.status == NavigationStatus.ACTIVE:
+            self.move_base.cancel()
+            self.robot.base.command_velocity(0.0, 0.0)
+
+    def plans(self) -> int:
+        """How many plans the current goal has needed."""
+        return len(self.move_base.plans)
+
+    def plan_reasons(self) -> tuple[PlanReason, ...]:
+        """Why each plan of the current goal was made."""
+        return self.move_base.plan_reasons
+
+    def error(self) -> tuple[NavigationError, str]:
+        """Why the goal was aborted (NONE when it was not) and the executive's last message."""
+        return self.move_base.error, self.move_base.message
+
+    # -- base readjust -----------------------------------------------------------------------------
+
+    def start_readjust(self, target: str) -> None:
+        """Readjust the base toward the ``target`` ("objects" or "bin") seen by the fixed cameras."""
+        self.cancel()
+        now = self.robot.clock.now()
+        self._readjuster = self.parts.make_readjuster(target)
+        self._readjuster.start(now, self.robot.odometry.pose())
+        self._readjust_target = target
+        self._readjust = ReadjustState(RUNNING, f"readjusting toward the {target}")
+        self._readjust_command = (0.0, 0.0)
+        self._observe_now(now)
+
+    def readjust_state(self) -> ReadjustState:
+        """How the readjust stands."""
+        return self._readjust
+
+    def cancel_readjust(self) -> None:
+        """Stop a readjust in progress and the base."""
+        if self._readjuster is not None:
+            self._stop_readjust()
+            self.robot.base.command_velocity(0.0, 0.0)
+
+    def _stop_readjust(self) -> None:
+        if self._readjuster is not None:
+            self._readjuster = None
+            self._readjust = ReadjustState(CANCELLED, "cancelled")
+
+    # -- the control period ------------------------------------------------------------------------
+
+    def _observe_now(self, now: float) -> None:
+        self._next_cameras = now
+        self._next_costmap = now
+
+    def update(self, now: float) -> None:
+        """One control period: localise, observe, and command the base (see the module docstring)."""
+        odom = self.robot.odometry.pose()
+        velocity = self.robot.odometry.velocity()
+        scan = self.robot.lidar.scan()
+        if self._localised and self.parts.localiser.update(odom, scan, self.lidar_in_base):
+            estimate, _ = self.parts.localiser.estimate()
+            self._map_from_odom = estimate.compose(odom.inverse())
+        pose = self._map_from_odom.compose(odom)
+        navigating = self.move_base.status == NavigationStatus.ACTIVE
+        if not (navigating or self._readjuster is not None):
+            return
+        if now >= self._next_cameras - 1e-9:
+            self._observe_cameras(pose)
+            self._next_cameras = now + 1.0 / self.config.camera_scan_rate_hz
+        if now >= self._next_costmap - 1e-9:
+            sensor = pose.compose(self.lidar_in_base)
+            hits, clear_to = scan_points(scan, sensor, self.config.clear_along_no_return)
+            self._lidar_observation = self.parts.make_observation(
+                origin=(sensor.x, sensor.y), points=hits, clear_to=clear_to
+            )
+            observations = [self._lidar_observation, *self._camera_observations.values()]
+            self.parts.local_costmap.update(pose, observations)
+            self._next_costmap = now + 1.0 / self.config.local_costmap_rate_hz
+        if self._readjuster is not None:
+            self._step_readjust(now, odom)
+        else:
+            command = self.move_base.step(now, pose, velocity)
+            self.robot.base.command_velocity(command.linear, command.angular)
+
+    def _observe_cameras(self, pose: Pose2D) -> None:
+        for name in self.config.camera_scan_sources:
+            cloud = self.robot.cameras[name].capture(frame="base")
+            scan = self.parts.cloud_to_scan(cloud)
+            self._camera_scans[name] = scan
+            viewpoint = cloud.viewpoints[0] if len(cloud.viewpoints) else np.zeros(3)
+            origin = pose.compose(Pose2D(float(viewpoint[0]), float(viewpoint[1]), 0.0))
+            hits, _ = scan_points(scan, pose, clear_no_return=False)
+            self._camera_observations[name] = self.parts.make_observation(
+                origin=(origin.x, origin.y), points=hits, clear_to=hits
+            )
+        self._fresh_cameras = True
+
+    def camera_distances(self) -> tuple[float, float]:
+        """The mean distances (m) of the first two camera scans (the readjust rule's mu_l, mu_r); inf unseen."""
+        names = self.config.camera_scan_sources
+        values = [
+            self.parts.mean_distance(self._camera_scans[name]) if name in self._camera_scans else math.inf
+            for name in names[:2]
+        ]
+        while len(values) < 2:
+            values.append(math.inf)
+        return values[0], values[1]
+
+    def _step_readjust(self, now: float, odom: Pose2D) -> None:
+        assert self._readjuster is not None
+        if self._fresh_cameras:
+            # The rule decides on observations: a new pair of scans, a new decision; the command holds between.
+            self._fresh_cameras = False
+            mu_left, mu_right = self.camera_distances()
+            command = self._readjuster.update(now, mu_left, mu_right, odom)
+            seen = f"mu_l {mu_left:.2f} m, mu_r {mu_right:.2f} m"
+            if command.finished:
+                outcome = command.outcome.name if command.outcome is not None else "SATISFIED"
+                self._readjust = ReadjustState(
+                    outcome, f"{outcome.lower().replace('_', ' ')} ({seen})", mu_left, mu_right
+                )
+                self._readjuster = None
+                self._readjust_command = (0.0, 0.0)
+            else:
+                self._readjust = ReadjustState(
+                    RUNNING, f"readjusting toward the {self._readjust_target} ({seen})", mu_left, mu_right
+                )
+                self._readjust_command = (command.linear, command.angular)
+        self.robot.base.command_velocity(*self._readjust_command)
