@@ -849,10 +849,16 @@ class NavigationStackConfig:
     local_costmap_rate_hz: float = param(
         5.0, "how often the local costmap takes the sensors' observations (Hz; costmap_2d update_frequency)", min=0.1
     )
+    lidar_scan_rate_hz: float = param(
+        10.0,
+        "how often the lidar is read for the localiser and the local costmap (Hz); ours: the filter updates every "
+        "0.2 m (0.4 s at 0.5 m/s) and the costmap at 5 Hz, so more scans go unused",
+        min=0.1,
+    )
     camera_scan_rate_hz: float = param(
-        5.0,
-        "how often the fixed cameras' clouds become scans for the local costmap and the readjust (Hz); ours: one "
-        "rendering per camera per costmap update",
+        2.0,
+        "how often the fixed cameras' clouds become scans for the local costmap and the readjust (Hz); ours: a new "
+        "look every 0.25 m at 0.5 m/s, the cameras seeing about 1-3 m ahead; each look renders both cameras",
         min=0.1,
     )
     camera_scan_sources: tuple[str, ...] = param(

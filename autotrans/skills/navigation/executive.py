@@ -358,6 +358,7 @@ class MoveBase:
         self._last_oscillation_reset = now
         self._oscillation_pose = pose
         self._progress = 0  # index of the path point nearest the robot
+        self._checked: Costmap | None = None  # the local costmap the path was last checked against
 
     # -- one cycle ---------------------------------------------------------------------------------
 
@@ -420,6 +421,7 @@ class MoveBase:
         self._plans.append(PlanRecord(self._reason, now, float(path.length)))
         self._path = path
         self._progress = 0
+        self._checked = None
         self.controller.reset()
         self._state = _State.CONTROLLING
         self._message = f"following plan {len(self._plans)} ({self._reason.value}, {path.length:.1f} m)"
@@ -439,7 +441,8 @@ class MoveBase:
             self._message = f"oscillating: moved less than {self.config.oscillation_distance:g} m in {timeout:g} s"
             return self._stop()
         costmap = self.local_costmap.costmap()
-        if self.config.replan_on_blocked_path and self._path_blocked(pose, costmap):
+        # The costmap changes only when its sensors update it: check each new one (a new plan resets the check).
+        if self.config.replan_on_blocked_path and costmap is not self._checked and self._path_blocked(pose, costmap):
             self._message = "the path ahead is blocked; replanning"
             self._enter_planning(now, PlanReason.BLOCKED_PATH)
             return self._stop()
@@ -469,6 +472,7 @@ class MoveBase:
         self._progress += nearest
         ahead = points[self._progress :]
         along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ahead, axis=0).T))])
+        self._checked = costmap
         window = densify(ahead[along <= self.config.blocked_path_lookahead], costmap.geometry.resolution)
         costs = costmap.cost_at(window)
         return bool(np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)))

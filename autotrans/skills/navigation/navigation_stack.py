@@ -8,10 +8,11 @@ ground truth) and commands the base.
 
 Each update:
 
-1. Odometry and a lidar scan go to the localiser, which updates itself when the robot has moved
-   enough (amcl's update_min_d / update_min_a). After an update the map -> odom correction is
-   taken anew, so the pose estimate between updates is that correction composed with the current
-   odometry, as amcl's map -> odom transform gives it in ROS.
+1. Odometry and a lidar scan (every 1 / ``navigation.lidar_scan_rate_hz`` s) go to the localiser,
+   which updates itself when the robot has moved enough (amcl's update_min_d / update_min_a).
+   After an update the map -> odom correction is taken anew, so the pose estimate between updates
+   is that correction composed with the current odometry, as amcl's map -> odom transform gives it
+   in ROS.
 2. While a goal or a readjust is active: the fixed cameras' clouds become planar scans
    (pointcloud_to_laserscan) every 1 / ``navigation.camera_scan_rate_hz`` s, and the local
    costmap takes the latest lidar and camera observations every 1 / ``navigation.local_costmap_rate_hz``
@@ -273,6 +274,8 @@ class NavigationStack:
             )
         self._map_from_odom = Pose2D(0.0, 0.0, 0.0)
         self._localised = False
+        self._next_lidar = 0.0
+        self._scan: LaserScan | None = None
         self._next_costmap = 0.0
         self._next_cameras = 0.0
         self._fresh_cameras = False
@@ -376,10 +379,12 @@ class NavigationStack:
         """One control period: localise, observe, and command the base (see the module docstring)."""
         odom = self.robot.odometry.pose()
         velocity = self.robot.odometry.velocity()
-        scan = self.robot.lidar.scan()
-        if self._localised and self.parts.localiser.update(odom, scan, self.lidar_in_base):
-            estimate, _ = self.parts.localiser.estimate()
-            self._map_from_odom = estimate.compose(odom.inverse())
+        if now >= self._next_lidar - 1e-9:
+            self._scan = self.robot.lidar.scan()
+            self._next_lidar = now + 1.0 / self.config.lidar_scan_rate_hz
+            if self._localised and self.parts.localiser.update(odom, self._scan, self.lidar_in_base):
+                estimate, _ = self.parts.localiser.estimate()
+                self._map_from_odom = estimate.compose(odom.inverse())
         pose = self._map_from_odom.compose(odom)
         navigating = self.move_base.status == NavigationStatus.ACTIVE
         if not (navigating or self._readjuster is not None):
@@ -387,9 +392,9 @@ class NavigationStack:
         if now >= self._next_cameras - 1e-9:
             self._observe_cameras(pose)
             self._next_cameras = now + 1.0 / self.config.camera_scan_rate_hz
-        if now >= self._next_costmap - 1e-9:
+        if now >= self._next_costmap - 1e-9 and self._scan is not None:
             sensor = pose.compose(self.lidar_in_base)
-            hits, clear_to = scan_points(scan, sensor, self.config.clear_along_no_return)
+            hits, clear_to = scan_points(self._scan, sensor, self.config.clear_along_no_return)
             self._lidar_observation = self.parts.make_observation(
                 origin=(sensor.x, sensor.y), points=hits, clear_to=clear_to
             )

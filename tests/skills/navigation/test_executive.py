@@ -502,11 +502,18 @@ def to_scan(cloud: PointCloud) -> LaserScan:
     return LaserScan(np.array([math.hypot(x, y)]), math.atan2(y, x), 0.01, 0.0, 10.0)
 
 
+def rates(lidar: float, costmap: float, cameras: float) -> Config:
+    navigation = dataclasses.replace(
+        Config().navigation, lidar_scan_rate_hz=lidar, local_costmap_rate_hz=costmap, camera_scan_rate_hz=cameras
+    )
+    return dataclasses.replace(Config(), navigation=navigation)
+
+
 def make_stack(config: Config | None = None, readjuster: Readjuster | None = None):
     robot = Robot()
     local = LocalCostmap()
     planner, controller = FakePlanner(), FakeController()
-    config = config or Config()
+    config = config or rates(lidar=40.0, costmap=5.0, cameras=5.0)
     move_base = MoveBase(planner, controller, local, config.move_base, FOOTPRINT, 1.0, 3.2)
     localiser = Localiser()
     made: list[str] = []
@@ -556,11 +563,11 @@ def test_the_pose_is_the_localisers_correction_composed_with_the_odometry():
     assert stack.pose().distance_to(Pose2D(2.5, 0.0)) < 1e-9
 
 
-def test_idle_the_stack_localises_but_neither_observes_nor_commands():
-    stack, robot, localiser, local, _ = make_stack()
+def test_idle_the_stack_localises_at_the_lidars_rate_but_neither_observes_nor_commands():
+    stack, robot, localiser, local, _ = make_stack(rates(lidar=10.0, costmap=5.0, cameras=2.0))
     stack.initialise(Pose2D(0.0, 0.0, 0.0))
     run(stack, robot, 1.0)
-    assert localiser.calls == 40 and robot.lidar.scans == 40
+    assert localiser.calls == 10 and robot.lidar.scans == 10
     assert local.updates == [] and robot.cameras["left"].captures == 0 and robot.base.commands == []
 
 
