@@ -156,9 +156,17 @@ class Controller(Protocol):
     """The local planner (base_local_planner's interface as move_base uses it)."""
 
     def compute_velocity(
-        self, pose: Pose2D, velocity: tuple[float, float], path: np.ndarray, costmap: Costmap
+        self,
+        pose: Pose2D,
+        velocity: tuple[float, float],
+        path: np.ndarray,
+        costmap: Costmap,
+        goal_yaw: float | None = None,
     ) -> ControllerCommand:
-        """The command that follows ``path`` from ``pose`` on ``costmap``."""
+        """The command that follows ``path`` from ``pose`` on ``costmap`` and ends facing ``goal_yaw``.
+
+        A path of points carries no heading (a ROS plan's last pose does), so the goal's is passed along.
+        """
         ...
 
     def goal_reached(self, pose: Pose2D, velocity: tuple[float, float], goal: Pose2D) -> bool:
@@ -446,7 +454,7 @@ class MoveBase:
             self._message = "the path ahead is blocked; replanning"
             self._enter_planning(now, PlanReason.BLOCKED_PATH)
             return self._stop()
-        command = self.controller.compute_velocity(pose, velocity, self._path.points, costmap)
+        command = self.controller.compute_velocity(pose, velocity, self._path.points, costmap, self._goal.yaw)
         if command.valid:
             self._last_valid_control = now
             if self._trigger == _Trigger.CONTROLLING:

@@ -85,9 +85,11 @@ class FakeController:
     calls: int = 0
     resets: int = 0
     tolerance: float = 0.1
+    goal_yaws: list = field(default_factory=list)
 
-    def compute_velocity(self, pose, velocity, path, costmap) -> Velocity:
+    def compute_velocity(self, pose, velocity, path, costmap, goal_yaw=None) -> Velocity:
         self.calls += 1
+        self.goal_yaws.append(goal_yaw)
         if callable(self.invalid) and self.invalid(self.calls):
             return Velocity(0.0, 0.0, False, "no valid trajectory")
         target = path[-1]
@@ -181,6 +183,7 @@ def test_a_clear_run_needs_one_plan_and_succeeds_at_the_goal():
     assert run.commands[-1] == (0.0, 0.0)  # a finished goal commands a stop
     assert move_base.step(run.time + PERIOD, run.pose, (0.0, 0.0)).linear == 0.0
     assert controller.resets >= 1  # the new plan went to the controller
+    assert set(controller.goal_yaws) == {0.0}  # with the goal's heading, which a path of points lacks
 
 
 def test_a_controller_failure_within_patience_stops_and_plans_again_with_its_reason():
@@ -330,7 +333,7 @@ def test_the_rotate_recovery_stops_short_when_the_footprint_would_hit_an_obstacl
 
 def test_an_oscillation_timeout_starts_the_recoveries_when_the_robot_does_not_move():
     class Dithering(FakeController):
-        def compute_velocity(self, pose, velocity, path, costmap):
+        def compute_velocity(self, pose, velocity, path, costmap, goal_yaw=None):
             return Velocity(0.0, 0.3, True, "")  # valid, but never gets anywhere
 
     move_base, planner, _, _ = make(controller=Dithering(), oscillation_timeout_s=3.0, clearing_rotation_allowed=False)
