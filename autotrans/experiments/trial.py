@@ -2,7 +2,9 @@
 
 :func:`run_trial` is the trial protocol that the command line (``autotrans run``) and campaigns share:
 check every input and output path, load the tree, decide whether it needs the world, build the world
-(or a plain clock), run the tree, and write the run folder (``tree.dot``, ``trace.jsonl``,
+(or a plain clock) and, for a tree that navigates, the navigation stack on the prior map
+(``navigation.map_file``, localised at the robot's start pose and updated every control period),
+run the tree, and write the run folder (``tree.dot``, ``trace.jsonl``,
 ``result.json``, and the recording when asked). A :class:`TrialSpec` is a frozen, picklable value and
 the result is a pure function of it: the same spec gives the same ``result.json`` apart from the
 wall-clock fields (``wall_time_s``).
