@@ -5,7 +5,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 from py_trees.common import Status
 
@@ -240,3 +242,57 @@ def test_a_trial_that_navigates_without_its_map_is_refused_naming_the_file_and_h
     line = refused.value.problems[0]
     assert str(missing) in line and "autotrans map build" in line and "navigation.map_file" in line
     assert not out.exists()
+
+
+def test_the_trial_finds_the_map_as_given_or_in_the_assets(tmp_path, monkeypatch):
+    from autotrans.experiments import trial
+    from autotrans.skills.navigation.grid import GridGeometry, OccupancyGrid
+    from autotrans.skills.navigation.map_io import save_map
+
+    grid = OccupancyGrid(GridGeometry(4, 3, 0.5, Pose2D(1.0, 2.0, 0.0)), [[0, 0, 100, -1]] * 3)
+    save_map(grid, tmp_path / "maps" / "tiny.yaml")
+    as_given = dataclasses.replace(
+        Config(), navigation=NavigationStackConfig(map_file=str(tmp_path / "maps/tiny.yaml"))
+    )
+    assert trial._navigation_map(as_given).geometry == grid.geometry
+    monkeypatch.setattr("autotrans.package_data.assets_dir", lambda: tmp_path)
+    in_assets = dataclasses.replace(Config(), navigation=NavigationStackConfig(map_file="maps/tiny.yaml"))
+    assert np.array_equal(trial._navigation_map(in_assets).data, grid.data)
+
+
+def test_the_trial_localises_the_stack_at_the_start_pose_and_updates_it_before_each_world_step(monkeypatch):
+    from autotrans.experiments import trial
+    from autotrans.randomness import RandomStreams
+
+    events: list[tuple] = []
+
+    class Stack:
+        def initialise(self, pose: Pose2D) -> None:
+            events.append(("initialise", pose))
+
+        def update(self, now: float) -> None:
+            events.append(("update", now))
+
+    class Clock:
+        time = 2.5
+
+        def now(self) -> float:
+            return self.time
+
+    class Session:
+        world = SimpleNamespace(clock=Clock())
+        robot = SimpleNamespace(base_pose=lambda: Pose2D(6.0, 8.0, 0.0))
+
+    built: list[tuple] = []
+
+    def build(robot, grid, config, rng):
+        built.append((robot, grid, rng))
+        return Stack()
+
+    monkeypatch.setattr("autotrans.skills.navigation.assembly.build_navigation_stack", build)
+    stack, step = trial._with_navigation(
+        Session(), Config(), "the map", RandomStreams(3), lambda: events.append(("world",))
+    )
+    assert built[0][1] == "the map" and events == [("initialise", Pose2D(6.0, 8.0, 0.0))]
+    step()
+    assert events[1:] == [("update", 2.5), ("world",)]
