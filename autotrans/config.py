@@ -809,11 +809,6 @@ class MoveBaseConfig:
         "obstacles are marked",
         min=0.0,
     )
-    rotate_min_speed: float = param(
-        0.4,
-        "slowest in-place rotation of the rotate recovery (rad/s; base_local_planner min_in_place_vel_theta)",
-        min=0.0,
-    )
     rotate_yaw_tolerance: float = param(
         0.10, "heading tolerance that ends the rotate recovery (rad; base_local_planner yaw_goal_tolerance)", min=1e-4
     )

@@ -103,15 +103,18 @@ def build_navigation_stack(
         return path
 
     period = 1.0 / config.engine.tick_rate_hz
-    controller = local_planner.TrajectoryRollout(_section(config, "local_planner"), footprint, period, config.base)
+    local_config = _section(config, "local_planner")
+    controller = local_planner.TrajectoryRollout(local_config, footprint, period, config.base)
+    # RotateRecovery turns within the local planner's in-place limits (it reads them from its namespace).
     move_base = MoveBase(
         plan,
         controller,
         local,
         config.move_base,
         footprint,
-        max_rotation_speed=config.base.max_angular,
+        max_rotation_speed=min(local_config.max_vel_theta, config.base.max_angular),
         rotation_acceleration=config.base.angular_acceleration,
+        min_rotation_speed=local_config.min_in_place_vel_theta,
     )
 
     def cloud_to_scan(cloud: PointCloud) -> LaserScan:

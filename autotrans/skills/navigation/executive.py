@@ -31,7 +31,8 @@ States and transitions, as move_base (``planner_frequency`` 0: plan once per goa
 Both resets clear the whole local window (``clear()`` of the local costmap): move_base's
 conservative reset keeps the obstacles within 3 m of the robot, which a rolling window of a few
 metres would keep almost entirely anyway. The in-place rotation is RotateRecovery's: speed
-``sqrt(2 * a * remaining)`` clipped to [``rotate_min_speed``, ``base.max_angular``], done when it
+``sqrt(2 * a * remaining)`` clipped to the local planner's in-place rotation speeds (RotateRecovery
+reads min_in_place_vel_theta, max_vel_theta and acc_lim_theta from it), done when it
 has turned past half a turn and come back within ``rotate_yaw_tolerance`` of the start heading;
 it stops early when the footprint would touch a lethal or inscribed cell of the local costmap at a
 heading still to come (unknown cells do not stop it: the lidar does not see behind the robot).
@@ -259,6 +260,7 @@ class MoveBase:
         footprint: (K, 2) the robot's footprint polygon in the base frame (checked while rotating in place).
         max_rotation_speed: fastest in-place rotation (rad/s), the local planner's max_vel_theta.
         rotation_acceleration: angular acceleration limit (rad/s^2), the local planner's acc_lim_theta.
+        min_rotation_speed: slowest in-place rotation (rad/s), the local planner's min_in_place_vel_theta.
     """
 
     def __init__(
@@ -270,6 +272,7 @@ class MoveBase:
         footprint: np.ndarray,
         max_rotation_speed: float,
         rotation_acceleration: float,
+        min_rotation_speed: float = 0.0,
     ) -> None:
         self.planner = planner
         self.controller = controller
@@ -280,6 +283,7 @@ class MoveBase:
             raise ValueError("the footprint needs at least three corners")
         self.max_rotation_speed = max_rotation_speed
         self.rotation_acceleration = rotation_acceleration
+        self.min_rotation_speed = min(min_rotation_speed, max_rotation_speed)
         self.recoveries: tuple[Recovery, ...] = tuple(
             r for r in DEFAULT_RECOVERIES if config.clearing_rotation_allowed or r != Recovery.ROTATE
         )
@@ -532,7 +536,7 @@ class MoveBase:
             self._rotation = None
             return None
         speed = math.sqrt(2.0 * self.rotation_acceleration * remaining)
-        speed = min(max(speed, self.config.rotate_min_speed), self.max_rotation_speed)
+        speed = min(max(speed, self.min_rotation_speed), self.max_rotation_speed)
         self._message = f"recovery: rotating in place ({math.degrees(rotation.turned):.0f} deg turned)"
         return Command(0.0, speed, self._status)
 

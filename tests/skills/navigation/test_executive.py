@@ -136,7 +136,7 @@ def make(
     controller = controller or FakeController()
     local = local or FakeLocalCostmap()
     settings = dataclasses.replace(MoveBaseConfig(), **config)
-    move_base = MoveBase(planner, controller, local, settings, FOOTPRINT, 1.0, 3.2)
+    move_base = MoveBase(planner, controller, local, settings, FOOTPRINT, 1.0, 3.2, 0.4)
     return move_base, planner, controller, local
 
 
@@ -517,7 +517,7 @@ def make_stack(config: Config | None = None, readjuster: Readjuster | None = Non
     local = LocalCostmap()
     planner, controller = FakePlanner(), FakeController()
     config = config or rates(lidar=40.0, costmap=5.0, cameras=5.0)
-    move_base = MoveBase(planner, controller, local, config.move_base, FOOTPRINT, 1.0, 3.2)
+    move_base = MoveBase(planner, controller, local, config.move_base, FOOTPRINT, 1.0, 3.2, 0.4)
     localiser = Localiser()
     made: list[str] = []
 
