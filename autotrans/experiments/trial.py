@@ -475,12 +475,9 @@ def _with_navigation(
 
     The start pose is the one the trial put the robot at: what an operator gives amcl as its initial pose.
     """
-    from autotrans.skills.navigation.assembly import NavigationUnavailable, build_navigation_stack
+    from autotrans.skills.navigation.assembly import build_navigation_stack
 
-    try:
-        stack = build_navigation_stack(session.robot, prior_map, config, random("localisation"))
-    except NavigationUnavailable as missing:
-        raise InputError(f"this installation cannot navigate: {missing}") from None
+    stack = build_navigation_stack(session.robot, prior_map, config, random("localisation"))
     stack.initialise(session.robot.base_pose())
     clock = session.world.clock
 

@@ -2,25 +2,25 @@
 
 :func:`build_navigation_stack` is the one place that knows the concrete classes; everything else
 sees them through the Protocols of :mod:`~autotrans.skills.navigation.executive` and
-:mod:`~autotrans.skills.navigation.navigation_stack`. The parts' modules and config sections are
-looked up by name when the stack is built (:func:`_part`, :func:`_section`), so this module imports
-before every part is in the package; once they all are, plain imports and attribute access can
-replace the two look-ups with no other change.
+:mod:`~autotrans.skills.navigation.navigation_stack`. The parts' modules are
+imported here and nowhere else in the stack.
 """
 
 from __future__ import annotations
 
-import importlib
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 
 from autotrans.config import Config
 from autotrans.interfaces import LaserScan, PointCloud, Pose2D, Robot
+from autotrans.skills.navigation import amcl, local_planner, readjust
+from autotrans.skills.navigation import costmap as costmaps
+from autotrans.skills.navigation import global_planner as planner_module
 from autotrans.skills.navigation.executive import MoveBase, NavigationError, PlanFailure, PlannedPath
 from autotrans.skills.navigation.grid import OccupancyGrid
 from autotrans.skills.navigation.navigation_stack import NavigationParts, NavigationStack, ObstacleOverlay
+from autotrans.skills.perception import cloud_to_scan as to_scan
 
 #: The global planner's PlanningErrorCode names, as the executive's codes.
 PLANNING_CODES = {
@@ -30,24 +30,6 @@ PLANNING_CODES = {
     "GOAL_IN_OBSTACLE": NavigationError.GOAL_IN_OBSTACLE,
     "NO_PATH": NavigationError.NO_PLAN,
 }
-
-
-class NavigationUnavailable(RuntimeError):
-    """A part of the navigation stack is not in this installation."""
-
-
-def _part(module: str) -> ModuleType:
-    try:
-        return importlib.import_module(f"autotrans.skills.{module}")
-    except ModuleNotFoundError as missing:
-        raise NavigationUnavailable(f"the navigation stack needs autotrans.skills.{module}: {missing}") from None
-
-
-def _section(config: Config, name: str) -> Any:
-    try:
-        return getattr(config, name)
-    except AttributeError:
-        raise NavigationUnavailable(f"the configuration has no section {name!r} for the navigation stack") from None
 
 
 def build_navigation_stack(
@@ -60,27 +42,18 @@ def build_navigation_stack(
         grid: the prior map.
         config: the run's configuration.
         rng: the localiser's random source.
-
-    Raises:
-        NavigationUnavailable: a part's module or config section is missing.
     """
-    costmaps = _part("navigation.costmap")
-    planner_module = _part("navigation.global_planner")
-    amcl = _part("navigation.amcl")
-    local_planner = _part("navigation.local_planner")
-    readjust = _part("navigation.readjust")
-    to_scan = _part("perception.cloud_to_scan")
-    global_config = _section(config, "global_costmap")
-    planner_config = _section(config, "global_planner")
-    readjust_config = _section(config, "readjust")
-    scan_config = _section(config, "cloud_to_scan")
+    global_config = config.global_costmap
+    planner_config = config.global_planner
+    readjust_config = config.readjust
+    scan_config = config.cloud_to_scan
 
     length, width = config.robot.base_size[0], config.robot.base_size[1]
     footprint = costmaps.footprint_polygon(length, width)
     inscribed = float(costmaps.inscribed_radius(footprint))
     static = costmaps.global_costmap(grid, global_config, inscribed)
     local = costmaps.LocalCostmap(
-        _section(config, "local_costmap"),
+        config.local_costmap,
         inscribed,
         static_map=grid,
         static_lethal_threshold=global_config.lethal_threshold,
@@ -103,7 +76,7 @@ def build_navigation_stack(
         return path
 
     period = 1.0 / config.engine.tick_rate_hz
-    local_config = _section(config, "local_planner")
+    local_config = config.local_planner
     controller = local_planner.TrajectoryRollout(local_config, footprint, period, config.base)
     # RotateRecovery turns within the local planner's in-place limits (it reads them from its namespace).
     move_base = MoveBase(
@@ -129,7 +102,7 @@ def build_navigation_stack(
         return readjust.BaseReadjuster(readjust_config)
 
     parts = NavigationParts(
-        localiser=amcl.ParticleFilter(grid, _section(config, "amcl"), rng),
+        localiser=amcl.ParticleFilter(grid, config.amcl, rng),
         local_costmap=local,
         move_base=move_base,
         cloud_to_scan=cloud_to_scan,
