@@ -767,6 +767,120 @@ class GraspingConfig:
 
 
 @dataclass(frozen=True)
+class MappingConfig:
+    """Building the prior map from odometry and lidar: a log-odds occupancy grid with scan matching.
+
+    A stand-in for GMapping (``autotrans.skills.navigation.mapping`` says what it keeps and drops).
+    Sources: slam_gmapping's defaults (REFERENCE.md, "ROS navigation semantics"; background
+    nav_anchors.md, section 5.2), OctoMap's default sensor model, map_server's thresholds.
+    """
+
+    delta: float = param(0.05, "map cell size (m), GMapping's delta", min=0.005, max=1.0)
+    linear_update: float = param(
+        1.0, "distance the robot must drive before the next scan is used (m), GMapping's linearUpdate", min=0.0
+    )
+    angular_update: float = param(
+        0.5, "angle the robot must turn before the next scan is used (rad), GMapping's angularUpdate", min=0.0
+    )
+    usable_range: float = param(
+        25.0,
+        "beams mark and clear the map up to this range (m), GMapping's maxUrange; ours, shorter than the "
+        "LMS511's 80 m: beyond it the 0.5 deg beams lie more than 0.2 m apart and a heading error moves hits by cells",
+        min=0.1,
+    )
+    clear_no_return: bool = param(
+        True,
+        "beams without a return clear the map out to usable_range (slam_gmapping treats a missing return as a "
+        "maximum-range reading); ours: outdoors a beam into the open sky is evidence of free space",
+    )
+    hit_probability: float = param(
+        0.7, "occupancy probability a beam's end point gives its cell (OctoMap's prob_hit)", min=0.5, max=1.0
+    )
+    miss_probability: float = param(
+        0.4, "occupancy probability a beam passing through gives a cell (OctoMap's prob_miss)", min=0.0, max=0.5
+    )
+    clamp_low: float = param(
+        0.12,
+        "lowest occupancy probability a cell keeps, so it can change again (OctoMap's clamping_thres_min)",
+        min=0.0,
+        max=0.5,
+    )
+    clamp_high: float = param(
+        0.97, "highest occupancy probability a cell keeps (OctoMap's clamping_thres_max)", min=0.5, max=1.0
+    )
+    occupied_probability: float = param(
+        0.65, "cells above this probability are written occupied (100), map_server's occupied_thresh", min=0.5, max=1.0
+    )
+    free_probability: float = param(
+        0.5,
+        "cells below this probability are written free (0), the rest of the seen cells unknown; ours: more "
+        "evidence of free space than of an obstacle",
+        min=0.0,
+        max=0.5,
+    )
+    scan_matching: bool = param(
+        True, "correct each odometry step by matching the scan against the map so far (GMapping's scan matcher)"
+    )
+    match_window_linear: float = param(
+        0.3, "half-width of the searched position window around the odometry prediction (m), ours", min=0.0
+    )
+    match_window_angular: float = param(
+        0.1, "half-width of the searched heading window around the odometry prediction (rad), ours", min=0.0
+    )
+    match_step_linear: float = param(0.05, "position step of the exhaustive search (m), GMapping's lstep", min=0.001)
+    match_step_angular: float = param(
+        0.01, "heading step of the exhaustive search (rad), ours: finer than GMapping's astep 0.05", min=0.0001
+    )
+    match_iterations: int = param(
+        5, "halvings of the steps in the local refinement after the search, GMapping's iterations", min=0
+    )
+    match_sigma: float = param(
+        0.05, "spread of the likelihood field around occupied cells (m), GMapping's sigma", min=0.001
+    )
+    match_prior_linear: float = param(
+        0.15,
+        "standard deviation of the odometry prior on the matched position (m), ours: keeps the match on the "
+        "odometry where the scan cannot tell (a long street)",
+        min=0.001,
+    )
+    match_prior_angular: float = param(
+        0.05, "standard deviation of the odometry prior on the matched heading (rad), ours", min=0.0001
+    )
+    match_beam_step: int = param(2, "use every n-th beam for matching, ours (GMapping's lskip + 1)", min=1)
+    min_match_score: float = param(
+        0.2,
+        "least mean likelihood of the scan's points for a match to be trusted; below it the odometry is kept "
+        "(ours, after GMapping's minimumScore)",
+        min=0.0,
+        max=1.0,
+    )
+    map_margin: float = param(1.0, "unknown border kept around the seen cells of the written map (m), ours", min=0.0)
+
+
+@dataclass(frozen=True)
+class MapSurveyConfig:
+    """Driving the robot along a world's exploration route to record the data a map is built from.
+
+    The driver steers on the simulator's true pose, as a tele-operator would by eye; the map itself
+    is built only from odometry and lidar.
+    """
+
+    survey_speed: float = param(
+        1.0, "forward speed of the survey drive (m/s), ours: the base's limit; mapping is not navigation", min=0.01
+    )
+    survey_turn_in_place: float = param(
+        0.6, "heading error above which the driver turns on the spot before driving on (rad), ours", min=0.0
+    )
+    survey_heading_gain: float = param(1.5, "turn rate per radian of heading error (1/s), ours", min=0.0)
+    survey_waypoint_tolerance: float = param(
+        0.4, "distance at which a route waypoint counts as reached (m), ours", min=0.01
+    )
+    survey_time_limit: float = param(
+        1800.0, "simulated seconds the survey may take; a drive that has not ended by then fails (ours)", min=1.0
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -786,3 +900,5 @@ class Config:
     camera: CameraConfig = section(CameraConfig)
     scene: SceneConfig = section(SceneConfig)
     disturbances: DisturbanceConfig = section(DisturbanceConfig)
+    mapping: MappingConfig = section(MappingConfig)
+    map_survey: MapSurveyConfig = section(MapSurveyConfig)
