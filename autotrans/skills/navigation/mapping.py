@@ -341,7 +341,8 @@ class OccupancyMapper:
         data[seen & (odds < free_below)] = FREE
         data[seen & (odds > self._occupied)] = OCCUPIED
         origin = Pose2D(round(float(self._x0 + c0 * cfg.delta), 9), round(float(self._y0 + r0 * cfg.delta), 9), 0.0)
-        return OccupancyGrid(GridGeometry(data.shape[1], data.shape[0], cfg.delta, origin), data)
+        height, width = odds.shape
+        return OccupancyGrid(GridGeometry(int(width), int(height), cfg.delta, origin), data)
 
 
 def _sample(field: np.ndarray, gx: np.ndarray, gy: np.ndarray, interpolate: bool) -> np.ndarray:
