@@ -789,9 +789,10 @@ class MappingConfig:
         min=0.1,
     )
     clear_no_return: bool = param(
-        True,
-        "beams without a return clear the map out to usable_range (slam_gmapping treats a missing return as a "
-        "maximum-range reading); ours: outdoors a beam into the open sky is evidence of free space",
+        False,
+        "beams without a return clear the map out to usable_range, as slam_gmapping does with maximum-range "
+        "readings; ours: off, because a beam without a return may have been blocked by the robot itself (the "
+        "lidar's outermost beams graze the chassis), and clearing along it would erase walls",
     )
     hit_probability: float = param(
         0.7, "occupancy probability a beam's end point gives its cell (OctoMap's prob_hit)", min=0.5, max=1.0
@@ -877,6 +878,14 @@ class MapSurveyConfig:
     )
     survey_time_limit: float = param(
         1800.0, "simulated seconds the survey may take; a drive that has not ended by then fails (ours)", min=1.0
+    )
+    quality_sight_range: float = param(
+        10.0,
+        "map quality is judged on the obstacle faces and free cells within this distance of the route (m), ours",
+        min=0.1,
+    )
+    quality_street_width: float = param(
+        2.0, "free cells within this distance of the route are the streets the map must show free (m), ours", min=0.05
     )
 
 

@@ -10,6 +10,8 @@ A world file is JSON with these keys (x east, y north, metres, yaw in radians)::
     boxes                  [{"name", "kind", "center": [x, y], "size": [l, w, h], "yaw"?}]
     pick, drop             [x, y]: where the objects lie and where the bin stands
     start                  [x, y, yaw]: the robot's start pose
+    route                  optional [[x, y], ...]: an exploration route through free space from the start,
+                           which `autotrans map build` drives to map the world
 
 Every static thing is an oriented box standing on the ground, so the world's occupancy is exact
 and cheap to query (:meth:`WorldSpec.is_free`), and Bullet's box shapes keep ray casts fast.
@@ -86,6 +88,7 @@ class WorldSpec:
     drop: tuple[float, float]
     start: tuple[float, float, float]
     source: str = ""
+    route: tuple[tuple[float, float], ...] = ()
 
     def clearance(self, x: float | np.ndarray, y: float | np.ndarray) -> np.ndarray:
         """Distance from points to the nearest obstacle or to the edge of the block (0 inside or outside)."""
@@ -262,7 +265,9 @@ class _Checker:
         return out
 
 
-_TOP_KEYS = {"name", "description", "bounds", "ground", "walls", "kerbs", "boxes", "pick", "drop", "start"}
+_TOP_KEYS = {"name", "description", "bounds", "ground", "walls", "kerbs", "boxes", "pick", "drop", "start", "route"}
+# Spacing of the points at which a route's legs are checked for free space (m).
+_ROUTE_CHECK_STEP = 0.05
 _ITEM_KEYS = {
     "walls": {"name", "from", "to", "height", "thickness"},
     "kerbs": {"name", "from", "to", "height", "width"},
@@ -335,6 +340,7 @@ def parse_world(data: Any, origin: str) -> WorldSpec:
     pick = check.vector(data, "pick", "", 2)
     drop = check.vector(data, "drop", "", 2)
     start = check.vector(data, "start", "", 3)
+    route = _route(check, data)
     if check.problems:
         raise InputError(check.problems)
     spec = WorldSpec(
@@ -347,10 +353,44 @@ def parse_world(data: Any, origin: str) -> WorldSpec:
         drop=(drop[0], drop[1]),
         start=(start[0], start[1], start[2]),
         source=origin,
+        route=route,
     )
     for key, (x, y) in (("pick", pick), ("drop", drop), ("start", start[:2])):
         if not spec.is_free(x, y):
             check.fail(key, f"({x:g}, {y:g}) lies inside an obstacle or outside the bounds; move it into free space")
+    legs = list(zip(((start[0], start[1]), *route), route, strict=False))
+    for index, (a, b) in enumerate(legs):
+        count = max(int(math.ceil(math.hypot(b[0] - a[0], b[1] - a[1]) / _ROUTE_CHECK_STEP)), 1)
+        fractions = np.linspace(0.0, 1.0, count + 1)
+        xs, ys = a[0] + fractions * (b[0] - a[0]), a[1] + fractions * (b[1] - a[1])
+        blocked = np.nonzero(spec.clearance(xs, ys) <= 0.0)[0]
+        if len(blocked):
+            x, y = xs[blocked[0]], ys[blocked[0]]
+            came_from = "the start" if index == 0 else f"route[{index - 1}]"
+            check.fail(
+                f"route[{index}]",
+                f"the leg from {came_from} runs into an obstacle or off the block at ({x:.2f}, {y:.2f}); "
+                "add a waypoint around it",
+            )
     if check.problems:
         raise InputError(check.problems)
     return spec
+
+
+def _route(check: _Checker, data: dict[str, Any]) -> tuple[tuple[float, float], ...]:
+    """The optional exploration route: a list of [x, y] waypoints."""
+    value = data.get("route", [])
+    if not isinstance(value, list):
+        check.fail("route", f"must be a list of [x, y] waypoints, not {value!r}")
+        return ()
+    points: list[tuple[float, float]] = []
+    for index, point in enumerate(value):
+        if (
+            not isinstance(point, list)
+            or len(point) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in point)
+        ):
+            check.fail(f"route[{index}]", f"must be a list of 2 numbers [x, y], not {point!r}")
+            continue
+        points.append((float(point[0]), float(point[1])))
+    return tuple(points)
