@@ -342,6 +342,51 @@ def cmd_config(args: argparse.Namespace, config: Config) -> int:
 
 
 # --------------------------------------------------------------------------------------------------
+# map: the prior maps of navigation (`map build` here)
+# --------------------------------------------------------------------------------------------------
+
+
+def cmd_map_build(args: argparse.Namespace, config: Config) -> int:
+    """Drive a world's exploration route, build its map from odometry and lidar, and write it."""
+    output = check_output_file(args.out, "-o")
+    if output.suffix.lower() not in (".yaml", ".yml"):
+        raise InputError(f"-o {args.out}: a map is written as YAML + PGM (map_server's format); name the file *.yaml")
+    image = check_output_file(output.with_suffix(".pgm"), "-o")
+    from autotrans.experiments.mapping import MapBuildSpec, build_map, map_quality
+    from autotrans.skills.navigation.map_io import save_map
+
+    result = build_map(MapBuildSpec(world=args.world or config.scene.world, seed=args.seed, config=config))
+    geometry = result.grid.geometry
+    data = result.grid.data
+    print(
+        f"world {result.world.name}, seed {args.seed}: drove {result.distance:.1f} m through "
+        f"{len(result.route) - 1} waypoints in {result.sim_time:.1f} s simulated, {result.wall_time:.1f} s wall "
+        f"(mapping {result.mapping_time:.1f} s: {result.updates} scans, {result.matches_accepted} of "
+        f"{result.matches_tried} scan matches accepted; {result.collisions} collisions)"
+    )
+    print(
+        f"map: {geometry.width} x {geometry.height} cells of {geometry.resolution:g} m "
+        f"({geometry.width * geometry.resolution:.2f} x {geometry.height * geometry.resolution:.2f} m), origin "
+        f"({geometry.origin.x:g}, {geometry.origin.y:g}); {(data == 100).mean():.1%} occupied, "
+        f"{(data == 0).mean():.1%} free, {(data == -1).mean():.1%} unknown"
+    )
+    print(
+        f"final odometry drift: {result.odometry_drift} from odometry alone, {result.matched_drift} after scan matching"
+    )
+    print(f"against the world's truth: {map_quality(result.grid, result.world, result.route, config).summary()}")
+    if not result.completed:
+        print(
+            f"the robot did not reach the route's end within map_survey.survey_time_limit "
+            f"({config.map_survey.survey_time_limit:g} s simulated); no map written",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
+    save_map(result.grid, output)
+    print(f"wrote {output} and {image}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------------
 # Helpers
 # --------------------------------------------------------------------------------------------------
 
@@ -782,6 +827,36 @@ def build_parser() -> argparse.ArgumentParser:
         help="also save the fixed cameras' and the hand camera's clouds as PCD files (robot base frame)",
     )
     sub.set_defaults(func=cmd_sim_show)
+
+    # ---------------------------------------------------------------- map: prior maps (`map build` here)
+    maps = _add_command(
+        commands,
+        "map",
+        "prior maps for navigation (ROS map_server format)",
+        "Maps in ROS map_server's format (a YAML and a PGM): build one by driving a world.",
+        ["autotrans map build -o assets/maps/dock.yaml"],
+    )
+    map_commands = maps.add_subparsers(dest="map_command", metavar="COMMAND", parser_class=_Parser)
+    maps.set_defaults(func=None, subcommands=maps)
+    sub = _add_command(
+        map_commands,
+        "build",
+        "drive a world's exploration route and build its map",
+        "Build a world's map as GMapping would: drive the robot along the route in the world file (steered on "
+        "the simulator's true pose, as a tele-operator steers by eye), record odometry and lidar, and build a "
+        "log-odds occupancy grid from them alone, correcting the odometry's drift by scan matching. Prints "
+        "the map's size, the distance driven, the simulated and wall time, the final drift with and without "
+        "scan matching, and the map against the world's true occupancy; writes FILE.yaml and FILE.pgm.",
+        ["autotrans map build -o dock.yaml", "autotrans map build --world dock --seed 3 -o maps/dock.yaml"],
+        [common],
+    )
+    sub.add_argument("--world", help="a world of assets/worlds, or a world file (default: scene.world, dock)")
+    sub.add_argument(
+        "--seed", type=non_negative_int, default=0, help="fixes the odometry errors and sensor noise (default 0)"
+    )
+    sub.add_argument("-o", "--out", required=True, metavar="FILE.yaml", help="the map's YAML; the PGM goes beside it")
+    sub.set_defaults(func=cmd_map_build)
+    # ---------------------------------------------------------------- end of map
 
     sub = _add_command(
         commands,

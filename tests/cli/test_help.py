@@ -85,5 +85,11 @@ def test_one_spelling_of_the_output_option_everywhere():
                 stack.extend(action.choices.values())
             elif "-o" in action.option_strings:
                 spellings[current.prog] = tuple(action.option_strings)
-    assert set(spellings) == {"autotrans render", "autotrans run", "autotrans grasps", "autotrans sim show"}
+    assert set(spellings) == {
+        "autotrans render",
+        "autotrans run",
+        "autotrans grasps",
+        "autotrans sim show",
+        "autotrans map build",
+    }
     assert set(spellings.values()) == {("-o", "--out")}
