@@ -168,8 +168,11 @@ def build_map(spec: MapBuildSpec) -> MapBuildResult:
         distance = 0.0
         last = robot.base_pose()
         stopping = 0
-        # Once the last waypoint is reached the robot brakes; a few still periods end the drive.
+        # Once the last waypoint is reached the robot brakes: four time constants of the caster lag leave
+        # under 2 % of its speed, and then the drive ends.
         still_periods = int(math.ceil(config.base.caster_lag * 4.0 / period)) + 1
+        periods_per_second = max(int(round(1.0 / period)), 1)
+        periods = 0
 
         def record() -> None:
             odom = robot.odometry.pose()
@@ -203,7 +206,8 @@ def build_map(spec: MapBuildSpec) -> MapBuildResult:
             distance += now.distance_to(last)
             last = now
             record()
-            if sim.clock.steps % (sim.substeps * 40) == 0:
+            periods += 1
+            if periods % periods_per_second == 0:  # once a simulated second: a Ctrl-C native code swallowed
                 INTERRUPTS.check()
         # The last pose counts whether or not the robot moved enough for the mapper to use its scan.
         final_odom = robot.odometry.pose()
