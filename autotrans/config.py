@@ -783,9 +783,10 @@ class MappingConfig:
         0.5, "angle the robot must turn before the next scan is used (rad), GMapping's angularUpdate", min=0.0
     )
     usable_range: float = param(
-        25.0,
-        "beams mark and clear the map up to this range (m), GMapping's maxUrange; ours, shorter than the "
-        "LMS511's 80 m: beyond it the 0.5 deg beams lie more than 0.2 m apart and a heading error moves hits by cells",
+        40.0,
+        "beams mark and clear the map up to this range (m), GMapping's maxUrange; ours, half the LMS511's 80 m: "
+        "far walls pin the scan match along the streets (benchmarks/bench_mapping.py compares ranges), and "
+        "beyond it the 0.5 deg beams lie more than 0.35 m apart",
         min=0.1,
     )
     clear_no_return: bool = param(

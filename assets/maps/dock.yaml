@@ -1,6 +1,6 @@
 image: dock.pgm
 resolution: 0.050000
-origin: [-0.850000, -1.000000, 0.000000]
+origin: [-0.900000, -0.900000, 0.000000]
 negate: 0
 occupied_thresh: 0.65
 free_thresh: 0.196
