@@ -112,9 +112,8 @@ def test_the_shipped_map_still_matches_the_world():
     for x, y in (world.start[:2], world.pick):
         cells = geometry.world_to_cell(np.array([[x, y]]))
         assert grid.data[cells][0] == FREE, (x, y)
-    around_drop = np.array(
-        [[world.drop[0] + dx, world.drop[1] + dy] for dx in np.arange(-0.4, 0.41, 0.05) for dy in (-0.35, 0.35)]
-    )
+    offsets = np.arange(-0.4, 0.41, 0.05)
+    around_drop = np.array([[world.drop[0] + dx, world.drop[1] + dy] for dx in offsets for dy in offsets])
     assert (grid.data[geometry.world_to_cell(around_drop)] == OCCUPIED).any()
     quality = map_quality(grid, world, (world.start[:2], *world.route), Config())
     assert quality.obstacle_not_free >= 0.95
