@@ -92,5 +92,6 @@ def test_one_spelling_of_the_output_option_everywhere():
         "autotrans sim show",
         "autotrans map show",
         "autotrans map plan",
+        "autotrans map build",
     }
     assert set(spellings.values()) == {("-o", "--out")}
