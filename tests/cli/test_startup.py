@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -84,8 +85,27 @@ def test_an_ignored_sigint_stays_ignored(capsys, monkeypatch):
     capsys.readouterr()
 
 
+def _wait_until_numpy_loads(pid: int, timeout_s: float = 30.0) -> None:
+    """Wait until the process has mapped numpy's core library: autotrans' own code is running by then.
+
+    A SIGINT that lands inside Python's own start-up, before any autotrans code runs, prints Python's
+    traceback whatever a program does; waiting for this mark keeps the test about autotrans' start-up,
+    however loaded the machine is.
+    """
+    deadline = time.monotonic() + timeout_s
+    maps = Path(f"/proc/{pid}/maps")
+    while time.monotonic() < deadline:
+        try:
+            if "_multiarray_umath" in maps.read_text():
+                return
+        except OSError:
+            return  # the process ended (or /proc is absent): the assertions below say what happened
+        time.sleep(0.005)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("delay_s", [0.1, 0.2, 0.3, 0.45, 0.7])
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc to see when the child is running")
+@pytest.mark.parametrize("delay_s", [0.0, 0.1, 0.3, 0.6])
 def test_ctrl_c_during_start_up_is_one_line_and_130(tmp_path, delay_s):
     # `sim show` spends its first second importing numpy, PyBullet and building the world.
     command = [sys.executable, "-c", "import sys; from autotrans.__main__ import entry; sys.exit(entry())"]
@@ -95,6 +115,7 @@ def test_ctrl_c_during_start_up_is_one_line_and_130(tmp_path, delay_s):
         stderr=subprocess.PIPE,
         text=True,
     )
+    _wait_until_numpy_loads(process.pid)
     time.sleep(delay_s)
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
