@@ -158,6 +158,7 @@ def build_map(spec: MapBuildSpec) -> MapBuildResult:
 
     with open_session(config, spec.seed, spec.world, spec.objects) as session:
         INTERRUPTS.check()  # native code may have swallowed a Ctrl-C while the world was built
+        session.remove_bin()  # the trials place the bin where they drop; the map must not hold it
         robot, sim = session.robot, session.world
         if robot.lidar is None:
             raise RuntimeError("the simulated robot has no lidar attached")

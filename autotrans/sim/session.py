@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pybullet as p
 from PIL import Image, ImageDraw
 
 from autotrans.config import Config
@@ -75,6 +76,13 @@ class SimSession:
             "robot_pose": str(self.robot.base_pose()),
             "robot_collisions": self.robot.collision_count,
         }
+
+    def remove_bin(self) -> None:
+        """Take the collection bin out of the world, as for a map survey: a prior map holds the streets, not the bin.
+
+        The session's ground truth about the bin (``ground_truth``'s objects in the bin) is meaningless afterwards.
+        """
+        p.removeBody(self.scene.bin_body, physicsClientId=self.world.client)
 
     def chase_frame(self, recorder: FrameRecorder) -> None:
         """Add one chase-camera frame of the robot to ``recorder``."""
