@@ -105,8 +105,8 @@ def test_the_shipped_map_still_matches_the_world():
     assert geometry.resolution == pytest.approx(0.05) and geometry.origin.yaw == 0.0
     for value in (geometry.origin.x, geometry.origin.y):  # the world's cells, not shifted ones
         assert abs(value / 0.05 - round(value / 0.05)) < 1e-6
-    # It covers the block; the start and the pick point (the pile lies below the lidar) are free, and the
-    # collection bin, which stood at the drop point during the survey, is on the map.
+    # It covers the block; the start, the pick point (the pile lies below the lidar) and the drop point are
+    # free: the survey takes the collection bin out, since trials place it where they drop.
     x0, y0, x1, y1 = world.bounds
     assert geometry.contains_point(x0 + 0.5, y0 + 0.5) and geometry.contains_point(x1 - 0.5, 26.0)
     for x, y in (world.start[:2], world.pick):
@@ -114,7 +114,7 @@ def test_the_shipped_map_still_matches_the_world():
         assert grid.data[cells][0] == FREE, (x, y)
     offsets = np.arange(-0.4, 0.41, 0.05)
     around_drop = np.array([[world.drop[0] + dx, world.drop[1] + dy] for dx in offsets for dy in offsets])
-    assert (grid.data[geometry.world_to_cell(around_drop)] == OCCUPIED).any()
+    assert (grid.data[geometry.world_to_cell(around_drop)] == FREE).all()
     quality = map_quality(grid, world, (world.start[:2], *world.route), Config())
     assert quality.obstacle_not_free >= 0.95
     assert quality.wall_mapped >= 0.85 and quality.wall_cells > 2000
