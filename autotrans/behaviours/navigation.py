@@ -74,6 +74,7 @@ class Navigate(LongRunningAction):
     def start(self) -> None:
         self.goal: Pose2D = self.get_input("goal")
         self._reported = -1
+        self._success: tuple[int, str, Pose2D, float] = (0, "", Pose2D(0.0, 0.0, 0.0), 0.0)
         self.resources.need_navigation().start(self.goal)
 
     def _report_plans(self) -> int:
@@ -91,6 +92,8 @@ class Navigate(LongRunningAction):
         status = navigation.status()
         code, message = navigation.error()
         if status == NavigationStatus.SUCCEEDED:
+            # Kept now: the summary is taken after the tick, when a next Navigate may have given the stack a new goal.
+            self._success = (plans, describe_reasons(navigation.plan_reasons()), navigation.pose(), self.elapsed())
             return Status.SUCCESS
         if status == NavigationStatus.ABORTED:
             reason = NavigateError.__members__.get(code.name, NavigateError.NO_PLAN) if code else NavigateError.NO_PLAN
@@ -106,12 +109,8 @@ class Navigate(LongRunningAction):
         self.resources.need_navigation().cancel()
 
     def summary_of_success(self) -> str:
-        navigation = self.resources.need_navigation()
-        reasons = describe_reasons(navigation.plan_reasons())
-        return (
-            f"reached {self.goal} with {navigation.plans()} plan(s) ({reasons}) in {self.elapsed():.1f} s; "
-            f"estimated pose {navigation.pose()}"
-        )
+        plans, reasons, pose, elapsed = self._success
+        return f"reached {self.goal} with {plans} plan(s) ({reasons}) in {elapsed:.1f} s; estimated pose {pose}"
 
 
 class ReadjustBaseError(enum.IntEnum):
