@@ -12,7 +12,11 @@ with ``path_distance`` the distance in cells from the trajectory's end cell to t
 global path inside the local window (what a Euclidean distance transform from the path's cells holds,
 looked up with a k-d tree at the end cells only; base_local_planner propagates a 4-connected
 breadth-first search around obstacles instead), ``goal_distance`` the distance in cells from the end to the
-local goal (where the path leaves the local window, or its end), and ``occupancy`` the highest cost
+local goal (where the path leaves the local window, or its end) along 4-connected steps around the
+blocked cells, as base_local_planner's MapGrid propagates it (a straight-line distance would pull the
+robot into an obstacle the path bends around; unknown cells are crossed, as the lidar has not seen
+behind obstacles; an end cell the local goal cannot be reached from is invalid, and a local goal walled in
+an obstacle the plan runs through falls back to the straight-line distance), and ``occupancy`` the highest cost
 under the footprint along the trajectory. Heading scoring is off, as in the paper. End points on
 cells that base_local_planner's grid cannot reach (inscribed, lethal or unknown) are invalid.
 
@@ -51,11 +55,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from autotrans.config import BaseConfig, LocalPlannerConfig
 from autotrans.interfaces import Pose2D, wrap_angle
-from autotrans.skills.navigation.grid import Costmap, GridGeometry
+from autotrans.skills.navigation.grid import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION, Costmap, GridGeometry
 
 #: Turn rates below this (rad/s) are integrated as straight lines, to avoid dividing by ~0.
 _STRAIGHT_TURN_RATE = 1e-9
@@ -196,6 +202,7 @@ class _CostmapView:
     padded: np.ndarray  # (H + 2, W + 2) bool: blocked, with a blocked border (off the costmap is unknown)
     graded: bool  # whether any cell costs between free and the threshold (occupancy then varies)
     clearance: _Clearance | None = None  # computed around the robot on demand
+    goal_fields: dict[tuple[int, int], np.ndarray] = field(default_factory=dict)  # by local goal cell
 
 
 @dataclass
@@ -204,6 +211,7 @@ class _PathView:
 
     cells: cKDTree  # (row, col) of the path's cells in the window
     local_goal: np.ndarray  # (2,) world point
+    goal_cell: tuple[int, int]  # its (row, col)
 
 
 @dataclass(frozen=True)
@@ -443,7 +451,7 @@ class TrajectoryRollout:
         # end cells are read, so the nearest path cell is looked up there (the values an EDT would hold).
         cells = np.unique(np.column_stack([rows[inside], cols[inside]]), axis=0)
         self._path_key = key
-        self._path_view = _PathView(cKDTree(cells), dense[last].copy())
+        self._path_view = _PathView(cKDTree(cells), dense[last].copy(), (int(rows[last]), int(cols[last])))
         return self._path_view
 
     # ----------------------------------------------------------------------------------- sampling
@@ -581,13 +589,48 @@ class TrajectoryRollout:
         r, c = np.where(inside, rows, 0), np.where(inside, cols, 0)
         invalid |= view.blocked[r, c]  # unreachable in base_local_planner's map grid
         path_distance, _ = path_view.cells.query(np.column_stack([r, c]))
-        goal_distance = np.hypot(end[:, 0] - path_view.local_goal[0], end[:, 1] - path_view.local_goal[1])
+        goal_field = self._goal_field(view, path_view.goal_cell)
+        goal_distance = goal_field[r, c]
+        invalid |= ~np.isfinite(goal_distance)
         cost = (
             cfg.pdist_scale * path_distance
-            + cfg.gdist_scale * goal_distance / geometry.resolution
+            + cfg.gdist_scale * np.where(np.isfinite(goal_distance), goal_distance, 0.0)
             + cfg.occdist_scale * self._occupancy(samples, view)
         )
         return np.where(invalid, np.inf, cost)
+
+    @staticmethod
+    def _goal_field(view: _CostmapView, goal_cell: tuple[int, int]) -> np.ndarray:
+        """4-connected steps (cells) from every cell to ``goal_cell`` around the obstacles; inf where it cannot reach.
+
+        Obstacles are the lethal and inscribed cells (base_local_planner's MapGrid); unknown cells are crossed.
+        """
+        cached = view.goal_fields.get(goal_cell)
+        if cached is not None:
+            return cached
+        costs = view.costmap.costs
+        height, width = costs.shape
+        free = (costs < INSCRIBED_INFLATED_OBSTACLE) | (costs == NO_INFORMATION)
+        free[goal_cell] = True  # the distances start at the local goal even when it lies on an obstacle
+        index = np.arange(height * width).reshape(height, width)
+        pairs = [
+            (index[:, :-1][free[:, :-1] & free[:, 1:]], index[:, 1:][free[:, :-1] & free[:, 1:]]),
+            (index[:-1, :][free[:-1, :] & free[1:, :]], index[1:, :][free[:-1, :] & free[1:, :]]),
+        ]
+        tails = np.concatenate([a for a, _ in pairs])
+        heads = np.concatenate([b for _, b in pairs])
+        graph = csr_matrix((np.ones(len(tails)), (tails, heads)), shape=(height * width, height * width))
+        steps = dijkstra(graph, directed=False, indices=int(index[goal_cell]), unweighted=True)
+        field = np.asarray(steps, dtype=float).reshape(height, width)
+        if np.count_nonzero(np.isfinite(field)) == 1:
+            # The local goal lies walled in an obstacle the plan did not know (the path runs through it): the
+            # straight-line distance keeps the robot following the plan until move_base sees the path blocked.
+            rows, cols = np.indices((height, width))
+            field = np.hypot(rows - goal_cell[0], cols - goal_cell[1])
+        if len(view.goal_fields) > 8:  # the local goal moves with the window: keep the recent few
+            view.goal_fields.clear()
+        view.goal_fields[goal_cell] = field
+        return field
 
     def _choose(self, pose: Pose2D, samples: _Samples, cost: np.ndarray) -> VelocityCommand:
         forward = np.where(samples.in_place, np.inf, cost)
