@@ -170,7 +170,7 @@ def test_an_unmapped_box_across_the_street_is_seen_and_driven_around(tmp_path):
 @pytest.mark.slow
 def test_a_box_below_the_lidar_seen_only_by_the_cameras_is_never_driven_into(tmp_path):
     # 0.25 m tall, under the lidar's 0.40 m mount: only the fixed cameras' scans put it into the local costmap.
-    result, clearances = run_past_box(tmp_path, 0.25, budget=40.0)
+    result, clearances = run_past_box(tmp_path, 0.25, budget=30.0)
     board = result.blackboard
     assert board["plan_reasons"].split(";")[:2] == ["initial", "blocked path"], board["plan_reasons"]
     assert result.world is not None and result.world["robot_collisions"] == 0
