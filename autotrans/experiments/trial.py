@@ -45,6 +45,7 @@ from autotrans.experiments.outputs import (
     write_failure,
 )
 from autotrans.files import write_atomic, write_json_atomic
+from autotrans.interfaces import Pose2D
 from autotrans.randomness import RandomStreams
 
 #: A blackboard name as a tree file writes it inside {...}: identifiers separated by '/', '@' for the root scope.
@@ -67,7 +68,8 @@ class TrialSpec:
         objects: the object set piled at the pick point; None = ``scene.object_set``.
         pick: the pick point (x, y) in world metres; None = the world's.
         drop: the drop point (x, y), where the bin stands; None = the world's.
-        start: where the robot starts: the world's ``start``, or at work at the ``pick`` or ``drop`` point.
+        start: where the robot starts: the world's ``start``, at work at the ``pick`` or ``drop`` point, or at
+            an explicit world pose (checked to leave room for the base at any heading).
         gui: open PyBullet's window.
         blackboard: root blackboard entries set before the run, as (key, text) pairs.
         time_budget_s: the simulated-time budget; None = ``run.time_budget_s``.
@@ -84,7 +86,7 @@ class TrialSpec:
     objects: str | None = None
     pick: tuple[float, float] | None = None
     drop: tuple[float, float] | None = None
-    start: str = "start"
+    start: str | Pose2D = "start"
     gui: bool = False
     blackboard: tuple[tuple[str, str], ...] = ()
     time_budget_s: float | None = None
@@ -93,9 +95,9 @@ class TrialSpec:
     record: Path | None = None
 
     def world_asked(self) -> bool:
-        """Whether an option asks for the world (any world option, the window, or a recording)."""
+        """Whether an option asks for the world (any world option, the window, a recording, or a start pose)."""
         options = (self.world, self.objects, self.pick, self.drop, self.record)
-        return any(option is not None for option in options) or self.gui
+        return any(option is not None for option in options) or self.gui or isinstance(self.start, Pose2D)
 
 
 @dataclass(frozen=True)
@@ -146,7 +148,7 @@ class TrialResult:
                 "objects": spec.objects,
                 "pick": list(spec.pick) if spec.pick else None,
                 "drop": list(spec.drop) if spec.drop else None,
-                "start": spec.start,
+                "start": spec.start if isinstance(spec.start, str) else [spec.start.x, spec.start.y, spec.start.yaw],
                 "time_budget_s": _budget(spec),
                 "blackboard": dict(spec.blackboard),
             },

@@ -117,6 +117,27 @@ def approach_pose(scene: Scene, config: Config, at: str = "pick") -> Pose2D:
     return Pose2D(target[0] - distance * math.cos(yaw), target[1] - distance * math.sin(yaw), yaw)
 
 
+def base_circumscribed_radius(config: Config) -> float:
+    """The radius of the smallest circle about the base's centre that holds the whole base (m)."""
+    return 0.5 * math.hypot(config.robot.base_size[0], config.robot.base_size[1])
+
+
+def check_start_pose(spec: WorldSpec, pose: Pose2D, config: Config) -> None:
+    """Refuse a start pose that is not finite or where the base, at any heading, would touch an obstacle.
+
+    Raises:
+        InputError: naming the pose, the world and the fix.
+    """
+    if not all(math.isfinite(value) for value in (pose.x, pose.y, pose.yaw)):
+        raise InputError(f"robot start {pose}: give finite numbers x;y;yaw in metres and radians")
+    radius = base_circumscribed_radius(config)
+    if not spec.is_free(pose.x, pose.y, radius=radius):
+        raise InputError(
+            f"robot start {pose}: the base (radius {radius:.2f} m) does not fit there in world {spec.name!r} "
+            "(an obstacle or the block's edge is too near); move the start into free street space"
+        )
+
+
 def open_session(
     config: Config,
     seed: int,
@@ -125,7 +146,7 @@ def open_session(
     pick: Sequence[float] | None = None,
     drop: Sequence[float] | None = None,
     gui: bool = False,
-    robot_at: str = "start",
+    robot_at: str | Pose2D = "start",
 ) -> SimSession:
     """Build the world ``world`` with ``object_set`` piled at the pick point, the bin at the drop point and the robot.
 
@@ -137,22 +158,27 @@ def open_session(
         pick: the pile's centre (x, y); the world's default when None.
         drop: the bin's centre (x, y); the world's default when None.
         gui: open PyBullet's window.
-        robot_at: where the robot starts: the world's ``start``, or at work in front of the ``pick`` or ``drop``
-            point (:func:`approach_pose`).
+        robot_at: where the robot starts: the world's ``start``, at work in front of the ``pick`` or ``drop``
+            point (:func:`approach_pose`), or at an explicit pose (x, y, yaw) in world metres.
 
     Raises:
-        InputError: for an unknown world or object set, a broken world file, or a pick or drop point
-            without room (inside a wall, off the block).
+        InputError: for an unknown world or object set, a broken world file, a pick or drop point
+            without room (inside a wall, off the block), or a start pose where the base does not fit.
     """
-    if robot_at not in ROBOT_PLACES:
+    if isinstance(robot_at, str) and robot_at not in ROBOT_PLACES:
         raise InputError(f"robot_at={robot_at!r}: choose one of {', '.join(ROBOT_PLACES)}")
     spec = load_world(world)
+    if isinstance(robot_at, Pose2D):
+        check_start_pose(spec, robot_at, config)
     sim = World(config, seed, gui=gui)
     try:
         # One ground, the World's, with the world file's asphalt.
         sim.set_ground_friction(spec.ground_friction)
         scene = build_scene(sim.client, spec, object_set, sim.rng("scene"), pick, drop, config.scene, ground=False)
-        start = scene.start if robot_at == "start" else approach_pose(scene, config, robot_at)
+        if isinstance(robot_at, Pose2D):
+            start = robot_at
+        else:
+            start = scene.start if robot_at == "start" else approach_pose(scene, config, robot_at)
         robot = SimRobot(sim, start)
         lidar, cameras = robot_sensors(
             sim.client,
