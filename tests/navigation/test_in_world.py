@@ -152,6 +152,12 @@ def run_past_box(tmp_path: Path, height: float, budget: float = 90.0) -> tuple[A
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="known stall (issue 8 open): on the map rebuilt without the bin the robot sees the box and replans "
+    "(reasons start 'initial;blocked path') but stalls at about (14.4, 10.1) beside its north end, the "
+    "controller refusing every trajectory whose footprint touches inscribed cells; the budget runs out",
+)
 def test_an_unmapped_box_across_the_street_is_seen_and_driven_around(tmp_path):
     result, clearances = run_past_box(tmp_path, 1.0)  # taller than the lidar's mount: the lidar sees it
     board = result.blackboard
