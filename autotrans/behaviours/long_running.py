@@ -20,6 +20,7 @@ code by raising :class:`Abort`.
 
 from __future__ import annotations
 
+import abc
 import enum
 from collections.abc import Mapping
 from typing import Any, ClassVar
@@ -135,17 +136,17 @@ class LongRunningAction(ReportsErrors, Action):
 
     # -- what subclasses implement ----------------------------------------------------------------
 
+    @abc.abstractmethod
     def start(self) -> None:
         """Begin the operation without waiting for it (read inputs here); raise :class:`Abort` to fail at once."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def poll(self) -> Status:
         """RUNNING while the operation goes on, SUCCESS when it is done; raise :class:`Abort` to fail."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def cancel(self) -> None:
         """Stop the operation (the node was halted, or it timed out); must not block."""
-        raise NotImplementedError
 
     def summary_of_success(self) -> str:
         """One line on what the operation achieved (override; shown by ``autotrans run``)."""

@@ -367,8 +367,9 @@ class Runner:
     def interrupt(self) -> RunResult:
         """Halt the tree (running leaves cancel their work), record it, and close the trace as INTERRUPTED."""
         if self.root.status == Status.RUNNING:
-            self.root.stop(Status.INVALID)
-        self._record()
+            self._halt()
+        else:
+            self._record()
         return self._finish(INTERRUPTED, f"interrupted (Ctrl-C) at tick {self.ticks}")
 
     def _finish(self, status: str, reason: str) -> RunResult:

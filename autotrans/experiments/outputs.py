@@ -27,15 +27,6 @@ def check_run_folder(path: Path, what: str, force: bool) -> None:
     check_output_dir(path, what)
 
 
-def check_runs_dir(path: Path, what: str) -> None:
-    """The folder that holds run folders: it must be (or become) a folder we may write in.
-
-    Raises:
-        InputError: naming the path and the fix.
-    """
-    check_output_dir(path, what)
-
-
 def check_output_file(path: Path, what: str, suffix: str, kind: str) -> None:
     """A file the trial writes at its end: right suffix (``kind`` says what it holds), not a folder, writable.
 

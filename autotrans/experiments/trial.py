@@ -40,11 +40,10 @@ from autotrans.errors import InputError
 from autotrans.experiments.outputs import (
     check_output_file,
     check_run_folder,
-    check_runs_dir,
     make_unique_run_folder,
     write_failure,
 )
-from autotrans.files import write_atomic, write_json_atomic
+from autotrans.files import check_output_dir, write_atomic, write_json_atomic
 from autotrans.interfaces import Pose2D
 from autotrans.randomness import RandomStreams
 
@@ -243,7 +242,7 @@ def check_outputs(spec: TrialSpec, config: Config) -> None:
     if spec.out is not None:
         check_run_folder(spec.out, "run folder (--out)", spec.force)
     else:
-        check_runs_dir(Path(config.run.runs_dir), "runs folder (run.runs_dir)")
+        check_output_dir(Path(config.run.runs_dir), "runs folder (run.runs_dir)")
     if spec.record is not None:
         check_output_file(spec.record, "recording (--record)", ".gif", "GIF recordings")
 
