@@ -152,6 +152,7 @@ class GripperConfig:
     )
     min_force: float = param(20.0, "weakest grip (N)", min=0.0)
     max_force: float = param(235.0, "strongest grip (N)", min=0.0)
+    grasp_force: float = param(100.0, "grip force of a grasp (N): the paper closes at 100 N (issue 9)", min=0.0)
     finger_speed: float = param(0.15, "pad closing speed (m/s)", min=0.001)
     pad_size: tuple[float, float, float] = param(
         (0.02, 0.00635, 0.0375),
@@ -613,6 +614,9 @@ class SimConfig:
         "simulated seconds after a trajectory's end the arm may take to settle before it counts as done "
         "anyway (blocked by contact, say)",
         min=0.0,
+    )
+    arm_settle_velocity: float = param(
+        0.01, "joint speed (rad/s) under which the arm counts as settled at a trajectory's end; ours", min=1e-5
     )
     gripper_stopped_speed: float = param(0.002, "finger speed (m/s) under which the fingers count as stopped", min=1e-5)
     gripper_stopped_time: float = param(
@@ -1321,6 +1325,82 @@ class MapSurveyConfig:
 
 
 @dataclass(frozen=True)
+class MotionConfig:
+    """Collision-free arm motion, its time parametrisation, and the grasp and drop motions.
+
+    Sources: the paper and issue 9 (approach 10 cm, lift 0.3 m); the URScript manual (``movej``'s
+    default joint acceleration 1.4 rad/s^2, since UR publishes no acceleration limits: ur_description's
+    joint_limits.yaml says so); OMPL's and MoveIt's planning defaults. Values marked "ours" are choices.
+    """
+
+    check_resolution: float = param(
+        0.02,
+        "largest joint step (rad, any joint) between configurations checked for collision along a motion, "
+        "straight or planned; ours: 2 cm at the hand 1.3 m out",
+        min=1e-4,
+        max=0.5,
+    )
+    planning_time_limit: float = param(
+        1.0, "wall seconds RRT-Connect may search before the motion counts as impossible (ours)", min=0.01
+    )
+    simplify_path: bool = param(True, "simplify RRT-Connect's path with OMPL's path simplifier (MoveIt does)")
+    max_acceleration: tuple[float, ...] = param(
+        (1.4, 1.4, 1.4, 1.4, 1.4, 1.4),
+        "joint acceleration limits (rad/s^2): URScript movej's default joint acceleration",
+        min=0.01,
+    )
+    velocity_scale: float = param(
+        0.8,
+        "fraction of the joint speed limits trajectories are timed for; ours: leaves the tracking controller "
+        "room to correct errors within the limits",
+        min=0.01,
+        max=1.0,
+    )
+    sample_period: float = param(
+        0.02, "time between the samples of a timed trajectory (s); ours: shorter than a control period", min=1e-3
+    )
+    spline_spacing: float = param(
+        0.05,
+        "paths are resampled at this joint spacing (rad) before the spline that is timed goes through them; "
+        "ours: keeps the spline within millimetres of the checked path",
+        min=1e-3,
+    )
+    cartesian_step: float = param(
+        0.005, "spacing of the hand poses solved along a straight Cartesian move (m); ours", min=1e-4
+    )
+    max_joint_jump: float = param(
+        0.2,
+        "a straight Cartesian move fails where a joint would turn more than this between two hand poses "
+        "(rad); ours: keeps the move on one IK branch",
+        min=1e-3,
+    )
+    lift_height: float = param(0.3, "how far the hand rises straight up after closing (m): issue 9's 0.3 m", min=0.0)
+    retreat_height: float = param(
+        0.15, "how far the hand rises straight up after opening over a drop point (m); ours", min=0.0
+    )
+    drop_yaw_samples: int = param(
+        16, "hand yaws (about the vertical) tried for a tool-down drop pose, evenly spread; ours", min=1
+    )
+    reached_tolerance: float = param(
+        0.05,
+        "a motion whose arm stops farther than this from its goal (rad, any joint) failed; ours, ten times "
+        "the simulated arm's settle tolerance, for an arm carrying a load",
+        min=1e-4,
+    )
+    arm_timeout_margin: float = param(
+        5.0,
+        "simulated seconds past a trajectory's duration before a motion counts as timed out; ours",
+        min=0.0,
+    )
+    gripper_timeout: float = param(
+        3.0,
+        "simulated seconds an open or close may take before it counts as timed out (the full stroke at "
+        "the 2F-85's speed takes about 0.6 s); ours",
+        min=0.01,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1351,3 +1431,4 @@ class Config:
     navigation: NavigationStackConfig = section(NavigationStackConfig)
     mapping: MappingConfig = section(MappingConfig)
     map_survey: MapSurveyConfig = section(MapSurveyConfig)
+    motion: MotionConfig = section(MotionConfig)

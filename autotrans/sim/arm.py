@@ -6,6 +6,10 @@ speed plus a gain times the position error, clipped to the joint speed limits: P
 position control overshoots the speed limits while it catches up after a fast start (measured
 15 % over), this does not. Segments that would need more than a joint's speed limit are
 stretched in time. Between trajectories the arm holds still under PyBullet's position control.
+
+A trajectory is done when its reference has ended and the arm has settled there: every joint within
+``SimConfig.arm_goal_tolerance`` of the last waypoint and slower than ``arm_settle_velocity``; or
+when ``arm_settle_time`` has passed since the reference ended (the arm blocked by contact, say).
 """
 
 from __future__ import annotations
@@ -66,7 +70,7 @@ class SimArm:
         self._done = False
 
     def is_done(self) -> bool:
-        """Whether the last trajectory has been followed to its end (or the arm settled as close as it can)."""
+        """Whether the last trajectory's reference has ended and the arm has settled (or the settle time ran out)."""
         return self._done
 
     def cancel(self) -> None:
@@ -103,7 +107,9 @@ class SimArm:
         state = self.joint_state()
         if now >= self._times[-1]:
             error = np.max(np.abs(state.positions - self._positions[-1]))
-            if error < self._sim.arm_goal_tolerance or now >= self._times[-1] + self._sim.arm_settle_time:
+            speed = np.max(np.abs(state.velocities))
+            settled = error < self._sim.arm_goal_tolerance and speed < self._sim.arm_settle_velocity
+            if settled or now >= self._times[-1] + self._sim.arm_settle_time:
                 self._done = True
                 self._hold(self._positions[-1])
                 return

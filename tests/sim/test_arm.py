@@ -42,3 +42,20 @@ def test_arm_cancel_stops_and_holds(config):
         assert np.max(np.abs(state.positions - stopped)) < 0.01
         assert np.max(np.abs(state.velocities)) < 0.01
         assert np.max(np.abs(stopped - np.array(config.arm.home))) > 0.3  # it had moved, and stopped midway
+
+
+def test_arm_is_done_only_once_settled_at_the_end_of_the_reference(config):
+    with World(config, seed=0) as world:
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
+        goal = np.array([2.6, -1.9, 2.1, -1.7, -1.57, 0.3])
+        robot.arm.follow(JointTrajectory([0.3], [goal]))
+        seen = None  # the state the arm judged itself settled on (read before the step that ended it)
+        while not robot.arm.is_done() and world.clock.now() < 10.0:
+            seen = (world.clock.now(), robot.arm.joint_state())
+            world.physics_step()
+        assert robot.arm.is_done() and seen is not None
+        when, state = seen
+        assert when >= robot.arm.end_time
+        assert when < robot.arm.end_time + config.sim.arm_settle_time  # settled, not given up on
+        assert np.max(np.abs(state.positions - goal)) < config.sim.arm_goal_tolerance
+        assert np.max(np.abs(state.velocities)) < config.sim.arm_settle_velocity
