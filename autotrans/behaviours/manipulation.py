@@ -1,0 +1,491 @@
+"""Arm leaves: move the arm, execute a grasp (pre-grasp, approach, close, lift), drop at a pose.
+
+All three are long-running actions (:mod:`autotrans.behaviours.long_running`) that run a sequence of
+stages through the robot's ports: each motion stage plans within the tick it starts in
+(:mod:`autotrans.skills.manipulation.motion`, wall time recorded) and then follows the trajectory
+while the world steps; gripper stages open or close and wait for the fingers to stop. The collision
+scene is built from the configuration (``CollisionScene.from_config``); the gripper opening the
+checks assume is the one the gripper reports when the stage plans (the Gripper port opens fully, it
+cannot open to a given width). A ``stages`` output lists each stage with its planner, planning time
+(wall s), trajectory duration and simulated start and end, and the stage that failed.
+
+MoveArm (``MoveArmError``): 0 NONE; 901 INVALID_INPUT; 902 TIMEOUT (``timeout_msec`` ran out); 903
+BAD_GOAL (``goal`` is neither home nor six joint values within the limits); 904 NO_TRAJECTORY (no
+collision-free motion: start or goal in collision, or no path); 905 ARM_TIMEOUT (the arm did not
+settle within the trajectory's duration plus ``motion.arm_timeout_margin``, or stopped short of the goal).
+
+ExecuteGrasp (``ExecuteGraspError``): 0 NONE; 701 INVALID_INPUT; 702 TIMEOUT; 703 NO_IK (the pre-grasp
+pose, or a pose along the approach or the lift, has no IK solution); 704 NO_TRAJECTORY (no collision-free
+motion to the pre-grasp, along the approach or along the lift); 705 GRIPPER_TIMEOUT (the fingers did not
+stop within ``motion.gripper_timeout``); 706 ARM_TIMEOUT.
+
+DropAt (``DropAtError``): 0 NONE; 801 INVALID_INPUT; 802 TIMEOUT; 803 BAD_POSE (``pose`` is neither
+x;y;z nor a 4x4 pose); 804 NO_IK (no tool-down hand pose over the point is reachable without
+collision); 805 NO_TRAJECTORY; 806 GRIPPER_TIMEOUT; 807 ARM_TIMEOUT.
+"""
+
+from __future__ import annotations
+
+import abc
+import enum
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+from py_trees.common import Status
+
+from autotrans.behaviours.long_running import Abort, LongRunningAction, long_running_ports
+from autotrans.behaviours.ports import input_port, output_port
+from autotrans.interfaces import Grasp, PointCloud, Robot
+from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
+from autotrans.skills.manipulation.collision import CollisionScene
+from autotrans.skills.manipulation.kinematics import base_to_arm, forward, inverse_many
+from autotrans.skills.manipulation.motion import MotionOutcome, MotionPlan, plan_linear, plan_motion
+
+#: A started stage's check: True once it is done; raises Abort when it fails.
+Waiter = Callable[[], bool]
+
+
+@dataclass
+class StageRecord:
+    """What one stage of an arm action did.
+
+    Attributes:
+        name: the stage ("open", "pregrasp", "approach", "close", "lift", ...).
+        planner: the motion's planner ("straight", "rrt_connect", "linear"; "" for gripper stages).
+        planning_time: wall seconds spent planning.
+        duration: the trajectory's duration (simulated s).
+        started: simulated time the stage started.
+        ended: simulated time it ended (None while it runs).
+        outcome: "done", "running" or why it failed.
+    """
+
+    name: str
+    planner: str = ""
+    planning_time: float = 0.0
+    duration: float = 0.0
+    started: float = 0.0
+    ended: float | None = None
+    outcome: str = "running"
+
+
+def parse_joint_goal(text: str, home: tuple[float, ...]) -> np.ndarray:
+    """``home`` or six joint values separated by ';' (rad).
+
+    Raises:
+        ValueError: for anything else.
+    """
+    if text.strip().lower() == "home":
+        return np.array(home, dtype=float)
+    parts = [part.strip() for part in text.split(";")]
+    if len(parts) != len(home):
+        raise ValueError(f"write home or {len(home)} joint values separated by ';', not {text!r}")
+    values = np.array([float(part) for part in parts])
+    if not np.isfinite(values).all():
+        raise ValueError(f"joint values must be finite, not {text!r}")
+    return values
+
+
+class _ArmSequence(LongRunningAction):
+    """Runs ``stages()`` one after the other: each starts something and returns its waiter.
+
+    The stages fail with the subclass's codes named NO_IK, NO_TRAJECTORY, ARM_TIMEOUT and GRIPPER_TIMEOUT.
+    """
+
+    REQUIRES: ClassVar[tuple[str, ...]] = ("clock", "config", "robot")
+
+    def setup(self, **kwargs: Any) -> None:
+        super().setup(**kwargs)
+        self._scene: CollisionScene | None = None
+        self._bare_scene: CollisionScene | None = None
+        self._cloud_source: object = None
+        self.records: list[StageRecord] = []
+
+    # -- what subclasses give -----------------------------------------------------------------------
+
+    @abc.abstractmethod
+    def stages(self) -> list[tuple[str, Callable[[], Waiter]]]:
+        """The stages, by name, each a function that starts it and returns its waiter (read inputs here)."""
+
+    # -- the sequence ---------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        self.records = []
+        self._steps = self.stages()
+        self._index = -1
+        self._waiter: Waiter | None = None
+        self.set_output("stages", [])
+
+    def poll(self) -> Status:
+        while True:
+            if self._waiter is not None:
+                try:
+                    done = self._waiter()
+                except Abort as abort:
+                    self._finish_record(abort.message)
+                    raise
+                if not done:
+                    return Status.RUNNING
+                self._finish_record("done")
+            self._index += 1
+            if self._index == len(self._steps):
+                return Status.SUCCESS
+            name, begin = self._steps[self._index]
+            self.records.append(StageRecord(name, started=self.robot.clock.now()))
+            self.feedback_message = f"stage {name}"
+            try:
+                self._waiter = begin()
+            except Abort as abort:
+                self._finish_record(abort.message)
+                raise
+
+    def cancel(self) -> None:
+        robot = self.resources.robot
+        if robot is not None:
+            robot.arm.cancel()
+        if self.records and self.records[-1].ended is None:
+            self._finish_record("cancelled")
+
+    def _finish_record(self, outcome: str) -> None:
+        record = self.records[-1]
+        record.ended = self.robot.clock.now()
+        record.outcome = outcome
+        self.set_output("stages", [asdict(r) for r in self.records])
+
+    # -- helpers for the stages ---------------------------------------------------------------------
+
+    @property
+    def robot(self) -> Robot:
+        """The robot's ports."""
+        return self.resources.need_robot()
+
+    def code(self, name: str) -> enum.IntEnum:
+        """This node's error code called ``name``."""
+        return self.ERROR_CODES[name]
+
+    def scenes(self, cloud: PointCloud | None) -> tuple[CollisionScene, CollisionScene]:
+        """The scene with ``cloud`` registered (its octree rebuilt only for a new cloud) and one without."""
+        config = self.resources.config
+        if self._scene is None or self._bare_scene is None:
+            self._scene = CollisionScene.from_config(config)
+            self._bare_scene = CollisionScene.from_config(config)
+            self._cloud_source = None
+        if cloud is not self._cloud_source:
+            self._scene.set_cloud(None if cloud is None else cloud.points)
+            self._cloud_source = cloud
+        return self._scene, self._bare_scene
+
+    def joints(self) -> np.ndarray:
+        """The arm's joint positions now."""
+        return np.asarray(self.robot.arm.joint_state().positions, dtype=float)
+
+    def follow(self, plan: MotionPlan, what: str) -> Waiter:
+        """Record the plan, fail when there is none, else start following it and return its waiter."""
+        record = self.records[-1]
+        record.planner, record.planning_time, record.duration = plan.planner, plan.planning_time, plan.duration
+        if plan.trajectory is None:
+            name = "NO_IK" if plan.outcome is MotionOutcome.NO_IK else "NO_TRAJECTORY"
+            raise Abort(self.code(name), f"{what}: {plan.reason}")
+        self.robot.arm.follow(plan.trajectory)
+        motion = self.resources.config.motion
+        deadline = self.robot.clock.now() + plan.duration + motion.arm_timeout_margin
+        goal = plan.path[-1]
+
+        def arrived() -> bool:
+            if not self.robot.arm.is_done():
+                if self.robot.clock.now() > deadline:
+                    raise Abort(self.code("ARM_TIMEOUT"), f"{what}: the arm did not settle by {deadline:.1f} s")
+                return False
+            error = float(np.max(np.abs(self.joints() - goal)))
+            if error > motion.reached_tolerance:
+                raise Abort(
+                    self.code("ARM_TIMEOUT"),
+                    f"{what}: the arm stopped {error:.3f} rad from its goal (tolerance {motion.reached_tolerance:g})",
+                )
+            return True
+
+        return arrived
+
+    def move_to(self, goal: np.ndarray, scene: CollisionScene, what: str) -> Waiter:
+        """Plan a joint motion to ``goal`` against ``scene`` and follow it."""
+        config = self.resources.config
+        plan = plan_motion(
+            scene,
+            self.joints(),
+            goal,
+            self.robot.gripper.width(),
+            config.motion,
+            config.arm,
+            self.resources.random("arm_motion"),
+        )
+        return self.follow(plan, what)
+
+    def move_hand(self, flange: np.ndarray, scene: CollisionScene, what: str) -> Waiter:
+        """Move the hand in a straight line to ``flange`` (robot base frame) against ``scene``."""
+        config = self.resources.config
+        plan = plan_linear(
+            scene,
+            self.joints(),
+            [flange],
+            self.robot.gripper.width(),
+            config.motion,
+            config.arm,
+            config.feasibility.wrist_singularity_q6,
+        )
+        return self.follow(plan, what)
+
+    def gripper(self, close: bool) -> Waiter:
+        """Open, or close with the grasp force, and wait for the fingers to stop."""
+        config = self.resources.config
+        if close:
+            self.robot.gripper.close(config.gripper.grasp_force)
+        else:
+            self.robot.gripper.open()
+        deadline = self.robot.clock.now() + config.motion.gripper_timeout
+
+        def stopped() -> bool:
+            if self.robot.gripper.is_done():
+                return True
+            if self.robot.clock.now() > deadline:
+                raise Abort(
+                    self.code("GRIPPER_TIMEOUT"),
+                    f"the gripper did not stop within {config.motion.gripper_timeout:g} s of the "
+                    f"{'close' if close else 'open'}",
+                )
+            return False
+
+        return stopped
+
+    def hand_flange(self) -> np.ndarray:
+        """The flange pose now, robot base frame."""
+        arm = self.resources.config.arm
+        return base_to_arm(arm) @ forward(self.joints(), arm)
+
+    def raised(self, height: float) -> np.ndarray:
+        """The flange pose now, ``height`` metres higher."""
+        flange = self.hand_flange()
+        flange[2, 3] += height
+        return flange
+
+    def free_solutions(self, flanges: np.ndarray, scene: CollisionScene) -> list[np.ndarray]:
+        """Collision-free IK solutions of ``flanges`` (robot base frame), nearest the arm's joints first."""
+        config = self.resources.config
+        here = self.joints()
+        solutions, valid = inverse_many(
+            np.linalg.inv(base_to_arm(config.arm)) @ flanges,
+            config.arm,
+            q6_hint=config.feasibility.wrist_singularity_q6,
+            q_ref=here,
+        )
+        found = solutions[valid]
+        order = np.argsort(np.linalg.norm(found - here, axis=1), kind="stable")
+        opening = self.robot.gripper.width()
+        return [found[i] for i in order if not scene.in_collision(found[i], opening)]
+
+    def summary_of_success(self) -> str:
+        planning = sum(r.planning_time for r in self.records)
+        planners = ", ".join(f"{r.name} {r.planner}" for r in self.records if r.planner)
+        return f"{len(self.records)} stages in {self.elapsed():.1f} s; planning {planning:.3f} s ({planners})"
+
+
+def _stage_ports() -> tuple[Any, ...]:
+    return (
+        output_port("stages", list, description="each stage: planner, planning time, duration, start, end, outcome"),
+        *long_running_ports(),
+    )
+
+
+class MoveArmError(enum.IntEnum):
+    """Why MoveArm failed."""
+
+    NONE = 0
+    INVALID_INPUT = 901
+    TIMEOUT = 902
+    BAD_GOAL = 903
+    NO_TRAJECTORY = 904
+    ARM_TIMEOUT = 905
+
+
+class MoveArm(_ArmSequence):
+    """Move the arm to ``goal`` (home, or six joint values) on a collision-free trajectory; wait until it settles."""
+
+    NODE_ID = "MoveArm"
+    PORTS = (
+        input_port("goal", str, default="home", description="home, or six joint positions (rad) separated by ';'"),
+        input_port("cloud", PointCloud, description="the registered cloud to avoid (robot base frame)"),
+        *_stage_ports(),
+    )
+    ERROR_CODES = MoveArmError
+
+    def stages(self) -> list[tuple[str, Callable[[], Waiter]]]:
+        config = self.resources.config
+        text: str = self.get_input("goal")
+        try:
+            goal = parse_joint_goal(text, config.arm.home)
+        except ValueError as error:
+            raise Abort(MoveArmError.BAD_GOAL, str(error)) from None
+        low, high = np.array(config.arm.joint_min), np.array(config.arm.joint_max)
+        if np.any(goal < low) or np.any(goal > high):
+            raise Abort(MoveArmError.BAD_GOAL, f"goal {text!r} is outside the joint limits")
+        scene, _ = self.scenes(self.get_input("cloud"))
+        return [("move", lambda: self.move_to(goal, scene, f"move to {text}"))]
+
+
+class ExecuteGraspError(enum.IntEnum):
+    """Why ExecuteGrasp failed."""
+
+    NONE = 0
+    INVALID_INPUT = 701
+    TIMEOUT = 702
+    NO_IK = 703
+    NO_TRAJECTORY = 704
+    GRIPPER_TIMEOUT = 705
+    ARM_TIMEOUT = 706
+
+
+class ExecuteGrasp(_ArmSequence):
+    """Open, move to the pre-grasp, approach straight along the grasp's axis, close with the grasp force, lift.
+
+    The pre-grasp is the grasp backed off ``feasibility.pregrasp_distance`` against its approach; the
+    motion there avoids the registered ``cloud``. The approach is a straight hand move (checked against
+    the cloud but for the fingers, as grasp feasibility is); the lift rises ``motion.lift_height``
+    straight up, checked without the cloud (the object is in the hand). SUCCESS once lifted: whether
+    the object is held is for the hand-state check to say.
+    """
+
+    NODE_ID = "ExecuteGrasp"
+    PORTS = (
+        input_port("grasp", FeasibleGrasp, required=True, description="the grasp (SelectGrasp's), robot base frame"),
+        input_port("cloud", PointCloud, description="the registered cloud to avoid (robot base frame)"),
+        *_stage_ports(),
+    )
+    ERROR_CODES = ExecuteGraspError
+
+    def stages(self) -> list[tuple[str, Callable[[], Waiter]]]:
+        chosen = self.get_input("grasp")
+        if isinstance(chosen, FeasibleGrasp):
+            grasp, preferred = chosen.grasp, chosen.q_pregrasp
+        elif isinstance(chosen, Grasp):
+            grasp, preferred = chosen, None
+        else:
+            raise Abort(ExecuteGraspError.INVALID_INPUT, f"grasp is a {type(chosen).__name__}, not a grasp")
+        if grasp.frame != "base":
+            raise Abort(ExecuteGraspError.INVALID_INPUT, f"the grasp is in frame {grasp.frame!r}, not base")
+        scene, bare = self.scenes(self.get_input("cloud"))
+        flanges, pregrasps = grasp_flange_poses([grasp], scene)
+        lift = self.resources.config.motion.lift_height
+
+        def to_pregrasp() -> Waiter:
+            candidates = self.free_solutions(pregrasps, scene)
+            if preferred is not None and not scene.in_collision(preferred, self.robot.gripper.width()):
+                candidates.insert(0, np.asarray(preferred, dtype=float))
+            if not candidates:
+                raise Abort(ExecuteGraspError.NO_IK, "the pre-grasp has no collision-free IK solution")
+            return self.move_to(candidates[0], scene, "to the pre-grasp")
+
+        return [
+            ("open", lambda: self.gripper(close=False)),
+            ("pregrasp", to_pregrasp),
+            ("approach", lambda: self.move_hand(flanges[0], scene, "approach")),
+            ("close", lambda: self.gripper(close=True)),
+            ("lift", lambda: self.move_hand(self.raised(lift), bare, "lift")),
+        ]
+
+
+class DropAtError(enum.IntEnum):
+    """Why DropAt failed."""
+
+    NONE = 0
+    INVALID_INPUT = 801
+    TIMEOUT = 802
+    BAD_POSE = 803
+    NO_IK = 804
+    NO_TRAJECTORY = 805
+    GRIPPER_TIMEOUT = 806
+    ARM_TIMEOUT = 807
+
+
+def drop_flanges(position: np.ndarray, palm_offset: float, yaws: int) -> np.ndarray:
+    """Tool-down flange poses putting the hand base at ``position``, at ``yaws`` evenly spread headings."""
+    angles = np.arange(yaws) * (2.0 * np.pi / yaws)
+    flanges = np.tile(np.eye(4), (yaws, 1, 1))
+    closing = np.stack([np.cos(angles), np.sin(angles), np.zeros(yaws)], axis=1)
+    down = np.array([0.0, 0.0, -1.0])
+    flanges[:, :3, 0] = np.cross(closing, down)
+    flanges[:, :3, 1] = closing
+    flanges[:, :3, 2] = down
+    flanges[:, :3, 3] = np.asarray(position, dtype=float) + palm_offset * np.array([0.0, 0.0, 1.0])
+    return flanges
+
+
+def parse_drop_pose(value: Any) -> np.ndarray:
+    """A drop pose: ``x;y;z`` (or a 3-vector) of the hand base, or a 4x4 flange pose, robot base frame.
+
+    Raises:
+        ValueError: for anything else.
+    """
+    if isinstance(value, str):
+        parts = [part.strip() for part in value.split(";")]
+        if len(parts) != 3:
+            raise ValueError(f"write the drop point as x;y;z (m, robot base frame), not {value!r}")
+        array = np.array([float(part) for part in parts])
+    else:
+        array = np.asarray(value, dtype=float)
+    if array.shape not in ((3,), (4, 4)) or not np.isfinite(array).all():
+        raise ValueError(f"a drop pose is x;y;z or a 4x4 flange pose, not {np.asarray(value).tolist()!r}")
+    return array
+
+
+class DropAt(_ArmSequence):
+    """Move the hand over ``pose``, open the gripper, rise straight up, and go home.
+
+    ``pose`` is the point where the hand base goes, ``x;y;z`` in the robot base frame, with the tool
+    pointing straight down and the heading (one of ``motion.drop_yaw_samples``) whose collision-free IK
+    solution is nearest the arm's joints; or a 4x4 flange pose, taken as it is. The carried object is
+    not in the collision scene.
+    """
+
+    NODE_ID = "DropAt"
+    PORTS = (
+        input_port("pose", str, required=True, description="x;y;z of the hand base (tool down), or a 4x4 flange pose"),
+        *_stage_ports(),
+    )
+    ERROR_CODES = DropAtError
+
+    @classmethod
+    def check(cls, literals: Mapping[str, Any], children: int) -> list[str]:
+        problems = super().check(literals, children)
+        pose = literals.get("pose")
+        if pose is not None:
+            try:
+                parse_drop_pose(pose)
+            except ValueError as error:
+                problems.append(str(error))
+        return problems
+
+    def stages(self) -> list[tuple[str, Callable[[], Waiter]]]:
+        config = self.resources.config
+        try:
+            pose = parse_drop_pose(self.get_input("pose"))
+        except ValueError as error:
+            raise Abort(DropAtError.BAD_POSE, str(error)) from None
+        _, bare = self.scenes(None)
+        if pose.shape == (4, 4):
+            flanges = pose[None]
+        else:
+            flanges = drop_flanges(pose, config.gripper.palm_offset, config.motion.drop_yaw_samples)
+
+        def over() -> Waiter:
+            candidates = self.free_solutions(flanges, bare)
+            if not candidates:
+                raise Abort(DropAtError.NO_IK, "no collision-free tool-down arm configuration over the drop point")
+            return self.move_to(candidates[0], bare, "over the drop point")
+
+        home = np.array(config.arm.home, dtype=float)
+        return [
+            ("over", over),
+            ("open", lambda: self.gripper(close=False)),
+            ("retreat", lambda: self.move_hand(self.raised(config.motion.retreat_height), bare, "retreat")),
+            ("home", lambda: self.move_to(home, bare, "home")),
+        ]
