@@ -15,13 +15,15 @@ collision-free motion: start or goal in collision, or no path); 905 ARM_TIMEOUT 
 settle within the trajectory's duration plus ``motion.arm_timeout_margin``, or stopped short of the goal).
 
 ExecuteGrasp (``ExecuteGraspError``): 0 NONE; 701 INVALID_INPUT; 702 TIMEOUT; 703 NO_IK (the pre-grasp
-pose, or a pose along the approach or the lift, has no IK solution); 704 NO_TRAJECTORY (no collision-free
-motion to the pre-grasp, along the approach or along the lift); 705 GRIPPER_TIMEOUT (the fingers did not
+pose, or a pose along the approach or the lift, has no IK solution within the limits); 704 NO_TRAJECTORY
+(no collision-free motion to the pre-grasp, along the approach or along the lift, or every IK solution of
+the pre-grasp is in collision); 705 GRIPPER_TIMEOUT (the fingers did not
 stop within ``motion.gripper_timeout``); 706 ARM_TIMEOUT.
 
 DropAt (``DropAtError``): 0 NONE; 801 INVALID_INPUT; 802 TIMEOUT; 803 BAD_POSE (``pose`` is neither
-x;y;z nor a 4x4 pose); 804 NO_IK (no tool-down hand pose over the point is reachable without
-collision); 805 NO_TRAJECTORY; 806 GRIPPER_TIMEOUT; 807 ARM_TIMEOUT.
+x;y;z nor a 4x4 pose); 804 NO_IK (no tool-down hand pose over the point has an IK solution);
+805 NO_TRAJECTORY (every solution is in collision, or no collision-free motion there, up or home);
+806 GRIPPER_TIMEOUT; 807 ARM_TIMEOUT.
 """
 
 from __future__ import annotations
@@ -268,8 +270,13 @@ class _ArmSequence(LongRunningAction):
         flange[2, 3] += height
         return flange
 
-    def free_solutions(self, flanges: np.ndarray, scene: CollisionScene) -> list[np.ndarray]:
-        """Collision-free IK solutions of ``flanges`` (robot base frame), nearest the arm's joints first."""
+    def free_solutions(self, flanges: np.ndarray, scene: CollisionScene, what: str) -> list[np.ndarray]:
+        """Collision-free IK solutions of ``flanges`` (robot base frame), nearest the arm's joints first.
+
+        Raises:
+            Abort: NO_IK when no flange pose has an IK solution within the limits, NO_TRAJECTORY when
+                every solution is in collision.
+        """
         config = self.resources.config
         here = self.joints()
         solutions, valid = inverse_many(
@@ -279,9 +286,14 @@ class _ArmSequence(LongRunningAction):
             q_ref=here,
         )
         found = solutions[valid]
+        if len(found) == 0:
+            raise Abort(self.code("NO_IK"), f"{what}: no IK solution within the joint limits")
         order = np.argsort(np.linalg.norm(found - here, axis=1), kind="stable")
         opening = self.robot.gripper.width()
-        return [found[i] for i in order if not scene.in_collision(found[i], opening)]
+        free = [found[i] for i in order if not scene.in_collision(found[i], opening)]
+        if not free:
+            raise Abort(self.code("NO_TRAJECTORY"), f"{what}: all {len(found)} IK solutions are in collision")
+        return free
 
     def summary_of_success(self) -> str:
         planning = sum(r.planning_time for r in self.records)
@@ -377,12 +389,12 @@ class ExecuteGrasp(_ArmSequence):
         lift = self.resources.config.motion.lift_height
 
         def to_pregrasp() -> Waiter:
-            candidates = self.free_solutions(pregrasps, scene)
+            # SelectGrasp's configuration when it is free at the opening the gripper has, else the nearest free one.
             if preferred is not None and not scene.in_collision(preferred, self.robot.gripper.width()):
-                candidates.insert(0, np.asarray(preferred, dtype=float))
-            if not candidates:
-                raise Abort(ExecuteGraspError.NO_IK, "the pre-grasp has no collision-free IK solution")
-            return self.move_to(candidates[0], scene, "to the pre-grasp")
+                goal = np.asarray(preferred, dtype=float)
+            else:
+                goal = self.free_solutions(pregrasps, scene, "the pre-grasp")[0]
+            return self.move_to(goal, scene, "to the pre-grasp")
 
         return [
             ("open", lambda: self.gripper(close=False)),
@@ -477,10 +489,9 @@ class DropAt(_ArmSequence):
             flanges = drop_flanges(pose, config.gripper.palm_offset, config.motion.drop_yaw_samples)
 
         def over() -> Waiter:
-            candidates = self.free_solutions(flanges, bare)
-            if not candidates:
-                raise Abort(DropAtError.NO_IK, "no collision-free tool-down arm configuration over the drop point")
-            return self.move_to(candidates[0], bare, "over the drop point")
+            return self.move_to(
+                self.free_solutions(flanges, bare, "over the drop point")[0], bare, "over the drop point"
+            )
 
         home = np.array(config.arm.home, dtype=float)
         return [
