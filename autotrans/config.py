@@ -1334,9 +1334,10 @@ class MotionConfig:
     """
 
     check_resolution: float = param(
-        0.02,
+        0.03,
         "largest joint step (rad, any joint) between configurations checked for collision along a motion, "
-        "straight or planned; ours: 2 cm at the hand 1.3 m out",
+        "straight or planned; ours, finer than MoveIt's default (0.005 of the joint space's extent, about "
+        "0.14 rad for the UR10)",
         min=1e-4,
         max=0.5,
     )
