@@ -4,8 +4,9 @@ Run: python benchmarks/bench_arm_motion.py [--seed N] [--motions N]
 Prints a table and writes benchmarks/results/bench_arm_motion.json.
 Target on 2 cores: median planning time <= 50 ms (issue 9, with OMPL).
 
-The grasps are GPD-like top-ish grasps on can-sized objects on the floor in front of the robot, kept
-when grasp feasibility finds a collision-free pre-grasp for them (as SelectGrasp does). Each motion
+The grasps are bench_kinematics' synthetic scene: top-ish grasps on ten can-like objects on a floor
+patch in front of the robot (a 50 000-point cloud), kept when grasp feasibility finds a
+collision-free pre-grasp for them (as SelectGrasp does); the motions avoid that cloud. Each motion
 goes from a start to that pre-grasp with the gripper fully open, as ExecuteGrasp moves. Conditions:
 "home" starts at the stowed pose; "front" starts at another grasp's pre-grasp (moving between
 grasps in the pile); "obstacle" is "front" with a 0.25 m box put where the straight joint move's
@@ -22,28 +23,14 @@ import timeit
 
 import numpy as np
 import report  # benchmarks/report.py, beside this script
+from bench_kinematics import synthetic_scene  # beside this script too: a floor with cans, and grasps on them
 
 from autotrans.config import Config
-from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.feasibility import feasible_grasps
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.manipulation import kinematics
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.manipulation.motion import MotionOutcome, plan_motion
-
-
-def floor_grasps(rng: np.random.Generator, count: int) -> list[Grasp]:
-    """Top-ish grasps on can-sized objects on the floor in front of the robot (hand base 11 cm up)."""
-    grasps = []
-    for _ in range(count):
-        x, y = rng.uniform(1.0, 1.7), rng.uniform(-0.6, 0.6)
-        yaw, tilt = rng.uniform(0.0, np.pi), rng.uniform(0.0, 0.6)
-        approach = np.array([np.sin(tilt) * np.cos(yaw + 1.0), np.sin(tilt) * np.sin(yaw + 1.0), -np.cos(tilt)])
-        closing = np.cross(approach, [np.cos(yaw), np.sin(yaw), 0.0])
-        closing /= np.linalg.norm(closing)
-        rotation = np.column_stack([approach, closing, np.cross(approach, closing)])
-        grasps.append(Grasp(position=np.array([x, y, 0.11]), rotation=rotation, width=0.06))
-    return grasps
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -64,38 +51,42 @@ def main() -> None:
         )
     arm, motion = config.arm, config.motion
     opening = config.gripper.max_width
-    scene = CollisionScene.from_config(config)
     home = np.array(arm.home)
 
-    targets: list[np.ndarray] = []
-    while len(targets) < args.motions + 1:
-        for record in feasible_grasps(floor_grasps(rng, 20), scene, 0.0, RankConstants.from_config(config)):
-            if not scene.in_collision(record.q_pregrasp, opening):
-                targets.append(record.q_pregrasp)
-    targets = targets[: args.motions + 1]
     mount = kinematics.base_to_arm(arm)
-
     results: dict[str, list[dict[str, object]]] = {"home": [], "front": [], "obstacle": []}
     planner_rng = np.random.default_rng(args.seed + 1)
-    for k in range(args.motions):
-        goal, previous = targets[k + 1], targets[k]
-        for condition, start in (("home", home), ("front", previous), ("obstacle", previous)):
-            scene.set_bin(None)
-            if condition == "obstacle":
-                middle = (mount @ kinematics.forward((start + goal) / 2.0, arm))[:3, 3]
-                scene.set_bin((middle, (0.25, 0.25, 0.25)))
-                if scene.in_collision(start, opening) or scene.in_collision(goal, opening):
-                    continue  # the box would sit on the start or the goal: no motion to measure
-            plan = plan_motion(scene, start, goal, opening, motion, arm, planner_rng)
-            results[condition].append(
-                {
-                    "outcome": plan.outcome.value,
-                    "planner": plan.planner,
-                    "planning_time": plan.planning_time,
-                    "duration": plan.duration,
-                    "waypoints": len(plan.path),
-                }
-            )
+    motions = clouds = 0
+    while motions < args.motions:
+        cloud, grasps = synthetic_scene(rng)
+        scene = CollisionScene.from_config(config, cloud=cloud)
+        clouds += 1
+        targets = [
+            record.q_pregrasp
+            for record in feasible_grasps(grasps, scene, 0.0, RankConstants.from_config(config))
+            if not scene.in_collision(record.q_pregrasp, opening)
+        ]
+        for previous, goal in zip(targets[:-1], targets[1:], strict=True):
+            if motions == args.motions:
+                break
+            motions += 1
+            for condition, start in (("home", home), ("front", previous), ("obstacle", previous)):
+                scene.set_bin(None)
+                if condition == "obstacle":
+                    middle = (mount @ kinematics.forward((start + goal) / 2.0, arm))[:3, 3]
+                    scene.set_bin((middle, (0.25, 0.25, 0.25)))
+                    if scene.in_collision(start, opening) or scene.in_collision(goal, opening):
+                        continue  # the box would sit on the start or the goal: no motion to measure
+                plan = plan_motion(scene, start, goal, opening, motion, arm, planner_rng)
+                results[condition].append(
+                    {
+                        "outcome": plan.outcome.value,
+                        "planner": plan.planner,
+                        "planning_time": plan.planning_time,
+                        "duration": plan.duration,
+                        "waypoints": len(plan.path),
+                    }
+                )
     scene.set_bin(None)
     # One collision check now, beside the planning times: on a loaded machine both grow together.
     check_ms = 1e3 * min(timeit.repeat(lambda: scene.in_collision(home, opening), number=200, repeat=5)) / 200
@@ -135,6 +126,7 @@ def main() -> None:
         {
             "seed": args.seed,
             "check_resolution": motion.check_resolution,
+            "clouds": clouds,
             "conditions": summary,
             "overall": overall,
             "collision_check_ms": check_ms,

@@ -193,16 +193,7 @@ def plan_motion(
         pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(goal, opening))
         return failed(MotionOutcome.GOAL_IN_COLLISION, "straight", f"the goal is in collision ({pairs})")
     if checker.segment_free(start, goal):
-        path = np.stack([start, goal])
-        trajectory = time_parametrize(path, config, arm, checker)
-        return MotionPlan(
-            MotionOutcome.PLANNED,
-            path,
-            trajectory,
-            "straight",
-            time.perf_counter() - began,
-            f"straight joint move ({checker.checks} checks)",
-        )
+        return _timed(np.stack([start, goal]), "straight", "straight joint move", began, config, arm, checker)
     planned = _rrt_connect(checker, start, goal, config, arm, rng)
     if planned is None:
         return failed(
@@ -210,15 +201,23 @@ def plan_motion(
             "rrt_connect",
             f"RRT-Connect found no collision-free path in {config.planning_time_limit:g} s ({checker.checks} checks)",
         )
-    trajectory = time_parametrize(planned, config, arm, checker)
-    return MotionPlan(
-        MotionOutcome.PLANNED,
-        planned,
-        trajectory,
-        "rrt_connect",
-        time.perf_counter() - began,
-        f"RRT-Connect path of {len(planned)} waypoints ({checker.checks} checks)",
-    )
+    reason = f"RRT-Connect path of {len(planned)} waypoints"
+    return _timed(planned, "rrt_connect", reason, began, config, arm, checker)
+
+
+def _timed(
+    path: np.ndarray,
+    planner: str,
+    reason: str,
+    began: float,
+    config: MotionConfig,
+    arm: ArmConfig,
+    checker: SegmentChecker,
+) -> MotionPlan:
+    """The PLANNED plan of a collision-free ``path``, timed; its planning time counts from ``began``."""
+    trajectory = time_parametrize(path, config, arm, checker)
+    elapsed = time.perf_counter() - began
+    return MotionPlan(MotionOutcome.PLANNED, path, trajectory, planner, elapsed, f"{reason} ({checker.checks} checks)")
 
 
 def _joint_vector(q: np.ndarray, name: str, arm: ArmConfig) -> np.ndarray:
@@ -408,15 +407,8 @@ def plan_linear(
             outcome = MotionOutcome.GOAL_IN_COLLISION if last else MotionOutcome.NO_PATH
             pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(points[k], opening))
             return failed(outcome, f"collision {at:.1f} cm along the move ({pairs or 'between two poses'})")
-    trajectory = time_parametrize(points, config, arm, checker)
-    return MotionPlan(
-        MotionOutcome.PLANNED,
-        points,
-        trajectory,
-        "linear",
-        time.perf_counter() - began,
-        f"straight hand move of {travelled[-1] * 100:.1f} cm in {len(poses)} steps ({checker.checks} checks)",
-    )
+    reason = f"straight hand move of {travelled[-1] * 100:.1f} cm in {len(poses)} steps"
+    return _timed(points, "linear", reason, began, config, arm, checker)
 
 
 # --------------------------------------------------------------------------------------------------
