@@ -30,19 +30,13 @@ without a path on a slower one. ``planning_time`` is wall time and varies from r
 from __future__ import annotations
 
 import enum
+import functools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import ompl.base as ob
-import ompl.geometric as og
-import ompl.util as ou
-import toppra
-import toppra.algorithm
-import toppra.constraint
-from scipy.spatial.transform import Rotation, Slerp
 
 from autotrans.config import ArmConfig, MotionConfig
 from autotrans.interfaces import JointTrajectory
@@ -51,13 +45,14 @@ from autotrans.skills.manipulation.kinematics import base_to_arm, forward, inver
 
 #: Where a timed spline may leave the checked polyline (rad) before its samples are checked again.
 _SPLINE_DEVIATION = 1e-6
-# OMPL logs an error when its seed is set after its first random numbers; setting it per plan is the
-# documented way to make each plan repeatable in one process, so that message is silenced around it.
+# OMPL logs an error when its seed is set after its first random numbers; setting it before each plan
+# still makes each plan repeatable in one process (the seeds of the generators made next follow from
+# it), so that message is silenced around it.
 _OMPL_SEED_MAX = 2**31 - 1
 JOINTS = 6
 
-# OMPL's info and debug lines (one per planning call) would flood a run's output.
-ou.setLogLevel(ou.LOG_WARN)
+# OMPL, TOPP-RA and scipy are imported where they are used: the command line lists the node types
+# (importing this module) without paying for them.
 
 
 class MotionOutcome(enum.Enum):
@@ -229,28 +224,35 @@ def _joint_vector(q: np.ndarray, name: str, arm: ArmConfig) -> np.ndarray:
     return np.clip(vector, *_limits(arm))
 
 
-class _FclMotionValidator(ob.MotionValidator):
+@functools.cache
+def _motion_validator_class() -> type:
     """OMPL's motion validator on :meth:`SegmentChecker.segment_free` (the straight test's resolution)."""
+    import ompl.base as ob
 
-    def __init__(self, si: ob.SpaceInformation, checker: SegmentChecker) -> None:
-        super().__init__(si)
-        self._checker = checker
+    class FclMotionValidator(ob.MotionValidator):
+        def __init__(self, si: Any, checker: SegmentChecker) -> None:
+            super().__init__(si)
+            self._checker = checker
 
-    def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:  # noqa: N802 (OMPL's name)
-        return self._checker.segment_free(_state_vector(s1), _state_vector(s2))
+        def checkMotion(self, s1: Any, s2: Any) -> bool:  # noqa: N802 (OMPL's name)
+            return self._checker.segment_free(_state_vector(s1), _state_vector(s2))
+
+    return FclMotionValidator
 
 
-def _state_vector(state: ob.State) -> np.ndarray:
+def _state_vector(state: Any) -> np.ndarray:
     return np.array([state[i] for i in range(JOINTS)])
 
 
 def _seed_ompl(rng: np.random.Generator) -> None:
-    level = ou.getLogLevel()
+    import ompl.util as ou
+
     ou.setLogLevel(ou.LOG_NONE)
     try:
         ou.RNG.setSeed(int(rng.integers(1, _OMPL_SEED_MAX)))
     finally:
-        ou.setLogLevel(level)
+        # OMPL's info and debug lines (a few per plan) would flood a run's output; warnings stay.
+        ou.setLogLevel(ou.LOG_WARN)
 
 
 def _rrt_connect(
@@ -262,6 +264,9 @@ def _rrt_connect(
     rng: np.random.Generator,
 ) -> np.ndarray | None:
     """RRT-Connect's path (simplified when configured), or None when none was found in time."""
+    import ompl.base as ob
+    import ompl.geometric as og
+
     _seed_ompl(rng)
     space = ob.RealVectorStateSpace(JOINTS)
     bounds = ob.RealVectorBounds(JOINTS)
@@ -272,7 +277,7 @@ def _rrt_connect(
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(lambda state: checker.free(_state_vector(state)))
-    validator = _FclMotionValidator(si, checker)
+    validator = _motion_validator_class()(si, checker)
     si.setMotionValidator(validator)
     si.setup()
     start_state, goal_state = si.allocState(), si.allocState()
@@ -318,6 +323,8 @@ def line_poses(start: np.ndarray, targets: Sequence[np.ndarray], step: float) ->
     Returns:
         (n, 4, 4) poses ending with the last target.
     """
+    from scipy.spatial.transform import Rotation, Slerp
+
     poses: list[np.ndarray] = []
     here = np.asarray(start, dtype=float)
     for target in targets:
@@ -441,6 +448,10 @@ def _limits_for_timing(config: MotionConfig, arm: ArmConfig) -> tuple[np.ndarray
 
 def _toppra(points: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> Any:
     """TOPP-RA's time-optimal trajectory along the cubic spline through ``points``, rest to rest (None if none)."""
+    import toppra
+    import toppra.algorithm
+    import toppra.constraint
+
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
     path = toppra.SplineInterpolator(arc, points)
     constraints = [
