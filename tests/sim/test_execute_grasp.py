@@ -53,9 +53,14 @@ def test_a_can_on_the_floor_is_grasped_lifted_and_dropped_into_the_basket():
 
         resources = {"clock": world.clock, "config": config, "robot": robot, "random": RandomStreams(0)}
         ports = {"error_code": "{code}", "error_msg": "{msg}", "stages": "{stages}"}
+        # The fixed cameras' registered cloud: the motions avoid it, the can's own points included.
+        register = make_node("RegisterCloud", ports={"cloud": "{cloud}"}, resources=resources)
+        assert tick(register) == S
         grasp = top_down_grasp(can_base, spec.extents[2], spec.extents[0], config.gripper.hand_depth, bite=0.05)
         seed_blackboard({"grasp": grasp})
-        grasper = make_node("ExecuteGrasp", ports={"grasp": "{grasp}", **ports}, resources=resources)
+        grasper = make_node(
+            "ExecuteGrasp", ports={"grasp": "{grasp}", "cloud": "{cloud}", **ports}, resources=resources
+        )
         assert run_node(session, grasper, budget=60.0) == S, read_blackboard("msg")
         stages = read_blackboard("stages")
         assert [s["name"] for s in stages] == ["open", "pregrasp", "approach", "close", "lift"]
