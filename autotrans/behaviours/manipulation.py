@@ -264,6 +264,16 @@ class _ArmSequence(LongRunningAction):
         arm = self.resources.config.arm
         return base_to_arm(arm) @ forward(self.joints(), arm)
 
+    def can_rise(self, q: np.ndarray, scene: CollisionScene) -> bool:
+        """Whether the open hand can rise ``motion.retreat_height`` straight up from configuration ``q``."""
+        config = self.resources.config
+        arm = config.arm
+        flange = base_to_arm(arm) @ forward(q, arm)
+        flange[2, 3] += config.motion.retreat_height
+        opening = config.gripper.max_width
+        plan = plan_linear(scene, q, [flange], opening, config.motion, arm, config.feasibility.wrist_singularity_q6)
+        return plan.planned
+
     def raised(self, height: float) -> np.ndarray:
         """The flange pose now, ``height`` metres higher."""
         flange = self.hand_flange()
@@ -489,9 +499,11 @@ class DropAt(_ArmSequence):
             flanges = drop_flanges(pose, config.gripper.palm_offset, config.motion.drop_yaw_samples)
 
         def over() -> Waiter:
-            return self.move_to(
-                self.free_solutions(flanges, bare, "over the drop point")[0], bare, "over the drop point"
-            )
+            candidates = self.free_solutions(flanges, bare, "over the drop point")
+            # The nearest configuration from which the hand can also rise straight up (a folded arm may
+            # fold into itself on the way up); the nearest one when none can.
+            goal = next((q for q in candidates[: config.motion.drop_yaw_samples] if self.can_rise(q, bare)), None)
+            return self.move_to(candidates[0] if goal is None else goal, bare, "over the drop point")
 
         home = np.array(config.arm.home, dtype=float)
         return [
