@@ -1363,7 +1363,7 @@ class MotionConfig:
     spline_spacing: float = param(
         0.05,
         "paths are resampled at this joint spacing (rad) before the spline that is timed goes through them; "
-        "ours: keeps the spline within millimetres of the checked path",
+        "ours: the spline stays near the checked path, and samples that leave it are checked again",
         min=1e-3,
     )
     cartesian_step: float = param(

@@ -179,3 +179,36 @@ def test_a_straight_hand_move_into_the_floor_or_out_of_reach_fails_with_its_outc
     far = flange.copy()
     far[0, 3] = 3.0
     assert plan_linear(scene, start, [far], OPEN, MOTION, ARM).outcome is MotionOutcome.NO_IK
+
+
+class CornerCuttingCollides(SegmentChecker):
+    """A checker for which only the polyline itself is free: anything cutting the corner collides."""
+
+    def __init__(self, corner_path: np.ndarray) -> None:
+        self.path = corner_path
+        self.checks = 0
+
+    def segment_free(self, a, b) -> bool:
+        self.checks += 1
+        return all(on_polyline(self.path, p) for p in (a, b, (a + b) / 2.0))
+
+
+def on_polyline(path: np.ndarray, point: np.ndarray) -> bool:
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        t = np.clip(np.dot(point - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+        if np.linalg.norm(a + t * (b - a) - point) < 1e-9:
+            return True
+    return False
+
+
+def test_timing_falls_back_to_stopping_at_corners_when_the_spline_would_cut_one():
+    corner = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.4])
+    path = np.array([corner - [1.0, 0, 0, 0, 0, 0], corner, corner + [0, 0.8, 0, 0, 0, 0]])
+    smooth = time_parametrize(path, MOTION, ARM)
+    assert not all(on_polyline(path, p) for p in smooth.positions)  # the spline rounds the corner
+    checker = CornerCuttingCollides(path)
+    exact = time_parametrize(path, MOTION, ARM, checker)
+    assert checker.checks > 0
+    assert all(on_polyline(path, p) for p in exact.positions)
+    assert np.min(np.linalg.norm(exact.positions - corner, axis=1)) < 1e-9  # it stops at the corner
+    assert exact.times[-1] > smooth.times[-1]
