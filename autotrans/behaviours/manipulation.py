@@ -43,7 +43,7 @@ from autotrans.interfaces import Grasp, PointCloud, Robot
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.manipulation.kinematics import base_to_arm, forward, inverse_many
-from autotrans.skills.manipulation.motion import MotionOutcome, MotionPlan, plan_linear, plan_motion
+from autotrans.skills.manipulation.motion import MotionOutcome, MotionPlan, load_libraries, plan_linear, plan_motion
 
 #: A started stage's check: True once it is done; raises Abort when it fails.
 Waiter = Callable[[], bool]
@@ -99,6 +99,7 @@ class _ArmSequence(LongRunningAction):
 
     def setup(self, **kwargs: Any) -> None:
         super().setup(**kwargs)
+        load_libraries()  # before the run, so that stage planning times are the planners' own
         self._scene: CollisionScene | None = None
         self._bare_scene: CollisionScene | None = None
         self._cloud_source: object = None

@@ -50,9 +50,19 @@ _SPLINE_DEVIATION = 1e-6
 # it), so that message is silenced around it.
 _OMPL_SEED_MAX = 2**31 - 1
 JOINTS = 6
+#: TOPP-RA grid points along a straight joint segment.
+_STRAIGHT_GRIDPOINTS = 50
 
 # OMPL, TOPP-RA and scipy are imported where they are used: the command line lists the node types
 # (importing this module) without paying for them.
+
+
+def load_libraries() -> None:
+    """Import OMPL, TOPP-RA and scipy's rotations now (about a second), so the first plan's time is the plan's."""
+    import ompl.base  # noqa: F401
+    import ompl.geometric  # noqa: F401
+    import scipy.spatial.transform  # noqa: F401
+    import toppra.algorithm  # noqa: F401
 
 
 class MotionOutcome(enum.Enum):
@@ -446,7 +456,7 @@ def _limits_for_timing(config: MotionConfig, arm: ArmConfig) -> tuple[np.ndarray
     return velocity, acceleration
 
 
-def _toppra(points: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> Any:
+def _toppra(points: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray, straight: bool = False) -> Any:
     """TOPP-RA's time-optimal trajectory along the cubic spline through ``points``, rest to rest (None if none)."""
     import toppra
     import toppra.algorithm
@@ -461,8 +471,10 @@ def _toppra(points: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) 
             discretization_scheme=toppra.constraint.DiscretizationType.Interpolation,
         ),
     ]
-    # Enough grid points that the constraints hold between them along long paths, too.
-    gridpoints = np.linspace(0.0, arc[-1], max(100, min(1000, 4 * len(points))))
+    # Enough grid points that the constraints hold between them around the corners of long paths; on a
+    # straight line (the spline is that line) the limits are the same all along, and few points do.
+    count = _STRAIGHT_GRIDPOINTS if straight else max(100, min(1000, 4 * len(points)))
+    gridpoints = np.linspace(0.0, arc[-1], count)
     algorithm = toppra.algorithm.TOPPRA(constraints, path, gridpoints=gridpoints, parametrizer="ParametrizeConstAccel")
     return algorithm.compute_trajectory(0.0, 0.0)
 
@@ -493,7 +505,7 @@ def time_parametrize(
     points = resample(path, config.spline_spacing)
     if len(points) == 1:
         return JointTrajectory(np.array([config.sample_period]), points)
-    trajectory = _toppra(points, velocity, acceleration)
+    trajectory = _toppra(points, velocity, acceleration, straight=len(resample(path, np.inf)) == 2)
     if trajectory is not None:
         times, positions = _sample(trajectory, float(trajectory.duration), config.sample_period)
         if checker is None or _stays_on_checked_path(positions, points, checker):
@@ -537,7 +549,7 @@ def _rest_to_rest(
     all_positions: list[np.ndarray] = []
     offset = 0.0
     for a, b in zip(path[:-1], path[1:], strict=True):
-        segment = _toppra(np.stack([a, b]), velocity, acceleration)
+        segment = _toppra(np.stack([a, b]), velocity, acceleration, straight=True)
         if segment is None:
             raise RuntimeError(f"TOPP-RA could not time a straight segment from {a.tolist()} to {b.tolist()}")
         times, positions = _sample(segment, float(segment.duration), config.sample_period)
