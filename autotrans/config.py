@@ -941,9 +941,11 @@ class LocalPlannerConfig:
         min=0.0,
     )
     lethal_cost_threshold: int = param(
-        253,
-        "a footprint over a cell of this cost or more is a collision: costmap_2d's inscribed value (253), so "
-        "lethal (254) and unknown (255) cells also reject, as in base_local_planner's footprintCost",
+        254,
+        "a footprint over a cell of this cost or more is a collision: lethal (254) and unknown (255), as Nav2 "
+        "DWB's ObstacleFootprintCritic checks the footprint polygon; base_local_planner's footprintCost also "
+        "refuses inscribed cells (253), which with the paper's 0.5 m local inflation (below the 0.69 m inscribed "
+        "radius) asks every corner to keep 0.5 m from every obstacle, more room than the streets' parked vans leave",
         min=1,
         max=255,
     )
@@ -1127,7 +1129,11 @@ class MoveBaseConfig:
     recovery_behavior_enabled: bool = param(True, "run recovery behaviours before aborting (move_base)")
     clearing_rotation_allowed: bool = param(True, "the recoveries include rotating in place (move_base)")
     oscillation_timeout_s: float = param(
-        0.0, "recover when the robot has not moved oscillation_distance in this time; 0 = off (move_base)", min=0.0
+        30.0,
+        "recover when the robot has not moved oscillation_distance in this time; 0 = off (move_base's default, "
+        "which leaves a robot that alternates valid and failed control cycles in place stalled for ever); "
+        "ours: twice the longest turn to a goal heading (2 pi at min_in_place_vel_theta, 16 s) and some",
+        min=0.0,
     )
     oscillation_distance: float = param(
         0.5, "how far the robot must move to count as not oscillating (m; move_base)", min=0.0

@@ -22,8 +22,8 @@ The pairs and every trial's seed follow from --seed alone, and a trial is a pure
 results (apart from wall times) are the same whatever --workers. Run folders (trace.jsonl, result.json) go to
 benchmarks/results/navigation_runs/seed-<seed>/pair-<i>.
 
-Run: python benchmarks/bench_navigation.py [--pairs 20] [--seed 0] [--workers 1] [--budget 240]
-Prints a table and writes benchmarks/results/bench_navigation.json.
+Run: python benchmarks/bench_navigation.py [--pairs 20] [--seed 0] [--workers 1] [--budget 240] [--only 1,2]
+Prints a table and writes benchmarks/results/bench_navigation.json (bench_navigation_subset.json with --only).
 """
 
 from __future__ import annotations
@@ -265,6 +265,12 @@ def main() -> None:
         help="clearance beyond the base's circumscribed radius (m); default: the local costmap's inflation radius "
         "plus one of its cells",
     )
+    parser.add_argument(
+        "--only",
+        type=str,
+        default="",
+        help="run only these pairs of the drawn set, by index, e.g. 1,2,19 (the same pairs and seeds as a full run)",
+    )
     args = parser.parse_args()
     if args.pairs < 1 or args.workers < 1:
         parser.error("--pairs and --workers must be at least 1")
@@ -280,6 +286,14 @@ def main() -> None:
     radius = base_circumscribed_radius(config) + margin
     candidates = free_cells(costmap, world, (world.start[0], world.start[1]), radius)
     pairs = draw_pairs(candidates, args.pairs, args.seed)
+    if args.only:
+        try:
+            chosen = {int(index) for index in args.only.split(",")}
+        except ValueError:
+            parser.error(f"--only {args.only!r}: give pair indices separated by commas, e.g. 1,2,19")
+        if not chosen <= set(range(args.pairs)):
+            parser.error(f"--only {args.only!r}: indices run from 0 to {args.pairs - 1}")
+        pairs = [pair for pair in pairs if pair.index in chosen]
     runs = RUNS / f"seed-{args.seed}"
     print(
         f"{args.pairs} pairs, seed {args.seed}, world {world.name}, map {MAP_FILE.name}: {len(candidates)} free cells "
@@ -294,8 +308,9 @@ def main() -> None:
             rows = [future.result() for future in futures]
     summary = totals(rows, time.perf_counter() - begin, args.workers)
     print_table(rows, summary)
+    # A subset is not the benchmark's figure: it goes to its own file, leaving a full run's alone.
     report.write(
-        "bench_navigation",
+        "bench_navigation_subset" if args.only else "bench_navigation",
         {
             "seed": args.seed,
             "map": str(MAP_FILE),

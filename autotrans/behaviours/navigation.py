@@ -32,8 +32,18 @@ TARGETS = ("objects", "bin")
 
 
 def describe_reasons(reasons: tuple[PlanReason, ...]) -> str:
-    """The reasons of a goal's plans as one text, in order: ``initial;blocked path``."""
-    return ";".join(reason.value for reason in reasons)
+    """The reasons of a goal's plans as one text, in order: ``initial;blocked path``.
+
+    A run of the same reason is written once with its count (``initial;controller failed x12``), so a goal
+    that needs many plans does not write a text that grows with every plan into every trace record.
+    """
+    runs: list[tuple[PlanReason, int]] = []
+    for reason in reasons:
+        if runs and runs[-1][0] == reason:
+            runs[-1] = (reason, runs[-1][1] + 1)
+        else:
+            runs.append((reason, 1))
+    return ";".join(reason.value if count == 1 else f"{reason.value} x{count}" for reason, count in runs)
 
 
 class NavigateError(enum.IntEnum):
@@ -65,7 +75,11 @@ class Navigate(LongRunningAction):
     PORTS = (
         input_port("goal", Pose2D, required=True, description="where to go, map frame: x;y;yaw"),
         output_port("plans", int, description="how many plans the goal needed"),
-        output_port("plan_reasons", str, description="why each plan was made, in order, separated by ';'"),
+        output_port(
+            "plan_reasons",
+            str,
+            description="why each plan was made, in order, separated by ';' (a run of one reason as 'reason xN')",
+        ),
         *long_running_ports(),
     )
     REQUIRES = ("clock", "navigation")

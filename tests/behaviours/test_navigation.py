@@ -296,3 +296,12 @@ def test_the_trial_localises_the_stack_at_the_start_pose_and_updates_it_before_e
     assert built[0][1] == "the map" and events == [("initialise", Pose2D(6.0, 8.0, 0.0))]
     step()
     assert events[1:] == [("update", 2.5), ("world",)]
+
+
+def test_plan_reasons_write_a_run_of_one_reason_once_with_its_count():
+    from autotrans.behaviours.navigation import describe_reasons
+
+    reasons = (PlanReason.INITIAL,) + (PlanReason.CONTROLLER_FAILED,) * 12 + (PlanReason.BLOCKED_PATH,)
+    assert describe_reasons(reasons) == "initial;controller failed x12;blocked path"
+    assert describe_reasons((PlanReason.INITIAL, PlanReason.BLOCKED_PATH)) == "initial;blocked path"
+    assert describe_reasons(()) == ""

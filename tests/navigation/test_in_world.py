@@ -152,21 +152,15 @@ def run_past_box(tmp_path: Path, height: float, budget: float = 90.0) -> tuple[A
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="known stall (issue 8 open): on the map rebuilt without the bin the robot sees the box and replans "
-    "(reasons start 'initial;blocked path') but stalls at about (14.4, 10.1) beside its north end, the "
-    "controller refusing every trajectory whose footprint touches inscribed cells; the budget runs out",
-)
 def test_an_unmapped_box_across_the_street_is_seen_and_driven_around(tmp_path):
     result, clearances = run_past_box(tmp_path, 1.0)  # taller than the lidar's mount: the lidar sees it
     board = result.blackboard
     reasons = board["plan_reasons"].split(";")
     assert reasons[:2] == ["initial", "blocked path"], reasons  # the local costmap saw it across the path
     assert result.succeeded, result.run.reason
-    # The new plan around the box, and at most one more made when the controller found no way along the
-    # plan drawn from a partial view of the box (move_base replans on a failed control cycle).
-    assert 2 <= board["plans"] <= 3, reasons
+    # The first plan ran through the box; the second, made when the local costmap showed the box across it,
+    # goes around it and is followed to the goal.
+    assert board["plans"] == 2, reasons
     assert result.world is not None and result.world["robot_collisions"] == 0
     assert min(clearances) > 0.0
     final = parse_pose(result.world["robot_pose"])

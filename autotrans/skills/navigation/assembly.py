@@ -88,6 +88,7 @@ def build_navigation_stack(
         max_rotation_speed=min(local_config.max_vel_theta, config.base.max_angular),
         rotation_acceleration=config.base.angular_acceleration,
         min_rotation_speed=local_config.min_in_place_vel_theta,
+        collision_cost=local_config.lethal_cost_threshold,
     )
 
     def cloud_to_scan(cloud: PointCloud) -> LaserScan:

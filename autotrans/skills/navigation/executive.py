@@ -34,8 +34,8 @@ metres would keep almost entirely anyway. The in-place rotation is RotateRecover
 ``sqrt(2 * a * remaining)`` clipped to the local planner's in-place rotation speeds (RotateRecovery
 reads min_in_place_vel_theta, max_vel_theta and acc_lim_theta from it), done when it
 has turned past half a turn and come back within ``rotate_yaw_tolerance`` of the start heading;
-it stops early when the footprint would touch a lethal or inscribed cell of the local costmap at a
-heading still to come (unknown cells do not stop it: the lidar does not see behind the robot).
+it stops early when the footprint would touch a cell of the local costmap at the controller's collision
+threshold at a heading still to come (unknown cells do not stop it: the lidar does not see behind the robot).
 
 Plans are counted per goal (the paper's navigation metric is 1 / plans), each with the reason it
 was needed: INITIAL, CONTROLLER_FAILED, BLOCKED_PATH or AFTER_RECOVERY.
@@ -53,7 +53,7 @@ import numpy as np
 
 from autotrans.config import MoveBaseConfig
 from autotrans.interfaces import Pose2D, wrap_angle
-from autotrans.skills.navigation.grid import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION, Costmap
+from autotrans.skills.navigation.grid import INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION, Costmap
 
 
 class NavigationStatus(enum.Enum):
@@ -261,6 +261,8 @@ class MoveBase:
         max_rotation_speed: fastest in-place rotation (rad/s), the local planner's max_vel_theta.
         rotation_acceleration: angular acceleration limit (rad/s^2), the local planner's acc_lim_theta.
         min_rotation_speed: slowest in-place rotation (rad/s), the local planner's min_in_place_vel_theta.
+        collision_cost: the footprint over a cell of this cost or more collides (the local planner's
+            lethal_cost_threshold), in the rotate recovery's check.
     """
 
     def __init__(
@@ -273,6 +275,7 @@ class MoveBase:
         max_rotation_speed: float,
         rotation_acceleration: float,
         min_rotation_speed: float = 0.0,
+        collision_cost: int = LETHAL_OBSTACLE,
     ) -> None:
         self.planner = planner
         self.controller = controller
@@ -284,6 +287,7 @@ class MoveBase:
         self.max_rotation_speed = max_rotation_speed
         self.rotation_acceleration = rotation_acceleration
         self.min_rotation_speed = min(min_rotation_speed, max_rotation_speed)
+        self.collision_cost = collision_cost
         self.recoveries: tuple[Recovery, ...] = tuple(
             r for r in DEFAULT_RECOVERIES if config.clearing_rotation_allowed or r != Recovery.ROTATE
         )
@@ -544,7 +548,7 @@ class MoveBase:
         """Whether the footprint stays clear at every heading still to come (counter-clockwise)."""
         steps = np.arange(0.0, max(remaining, 0.0) + 1e-9, self.config.rotate_check_step)
         outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
-        return footprint_clear(costmap, pose, outline, pose.yaw + steps)
+        return footprint_clear(costmap, pose, outline, pose.yaw + steps, self.collision_cost)
 
     def _abort(self, code: NavigationError, message: str) -> None:
         self._status = NavigationStatus.ABORTED
@@ -567,16 +571,20 @@ def densify(points: np.ndarray, spacing: float) -> np.ndarray:
 
 
 def footprint_clear(
-    costmap: Costmap, pose: Pose2D, outline: np.ndarray, headings: Sequence[float] | np.ndarray
+    costmap: Costmap,
+    pose: Pose2D,
+    outline: np.ndarray,
+    headings: Sequence[float] | np.ndarray,
+    collision_cost: int = LETHAL_OBSTACLE,
 ) -> bool:
     """Whether the outline (base frame points) at ``pose``'s position and each heading touches no obstacle.
 
-    An outline cell at LETHAL or INSCRIBED cost is a collision, as costmap_2d's footprintCost says;
-    unknown cells are not.
+    An outline cell costing ``collision_cost`` or more is a collision (LETHAL by default, as Nav2 DWB's
+    footprint check; INSCRIBED as costmap_2d's footprintCost); unknown cells are not.
     """
     yaws = np.asarray(headings, dtype=float).reshape(-1, 1)
     c, s = np.cos(yaws), np.sin(yaws)
     xs = pose.x + c * outline[:, 0] - s * outline[:, 1]
     ys = pose.y + s * outline[:, 0] + c * outline[:, 1]
     costs = costmap.cost_at(np.column_stack([xs.ravel(), ys.ravel()]))
-    return not bool(np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)))
+    return not bool(np.any((costs >= collision_cost) & (costs != NO_INFORMATION)))

@@ -3,8 +3,9 @@
 Each control period the planner samples velocity pairs (v, w) that the base can reach within one
 control period from its current velocity (the acceleration limits over 1 / 40 s, as
 base_local_planner's DWA window), simulates each one at constant velocity for ``sim_time`` seconds,
-drops the ones whose footprint touches a cell costing ``lethal_cost_threshold`` or more (inscribed,
-lethal, unknown, or off the costmap), scores the rest and returns the cheapest:
+drops the ones whose footprint touches a cell costing ``lethal_cost_threshold`` or more (lethal or
+unknown by default, as Nav2 DWB's ObstacleFootprintCritic; or off the costmap), scores the rest and
+returns the cheapest:
 
     cost = pdist_scale * path_distance + gdist_scale * goal_distance + occdist_scale * occupancy
 

@@ -216,8 +216,8 @@ def test_nothing_valid_backs_up_and_forbids_forward_motion_until_it_has_backed_o
     config = LocalPlannerConfig()
     rollout = planner()
     path = np.column_stack([np.linspace(0.0, 6.0, 13), np.zeros(13)])
-    # The wall's inflated band starts 0.05 m ahead of the front bumper: every forward trajectory touches it.
-    blocked = with_wall(empty_costmap(), LENGTH / 2 + 0.55, 3.0)
+    # The wall starts 0.05 m ahead of the front bumper: every forward trajectory and every turn touches it.
+    blocked = with_wall(empty_costmap(), LENGTH / 2 + 0.05, 3.0)
     command = rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0), path, blocked)
     assert not command.valid and command.linear == config.escape_vel and command.angular == 0.0
     # Still escaping a little farther back, though the way ahead is now clear: no forward motion yet.
@@ -228,7 +228,7 @@ def test_nothing_valid_backs_up_and_forbids_forward_motion_until_it_has_backed_o
     command = rollout.compute_velocity(Pose2D(-0.11, 0.0, 0.0), (0.0, 0.0), path, free)
     assert command.valid and command.linear > 0.0
     # Boxed in (walls ahead and behind): nothing at all, zero command.
-    boxed = with_wall(with_wall(empty_costmap(), LENGTH / 2 + 0.55, 3.0), -3.0, -LENGTH / 2 - 0.55)
+    boxed = with_wall(with_wall(empty_costmap(), LENGTH / 2 + 0.05, 3.0), -3.0, -LENGTH / 2 - 0.05)
     command = rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0), path, boxed)
     assert not command.valid and (command.linear, command.angular) == (0.0, 0.0)
 
