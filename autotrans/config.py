@@ -1147,6 +1147,14 @@ class MoveBaseConfig:
         "obstacles are marked",
         min=0.0,
     )
+    blocked_path_tolerance: float = param(
+        0.10,
+        "a path point nearer than the robot's inscribed radius less this to a lethal cell of the local costmap "
+        "blocks the path (m); ours: two local cells, since the local costmap's copy of a mapped wall may lie a "
+        "cell off the map's, and a path the global planner keeps an inscribed radius from the map's walls must "
+        "not count as blocked by their copies",
+        min=0.0,
+    )
     rotate_yaw_tolerance: float = param(
         0.10, "heading tolerance that ends the rotate recovery (rad; base_local_planner yaw_goal_tolerance)", min=1e-4
     )

@@ -89,6 +89,7 @@ def build_navigation_stack(
         rotation_acceleration=config.base.angular_acceleration,
         min_rotation_speed=local_config.min_in_place_vel_theta,
         collision_cost=local_config.lethal_cost_threshold,
+        path_clearance=max(inscribed - config.move_base.blocked_path_tolerance, 0.0),
     )
 
     def cloud_to_scan(cloud: PointCloud) -> LaserScan:

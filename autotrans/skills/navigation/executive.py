@@ -18,7 +18,8 @@ States and transitions, as move_base (``planner_frequency`` 0: plan once per goa
   control. An invalid one stops the robot and goes back to PLANNING (a new plan) while less than
   ``controller_patience_s`` has passed since the last valid control, else CLEARING, triggered by
   control. With ``replan_on_blocked_path`` a path that runs through an obstacle of the local costmap
-  within ``blocked_path_lookahead`` metres ahead also means a new plan (Nav2 replans so; move_base
+  (an inscribed cell, or nearer than the robot's inscribed radius less ``blocked_path_tolerance`` to a
+  lethal one) within ``blocked_path_lookahead`` metres ahead also means a new plan (Nav2 replans so; move_base
   waits for the controller to fail). With ``oscillation_timeout_s`` > 0, not moving
   ``oscillation_distance`` within that time also means CLEARING.
 - CLEARING: run the next recovery behaviour, then PLANNING (a new plan). The behaviours are
@@ -263,6 +264,8 @@ class MoveBase:
         min_rotation_speed: slowest in-place rotation (rad/s), the local planner's min_in_place_vel_theta.
         collision_cost: the footprint over a cell of this cost or more collides (the local planner's
             lethal_cost_threshold), in the rotate recovery's check.
+        path_clearance: a path point nearer than this to a lethal cell of the local costmap blocks the path
+            (m): the robot's inscribed radius less ``blocked_path_tolerance``; 0 checks the costs only.
     """
 
     def __init__(
@@ -276,6 +279,7 @@ class MoveBase:
         rotation_acceleration: float,
         min_rotation_speed: float = 0.0,
         collision_cost: int = LETHAL_OBSTACLE,
+        path_clearance: float = 0.0,
     ) -> None:
         self.planner = planner
         self.controller = controller
@@ -288,6 +292,7 @@ class MoveBase:
         self.rotation_acceleration = rotation_acceleration
         self.min_rotation_speed = min(min_rotation_speed, max_rotation_speed)
         self.collision_cost = collision_cost
+        self.path_clearance = max(path_clearance, 0.0)
         self.recoveries: tuple[Recovery, ...] = tuple(
             r for r in DEFAULT_RECOVERIES if config.clearing_rotation_allowed or r != Recovery.ROTATE
         )
@@ -491,7 +496,36 @@ class MoveBase:
         self._checked = costmap
         window = densify(ahead[along <= self.config.blocked_path_lookahead], costmap.geometry.resolution)
         costs = costmap.cost_at(window)
-        return bool(np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)))
+        if np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)):
+            return True
+        return self._passes_too_near(window, costmap)
+
+    def _passes_too_near(self, points: np.ndarray, costmap: Costmap) -> bool:
+        """Whether a path point lies nearer than ``path_clearance`` to a lethal cell of ``costmap``.
+
+        The local costmap's inscribed band (its 0.5 m inflation) is narrower than the robot's inscribed
+        radius, so a path can clear the band and still take the footprint into an obstacle the prior map
+        lacks, which the global costmap with an obstacle layer (as move_base's) would have made impassable.
+        """
+        if self.path_clearance <= 0.0 or len(points) == 0:
+            return False
+        # Here, not at the top: the tree registry imports this module (for its enums), and startup stays light.
+        from scipy.spatial import cKDTree
+
+        geometry = costmap.geometry
+        reach = self.path_clearance + geometry.resolution
+        corners = np.array([points.min(axis=0) - reach, points.max(axis=0) + reach])
+        rows, cols = geometry.world_to_cell(np.array([corners[0], [corners[0, 0], corners[1, 1]], *corners[1:]]))
+        top, bottom = max(int(rows.min()), 0), min(int(rows.max()) + 1, geometry.height)
+        left, right = max(int(cols.min()), 0), min(int(cols.max()) + 1, geometry.width)
+        if top >= bottom or left >= right:
+            return False
+        lethal_rows, lethal_cols = np.nonzero(costmap.costs[top:bottom, left:right] == LETHAL_OBSTACLE)
+        if lethal_rows.size == 0:
+            return False
+        obstacles = geometry.cell_to_world(lethal_rows + top, lethal_cols + left)
+        distances, _ = cKDTree(obstacles).query(points, distance_upper_bound=self.path_clearance)
+        return bool(np.isfinite(distances).any())
 
     def _clear(self, now: float, pose: Pose2D) -> Command:
         if not self.config.recovery_behavior_enabled or self._recovery_index >= len(self.recoveries):

@@ -1,8 +1,10 @@
 """Trajectory rollout, the local planner of ROS base_local_planner (TrajectoryPlannerROS), in numpy.
 
-Each control period the planner samples velocity pairs (v, w) that the base can reach within one
-control period from its current velocity (the acceleration limits over 1 / 40 s, as
-base_local_planner's DWA window), simulates each one at constant velocity for ``sim_time`` seconds,
+Each control period the planner samples velocity pairs (v, w) that the base can reach within ``sim_time``
+from its current velocity (the acceleration limits over ``sim_time``: base_local_planner's Trajectory
+Rollout, its ``dwa: false``, rather than the Dynamic Window's one control period, which at 40 Hz leaves a
+window of +-0.08 rad/s and let the robot circle, unable to stop a turn in one sample), simulates each one
+for ``sim_time`` seconds as reached from the current velocity at the acceleration limits,
 drops the ones whose footprint touches a cell costing ``lethal_cost_threshold`` or more (lethal or
 unknown by default, as Nav2 DWB's ObstacleFootprintCritic; or off the costmap), scores the rest and
 returns the cheapest:
@@ -43,7 +45,8 @@ Differences from ROS, on purpose:
   wants to drive it.
 - A path with other points than the last call's is a new plan: it clears the oscillation, escape and
   latch state (ROS's setPlan clears the latch only).
-- Trajectories are integrated exactly (arcs), not by Euler steps.
+- Each step of a trajectory moves along its midpoint heading (exact for the step's arc chord direction).
+- Of trajectories of equal cost the gentlest turn wins (ROS keeps the first sampled, the hardest right turn).
 
 Written for autotrans from base_local_planner's documented semantics; no maintained Python library
 implements it.
@@ -64,8 +67,6 @@ from autotrans.config import BaseConfig, LocalPlannerConfig
 from autotrans.interfaces import Pose2D, wrap_angle
 from autotrans.skills.navigation.grid import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION, Costmap, GridGeometry
 
-#: Turn rates below this (rad/s) are integrated as straight lines, to avoid dividing by ~0.
-_STRAIGHT_TURN_RATE = 1e-9
 #: Speeds (m/s) and turn rates (rad/s) below this count as standing still.
 _STANDING_STILL = 1e-9
 
@@ -460,33 +461,37 @@ class TrajectoryRollout:
     def _sample(self, pose: Pose2D, velocity: tuple[float, float], goal_distance: float) -> _Samples:
         cfg = self._config
         v, w = velocity
+        horizon = cfg.sim_time  # Trajectory Rollout: the window is what the base reaches within sim_time
         linear: list[float] = []
         angular: list[float] = []
         in_place: list[bool] = []
         if not self._escaping:
             # base_local_planner caps the speed so that a trajectory does not run past the goal.
             top = max(min(self._max_linear, goal_distance / cfg.sim_time), cfg.min_vel_x)
-            v_lo, v_hi = _window(v, self._linear_acceleration, self._period, cfg.min_vel_x, top)
-            w_lo, w_hi = _window(w, self._angular_acceleration, self._period, -self._max_angular, self._max_angular)
+            v_lo, v_hi = _window(v, self._linear_acceleration, horizon, cfg.min_vel_x, top)
+            w_lo, w_hi = _window(w, self._angular_acceleration, horizon, -self._max_angular, self._max_angular)
             turns = np.linspace(w_lo, w_hi, cfg.vtheta_samples)
             if w_lo <= 0.0 <= w_hi:
                 turns = np.concatenate([[0.0], turns])  # straight ahead first, as base_local_planner samples
+            # Gentler turns first: the cheapest trajectory is the first of equal cost (costs in whole cells tie
+            # often), and a tie must not go to the hardest turn the window allows.
+            turns = turns[np.argsort(np.abs(turns), kind="stable")]
             for speed in np.unique(np.linspace(v_lo, v_hi, cfg.vx_samples)):
                 linear.extend([speed] * len(turns))
                 angular.extend(turns)
                 in_place.extend([False] * len(turns))
-        if abs(v) <= self._linear_acceleration * self._period:  # standing still is reachable: turn in place
+        if abs(v) <= self._linear_acceleration * horizon:  # the base can stop within the horizon: turn in place
             candidates: list[float] = []
             for low, high in (
                 (cfg.min_in_place_vel_theta, self._max_angular),
                 (-self._max_angular, -cfg.min_in_place_vel_theta),
             ):
-                lo, hi = _window(w, self._angular_acceleration, self._period, low, high)
+                lo, hi = _window(w, self._angular_acceleration, horizon, low, high)
                 candidates.extend(np.linspace(lo, hi, max(cfg.vtheta_samples // 2, 1)))
             # The oscillation flags forbid turning in place back the way the robot turned before.
             rates = [
                 float(r)
-                for r in np.unique(candidates)
+                for r in sorted(np.unique(candidates), key=abs)
                 if r != 0.0 and not (r > 0.0 and self._stuck_left) and not (r < 0.0 and self._stuck_right)
             ]
             linear.extend([0.0] * len(rates))
@@ -495,10 +500,23 @@ class TrajectoryRollout:
         # Standing still is no trajectory (base_local_planner never samples it): it would always be valid.
         speed, rate, turning = np.array(linear), np.array(angular), np.array(in_place, dtype=bool)
         keep = ~((np.abs(speed) < _STANDING_STILL) & (np.abs(rate) < _STANDING_STILL))
-        return self._simulate(pose, speed[keep], rate[keep], turning[keep])
+        return self._simulate(pose, speed[keep], rate[keep], turning[keep], velocity)
 
-    def _simulate(self, pose: Pose2D, linear: np.ndarray, angular: np.ndarray, in_place: np.ndarray) -> _Samples:
-        """Poses along constant-velocity arcs, one step per sim_granularity metres or angular granularity radians."""
+    def _simulate(
+        self,
+        pose: Pose2D,
+        linear: np.ndarray,
+        angular: np.ndarray,
+        in_place: np.ndarray,
+        velocity: tuple[float, float] | None = None,
+    ) -> _Samples:
+        """Poses along each sampled velocity, reached from ``velocity`` at the acceleration limits.
+
+        As base_local_planner's generateTrajectory: each step the speed and turn rate move toward the
+        sample by at most the acceleration limit times the step, then the pose moves on (here by the
+        midpoint heading of the step). One step per sim_granularity metres or angular granularity radians
+        of the sample. Without ``velocity`` the sample holds from the start (constant-velocity arcs).
+        """
         cfg = self._config
         if len(linear) == 0:
             empty = np.zeros((0, 1))
@@ -506,16 +524,20 @@ class TrajectoryRollout:
         reach = max(float(np.abs(linear).max()) * cfg.sim_time / cfg.sim_granularity, 1.0)
         turn = float(np.abs(angular).max()) * cfg.sim_time / cfg.angular_sim_granularity
         steps = int(math.ceil(max(reach, turn)))
-        t = cfg.sim_time * np.arange(1, steps + 1) / steps
-        yaw = pose.yaw + angular[:, None] * t[None, :]
-        straight = np.abs(angular) < _STRAIGHT_TURN_RATE
-        safe_w = np.where(straight, 1.0, angular)[:, None]
-        arc_x = (np.sin(yaw) - math.sin(pose.yaw)) * linear[:, None] / safe_w
-        arc_y = (math.cos(pose.yaw) - np.cos(yaw)) * linear[:, None] / safe_w
-        line_x = linear[:, None] * t[None, :] * math.cos(pose.yaw)
-        line_y = linear[:, None] * t[None, :] * math.sin(pose.yaw)
-        x = pose.x + np.where(straight[:, None], line_x, arc_x)
-        y = pose.y + np.where(straight[:, None], line_y, arc_y)
+        dt = cfg.sim_time / steps
+        t = dt * np.arange(1, steps + 1)
+        if velocity is None:
+            speeds = np.repeat(linear[:, None], steps, axis=1)
+            rates = np.repeat(angular[:, None], steps, axis=1)
+        else:
+            v0, w0 = velocity
+            speeds = v0 + np.clip(linear[:, None] - v0, -self._linear_acceleration * t, self._linear_acceleration * t)
+            rates = w0 + np.clip(angular[:, None] - w0, -self._angular_acceleration * t, self._angular_acceleration * t)
+        turned = np.cumsum(rates * dt, axis=1)
+        yaw = pose.yaw + turned
+        middle = yaw - 0.5 * rates * dt
+        x = pose.x + np.cumsum(speeds * np.cos(middle) * dt, axis=1)
+        y = pose.y + np.cumsum(speeds * np.sin(middle) * dt, axis=1)
         return _Samples(linear, angular, in_place, x, y, yaw)
 
     # ------------------------------------------------------------------------------------ scoring

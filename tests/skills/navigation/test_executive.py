@@ -687,3 +687,20 @@ def test_the_planning_costmap_adds_the_local_obstacles_the_static_map_lacks():
     assert len(calls) == 1 and calls[0][:, 0].all() and calls[0].sum() == 41
     assert planned.cost_at(np.array([[1.3, 1.1]]))[0] == LETHAL_OBSTACLE
     assert planned.costs[39, 39] == NO_INFORMATION and planned.costs[5, 0] == LETHAL_OBSTACLE
+
+
+def test_a_path_that_clears_the_local_band_but_not_the_footprint_counts_as_blocked():
+    # An obstacle 0.55 m beside the straight path to (4, 0): its cells are free of the local costmap's 0.5 m
+    # inscribed band (none here: the fake has lethal cells only), but nearer than the robot's inscribed radius
+    # less the tolerance (0.59 m), so the footprint would touch it.
+    for clearance, blocked in ((0.59, True), (0.5, False), (0.0, False)):
+        local = FakeLocalCostmap()
+        local.add_obstacle(1.95, 0.55, 2.05, 0.65)
+        planner, controller = FakePlanner(), FakeController()
+        settings = MoveBaseConfig()
+        move_base = MoveBase(planner, controller, local, settings, FOOTPRINT, 1.0, 3.2, 0.4, path_clearance=clearance)
+        move_base.start(Pose2D(4.0, 0.0, 0.0), 0.0, Pose2D(0.0, 0.0, 0.0))
+        assert move_base.step(0.0, Pose2D(0.0, 0.0, 0.0), (0.0, 0.0)).status == NavigationStatus.ACTIVE
+        assert local.costmap().cost_at(move_base.path.points).max() == 0  # the path's own cells are free
+        move_base.step(PERIOD, Pose2D(0.0, 0.0, 0.0), (0.0, 0.0))
+        assert (PlanReason.BLOCKED_PATH in move_base.plan_reasons) == blocked, (clearance, move_base.plan_reasons)

@@ -160,20 +160,39 @@ def test_stops_short_of_an_obstacle_across_the_path_without_ever_touching_it():
     assert robot.pose.distance_to(goal) > config.xy_goal_tolerance
 
 
-def test_velocity_samples_stay_inside_the_one_period_acceleration_window():
-    base = BaseConfig()
+def test_velocity_samples_lie_in_the_sim_time_window_and_trajectories_ramp_at_the_acceleration_limits():
+    base, config = BaseConfig(), LocalPlannerConfig()
     rollout = planner()
-    costmap = empty_costmap()
-    path = np.column_stack([np.linspace(0.0, 4.0, 9), np.zeros(9)])
     for velocity in [(0.0, 0.0), (0.3, 0.2), (0.5, -0.5), (0.1, 0.9)]:
         samples = rollout._sample(Pose2D(0.0, 0.0, 0.0), velocity, 4.0)
         assert len(samples.linear) > 0
-        assert np.all(np.abs(samples.linear - velocity[0]) <= base.linear_acceleration * PERIOD + 1e-12)
-        assert np.all(np.abs(samples.angular - velocity[1]) <= base.angular_acceleration * PERIOD + 1e-12)
-        assert np.all(samples.linear <= LocalPlannerConfig().max_vel_x + 1e-12)
-        command = rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), velocity, path, costmap)
-        assert abs(command.linear - velocity[0]) <= base.linear_acceleration * PERIOD + 1e-12
-        assert abs(command.angular - velocity[1]) <= base.angular_acceleration * PERIOD + 1e-12
+        assert np.all(np.abs(samples.linear - velocity[0]) <= base.linear_acceleration * config.sim_time + 1e-12)
+        assert np.all(np.abs(samples.angular - velocity[1]) <= base.angular_acceleration * config.sim_time + 1e-12)
+        assert np.all(samples.linear <= config.max_vel_x + 1e-12)
+        # Trajectory Rollout's window spans the whole speed range here: a turn can be stopped in one sample.
+        assert samples.angular[~samples.in_place].min() < 0.0 < samples.angular[~samples.in_place].max()
+        # Each trajectory starts at the current velocity and changes it by at most the limits per step.
+        steps = samples.x.shape[1]
+        dt = config.sim_time / steps
+        x = np.column_stack([np.zeros(len(samples.x)), samples.x])
+        y = np.column_stack([np.zeros(len(samples.y)), samples.y])
+        yaw = np.column_stack([np.zeros(len(samples.yaw)), samples.yaw])
+        speeds = np.hypot(np.diff(x, axis=1), np.diff(y, axis=1)) / dt
+        rates = np.diff(yaw, axis=1) / dt
+        speeds = np.column_stack([np.full(len(speeds), abs(velocity[0])), speeds])
+        rates = np.column_stack([np.full(len(rates), velocity[1]), rates])
+        assert np.all(np.abs(np.diff(speeds, axis=1)) <= base.linear_acceleration * dt + 1e-6)
+        assert np.all(np.abs(np.diff(rates, axis=1)) <= base.angular_acceleration * dt + 1e-6)
+        # ... and reaches the sampled velocity once the ramp allows.
+        assert np.allclose(rates[:, -1], samples.angular, atol=1e-9)
+
+
+def test_of_equally_good_trajectories_the_gentlest_turn_wins():
+    rollout = planner()
+    # Heading along a straight path while turning hard right: the planner stops the turn instead of keeping it.
+    path = np.column_stack([np.linspace(0.0, 6.0, 13), np.zeros(13)])
+    command = rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), (0.25, -0.8), path, empty_costmap())
+    assert command.valid and command.linear > 0.0 and abs(command.angular) < 0.3, command
 
 
 def test_a_lethal_cell_under_a_corner_rejects_the_pose_but_one_beyond_the_footprint_does_not():
