@@ -341,6 +341,21 @@ class SceneConfig:
         "an object resting on one in the basket (the hand at home is outside the basket's footprint)",
         min=0.0,
     )
+    start_clearance: float = param(
+        0.10,
+        "the robot placed at work in front of the pick or drop point keeps its base's footprint at least this "
+        "far from every object's footprint (m), ours: room for the base's first readjust without a push",
+        min=0.0,
+    )
+    start_backoff_step: float = param(
+        0.05, "a start pose that would overlap an object backs off along the approach in steps of this (m)", min=0.001
+    )
+    start_max_backoff: float = param(
+        3.0,
+        "farthest the start pose at the pick or drop point may back off from its nominal place (m), ours: "
+        "a pile scattered wider than this is refused rather than the robot placed out of the cameras' reach",
+        min=0.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -404,6 +419,32 @@ class DisturbanceConfig:
     )
     ideal: DisturbanceProfileConfig = field(default_factory=_ideal_profile)
     realistic: DisturbanceProfileConfig = field(default_factory=_realistic_profile)
+    wind_profile: str = param(
+        "log",
+        "how the wind speed varies with height: log (the neutral surface layer's logarithmic law, u(z) = u_ref * "
+        "ln(z / z0) / ln(z_ref / z0)) or uniform (every height gets the reference speed, as before)",
+        choices=("log", "uniform"),
+    )
+    wind_reference_height: float = param(
+        10.0,
+        "height at which the profiles' wind speeds are given (m): the WMO standard anemometer height over open "
+        "terrain (WMO-No. 8, Guide to Instruments and Methods of Observation, ch. 5), the height Beaufort speeds "
+        "refer to",
+        min=0.01,
+    )
+    wind_roughness_length: float = param(
+        0.005,
+        "aerodynamic roughness length z0 of the ground around the pick point (m): WMO-No. 8's Davenport-Wieringa "
+        "class 2 'smooth' (featureless land, negligible vegetation); class 1 (0.0002, tarmac with km of fetch) "
+        "and class 3 'open' (0.03) bracket a paved dock; EN 1991-1-4 Table 4.1 category I gives 0.01. Ours: class 2",
+        min=1e-6,
+    )
+    wind_min_height: float = param(
+        0.01,
+        "heights below this take the speed at this height (m), ours: keeps the log law finite and above z0 for "
+        "flat objects whose centre is nearly on the ground; must exceed wind_roughness_length",
+        min=1e-6,
+    )
 
     def active(self) -> DisturbanceProfileConfig:
         """The values of the selected profile."""
@@ -1321,6 +1362,86 @@ class MapSurveyConfig:
 
 
 @dataclass(frozen=True)
+class MaterialFrictionConfig:
+    """Spinning and rolling friction of one object material, as Bullet takes them (lengths, m).
+
+    Bullet resists spinning about the contact normal with a torque of ``spinning`` x normal force and
+    rolling with ``rolling`` x normal force, each multiplied by the partner's lateral friction
+    (btManifoldResult's combined spinning and rolling friction), so the values are those against a partner
+    of lateral friction 1.0 (the gripper's pads, asphalt).
+    """
+
+    spinning: float = param(
+        0.003, "spinning friction (m): torque about the contact normal per newton of normal force", min=0.0, max=0.1
+    )
+    rolling: float = param(
+        0.0015, "rolling friction (m): rolling resistance coefficient times the rolling radius", min=0.0, max=0.1
+    )
+
+
+def _friction(spinning: float, rolling: float) -> Any:
+    return field(default_factory=lambda: MaterialFrictionConfig(spinning, rolling))
+
+
+@dataclass(frozen=True)
+class ObjectFrictionConfig:
+    """Spinning and rolling friction of the pile objects, per material (applied when a scene loads them).
+
+    Spinning, ours: a uniformly pressed disc contact of radius a resists spinning with (2/3) mu N a, so
+    spinning = (2/3) x the material's lateral friction x a, with a = 0.011 m, half the 22 mm width of the
+    2F-85's pad (REFERENCE.md, "Gripper"): a handle held between the pads then resists pivoting as a real
+    pad does, where Bullet's default 0 let long tools pivot out. Rolling: rolling-resistance coefficient x
+    radius. Measured coefficients: 0.01-0.015 for a car tyre on asphalt, about 0.001 for steel on steel
+    (Gillespie, Fundamentals of Vehicle Dynamics, SAE 1992, ch. 4; the Engineering ToolBox table); a light
+    hollow can, bottle or cup on asphalt, ours: 0.03-0.05 (its wall rides over the asphalt's texture) x a
+    3-4 cm radius gives about 1.5 mm. Steel parts lie flat and do not roll (0); bags sag (0.005, ours).
+    """
+
+    plastic_film: MaterialFrictionConfig = _friction(0.0044, 0.005)  # mu 0.6, LDPE bag
+    plastic: MaterialFrictionConfig = _friction(0.0029, 0.0015)  # mu 0.4, PET bottle
+    aluminium: MaterialFrictionConfig = _friction(0.0033, 0.0015)  # mu 0.45, can
+    paper: MaterialFrictionConfig = _friction(0.0037, 0.0015)  # mu 0.5, paper cup
+    steel: MaterialFrictionConfig = _friction(0.0033, 0.0)  # mu 0.45
+    steel_tube: MaterialFrictionConfig = _friction(0.0033, 0.0)  # mu 0.45
+    wood: MaterialFrictionConfig = _friction(0.0040, 0.0005)  # mu 0.55, ash handle of 14 mm radius, Crr ~0.035
+    rubber: MaterialFrictionConfig = _friction(0.0066, 0.001)  # mu 0.9, hand fork grip
+    fruit_skin: MaterialFrictionConfig = _friction(0.0033, 0.0015)  # mu 0.45, apple/orange
+
+    def of(self, material: str) -> MaterialFrictionConfig:
+        """The values of one material (a key of ``autotrans.sim.objects.MATERIALS``).
+
+        Raises:
+            KeyError: for a material this section does not list.
+        """
+        value = getattr(self, material, None)
+        if not isinstance(value, MaterialFrictionConfig):
+            raise KeyError(f"object_friction has no material {material!r}")
+        return value
+
+
+@dataclass(frozen=True)
+class AttemptConfig:
+    """Thresholds for classifying a grasp attempt from the world's ground truth (metrics only), ours.
+
+    The paper names the failure causes (REFERENCE.md, "The paper": failure causes) but no thresholds.
+    """
+
+    moved_before_grasp: float = param(
+        0.05,
+        "an attempt that holds nothing after the close failed because its object moved before the grasp when "
+        "the object nearest the grasp point had moved farther than this since perception (m), ours: more than "
+        "half the 85 mm stroke, farther than a closing finger itself pushes an object it misses",
+        min=0.0,
+    )
+    target_radius: float = param(
+        0.15,
+        "the attempt's object is the one whose centre lies nearest the grasp point at perception, within this "
+        "radius (m), ours: the longest gripped half of a 0.3 m object; none nearer means no object moved",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1351,3 +1472,5 @@ class Config:
     navigation: NavigationStackConfig = section(NavigationStackConfig)
     mapping: MappingConfig = section(MappingConfig)
     map_survey: MapSurveyConfig = section(MapSurveyConfig)
+    object_friction: ObjectFrictionConfig = section(ObjectFrictionConfig)
+    attempts: AttemptConfig = section(AttemptConfig)

@@ -307,3 +307,36 @@ class Robot(Protocol):
     cameras: Mapping[str, DepthCamera]
     arm: Arm
     gripper: Gripper
+
+
+@runtime_checkable
+class GroundTruth(Protocol):
+    """The world as it really is, for classifying attempts and for metrics; the robot's decisions never use it.
+
+    Poses are 4x4 world matrices of each object's frame (its centre of mass, principal axes). Every
+    list of names is sorted.
+    """
+
+    def object_names(self) -> tuple[str, ...]:
+        """The names of every object of the scene."""
+        ...
+
+    def object_poses(self) -> dict[str, np.ndarray]:
+        """Each object's world pose now, by name."""
+        ...
+
+    def touching_finger(self, finger: str) -> tuple[str, ...]:
+        """The objects in contact with one finger ("left" or "right") of the gripper now."""
+        ...
+
+    def in_basket(self) -> tuple[str, ...]:
+        """The objects lying inside the robot's basket (heaped on its rim included)."""
+        ...
+
+    def in_bin(self) -> tuple[str, ...]:
+        """The objects lying inside the collection bin."""
+        ...
+
+    def on_floor(self) -> tuple[str, ...]:
+        """The objects resting on the ground outside the bin."""
+        ...

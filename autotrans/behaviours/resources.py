@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
 from autotrans.config import Config
-from autotrans.interfaces import Clock, Pose2D, Robot
+from autotrans.interfaces import Clock, GroundTruth, Pose2D, Robot
 from autotrans.randomness import RandomStreams
 
 if TYPE_CHECKING:
@@ -79,6 +79,8 @@ class RunResources:
         random: named random streams fixed by the run's seed.
         robot: the robot's device ports; None in a run without a world.
         navigation: the navigation stack on the robot's prior map; None unless the tree navigates.
+        ground_truth: the world's ground truth, for classifying attempts and metrics only (never for the
+            robot's decisions); None unless the tree's nodes declare it, and in a run without a world.
     """
 
     clock: Clock | None = None
@@ -86,6 +88,7 @@ class RunResources:
     random: RandomStreams = field(default_factory=_default_streams)
     robot: Robot | None = None
     navigation: Navigation | None = None
+    ground_truth: GroundTruth | None = None
 
     @classmethod
     def names(cls) -> frozenset[str]:
@@ -125,3 +128,9 @@ class RunResources:
         if self.robot is None:
             raise RuntimeError("this run has no robot; declare 'robot' in the node's REQUIRES")
         return self.robot
+
+    def need_ground_truth(self) -> GroundTruth:
+        """The world's ground truth, for nodes that declared it in REQUIRES (setup() checked it is there)."""
+        if self.ground_truth is None:
+            raise RuntimeError("this run has no ground truth; declare 'ground_truth' in the node's REQUIRES")
+        return self.ground_truth

@@ -43,7 +43,7 @@ from autotrans.behaviours.ports import ROOT_SCOPE
 from autotrans.config import Config
 from autotrans.engine.loader import LoadedTree
 from autotrans.errors import InputError
-from autotrans.interfaces import Clock, Pose2D, Robot
+from autotrans.interfaces import Clock, GroundTruth, Pose2D, Robot
 from autotrans.randomness import RandomStreams
 
 INTERRUPTED = "INTERRUPTED"
@@ -241,6 +241,7 @@ class Runner:
         step: advances the world (and so the clock) by one control period.
         robot: the robot's ports, in a run with a world.
         navigation: the navigation stack, in a run whose tree navigates.
+        ground_truth: the world's ground truth, in a run whose nodes declare it (metrics only).
         random: the run's named random streams (default: fixed by seed 0).
         trace: where status changes and blackboard writes go.
         on_tick: called after every tick (for ``--watch``).
@@ -258,6 +259,7 @@ class Runner:
         *,
         robot: Robot | None = None,
         navigation: Navigation | None = None,
+        ground_truth: GroundTruth | None = None,
         random: RandomStreams | None = None,
         trace: Trace | None = None,
         on_tick: Callable[[Runner], None] | None = None,
@@ -267,7 +269,12 @@ class Runner:
         self.clock = clock
         self.step = step
         self.resources = RunResources(
-            clock=clock, config=config, random=random or RandomStreams(0), robot=robot, navigation=navigation
+            clock=clock,
+            config=config,
+            random=random or RandomStreams(0),
+            robot=robot,
+            navigation=navigation,
+            ground_truth=ground_truth,
         )
         problems = unmet_requirements(
             loaded.root, self.resources.provided(), "a run without a world" if robot is None else "this run"

@@ -319,7 +319,7 @@ def run_trial(spec: TrialSpec, on_tick: Callable[[Runner], None] | None = None) 
     loaded = _load(spec, config)
     seeds = check_blackboard(spec, loaded)
     prior_map = _navigation_map(config) if "navigation" in loaded.requires else None
-    in_world = spec.world_asked() or bool({"robot", "navigation"} & loaded.requires)
+    in_world = spec.world_asked() or bool({"robot", "navigation", "ground_truth"} & loaded.requires)
     if not in_world:
         problems = unmet_requirements(loaded.root, PLAIN_RESOURCES, "a run without a world")
         if problems:
@@ -443,11 +443,24 @@ def _make_runner(
         step,
         robot=session.robot,
         navigation=navigation,
+        ground_truth=_ground_truth(session, loaded),
         random=random,
         trace=trace,
         on_tick=on_tick,
     )
     return runner, recorder
+
+
+def _ground_truth(session: Any, loaded: LoadedTree) -> Any:
+    """The session's ground truth when a node of the tree declares it (REQUIRES or USES), else None."""
+    wanted = any(
+        "ground_truth" in (*node.REQUIRES, *node.USES) for node in loaded.root.iterate() if isinstance(node, PortedNode)
+    )
+    if not wanted:
+        return None
+    from autotrans.sim.ground_truth import SimGroundTruth
+
+    return SimGroundTruth(session)
 
 
 def _navigation_map(config: Config) -> Any:

@@ -7,6 +7,15 @@ Ornstein-Uhlenbeck process about the profile's mean (standard deviation = the gu
 correlation time = the gust time) and its direction wanders about the mean direction the same way;
 both draw from the generator given, so a seed fixes the weather.
 
+The profile's speeds are those at the reference height (10 m, where weather stations and the
+Beaufort scale measure them). Near the ground the wind is much slower: in the neutral surface layer
+the mean speed follows the logarithmic law u(z) = u_ref * ln(z / z0) / ln(z_ref / z0) with the
+ground's roughness length z0 (WMO-No. 8, ch. 5, and its Davenport-Wieringa roughness classes;
+EN 1991-1-4, eq. 4.4, uses the same law). Each object feels the speed at the height of its centre of
+mass (clamped to ``wind_min_height``). The gusts are scaled by the same factor, a simplification:
+in the surface layer the gusts' standard deviation stays nearly constant with height (about 2.4 u*),
+so near the ground the real wind is gustier relative to its mean than modelled here.
+
 The other disturbances of a profile act elsewhere: depth noise and lidar bias in
 :mod:`autotrans.sim.sensors`, odometry drift in the robot's odometry (``odometry_drift`` scales it).
 """
@@ -22,6 +31,7 @@ import numpy as np
 import pybullet as p
 
 from autotrans.config import DisturbanceConfig
+from autotrans.errors import InputError
 from autotrans.sim.objects import ObjectSpec, load_mesh
 from autotrans.sim.scene import Scene
 
@@ -39,6 +49,27 @@ def projected_area(spec: ObjectSpec, direction_in_object: np.ndarray) -> float:
     For a convex body the silhouette area is half the sum over faces of |n . d| times the face area.
     """
     return 0.5 * float(np.abs(_hull_area_vectors(spec.collision_mesh) @ direction_in_object).sum())
+
+
+def height_factor(height: float, config: DisturbanceConfig) -> float:
+    """The wind speed at ``height`` (m) as a fraction of the speed at the reference height.
+
+    ``log``: ln(z / z0) / ln(z_ref / z0) with z clamped to at least ``wind_min_height``; ``uniform``: 1.
+
+    Raises:
+        InputError: when ``wind_min_height`` is not above ``wind_roughness_length`` (the law would be
+            zero or negative there) or the reference height is not.
+    """
+    if config.wind_profile == "uniform":
+        return 1.0
+    z0 = config.wind_roughness_length
+    if config.wind_min_height <= z0 or config.wind_reference_height <= z0:
+        raise InputError(
+            f"config: disturbances.wind_min_height = {config.wind_min_height:g} and wind_reference_height = "
+            f"{config.wind_reference_height:g} must both exceed wind_roughness_length = {z0:g} (the log law's zero)"
+        )
+    z = max(height, config.wind_min_height)
+    return math.log(z / z0) / math.log(config.wind_reference_height / z0)
 
 
 class Wind:
@@ -61,10 +92,15 @@ class Wind:
         self.bodies = {body: spec for body, spec in bodies.items() if spec.mass <= config.max_wind_mass}
         self.speed = self.profile.wind_mean_speed
         self.direction = math.radians(self.profile.wind_direction_deg)
+        height_factor(0.0, config)  # refuse an inconsistent profile before the first step
+
+    def velocity_at(self, height: float) -> np.ndarray:
+        """The wind's current velocity (3,) at ``height`` above the ground (m/s): the profile applied."""
+        return self.velocity * height_factor(height, self.config)
 
     @property
     def velocity(self) -> np.ndarray:
-        """The wind's current velocity (3,) in the world frame (m/s)."""
+        """The wind's current velocity (3,) at the reference height, world frame (m/s)."""
         return self.speed * np.array([math.cos(self.direction), math.sin(self.direction), 0.0])
 
     def advance(self, dt: float) -> None:
@@ -84,11 +120,11 @@ class Wind:
         if spec is None:
             return np.zeros(3)
         linear, _ = p.getBaseVelocity(body, physicsClientId=self.client)
-        relative = self.velocity - np.array([linear[0], linear[1], 0.0])
+        position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        relative = self.velocity_at(position[2]) - np.array([linear[0], linear[1], 0.0])
         speed = float(np.linalg.norm(relative))
         if speed < 1e-9:
             return np.zeros(3)
-        _, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
         rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
         area = projected_area(spec, rotation.T @ (relative / speed))
         return 0.5 * self.config.air_density * self.config.drag_coefficient * area * speed * relative

@@ -18,9 +18,10 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as p
+from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-from autotrans.config import SceneConfig
+from autotrans.config import ObjectFrictionConfig, SceneConfig
 from autotrans.errors import InputError
 from autotrans.interfaces import Pose2D
 from autotrans.sim.frames import matrix_to_pose, planar_matrix, pose_to_matrix
@@ -122,6 +123,11 @@ class Scene:
             if name not in in_bin and self.lowest_point(name) < self.config.floor_tolerance
         ]
 
+    def footprint(self, name: str) -> np.ndarray:
+        """The convex outline (k, 2) of one object's collision mesh seen from above now, world x and y (m)."""
+        points = world_points(self.specs[name].collision_mesh, self.object_pose(name))[:, :2]
+        return points[ConvexHull(points).vertices]
+
     def near(self, point: Sequence[float], radius: float) -> list[str]:
         """Objects on the floor whose centre lies within ``radius`` of a ground point (x, y)."""
         out = []
@@ -137,6 +143,17 @@ def _collision_vertices(path: Path) -> np.ndarray:
     """The vertices (n, 3) of an object's collision pieces in its own frame, read once per file."""
     mesh = load_mesh(path)
     return np.ascontiguousarray(mesh.vertices, dtype=float)
+
+
+def world_points(collision_mesh: Path, pose: np.ndarray) -> np.ndarray:
+    """An object's collision-mesh vertices (n, 3) in the world, for the object at the 4x4 ``pose``."""
+    return _collision_vertices(collision_mesh) @ pose[:3, :3].T + pose[:3, 3]
+
+
+def apply_friction(client: int, body: int, spec: ObjectSpec, friction: ObjectFrictionConfig) -> None:
+    """Give a loaded object its material's spinning and rolling friction from the configuration."""
+    values = friction.of(spec.material)
+    p.changeDynamics(body, -1, spinningFriction=values.spinning, rollingFriction=values.rolling, physicsClientId=client)
 
 
 def _object_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
@@ -199,6 +216,7 @@ def build_scene(
     drop: Sequence[float] | None = None,
     config: SceneConfig | None = None,
     ground: bool = True,
+    friction: ObjectFrictionConfig | None = None,
 ) -> Scene:
     """Build the world's static geometry, a settled pile of ``object_set`` at the pick point and the bin.
 
@@ -211,11 +229,13 @@ def build_scene(
         drop: bin centre (x, y); the world's default when None.
         config: scene parameters; the defaults when None.
         ground: also create the ground (leave it to the caller's world when False).
+        friction: the objects' spinning and rolling friction per material; the defaults when None.
 
     Raises:
         InputError: for an unknown set, or a pick or drop point without room for the pile or bin.
     """
     config = config or SceneConfig()
+    friction = friction or ObjectFrictionConfig()
     if object_set not in SET_NAMES:
         raise InputError(f"object set {object_set!r} is unknown; use one of {', '.join(SET_NAMES)}")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -250,6 +270,7 @@ def build_scene(
         pose = np.eye(4)
         pose[:3, :3], pose[:3, 3] = rotation, (xy[0], xy[1], 0.0)
         body = load_object(client, spec, pose)
+        apply_friction(client, body, spec, friction)
         # The object frame is its centre of mass, not its box centre: lift it by its actual lowest point.
         lo, hi = p.getAABB(body, physicsClientId=client)
         pose[2, 3] = _spawn_height(client, placed, lo, hi) + config.drop_height - lo[2]

@@ -57,21 +57,18 @@ class SimSession:
         offset[:3, 3] = [robot.basket_xy[0], robot.basket_xy[1], robot.base_size[2]]
         return self.robot.base_matrix() @ offset
 
-    def ground_truth(self) -> dict[str, object]:
-        """Where every object is now (in the bin, in the basket, on the floor) and the robot's collisions.
-
-        An object counts as in the basket when its centre lies over the basket's floor and at most
-        ``scene.basket_heap_height`` above its rim.
-        """
+    def in_basket(self) -> list[str]:
+        """The objects in the basket: centre over its floor, at most ``scene.basket_heap_height`` above its rim."""
         config = self.world.config
         # Objects heaped above the shallow basket's rim are in it too.
-        in_basket = self.scene.in_region(
-            self.basket_pose(), config.robot.basket_size, above=config.scene.basket_heap_height
-        )
+        return self.scene.in_region(self.basket_pose(), config.robot.basket_size, above=config.scene.basket_heap_height)
+
+    def ground_truth(self) -> dict[str, object]:
+        """Where every object is now (in the bin, in the basket, on the floor) and the robot's collisions."""
         return {
             "objects": sorted(self.scene.objects),
             "in_bin": sorted(self.scene.in_bin()),
-            "in_basket": sorted(in_basket),
+            "in_basket": sorted(self.in_basket()),
             "on_floor": sorted(self.scene.on_floor()),
             "robot_pose": str(self.robot.base_pose()),
             "robot_collisions": self.robot.collision_count,
@@ -117,12 +114,55 @@ class SimSession:
 def approach_pose(scene: Scene, config: Config, at: str = "pick") -> Pose2D:
     """Where the robot stands to work at the pick point (or the drop point): facing it, the point in its cameras' view.
 
-    The heading is that of the straight line from the world's start to the point.
+    The heading is that of the straight line from the world's start to the point. The base's footprint,
+    grown by ``scene.start_clearance``, keeps clear of every object's footprint as the objects lie now
+    (their collision meshes seen from above): where the nominal place would overlap one, the pose backs
+    off along the approach in steps of ``scene.start_backoff_step``. (The arm at home sits above the
+    deck, higher than any pile object, so the base's outline is the robot's.)
+
+    Raises:
+        InputError: when no place within ``scene.start_max_backoff`` of the nominal one is clear.
     """
     target = scene.pick if at == "pick" else scene.drop
     distance = config.robot.camera_target[0]
     yaw = math.atan2(target[1] - scene.start.y, target[0] - scene.start.x)
-    return Pose2D(target[0] - distance * math.cos(yaw), target[1] - distance * math.sin(yaw), yaw)
+    half = np.array(config.robot.base_size[:2]) / 2.0 + config.scene.start_clearance
+    footprints = [scene.footprint(name) for name in scene.objects]
+    step = config.scene.start_backoff_step
+    for index in range(int(math.floor(config.scene.start_max_backoff / step + 1e-9)) + 1):
+        back = distance + index * step
+        pose = Pose2D(target[0] - back * math.cos(yaw), target[1] - back * math.sin(yaw), yaw)
+        if not any(footprint_overlaps_base(pose, half, outline) for outline in footprints):
+            return pose
+    raise InputError(
+        f"no clear place for the robot at the {at} point ({target[0]:g}, {target[1]:g}): objects lie within "
+        f"{config.scene.start_clearance:g} m of the base even {config.scene.start_max_backoff:g} m back along "
+        "the approach; raise scene.start_max_backoff or start the robot elsewhere"
+    )
+
+
+def footprint_overlaps_base(pose: Pose2D, half: np.ndarray, outline: np.ndarray) -> bool:
+    """Whether a convex outline (k, 2) in the world overlaps the rectangle of half-sizes ``half`` centred at ``pose``.
+
+    The separating-axis test: two convex shapes are apart exactly when their projections onto one of
+    the rectangle's two axes or one of the outline's edge normals do not overlap.
+    """
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    # The outline in the base frame, where the rectangle is [-hx, hx] x [-hy, hy].
+    shifted = outline - np.array([pose.x, pose.y])
+    local = np.column_stack([c * shifted[:, 0] + s * shifted[:, 1], -s * shifted[:, 0] + c * shifted[:, 1]])
+    if np.any(local.min(axis=0) > half) or np.any(local.max(axis=0) < -half):
+        return False
+    edges = np.roll(local, -1, axis=0) - local
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+    for normal in normals:
+        if not np.any(normal):
+            continue
+        reach = half[0] * abs(normal[0]) + half[1] * abs(normal[1])
+        projected = local @ normal
+        if projected.min() > reach or projected.max() < -reach:
+            return False
+    return True
 
 
 def base_circumscribed_radius(config: Config) -> float:
@@ -182,7 +222,17 @@ def open_session(
     try:
         # One ground, the World's, with the world file's asphalt.
         sim.set_ground_friction(spec.ground_friction)
-        scene = build_scene(sim.client, spec, object_set, sim.rng("scene"), pick, drop, config.scene, ground=False)
+        scene = build_scene(
+            sim.client,
+            spec,
+            object_set,
+            sim.rng("scene"),
+            pick,
+            drop,
+            config.scene,
+            ground=False,
+            friction=config.object_friction,
+        )
         if isinstance(robot_at, Pose2D):
             start = robot_at
         else:
