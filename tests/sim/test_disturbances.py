@@ -7,10 +7,14 @@ import pybullet as p
 import pytest
 from bare_client import add_floor, bare_client
 
-from autotrans.config import DisturbanceConfig
-from autotrans.sim.disturbances import Wind, projected_area
+from scipy.spatial.transform import Rotation
+
+from autotrans.config import DisturbanceConfig, ObjectFrictionConfig
+from autotrans.errors import InputError
+from autotrans.sim.disturbances import Wind, height_factor, projected_area
 from autotrans.sim.frames import planar_matrix
 from autotrans.sim.objects import OBJECT_SETS, load_object
+from autotrans.sim.scene import apply_friction
 
 
 def spec(set_name, name):
@@ -24,10 +28,11 @@ def test_projected_area_of_a_can():
     assert projected_area(can, np.array([0.0, 0.0, 1.0])) == pytest.approx(np.pi * 0.033**2, rel=0.05)
 
 
-def steady(speed, direction_deg=0.0):
+def steady(speed, direction_deg=0.0, profile="uniform"):
     config = DisturbanceConfig()
     return dataclasses.replace(
         config,
+        wind_profile=profile,
         realistic=dataclasses.replace(
             config.realistic,
             wind_mean_speed=speed,
@@ -85,3 +90,48 @@ def test_ideal_profile_has_no_wind_and_gusts_are_seeded():
         series.append(np.array(speeds))
     np.testing.assert_array_equal(series[0], series[1])
     assert 1.0 < series[0].mean() < 4.0 and series[0].std() > 0.2
+
+
+def test_the_log_profile_against_hand_values():
+    config = DisturbanceConfig()
+    assert (config.wind_reference_height, config.wind_roughness_length) == (10.0, 0.005)
+    # ln(0.033 / 0.005) / ln(10 / 0.005) = 1.88707 / 7.60090: a lying can's centre feels a quarter of the 10 m wind.
+    assert height_factor(0.033, config) == pytest.approx(0.248269, rel=1e-5)
+    assert height_factor(10.0, config) == pytest.approx(1.0)
+    assert height_factor(2.0, config) == pytest.approx(np.log(400.0) / np.log(2000.0))
+    # Below the minimum height the speed is that at the minimum height: ln 2 / ln 2000.
+    assert height_factor(0.0, config) == height_factor(0.01, config) == pytest.approx(0.091195, rel=1e-4)
+    assert height_factor(0.033, dataclasses.replace(config, wind_profile="uniform")) == 1.0
+    with pytest.raises(InputError, match="must both exceed wind_roughness_length"):
+        height_factor(0.1, dataclasses.replace(config, wind_min_height=0.001))
+
+
+def _roll_a_lying_can(profile: str, seed: int) -> float:
+    """How far (m) a can lying across the realistic profile's gusting wind goes in 5 s."""
+    with bare_client() as client:
+        add_floor(client)
+        can = spec("garbage", "can_1")
+        pose = np.eye(4)
+        pose[:3, :3] = Rotation.from_euler("x", np.pi / 2).as_matrix()  # axis along y, across the wind
+        pose[2, 3] = 0.034
+        body = load_object(client, can, pose)
+        apply_friction(client, body, can, ObjectFrictionConfig())
+        for _ in range(120):
+            p.stepSimulation(physicsClientId=client)
+        start = np.array(p.getBasePositionAndOrientation(body, physicsClientId=client)[0])
+        config = dataclasses.replace(DisturbanceConfig(), wind_profile=profile)
+        wind = Wind(client, {body: can}, config, np.random.default_rng(seed))
+        for _ in range(5 * 240):
+            wind(1.0 / 240.0)
+            p.stepSimulation(physicsClientId=client)
+        end = np.array(p.getBasePositionAndOrientation(body, physicsClientId=client)[0])
+        return float(np.linalg.norm((end - start)[:2]))
+
+
+def test_a_street_wind_rolls_a_can_metres_only_without_the_ground_profile():
+    # The realistic profile's 2.5 m/s (gusting 1.5 m/s) at 10 m: uniform down to the ground it rolled the can
+    # 1.2-1.7 m in 5 s (seeds 0-2); under the log law it feels 0.25 of that, a sixteenth of the force, less
+    # than its rolling resistance, and stays (measured 0.000 m).
+    for seed in (0, 1):
+        assert _roll_a_lying_can("uniform", seed) > 1.0
+        assert _roll_a_lying_can("log", seed) < 0.3
