@@ -43,7 +43,9 @@ class Material:
         friction: Bullet lateral friction coefficient. Bullet multiplies the two bodies' values, so this
             is the coefficient against a partner of 1.0 (the gripper's rubber pads, rough asphalt).
         rolling: Bullet rolling friction (m): rolling-resistance coefficient times a typical radius. Bullet
-            combines it with the partner's lateral friction, so it acts on the ground too.
+            combines it with the partner's lateral friction, so it acts on the ground too. This is the URDF's
+            value; a scene sets rolling and spinning friction from ``config.object_friction`` when it loads
+            an object (``autotrans.sim.scene.apply_friction``).
         density: bulk density (kg/m^3) for solid parts; unused where an object's mass is given outright.
         rgba: display colour.
     """

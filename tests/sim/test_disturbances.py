@@ -6,7 +6,6 @@ import numpy as np
 import pybullet as p
 import pytest
 from bare_client import add_floor, bare_client
-
 from scipy.spatial.transform import Rotation
 
 from autotrans.config import DisturbanceConfig, ObjectFrictionConfig

@@ -89,3 +89,20 @@ def test_a_can_held_by_the_closed_gripper_touches_both_fingers():
         assert truth.touching_finger("left") == ()
         with pytest.raises(InputError, match="finger 'middle'"):
             truth.touching_finger("middle")
+
+
+def test_the_ground_truth_is_a_run_resource_only_for_trees_that_declare_it():
+    from autotrans.behaviours.resources import RunResources
+    from autotrans.config import Config as FullConfig
+    from autotrans.engine.catalog import resolve
+    from autotrans.engine.loader import load
+    from autotrans.experiments.trial import _ground_truth
+
+    with open_session(calm(), 0, object_set="fruits") as session:
+        truth = SimGroundTruth(session)
+        resources = RunResources.from_mapping({"ground_truth": truth})
+        assert "ground_truth" in resources.provided() and resources.need_ground_truth() is truth
+        with pytest.raises(RuntimeError, match="declare 'ground_truth'"):
+            RunResources().need_ground_truth()
+        path, tree_id = resolve("timing_demo", config=FullConfig().engine)
+        assert _ground_truth(session, load(path, tree_id, config=FullConfig().engine)) is None

@@ -81,5 +81,5 @@ def test_a_pile_with_no_clear_place_is_refused():
     )
     with bare_client() as client:
         scene = build_scene(client, WORLD, "tools", 0, friction=config.object_friction)
-        with pytest.raises(InputError, match=r"no clear place for the robot at the pick point .*scene.start_max_backoff"):
+        with pytest.raises(InputError, match=r"no clear place for the robot at the pick point .*start_max_backoff"):
             approach_pose(scene, tight)
