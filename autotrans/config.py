@@ -1362,61 +1362,78 @@ class MapSurveyConfig:
 
 
 @dataclass(frozen=True)
-class MaterialFrictionConfig:
-    """Spinning and rolling friction of one object material, as Bullet takes them (lengths, m).
-
-    Bullet resists spinning about the contact normal with a torque of ``spinning`` x normal force and
-    rolling with ``rolling`` x normal force, each multiplied by the partner's lateral friction
-    (btManifoldResult's combined spinning and rolling friction), so the values are those against a partner
-    of lateral friction 1.0 (the gripper's pads, asphalt).
-    """
-
-    spinning: float = param(
-        0.003, "spinning friction (m): torque about the contact normal per newton of normal force", min=0.0, max=0.1
-    )
-    rolling: float = param(
-        0.0015, "rolling friction (m): rolling resistance coefficient times the rolling radius", min=0.0, max=0.1
-    )
-
-
-def _friction(spinning: float, rolling: float) -> Any:
-    return field(default_factory=lambda: MaterialFrictionConfig(spinning, rolling))
-
-
-@dataclass(frozen=True)
 class ObjectFrictionConfig:
-    """Spinning and rolling friction of the pile objects, per material (applied when a scene loads them).
+    """Spinning and rolling friction of the pile objects, per material (a scene applies them as it loads objects).
+
+    Both are lengths, as Bullet takes them: it resists spinning about the contact normal with a torque of
+    ``spinning`` x normal force and rolling with ``rolling`` x normal force, each multiplied by the
+    partner's lateral friction (btManifoldResult's combined spinning and rolling friction), so the values
+    are those against a partner of lateral friction 1.0 (the gripper's pads, asphalt). Bullet keeps one
+    value per body: an object takes its gripped material's (``ObjectSpec.material``).
 
     Spinning, ours: a uniformly pressed disc contact of radius a resists spinning with (2/3) mu N a, so
     spinning = (2/3) x the material's lateral friction x a, with a = 0.011 m, half the 22 mm width of the
-    2F-85's pad (REFERENCE.md, "Gripper"): a handle held between the pads then resists pivoting as a real
-    pad does, where Bullet's default 0 let long tools pivot out. Rolling: rolling-resistance coefficient x
-    radius. Measured coefficients: 0.01-0.015 for a car tyre on asphalt, about 0.001 for steel on steel
-    (Gillespie, Fundamentals of Vehicle Dynamics, SAE 1992, ch. 4; the Engineering ToolBox table); a light
-    hollow can, bottle or cup on asphalt, ours: 0.03-0.05 (its wall rides over the asphalt's texture) x a
-    3-4 cm radius gives about 1.5 mm. Steel parts lie flat and do not roll (0); bags sag (0.005, ours).
+    2F-85's pad (REFERENCE.md, "Gripper"), where Bullet's default is 0. Rolling: rolling-resistance
+    coefficient x radius. Measured coefficients: 0.01-0.015 for a car tyre on asphalt, about 0.001 for
+    steel on steel (Gillespie, Fundamentals of Vehicle Dynamics, SAE 1992, ch. 4; the Engineering ToolBox
+    table); for a light hollow can, bottle or cup on asphalt, ours: 0.03-0.05 (its thin wall rides over
+    the asphalt's texture) x a 3-4 cm radius gives about 1.5 mm.
     """
 
-    plastic_film: MaterialFrictionConfig = _friction(0.0044, 0.005)  # mu 0.6, LDPE bag
-    plastic: MaterialFrictionConfig = _friction(0.0029, 0.0015)  # mu 0.4, PET bottle
-    aluminium: MaterialFrictionConfig = _friction(0.0033, 0.0015)  # mu 0.45, can
-    paper: MaterialFrictionConfig = _friction(0.0037, 0.0015)  # mu 0.5, paper cup
-    steel: MaterialFrictionConfig = _friction(0.0033, 0.0)  # mu 0.45
-    steel_tube: MaterialFrictionConfig = _friction(0.0033, 0.0)  # mu 0.45
-    wood: MaterialFrictionConfig = _friction(0.0040, 0.0005)  # mu 0.55, ash handle of 14 mm radius, Crr ~0.035
-    rubber: MaterialFrictionConfig = _friction(0.0066, 0.001)  # mu 0.9, hand fork grip
-    fruit_skin: MaterialFrictionConfig = _friction(0.0033, 0.0015)  # mu 0.45, apple/orange
-
-    def of(self, material: str) -> MaterialFrictionConfig:
-        """The values of one material (a key of ``autotrans.sim.objects.MATERIALS``).
-
-        Raises:
-            KeyError: for a material this section does not list.
-        """
-        value = getattr(self, material, None)
-        if not isinstance(value, MaterialFrictionConfig):
-            raise KeyError(f"object_friction has no material {material!r}")
-        return value
+    spinning_plastic_film: float = param(
+        0.0044, "spinning friction of LDPE trash-bag film (m), ours: (2/3) x mu 0.6 x 11 mm", min=0.0, max=0.1
+    )
+    rolling_plastic_film: float = param(
+        0.005, "rolling friction of LDPE trash-bag film (m), ours: a sagging bag barely rolls", min=0.0, max=0.1
+    )
+    spinning_plastic: float = param(
+        0.0029, "spinning friction of a PET bottle (m), ours: (2/3) x mu 0.4 x 11 mm", min=0.0, max=0.1
+    )
+    rolling_plastic: float = param(
+        0.0015, "rolling friction of a PET bottle on asphalt (m), ours: Crr 0.03-0.05 x 3.3 cm radius", min=0.0, max=0.1
+    )
+    spinning_aluminium: float = param(
+        0.0033, "spinning friction of a painted aluminium can (m), ours: (2/3) x mu 0.45 x 11 mm", min=0.0, max=0.1
+    )
+    rolling_aluminium: float = param(
+        0.0015, "rolling friction of an aluminium can on asphalt (m), ours: Crr 0.03-0.05 x 3.3 cm", min=0.0, max=0.1
+    )
+    spinning_paper: float = param(
+        0.0037, "spinning friction of a coated paper cup (m), ours: (2/3) x mu 0.5 x 11 mm", min=0.0, max=0.1
+    )
+    rolling_paper: float = param(
+        0.0015, "rolling friction of a paper cup on asphalt (m), ours: Crr 0.03-0.05 x 3-4.5 cm", min=0.0, max=0.1
+    )
+    spinning_steel: float = param(
+        0.0033, "spinning friction of steel tool heads (m), ours: (2/3) x mu 0.45 x 11 mm", min=0.0, max=0.1
+    )
+    rolling_steel: float = param(
+        0.0, "rolling friction of steel tool heads (m): flat plates do not roll", min=0.0, max=0.1
+    )
+    spinning_steel_tube: float = param(
+        0.0033, "spinning friction of a steel handle socket (m), ours: (2/3) x mu 0.45 x 11 mm", min=0.0, max=0.1
+    )
+    rolling_steel_tube: float = param(
+        0.0, "rolling friction of a steel handle socket (m): part of a tool lying flat", min=0.0, max=0.1
+    )
+    spinning_wood: float = param(
+        0.0040, "spinning friction of an ash tool handle (m), ours: (2/3) x mu 0.55 x 11 mm", min=0.0, max=0.1
+    )
+    rolling_wood: float = param(
+        0.0005, "rolling friction of an ash handle on asphalt (m), ours: Crr ~0.035 x 14 mm radius", min=0.0, max=0.1
+    )
+    spinning_rubber: float = param(
+        0.0066, "spinning friction of the hand fork's rubber grip (m), ours: (2/3) x mu 0.9 x 11 mm", min=0.0, max=0.1
+    )
+    rolling_rubber: float = param(
+        0.001, "rolling friction of a rubber grip on asphalt (m), ours: Crr ~0.06 x 16 mm radius", min=0.0, max=0.1
+    )
+    spinning_fruit_skin: float = param(
+        0.0033, "spinning friction of apple and orange skin (m), ours: (2/3) x mu 0.45 x 11 mm", min=0.0, max=0.1
+    )
+    rolling_fruit_skin: float = param(
+        0.0015, "rolling friction of fruit on asphalt (m), ours: Crr ~0.04 x 4 cm radius (soft skin)", min=0.0, max=0.1
+    )
 
 
 @dataclass(frozen=True)

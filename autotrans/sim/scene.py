@@ -150,10 +150,32 @@ def world_points(collision_mesh: Path, pose: np.ndarray) -> np.ndarray:
     return _collision_vertices(collision_mesh) @ pose[:3, :3].T + pose[:3, 3]
 
 
+def material_friction(friction: ObjectFrictionConfig, material: str) -> tuple[float, float]:
+    """The spinning and rolling friction (m) the configuration gives one material of ``MATERIALS``.
+
+    Raises:
+        KeyError: for a material the configuration does not list.
+    """
+    table = {
+        "plastic_film": (friction.spinning_plastic_film, friction.rolling_plastic_film),
+        "plastic": (friction.spinning_plastic, friction.rolling_plastic),
+        "aluminium": (friction.spinning_aluminium, friction.rolling_aluminium),
+        "paper": (friction.spinning_paper, friction.rolling_paper),
+        "steel": (friction.spinning_steel, friction.rolling_steel),
+        "steel_tube": (friction.spinning_steel_tube, friction.rolling_steel_tube),
+        "wood": (friction.spinning_wood, friction.rolling_wood),
+        "rubber": (friction.spinning_rubber, friction.rolling_rubber),
+        "fruit_skin": (friction.spinning_fruit_skin, friction.rolling_fruit_skin),
+    }
+    if material not in table:
+        raise KeyError(f"object_friction has no material {material!r}")
+    return table[material]
+
+
 def apply_friction(client: int, body: int, spec: ObjectSpec, friction: ObjectFrictionConfig) -> None:
     """Give a loaded object its material's spinning and rolling friction from the configuration."""
-    values = friction.of(spec.material)
-    p.changeDynamics(body, -1, spinningFriction=values.spinning, rollingFriction=values.rolling, physicsClientId=client)
+    spinning, rolling = material_friction(friction, spec.material)
+    p.changeDynamics(body, -1, spinningFriction=spinning, rollingFriction=rolling, physicsClientId=client)
 
 
 def _object_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
