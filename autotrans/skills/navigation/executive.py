@@ -18,7 +18,8 @@ States and transitions, as move_base (``planner_frequency`` 0: plan once per goa
   control. An invalid one stops the robot and goes back to PLANNING (a new plan) while less than
   ``controller_patience_s`` has passed since the last valid control, else CLEARING, triggered by
   control. With ``replan_on_blocked_path`` a path that runs through an obstacle of the local costmap
-  within ``blocked_path_lookahead`` metres ahead also means a new plan (Nav2 replans so; move_base
+  (an inscribed cell, or nearer than the robot's inscribed radius less ``blocked_path_tolerance`` to a
+  lethal one) within ``blocked_path_lookahead`` metres ahead also means a new plan (Nav2 replans so; move_base
   waits for the controller to fail). With ``oscillation_timeout_s`` > 0, not moving
   ``oscillation_distance`` within that time also means CLEARING.
 - CLEARING: run the next recovery behaviour, then PLANNING (a new plan). The behaviours are
@@ -34,8 +35,8 @@ metres would keep almost entirely anyway. The in-place rotation is RotateRecover
 ``sqrt(2 * a * remaining)`` clipped to the local planner's in-place rotation speeds (RotateRecovery
 reads min_in_place_vel_theta, max_vel_theta and acc_lim_theta from it), done when it
 has turned past half a turn and come back within ``rotate_yaw_tolerance`` of the start heading;
-it stops early when the footprint would touch a lethal or inscribed cell of the local costmap at a
-heading still to come (unknown cells do not stop it: the lidar does not see behind the robot).
+it stops early when the footprint would touch a cell of the local costmap at the controller's collision
+threshold at a heading still to come (unknown cells do not stop it: the lidar does not see behind the robot).
 
 Plans are counted per goal (the paper's navigation metric is 1 / plans), each with the reason it
 was needed: INITIAL, CONTROLLER_FAILED, BLOCKED_PATH or AFTER_RECOVERY.
@@ -53,7 +54,7 @@ import numpy as np
 
 from autotrans.config import MoveBaseConfig
 from autotrans.interfaces import Pose2D, wrap_angle
-from autotrans.skills.navigation.grid import INSCRIBED_INFLATED_OBSTACLE, NO_INFORMATION, Costmap
+from autotrans.skills.navigation.grid import INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION, Costmap
 
 
 class NavigationStatus(enum.Enum):
@@ -261,6 +262,10 @@ class MoveBase:
         max_rotation_speed: fastest in-place rotation (rad/s), the local planner's max_vel_theta.
         rotation_acceleration: angular acceleration limit (rad/s^2), the local planner's acc_lim_theta.
         min_rotation_speed: slowest in-place rotation (rad/s), the local planner's min_in_place_vel_theta.
+        collision_cost: the footprint over a cell of this cost or more collides (the local planner's
+            lethal_cost_threshold), in the rotate recovery's check.
+        path_clearance: a path point nearer than this to a lethal cell of the local costmap blocks the path
+            (m): the robot's inscribed radius less ``blocked_path_tolerance``; 0 checks the costs only.
     """
 
     def __init__(
@@ -273,6 +278,8 @@ class MoveBase:
         max_rotation_speed: float,
         rotation_acceleration: float,
         min_rotation_speed: float = 0.0,
+        collision_cost: int = LETHAL_OBSTACLE,
+        path_clearance: float = 0.0,
     ) -> None:
         self.planner = planner
         self.controller = controller
@@ -284,6 +291,8 @@ class MoveBase:
         self.max_rotation_speed = max_rotation_speed
         self.rotation_acceleration = rotation_acceleration
         self.min_rotation_speed = min(min_rotation_speed, max_rotation_speed)
+        self.collision_cost = collision_cost
+        self.path_clearance = max(path_clearance, 0.0)
         self.recoveries: tuple[Recovery, ...] = tuple(
             r for r in DEFAULT_RECOVERIES if config.clearing_rotation_allowed or r != Recovery.ROTATE
         )
@@ -487,7 +496,36 @@ class MoveBase:
         self._checked = costmap
         window = densify(ahead[along <= self.config.blocked_path_lookahead], costmap.geometry.resolution)
         costs = costmap.cost_at(window)
-        return bool(np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)))
+        if np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)):
+            return True
+        return self._passes_too_near(window, costmap)
+
+    def _passes_too_near(self, points: np.ndarray, costmap: Costmap) -> bool:
+        """Whether a path point lies nearer than ``path_clearance`` to a lethal cell of ``costmap``.
+
+        The local costmap's inscribed band (its 0.5 m inflation) is narrower than the robot's inscribed
+        radius, so a path can clear the band and still take the footprint into an obstacle the prior map
+        lacks, which the global costmap with an obstacle layer (as move_base's) would have made impassable.
+        """
+        if self.path_clearance <= 0.0 or len(points) == 0:
+            return False
+        # Here, not at the top: the tree registry imports this module (for its enums), and startup stays light.
+        from scipy.spatial import cKDTree
+
+        geometry = costmap.geometry
+        reach = self.path_clearance + geometry.resolution
+        corners = np.array([points.min(axis=0) - reach, points.max(axis=0) + reach])
+        rows, cols = geometry.world_to_cell(np.array([corners[0], [corners[0, 0], corners[1, 1]], *corners[1:]]))
+        top, bottom = max(int(rows.min()), 0), min(int(rows.max()) + 1, geometry.height)
+        left, right = max(int(cols.min()), 0), min(int(cols.max()) + 1, geometry.width)
+        if top >= bottom or left >= right:
+            return False
+        lethal_rows, lethal_cols = np.nonzero(costmap.costs[top:bottom, left:right] == LETHAL_OBSTACLE)
+        if lethal_rows.size == 0:
+            return False
+        obstacles = geometry.cell_to_world(lethal_rows + top, lethal_cols + left)
+        distances, _ = cKDTree(obstacles).query(points, distance_upper_bound=self.path_clearance)
+        return bool(np.isfinite(distances).any())
 
     def _clear(self, now: float, pose: Pose2D) -> Command:
         if not self.config.recovery_behavior_enabled or self._recovery_index >= len(self.recoveries):
@@ -544,7 +582,7 @@ class MoveBase:
         """Whether the footprint stays clear at every heading still to come (counter-clockwise)."""
         steps = np.arange(0.0, max(remaining, 0.0) + 1e-9, self.config.rotate_check_step)
         outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
-        return footprint_clear(costmap, pose, outline, pose.yaw + steps)
+        return footprint_clear(costmap, pose, outline, pose.yaw + steps, self.collision_cost)
 
     def _abort(self, code: NavigationError, message: str) -> None:
         self._status = NavigationStatus.ABORTED
@@ -567,16 +605,20 @@ def densify(points: np.ndarray, spacing: float) -> np.ndarray:
 
 
 def footprint_clear(
-    costmap: Costmap, pose: Pose2D, outline: np.ndarray, headings: Sequence[float] | np.ndarray
+    costmap: Costmap,
+    pose: Pose2D,
+    outline: np.ndarray,
+    headings: Sequence[float] | np.ndarray,
+    collision_cost: int = LETHAL_OBSTACLE,
 ) -> bool:
     """Whether the outline (base frame points) at ``pose``'s position and each heading touches no obstacle.
 
-    An outline cell at LETHAL or INSCRIBED cost is a collision, as costmap_2d's footprintCost says;
-    unknown cells are not.
+    An outline cell costing ``collision_cost`` or more is a collision (LETHAL by default, as Nav2 DWB's
+    footprint check; INSCRIBED as costmap_2d's footprintCost); unknown cells are not.
     """
     yaws = np.asarray(headings, dtype=float).reshape(-1, 1)
     c, s = np.cos(yaws), np.sin(yaws)
     xs = pose.x + c * outline[:, 0] - s * outline[:, 1]
     ys = pose.y + s * outline[:, 0] + c * outline[:, 1]
     costs = costmap.cost_at(np.column_stack([xs.ravel(), ys.ravel()]))
-    return not bool(np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)))
+    return not bool(np.any((costs >= collision_cost) & (costs != NO_INFORMATION)))
