@@ -1320,6 +1320,132 @@ class MapSurveyConfig:
     )
 
 
+# --- perception before grasping, drop points, hand-state check (issue 9) ---------------------------
+
+#: Pixels of the D415 mode the paper used (1280 x 720): its point-count thresholds are counts of these.
+PAPER_CAMERA_PIXELS = 1280 * 720
+
+
+@dataclass(frozen=True)
+class SegmentationConfig:
+    """Support-surface removal and object clusters before grasp detection (GPD's ``sampleAbovePlane``, ours).
+
+    GPD fits a RANSAC plane at 0.01 m and samples only off it; the other numbers are ours, chosen for
+    the D415's noise at 1-2 m in the realistic profile (benchmarks/bench_segmentation.py measures them).
+    """
+
+    plane_voxel: float = param(
+        0.01, "voxel edge of the cloud the support plane is fitted on (m), ours: ~5x fewer points", min=0.001
+    )
+    plane_iterations: int = param(200, "RANSAC plane hypotheses, ours (floor share >= 30 %: miss < 1e-3)", min=1)
+    plane_inlier_distance: float = param(
+        0.01, "RANSAC inlier distance to a plane hypothesis (m), GPD's sampleAbovePlane", min=0.0001
+    )
+    plane_max_tilt_deg: float = param(
+        15.0, "largest angle between the support plane's normal and +z (deg), ours", min=0.0, max=90.0
+    )
+    plane_min_points: int = param(
+        100, "fewest inliers (of the thinned cloud) a support plane needs, ours", min=3
+    )
+    plane_height_window: float = param(
+        0.10,
+        "when the support's height is known (floor, basket bottom), a plane more than this far from it is "
+        "refused and the known height is used instead (m), ours",
+        min=0.0,
+    )
+    support_distance: float = param(
+        0.02,
+        "points closer to the support plane than this, or below it, are the support (m), ours: about 2 sigma "
+        "of the realistic profile's depth noise at 1.6 m range",
+        min=0.0,
+    )
+    cluster_tolerance: float = param(
+        0.02,
+        "Euclidean clustering: points closer than this join one cluster (m), ours: ~3 pixel spacings at "
+        "1.3 m for the 320-wide render",
+        min=0.0001,
+    )
+    min_cluster_points: int = param(
+        30, "smaller clusters are noise, not objects (points), ours", min=1
+    )
+
+
+@dataclass(frozen=True)
+class SelfFilterConfig:
+    """Removing the robot's own points from a cloud (ROS robot_self_filter's padding and scale)."""
+
+    self_padding: float = param(
+        0.02,
+        "added to every collision shape's size before testing points (m); robot_self_filter's default is "
+        "0.01, ours doubled for the realistic profile's depth noise",
+        min=0.0,
+    )
+    self_scale: float = param(
+        1.0, "every collision shape's size is multiplied by this first; robot_self_filter's default 1.0", min=0.0
+    )
+
+
+@dataclass(frozen=True)
+class DropPointConfig:
+    """Where to drop a held object: the paper's bin rule (equations 5-7) and spots over the basket."""
+
+    bin_floor_margin: float = param(
+        0.05, "points up to this height above the floor are dropped before clustering (m), the paper's h_min + 0.05"
+    )
+    bin_clearance: float = param(
+        0.30, "the drop point lies this far above the bin's highest point (m), the paper's max z + 0.30", min=0.0
+    )
+    bin_min_points: int = param(
+        10_000,
+        "fewest points of the biggest cluster for it to count as the bin, at the paper's 1280x720; scaled by "
+        "the rendered pixels (10 000 * w * h / 921 600, 625 at 320x180)",
+        min=1,
+    )
+    bin_cluster_tolerance: float = param(
+        0.05, "Euclidean clustering distance for the bin (m), ours: the bin's walls are seen sparsely", min=0.0001
+    )
+    bin_default_position: tuple[float, float, float] = param(
+        (1.25, 0.0, 1.10),
+        "drop point when no bin is seen, base frame (m), ours: in front of the robot, over a bin "
+        "readjusted to the cameras' target, within the arm's reach",
+    )
+    basket_grid: tuple[int, int] = param(
+        (3, 2), "drop spots over the basket along its length and width, ours: consecutive drops use the next", min=1
+    )
+    basket_margin: float = param(
+        0.10, "spots keep this far from the basket's inner walls (m), ours: half a can's length", min=0.0
+    )
+    basket_clearance: float = param(
+        0.25, "drop height above the basket's rim (m), ours: clears a heap at the rim", min=0.0
+    )
+
+
+@dataclass(frozen=True)
+class HandStateConfig:
+    """The paper's hand-state check after close and lift (REFERENCE.md, "The paper")."""
+
+    closed_width: float = param(
+        0.004,
+        "an opening at most this wide counts as fully closed (m), ours: a bag knot's film is 1-3 mm thick",
+        min=0.0,
+    )
+    occluded_points: int = param(
+        100_000,
+        "fewer points under the gripper than this means the view is occluded, object held; the paper's "
+        "100 000 of 1280x720 (10.9 %), scaled by the rendered pixels (6 250 at 320x180)",
+        min=1,
+    )
+    view_half_width: float = param(
+        1.0, "half width of the box under the gripper whose points count (m), flange x and y, ours", min=0.0
+    )
+    view_depth: float = param(
+        3.0, "depth of that box beyond the fingertips along the tool axis (m), ours: the D415's useful range", min=0.0
+    )
+    wrist_speed_fraction: float = param(
+        0.5, "the wrist turns at this fraction of its speed limit (1), ours", min=0.01, max=1.0
+    )
+
+
 @dataclass(frozen=True)
 class Config:
     """The whole configuration."""
@@ -1351,3 +1477,7 @@ class Config:
     navigation: NavigationStackConfig = section(NavigationStackConfig)
     mapping: MappingConfig = section(MappingConfig)
     map_survey: MapSurveyConfig = section(MapSurveyConfig)
+    segmentation: SegmentationConfig = section(SegmentationConfig)
+    self_filter: SelfFilterConfig = section(SelfFilterConfig)
+    drop_point: DropPointConfig = section(DropPointConfig)
+    hand_state: HandStateConfig = section(HandStateConfig)

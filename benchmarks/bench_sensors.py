@@ -68,16 +68,12 @@ def cameras(client, robot, base, config: Config, size):
         world_pos = base[:3, :3] @ np.array(position) + base[:3, 3]
         pose = look_at(world_pos, target)
         fixed.append(
-            SimDepthCamera(
-                name, client, lambda pose=pose: pose, lambda: base, camera, np.random.default_rng(0), ignore_body=robot
-            )
+            SimDepthCamera(name, client, lambda pose=pose: pose, lambda: base, camera, np.random.default_rng(0))
         )
     hand_pose = look_at(
         base[:3, 3] + np.array([1.3, 0.0, 0.7]), base[:3, 3] + np.array([1.35, 0.0, 0.0]), up=np.array([1.0, 0.0, 0.0])
     )
-    hand = SimDepthCamera(
-        "hand", client, lambda: hand_pose, lambda: base, camera, np.random.default_rng(0), ignore_body=robot
-    )
+    hand = SimDepthCamera("hand", client, lambda: hand_pose, lambda: base, camera, np.random.default_rng(0))
     return fixed, hand, camera
 
 

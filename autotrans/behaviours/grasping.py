@@ -5,7 +5,8 @@ long the computation took on the wall clock (the simulated clock does not move d
 They fail for machine-readable reasons, reported as error codes (:mod:`autotrans.behaviours.long_running`):
 
 DetectGrasps (``DetectGraspsError``): 0 NONE; 201 INVALID_INPUT (no cloud to read); 202 EMPTY_CLOUD (the
-cloud holds no point); 203 NO_GRASP (no graspable spot in the cloud).
+cloud holds no point); 203 NO_GRASP (no graspable spot in the cloud); 204 NO_OBJECTS (nothing lies on the
+support once its plane is removed: an empty floor or an empty basket).
 
 SelectGrasp (``SelectGraspError``): 0 NONE; 301 INVALID_INPUT (no grasps or cloud to read); 302 BAD_SUPPORT
 (``support`` is neither floor nor basket); 303 NO_CANDIDATES (the grasp list is empty); 304 NONE_REACHABLE
@@ -31,6 +32,7 @@ from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.manipulation.collision import CollisionScene
+from autotrans.skills.perception.segmentation import segment_objects
 
 SUPPORTS = ("floor", "basket")
 
@@ -49,23 +51,34 @@ class DetectGraspsError(enum.IntEnum):
     INVALID_INPUT = 201
     EMPTY_CLOUD = 202
     NO_GRASP = 203
+    NO_OBJECTS = 204
 
 
 class DetectGrasps(ReportsErrors, Action):
-    """Find grasps in an unsegmented cloud: GPD-style candidates, a geometric score, the best K; FAILURE when none.
+    """Find grasps on the objects of a cloud: support plane removed, clusters kept, GPD-style candidates, the best K.
 
-    FAILURE is what ends the collect loops of the task trees: nothing graspable is left
-    (error code NO_GRASP, 203).
+    The support (the floor, or the basket's bottom) is removed by a plane fit and the detector runs on
+    the object clusters above it only (:mod:`autotrans.skills.perception.segmentation`). FAILURE is what
+    ends the collect loops of the task trees: no object is left on the support (error code NO_OBJECTS,
+    204) or nothing on it is graspable (NO_GRASP, 203).
     """
 
     NODE_ID = "DetectGrasps"
     PORTS = (
         input_port("cloud", PointCloud, required=True, description="the registered cloud, robot base frame"),
+        input_port("support", str, default="floor", description="what the objects lie on: floor or basket"),
         output_port("grasps", list, required=True, description="the best grasps, best first"),
         *error_ports(),
     )
     REQUIRES = ("config", "random")
     ERROR_CODES = DetectGraspsError
+
+    @classmethod
+    def check(cls, literals: Mapping[str, Any], children: int) -> list[str]:
+        support = literals.get("support")
+        if support is not None and support not in SUPPORTS:
+            return [f"support={support!r} must be one of {', '.join(SUPPORTS)}"]
+        return []
 
     def initialise(self) -> None:
         self.clear_outcome()
@@ -74,19 +87,35 @@ class DetectGrasps(ReportsErrors, Action):
     def update(self) -> Status:
         config = self.resources.config
         cloud: PointCloud = self.get_input("cloud")
+        support = self.get_input("support")
+        if support not in SUPPORTS:
+            return self.fail(DetectGraspsError.INVALID_INPUT, f"support {support!r} is not one of {', '.join(SUPPORTS)}")
         if len(cloud) == 0:
             return self.fail(DetectGraspsError.EMPTY_CLOUD, "the cloud holds no point")
-        rng = self.resources.random("grasp_detection")
-        result = detect_grasps(cloud, config.grasping, config.gripper, rng)
-        seconds = result.timings.get("total", 0.0)
-        if not result.grasps:
+        started = time.perf_counter()
+        segmentation = segment_objects(
+            cloud, config.segmentation, self.resources.random("segmentation"), support_height(config, support)
+        )
+        segmenting = time.perf_counter() - started
+        objects = segmentation.objects
+        if segmentation.cluster_count == 0:
             status = self.fail(
-                DetectGraspsError.NO_GRASP, f"no grasp in {len(cloud)} points ({result.candidates_total} candidates)"
+                DetectGraspsError.NO_OBJECTS,
+                f"no object on the {support} in {len(cloud)} points ({segmentation.counts['support']} on the "
+                f"support, {segmentation.counts['noise']} in clusters under {config.segmentation.min_cluster_points})",
             )
+            self.feedback_message += f" ({segmenting:.2f} s)"
+            return status
+        rng = self.resources.random("grasp_detection")
+        result = detect_grasps(objects, config.grasping, config.gripper, rng)
+        seconds = segmenting + result.timings.get("total", 0.0)
+        where = f"{len(objects)} points of {segmentation.cluster_count} objects"
+        if not result.grasps:
+            status = self.fail(DetectGraspsError.NO_GRASP, f"no grasp in {where} ({result.candidates_total} candidates)")
             self.feedback_message += f" ({seconds:.2f} s)"
             return status
         self.set_output("grasps", result.grasps)
-        self._found = f"{len(result.grasps)} grasps from {result.candidates_total} candidates in {len(cloud)} points"
+        self._found = f"{len(result.grasps)} grasps from {result.candidates_total} candidates in {where}"
         self.feedback_message = f"{self._found} ({seconds:.2f} s)"
         return self.succeed()
 

@@ -1,4 +1,8 @@
-"""Perception leaves: register the cameras' clouds for grasping.
+"""Perception leaves: register the cameras' clouds for grasping, without the robot's own points.
+
+The cameras see the robot; RegisterCloud removes its points with the robot's geometry at the arm's
+current joint state and gripper opening (read from the Arm and Gripper ports), as ROS's
+robot_self_filter does.
 
 RegisterCloud fails with error codes (:mod:`autotrans.behaviours.long_running`), ``RegisterCloudError``:
 0 NONE; 101 INVALID_INPUT (the cameras input could not be read); 102 UNKNOWN_CAMERA (a named camera is not
@@ -20,6 +24,7 @@ from autotrans.behaviours.ports import input_port, output_port
 from autotrans.errors import InputError
 from autotrans.interfaces import PointCloud
 from autotrans.skills.perception.registration import register_fixed_cameras
+from autotrans.skills.perception.self_filter import SelfFilter
 
 
 class RegisterCloudError(enum.IntEnum):
@@ -32,9 +37,11 @@ class RegisterCloudError(enum.IntEnum):
 
 
 class RegisterCloud(ReportsErrors, Action):
-    """Capture the fixed cameras and register their clouds on the picking area, robot base frame.
+    """Capture the fixed cameras and register their clouds on the picking area, robot base frame, robot removed.
 
-    The computation finishes within the tick; the feedback gives the points kept and the wall time.
+    The robot's own points are removed with its geometry at the arm's joint state and the gripper's
+    opening. The computation finishes within the tick; the feedback gives the points kept, the robot's
+    points removed and the wall time.
     FAILURE when the area holds no point (nothing in view, error code NO_POINTS, 103) or a camera is unknown.
     """
 
@@ -54,6 +61,10 @@ class RegisterCloud(ReportsErrors, Action):
             return ["cameras must name at least one camera, e.g. left;right"]
         return []
 
+    def setup(self, **kwargs: Any) -> None:
+        super().setup(**kwargs)
+        self._self_filter = SelfFilter.from_config(self.resources.config)
+
     def initialise(self) -> None:
         self.clear_outcome()
         self._registered = ""
@@ -63,17 +74,24 @@ class RegisterCloud(ReportsErrors, Action):
         config = self.resources.config
         names = [name.strip() for name in self.get_input("cameras").split(";") if name.strip()]
         started = time.perf_counter()
+        joints = robot.arm.joint_state().positions
+        opening = robot.gripper.width()
         try:
-            cloud = register_fixed_cameras(dict(robot.cameras), names, config.registration)
+            area = register_fixed_cameras(dict(robot.cameras), names, config.registration)
         except InputError as error:
             return self.fail(RegisterCloudError.UNKNOWN_CAMERA, str(error))
+        cloud = self._self_filter.apply(area, joints, opening)
         elapsed = time.perf_counter() - started
         if len(cloud) == 0:
             return self.fail(
-                RegisterCloudError.NO_POINTS, f"no point of the picking area in view of {', '.join(names)}"
+                RegisterCloudError.NO_POINTS,
+                f"no point of the picking area in view of {', '.join(names)}"
+                + (f" but the robot's own {len(area)}" if len(area) else ""),
             )
         self.set_output("cloud", cloud)
-        self._registered = f"{len(cloud)} points from {', '.join(names)}"
+        self._registered = (
+            f"{len(cloud)} points from {', '.join(names)} ({len(area) - len(cloud)} of the robot's own removed)"
+        )
         self.feedback_message = f"{self._registered} in {elapsed:.2f} s"
         return self.succeed()
 

@@ -46,19 +46,29 @@ class Material:
             combines it with the partner's lateral friction, so it acts on the ground too.
         density: bulk density (kg/m^3) for solid parts; unused where an object's mass is given outright.
         rgba: display colour.
+        depth_dropout: probability that a D415 depth pixel on this surface has no valid depth (a hole).
+            Stereo depth needs texture and returned light: black surfaces absorb the projector's IR and
+            show no texture, transparent ones let the pattern through (Intel: D400 cameras see through
+            acrylic to the first opaque surface, support article 000030012; "dark gray and black colors
+            absorb light", the RealSense maintainers in librealsense#6757; transparent scenes measured on
+            the D415 in Sensors 22(19) 7378, 2022). The values are ours, not measured: holes on most of a
+            black bag or a clear bottle, none on matte, light surfaces.
     """
 
     friction: float
     rolling: float
     density: float
     rgba: tuple[float, float, float, float]
+    depth_dropout: float = 0.0
 
 
 # Dry friction against rubber from engineering tables (approximate). Rolling: a light hollow thing on
 # asphalt has a rolling-resistance coefficient of about 0.03-0.05; times a 3-4 cm radius gives ~1.5 mm.
 MATERIALS: dict[str, Material] = {
-    "plastic_film": Material(0.6, 0.005, 920.0, (0.04, 0.04, 0.05, 1.0)),  # LDPE trash bag, sags: no rolling
-    "plastic": Material(0.4, 0.0015, 1380.0, (0.55, 0.75, 0.85, 1.0)),  # PET bottle
+    # LDPE trash bag, sags: no rolling; black, glossy: depth holes over about half of it
+    "plastic_film": Material(0.6, 0.005, 920.0, (0.04, 0.04, 0.05, 1.0), depth_dropout=0.5),
+    # clear PET bottle: the pattern passes through, depth mostly missing
+    "plastic": Material(0.4, 0.0015, 1380.0, (0.55, 0.75, 0.85, 1.0), depth_dropout=0.6),
     "aluminium": Material(0.45, 0.0015, 2700.0, (0.75, 0.1, 0.1, 1.0)),  # painted can
     "paper": Material(0.5, 0.0015, 800.0, (0.95, 0.93, 0.88, 1.0)),  # coated paper cup
     "steel": Material(0.45, 0.0, 7850.0, (0.45, 0.47, 0.5, 1.0)),

@@ -4,6 +4,14 @@ Both follow their vendor's error model (REFERENCE.md, "Sensors"), scaled by the 
 disturbance profile. Poses come from small callables so the sensors do not depend on the robot
 model: ``pose_fn()`` is the sensor's 4x4 world pose, ``base_fn()`` the robot base's.
 
+The depth cameras see everything in view, the robot's own body included, as a real camera does (the
+robot's points are removed by perception's self filter, with the robot's geometry). Besides the
+stereo noise they have the D415's holes on dark and transparent surfaces: a pixel on an object whose
+material has a ``depth_dropout`` (:data:`autotrans.sim.objects.MATERIALS`: black bags, clear bottles)
+has no depth with that probability, drawn from the camera's generator. Which body a pixel shows comes
+from PyBullet's segmentation mask; that is the sensor's physics (what surface the light came from),
+not perception.
+
 Rendering: PyBullet's EGL plugin (headless OpenGL, also on Mesa's llvmpipe) is several times
 faster than the TinyRenderer. Once loaded it serves every ``getCameraImage`` of its client and
 only draws bodies created after it was loaded, so :func:`prepare_renderer` must run right after
@@ -13,8 +21,10 @@ collision-only ``GEOM_PLANE`` body crashes the process; build the ground from a 
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import math
+import os
 from collections.abc import Callable
 
 import numpy as np
@@ -24,6 +34,7 @@ from autotrans.config import CameraConfig, DisturbanceConfig, DisturbanceProfile
 from autotrans.errors import InputError
 from autotrans.interfaces import LaserScan, PointCloud
 from autotrans.sim import quiet_native_output
+from autotrans.sim.objects import MATERIALS, OBJECT_SETS
 
 PoseFn = Callable[[], np.ndarray]
 ClockFn = Callable[[], float]
@@ -232,8 +243,7 @@ class SimDepthCamera:
         pose_fn: returns the camera's optical-frame 4x4 world pose (x right, y down, z forward).
         base_fn: returns the robot base's 4x4 world pose, for clouds in the base frame.
         config: resolution, fields of view, ranges and the stereo error model.
-        rng: noise source.
-        ignore_body: a body whose pixels are dropped (the robot's own).
+        rng: noise and depth-hole source.
         profile: disturbance profile giving the noise multiplier k; the default config's when None.
         clock: simulated time for the cloud's stamp.
         renderer: "egl" or "tiny"; by default what :func:`prepare_renderer` chose for the client.
@@ -247,7 +257,6 @@ class SimDepthCamera:
         base_fn: PoseFn,
         config: CameraConfig,
         rng: np.random.Generator,
-        ignore_body: int | None = None,
         profile: DisturbanceProfileConfig | None = None,
         clock: ClockFn | None = None,
         renderer: str | None = None,
@@ -258,7 +267,6 @@ class SimDepthCamera:
         self.base_fn = base_fn
         self.config = config
         self.rng = rng
-        self.ignore_body = ignore_body
         self.profile = profile if profile is not None else _default_profile()
         self.clock = clock
         self.renderer = renderer if renderer is not None else renderer_of(client)
@@ -284,6 +292,9 @@ class SimDepthCamera:
     def render(self, pose: np.ndarray | None = None) -> np.ndarray:
         """Render one frame: metric depth (H, W) along the optical axis, inf where there is no valid return.
 
+        No valid return: nothing within range, closer than Min-Z, or a hole on a dark or transparent
+        surface (drawn from the camera's generator, see :func:`depth_dropouts`).
+
         Args:
             pose: the camera's optical-frame world pose; ``pose_fn()`` when None.
         """
@@ -291,8 +302,10 @@ class SimDepthCamera:
         pose = self.pose_fn() if pose is None else pose
         view = np.linalg.inv(pose @ _CV_TO_GL)
         renderer = p.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else p.ER_TINY_RENDERER
-        # The segmentation mask is only needed to cut out the robot's own body; skipping it saves EGL a pass.
-        flags = 0 if self.ignore_body is not None else p.ER_NO_SEGMENTATION_MASK
+        dropouts = depth_dropouts(self.client)
+        # The segmentation mask only says which surface a pixel shows, for the holes; without such surfaces
+        # in the world, skipping it saves EGL a pass.
+        flags = 0 if dropouts else p.ER_NO_SEGMENTATION_MASK
         with quiet_native_output():  # EGL prints its driver banner when an image size is first used
             _, _, _, depth_buffer, seg = p.getCameraImage(
                 cfg.width,
@@ -306,9 +319,14 @@ class SimDepthCamera:
         d = np.asarray(depth_buffer, dtype=float).reshape(cfg.height, cfg.width)
         z = cfg.far * cfg.near / (cfg.far - (cfg.far - cfg.near) * d)
         invalid = (d >= 1.0) | (z < self.min_range) | (z > cfg.max_range)
-        if self.ignore_body is not None:
-            seg = np.asarray(seg, dtype=np.int64).reshape(cfg.height, cfg.width)
-            invalid |= (seg < 0) | ((seg & 0xFFFFFF) == self.ignore_body)
+        if dropouts:
+            bodies = np.asarray(seg, dtype=np.int64).reshape(cfg.height, cfg.width)
+            probability = np.zeros(bodies.shape)
+            for body, chance in dropouts.items():
+                probability[bodies == body] = chance
+            candidates = np.flatnonzero(~invalid & (probability > 0.0))
+            holes = self.rng.random(len(candidates)) < probability.ravel()[candidates]
+            invalid.ravel()[candidates[holes]] = True
         z[invalid] = np.inf
         return z
 
@@ -340,6 +358,40 @@ class SimDepthCamera:
         for i in range(3):
             points[:, i] = (rotation[i, 0] * rays_x + rotation[i, 1] * rays_y + rotation[i, 2]) * zv + origin[i]
         return PointCloud(points=points, frame=frame_name, viewpoints=origin.reshape(1, 3), stamp=stamp)
+
+
+@functools.cache
+def _mesh_dropouts() -> dict[str, float]:
+    """Depth-dropout probability by the real path of each generated object's visual mesh (non-zero ones)."""
+    table: dict[str, float] = {}
+    for specs in OBJECT_SETS.values():
+        for spec in specs:
+            chance = MATERIALS[spec.material].depth_dropout
+            if chance > 0.0:
+                table[os.path.realpath(spec.mesh)] = chance
+    return table
+
+
+def depth_dropouts(client: int) -> dict[int, float]:
+    """The depth-hole probability of every body of ``client`` made of a material with holes, by body id.
+
+    A body is known as a generated object by its visual mesh file; the probability is that of the object's
+    material (:attr:`autotrans.sim.objects.Material.depth_dropout`). Asked anew at every frame, so
+    objects loaded or removed since count as they are now.
+    """
+    table = _mesh_dropouts()
+    found: dict[int, float] = {}
+    if not table:
+        return found
+    for index in range(p.getNumBodies(physicsClientId=client)):
+        body = p.getBodyUniqueId(index, physicsClientId=client)
+        for shape in p.getVisualShapeData(body, physicsClientId=client):
+            mesh = shape[4].decode(errors="replace")
+            chance = table.get(os.path.realpath(mesh)) if mesh else None
+            if chance:
+                found[body] = chance
+                break
+    return found
 
 
 def mounted(parent_fn: PoseFn, offset: np.ndarray) -> PoseFn:
@@ -374,7 +426,7 @@ def robot_sensors(
         lidar: lidar parameters.
         camera: camera parameters (all three cameras share them).
         rng_fn: a seeded generator per sensor name ("lidar", "left", "right", "hand").
-        ignore_body: the robot's own body, invisible to every sensor.
+        ignore_body: the robot's own body, which the lidar's beams pass through (the cameras see it).
         profile: the active disturbance profile.
         clock: simulated time for stamps.
 
@@ -400,7 +452,6 @@ def robot_sensors(
             base_fn,
             camera,
             rng_fn(name),
-            ignore_body=ignore_body,
             profile=profile,
             clock=clock,
         )
@@ -412,7 +463,6 @@ def robot_sensors(
         base_fn,
         camera,
         rng_fn("hand"),
-        ignore_body=ignore_body,
         profile=profile,
         clock=clock,
     )

@@ -149,22 +149,17 @@ def test_camera_frame_and_noise_scale(client):
     assert small.noise_sigma(np.array([2.0]))[0] == pytest.approx(0.0058 * 1280 / 424, rel=0.05)
 
 
-def test_camera_drops_own_body_and_too_close(client):
+def test_camera_sees_own_body_and_drops_too_close(client):
     add_floor(client)
-    robot = add_box(client, (0.2, 0.2, 0.2), (0.0, 0.0, 0.2))  # top at 0.40, 1.1 m below the camera
+    add_box(client, (0.2, 0.2, 0.2), (0.0, 0.0, 0.2))  # the robot's box: top at 0.40, 1.1 m below the camera
     cam_pose = look_at(np.array([0.0, 0.0, 1.5]), np.zeros(3), up=np.array([1.0, 0.0, 0.0]))
     cam = SimDepthCamera(
-        "c",
-        client,
-        lambda: cam_pose,
-        lambda: np.eye(4),
-        CameraConfig(),
-        np.random.default_rng(0),
-        ignore_body=robot,
-        profile=IDEAL,
+        "c", client, lambda: cam_pose, lambda: np.eye(4), CameraConfig(), np.random.default_rng(0), profile=IDEAL
     )
     pts = cam.capture("world").points
-    assert len(pts) > 1000 and np.all(pts[:, 2] < 0.05)
+    # As a real camera, it sees the robot's own body: the self filter, not the sensor, removes it.
+    on_box = pts[(np.abs(pts[:, 0]) < 0.18) & (np.abs(pts[:, 1]) < 0.18)]
+    assert len(on_box) > 1000 and np.median(on_box[:, 2]) == pytest.approx(0.40, abs=0.003)
     close_pose = look_at(np.array([0.0, 0.0, 0.50]), np.zeros(3), up=np.array([1.0, 0.0, 0.0]))
     near = SimDepthCamera(
         "c", client, lambda: close_pose, lambda: np.eye(4), CameraConfig(), np.random.default_rng(0), profile=IDEAL
@@ -172,6 +167,54 @@ def test_camera_drops_own_body_and_too_close(client):
     # Min-Z is the modelled 1280-wide mode's 0.45 m, whatever the render size: the box top 0.10 m away is dropped.
     assert near.min_range == pytest.approx(0.45, abs=1e-3)
     assert len(near.capture("world").points) == 0
+
+
+def _object_on_floor(client, set_name: str, name: str) -> int:
+    from autotrans.sim.objects import OBJECT_SETS, load_object
+
+    spec = next(s for s in OBJECT_SETS[set_name] if s.name == name)
+    body = load_object(client, spec, pose((0.0, 0.0, 0.3)))
+    low = p.getAABB(body, physicsClientId=client)[0][2]
+    p.resetBasePositionAndOrientation(body, (0.0, 0.0, 0.3 - low + 0.001), (0, 0, 0, 1), physicsClientId=client)
+    return body
+
+
+def _valid_on(camera, monkeypatch, region) -> tuple[int, int]:
+    """Valid pixels in an image region with the material's holes, and without them."""
+    import autotrans.sim.sensors as sensors
+
+    with_holes = int(np.isfinite(camera.render()[region]).sum())
+    with monkeypatch.context() as patch:
+        patch.setattr(sensors, "depth_dropouts", lambda client: {})
+        without = int(np.isfinite(camera.render()[region]).sum())
+    return with_holes, without
+
+
+def test_camera_has_depth_holes_on_a_black_bag_and_none_on_fruit(client, monkeypatch):
+    from autotrans.sim.objects import MATERIALS
+    from autotrans.sim.sensors import depth_dropouts
+
+    add_floor(client)
+    bag = _object_on_floor(client, "bags", "bag_small")
+    cam = overhead_camera(client, profile=IDEAL, seed=4)
+    assert depth_dropouts(client) == {bag: MATERIALS["plastic_film"].depth_dropout}
+    # The bag (0.30 x 0.26 m) fills the middle of the image, 1.2 m below; the floor around it has no holes.
+    h, w = cam.config.height, cam.config.width
+    middle = (slice(h // 2 - 10, h // 2 + 10), slice(w // 2 - 10, w // 2 + 10))
+    corner = (slice(0, 15), slice(0, 15))
+    holes, full = _valid_on(cam, monkeypatch, middle)
+    assert full == 400 and holes / full == pytest.approx(1.0 - MATERIALS["plastic_film"].depth_dropout, abs=0.1)
+    assert _valid_on(cam, monkeypatch, corner) == (225, 225)
+    # Deterministic from the camera's generator: the same seed, the same holes; another seed, others.
+    first = np.isfinite(overhead_camera(client, profile=IDEAL, seed=4).render())
+    again = np.isfinite(overhead_camera(client, profile=IDEAL, seed=4).render())
+    other = np.isfinite(overhead_camera(client, profile=IDEAL, seed=5).render())
+    np.testing.assert_array_equal(first, again)
+    assert (first != other).any()
+    p.removeBody(bag, physicsClientId=client)
+    _object_on_floor(client, "fruits", "apple_1")
+    assert depth_dropouts(client) == {}
+    assert np.isfinite(cam.render()[middle]).all()  # the apple (7.5 cm) and the floor: no holes
 
 
 def test_bad_renderer_choice_is_refused():
