@@ -1344,11 +1344,15 @@ class SegmentationConfig:
     plane_max_tilt_deg: float = param(
         15.0, "largest angle between the support plane's normal and +z (deg), ours", min=0.0, max=90.0
     )
-    plane_min_points: int = param(
-        100, "fewest inliers (of the thinned cloud) a support plane needs, ours", min=3
+    plane_min_points: int = param(100, "fewest inliers (of the thinned cloud) a support plane needs, ours", min=3)
+    plane_max_below: float = param(
+        0.2,
+        "a support has nothing under it: a plane with more points than this share of its inliers lower than "
+        "support_distance under it (the tops of objects, with their sides below) is refused, ours",
+        min=0.0,
     )
     plane_height_window: float = param(
-        0.10,
+        0.05,
         "when the support's height is known (floor, basket bottom), a plane more than this far from it is "
         "refused and the known height is used instead (m), ours",
         min=0.0,
@@ -1365,9 +1369,7 @@ class SegmentationConfig:
         "1.3 m for the 320-wide render",
         min=0.0001,
     )
-    min_cluster_points: int = param(
-        30, "smaller clusters are noise, not objects (points), ours", min=1
-    )
+    min_cluster_points: int = param(30, "smaller clusters are noise, not objects (points), ours", min=1)
 
 
 @dataclass(frozen=True)

@@ -89,7 +89,9 @@ class DetectGrasps(ReportsErrors, Action):
         cloud: PointCloud = self.get_input("cloud")
         support = self.get_input("support")
         if support not in SUPPORTS:
-            return self.fail(DetectGraspsError.INVALID_INPUT, f"support {support!r} is not one of {', '.join(SUPPORTS)}")
+            return self.fail(
+                DetectGraspsError.INVALID_INPUT, f"support {support!r} is not one of {', '.join(SUPPORTS)}"
+            )
         if len(cloud) == 0:
             return self.fail(DetectGraspsError.EMPTY_CLOUD, "the cloud holds no point")
         started = time.perf_counter()
@@ -111,7 +113,9 @@ class DetectGrasps(ReportsErrors, Action):
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"
         if not result.grasps:
-            status = self.fail(DetectGraspsError.NO_GRASP, f"no grasp in {where} ({result.candidates_total} candidates)")
+            status = self.fail(
+                DetectGraspsError.NO_GRASP, f"no grasp in {where} ({result.candidates_total} candidates)"
+            )
             self.feedback_message += f" ({seconds:.2f} s)"
             return status
         self.set_output("grasps", result.grasps)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -19,6 +19,7 @@ from autotrans.interfaces import Grasp, PointCloud
 from autotrans.randomness import RandomStreams
 from autotrans.skills.perception.synthetic import floor_scene
 from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard, tick
+from robot_fakes import FakeRobot
 
 CONFIG = Config()
 
@@ -30,11 +31,6 @@ class FakeCamera:
 
     def capture(self, frame: str = "base") -> PointCloud:
         return PointCloud(self.points, "base", np.array([self.viewpoint]))
-
-
-@dataclass
-class FakeRobot:
-    cameras: dict[str, FakeCamera] = field(default_factory=dict)
 
 
 def robot_with(left_points, right_points) -> FakeRobot:
@@ -78,7 +74,7 @@ def test_register_cloud_summarises_what_it_registered():
         "RegisterCloud", ports={"cloud": "{cloud}", **ERROR_PORTS}, resources={"robot": robot, "config": CONFIG}
     )
     assert tick(node) == S and read_blackboard("code") == 0
-    assert node.summary() == "2 points from left, right"
+    assert node.summary() == "2 points from left, right (0 of the robot's own removed)"
 
 
 def detector():
@@ -95,10 +91,15 @@ def test_detect_grasps_reports_no_cloud_empty_cloud_and_no_grasp():
     seed_blackboard({"cloud": PointCloud(np.zeros((0, 3)))})
     assert tick(node) == F and read_blackboard("code") == DetectGraspsError.EMPTY_CLOUD
     seed_blackboard({"cloud": PointCloud(np.array([[1.0, 0.0, 0.0], [3.0, 1.0, 0.0], [5.0, -2.0, 0.5]]))})
-    assert tick(node) == F and read_blackboard("code") == DetectGraspsError.NO_GRASP
+    assert tick(node) == F and read_blackboard("code") == DetectGraspsError.NO_OBJECTS == 204
     # The message is machine-facing: no wall time in it (the feedback has it).
-    assert read_blackboard("msg") == "no grasp in 3 points (0 candidates)"
-    assert node.feedback_message.startswith("no grasp in 3 points") and node.summary() == ""
+    assert read_blackboard("msg") == "no object on the floor in 3 points (2 on the support, 1 in clusters under 30)"
+    # A wire 0.4 m long, 30 cm over the floor: one object, but no closing region for the fingers.
+    wire = np.column_stack([1.0 + 0.01 * np.arange(40), np.zeros(40), np.full(40, 0.3)])
+    seed_blackboard({"cloud": PointCloud(wire)})
+    assert tick(node) == F and read_blackboard("code") == DetectGraspsError.NO_GRASP
+    assert read_blackboard("msg") == "no grasp in 40 points of 1 objects (0 candidates)"
+    assert node.feedback_message.startswith("no grasp in 40 points") and node.summary() == ""
 
 
 def test_detect_grasps_summarises_its_grasps():

@@ -53,7 +53,8 @@ def register_fixed_cameras(
     missing = [name for name in names if name not in cameras]
     if missing:
         raise InputError(f"camera(s) {', '.join(missing)} not on the robot (it has {', '.join(sorted(cameras))})")
-    cloud = register_views([cameras[name].capture("base") for name in names], config.pick_area_min, config.pick_area_max)
+    views = [cameras[name].capture("base") for name in names]
+    cloud = register_views(views, config.pick_area_min, config.pick_area_max)
     if self_filter is None:
         return cloud
     if joints is None:

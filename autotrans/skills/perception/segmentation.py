@@ -13,7 +13,8 @@ scipy has no RANSAC, scikit-learn's ``RANSACRegressor`` is not a dependency and 
 rather than a plane with a normal constraint, and Open3D's ``segment_plane`` (the usual tool) is not a
 dependency either. All hypotheses are scored at once with numpy.
 
-When the support's height is known (the floor, the basket's bottom on the deck), a plane farther than
+A support has nothing under it: a plane with many points below it (the tops of objects, their sides
+under them) is refused. When the support's height is known (the floor, the basket's bottom), a plane farther than
 ``plane_height_window`` from it is refused, and when no plane is found the known height is used as a
 horizontal support (``Segmentation.plane.fitted`` is False then): the self filter may already have
 taken the basket's bottom away with the deck it lies on.
@@ -102,12 +103,13 @@ def fit_support_plane(
 
     Args:
         points: (N, 3) points, z up (already thinned: every hypothesis is scored on all of them).
-        config: iterations, inlier distance, tilt limit, fewest inliers, height window.
+        config: iterations, inlier distance, tilt limit, fewest inliers, share of points below, height window.
         rng: draws the hypotheses' points.
         support_height: the support's known height; planes outside the window around it are refused.
 
     Returns:
-        The best plane, or None when no hypothesis within the tilt limit has ``plane_min_points`` inliers.
+        The best plane, or None when no hypothesis within the tilt limit has ``plane_min_points`` inliers, or
+        the best has too many points under it.
     """
     points = np.asarray(points, dtype=float).reshape(-1, 3)
     if len(points) < max(3, config.plane_min_points):
@@ -144,6 +146,9 @@ def fit_support_plane(
     refined = Plane(normal, offset, int(counts[best]))
     if refined.tilt_deg > config.plane_max_tilt_deg:
         return None
+    below = np.count_nonzero(refined.distance(points) < -config.support_distance)
+    if below > config.plane_max_below * counts[best]:
+        return None  # the tops of objects whose support is out of view (or already removed)
     if support_height is not None and abs(refined.height_at(centre[0], centre[1]) - support_height) > (
         config.plane_height_window
     ):

@@ -91,19 +91,19 @@ class SelfFilter:
         """A filter from the whole configuration (sections robot, arm, gripper, self_filter)."""
         return cls(config.robot, config.arm, config.gripper, config.self_filter)
 
-    def shape_poses(self, joints: Sequence[float], opening: float) -> list[tuple[str, Shape, np.ndarray]]:
+    def shape_poses(self, joints: Sequence[float] | np.ndarray, opening: float) -> list[tuple[str, Shape, np.ndarray]]:
         """Every collision shape at the joints and opening: (link, shape, 4x4 pose in the base frame)."""
         poses = link_poses(self.geometry, self._positions(joints, opening))
         return [(name, shape, poses[name] @ local) for name, shape, local, _ in self._shapes]
 
-    def _positions(self, joints: Sequence[float], opening: float) -> dict[str, float]:
+    def _positions(self, joints: Sequence[float] | np.ndarray, opening: float) -> dict[str, float]:
         q = np.asarray(joints, dtype=float).reshape(-1)
         if len(q) != len(ARM_JOINTS):
             raise ValueError(f"the arm has {len(ARM_JOINTS)} joints, got {len(q)} positions")
         half = min(max(float(opening), 0.0), self.max_width) / 2.0
         return dict(zip(ARM_JOINTS, (float(v) for v in q), strict=True)) | dict.fromkeys(FINGER_JOINTS, half)
 
-    def robot_mask(self, points: np.ndarray, joints: Sequence[float], opening: float) -> np.ndarray:
+    def robot_mask(self, points: np.ndarray, joints: Sequence[float] | np.ndarray, opening: float) -> np.ndarray:
         """Which points (base frame) lie inside the robot's padded shapes.
 
         Args:
@@ -128,7 +128,7 @@ class SelfFilter:
                 robot[near[_inside(in_shape, shape, scale, padding)]] = True
         return robot
 
-    def apply(self, cloud: PointCloud, joints: Sequence[float], opening: float) -> PointCloud:
+    def apply(self, cloud: PointCloud, joints: Sequence[float] | np.ndarray, opening: float) -> PointCloud:
         """The cloud without the robot's own points.
 
         Args:

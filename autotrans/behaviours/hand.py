@@ -1,0 +1,190 @@
+"""Leaves around the hand after a grasp: is the object held, and where to drop it.
+
+CheckHandState (``CheckHandStateError``), a long-running action: 0 NONE (held); 1001 INVALID_INPUT (an
+input could not be read); 1002 TIMEOUT; 1003 NOT_HELD (the gripper closed on nothing: the hand-eye
+camera sees the ground under it); 1004 UNKNOWN_CAMERA (the named camera is not on the robot).
+
+ComputeDropPoint (``ComputeDropPointError``), a computation: 0 NONE; 1101 INVALID_INPUT (an input could
+not be read); 1102 BAD_TARGET (``target`` is neither basket nor bin); 1103 NO_CLOUD (``target="bin"``
+without a cloud). No bin seen is no failure: the paper then drops at a default pose in front of the
+robot, and the pose says so (``DropPoint.default``).
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+
+from autotrans.behaviours.base import Action
+from autotrans.behaviours.long_running import Abort, LongRunningAction, ReportsErrors, error_ports, long_running_ports
+from autotrans.behaviours.ports import input_port, output_port
+from autotrans.interfaces import JointTrajectory, PointCloud
+from autotrans.skills.manipulation.drop_point import DropPoint, basket_drop_point, bin_drop_point
+from autotrans.skills.manipulation.hand_state import (
+    HandState,
+    flange_pose,
+    forward_wrist_position,
+    points_under_gripper,
+    state_from_view,
+    state_from_width,
+)
+
+DROP_TARGETS = ("basket", "bin")
+
+
+class CheckHandStateError(enum.IntEnum):
+    """Why CheckHandState failed."""
+
+    NONE = 0
+    INVALID_INPUT = 1001
+    TIMEOUT = 1002
+    NOT_HELD = 1003
+    UNKNOWN_CAMERA = 1004
+
+
+class CheckHandState(LongRunningAction):
+    """The paper's hand-state check: partly open -> held; closed -> turn the wrist and count the hand-eye points.
+
+    Fully closed, the wrist (joint 6 only) turns so the hand-eye camera is on the forward side of the
+    gripper; once the arm has settled, the camera's points in the box under the gripper are counted.
+    Under the threshold (the paper's 100 000 of 1280x720, scaled to the rendered pixels) the view is
+    occluded by a hanging object: held. SUCCESS when held, FAILURE with NOT_HELD (1003) when not; ``held``
+    is written either way.
+    """
+
+    NODE_ID = "CheckHandState"
+    PORTS = (
+        input_port("camera", str, default="hand", description="the hand-eye camera's name"),
+        output_port("held", bool, description="whether an object is held"),
+        *long_running_ports(),
+    )
+    REQUIRES = ("clock", "robot", "config")
+    ERROR_CODES = CheckHandStateError
+
+    def start(self) -> None:
+        robot = self.resources.need_robot()
+        config = self.resources.config
+        self._state: HandState | None = state_from_width(robot.gripper.width(), config.hand_state)
+        self._turning = False
+        self._camera = self.get_input("camera")
+        if self._state is not None:
+            return
+        if self._camera not in robot.cameras:
+            raise Abort(
+                CheckHandStateError.UNKNOWN_CAMERA,
+                f"camera {self._camera!r} not on the robot (it has {', '.join(sorted(robot.cameras))})",
+            )
+        here = np.asarray(robot.arm.joint_state().positions, dtype=float)
+        target = here.copy()
+        target[5] = forward_wrist_position(here, config.arm, config.robot.hand_camera_offset)
+        speed = config.arm.max_velocity[5] * config.hand_state.wrist_speed_fraction
+        duration = max(abs(target[5] - here[5]) / speed, 1e-3)
+        robot.arm.follow(JointTrajectory(np.array([duration]), target.reshape(1, 6)))
+        self._turning = True
+
+    def poll(self) -> Status:
+        robot = self.resources.need_robot()
+        config = self.resources.config
+        if self._state is None:
+            if not robot.arm.is_done():
+                return Status.RUNNING
+            self._turning = False
+            cloud = robot.cameras[self._camera].capture("base")
+            flange = flange_pose(robot.arm.joint_state().positions, config.arm)
+            count = points_under_gripper(cloud.points, flange, config.gripper, config.hand_state)
+            pixels = config.camera.width * config.camera.height
+            self._state = state_from_view(robot.gripper.width(), count, pixels, config.hand_state)
+        self.set_output("held", self._state.held)
+        self.feedback_message = self._state.reason
+        if not self._state.held:
+            raise Abort(CheckHandStateError.NOT_HELD, self._state.reason)
+        return Status.SUCCESS
+
+    def cancel(self) -> None:
+        if self._turning:
+            self.resources.need_robot().arm.cancel()
+            self._turning = False
+
+    def summary_of_success(self) -> str:
+        return self._state.reason if self._state is not None else ""
+
+
+class ComputeDropPointError(enum.IntEnum):
+    """Why ComputeDropPoint failed."""
+
+    NONE = 0
+    INVALID_INPUT = 1101
+    BAD_TARGET = 1102
+    NO_CLOUD = 1103
+
+
+class ComputeDropPoint(ReportsErrors, Action):
+    """Where to drop the held object: over the bin by the paper's rule, or at the next spot over the basket.
+
+    ``bin``: the fixed cameras' cloud, points above the floor + 0.05 m, clustered, the biggest cluster's
+    mean x, y and max z + 0.30 m (the paper's equations 5-7); a default pose in front of the robot when
+    that cluster is too small (flagged in the pose). ``basket``: spots on a grid over the basket, the
+    ``index``-th (or, unbound, the one after this node's previous basket drop point).
+    """
+
+    NODE_ID = "ComputeDropPoint"
+    PORTS = (
+        input_port("target", str, required=True, description="where to drop: basket or bin"),
+        input_port("cloud", PointCloud, description="the fixed cameras' cloud, robot base frame (for bin)"),
+        input_port("index", int, description="basket spot: objects dropped into it before; unbound, this node counts"),
+        output_port("pose", DropPoint, required=True, description="the drop point, robot base frame, gripper down"),
+        *error_ports(),
+    )
+    REQUIRES = ("config",)
+    ERROR_CODES = ComputeDropPointError
+
+    @classmethod
+    def check(cls, literals: Mapping[str, Any], children: int) -> list[str]:
+        problems = []
+        target = literals.get("target")
+        if target is not None and target not in DROP_TARGETS:
+            problems.append(f"target={target!r} must be one of {', '.join(DROP_TARGETS)}")
+        index = literals.get("index")
+        if index is not None and index < 0:
+            problems.append(f"index={index} counts objects dropped before; it cannot be negative")
+        return problems
+
+    def setup(self, **kwargs: Any) -> None:
+        super().setup(**kwargs)
+        self._basket_drops = 0
+
+    def initialise(self) -> None:
+        self.clear_outcome()
+        self._found = ""
+
+    def update(self) -> Status:
+        config = self.resources.config
+        target = self.get_input("target")
+        if target not in DROP_TARGETS:
+            return self.fail(ComputeDropPointError.BAD_TARGET, f"target {target!r} is not one of basket, bin")
+        started = time.perf_counter()
+        if target == "basket":
+            index = self.get_input("index")
+            if index is not None and index < 0:
+                return self.fail(ComputeDropPointError.INVALID_INPUT, f"index {index} cannot be negative")
+            point = basket_drop_point(self._basket_drops if index is None else index, config.drop_point, config.robot)
+            self._basket_drops += 1
+        else:
+            cloud: PointCloud | None = self.get_input("cloud")
+            if cloud is None:
+                return self.fail(ComputeDropPointError.NO_CLOUD, "target bin needs the fixed cameras' cloud")
+            pixels = config.camera.width * config.camera.height
+            point = bin_drop_point(cloud, config.drop_point, config.feasibility.floor_height, pixels)
+        elapsed = time.perf_counter() - started
+        self.set_output("pose", point)
+        self._found = f"drop over the {target} at {point}"
+        self.feedback_message = f"{self._found} ({elapsed:.3f} s)"
+        return self.succeed()
+
+    def summary(self) -> str:
+        return self._found if self.error_code == ComputeDropPointError.NONE else ""
