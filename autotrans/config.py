@@ -1407,9 +1407,9 @@ class DropPointConfig:
         0.05, "Euclidean clustering distance for the bin (m), ours: the bin's walls are seen sparsely", min=0.0001
     )
     bin_default_position: tuple[float, float, float] = param(
-        (1.25, 0.0, 1.10),
-        "drop point when no bin is seen, base frame (m), ours: in front of the robot, over a bin "
-        "readjusted to the cameras' target, within the arm's reach",
+        (1.35, 0.0, 1.20),
+        "drop point when no bin is seen, base frame (m), ours: over the fixed cameras' target, where the base "
+        "readjust puts the bin, 0.30 m above a 0.9 m bin; within the arm's reach",
     )
     basket_grid: tuple[int, int] = param(
         (3, 2), "drop spots over the basket along its length and width, ours: consecutive drops use the next", min=1

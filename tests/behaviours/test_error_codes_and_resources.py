@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from robot_fakes import FakeRobot
 
 from autotrans.behaviours.grasping import DetectGraspsError, SelectGraspError
 from autotrans.behaviours.perception import RegisterCloudError
@@ -19,7 +20,6 @@ from autotrans.interfaces import Grasp, PointCloud
 from autotrans.randomness import RandomStreams
 from autotrans.skills.perception.synthetic import floor_scene
 from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard, tick
-from robot_fakes import FakeRobot
 
 CONFIG = Config()
 

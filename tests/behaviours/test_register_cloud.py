@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from robot_fakes import FakeCamera, FakeRobot
 
 from autotrans.config import Config
 from autotrans.engine.loader import load
 from autotrans.errors import InputError
 from autotrans.testing import F, S, make_node, read_blackboard, tick
-from robot_fakes import FakeCamera, FakeRobot
 
 CONFIG = Config()
 

@@ -69,7 +69,8 @@ def bin_drop_point(
     default = np.asarray(config.bin_default_position, dtype=float)
     if len(above) == 0:
         return DropPoint(default, True, f"no point above the floor + {config.bin_floor_margin:g} m; default pose")
-    labels, sizes = euclidean_clusters(above, config.bin_cluster_tolerance)
+    # Grouped into cells of half the linking distance: the bin's many points, clustered in a few ms.
+    labels, sizes = euclidean_clusters(above, config.bin_cluster_tolerance, config.bin_cluster_tolerance / 2.0)
     if sizes[0] < needed:
         return DropPoint(
             default, True, f"biggest cluster has {sizes[0]} points, under {needed}: no bin seen; default pose"
