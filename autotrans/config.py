@@ -1334,8 +1334,11 @@ class SegmentationConfig:
     the D415's noise at 1-2 m in the realistic profile (benchmarks/bench_segmentation.py measures them).
     """
 
-    plane_voxel: float = param(
-        0.01, "voxel edge of the cloud the support plane is fitted on (m), ours: ~5x fewer points", min=0.001
+    plane_sample_points: int = param(
+        3000,
+        "the support plane is fitted on this many points drawn at random from the cloud (all of a smaller "
+        "one), ours: a plane needs few; scoring 200 hypotheses on them takes a few ms",
+        min=3,
     )
     plane_iterations: int = param(200, "RANSAC plane hypotheses, ours (floor share >= 30 %: miss < 1e-3)", min=1)
     plane_inlier_distance: float = param(

@@ -1,6 +1,6 @@
 """Support-surface removal and object clusters: what lies on the floor (or the basket's bottom) before grasping.
 
-The support plane is found by RANSAC on a voxel-thinned copy of the cloud: random three-point
+The support plane is found by RANSAC on points drawn at random from the cloud: random three-point
 hypotheses whose normal lies within ``plane_max_tilt_deg`` of +z, scored by their inliers, the best
 refined by least squares (the smallest principal axis of its inliers). Points within
 ``support_distance`` of the plane, or below it, are the support; what is left above it is split into
@@ -29,7 +29,7 @@ import numpy as np
 
 from autotrans.config import SegmentationConfig
 from autotrans.interfaces import PointCloud
-from autotrans.skills.perception.pointcloud import _subset, remove_non_finite, voxel_downsample
+from autotrans.skills.perception.pointcloud import _subset, remove_non_finite
 
 _UP = np.array([0.0, 0.0, 1.0])
 
@@ -41,7 +41,7 @@ class Plane:
     Attributes:
         normal: (3,) unit normal, z component positive.
         offset: the plane's offset (m): minus its height over the frame origin along the normal.
-        inliers: inliers of the thinned cloud that chose it (0 for a plane that was not fitted).
+        inliers: inliers among the points drawn that chose it (0 for a plane that was not fitted).
         fitted: False when the plane is the known support height, not a fit.
     """
 
@@ -74,6 +74,7 @@ class Segmentation:
         objects: the points of the kept clusters, with their view indices (the detector needs them).
         labels: (len(objects),) cluster of each object point, 0 for the biggest cluster.
         cluster_sizes: points of each cluster, biggest first.
+        indices: (len(objects),) row of each object point in the cloud that was segmented.
         counts: points at each step: input, support, above the support, in small (noise) clusters.
     """
 
@@ -81,6 +82,7 @@ class Segmentation:
     objects: PointCloud
     labels: np.ndarray
     cluster_sizes: np.ndarray
+    indices: np.ndarray
     counts: dict[str, int] = field(default_factory=dict)
 
     @property
@@ -102,7 +104,7 @@ def fit_support_plane(
     """RANSAC for a near-horizontal plane, refined by least squares on its inliers.
 
     Args:
-        points: (N, 3) points, z up (already thinned: every hypothesis is scored on all of them).
+        points: (N, 3) points, z up (already drawn from the cloud: every hypothesis is scored on all of them).
         config: iterations, inlier distance, tilt limit, fewest inliers, share of points below, height window.
         rng: draws the hypotheses' points.
         support_height: the support's known height; planes outside the window around it are refused.
@@ -228,9 +230,12 @@ def segment_objects(
         The plane and the object clusters. Without a plane (none fitted, no height known) every point
         counts as lying above the support.
     """
+    rows = np.flatnonzero(np.isfinite(cloud.points).all(axis=1))
     cloud = remove_non_finite(cloud)
-    thinned = voxel_downsample(cloud, config.plane_voxel) if len(cloud) else cloud
-    plane = fit_support_plane(thinned.points, config, rng, support_height)
+    drawn = cloud.points
+    if len(cloud) > config.plane_sample_points:
+        drawn = cloud.points[np.sort(rng.choice(len(cloud), config.plane_sample_points, replace=False))]
+    plane = fit_support_plane(drawn, config, rng, support_height)
     if plane is None and support_height is not None:
         plane = Plane(_UP.copy(), -float(support_height), 0, fitted=False)
     above = np.ones(len(cloud), dtype=bool) if plane is None else plane.distance(cloud.points) > config.support_distance
@@ -247,4 +252,5 @@ def segment_objects(
         "noise": int(np.count_nonzero(~keep)),
         "objects": len(objects),
     }
-    return Segmentation(plane, objects, labels[keep], sizes[:kept_clusters], counts)
+    indices = rows[above][keep]
+    return Segmentation(plane, objects, labels[keep], sizes[:kept_clusters], indices, counts)

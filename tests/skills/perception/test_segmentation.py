@@ -106,3 +106,10 @@ def test_euclidean_clusters_orders_by_size():
     assert list(labels) == [1, 0, 0, 0, 1, 2]
     empty_labels, empty_sizes = euclidean_clusters(np.zeros((0, 3)), 0.01)
     assert len(empty_labels) == 0 and len(empty_sizes) == 0
+
+
+def test_object_points_know_their_rows_in_the_input():
+    cloud = floor_scene(rng=np.random.default_rng(5))
+    points = np.vstack([cloud.points[:10], [[np.nan, 0.0, 0.0]], cloud.points[10:]])
+    result = segment_objects(PointCloud(points, cloud.frame, cloud.viewpoints), CONFIG, rng())
+    np.testing.assert_array_equal(points[result.indices], result.objects.points)
