@@ -19,7 +19,7 @@ from autotrans.skills.perception.synthetic import Box, render
 from autotrans.testing import F, FakeClock, R, S, make_node, read_blackboard, seed_blackboard, tick
 
 CONFIG = Config()
-# Lifted after a floor grasp: the hand 0.6 m over the floor in front, tool pointing down.
+# Lifted after a floor grasp: the flange 1.2 m up, 1.65 m in front of the base centre, tool pointing down.
 LIFTED = np.array([0.0, -1.0, 1.3, -1.87, -1.5708, 0.4])
 THRESHOLD = round(100_000 * CONFIG.camera.width * CONFIG.camera.height / (1280 * 720))  # 6 250
 

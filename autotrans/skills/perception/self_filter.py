@@ -118,14 +118,21 @@ class SelfFilter:
         robot = np.zeros(len(points), dtype=bool)
         poses = link_poses(self.geometry, self._positions(joints, opening))
         scale, padding = self.config.self_scale, self.config.self_padding
+        placed = []
         for name, shape, local, half in self._shapes:
             pose = poses[name] @ local
-            rotation, centre = pose[:3, :3], pose[:3, 3]
-            reach = np.abs(rotation) @ half  # the shape's bounding box in the base frame
-            near = np.flatnonzero(np.all(np.abs(points - centre) <= reach, axis=1) & ~robot)
+            reach = np.abs(pose[:3, :3]) @ half  # the shape's bounding box in the base frame
+            placed.append((shape, pose[:3, :3], pose[:3, 3], reach))
+        # Most of a cloud lies away from the robot: only points in the box around all shapes are tested further.
+        low = np.min([centre - reach for _, _, centre, reach in placed], axis=0)
+        high = np.max([centre + reach for _, _, centre, reach in placed], axis=0)
+        candidates = np.flatnonzero(np.all((points >= low) & (points <= high), axis=1))
+        near_robot = points[candidates]
+        for shape, rotation, centre, reach in placed:
+            near = np.flatnonzero(np.all(np.abs(near_robot - centre) <= reach, axis=1) & ~robot[candidates])
             if len(near):
-                in_shape = (points[near] - centre) @ rotation
-                robot[near[_inside(in_shape, shape, scale, padding)]] = True
+                in_shape = (near_robot[near] - centre) @ rotation
+                robot[candidates[near[_inside(in_shape, shape, scale, padding)]]] = True
         return robot
 
     def apply(self, cloud: PointCloud, joints: Sequence[float] | np.ndarray, opening: float) -> PointCloud:
