@@ -44,6 +44,14 @@ def support_height(config: Config, support: str) -> float:
     return config.feasibility.floor_height
 
 
+def support_problems(literals: Mapping[str, Any]) -> list[str]:
+    """What the loader refuses in a literal ``support`` port: anything but floor or basket."""
+    support = literals.get("support")
+    if support is not None and support not in SUPPORTS:
+        return [f"support={support!r} must be one of {', '.join(SUPPORTS)}"]
+    return []
+
+
 class DetectGraspsError(enum.IntEnum):
     """Why DetectGrasps failed."""
 
@@ -75,10 +83,7 @@ class DetectGrasps(ReportsErrors, Action):
 
     @classmethod
     def check(cls, literals: Mapping[str, Any], children: int) -> list[str]:
-        support = literals.get("support")
-        if support is not None and support not in SUPPORTS:
-            return [f"support={support!r} must be one of {', '.join(SUPPORTS)}"]
-        return []
+        return support_problems(literals)
 
     def initialise(self) -> None:
         self.clear_outcome()

@@ -96,3 +96,17 @@ def test_an_empty_basket_fails_with_no_objects_and_a_can_in_it_is_found():
     # everything counts as objects (the bottom is one big one).
     seed_blackboard({"cloud": basket_view([]), "support": "floor"})
     assert tick(node) == S
+
+
+def test_a_bad_support_literal_is_refused_at_load():
+    import pytest
+
+    from autotrans.engine.loader import load
+    from autotrans.errors import InputError
+
+    text = (
+        '<root BTCPP_format="4"><BehaviorTree ID="T">'
+        '<DetectGrasps cloud="{c}" support="table" grasps="{g}"/></BehaviorTree></root>'
+    )
+    with pytest.raises(InputError, match="support='table' must be one of floor, basket"):
+        load("t.xml", text=text)

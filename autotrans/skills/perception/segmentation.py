@@ -172,8 +172,10 @@ def euclidean_clusters(points: np.ndarray, tolerance: float, cell: float = 0.0) 
     """Euclidean clustering: points linked by chains of neighbours closer than ``tolerance`` form one cluster.
 
     With ``cell`` > 0 the points are first grouped into cubic cells of that edge and the cells' centroids
-    are linked instead (each point takes its cell's cluster): a link may then be off by up to a cell's
-    diagonal, and a 5 cm clustering of 50 000 points takes a tenth of the time (most pairs fall in one cell).
+    are linked instead (each point takes its cell's cluster), at ``tolerance`` plus two cell diagonals:
+    every point lies within a diagonal of its cell's centroid, so points closer than ``tolerance`` still
+    join, and clusters may also join across gaps up to that longer distance. Most pairs then fall within
+    one cell: a 5 cm clustering of 50 000 points takes a fraction of the time.
 
     Args:
         points: (N, 3) points.
@@ -199,7 +201,8 @@ def euclidean_clusters(points: np.ndarray, tolerance: float, cell: float = 0.0) 
         nodes = np.column_stack([np.bincount(member, points[:, k], len(cells)) for k in range(3)]) / weight[:, None]
     else:
         member, nodes = np.arange(count), points
-    pairs = cKDTree(nodes).query_pairs(tolerance, output_type="ndarray")
+    reach = tolerance + (2.0 * math.sqrt(3.0) * cell if cell > 0.0 else 0.0)
+    pairs = cKDTree(nodes).query_pairs(reach, output_type="ndarray")
     graph = scipy.sparse.coo_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(nodes), len(nodes)))
     _, node_cluster = connected_components(graph.tocsr(), directed=False)
     components = node_cluster[member]
@@ -240,8 +243,7 @@ def segment_objects(
         plane = Plane(_UP.copy(), -float(support_height), 0, fitted=False)
     above = np.ones(len(cloud), dtype=bool) if plane is None else plane.distance(cloud.points) > config.support_distance
     candidates = _subset(cloud, above)
-    # Grouped into cells of half the linking distance first: some 4 times faster on a pile's 20 000 points.
-    labels, sizes = euclidean_clusters(candidates.points, config.cluster_tolerance, config.cluster_tolerance / 2.0)
+    labels, sizes = euclidean_clusters(candidates.points, config.cluster_tolerance)
     kept_clusters = int(np.count_nonzero(sizes >= config.min_cluster_points))
     keep = labels < kept_clusters  # labels are ordered by size, so the big ones come first
     objects = _subset(candidates, keep)
