@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -119,6 +120,11 @@ def world_with_box(tmp_path: Path, name: str, centre: tuple[float, float], size:
     return path
 
 
+def reason_runs(text: str) -> list[str]:
+    """The reasons of a plan_reasons text, one per run (``blocked path x3`` is one ``blocked path``)."""
+    return [re.sub(r" x\d+$", "", part) for part in text.split(";")]
+
+
 def footprint_clearance(pose: Pose2D, box_centre: tuple[float, float], box_half: tuple[float, float]) -> float:
     """Distance between the robot's footprint (its base rectangle) and an axis-aligned box (0 when they touch)."""
     length, width, _ = Config().robot.base_size
@@ -155,7 +161,7 @@ def run_past_box(tmp_path: Path, height: float, budget: float = 90.0) -> tuple[A
 def test_an_unmapped_box_across_the_street_is_seen_and_driven_around(tmp_path):
     result, clearances = run_past_box(tmp_path, 1.0)  # taller than the lidar's mount: the lidar sees it
     board = result.blackboard
-    reasons = board["plan_reasons"].split(";")
+    reasons = reason_runs(board["plan_reasons"])
     assert reasons[:2] == ["initial", "blocked path"], reasons  # the local costmap saw it across the path
     assert result.succeeded, result.run.reason
     # The first plan ran through the box; the second, made when the local costmap showed the box across it,
@@ -172,7 +178,7 @@ def test_a_box_below_the_lidar_seen_only_by_the_cameras_is_never_driven_into(tmp
     # 0.25 m tall, under the lidar's 0.40 m mount: only the fixed cameras' scans put it into the local costmap.
     result, clearances = run_past_box(tmp_path, 0.25, budget=30.0)
     board = result.blackboard
-    assert board["plan_reasons"].split(";")[:2] == ["initial", "blocked path"], board["plan_reasons"]
+    assert reason_runs(board["plan_reasons"])[:2] == ["initial", "blocked path"], board["plan_reasons"]
     assert result.world is not None and result.world["robot_collisions"] == 0
     assert min(clearances) > 0.0
     final = parse_pose(result.world["robot_pose"])
