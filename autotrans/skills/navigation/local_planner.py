@@ -588,13 +588,21 @@ class TrajectoryRollout:
         return hit.reshape(shape)
 
     def _occupancy(self, samples: _Samples, view: _CostmapView) -> np.ndarray:
-        """Highest cost under the footprint's circle centres along each trajectory (0 with no graded costs)."""
+        """Highest cost under the footprint's circle centres along each trajectory (0 with no graded costs).
+
+        Read at poses about one cover spacing apart (and the last): closer poses put the same circles on the
+        same cells, and looking up every pose's circles cost more than the rest of a cycle together.
+        """
         if not view.graded or samples.x.size == 0:
             return np.zeros(len(samples.linear))
-        c, s = np.cos(samples.yaw)[..., None], np.sin(samples.yaw)[..., None]
+        steps = samples.x.shape[1]
+        stride = max(1, round(self._config.footprint_cover_spacing / self._config.sim_granularity))
+        poses = np.unique(np.append(np.arange(stride - 1, steps, stride), steps - 1))
+        x, y, yaw = samples.x[:, poses], samples.y[:, poses], samples.yaw[:, poses]
+        c, s = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
         ox, oy = self._cover.centres[:, 0], self._cover.centres[:, 1]
-        wx = samples.x[..., None] + c * ox - s * oy
-        wy = samples.y[..., None] + s * ox + c * oy
+        wx = x[..., None] + c * ox - s * oy
+        wy = y[..., None] + s * ox + c * oy
         costs = view.costmap.cost_at(np.column_stack([wx.reshape(-1), wy.reshape(-1)])).reshape(wx.shape)
         return costs.reshape(len(samples.linear), -1).max(axis=1).astype(float)
 
