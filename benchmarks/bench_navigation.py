@@ -23,6 +23,7 @@ results (apart from wall times) are the same whatever --workers. Run folders (tr
 benchmarks/results/navigation_runs/seed-<seed>/pair-<i>.
 
 Run: python benchmarks/bench_navigation.py [--pairs 20] [--seed 0] [--workers 1] [--budget 240] [--only 1,2]
+    [--set KEY=VALUE]
 Prints a table and writes benchmarks/results/bench_navigation.json (bench_navigation_subset.json with --only).
 """
 
@@ -41,8 +42,10 @@ import numpy as np
 import report  # benchmarks/report.py, beside this script
 from scipy import ndimage
 
+from autotrans import config_loading
 from autotrans.config import Config
 from autotrans.engine.runner import Runner
+from autotrans.errors import InputError
 from autotrans.experiments import TrialSpec, run_trial
 from autotrans.interfaces import Pose2D, wrap_angle
 from autotrans.sim.session import base_circumscribed_radius
@@ -148,12 +151,13 @@ class Track:
             )
 
 
-def run_pair(pair: Pair, budget: float, runs: Path) -> dict[str, Any]:
+def run_pair(pair: Pair, budget: float, runs: Path, config: Config | None = None) -> dict[str, Any]:
     """Run one pair's trial and measure it (in a worker process when --workers > 1)."""
     track = Track()
     goal = pair.goal
     spec = TrialSpec(
         str(TREE_FILE),
+        config=config if config is not None else Config(),
         seed=pair.seed,
         start=pair.start,
         blackboard=(("goal", f"{goal.x};{goal.y};{goal.yaw}"),),
@@ -271,10 +275,21 @@ def main() -> None:
         default="",
         help="run only these pairs of the drawn set, by index, e.g. 1,2,19 (the same pairs and seeds as a full run)",
     )
+    parser.add_argument(
+        "--set",
+        dest="settings",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a configuration value for every trial, as autotrans --set (e.g. move_base.replan_on_blocked_path=false)",
+    )
     args = parser.parse_args()
     if args.pairs < 1 or args.workers < 1:
         parser.error("--pairs and --workers must be at least 1")
-    config = Config()
+    try:
+        config = config_loading.load(overrides=args.settings)
+    except InputError as error:
+        parser.error(str(error))
     local = config.local_costmap
     margin = local.window_inflation_radius + local.window_resolution if args.margin is None else args.margin
     if not (math.isfinite(margin) and margin >= 0.0):
@@ -301,10 +316,10 @@ def main() -> None:
     )
     begin = time.perf_counter()
     if args.workers == 1:
-        rows = [run_pair(pair, args.budget, runs) for pair in pairs]
+        rows = [run_pair(pair, args.budget, runs, config) for pair in pairs]
     else:
         with concurrent.futures.ProcessPoolExecutor(max_workers=args.workers) as pool:
-            futures = [pool.submit(run_pair, pair, args.budget, runs) for pair in pairs]
+            futures = [pool.submit(run_pair, pair, args.budget, runs, config) for pair in pairs]
             rows = [future.result() for future in futures]
     summary = totals(rows, time.perf_counter() - begin, args.workers)
     print_table(rows, summary)
@@ -320,6 +335,7 @@ def main() -> None:
             "clearance_m": radius,
             "candidate_cells": len(candidates),
             "disturbance_profile": config.disturbances.profile,
+            "settings": args.settings,
             "totals": summary,
             "pairs": rows,
         },
