@@ -3,10 +3,8 @@
 Each pair is a start and a goal pose drawn at random in free street space where the 1.52 x 1.38 m base fits:
 cells of the global costmap of assets/maps/dock.yaml cheaper than the inscribed cost (253), reachable from the
 world's start, and where the world file's obstacles leave a disc free of the base's circumscribed radius (1.03 m)
-plus the local costmap's inflation radius (0.5 m) plus one local cell: the local planner, as ROS
-base_local_planner's footprintCost, refuses every trajectory whose footprint outline touches an inflated cell,
-the robot's current pose included, so a pose with a corner nearer than that to a wall (at some heading) can
-never be left or reached (--margin 0 keeps the bare circumscribed radius, to see that);
+plus the local costmap's inflation radius (0.5 m) plus one local cell (--margin 0 keeps the bare circumscribed
+radius), and away from the pile the trial places at the pick point and the bin at the drop point;
 the goal 8-40 m from the start in a straight line, both headings uniform. A pair is one trial (the tree
 benchmarks/navigate.xml: just ``Navigate goal="{goal}"``) with the robot started at the start pose and the
 navigation stack localised there, in the default world with the realistic disturbance profile, under a
@@ -59,6 +57,7 @@ MAP_FILE = HERE.parent / "assets" / "maps" / "dock.yaml"
 TREE_FILE = HERE / "navigate.xml"
 RUNS = report.RESULTS / "navigation_runs"
 MIN_DISTANCE_M = 8.0
+PILE_SCATTER_M = 0.5  # how far beyond scene.pile_radius pile objects may lie once settled (ours)
 MAX_DISTANCE_M = 40.0
 TARGET_NAVIGATION_SUCCESS = 0.98
 PAPER_NAVIGATION_SUCCESS = 0.961
@@ -79,11 +78,17 @@ class Pair:
         return self.start.distance_to(self.goal)
 
 
-def free_cells(costmap: Costmap, world: WorldSpec, start_xy: tuple[float, float], radius: float) -> np.ndarray:
+def free_cells(
+    costmap: Costmap,
+    world: WorldSpec,
+    start_xy: tuple[float, float],
+    radius: float,
+    keep_out: tuple[tuple[float, float, float], ...] = (),
+) -> np.ndarray:
     """World (x, y) centres of the cells a start or goal may take: see the module docstring.
 
     Only the connected free region that holds the world's start counts: a pose inside a closed yard would
-    have no path, which says nothing about navigation.
+    have no path, which says nothing about navigation. ``keep_out`` discs (x, y, r) are left out too.
     """
     free = costmap.costs < INSCRIBED_INFLATED_OBSTACLE
     labels, _count = ndimage.label(free)
@@ -92,6 +97,8 @@ def free_cells(costmap: Costmap, world: WorldSpec, start_xy: tuple[float, float]
     rows, cols = np.nonzero(region)
     centres = np.asarray(costmap.geometry.cell_to_world(rows, cols), dtype=float).reshape(-1, 2)
     clear = world.clearance(centres[:, 0], centres[:, 1]) > radius
+    for x, y, r in keep_out:
+        clear &= np.hypot(centres[:, 0] - x, centres[:, 1] - y) > r
     return centres[clear]
 
 
@@ -299,7 +306,15 @@ def main() -> None:
     footprint = costmaps.footprint_polygon(config.robot.base_size[0], config.robot.base_size[1])
     costmap = costmaps.global_costmap(grid, config.global_costmap, float(costmaps.inscribed_radius(footprint)))
     radius = base_circumscribed_radius(config) + margin
-    candidates = free_cells(costmap, world, (world.start[0], world.start[1]), radius)
+    # The trial piles objects at the pick point and stands the bin at the drop point: a start or goal on them
+    # is no navigation problem (the trial refuses such a start), so the pile (with room for objects that
+    # roll off it) and the bin are kept out, by the base's clearance radius more.
+    scene = config.scene
+    keep_out = (
+        (float(world.pick[0]), float(world.pick[1]), radius + scene.pile_radius + PILE_SCATTER_M),
+        (float(world.drop[0]), float(world.drop[1]), radius + 0.5 * math.hypot(*scene.bin_size[:2])),
+    )
+    candidates = free_cells(costmap, world, (world.start[0], world.start[1]), radius, keep_out)
     pairs = draw_pairs(candidates, args.pairs, args.seed)
     if args.only:
         try:

@@ -186,6 +186,28 @@ def check_start_pose(spec: WorldSpec, pose: Pose2D, config: Config) -> None:
         )
 
 
+def check_start_clear_of_scene(scene: Scene, pose: Pose2D, config: Config) -> None:
+    """Refuse an explicit start pose whose base would overlap the pile's objects or the bin as they lie.
+
+    Raises:
+        InputError: naming the pose, what it overlaps and the fix.
+    """
+    half = np.array(config.robot.base_size[:2]) / 2.0
+    hit = [name for name in scene.objects if footprint_overlaps_base(pose, half, scene.footprint(name))]
+    bin_half = np.array(config.scene.bin_size[:2]) / 2.0
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float) * bin_half
+    bin_pose = scene.bin_pose
+    bin_outline = corners @ bin_pose[:2, :2].T + bin_pose[:2, 3]
+    if footprint_overlaps_base(pose, half, bin_outline):
+        hit.append("the bin")
+    if hit:
+        raise InputError(
+            f"robot start {pose}: the base would overlap {', '.join(hit)} (the pile at the pick point "
+            f"({scene.pick[0]:g}, {scene.pick[1]:g}) or the bin at the drop point ({scene.drop[0]:g}, "
+            f"{scene.drop[1]:g})); start the robot clear of them, or use the pick or drop place"
+        )
+
+
 def open_session(
     config: Config,
     seed: int,
@@ -234,6 +256,7 @@ def open_session(
             friction=config.object_friction,
         )
         if isinstance(robot_at, Pose2D):
+            check_start_clear_of_scene(scene, robot_at, config)
             start = robot_at
         else:
             start = scene.start if robot_at == "start" else approach_pose(scene, config, robot_at)

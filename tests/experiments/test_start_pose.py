@@ -54,3 +54,15 @@ def test_a_start_inside_an_obstacle_is_refused_in_one_line_and_leaves_nothing_be
     (problem,) = caught.value.problems
     assert problem.startswith(f"robot start {inside}: the base (radius 1.03 m) does not fit")
     assert not (tmp_path / "run").exists()
+
+
+def test_a_start_on_the_pile_or_the_bin_is_refused_in_one_line_and_leaves_nothing_behind(tmp_path):
+    world = load_world("dock")
+    for place, what in ((world.pick, "the pile at the pick point"), (world.drop, "the bin")):
+        start = Pose2D(float(place[0]), float(place[1]), 0.0)
+        with pytest.raises(InputError) as caught:
+            run_trial(TrialSpec("timing_demo", start=start, out=tmp_path / "run"))
+        (problem,) = caught.value.problems
+        assert problem.startswith(f"robot start {start}: the base would overlap"), problem
+        assert what in problem and "start the robot clear of them" in problem
+        assert not (tmp_path / "run").exists()
