@@ -850,9 +850,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub.add_argument(
         "--at",
-        default="start",
-        choices=("start", "pick", "drop"),
-        help="in a world: where the robot starts (default: the world's start)",
+        default="auto",
+        choices=("auto", "start", "pick", "drop"),
+        help="in a world: where the robot starts (default auto: at the pick point for a tree that uses the "
+        "robot but does not navigate, else the world's start)",
     )
     sub.add_argument("--record", metavar="FILE.gif", help="record a chase-camera GIF of the run (implies a world)")
     sub.set_defaults(func=cmd_run, uses_tree=True)

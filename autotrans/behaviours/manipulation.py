@@ -24,6 +24,13 @@ DropAt (``DropAtError``): 0 NONE; 801 INVALID_INPUT; 802 TIMEOUT; 803 BAD_POSE (
 x;y;z nor a 4x4 pose); 804 NO_IK (no tool-down hand pose over the point has an IK solution);
 805 NO_TRAJECTORY (every solution is in collision, or no collision-free motion there, up or home);
 806 GRIPPER_TIMEOUT; 807 ARM_TIMEOUT.
+
+Grasp attempts: ExecuteGrasp begins an attempt in the run's :class:`~autotrans.skills.manipulation.attempts.AttemptLog`
+(``RunResources.attempts``) when it starts, and reports the close and the lift to it; DropAt reports
+the release. Whichever node's stage point decides the attempt's class writes it to its ``attempt``
+output (an AttemptClass value such as ``success`` or ``no_grip``): ExecuteGrasp for a motion failure,
+a miss or a slip, DropAt otherwise. The log records only when the trial gave it the world's ground
+truth; the nodes' decisions never read it.
 """
 
 from __future__ import annotations
@@ -41,7 +48,9 @@ from autotrans.behaviours.long_running import Abort, LongRunningAction, long_run
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.interfaces import Grasp, PointCloud, Robot
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
+from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, AttemptRecord
 from autotrans.skills.manipulation.collision import CollisionScene
+from autotrans.skills.manipulation.drop_point import DropPoint
 from autotrans.skills.manipulation.kinematics import base_to_arm, forward, inverse_many
 from autotrans.skills.manipulation.motion import MotionOutcome, MotionPlan, load_libraries, plan_linear, plan_motion
 
@@ -104,6 +113,10 @@ class _ArmSequence(LongRunningAction):
         self._bare_scene: CollisionScene | None = None
         self._cloud_source: object = None
         self.records: list[StageRecord] = []
+        self._ended = True
+        self.attempt_message = ""
+        self._attempt: AttemptRecord | None = None  # the grasp attempt this node's stages belong to
+        self._container = "basket"
 
     # -- what subclasses give -----------------------------------------------------------------------
 
@@ -115,6 +128,8 @@ class _ArmSequence(LongRunningAction):
 
     def start(self) -> None:
         self.records = []
+        self._ended = False
+        self.attempt_message = ""
         self._steps = self.stages()
         self._index = -1
         self._waiter: Waiter | None = None
@@ -127,12 +142,15 @@ class _ArmSequence(LongRunningAction):
                     done = self._waiter()
                 except Abort as abort:
                     self._finish_record(abort.message)
+                    self._end(abort)
                     raise
                 if not done:
                     return Status.RUNNING
                 self._finish_record("done")
+                self.stage_done(self.records[-1].name)
             self._index += 1
             if self._index == len(self._steps):
+                self._end(None)
                 return Status.SUCCESS
             name, begin = self._steps[self._index]
             self.records.append(StageRecord(name, started=self.robot.clock.now()))
@@ -141,6 +159,7 @@ class _ArmSequence(LongRunningAction):
                 self._waiter = begin()
             except Abort as abort:
                 self._finish_record(abort.message)
+                self._end(abort)
                 raise
 
     def cancel(self) -> None:
@@ -149,6 +168,30 @@ class _ArmSequence(LongRunningAction):
             robot.arm.cancel()
         if self.records and self.records[-1].ended is None:
             self._finish_record("cancelled")
+        self._end(None, cancelled=True)
+
+    def _end(self, abort: Abort | None, cancelled: bool = False) -> None:
+        if not self._ended:
+            self._ended = True
+            self.sequence_ended(abort, cancelled)
+
+    # -- hooks for the attempt's stage points -----------------------------------------------------------
+
+    def stage_done(self, name: str) -> None:
+        """Called when the stage ``name`` has finished well (override)."""
+
+    def sequence_ended(self, abort: Abort | None, cancelled: bool) -> None:
+        """Called once when the sequence ends: done (``abort`` None), failed (``abort``), or ``cancelled``."""
+
+    def motion_failure(self, abort: Abort) -> bool:
+        """Whether ``abort`` is a motion failure (NO_IK or NO_TRAJECTORY), which classifies an attempt NO_TRAJECTORY."""
+        return abort.code in (self.code("NO_IK"), self.code("NO_TRAJECTORY"))
+
+    def report_class(self, attempt_class: AttemptClass | None) -> None:
+        """Write an attempt's class to the ``attempt`` output once a stage point has decided it."""
+        if attempt_class is not None:
+            self.set_output("attempt", attempt_class.value)
+            self.attempt_message = f"attempt: {attempt_class.value}"
 
     def _finish_record(self, outcome: str) -> None:
         record = self.records[-1]
@@ -178,6 +221,10 @@ class _ArmSequence(LongRunningAction):
             self._scene.set_cloud(None if cloud is None else cloud.points)
             self._cloud_source = cloud
         return self._scene, self._bare_scene
+
+    def now(self) -> float:
+        """Simulated time now."""
+        return self.robot.clock.now()
 
     def joints(self) -> np.ndarray:
         """The arm's joint positions now."""
@@ -309,13 +356,20 @@ class _ArmSequence(LongRunningAction):
     def summary_of_success(self) -> str:
         planning = sum(r.planning_time for r in self.records)
         planners = ", ".join(f"{r.name} {r.planner}" for r in self.records if r.planner)
-        return f"{len(self.records)} stages in {self.elapsed():.1f} s; planning {planning:.3f} s ({planners})"
+        attempt = f"; {self.attempt_message}" if self.attempt_message else ""
+        return f"{len(self.records)} stages in {self.elapsed():.1f} s; planning {planning:.3f} s ({planners}){attempt}"
 
 
 def _stage_ports() -> tuple[Any, ...]:
     return (
         output_port("stages", list, description="each stage: planner, planning time, duration, start, end, outcome"),
         *long_running_ports(),
+    )
+
+
+def _attempt_port() -> Any:
+    return output_port(
+        "attempt", str, description="the grasp attempt's class when this node ended it (with a ground truth)"
     )
 
 
@@ -375,14 +429,21 @@ class ExecuteGrasp(_ArmSequence):
     the cloud but for the fingers, as grasp feasibility is); the lift rises ``motion.lift_height``
     straight up, checked without the cloud (the object is in the hand). SUCCESS once lifted: whether
     the object is held is for the hand-state check to say.
+
+    It begins a grasp attempt at its start (perception time: the cloud was taken in the same tick or
+    before, and computing takes no simulated time) and reports the close and the lift to the run's
+    attempt log; ``attempt`` gets the class when the attempt ends here.
     """
 
     NODE_ID = "ExecuteGrasp"
     PORTS = (
         input_port("grasp", FeasibleGrasp, required=True, description="the grasp (SelectGrasp's), robot base frame"),
         input_port("cloud", PointCloud, description="the registered cloud to avoid (robot base frame)"),
+        input_port("source", str, default="", description="where the object lies (floor or basket), for the record"),
+        _attempt_port(),
         *_stage_ports(),
     )
+    USES = ("ground_truth",)
     ERROR_CODES = ExecuteGraspError
 
     def stages(self) -> list[tuple[str, Callable[[], Waiter]]]:
@@ -398,6 +459,9 @@ class ExecuteGrasp(_ArmSequence):
         scene, bare = self.scenes(self.get_input("cloud"))
         flanges, pregrasps = grasp_flange_poses([grasp], scene)
         lift = self.resources.config.motion.lift_height
+        log = self.resources.attempts
+        log.begin(grasp_point(grasp, self.resources.config.gripper.hand_depth), self.get_input("source"), self.now())
+        self._attempt = log.open_attempt
 
         def to_pregrasp() -> Waiter:
             # SelectGrasp's configuration when it is free at the opening the gripper has, else the nearest free one.
@@ -414,6 +478,28 @@ class ExecuteGrasp(_ArmSequence):
             ("close", lambda: self.gripper(close=True)),
             ("lift", lambda: self.move_hand(self.raised(lift), bare, "lift")),
         ]
+
+    def stage_done(self, name: str) -> None:
+        log = self.resources.attempts
+        if self._attempt is None or log.open_attempt is not self._attempt:
+            return
+        if name == "close":
+            self.report_class(log.closed(self.now()))
+        elif name == "lift":
+            self.report_class(log.lifted(self.now()))
+
+    def sequence_ended(self, abort: Abort | None, cancelled: bool) -> None:
+        attempt, self._attempt = self._attempt, None
+        if attempt is None:
+            return
+        attempt.stages.extend(asdict(r) for r in self.records)
+        log = self.resources.attempts
+        if log.open_attempt is not attempt:
+            return
+        if abort is not None and self.motion_failure(abort):
+            self.report_class(log.motion_failed(self.now(), abort.message))
+        elif abort is not None or cancelled:
+            self.report_class(log.finish(self.now(), abort.message if abort is not None else "cancelled"))
 
 
 class DropAtError(enum.IntEnum):
@@ -442,12 +528,21 @@ def drop_flanges(position: np.ndarray, palm_offset: float, yaws: int) -> np.ndar
     return flanges
 
 
+def grasp_point(grasp: Grasp, hand_depth: float) -> np.ndarray:
+    """The middle of the closing region: the hand base moved half the fingers' length along the approach."""
+    return np.asarray(grasp.position, dtype=float) + 0.5 * hand_depth * np.asarray(grasp.approach, dtype=float)
+
+
 def parse_drop_pose(value: Any) -> np.ndarray:
-    """A drop pose: ``x;y;z`` (or a 3-vector) of the hand base, or a 4x4 flange pose, robot base frame.
+    """A drop pose: ``x;y;z`` (or a 3-vector) of the hand base, a 4x4 flange pose, or a DropPoint; robot base frame.
 
     Raises:
         ValueError: for anything else.
     """
+    if isinstance(value, DropPoint):
+        if value.frame != "base":
+            raise ValueError(f"the drop point is in frame {value.frame!r}, not base")
+        value = value.position
     if isinstance(value, str):
         parts = [part.strip() for part in value.split(";")]
         if len(parts) != 3:
@@ -465,15 +560,26 @@ class DropAt(_ArmSequence):
 
     ``pose`` is the point where the hand base goes, ``x;y;z`` in the robot base frame, with the tool
     pointing straight down and the heading (one of ``motion.drop_yaw_samples``) whose collision-free IK
-    solution is nearest the arm's joints; or a 4x4 flange pose, taken as it is. The carried object is
-    not in the collision scene.
+    solution is nearest the arm's joints; or a 4x4 flange pose, taken as it is; or ComputeDropPoint's
+    point. The carried object is not in the collision scene.
+
+    When it ends, it reports the release of the open grasp attempt over ``container`` (unbound: the
+    basket when the point lies over the basket's footprint, else the bin); ``attempt`` gets the class.
     """
 
     NODE_ID = "DropAt"
     PORTS = (
-        input_port("pose", str, required=True, description="x;y;z of the hand base (tool down), or a 4x4 flange pose"),
+        input_port(
+            "pose",
+            str,
+            required=True,
+            description="x;y;z of the hand base (tool down), a 4x4 flange pose, or ComputeDropPoint's point",
+        ),
+        input_port("container", str, default="", description="basket or bin, for the record (unbound: by the pose)"),
+        _attempt_port(),
         *_stage_ports(),
     )
+    USES = ("ground_truth",)
     ERROR_CODES = DropAtError
 
     @classmethod
@@ -485,6 +591,9 @@ class DropAt(_ArmSequence):
                 parse_drop_pose(pose)
             except ValueError as error:
                 problems.append(str(error))
+        container = literals.get("container")
+        if container and container not in CONTAINERS:
+            problems.append(f"container={container!r} must be one of {', '.join(CONTAINERS)}")
         return problems
 
     def stages(self) -> list[tuple[str, Callable[[], Waiter]]]:
@@ -493,6 +602,11 @@ class DropAt(_ArmSequence):
             pose = parse_drop_pose(self.get_input("pose"))
         except ValueError as error:
             raise Abort(DropAtError.BAD_POSE, str(error)) from None
+        container = self.get_input("container") or self.container_under(pose)
+        if container not in CONTAINERS:
+            raise Abort(DropAtError.INVALID_INPUT, f"container {container!r} is not one of {', '.join(CONTAINERS)}")
+        self._container = container
+        self._attempt = self.resources.attempts.open_attempt
         _, bare = self.scenes(None)
         if pose.shape == (4, 4):
             flanges = pose[None]
@@ -513,3 +627,24 @@ class DropAt(_ArmSequence):
             ("retreat", lambda: self.move_hand(self.raised(config.motion.retreat_height), bare, "retreat")),
             ("home", lambda: self.move_to(home, bare, "home")),
         ]
+
+    def container_under(self, pose: np.ndarray) -> str:
+        """The container under ``pose`` (hand base or flange, base frame): the basket over its footprint, else bin."""
+        robot = self.resources.config.robot
+        point = pose[:3, 3] if pose.shape == (4, 4) else pose
+        offset = np.abs(point[:2] - np.asarray(robot.basket_xy, dtype=float))
+        return "basket" if bool(np.all(offset <= np.asarray(robot.basket_size[:2], dtype=float) / 2.0)) else "bin"
+
+    def sequence_ended(self, abort: Abort | None, cancelled: bool) -> None:
+        attempt, self._attempt = self._attempt, None
+        log = self.resources.attempts
+        if attempt is None or log.open_attempt is not attempt:
+            return
+        attempt.stages.extend(asdict(r) for r in self.records)
+        if abort is not None and self.motion_failure(abort):
+            self.report_class(log.motion_failed(self.now(), abort.message))
+        elif abort is not None or cancelled:
+            reason = abort.message if abort is not None else "cancelled"
+            self.report_class(log.finish(self.now(), reason, self._container))
+        else:
+            self.report_class(log.released(self._container, self.now()))

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from autotrans.config import Config
 from autotrans.interfaces import Clock, GroundTruth, Pose2D, Robot
 from autotrans.randomness import RandomStreams
+from autotrans.skills.manipulation.attempts import AttemptLog
 
 if TYPE_CHECKING:
     from autotrans.skills.navigation.executive import NavigationError, NavigationStatus, PlanReason
@@ -81,6 +82,8 @@ class RunResources:
         navigation: the navigation stack on the robot's prior map; None unless the tree navigates.
         ground_truth: the world's ground truth, for classifying attempts and metrics only (never for the
             robot's decisions); None unless the tree's nodes declare it, and in a run without a world.
+        attempts: the run's grasp attempts, kept by the arm leaves; it records only once the trial
+            attaches the ground truth to it (metrics only, as ``ground_truth``).
     """
 
     clock: Clock | None = None
@@ -89,6 +92,7 @@ class RunResources:
     robot: Robot | None = None
     navigation: Navigation | None = None
     ground_truth: GroundTruth | None = None
+    attempts: AttemptLog = field(default_factory=AttemptLog)
 
     @classmethod
     def names(cls) -> frozenset[str]:

@@ -4,7 +4,8 @@
 check every input and output path, load the tree, decide whether it needs the world, build the world
 (or a plain clock) and, for a tree that navigates, the navigation stack on the prior map
 (``navigation.map_file``, localised at the robot's start pose and updated every control period),
-run the tree, and write the run folder (``tree.dot``, ``trace.jsonl``,
+run the tree (the grasp attempts classified from the world's ground truth when the tree's nodes use it),
+and write the run folder (``tree.dot``, ``trace.jsonl``,
 ``result.json``, and the recording when asked). A :class:`TrialSpec` is a frozen, picklable value and
 the result is a pure function of it: the same spec gives the same ``result.json`` apart from the
 wall-clock fields (``wall_time_s``).
@@ -67,8 +68,10 @@ class TrialSpec:
         objects: the object set piled at the pick point; None = ``scene.object_set``.
         pick: the pick point (x, y) in world metres; None = the world's.
         drop: the drop point (x, y), where the bin stands; None = the world's.
-        start: where the robot starts: the world's ``start``, at work at the ``pick`` or ``drop`` point, or at
-            an explicit world pose (checked to leave room for the base at any heading).
+        start: where the robot starts: the world's ``start``, at work at the ``pick`` or ``drop`` point, at an
+            explicit world pose (checked to leave room for the base at any heading), or ``auto``: at the
+            pick point for a tree that uses the robot but does not navigate (it cannot get there itself),
+            else at the world's start.
         gui: open PyBullet's window.
         blackboard: root blackboard entries set before the run, as (key, text) pairs.
         time_budget_s: the simulated-time budget; None = ``run.time_budget_s``.
@@ -85,7 +88,7 @@ class TrialSpec:
     objects: str | None = None
     pick: tuple[float, float] | None = None
     drop: tuple[float, float] | None = None
-    start: str | Pose2D = "start"
+    start: str | Pose2D = "auto"
     gui: bool = False
     blackboard: tuple[tuple[str, str], ...] = ()
     time_budget_s: float | None = None
@@ -113,6 +116,9 @@ class TrialResult:
         world: the world's name and ground truth at the end (objects in the bin, basket, on the floor;
             the robot's pose and collisions); None without a world.
         recording: the GIF written, if any.
+        attempts: each grasp attempt (index, class, object, source, destination, stage times), as
+            :meth:`~autotrans.skills.manipulation.attempts.AttemptRecord.as_dict`; None when the run
+            classified none (no world, or no node that uses the ground truth).
     """
 
     spec: TrialSpec
@@ -123,6 +129,7 @@ class TrialResult:
     blackboard: dict[str, Any]
     world: dict[str, Any] | None
     recording: Path | None
+    attempts: list[dict[str, Any]] | None = None
 
     @property
     def status(self) -> str:
@@ -155,6 +162,8 @@ class TrialResult:
         }
         if self.world is not None:
             summary["world"] = self.world
+        if self.attempts is not None:
+            summary["attempts"] = self.attempts
         if self.recording is not None:
             summary["recording"] = str(self.recording)
         return summary
@@ -223,6 +232,23 @@ def check_blackboard(spec: TrialSpec, loaded: LoadedTree) -> dict[str, str]:
     if problems:
         raise InputError(problems)
     return values
+
+
+def model_defaults(loaded: LoadedTree) -> dict[str, str]:
+    """The main tree's TreeNodesModel defaults, by root key, for the entries its ports name.
+
+    A SubTree instance gets its model's defaults for the ports it leaves unmapped (the loader); a tree run
+    as the main tree gets them here, so that ``autotrans run ClearArea`` needs no ``--bb`` for ports
+    with defaults. ``--bb`` overrides them. Defaults that are references (``{key}``) are not entries.
+    """
+    model = loaded.document.subtree_models.get(loaded.tree_id)
+    if model is None:
+        return {}
+    return {
+        _root_key(name): default
+        for name, (direction, default) in model.ports.items()
+        if direction.reads and default is not None and not default.strip().startswith("{")
+    }
 
 
 def _load(spec: TrialSpec, config: Config) -> LoadedTree:
@@ -317,7 +343,7 @@ def run_trial(spec: TrialSpec, on_tick: Callable[[Runner], None] | None = None) 
     # in the same process cannot leak into its result.
     py_trees.blackboard.Blackboard.clear()
     loaded = _load(spec, config)
-    seeds = check_blackboard(spec, loaded)
+    seeds = {**model_defaults(loaded), **check_blackboard(spec, loaded)}
     prior_map = _navigation_map(config) if "navigation" in loaded.requires else None
     in_world = spec.world_asked() or bool({"robot", "navigation", "ground_truth"} & loaded.requires)
     if not in_world:
@@ -355,7 +381,7 @@ def _run_in_folder(
     try:
         try:
             if in_world:
-                session = _open_session(spec, config)
+                session = _open_session(spec, config, start_place(spec, loaded))
             runner, recorder = _make_runner(spec, config, loaded, session, trace, on_tick, prior_map)
             runner.seed_blackboard(seeds)
             run = runner.run()
@@ -385,6 +411,7 @@ def _run_in_folder(
             {} if runner is None else runner.blackboard_snapshot(),
             world,
             recording,
+            _attempts(runner, session),
         )
         with _writing(folder.path):
             folder.write_json("result.json", result.as_dict())
@@ -397,7 +424,14 @@ def _run_in_folder(
     return result
 
 
-def _open_session(spec: TrialSpec, config: Config) -> Any:
+def start_place(spec: TrialSpec, loaded: LoadedTree) -> str | Pose2D:
+    """Where the robot starts: the spec's place, with ``auto`` resolved for the tree (see :class:`TrialSpec`)."""
+    if spec.start != "auto":
+        return spec.start
+    return "pick" if "robot" in loaded.requires and "navigation" not in loaded.requires else "start"
+
+
+def _open_session(spec: TrialSpec, config: Config, robot_at: str | Pose2D) -> Any:
     from autotrans.sim.session import open_session
 
     return open_session(
@@ -408,7 +442,7 @@ def _open_session(spec: TrialSpec, config: Config) -> Any:
         spec.pick,
         spec.drop,
         gui=spec.gui or config.sim.gui,
-        robot_at=spec.start,
+        robot_at=robot_at,
     )
 
 
@@ -448,7 +482,19 @@ def _make_runner(
         trace=trace,
         on_tick=on_tick,
     )
+    truth = runner.resources.ground_truth
+    if truth is not None:
+        runner.resources.attempts.attach(truth, session.robot.base_matrix, config.attempts)
     return runner, recorder
+
+
+def _attempts(runner: Runner | None, session: Any) -> list[dict[str, Any]] | None:
+    """The run's grasp attempts (an open one classified with the world at the end); None when none were recorded."""
+    if runner is None or session is None or not runner.resources.attempts.recording:
+        return None
+    log = runner.resources.attempts
+    log.finish(session.world.clock.now(), "the run ended")
+    return [record.as_dict() for record in log.records]
 
 
 def _ground_truth(session: Any, loaded: LoadedTree) -> Any:

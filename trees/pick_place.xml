@@ -1,0 +1,65 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<root BTCPP_format="4" main_tree_to_execute="ClearArea">
+  <!-- Pick one object from {source} (floor|basket) and drop it into {destination} (basket|bin) -->
+  <BehaviorTree ID="PickOne">
+    <Sequence>
+      <!-- The arm out of the fixed cameras' view (after a failed attempt it may be over the pile). -->
+      <MoveArm goal="home"/>
+      <!-- NOTE source=basket: the fixed cameras for now. RegisterCloud source="hand_eye" (three views
+           over the basket, stitched) is being added; this branch will use it then. -->
+      <RegisterCloud cameras="left;right" cloud="{cloud}"/>
+      <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}"/>
+      <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" grasp="{grasp}"/>
+      <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
+      <CheckHandState held="{held}"/>
+      <ComputeDropPoint target="{destination}" cloud="{cloud}" pose="{drop_pose}"/>
+      <DropAt pose="{drop_pose}" container="{destination}" attempt="{attempt}"/>
+    </Sequence>
+  </BehaviorTree>
+
+  <!-- PickOne again and again until DetectGrasps finds nothing on {source}; at most {max_picks} picks, {max_failures} failed in a row -->
+  <BehaviorTree ID="ClearArea">
+    <Sequence>
+      <!-- The loop ends when the picks are done, when max_failures attempts in a row failed, or when
+           the area is empty (PickOne then fails at DetectGrasps until the retries run out). -->
+      <ForceSuccess>
+        <Repeat num_cycles="{max_picks}">
+          <RetryUntilSuccessful num_attempts="{max_failures}">
+            <SubTree ID="PickOne" name="pick" source="{source}" destination="{destination}" attempt="{attempt}"/>
+          </RetryUntilSuccessful>
+        </Repeat>
+      </ForceSuccess>
+      <!-- The verdict: SUCCESS only when nothing is left to detect. -->
+      <SubTree ID="AreaEmpty" name="empty" source="{source}"/>
+    </Sequence>
+  </BehaviorTree>
+
+  <!-- SUCCESS when DetectGrasps finds nothing on {source} (no object, no grasp) with the arm home -->
+  <BehaviorTree ID="AreaEmpty">
+    <Sequence>
+      <MoveArm goal="home"/>
+      <RegisterCloud cameras="left;right" cloud="{cloud}"/>
+      <Inverter>
+        <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}"/>
+      </Inverter>
+    </Sequence>
+  </BehaviorTree>
+
+  <TreeNodesModel>
+    <SubTree ID="PickOne">
+      <input_port name="source" default="floor">where the object lies: floor or basket</input_port>
+      <input_port name="destination" default="basket">where it goes: basket or bin</input_port>
+      <output_port name="attempt">the attempt's class (with the world's ground truth)</output_port>
+    </SubTree>
+    <SubTree ID="ClearArea">
+      <input_port name="source" default="floor">where the objects lie: floor or basket</input_port>
+      <input_port name="destination" default="basket">where they go: basket or bin</input_port>
+      <input_port name="max_picks" default="30">objects to deliver at most (attempts: at most max_picks x max_failures)</input_port>
+      <input_port name="max_failures" default="3">attempts in a row that may fail before it gives up</input_port>
+      <output_port name="attempt">the last attempt's class (with the world's ground truth)</output_port>
+    </SubTree>
+    <SubTree ID="AreaEmpty">
+      <input_port name="source" default="floor">where to look: floor or basket</input_port>
+    </SubTree>
+  </TreeNodesModel>
+</root>
