@@ -1685,6 +1685,30 @@ class MotionConfig:
 
 
 @dataclass(frozen=True)
+class PickingConfig:
+    """Executing a grasp in the pick trees, ours.
+
+    The paper's gripper (a Robotiq 2F-85) reports the end of a close itself; the simulated fingers,
+    closed on nothing, chatter against their joint limit and never come to rest, so the close is
+    also over once the opening is at the closed end of the stroke.
+    """
+
+    closed_end_width: float = param(
+        0.0005,
+        "a close is over once the opening has stayed at most this (m) for closed_end_time, ours: the fingers "
+        "have met; a bag knot's film (1-3 mm) stops them wider",
+        min=0.0,
+        max=0.085,
+    )
+    closed_end_time: float = param(
+        0.1,
+        "seconds the fingers must stay met before the close is over, ours: an object squeezed out as the fingers "
+        "meet has left them by then (the simulator's fingers count as stopped after 0.05 s at rest)",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1722,3 +1746,4 @@ class Config:
     drop_point: DropPointConfig = section(DropPointConfig)
     hand_state: HandStateConfig = section(HandStateConfig)
     motion: MotionConfig = section(MotionConfig)
+    picking: PickingConfig = section(PickingConfig)

@@ -286,7 +286,7 @@ class _ArmSequence(LongRunningAction):
         return self.follow(plan, what)
 
     def gripper(self, close: bool) -> Waiter:
-        """Open, or close with the grasp force, and wait for the fingers to stop."""
+        """Open, or close with the grasp force, and wait for the fingers to stop (or to meet: ``picking``)."""
         config = self.resources.config
         if close:
             self.robot.gripper.close(config.gripper.grasp_force)
@@ -294,8 +294,19 @@ class _ArmSequence(LongRunningAction):
             self.robot.gripper.open()
         deadline = self.robot.clock.now() + config.motion.gripper_timeout
 
+        picking = config.picking
+        met_since: list[float] = []  # when the fingers met (closing only)
+
+        def met() -> bool:
+            if not close or self.robot.gripper.width() > picking.closed_end_width:
+                met_since.clear()
+                return False
+            if not met_since:
+                met_since.append(self.robot.clock.now())
+            return self.robot.clock.now() - met_since[0] >= picking.closed_end_time - 1e-9
+
         def stopped() -> bool:
-            if self.robot.gripper.is_done():
+            if self.robot.gripper.is_done() or met():
                 return True
             if self.robot.clock.now() > deadline:
                 raise Abort(
@@ -484,7 +495,8 @@ class ExecuteGrasp(_ArmSequence):
         if self._attempt is None or log.open_attempt is not self._attempt:
             return
         if name == "close":
-            self.report_class(log.closed(self.now()))
+            met = self.robot.gripper.width() <= self.resources.config.picking.closed_end_width
+            self.report_class(log.closed(self.now(), fingers_met=met))
         elif name == "lift":
             self.report_class(log.lifted(self.now()))
 

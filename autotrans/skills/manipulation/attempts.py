@@ -261,9 +261,15 @@ class AttemptLog:
         self._open.target = attempt_target(self._snapshots, self._thresholds)
         self.records.append(self._open)
 
-    def closed(self, now: float) -> AttemptClass | None:
-        """The fingers closed: snapshot; the class when that decides it."""
-        return self._snap("close", now)
+    def closed(self, now: float, fingers_met: bool = False) -> AttemptClass | None:
+        """The fingers closed: snapshot; the class when that decides it.
+
+        Args:
+            now: simulated time.
+            fingers_met: the fingers closed fully (met): whatever touches both then touches their outsides
+                or tips, and nothing is held between them.
+        """
+        return self._snap("close", now, nothing_held=fingers_met)
 
     def lifted(self, now: float) -> AttemptClass | None:
         """The lift ended: snapshot; the class when that decides it."""
@@ -317,11 +323,13 @@ class AttemptLog:
             container = "basket" if lifted and lifted <= now_seen.in_basket else "bin"
         return self._close(classify_attempt(filled, container, False, self._thresholds), reason)
 
-    def _snap(self, moment: str, now: float) -> AttemptClass | None:
+    def _snap(self, moment: str, now: float, nothing_held: bool = False) -> AttemptClass | None:
         record, snapshots = self._open, self._snapshots
         if record is None or snapshots is None or self._truth is None:
             return None
         seen = take_snapshot(self._truth)
+        if nothing_held:
+            seen = replace(seen, held=frozenset())
         if moment == "close":
             snapshots = replace(snapshots, close=seen)
         elif moment == "lift":
