@@ -13,7 +13,7 @@
       <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
       <CheckHandState held="{held}"/>
       <ComputeDropPoint target="{destination}" cloud="{cloud}" pose="{drop_pose}"/>
-      <DropAt pose="{drop_pose}" container="{destination}" attempt="{attempt}"/>
+      <DropAt pose="{drop_pose}" cloud="{cloud}" container="{destination}" attempt="{attempt}"/>
     </Sequence>
   </BehaviorTree>
 

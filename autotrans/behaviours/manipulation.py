@@ -573,7 +573,8 @@ class DropAt(_ArmSequence):
     ``pose`` is the point where the hand base goes, ``x;y;z`` in the robot base frame, with the tool
     pointing straight down and the heading (one of ``motion.drop_yaw_samples``) whose collision-free IK
     solution is nearest the arm's joints; or a 4x4 flange pose, taken as it is; or ComputeDropPoint's
-    point. The carried object is not in the collision scene.
+    point. The motions over the point and home avoid the registered ``cloud`` when given (the bin's
+    walls); the retreat straight up is checked without it. The carried object is not in the collision scene.
 
     When it ends, it reports the release of the open grasp attempt over ``container`` (unbound: the
     basket when the point lies over the basket's footprint, else the bin); ``attempt`` gets the class.
@@ -587,6 +588,7 @@ class DropAt(_ArmSequence):
             required=True,
             description="x;y;z of the hand base (tool down), a 4x4 flange pose, or ComputeDropPoint's point",
         ),
+        input_port("cloud", PointCloud, description="the registered cloud to avoid (robot base frame)"),
         input_port("container", str, default="", description="basket or bin, for the record (unbound: by the pose)"),
         _attempt_port(),
         *_stage_ports(),
@@ -619,25 +621,25 @@ class DropAt(_ArmSequence):
             raise Abort(DropAtError.INVALID_INPUT, f"container {container!r} is not one of {', '.join(CONTAINERS)}")
         self._container = container
         self._attempt = self.resources.attempts.open_attempt
-        _, bare = self.scenes(None)
+        scene, bare = self.scenes(self.get_input("cloud"))
         if pose.shape == (4, 4):
             flanges = pose[None]
         else:
             flanges = drop_flanges(pose, config.gripper.palm_offset, config.motion.drop_yaw_samples)
 
         def over() -> Waiter:
-            candidates = self.free_solutions(flanges, bare, "over the drop point")
+            candidates = self.free_solutions(flanges, scene, "over the drop point")
             # The nearest configuration from which the hand can also rise straight up (a folded arm may
             # fold into itself on the way up); the nearest one when none can.
             goal = next((q for q in candidates[: config.motion.drop_yaw_samples] if self.can_rise(q, bare)), None)
-            return self.move_to(candidates[0] if goal is None else goal, bare, "over the drop point")
+            return self.move_to(candidates[0] if goal is None else goal, scene, "over the drop point")
 
         home = np.array(config.arm.home, dtype=float)
         return [
             ("over", over),
             ("open", lambda: self.gripper(close=False)),
             ("retreat", lambda: self.move_hand(self.raised(config.motion.retreat_height), bare, "retreat")),
-            ("home", lambda: self.move_to(home, bare, "home")),
+            ("home", lambda: self.move_to(home, scene, "home")),
         ]
 
     def container_under(self, pose: np.ndarray) -> str:

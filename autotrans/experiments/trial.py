@@ -424,6 +424,45 @@ def _run_in_folder(
     return result
 
 
+@dataclass(frozen=True)
+class SessionRun:
+    """A tree run in a world built by the caller (:func:`run_in_session`).
+
+    Attributes:
+        run: the runner's result.
+        attempts: the grasp attempts, classified (the log's records).
+        blackboard: every blackboard entry at the end, JSON-ready.
+    """
+
+    run: RunResult
+    attempts: list[Any]
+    blackboard: dict[str, Any]
+
+
+def run_in_session(session: Any, spec: TrialSpec, trace: IO[str] | None = None) -> SessionRun:
+    """Run ``spec``'s tree in ``session``, a world the caller built and arranged (objects placed by hand).
+
+    The spec's tree, tree ID, config, seed, blackboard and time budget are used; its world options are
+    not (the session is the world), and no run folder is written. Attempts are classified against the
+    session's ground truth when the tree's nodes use it.
+
+    Raises:
+        InputError: for a bad tree or blackboard value.
+    """
+    config = _checked_config(spec)
+    py_trees.blackboard.Blackboard.clear()
+    loaded = _load(spec, config)
+    seeds = {**model_defaults(loaded), **check_blackboard(spec, loaded)}
+    prior_map = _navigation_map(config) if "navigation" in loaded.requires else None
+    runner, _ = _make_runner(spec, config, loaded, session, Trace(trace), None, prior_map)
+    runner.seed_blackboard(seeds)
+    run = runner.run()
+    log = runner.resources.attempts
+    if log.recording:
+        log.finish(session.world.clock.now(), "the run ended")
+    return SessionRun(run, list(log.records), runner.blackboard_snapshot())
+
+
 def start_place(spec: TrialSpec, loaded: LoadedTree) -> str | Pose2D:
     """Where the robot starts: the spec's place, with ``auto`` resolved for the tree (see :class:`TrialSpec`)."""
     if spec.start != "auto":
