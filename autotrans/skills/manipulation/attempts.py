@@ -175,7 +175,8 @@ class AttemptRecord:
         index: 0 for the run's first attempt, then 1, 2, ...
         source: where the object was picked from (floor or basket; "" when not said).
         destination: the container it was to go into (basket or bin; None when it never got there).
-        target: the attempt's object (nearest the grasp point at perception; None when none was near).
+        target: the attempt's object: nearest the grasp point at perception, else the one object held after
+            the close; None when neither.
         grasp_position: the grasp point, world frame (m).
         times: simulated time of each snapshot taken (perception, close, lift, drop) and of the end.
         stages: the arm stages of the attempt (ExecuteGrasp's, then DropAt's), as the nodes' ``stages``.
@@ -338,6 +339,9 @@ class AttemptLog:
             snapshots = replace(snapshots, drop=seen)
         self._snapshots = snapshots
         record.times[moment] = now
+        if record.target is None and moment == "close" and len(seen.held) == 1:
+            # Gripped far from its centre (a bag by its knot): the object between the fingers.
+            [record.target] = seen.held
         if moment == "close" and snapshots.close is not None and snapshots.close.held:
             return None  # held: the lift decides (one of two objects may slip)
         # The container matters only to the last rule, which needs the drop snapshot (and so the destination).
