@@ -381,7 +381,7 @@ def _run_in_folder(
     try:
         try:
             if in_world:
-                session = _open_session(spec, config, start_place(spec, loaded))
+                session = _open_session(dataclasses.replace(spec, start=start_place(spec, loaded)), config)
             runner, recorder = _make_runner(spec, config, loaded, session, trace, on_tick, prior_map)
             runner.seed_blackboard(seeds)
             run = runner.run()
@@ -470,7 +470,7 @@ def start_place(spec: TrialSpec, loaded: LoadedTree) -> str | Pose2D:
     return "pick" if "robot" in loaded.requires and "navigation" not in loaded.requires else "start"
 
 
-def _open_session(spec: TrialSpec, config: Config, robot_at: str | Pose2D) -> Any:
+def _open_session(spec: TrialSpec, config: Config) -> Any:
     from autotrans.sim.session import open_session
 
     return open_session(
@@ -481,7 +481,7 @@ def _open_session(spec: TrialSpec, config: Config, robot_at: str | Pose2D) -> An
         spec.pick,
         spec.drop,
         gui=spec.gui or config.sim.gui,
-        robot_at=robot_at,
+        robot_at=spec.start,
     )
 
 

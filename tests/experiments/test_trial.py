@@ -167,3 +167,34 @@ def test_a_trial_in_the_dock_world_is_the_same_for_the_same_seed(tmp_path):
     a, b = (json.loads((r.folder / "result.json").read_text()) for r in (first, second))
     assert without_wall_clock(a) == without_wall_clock(b)
     assert a["blackboard"]["grasp"]["type"] == "FeasibleGrasp" and len(a["world"]["objects"]) == 4
+
+
+def test_the_main_trees_model_defaults_seed_its_entries_and_bb_overrides_them(tmp_path):
+    path = tmp_path / "m.xml"
+    path.write_text(
+        '<root BTCPP_format="4"><BehaviorTree ID="T"><Sleep msec="{wait}"/></BehaviorTree>'
+        '<TreeNodesModel><SubTree ID="T"><input_port name="wait" default="200"/>'
+        '<output_port name="done" default="{x}"/></SubTree></TreeNodesModel></root>'
+    )
+    by_default = run_trial(TrialSpec(str(path), out=tmp_path / "a"))
+    assert by_default.succeeded and by_default.run.sim_time == pytest.approx(0.2)
+    assert by_default.blackboard["wait"] == "200" and "done" not in by_default.blackboard
+    given = run_trial(TrialSpec(str(path), out=tmp_path / "b", blackboard=(("wait", "100"),)))
+    assert given.run.sim_time == pytest.approx(0.1)
+    assert "attempts" not in json.loads((tmp_path / "b" / "result.json").read_text())  # no world: none classified
+
+
+@pytest.mark.parametrize(
+    ("requires", "start", "place"),
+    [
+        ({"robot", "config"}, "auto", "pick"),  # cannot drive there itself
+        ({"robot", "navigation"}, "auto", "start"),
+        ({"clock"}, "auto", "start"),
+        ({"robot"}, "drop", "drop"),
+    ],
+)
+def test_auto_starts_a_tree_that_uses_the_robot_without_navigating_at_the_pick_point(requires, start, place):
+    from types import SimpleNamespace
+
+    loaded = SimpleNamespace(requires=requires)
+    assert trial_module.start_place(TrialSpec("t", start=start), loaded) == place  # type: ignore[arg-type]
