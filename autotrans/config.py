@@ -1685,6 +1685,73 @@ class MotionConfig:
 
 
 @dataclass(frozen=True)
+class SelectionConfig:
+    """Choosing the grasp to execute among the reachable ones (issue 9, item 2); every value is ours.
+
+    The paper ranks by R = w * h * v alone; here R orders only the good grasps (jaw support seen on both
+    jaws, detection score near the best, shaped for the object), see ``autotrans.skills.grasping.selection``.
+    The switches turn each change off, for benchmarks/bench_grasp_selection.py to measure it alone.
+    """
+
+    min_jaw_contacts: int = param(
+        1,
+        "a grasp needs at least this many viable contacts seen on each jaw (the score's viable_left and "
+        "viable_right); 0 keeps grasps with no jaw support, ours",
+        min=0,
+    )
+    score_fraction: float = param(
+        0.8,
+        "R orders only the grasps whose detection score is at least this share of the best one's (among the "
+        "reachable, supported, well-shaped ones); 0 orders every grasp by R as the paper does, ours",
+        min=0.0,
+        max=1.0,
+    )
+    pair_wrap: bool = param(
+        True,
+        "wrap the pre-grasp and grasp configurations together, so no joint turns by a full turn between them "
+        "near the +-2 pi limits (False: the grasp wrapped alone, as before issue 9)",
+    )
+    max_joint_step: float = param(
+        3.141593,
+        "an IK branch on which a joint moves more than this between pre-grasp and grasp is refused (rad), "
+        "issue 9's pi",
+        min=0.0,
+    )
+    prefer_centroid: bool = param(True, "on long objects prefer grasps near the cluster's centroid")
+    long_object_length: float = param(
+        0.7,
+        "a cluster longer than this (horizontal extent along its main axis, m) is a long object, ours: above "
+        "the largest bag (0.58 m), below the shortest long tool (1.29 m)",
+        min=0.0,
+    )
+    centroid_distance: float = param(
+        0.12,
+        "on a long object the grasp's contact centre must lie within this horizontal distance of the cluster's "
+        "centroid when any grasp does (m), ours: the tools pivoted out when held 0.4-0.8 m away (issue 9)",
+        min=0.0,
+    )
+    prefer_widest: bool = param(
+        True, "prefer grasps whose closing line passes at or below the object's widest horizontal section"
+    )
+    slice_height: float = param(
+        0.01, "horizontal slices of a cluster for finding its widest section (m), ours: ~2 depth-noise sigmas", min=1e-4
+    )
+    slice_min_points: int = param(5, "slices with fewer points are not measured, ours", min=1)
+    widest_share: float = param(
+        0.9,
+        "slices at least this share of the widest slice's width count as the widest section, ours: a "
+        "standing can is widest all the way up, an apple only near its equator",
+        min=0.0,
+        max=1.0,
+    )
+    widest_tolerance: float = param(
+        0.01,
+        "the closing line may pass this far above the widest section's top (m), ours: one slice",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1722,3 +1789,4 @@ class Config:
     drop_point: DropPointConfig = section(DropPointConfig)
     hand_state: HandStateConfig = section(HandStateConfig)
     motion: MotionConfig = section(MotionConfig)
+    selection: SelectionConfig = section(SelectionConfig)

@@ -10,7 +10,8 @@ support once its plane is removed: an empty floor or an empty basket).
 
 SelectGrasp (``SelectGraspError``): 0 NONE; 301 INVALID_INPUT (no grasps or cloud to read); 302 BAD_SUPPORT
 (``support`` is neither floor nor basket); 303 NO_CANDIDATES (the grasp list is empty); 304 NONE_REACHABLE
-(no grasp is reachable without collision).
+(no grasp is reachable without collision); 305 NO_SUPPORTED (no reachable grasp has jaw support seen on
+both jaws).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
 from autotrans.skills.grasping.rank import RankConstants
+from autotrans.skills.grasping.selection import ObjectShape, object_shape, select_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.perception.segmentation import segment_objects
 
@@ -140,14 +142,19 @@ class SelectGraspError(enum.IntEnum):
     BAD_SUPPORT = 302
     NO_CANDIDATES = 303
     NONE_REACHABLE = 304
+    NO_SUPPORTED = 305
 
 
 class SelectGrasp(ReportsErrors, Action):
-    """Keep the grasps the arm reaches without collision and choose the best by the paper's rank R = w*h*v.
+    """Keep the grasps the arm reaches without collision and choose by the paper's rank R = w*h*v among the good ones.
 
+    Good grasps (:mod:`autotrans.skills.grasping.selection`): jaw support seen on both jaws; on long
+    objects near the object's centroid and closing at or below its widest section, when any grasp is
+    (the objects are the clusters of ``cloud`` above the support); a detection score near the best.
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
-    trajectory", error code NONE_REACHABLE, 304); the message says how many grasps were tried.
-    With a robot, the arm's current joint positions choose between equally good IK solutions.
+    trajectory", error code NONE_REACHABLE, 304) or none reachable has jaw support (NO_SUPPORTED,
+    305); the message says how many grasps were tried. With a robot, the arm's current joint
+    positions choose between equally good IK solutions.
     """
 
     NODE_ID = "SelectGrasp"
@@ -163,7 +170,7 @@ class SelectGrasp(ReportsErrors, Action):
         ),
         *error_ports(),
     )
-    REQUIRES = ("config",)
+    REQUIRES = ("config", "random")
     USES = ("robot",)
     ERROR_CODES = SelectGraspError
 
@@ -198,24 +205,55 @@ class SelectGrasp(ReportsErrors, Action):
         reference = None
         if self.resources.robot is not None:
             reference = np.asarray(self.resources.robot.arm.joint_state().positions, dtype=float)
-        chosen = feasible_grasps(
-            grasps, self._scene, support_height(config, support), RankConstants.from_config(config), reference
+        selection = config.selection
+        height = support_height(config, support)
+        reachable = feasible_grasps(
+            grasps,
+            self._scene,
+            height,
+            RankConstants.from_config(config),
+            reference,
+            pair_wrap=selection.pair_wrap,
+            max_joint_step=selection.max_joint_step,
         )
+        shapes = self._object_shapes(cloud, height) if reachable else []
+        chosen = select_grasps(
+            reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold
+        ).ordered
         elapsed = time.perf_counter() - started
-        if not chosen:
+        if not reachable:
             status = self.fail(
                 SelectGraspError.NONE_REACHABLE, f"none of {len(grasps)} grasps is reachable without collision"
             )
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status
+        if not chosen:
+            status = self.fail(
+                SelectGraspError.NO_SUPPORTED,
+                f"none of the {len(reachable)} reachable grasps (of {len(grasps)}) has "
+                f"{selection.min_jaw_contacts} viable contact(s) seen on each jaw",
+            )
+            self.feedback_message += f" ({elapsed:.3f} s)"
+            return status
         best = chosen[0]
         self.set_output("grasp", best)
-        self._chosen = describe_choice(best, grasps, len(chosen))
+        self._chosen = describe_choice(best, grasps, len(reachable))
         self.feedback_message = (
-            f"{len(chosen)} of {len(grasps)} grasps reachable; best R = {best.rank:.4f} "
-            f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}) in {elapsed:.3f} s"
+            f"{len(reachable)} of {len(grasps)} grasps reachable, {len(chosen)} good; best R = {best.rank:.4f} "
+            f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}, score {best.grasp.score:.3f}) in {elapsed:.3f} s"
         )
         return self.succeed()
+
+    def _object_shapes(self, cloud: PointCloud | None, height: float) -> list[ObjectShape]:
+        """The object clusters of ``cloud`` above the support, when a shape preference is on."""
+        config = self.resources.config
+        if cloud is None or len(cloud) == 0 or not (config.selection.prefer_centroid or config.selection.prefer_widest):
+            return []
+        segmentation = segment_objects(cloud, config.segmentation, self.resources.random("segmentation"), height)
+        return [
+            object_shape(segmentation.cluster(index).points, config.selection)
+            for index in range(segmentation.cluster_count)
+        ]
 
     def summary(self) -> str:
         return self._chosen if self.error_code == SelectGraspError.NONE else ""

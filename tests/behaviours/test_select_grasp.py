@@ -14,13 +14,19 @@ from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard,
 CONFIG = Config()
 
 
-def grasp_at(position, approach=(0.0, 0.0, -1.0), closing=(0.0, 1.0, 0.0), width=0.06) -> Grasp:
+def grasp_at(
+    position, approach=(0.0, 0.0, -1.0), closing=(0.0, 1.0, 0.0), width=0.06, score=0.5, contacts=(3, 3)
+) -> Grasp:
     a = np.asarray(approach, dtype=float) / np.linalg.norm(approach)
     c = np.asarray(closing, dtype=float)
     c = c - a * (c @ a)
     c /= np.linalg.norm(c)
     return Grasp(
-        position=np.asarray(position, dtype=float), rotation=np.column_stack([a, c, np.cross(a, c)]), width=width
+        position=np.asarray(position, dtype=float),
+        rotation=np.column_stack([a, c, np.cross(a, c)]),
+        width=width,
+        score=score,
+        parts={"viable_left": float(contacts[0]), "viable_right": float(contacts[1])},
     )
 
 

@@ -7,17 +7,24 @@ arm's mount), and a collision check of arm + gripper, the gripper open at the gr
 both the grasp and the pre-grasp configurations are within the joint limits and collision-free.
 Of the feasible branches the one whose pre-grasp configuration is closest (Euclidean, in joint
 space) to the reference configuration is kept: the current joint state when given, else the home
-pose. The grasp configuration is wrapped nearest to its pre-grasp, so the approach never turns a
-joint by a full turn.
+pose.
+
+The two configurations are wrapped together (``pair_configurations``): each joint of the grasp takes
+the value nearest its pre-grasp, and where that leaves the +-2 pi limits both move a full turn the
+other way, so the approach never turns a joint by a full turn (wrapping the grasp alone within the
+limits did, for a pre-grasp near a limit). A branch on which some joint still moves more than
+``max_joint_step`` between the two is refused.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from autotrans.config import ArmConfig
 from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.rank import RankConstants, rank_terms
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -70,12 +77,40 @@ def grasp_flange_poses(grasps: Sequence[Grasp], scene: CollisionScene) -> tuple[
     return flanges, back_off(flanges, scene.feasibility.pregrasp_distance)
 
 
+def pair_configurations(
+    q_pregrasp: np.ndarray, q_grasp: np.ndarray, arm: ArmConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Wrap pre-grasp and grasp configurations together: each grasp joint nearest its pre-grasp, both within limits.
+
+    Args:
+        q_pregrasp: (..., 6) pre-grasp joint positions (rad), within the limits.
+        q_grasp: (..., 6) grasp joint positions of the same branches (rad), any wrapping.
+        arm: the joint limits.
+
+    Returns:
+        ``(q_pregrasp, q_grasp, ok)``: the pair with every grasp joint within pi of its pre-grasp (a joint
+        whose grasp value would leave the limits has both values moved a full turn the other way), and a
+        mask (...) that is False where that puts some value outside the limits. NaN rows stay NaN.
+    """
+    lo, hi = np.asarray(arm.joint_min) - 1e-9, np.asarray(arm.joint_max) + 1e-9
+    pre = np.array(q_pregrasp, dtype=float)
+    grasp = pre + np.mod(np.asarray(q_grasp, dtype=float) - pre + math.pi, 2.0 * math.pi) - math.pi
+    shift = np.where(grasp > hi, -2.0 * math.pi, np.where(grasp < lo, 2.0 * math.pi, 0.0))
+    pre += shift
+    grasp += shift
+    with np.errstate(invalid="ignore"):
+        ok = ((pre >= lo) & (pre <= hi) & (grasp >= lo) & (grasp <= hi)).all(axis=-1)
+    return pre, grasp, ok
+
+
 def feasible_grasps(
     grasps: Sequence[Grasp],
     scene: CollisionScene,
     support_height: float,
     rank: RankConstants,
     q_reference: np.ndarray | None = None,
+    pair_wrap: bool = True,
+    max_joint_step: float = math.pi,
 ) -> list[FeasibleGrasp]:
     """The grasps that have a collision-free IK solution at grasp and pre-grasp, ranked best first.
 
@@ -86,6 +121,10 @@ def feasible_grasps(
         support_height: h_min for the rank (m): the floor or the basket bottom.
         rank: the rank's constants (``RankConstants.from_config(config)``).
         q_reference: the arm's current joint positions (6,); the home pose when None.
+        pair_wrap: wrap the two configurations together (:func:`pair_configurations`); False wraps the
+            grasp alone within the limits (the behaviour before issue 9, for the selection benchmark).
+        max_joint_step: branches on which a joint moves more than this between pre-grasp and grasp are
+            refused (rad).
 
     Returns:
         One record per feasible grasp, sorted by descending rank (ties keep the input order).
@@ -101,6 +140,11 @@ def feasible_grasps(
     q_ref_grasp = np.where(ok_pre[..., None], q_pre, reference)
     q_grasp, ok_grasp = inverse_many(to_arm @ flanges, arm, q6_hint=q6, q_ref=q_ref_grasp)
     both = ok_pre & ok_grasp
+    if pair_wrap:
+        q_pre, q_grasp, paired = pair_configurations(q_pre, q_grasp, arm)
+        both &= paired
+    with np.errstate(invalid="ignore"):
+        both &= np.max(np.abs(q_grasp - q_pre), axis=-1) <= max_joint_step
     distance = np.where(both, np.linalg.norm(np.nan_to_num(q_pre) - reference, axis=-1), np.inf)
     order = np.argsort(distance, axis=1, kind="stable")
     margin = scene.feasibility.width_margin

@@ -1,0 +1,222 @@
+"""Choosing the grasp to execute: the paper's rank R = w * h * v applied among good grasps, not over them.
+
+The paper orders every reachable grasp by R alone, so a grasp far down the detector's list (37th of
+50, with no jaw support seen) could be chosen, and R knows nothing of the object (issue 9). Here,
+of the reachable grasps (:mod:`autotrans.skills.grasping.feasibility`):
+
+1. jaw support: grasps with fewer than ``min_jaw_contacts`` viable contacts seen on either jaw (the
+   score's ``viable_left`` and ``viable_right`` parts) are refused;
+2. object shape, per grasp, from the object cluster its closing region holds most points of:
+
+   - a long object (horizontal extent above ``long_object_length``) is held near its centroid: objects
+     have no spinning friction, so a tool gripped far from its centre of mass pivots out;
+   - the closing line (the height of the contacts the jaws meet first) passes at or below the top of
+     the object's widest horizontal section: a cap above a fruit's equator is squeezed out of the
+     fingers;
+
+   these are preferences: when no grasp meets them, the grasps are kept as they are;
+3. quality: only grasps whose detection score is at least ``score_fraction`` of the best remaining
+   one's are kept, and R orders those (ties keep the detector's order).
+
+Each step can be turned off in :class:`~autotrans.config.SelectionConfig`, so that
+``benchmarks/bench_grasp_selection.py`` measures it alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from autotrans.config import GripperConfig, SelectionConfig
+from autotrans.interfaces import Grasp
+from autotrans.skills.grasping.feasibility import FeasibleGrasp
+
+
+@dataclass(frozen=True)
+class ObjectShape:
+    """What the selection needs to know of one object cluster (robot base frame, z up).
+
+    Attributes:
+        points: (N, 3) the cluster's points.
+        centroid: (3,) their mean.
+        length: extent along the main horizontal axis of the points (m).
+        widest_top: height of the highest horizontal slice at least ``widest_share`` as wide as the widest (m).
+    """
+
+    points: np.ndarray
+    centroid: np.ndarray
+    length: float
+    widest_top: float
+
+
+def horizontal_extent(points: np.ndarray) -> float:
+    """Extent of ``points`` (N, 3) along the main axis of their horizontal spread (m)."""
+    xy = np.asarray(points, dtype=float)[:, :2]
+    if len(xy) < 2:
+        return 0.0
+    centred = xy - xy.mean(axis=0)
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    along = centred @ vt[0]
+    return float(along.max() - along.min())
+
+
+def object_shape(points: np.ndarray, config: SelectionConfig) -> ObjectShape:
+    """The shape of one cluster: centroid, length and the top of its widest horizontal section.
+
+    Args:
+        points: (N, 3) the cluster's points, z up.
+        config: slice height, fewest points per slice, share of the widest width.
+
+    Returns:
+        The shape; with no slice measured, ``widest_top`` is the cluster's top.
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    z = points[:, 2]
+    bottom = float(z.min())
+    slice_of = np.floor((z - bottom) / config.slice_height).astype(np.int64)
+    heights, widths = [], []
+    for index in np.unique(slice_of):
+        members = points[slice_of == index]
+        if len(members) < config.slice_min_points:
+            continue
+        heights.append(bottom + (index + 1) * config.slice_height)
+        widths.append(horizontal_extent(members))
+    if widths:
+        wide = np.asarray(widths) >= config.widest_share * max(widths)
+        widest_top = float(np.asarray(heights)[wide].max())
+    else:
+        widest_top = float(z.max())
+    return ObjectShape(points, points.mean(axis=0), horizontal_extent(points), min(widest_top, float(z.max())))
+
+
+@dataclass(frozen=True)
+class GraspOnObject:
+    """Where a grasp meets its object.
+
+    Attributes:
+        cluster: index of the object (-1 when its closing region holds no cluster point).
+        contact_centre: (3,) mean of the contacts the jaws meet first (robot base frame); NaN without a cluster.
+        closing_height: the closing line's height: the contacts' mean z (m); NaN without a cluster.
+    """
+
+    cluster: int
+    contact_centre: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    closing_height: float = float("nan")
+
+
+def grasp_on_object(
+    grasp: Grasp, shapes: Sequence[ObjectShape], gripper: GripperConfig, extremal_threshold: float
+) -> GraspOnObject:
+    """The object a grasp closes on and the contacts its jaws meet first.
+
+    The closing region is the hand's: between palm and fingertips along the approach, between the open
+    fingers, across the pads' width. The object is the cluster with most points in it; the contacts are
+    its points there within ``extremal_threshold`` of the outermost on either side (the jaws stop on them).
+
+    Args:
+        grasp: the grasp, in the clusters' frame.
+        shapes: the object clusters.
+        gripper: the hand geometry.
+        extremal_threshold: contact depth (m), the score's ``grasping.extremal_threshold``.
+
+    Returns:
+        The object and contacts, cluster -1 when no cluster point lies in the closing region.
+    """
+    best, best_count, best_local = -1, 0, np.zeros((0, 3))
+    best_points = np.zeros((0, 3))
+    for index, shape in enumerate(shapes):
+        local = (shape.points - grasp.position) @ grasp.rotation
+        inside = (
+            (local[:, 0] >= 0.0)
+            & (local[:, 0] <= gripper.hand_depth)
+            & (np.abs(local[:, 1]) <= 0.5 * gripper.max_width)
+            & (np.abs(local[:, 2]) <= 0.5 * gripper.hand_height)
+        )
+        count = int(np.count_nonzero(inside))
+        if count > best_count:
+            best, best_count, best_local, best_points = index, count, local[inside], shape.points[inside]
+    if best < 0:
+        return GraspOnObject(-1)
+    y = best_local[:, 1]
+    contacts = (y <= y.min() + extremal_threshold) | (y >= y.max() - extremal_threshold)
+    centre = best_points[contacts].mean(axis=0)
+    return GraspOnObject(best, centre, float(centre[2]))
+
+
+def has_jaw_support(grasp: Grasp, min_contacts: int) -> bool:
+    """Whether both jaws have at least ``min_contacts`` viable contacts seen (the score's parts; 0: always)."""
+    if min_contacts <= 0:
+        return True
+    left = grasp.parts.get("viable_left", 0.0)
+    right = grasp.parts.get("viable_right", 0.0)
+    return min(left, right) >= min_contacts
+
+
+def shape_preferred(on_object: GraspOnObject, shapes: Sequence[ObjectShape], config: SelectionConfig) -> bool:
+    """Whether a grasp meets the shape preferences of its object (True when it meets no known object)."""
+    if on_object.cluster < 0:
+        return True
+    shape = shapes[on_object.cluster]
+    if config.prefer_centroid and shape.length > config.long_object_length:
+        offset = float(np.linalg.norm(on_object.contact_centre[:2] - shape.centroid[:2]))
+        if offset > config.centroid_distance:
+            return False
+    if config.prefer_widest and on_object.closing_height > shape.widest_top + config.widest_tolerance:
+        return False
+    return True
+
+
+@dataclass(frozen=True)
+class Selection:
+    """The grasps in the order they are worth trying, and how many each step kept.
+
+    Attributes:
+        ordered: the kept grasps, best first.
+        counts: reachable, with jaw support, shape-preferred, within the score fraction.
+    """
+
+    ordered: list[FeasibleGrasp]
+    counts: dict[str, int]
+
+
+def select_grasps(
+    reachable: Sequence[FeasibleGrasp],
+    shapes: Sequence[ObjectShape],
+    config: SelectionConfig,
+    gripper: GripperConfig,
+    extremal_threshold: float,
+) -> Selection:
+    """Order reachable grasps: jaw support required, shape preferred, R among those near the best score.
+
+    Args:
+        reachable: the reachable grasps (robot base frame), in the detector's order or any.
+        shapes: the object clusters of the cloud the grasps were found on (:func:`object_shape`).
+        config: the selection's switches and thresholds.
+        gripper: the hand geometry (the closing region).
+        extremal_threshold: contact depth (m), ``grasping.extremal_threshold``.
+
+    Returns:
+        The kept grasps, best first, and the counts at each step.
+    """
+    supported = [g for g in reachable if has_jaw_support(g.grasp, config.min_jaw_contacts)]
+    preferred = [
+        g
+        for g in supported
+        if shape_preferred(grasp_on_object(g.grasp, shapes, gripper, extremal_threshold), shapes, config)
+    ]
+    pool = preferred if preferred else supported
+    if pool and config.score_fraction > 0.0:
+        best_score = max(g.grasp.score for g in pool)
+        good = [g for g in pool if g.grasp.score >= config.score_fraction * best_score]
+    else:
+        good = list(pool)
+    ordered = sorted(good, key=lambda g: -g.rank)
+    counts = {
+        "reachable": len(reachable),
+        "supported": len(supported),
+        "preferred": len(preferred),
+        "good": len(good),
+    }
+    return Selection(ordered, counts)
