@@ -1695,10 +1695,11 @@ class SelectionConfig:
 
     min_jaw_contacts: int = param(
         1,
-        "a grasp needs at least this many viable contacts seen on each jaw (the score's viable_left and "
+        "a grasp needs at least this many viable contacts seen on a jaw (the score's viable_left and "
         "viable_right); 0 keeps grasps with no jaw support, ours",
         min=0,
     )
+    prefer_both_jaws: bool = param(True, "prefer grasps with min_jaw_contacts seen on each jaw, when any has")
     score_fraction: float = param(
         0.8,
         "R orders only the grasps whose detection score is at least this share of the best one's (among the "
@@ -1732,6 +1733,12 @@ class SelectionConfig:
     )
     prefer_widest: bool = param(
         True, "prefer grasps whose closing line passes at or below the object's widest horizontal section"
+    )
+    round_object_size: float = param(
+        0.15,
+        "the widest-section preference applies to clusters no longer than this (m), ours: fruit is 0.07-0.08 m; "
+        "bags (0.26 m and more) are held by their knots, above their widest section",
+        min=0.0,
     )
     slice_height: float = param(
         0.01, "horizontal slices of a cluster for finding its widest section (m), ours: ~2 depth-noise sigmas", min=1e-4

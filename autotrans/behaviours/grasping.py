@@ -10,8 +10,7 @@ support once its plane is removed: an empty floor or an empty basket).
 
 SelectGrasp (``SelectGraspError``): 0 NONE; 301 INVALID_INPUT (no grasps or cloud to read); 302 BAD_SUPPORT
 (``support`` is neither floor nor basket); 303 NO_CANDIDATES (the grasp list is empty); 304 NONE_REACHABLE
-(no grasp is reachable without collision); 305 NO_SUPPORTED (no reachable grasp has jaw support seen on
-both jaws).
+(no grasp is reachable without collision); 305 NO_SUPPORTED (no reachable grasp has jaw support seen).
 """
 
 from __future__ import annotations
@@ -231,7 +230,7 @@ class SelectGrasp(ReportsErrors, Action):
             status = self.fail(
                 SelectGraspError.NO_SUPPORTED,
                 f"none of the {len(reachable)} reachable grasps (of {len(grasps)}) has "
-                f"{selection.min_jaw_contacts} viable contact(s) seen on each jaw",
+                f"{selection.min_jaw_contacts} viable contact(s) seen on a jaw",
             )
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status

@@ -4,15 +4,18 @@ The paper orders every reachable grasp by R alone, so a grasp far down the detec
 50, with no jaw support seen) could be chosen, and R knows nothing of the object (issue 9). Here,
 of the reachable grasps (:mod:`autotrans.skills.grasping.feasibility`):
 
-1. jaw support: grasps with fewer than ``min_jaw_contacts`` viable contacts seen on either jaw (the
-   score's ``viable_left`` and ``viable_right`` parts) are refused;
+1. jaw support: grasps with fewer than ``min_jaw_contacts`` viable contacts seen on both jaws (the
+   score's ``viable_left`` and ``viable_right`` parts) are refused, and those with that many on each
+   jaw preferred (a single view rarely sees both contacts: requiring both refused every grasp on
+   most tool and bag scenes in benchmarks/bench_grasp_selection.py);
 2. object shape, per grasp, from the object cluster its closing region holds most points of:
 
    - a long object (horizontal extent above ``long_object_length``) is held near its centroid: objects
      have no spinning friction, so a tool gripped far from its centre of mass pivots out;
-   - the closing line (the height of the contacts the jaws meet first) passes at or below the top of
-     the object's widest horizontal section: a cap above a fruit's equator is squeezed out of the
-     fingers;
+   - on a small object (no longer than ``round_object_size``), the closing line (the height of the
+     contacts the jaws meet first) passes at or below the top of the object's widest horizontal
+     section: a cap above a fruit's equator is squeezed out of the fingers (a bag, wider low down,
+     is held by its knot);
 
    these are preferences: when no grasp meets them, the grasps are kept as they are;
 3. quality: only grasps whose detection score is at least ``score_fraction`` of the best remaining
@@ -145,13 +148,16 @@ def grasp_on_object(
     return GraspOnObject(best, centre, float(centre[2]))
 
 
-def has_jaw_support(grasp: Grasp, min_contacts: int) -> bool:
-    """Whether both jaws have at least ``min_contacts`` viable contacts seen (the score's parts; 0: always)."""
+def has_jaw_support(grasp: Grasp, min_contacts: int, both: bool = False) -> bool:
+    """Whether a jaw (``both``: each jaw) has at least ``min_contacts`` viable contacts seen (the score's parts).
+
+    With ``min_contacts`` 0 every grasp has support.
+    """
     if min_contacts <= 0:
         return True
     left = grasp.parts.get("viable_left", 0.0)
     right = grasp.parts.get("viable_right", 0.0)
-    return min(left, right) >= min_contacts
+    return (min(left, right) if both else max(left, right)) >= min_contacts
 
 
 def shape_preferred(on_object: GraspOnObject, shapes: Sequence[ObjectShape], config: SelectionConfig) -> bool:
@@ -163,7 +169,11 @@ def shape_preferred(on_object: GraspOnObject, shapes: Sequence[ObjectShape], con
         offset = float(np.linalg.norm(on_object.contact_centre[:2] - shape.centroid[:2]))
         if offset > config.centroid_distance:
             return False
-    if config.prefer_widest and on_object.closing_height > shape.widest_top + config.widest_tolerance:
+    if (
+        config.prefer_widest
+        and shape.length <= config.round_object_size
+        and on_object.closing_height > shape.widest_top + config.widest_tolerance
+    ):
         return False
     return True
 
@@ -174,7 +184,8 @@ class Selection:
 
     Attributes:
         ordered: the kept grasps, best first.
-        counts: reachable, with jaw support, shape-preferred, within the score fraction.
+        counts: reachable, with jaw support (on both jaws when preferred and any is), shape-preferred,
+            within the score fraction.
     """
 
     ordered: list[FeasibleGrasp]
@@ -201,6 +212,9 @@ def select_grasps(
         The kept grasps, best first, and the counts at each step.
     """
     supported = [g for g in reachable if has_jaw_support(g.grasp, config.min_jaw_contacts)]
+    both_jaws = [g for g in supported if has_jaw_support(g.grasp, config.min_jaw_contacts, both=True)]
+    if config.prefer_both_jaws and both_jaws:
+        supported = both_jaws
     preferred = [
         g
         for g in supported
