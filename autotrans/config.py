@@ -1714,8 +1714,7 @@ class SelectionConfig:
     )
     max_joint_step: float = param(
         3.141593,
-        "an IK branch on which a joint moves more than this between pre-grasp and grasp is refused (rad), "
-        "issue 9's pi",
+        "an IK branch on which a joint moves more than this between pre-grasp and grasp is refused (rad), issue 9's pi",
         min=0.0,
     )
     prefer_centroid: bool = param(True, "on long objects prefer grasps near the cluster's centroid")
@@ -1745,15 +1744,15 @@ class SelectionConfig:
     )
     slice_min_points: int = param(5, "slices with fewer points are not measured, ours", min=1)
     widest_share: float = param(
-        0.9,
+        0.97,
         "slices at least this share of the widest slice's width count as the widest section, ours: a "
-        "standing can is widest all the way up, an apple only near its equator",
+        "standing can is widest all the way up, a sphere only within a quarter radius of its equator",
         min=0.0,
         max=1.0,
     )
     widest_tolerance: float = param(
-        0.01,
-        "the closing line may pass this far above the widest section's top (m), ours: one slice",
+        0.005,
+        "the closing line may pass this far above the widest section's top (m), ours: half a slice",
         min=0.0,
     )
 

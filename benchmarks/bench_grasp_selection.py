@@ -97,7 +97,12 @@ def selection_order(grasps: list[Grasp], cloud: PointCloud, config: Config, seed
     )
     segmentation = segment_objects(cloud, config.segmentation, RandomStreams(seed)("segmentation"), height)
     shapes = [object_shape(segmentation.cluster(i).points, config.selection) for i in range(segmentation.cluster_count)]
-    kept = [g.grasp for g in select_grasps(reachable, shapes, config.selection, config.gripper, config.grasping.extremal_threshold).ordered]
+    kept = [
+        g.grasp
+        for g in select_grasps(
+            reachable, shapes, config.selection, config.gripper, config.grasping.extremal_threshold
+        ).ordered
+    ]
     kept_ids = {id(g) for g in kept}
     return kept + [g for g in grasps if id(g) not in kept_ids]
 
@@ -132,9 +137,7 @@ def run_scene(object_set: str, seed: int, change: str) -> dict[str, Any]:
             "status": result.status,
             "success": bool(lifted),
             "lifted": lifted,
-            "error": next(
-                ({k: e.get(k) for k in ("node", "error_code", "error_msg")} for e in result.errors), None
-            ),
+            "error": next(({k: e.get(k) for k in ("node", "error_code", "error_msg")} for e in result.errors), None),
             "sim_time_s": round(result.sim_time, 2),
             "wall_time_s": round(time.perf_counter() - begin, 2),
             "ap": None,

@@ -86,3 +86,15 @@ def test_missing_grasps_entry_fails_with_the_reason():
     node = make_node("SelectGrasp", ports={"grasps": "{grasps}", "grasp": "{g}"}, resources={"config": CONFIG})
     assert tick(node) == F
     assert "reads {grasps}, which nothing has written yet" in node.feedback_message
+
+
+def test_fails_when_no_reachable_grasp_has_jaw_support():
+    seed_blackboard({"grasps": [grasp_at((1.1, 0.0, 0.07), contacts=(0, 0))], "cloud": floor_cloud()})
+    node = make_node(
+        "SelectGrasp",
+        ports={"grasps": "{grasps}", "cloud": "{cloud}", "grasp": "{grasp}", "error_code": "{code}"},
+        resources={"config": CONFIG},
+    )
+    assert tick(node) == F
+    assert read_blackboard("code") == 305
+    assert "none of the 1 reachable grasps (of 1) has 1 viable contact(s) seen on a jaw" in node.feedback_message

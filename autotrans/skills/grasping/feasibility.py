@@ -18,8 +18,8 @@ limits did, for a pre-grasp near a limit). A branch on which some joint still mo
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
