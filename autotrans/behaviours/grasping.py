@@ -169,7 +169,7 @@ class SelectGrasp(ReportsErrors, Action):
         ),
         *error_ports(),
     )
-    REQUIRES = ("config", "random")
+    REQUIRES = ("config",)
     USES = ("robot",)
     ERROR_CODES = SelectGraspError
 

@@ -151,9 +151,10 @@ def grasp_on_object(
 def has_jaw_support(grasp: Grasp, min_contacts: int, both: bool = False) -> bool:
     """Whether a jaw (``both``: each jaw) has at least ``min_contacts`` viable contacts seen (the score's parts).
 
-    With ``min_contacts`` 0 every grasp has support.
+    With ``min_contacts`` 0 every grasp has support, and so has a grasp without those parts (one not scored
+    by the detector, e.g. written by hand: its support is unknown, not absent).
     """
-    if min_contacts <= 0:
+    if min_contacts <= 0 or not {"viable_left", "viable_right"} & set(grasp.parts):
         return True
     left = grasp.parts.get("viable_left", 0.0)
     right = grasp.parts.get("viable_right", 0.0)

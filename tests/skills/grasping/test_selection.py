@@ -120,3 +120,7 @@ def test_pre_grasp_and_grasp_are_wrapped_together_near_the_limits():
     # Away from the limits nothing moves.
     same_pre, same_grasp, ok = pair_configurations(np.zeros(6), np.full(6, 0.3), arm)
     assert ok and np.allclose(same_pre, 0.0) and np.allclose(same_grasp, 0.3)
+
+
+def test_a_grasp_without_score_parts_has_unknown_support_and_is_kept():
+    assert has_jaw_support(Grasp(np.zeros(3), DOWN.copy(), 0.05), 1)
