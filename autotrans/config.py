@@ -465,6 +465,23 @@ class RegistrationConfig:
         "picking area, upper corner in the base frame (m): beyond the arm's reach on the floor "
         "(about 1.9 m ahead), up to 1 m high",
     )
+    hand_eye_camera: str = param("hand", "the hand-eye camera's name on the robot (autotrans.sim.sensors), issue 9")
+    hand_eye_views_basket: tuple[float, float, float, float, float, float, float, float, float] = param(
+        (-0.18, -0.12, 1.38, -0.18, 0.12, 1.38, -0.05, 0.0, 1.43),
+        "hand-eye registration over the basket: the hand base's three positions x, y, z one after the other "
+        "(base frame, m), tool straight down, "
+        "ours: 0.55-0.6 m over the basket's bottom (beyond the D415's Min-Z), spread across it; three as in "
+        "the paper",
+    )
+    hand_eye_views_floor: tuple[float, float, float, float, float, float, float, float, float] = param(
+        (1.25, -0.15, 0.75, 1.25, 0.15, 0.75, 1.45, 0.0, 0.75),
+        "hand-eye registration over the pile on the floor: the hand base's three positions x, y, z one after "
+        "the other (base frame, m), tool "
+        "straight down, ours: 0.75 m over the fixed cameras' target, spread across the pile",
+    )
+    basket_area_height: float = param(
+        0.6, "the basket's registration area reaches this high over its bottom (m), ours", min=0.01
+    )
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from robot_fakes import FakeCamera, FakeRobot
+from robot_fakes import FakeArm, FakeCamera, FakeGripper, FakeRobot
 
 from autotrans.config import Config
 from autotrans.engine.loader import load
@@ -74,3 +74,92 @@ def test_removes_the_robot_s_own_points_at_the_arm_s_joint_state():
     robot.arm.positions = q
     node = make_node("RegisterCloud", ports={"cloud": "{cloud}"}, resources={"robot": robot, "config": CONFIG})
     assert tick(node) == F and "but the robot's own 1" in node.feedback_message
+
+
+# -- hand_eye: the arm moves to three view poses, the hand camera is stitched -----------------------------
+
+
+def hand_eye_robot(points_for_view):
+    """A fake robot whose hand camera returns ``points_for_view(joints)`` at the arm's joints when captured."""
+    from types import SimpleNamespace
+
+    from autotrans.testing import FakeClock
+
+    arm = FakeArm(steps=2)
+    hand = FakeCamera("hand", viewpoint=(0.0, 0.0, 1.5), make=lambda: points_for_view(arm.positions))
+    clock = FakeClock()
+    robot = SimpleNamespace(clock=clock, arm=arm, gripper=FakeGripper(), cameras={"hand": hand})
+    return robot, clock
+
+
+def run_until_done(node, clock, limit: int = 100):
+    from autotrans.testing import R
+
+    status = tick(node)
+    for _ in range(limit):
+        if status != R:
+            break
+        clock.advance(0.1)
+        status = tick(node)
+    return status
+
+
+BASKET_BOTTOM = CONFIG.robot.base_size[2]
+
+
+def test_hand_eye_moves_to_three_view_poses_and_stitches_their_views_over_the_basket():
+    views = iter(range(3))
+
+    def apple_seen(_joints):
+        index = next(views)
+        # Each view sees a different part of the apple in the basket, and one point outside the basket.
+        return np.array([[-0.18 + 0.01 * index, 0.0, BASKET_BOTTOM + 0.04], [1.5, 0.0, 0.0]])
+
+    robot, clock = hand_eye_robot(apple_seen)
+    node = make_node(
+        "RegisterCloud",
+        ports={"source": "hand_eye", "over": "basket", "cloud": "{cloud}", "registration": "{reg}", "stages": "{st}"},
+        resources={"robot": robot, "config": CONFIG, "clock": clock},
+    )
+    assert run_until_done(node, clock) == S, node.feedback_message
+    cloud = read_blackboard("cloud")
+    np.testing.assert_allclose(cloud.points[:, 0], [-0.18, -0.17, -0.16])  # the basket's points of all three views
+    assert len(robot.arm.followed) == 3 and robot.cameras["hand"].captures == 3
+    # Each view was captured where the arm stopped: a tool-down hand pose at its configured position.
+    from autotrans.skills.manipulation.hand_state import flange_pose
+
+    reached = flange_pose(robot.arm.followed[0].positions[-1], CONFIG.arm)
+    view = np.asarray(CONFIG.registration.hand_eye_views_basket[:3])
+    np.testing.assert_allclose(reached[:3, 3] + CONFIG.gripper.palm_offset * reached[:3, 2], view, atol=1e-6)
+    np.testing.assert_allclose(reached[:3, 2], [0.0, 0.0, -1.0], atol=1e-6)
+    registration = read_blackboard("reg")
+    assert registration["views"] == 3 and registration["sim_s"] > 0.0 and registration["wall_s"] > 0.0
+    assert [s["name"] for s in read_blackboard("st")] == [
+        "view 1",
+        "capture 1",
+        "view 2",
+        "capture 2",
+        "view 3",
+        "capture 3",
+        "stitch",
+    ]
+    assert "3 views of hand over the basket" in node.feedback_message
+
+
+def test_hand_eye_fails_with_no_points_over_an_empty_view_and_refuses_bad_literals():
+    robot, clock = hand_eye_robot(lambda _joints: np.zeros((0, 3)))
+    node = make_node(
+        "RegisterCloud",
+        ports={"source": "hand_eye", "cloud": "{cloud}", "error_code": "{code}"},
+        resources={"robot": robot, "config": CONFIG, "clock": clock},
+    )
+    assert run_until_done(node, clock) == F
+    assert read_blackboard("code") == 103 and "no point of the basket area in 3 views" in node.feedback_message
+    text = (
+        '<root BTCPP_format="4"><BehaviorTree ID="T"><RegisterCloud source="top" over="table" cloud="{c}"/>'
+        "</BehaviorTree></root>"
+    )
+    with pytest.raises(InputError) as caught:
+        load("t.xml", text=text)
+    assert any("source='top' must be one of fixed, hand_eye" in p for p in caught.value.problems)
+    assert any("over='table' must be one of basket, floor" in p for p in caught.value.problems)

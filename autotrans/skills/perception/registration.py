@@ -8,6 +8,11 @@ normals need.
 The cameras see the robot as real ones do (its arm when it is out in front, the chassis' edge);
 given a :class:`~autotrans.skills.perception.self_filter.SelfFilter` and the arm's joint state, its
 points are removed with the robot's geometry, as ROS's robot_self_filter does.
+
+The hand-eye registration (the paper's basket registration) views the area from several arm poses:
+each view is captured in the base frame through the arm's pose at capture (the camera's pose is the
+flange's times its mount), its robot points removed at that view's joint state, and the views are
+stitched by merging them on the area (:func:`register_hand_eye_views`).
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from autotrans.config import RegistrationConfig
+from autotrans.config import RegistrationConfig, RobotConfig
 from autotrans.errors import InputError
 from autotrans.interfaces import DepthCamera, PointCloud
 from autotrans.skills.perception.pointcloud import crop_box, merge
@@ -60,3 +65,33 @@ def register_fixed_cameras(
     if joints is None:
         raise ValueError("the self filter needs the arm's joint positions")
     return self_filter.apply(cloud, joints, opening)
+
+
+def basket_area(robot: RobotConfig, config: RegistrationConfig) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The box over the basket's inside (base frame): its footprint, from its bottom up ``basket_area_height``."""
+    half_x, half_y = robot.basket_size[0] / 2.0, robot.basket_size[1] / 2.0
+    bottom = robot.base_size[2]
+    x, y = robot.basket_xy
+    return (x - half_x, y - half_y, bottom - 0.01), (x + half_x, y + half_y, bottom + config.basket_area_height)
+
+
+def register_hand_eye_views(
+    views: Sequence[tuple[PointCloud, np.ndarray, float]],
+    lo: Sequence[float],
+    hi: Sequence[float],
+    self_filter: SelfFilter,
+) -> PointCloud:
+    """Stitch hand-eye views (base frame) on the box ``lo``..``hi``, each without the robot's points at its capture.
+
+    Args:
+        views: each view's cloud in the robot base frame, the arm's joint positions and the gripper's
+            opening when it was captured.
+        lo: the area's lower corner (base frame, m).
+        hi: its upper corner.
+        self_filter: removes the robot's points of each view at that view's joint state.
+
+    Returns:
+        The merged cloud on the area, each point with the viewpoint of the view that saw it.
+    """
+    filtered = [self_filter.apply(crop_box(cloud, lo, hi), joints, opening) for cloud, joints, opening in views]
+    return register_views(filtered, lo, hi)
