@@ -482,6 +482,19 @@ class RegistrationConfig:
     basket_area_height: float = param(
         0.6, "the basket's registration area reaches this high over its bottom (m), ours", min=0.01
     )
+    basket_floor_layer: float = param(
+        0.015,
+        "hand-eye over the basket: points this close to the basket's bottom (m) are kept though the self filter "
+        "counts them the deck's: they are the support the segmentation fits, as the floor is; ours, under the "
+        "segmentation's support distance",
+        min=0.0,
+    )
+    basket_floor_margin: float = param(
+        0.04,
+        "those bottom points are kept only this far inside the basket's walls (m), ours: beyond the self filter's "
+        "padding of the walls",
+        min=0.0,
+    )
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,8 @@ robot_self_filter does.
 moves it: the arm stages of :mod:`autotrans.behaviours.manipulation`) to the three view poses of
 ``registration.hand_eye_views_basket`` (``over="basket"``) or ``hand_eye_views_floor`` (``over="floor"``),
 the hand-eye camera is captured at each, and the views are stitched in the base frame on the area (the
-basket's inside, or the picking area), each without the robot's points at its joint state. The
+basket's inside, or the picking area), each without the robot's points at its joint state (but for the
+basket's bottom: the deck there is the support the objects lie on, as the floor is). The
 registration's simulated and wall time go to the ``registration`` output and the feedback.
 
 RegisterCloud fails with error codes (:mod:`autotrans.behaviours.long_running`), ``RegisterCloudError``:
@@ -35,7 +36,12 @@ from autotrans.behaviours.manipulation import Waiter, _ArmSequence, drop_flanges
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.errors import InputError
 from autotrans.interfaces import PointCloud
-from autotrans.skills.perception.registration import basket_area, register_fixed_cameras, register_hand_eye_views
+from autotrans.skills.perception.registration import (
+    basket_area,
+    basket_floor,
+    register_fixed_cameras,
+    register_hand_eye_views,
+)
 from autotrans.skills.perception.self_filter import SelfFilter
 
 SOURCES = ("fixed", "hand_eye")
@@ -197,11 +203,13 @@ class RegisterCloud(_ArmSequence):
     def _stitch(self, over: str, camera: str) -> Waiter:
         """Stitch the views on the area, record the time; NO_POINTS when nothing is left."""
         config = self.resources.config
+        support = None
         if over == "basket":
             lo, hi = basket_area(config.robot, config.registration)
+            support = basket_floor(config.robot, config.registration)
         else:
             lo, hi = config.registration.pick_area_min, config.registration.pick_area_max
-        cloud = register_hand_eye_views(self._views, lo, hi, self._self_filter)
+        cloud = register_hand_eye_views(self._views, lo, hi, self._self_filter, support)
         wall = time.perf_counter() - self._wall_start
         simulated = self.elapsed()
         planning = sum(record.planning_time for record in self.records)

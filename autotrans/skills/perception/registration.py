@@ -24,7 +24,7 @@ import numpy as np
 from autotrans.config import RegistrationConfig, RobotConfig
 from autotrans.errors import InputError
 from autotrans.interfaces import DepthCamera, PointCloud
-from autotrans.skills.perception.pointcloud import crop_box, merge
+from autotrans.skills.perception.pointcloud import _subset, crop_box, merge
 from autotrans.skills.perception.self_filter import SelfFilter
 
 
@@ -75,11 +75,27 @@ def basket_area(robot: RobotConfig, config: RegistrationConfig) -> tuple[tuple[f
     return (x - half_x, y - half_y, bottom - 0.01), (x + half_x, y + half_y, bottom + config.basket_area_height)
 
 
+def basket_floor(
+    robot: RobotConfig, config: RegistrationConfig
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """The thin box on the basket's bottom, inside its walls, whose points are the support, not the robot."""
+    half_x = robot.basket_size[0] / 2.0 - config.basket_floor_margin
+    half_y = robot.basket_size[1] / 2.0 - config.basket_floor_margin
+    bottom = robot.base_size[2]
+    x, y = robot.basket_xy
+    return (x - half_x, y - half_y, bottom - config.basket_floor_layer), (
+        x + half_x,
+        y + half_y,
+        bottom + config.basket_floor_layer,
+    )
+
+
 def register_hand_eye_views(
     views: Sequence[tuple[PointCloud, np.ndarray, float]],
     lo: Sequence[float],
     hi: Sequence[float],
     self_filter: SelfFilter,
+    support: tuple[Sequence[float], Sequence[float]] | None = None,
 ) -> PointCloud:
     """Stitch hand-eye views (base frame) on the box ``lo``..``hi``, each without the robot's points at its capture.
 
@@ -89,9 +105,18 @@ def register_hand_eye_views(
         lo: the area's lower corner (base frame, m).
         hi: its upper corner.
         self_filter: removes the robot's points of each view at that view's joint state.
+        support: a box (lower, upper corner) whose points are kept though they lie on the robot: the
+            basket's bottom (:func:`basket_floor`), which is the deck, but is the support objects lie on.
 
     Returns:
         The merged cloud on the area, each point with the viewpoint of the view that saw it.
     """
-    filtered = [self_filter.apply(crop_box(cloud, lo, hi), joints, opening) for cloud, joints, opening in views]
-    return register_views(filtered, lo, hi)
+    kept = []
+    for cloud, joints, opening in views:
+        area = crop_box(cloud, lo, hi)
+        keep = ~self_filter.robot_mask(area.points, joints, opening)
+        if support is not None:
+            low, high = np.asarray(support[0]), np.asarray(support[1])
+            keep |= np.all((area.points >= low) & (area.points <= high), axis=1)
+        kept.append(_subset(area, keep))
+    return register_views(kept, lo, hi)
