@@ -1757,7 +1757,8 @@ class SelectionConfig:
     centroid_distance: float = param(
         0.12,
         "on a long object the grasp's contact centre must lie within this horizontal distance of the cluster's "
-        "centroid when any grasp does (m), ours: the tools pivoted out when held 0.4-0.8 m away (issue 9)",
+        "centroid, or of the nearest grasp's distance when none comes that close (m), ours: the tools pivoted "
+        "out when held 0.4-0.8 m away (issue 9)",
         min=0.0,
     )
     prefer_widest: bool = param(

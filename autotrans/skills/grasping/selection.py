@@ -10,8 +10,9 @@ of the reachable grasps (:mod:`autotrans.skills.grasping.feasibility`):
    most tool and bag scenes in benchmarks/bench_grasp_selection.py);
 2. object shape, per grasp, from the object cluster its closing region holds most points of:
 
-   - a long object (horizontal extent above ``long_object_length``) is held near its centroid: objects
-     have no spinning friction, so a tool gripped far from its centre of mass pivots out;
+   - a long object (horizontal extent above ``long_object_length``) is held near its centroid (within
+     ``centroid_distance``, or as near as any grasp on it comes): a tool gripped far from its centre of
+     mass pivots out;
    - on a small object (no longer than ``round_object_size``), the closing line (the height of the
      contacts the jaws meet first) passes at or below the top of the object's widest horizontal
      section: a cap above a fruit's equator is squeezed out of the fingers (a bag, wider low down,
@@ -161,14 +162,35 @@ def has_jaw_support(grasp: Grasp, min_contacts: int, both: bool = False) -> bool
     return (min(left, right) if both else max(left, right)) >= min_contacts
 
 
-def shape_preferred(on_object: GraspOnObject, shapes: Sequence[ObjectShape], config: SelectionConfig) -> bool:
-    """Whether a grasp meets the shape preferences of its object (True when it meets no known object)."""
+def centroid_offset(on_object: GraspOnObject, shapes: Sequence[ObjectShape]) -> float:
+    """Horizontal distance from a grasp's contact centre to its object's centroid (m); NaN without an object."""
+    if on_object.cluster < 0:
+        return float("nan")
+    return float(np.linalg.norm(on_object.contact_centre[:2] - shapes[on_object.cluster].centroid[:2]))
+
+
+def shape_preferred(
+    on_object: GraspOnObject,
+    shapes: Sequence[ObjectShape],
+    config: SelectionConfig,
+    nearest_offset: float = 0.0,
+) -> bool:
+    """Whether a grasp meets the shape preferences of its object (True when it meets no known object).
+
+    Args:
+        on_object: where the grasp meets its object (:func:`grasp_on_object`).
+        shapes: the object clusters.
+        config: the preferences.
+        nearest_offset: the smallest centroid offset of any grasp on the same object (m): on a long object
+            a grasp is preferred within ``centroid_distance`` of its centroid, or of that nearest offset when
+            no grasp comes that close.
+    """
     if on_object.cluster < 0:
         return True
     shape = shapes[on_object.cluster]
     if config.prefer_centroid and shape.length > config.long_object_length:
-        offset = float(np.linalg.norm(on_object.contact_centre[:2] - shape.centroid[:2]))
-        if offset > config.centroid_distance:
+        allowed = config.centroid_distance + max(0.0, nearest_offset - config.centroid_distance)
+        if centroid_offset(on_object, shapes) > allowed + 1e-12:
             return False
     if (
         config.prefer_widest
@@ -216,10 +238,16 @@ def select_grasps(
     both_jaws = [g for g in supported if has_jaw_support(g.grasp, config.min_jaw_contacts, both=True)]
     if config.prefer_both_jaws and both_jaws:
         supported = both_jaws
+    on_objects = [grasp_on_object(g.grasp, shapes, gripper, extremal_threshold) for g in supported]
+    nearest: dict[int, float] = {}
+    for on_object in on_objects:
+        if on_object.cluster >= 0:
+            offset = centroid_offset(on_object, shapes)
+            nearest[on_object.cluster] = min(nearest.get(on_object.cluster, offset), offset)
     preferred = [
         g
-        for g in supported
-        if shape_preferred(grasp_on_object(g.grasp, shapes, gripper, extremal_threshold), shapes, config)
+        for g, on_object in zip(supported, on_objects, strict=True)
+        if shape_preferred(on_object, shapes, config, nearest.get(on_object.cluster, 0.0))
     ]
     pool = preferred if preferred else supported
     if pool and config.score_fraction > 0.0:

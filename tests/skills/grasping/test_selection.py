@@ -102,11 +102,18 @@ def test_a_long_tool_is_held_near_its_centroid_and_a_short_one_anywhere():
     assert select_grasps([end_of_short, middle], [short], config, CONFIG.gripper, 0.005).ordered[0] is end_of_short
 
 
-def test_when_no_grasp_meets_a_preference_the_grasps_stay_as_they_are():
+def test_on_a_long_tool_held_nowhere_near_its_centroid_the_nearest_grasps_are_preferred():
     tool = object_shape(bar(1.2, 1.3), SelectionConfig())
-    ends = [feasible(top_down(1.8, 0.0, 0.0), rank=0.05), feasible(top_down(0.8, 0.0, 0.0), rank=0.04)]
-    selection = select_grasps(ends, [tool], SelectionConfig(score_fraction=0.0), CONFIG.gripper, 0.005)
-    assert selection.ordered == ends and selection.counts["preferred"] == 0
+    far, nearer = feasible(top_down(1.8, 0.0, 0.0), rank=0.05), feasible(top_down(1.0, 0.0, 0.0), rank=0.04)
+    selection = select_grasps([far, nearer], [tool], SelectionConfig(score_fraction=0.0), CONFIG.gripper, 0.005)
+    assert selection.ordered == [nearer]
+
+
+def test_when_no_grasp_meets_a_preference_the_grasps_stay_as_they_are():
+    apple = object_shape(sphere((1.2, 0.0, 0.04), 0.04), SelectionConfig())
+    caps = [feasible(top_down(1.2, 0.0, 0.07), rank=0.05), feasible(top_down(1.21, 0.0, 0.068), rank=0.04)]
+    selection = select_grasps(caps, [apple], SelectionConfig(score_fraction=0.0), CONFIG.gripper, 0.005)
+    assert selection.ordered == caps and selection.counts["preferred"] == 0
 
 
 def test_pre_grasp_and_grasp_are_wrapped_together_near_the_limits():
