@@ -465,6 +465,36 @@ class RegistrationConfig:
         "picking area, upper corner in the base frame (m): beyond the arm's reach on the floor "
         "(about 1.9 m ahead), up to 1 m high",
     )
+    hand_eye_camera: str = param("hand", "the hand-eye camera's name on the robot (autotrans.sim.sensors), issue 9")
+    hand_eye_views_basket: tuple[float, float, float, float, float, float, float, float, float] = param(
+        (-0.18, -0.12, 1.38, -0.18, 0.12, 1.38, -0.05, 0.0, 1.43),
+        "hand-eye registration over the basket: the hand base's three positions x, y, z one after the other "
+        "(base frame, m), tool straight down, "
+        "ours: 0.55-0.6 m over the basket's bottom (beyond the D415's Min-Z), spread across it; three as in "
+        "the paper",
+    )
+    hand_eye_views_floor: tuple[float, float, float, float, float, float, float, float, float] = param(
+        (1.25, -0.15, 0.75, 1.25, 0.15, 0.75, 1.45, 0.0, 0.75),
+        "hand-eye registration over the pile on the floor: the hand base's three positions x, y, z one after "
+        "the other (base frame, m), tool "
+        "straight down, ours: 0.75 m over the fixed cameras' target, spread across the pile",
+    )
+    basket_area_height: float = param(
+        0.6, "the basket's registration area reaches this high over its bottom (m), ours", min=0.01
+    )
+    basket_floor_layer: float = param(
+        0.015,
+        "hand-eye over the basket: points this close to the basket's bottom (m) are kept though the self filter "
+        "counts them the deck's: they are the support the segmentation fits, as the floor is; ours, under the "
+        "segmentation's support distance",
+        min=0.0,
+    )
+    basket_floor_margin: float = param(
+        0.04,
+        "those bottom points are kept only this far inside the basket's walls (m), ours: beyond the self filter's "
+        "padding of the walls",
+        min=0.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -1709,6 +1739,80 @@ class PickingConfig:
 
 
 @dataclass(frozen=True)
+class SelectionConfig:
+    """Choosing the grasp to execute among the reachable ones (issue 9, item 2); every value is ours.
+
+    The paper ranks by R = w * h * v alone; here R orders only the good grasps (jaw support seen on both
+    jaws, detection score near the best, shaped for the object), see ``autotrans.skills.grasping.selection``.
+    The switches turn each change off, for benchmarks/bench_grasp_selection.py to measure it alone.
+    """
+
+    min_jaw_contacts: int = param(
+        1,
+        "a grasp needs at least this many viable contacts seen on a jaw (the score's viable_left and "
+        "viable_right); 0 keeps grasps with no jaw support, ours",
+        min=0,
+    )
+    prefer_both_jaws: bool = param(True, "prefer grasps with min_jaw_contacts seen on each jaw, when any has")
+    score_fraction: float = param(
+        0.8,
+        "R orders only the grasps whose detection score is at least this share of the best one's (among the "
+        "reachable, supported, well-shaped ones); 0 orders every grasp by R as the paper does, ours",
+        min=0.0,
+        max=1.0,
+    )
+    pair_wrap: bool = param(
+        True,
+        "wrap the pre-grasp and grasp configurations together, so no joint turns by a full turn between them "
+        "near the +-2 pi limits (False: the grasp wrapped alone, as before issue 9)",
+    )
+    max_joint_step: float = param(
+        3.141593,
+        "an IK branch on which a joint moves more than this between pre-grasp and grasp is refused (rad), issue 9's pi",
+        min=0.0,
+    )
+    prefer_centroid: bool = param(True, "on long objects prefer grasps near the cluster's centroid")
+    long_object_length: float = param(
+        0.7,
+        "a cluster longer than this (horizontal extent along its main axis, m) is a long object, ours: above "
+        "the largest bag (0.58 m), below the shortest long tool (1.29 m)",
+        min=0.0,
+    )
+    centroid_distance: float = param(
+        0.12,
+        "on a long object the grasp's contact centre must lie within this horizontal distance of the cluster's "
+        "centroid, or of the nearest grasp's distance when none comes that close (m), ours: the tools pivoted "
+        "out when held 0.4-0.8 m away (issue 9)",
+        min=0.0,
+    )
+    prefer_widest: bool = param(
+        True, "prefer grasps whose closing line passes at or below the object's widest horizontal section"
+    )
+    round_object_size: float = param(
+        0.15,
+        "the widest-section preference applies to clusters no longer than this (m), ours: fruit is 0.07-0.08 m; "
+        "bags (0.26 m and more) are held by their knots, above their widest section",
+        min=0.0,
+    )
+    slice_height: float = param(
+        0.01, "horizontal slices of a cluster for finding its widest section (m), ours: ~2 depth-noise sigmas", min=1e-4
+    )
+    slice_min_points: int = param(5, "slices with fewer points are not measured, ours", min=1)
+    widest_share: float = param(
+        0.97,
+        "slices at least this share of the widest slice's width count as the widest section, ours: a "
+        "standing can is widest all the way up, a sphere only within a quarter radius of its equator",
+        min=0.0,
+        max=1.0,
+    )
+    widest_tolerance: float = param(
+        0.005,
+        "the closing line may pass this far above the widest section's top (m), ours: half a slice",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1747,3 +1851,4 @@ class Config:
     hand_state: HandStateConfig = section(HandStateConfig)
     motion: MotionConfig = section(MotionConfig)
     picking: PickingConfig = section(PickingConfig)
+    selection: SelectionConfig = section(SelectionConfig)

@@ -14,13 +14,19 @@ from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard,
 CONFIG = Config()
 
 
-def grasp_at(position, approach=(0.0, 0.0, -1.0), closing=(0.0, 1.0, 0.0), width=0.06) -> Grasp:
+def grasp_at(
+    position, approach=(0.0, 0.0, -1.0), closing=(0.0, 1.0, 0.0), width=0.06, score=0.5, contacts=(3, 3)
+) -> Grasp:
     a = np.asarray(approach, dtype=float) / np.linalg.norm(approach)
     c = np.asarray(closing, dtype=float)
     c = c - a * (c @ a)
     c /= np.linalg.norm(c)
     return Grasp(
-        position=np.asarray(position, dtype=float), rotation=np.column_stack([a, c, np.cross(a, c)]), width=width
+        position=np.asarray(position, dtype=float),
+        rotation=np.column_stack([a, c, np.cross(a, c)]),
+        width=width,
+        score=score,
+        parts={"viable_left": float(contacts[0]), "viable_right": float(contacts[1])},
     )
 
 
@@ -80,3 +86,15 @@ def test_missing_grasps_entry_fails_with_the_reason():
     node = make_node("SelectGrasp", ports={"grasps": "{grasps}", "grasp": "{g}"}, resources={"config": CONFIG})
     assert tick(node) == F
     assert "reads {grasps}, which nothing has written yet" in node.feedback_message
+
+
+def test_fails_when_no_reachable_grasp_has_jaw_support():
+    seed_blackboard({"grasps": [grasp_at((1.1, 0.0, 0.07), contacts=(0, 0))], "cloud": floor_cloud()})
+    node = make_node(
+        "SelectGrasp",
+        ports={"grasps": "{grasps}", "cloud": "{cloud}", "grasp": "{grasp}", "error_code": "{code}"},
+        resources={"config": CONFIG},
+    )
+    assert tick(node) == F
+    assert read_blackboard("code") == 305
+    assert "none of the 1 reachable grasps (of 1) has 1 viable contact(s) seen on a jaw" in node.feedback_message
