@@ -19,7 +19,6 @@ import math
 import re
 import sys
 import textwrap
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -161,9 +160,16 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
         out=Path(args.out) if args.out else None,
         force=args.force,
         record=Path(args.record) if args.record else None,
+        record_view=args.view,
+        log=Path(args.log) if args.log else None,
     )
+    watch = None
+    if args.watch:
+        from autotrans.experiments.watch import Watch
+
+        watch = Watch(args.speed, config.recording.watch_redraw_hz)
     try:
-        result = run_trial(spec, on_tick=_Watch(args.speed) if args.watch else None)
+        result = run_trial(spec, on_tick=watch)
     except TrialInterrupted as interrupted:
         _print_trial(interrupted.result)
         return EXIT_INTERRUPTED
@@ -185,6 +191,15 @@ def _print_trial(result: Any) -> None:
     print(f"run folder: {result.folder}")
     if result.recording is not None:
         print(f"recording: {result.recording}")
+    if result.log is not None:
+        print(f"rerun log: {result.log} (autotrans view {result.folder})")
+
+
+def cmd_view(args: argparse.Namespace, config: Config) -> int:
+    """Open a run's rerun log in the viewer, or say how to when there is no display."""
+    from autotrans.experiments.rerun_log import find_rerun_log, open_viewer
+
+    return open_viewer(find_rerun_log(Path(args.run)))
 
 
 def _point(values: tuple[float, ...]) -> tuple[float, float]:
@@ -631,33 +646,6 @@ def xy(text: str) -> tuple[float, float]:
     return values[0], values[1]
 
 
-def _unicode_ok() -> bool:
-    return (sys.stdout.encoding or "").lower().replace("-", "") == "utf8"
-
-
-class _Watch:
-    """``--watch``: redraw the tree with its statuses after each tick that changed something."""
-
-    def __init__(self, speed: float) -> None:
-        self.speed = speed
-        self.start = time.perf_counter()
-        self.last = ""
-
-    def __call__(self, runner: Any) -> None:
-        from autotrans.engine.render import to_text
-
-        picture = to_text(runner.root, unicode=_unicode_ok(), show_status=True)
-        if picture != self.last:
-            clear = "\x1b[H\x1b[2J" if sys.stdout.isatty() else "\n"
-            sys.stdout.write(f"{clear}t = {runner.clock.now():8.3f} s  tick {runner.ticks}\n{picture}")
-            sys.stdout.flush()
-            self.last = picture
-        if self.speed > 0:
-            ahead = runner.clock.now() / self.speed - (time.perf_counter() - self.start)
-            if ahead > 0:
-                time.sleep(ahead)
-
-
 # --------------------------------------------------------------------------------------------------
 # The parser
 # --------------------------------------------------------------------------------------------------
@@ -854,8 +842,24 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("start", "pick", "drop"),
         help="in a world: where the robot starts (default: the world's start)",
     )
-    sub.add_argument("--record", metavar="FILE.gif", help="record a chase-camera GIF of the run (implies a world)")
+    sub.add_argument(
+        "--record", metavar="FILE.gif|FILE.mp4", help="record the run as a GIF or an MP4 (.mp4: the extra video)"
+    )
+    sub.add_argument("--view", choices=("chase", "top"), default="chase", help="with --record: the camera")
+    sub.add_argument("--log", metavar="FILE.rrd", help="write a rerun 3-D log of the run (the extra viewer)")
     sub.set_defaults(func=cmd_run, uses_tree=True)
+
+    sub = _add_command(
+        commands,
+        "view",
+        "open a run's rerun log in the rerun viewer",
+        "Open the rerun log (.rrd) of a run folder (the one its result.json names, else the folder's only "
+        ".rrd), or an .rrd file, in the rerun viewer; without a display, say how to look at it elsewhere.",
+        ["autotrans view runs/GoTo-20260101T120000", "autotrans view run.rrd"],
+        [common],
+    )
+    sub.add_argument("run", metavar="RUN_DIR|FILE.rrd", help="a run folder written with --log, or an .rrd file")
+    sub.set_defaults(func=cmd_view)
 
     sub = _add_command(
         commands,

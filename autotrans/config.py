@@ -1685,6 +1685,25 @@ class MotionConfig:
 
 
 @dataclass(frozen=True)
+class RecordingConfig:
+    """Seeing a run: the recording's cameras, the rerun log's rate and the live tree's redraws (all ours)."""
+
+    chase_distance: float = param(6.0, "--record --view chase: camera distance behind the robot (m); ours", min=0.5)
+    chase_elevation_deg: float = param(
+        45.0, "--record --view chase: how far the camera looks down (deg); ours", min=0.0, max=89.0
+    )
+    top_distance: float = param(
+        24.0, "--record --view top: camera height above the robot (m); ours, about 20 m of street in view", min=1.0
+    )
+    log_rate_hz: float = param(
+        10.0, "--log: robot poses, scans and the active node logged per simulated second; ours", min=0.1, max=1000.0
+    )
+    watch_redraw_hz: float = param(
+        10.0, "--watch: most redraws of the live tree per wall-clock second on a terminal; ours", min=0.1
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1722,3 +1741,4 @@ class Config:
     drop_point: DropPointConfig = section(DropPointConfig)
     hand_state: HandStateConfig = section(HandStateConfig)
     motion: MotionConfig = section(MotionConfig)
+    recording: RecordingConfig = section(RecordingConfig)

@@ -38,7 +38,6 @@ from autotrans.engine.runner import (
 )
 from autotrans.errors import InputError
 from autotrans.experiments.outputs import (
-    check_output_file,
     check_run_folder,
     make_unique_run_folder,
     write_failure,
@@ -74,7 +73,9 @@ class TrialSpec:
         time_budget_s: the simulated-time budget; None = ``run.time_budget_s``.
         out: the run folder; None = a new folder ``<run.runs_dir>/<tree>-<UTC time>``.
         force: write into ``out`` even when it is not empty.
-        record: write a chase-camera GIF of the run here (the trial then uses a world).
+        record: write a recording of the run here, ``.gif`` or ``.mp4`` (the trial then uses a world).
+        record_view: the recording's camera: ``chase`` (behind the robot) or ``top`` (from above).
+        log: write a rerun log (``.rrd``) of the run here (the trial then uses a world).
     """
 
     tree: str
@@ -92,10 +93,12 @@ class TrialSpec:
     out: Path | None = None
     force: bool = False
     record: Path | None = None
+    record_view: str = "chase"
+    log: Path | None = None
 
     def world_asked(self) -> bool:
         """Whether an option asks for the world (any world option, the window, a recording, or a start pose)."""
-        options = (self.world, self.objects, self.pick, self.drop, self.record)
+        options = (self.world, self.objects, self.pick, self.drop, self.record, self.log)
         return any(option is not None for option in options) or self.gui or isinstance(self.start, Pose2D)
 
 
@@ -112,7 +115,8 @@ class TrialResult:
         blackboard: every blackboard entry at the end, JSON-ready.
         world: the world's name and ground truth at the end (objects in the bin, basket, on the floor;
             the robot's pose and collisions); None without a world.
-        recording: the GIF written, if any.
+        recording: the recording written, if any.
+        log: the rerun log written, if any.
     """
 
     spec: TrialSpec
@@ -123,6 +127,7 @@ class TrialResult:
     blackboard: dict[str, Any]
     world: dict[str, Any] | None
     recording: Path | None
+    log: Path | None = None
 
     @property
     def status(self) -> str:
@@ -157,6 +162,8 @@ class TrialResult:
             summary["world"] = self.world
         if self.recording is not None:
             summary["recording"] = str(self.recording)
+        if self.log is not None:
+            summary["log"] = str(self.log)
         return summary
 
 
@@ -244,7 +251,13 @@ def check_outputs(spec: TrialSpec, config: Config) -> None:
     else:
         check_output_dir(Path(config.run.runs_dir), "runs folder (run.runs_dir)")
     if spec.record is not None:
-        check_output_file(spec.record, "recording (--record)", ".gif", "GIF recordings")
+        from autotrans.experiments.recording import check_recording
+
+        check_recording(spec.record, spec.record_view)
+    if spec.log is not None:
+        from autotrans.experiments.rerun_log import check_rerun_log
+
+        check_rerun_log(spec.log)
 
 
 class _Folder:
@@ -271,6 +284,12 @@ class _Folder:
     def open_trace(self) -> IO[str]:
         path = self.path / "trace.jsonl"
         stream = open(path, "w", encoding="utf-8")  # noqa: SIM115 - closed by run_trial
+        self.written.append(path)
+        return stream
+
+    def open_btlog(self) -> IO[bytes]:
+        path = self.path / "trace.btlog"
+        stream = open(path, "wb")  # noqa: SIM115 - closed by run_trial
         self.written.append(path)
         return stream
 
@@ -343,20 +362,32 @@ def _run_in_folder(
     on_tick: Callable[[Runner], None] | None,
     prior_map: Any = None,
 ) -> TrialResult:
+    from autotrans.engine.btlog import BtLogTrace
+    from autotrans.engine.groot import treenodes_model
+    from autotrans.engine.registry import default_registry
     from autotrans.engine.render import to_dot
 
     with _writing(folder.path):
         folder.write("tree.dot", to_dot(loaded.root, loaded.tree_id))
         stream = folder.open_trace()
-    trace = Trace(stream)
+        btlog = folder.open_btlog()
+    trace = BtLogTrace(stream, loaded, btlog, treenodes_model(default_registry(), include_builtins=True))
+    hooks: list[Callable[[Runner], None]] = [] if on_tick is None else [on_tick]
     session: Any = None
     recorder: Any = None
+    rerun_log: Any = None
     runner: Runner | None = None
     try:
         try:
             if in_world:
                 session = _open_session(spec, config)
-            runner, recorder = _make_runner(spec, config, loaded, session, trace, on_tick, prior_map)
+            runner, recorder = _make_runner(spec, config, loaded, session, trace, _run_hooks(hooks), prior_map)
+            if spec.log is not None:
+                from autotrans.experiments.rerun_log import RerunLog
+
+                rerun_log = RerunLog(spec.log, session, runner, config)
+                hooks.append(rerun_log.on_tick)
+            hooks.append(lambda runner: trace.after_tick(runner.clock.now()))
             runner.seed_blackboard(seeds)
             run = runner.run()
         except RunInterrupted as interrupted:
@@ -372,10 +403,17 @@ def _run_in_folder(
             trace.write({"type": "end", **opened, **closing})
         world = None if session is None else {"name": session.spec.name, **session.ground_truth()}
         recording = None
-        if recorder is not None and spec.record is not None and run.status != INTERRUPTED:
-            session.chase_frame(recorder)  # the last frame, also for trees that take no simulated time
-            with _writing(spec.record):
-                recording = recorder.save_gif(spec.record, fps=config.run.record_fps)
+        if recorder is not None and run.status != INTERRUPTED:
+            with _writing(recorder.path):
+                recording = recorder.finish(run.status)  # the last frame, also for trees that take no simulated time
+        elif recorder is not None:
+            recorder.abort()
+        recorder = None
+        log = None
+        if rerun_log is not None:
+            with _writing(rerun_log.path):
+                log = rerun_log.finish()
+            rerun_log = None
         result = TrialResult(
             spec,
             loaded.tree_id,
@@ -385,11 +423,17 @@ def _run_in_folder(
             {} if runner is None else runner.blackboard_snapshot(),
             world,
             recording,
+            log,
         )
         with _writing(folder.path):
             folder.write_json("result.json", result.as_dict())
     finally:
+        if recorder is not None:
+            recorder.abort()  # the run broke off: no half-written recording
+        if rerun_log is not None:
+            rerun_log.abort()
         stream.close()
+        btlog.close()
         if session is not None:
             session.close()
     if run.status == INTERRUPTED:
@@ -428,11 +472,11 @@ def _make_runner(
     step: Callable[[], None] = session.world.step
     recorder = None
     if spec.record is not None:
-        from autotrans.sim.snapshot import FrameRecorder
+        from autotrans.experiments.recording import RunRecording
 
-        recorder = FrameRecorder(session.world.client, *config.run.record_size)
-        session.chase_frame(recorder)  # the first frame, before the first tick
-        step = _recording_step(session, recorder, config)
+        recorder = RunRecording(session, spec.record, spec.record_view, config)
+        recorder.start()  # the first frame, before the first tick
+        step = recorder.wrap(step)
     navigation = None
     if prior_map is not None:
         navigation, step = _with_navigation(session, config, prior_map, random, step)
@@ -502,15 +546,11 @@ def _with_navigation(
     return stack, step_with_navigation
 
 
-def _recording_step(session: Any, recorder: Any, config: Config) -> Callable[[], None]:
-    """The world's step, adding a chase frame every 1/record_fps simulated seconds."""
-    every = max(1, round(config.engine.tick_rate_hz / config.run.record_fps))
-    steps = [0]
+def _run_hooks(hooks: list[Callable[[Runner], None]]) -> Callable[[Runner], None]:
+    """One ``on_tick`` calling each of ``hooks`` (a list that may grow once the runner exists)."""
 
-    def step() -> None:
-        session.world.step()
-        steps[0] += 1
-        if steps[0] % every == 0:
-            session.chase_frame(recorder)
+    def run_all(runner: Runner) -> None:
+        for hook in hooks:
+            hook(runner)
 
-    return step
+    return run_all

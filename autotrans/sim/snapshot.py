@@ -1,8 +1,8 @@
-"""Pictures of the simulation for people: a chase-camera PNG and recorded frames as an animated GIF."""
+"""Pictures of the simulation for people: a chase-camera PNG, and frames rendered during a run (kept, or streamed)."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -73,30 +73,55 @@ def render_snapshot(
 
 
 class FrameRecorder:
-    """Collects chase-camera frames during a run and writes them as an animated GIF.
+    """Renders camera frames during a run, keeping them or handing each to ``sink`` (a video writer, say).
 
     Args:
         client: PyBullet client id.
         width: frame width (px); small frames keep long recordings light.
         height: frame height (px).
-        distance: camera distance from the target (m).
-        elevation_deg: how far the camera looks down (deg).
+        distance: camera distance from the target (m), unless a capture gives its own.
+        elevation_deg: how far the camera looks down (deg), unless a capture gives its own.
+        sink: called with each frame instead of keeping it in ``frames``.
     """
 
     def __init__(
-        self, client: int, width: int = 480, height: int = 270, distance: float = 6.0, elevation_deg: float = 45.0
+        self,
+        client: int,
+        width: int = 480,
+        height: int = 270,
+        distance: float = 6.0,
+        elevation_deg: float = 45.0,
+        sink: Callable[[np.ndarray], None] | None = None,
     ):
         self.client = client
         self.size = (width, height)
         self.distance = distance
         self.elevation_deg = elevation_deg
         self.frames: list[np.ndarray] = []
+        self.count = 0
+        self._sink = sink
 
-    def capture(self, target_xyz: Sequence[float], heading_deg: float = 30.0) -> None:
-        """Render one frame looking at ``target_xyz`` along ``heading_deg`` and keep it."""
-        self.frames.append(
-            render_rgb(self.client, target_xyz, *self.size, self.distance, heading_deg, self.elevation_deg)
+    def capture(
+        self,
+        target_xyz: Sequence[float],
+        heading_deg: float = 30.0,
+        distance: float | None = None,
+        elevation_deg: float | None = None,
+    ) -> None:
+        """Render one frame looking at ``target_xyz`` along ``heading_deg`` and keep it (or hand it to the sink)."""
+        frame = render_rgb(
+            self.client,
+            target_xyz,
+            *self.size,
+            self.distance if distance is None else distance,
+            heading_deg,
+            self.elevation_deg if elevation_deg is None else elevation_deg,
         )
+        self.count += 1
+        if self._sink is None:
+            self.frames.append(frame)
+        else:
+            self._sink(frame)
 
     def save_gif(self, path: str | Path, fps: float = 10.0) -> Path:
         """Write the frames as a looping GIF at ``fps`` frames per second and return its path.
