@@ -166,7 +166,6 @@ class BtLogTrace(Trace):
         super().write(record)
         if record.get("type") != "status":
             if record.get("type") == "end":
-                self.note_resets(float(record.get("t_sim", 0.0)))
                 self.writer.flush()
             return
         uid = self._uid_by_path.get(str(record.get("node")))
@@ -174,17 +173,21 @@ class BtLogTrace(Trace):
         if uid is None or code is None:
             return
         t_sim = float(record.get("t_sim", 0.0))
-        self.note_resets(t_sim, skip=uid)
+        if record.get("from") == "INVALID" and self._logged.get(uid, 0) != 0:
+            # Finished, reset and run again within one tick (a retry): the reset is a transition too.
+            self._log(t_sim, uid, 0)
         if self._logged.get(uid, 0) != code:
-            self.writer.transition(t_sim, uid, code)
-            self._logged[uid] = code
+            self._log(t_sim, uid, code)
 
-    def note_resets(self, t_sim: float, skip: int = 0) -> None:
-        """Log IDLE for each node that finished earlier and has been reset since (BT.CPP's transition to idle)."""
+    def _log(self, t_sim: float, uid: int, code: int) -> None:
+        self.writer.transition(t_sim, uid, code)
+        self._logged[uid] = code
+
+    def note_resets(self, t_sim: float) -> None:
+        """Log IDLE for each node that finished and has been reset since (BT.CPP's transition to idle)."""
         for uid, node in self._nodes:
-            if uid != skip and node.status == Status.INVALID and self._logged.get(uid, 0) != 0:
-                self.writer.transition(t_sim, uid, 0)
-                self._logged[uid] = 0
+            if node.status == Status.INVALID and self._logged.get(uid, 0) != 0:
+                self._log(t_sim, uid, 0)
 
     def after_tick(self, t_sim: float) -> None:
         """The resets of the tick just done, then the file flushed."""

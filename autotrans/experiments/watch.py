@@ -4,8 +4,9 @@ On a terminal the picture is redrawn in place (the cursor goes back up over the 
 full-screen clear, so nothing flickers), at most ``recording.watch_redraw_hz`` times per wall second and
 always after the last tick, and the run is paced to ``speed`` simulated seconds per wall second (0: as
 fast as it goes). When the output is not a terminal (a pipe, a file, CI), nothing is paced and the tree
-is not drawn per tick: one line is written each time the running leaf or its feedback changes, and the
-tree with its final statuses at the end, so watching does not slow the run.
+is not drawn per tick: one line is written each time another leaf runs (and, at most once a simulated
+second, when its feedback changes), and the tree with its final statuses at the end, so watching does
+not slow the run.
 """
 
 from __future__ import annotations
@@ -31,14 +32,18 @@ def running_leaf(root: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behav
         node = child
 
 
-def status_line(root: py_trees.behaviour.Behaviour, now: float, ticks: int) -> str:
-    """``t = 12.300 s  tick 492  Navigate 'to_pick': following the path (3.2 m to go)``."""
+def running_now(root: py_trees.behaviour.Behaviour) -> str:
+    """What runs: ``Navigate 'to_pick': following the path``, or the root's final status."""
     leaf = running_leaf(root)
-    head = f"t = {now:9.3f} s  tick {ticks}"
     if leaf is None:
-        return f"{head}  {root.name}: {root.status.value}"
+        return f"{root.name}: {root.status.value}"
     feedback = f": {leaf.feedback_message}" if leaf.feedback_message else ""
-    return f"{head}  {getattr(leaf, 'NODE_ID', type(leaf).__name__)} '{leaf.name}'{feedback}"
+    return f"{getattr(leaf, 'NODE_ID', type(leaf).__name__)} '{leaf.name}'{feedback}"
+
+
+def status_line(root: py_trees.behaviour.Behaviour, now: float, ticks: int) -> str:
+    """``t =    12.300 s  tick 492  Navigate 'to_pick': following the path (3.2 m to go)``."""
+    return f"t = {now:9.3f} s  tick {ticks}  {running_now(root)}"
 
 
 class Watch:
@@ -60,6 +65,8 @@ class Watch:
         self._last_draw = -float("inf")
         self._drawn_lines = 0
         self._last_line = ""
+        self._last_leaf: Any = None
+        self._last_time = 0.0
         self.draws = 0
 
     def __call__(self, runner: Any) -> None:
@@ -75,11 +82,11 @@ class Watch:
                 if ahead > 0:
                     time.sleep(ahead)
             return
-        line = status_line(root, runner.clock.now(), runner.ticks)
-        shown = line.split("  ", 2)[-1]  # what runs, without the time: a new line only when that changes
-        if shown != self._last_line:
-            self.out.write(line + "\n")
-            self._last_line = shown
+        # A new line when another node runs, or when the feedback changed and a simulated second has passed.
+        leaf, shown, now = running_leaf(root), running_now(root), runner.clock.now()
+        if leaf is not self._last_leaf or (shown != self._last_line and now >= self._last_time + 1.0):
+            self.out.write(status_line(root, now, runner.ticks) + "\n")
+            self._last_leaf, self._last_line, self._last_time = leaf, shown, now
         if finished:
             self.out.write(self._picture(runner))
         self.out.flush()

@@ -55,7 +55,7 @@ def bad_inputs(tmp_path: Path) -> list[tuple[list[str], str]]:
         (["timing_demo", "--set", f"run.runs_dir={a_file}"], "runs folder (run.runs_dir)"),
         (["timing_demo", *out, "--record", str(folder)], "is a folder; give a file name"),
         (["timing_demo", *out, "--record", str(a_file / "run.gif")], "is a file, not a folder"),
-        (["timing_demo", *out, "--record", str(tmp_path / "run.mp4")], "only GIF recordings are written"),
+        (["timing_demo", *out, "--record", str(tmp_path / "run.avi")], "name the file *.gif or *.mp4"),
         (["timing_demo", *out, "--budget", "nan"], "--budget: 'nan' is not a finite number"),
         (["timing_demo", *out, "--budget", "inf"], "--budget: 'inf' is not a finite number"),
         ([tree, *out, "--bb", "my key=100"], "'my key' is not a blackboard name"),
@@ -114,10 +114,9 @@ def test_the_main_job_prints_what_it_found_and_records_a_tree_that_takes_no_time
     chosen = [line for line in lines if line.startswith("  Sequence/SelectGrasp: grasp at (")]
     assert len(chosen) == 1 and "mm, R = " in chosen[0] and "of 50 grasps reachable" in chosen[0]
     assert lines[-1] == f"recording: {gif}"
-    # The first frame and the last, at the same simulated time: Pillow merges the two equal frames into one
-    # that lasts both frames' time.
+    # The first frame and the last, at the same simulated time; the last one's caption says how the run ended.
     picture = Image.open(gif)
-    assert picture.n_frames == 1 and picture.info["duration"] == 200
+    assert picture.n_frames == 2 and picture.info["duration"] == 100
     result = json.loads((tmp_path / "r" / "result.json").read_text())
     assert [s["node"] for s in result["summaries"]] == [
         "Sequence/RegisterCloud",

@@ -69,8 +69,8 @@ def test_run_in_a_world_steps_it_records_a_gif_and_reports_ground_truth(capsys, 
         total_ms += frames.info["duration"]
     # 16 frames at 10 per simulated second over 1.55 s (the first at t = 0), and the final state at t = 1.55
     assert total_ms == 1700
-    assert main(["run", "timing_demo", "--record", str(tmp_path / "run.mp4")]) == 2
-    assert "only GIF recordings" in capsys.readouterr().err
+    assert main(["run", "timing_demo", "--record", str(tmp_path / "run.avi")]) == 2
+    assert "name the file *.gif or *.mp4" in capsys.readouterr().err
 
 
 def test_plan_grasp_runs_in_the_world_and_chooses_a_reachable_grasp(capsys, tmp_path):
