@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from PIL import Image, ImageDraw
@@ -189,3 +190,176 @@ def _crop_to_known(
     corner = Pose2D(centre[0] - half * (c - s), centre[1] - half * (s + c), geometry.origin.yaw)
     cropped = OccupancyGrid(GridGeometry(c1 - c0, r1 - r0, geometry.resolution, corner), grid.data[r0:r1, c0:c1])
     return cropped, None if costs is None else costs[r0:r1, c0:c1]
+
+
+# Box colours by BT.CPP node kind, close to Groot2's palette.
+_KIND_COLOURS = {
+    "Control": (255, 214, 153),
+    "Decorator": (204, 224, 255),
+    "Action": (204, 240, 204),
+    "Condition": (255, 245, 170),
+    "SubTree": (230, 210, 245),
+}
+
+
+def tree_picture(root: Any, path: str | Path, title: str = "", font_size: int = 15) -> None:
+    """Draw a built tree as boxes and edges, top down (as Groot2 lays trees out), and write it to ``path``.
+
+    Each box holds the node's BT.CPP ID, its name when it has its own, and its port bindings; its
+    colour says its kind (control, decorator, action, condition, SubTree). Needs no Graphviz.
+    """
+    from PIL import ImageFont
+
+    from autotrans.engine.render import node_label
+
+    font = ImageFont.load_default(size=font_size)
+    measure = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+    pad, gap_x, gap_y = 8, 18, 46
+
+    def box_size(node: Any) -> tuple[int, int]:
+        left, top, right, bottom = measure.multiline_textbbox((0, 0), node_label(node), font=font, spacing=3)
+        return int(right - left) + 2 * pad, int(bottom - top) + 2 * pad
+
+    sizes: dict[int, tuple[int, int]] = {}
+    spans: dict[int, int] = {}
+
+    def span(node: Any) -> int:
+        sizes[id(node)] = box_size(node)
+        children = sum(span(child) for child in node.children) + gap_x * max(0, len(node.children) - 1)
+        spans[id(node)] = max(sizes[id(node)][0], children)
+        return spans[id(node)]
+
+    span(root)
+    rows: dict[int, int] = {}
+
+    def depth_heights(node: Any, depth: int) -> None:
+        rows[depth] = max(rows.get(depth, 0), sizes[id(node)][1])
+        for child in node.children:
+            depth_heights(child, depth + 1)
+
+    depth_heights(root, 0)
+    header = font_size + 20 if title else 10
+    tops = {0: header}
+    for depth in range(1, len(rows)):
+        tops[depth] = tops[depth - 1] + rows[depth - 1] + gap_y
+    boxes: list[tuple[Any, tuple[int, int, int, int]]] = []
+    edges: list[tuple[tuple[int, int], tuple[int, int]]] = []
+
+    def place(node: Any, left: int, depth: int) -> tuple[int, int]:
+        width, height = sizes[id(node)]
+        centre = left + spans[id(node)] // 2
+        box = (centre - width // 2, tops[depth], centre + width // 2, tops[depth] + height)
+        boxes.append((node, box))
+        children_width = sum(spans[id(c)] for c in node.children) + gap_x * max(0, len(node.children) - 1)
+        x = left + (spans[id(node)] - children_width) // 2
+        for child in node.children:
+            top_centre = place(child, x, depth + 1)
+            edges.append(((centre, box[3]), top_centre))
+            x += spans[id(child)] + gap_x
+        return centre, box[1]
+
+    place(root, 10, 0)
+    width = spans[id(root)] + 20
+    height = tops[len(rows) - 1] + rows[len(rows) - 1] + 10
+    image = Image.new("RGB", (width, height), (255, 255, 255))
+    draw = ImageDraw.Draw(image)
+    if title:
+        draw.text((10, 6), title, fill=(30, 30, 30), font=font)
+    for (x0, y0), (x1, y1) in edges:
+        middle = (y0 + y1) // 2
+        draw.line([(x0, y0), (x0, middle), (x1, middle), (x1, y1)], fill=(90, 90, 90), width=2)
+    for node, box in boxes:
+        kind = getattr(getattr(node, "KIND", None), "value", "Control")
+        draw.rounded_rectangle(box, radius=6, fill=_KIND_COLOURS.get(kind, (235, 235, 235)), outline=(60, 60, 60))
+        draw.multiline_text((box[0] + pad, box[1] + pad), node_label(node), fill=(20, 20, 20), font=font, spacing=3)
+    save_image_atomic(image, path)
+
+
+def readme_pictures(folder: str | Path, seed: int = 2) -> list[Path]:
+    """Make the README's pictures in ``folder`` (about a minute): the scene, grasps, a drive on the map, trees.
+
+    ``scene.png`` (the robot at the pick point beside the pile, and the bin), ``grasps.png`` (the
+    grasps ``plan_grasp`` detected in the registered cloud, the chosen one first), ``drive_map.png``
+    (the prior map with the path the robot drove with ``GoTo``) and ``drive.gif`` (that drive recorded
+    from above), ``tree_plan_grasp.png`` and ``tree_goto.png`` (the trees as boxes).
+    """
+    import dataclasses
+    import tempfile
+
+    import py_trees
+
+    from autotrans.config import Config, RunConfig
+    from autotrans.engine.catalog import resolve
+    from autotrans.engine.loader import load
+    from autotrans.experiments import TrialSpec, run_trial
+    from autotrans.package_data import assets_dir
+    from autotrans.sim.session import open_session
+    from autotrans.skills.navigation.map_io import load_map
+
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    config = Config()
+    written: list[Path] = []
+    with open_session(config, seed, object_set="tools", robot_at="pick") as session:
+        written.append(session.snapshot(out / "scene.png", 1120, 420))
+    found: dict[str, Any] = {}
+
+    def keep_cloud_and_grasps(runner: Any) -> None:
+        for value in py_trees.blackboard.Blackboard.storage.values():
+            if isinstance(value, PointCloud):
+                found["cloud"] = value
+            elif isinstance(value, (list, tuple)) and value and isinstance(value[0], Grasp):
+                found["grasps"] = value
+
+    with tempfile.TemporaryDirectory() as scratch:
+        run_trial(
+            TrialSpec("plan_grasp", start="pick", objects="tools", seed=seed, out=Path(scratch) / "grasp"),
+            on_tick=keep_cloud_and_grasps,
+        )
+        grasp_picture(found["cloud"], found["grasps"], config.gripper, out / "grasps.png", size=(900, 600))
+        written.append(out / "grasps.png")
+        poses: list[tuple[float, float]] = []
+
+        def keep_pose(runner: Any) -> None:
+            pose = runner.resources.robot.base_pose()
+            poses.append((pose.x, pose.y))
+
+        # Two frames a simulated second, small: the GIF of a minute's drive stays under a megabyte.
+        small = dataclasses.replace(config, run=RunConfig(record_fps=2.0, record_size=(320, 180)))
+        goal = (28.0, 15.0)
+        drive = TrialSpec(
+            "GoTo",
+            config=small,
+            seed=seed,
+            blackboard=(("goal", f"{goal[0]};{goal[1]};0.3"),),
+            out=Path(scratch) / "drive",
+            record=out / "drive.gif",
+            record_view="top",
+        )
+        run_trial(drive, on_tick=keep_pose)
+        written.append(out / "drive.gif")
+        prior = load_map(assets_dir() / config.navigation.map_file)
+        map_picture(
+            prior,
+            out / "drive_map.png",
+            route=np.array(poses),
+            points=[poses[0], goal],
+            labels=["start", "goal"],
+            max_side=1000,
+        )
+        written.append(out / "drive_map.png")
+    for name in ("plan_grasp", "goto"):
+        path, tree_id = resolve(name, config=config.engine)
+        loaded = load(path, tree_id, config=config.engine)
+        tree_picture(loaded.root, out / f"tree_{name}.png", title=f"{loaded.tree_id} ({path.name})")
+        written.append(out / f"tree_{name}.png")
+    return written
+
+
+if __name__ == "__main__":
+    import sys
+
+    if len(sys.argv) != 3 or sys.argv[1] != "readme":
+        sys.exit("usage: python -m autotrans.pictures readme FOLDER   (makes the README's pictures there)")
+    for made in readme_pictures(sys.argv[2]):
+        print(f"wrote {made}")
