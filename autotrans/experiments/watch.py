@@ -42,8 +42,8 @@ def running_now(root: py_trees.behaviour.Behaviour) -> str:
 
 
 def status_line(root: py_trees.behaviour.Behaviour, now: float, ticks: int) -> str:
-    """``t =    12.300 s  tick 492  Navigate 'to_pick': following the path (3.2 m to go)``."""
-    return f"t = {now:9.3f} s  tick {ticks}  {running_now(root)}"
+    """``t =   12.300 s  tick 492  Navigate 'to_pick': following the path (3.2 m to go)``."""
+    return f"t = {now:8.3f} s  tick {ticks}  {running_now(root)}"
 
 
 class Watch:

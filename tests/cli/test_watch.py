@@ -21,7 +21,7 @@ def test_watch_into_a_pipe_writes_a_line_per_change_and_the_final_tree_without_p
     assert result["wall_time_s"] < 1.0
     lines = out.splitlines()
     assert "\x1b[" not in out
-    assert lines[0].startswith("t =     0.000 s  tick 1  Sleep 'Sleep'")
+    assert lines[0].startswith("t =    0.000 s  tick 1  Sleep 'Sleep'")
     [end] = [i for i, line in enumerate(lines) if re.match(r"t = +1\.550 s  tick 63  Sequence: SUCCESS", line)]
     # Then the tree with its final statuses (the root's; finished children were reset), once.
     assert lines[end + 1].startswith("Sequence") and "SUCCESS" in lines[end + 1]
@@ -37,7 +37,7 @@ def test_watch_on_a_terminal_redraws_in_place(tmp_path):
     assert result.succeeded and watch.draws == result.run.ticks
     drawn = screen.getvalue()
     pictures = drawn.split("\x1b[")
-    assert pictures[0].startswith("t =     0.000 s  tick 1")
+    assert pictures[0].startswith("t =    0.000 s  tick 1")
     height = len(pictures[0].splitlines())
     # Each redraw goes back up over the last picture (same height: the tree's shape does not change).
     assert all(piece.startswith(f"{height}F") for piece in pictures[1::2])

@@ -489,7 +489,8 @@ def test_watch_draws_the_live_tree(capsys, tmp_path):
     tree.write_text(doc('<BehaviorTree ID="T"><Sleep msec="50"/></BehaviorTree>'))
     assert main(["run", str(tree), "--watch", "--speed", "0", "--out", str(tmp_path / "r")]) == 0
     out = capsys.readouterr().out
-    assert "Sleep msec=50" in out and "RUNNING (0 of 50 ms)" in out and "t =    0.025 s" in out
+    # Into a pipe: a line per change of the running node (with its feedback), then the final tree.
+    assert "t =    0.000 s  tick 1  Sleep 'Sleep': 0 of 50 ms" in out and "Sleep msec=50" in out
 
 
 TREE = '<BehaviorTree ID="A"><AlwaysSuccess/></BehaviorTree>'
