@@ -10,6 +10,8 @@ wall seconds), the frames written, the file's size and the wall milliseconds eac
 unrecorded run. The recording is rendered in the control loop at the record rate only and encoded in a
 writer thread; the rerun log reads what the run measured and never calls a sensor.
 
+First, one frame rendered alone (median of 20, each view) for the cost of rendering itself.
+
 Run: python benchmarks/bench_recording.py [--seconds 20] [--seed 0]
 Prints a table and writes benchmarks/results/bench_recording.json.
 """
@@ -46,6 +48,29 @@ def frames_of(path: Path) -> int:
     return 0
 
 
+def render_ms(repeats: int = 20) -> dict[str, float]:
+    """Median wall milliseconds of one recording frame rendered alone, per view, at the default frame size."""
+    import statistics
+    import time
+
+    from autotrans.config import Config
+    from autotrans.sim.session import open_session
+    from autotrans.sim.snapshot import render_rgb
+
+    config = Config()
+    times: dict[str, float] = {}
+    with open_session(config, 0) as session:
+        aim = session.robot.base_matrix()[:3, 3].tolist()
+        for view, (distance, heading, elevation) in {"chase": (6.0, 35.0, 45.0), "top": (24.0, 90.0, 89.0)}.items():
+            samples = []
+            for _ in range(repeats):
+                start = time.perf_counter()
+                render_rgb(session.world.client, aim, *config.run.record_size, distance, heading, elevation)
+                samples.append(1000.0 * (time.perf_counter() - start))
+            times[view] = statistics.median(samples)
+    return times
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds of driving per trial")
@@ -53,6 +78,8 @@ def main() -> None:
     args = parser.parse_args()
     has_mp4 = importlib.util.find_spec("imageio_ffmpeg") is not None
     has_rerun = importlib.util.find_spec("rerun") is not None
+    rendering = render_ms()
+    print("one frame rendered alone (median ms): " + ", ".join(f"{view} {ms:.1f}" for view, ms in rendering.items()))
     rows: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as scratch:
         folder = Path(scratch)
@@ -108,7 +135,8 @@ def main() -> None:
     skipped = [name for name, present in (("MP4 (imageio-ffmpeg)", has_mp4), ("rerun-sdk", has_rerun)) if not present]
     if skipped:
         print(f"not installed, rows left out: {', '.join(skipped)}")
-    report.write("bench_recording", {"seconds": args.seconds, "seed": args.seed, "rows": rows, "skipped": skipped})
+    results = {"seconds": args.seconds, "seed": args.seed, "render_ms": rendering, "rows": rows, "skipped": skipped}
+    report.write("bench_recording", results)
 
 
 if __name__ == "__main__":

@@ -8,11 +8,15 @@ takes no simulated time (``plan_grasp``) gives two frames and a 10-second drive 
 102. Views: ``chase`` (behind the robot, looking down at ``recording.chase_elevation_deg``) and ``top``
 (from ``recording.top_distance`` above the robot, north up).
 
-Only rendering happens in the control loop, and only at the record rate; encoding (the GIF's palette,
-the MP4's compression through the ffmpeg that the ``imageio-ffmpeg`` wheel carries) runs in a writer
-thread fed through a bounded queue. An MP4 is streamed to ffmpeg as frames come, so a long run does not
-hold its frames in memory; a GIF keeps its palette frames until it is written (Pillow writes a GIF
-whole). Both files are written under a temporary name and renamed when complete.
+Rendering stays off the control loop where it can: on Linux with PyBullet's software renderer (headless,
+no EGL), a forked copy of the process holds the same world (PyBullet's DIRECT world lives in the
+process's memory), and at each frame the loop only reads every body's pose and joint positions and sends
+them through a pipe; the copy puts its bodies there, renders, captions and encodes, on the other core.
+Elsewhere (EGL, the GUI, macOS, Windows) frames are rendered in the loop at the record rate only, and
+captioned and encoded in a writer thread fed through a bounded queue. An MP4 is streamed to ffmpeg (the
+one the ``imageio-ffmpeg`` wheel carries) as frames come, so a long run does not hold its frames in
+memory; a GIF keeps its palette frames until it is written (Pillow writes a GIF whole). Both files are
+written under a temporary name and renamed when complete.
 """
 
 from __future__ import annotations
@@ -179,6 +183,94 @@ class _WriterThread:
         self.writer.abort()
 
 
+def _render_worker(
+    connection: Any, client: int, size: tuple[int, int], make_writer: Callable[[], _GifWriter | _Mp4Writer]
+) -> None:
+    """The forked renderer: poses in, frames rendered in its copy of the world, captioned and written."""
+    import signal
+
+    from autotrans.sim.snapshot import apply_body_poses, render_rgb
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the control loop's to handle; it says abort
+    writer = make_writer()
+    try:
+        while True:
+            message = connection.recv()
+            if message == "close":
+                writer.close()
+                connection.send("ok")
+                return
+            if message == "abort":
+                writer.abort()
+                return
+            poses, (target, heading, distance, elevation), caption = message
+            apply_body_poses(client, poses)
+            frame = render_rgb(client, target, size[0], size[1], distance, heading, elevation)
+            writer.add(_captioned(frame, caption))
+    except BaseException as error:  # noqa: BLE001 - reported to the control loop, which raises it
+        writer.abort()
+        try:
+            connection.send(f"{type(error).__name__}: {error}")
+        except OSError:
+            pass
+
+
+class _ForkedRenderer:
+    """Renders and writes frames in a forked copy of the world, on the other core: the loop only sends poses.
+
+    PyBullet's DIRECT world lives in the process's memory, so a fork holds the same bodies with the same
+    ids; each frame costs the control loop one read of every body's pose (about a millisecond).
+    """
+
+    def __init__(self, client: int, size: tuple[int, int], make_writer: Callable[[], _GifWriter | _Mp4Writer]):
+        import multiprocessing
+
+        context = multiprocessing.get_context("fork")
+        self._connection, child = context.Pipe()
+        self._process = context.Process(
+            target=_render_worker, args=(child, client, size, make_writer), name="recording-renderer", daemon=True
+        )
+        self._process.start()
+        child.close()
+        self.client = client
+
+    def put(self, camera: tuple[Any, float, float, float], caption: str) -> None:
+        from autotrans.sim.snapshot import body_poses
+
+        self._connection.send((body_poses(self.client), camera, caption))
+
+    def close(self) -> None:
+        """Wait for the frames sent, then the file complete (raises what the renderer met)."""
+        self._connection.send("close")
+        reply = self._connection.recv() if self._connection.poll(None) else "the renderer ended"
+        self._process.join()
+        if reply != "ok":
+            raise RuntimeError(f"recording: {reply}")
+
+    def abort(self) -> None:
+        """Stop and leave nothing written."""
+        try:
+            self._connection.send("abort")
+        except OSError:
+            pass
+        self._process.join()
+
+
+def _can_fork_renderer(client: int) -> bool:
+    """A forked copy renders like the original with PyBullet's software renderer on Linux, headless."""
+    import sys
+
+    from autotrans.sim.snapshot import renderer_of
+
+    return sys.platform.startswith("linux") and renderer_of(client) != "egl" and _connection_is_direct(client)
+
+
+def _connection_is_direct(client: int) -> bool:
+    import pybullet as p
+
+    return bool(p.getConnectionInfo(physicsClientId=client).get("connectionMethod") == p.DIRECT)
+
+
 class RunRecording:
     """The frames of one run in a world, on its simulated clock.
 
@@ -197,23 +289,30 @@ class RunRecording:
         self.view = view
         self.settings = config.recording
         self.period = 1.0 / config.run.record_fps
-        size = tuple(int(v) for v in config.run.record_size)
-        if path.suffix.lower() == ".mp4":
-            writer: _GifWriter | _Mp4Writer = _Mp4Writer(path, config.run.record_fps, (size[0], size[1]))
-        else:
-            writer = _GifWriter(path, config.run.record_fps)
-        self._writer = _WriterThread(writer)
+        width, height = (int(v) for v in config.run.record_size)
+        fps = config.run.record_fps
+
+        def make_writer() -> _GifWriter | _Mp4Writer:
+            return _Mp4Writer(path, fps, (width, height)) if path.suffix.lower() == ".mp4" else _GifWriter(path, fps)
+
+        client = session.world.client
+        self._writer: _WriterThread | _ForkedRenderer
         self.caption = ""
-        self.recorder = FrameRecorder(
-            session.world.client, size[0], size[1], sink=lambda frame: self._writer.put(frame, self.caption)
-        )
+        self.recorder: FrameRecorder | None = None
+        if _can_fork_renderer(client):
+            self._writer = _ForkedRenderer(client, (width, height), make_writer)
+        else:
+            threaded = _WriterThread(make_writer())
+            self._writer = threaded
+            self.recorder = FrameRecorder(client, width, height, sink=lambda frame: threaded.put(frame, self.caption))
+        self.count = 0
         self._next_due = self.period
         self.times: list[float] = []
 
     @property
     def frames(self) -> int:
         """Frames captured so far."""
-        return self.recorder.count
+        return self.count
 
     def capture(self, ending: str = "") -> None:
         """Render one frame of the robot now, from the recording's view, captioned with the time (and ``ending``)."""
@@ -224,10 +323,16 @@ class RunRecording:
         yaw = math.degrees(robot.base_pose().yaw)
         if self.view == "top":
             # Nearly straight down (PyBullet's view matrix needs the look direction off the up axis), north up.
-            self.recorder.capture(aim, 90.0, self.settings.top_distance, 89.0)
+            camera = (aim.tolist(), 90.0, self.settings.top_distance, 89.0)
         else:
             # Behind the robot and a little to its side, so the arm does not hide what it works on.
-            self.recorder.capture(aim, yaw + 35.0, self.settings.chase_distance, self.settings.chase_elevation_deg)
+            camera = (aim.tolist(), yaw + 35.0, self.settings.chase_distance, self.settings.chase_elevation_deg)
+        if self.recorder is None:
+            assert isinstance(self._writer, _ForkedRenderer)
+            self._writer.put(camera, self.caption)
+        else:
+            self.recorder.capture(*camera)
+        self.count += 1
         self.times.append(now)
 
     def start(self) -> None:

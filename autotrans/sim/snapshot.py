@@ -143,3 +143,27 @@ class FrameRecorder:
             loop=0,
         )
         return path
+
+
+#: One body's pose for a mirrored world: (body id, base position, base orientation, joint positions).
+BodyPose = tuple[int, tuple[float, ...], tuple[float, ...], tuple[float, ...]]
+
+
+def body_poses(client: int) -> list[BodyPose]:
+    """Every body's base pose and joint positions now: what a copy of the world needs to look the same."""
+    poses: list[BodyPose] = []
+    for index in range(p.getNumBodies(physicsClientId=client)):
+        body = p.getBodyUniqueId(index, physicsClientId=client)
+        position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
+        joints = p.getNumJoints(body, physicsClientId=client)
+        states = p.getJointStates(body, range(joints), physicsClientId=client) if joints else []
+        poses.append((body, tuple(position), tuple(orientation), tuple(state[0] for state in states)))
+    return poses
+
+
+def apply_body_poses(client: int, poses: Sequence[BodyPose]) -> None:
+    """Put every body of a copy of the world where :func:`body_poses` found it (no physics step)."""
+    for body, position, orientation, joints in poses:
+        p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=client)
+        for joint, angle in enumerate(joints):
+            p.resetJointState(body, joint, angle, physicsClientId=client)
