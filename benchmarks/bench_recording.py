@@ -4,11 +4,13 @@ One trial per row, the same seeded drive each time: the tree drives toward a goa
 street with ``Navigate`` for --seconds of simulated time (a ``Timeout`` halts it), the navigation stack
 localising and planning as in any run. Rows: nothing recorded; ``--record run.gif`` (chase view, the
 default 480 x 270 frames at 10 a simulated second); the same from above; ``--record run.mp4`` (needs
-imageio-ffmpeg); ``--log run.rrd`` (needs rerun-sdk); all of a GIF, an MP4 and the log. Per row: the
+imageio-ffmpeg); ``--log run.rrd`` (needs rerun-sdk); an MP4 and the log together. Per row: the
 run's wall time (the runner's own, world construction left out), the real-time factor (simulated over
-wall seconds), the frames written, the file's size and the wall milliseconds each frame added over the
-unrecorded run. The recording is rendered in the control loop at the record rate only and encoded in a
-writer thread; the rerun log reads what the run measured and never calls a sensor.
+wall seconds), the whole trial's wall time (world construction and finishing the files included), the
+frames written, the file's size and the wall milliseconds each frame added over the unrecorded run. On
+Linux headless, frames are rendered and encoded by a forked copy of the world (the loop sends poses), so
+the run's wall time shows what the loop pays and the trial's what the renderer still had to catch up; the
+rerun log reads what the run measured and never calls a sensor.
 
 First, one frame rendered alone (median of 20, each view) for the cost of rendering itself.
 
@@ -21,6 +23,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -51,7 +54,6 @@ def frames_of(path: Path) -> int:
 def render_ms(repeats: int = 20) -> dict[str, float]:
     """Median wall milliseconds of one recording frame rendered alone, per view, at the default frame size."""
     import statistics
-    import time
 
     from autotrans.config import Config
     from autotrans.sim.session import open_session
@@ -108,7 +110,9 @@ def main() -> None:
                 record_view=options.get("record_view", "chase"),
                 log=log,
             )
+            started = time.perf_counter()
             result = run_trial(spec)
+            total = time.perf_counter() - started
             written = [path for path in (record, log) if path is not None]
             rows.append(
                 {
@@ -117,6 +121,7 @@ def main() -> None:
                     "sim_time_s": result.run.sim_time,
                     "wall_time_s": result.run.wall_time,
                     "real_time_factor": result.run.sim_time / result.run.wall_time,
+                    "trial_wall_time_s": total,
                     "frames": frames_of(record) if record is not None else 0,
                     "bytes": sum(path.stat().st_size for path in written),
                 }
@@ -124,13 +129,14 @@ def main() -> None:
     base = rows[0]["wall_time_s"]
     for row in rows:
         row["ms_per_frame_added"] = 1000.0 * (row["wall_time_s"] - base) / row["frames"] if row["frames"] else None
-    heads = {"sim s": 6, "wall s": 7, "RTF": 6, "frames": 6, "kB": 7, "ms/frame": 8}
+    heads = {"sim s": 6, "wall s": 7, "RTF": 6, "trial s": 7, "frames": 6, "kB": 7, "ms/frame": 8}
     print(f"{'case':34s} {'status':8s} " + " ".join(f"{head:>{width}s}" for head, width in heads.items()))
     for row in rows:
         added = f"{row['ms_per_frame_added']:8.1f}" if row["ms_per_frame_added"] is not None else f"{'-':>8s}"
         print(
             f"{row['case']:34s} {row['status']:8s} {row['sim_time_s']:6.1f} {row['wall_time_s']:7.2f} "
-            f"{row['real_time_factor']:6.2f} {row['frames']:6d} {row['bytes'] / 1000:7.0f} {added}"
+            f"{row['real_time_factor']:6.2f} {row['trial_wall_time_s']:7.2f} {row['frames']:6d} "
+            f"{row['bytes'] / 1000:7.0f} {added}"
         )
     skipped = [name for name, present in (("MP4 (imageio-ffmpeg)", has_mp4), ("rerun-sdk", has_rerun)) if not present]
     if skipped:

@@ -233,15 +233,31 @@ class _ForkedRenderer:
         self._process.start()
         child.close()
         self.client = client
+        # Poses wait here, not in the pipe, so a renderer slower than the run never holds the loop up (a frame's
+        # poses are a few kB); the sender thread starts after the fork, which copies only the forking thread.
+        self._outbox: queue.Queue[Any] = queue.Queue()
+        self._sender = threading.Thread(target=self._send, name="recording-sender", daemon=True)
+        self._sender.start()
+
+    def _send(self) -> None:
+        while True:
+            message = self._outbox.get()
+            try:
+                self._connection.send(message)
+            except OSError:
+                return  # the renderer ended; close() reports why
+            if message in ("close", "abort"):
+                return
 
     def put(self, camera: tuple[Any, float, float, float], caption: str) -> None:
         from autotrans.sim.snapshot import body_poses
 
-        self._connection.send((body_poses(self.client), camera, caption))
+        self._outbox.put((body_poses(self.client), camera, caption))
 
     def close(self) -> None:
         """Wait for the frames sent, then the file complete (raises what the renderer met)."""
-        self._connection.send("close")
+        self._outbox.put("close")
+        self._sender.join()
         reply = self._connection.recv() if self._connection.poll(None) else "the renderer ended"
         self._process.join()
         if reply != "ok":
@@ -250,9 +266,12 @@ class _ForkedRenderer:
     def abort(self) -> None:
         """Stop and leave nothing written."""
         try:
-            self._connection.send("abort")
-        except OSError:
+            while True:  # frames not yet sent are dropped, not rendered
+                self._outbox.get_nowait()
+        except queue.Empty:
             pass
+        self._outbox.put("abort")
+        self._sender.join()
         self._process.join()
 
 
