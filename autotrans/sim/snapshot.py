@@ -162,8 +162,14 @@ def body_poses(client: int) -> list[BodyPose]:
 
 
 def apply_body_poses(client: int, poses: Sequence[BodyPose]) -> None:
-    """Put every body of a copy of the world where :func:`body_poses` found it (no physics step)."""
+    """Put every body of a copy of the world where :func:`body_poses` found it (no physics step).
+
+    A body the copy lacks (added to the original after the copy was made) is left out of the picture.
+    """
     for body, position, orientation, joints in poses:
-        p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=client)
-        for joint, angle in enumerate(joints):
-            p.resetJointState(body, joint, angle, physicsClientId=client)
+        try:
+            p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=client)
+            for joint, angle in enumerate(joints):
+                p.resetJointState(body, joint, angle, physicsClientId=client)
+        except p.error:
+            continue
