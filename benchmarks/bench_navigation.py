@@ -3,10 +3,8 @@
 Each pair is a start and a goal pose drawn at random in free street space where the 1.52 x 1.38 m base fits:
 cells of the global costmap of assets/maps/dock.yaml cheaper than the inscribed cost (253), reachable from the
 world's start, and where the world file's obstacles leave a disc free of the base's circumscribed radius (1.03 m)
-plus the local costmap's inflation radius (0.5 m) plus one local cell: the local planner, as ROS
-base_local_planner's footprintCost, refuses every trajectory whose footprint outline touches an inflated cell,
-the robot's current pose included, so a pose with a corner nearer than that to a wall (at some heading) can
-never be left or reached (--margin 0 keeps the bare circumscribed radius, to see that);
+plus the local costmap's inflation radius (0.5 m) plus one local cell (--margin 0 keeps the bare circumscribed
+radius), and away from the pile the trial places at the pick point and the bin at the drop point;
 the goal 8-40 m from the start in a straight line, both headings uniform. A pair is one trial (the tree
 benchmarks/navigate.xml: just ``Navigate goal="{goal}"``) with the robot started at the start pose and the
 navigation stack localised there, in the default world with the realistic disturbance profile, under a
@@ -23,6 +21,7 @@ results (apart from wall times) are the same whatever --workers. Run folders (tr
 benchmarks/results/navigation_runs/seed-<seed>/pair-<i>.
 
 Run: python benchmarks/bench_navigation.py [--pairs 20] [--seed 0] [--workers 1] [--budget 240] [--only 1,2]
+    [--set KEY=VALUE]
 Prints a table and writes benchmarks/results/bench_navigation.json (bench_navigation_subset.json with --only).
 """
 
@@ -41,8 +40,10 @@ import numpy as np
 import report  # benchmarks/report.py, beside this script
 from scipy import ndimage
 
+from autotrans import config_loading
 from autotrans.config import Config
 from autotrans.engine.runner import Runner
+from autotrans.errors import InputError
 from autotrans.experiments import TrialSpec, run_trial
 from autotrans.interfaces import Pose2D, wrap_angle
 from autotrans.sim.session import base_circumscribed_radius
@@ -56,6 +57,7 @@ MAP_FILE = HERE.parent / "assets" / "maps" / "dock.yaml"
 TREE_FILE = HERE / "navigate.xml"
 RUNS = report.RESULTS / "navigation_runs"
 MIN_DISTANCE_M = 8.0
+PILE_SCATTER_M = 0.5  # how far beyond scene.pile_radius pile objects may lie once settled (ours)
 MAX_DISTANCE_M = 40.0
 TARGET_NAVIGATION_SUCCESS = 0.98
 PAPER_NAVIGATION_SUCCESS = 0.961
@@ -76,11 +78,17 @@ class Pair:
         return self.start.distance_to(self.goal)
 
 
-def free_cells(costmap: Costmap, world: WorldSpec, start_xy: tuple[float, float], radius: float) -> np.ndarray:
+def free_cells(
+    costmap: Costmap,
+    world: WorldSpec,
+    start_xy: tuple[float, float],
+    radius: float,
+    keep_out: tuple[tuple[float, float, float], ...] = (),
+) -> np.ndarray:
     """World (x, y) centres of the cells a start or goal may take: see the module docstring.
 
     Only the connected free region that holds the world's start counts: a pose inside a closed yard would
-    have no path, which says nothing about navigation.
+    have no path, which says nothing about navigation. ``keep_out`` discs (x, y, r) are left out too.
     """
     free = costmap.costs < INSCRIBED_INFLATED_OBSTACLE
     labels, _count = ndimage.label(free)
@@ -89,6 +97,8 @@ def free_cells(costmap: Costmap, world: WorldSpec, start_xy: tuple[float, float]
     rows, cols = np.nonzero(region)
     centres = np.asarray(costmap.geometry.cell_to_world(rows, cols), dtype=float).reshape(-1, 2)
     clear = world.clearance(centres[:, 0], centres[:, 1]) > radius
+    for x, y, r in keep_out:
+        clear &= np.hypot(centres[:, 0] - x, centres[:, 1] - y) > r
     return centres[clear]
 
 
@@ -148,12 +158,13 @@ class Track:
             )
 
 
-def run_pair(pair: Pair, budget: float, runs: Path) -> dict[str, Any]:
+def run_pair(pair: Pair, budget: float, runs: Path, config: Config | None = None) -> dict[str, Any]:
     """Run one pair's trial and measure it (in a worker process when --workers > 1)."""
     track = Track()
     goal = pair.goal
     spec = TrialSpec(
         str(TREE_FILE),
+        config=config if config is not None else Config(),
         seed=pair.seed,
         start=pair.start,
         blackboard=(("goal", f"{goal.x};{goal.y};{goal.yaw}"),),
@@ -271,10 +282,21 @@ def main() -> None:
         default="",
         help="run only these pairs of the drawn set, by index, e.g. 1,2,19 (the same pairs and seeds as a full run)",
     )
+    parser.add_argument(
+        "--set",
+        dest="settings",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a configuration value for every trial, as autotrans --set (e.g. move_base.replan_on_blocked_path=false)",
+    )
     args = parser.parse_args()
     if args.pairs < 1 or args.workers < 1:
         parser.error("--pairs and --workers must be at least 1")
-    config = Config()
+    try:
+        config = config_loading.load(overrides=args.settings)
+    except InputError as error:
+        parser.error(str(error))
     local = config.local_costmap
     margin = local.window_inflation_radius + local.window_resolution if args.margin is None else args.margin
     if not (math.isfinite(margin) and margin >= 0.0):
@@ -284,7 +306,15 @@ def main() -> None:
     footprint = costmaps.footprint_polygon(config.robot.base_size[0], config.robot.base_size[1])
     costmap = costmaps.global_costmap(grid, config.global_costmap, float(costmaps.inscribed_radius(footprint)))
     radius = base_circumscribed_radius(config) + margin
-    candidates = free_cells(costmap, world, (world.start[0], world.start[1]), radius)
+    # The trial piles objects at the pick point and stands the bin at the drop point: a start or goal on them
+    # is no navigation problem (the trial refuses such a start), so the pile (with room for objects that
+    # roll off it) and the bin are kept out, by the base's clearance radius more.
+    scene = config.scene
+    keep_out = (
+        (float(world.pick[0]), float(world.pick[1]), radius + scene.pile_radius + PILE_SCATTER_M),
+        (float(world.drop[0]), float(world.drop[1]), radius + 0.5 * math.hypot(*scene.bin_size[:2])),
+    )
+    candidates = free_cells(costmap, world, (world.start[0], world.start[1]), radius, keep_out)
     pairs = draw_pairs(candidates, args.pairs, args.seed)
     if args.only:
         try:
@@ -301,10 +331,10 @@ def main() -> None:
     )
     begin = time.perf_counter()
     if args.workers == 1:
-        rows = [run_pair(pair, args.budget, runs) for pair in pairs]
+        rows = [run_pair(pair, args.budget, runs, config) for pair in pairs]
     else:
         with concurrent.futures.ProcessPoolExecutor(max_workers=args.workers) as pool:
-            futures = [pool.submit(run_pair, pair, args.budget, runs) for pair in pairs]
+            futures = [pool.submit(run_pair, pair, args.budget, runs, config) for pair in pairs]
             rows = [future.result() for future in futures]
     summary = totals(rows, time.perf_counter() - begin, args.workers)
     print_table(rows, summary)
@@ -320,6 +350,7 @@ def main() -> None:
             "clearance_m": radius,
             "candidate_cells": len(candidates),
             "disturbance_profile": config.disturbances.profile,
+            "settings": args.settings,
             "totals": summary,
             "pairs": rows,
         },
