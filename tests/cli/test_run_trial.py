@@ -126,7 +126,7 @@ def test_the_main_job_prints_what_it_found_and_records_a_tree_that_takes_no_time
     assert result["errors"] == [] and result["recording"] == str(gif)
 
 
-def test_sigint_during_a_run_writes_INTERRUPTED_closes_the_trace_and_exits_130(tmp_path):
+def test_sigint_during_a_run_writes_INTERRUPTED_closes_the_trace_and_exits_130(interruptible_children, tmp_path):
     out = tmp_path / "run"
     # --watch paces the run to the wall clock, so it is still running when the signal comes.
     command = [sys.executable, "-m", "autotrans", "run", wait_tree(tmp_path), "--bb", "wait=60000"]

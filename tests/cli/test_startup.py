@@ -106,7 +106,7 @@ def _wait_until_numpy_loads(pid: int, timeout_s: float = 30.0) -> None:
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc to see when the child is running")
 @pytest.mark.parametrize("delay_s", [0.0, 0.1, 0.3, 0.6])
-def test_ctrl_c_during_start_up_is_one_line_and_130(tmp_path, delay_s):
+def test_ctrl_c_during_start_up_is_one_line_and_130(interruptible_children, tmp_path, delay_s):
     # `sim show` spends its first second importing numpy, PyBullet and building the world.
     command = [sys.executable, "-c", "import sys; from autotrans.__main__ import entry; sys.exit(entry())"]
     process = subprocess.Popen(
