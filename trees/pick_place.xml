@@ -5,9 +5,9 @@
     <Sequence>
       <!-- The arm out of the fixed cameras' view (after a failed attempt it may be over the pile). -->
       <MoveArm goal="home"/>
-      <!-- NOTE source=basket: the fixed cameras for now. RegisterCloud source="hand_eye" (three views
-           over the basket, stitched) is being added; this branch will use it then. -->
-      <RegisterCloud cameras="left;right" cloud="{cloud}"/>
+      <!-- The fixed cameras over the floor; over the basket, which they cannot see into, the hand-eye
+           camera from three view poses (source="auto" chooses by over). -->
+      <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
       <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}"/>
       <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" grasp="{grasp}"/>
       <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
@@ -38,7 +38,7 @@
   <BehaviorTree ID="AreaEmpty">
     <Sequence>
       <MoveArm goal="home"/>
-      <RegisterCloud cameras="left;right" cloud="{cloud}"/>
+      <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
       <Inverter>
         <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}"/>
       </Inverter>

@@ -5,6 +5,8 @@ current joint state and gripper opening (read from the Arm and Gripper ports), a
 robot_self_filter does.
 
 ``source="fixed"`` (the default) captures the fixed cameras now and finishes within the tick.
+``source="auto"`` chooses by ``over``: the hand-eye camera over the basket (the fixed cameras cannot see
+into it), the fixed cameras over the floor; a pick tree passes its own source as ``over``.
 ``source="hand_eye"`` is the paper's basket registration: the arm moves (collision-free, as MoveArm
 moves it: the arm stages of :mod:`autotrans.behaviours.manipulation`) to the three view poses of
 ``registration.hand_eye_views_basket`` (``over="basket"``) or ``hand_eye_views_floor`` (``over="floor"``),
@@ -44,7 +46,7 @@ from autotrans.skills.perception.registration import (
 )
 from autotrans.skills.perception.self_filter import SelfFilter
 
-SOURCES = ("fixed", "hand_eye")
+SOURCES = ("fixed", "hand_eye", "auto")
 VIEW_SUPPORTS = ("basket", "floor")
 
 
@@ -75,11 +77,18 @@ class RegisterCloud(_ArmSequence):
 
     NODE_ID = "RegisterCloud"
     PORTS = (
-        input_port("source", str, default="fixed", description="fixed: the fixed cameras; hand_eye: the hand camera"),
+        input_port(
+            "source",
+            str,
+            default="fixed",
+            description="fixed: the fixed cameras; hand_eye: the hand camera; auto: hand_eye over a basket, else fixed",
+        ),
         input_port(
             "cameras", str, default="left;right", description="source fixed: the cameras to merge, separated by ;"
         ),
-        input_port("over", str, default="basket", description="source hand_eye: view the basket or the floor's pile"),
+        input_port(
+            "over", str, default="basket", description="source hand_eye or auto: view the basket or the floor's pile"
+        ),
         output_port("cloud", PointCloud, required=True, description="the registered cloud, robot base frame"),
         output_port(
             "registration", dict, description="registration time: sim_s (simulated), wall_s, views, planning_s"
@@ -114,6 +123,8 @@ class RegisterCloud(_ArmSequence):
     def initialise(self) -> None:
         self._registered = ""
         self._source = self.get_input("source")
+        if self._source == "auto":
+            self._source = "hand_eye" if self.get_input("over") == "basket" else "fixed"
         self._instant = self._source != "hand_eye"
         if self._instant:
             self.clear_outcome()

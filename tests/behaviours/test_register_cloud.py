@@ -163,3 +163,22 @@ def test_hand_eye_fails_with_no_points_over_an_empty_view_and_refuses_bad_litera
         load("t.xml", text=text)
     assert any("source='top' must be one of fixed, hand_eye" in p for p in caught.value.problems)
     assert any("over='table' must be one of basket, floor" in p for p in caught.value.problems)
+
+
+def test_auto_uses_the_hand_eye_camera_over_the_basket_and_the_fixed_cameras_over_the_floor():
+    robot, clock = hand_eye_robot(lambda _joints: np.array([[-0.18, 0.0, BASKET_BOTTOM + 0.04]]))
+    basket = make_node(
+        "RegisterCloud",
+        ports={"source": "auto", "over": "basket", "cloud": "{cloud}"},
+        resources={"robot": robot, "config": CONFIG, "clock": clock},
+    )
+    assert run_until_done(basket, clock) == S, basket.feedback_message
+    assert robot.cameras["hand"].captures == 3 and len(robot.arm.followed) == 3
+    floor = robot_with([[1.2, 0.1, 0.0]], [[1.5, -0.2, 0.05]])
+    node = make_node(
+        "RegisterCloud",
+        ports={"source": "auto", "over": "floor", "cloud": "{cloud}"},
+        resources={"robot": floor, "config": CONFIG},
+    )
+    assert tick(node) == S  # within the tick: the fixed cameras
+    assert floor.cameras["left"].captures == 1 and floor.cameras["hand"].captures == 0
