@@ -19,8 +19,8 @@ drop); simulated seconds from the attempt's stage times, wall seconds from the n
 calculate) and the rest of the run (execute, world stepping included). Registration with the fixed cameras
 and every computation take no simulated time here; the paper's robot waited for its cameras and CPU.
 
-The basket branch registers with the fixed cameras until RegisterCloud gains source="hand_eye" (the tree's
-note): the fixed cameras do not see into the basket, so those scenes fail at DetectGrasps until then.
+The basket branch registers with the hand-eye camera from three view poses (RegisterCloud source="auto"
+over the basket); the floor branch with the fixed cameras.
 
 Run: python benchmarks/bench_grasp_success.py [--scenes 20] [--seed 0] [--workers 1] [--sets bags,garbage]
 [--sources floor,basket] [--budget 180]. Prints a table and writes benchmarks/results/bench_grasp_success.json.
