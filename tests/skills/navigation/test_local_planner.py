@@ -376,3 +376,25 @@ def test_starting_turned_away_from_the_path_it_turns_round_and_still_reaches_the
     assert rollout.goal_reached(robot.pose, robot.velocity, goal)
     assert any(c.reason == "turning in place" for c in commands)
     assert all(c.valid for c in commands)
+
+
+class LaggedUnicycle(Unicycle):
+    """The simulated base's velocity response: a first-order lag of ``caster_lag``, within the acceleration limits."""
+
+    def step(self, linear: float, angular: float) -> None:
+        v0, w0 = self.velocity
+        blend = 1.0 - math.exp(-PERIOD / self.base.caster_lag)
+        super().step(v0 + (linear - v0) * blend, w0 + (angular - w0) * blend)
+
+
+def test_turning_to_the_goal_heading_settles_despite_the_base_s_lag():
+    # At the goal position, 1 rad off the goal heading, on a base whose turn rate lags its command by 0.3 s: the
+    # turn must end inside the 0.05 rad tolerance, not overshoot it back and forth (seen stalling a benchmark goal).
+    base = BaseConfig()
+    rollout = TrajectoryRollout(LocalPlannerConfig(), FOOTPRINT, PERIOD, base)
+    robot = LaggedUnicycle(Pose2D(4.0, 0.0, -1.0), base)
+    goal = Pose2D(4.0, 0.0, 0.0)
+    path = np.column_stack([np.linspace(0.0, 4.0, 9), np.zeros(9)])
+    commands = drive(rollout, robot, path, lambda _pose: empty_costmap(10.0, (4.0, 0.0)), goal, 15.0)
+    assert rollout.goal_reached(robot.pose, robot.velocity, goal), (robot.pose, robot.velocity)
+    assert len(commands) * PERIOD < 8.0
