@@ -173,7 +173,7 @@ class RerunLog:
             self.stream.log("world/planned_path", rr.LineStrips3D([strip], colors=[(40, 170, 60)]))
         self._plan = plan
         # The stack's last scan (it keeps it for its costmap): read, never taken anew.
-        scan = getattr(navigation, "_scan", None)
+        scan = navigation.last_scan
         if scan is not None and scan is not self._scan:
             self._log_scan(scan, navigation, base)
         self._scan = scan

@@ -128,6 +128,13 @@ class Scene:
         points = world_points(self.specs[name].collision_mesh, self.object_pose(name))[:, :2]
         return points[ConvexHull(points).vertices]
 
+    def bin_footprint(self) -> np.ndarray:
+        """The bin's outline (4, 2) seen from above as it stands now, world x and y (m)."""
+        half = np.array(self.config.bin_size[:2]) / 2.0
+        corners = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]) * half
+        pose = self.bin_pose
+        return corners @ pose[:2, :2].T + pose[:2, 3]
+
     def near(self, point: Sequence[float], radius: float) -> list[str]:
         """Objects on the floor whose centre lies within ``radius`` of a ground point (x, y)."""
         out = []

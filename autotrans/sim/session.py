@@ -194,11 +194,7 @@ def check_start_clear_of_scene(scene: Scene, pose: Pose2D, config: Config) -> No
     """
     half = np.array(config.robot.base_size[:2]) / 2.0
     hit = [name for name in scene.objects if footprint_overlaps_base(pose, half, scene.footprint(name))]
-    bin_half = np.array(config.scene.bin_size[:2]) / 2.0
-    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float) * bin_half
-    bin_pose = scene.bin_pose
-    bin_outline = corners @ bin_pose[:2, :2].T + bin_pose[:2, 3]
-    if footprint_overlaps_base(pose, half, bin_outline):
+    if footprint_overlaps_base(pose, half, scene.bin_footprint()):
         hit.append("the bin")
     if hit:
         raise InputError(

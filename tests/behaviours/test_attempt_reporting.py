@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from robot_fakes import FakeArm, FakeGripper
+from robot_fakes import FakeArm, FakeGripper, FakeGroundTruth
 
 from autotrans.config import AttemptConfig, Config
 from autotrans.interfaces import Grasp
@@ -16,34 +15,6 @@ from autotrans.testing import F, FakeClock, R, S, make_node, read_blackboard, se
 
 CONFIG = Config()
 CAN_AT = np.array([1.3, 0.1, 0.05])  # robot base frame = world frame here
-
-
-@dataclass
-class FakeTruth:
-    """A world whose state the test sets: poses, what the fingers hold, what lies in the containers."""
-
-    poses: dict[str, np.ndarray]
-    held: set[str] = field(default_factory=set)
-    basket: set[str] = field(default_factory=set)
-    bin: set[str] = field(default_factory=set)
-
-    def object_names(self) -> tuple[str, ...]:
-        return tuple(sorted(self.poses))
-
-    def object_poses(self) -> dict[str, np.ndarray]:
-        return {name: pose.copy() for name, pose in self.poses.items()}
-
-    def touching_finger(self, finger: str) -> tuple[str, ...]:
-        return tuple(sorted(self.held))
-
-    def in_basket(self) -> tuple[str, ...]:
-        return tuple(sorted(self.basket))
-
-    def in_bin(self) -> tuple[str, ...]:
-        return tuple(sorted(self.bin))
-
-    def on_floor(self) -> tuple[str, ...]:
-        return tuple(sorted(set(self.poses) - self.basket - self.bin - self.held))
 
 
 class ScriptedGripper(FakeGripper):
@@ -76,7 +47,7 @@ def floor_grasp(x: float = 1.3) -> Grasp:
     return Grasp(np.array([x, 0.1, 0.08]), rotation, width=0.06)
 
 
-def world(truth: FakeTruth | None, gripper: ScriptedGripper):
+def world(truth: FakeGroundTruth | None, gripper: ScriptedGripper):
     clock = FakeClock()
     robot = SimpleNamespace(clock=clock, arm=FakeArm(steps=1), gripper=gripper)
     log = AttemptLog()
@@ -110,7 +81,7 @@ def grasp_then_drop(truth, gripper, drop: str = "-0.18;0.1;1.25"):
 
 
 def test_a_delivered_object_is_a_success_written_by_drop_at():
-    truth = FakeTruth({"can": pose_at(CAN_AT), "cup": pose_at((1.6, -0.3, 0.05))})
+    truth = FakeGroundTruth({"can": pose_at(CAN_AT), "cup": pose_at((1.6, -0.3, 0.05))})
 
     def release() -> None:
         if truth.held:
@@ -132,7 +103,7 @@ def test_a_delivered_object_is_a_success_written_by_drop_at():
 
 
 def test_a_miss_is_decided_after_the_close_and_the_drop_records_nothing_more():
-    truth = FakeTruth({"can": pose_at(CAN_AT)})
+    truth = FakeGroundTruth({"can": pose_at(CAN_AT)})
     log, after_grasp = grasp_then_drop(truth, ScriptedGripper())
     assert after_grasp == "no_grip" and read_blackboard("attempt") == "no_grip"
     [record] = log.records
@@ -141,7 +112,7 @@ def test_a_miss_is_decided_after_the_close_and_the_drop_records_nothing_more():
 
 
 def test_an_object_pushed_away_before_the_close_moved_before_the_grasp():
-    truth = FakeTruth({"can": pose_at(CAN_AT)})
+    truth = FakeGroundTruth({"can": pose_at(CAN_AT)})
 
     def pushed() -> None:
         truth.poses["can"] = pose_at(CAN_AT + [0.2, 0.0, 0.0])
@@ -151,7 +122,7 @@ def test_an_object_pushed_away_before_the_close_moved_before_the_grasp():
 
 
 def test_touching_both_fingers_once_they_met_is_no_grip():
-    truth = FakeTruth({"can": pose_at(CAN_AT)})
+    truth = FakeGroundTruth({"can": pose_at(CAN_AT)})
     gripper = ScriptedGripper()
     gripper.close = lambda force: (truth.held.add("can"), setattr(gripper, "opening", 0.0))  # pressed by the tips
     log, after_grasp = grasp_then_drop(truth, gripper)
@@ -159,7 +130,7 @@ def test_touching_both_fingers_once_they_met_is_no_grip():
 
 
 def test_a_slip_while_lifting_and_an_object_dropped_beside_the_basket():
-    truth = FakeTruth({"can": pose_at(CAN_AT)})
+    truth = FakeGroundTruth({"can": pose_at(CAN_AT)})
     robot, resources, log = world(truth, ScriptedGripper(on_close=lambda: truth.held.add("can")))
     follow = robot.arm.follow
 
@@ -186,7 +157,7 @@ def test_a_slip_while_lifting_and_an_object_dropped_beside_the_basket():
 
 
 def test_a_grasp_out_of_reach_is_no_trajectory():
-    truth = FakeTruth({"can": pose_at((3.0, 0.1, 0.05))})
+    truth = FakeGroundTruth({"can": pose_at((3.0, 0.1, 0.05))})
     robot, resources, log = world(truth, ScriptedGripper())
     ports = {"grasp": "{grasp}", "attempt": "{attempt}", "error_code": "{code}"}
     grasper = make_node("ExecuteGrasp", ports=ports, resources=resources)
@@ -196,7 +167,7 @@ def test_a_grasp_out_of_reach_is_no_trajectory():
 
 
 def test_a_halted_grasp_that_held_nothing_is_classified_when_it_stops():
-    truth = FakeTruth({"can": pose_at(CAN_AT)})
+    truth = FakeGroundTruth({"can": pose_at(CAN_AT)})
     robot, resources, log = world(truth, ScriptedGripper())
     robot.arm.steps = 3  # still on the way to the pre-grasp after the first tick
     grasper = make_node("ExecuteGrasp", ports={"grasp": "{grasp}", "attempt": "{attempt}"}, resources=resources)
@@ -208,7 +179,7 @@ def test_a_halted_grasp_that_held_nothing_is_classified_when_it_stops():
 
 @pytest.mark.parametrize("container", ["basket", "bin"])
 def test_drop_at_reports_the_container_it_was_given_or_the_one_under_the_point(container):
-    truth = FakeTruth({"can": pose_at(CAN_AT)})
+    truth = FakeGroundTruth({"can": pose_at(CAN_AT)})
     gripper = ScriptedGripper(on_close=lambda: truth.held.add("can"))
     robot, resources, log = world(truth, gripper)
 

@@ -1,4 +1,5 @@
-"""Fake robot ports for behaviour tests: an arm that follows trajectories on a fake clock, a gripper, cameras.
+"""Fake robot ports for behaviour tests: an arm that follows trajectories on a fake clock, a gripper, cameras,
+and a world's ground truth set by the test.
 
 Kept beside bare_client.py, on the tests' import path (pyproject.toml); a uniquely named module, so it
 cannot clash with other test folders' helpers.
@@ -83,3 +84,31 @@ class FakeRobot:
     cameras: dict[str, FakeCamera] = field(default_factory=dict)
     arm: FakeArm = field(default_factory=FakeArm)
     gripper: FakeGripper = field(default_factory=FakeGripper)
+
+
+@dataclass
+class FakeGroundTruth:
+    """A world whose state the test sets: poses, what the fingers hold, what lies in the containers."""
+
+    poses: dict[str, np.ndarray]
+    held: set[str] = field(default_factory=set)
+    basket: set[str] = field(default_factory=set)
+    bin: set[str] = field(default_factory=set)
+
+    def object_names(self) -> tuple[str, ...]:
+        return tuple(sorted(self.poses))
+
+    def object_poses(self) -> dict[str, np.ndarray]:
+        return {name: pose.copy() for name, pose in self.poses.items()}
+
+    def touching_finger(self, finger: str) -> tuple[str, ...]:
+        return tuple(sorted(self.held))
+
+    def in_basket(self) -> tuple[str, ...]:
+        return tuple(sorted(self.basket))
+
+    def in_bin(self) -> tuple[str, ...]:
+        return tuple(sorted(self.bin))
+
+    def on_floor(self) -> tuple[str, ...]:
+        return tuple(sorted(set(self.poses) - self.basket - self.bin - self.held))

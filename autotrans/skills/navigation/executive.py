@@ -512,18 +512,10 @@ class MoveBase:
         # Here, not at the top: the tree registry imports this module (for its enums), and startup stays light.
         from scipy.spatial import cKDTree
 
-        geometry = costmap.geometry
-        reach = self.path_clearance + geometry.resolution
-        corners = np.array([points.min(axis=0) - reach, points.max(axis=0) + reach])
-        rows, cols = geometry.world_to_cell(np.array([corners[0], [corners[0, 0], corners[1, 1]], *corners[1:]]))
-        top, bottom = max(int(rows.min()), 0), min(int(rows.max()) + 1, geometry.height)
-        left, right = max(int(cols.min()), 0), min(int(cols.max()) + 1, geometry.width)
-        if top >= bottom or left >= right:
+        rows, cols = np.nonzero(costmap.costs == LETHAL_OBSTACLE)
+        if rows.size == 0:
             return False
-        lethal_rows, lethal_cols = np.nonzero(costmap.costs[top:bottom, left:right] == LETHAL_OBSTACLE)
-        if lethal_rows.size == 0:
-            return False
-        obstacles = geometry.cell_to_world(lethal_rows + top, lethal_cols + left)
+        obstacles = costmap.geometry.cell_to_world(rows, cols)
         distances, _ = cKDTree(obstacles).query(points, distance_upper_bound=self.path_clearance)
         return bool(np.isfinite(distances).any())
 

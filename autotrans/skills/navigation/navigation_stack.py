@@ -292,6 +292,11 @@ class NavigationStack:
         """The executive."""
         return self.parts.move_base
 
+    @property
+    def last_scan(self) -> LaserScan | None:
+        """The lidar scan the stack read last (localisation and the local costmap use it); None before the first."""
+        return self._scan
+
     # -- localisation ------------------------------------------------------------------------------
 
     def initialise(self, pose: Pose2D, covariance: np.ndarray | None = None) -> None:

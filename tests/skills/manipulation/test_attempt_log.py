@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
+from robot_fakes import FakeGroundTruth
 
 from autotrans.config import AttemptConfig
 from autotrans.skills.manipulation.attempts import AttemptClass, AttemptLog
@@ -16,38 +15,17 @@ def at(x: float, y: float = 0.0, z: float = 0.05) -> np.ndarray:
     return pose
 
 
-@dataclass
-class Truth:
-    poses: dict[str, np.ndarray] = field(default_factory=lambda: {"can": at(11.0), "cup": at(11.4)})
-    held: set[str] = field(default_factory=set)
-    basket: set[str] = field(default_factory=set)
-    bin: set[str] = field(default_factory=set)
-
-    def object_names(self) -> tuple[str, ...]:
-        return tuple(sorted(self.poses))
-
-    def object_poses(self) -> dict[str, np.ndarray]:
-        return {k: v.copy() for k, v in self.poses.items()}
-
-    def touching_finger(self, finger: str) -> tuple[str, ...]:
-        return tuple(sorted(self.held))
-
-    def in_basket(self) -> tuple[str, ...]:
-        return tuple(sorted(self.basket))
-
-    def in_bin(self) -> tuple[str, ...]:
-        return tuple(sorted(self.bin))
-
-    def on_floor(self) -> tuple[str, ...]:
-        return ()
+def can_and_cup(**state: set[str]) -> FakeGroundTruth:
+    """A can and a cup on the floor, 0.4 m apart, with what the test says the fingers and containers hold."""
+    return FakeGroundTruth({"can": at(11.0), "cup": at(11.4)}, **state)
 
 
 BASE = at(10.0, z=0.0)  # the robot's base 10 m along x: the grasp (1, 0, 0.05) lies at the can
 
 
-def attached(truth: Truth) -> AttemptLog:
+def attached(world: FakeGroundTruth) -> AttemptLog:
     log = AttemptLog()
-    log.attach(truth, lambda: BASE, AttemptConfig())
+    log.attach(world, lambda: BASE, AttemptConfig())
     return log
 
 
@@ -59,7 +37,7 @@ def test_a_detached_log_records_nothing():
 
 
 def test_the_grasp_goes_to_the_world_frame_and_names_the_nearest_object():
-    log = attached(Truth())
+    log = attached(can_and_cup())
     log.begin((1.0, 0.0, 0.05), "floor", 0.5)
     record = log.open_attempt
     assert record is not None and record.target == "can"
@@ -67,7 +45,7 @@ def test_the_grasp_goes_to_the_world_frame_and_names_the_nearest_object():
 
 
 def test_success_needs_every_snapshot_and_is_decided_at_the_drop():
-    truth = Truth()
+    truth = can_and_cup()
     log = attached(truth)
     log.begin((1.0, 0.0, 0.05), "floor", 0.0)
     truth.held = {"can"}
@@ -83,14 +61,14 @@ def test_success_needs_every_snapshot_and_is_decided_at_the_drop():
 
 
 def test_fingers_that_met_hold_nothing_whatever_touches_them():
-    truth = Truth(held={"can"})
+    truth = can_and_cup(held={"can"})
     log = attached(truth)
     log.begin((1.0, 0.0, 0.05), "floor", 0.0)
     assert log.closed(1.0, fingers_met=True) is AttemptClass.NO_GRIP
 
 
 def test_two_objects_are_decided_after_the_lift_not_the_close():
-    truth = Truth(held={"can", "cup"})
+    truth = can_and_cup(held={"can", "cup"})
     log = attached(truth)
     log.begin((1.0, 0.0, 0.05), "floor", 0.0)
     assert log.closed(1.0) is None
@@ -102,7 +80,7 @@ def test_two_objects_are_decided_after_the_lift_not_the_close():
 
 
 def test_an_attempt_stopped_holding_its_object_before_the_lift_is_no_grip():
-    truth = Truth()
+    truth = can_and_cup()
     log = attached(truth)
     log.begin((1.0, 0.0, 0.05), "floor", 0.0)
     truth.held = {"can"}
@@ -110,7 +88,7 @@ def test_an_attempt_stopped_holding_its_object_before_the_lift_is_no_grip():
 
 
 def test_an_unreleased_object_that_lies_in_a_container_anyway_is_a_success():
-    truth = Truth()
+    truth = can_and_cup()
     log = attached(truth)
     log.begin((1.0, 0.0, 0.05), "floor", 0.0)
     truth.held = {"can"}
@@ -121,7 +99,7 @@ def test_an_unreleased_object_that_lies_in_a_container_anyway_is_a_success():
 
 
 def test_a_motion_failure_is_no_trajectory_and_a_far_grasp_names_the_held_object():
-    truth = Truth()
+    truth = can_and_cup()
     log = attached(truth)
     log.begin((1.0, 0.0, 0.05), "floor", 0.0)
     assert log.motion_failed(0.5, "no IK") is AttemptClass.NO_TRAJECTORY
