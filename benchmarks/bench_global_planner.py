@@ -5,8 +5,10 @@ Prints a table and writes benchmarks/results/bench_global_planner.json.
 Maps: the shipped dock map (assets/maps/dock.yaml; when it is absent, the dock world's boxes rasterised
 at 0.05 m, said so in the output), ../shared/data/tb3_sandbox.yaml (a real ROS map; planned for a
 TurtleBot-sized footprint, since the Warthog fits nowhere between its pillars), and a synthetic
-1000 x 1000 grid of random rectangles. Times: "cold" builds the search graph of the costmap,
-"warm" reuses it (the global costmap is the static map, so a navigation run builds it once).
+1000 x 1000 grid of random rectangles. Times: "plan ms" is the best of three plan_path calls (the
+planner's A*); "scipy ms" is, as a baseline in the same run, scipy's compiled Dijkstra over the same
+grid's graph (graph built beforehand, search only), which is what the planner used before; "first ms" is
+the first plan in the process (numba loads the compiled search from its cache, or compiles it).
 The reference is a plain heapq Dijkstra over the same cost model (navfn cell costs, 8 neighbours, a
 step costs its length times the mean of its two cells), stopping when the goal is popped.
 Target on 2 cores: a plan on the 1000 x 1000 grid in <= 100 ms.
@@ -22,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 import report  # benchmarks/report.py, beside this script
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from autotrans.config import Config
 from autotrans.interfaces import Pose2D
@@ -29,7 +33,6 @@ from autotrans.skills.navigation.costmap import footprint_polygon, global_costma
 from autotrans.skills.navigation.global_planner import (
     HIGHEST_PASSABLE_COST,
     PlanningError,
-    clear_graph_cache,
     plan_path,
     traversal_costs,
 )
@@ -105,15 +108,40 @@ def free_points(rng: np.random.Generator, costmap: Costmap, count: int) -> list[
     return [tuple(p) for p in costmap.geometry.cell_to_world(rows[picks], cols[picks]).tolist()]
 
 
+def scipy_dijkstra_seconds(costmap: Costmap, start: tuple[int, int], config) -> float:
+    """The baseline: scipy's Dijkstra from the start over the grid's 8-connected graph (search time only)."""
+    cells = traversal_costs(costmap.costs, config)
+    cells[start] = min(cells[start], HIGHEST_PASSABLE_COST)
+    height, width = cells.shape
+    flat = cells.ravel()
+    index = np.arange(height * width).reshape(height, width)
+    tails, heads, weights = [], [], []
+    for dr, dc in ((0, 1), (1, -1), (1, 0), (1, 1)):
+        rows_a = slice(0, height - dr)
+        cols_a = slice(max(0, -dc), width - max(0, dc))
+        rows_b = slice(dr, height)
+        cols_b = slice(max(0, dc), width + min(0, dc) if dc < 0 else width)
+        a = index[rows_a, cols_a].ravel()
+        b = index[rows_b, cols_b].ravel()
+        keep = np.isfinite(flat[a]) & np.isfinite(flat[b])
+        tails.append(a[keep])
+        heads.append(b[keep])
+        weights.append(math.hypot(dr, dc) * 0.5 * (flat[a[keep]] + flat[b[keep]]))
+    graph = csr_matrix((np.concatenate(weights), (np.concatenate(tails), np.concatenate(heads))), (flat.size,) * 2)
+    began = time.perf_counter()
+    dijkstra(graph, directed=False, indices=start[0] * width + start[1])
+    return time.perf_counter() - began
+
+
 def measure(name: str, costmap: Costmap, start, goal, config, rows: list[dict]) -> None:
-    clear_graph_cache()  # a cold first plan
     try:
-        cold = plan_path(costmap, Pose2D(*start, 0.0), Pose2D(*goal, 0.0), config)
+        plan = plan_path(costmap, Pose2D(*start, 0.0), Pose2D(*goal, 0.0), config)
     except PlanningError as error:
         rows.append({"map": name, "start": start, "goal": goal, "error": error.code.name})
         return
-    warm = min(plan_path(costmap, Pose2D(*start, 0.0), Pose2D(*goal, 0.0), config).planning_time_s for _ in range(3))
+    best = min(plan_path(costmap, Pose2D(*start, 0.0), Pose2D(*goal, 0.0), config).planning_time_s for _ in range(3))
     cells = [tuple(int(v[0]) for v in costmap.geometry.world_to_cell(np.array([p]))) for p in (start, goal)]
+    baseline = scipy_dijkstra_seconds(costmap, cells[0], config)
     began = time.perf_counter()
     expected = reference_cost(costmap, cells[0], cells[1], config)
     rows.append(
@@ -122,14 +150,14 @@ def measure(name: str, costmap: Costmap, start, goal, config, rows: list[dict]) 
             "cells": f"{costmap.geometry.width}x{costmap.geometry.height}",
             "start": start,
             "goal": goal,
-            "cold_ms": cold.planning_time_s * 1e3,
-            "warm_ms": warm * 1e3,
-            "cost": cold.cost,
+            "plan_ms": best * 1e3,
+            "scipy_dijkstra_ms": baseline * 1e3,
+            "cost": plan.cost,
             "reference_cost": expected,
-            "relative_difference": abs(cold.cost - expected) / max(expected, 1e-12),
+            "relative_difference": abs(plan.cost - expected) / max(expected, 1e-12),
             "reference_s": time.perf_counter() - began,
-            "length_m": cold.length,
-            "points": len(cold.points),
+            "length_m": plan.length,
+            "points": len(plan.points),
         }
     )
 
@@ -147,6 +175,10 @@ def main() -> None:
     grid, dock_name = dock_map()
     print(f"map: {dock_name}")
     costmap = global_costmap(grid, config.global_costmap, warthog)
+    began = time.perf_counter()
+    plan_path(costmap, Pose2D(6.0, 8.0, 0.0), Pose2D(6.5, 8.0, 0.0), config.global_planner)
+    first_ms = (time.perf_counter() - began) * 1e3
+    print(f"first plan in the process: {first_ms:.0f} ms (numba's cache loaded, or the search compiled)")
     from autotrans.sim.worlds import load_world
 
     world = load_world("dock")
@@ -172,7 +204,7 @@ def main() -> None:
         measure("synthetic", costmap, start, goal, config.global_planner, rows)
 
     print(
-        f"{'map':<12} {'cells':>9} {'start':>16} {'goal':>16} {'cold ms':>8} {'warm ms':>8} "
+        f"{'map':<12} {'cells':>9} {'start':>16} {'goal':>16} {'plan ms':>8} {'scipy ms':>8} "
         f"{'cost':>10} {'reference':>10} {'rel diff':>9} {'length m':>9}"
     )
     for row in rows:
@@ -182,15 +214,17 @@ def main() -> None:
             print(f"{ends} {row['error']}")
             continue
         print(
-            f"{ends} {row['cold_ms']:8.1f} {row['warm_ms']:8.1f} {row['cost']:10.0f} {row['reference_cost']:10.0f} "
+            f"{ends} {row['plan_ms']:8.1f} {row['scipy_dijkstra_ms']:8.1f} "
+            f"{row['cost']:10.0f} {row['reference_cost']:10.0f} "
             f"{row['relative_difference']:9.1e} {row['length_m']:9.2f}"
         )
-    big = [row["warm_ms"] for row in rows if row["map"] == "synthetic" and "warm_ms" in row]
+    big = [row for row in rows if row["map"] == "synthetic" and "plan_ms" in row]
+    worst = max(big, key=lambda row: row["plan_ms"])
     print(
-        f"target: a plan on 1000 x 1000 in <= 100 ms; warm worst {max(big):.1f} ms, cold worst "
-        f"{max(row['cold_ms'] for row in rows if row['map'] == 'synthetic' and 'cold_ms' in row):.1f} ms"
+        f"target: a plan on 1000 x 1000 in <= 100 ms; worst {worst['plan_ms']:.1f} ms "
+        f"(scipy's Dijkstra on the same query {worst['scipy_dijkstra_ms']:.1f} ms)"
     )
-    report.write("bench_global_planner", {"dock_map": dock_name, "rows": rows})
+    report.write("bench_global_planner", {"dock_map": dock_name, "first_plan_ms": first_ms, "rows": rows})
 
 
 if __name__ == "__main__":
