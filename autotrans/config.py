@@ -871,6 +871,19 @@ class GlobalCostmapConfig:
         min=1,
         max=100,
     )
+    obstacle_range: float = param(
+        20.0,
+        "the global costmap's obstacle layer: hits of the last scans out to this distance from their sensor are "
+        "obstacles when a path is planned (m; 0 = the local costmap's obstacles only); ours: the LMS511 sees a "
+        "bin 20 m away, and a first plan that knows it needs no second",
+        min=0.0,
+    )
+    static_tolerance: float = param(
+        0.5,
+        "an obstacle hit nearer than this to a wall of the prior map is taken for that wall (m); ours: a 0.15 "
+        "degree heading error moves a hit 20 m away by 0.05 m, a map wall's own cells lie up to a cell off",
+        min=0.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -998,7 +1011,10 @@ class LocalPlannerConfig:
     xy_goal_tolerance: float = param(0.10, "goal position tolerance (m), base_local_planner's", min=0.001)
     yaw_goal_tolerance: float = param(0.05, "goal heading tolerance (rad), base_local_planner's", min=0.001)
     latch_xy_goal_tolerance: bool = param(
-        False, "once inside the position tolerance only rotate, even if the robot drifts out (ROS's default off)"
+        True,
+        "once inside the position tolerance only rotate, even if the robot drifts out; ROS's default is off, ours "
+        "on: turning in place on casters moves the base's centre by centimetres, and without the latch the robot "
+        "left the 0.10 m tolerance while turning and oscillated there for 30 s (navigation benchmark pairs 0, 8)",
     )
     trans_stopped_vel: float = param(
         0.01,

@@ -66,11 +66,12 @@ def build_navigation_stack(
             )
         )
 
-    overlay = ObstacleOverlay(static, reinflate)
+    overlay = ObstacleOverlay(static, reinflate, global_config.obstacle_range, global_config.static_tolerance)
 
     def plan(start: Pose2D, goal: Pose2D) -> PlannedPath:
         try:
-            path: PlannedPath = planner_module.plan_path(overlay.costmap(local.costmap()), start, goal, planner_config)
+            costmap = overlay.costmap(local.costmap(), local.last_observations)
+            path: PlannedPath = planner_module.plan_path(costmap, start, goal, planner_config)
         except planner_module.PlanningError as error:
             raise PlanFailure(PLANNING_CODES.get(error.code.name, NavigationError.NO_PLAN), error.message) from None
         return path

@@ -220,6 +220,7 @@ class LocalCostmap:
         self._corner = self._corner_for(Pose2D(0.0, 0.0, 0.0))  # (col, row) of the window's corner in world cells
         self._footprint = None if footprint is None else np.asarray(footprint, dtype=float).reshape(-1, 2)
         self._costmap: Costmap | None = None
+        self._observations: tuple[Observation, ...] = ()
 
     @property
     def geometry(self) -> GridGeometry:
@@ -266,6 +267,7 @@ class LocalCostmap:
 
     def update(self, robot_pose: Pose2D, observations: Sequence[Observation]) -> None:
         """Move the window to the robot, clear along every observation's rays, then mark every hit."""
+        self._observations = tuple(observations)
         self._move_to(robot_pose)
         geometry = self.geometry
         for observation in observations:
@@ -331,6 +333,11 @@ class LocalCostmap:
         lethal = np.zeros(rows.size, dtype=bool)
         lethal[inside] = self._static_lethal[map_rows[inside], map_cols[inside]]
         return lethal.reshape(geometry.shape)
+
+    @property
+    def last_observations(self) -> tuple[Observation, ...]:
+        """The observations of the last update, as given (hits beyond the window included)."""
+        return self._observations
 
     def costmap(self) -> Costmap:
         """The window as a costmap: static walls and marks lethal, inflated by the local inflation radius."""

@@ -298,11 +298,18 @@ class TrajectoryRollout:
         self._escape_origin = Pose2D(0.0, 0.0, 0.0)
         self._latched = False
         self._rotating_to_goal = False
+        self._reached_goal = False
 
     # ---------------------------------------------------------------------------------------- goal
 
     def goal_reached(self, pose: Pose2D, velocity: tuple[float, float], goal: Pose2D) -> bool:
-        """Inside both goal tolerances and stopped (base_local_planner's isGoalReached: no latch here)."""
+        """The heading reached in the goal branch (at once), or inside both goal tolerances and stopped.
+
+        As TrajectoryPlannerROS's isGoalReached, which returns the flag its goal branch sets when the heading
+        is reached inside the position tolerance, or anywhere once the tolerance latched.
+        """
+        if self._reached_goal:
+            return True
         inside_xy = pose.distance_to(goal) <= self._config.xy_goal_tolerance
         inside_yaw = abs(wrap_angle(goal.yaw - pose.yaw)) <= self._config.yaw_goal_tolerance
         return inside_xy and inside_yaw and self._stopped(velocity)
@@ -709,8 +716,9 @@ class TrajectoryRollout:
         v, w = velocity
         error = wrap_angle(goal.yaw - pose.yaw)
         if abs(error) <= cfg.yaw_goal_tolerance:
-            # As ROS: a zero command, and the latch and the turn end with the goal.
+            # As ROS: a zero command, and the latch and the turn end with the goal (reached_goal_).
             self._rotating_to_goal = self._latched = False
+            self._reached_goal = True
             return VelocityCommand(0.0, 0.0, True, "at the goal")
         if not (self._rotating_to_goal or self._stopped(velocity)):
             linear = math.copysign(max(0.0, abs(v) - self._linear_acceleration * self._period), v)

@@ -204,37 +204,65 @@ def scan_points(scan: LaserScan, sensor: Pose2D, clear_no_return: bool) -> tuple
 
 
 class ObstacleOverlay:
-    """The global costmap with the local costmap's obstacles added: what the global planner plans on.
+    """The global costmap with the obstacles seen now added: what the global planner plans on.
 
-    move_base's global costmap has an obstacle layer too, so a replanned path goes around an obstacle
-    the prior map lacks. Local LETHAL cells more than one cell from every static obstacle are added
-    to the static map's obstacles and the whole is inflated anew with the global costmap's inflation;
-    the result keeps the static map's unknown cells (combined by maximum, as costmap_2d's layers).
+    move_base's global costmap has an obstacle layer too, so a path is planned around an obstacle the
+    prior map lacks. Added to the static map's obstacles: the local costmap's LETHAL cells and the hits of
+    its last observations out to ``obstacle_range`` from their sensor (the lidar sees far beyond the local
+    window), each unless it lies within ``static_tolerance`` of a static obstacle (then it is that wall,
+    seen with a small pose error). The whole is inflated anew with the global costmap's inflation; the
+    result keeps the static map's unknown cells (combined by maximum, as costmap_2d's layers).
 
     Args:
         static: the global costmap of the prior map.
         reinflate: the global costmap's inflation of a (rows, cols) lethal mask, e.g. ``costmap.inflate``
             with the global radii.
+        obstacle_range: how far from their sensor the observations' hits count (m); 0: none of them.
+        static_tolerance: how near a static obstacle a hit is taken for it (m); at least one cell.
     """
 
-    def __init__(self, static: Costmap, reinflate: Callable[[np.ndarray], np.ndarray]) -> None:
+    def __init__(
+        self,
+        static: Costmap,
+        reinflate: Callable[[np.ndarray], np.ndarray],
+        obstacle_range: float = 0.0,
+        static_tolerance: float = 0.0,
+    ) -> None:
         self.static = static
         self.reinflate = reinflate
+        self.obstacle_range = obstacle_range
         from scipy import (
             ndimage,
         )  # here, not at the top: the tree registry imports this module, and `list` must stay light
 
         self.static_lethal = np.asarray(static.costs == LETHAL_OBSTACLE)
-        # The local window's copy of a wall may fall one cell off the global grid's: not a new obstacle.
-        self._near_static = ndimage.binary_dilation(self.static_lethal, structure=np.ones((3, 3), dtype=bool))
+        resolution = static.geometry.resolution
+        distance = ndimage.distance_transform_edt(~self.static_lethal) * resolution  # centre to centre (m)
+        # At least the diagonal neighbours: the local window's copy of a wall may fall a cell off the global grid's.
+        self._near_static = np.asarray(distance <= max(static_tolerance, math.sqrt(2.0) * resolution) + 1e-9)
 
-    def costmap(self, local: Costmap) -> Costmap:
-        """The planning costmap with the obstacles of ``local`` (the static one when it adds none)."""
+    def costmap(self, local: Costmap, observations: Sequence[Any] = ()) -> Costmap:
+        """The planning costmap with the obstacles of ``local`` and of ``observations``.
+
+        Args:
+            local: the local costmap.
+            observations: sensor observations, each with ``origin`` (x, y) and ``points`` (N, 2) world hits.
+
+        Returns:
+            The static costmap when nothing new is seen, else the static map's obstacles and the new ones,
+            inflated.
+        """
         rows, cols = np.nonzero(local.costs == LETHAL_OBSTACLE)
-        if rows.size == 0:
+        points = [local.geometry.cell_to_world(rows, cols)]
+        if self.obstacle_range > 0.0:
+            for observation in observations:
+                hits = np.asarray(observation.points, dtype=float).reshape(-1, 2)
+                near = np.hypot(*(hits - np.asarray(observation.origin, dtype=float)).T) < self.obstacle_range
+                points.append(hits[near])
+        world = np.concatenate(points)
+        if len(world) == 0:
             return self.static
-        points = local.geometry.cell_to_world(rows, cols)
-        grid_rows, grid_cols = self.static.geometry.world_to_cell(points)
+        grid_rows, grid_cols = self.static.geometry.world_to_cell(world)
         inside = self.static.geometry.contains(grid_rows, grid_cols)
         grid_rows, grid_cols = grid_rows[inside], grid_cols[inside]
         new = ~self._near_static[grid_rows, grid_cols]

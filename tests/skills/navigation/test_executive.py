@@ -659,7 +659,7 @@ def test_initial_covariance_is_diagonal():
     assert np.allclose(initial_covariance(0.5, 0.1), np.diag([0.25, 0.25, 0.01]))
 
 
-def _overlay() -> tuple[ObstacleOverlay, list[np.ndarray]]:
+def _overlay(obstacle_range: float = 0.0, static_tolerance: float = 0.0) -> tuple[ObstacleOverlay, list[np.ndarray]]:
     geometry = GridGeometry(40, 40, 0.1, Pose2D(0.0, 0.0, 0.0))
     costs = np.zeros(geometry.shape, dtype=np.uint8)
     costs[:, 0] = LETHAL_OBSTACLE  # a wall along x = 0
@@ -673,7 +673,7 @@ def _overlay() -> tuple[ObstacleOverlay, list[np.ndarray]]:
         out[:, 1:][lethal[:, :-1]] = np.maximum(out[:, 1:][lethal[:, :-1]], INSCRIBED_INFLATED_OBSTACLE)
         return out
 
-    return ObstacleOverlay(Costmap(geometry, costs), reinflate), calls
+    return ObstacleOverlay(Costmap(geometry, costs), reinflate, obstacle_range, static_tolerance), calls
 
 
 def test_the_planning_costmap_adds_the_local_obstacles_the_static_map_lacks():
@@ -687,6 +687,27 @@ def test_the_planning_costmap_adds_the_local_obstacles_the_static_map_lacks():
     assert len(calls) == 1 and calls[0][:, 0].all() and calls[0].sum() == 41
     assert planned.cost_at(np.array([[1.3, 1.1]]))[0] == LETHAL_OBSTACLE
     assert planned.costs[39, 39] == NO_INFORMATION and planned.costs[5, 0] == LETHAL_OBSTACLE
+
+
+def test_the_planning_costmap_adds_far_hits_within_range_and_not_near_the_walls():
+    @dataclass
+    class Seen:
+        origin: tuple[float, float]
+        points: np.ndarray
+
+    overlay, calls = _overlay(obstacle_range=3.0, static_tolerance=0.25)
+    empty_local = Costmap(GridGeometry(4, 4, 0.1, Pose2D(3.0, 3.0, 0.0)), np.zeros((4, 4), dtype=np.uint8))
+    hits = np.array([[2.5, 1.0], [3.5, 1.0], [0.25, 2.0], [0.35, 2.0]])  # in range, too far, on the wall, beside it
+    planned = overlay.costmap(empty_local, [Seen((0.5, 1.0), hits)])
+    assert len(calls) == 1
+    assert planned.cost_at(np.array([[2.5, 1.0]]))[0] == LETHAL_OBSTACLE  # 2.0 m from the sensor
+    assert planned.cost_at(np.array([[3.5, 1.0]]))[0] == 0  # 3.0 m: beyond the range
+    assert planned.cost_at(np.array([[0.35, 2.0]]))[0] == LETHAL_OBSTACLE  # 0.3 m from the wall: new
+    assert calls[0].sum() == 40 + 2  # the wall and the two new hits (0.25 m from it is the wall itself)
+    nothing_new = overlay.costmap(empty_local, [Seen((0.5, 1.0), np.array([[0.15, 3.0], [3.9, 3.9]]))])
+    assert nothing_new is overlay.static
+    off, _ = _overlay(obstacle_range=0.0)  # the obstacle layer off: the hits are not read
+    assert off.costmap(empty_local, [Seen((0.5, 1.0), hits)]) is off.static
 
 
 def test_a_path_that_clears_the_local_band_but_not_the_footprint_counts_as_blocked():

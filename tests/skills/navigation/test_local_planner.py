@@ -279,7 +279,7 @@ def test_goal_handling_brakes_then_rotates_and_latches_when_configured():
     costmap = empty_costmap()
     path = np.array([[0.0, 0.0], [1.0, 0.0]])
     goal = Pose2D(1.0, 0.0, math.pi / 2)
-    rollout = planner()
+    rollout = planner(latch_xy_goal_tolerance=False)
     near = Pose2D(0.95, 0.0, 0.0)
     braking = rollout.compute_velocity(near, (0.3, 0.0), path, costmap, goal.yaw)
     assert braking.linear == pytest.approx(0.3 - BaseConfig().linear_acceleration * PERIOD) and braking.angular == 0
@@ -296,8 +296,12 @@ def test_goal_handling_brakes_then_rotates_and_latches_when_configured():
     still_turning = latched.compute_velocity(drifted, (0.0, 0.0), path, costmap, goal.yaw)
     assert still_turning.linear == 0.0 and still_turning.angular > 0.0
     # Reaching the heading ends the latch with a zero command, as in ROS.
+    assert not latched.goal_reached(Pose2D(0.85, 0.0, math.pi / 2), (0.0, 0.0), goal)  # 0.15 m off: not yet
     done = latched.compute_velocity(Pose2D(0.85, 0.0, math.pi / 2), (0.0, 0.0), path, costmap, goal.yaw)
     assert (done.linear, done.angular, done.valid) == (0.0, 0.0, True)
+    # ... and the goal counts as reached there, outside the position tolerance, at once (ROS's reached_goal_).
+    assert latched.goal_reached(Pose2D(0.85, 0.0, math.pi / 2), (0.0, 0.05), goal)
+    assert LocalPlannerConfig().latch_xy_goal_tolerance
     assert latched.compute_velocity(drifted, (0.0, 0.0), path, costmap, goal.yaw).reason == "following the plan"
     assert config.xy_goal_tolerance == 0.10 and config.yaw_goal_tolerance == 0.05
 
