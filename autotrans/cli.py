@@ -140,10 +140,15 @@ def cmd_render(args: argparse.Namespace, config: Config) -> int:
 
 
 def cmd_run(args: argparse.Namespace, config: Config) -> int:
-    """Run a tree as one trial (``autotrans.experiments``) and print how it ended and what it found."""
+    """Run a tree as one trial (``autotrans.experiments``) and print how it ended and what it found.
+
+    In a world the run prints a progress line while it goes on (stderr) and, at the end, the summary of its
+    ``metrics.json``: objects moved, grasp attempts and their classes, plans per goal, time per stage.
+    """
     from autotrans.experiments import TrialInterrupted, TrialSpec, run_trial
 
-    where = "two numbers X,Y in world metres"
+    if args.profile is not None:
+        config = config_loading.set_value(config, "disturbances.profile", args.profile, "--profile")
     spec = TrialSpec(
         tree=args.name,
         tree_id=args.tree,
@@ -151,9 +156,9 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
         seed=args.seed,
         world=args.world,
         objects=args.objects,
-        pick=_point(_parse_numbers(args.pick, "--pick", where, "34,17.5")) if args.pick else None,
-        drop=_point(_parse_numbers(args.drop, "--drop", where, "50,5.5")) if args.drop else None,
-        start=args.at,
+        pick=_work_point(args.pick, "--pick", "34,17.5") if args.pick else None,
+        drop=_work_point(args.drop, "--drop", "50,5.5,0") if args.drop else None,
+        start=_start(args.start),
         gui=args.gui,
         blackboard=_parse_bb(args.bb),
         time_budget_s=args.budget,
@@ -163,18 +168,55 @@ def cmd_run(args: argparse.Namespace, config: Config) -> int:
         record_view=args.view,
         log=Path(args.log) if args.log else None,
     )
-    watch = None
+    hook: Any = None
     if args.watch:
         from autotrans.experiments.watch import Watch
 
-        watch = Watch(args.speed, config.recording.watch_redraw_hz)
+        hook = Watch(args.speed, config.recording.watch_redraw_hz)
+    elif not args.quiet:
+        from autotrans.experiments.progress import Progress
+
+        hook = Progress(sys.stderr, config.task.progress_redraw_hz)
     try:
-        result = run_trial(spec, on_tick=watch)
+        result = run_trial(spec, on_tick=hook)
     except TrialInterrupted as interrupted:
+        _close_progress(hook)
         _print_trial(interrupted.result)
         return EXIT_INTERRUPTED
+    _close_progress(hook)
     _print_trial(result)
     return EXIT_OK if result.succeeded else EXIT_FAILED
+
+
+def _close_progress(hook: Any) -> None:
+    close = getattr(hook, "close", None)
+    if close is not None:
+        close()
+
+
+def _work_point(text: str, option: str, example: str) -> tuple[float, ...]:
+    """``X,Y`` or ``X,Y,YAW`` of --pick / --drop (finite numbers; metres and radians)."""
+    values = _numbers(text, 2) or _numbers(text, 3)
+    if values is None:
+        raise InputError(
+            f"{option} {text!r}: expected X,Y or X,Y,YAW (finite numbers, world metres and radians), "
+            f"e.g. {option} {example}"
+        )
+    return values
+
+
+def _start(text: str) -> Any:
+    """--start: a place (auto, start, pick, drop) or a pose X,Y,YAW."""
+    from autotrans.interfaces import Pose2D
+
+    if text in ("auto", "start", "pick", "drop"):
+        return text
+    values = _numbers(text, 3)
+    if values is None:
+        raise InputError(
+            f"--start {text!r}: expected auto, start, pick, drop or a pose X,Y,YAW (finite numbers), e.g. --start 6,8,0"
+        )
+    return Pose2D(*values)
 
 
 def _print_trial(result: Any) -> None:
@@ -188,6 +230,12 @@ def _print_trial(result: Any) -> None:
         print(f"  {node}: {line}")
     for error in run.errors:
         print(f"  {error['node']}: {error['error_name']} ({error['error_code']}): {error['error_msg']}")
+    metrics_file = result.folder / "metrics.json"
+    if metrics_file.is_file():
+        from autotrans.experiments.progress import summary_lines
+
+        for line in summary_lines(json.loads(metrics_file.read_text(encoding="utf-8")), run.reason):
+            print(line)
     print(f"run folder: {result.folder}")
     if result.recording is not None:
         print(f"recording: {result.recording}")
@@ -200,10 +248,6 @@ def cmd_view(args: argparse.Namespace, config: Config) -> int:
     from autotrans.experiments.rerun_log import find_rerun_log, open_viewer
 
     return open_viewer(find_rerun_log(Path(args.run)))
-
-
-def _point(values: tuple[float, ...]) -> tuple[float, float]:
-    return values[0], values[1]
 
 
 def cmd_nodes(args: argparse.Namespace, config: Config) -> int:
@@ -723,6 +767,34 @@ def _common_options(prefix: str = "") -> argparse.ArgumentParser:
     return common
 
 
+def _world_options(with_yaw: bool) -> argparse.ArgumentParser:
+    """--world, --objects, --seed, --pick, --drop and --gui; ``with_yaw``: the points take a heading (``run``)."""
+    world = argparse.ArgumentParser(add_help=False)
+    world.add_argument(
+        "--world",
+        help="a world of assets/worlds, or a world file (default: scene.world, dock; "
+        "`run` uses a world when any of these options is given, or when the tree needs the robot)",
+    )
+    world.add_argument(
+        "--objects",
+        choices=("bags", "garbage", "tools", "fruits"),
+        help="the object set piled at the pick point (default: scene.object_set, garbage)",
+    )
+    world.add_argument(
+        "--seed", type=non_negative_int, default=0, help="fixes the pile, sensor noise, wind, odometry (default 0)"
+    )
+    heading = " (YAW: the heading the robot works facing it along; default from the world's start)"
+    point = "X,Y[,YAW]" if with_yaw else "X,Y"
+    world.add_argument("--pick", metavar=point, help="pick point (default: the world's)" + (heading if with_yaw else ""))
+    world.add_argument(
+        "--drop",
+        metavar=point,
+        help="drop point, where the bin stands (default: the world's)" + (heading if with_yaw else ""),
+    )
+    world.add_argument("--gui", action="store_true", help="open PyBullet's window")
+    return world
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
     common = _common_options()
@@ -739,23 +811,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"autotrans {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    world = argparse.ArgumentParser(add_help=False)
-    world.add_argument(
-        "--world",
-        help="a world of assets/worlds, or a world file (default: scene.world, dock; "
-        "`run` uses a world when any of these options is given, or when the tree needs the robot)",
-    )
-    world.add_argument(
-        "--objects",
-        choices=("bags", "garbage", "tools", "fruits"),
-        help="the object set piled at the pick point (default: scene.object_set, garbage)",
-    )
-    world.add_argument(
-        "--seed", type=non_negative_int, default=0, help="fixes the pile, sensor noise, wind, odometry (default 0)"
-    )
-    world.add_argument("--pick", metavar="X,Y", help="pick point (default: the world's)")
-    world.add_argument("--drop", metavar="X,Y", help="drop point, where the bin stands (default: the world's)")
-    world.add_argument("--gui", action="store_true", help="open PyBullet's window")
+    world = _world_options(with_yaw=False)
+    run_world = _world_options(with_yaw=True)
 
     sub = _add_command(
         commands,
@@ -805,14 +862,19 @@ def build_parser() -> argparse.ArgumentParser:
         "run",
         "run a tree to its end",
         "Run a tree on the simulated clock, with or without a world, and write the run folder "
-        "(tree.dot, trace.jsonl, result.json). Exit status 0 on SUCCESS, 1 on FAILURE or when the "
-        "time budget runs out, 2 on bad input.",
+        "(tree.dot, trace.jsonl, result.json; in a world also metrics.json, and map.png for a tree that "
+        "navigates). Exit status 0 on SUCCESS, 1 on FAILURE or when the time budget runs out, 2 on bad input.\n"
+        "`autotrans run collect_all` is the main job: the default world, object set, seed, pick and drop "
+        "points; the task trees get their goals (pick_goal, drop_goal: where the robot works in front of "
+        "each point) from the trial.",
         [
-            "autotrans run timing_demo --watch",
-            "autotrans run plan_grasp --at pick --objects tools --seed 2",
+            "autotrans run collect_all",
+            "autotrans run collect_one_by_one --objects bags --seed 3",
+            "autotrans run collect_all --objects fruits --pick 34,17.5 --drop 44,12,0 --profile ideal",
+            "autotrans run plan_grasp --start pick --objects tools --seed 2",
             'autotrans run my_tree.xml --tree Main --bb goal="1.5;-2;0.3" --budget 60 -o runs/mine',
         ],
-        [common, world],
+        [common, run_world],
     )
     sub.add_argument("name", metavar="NAME|FILE", help="a tree ID, a file stem on the tree search path, or a path")
     sub.add_argument("--tree", metavar="ID", help="which tree of the file (default: its main tree)")
@@ -837,12 +899,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --watch: simulated seconds per wall second (0 = as fast as possible)",
     )
     sub.add_argument(
-        "--at",
+        "--start",
         default="auto",
-        choices=("auto", "start", "pick", "drop"),
-        help="in a world: where the robot starts (default auto: at the pick point for a tree that uses the "
-        "robot but does not navigate, else the world's start)",
+        metavar="auto|start|pick|drop|X,Y,YAW",
+        help="in a world: where the robot starts: the world's start, at work at the pick or drop point, or a "
+        "pose (default auto: at the pick point for a tree that uses the robot but does not navigate, else the "
+        "world's start)",
     )
+    sub.add_argument(
+        "--profile",
+        choices=("ideal", "realistic"),
+        help="disturbance profile: ideal (vendor noise floors, no wind) or realistic (disturbances.profile)",
+    )
+    sub.add_argument("-q", "--quiet", action="store_true", help="no progress line while the run goes on")
     sub.add_argument(
         "--record", metavar="FILE.gif|FILE.mp4", help="record the run as a GIF or an MP4 (.mp4: the extra video)"
     )

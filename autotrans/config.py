@@ -1832,6 +1832,26 @@ class RecordingConfig:
 
 
 @dataclass(frozen=True)
+class TaskRunConfig:
+    """The main job's run folder and progress line: the driven path, where objects count as left, redraws (ours)."""
+
+    path_period_s: float = param(
+        0.5,
+        "the driven path (true and estimated) is sampled every this many simulated seconds for map.png; ours",
+        min=0.025,
+    )
+    left_at_pick_radius: float = param(
+        1.0,
+        "an object on the floor within this distance of the pick point counts as left at the pick point (m); "
+        "ours: the pile radius plus what a failed grasp may push an object",
+        min=0.0,
+    )
+    progress_redraw_hz: float = param(
+        4.0, "the progress line's most redraws per wall-clock second on a terminal; ours", min=0.1
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1872,3 +1892,4 @@ class Config:
     picking: PickingConfig = section(PickingConfig)
     selection: SelectionConfig = section(SelectionConfig)
     recording: RecordingConfig = section(RecordingConfig)
+    task: TaskRunConfig = section(TaskRunConfig)

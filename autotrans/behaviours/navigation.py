@@ -2,7 +2,10 @@
 
 Both drive the run's navigation stack (the ``navigation`` resource, stepped by the trial once per
 control period) and never block: they start the operation, report RUNNING while it goes on, and
-cancel it when halted. Their error codes (:mod:`autotrans.behaviours.long_running`):
+cancel it when halted. Navigate writes every goal it is given into the run's goal log
+(``RunResources.goals``: plans, their reasons, reached or not, simulated times).
+
+Their error codes (:mod:`autotrans.behaviours.long_running`):
 
 Navigate (``NavigateError``): 0 NONE; 501 INVALID_INPUT (no goal to read); 502 TIMEOUT (``timeout_msec``
 ran out); 503 NO_PLAN (no path to the goal, even after the recoveries); 504 START_OFF_MAP; 505
@@ -90,6 +93,7 @@ class Navigate(LongRunningAction):
         self._reported = -1
         self._success: tuple[int, str, Pose2D, float] = (0, "", Pose2D(0.0, 0.0, 0.0), 0.0)
         self.resources.need_navigation().start(self.goal)
+        self.resources.goals.begin(self.goal, self.name, self.resources.need_clock().now())
 
     def _report_plans(self) -> int:
         navigation = self.resources.need_navigation()
@@ -121,6 +125,16 @@ class Navigate(LongRunningAction):
 
     def cancel(self) -> None:
         self.resources.need_navigation().cancel()
+
+    def terminate(self, new_status: Status) -> None:
+        super().terminate(new_status)
+        if new_status == Status.INVALID and self.status != Status.RUNNING:
+            return  # a reset after the goal ended, or a halt before it began: nothing to record
+        navigation = self.resources.need_navigation()
+        reached = new_status == Status.SUCCESS
+        error = "" if reached else (self.error_code.name if self.error_code else "HALTED")
+        reasons = tuple(reason.value for reason in navigation.plan_reasons())
+        self.resources.goals.end(self.resources.need_clock().now(), reached, navigation.plans(), reasons, error)
 
     def summary_of_success(self) -> str:
         plans, reasons, pose, elapsed = self._success

@@ -3,12 +3,16 @@
 A node class declares the fields it needs in ``REQUIRES`` (the run is refused before it starts when
 one is missing) and the fields it reads when present in ``USES``; both name fields of
 :class:`RunResources`. The registry refuses a class that names anything else.
+
+Beside the attempt log (grasp attempts, classified from the ground truth) the resources hold the goal log:
+every goal Navigate was given, with its plans, their reasons, whether it was reached and its simulated
+times (the robot's own record, kept in every run; the paper's navigation success is 1 / plans per goal).
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -66,6 +70,88 @@ class Navigation(Protocol):
         ...
 
 
+@dataclass
+class GoalRecord:
+    """One goal Navigate was given.
+
+    Attributes:
+        index: 0 for the run's first goal, then 1, 2, ...
+        goal: the goal (map frame).
+        node: the Navigate node's name.
+        start_s: simulated time when the goal was given.
+        end_s: simulated time when it ended (reached, aborted or cancelled); None while it is open.
+        reached: whether the robot reached it; None while it is open.
+        plans: how many plans it needed.
+        reasons: why each plan was made, in order (``initial``, ``blocked path``, ...).
+        error: why it was not reached (Navigate's error name, e.g. NO_PLAN); "" when it was.
+    """
+
+    index: int
+    goal: Pose2D
+    node: str
+    start_s: float
+    end_s: float | None = None
+    reached: bool | None = None
+    plans: int = 0
+    reasons: tuple[str, ...] = ()
+    error: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        """The record as JSON-ready data."""
+        return {
+            "index": self.index,
+            "goal": [self.goal.x, self.goal.y, self.goal.yaw],
+            "node": self.node,
+            "start_s": self.start_s,
+            "end_s": self.end_s,
+            "reached": self.reached,
+            "plans": self.plans,
+            "reasons": list(self.reasons),
+            "error": self.error,
+        }
+
+
+class GoalLog:
+    """The navigation goals of one run, in the order they were given (Navigate keeps it)."""
+
+    def __init__(self) -> None:
+        self.records: list[GoalRecord] = []
+
+    @property
+    def open_goal(self) -> GoalRecord | None:
+        """The goal being driven to (given, not yet ended)."""
+        last = self.records[-1] if self.records else None
+        return last if last is not None and last.end_s is None else None
+
+    def begin(self, goal: Pose2D, node: str, now: float) -> None:
+        """A goal was given at simulated time ``now``; an open goal is ended first, as cancelled."""
+        self.end(now, False, self.open_goal.plans if self.open_goal else 0, (), "PREEMPTED")
+        self.records.append(GoalRecord(len(self.records), goal, node, now))
+
+    def end(self, now: float, reached: bool, plans: int, reasons: Sequence[str], error: str) -> None:
+        """The open goal ended at ``now`` (nothing happens when none is open).
+
+        Args:
+            now: simulated time.
+            reached: whether the robot reached it.
+            plans: how many plans it needed.
+            reasons: why each plan was made; empty keeps what the record holds.
+            error: why it was not reached ("" when it was).
+        """
+        record = self.open_goal
+        if record is None:
+            return
+        record.end_s, record.reached, record.plans, record.error = now, reached, plans, error
+        if reasons:
+            record.reasons = tuple(reasons)
+
+    def finish(self, now: float) -> None:
+        """The run ended: an open goal ends unreached."""
+        record = self.open_goal
+        if record is not None:
+            self.end(now, False, record.plans, (), "RUN_ENDED")
+
+
 def _default_streams() -> RandomStreams:
     return RandomStreams(0)
 
@@ -84,6 +170,7 @@ class RunResources:
             robot's decisions); None unless the tree's nodes declare it, and in a run without a world.
         attempts: the run's grasp attempts, kept by the arm leaves; it records only once the trial
             attaches the ground truth to it (metrics only, as ``ground_truth``).
+        goals: the run's navigation goals, kept by Navigate (always recorded: the robot's own account).
     """
 
     clock: Clock | None = None
@@ -93,6 +180,7 @@ class RunResources:
     navigation: Navigation | None = None
     ground_truth: GroundTruth | None = None
     attempts: AttemptLog = field(default_factory=AttemptLog)
+    goals: GoalLog = field(default_factory=GoalLog)
 
     @classmethod
     def names(cls) -> frozenset[str]:

@@ -9,6 +9,14 @@ and write the run folder (``tree.dot``, ``trace.jsonl``,
 ``result.json``, and the recording when asked). A :class:`TrialSpec` is a frozen, picklable value and
 the result is a pure function of it: the same spec gives the same ``result.json`` apart from the
 wall-clock fields (``wall_time_s``).
+
+In a world, the trial also gives the task trees their goals: the root entries ``pick_goal`` and
+``drop_goal`` are the poses where the robot works at the pick and the drop point
+(:func:`autotrans.sim.session.approach_pose`, facing the point from the world's start or along the
+given yaw), unless ``--bb`` sets them. A pick or drop point off the prior map or without room in the
+world is refused before the world is built. A run in a world also writes ``metrics.json``
+(:func:`autotrans.experiments.metrics.run_metrics`) and, for a tree that navigates, ``map.png``
+(the prior map with the driven path, the points and where each object ended).
 """
 
 from __future__ import annotations
@@ -65,8 +73,9 @@ class TrialSpec:
         seed: fixes the pile, the sensor noise, the wind, the odometry and the nodes' random streams.
         world: a world name or file; None = ``scene.world`` when the trial uses a world.
         objects: the object set piled at the pick point; None = ``scene.object_set``.
-        pick: the pick point (x, y) in world metres; None = the world's.
-        drop: the drop point (x, y), where the bin stands; None = the world's.
+        pick: the pick point (x, y) or (x, y, yaw) in world metres (yaw: the heading the robot works facing the
+            point along; default the heading from the world's start toward it); None = the world's.
+        drop: the drop point (x, y) or (x, y, yaw), where the bin stands; None = the world's.
         start: where the robot starts: the world's ``start``, at work at the ``pick`` or ``drop`` point, at an
             explicit world pose (checked to leave room for the base at any heading), or ``auto``: at the
             pick point for a tree that uses the robot but does not navigate (it cannot get there itself),
@@ -87,8 +96,8 @@ class TrialSpec:
     seed: int = 0
     world: str | None = None
     objects: str | None = None
-    pick: tuple[float, float] | None = None
-    drop: tuple[float, float] | None = None
+    pick: tuple[float, ...] | None = None
+    drop: tuple[float, ...] | None = None
     start: str | Pose2D = "auto"
     gui: bool = False
     blackboard: tuple[tuple[str, str], ...] = ()
@@ -123,6 +132,12 @@ class TrialResult:
         attempts: each grasp attempt (index, class, object, source, destination, stage times), as
             :meth:`~autotrans.skills.manipulation.attempts.AttemptRecord.as_dict`; None when the run
             classified none (no world, or no node that uses the ground truth).
+        goals: each navigation goal Navigate was given (plans, reasons, reached, times), as
+            :meth:`~autotrans.behaviours.resources.GoalRecord.as_dict`; None in a run without a world.
+        work_poses: the goals the trial gave the tree, ``pick_goal`` and ``drop_goal`` as [x, y, yaw]; None
+            without a world.
+        path: the driven path, sampled every ``task.path_period_s``: ``t`` (simulated s), ``true`` and
+            ``estimated`` ([x, y, yaw] each); None for a tree that does not navigate.
     """
 
     spec: TrialSpec
@@ -135,6 +150,9 @@ class TrialResult:
     recording: Path | None
     attempts: list[dict[str, Any]] | None = None
     log: Path | None = None
+    goals: list[dict[str, Any]] | None = None
+    work_poses: dict[str, list[float]] | None = None
+    path: dict[str, list[Any]] | None = None
 
     @property
     def status(self) -> str:
@@ -160,6 +178,7 @@ class TrialResult:
                 "pick": list(spec.pick) if spec.pick else None,
                 "drop": list(spec.drop) if spec.drop else None,
                 "start": spec.start if isinstance(spec.start, str) else [spec.start.x, spec.start.y, spec.start.yaw],
+                **(self.work_poses or {}),
                 "time_budget_s": _budget(spec),
                 "blackboard": dict(spec.blackboard),
             },
@@ -169,6 +188,10 @@ class TrialResult:
             summary["world"] = self.world
         if self.attempts is not None:
             summary["attempts"] = self.attempts
+        if self.goals is not None:
+            summary["navigation"] = self.goals
+        if self.path is not None:
+            summary["path"] = self.path
         if self.recording is not None:
             summary["recording"] = str(self.recording)
         if self.log is not None:
@@ -365,6 +388,8 @@ def run_trial(spec: TrialSpec, on_tick: Callable[[Runner], None] | None = None) 
     seeds = {**model_defaults(loaded), **check_blackboard(spec, loaded)}
     prior_map = _navigation_map(config) if "navigation" in loaded.requires else None
     in_world = spec.world_asked() or bool({"robot", "navigation", "ground_truth"} & loaded.requires)
+    if in_world:
+        check_points(spec, config, prior_map)
     if not in_world:
         problems = unmet_requirements(loaded.root, PLAIN_RESOURCES, "a run without a world")
         if problems:
@@ -376,6 +401,86 @@ def run_trial(spec: TrialSpec, on_tick: Callable[[Runner], None] | None = None) 
     except InputError:
         folder.take_back()
         raise
+
+
+def check_points(spec: TrialSpec, config: Config, prior_map: Any = None) -> None:
+    """Refuse, before the world is built, a pick or drop point off the prior map or without room in the world.
+
+    Raises:
+        InputError: one line per bad point, naming it, the world or map and the fix.
+    """
+    from autotrans.sim.worlds import load_world
+
+    problems: list[str] = []
+    world = None
+    for name, point in (("pick", spec.pick), ("drop", spec.drop)):
+        if point is None:
+            continue
+        if len(point) not in (2, 3) or not all(math.isfinite(value) for value in point):
+            problems.append(f"--{name} {point}: give two or three finite numbers X,Y[,YAW] (m, rad)")
+            continue
+        x, y = point[0], point[1]
+        if prior_map is not None and not prior_map.geometry.contains_point(x, y):
+            problems.append(
+                f"--{name} {x:g},{y:g}: off the prior map ({config.navigation.map_file}); give a point on it"
+            )
+            continue
+        world = world or load_world(spec.world or config.scene.world)
+        scene = config.scene
+        radius = scene.pile_radius if name == "pick" else math.hypot(*scene.bin_size[:2]) / 2
+        if not world.is_free(x, y, radius=radius):
+            what = "the pile" if name == "pick" else "the bin"
+            problems.append(
+                f"--{name} {x:g},{y:g}: inside an obstacle or too near one in world {world.name!r} (no room for "
+                f"{what}, radius {radius:.2f} m); move it into free street space"
+            )
+    if problems:
+        raise InputError(problems)
+
+
+def work_poses(session: Any, spec: TrialSpec, config: Config) -> dict[str, Pose2D]:
+    """Where the robot works at the pick and the drop point: ``pick_goal`` and ``drop_goal`` (map = world frame).
+
+    Each faces its point along the spec's yaw when given, else from the world's start
+    (:func:`autotrans.sim.session.approach_pose`, which keeps the base clear of the objects as they lie).
+    """
+    from autotrans.sim.session import approach_pose
+
+    poses = {}
+    for name, point in (("pick", spec.pick), ("drop", spec.drop)):
+        scene = session.scene
+        if point is not None and len(point) == 3:
+            target = scene.pick if name == "pick" else scene.drop
+            yaw = point[2]
+            # approach_pose faces the point from the scene's start: put a start behind it along yaw.
+            behind = Pose2D(target[0] - math.cos(yaw), target[1] - math.sin(yaw), yaw)
+            scene = dataclasses.replace(scene, start=behind)
+        poses[f"{name}_goal"] = approach_pose(scene, config, name)
+    return poses
+
+
+def _pose_text(pose: Pose2D) -> str:
+    return f"{pose.x:.6f};{pose.y:.6f};{pose.yaw:.6f}"
+
+
+class _PathRecorder:
+    """The driven path, true (the world) and estimated (the localisation), every ``period`` simulated seconds."""
+
+    def __init__(self, session: Any, period: float) -> None:
+        self.session, self.period = session, period
+        self.next_at = 0.0
+        self.path: dict[str, list[Any]] = {"t": [], "true": [], "estimated": []}
+
+    def on_tick(self, runner: Runner) -> None:
+        now = runner.clock.now()
+        navigation = runner.resources.navigation
+        if now + 1e-9 < self.next_at or navigation is None:
+            return
+        self.next_at = now + self.period
+        true, estimated = self.session.robot.base_pose(), navigation.pose()
+        self.path["t"].append(round(now, 3))
+        self.path["true"].append([round(true.x, 4), round(true.y, 4), round(true.yaw, 4)])
+        self.path["estimated"].append([round(estimated.x, 4), round(estimated.y, 4), round(estimated.yaw, 4)])
 
 
 def _run_in_folder(
@@ -403,11 +508,19 @@ def _run_in_folder(
     recorder: Any = None
     rerun_log: Any = None
     runner: Runner | None = None
+    path_recorder: _PathRecorder | None = None
+    work: dict[str, list[float]] | None = None
     try:
         try:
             if in_world:
                 session = _open_session(dataclasses.replace(spec, start=start_place(spec, loaded)), config)
+            if session is not None and prior_map is not None:
+                work = {name: [pose.x, pose.y, pose.yaw] for name, pose in work_poses(session, spec, config).items()}
+                seeds = {**{_root_key(name): _pose_text(Pose2D(*pose)) for name, pose in work.items()}, **seeds}
             runner, recorder = _make_runner(spec, config, loaded, session, trace, _run_hooks(hooks), prior_map)
+            if session is not None and prior_map is not None:
+                path_recorder = _PathRecorder(session, config.task.path_period_s)
+                hooks.append(path_recorder.on_tick)
             if spec.log is not None:
                 from autotrans.experiments.rerun_log import RerunLog
 
@@ -427,7 +540,7 @@ def _run_in_folder(
             closing = run.as_dict()
             del closing["summaries"], closing["errors"]
             trace.write({"type": "end", **opened, **closing})
-        world = None if session is None else {"name": session.spec.name, **session.ground_truth()}
+        world = None if session is None else _world_at_end(session, spec, config)
         recording = None
         if recorder is not None and run.status != INTERRUPTED:
             with _writing(recorder.path):
@@ -451,9 +564,14 @@ def _run_in_folder(
             recording,
             _attempts(runner, session),
             log,
+            _goals(runner, session),
+            work,
+            None if path_recorder is None else path_recorder.path,
         )
         with _writing(folder.path):
             folder.write_json("result.json", result.as_dict())
+            if session is not None:
+                _write_task_outputs(folder, result, prior_map)
     finally:
         if recorder is not None:
             recorder.abort()  # the run broke off: no half-written recording
@@ -569,6 +687,48 @@ def _make_runner(
     if truth is not None:
         runner.resources.attempts.attach(truth, session.robot.base_matrix, config.attempts)
     return runner, recorder
+
+
+def _world_at_end(session: Any, spec: TrialSpec, config: Config) -> dict[str, Any]:
+    """The world's name, object set and ground truth at the end; where each object is; those left at the pick point."""
+    truth: dict[str, Any] = {
+        "name": session.spec.name,
+        "object_set": spec.objects or config.scene.object_set,
+        **session.ground_truth(),
+    }
+    scene = session.scene
+    positions = {name: [round(float(v), 4) for v in scene.object_pose(name)[:3, 3]] for name in sorted(scene.objects)}
+    radius = config.task.left_at_pick_radius
+    truth["object_positions"] = positions
+    truth["pick"], truth["drop"] = list(scene.pick), list(scene.drop)
+    truth["left_at_pick"] = [
+        name
+        for name in truth["on_floor"]
+        if math.hypot(positions[name][0] - scene.pick[0], positions[name][1] - scene.pick[1]) <= radius
+    ]
+    return truth
+
+
+def _goals(runner: Runner | None, session: Any) -> list[dict[str, Any]] | None:
+    """The run's navigation goals (an open one ended unreached); None without a world."""
+    if runner is None or session is None:
+        return None
+    log = runner.resources.goals
+    log.finish(session.world.clock.now())
+    return [record.as_dict() for record in log.records]
+
+
+def _write_task_outputs(folder: _Folder, result: TrialResult, prior_map: Any) -> None:
+    """``metrics.json`` for a run in a world, and ``map.png`` when the tree navigated on a prior map."""
+    from autotrans.experiments.metrics import run_metrics
+
+    data = result.as_dict()
+    folder.write_json("metrics.json", run_metrics(data, folder.path / "trace.jsonl"))
+    if prior_map is not None:
+        from autotrans.experiments.task_map import draw_task_map
+
+        draw_task_map(prior_map, data, folder.path / "map.png")
+        folder.written.append(folder.path / "map.png")
 
 
 def _attempts(runner: Runner | None, session: Any) -> list[dict[str, Any]] | None:

@@ -305,3 +305,54 @@ def test_plan_reasons_write_a_run_of_one_reason_once_with_its_count():
     assert describe_reasons(reasons) == "initial;controller failed x12;blocked path"
     assert describe_reasons((PlanReason.INITIAL, PlanReason.BLOCKED_PATH)) == "initial;blocked path"
     assert describe_reasons(()) == ""
+
+
+def test_navigate_records_every_goal_it_gets_in_the_runs_goal_log():
+    from autotrans.behaviours.resources import GoalLog
+
+    navigation, clock, goals = FakeNavigation(), FakeClock(), GoalLog()
+    resources = {"clock": clock, "navigation": navigation, "goals": goals}
+    node = make_node("Navigate", ports={"goal": "{goal}"}, name="to_pick", resources=resources)
+    seed_blackboard({"goal": "3;1;0"})
+    assert tick(node) == R
+    assert goals.open_goal is not None and goals.open_goal.goal == Pose2D(3.0, 1.0, 0.0)
+    navigation.reasons = (PlanReason.INITIAL, PlanReason.BLOCKED_PATH)
+    navigation.state = NavigationStatus.SUCCEEDED
+    clock.advance(4.0)
+    assert tick(node) == S
+    # A second goal, aborted with a code.
+    seed_blackboard({"goal": "9;9;1"})
+    node.stop(Status.INVALID)
+    assert tick(node) == R
+    navigation.reasons = (PlanReason.INITIAL,)
+    navigation.state = NavigationStatus.ABORTED
+    navigation.abort = (NavigationError.NO_PLAN, "no path")
+    clock.advance(2.0)
+    assert tick(node) == F
+    # A third one, halted while driving.
+    node.stop(Status.INVALID)
+    assert tick(node) == R
+    clock.advance(1.0)
+    node.stop(Status.INVALID)
+    records = [record.as_dict() for record in goals.records]
+    assert [(r["reached"], r["plans"], r["error"], r["start_s"], r["end_s"]) for r in records] == [
+        (True, 2, "", 0.0, 4.0),
+        (False, 1, "NO_PLAN", 4.0, 6.0),
+        (False, 0, "HALTED", 6.0, 7.0),
+    ]
+    assert records[0]["reasons"] == ["initial", "blocked path"] and records[0]["node"] == "to_pick"
+    assert goals.open_goal is None
+
+
+def test_the_goal_log_ends_an_open_goal_when_the_next_begins_or_the_run_ends():
+    from autotrans.behaviours.resources import GoalLog
+
+    goals = GoalLog()
+    goals.begin(Pose2D(1.0, 0.0, 0.0), "a", 0.0)
+    goals.begin(Pose2D(2.0, 0.0, 0.0), "b", 3.0)
+    goals.finish(5.0)
+    goals.end(6.0, True, 1, ("initial",), "")  # nothing open: ignored
+    assert [(r.error, r.end_s, r.reached) for r in goals.records] == [
+        ("PREEMPTED", 3.0, False),
+        ("RUN_ENDED", 5.0, False),
+    ]

@@ -104,7 +104,17 @@ def test_two_runs_in_one_second_get_their_own_folders(capsys, tmp_path):
 def test_the_main_job_prints_what_it_found_and_records_a_tree_that_takes_no_time(capsys, tmp_path):
     gif = tmp_path / "plan.gif"
     code, out, _ = run(
-        capsys, "run", "plan_grasp", "--at", "pick", "--seed", "2", "--out", str(tmp_path / "r"), "--record", str(gif)
+        capsys,
+        "run",
+        "plan_grasp",
+        "--start",
+        "pick",
+        "--seed",
+        "2",
+        "--out",
+        str(tmp_path / "r"),
+        "--record",
+        str(gif),
     )
     assert code == 0, out
     lines = out.splitlines()

@@ -76,7 +76,7 @@ def test_run_in_a_world_steps_it_records_a_gif_and_reports_ground_truth(capsys, 
 def test_plan_grasp_runs_in_the_world_and_chooses_a_reachable_grasp(capsys, tmp_path):
     import json
 
-    assert main(["run", "plan_grasp", "--at", "pick", "--objects", "garbage", "--out", str(tmp_path / "r")]) == 0
+    assert main(["run", "plan_grasp", "--start", "pick", "--objects", "garbage", "--out", str(tmp_path / "r")]) == 0
     records = [json.loads(line) for line in (tmp_path / "r" / "trace.jsonl").read_text().splitlines()]
     chosen = next(r for r in records if r["type"] == "blackboard" and r["key"] == "grasp")["value"]
     assert chosen["type"] == "FeasibleGrasp" and len(chosen["q_grasp"]) == 6

@@ -1,0 +1,145 @@
+"""The task trees CollectAll and CollectOneByOne: they load and check, compose GoTo/ClearArea/PickOne, bound every loop.
+
+The in-world tests run `collect_all` through the trial library: metrics.json agrees with result.json's ground
+truth, the same seed gives the same metrics.json apart from the wall clock, and bad pick or drop points are refused.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from autotrans.behaviours.ports import Ref
+from autotrans.cli import main
+from autotrans.engine.decorators import Repeat, RetryUntilSuccessful
+from autotrans.engine.loader import load
+from autotrans.experiments import TrialSpec, run_trial
+from autotrans.experiments.metrics import WALL_CLOCK_FIELDS
+from autotrans.experiments.trial import model_defaults
+
+TREES = Path(__file__).resolve().parents[2] / "trees"
+
+
+def subtree_instances(loaded) -> list[tuple[str, str]]:
+    return [(node.subtree_id, node.name) for node in loaded.root.iterate() if getattr(node, "subtree_id", None)]
+
+
+def test_collect_all_goes_to_the_pile_clears_it_into_the_basket_then_the_basket_into_the_bin():
+    loaded = load(TREES / "collect_all.xml")
+    assert loaded.tree_id == "CollectAll" and {"navigation", "robot"} <= loaded.requires
+    top = [
+        pair
+        for pair in subtree_instances(loaded)
+        if pair[1] in ("to_pick", "floor_to_basket", "to_drop", "basket_to_bin")
+    ]
+    assert top == [
+        ("GoTo", "to_pick"),
+        ("ClearArea", "floor_to_basket"),
+        ("GoToBin", "to_drop"),
+        ("ClearArea", "basket_to_bin"),
+    ]
+    assert model_defaults(loaded) == {"/max_picks": "30", "/max_failures": "3"}
+
+
+def test_collect_one_by_one_makes_round_trips_until_the_pick_point_looks_empty():
+    loaded = load(TREES / "collect_one_by_one.xml")
+    assert loaded.tree_id == "CollectOneByOne"
+    names = ("to_pick", "nothing_left", "floor_to_basket", "to_drop", "basket_to_bin")
+    assert [pair for pair in subtree_instances(loaded) if pair[1] in names] == [
+        ("GoTo", "to_pick"),
+        ("AreaEmpty", "nothing_left"),
+        ("PickOne", "floor_to_basket"),
+        ("GoToBin", "to_drop"),
+        ("ClearArea", "basket_to_bin"),
+    ]
+    assert model_defaults(loaded) == {"/max_trips": "10", "/max_failures": "3"}
+
+
+@pytest.mark.parametrize("name", ["collect_all", "collect_one_by_one"])
+def test_every_loop_of_the_task_trees_is_bounded_by_a_port_with_a_default(name):
+    loaded = load(TREES / f"{name}.xml")
+    loops = [node for node in loaded.root.iterate() if isinstance(node, (Repeat, RetryUntilSuccessful))]
+    defaults = model_defaults(loaded)
+    assert loops
+    for loop in loops:
+        binding = loop.bindings["num_cycles" if isinstance(loop, Repeat) else "num_attempts"]
+        # Each bound reaches a root entry that the main tree's model fills with a positive default: no -1 (forever).
+        assert isinstance(binding, Ref) and int(defaults[binding.key]) > 0, (loop.name, binding)
+
+
+def test_autotrans_check_accepts_both_task_trees_and_list_names_them(capsys):
+    assert main(["check", str(TREES / "collect_all.xml"), str(TREES / "collect_one_by_one.xml")]) == 0
+    out = capsys.readouterr().out
+    assert "collect_all.xml: ok" in out and "collect_one_by_one.xml: ok" in out
+    assert main(["list"]) == 0
+    listed = capsys.readouterr().out
+    assert "* CollectAll" in listed and "* CollectOneByOne" in listed
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "expected"),
+    [
+        ("--pick", "0,0", "--pick 0,0: inside an obstacle or too near one in world 'dock'"),
+        ("--drop", "500,3", "--drop 500,3: off the prior map"),
+        ("--pick", "1,2,3,4", "expected X,Y or X,Y,YAW"),
+        ("--start", "1,2", "--start '1,2': expected auto, start, pick, drop or a pose X,Y,YAW"),
+    ],
+)
+def test_a_bad_pick_or_drop_point_is_refused_in_one_line_before_the_world_starts(
+    capsys, tmp_path, option, value, expected
+):
+    out = tmp_path / "run"
+    assert main(["run", "collect_all", option, value, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expected in err[0], err
+    assert not out.exists()
+
+
+def wall_clock_free(metrics: dict) -> dict:
+    return {key: value for key, value in metrics.items() if key not in WALL_CLOCK_FIELDS}
+
+
+@pytest.mark.slow
+def test_the_same_seed_gives_the_same_metrics_apart_from_the_wall_clock(tmp_path):
+    # A short budget at the pick point keeps it cheap: the drive, the readjust and the trace's times all count.
+    runs = []
+    for index in (1, 2):
+        spec = TrialSpec(
+            "collect_all", objects="fruits", seed=3, start="pick", time_budget_s=3.0, out=tmp_path / f"r{index}"
+        )
+        run_trial(spec)
+        runs.append(json.loads((tmp_path / f"r{index}" / "metrics.json").read_text()))
+    assert runs[0]["sim_time_s"] == pytest.approx(3.0, abs=0.05)
+    assert wall_clock_free(runs[0]) == wall_clock_free(runs[1])
+
+
+@pytest.mark.slow
+def test_collect_all_in_the_world_writes_metrics_that_agree_with_the_ground_truth(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["run", "collect_all", "--objects", "fruits", "--start", "pick", "--budget", "45", "--out", str(out)])
+    assert code in (0, 1)
+    printed = capsys.readouterr()
+    assert "task: " in printed.out and "what ended the run:" in printed.out and f"run folder: {out}" in printed.out
+    assert "s simulated]" in printed.err  # the progress lines (a pipe under pytest: one per stage)
+    for name in ("trace.jsonl", "metrics.json", "result.json", "tree.dot", "map.png"):
+        assert (out / name).is_file(), name
+    saved = json.loads((out / "result.json").read_text())
+    metrics = json.loads((out / "metrics.json").read_text())
+    world = saved["world"]
+    task = metrics["task"]
+    assert (metrics["tree"], metrics["objects"], metrics["status"]) == ("CollectAll", "fruits", saved["status"])
+    assert task["objects_total"] == len(world["objects"]) == 6
+    assert task["in_bin"] == len(world["in_bin"]) and task["in_basket"] == len(world["in_basket"])
+    assert task["left_at_pick"] == len(world["left_at_pick"])
+    assert task["success"] == (saved["status"] == "SUCCESS" and len(world["in_bin"]) == 6)
+    goals = metrics["navigation"]["goals"]
+    assert len(goals) == len(saved["navigation"]) >= 1
+    assert goals[0]["stage"] == "pick" and goals[0]["goal"] == pytest.approx(saved["trial"]["pick_goal"], abs=1e-5)
+    attempts = saved.get("attempts", [])
+    grasping = metrics["grasping"]
+    assert grasping["pick"]["attempts"] + grasping["drop"]["attempts"] == len(attempts)
+    assert sum(grasping["classes"].values()) == len(attempts)
+    assert metrics["stage_times_s"]["pick"]["navigate"], "the drive and readjust at the pick point were timed"
+    assert saved["path"]["true"] and len(saved["path"]["true"]) == len(saved["path"]["estimated"])
