@@ -123,7 +123,7 @@ def test_collect_all_in_the_world_writes_metrics_that_agree_with_the_ground_trut
     printed = capsys.readouterr()
     assert "task: " in printed.out and "what ended the run:" in printed.out and f"run folder: {out}" in printed.out
     assert "s simulated]" in printed.err  # the progress lines (a pipe under pytest: one per stage)
-    for name in ("trace.jsonl", "metrics.json", "result.json", "tree.dot", "map.png"):
+    for name in ("trace.jsonl", "trace.btlog", "metrics.json", "result.json", "tree.dot", "map.png"):
         assert (out / name).is_file(), name
     saved = json.loads((out / "result.json").read_text())
     metrics = json.loads((out / "metrics.json").read_text())
@@ -143,3 +143,17 @@ def test_collect_all_in_the_world_writes_metrics_that_agree_with_the_ground_trut
     assert sum(grasping["classes"].values()) == len(attempts)
     assert metrics["stage_times_s"]["pick"]["navigate"], "the drive and readjust at the pick point were timed"
     assert saved["path"]["true"] and len(saved["path"]["true"]) == len(saved["path"]["estimated"])
+
+
+@pytest.mark.parametrize("name", ["collect_all", "collect_one_by_one"])
+def test_groot2s_palette_holds_every_node_the_task_trees_use(name):
+    from autotrans.engine.groot import treenodes_model
+    from autotrans.engine.registry import default_registry
+
+    registry = default_registry()
+    palette = treenodes_model(registry)
+    ours = {spec.node_id for spec in registry if not spec.builtin}
+    used = {getattr(node, "NODE_ID", "") for node in load(TREES / f"{name}.xml").root.iterate()} & ours
+    assert used >= {"Navigate", "ReadjustBase", "RegisterCloud", "DetectGrasps", "ExecuteGrasp", "DropAt"}
+    for node_id in used:
+        assert f'ID="{node_id}"' in palette, node_id
