@@ -785,7 +785,9 @@ def _world_options(with_yaw: bool) -> argparse.ArgumentParser:
     )
     heading = " (YAW: the heading the robot works facing it along; default from the world's start)"
     point = "X,Y[,YAW]" if with_yaw else "X,Y"
-    world.add_argument("--pick", metavar=point, help="pick point (default: the world's)" + (heading if with_yaw else ""))
+    world.add_argument(
+        "--pick", metavar=point, help="pick point (default: the world's)" + (heading if with_yaw else "")
+    )
     world.add_argument(
         "--drop",
         metavar=point,

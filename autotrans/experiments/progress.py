@@ -3,7 +3,8 @@
 :class:`Progress` is an ``on_tick`` hook of :func:`~autotrans.experiments.trial.run_trial`: it shows the
 stage (the SubTree instances down to the running leaf, e.g. ``floor_to_basket/pick: ExecuteGrasp``), the
 objects moved so far (in the basket and in the bin, from the world's ground truth: shown to the user,
-never read by the robot) and the simulated time. On a terminal the line is redrawn in place, at most
+never read by the robot) and the simulated time, for a run in a world (one without is over in a moment).
+On a terminal the line is redrawn in place, at most
 ``task.progress_redraw_hz`` times per wall-clock second; into a pipe or a file it writes one line per
 stage change, so a log holds the run's course without a line per tick.
 
@@ -42,7 +43,9 @@ class Progress:
         self._width = 0
 
     def __call__(self, runner: Runner) -> None:
-        """After a tick: redraw (in place, when due) or write a line when the stage changed."""
+        """After a tick: redraw (in place, when due) or write a line when the stage changed (only in a world)."""
+        if runner.resources.robot is None:
+            return  # a run without a world is over in a moment; its trace says the rest
         stage = self._stage(runner)
         changed = stage != self.stage
         if changed:

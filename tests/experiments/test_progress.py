@@ -33,7 +33,11 @@ def fake_runner():
     first = make_node("Sleep", ports={"msec": "1000"}, name="first", resources={"clock": clock})
     second = make_node("Sleep", ports={"msec": "1000"}, name="second", resources={"clock": clock})
     root = make_node("Sequence", children=[first, second])
-    return SimpleNamespace(root=root, clock=clock, resources=SimpleNamespace(ground_truth=Truth())), first, second
+    return (
+        SimpleNamespace(root=root, clock=clock, resources=SimpleNamespace(ground_truth=Truth(), robot=object())),
+        first,
+        second,
+    )
 
 
 def test_into_a_pipe_progress_writes_one_line_per_stage_change():
@@ -77,3 +81,14 @@ def test_the_summary_names_objects_attempts_goals_and_stage_times():
     assert "from the floor 2 (1 into the basket)" in text and "no_grip 1, success 2" in text
     assert "goal to the drop point (48.60, 5.60, -0.10): reached, 2 plan(s) (initial;blocked path), 100.0 s" in text
     assert "time at the pick point (simulated): register 3.5 s (1x)" in text
+
+
+def test_a_run_without_a_world_shows_no_progress():
+    runner, first, _ = fake_runner()
+    runner.resources.robot = None
+    stream = io.StringIO()
+    progress = Progress(stream, 4.0, in_place=False)
+    runner.root.status, first.status = Status.RUNNING, Status.RUNNING
+    progress(runner)
+    progress.close()
+    assert stream.getvalue() == ""

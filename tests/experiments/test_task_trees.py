@@ -157,3 +157,49 @@ def test_groot2s_palette_holds_every_node_the_task_trees_use(name):
     assert used >= {"Navigate", "ReadjustBase", "RegisterCloud", "DetectGrasps", "ExecuteGrasp", "DropAt"}
     for node_id in used:
         assert f'ID="{node_id}"' in palette, node_id
+
+
+def test_run_hands_its_options_to_the_trial(monkeypatch, tmp_path):
+    import autotrans.experiments as experiments
+    from autotrans.interfaces import Pose2D
+
+    seen = {}
+
+    def fake_run_trial(spec, on_tick=None):
+        seen["spec"], seen["on_tick"] = spec, on_tick
+        raise SystemExit(0)
+
+    monkeypatch.setattr(experiments, "run_trial", fake_run_trial)
+    argv = ["run", "collect_all", "--pick", "34,17.5,1.2", "--drop", "50,5.5", "--start", "6,8,0.5"]
+    with pytest.raises(SystemExit):
+        main([*argv, "--profile", "ideal", "--seed", "7", "--objects", "bags", "--out", str(tmp_path / "r")])
+    spec = seen["spec"]
+    assert spec.pick == (34.0, 17.5, 1.2) and spec.drop == (50.0, 5.5) and spec.start == Pose2D(6.0, 8.0, 0.5)
+    assert spec.config.disturbances.profile == "ideal" and (spec.seed, spec.objects) == (7, "bags")
+    assert type(seen["on_tick"]).__name__ == "Progress"
+
+
+def test_the_work_poses_face_the_points_from_the_start_or_along_the_given_yaw():
+    import dataclasses
+    import math
+    from types import SimpleNamespace
+
+    from autotrans.config import Config
+    from autotrans.experiments.trial import work_poses
+    from autotrans.interfaces import Pose2D
+
+    @dataclasses.dataclass
+    class EmptyScene:  # what approach_pose reads of a scene: the points, the start, no objects in the way
+        pick: tuple[float, float] = (34.0, 17.5)
+        drop: tuple[float, float] = (50.0, 5.5)
+        start: Pose2D = Pose2D(6.0, 17.5, 0.0)
+        objects: tuple[str, ...] = ()
+
+    config = Config()
+    back = config.robot.camera_target[0]
+    session = SimpleNamespace(scene=EmptyScene())
+    poses = work_poses(session, TrialSpec("collect_all", drop=(50.0, 5.5, math.pi / 2)), config)
+    assert poses["pick_goal"].yaw == pytest.approx(0.0) and poses["pick_goal"].x == pytest.approx(34.0 - back)
+    drop = poses["drop_goal"]
+    assert drop.yaw == pytest.approx(math.pi / 2)
+    assert (drop.x, drop.y) == (pytest.approx(50.0), pytest.approx(5.5 - back))
