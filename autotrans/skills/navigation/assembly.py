@@ -97,8 +97,8 @@ def build_navigation_stack(
         scan: LaserScan = to_scan.cloud_to_scan(cloud, scan_config)
         return scan
 
-    def mean_distance(scan: LaserScan) -> float:
-        return float(readjust.mean_scan_distance(scan))
+    def mean_distance(scan: LaserScan, origin: tuple[float, float]) -> float:
+        return float(readjust.mean_scan_distance(scan, origin))
 
     def make_readjuster(target: str) -> Any:
         # The rule is the same toward the objects and toward the bin (the paper); the target names what is seen.

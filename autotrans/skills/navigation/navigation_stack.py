@@ -131,7 +131,8 @@ class NavigationParts:
         local_costmap: the rolling local costmap (move_base reads and clears it too).
         move_base: the executive, with the global planner and the local planner inside.
         cloud_to_scan: a base-frame cloud to a base-frame planar scan (pointcloud_to_laserscan).
-        mean_distance: a scan's mean distance, inf when it has no return (the readjust rule's mu).
+        mean_distance: a scan's mean distance from a point of its frame (the camera that saw it), inf when it
+            has no return (the readjust rule's mu).
         make_readjuster: a fresh readjuster for a target ("objects" or "bin"), started by the stack.
         make_observation: builds the local costmap's observations.
     """
@@ -140,7 +141,7 @@ class NavigationParts:
     local_costmap: LocalCostmapLike
     move_base: MoveBase
     cloud_to_scan: Callable[[PointCloud], LaserScan]
-    mean_distance: Callable[[LaserScan], float]
+    mean_distance: Callable[[LaserScan, tuple[float, float]], float]
     make_readjuster: Callable[[str], Readjuster]
     make_observation: ObservationFactory
 
@@ -308,7 +309,8 @@ class NavigationStack:
         self._next_cameras = 0.0
         self._fresh_cameras = False
         self._lidar_observation: Any = None
-        self._camera_scans: dict[str, LaserScan] = {}
+        # Each camera's last scan (base frame) and where the camera stands in that frame.
+        self._camera_scans: dict[str, tuple[LaserScan, tuple[float, float]]] = {}
         self._camera_observations: dict[str, Any] = {}
         self._readjuster: Readjuster | None = None
         self._readjust_target = ""
@@ -444,8 +446,8 @@ class NavigationStack:
         for name in self.config.camera_scan_sources:
             cloud = self.robot.cameras[name].capture(frame="base")
             scan = self.parts.cloud_to_scan(cloud)
-            self._camera_scans[name] = scan
             viewpoint = cloud.viewpoints[0] if len(cloud.viewpoints) else np.zeros(3)
+            self._camera_scans[name] = (scan, (float(viewpoint[0]), float(viewpoint[1])))
             origin = pose.compose(Pose2D(float(viewpoint[0]), float(viewpoint[1]), 0.0))
             hits, _ = scan_points(scan, pose, clear_no_return=False)
             self._camera_observations[name] = self.parts.make_observation(
@@ -454,10 +456,13 @@ class NavigationStack:
         self._fresh_cameras = True
 
     def camera_distances(self) -> tuple[float, float]:
-        """The mean distances (m) of the first two camera scans (the readjust rule's mu_l, mu_r); inf unseen."""
+        """The mean distances (m) of the first two camera scans, each from its camera; inf unseen.
+
+        These are the readjust rule's mu_l and mu_r.
+        """
         names = self.config.camera_scan_sources
         values = [
-            self.parts.mean_distance(self._camera_scans[name]) if name in self._camera_scans else math.inf
+            self.parts.mean_distance(*self._camera_scans[name]) if name in self._camera_scans else math.inf
             for name in names[:2]
         ]
         while len(values) < 2:

@@ -87,13 +87,23 @@ def readjust_step(mu_left: float, mu_right: float, config: ReadjustConfig) -> Re
     return turn_action(mu_left, mu_right, config)
 
 
-def mean_scan_distance(scan: LaserScan) -> float:
-    """Mean range of the beams with a return inside [range_min, range_max]; ``inf`` when there is none."""
+def mean_scan_distance(scan: LaserScan, origin: tuple[float, float] = (0.0, 0.0)) -> float:
+    """Mean distance from ``origin`` of the beams with a return inside [range_min, range_max]; ``inf`` when none.
+
+    Args:
+        scan: the scan.
+        origin: where the distances are measured from, in the scan's frame: the camera that saw the points
+            (a camera's scan is expressed in the base frame, whose origin lies far behind the cameras at the
+            front, so objects right under a camera would still be about a metre away from it).
+    """
     ranges = np.asarray(scan.ranges, dtype=float)
     valid = np.isfinite(ranges) & (ranges >= scan.range_min) & (ranges <= scan.range_max)
     if not valid.any():
         return math.inf
-    return float(ranges[valid].mean())
+    angles = scan.angles[valid]
+    x = ranges[valid] * np.cos(angles) - origin[0]
+    y = ranges[valid] * np.sin(angles) - origin[1]
+    return float(np.hypot(x, y).mean())
 
 
 @dataclass(frozen=True)

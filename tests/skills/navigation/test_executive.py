@@ -530,7 +530,7 @@ def make_stack(config: Config | None = None, readjuster: Readjuster | None = Non
         local_costmap=local,
         move_base=move_base,
         cloud_to_scan=to_scan,
-        mean_distance=lambda scan: float(np.mean(scan.ranges)),
+        mean_distance=lambda scan, origin: float(np.mean(scan.ranges)),
         make_readjuster=make_readjuster,
         make_observation=Observation,
     )

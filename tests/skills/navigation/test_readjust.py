@@ -65,6 +65,16 @@ def test_mean_scan_distance_ignores_beams_without_a_return():
     assert mean_scan_distance(empty) == INF
 
 
+def test_mean_scan_distance_is_measured_from_the_camera():
+    # Two returns 1.0 m ahead of the base's origin, at +-0.3 rad; a camera 0.8 m ahead on the left.
+    scan = LaserScan(np.array([1.0, 1.0]), -0.3, 0.6, range_min=0.1, range_max=10.0)
+    points = np.array([[math.cos(a), math.sin(a)] for a in (-0.3, 0.3)])
+    camera = (0.8, 0.2)
+    expected = float(np.hypot(*(points - np.array(camera)).T).mean())
+    assert mean_scan_distance(scan, camera) == pytest.approx(expected)
+    assert mean_scan_distance(scan, camera) < 0.5 < mean_scan_distance(scan)
+
+
 class Scene:
     """Objects at a point ahead: each camera's mean distance shrinks as the base drives toward them and
     the left/right difference follows the bearing (positive bearing = objects to the left)."""
