@@ -40,9 +40,11 @@ Differences from ROS, on purpose:
   pose. The test is conservative (it may refuse a pose that clears an obstacle by a few centimetres,
   never accepts one that touches it): a cell counts as under the footprint when its centre is within
   the circle, allowing half a cell's diagonal for where the pose lies in its cell.
-- No valid trajectory is always a controller failure, ``valid=False``, also when backing up is clear:
-  move_base replans on it, and the back-up motion is offered in the command for an executive that
-  wants to drive it.
+- No valid trajectory: back up at ``escape_vel`` (escape mode), a valid command as in base_local_planner,
+  whose createTrajectories returns the back-up trajectory with a cost of 1 when the others hit the
+  footprint (so move_base keeps controlling instead of replanning). Unlike ROS, which backs up even
+  into an obstacle, the back-up must be clear; when it is not, that is the controller failure
+  (``valid=False``) on which move_base replans.
 - A path with other points than the last call's is a new plan: it clears the oscillation, escape and
   latch state (ROS's setPlan clears the latch only).
 - Each step of a trajectory moves along its midpoint heading (exact for the step's arc chord direction).
@@ -697,13 +699,13 @@ class TrajectoryRollout:
             self._oscillation_origin = (pose.x, pose.y)
 
     def _escape(self, pose: Pose2D, view: _CostmapView) -> VelocityCommand:
-        """No valid trajectory: back up at escape_vel if that is clear, reported as a controller failure."""
+        """No valid trajectory: back up at escape_vel if that is clear (valid), else fail (see the module docstring)."""
         back = self._simulate(pose, np.array([self._config.escape_vel]), np.zeros(1), np.zeros(1, dtype=bool))
         if self._config.escape_vel < 0.0 and not self._collisions(back.x, back.y, back.yaw, view).any():
             if not self._escaping:
                 self._escaping = True
                 self._escape_origin = pose
-            return VelocityCommand(self._config.escape_vel, 0.0, False, "no valid trajectory: backing up")
+            return VelocityCommand(self._config.escape_vel, 0.0, True, "no valid trajectory: backing up")
         return VelocityCommand(0.0, 0.0, False, "no valid trajectory")
 
     # ----------------------------------------------------------------------------------- the goal

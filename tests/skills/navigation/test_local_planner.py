@@ -156,7 +156,9 @@ def test_stops_short_of_an_obstacle_across_the_path_without_ever_touching_it():
     lethal = with_wall(empty_costmap(10.0, (3.0, 0.0)), 3.0, 3.2, inflation=0.0)
     assert not any(footprint_touches(p, lethal, LETHAL_OBSTACLE) for p in poses)
     assert max(p.x for p in poses) + LENGTH / 2 < 3.0
-    assert any(not c.valid for c in commands)  # the controller reports the failure (move_base replans)
+    # Nothing valid ahead: it backs up (base_local_planner's escape, a valid command); move_base's oscillation
+    # timeout, not the controller, then ends the attempt.
+    assert any(c.reason == "no valid trajectory: backing up" and c.valid for c in commands)
     assert robot.pose.distance_to(goal) > config.xy_goal_tolerance
 
 
@@ -238,7 +240,7 @@ def test_nothing_valid_backs_up_and_forbids_forward_motion_until_it_has_backed_o
     # The wall starts 0.05 m ahead of the front bumper: every forward trajectory and every turn touches it.
     blocked = with_wall(empty_costmap(), LENGTH / 2 + 0.05, 3.0)
     command = rollout.compute_velocity(Pose2D(0.0, 0.0, 0.0), (0.0, 0.0), path, blocked)
-    assert not command.valid and command.linear == config.escape_vel and command.angular == 0.0
+    assert command.valid and command.linear == config.escape_vel and command.angular == 0.0  # ROS: cost 1
     # Still escaping a little farther back, though the way ahead is now clear: no forward motion yet.
     free = empty_costmap()
     command = rollout.compute_velocity(Pose2D(-0.05, 0.0, 0.0), (config.escape_vel, 0.0), path, free)
