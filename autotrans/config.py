@@ -1832,6 +1832,54 @@ class RecordingConfig:
 
 
 @dataclass(frozen=True)
+class DropPlacementConfig:
+    """Placing a held object in its container: shape-aware spots, carrying height, lowering (issue 9); all ours.
+
+    The held object is the registered cloud's cluster at the grasp, carried as rigidly held; a spot is
+    chosen so that its outline fits the container's inner footprint, or, when it cannot (a tool longer than
+    the basket's diagonal), overhangs the least with its middle over the container.
+    """
+
+    fit_margin: float = param(
+        0.02, "the held object's outline keeps this far inside the container's inner walls (m), ours", min=0.0
+    )
+    yaw_samples: int = param(
+        36, "hand headings tried for the fit, evenly over a full turn (1), ours: 10 degrees apart", min=1, max=360
+    )
+    release_height: float = param(
+        0.08,
+        "the held object's lowest point is lowered to this height over the basket's floor before the gripper "
+        "opens (m), ours: under the 0.195 m rim, so nothing bounces out, above a first layer of cans",
+        min=0.0,
+    )
+    rest_gap: float = param(
+        0.03,
+        "an object too long for the container is released with its lowest point this far above the rim (m), ours: "
+        "it comes to rest across the rim",
+        min=0.0,
+    )
+    carry_clearance: float = param(
+        0.06,
+        "the held object's lowest point passes this far above the container's rim on the way over it (m), ours",
+        min=0.0,
+    )
+    cluster_distance: float = param(
+        0.03,
+        "the held object is the cluster with a point this close to the grasp's closing region (m), ours: a few voxels",
+        min=0.001,
+    )
+    max_points: int = param(
+        3000, "points of the held object's cluster kept for the fit (1), ours: evenly thinned", min=10
+    )
+    bin_rim_height: float = param(
+        0.9,
+        "the collection bin's rim height (m) used when the fixed cameras' view ends below the bin's top, ours: "
+        "the site's bin (scene.bin_size); the paper's rule takes max z + 0.30 of what the cameras see",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1872,3 +1920,4 @@ class Config:
     picking: PickingConfig = section(PickingConfig)
     selection: SelectionConfig = section(SelectionConfig)
     recording: RecordingConfig = section(RecordingConfig)
+    drop_placement: DropPlacementConfig = section(DropPlacementConfig)

@@ -12,7 +12,8 @@
       <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" grasp="{grasp}"/>
       <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
       <CheckHandState held="{held}"/>
-      <ComputeDropPoint target="{destination}" cloud="{cloud}" pose="{drop_pose}"/>
+      <ComputeDropPoint target="{destination}" cloud="{cloud}" grasp="{grasp}" grasped_in="{cloud}" source="{source}"
+                        pose="{drop_pose}"/>
       <DropAt pose="{drop_pose}" cloud="{cloud}" container="{destination}" attempt="{attempt}"/>
     </Sequence>
   </BehaviorTree>

@@ -21,18 +21,32 @@ import numpy as np
 from py_trees.common import Status
 
 from autotrans.behaviours.base import Action
+from autotrans.behaviours.grasping import SUPPORTS, support_height
 from autotrans.behaviours.long_running import Abort, LongRunningAction, ReportsErrors, error_ports, long_running_ports
 from autotrans.behaviours.ports import input_port, output_port
-from autotrans.interfaces import JointTrajectory, PointCloud
-from autotrans.skills.manipulation.drop_point import DropPoint, basket_drop_point, bin_drop_point
+from autotrans.interfaces import Grasp, JointTrajectory, PointCloud
+from autotrans.skills.grasping.feasibility import FeasibleGrasp
+from autotrans.skills.manipulation.collision import CollisionScene
+from autotrans.skills.manipulation.drop_point import (
+    Container,
+    DropPoint,
+    HeldObject,
+    basket_drop_point,
+    bin_drop_point,
+    held_object,
+    place_held_object,
+)
 from autotrans.skills.manipulation.hand_state import (
     HandState,
     flange_pose,
+    forward_view_flange,
     forward_wrist_position,
     points_under_gripper,
     state_from_view,
     state_from_width,
 )
+from autotrans.skills.manipulation.kinematics import base_to_arm, inverse_many
+from autotrans.skills.manipulation.motion import plan_motion
 
 DROP_TARGETS = ("basket", "bin")
 
@@ -50,11 +64,13 @@ class CheckHandStateError(enum.IntEnum):
 class CheckHandState(LongRunningAction):
     """The paper's hand-state check: partly open -> held; closed -> turn the wrist and count the hand-eye points.
 
-    Fully closed, the wrist (joint 6 only) turns so the hand-eye camera is on the forward side of the
-    gripper; once the arm has settled, the camera's points in the box under the gripper are counted.
-    Under the threshold (the paper's 100 000 of 1280x720, scaled to the rendered pixels) the view is
-    occluded by a hanging object: held. SUCCESS when held, FAILURE with NOT_HELD (1003) when not; ``held``
-    is written either way.
+    Fully closed, the hand turns about the flange (a collision-free arm motion) so the hand-eye camera is
+    under the gripper looking forward, as the paper's check does; once the arm has settled, the camera's
+    valid points are counted. Under the threshold (the paper's 100 000 of 1280x720, scaled to the rendered
+    pixels) the view is occluded by a hanging object: held. When that pose has no IK solution or no free
+    motion, wrist 3 alone turns the camera to the forward side of the gripper, still looking down, and the
+    points in the box under the gripper are counted (right only with the ground beyond the camera's Min-Z).
+    SUCCESS when held, FAILURE with NOT_HELD (1003) when not; ``held`` is written either way.
     """
 
     NODE_ID = "CheckHandState"
@@ -66,11 +82,16 @@ class CheckHandState(LongRunningAction):
     REQUIRES = ("clock", "robot", "config")
     ERROR_CODES = CheckHandStateError
 
+    def setup(self, **kwargs: Any) -> None:
+        super().setup(**kwargs)
+        self._scene: CollisionScene | None = None
+
     def start(self) -> None:
         robot = self.resources.need_robot()
         config = self.resources.config
         self._state: HandState | None = state_from_width(robot.gripper.width(), config.hand_state)
         self._turning = False
+        self._forward = False
         self._camera = self.get_input("camera")
         if self._state is not None:
             return
@@ -80,12 +101,41 @@ class CheckHandState(LongRunningAction):
                 f"camera {self._camera!r} not on the robot (it has {', '.join(sorted(robot.cameras))})",
             )
         here = np.asarray(robot.arm.joint_state().positions, dtype=float)
-        target = here.copy()
-        target[5] = forward_wrist_position(here, config.arm, config.robot.hand_camera_offset)
-        speed = config.arm.max_velocity[5] * config.hand_state.wrist_speed_fraction
-        duration = max(abs(target[5] - here[5]) / speed, 1e-3)
-        robot.arm.follow(JointTrajectory(np.array([duration]), target.reshape(1, 6)))
+        trajectory = self._forward_view(here)
+        self._forward = trajectory is not None
+        if trajectory is None:
+            # The paper's view is out of reach here: turn wrist 3 only, the camera forward of the gripper.
+            target = here.copy()
+            target[5] = forward_wrist_position(here, config.arm, config.robot.hand_camera_offset)
+            speed = config.arm.max_velocity[5] * config.hand_state.wrist_speed_fraction
+            duration = max(abs(target[5] - here[5]) / speed, 1e-3)
+            trajectory = JointTrajectory(np.array([duration]), target.reshape(1, 6))
+        robot.arm.follow(trajectory)
         self._turning = True
+
+    def _forward_view(self, here: np.ndarray) -> JointTrajectory | None:
+        """A collision-free motion to the paper's view (camera under the gripper looking forward), or None."""
+        config = self.resources.config
+        target = forward_view_flange(flange_pose(here, config.arm), config.robot.hand_camera_offset)
+        solutions, valid = inverse_many(
+            (np.linalg.inv(base_to_arm(config.arm)) @ target)[None],
+            config.arm,
+            q6_hint=config.feasibility.wrist_singularity_q6,
+            q_ref=here,
+        )
+        found = solutions[valid]
+        if len(found) == 0:
+            return None
+        if self._scene is None:
+            self._scene = CollisionScene.from_config(config)
+        opening = self.resources.need_robot().gripper.width()
+        for goal in found[np.argsort(np.linalg.norm(found - here, axis=1), kind="stable")][:2]:
+            plan = plan_motion(
+                self._scene, here, goal, opening, config.motion, config.arm, self.resources.random("hand_state")
+            )
+            if plan.trajectory is not None:
+                return plan.trajectory
+        return None
 
     def poll(self) -> Status:
         robot = self.resources.need_robot()
@@ -95,10 +145,15 @@ class CheckHandState(LongRunningAction):
                 return Status.RUNNING
             self._turning = False
             cloud = robot.cameras[self._camera].capture("base")
-            flange = flange_pose(robot.arm.joint_state().positions, config.arm)
-            count = points_under_gripper(cloud.points, flange, config.gripper, config.hand_state)
             pixels = config.camera.width * config.camera.height
-            self._state = state_from_view(robot.gripper.width(), count, pixels, config.hand_state)
+            if self._forward:
+                count = int(np.count_nonzero(np.isfinite(cloud.points).all(axis=1)))
+                seen = "in the forward view"
+            else:
+                flange = flange_pose(robot.arm.joint_state().positions, config.arm)
+                count = points_under_gripper(cloud.points, flange, config.gripper, config.hand_state)
+                seen = "under the gripper"
+            self._state = state_from_view(robot.gripper.width(), count, pixels, config.hand_state, seen)
         self.set_output("held", self._state.held)
         self.feedback_message = self._state.reason
         if not self._state.held:
@@ -130,6 +185,12 @@ class ComputeDropPoint(ReportsErrors, Action):
     mean x, y and max z + 0.30 m (the paper's equations 5-7); a default pose in front of the robot when
     that cluster is too small (flagged in the pose). ``basket``: spots on a grid over the basket, the
     ``index``-th (or, unbound, the one after this node's previous basket drop point).
+
+    With the executed ``grasp`` and the ``grasped_in`` cloud it was chosen in, the held object is that
+    cloud's cluster at the grasp (what the robot saw, not the world's truth): the pose then carries release
+    poses where the object's outline fits inside the container (as near the spot as it fits; a long object
+    along the heading that overhangs least, over the middle, across the rim) and how far the hand is lowered
+    onto them (:func:`~autotrans.skills.manipulation.drop_point.place_held_object`).
     """
 
     NODE_ID = "ComputeDropPoint"
@@ -137,6 +198,16 @@ class ComputeDropPoint(ReportsErrors, Action):
         input_port("target", str, required=True, description="where to drop: basket or bin"),
         input_port("cloud", PointCloud, description="the fixed cameras' cloud, robot base frame (for bin)"),
         input_port("index", int, description="basket spot: objects dropped into it before; unbound, this node counts"),
+        input_port("grasp", FeasibleGrasp, description="the executed grasp (SelectGrasp's): the held object is at it"),
+        input_port(
+            "grasped_in", PointCloud, description="the registered cloud the grasp was chosen in (robot base frame)"
+        ),
+        input_port(
+            "source",
+            str,
+            default="",
+            description="what the object lay on: floor or basket (unbound: basket for the bin, else floor)",
+        ),
         output_port("pose", DropPoint, required=True, description="the drop point, robot base frame, gripper down"),
         *error_ports(),
     )
@@ -152,6 +223,9 @@ class ComputeDropPoint(ReportsErrors, Action):
         index = literals.get("index")
         if index is not None and index < 0:
             problems.append(f"index={index} counts objects dropped before; it cannot be negative")
+        source = literals.get("source")
+        if source and source not in SUPPORTS:
+            problems.append(f"source={source!r} must be one of {', '.join(SUPPORTS)}")
         return problems
 
     def setup(self, **kwargs: Any) -> None:
@@ -167,24 +241,53 @@ class ComputeDropPoint(ReportsErrors, Action):
         target = self.get_input("target")
         if target not in DROP_TARGETS:
             return self.fail(ComputeDropPointError.BAD_TARGET, f"target {target!r} is not one of basket, bin")
+        source = self.get_input("source")
+        if source and source not in SUPPORTS:
+            return self.fail(ComputeDropPointError.INVALID_INPUT, f"source {source!r} is not one of floor, basket")
         started = time.perf_counter()
+        container: Container | None
         if target == "basket":
             index = self.get_input("index")
             if index is not None and index < 0:
                 return self.fail(ComputeDropPointError.INVALID_INPUT, f"index {index} cannot be negative")
             point = basket_drop_point(self._basket_drops if index is None else index, config.drop_point, config.robot)
             self._basket_drops += 1
+            container = point.container
         else:
             cloud: PointCloud | None = self.get_input("cloud")
             if cloud is None:
                 return self.fail(ComputeDropPointError.NO_CLOUD, "target bin needs the fixed cameras' cloud")
             pixels = config.camera.width * config.camera.height
             point = bin_drop_point(cloud, config.drop_point, config.feasibility.floor_height, pixels)
+            container = point.container
+        held = self._held_object(target)
+        if held is not None and container is not None:
+            floor = container.floor + config.drop_placement.release_height if target == "basket" else None
+            point = place_held_object(point, held, container, floor, config.gripper, config.drop_placement)
         elapsed = time.perf_counter() - started
         self.set_output("pose", point)
         self._found = f"drop over the {target} at {point}"
         self.feedback_message = f"{self._found} ({elapsed:.3f} s)"
         return self.succeed()
+
+    def _held_object(self, target: str) -> HeldObject | None:
+        """The held object's cluster at the grasp, when the grasp and its cloud are given and a cluster is there."""
+        chosen = self.get_input("grasp")
+        cloud: PointCloud | None = self.get_input("grasped_in")
+        grasp = chosen.grasp if isinstance(chosen, FeasibleGrasp) else chosen
+        if not isinstance(grasp, Grasp) or cloud is None or grasp.frame != "base" or cloud.frame != "base":
+            return None
+        config = self.resources.config
+        source = self.get_input("source") or ("basket" if target == "bin" else "floor")
+        return held_object(
+            cloud,
+            grasp,
+            config.gripper,
+            config.drop_placement,
+            config.segmentation,
+            self.resources.random("drop_point"),
+            support_height(config, source),
+        )
 
     def summary(self) -> str:
         return self._found if self.error_code == ComputeDropPointError.NONE else ""

@@ -576,6 +576,13 @@ class DropAt(_ArmSequence):
     point. The motions over the point and home avoid the registered ``cloud`` when given (the bin's
     walls); the retreat straight up is checked without it. The carried object is not in the collision scene.
 
+    A point with release poses for the held object (ComputeDropPoint's, given the grasp) is placed in
+    stages: ``rise`` straight up to the carrying height (the object's lowest point over the rim; skipped
+    when the hand is that high or cannot rise straight), ``over`` to the first release pose (best first)
+    that has a free IK solution at that height and a free straight descent, ``lower`` straight down onto
+    it, then open, retreat and home as above. When no release pose can be descended onto, the best one is
+    released at the carrying height.
+
     When it ends, it reports the release of the open grasp attempt over ``container`` (unbound: the
     basket when the point lies over the basket's footprint, else the bin); ``attempt`` gets the class.
     """
@@ -612,8 +619,9 @@ class DropAt(_ArmSequence):
 
     def stages(self) -> list[tuple[str, Callable[[], Waiter]]]:
         config = self.resources.config
+        given = self.get_input("pose")
         try:
-            pose = parse_drop_pose(self.get_input("pose"))
+            pose = parse_drop_pose(given)
         except ValueError as error:
             raise Abort(DropAtError.BAD_POSE, str(error)) from None
         container = self.get_input("container") or self.container_under(pose)
@@ -622,25 +630,112 @@ class DropAt(_ArmSequence):
         self._container = container
         self._attempt = self.resources.attempts.open_attempt
         scene, bare = self.scenes(self.get_input("cloud"))
-        if pose.shape == (4, 4):
+        lower = 0.0
+        if isinstance(given, DropPoint) and given.flanges is not None and len(given.flanges):
+            flanges, lower = np.asarray(given.flanges, dtype=float), given.lower
+        elif pose.shape == (4, 4):
             flanges = pose[None]
         else:
             flanges = drop_flanges(pose, config.gripper.palm_offset, config.motion.drop_yaw_samples)
+        chosen: list[np.ndarray] = []  # the release configuration, once "over" has chosen it
+
+        def above(flange: np.ndarray) -> np.ndarray:
+            raised = flange.copy()
+            raised[2, 3] += lower
+            return raised
+
+        def rise() -> Waiter:
+            # Straight up to the carrying height first, so the held object does not sweep the deck or the rim.
+            flange = self.hand_flange()
+            height = above(flanges[0])[2, 3]
+            if lower <= 0.0 or flange[2, 3] >= height:
+                return lambda: True
+            flange[2, 3] = height
+            plan = plan_linear(
+                bare,
+                self.joints(),
+                [flange],
+                self.robot.gripper.width(),
+                config.motion,
+                config.arm,
+                config.feasibility.wrist_singularity_q6,
+            )
+            if not plan.planned:
+                return lambda: True  # not reachable straight up: the joint move over the point rises instead
+            return self.follow(plan, "rise to the carrying height")
 
         def over() -> Waiter:
+            if lower > 0.0:
+                release = self._release_over(flanges, lower, scene, bare, chosen)
+                return self.move_to(release, scene, "over the drop point")
             candidates = self.free_solutions(flanges, scene, "over the drop point")
             # The nearest configuration from which the hand can also rise straight up (a folded arm may
             # fold into itself on the way up); the nearest one when none can.
             goal = next((q for q in candidates[: config.motion.drop_yaw_samples] if self.can_rise(q, bare)), None)
             return self.move_to(candidates[0] if goal is None else goal, scene, "over the drop point")
 
+        def down() -> Waiter:
+            if not chosen:
+                return lambda: True
+            arrived = self.move_hand(chosen[0], bare, "lower onto the release pose")
+
+            def touched_down() -> bool:
+                # The held object meeting what is under it stops the hand short: it has been set down.
+                try:
+                    return arrived()
+                except Abort as abort:
+                    if abort.code != DropAtError.ARM_TIMEOUT:
+                        raise
+                    self.robot.arm.cancel()
+                    return True
+
+            return touched_down
+
         home = np.array(config.arm.home, dtype=float)
+        steps: list[tuple[str, Callable[[], Waiter]]] = [("over", over)]
+        if lower > 0.0:
+            steps = [("rise", rise), ("over", over), ("lower", down)]
         return [
-            ("over", over),
+            *steps,
             ("open", lambda: self.gripper(close=False)),
             ("retreat", lambda: self.move_hand(self.raised(config.motion.retreat_height), bare, "retreat")),
             ("home", lambda: self.move_to(home, scene, "home")),
         ]
+
+    def _release_over(
+        self,
+        flanges: np.ndarray,
+        lower: float,
+        scene: CollisionScene,
+        bare: CollisionScene,
+        chosen: list[np.ndarray],
+    ) -> np.ndarray:
+        """The configuration over the first release pose the hand can be lowered onto and rise from.
+
+        Each release pose (best first) is tried with the hand ``lower`` above it: a collision-free IK
+        solution there from which the straight descent is free. When none can descend, the best pose is
+        taken at the carrying height (released there, as without lowering). Appends the release flange
+        pose to ``chosen`` when the hand is to be lowered.
+        """
+        config = self.resources.config
+        width = self.robot.gripper.width()
+        for flange in flanges:
+            raised = flange.copy()
+            raised[2, 3] += lower
+            try:
+                solutions = self.free_solutions(raised[None], scene, "over the drop point")
+            except Abort:
+                continue
+            for q in solutions[:2]:
+                plan = plan_linear(
+                    bare, q, [flange], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
+                )
+                if plan.planned:
+                    chosen.append(flange)
+                    return q
+        raised = np.asarray(flanges, dtype=float).copy()
+        raised[:, 2, 3] += lower
+        return self.free_solutions(raised, scene, "over the drop point")[0]
 
     def container_under(self, pose: np.ndarray) -> str:
         """The container under ``pose`` (hand base or flange, base frame): the basket over its footprint, else bin."""

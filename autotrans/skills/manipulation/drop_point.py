@@ -8,17 +8,53 @@ rendered image), the bin is not seen and a default pose in front of the robot is
 
 Basket: spots on a grid over the basket's floor, above its rim: consecutive drops take consecutive
 spots (row by row, wrapping around), so objects do not pile on one spot.
+
+The held object (:func:`held_object`): the cluster of the registered cloud at the grasp, in the flange
+frame, as the robot saw it before the grasp (never the world's ground truth), carried as rigidly held.
+With it, :func:`place_held_object` turns a spot into release poses that fit it: for each hand heading
+(tool down) the object's outline over the floor is a box whose extent the heading sets; the hand
+positions that keep that box inside the container's inner footprint form an interval per axis, so the fit
+is closed-form. A fitting object goes as near its spot as it still fits; one that fits at no heading (a
+tool longer than the basket's diagonal) is held over the container's middle at the heading that overhangs
+the least and released just above the rim, across it. The object is carried with its lowest point above the
+rim and lowered straight down before the gripper opens (``DropPoint.lower``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from autotrans.config import PAPER_CAMERA_PIXELS, DropPointConfig, RobotConfig
-from autotrans.interfaces import PointCloud
-from autotrans.skills.perception.segmentation import euclidean_clusters
+from autotrans.config import (
+    PAPER_CAMERA_PIXELS,
+    DropPlacementConfig,
+    DropPointConfig,
+    GripperConfig,
+    RobotConfig,
+    SegmentationConfig,
+)
+from autotrans.interfaces import Grasp, PointCloud
+from autotrans.skills.manipulation.kinematics import flange_from_grasp
+from autotrans.skills.perception.segmentation import euclidean_clusters, segment_objects
+
+
+@dataclass(frozen=True)
+class Container:
+    """A container's opening as the drop sees it, robot base frame.
+
+    Attributes:
+        centre: (2,) the middle of its inner footprint (m).
+        half: (2,) half its inner length and width, along x and y of the base frame (m).
+        floor: the height of its inside floor (m).
+        rim: the height of its rim (m).
+    """
+
+    centre: np.ndarray
+    half: np.ndarray
+    floor: float
+    rim: float
 
 
 @dataclass(frozen=True)
@@ -30,16 +66,24 @@ class DropPoint:
         default: True when the rule fell back to its default (no bin seen).
         reason: one line on how the point was found.
         frame: the frame of ``position``.
+        flanges: (K, 4, 4) tool-down flange poses at the release, best first (the first puts the hand base
+            at ``position``), chosen for the held object; None: any heading will do.
+        lower: how far (m) the hand is lowered straight down onto the release pose from above it.
+        container: the opening the point lies over, as seen (None for a default pose).
     """
 
     position: np.ndarray
     default: bool
     reason: str
     frame: str = "base"
+    flanges: np.ndarray | None = field(default=None, compare=False)
+    lower: float = 0.0
+    container: Container | None = field(default=None, compare=False)
 
     def __str__(self) -> str:
         where = ", ".join(f"{v:+.3f}" for v in self.position)
-        return f"({where}) m{' (default)' if self.default else ''}: {self.reason}"
+        lowered = f", lowered {self.lower:.2f} m" if self.lower > 0.0 else ""
+        return f"({where}) m{' (default)' if self.default else ''}{lowered}: {self.reason}"
 
 
 def scaled_point_count(paper_count: int, pixels: int) -> int:
@@ -79,7 +123,18 @@ def bin_drop_point(
         )
     bin_points = above[labels == 0]
     target = np.array([bin_points[:, 0].mean(), bin_points[:, 1].mean(), bin_points[:, 2].max() + config.bin_clearance])
-    return DropPoint(target, False, f"over the biggest cluster ({sizes[0]} of {len(above)} points above the floor)")
+    opening = Container(
+        (bin_points[:, :2].min(axis=0) + bin_points[:, :2].max(axis=0)) / 2.0,
+        np.ptp(bin_points[:, :2], axis=0) / 2.0,
+        floor_height,
+        float(bin_points[:, 2].max()),
+    )
+    return DropPoint(
+        target,
+        False,
+        f"over the biggest cluster ({sizes[0]} of {len(above)} points above the floor)",
+        container=opening,
+    )
 
 
 def basket_drop_point(index: int, config: DropPointConfig, robot: RobotConfig) -> DropPoint:
@@ -114,4 +169,193 @@ def basket_drop_point(index: int, config: DropPointConfig, robot: RobotConfig) -
             robot.base_size[2] + height + config.basket_clearance,
         ]
     )
-    return DropPoint(position, False, f"basket spot {spot + 1} of {along * across} (drop {index + 1})")
+    return DropPoint(
+        position,
+        False,
+        f"basket spot {spot + 1} of {along * across} (drop {index + 1})",
+        container=basket_container(robot),
+    )
+
+
+# -- the held object and where it fits --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class HeldObject:
+    """The held object as the robot saw it before the grasp, in the flange frame at the grasp.
+
+    Attributes:
+        points: (N, 3) the object's cluster (thinned), flange frame: carried rigidly, it stays there.
+        seen: points the cluster had in the registered cloud.
+        grasp_offset: how far the grasp lies from the cluster's centroid along its longest horizontal
+            axis (m), signed: where along a long object it is held.
+    """
+
+    points: np.ndarray
+    seen: int
+    grasp_offset: float
+
+    @property
+    def length(self) -> float:
+        """The cluster's extent along its longest horizontal axis (m), as seen before the grasp."""
+        return float(self.extent[0])
+
+    @property
+    def extent(self) -> np.ndarray:
+        """(length, width, height) of the cluster along its principal axes, longest first (m)."""
+        centred = self.points - self.points.mean(axis=0)
+        _, _, axes = np.linalg.svd(centred, full_matrices=False)
+        spans = np.ptp(centred @ axes.T, axis=0)
+        return np.asarray(spans, dtype=float)
+
+    def __str__(self) -> str:
+        length, width, height = self.extent
+        return f"{length:.2f} x {width:.2f} x {height:.2f} m object held {self.grasp_offset:+.2f} m from its middle"
+
+
+def closing_centre(grasp: Grasp, hand_depth: float) -> np.ndarray:
+    """The middle of the grasp's closing region: the hand base moved half the fingers' length along the approach."""
+    return np.asarray(grasp.position, dtype=float) + 0.5 * hand_depth * np.asarray(grasp.approach, dtype=float)
+
+
+def held_object(
+    cloud: PointCloud,
+    grasp: Grasp,
+    gripper: GripperConfig,
+    placement: DropPlacementConfig,
+    segmentation: SegmentationConfig,
+    rng: np.random.Generator,
+    support_height: float,
+) -> HeldObject | None:
+    """The grasped object's cluster in the registered cloud, in the flange frame at the grasp.
+
+    Args:
+        cloud: the registered cloud the grasp was chosen in, robot base frame.
+        grasp: the executed grasp, robot base frame.
+        gripper: palm offset and finger length (the flange and the closing region).
+        placement: how close a cluster must come to the closing region, how many points to keep.
+        segmentation: the support plane and clustering of the cloud.
+        rng: draws the plane fit's hypotheses.
+        support_height: the support's known height (floor or basket bottom, m).
+
+    Returns:
+        The held object, or None when no cluster comes within ``placement.cluster_distance`` of the grasp.
+    """
+    if cloud.frame != "base" or grasp.frame != "base":
+        raise ValueError(f"the held object is found in the base frame, not {cloud.frame!r} / {grasp.frame!r}")
+    if len(cloud) == 0:
+        return None
+    found = segment_objects(cloud, segmentation, rng, support_height)
+    if found.cluster_count == 0:
+        return None
+    centre = closing_centre(grasp, gripper.hand_depth)
+    distances = np.linalg.norm(found.objects.points - centre, axis=1)
+    nearest = int(np.argmin(distances))
+    if distances[nearest] > placement.cluster_distance:
+        return None
+    points = found.objects.points[found.labels == found.labels[nearest]]
+    seen = len(points)
+    stride = max(1, math.ceil(seen / placement.max_points))
+    points = points[::stride]
+    # Where along the object the grasp is: its offset from the centroid along the longest horizontal axis.
+    flat = points[:, :2] - points[:, :2].mean(axis=0)
+    _, _, axes = np.linalg.svd(flat, full_matrices=False)
+    offset = float((centre[:2] - points[:, :2].mean(axis=0)) @ axes[0])
+    flange = flange_from_grasp(grasp.matrix(), gripper.palm_offset)
+    local = (points - flange[:3, 3]) @ flange[:3, :3]
+    return HeldObject(local, seen, offset)
+
+
+def tool_down_flange(position: np.ndarray, yaw: float, palm_offset: float) -> np.ndarray:
+    """The tool-down flange pose putting the hand base at ``position``, the fingers closing along heading ``yaw``."""
+    closing = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    down = np.array([0.0, 0.0, -1.0])
+    flange = np.eye(4)
+    flange[:3, 0] = np.cross(closing, down)
+    flange[:3, 1] = closing
+    flange[:3, 2] = down
+    flange[:3, 3] = np.asarray(position, dtype=float) + palm_offset * np.array([0.0, 0.0, 1.0])
+    return flange
+
+
+def basket_container(robot: RobotConfig) -> Container:
+    """The robot's basket: its inner footprint on the deck, its floor (the deck) and its rim."""
+    deck = robot.base_size[2]
+    return Container(
+        np.asarray(robot.basket_xy, dtype=float),
+        np.asarray(robot.basket_size[:2], dtype=float) / 2.0,
+        deck,
+        deck + robot.basket_size[2],
+    )
+
+
+def place_held_object(
+    spot: DropPoint,
+    held: HeldObject,
+    container: Container,
+    release_lowest: float | None,
+    gripper: GripperConfig,
+    placement: DropPlacementConfig,
+) -> DropPoint:
+    """Release poses that put the held object inside ``container``, as near ``spot`` as it fits.
+
+    For each of ``placement.yaw_samples`` headings the object's outline over the floor is a box; the hand
+    positions that keep it ``placement.fit_margin`` inside the container's walls are an interval per axis.
+    Headings where it fits come first, the box's middle as near ``spot`` as the interval allows, the roomier
+    fit first among equally near ones. When it fits at no heading, the headings that overhang the least come
+    first, the hand over the container's middle, released ``placement.rest_gap`` above the rim.
+
+    Args:
+        spot: where the object would go (its outline's middle), without regard to its size.
+        held: the held object, flange frame.
+        container: the container's opening.
+        release_lowest: a fitting object's lowest point is lowered to this height (m); None: the hand is
+            released at ``spot``'s height (the paper's bin rule gives the hand's height).
+        gripper: palm offset and finger length.
+        placement: headings, margin, gaps.
+
+    Returns:
+        ``spot`` with the release poses (``flanges``), the hand base at the first (``position``) and how far
+        the hand is lowered onto them (``lower``).
+    """
+    half = container.half - placement.fit_margin
+    target = np.asarray(spot.position[:2], dtype=float)
+    yaws = np.arange(placement.yaw_samples) * (2.0 * math.pi / placement.yaw_samples)
+    # The object's points relative to the hand base at each heading (a turn about the vertical tool axis).
+    at_origin = np.array([tool_down_flange(np.zeros(3), yaw, gripper.palm_offset) for yaw in yaws])
+    relative = np.einsum("kij,nj->kni", at_origin[:, :3, :3], held.points) + at_origin[:, None, :3, 3]
+    low, high = relative[:, :, :2].min(axis=1), relative[:, :, :2].max(axis=1)
+    lowest = min(float(relative[0, :, 2].min()), -gripper.hand_depth)  # the fingertips may reach below it
+    first = container.centre - half - low  # hand positions keeping the outline inside, per axis
+    last = container.centre + half - high
+    slack = np.min(last - first, axis=1)
+    fits = slack >= 0.0
+    middle = (low + high) / 2.0
+    if fits.any():
+        hands = np.clip(target - middle, first, last)
+        miss = np.linalg.norm(hands + middle - target, axis=1)
+        order = [int(k) for k in np.lexsort((-slack, np.round(miss, 2))) if fits[k]]
+        hand_z = float(spot.position[2]) if release_lowest is None else release_lowest - lowest
+        how = f"fits at {len(order)} of {len(yaws)} headings"
+    else:
+        # The hand over the middle: a long object is gripped near its centroid (the selection prefers that),
+        # so its weight rests over the container even when the outline seen is two touching objects.
+        hands = np.tile(container.centre, (len(yaws), 1))
+        overhang = np.max(np.maximum(high - half, -half - low), axis=1)
+        order = [int(k) for k in np.argsort(overhang, kind="stable")]
+        hand_z = container.rim + placement.rest_gap - lowest
+        if release_lowest is None:
+            hand_z = max(hand_z, float(spot.position[2]))
+        how = f"fits at no heading: overhangs {overhang[order[0]]:.2f} m at least, laid across the rim"
+    carry_z = max(hand_z, container.rim + placement.carry_clearance - lowest, float(spot.position[2]))
+    flanges = np.array(
+        [tool_down_flange(np.array([*hands[k], hand_z]), float(yaws[k]), gripper.palm_offset) for k in order]
+    )
+    position = np.array([*hands[order[0]], hand_z])
+    return replace(
+        spot,
+        position=position,
+        flanges=flanges,
+        lower=carry_z - hand_z,
+        reason=f"{spot.reason}; {held}: {how}",
+    )
