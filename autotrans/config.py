@@ -1880,6 +1880,22 @@ class DropPlacementConfig:
 
 
 @dataclass(frozen=True)
+class HandViewConfig:
+    """Where the hand-eye camera looks from in the hand-state check's closed case (issue 9); ours."""
+
+    beyond_min_range: float = param(
+        0.40,
+        "before counting, the hand rises until the support under the hand-eye camera (the floor, or the basket's "
+        "floor over the basket) lies this far beyond the camera's Min-Z (m), ours: an empty hand then sees the "
+        "support and anything up to 0.40 m tall on it (a bag is 0.36 m), never nothing",
+        min=0.0,
+    )
+    rise_tries: int = param(
+        3, "when that height is out of reach, rises of 1/2, 1/4, ... of it are tried, this many in all (1)", min=1
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1921,3 +1937,4 @@ class Config:
     selection: SelectionConfig = section(SelectionConfig)
     recording: RecordingConfig = section(RecordingConfig)
     drop_placement: DropPlacementConfig = section(DropPlacementConfig)
+    hand_view: HandViewConfig = section(HandViewConfig)

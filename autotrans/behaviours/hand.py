@@ -15,6 +15,7 @@ from __future__ import annotations
 import enum
 import time
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -38,8 +39,8 @@ from autotrans.skills.manipulation.drop_point import (
 )
 from autotrans.skills.manipulation.hand_state import (
     HandState,
+    camera_rise,
     flange_pose,
-    forward_view_flange,
     forward_wrist_position,
     points_under_gripper,
     state_from_view,
@@ -64,13 +65,14 @@ class CheckHandStateError(enum.IntEnum):
 class CheckHandState(LongRunningAction):
     """The paper's hand-state check: partly open -> held; closed -> turn the wrist and count the hand-eye points.
 
-    Fully closed, the hand turns about the flange (a collision-free arm motion) so the hand-eye camera is
-    under the gripper looking forward, as the paper's check does; once the arm has settled, the camera's
-    valid points are counted. Under the threshold (the paper's 100 000 of 1280x720, scaled to the rendered
-    pixels) the view is occluded by a hanging object: held. When that pose has no IK solution or no free
-    motion, wrist 3 alone turns the camera to the forward side of the gripper, still looking down, and the
-    points in the box under the gripper are counted (right only with the ground beyond the camera's Min-Z).
-    SUCCESS when held, FAILURE with NOT_HELD (1003) when not; ``held`` is written either way.
+    Fully closed, the wrist (joint 6) turns so the hand-eye camera is on the forward side of the gripper,
+    looking down past the fingers; where the support under the camera (the floor, or the basket's floor
+    over the basket) lies nearer than the camera's Min-Z plus ``hand_view.beyond_min_range``, the hand also
+    rises in the same collision-free motion (or as far as it can: a half, a quarter, ...), since an empty
+    hand seeing only what is nearer than Min-Z would count as holding. Once the arm has settled, the
+    camera's points in the box under the gripper are counted. Under the threshold (the paper's 100 000 of
+    1280x720, scaled to the rendered pixels) the view is occluded by a hanging object: held. SUCCESS when
+    held, FAILURE with NOT_HELD (1003) when not; ``held`` is written either way.
     """
 
     NODE_ID = "CheckHandState"
@@ -91,7 +93,7 @@ class CheckHandState(LongRunningAction):
         config = self.resources.config
         self._state: HandState | None = state_from_width(robot.gripper.width(), config.hand_state)
         self._turning = False
-        self._forward = False
+        self._rise = 0.0
         self._camera = self.get_input("camera")
         if self._state is not None:
             return
@@ -101,41 +103,61 @@ class CheckHandState(LongRunningAction):
                 f"camera {self._camera!r} not on the robot (it has {', '.join(sorted(robot.cameras))})",
             )
         here = np.asarray(robot.arm.joint_state().positions, dtype=float)
-        trajectory = self._forward_view(here)
-        self._forward = trajectory is not None
+        turned = here.copy()
+        turned[5] = forward_wrist_position(here, config.arm, config.robot.hand_camera_offset)
+        trajectory = self._rise_and_turn(here, turned)
         if trajectory is None:
-            # The paper's view is out of reach here: turn wrist 3 only, the camera forward of the gripper.
-            target = here.copy()
-            target[5] = forward_wrist_position(here, config.arm, config.robot.hand_camera_offset)
             speed = config.arm.max_velocity[5] * config.hand_state.wrist_speed_fraction
-            duration = max(abs(target[5] - here[5]) / speed, 1e-3)
-            trajectory = JointTrajectory(np.array([duration]), target.reshape(1, 6))
+            duration = max(abs(turned[5] - here[5]) / speed, 1e-3)
+            trajectory = JointTrajectory(np.array([duration]), turned.reshape(1, 6))
         robot.arm.follow(trajectory)
         self._turning = True
 
-    def _forward_view(self, here: np.ndarray) -> JointTrajectory | None:
-        """A collision-free motion to the paper's view (camera under the gripper looking forward), or None."""
+    def _rise_and_turn(self, here: np.ndarray, turned: np.ndarray) -> JointTrajectory | None:
+        """A collision-free motion to the turned wrist with the hand raised so the support is beyond Min-Z.
+
+        None when no rise is needed (the wrist turns alone) or no rise is reachable (the check looks from
+        where the hand is).
+        """
         config = self.resources.config
-        target = forward_view_flange(flange_pose(here, config.arm), config.robot.hand_camera_offset)
-        solutions, valid = inverse_many(
-            (np.linalg.inv(base_to_arm(config.arm)) @ target)[None],
-            config.arm,
-            q6_hint=config.feasibility.wrist_singularity_q6,
-            q_ref=here,
-        )
-        found = solutions[valid]
-        if len(found) == 0:
+        flange = flange_pose(turned, config.arm)
+        camera = config.camera
+        min_range = camera.min_range_1280 * camera.modelled_width / 1280.0
+        offset = config.robot.hand_camera_offset
+        support = self._support_under(flange @ np.array([*offset, 1.0]))
+        rise = camera_rise(flange, offset, support, min_range, config.hand_view.beyond_min_range)
+        self._rise = 0.0
+        if rise <= 0.0:
             return None
         if self._scene is None:
             self._scene = CollisionScene.from_config(config)
         opening = self.resources.need_robot().gripper.width()
-        for goal in found[np.argsort(np.linalg.norm(found - here, axis=1), kind="stable")][:2]:
+        to_arm = np.linalg.inv(base_to_arm(config.arm))
+        for attempt in range(config.hand_view.rise_tries):
+            raised = flange.copy()
+            raised[2, 3] += rise / 2.0**attempt
+            solutions, valid = inverse_many(
+                (to_arm @ raised)[None], config.arm, q6_hint=config.feasibility.wrist_singularity_q6, q_ref=turned
+            )
+            found = solutions[valid]
+            if len(found) == 0:
+                continue
+            goal = found[int(np.argmin(np.linalg.norm(found - turned, axis=1)))]
             plan = plan_motion(
                 self._scene, here, goal, opening, config.motion, config.arm, self.resources.random("hand_state")
             )
             if plan.trajectory is not None:
+                self._rise = rise / 2.0**attempt
                 return plan.trajectory
         return None
+
+    def _support_under(self, point: np.ndarray) -> float:
+        """The support's height under ``point`` (base frame): the basket's floor over its footprint, else the floor."""
+        robot = self.resources.config.robot
+        offset = np.abs(point[:2] - np.asarray(robot.basket_xy, dtype=float))
+        if bool(np.all(offset <= np.asarray(robot.basket_size[:2], dtype=float) / 2.0)):
+            return robot.base_size[2]
+        return self.resources.config.feasibility.floor_height
 
     def poll(self) -> Status:
         robot = self.resources.need_robot()
@@ -146,14 +168,11 @@ class CheckHandState(LongRunningAction):
             self._turning = False
             cloud = robot.cameras[self._camera].capture("base")
             pixels = config.camera.width * config.camera.height
-            if self._forward:
-                count = int(np.count_nonzero(np.isfinite(cloud.points).all(axis=1)))
-                seen = "in the forward view"
-            else:
-                flange = flange_pose(robot.arm.joint_state().positions, config.arm)
-                count = points_under_gripper(cloud.points, flange, config.gripper, config.hand_state)
-                seen = "under the gripper"
-            self._state = state_from_view(robot.gripper.width(), count, pixels, config.hand_state, seen)
+            flange = flange_pose(robot.arm.joint_state().positions, config.arm)
+            count = points_under_gripper(cloud.points, flange, config.gripper, config.hand_state)
+            self._state = state_from_view(robot.gripper.width(), count, pixels, config.hand_state)
+            if self._rise > 0.0:
+                self._state = replace(self._state, reason=f"{self._state.reason} (looked {self._rise:.2f} m higher)")
         self.set_output("held", self._state.held)
         self.feedback_message = self._state.reason
         if not self._state.held:

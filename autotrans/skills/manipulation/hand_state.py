@@ -2,18 +2,16 @@
 
 The gripper partly open: something stops the fingers, an object is held. Fully closed (at most
 ``closed_width``): either nothing is held or something thin is (a bag's knot, with the bag hanging
-below). Then, as the paper does, the wrist turns so the hand-eye camera is under the gripper looking
-forward (:func:`forward_view_flange`: the tool axis horizontal along the base's +x, the camera's offset
-from the tool axis pointing down) and the camera's valid points are counted: a hanging object fills the
-view, closer than the D415's Min-Z, so few points are valid; an empty hand looks out over the ground
-ahead, beyond Min-Z however low the hand is. Fewer than ``occluded_points`` (the paper's 100 000 of
-1280x720, scaled by the rendered pixels, as
+below). Then the wrist turns so the hand-eye camera, beside the hand and looking along the tool axis,
+is on the forward side of the gripper, and the camera's points in a box under the gripper are
+counted: a hanging object fills the view, closer than the D415's Min-Z, so few points are valid.
+Fewer than ``occluded_points`` (the paper's 100 000 of 1280x720, scaled by the rendered pixels, as
 :func:`~autotrans.skills.manipulation.drop_point.scaled_point_count` does) means held.
 
-When the arm cannot take that pose, the check falls back to turning wrist 3 only, so the camera is on
-the forward side of the gripper still looking down, and counts the points in a box under the gripper
-(:func:`points_under_gripper`). That view is only right when the ground lies beyond the camera's Min-Z
-(0.45 m at 1280 wide): nearer, an empty hand sees nothing and would count as held.
+An empty hand sees the support under it, which must then lie beyond the camera's Min-Z (0.45 m at 1280
+wide): nearer, it gives no depth and an empty hand would count as holding. So the hand first rises
+(:func:`camera_rise`) until the support under the camera, the floor or the basket's floor, lies
+``hand_view.beyond_min_range`` past Min-Z.
 """
 
 from __future__ import annotations
@@ -95,31 +93,27 @@ def forward_wrist_position(
     return float(min(inside or candidates, key=lambda c: abs(c - q[5])))
 
 
-def forward_view_flange(flange: np.ndarray, camera_offset: Sequence[float]) -> np.ndarray:
-    """The paper's view for the check: the flange where it is, the tool axis forward and the camera under it.
-
-    The tool axis (flange z) points along the base's +x, level; the hand-eye camera's offset from the tool
-    axis (its flange x, y) points straight down, so the camera sits under the gripper and looks forward,
-    past where a held bag hangs.
+def camera_rise(
+    flange: np.ndarray,
+    camera_offset: Sequence[float],
+    support_height: float,
+    min_range: float,
+    beyond: float,
+) -> float:
+    """How far the hand must rise for the support under the hand-eye camera to lie ``beyond`` past its Min-Z.
 
     Args:
-        flange: the flange's 4x4 pose now, robot base frame.
+        flange: the flange's 4x4 pose, robot base frame, tool pointing down.
         camera_offset: the hand-eye camera's position in the flange frame (m).
+        support_height: the height of the support under the camera (m).
+        min_range: the camera's Min-Z (m): nearer surfaces give no depth.
+        beyond: how far past Min-Z the support must lie (m).
 
     Returns:
-        The 4x4 flange pose, robot base frame.
+        The rise (m), 0 when the camera is high enough already.
     """
-    ox, oy = float(camera_offset[0]), float(camera_offset[1])
-    across = math.hypot(ox, oy)
-    side = np.array([ox / across, oy / across, 0.0]) if across > 1e-9 else np.array([1.0, 0.0, 0.0])
-    tool = np.array([0.0, 0.0, 1.0])
-    local = np.column_stack([side, np.cross(tool, side), tool])  # flange-frame basis: offset, its normal, tool
-    down = np.array([0.0, 0.0, -1.0])
-    world = np.column_stack([down, np.cross(_FORWARD, down), _FORWARD])  # where each of those must point
-    pose = np.eye(4)
-    pose[:3, :3] = world @ local.T
-    pose[:3, 3] = np.asarray(flange, dtype=float)[:3, 3]
-    return pose
+    camera = np.asarray(flange, dtype=float) @ np.array([*camera_offset, 1.0])
+    return max(0.0, support_height + min_range + beyond - float(camera[2]))
 
 
 def points_under_gripper(
@@ -155,22 +149,18 @@ def state_from_width(width: float, config: HandStateConfig) -> HandState | None:
     return HandState(True, width, None, None, f"gripper partly open ({width * 1000:.1f} mm): an object stops it")
 
 
-def state_from_view(
-    width: float, points: int, pixels: int, config: HandStateConfig, seen: str = "under the gripper"
-) -> HandState:
-    """The check's second step, fully closed: few points in the camera's view mean an object hangs there.
+def state_from_view(width: float, points: int, pixels: int, config: HandStateConfig) -> HandState:
+    """The check's second step, fully closed: few points under the gripper mean an object hangs there.
 
     Args:
         width: the gripper's opening (m).
-        points: the hand-eye camera's points counted (all valid ones in the forward view, or those in the
-            box under the gripper).
+        points: the hand-eye camera's points in the box under the gripper.
         pixels: pixels of the camera's rendered image (the paper's threshold is scaled by it).
         config: the paper's threshold.
-        seen: where the points were counted, for the reason.
     """
     threshold = scaled_point_count(config.occluded_points, pixels)
     if points < threshold:
-        reason = f"closed, {points} points {seen} < {threshold}: the view is occluded, an object hangs"
+        reason = f"closed, {points} points under the gripper < {threshold}: the view is occluded, an object hangs"
         return HandState(True, width, points, threshold, reason)
-    reason = f"closed, {points} points {seen} >= {threshold}: the hand is empty"
+    reason = f"closed, {points} points under the gripper >= {threshold}: the hand is empty"
     return HandState(False, width, points, threshold, reason)
