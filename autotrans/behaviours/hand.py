@@ -140,15 +140,15 @@ class CheckHandState(LongRunningAction):
                 (to_arm @ raised)[None], config.arm, q6_hint=config.feasibility.wrist_singularity_q6, q_ref=turned
             )
             found = solutions[valid]
-            if len(found) == 0:
-                continue
-            goal = found[int(np.argmin(np.linalg.norm(found - turned, axis=1)))]
-            plan = plan_motion(
-                self._scene, here, goal, opening, config.motion, config.arm, self.resources.random("hand_state")
-            )
-            if plan.trajectory is not None:
-                self._rise = rise / 2.0**attempt
-                return plan.trajectory
+            order = np.argsort(np.linalg.norm(found - turned, axis=1), kind="stable")
+            free = [found[i] for i in order if not self._scene.in_collision(found[i], opening)]
+            for goal in free[:2]:
+                plan = plan_motion(
+                    self._scene, here, goal, opening, config.motion, config.arm, self.resources.random("hand_state")
+                )
+                if plan.trajectory is not None:
+                    self._rise = rise / 2.0**attempt
+                    return plan.trajectory
         return None
 
     def _support_under(self, point: np.ndarray) -> float:

@@ -164,3 +164,69 @@ def test_bad_literals_are_refused_at_load():
         load("t.xml", text=text)
     message = str(caught.value)
     assert "target='table' must be one of basket, bin" in message and "index=-2" in message
+
+
+def test_closed_low_over_the_floor_the_hand_rises_until_the_floor_lies_beyond_min_range():
+    from autotrans.skills.manipulation import kinematics
+    from autotrans.skills.manipulation.collision import CollisionScene
+    from autotrans.skills.manipulation.hand_state import camera_rise
+
+    robot = robot_seeing(THRESHOLD + 500, opening=0.0)
+    # Tool down 0.35 m over the floor: the camera beside the hand sees the floor nearer than its 0.45 m Min-Z.
+    flange = np.eye(4)
+    flange[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    flange[:3, 3] = (1.3, 0.0, 0.35)
+    mount = kinematics.base_to_arm(CONFIG.arm)
+    scene = CollisionScene.from_config(CONFIG)
+    solutions = kinematics.inverse(np.linalg.inv(mount) @ flange, CONFIG.arm, q_ref=LIFTED)
+    robot.arm.positions = next(q for q in solutions if not scene.in_collision(q, 0.0))
+    node = checker(robot)
+    assert tick(node) == R
+    [trajectory] = robot.arm.followed
+    end = flange_pose(trajectory.positions[-1], CONFIG.arm)
+    offset = CONFIG.robot.hand_camera_offset
+    camera = end @ np.array([*offset, 1.0])
+    assert camera[2] == pytest.approx(0.45 + CONFIG.hand_view.beyond_min_range, abs=1e-6)
+    assert camera_rise(end, offset, 0.0, 0.45, CONFIG.hand_view.beyond_min_range) == pytest.approx(0.0, abs=1e-9)
+    assert camera[0] - end[0, 3] > 0.06  # the camera turned to the forward side of the gripper
+    assert run(node) == F and read_blackboard("code") == CheckHandStateError.NOT_HELD
+    assert "looked" in node.feedback_message and "higher" in node.feedback_message
+
+
+def test_compute_drop_point_fits_the_held_object_from_the_grasp_and_its_cloud():
+    from autotrans.interfaces import Grasp
+    from autotrans.skills.manipulation.drop_point import basket_container
+
+    box = Box((1.20, -0.21, 0.0), (1.62, 0.09, 0.30))  # a bag-sized object on the floor
+    views = [
+        render(pos, CONFIG.robot.camera_target, [box], 320, 180, fov_deg=65.0)
+        for pos in (CONFIG.robot.left_camera_position, CONFIG.robot.right_camera_position)
+    ]
+    rotation = np.column_stack([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+    grasp = Grasp(np.array([1.41, -0.06, 0.30 + 0.5 * CONFIG.gripper.hand_depth - 0.01]), rotation, 0.04)
+    seed_blackboard({"cloud": PointCloud(np.vstack([v.points for v in views]), "base"), "grasp": grasp})
+    node = make_node(
+        "ComputeDropPoint",
+        ports={"pose": "{drop_pose}", "error_code": "{code}", "target": "basket", "grasp": "{grasp}"},
+        resources={"config": CONFIG},
+    )
+    node_with_cloud = make_node(
+        "ComputeDropPoint",
+        ports={"pose": "{drop_pose}", "target": "basket", "grasp": "{grasp}", "grasped_in": "{cloud}"},
+        resources={"config": CONFIG},
+    )
+    assert tick(node) == S and read_blackboard("drop_pose").flanges is None  # no cloud: the plain spot
+    plain = read_blackboard("drop_pose")
+    assert tick(node_with_cloud) == S
+    placed = read_blackboard("drop_pose")
+    basket = basket_container(CONFIG.robot)
+    assert placed.flanges is not None and placed.lower > 0.0
+    assert "object held" in placed.reason and "fits at" in placed.reason
+    assert np.linalg.norm(placed.position[:2] - basket.centre) < np.linalg.norm(plain.position[:2] - basket.centre)
+    bad = make_node(
+        "ComputeDropPoint",
+        ports={"pose": "{drop_pose}", "error_code": "{code}", "target": "basket", "source": "{src}"},
+        resources={"config": CONFIG},
+    )
+    seed_blackboard({"src": "table"})
+    assert tick(bad) == F and read_blackboard("code") == ComputeDropPointError.INVALID_INPUT

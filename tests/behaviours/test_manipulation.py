@@ -304,3 +304,63 @@ def test_drop_at_literals_are_checked_when_the_tree_loads():
     from autotrans.behaviours.manipulation import DropAt
 
     assert DropAt.check({"pose": "1;2"}, 0) and DropAt.check({"pose": "1;2;3"}, 0) == []
+
+
+def test_drop_at_carries_a_placed_object_over_the_rim_and_lowers_it_before_opening():
+    from autotrans.skills.manipulation.drop_point import (
+        HeldObject,
+        basket_container,
+        basket_drop_point,
+        place_held_object,
+        tool_down_flange,
+    )
+
+    robot, clock = robot_and_clock()
+    robot.arm.positions = tool_down_joints((1.3, 0.1, 0.55))  # lifted over the floor in front
+    robot.gripper.opening = 0.06
+    # A 0.2 m object hanging under the hand, as ComputeDropPoint finds it.
+    flange = tool_down_flange(np.zeros(3), 0.0, CONFIG.gripper.palm_offset)
+    hanging = np.array([[0.0, 0.0, -0.02], [0.05, 0.05, -0.2], [-0.05, -0.05, -0.2]])
+    held = HeldObject((hanging - flange[:3, 3]) @ flange[:3, :3], 3, 0.0)
+    basket = basket_container(CONFIG.robot)
+    spot = basket_drop_point(0, CONFIG.drop_point, CONFIG.robot)
+    release = basket.floor + CONFIG.drop_placement.release_height
+    placed = place_held_object(spot, held, basket, release, CONFIG.gripper, CONFIG.drop_placement)
+    dropper = node("DropAt", robot, clock, pose="{drop}")
+    seed_blackboard({"drop": placed})
+    seen = run_grasp_to_the_end(robot, clock, dropper)
+    assert dropper.status == S, read_blackboard("msg")
+    assert seen == [f"stage {name}" for name in ("rise", "over", "lower", "open", "retreat", "home")]
+    mount = kinematics.base_to_arm(CONFIG.arm)
+    ends = [mount @ kinematics.forward(t.positions[-1], CONFIG.arm) for t in robot.arm.followed]
+    rise, over, lowered = ends[0], ends[1], ends[2]
+    carry = placed.flanges[0][2, 3] + placed.lower
+    assert rise[2, 3] == pytest.approx(carry, abs=1e-6) and over[2, 3] == pytest.approx(carry, abs=1e-6)
+    assert any(np.allclose(lowered, f, atol=1e-6) for f in placed.flanges)  # on one of the release poses
+    # The object's lowest point passes over the rim and is set down near the basket's floor.
+    assert carry - CONFIG.gripper.palm_offset - 0.2 >= basket.rim + CONFIG.drop_placement.carry_clearance - 1e-6
+    assert robot.gripper.commands == ["open"]
+
+
+def test_drop_at_counts_a_lowering_stopped_short_as_set_down():
+    from autotrans.skills.manipulation.drop_point import DropPoint, tool_down_flange
+
+    robot, clock = robot_and_clock()
+    robot.arm.positions = tool_down_joints((-0.18, 0.0, 1.45))
+    robot.gripper.opening = 0.06
+    release = tool_down_flange(np.array([-0.18, 0.0, 1.2]), 0.0, CONFIG.gripper.palm_offset)
+    point = DropPoint(
+        release[:3, 3] - [0, 0, CONFIG.gripper.palm_offset], False, "test", flanges=release[None], lower=0.1
+    )
+    dropper = node("DropAt", robot, clock, pose="{drop}")
+    seed_blackboard({"drop": point})
+    for _ in range(6):  # rise (none needed), over
+        if tick(dropper) != R or dropper.feedback_message == "stage lower":
+            break
+        clock.advance(0.5)
+        robot.arm.arrive()
+    assert dropper.feedback_message == "stage lower"
+    robot.arm.arrive(offset=0.2)  # the held object met the basket's floor: the hand stopped short
+    clock.advance(0.5)
+    assert tick(dropper) == R and dropper.feedback_message == "stage open"
+    assert robot.arm.cancels == 1
