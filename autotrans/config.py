@@ -1871,12 +1871,6 @@ class DropPlacementConfig:
     max_points: int = param(
         3000, "points of the held object's cluster kept for the fit (1), ours: evenly thinned", min=10
     )
-    bin_rim_height: float = param(
-        0.9,
-        "the collection bin's rim height (m) used when the fixed cameras' view ends below the bin's top, ours: "
-        "the site's bin (scene.bin_size); the paper's rule takes max z + 0.30 of what the cameras see",
-        min=0.0,
-    )
 
 
 @dataclass(frozen=True)

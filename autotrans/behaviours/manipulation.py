@@ -713,9 +713,9 @@ class DropAt(_ArmSequence):
         """The configuration over the first release pose the hand can be lowered onto and rise from.
 
         Each release pose (best first) is tried with the hand ``lower`` above it: a collision-free IK
-        solution there from which the straight descent is free. When none can descend, the best pose is
-        taken at the carrying height (released there, as without lowering). Appends the release flange
-        pose to ``chosen`` when the hand is to be lowered.
+        solution there from which the straight descent is free. When none can descend, the best pose
+        reachable at the carrying height, or at 2/3, 1/3 or none of the way up from the release, is taken
+        and released there. Appends the release flange pose to ``chosen`` when the hand is to be lowered.
         """
         config = self.resources.config
         width = self.robot.gripper.width()
@@ -733,9 +733,17 @@ class DropAt(_ArmSequence):
                 if plan.planned:
                     chosen.append(flange)
                     return q
-        raised = np.asarray(flanges, dtype=float).copy()
-        raised[:, 2, 3] += lower
-        return self.free_solutions(raised, scene, "over the drop point")[0]
+        # None can be descended onto: release at the highest reachable of the carrying height and lower ones.
+        failure: Abort | None = None
+        for fraction in (1.0, 2.0 / 3.0, 1.0 / 3.0, 0.0):
+            raised = np.asarray(flanges, dtype=float).copy()
+            raised[:, 2, 3] += lower * fraction
+            try:
+                return self.free_solutions(raised, scene, "over the drop point")[0]
+            except Abort as abort:
+                failure = failure or abort
+        assert failure is not None
+        raise failure
 
     def container_under(self, pose: np.ndarray) -> str:
         """The container under ``pose`` (hand base or flange, base frame): the basket over its footprint, else bin."""
