@@ -1871,6 +1871,21 @@ class DropPlacementConfig:
     max_points: int = param(
         3000, "points of the held object's cluster kept for the fit (1), ours: evenly thinned", min=10
     )
+    carry_tilt_deg: float = param(
+        30.0,
+        "the carrying height allows the held object to tilt this far about the grasp (deg), ours: tools gripped "
+        "0.3-0.4 m off their middle pivoted 29-36 degrees in the fingers after the lift here",
+        min=0.0,
+        max=90.0,
+    )
+    carry_speed_fraction: float = param(
+        0.4,
+        "the motions carrying a placed object over its container (rise, over, lower) are timed for this fraction "
+        "of motion.velocity_scale and of the acceleration limits (1), ours: a tool gripped off its centre of "
+        "mass pivots in the fingers and swings out of them when swung at full speed",
+        min=0.01,
+        max=1.0,
+    )
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,7 @@ from __future__ import annotations
 import abc
 import enum
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -46,6 +46,7 @@ from py_trees.common import Status
 
 from autotrans.behaviours.long_running import Abort, LongRunningAction, long_running_ports
 from autotrans.behaviours.ports import input_port, output_port
+from autotrans.config import MotionConfig
 from autotrans.interfaces import Grasp, PointCloud, Robot
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
 from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, AttemptRecord
@@ -580,8 +581,10 @@ class DropAt(_ArmSequence):
     stages: ``rise`` straight up to the carrying height (the object's lowest point over the rim; skipped
     when the hand is that high or cannot rise straight), ``over`` to the first release pose (best first)
     that has a free IK solution at that height and a free straight descent, ``lower`` straight down onto
-    it, then open, retreat and home as above. When no release pose can be descended onto, the best one is
-    released at the carrying height.
+    it, then open, retreat back up to the carrying height (or ``motion.retreat_height`` when that is out of
+    reach) and home around the object as it was set down (its points added to the collision scene). When
+    no release pose can be descended onto, the best one is released at the
+    carrying height.
 
     When it ends, it reports the release of the open grasp attempt over ``container`` (unbound: the
     basket when the point lies over the basket's footprint, else the bin); ``attempt`` gets the class.
@@ -656,7 +659,7 @@ class DropAt(_ArmSequence):
                 self.joints(),
                 [flange],
                 self.robot.gripper.width(),
-                config.motion,
+                self._carrying_motion(),
                 config.arm,
                 config.feasibility.wrist_singularity_q6,
             )
@@ -664,10 +667,21 @@ class DropAt(_ArmSequence):
                 return lambda: True  # not reachable straight up: the joint move over the point rises instead
             return self.follow(plan, "rise to the carrying height")
 
+        carrying = self._carrying_motion()
+
         def over() -> Waiter:
             if lower > 0.0:
                 release = self._release_over(flanges, lower, scene, bare, chosen)
-                return self.move_to(release, scene, "over the drop point")
+                plan = plan_motion(
+                    scene,
+                    self.joints(),
+                    release,
+                    self.robot.gripper.width(),
+                    carrying,
+                    config.arm,
+                    self.resources.random("arm_motion"),
+                )
+                return self.follow(plan, "over the drop point")
             candidates = self.free_solutions(flanges, scene, "over the drop point")
             # The nearest configuration from which the hand can also rise straight up (a folded arm may
             # fold into itself on the way up); the nearest one when none can.
@@ -677,7 +691,16 @@ class DropAt(_ArmSequence):
         def down() -> Waiter:
             if not chosen:
                 return lambda: True
-            arrived = self.move_hand(chosen[0], bare, "lower onto the release pose")
+            plan = plan_linear(
+                bare,
+                self.joints(),
+                [chosen[0]],
+                self.robot.gripper.width(),
+                carrying,
+                config.arm,
+                config.feasibility.wrist_singularity_q6,
+            )
+            arrived = self.follow(plan, "lower onto the release pose")
 
             def touched_down() -> bool:
                 # The held object meeting what is under it stops the hand short: it has been set down.
@@ -691,6 +714,22 @@ class DropAt(_ArmSequence):
 
             return touched_down
 
+        def retreat() -> Waiter:
+            # Back up to the carrying height after a lowered release, so the way home passes over what was set down.
+            height = max(config.motion.retreat_height, lower if chosen else 0.0)
+            plan = plan_linear(
+                bare,
+                self.joints(),
+                [self.raised(height)],
+                self.robot.gripper.width(),
+                config.motion,
+                config.arm,
+                config.feasibility.wrist_singularity_q6,
+            )
+            if not plan.planned and height > config.motion.retreat_height:
+                return self.move_hand(self.raised(config.motion.retreat_height), bare, "retreat")
+            return self.follow(plan, "retreat")
+
         home = np.array(config.arm.home, dtype=float)
         steps: list[tuple[str, Callable[[], Waiter]]] = [("over", over)]
         if lower > 0.0:
@@ -698,9 +737,35 @@ class DropAt(_ArmSequence):
         return [
             *steps,
             ("open", lambda: self.gripper(close=False)),
-            ("retreat", lambda: self.move_hand(self.raised(config.motion.retreat_height), bare, "retreat")),
-            ("home", lambda: self.move_to(home, scene, "home")),
+            ("retreat", retreat),
+            ("home", lambda: self.move_to(home, self._set_down_scene(given, chosen, scene), "home")),
         ]
+
+    def _set_down_scene(self, given: Any, chosen: list[np.ndarray], scene: CollisionScene) -> CollisionScene:
+        """``scene`` with the object just set down added to its cloud, so the way home goes around it.
+
+        The object's points are placed where it was released; ``scene`` itself is returned when nothing was.
+        """
+        if not chosen or not isinstance(given, DropPoint) or given.held is None:
+            return scene
+        flange = chosen[0]
+        placed = given.held.points @ flange[:3, :3].T + flange[:3, 3]
+        cloud: PointCloud | None = self.get_input("cloud")
+        points = placed if cloud is None else np.vstack([np.asarray(cloud.points, dtype=float), placed])
+        around = CollisionScene.from_config(self.resources.config)
+        around.set_cloud(points)
+        return around
+
+    def _carrying_motion(self) -> MotionConfig:
+        """The motion settings for carrying a placed object: slower and gentler by ``carry_speed_fraction``."""
+        config = self.resources.config
+        fraction = config.drop_placement.carry_speed_fraction
+        motion = config.motion
+        return replace(
+            motion,
+            velocity_scale=motion.velocity_scale * fraction,
+            max_acceleration=tuple(a * fraction for a in motion.max_acceleration),
+        )
 
     def _release_over(
         self,

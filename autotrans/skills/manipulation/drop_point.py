@@ -17,7 +17,8 @@ positions that keep that box inside the container's inner footprint form an inte
 is closed-form. A fitting object goes as near its spot as it still fits; one that fits at no heading (a
 tool longer than the basket's diagonal) is held over the container's middle at the heading that overhangs
 the least and released just above the rim, across it. The object is carried with its lowest point above the
-rim and lowered straight down before the gripper opens (``DropPoint.lower``).
+rim (allowing it to pivot by ``carry_tilt_deg`` about the grasp) and lowered straight down before the
+gripper opens (``DropPoint.lower``).
 """
 
 from __future__ import annotations
@@ -38,6 +39,39 @@ from autotrans.config import (
 from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.manipulation.kinematics import flange_from_grasp
 from autotrans.skills.perception.segmentation import euclidean_clusters, segment_objects
+
+
+@dataclass(frozen=True)
+class HeldObject:
+    """The held object as the robot saw it before the grasp, in the flange frame at the grasp.
+
+    Attributes:
+        points: (N, 3) the object's cluster (thinned), flange frame: carried rigidly, it stays there.
+        seen: points the cluster had in the registered cloud.
+        grasp_offset: how far the grasp lies from the cluster's centroid along its longest horizontal
+            axis (m), signed: where along a long object it is held.
+    """
+
+    points: np.ndarray
+    seen: int
+    grasp_offset: float
+
+    @property
+    def length(self) -> float:
+        """The cluster's extent along its longest horizontal axis (m), as seen before the grasp."""
+        return float(self.extent[0])
+
+    @property
+    def extent(self) -> np.ndarray:
+        """(length, width, height) of the cluster along its principal axes, longest first (m)."""
+        centred = self.points - self.points.mean(axis=0)
+        _, _, axes = np.linalg.svd(centred, full_matrices=False)
+        spans = np.ptp(centred @ axes.T, axis=0)
+        return np.asarray(spans, dtype=float)
+
+    def __str__(self) -> str:
+        length, width, height = self.extent
+        return f"{length:.2f} x {width:.2f} x {height:.2f} m object held {self.grasp_offset:+.2f} m from its middle"
 
 
 @dataclass(frozen=True)
@@ -70,6 +104,7 @@ class DropPoint:
             at ``position``), chosen for the held object; None: any heading will do.
         lower: how far (m) the hand is lowered straight down onto the release pose from above it.
         container: the opening the point lies over, as seen (None for a default pose).
+        held: the held object the release poses were chosen for (flange frame), when they were.
     """
 
     position: np.ndarray
@@ -79,6 +114,7 @@ class DropPoint:
     flanges: np.ndarray | None = field(default=None, compare=False)
     lower: float = 0.0
     container: Container | None = field(default=None, compare=False)
+    held: HeldObject | None = field(default=None, compare=False)
 
     def __str__(self) -> str:
         where = ", ".join(f"{v:+.3f}" for v in self.position)
@@ -178,39 +214,6 @@ def basket_drop_point(index: int, config: DropPointConfig, robot: RobotConfig) -
 
 
 # -- the held object and where it fits --------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class HeldObject:
-    """The held object as the robot saw it before the grasp, in the flange frame at the grasp.
-
-    Attributes:
-        points: (N, 3) the object's cluster (thinned), flange frame: carried rigidly, it stays there.
-        seen: points the cluster had in the registered cloud.
-        grasp_offset: how far the grasp lies from the cluster's centroid along its longest horizontal
-            axis (m), signed: where along a long object it is held.
-    """
-
-    points: np.ndarray
-    seen: int
-    grasp_offset: float
-
-    @property
-    def length(self) -> float:
-        """The cluster's extent along its longest horizontal axis (m), as seen before the grasp."""
-        return float(self.extent[0])
-
-    @property
-    def extent(self) -> np.ndarray:
-        """(length, width, height) of the cluster along its principal axes, longest first (m)."""
-        centred = self.points - self.points.mean(axis=0)
-        _, _, axes = np.linalg.svd(centred, full_matrices=False)
-        spans = np.ptp(centred @ axes.T, axis=0)
-        return np.asarray(spans, dtype=float)
-
-    def __str__(self) -> str:
-        length, width, height = self.extent
-        return f"{length:.2f} x {width:.2f} x {height:.2f} m object held {self.grasp_offset:+.2f} m from its middle"
 
 
 def closing_centre(grasp: Grasp, hand_depth: float) -> np.ndarray:
@@ -347,7 +350,11 @@ def place_held_object(
         if release_lowest is None:
             hand_z = max(hand_z, float(spot.position[2]))
         how = f"fits at no heading: overhangs {overhang[order[0]]:.2f} m at least, laid across the rim"
-    carry_z = max(hand_z, container.rim + placement.carry_clearance - lowest, float(spot.position[2]))
+    # Carried, the object may pivot about the grasp: a point r from the tool axis then sinks by up to r sin(tilt).
+    reach = np.hypot(relative[0, :, 0], relative[0, :, 1])
+    tilt = math.radians(placement.carry_tilt_deg)
+    sunk = min(float(np.min(relative[0, :, 2] - reach * math.sin(tilt))), lowest)
+    carry_z = max(hand_z, container.rim + placement.carry_clearance - sunk, float(spot.position[2]))
     flanges = np.array(
         [tool_down_flange(np.array([*hands[k], hand_z]), float(yaws[k]), gripper.palm_offset) for k in order]
     )
@@ -357,5 +364,6 @@ def place_held_object(
         position=position,
         flanges=flanges,
         lower=carry_z - hand_z,
+        held=held,
         reason=f"{spot.reason}; {held}: {how}",
     )
