@@ -634,8 +634,9 @@ class DropAt(_ArmSequence):
         self._attempt = self.resources.attempts.open_attempt
         scene, bare = self.scenes(self.get_input("cloud"))
         lower = 0.0
+        ranks: np.ndarray | None = None
         if isinstance(given, DropPoint) and given.flanges is not None and len(given.flanges):
-            flanges, lower = np.asarray(given.flanges, dtype=float), given.lower
+            flanges, lower, ranks = np.asarray(given.flanges, dtype=float), given.lower, given.ranks
         elif pose.shape == (4, 4):
             flanges = pose[None]
         else:
@@ -671,7 +672,7 @@ class DropAt(_ArmSequence):
 
         def over() -> Waiter:
             if lower > 0.0:
-                release = self._release_over(flanges, lower, scene, bare, chosen)
+                release = self._release_over(flanges, ranks, lower, scene, bare, chosen)
                 plan = plan_motion(
                     scene,
                     self.joints(),
@@ -770,6 +771,7 @@ class DropAt(_ArmSequence):
     def _release_over(
         self,
         flanges: np.ndarray,
+        ranks: np.ndarray | None,
         lower: float,
         scene: CollisionScene,
         bare: CollisionScene,
@@ -777,27 +779,34 @@ class DropAt(_ArmSequence):
     ) -> np.ndarray:
         """The configuration over the first release pose the hand can be lowered onto and rise from.
 
-        Each release pose (best first) is tried with the hand ``lower`` above it: a collision-free IK
-        solution there from which the straight descent is free. When none can descend, the best pose
+        Each release pose is tried with the hand ``lower`` above it, by its rank (``DropPoint.ranks``; equal
+        ranks nearest the arm's joints first): a collision-free IK solution there from which the straight
+        descent is free. When none can descend, the best pose
         reachable at the carrying height, or at 2/3, 1/3 or none of the way up from the release, is taken
         and released there. Appends the release flange pose to ``chosen`` when the hand is to be lowered.
         """
         config = self.resources.config
         width = self.robot.gripper.width()
-        for flange in flanges:
+        here = self.joints()
+        ranks = np.zeros(len(flanges)) if ranks is None else np.asarray(ranks, dtype=float)
+        candidates: list[tuple[float, float, int, np.ndarray]] = []
+        for index, flange in enumerate(flanges):
             raised = flange.copy()
             raised[2, 3] += lower
             try:
                 solutions = self.free_solutions(raised[None], scene, "over the drop point")
             except Abort:
                 continue
-            for q in solutions[:2]:
-                plan = plan_linear(
-                    bare, q, [flange], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
-                )
-                if plan.planned:
-                    chosen.append(flange)
-                    return q
+            candidates.extend((float(ranks[index]), float(np.linalg.norm(q - here)), index, q) for q in solutions[:2])
+        # The best rank first, and among equally good poses the nearest configuration: a far one swings the
+        # arm (and the object) over the top.
+        for _, _, index, q in sorted(candidates, key=lambda c: (c[0], c[1], c[2])):
+            plan = plan_linear(
+                bare, q, [flanges[index]], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
+            )
+            if plan.planned:
+                chosen.append(flanges[index])
+                return q
         # None can be descended onto: release at the highest reachable of the carrying height and lower ones.
         failure: Abort | None = None
         for fraction in (1.0, 2.0 / 3.0, 1.0 / 3.0, 0.0):

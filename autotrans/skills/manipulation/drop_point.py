@@ -102,6 +102,9 @@ class DropPoint:
         frame: the frame of ``position``.
         flanges: (K, 4, 4) tool-down flange poses at the release, best first (the first puts the hand base
             at ``position``), chosen for the held object; None: any heading will do.
+        ranks: (K,) how good each release pose is, lower better, in steps of 1 cm: how far the object's
+            middle lies from its spot, or how far it overhangs; poses of equal rank are equally good, so the
+            arm takes the nearest of them.
         lower: how far (m) the hand is lowered straight down onto the release pose from above it.
         container: the opening the point lies over, as seen (None for a default pose).
         held: the held object the release poses were chosen for (flange frame), when they were.
@@ -112,6 +115,7 @@ class DropPoint:
     reason: str
     frame: str = "base"
     flanges: np.ndarray | None = field(default=None, compare=False)
+    ranks: np.ndarray | None = field(default=None, compare=False)
     lower: float = 0.0
     container: Container | None = field(default=None, compare=False)
     held: HeldObject | None = field(default=None, compare=False)
@@ -338,6 +342,7 @@ def place_held_object(
         hands = np.clip(target - middle, first, last)
         miss = np.linalg.norm(hands + middle - target, axis=1)
         order = [int(k) for k in np.lexsort((-slack, np.round(miss, 2))) if fits[k]]
+        ranks = np.round(miss[order], 2)
         hand_z = float(spot.position[2]) if release_lowest is None else release_lowest - lowest
         how = f"fits at {len(order)} of {len(yaws)} headings"
     else:
@@ -346,6 +351,7 @@ def place_held_object(
         hands = np.tile(container.centre, (len(yaws), 1))
         overhang = np.max(np.maximum(high - half, -half - low), axis=1)
         order = [int(k) for k in np.argsort(overhang, kind="stable")]
+        ranks = np.round(overhang[order], 2)
         hand_z = container.rim + placement.rest_gap - lowest
         if release_lowest is None:
             hand_z = max(hand_z, float(spot.position[2]))
@@ -363,6 +369,7 @@ def place_held_object(
         spot,
         position=position,
         flanges=flanges,
+        ranks=ranks,
         lower=carry_z - hand_z,
         held=held,
         reason=f"{spot.reason}; {held}: {how}",
