@@ -1871,6 +1871,13 @@ class DropPlacementConfig:
     max_points: int = param(
         3000, "points of the held object's cluster kept for the fit (1), ours: evenly thinned", min=10
     )
+    bin_top_band: float = param(
+        0.02,
+        "the bin's points within this of its highest are its top as seen (m); all on its near half, the fixed "
+        "cameras' view ends on its front wall (the 0.95 m cameras see the default 0.9 m bin only to 0.715 m) and "
+        "the height comes from drop_point.bin_default_position; ours",
+        min=0.0,
+    )
     carry_tilt_deg: float = param(
         30.0,
         "the carrying height allows the held object to tilt this far about the grasp (deg), ours: tools gripped "

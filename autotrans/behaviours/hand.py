@@ -277,7 +277,9 @@ class ComputeDropPoint(ReportsErrors, Action):
             if cloud is None:
                 return self.fail(ComputeDropPointError.NO_CLOUD, "target bin needs the fixed cameras' cloud")
             pixels = config.camera.width * config.camera.height
-            point = bin_drop_point(cloud, config.drop_point, config.feasibility.floor_height, pixels)
+            point = bin_drop_point(
+                cloud, config.drop_point, config.feasibility.floor_height, pixels, config.drop_placement.bin_top_band
+            )
             container = point.container
         held = self._held_object(target)
         if held is not None and container is not None:

@@ -4,7 +4,10 @@ Bin (the paper, equations 5-7): from the fixed cameras' cloud C, drop the points
 ``bin_floor_margin`` above the floor; cluster the rest; the biggest cluster C_bin is the bin; the
 target is t = (mean x of C_bin, mean y of C_bin, max z of C_bin + ``bin_clearance``), gripper pointing
 down. When C_bin has fewer than ``bin_min_points`` points (scaled from the paper's 1280x720 to the
-rendered image), the bin is not seen and a default pose in front of the robot is used instead.
+rendered image), the bin is not seen and a default pose in front of the robot is used instead. When
+the bin's highest points all lie on its near half, the cameras' view ends on its front wall and its rim
+is out of view (the 0.95 m cameras see the default 0.9 m bin only to 0.715 m): the height is the
+default pose's.
 
 Basket: spots on a grid over the basket's floor, above its rim: consecutive drops take consecutive
 spots (row by row, wrapping around), so objects do not pile on one spot.
@@ -132,7 +135,11 @@ def scaled_point_count(paper_count: int, pixels: int) -> int:
 
 
 def bin_drop_point(
-    cloud: PointCloud, config: DropPointConfig, floor_height: float = 0.0, pixels: int = PAPER_CAMERA_PIXELS
+    cloud: PointCloud,
+    config: DropPointConfig,
+    floor_height: float = 0.0,
+    pixels: int = PAPER_CAMERA_PIXELS,
+    top_band: float | None = None,
 ) -> DropPoint:
     """The paper's drop point over the bin, from the fixed cameras' cloud.
 
@@ -141,6 +148,9 @@ def bin_drop_point(
         config: floor margin, clearance, fewest bin points, clustering distance, default position.
         floor_height: h_min, the floor's height in the base frame (m).
         pixels: pixels of one rendered camera image; the paper's threshold is scaled by it.
+        top_band: when given, the bin's points within this of its highest (m) are its top as seen; when
+            they all lie on its near half (toward the robot), the cameras' view ends on its front wall, so
+            its rim is out of view and the height comes from the default pose instead (said in the reason).
 
     Returns:
         The target over the biggest cluster, or the default in front of the robot (flagged).
@@ -162,19 +172,26 @@ def bin_drop_point(
             default, True, f"biggest cluster has {sizes[0]} points, under {needed}: no bin seen; default pose"
         )
     bin_points = above[labels == 0]
-    target = np.array([bin_points[:, 0].mean(), bin_points[:, 1].mean(), bin_points[:, 2].max() + config.bin_clearance])
+    top = float(bin_points[:, 2].max())
+    target = np.array([bin_points[:, 0].mean(), bin_points[:, 1].mean(), top + config.bin_clearance])
+    reason = f"over the biggest cluster ({sizes[0]} of {len(above)} points above the floor)"
+    middle = (bin_points[:, 0].min() + bin_points[:, 0].max()) / 2.0
+    if top_band is not None and float(bin_points[bin_points[:, 2] >= top - top_band, 0].max()) < middle:
+        # The view ends on the bin: what is seen is not its top. Its rim is taken at the default pose's height.
+        default_top = config.bin_default_position[2] - config.bin_clearance
+        target[2] = max(target[2], config.bin_default_position[2])
+        reason += (
+            f"; its top is seen on its near half only (to {top:.3f} m): the view may end on its front wall; "
+            f"height of the default pose, rim taken at {max(top, default_top):.3f} m"
+        )
+        top = max(top, default_top)
     opening = Container(
         (bin_points[:, :2].min(axis=0) + bin_points[:, :2].max(axis=0)) / 2.0,
         np.ptp(bin_points[:, :2], axis=0) / 2.0,
         floor_height,
-        float(bin_points[:, 2].max()),
+        top,
     )
-    return DropPoint(
-        target,
-        False,
-        f"over the biggest cluster ({sizes[0]} of {len(above)} points above the floor)",
-        container=opening,
-    )
+    return DropPoint(target, False, reason, container=opening)
 
 
 def basket_drop_point(index: int, config: DropPointConfig, robot: RobotConfig) -> DropPoint:

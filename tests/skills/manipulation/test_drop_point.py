@@ -91,3 +91,20 @@ def test_basket_spots_spread_over_the_basket_and_wrap_around():
     np.testing.assert_allclose(basket_drop_point(3, one, robot).position[:2], robot.basket_xy)
     with pytest.raises(ValueError, match="cannot be -1"):
         basket_drop_point(-1, config, robot)
+
+
+def test_a_bin_whose_top_is_out_of_the_cameras_view_takes_the_default_height():
+    cloud = fixed_cameras(BIN + WALL)
+    band = CONFIG.drop_placement.bin_top_band
+    point = bin_drop_point(cloud, CONFIG.drop_point, 0.0, PIXELS, band)
+    # The view ends on the front wall at about 0.72 m: the rule's max z + 0.30 would be 0.12 m over the rim.
+    assert point.position[2] == pytest.approx(CONFIG.drop_point.bin_default_position[2])
+    assert point.container is not None and point.container.rim == pytest.approx(0.9)
+    assert "near half only" in point.reason and not point.default
+    assert abs(point.position[0] - 1.35) < 0.25 and abs(point.position[1]) < 0.25
+    # A low bin is seen to its rim all round: the paper's rule as it is.
+    low = [Box(b.lo, (b.hi[0], b.hi[1], min(b.hi[2], 0.5))) for b in BIN]
+    seen = bin_drop_point(fixed_cameras(low + WALL), CONFIG.drop_point, 0.0, PIXELS, band)
+    assert seen.position[2] == pytest.approx(0.5 + CONFIG.drop_point.bin_clearance, abs=0.01)
+    assert "near half" not in seen.reason
+    assert seen.container is not None and seen.container.rim == pytest.approx(0.5, abs=0.01)
