@@ -757,6 +757,15 @@ class DropAt(_ArmSequence):
         around.set_cloud(points)
         return around
 
+    def _peak_height(self, start: np.ndarray, goal: np.ndarray, samples: int = 8) -> float:
+        """The flange's highest point along the straight joint motion from ``start`` to ``goal``, to 0.1 m."""
+        arm = self.resources.config.arm
+        mount = base_to_arm(arm)
+        heights = [
+            float((mount @ forward(start + (goal - start) * t, arm))[2, 3]) for t in np.linspace(0.0, 1.0, samples)
+        ]
+        return round(max(heights), 1)
+
     def _carrying_motion(self) -> MotionConfig:
         """The motion settings for carrying a placed object: slower and gentler by ``carry_speed_fraction``."""
         config = self.resources.config
@@ -779,9 +788,9 @@ class DropAt(_ArmSequence):
     ) -> np.ndarray:
         """The configuration over the first release pose the hand can be lowered onto and rise from.
 
-        Each release pose is tried with the hand ``lower`` above it, by its rank (``DropPoint.ranks``; equal
-        ranks nearest the arm's joints first): a collision-free IK solution there from which the straight
-        descent is free. When none can descend, the best pose
+        Each release pose is tried with the hand ``lower`` above it, by its rank (``DropPoint.ranks``; among
+        equal ranks, the configuration whose straight joint motion keeps the hand lowest, then the nearest):
+        a collision-free IK solution there from which the straight descent is free. When none can descend, the best pose
         reachable at the carrying height, or at 2/3, 1/3 or none of the way up from the release, is taken
         and released there. Appends the release flange pose to ``chosen`` when the hand is to be lowered.
         """
@@ -789,7 +798,7 @@ class DropAt(_ArmSequence):
         width = self.robot.gripper.width()
         here = self.joints()
         ranks = np.zeros(len(flanges)) if ranks is None else np.asarray(ranks, dtype=float)
-        candidates: list[tuple[float, float, int, np.ndarray]] = []
+        candidates: list[tuple[float, float, float, int, np.ndarray]] = []
         for index, flange in enumerate(flanges):
             raised = flange.copy()
             raised[2, 3] += lower
@@ -797,10 +806,13 @@ class DropAt(_ArmSequence):
                 solutions = self.free_solutions(raised[None], scene, "over the drop point")
             except Abort:
                 continue
-            candidates.extend((float(ranks[index]), float(np.linalg.norm(q - here)), index, q) for q in solutions[:2])
-        # The best rank first, and among equally good poses the nearest configuration: a far one swings the
-        # arm (and the object) over the top.
-        for _, _, index, q in sorted(candidates, key=lambda c: (c[0], c[1], c[2])):
+            candidates.extend(
+                (float(ranks[index]), self._peak_height(here, q), float(np.linalg.norm(q - here)), index, q)
+                for q in solutions[:2]
+            )
+        # The best rank first; among equally good poses the one whose joint motion keeps the hand lowest (a
+        # shoulder swung over the top lifts the object 2.5 m and throws it), then the nearest.
+        for _, _, _, index, q in sorted(candidates, key=lambda c: (c[0], c[1], c[2], c[3])):
             plan = plan_linear(
                 bare, q, [flanges[index]], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
             )
