@@ -578,13 +578,14 @@ class DropAt(_ArmSequence):
     walls); the retreat straight up is checked without it. The carried object is not in the collision scene.
 
     A point with release poses for the held object (ComputeDropPoint's, given the grasp) is placed in
-    stages: ``rise`` straight up to the carrying height (the object's lowest point over the rim; skipped
-    when the hand is that high or cannot rise straight), ``over`` to the first release pose (best first)
-    that has a free IK solution at that height and a free straight descent, ``lower`` straight down onto
-    it, then open, retreat back up to the carrying height (or ``motion.retreat_height`` when that is out of
-    reach) and home around the object as it was set down (its points added to the collision scene). When
-    no release pose can be descended onto, the best one is released at the
-    carrying height.
+    stages, its motions timed slower (``drop_placement.carry_speed_fraction``): ``rise`` straight up to the
+    carrying height (the object's lowest point over the rim; skipped when the hand is that high or cannot
+    rise straight), ``over`` to the best release pose (by rank, then the arm motion keeping the hand
+    lowest) that has a free IK solution at that height and a free straight descent, ``lower`` straight
+    down onto it (stopping short counts as set down), then open, retreat back up to the carrying height
+    (or ``motion.retreat_height`` when that is out of reach) and home around the object as it was set
+    down (its points added to the collision scene). When no release pose can be descended onto, the best
+    reachable one is released higher up.
 
     When it ends, it reports the release of the open grasp attempt over ``container`` (unbound: the
     basket when the point lies over the basket's footprint, else the bin); ``attempt`` gets the class.
