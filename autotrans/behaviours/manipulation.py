@@ -575,7 +575,8 @@ class DropAt(_ArmSequence):
     pointing straight down and the heading (one of ``motion.drop_yaw_samples``) whose collision-free IK
     solution is nearest the arm's joints; or a 4x4 flange pose, taken as it is; or ComputeDropPoint's
     point. The motions over the point and home avoid the registered ``cloud`` when given (the bin's
-    walls); the retreat straight up is checked without it. The carried object is not in the collision scene.
+    walls) and, over the bin, the bin's box up to the rim ComputeDropPoint found (the fixed cameras may
+    not see its top); the retreat straight up is checked without them. The carried object is not in the collision scene.
 
     A point with release poses for the held object (ComputeDropPoint's, given the grasp) is placed in
     stages, its motions timed slower (``drop_placement.carry_speed_fraction``): ``rise`` straight up to the
@@ -634,6 +635,8 @@ class DropAt(_ArmSequence):
         self._container = container
         self._attempt = self.resources.attempts.open_attempt
         scene, bare = self.scenes(self.get_input("cloud"))
+        bin_box = self._bin_box(given, container)
+        scene.set_bin(bin_box)
         lower = 0.0
         ranks: np.ndarray | None = None
         if isinstance(given, DropPoint) and given.flanges is not None and len(given.flanges):
@@ -756,7 +759,18 @@ class DropAt(_ArmSequence):
         points = placed if cloud is None else np.vstack([np.asarray(cloud.points, dtype=float), placed])
         around = CollisionScene.from_config(self.resources.config)
         around.set_cloud(points)
+        around.set_bin(self._bin_box(given, self._container))
         return around
+
+    @staticmethod
+    def _bin_box(given: Any, container: str) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """The bin as a box up to its rim, as ComputeDropPoint found it (the cloud may miss its top), or None."""
+        opening = given.container if isinstance(given, DropPoint) else None
+        if container != "bin" or opening is None:
+            return None
+        centre = (float(opening.centre[0]), float(opening.centre[1]), (opening.floor + opening.rim) / 2.0)
+        size = (2.0 * float(opening.half[0]), 2.0 * float(opening.half[1]), opening.rim - opening.floor)
+        return centre, size
 
     def _peak_height(self, start: np.ndarray, goal: np.ndarray, samples: int = 8) -> float:
         """The flange's highest point along the straight joint motion from ``start`` to ``goal``, to 0.1 m."""
