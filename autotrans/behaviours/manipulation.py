@@ -584,9 +584,9 @@ class DropAt(_ArmSequence):
     rise straight), ``over`` to the best release pose (by rank, then the arm motion keeping the hand
     lowest) that has a free IK solution at that height and a free straight descent, ``lower`` straight
     down onto it (stopping short counts as set down), then open, retreat back up to the carrying height
-    (or ``motion.retreat_height`` when that is out of reach) and home around the object as it was set
-    down (its points added to the collision scene). When no release pose can be descended onto, the best
-    reachable one is released higher up.
+    (or ``motion.retreat_height``, or not at all, when that is out of reach straight up) and home around
+    the object as it was set down (its points added to the collision scene). When no release pose can be
+    descended onto, the best reachable one is released higher up.
 
     When it ends, it reports the release of the open grasp attempt over ``container`` (unbound: the
     basket when the point lies over the basket's footprint, else the bin); ``attempt`` gets the class.
@@ -732,7 +732,17 @@ class DropAt(_ArmSequence):
                 config.feasibility.wrist_singularity_q6,
             )
             if not plan.planned and height > config.motion.retreat_height:
-                return self.move_hand(self.raised(config.motion.retreat_height), bare, "retreat")
+                plan = plan_linear(
+                    bare,
+                    self.joints(),
+                    [self.raised(config.motion.retreat_height)],
+                    self.robot.gripper.width(),
+                    config.motion,
+                    config.arm,
+                    config.feasibility.wrist_singularity_q6,
+                )
+            if not plan.planned and lower > 0.0:
+                return lambda: True  # no straight way up from a placed release: the planned way home leaves
             return self.follow(plan, "retreat")
 
         home = np.array(config.arm.home, dtype=float)
