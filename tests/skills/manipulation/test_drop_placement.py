@@ -39,7 +39,7 @@ def box_points(size: tuple[float, float, float], spacing: float = 0.01) -> np.nd
 
 def held_box(size: tuple[float, float, float], hang: float = 0.0) -> HeldObject:
     """A box held at its top middle by a tool-down hand: its points in the flange frame at the grasp."""
-    points = box_points(size) + np.array([0.0, 0.0, -size[2] / 2.0 - hang])  # its top at the hand base
+    points = box_points(size, 0.02) + np.array([0.0, 0.0, -size[2] / 2.0 - hang])  # its top at the hand base
     flange = tool_down_flange(np.zeros(3), 0.0, CONFIG.gripper.palm_offset)
     local = (points - flange[:3, 3]) @ flange[:3, :3]
     return HeldObject(local, len(local), 0.0)
