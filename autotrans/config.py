@@ -1868,6 +1868,86 @@ class TaskRunConfig:
 
 
 @dataclass(frozen=True)
+class DropPlacementConfig:
+    """Placing a held object in its container: shape-aware spots, carrying height, lowering (issue 9); all ours.
+
+    The held object is the registered cloud's cluster at the grasp, carried as rigidly held; a spot is
+    chosen so that its outline fits the container's inner footprint, or, when it cannot (a tool longer than
+    the basket's diagonal), overhangs the least with its middle over the container.
+    """
+
+    fit_margin: float = param(
+        0.02, "the held object's outline keeps this far inside the container's inner walls (m), ours", min=0.0
+    )
+    yaw_samples: int = param(
+        36, "hand headings tried for the fit, evenly over a full turn (1), ours: 10 degrees apart", min=1, max=360
+    )
+    release_height: float = param(
+        0.08,
+        "the held object's lowest point is lowered to this height over the basket's floor before the gripper "
+        "opens (m), ours: under the 0.195 m rim, so nothing bounces out, above a first layer of cans",
+        min=0.0,
+    )
+    rest_gap: float = param(
+        0.03,
+        "an object too long for the container is released with its lowest point this far above the rim (m), ours: "
+        "it comes to rest across the rim",
+        min=0.0,
+    )
+    carry_clearance: float = param(
+        0.06,
+        "the held object's lowest point passes this far above the container's rim on the way over it (m), ours",
+        min=0.0,
+    )
+    cluster_distance: float = param(
+        0.03,
+        "the held object is the cluster with a point this close to the grasp's closing region (m), ours: a few voxels",
+        min=0.001,
+    )
+    max_points: int = param(
+        3000, "points of the held object's cluster kept for the fit (1), ours: evenly thinned", min=10
+    )
+    bin_top_band: float = param(
+        0.02,
+        "the bin's points within this of its highest are its top as seen (m); all on its near half, the fixed "
+        "cameras' view ends on its front wall (the 0.95 m cameras see the default 0.9 m bin only to 0.715 m) and "
+        "the height comes from drop_point.bin_default_position; ours",
+        min=0.0,
+    )
+    carry_tilt_deg: float = param(
+        30.0,
+        "the carrying height allows the held object to tilt this far about the grasp (deg), ours: tools gripped "
+        "0.3-0.4 m off their middle pivoted 29-36 degrees in the fingers after the lift here",
+        min=0.0,
+        max=90.0,
+    )
+    carry_speed_fraction: float = param(
+        0.4,
+        "the motions carrying a placed object over its container (rise, over, lower) are timed for this fraction "
+        "of motion.velocity_scale and of the acceleration limits (1), ours: a tool gripped off its centre of "
+        "mass pivots in the fingers and swings out of them when swung at full speed",
+        min=0.01,
+        max=1.0,
+    )
+
+
+@dataclass(frozen=True)
+class HandViewConfig:
+    """Where the hand-eye camera looks from in the hand-state check's closed case (issue 9); ours."""
+
+    beyond_min_range: float = param(
+        0.40,
+        "before counting, the hand rises until the support under the hand-eye camera (the floor, or the basket's "
+        "floor over the basket) lies this far beyond the camera's Min-Z (m), ours: an empty hand then sees the "
+        "support and anything up to 0.40 m tall on it (a bag is 0.36 m), never nothing",
+        min=0.0,
+    )
+    rise_tries: int = param(
+        3, "when that height is out of reach, rises of 1/2, 1/4, ... of it are tried, this many in all (1)", min=1
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1909,3 +1989,5 @@ class Config:
     selection: SelectionConfig = section(SelectionConfig)
     recording: RecordingConfig = section(RecordingConfig)
     task: TaskRunConfig = section(TaskRunConfig)
+    drop_placement: DropPlacementConfig = section(DropPlacementConfig)
+    hand_view: HandViewConfig = section(HandViewConfig)

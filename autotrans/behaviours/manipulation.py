@@ -38,7 +38,7 @@ from __future__ import annotations
 import abc
 import enum
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -46,6 +46,7 @@ from py_trees.common import Status
 
 from autotrans.behaviours.long_running import Abort, LongRunningAction, long_running_ports
 from autotrans.behaviours.ports import input_port, output_port
+from autotrans.config import MotionConfig
 from autotrans.interfaces import Grasp, PointCloud, Robot
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
 from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, AttemptRecord
@@ -574,7 +575,18 @@ class DropAt(_ArmSequence):
     pointing straight down and the heading (one of ``motion.drop_yaw_samples``) whose collision-free IK
     solution is nearest the arm's joints; or a 4x4 flange pose, taken as it is; or ComputeDropPoint's
     point. The motions over the point and home avoid the registered ``cloud`` when given (the bin's
-    walls); the retreat straight up is checked without it. The carried object is not in the collision scene.
+    walls) and, over the bin, the bin's box up to the rim ComputeDropPoint found (the fixed cameras may
+    not see its top); the retreat straight up is checked without them. The carried object is not in the collision scene.
+
+    A point with release poses for the held object (ComputeDropPoint's, given the grasp) is placed in
+    stages, its motions timed slower (``drop_placement.carry_speed_fraction``): ``rise`` straight up to the
+    carrying height (the object's lowest point over the rim; skipped when the hand is that high or cannot
+    rise straight), ``over`` to the best release pose (by rank, then the arm motion keeping the hand
+    lowest) that has a free IK solution at that height and a free straight descent, ``lower`` straight
+    down onto it (stopping short counts as set down), then open, retreat back up to the carrying height
+    (or ``motion.retreat_height``, or not at all, when that is out of reach straight up) and home around
+    the object as it was set down (its points added to the collision scene). When no release pose can be
+    descended onto, the best reachable one is released higher up.
 
     When it ends, it reports the release of the open grasp attempt over ``container`` (unbound: the
     basket when the point lies over the basket's footprint, else the bin); ``attempt`` gets the class.
@@ -612,8 +624,9 @@ class DropAt(_ArmSequence):
 
     def stages(self) -> list[tuple[str, Callable[[], Waiter]]]:
         config = self.resources.config
+        given = self.get_input("pose")
         try:
-            pose = parse_drop_pose(self.get_input("pose"))
+            pose = parse_drop_pose(given)
         except ValueError as error:
             raise Abort(DropAtError.BAD_POSE, str(error)) from None
         container = self.get_input("container") or self.container_under(pose)
@@ -622,25 +635,226 @@ class DropAt(_ArmSequence):
         self._container = container
         self._attempt = self.resources.attempts.open_attempt
         scene, bare = self.scenes(self.get_input("cloud"))
-        if pose.shape == (4, 4):
+        bin_box = self._bin_box(given, container)
+        scene.set_bin(bin_box)
+        lower = 0.0
+        ranks: np.ndarray | None = None
+        if isinstance(given, DropPoint) and given.flanges is not None and len(given.flanges):
+            flanges, lower, ranks = np.asarray(given.flanges, dtype=float), given.lower, given.ranks
+        elif pose.shape == (4, 4):
             flanges = pose[None]
         else:
             flanges = drop_flanges(pose, config.gripper.palm_offset, config.motion.drop_yaw_samples)
+        chosen: list[np.ndarray] = []  # the release configuration, once "over" has chosen it
+
+        def above(flange: np.ndarray) -> np.ndarray:
+            raised = flange.copy()
+            raised[2, 3] += lower
+            return raised
+
+        def rise() -> Waiter:
+            # Straight up to the carrying height first, so the held object does not sweep the deck or the rim.
+            flange = self.hand_flange()
+            height = above(flanges[0])[2, 3]
+            if lower <= 0.0 or flange[2, 3] >= height:
+                return lambda: True
+            flange[2, 3] = height
+            plan = plan_linear(
+                bare,
+                self.joints(),
+                [flange],
+                self.robot.gripper.width(),
+                self._carrying_motion(),
+                config.arm,
+                config.feasibility.wrist_singularity_q6,
+            )
+            if not plan.planned:
+                return lambda: True  # not reachable straight up: the joint move over the point rises instead
+            return self.follow(plan, "rise to the carrying height")
+
+        carrying = self._carrying_motion()
 
         def over() -> Waiter:
+            if lower > 0.0:
+                release = self._release_over(flanges, ranks, lower, scene, bare, chosen)
+                plan = plan_motion(
+                    scene,
+                    self.joints(),
+                    release,
+                    self.robot.gripper.width(),
+                    carrying,
+                    config.arm,
+                    self.resources.random("arm_motion"),
+                )
+                return self.follow(plan, "over the drop point")
             candidates = self.free_solutions(flanges, scene, "over the drop point")
             # The nearest configuration from which the hand can also rise straight up (a folded arm may
             # fold into itself on the way up); the nearest one when none can.
             goal = next((q for q in candidates[: config.motion.drop_yaw_samples] if self.can_rise(q, bare)), None)
             return self.move_to(candidates[0] if goal is None else goal, scene, "over the drop point")
 
+        def down() -> Waiter:
+            if not chosen:
+                return lambda: True
+            plan = plan_linear(
+                bare,
+                self.joints(),
+                [chosen[0]],
+                self.robot.gripper.width(),
+                carrying,
+                config.arm,
+                config.feasibility.wrist_singularity_q6,
+            )
+            arrived = self.follow(plan, "lower onto the release pose")
+
+            def touched_down() -> bool:
+                # The held object meeting what is under it stops the hand short: it has been set down.
+                try:
+                    return arrived()
+                except Abort as abort:
+                    if abort.code != DropAtError.ARM_TIMEOUT:
+                        raise
+                    self.robot.arm.cancel()
+                    return True
+
+            return touched_down
+
+        def retreat() -> Waiter:
+            # Back up to the carrying height after a lowered release, so the way home passes over what was set down.
+            height = max(config.motion.retreat_height, lower if chosen else 0.0)
+            plan = plan_linear(
+                bare,
+                self.joints(),
+                [self.raised(height)],
+                self.robot.gripper.width(),
+                config.motion,
+                config.arm,
+                config.feasibility.wrist_singularity_q6,
+            )
+            if not plan.planned and height > config.motion.retreat_height:
+                plan = plan_linear(
+                    bare,
+                    self.joints(),
+                    [self.raised(config.motion.retreat_height)],
+                    self.robot.gripper.width(),
+                    config.motion,
+                    config.arm,
+                    config.feasibility.wrist_singularity_q6,
+                )
+            if not plan.planned and lower > 0.0:
+                return lambda: True  # no straight way up from a placed release: the planned way home leaves
+            return self.follow(plan, "retreat")
+
         home = np.array(config.arm.home, dtype=float)
+        steps: list[tuple[str, Callable[[], Waiter]]] = [("over", over)]
+        if lower > 0.0:
+            steps = [("rise", rise), ("over", over), ("lower", down)]
         return [
-            ("over", over),
+            *steps,
             ("open", lambda: self.gripper(close=False)),
-            ("retreat", lambda: self.move_hand(self.raised(config.motion.retreat_height), bare, "retreat")),
-            ("home", lambda: self.move_to(home, scene, "home")),
+            ("retreat", retreat),
+            ("home", lambda: self.move_to(home, self._set_down_scene(given, chosen, scene), "home")),
         ]
+
+    def _set_down_scene(self, given: Any, chosen: list[np.ndarray], scene: CollisionScene) -> CollisionScene:
+        """``scene`` with the object just set down added to its cloud, so the way home goes around it.
+
+        The object's points are placed where it was released; ``scene`` itself is returned when nothing was.
+        """
+        if not chosen or not isinstance(given, DropPoint) or given.held is None:
+            return scene
+        flange = chosen[0]
+        placed = given.held.points @ flange[:3, :3].T + flange[:3, 3]
+        cloud: PointCloud | None = self.get_input("cloud")
+        points = placed if cloud is None else np.vstack([np.asarray(cloud.points, dtype=float), placed])
+        around = CollisionScene.from_config(self.resources.config)
+        around.set_cloud(points)
+        around.set_bin(self._bin_box(given, self._container))
+        return around
+
+    @staticmethod
+    def _bin_box(given: Any, container: str) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """The bin as a box up to its rim, as ComputeDropPoint found it (the cloud may miss its top), or None."""
+        opening = given.container if isinstance(given, DropPoint) else None
+        if container != "bin" or opening is None:
+            return None
+        centre = (float(opening.centre[0]), float(opening.centre[1]), (opening.floor + opening.rim) / 2.0)
+        size = (2.0 * float(opening.half[0]), 2.0 * float(opening.half[1]), opening.rim - opening.floor)
+        return centre, size
+
+    def _peak_height(self, start: np.ndarray, goal: np.ndarray, samples: int = 8) -> float:
+        """The flange's highest point along the straight joint motion from ``start`` to ``goal``, to 0.1 m."""
+        arm = self.resources.config.arm
+        mount = base_to_arm(arm)
+        heights = [
+            float((mount @ forward(start + (goal - start) * t, arm))[2, 3]) for t in np.linspace(0.0, 1.0, samples)
+        ]
+        return round(max(heights), 1)
+
+    def _carrying_motion(self) -> MotionConfig:
+        """The motion settings for carrying a placed object: slower and gentler by ``carry_speed_fraction``."""
+        config = self.resources.config
+        fraction = config.drop_placement.carry_speed_fraction
+        motion = config.motion
+        return replace(
+            motion,
+            velocity_scale=motion.velocity_scale * fraction,
+            max_acceleration=tuple(a * fraction for a in motion.max_acceleration),
+        )
+
+    def _release_over(
+        self,
+        flanges: np.ndarray,
+        ranks: np.ndarray | None,
+        lower: float,
+        scene: CollisionScene,
+        bare: CollisionScene,
+        chosen: list[np.ndarray],
+    ) -> np.ndarray:
+        """The configuration over the first release pose the hand can be lowered onto and rise from.
+
+        Each release pose is tried with the hand ``lower`` above it, by its rank (``DropPoint.ranks``; among
+        equal ranks, the configuration whose straight joint motion keeps the hand lowest, then the nearest):
+        a collision-free IK solution there from which the straight descent is free. When none can descend, the best pose
+        reachable at the carrying height, or at 2/3, 1/3 or none of the way up from the release, is taken
+        and released there. Appends the release flange pose to ``chosen`` when the hand is to be lowered.
+        """
+        config = self.resources.config
+        width = self.robot.gripper.width()
+        here = self.joints()
+        ranks = np.zeros(len(flanges)) if ranks is None else np.asarray(ranks, dtype=float)
+        candidates: list[tuple[float, float, float, int, np.ndarray]] = []
+        for index, flange in enumerate(flanges):
+            raised = flange.copy()
+            raised[2, 3] += lower
+            try:
+                solutions = self.free_solutions(raised[None], scene, "over the drop point")
+            except Abort:
+                continue
+            candidates.extend(
+                (float(ranks[index]), self._peak_height(here, q), float(np.linalg.norm(q - here)), index, q)
+                for q in solutions[:2]
+            )
+        # The best rank first; among equally good poses the one whose joint motion keeps the hand lowest (a
+        # shoulder swung over the top lifts the object 2.5 m and throws it), then the nearest.
+        for _, _, _, index, q in sorted(candidates, key=lambda c: (c[0], c[1], c[2], c[3])):
+            plan = plan_linear(
+                bare, q, [flanges[index]], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
+            )
+            if plan.planned:
+                chosen.append(flanges[index])
+                return q
+        # None can be descended onto: release at the highest reachable of the carrying height and lower ones.
+        failure: Abort | None = None
+        for fraction in (1.0, 2.0 / 3.0, 1.0 / 3.0, 0.0):
+            raised = np.asarray(flanges, dtype=float).copy()
+            raised[:, 2, 3] += lower * fraction
+            try:
+                return self.free_solutions(raised, scene, "over the drop point")[0]
+            except Abort as abort:
+                failure = failure or abort
+        assert failure is not None
+        raise failure
 
     def container_under(self, pose: np.ndarray) -> str:
         """The container under ``pose`` (hand base or flange, base frame): the basket over its footprint, else bin."""

@@ -8,8 +8,10 @@ counted: a hanging object fills the view, closer than the D415's Min-Z, so few p
 Fewer than ``occluded_points`` (the paper's 100 000 of 1280x720, scaled by the rendered pixels, as
 :func:`~autotrans.skills.manipulation.drop_point.scaled_point_count` does) means held.
 
-An empty hand sees the ground, which must then lie beyond the camera's Min-Z (0.45 m at 1280 wide):
-the check is made with the hand lifted.
+An empty hand sees the support under it, which must then lie beyond the camera's Min-Z (0.45 m at 1280
+wide): nearer, it gives no depth and an empty hand would count as holding. So the hand first rises
+(:func:`camera_rise`) until the support under the camera, the floor or the basket's floor, lies
+``hand_view.beyond_min_range`` past Min-Z.
 """
 
 from __future__ import annotations
@@ -89,6 +91,29 @@ def forward_wrist_position(
     candidates = [target + k * 2.0 * math.pi for k in (-2, -1, 0, 1, 2)]
     inside = [c for c in candidates if low <= c <= high]
     return float(min(inside or candidates, key=lambda c: abs(c - q[5])))
+
+
+def camera_rise(
+    flange: np.ndarray,
+    camera_offset: Sequence[float],
+    support_height: float,
+    min_range: float,
+    beyond: float,
+) -> float:
+    """How far the hand must rise for the support under the hand-eye camera to lie ``beyond`` past its Min-Z.
+
+    Args:
+        flange: the flange's 4x4 pose, robot base frame, tool pointing down.
+        camera_offset: the hand-eye camera's position in the flange frame (m).
+        support_height: the height of the support under the camera (m).
+        min_range: the camera's Min-Z (m): nearer surfaces give no depth.
+        beyond: how far past Min-Z the support must lie (m).
+
+    Returns:
+        The rise (m), 0 when the camera is high enough already.
+    """
+    camera = np.asarray(flange, dtype=float) @ np.array([*camera_offset, 1.0])
+    return max(0.0, support_height + min_range + beyond - float(camera[2]))
 
 
 def points_under_gripper(
