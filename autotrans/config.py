@@ -1832,6 +1832,64 @@ class RecordingConfig:
 
 
 @dataclass(frozen=True)
+class GripConfig:
+    """Making grasps grip (issue 9, session 4): the executed approach's depth, the closing axis, the basket; ours.
+
+    See ``autotrans.skills.grasping.execution`` (depth) and ``autotrans.skills.grasping.selection`` (closing
+    tilt). Friction figures: Bullet multiplies the pads' 1.0 by the object's 0.4-0.6 (``sim.pad_friction``,
+    ``sim/objects.py``), so a squeeze whose line leaves the contact normals by more than atan(0.4) = 22 deg
+    pushes the object out.
+    """
+
+    extra_depth: float = param(
+        0.04,
+        "the approach may end this much deeper than the detector's grasp along its approach (m), ours: the "
+        "2F-85's pads cover only the fingers' last 37.5 mm, GPD's hand base stops 1-2 cm over a can's lid",
+        min=0.0,
+        max=0.2,
+    )
+    palm_clearance: float = param(
+        0.004,
+        "the deeper approach keeps the palm this far short of the nearest cloud point between the open "
+        "fingers (m), ours: a noise sigma at 1 m",
+        min=0.0,
+    )
+    finger_clearance: float = param(
+        0.01, "and the fingertips this far short of cloud points in front of them (m), ours", min=0.0
+    )
+    noise_share: float = param(
+        0.2,
+        "the nearest share of those points is set aside as depth noise, ours: the realistic profile puts a "
+        "can's lid up to 1 cm high, GPD's palm stops at the highest point",
+        min=0.0,
+        max=0.9,
+    )
+    support_clearance: float = param(
+        0.012,
+        "and every fingertip corner this far above the support (m), ours: the floor's depth noise and the "
+        "pads' 6 mm",
+        min=0.0,
+    )
+    prefer_level_closing: bool = param(
+        True, "prefer grasps whose closing axis lies within max_closing_tilt of horizontal, when any does"
+    )
+    max_closing_tilt_deg: float = param(
+        20.0,
+        "largest angle between a preferred grasp's closing axis and the horizontal (deg), ours: under "
+        "atan(0.4) = 22 deg, the weakest pad-object friction, since the objects' sides are mostly vertical",
+        min=0.0,
+        max=90.0,
+    )
+    basket_wall_margin: float = param(
+        0.025,
+        "grasping in the basket: points within this of the basket walls' inner faces (m, horizontally) are "
+        "the walls, not objects, ours: the hand camera's depth noise and the walls' seen rim",
+        min=0.0,
+        max=0.2,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1872,3 +1930,4 @@ class Config:
     picking: PickingConfig = section(PickingConfig)
     selection: SelectionConfig = section(SelectionConfig)
     recording: RecordingConfig = section(RecordingConfig)
+    grip: GripConfig = section(GripConfig)

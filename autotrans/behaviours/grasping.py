@@ -216,7 +216,9 @@ class SelectGrasp(ReportsErrors, Action):
             max_joint_step=selection.max_joint_step,
         )
         shapes = self._object_shapes(cloud, height) if reachable else []
-        chosen = select_grasps(reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold).ordered
+        chosen = select_grasps(
+            reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
+        ).ordered
         elapsed = time.perf_counter() - started
         if not reachable:
             status = self.fail(

@@ -44,9 +44,11 @@ from typing import Any, ClassVar
 import numpy as np
 from py_trees.common import Status
 
+from autotrans.behaviours.grasping import SUPPORTS, support_height
 from autotrans.behaviours.long_running import Abort, LongRunningAction, long_running_ports
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.interfaces import Grasp, PointCloud, Robot
+from autotrans.skills.grasping.execution import deepened, depth_room
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
 from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, AttemptRecord
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -437,7 +439,9 @@ class ExecuteGrasp(_ArmSequence):
 
     The pre-grasp is the grasp backed off ``feasibility.pregrasp_distance`` against its approach; the
     motion there avoids the registered ``cloud``. The approach is a straight hand move (checked against
-    the cloud but for the fingers, as grasp feasibility is); the lift rises ``motion.lift_height``
+    the cloud but for the fingers, as grasp feasibility is) that ends deeper than the grasp while the
+    cloud and the support (``source``: floor or basket) leave room, up to ``grip.extra_depth``
+    (:mod:`autotrans.skills.grasping.execution`), or at the grasp when the deeper pose is out of reach; the lift rises ``motion.lift_height``
     straight up, checked without the cloud (the object is in the hand). SUCCESS once lifted: whether
     the object is held is for the hand-state check to say.
 
@@ -469,7 +473,18 @@ class ExecuteGrasp(_ArmSequence):
             raise Abort(ExecuteGraspError.INVALID_INPUT, f"the grasp is in frame {grasp.frame!r}, not base")
         scene, bare = self.scenes(self.get_input("cloud"))
         flanges, pregrasps = grasp_flange_poses([grasp], scene)
-        lift = self.resources.config.motion.lift_height
+        config = self.resources.config
+        source = self.get_input("source")
+        cloud = self.get_input("cloud")
+        room = depth_room(
+            grasp,
+            None if cloud is None else cloud.points,
+            support_height(config, source if source in SUPPORTS else "floor"),
+            config.gripper,
+            config.grip,
+        )
+        deep_flanges, _ = grasp_flange_poses([deepened(grasp, room)], scene)
+        lift = config.motion.lift_height
         log = self.resources.attempts
         log.begin(grasp_point(grasp, self.resources.config.gripper.hand_depth), self.get_input("source"), self.now())
         self._attempt = log.open_attempt
@@ -485,10 +500,27 @@ class ExecuteGrasp(_ArmSequence):
         return [
             ("open", lambda: self.gripper(close=False)),
             ("pregrasp", to_pregrasp),
-            ("approach", lambda: self.move_hand(flanges[0], scene, "approach")),
+            ("approach", lambda: self.approach(deep_flanges[0], flanges[0], scene)),
             ("close", lambda: self.gripper(close=True)),
             ("lift", lambda: self.move_hand(self.raised(lift), bare, "lift")),
         ]
+
+    def approach(self, deep: np.ndarray, grasp: np.ndarray, scene: CollisionScene) -> Waiter:
+        """Approach to the deepened grasp's flange pose ``deep``, or to the grasp's own when that cannot be reached."""
+        config = self.resources.config
+        for flange in (deep, grasp):
+            plan = plan_linear(
+                scene,
+                self.joints(),
+                [flange],
+                self.robot.gripper.width(),
+                config.motion,
+                config.arm,
+                config.feasibility.wrist_singularity_q6,
+            )
+            if plan.planned:
+                break
+        return self.follow(plan, "approach")
 
     def stage_done(self, name: str) -> None:
         log = self.resources.attempts

@@ -1,7 +1,9 @@
 """The 2F-85-like parallel gripper on PyBullet; implements ``autotrans.interfaces.Gripper``.
 
 Each pad rides a prismatic joint whose velocity motor moves it at half the closing speed,
-force-limited at the commanded grip force. Once the fingers stop (on an object or at the limit)
+force-limited at the commanded grip force. Once the fingers stop (on an object or at the limit: each
+finger slower than ``sim.gripper_stopped_speed`` for ``sim.gripper_stopped_time``, or the opening
+changing no faster than that over the same time, since fingers pressed on a tilted can jitter)
 the motor is released and the commanded force is applied as a joint force every step: measured
 here, a velocity motor blocked by contact squeezes with only about 30 N whatever its limit (the
 solver does not converge to the limit at a slow target speed), while a joint force gives the
@@ -51,6 +53,8 @@ class SimGripper:
         )
         self._since_command = 0.0
         self._stopped_for = 0.0
+        self._window_for = 0.0
+        self._window_width = 0.0
         self._done = True
         self._force = 0.0
         self._squeezing = False
@@ -93,9 +97,17 @@ class SimGripper:
         speed = max(abs(states[0][1]), abs(states[1][1]))
         self._since_command += dt
         self._stopped_for = self._stopped_for + dt if speed < self._sim.gripper_stopped_speed else 0.0
+        # Fingers pressed on an object jitter (a few mm/s each way) without closing any further: the
+        # opening's mean speed over the stopped time says they have stopped as well.
+        width = float(states[0][0] + states[1][0])
+        self._window_for += dt
+        settled = False
+        if self._window_for >= self._sim.gripper_stopped_time - 1e-9:
+            settled = abs(width - self._window_width) <= self._sim.gripper_stopped_speed * self._window_for
+            self._window_width, self._window_for = width, 0.0
         # A few steps in, the motors have had the chance to start moving; a finger still then has stopped.
         started = self._since_command > self._sim.gripper_start_steps * dt
-        if started and self._stopped_for >= self._sim.gripper_stopped_time:
+        if started and (self._stopped_for >= self._sim.gripper_stopped_time or settled):
             self._done = True
             if self._force > 0.0:
                 # Release the velocity motor; from the next step on the grip force acts as a joint force.
@@ -121,5 +133,7 @@ class SimGripper:
         )
         self._since_command = 0.0
         self._stopped_for = 0.0
+        self._window_for = 0.0
+        self._window_width = self.width()
         self._done = False
         self._squeezing = False

@@ -19,7 +19,11 @@ of the reachable grasps (:mod:`autotrans.skills.grasping.feasibility`):
      is held by its knot);
 
    these are preferences: when no grasp meets them, the grasps are kept as they are;
-3. quality: only grasps whose detection score is at least ``score_fraction`` of the best remaining
+3. a level closing axis (``grip.max_closing_tilt_deg``), also a preference: objects lying on a support
+   show mostly vertical sides, and a squeeze along a line tilted from their normals by more than the
+   friction angle pushes them out of the fingers (a standing can gripped with the axis tilted 30 deg
+   slipped out in 2 of 8 garbage scenes, issue 9 session 4);
+4. quality: only grasps whose detection score is at least ``score_fraction`` of the best remaining
    one's are kept, and R orders those (ties keep the detector's order).
 
 Each step can be turned off in :class:`~autotrans.config.SelectionConfig`, so that
@@ -33,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from autotrans.config import GripperConfig, SelectionConfig
+from autotrans.config import GripConfig, GripperConfig, SelectionConfig
 from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.feasibility import FeasibleGrasp
 
@@ -208,11 +212,17 @@ class Selection:
     Attributes:
         ordered: the kept grasps, best first.
         counts: reachable, with jaw support (on both jaws when preferred and any is), shape-preferred,
-            within the score fraction.
+            left after the closing-tilt preference, within the score fraction.
     """
 
     ordered: list[FeasibleGrasp]
     counts: dict[str, int]
+
+
+def closing_tilt_deg(grasp: Grasp) -> float:
+    """Angle between a grasp's closing axis and the horizontal plane (deg)."""
+    vertical = min(1.0, abs(float(np.asarray(grasp.closing, dtype=float)[2])))
+    return float(np.degrees(np.arcsin(vertical)))
 
 
 def select_grasps(
@@ -221,6 +231,7 @@ def select_grasps(
     config: SelectionConfig,
     gripper: GripperConfig,
     extremal_threshold: float,
+    grip: GripConfig | None = None,
 ) -> Selection:
     """Order reachable grasps: jaw support required, shape preferred, R among those near the best score.
 
@@ -230,6 +241,7 @@ def select_grasps(
         config: the selection's switches and thresholds.
         gripper: the hand geometry (the closing region).
         extremal_threshold: contact depth (m), ``grasping.extremal_threshold``.
+        grip: the closing-tilt preference (None: no preference).
 
     Returns:
         The kept grasps, best first, and the counts at each step.
@@ -250,6 +262,9 @@ def select_grasps(
         if shape_preferred(on_object, shapes, config, nearest.get(on_object.cluster, 0.0))
     ]
     pool = preferred if preferred else supported
+    if grip is not None and grip.prefer_level_closing:
+        level = [g for g in pool if closing_tilt_deg(g.grasp) <= grip.max_closing_tilt_deg + 1e-9]
+        pool = level if level else pool
     if pool and config.score_fraction > 0.0:
         best_score = max(g.grasp.score for g in pool)
         good = [g for g in pool if g.grasp.score >= config.score_fraction * best_score]
@@ -260,6 +275,7 @@ def select_grasps(
         "reachable": len(reachable),
         "supported": len(supported),
         "preferred": len(preferred),
+        "level": len(pool),
         "good": len(good),
     }
     return Selection(ordered, counts)
