@@ -1849,9 +1849,9 @@ class GripConfig:
         max=0.2,
     )
     palm_clearance: float = param(
-        0.004,
+        0.01,
         "the deeper approach keeps the palm this far short of the nearest cloud point between the open "
-        "fingers (m), ours: a noise sigma at 1 m",
+        "fingers (m), ours: a palm 4 mm over a can's lid pressed it over (tests/sim/test_execute_grasp.py)",
         min=0.0,
     )
     finger_clearance: float = param(
@@ -1866,8 +1866,7 @@ class GripConfig:
     )
     support_clearance: float = param(
         0.012,
-        "and every fingertip corner this far above the support (m), ours: the floor's depth noise and the "
-        "pads' 6 mm",
+        "and every fingertip corner this far above the support (m), ours: the floor's depth noise and the pads' 6 mm",
         min=0.0,
     )
     prefer_level_closing: bool = param(

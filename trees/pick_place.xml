@@ -8,8 +8,8 @@
       <!-- The fixed cameras over the floor; over the basket, which they cannot see into, the hand-eye
            camera from three view poses (source="auto" chooses by over). -->
       <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
-      <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}"/>
-      <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" grasp="{grasp}"/>
+      <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}" objects="{objects}"/>
+      <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" objects="{objects}" grasp="{grasp}"/>
       <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
       <CheckHandState held="{held}"/>
       <ComputeDropPoint target="{destination}" cloud="{cloud}" pose="{drop_pose}"/>

@@ -45,6 +45,20 @@ def support_height(config: Config, support: str) -> float:
     return config.feasibility.floor_height
 
 
+def support_region(config: Config, support: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where objects can lie on the support, (2,) lowest and highest x, y in the base frame; None on the floor.
+
+    In the basket: inside its walls, ``grip.basket_wall_margin`` clear of their inner faces (the walls
+    and their rim are the robot's, not objects).
+    """
+    if support != "basket":
+        return None
+    centre = np.asarray(config.robot.basket_xy, dtype=float)
+    half = np.asarray(config.robot.basket_size[:2], dtype=float) / 2.0 - config.grip.basket_wall_margin
+    half = np.maximum(half, 0.0)
+    return centre - half, centre + half
+
+
 def support_problems(literals: Mapping[str, Any]) -> list[str]:
     """What the loader refuses in a literal ``support`` port: anything but floor or basket."""
     support = literals.get("support")
@@ -67,7 +81,9 @@ class DetectGrasps(ReportsErrors, Action):
     """Find grasps on the objects of a cloud: support plane removed, clusters kept, GPD-style candidates, the best K.
 
     The support (the floor, or the basket's bottom) is removed by a plane fit and the detector runs on
-    the object clusters above it only (:mod:`autotrans.skills.perception.segmentation`). FAILURE is what
+    the object clusters above it only (:mod:`autotrans.skills.perception.segmentation`); in the basket
+    only what lies inside its walls counts (:func:`support_region`). The clusters go to ``objects``,
+    for SelectGrasp. FAILURE is what
     ends the collect loops of the task trees: no object is left on the support (error code NO_OBJECTS,
     204) or nothing on it is graspable (NO_GRASP, 203).
     """
@@ -77,6 +93,9 @@ class DetectGrasps(ReportsErrors, Action):
         input_port("cloud", PointCloud, required=True, description="the registered cloud, robot base frame"),
         input_port("support", str, default="floor", description="what the objects lie on: floor or basket"),
         output_port("grasps", list, required=True, description="the best grasps, best first"),
+        output_port(
+            "objects", list, description="the object clusters grasps were sought on: (N, 3) points each, biggest first"
+        ),
         *error_ports(),
     )
     REQUIRES = ("config", "random")
@@ -102,7 +121,11 @@ class DetectGrasps(ReportsErrors, Action):
             return self.fail(DetectGraspsError.EMPTY_CLOUD, "the cloud holds no point")
         started = time.perf_counter()
         segmentation = segment_objects(
-            cloud, config.segmentation, self.resources.random("segmentation"), support_height(config, support)
+            cloud,
+            config.segmentation,
+            self.resources.random("segmentation"),
+            support_height(config, support),
+            support_region(config, support),
         )
         segmenting = time.perf_counter() - started
         objects = segmentation.objects
@@ -125,6 +148,7 @@ class DetectGrasps(ReportsErrors, Action):
             self.feedback_message += f" ({seconds:.2f} s)"
             return status
         self.set_output("grasps", result.grasps)
+        self.set_output("objects", [segmentation.cluster(i).points for i in range(segmentation.cluster_count)])
         self._found = f"{len(result.grasps)} grasps from {result.candidates_total} candidates in {where}"
         self.feedback_message = f"{self._found} ({seconds:.2f} s)"
         return self.succeed()
@@ -149,7 +173,8 @@ class SelectGrasp(ReportsErrors, Action):
 
     Good grasps (:mod:`autotrans.skills.grasping.selection`): jaw support seen on both jaws; on long
     objects near the object's centroid and closing at or below its widest section, when any grasp is
-    (the objects are the clusters of ``cloud`` above the support); a detection score near the best.
+    (the objects are DetectGrasps' clusters on ``objects``, or, unbound, the clusters of ``cloud`` above
+    the support); a closing axis near horizontal, when any is; a detection score near the best.
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
     trajectory", error code NONE_REACHABLE, 304) or none reachable has jaw support (NO_SUPPORTED,
     305); the message says how many grasps were tried. With a robot, the arm's current joint
@@ -161,6 +186,11 @@ class SelectGrasp(ReportsErrors, Action):
         input_port("grasps", list, required=True, description="candidate grasps, robot base frame"),
         input_port("support", str, default="floor", description="what the objects lie on: floor or basket"),
         input_port("cloud", PointCloud, description="the registered cloud to avoid (robot base frame)"),
+        input_port(
+            "objects",
+            list,
+            description="DetectGrasps' object clusters ((N, 3) points each); unbound: the cloud is segmented again",
+        ),
         output_port(
             "grasp",
             FeasibleGrasp,
@@ -215,7 +245,7 @@ class SelectGrasp(ReportsErrors, Action):
             pair_wrap=selection.pair_wrap,
             max_joint_step=selection.max_joint_step,
         )
-        shapes = self._object_shapes(cloud, height) if reachable else []
+        shapes = self._object_shapes(cloud, support) if reachable else []
         chosen = select_grasps(
             reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
         ).ordered
@@ -243,16 +273,24 @@ class SelectGrasp(ReportsErrors, Action):
         )
         return self.succeed()
 
-    def _object_shapes(self, cloud: PointCloud | None, height: float) -> list[ObjectShape]:
-        """The object clusters of ``cloud`` above the support, when a shape preference is on."""
+    def _object_shapes(self, cloud: PointCloud | None, support: str) -> list[ObjectShape]:
+        """The objects' shapes, when a shape preference is on: DetectGrasps' clusters, else the cloud's segmented."""
         config = self.resources.config
-        if cloud is None or len(cloud) == 0 or not (config.selection.prefer_centroid or config.selection.prefer_widest):
+        if not (config.selection.prefer_centroid or config.selection.prefer_widest):
             return []
-        segmentation = segment_objects(cloud, config.segmentation, self.resources.random("segmentation"), height)
-        return [
-            object_shape(segmentation.cluster(index).points, config.selection)
-            for index in range(segmentation.cluster_count)
-        ]
+        clusters: Sequence[np.ndarray] | None = self.get_input("objects")
+        if clusters is None:
+            if cloud is None or len(cloud) == 0:
+                return []
+            segmentation = segment_objects(
+                cloud,
+                config.segmentation,
+                self.resources.random("segmentation"),
+                support_height(config, support),
+                support_region(config, support),
+            )
+            clusters = [segmentation.cluster(index).points for index in range(segmentation.cluster_count)]
+        return [object_shape(np.asarray(points, dtype=float), config.selection) for points in clusters if len(points)]
 
     def summary(self) -> str:
         return self._chosen if self.error_code == SelectGraspError.NONE else ""

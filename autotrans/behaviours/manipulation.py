@@ -441,9 +441,9 @@ class ExecuteGrasp(_ArmSequence):
     motion there avoids the registered ``cloud``. The approach is a straight hand move (checked against
     the cloud but for the fingers, as grasp feasibility is) that ends deeper than the grasp while the
     cloud and the support (``source``: floor or basket) leave room, up to ``grip.extra_depth``
-    (:mod:`autotrans.skills.grasping.execution`), or at the grasp when the deeper pose is out of reach; the lift rises ``motion.lift_height``
-    straight up, checked without the cloud (the object is in the hand). SUCCESS once lifted: whether
-    the object is held is for the hand-state check to say.
+    (:mod:`autotrans.skills.grasping.execution`), or at the grasp when the deeper pose is out of reach;
+    the lift rises ``motion.lift_height`` straight up, checked without the cloud (the object is in the
+    hand). SUCCESS once lifted: whether the object is held is for the hand-state check to say.
 
     It begins a grasp attempt at its start (perception time: the cloud was taken in the same tick or
     before, and computing takes no simulated time) and reports the close and the lift to the run's

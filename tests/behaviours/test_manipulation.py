@@ -11,6 +11,7 @@ import pytest
 from autotrans.behaviours.manipulation import DropAtError, ExecuteGraspError, MoveArmError
 from autotrans.config import Config
 from autotrans.interfaces import Grasp, JointState, JointTrajectory, PointCloud
+from autotrans.skills.grasping.execution import depth_room
 from autotrans.skills.manipulation import kinematics
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.testing import F, FakeClock, R, S, make_node, read_blackboard, seed_blackboard, tick
@@ -212,8 +213,12 @@ def test_execute_grasp_opens_moves_approaches_closes_and_lifts():
     hand = [mount @ kinematics.forward(t.positions[-1], CONFIG.arm) for t in robot.arm.followed]
     pregrasp, at_grasp, lifted = (pose[:3, 3] for pose in hand)
     offset = CONFIG.gripper.palm_offset
-    assert at_grasp == pytest.approx(grasp.position + [0.0, 0.0, offset], abs=1e-6)
-    assert pregrasp == pytest.approx(at_grasp + [0.0, 0.0, CONFIG.feasibility.pregrasp_distance], abs=1e-6)
+    # Without a cloud only the floor bounds the approach: it ends deeper, the fingertips clear of the floor.
+    deeper = depth_room(grasp, None, CONFIG.feasibility.floor_height, CONFIG.gripper, CONFIG.grip)
+    assert 0.0 < deeper <= CONFIG.grip.extra_depth
+    assert at_grasp == pytest.approx(grasp.position + [0.0, 0.0, offset - deeper], abs=1e-6)
+    at_detected = grasp.position + [0.0, 0.0, offset]
+    assert pregrasp == pytest.approx(at_detected + [0.0, 0.0, CONFIG.feasibility.pregrasp_distance], abs=1e-6)
     assert lifted == pytest.approx(at_grasp + [0.0, 0.0, CONFIG.motion.lift_height], abs=1e-6)
 
 

@@ -242,11 +242,6 @@ def test_an_apple_goes_from_the_basket_into_the_bin_and_the_empty_basket_has_no_
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="segmentation keeps the empty basket's walls and rim above its bottom plane as three object clusters "
-    "(skills/perception/segmentation.py crops no basket interior), so DetectGrasps returns grasps on the walls",
-)
 def test_detect_grasps_finds_no_objects_in_an_empty_basket():
     with open_session(CONFIG, 0, object_set="fruits", robot_at="drop") as session:
         given = resources(session)

@@ -220,6 +220,7 @@ def segment_objects(
     config: SegmentationConfig,
     rng: np.random.Generator,
     support_height: float | None = None,
+    region: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Segmentation:
     """Remove the support surface and keep the object clusters above it.
 
@@ -228,13 +229,23 @@ def segment_objects(
         config: plane fit and clustering parameters.
         rng: draws RANSAC's hypotheses; the same generator state gives the same result.
         support_height: the support's known height (floor or basket bottom, m), or None.
+        region: the support's extent, (2,) lowest and highest x, y (the basket's inside); points outside it
+            are left out before anything else (the basket's walls and rim, which the self filter's padding
+            leaves where depth noise puts them), counted as ``outside``. None: no bound.
 
     Returns:
         The plane and the object clusters. Without a plane (none fitted, no height known) every point
         counts as lying above the support.
     """
-    rows = np.flatnonzero(np.isfinite(cloud.points).all(axis=1))
-    cloud = remove_non_finite(cloud)
+    finite = np.isfinite(cloud.points).all(axis=1)
+    inside = finite.copy()
+    if region is not None:
+        low, high = (np.asarray(bound, dtype=float).reshape(2) for bound in region)
+        xy = np.where(finite[:, None], cloud.points[:, :2], 0.0)
+        inside &= np.all((xy >= low) & (xy <= high), axis=1)
+    rows = np.flatnonzero(inside)
+    outside = int(np.count_nonzero(finite & ~inside))
+    cloud = _subset(remove_non_finite(cloud), inside[finite])
     drawn = cloud.points
     if len(cloud) > config.plane_sample_points:
         drawn = cloud.points[np.sort(rng.choice(len(cloud), config.plane_sample_points, replace=False))]
@@ -248,7 +259,8 @@ def segment_objects(
     keep = labels < kept_clusters  # labels are ordered by size, so the big ones come first
     objects = _subset(candidates, keep)
     counts = {
-        "input": len(cloud),
+        "input": len(cloud) + outside,
+        "outside": outside,
         "support": int(np.count_nonzero(~above)),
         "above": len(candidates),
         "noise": int(np.count_nonzero(~keep)),

@@ -131,3 +131,29 @@ def test_pre_grasp_and_grasp_are_wrapped_together_near_the_limits():
 
 def test_a_grasp_without_score_parts_has_unknown_support_and_is_kept():
     assert has_jaw_support(Grasp(np.zeros(3), DOWN.copy(), 0.05), 1)
+
+
+def test_a_level_closing_axis_is_preferred_when_any_grasp_has_one():
+    from autotrans.config import GripConfig
+    from autotrans.skills.grasping.selection import closing_tilt_deg
+
+    tilt = math.radians(30.0)
+    # Approach down, the closing axis turned 30 deg out of the horizontal about the hand's axis.
+    tilted_rotation = np.array([[0.0, 0.0, 1.0], [0.0, math.cos(tilt), 0.0], [-1.0, math.sin(tilt), 0.0]])
+    tilted_rotation[:, 0] = np.cross(tilted_rotation[:, 1], tilted_rotation[:, 2])
+    tilted = Grasp(
+        np.array([1.0, 0.0, 0.1]),
+        tilted_rotation,
+        width=0.07,
+        score=0.5,
+        parts={"viable_left": 3.0, "viable_right": 3.0},
+    )
+    level = top_down(1, 0, 0.04)
+    assert closing_tilt_deg(tilted) == pytest.approx(30.0) and closing_tilt_deg(level) == pytest.approx(0.0)
+    config = SelectionConfig(prefer_centroid=False, prefer_widest=False, score_fraction=0.0)
+    grasps = [feasible(tilted, 9.0), feasible(level, 1.0)]
+    assert select_grasps(grasps, [], config, CONFIG.gripper, 0.005, GripConfig()).ordered[0].grasp is level
+    # Off, or with no level grasp at all, R decides.
+    off = GripConfig(prefer_level_closing=False)
+    assert select_grasps(grasps, [], config, CONFIG.gripper, 0.005, off).ordered[0].grasp is tilted
+    assert select_grasps(grasps[:1], [], config, CONFIG.gripper, 0.005, GripConfig()).ordered[0].grasp is tilted

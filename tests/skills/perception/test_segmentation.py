@@ -113,3 +113,17 @@ def test_object_points_know_their_rows_in_the_input():
     points = np.vstack([cloud.points[:10], [[np.nan, 0.0, 0.0]], cloud.points[10:]])
     result = segment_objects(PointCloud(points, cloud.frame, cloud.viewpoints), CONFIG, rng())
     np.testing.assert_array_equal(points[result.indices], result.objects.points)
+
+
+def test_a_region_leaves_out_what_lies_beyond_it_before_the_plane_and_clusters():
+    cloud = floor_scene(rng=np.random.default_rng(5))
+    whole = segment_objects(cloud, CONFIG, rng())
+    # Only the cylinder (at y 0.15) lies in a region from y 0.08 on: the box is outside, not an object.
+    region = (np.array([-10.0, 0.08]), np.array([10.0, 10.0]))
+    cropped = segment_objects(cloud, CONFIG, rng(), region=region)
+    assert whole.cluster_count == 2 and cropped.cluster_count == 1
+    assert on_shapes(cropped.objects.points, [CYLINDER], margin=0.01).all()
+    assert cropped.counts["outside"] == np.count_nonzero(cloud.points[:, 1] < 0.08)
+    assert cropped.counts["input"] == len(cloud)
+    # Rows still index the input cloud.
+    np.testing.assert_allclose(cloud.points[cropped.indices], cropped.objects.points)
