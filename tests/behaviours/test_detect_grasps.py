@@ -20,6 +20,7 @@ from autotrans.skills.perception.synthetic import (
     Box,
     floor_scene,
     grasp_on_shapes,
+    on_shapes,
     render,
 )
 from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard, tick
@@ -110,3 +111,13 @@ def test_a_bad_support_literal_is_refused_at_load():
     )
     with pytest.raises(InputError, match="support='table' must be one of floor, basket"):
         load("t.xml", text=text)
+
+
+def test_the_object_clusters_go_to_the_objects_port_for_select_grasp():
+    seed_blackboard({"cloud": floor_scene(rng=np.random.default_rng(5))})
+    node = detector(objects="{objects}")
+    assert tick(node) == S
+    clusters = read_blackboard("objects")
+    assert len(clusters) == 2 and all(c.shape[1] == 3 for c in clusters)
+    assert len(clusters[0]) >= len(clusters[1])
+    assert on_shapes(np.vstack(clusters), [BOX, CYLINDER], margin=0.01).all()
