@@ -15,7 +15,10 @@ The selection changes are measured cumulatively, each a set of ``selection.*`` c
 baseline (the paper's R over every reachable grasp, grasp wrapped alone: the selection before issue 9),
 +score (R only among grasps scoring >= 0.8 of the best), +wrap (pre-grasp and grasp wrapped together,
 branches with a joint step > pi refused), +centroid (long objects held near their centroid), +widest
-(closing at or below the widest section), +support (jaw support seen required, on both jaws preferred).
+(closing at or below the widest section), +support (jaw support seen required, on both jaws preferred),
+then two ``grip.*`` changes: +level (closing axis within 20 deg of horizontal preferred) and +deeper (the
+approach ends up to 4 cm deeper than the detector's grasp while the cloud and floor leave room). The sim
+gripper's close ending when its opening settles is on in every row.
 
 Run: python benchmarks/bench_grasp_selection.py [--sets garbage fruits tools bags] [--scenes 5] [--workers 1]
      [--changes baseline +score ...]
@@ -66,12 +69,16 @@ CHANGES: dict[str, tuple[str, ...]] = {
         "selection.max_joint_step=100.0",
         "selection.prefer_centroid=false",
         "selection.prefer_widest=false",
+        "grip.prefer_level_closing=false",
+        "grip.extra_depth=0.0",
     ),
     "+score": ("selection.score_fraction=0.8",),
     "+wrap": ("selection.pair_wrap=true", "selection.max_joint_step=3.141593"),
     "+centroid": ("selection.prefer_centroid=true",),
     "+widest": ("selection.prefer_widest=true",),
     "+support": ("selection.min_jaw_contacts=1", "selection.prefer_both_jaws=true"),
+    "+level": ("grip.prefer_level_closing=true",),
+    "+deeper": (f"grip.extra_depth={Config().grip.extra_depth}",),
 }
 
 
@@ -100,7 +107,7 @@ def selection_order(grasps: list[Grasp], cloud: PointCloud, config: Config, seed
     kept = [
         g.grasp
         for g in select_grasps(
-            reachable, shapes, config.selection, config.gripper, config.grasping.extremal_threshold
+            reachable, shapes, config.selection, config.gripper, config.grasping.extremal_threshold, config.grip
         ).ordered
     ]
     kept_ids = {id(g) for g in kept}
