@@ -1869,6 +1869,12 @@ class GripConfig:
         "and every fingertip corner this far above the support (m), ours: the floor's depth noise and the pads' 6 mm",
         min=0.0,
     )
+    blocked_tolerance: float = param(
+        0.005,
+        "an approach stopped by the object still closes the fingers when the hand is within this of the "
+        "detector's grasp depth or deeper (m), ours: a bag's film, half seen, stops the deeper approach",
+        min=0.0,
+    )
     prefer_level_closing: bool = param(
         True, "prefer grasps whose closing axis lies within max_closing_tilt of horizontal, when any does"
     )

@@ -279,8 +279,8 @@ class Arm(Protocol):
 class Gripper(Protocol):
     """A force-limited parallel gripper with a width reading."""
 
-    def open(self) -> None:
-        """Open fully."""
+    def open(self, width: float | None = None) -> None:
+        """Open fully, or to ``width`` metres between the pads (from a narrower opening; a wider one stays)."""
         ...
 
     def close(self, force: float) -> None:

@@ -5,9 +5,10 @@ stages through the robot's ports: each motion stage plans within the tick it sta
 (:mod:`autotrans.skills.manipulation.motion`, wall time recorded) and then follows the trajectory
 while the world steps; gripper stages open or close and wait for the fingers to stop. The collision
 scene is built from the configuration (``CollisionScene.from_config``); the gripper opening the
-checks assume is the one the gripper reports when the stage plans (the Gripper port opens fully, it
-cannot open to a given width). A ``stages`` output lists each stage with its planner, planning time
-(wall s), trajectory duration and simulated start and end, and the stage that failed.
+checks assume is the one the gripper reports when the stage plans (ExecuteGrasp opens fully on the
+floor, and in the basket only as wide as SelectGrasp checked the grasp). A ``stages`` output lists
+each stage with its planner, planning time (wall s), trajectory duration and simulated start and end,
+and the stage that failed.
 
 MoveArm (``MoveArmError``): 0 NONE; 901 INVALID_INPUT; 902 TIMEOUT (``timeout_msec`` ran out); 903
 BAD_GOAL (``goal`` is neither home nor six joint values within the limits); 904 NO_TRAJECTORY (no
@@ -287,13 +288,15 @@ class _ArmSequence(LongRunningAction):
         )
         return self.follow(plan, what)
 
-    def gripper(self, close: bool) -> Waiter:
-        """Open, or close with the grasp force, and wait for the fingers to stop (or to meet: ``picking``)."""
+    def gripper(self, close: bool, width: float | None = None) -> Waiter:
+        """Open (fully, or to ``width``), or close with the grasp force; wait for the fingers to stop (or to meet)."""
         config = self.resources.config
         if close:
             self.robot.gripper.close(config.gripper.grasp_force)
-        else:
+        elif width is None:
             self.robot.gripper.open()
+        else:
+            self.robot.gripper.open(width)
         deadline = self.robot.clock.now() + config.motion.gripper_timeout
 
         picking = config.picking
@@ -476,12 +479,18 @@ class ExecuteGrasp(_ArmSequence):
         config = self.resources.config
         source = self.get_input("source")
         cloud = self.get_input("cloud")
+        # In the basket the hand opens only as wide as SelectGrasp checked it (the grasp's width and
+        # feasibility.width_margin): fully open, a finger of a tilted hand meets the deck or a wall.
+        opening = None
+        if source == "basket":
+            opening = min(grasp.width + config.feasibility.width_margin, config.gripper.max_width)
         room = depth_room(
             grasp,
             None if cloud is None else cloud.points,
             support_height(config, source if source in SUPPORTS else "floor"),
             config.gripper,
             config.grip,
+            opening,
         )
         deep_flanges, _ = grasp_flange_poses([deepened(grasp, room)], scene)
         lift = config.motion.lift_height
@@ -498,7 +507,7 @@ class ExecuteGrasp(_ArmSequence):
             return self.move_to(goal, scene, "to the pre-grasp")
 
         return [
-            ("open", lambda: self.gripper(close=False)),
+            ("open", lambda: self.gripper(close=False, width=opening)),
             ("pregrasp", to_pregrasp),
             ("approach", lambda: self.approach(deep_flanges[0], flanges[0], scene)),
             ("close", lambda: self.gripper(close=True)),
@@ -506,7 +515,12 @@ class ExecuteGrasp(_ArmSequence):
         ]
 
     def approach(self, deep: np.ndarray, grasp: np.ndarray, scene: CollisionScene) -> Waiter:
-        """Approach to the deepened grasp's flange pose ``deep``, or to the grasp's own when that cannot be reached."""
+        """Approach to the deepened grasp's flange pose ``deep``, or to the grasp's own when that cannot be reached.
+
+        An approach the object stops (a soft bag the cloud saw only in part, with holes in its film)
+        still ends well once the hand is as deep as the detector's grasp: the arm holds there and the
+        fingers close; stopped short of that, it fails as any motion does.
+        """
         config = self.resources.config
         for flange in (deep, grasp):
             plan = plan_linear(
@@ -520,7 +534,20 @@ class ExecuteGrasp(_ArmSequence):
             )
             if plan.planned:
                 break
-        return self.follow(plan, "approach")
+        arrived = self.follow(plan, "approach")
+        approach_axis = grasp[:3, 2]  # the flange's z axis is the tool's: the grasp's approach
+
+        def deep_enough() -> bool:
+            try:
+                return arrived()
+            except Abort as abort:
+                short = float((grasp[:3, 3] - self.hand_flange()[:3, 3]) @ approach_axis)
+                if abort.code != self.code("ARM_TIMEOUT") or short > config.grip.blocked_tolerance:
+                    raise
+                self.robot.arm.cancel()
+                return True
+
+        return deep_enough
 
     def stage_done(self, name: str) -> None:
         log = self.resources.attempts

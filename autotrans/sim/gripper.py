@@ -11,7 +11,8 @@ commanded normal force to within 1 %. The fingers keep that force, so an object 
 them close further, as a real gripper's do. A gear constraint with ratio
 -1 keeps both pads at the same distance from the centre line: PyBullet ignores URDF <mimic>, and
 without the gear the two opposing motors let the fingers wander together (bullet3 #2101).
-Whether an object is held is then a matter of friction and force alone.
+Whether an object is held is then a matter of friction and force alone. An open to a width stops the
+fingers and holds them once the opening reaches it.
 """
 
 from __future__ import annotations
@@ -55,15 +56,18 @@ class SimGripper:
         self._stopped_for = 0.0
         self._window_for = 0.0
         self._window_width = 0.0
+        self._open_to: float | None = None
         self._done = True
         self._force = 0.0
         self._squeezing = False
         self._drive(+1.0, sim.gripper_open_force)
 
-    def open(self) -> None:
-        """Open fully, at the finger speed."""
+    def open(self, width: float | None = None) -> None:
+        """Open fully, or to ``width`` (m), at the finger speed; an opening already as wide stays as it is."""
         self._force = 0.0
         self._drive(+1.0, self._sim.gripper_open_force)
+        if width is not None:
+            self._open_to = min(max(float(width), 0.0), self._config.max_width)
 
     def close(self, force: float) -> None:
         """Close with at most ``force`` newtons per pad, clamped to the gripper's 20-235 N range."""
@@ -94,6 +98,11 @@ class SimGripper:
         if self._done:
             return
         states = p.getJointStates(self._body, self._joints, physicsClientId=self._client)
+        if self._open_to is not None and float(states[0][0] + states[1][0]) >= self._open_to:
+            # Wide enough: hold the fingers where they are.
+            self._drive(0.0, self._sim.gripper_open_force)
+            self._done = True
+            return
         speed = max(abs(states[0][1]), abs(states[1][1]))
         self._since_command += dt
         self._stopped_for = self._stopped_for + dt if speed < self._sim.gripper_stopped_speed else 0.0
@@ -135,5 +144,6 @@ class SimGripper:
         self._stopped_for = 0.0
         self._window_for = 0.0
         self._window_width = self.width()
+        self._open_to = None
         self._done = False
         self._squeezing = False

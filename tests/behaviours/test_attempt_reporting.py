@@ -30,8 +30,8 @@ class ScriptedGripper(FakeGripper):
             self.on_close()
             self.opening = 0.06  # stopped on the object; the fingers meet on nothing
 
-    def open(self) -> None:
-        super().open()
+    def open(self, width: float | None = None) -> None:
+        super().open(width)
         self.on_open()
 
 

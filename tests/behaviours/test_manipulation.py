@@ -54,9 +54,9 @@ class FakeGripper:
     done: bool = True
     commands: list[str] = field(default_factory=list)
 
-    def open(self) -> None:
-        self.commands.append("open")
-        self.opening, self.done = CONFIG.gripper.max_width, False
+    def open(self, width: float | None = None) -> None:
+        self.commands.append("open" if width is None else f"open {width:g}")
+        self.opening, self.done = CONFIG.gripper.max_width if width is None else max(self.opening, width), False
 
     def close(self, force: float) -> None:
         self.commands.append(f"close {force:g}")

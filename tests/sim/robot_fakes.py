@@ -49,8 +49,8 @@ class FakeArm:
 class FakeGripper:
     opening: float = 0.085
 
-    def open(self) -> None:
-        self.opening = 0.085
+    def open(self, width: float | None = None) -> None:
+        self.opening = 0.085 if width is None else max(self.opening, width)
 
     def close(self, force: float) -> None:
         self.opening = 0.0

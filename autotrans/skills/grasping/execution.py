@@ -34,6 +34,7 @@ def depth_room(
     support_height: float,
     gripper: GripperConfig,
     grip: GripConfig,
+    opening: float | None = None,
 ) -> float:
     """How much further (m) the open hand can go along the grasp's approach, at most ``grip.extra_depth``.
 
@@ -43,6 +44,7 @@ def depth_room(
         support_height: the support's height (m) in that frame.
         gripper: the hand geometry (open width, finger width and length, hand height).
         grip: the limits and clearances.
+        opening: the hand's opening on the approach (m); None: fully open.
 
     Returns:
         The extra depth, 0 when there is none.
@@ -50,7 +52,7 @@ def depth_room(
     room = grip.extra_depth
     rotation = np.asarray(grasp.rotation, dtype=float)
     approach, closing, axis = rotation[:, 0], rotation[:, 1], rotation[:, 2]
-    half_open = 0.5 * gripper.max_width
+    half_open = 0.5 * (gripper.max_width if opening is None else opening)
     half_height = 0.5 * gripper.hand_height
     if points is not None and len(points):
         local = (np.asarray(points, dtype=float).reshape(-1, 3) - np.asarray(grasp.position, dtype=float)) @ rotation
