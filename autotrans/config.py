@@ -1885,6 +1885,19 @@ class GripConfig:
         min=0.0,
         max=90.0,
     )
+    basket_max_approach_deg: float = param(
+        40.0,
+        "grasping in the basket: only grasps approaching within this of straight down are tried (deg), ours: "
+        "the walls are 0.195 m high around objects 0.03-0.3 m across",
+        min=0.0,
+        max=90.0,
+    )
+    rim_clearance: float = param(
+        0.03,
+        "grasping in the basket: the pre-grasp lies back far enough for the open fingertips to be this far "
+        "over the rim (m), ours",
+        min=0.0,
+    )
     basket_wall_margin: float = param(
         0.025,
         "grasping in the basket: points within this of the basket walls' inner faces (m, horizontally) are "

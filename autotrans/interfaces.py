@@ -280,7 +280,7 @@ class Gripper(Protocol):
     """A force-limited parallel gripper with a width reading."""
 
     def open(self, width: float | None = None) -> None:
-        """Open fully, or to ``width`` metres between the pads (from a narrower opening; a wider one stays)."""
+        """Open fully, or move the pads to ``width`` metres apart (closing in from a wider opening, without force)."""
         ...
 
     def close(self, force: float) -> None:

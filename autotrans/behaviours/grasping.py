@@ -16,6 +16,7 @@ SelectGrasp (``SelectGraspError``): 0 NONE; 301 INVALID_INPUT (no grasps or clou
 from __future__ import annotations
 
 import enum
+import math
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -59,6 +60,44 @@ def support_region(config: Config, support: str) -> tuple[np.ndarray, np.ndarray
     return centre - half, centre + half
 
 
+def pregrasp_distances(config: Config, grasps: Sequence[Grasp], support: str) -> np.ndarray | None:
+    """Each grasp's pre-grasp distance (m); None on the floor, where ``feasibility.pregrasp_distance`` serves all.
+
+    In the basket at least enough to put the open fingertips ``grip.rim_clearance`` over its rim.
+    """
+    if support != "basket":
+        return None
+    rim = config.robot.base_size[2] + config.robot.basket_size[2] + config.grip.rim_clearance
+    distances = []
+    for grasp in grasps:
+        tips = float(grasp.position[2] + config.gripper.hand_depth * grasp.approach[2])
+        rise = max(-float(grasp.approach[2]), 1e-3)  # backing off against a downward approach rises
+        distances.append(max(config.feasibility.pregrasp_distance, (rim - tips) / rise))
+    return np.array(distances)
+
+
+def approach_limit(config: Config, support: str) -> tuple[np.ndarray, float] | None:
+    """The detector's approach limit on the support: none on the floor.
+
+    In the basket: straight down, within ``grip.basket_max_approach_deg``.
+    """
+    if support != "basket":
+        return None
+    return np.array([0.0, 0.0, -1.0]), math.radians(config.grip.basket_max_approach_deg)
+
+
+def from_above(config: Config, grasps: Sequence[Grasp], support: str) -> list[Grasp]:
+    """The grasps that may be tried on the support: all on the floor, those from above in the basket.
+
+    From above: approaching within ``grip.basket_max_approach_deg`` of straight down (a hand reaching in
+    sideways meets the walls).
+    """
+    if support != "basket":
+        return list(grasps)
+    least_descent = math.cos(math.radians(config.grip.basket_max_approach_deg))
+    return [g for g in grasps if -float(g.approach[2]) >= least_descent - 1e-9]
+
+
 def support_problems(literals: Mapping[str, Any]) -> list[str]:
     """What the loader refuses in a literal ``support`` port: anything but floor or basket."""
     support = literals.get("support")
@@ -82,8 +121,8 @@ class DetectGrasps(ReportsErrors, Action):
 
     The support (the floor, or the basket's bottom) is removed by a plane fit and the detector runs on
     the object clusters above it only (:mod:`autotrans.skills.perception.segmentation`); in the basket
-    only what lies inside its walls counts (:func:`support_region`). The clusters go to ``objects``,
-    for SelectGrasp. FAILURE is what
+    only what lies inside its walls counts (:func:`support_region`) and only grasps from above are sought
+    (:func:`approach_limit`). The clusters go to ``objects``, for SelectGrasp. FAILURE is what
     ends the collect loops of the task trees: no object is left on the support (error code NO_OBJECTS,
     204) or nothing on it is graspable (NO_GRASP, 203).
     """
@@ -138,7 +177,7 @@ class DetectGrasps(ReportsErrors, Action):
             self.feedback_message += f" ({segmenting:.2f} s)"
             return status
         rng = self.resources.random("grasp_detection")
-        result = detect_grasps(objects, config.grasping, config.gripper, rng)
+        result = detect_grasps(objects, config.grasping, config.gripper, rng, approach_limit(config, support))
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"
         if not result.grasps:
@@ -171,7 +210,9 @@ class SelectGraspError(enum.IntEnum):
 class SelectGrasp(ReportsErrors, Action):
     """Keep the grasps the arm reaches without collision and choose by the paper's rank R = w*h*v among the good ones.
 
-    Good grasps (:mod:`autotrans.skills.grasping.selection`): jaw support seen on both jaws; on long
+    In the basket only grasps approaching from above are tried (``grip.basket_max_approach_deg``), and
+    each pre-grasp lies far enough back for the fingertips to clear the rim. Good grasps
+    (:mod:`autotrans.skills.grasping.selection`): jaw support seen on both jaws; on long
     objects near the object's centroid and closing at or below its widest section, when any grasp is
     (the objects are DetectGrasps' clusters on ``objects``, or, unbound, the clusters of ``cloud`` above
     the support); a closing axis near horizontal, when any is; a detection score near the best.
@@ -236,14 +277,16 @@ class SelectGrasp(ReportsErrors, Action):
             reference = np.asarray(self.resources.robot.arm.joint_state().positions, dtype=float)
         selection = config.selection
         height = support_height(config, support)
+        tried = from_above(config, grasps, support)
         reachable = feasible_grasps(
-            grasps,
+            tried,
             self._scene,
             height,
             RankConstants.from_config(config),
             reference,
             pair_wrap=selection.pair_wrap,
             max_joint_step=selection.max_joint_step,
+            pregrasp_distances=pregrasp_distances(config, tried, support),
         )
         shapes = self._object_shapes(cloud, support) if reachable else []
         chosen = select_grasps(
@@ -251,8 +294,10 @@ class SelectGrasp(ReportsErrors, Action):
         ).ordered
         elapsed = time.perf_counter() - started
         if not reachable:
+            above = "" if len(tried) == len(grasps) else f" ({len(tried)} approach from above)"
             status = self.fail(
-                SelectGraspError.NONE_REACHABLE, f"none of {len(grasps)} grasps is reachable without collision"
+                SelectGraspError.NONE_REACHABLE,
+                f"none of {len(grasps)} grasps{above} is reachable without collision",
             )
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status

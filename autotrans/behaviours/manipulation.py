@@ -45,7 +45,7 @@ from typing import Any, ClassVar
 import numpy as np
 from py_trees.common import Status
 
-from autotrans.behaviours.grasping import SUPPORTS, support_height
+from autotrans.behaviours.grasping import SUPPORTS, pregrasp_distances, support_height
 from autotrans.behaviours.long_running import Abort, LongRunningAction, long_running_ports
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.interfaces import Grasp, PointCloud, Robot
@@ -475,9 +475,9 @@ class ExecuteGrasp(_ArmSequence):
         if grasp.frame != "base":
             raise Abort(ExecuteGraspError.INVALID_INPUT, f"the grasp is in frame {grasp.frame!r}, not base")
         scene, bare = self.scenes(self.get_input("cloud"))
-        flanges, pregrasps = grasp_flange_poses([grasp], scene)
         config = self.resources.config
         source = self.get_input("source")
+        flanges, pregrasps = grasp_flange_poses([grasp], scene, pregrasp_distances(config, [grasp], source))
         cloud = self.get_input("cloud")
         # In the basket the hand opens only as wide as SelectGrasp checked it (the grasp's width and
         # feasibility.width_margin): fully open, a finger of a tilted hand meets the deck or a wall.

@@ -11,8 +11,8 @@ commanded normal force to within 1 %. The fingers keep that force, so an object 
 them close further, as a real gripper's do. A gear constraint with ratio
 -1 keeps both pads at the same distance from the centre line: PyBullet ignores URDF <mimic>, and
 without the gear the two opposing motors let the fingers wander together (bullet3 #2101).
-Whether an object is held is then a matter of friction and force alone. An open to a width stops the
-fingers and holds them once the opening reaches it.
+Whether an object is held is then a matter of friction and force alone. An open to a width moves the
+fingers (out or in) and holds them once the opening reaches it.
 """
 
 from __future__ import annotations
@@ -57,17 +57,22 @@ class SimGripper:
         self._window_for = 0.0
         self._window_width = 0.0
         self._open_to: float | None = None
+        self._open_direction = 1.0
         self._done = True
         self._force = 0.0
         self._squeezing = False
         self._drive(+1.0, sim.gripper_open_force)
 
     def open(self, width: float | None = None) -> None:
-        """Open fully, or to ``width`` (m), at the finger speed; an opening already as wide stays as it is."""
+        """Open fully, or move the fingers to ``width`` (m) apart, at the finger speed."""
         self._force = 0.0
-        self._drive(+1.0, self._sim.gripper_open_force)
-        if width is not None:
-            self._open_to = min(max(float(width), 0.0), self._config.max_width)
+        if width is None:
+            self._drive(+1.0, self._sim.gripper_open_force)
+            return
+        target = min(max(float(width), 0.0), self._config.max_width)
+        direction = +1.0 if self.width() < target else -1.0
+        self._drive(direction, self._sim.gripper_open_force)
+        self._open_to, self._open_direction = target, direction
 
     def close(self, force: float) -> None:
         """Close with at most ``force`` newtons per pad, clamped to the gripper's 20-235 N range."""
@@ -98,7 +103,7 @@ class SimGripper:
         if self._done:
             return
         states = p.getJointStates(self._body, self._joints, physicsClientId=self._client)
-        if self._open_to is not None and float(states[0][0] + states[1][0]) >= self._open_to:
+        if self._open_to is not None and self._open_direction * (states[0][0] + states[1][0] - self._open_to) >= 0.0:
             # Wide enough: hold the fingers where they are.
             self._drive(0.0, self._sim.gripper_open_force)
             self._done = True

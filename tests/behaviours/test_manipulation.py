@@ -56,7 +56,7 @@ class FakeGripper:
 
     def open(self, width: float | None = None) -> None:
         self.commands.append("open" if width is None else f"open {width:g}")
-        self.opening, self.done = CONFIG.gripper.max_width if width is None else max(self.opening, width), False
+        self.opening, self.done = CONFIG.gripper.max_width if width is None else width, False
 
     def close(self, force: float) -> None:
         self.commands.append(f"close {force:g}")

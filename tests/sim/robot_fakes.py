@@ -50,7 +50,7 @@ class FakeGripper:
     opening: float = 0.085
 
     def open(self, width: float | None = None) -> None:
-        self.opening = 0.085 if width is None else max(self.opening, width)
+        self.opening = 0.085 if width is None else width
 
     def close(self, force: float) -> None:
         self.opening = 0.0

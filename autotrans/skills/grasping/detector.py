@@ -85,7 +85,11 @@ def check_config(config: GraspingConfig, gripper: GripperConfig) -> None:
 
 
 def detect_grasps(
-    cloud: PointCloud, config: GraspingConfig, gripper: GripperConfig, rng: np.random.Generator
+    cloud: PointCloud,
+    config: GraspingConfig,
+    gripper: GripperConfig,
+    rng: np.random.Generator,
+    approach_limit: tuple[np.ndarray, float] | None = None,
 ) -> DetectionResult:
     """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
 
@@ -94,6 +98,9 @@ def detect_grasps(
         config: grasping parameters.
         gripper: the hand geometry.
         rng: draws the seed points; the same generator state gives the same grasps.
+        approach_limit: a direction (3,) and an angle (rad): only candidates approaching within that angle
+            of it are scored and returned (GPD's approach-direction filter, before the best K are kept),
+            e.g. straight down into a basket. None: every direction.
 
     Returns:
         The ranked grasps and the diagnostics.
@@ -129,6 +136,10 @@ def detect_grasps(
     lap("frames")
     found, search = cand.hand_search(processed, tree, seeds, frames, config, gripper)
     in_range = (found.widths >= config.min_width) & (found.widths <= gripper.max_width)
+    if approach_limit is not None:
+        direction, angle = approach_limit
+        direction = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+        in_range &= found.rotations[:, :, 0] @ direction >= math.cos(angle) - 1e-12
     scored_set = found.select(in_range)
     lap("hand_search")
     closing_normals = normals.at(scored_set.closing_index)

@@ -56,12 +56,15 @@ class FeasibleGrasp:
     branch: int
 
 
-def grasp_flange_poses(grasps: Sequence[Grasp], scene: CollisionScene) -> tuple[np.ndarray, np.ndarray]:
+def grasp_flange_poses(
+    grasps: Sequence[Grasp], scene: CollisionScene, pregrasp_distances: Sequence[float] | np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Flange poses at the grasps and at their pre-grasps.
 
     Args:
         grasps: grasps in the robot base frame.
         scene: gives the palm offset and the pre-grasp distance.
+        pregrasp_distances: (K,) each grasp's own pre-grasp distance (m); None: the scene's for all.
 
     Returns:
         ``(grasp_flanges, pregrasp_flanges)``, both (K, 4, 4) in the robot base frame.
@@ -74,7 +77,12 @@ def grasp_flange_poses(grasps: Sequence[Grasp], scene: CollisionScene) -> tuple[
             raise ValueError(f"grasps must be in the robot base frame, not {grasp.frame!r}")
     poses = np.array([grasp.matrix() for grasp in grasps]).reshape(-1, 4, 4)
     flanges = flange_from_grasp(poses, scene.gripper.palm_offset)
-    return flanges, back_off(flanges, scene.feasibility.pregrasp_distance)
+    if pregrasp_distances is None:
+        return flanges, back_off(flanges, scene.feasibility.pregrasp_distance)
+    distances = np.asarray(pregrasp_distances, dtype=float).reshape(-1)
+    pregrasps = flanges.copy()
+    pregrasps[:, :3, 3] -= distances[:, None] * flanges[:, :3, 2]
+    return flanges, pregrasps
 
 
 def pair_configurations(
@@ -111,6 +119,7 @@ def feasible_grasps(
     q_reference: np.ndarray | None = None,
     pair_wrap: bool = True,
     max_joint_step: float = math.pi,
+    pregrasp_distances: Sequence[float] | np.ndarray | None = None,
 ) -> list[FeasibleGrasp]:
     """The grasps that have a collision-free IK solution at grasp and pre-grasp, ranked best first.
 
@@ -125,6 +134,7 @@ def feasible_grasps(
             grasp alone within the limits (the behaviour before issue 9, for the selection benchmark).
         max_joint_step: branches on which a joint moves more than this between pre-grasp and grasp are
             refused (rad).
+        pregrasp_distances: (K,) each grasp's pre-grasp distance (m); None: ``feasibility.pregrasp_distance``.
 
     Returns:
         One record per feasible grasp, sorted by descending rank (ties keep the input order).
@@ -133,7 +143,7 @@ def feasible_grasps(
         return []
     arm = scene.arm
     reference = np.asarray(arm.home if q_reference is None else q_reference, dtype=float).reshape(6)
-    flanges, pregrasps = grasp_flange_poses(grasps, scene)
+    flanges, pregrasps = grasp_flange_poses(grasps, scene, pregrasp_distances)
     to_arm = np.linalg.inv(base_to_arm(arm))
     q6 = scene.feasibility.wrist_singularity_q6
     q_pre, ok_pre = inverse_many(to_arm @ pregrasps, arm, q6_hint=q6, q_ref=reference)
