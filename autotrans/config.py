@@ -1898,7 +1898,7 @@ class GripConfig:
         "over the rim (m), ours",
         min=0.0,
     )
-    basket_wall_margin: float = param(
+    basket_inside_margin: float = param(
         0.025,
         "grasping in the basket: points within this of the basket walls' inner faces (m, horizontally) are "
         "the walls, not objects, ours: the hand camera's depth noise and the walls' seen rim",

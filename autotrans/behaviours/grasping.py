@@ -49,13 +49,13 @@ def support_height(config: Config, support: str) -> float:
 def support_region(config: Config, support: str) -> tuple[np.ndarray, np.ndarray] | None:
     """Where objects can lie on the support, (2,) lowest and highest x, y in the base frame; None on the floor.
 
-    In the basket: inside its walls, ``grip.basket_wall_margin`` clear of their inner faces (the walls
+    In the basket: inside its walls, ``grip.basket_inside_margin`` clear of their inner faces (the walls
     and their rim are the robot's, not objects).
     """
     if support != "basket":
         return None
     centre = np.asarray(config.robot.basket_xy, dtype=float)
-    half = np.asarray(config.robot.basket_size[:2], dtype=float) / 2.0 - config.grip.basket_wall_margin
+    half = np.asarray(config.robot.basket_size[:2], dtype=float) / 2.0 - config.grip.basket_inside_margin
     half = np.maximum(half, 0.0)
     return centre - half, centre + half
 

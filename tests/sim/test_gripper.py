@@ -65,6 +65,21 @@ def test_close_is_clamped_centred_and_reports_width(config):
         assert left == pytest.approx(right, abs=5e-4)
 
 
+def test_open_to_a_width_moves_the_fingers_in_or_out_and_holds_them_there(config):
+    with World(config, seed=0) as world:
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
+        robot.gripper.open(0.04)  # from fully open: in
+        run_until(world, robot.gripper.is_done, 2.0)
+        assert robot.gripper.is_done() and robot.gripper.width() == pytest.approx(0.04, abs=2e-3)
+        world.step_for(0.5)
+        assert robot.gripper.width() == pytest.approx(0.04, abs=2e-3)  # held
+        robot.gripper.close(100.0)
+        run_until(world, robot.gripper.is_done, 2.0)
+        robot.gripper.open(0.06)  # from closed: out
+        run_until(world, robot.gripper.is_done, 2.0)
+        assert robot.gripper.is_done() and robot.gripper.width() == pytest.approx(0.06, abs=2e-3)
+
+
 @pytest.mark.slow
 def test_gripper_lifts_a_can_and_loses_a_heavy_tool_at_low_force(config):
     with World(config, seed=0) as world:
