@@ -1892,6 +1892,17 @@ class GripConfig:
         min=0.0,
         max=90.0,
     )
+    basket_opening_margin: float = param(
+        0.025,
+        "grasping in the basket: the hand opens to the grasp's width and this (m), and SelectGrasp checks it "
+        "so, ours: fully open, a finger met the deck; opened 1 cm wider than a bag's knot, the fingers closed on film",
+        min=0.0,
+    )
+    basket_support_fallback: bool = param(
+        True,
+        "grasping in the basket: when no reachable grasp has jaw support seen, rank the reachable ones without "
+        "it rather than fail (the hand-eye views from above see few sides: 5 of 8 tool scenes failed so)",
+    )
     rim_clearance: float = param(
         0.03,
         "grasping in the basket: the pre-grasp lies back far enough for the open fingertips to be this far "

@@ -15,6 +15,7 @@ SelectGrasp (``SelectGraspError``): 0 NONE; 301 INVALID_INPUT (no grasps or clou
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 import time
@@ -74,6 +75,25 @@ def pregrasp_distances(config: Config, grasps: Sequence[Grasp], support: str) ->
         rise = max(-float(grasp.approach[2]), 1e-3)  # backing off against a downward approach rises
         distances.append(max(config.feasibility.pregrasp_distance, (rim - tips) / rise))
     return np.array(distances)
+
+
+def grasp_opening(config: Config, grasp: Grasp, support: str) -> float | None:
+    """How wide the hand opens for a grasp (m): fully (None) on the floor.
+
+    In the basket: the grasp's width and ``grip.basket_opening_margin`` (fully open, a finger of a
+    tilted hand meets the deck or a wall).
+    """
+    if support != "basket":
+        return None
+    return min(grasp.width + config.grip.basket_opening_margin, config.gripper.max_width)
+
+
+def checked_config(config: Config, support: str) -> Config:
+    """The configuration SelectGrasp's collision checks use: in the basket, the hand open as :func:`grasp_opening`."""
+    if support != "basket":
+        return config
+    feasibility = dataclasses.replace(config.feasibility, width_margin=config.grip.basket_opening_margin)
+    return dataclasses.replace(config, feasibility=feasibility)
 
 
 def approach_limit(config: Config, support: str) -> tuple[np.ndarray, float] | None:
@@ -210,8 +230,9 @@ class SelectGraspError(enum.IntEnum):
 class SelectGrasp(ReportsErrors, Action):
     """Keep the grasps the arm reaches without collision and choose by the paper's rank R = w*h*v among the good ones.
 
-    In the basket only grasps approaching from above are tried (``grip.basket_max_approach_deg``), and
-    each pre-grasp lies far enough back for the fingertips to clear the rim. Good grasps
+    In the basket only grasps approaching from above are tried (``grip.basket_max_approach_deg``), each
+    pre-grasp lies far enough back for the fingertips to clear the rim, and when no reachable grasp has
+    jaw support seen the reachable ones are ranked without it (``grip.basket_support_fallback``). Good grasps
     (:mod:`autotrans.skills.grasping.selection`): jaw support seen on both jaws; on long
     objects near the object's centroid and closing at or below its widest section, when any grasp is
     (the objects are DetectGrasps' clusters on ``objects``, or, unbound, the clusters of ``cloud`` above
@@ -253,7 +274,7 @@ class SelectGrasp(ReportsErrors, Action):
 
     def setup(self, **kwargs: Any) -> None:
         super().setup(**kwargs)
-        self._scene: CollisionScene | None = None
+        self._scenes: dict[str, CollisionScene] = {}
 
     def initialise(self) -> None:
         self.clear_outcome()
@@ -269,9 +290,10 @@ class SelectGrasp(ReportsErrors, Action):
         if not grasps:
             return self.fail(SelectGraspError.NO_CANDIDATES, "the grasp list is empty")
         started = time.perf_counter()
-        if self._scene is None:
-            self._scene = CollisionScene.from_config(config)
-        self._scene.set_cloud(None if cloud is None else cloud.points)
+        scene = self._scenes.get(support)
+        if scene is None:
+            scene = self._scenes[support] = CollisionScene.from_config(checked_config(config, support))
+        scene.set_cloud(None if cloud is None else cloud.points)
         reference = None
         if self.resources.robot is not None:
             reference = np.asarray(self.resources.robot.arm.joint_state().positions, dtype=float)
@@ -280,7 +302,7 @@ class SelectGrasp(ReportsErrors, Action):
         tried = from_above(config, grasps, support)
         reachable = feasible_grasps(
             tried,
-            self._scene,
+            scene,
             height,
             RankConstants.from_config(config),
             reference,
@@ -292,6 +314,12 @@ class SelectGrasp(ReportsErrors, Action):
         chosen = select_grasps(
             reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
         ).ordered
+        if not chosen and support == "basket" and config.grip.basket_support_fallback:
+            # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
+            unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
+            chosen = select_grasps(
+                reachable, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+            ).ordered
         elapsed = time.perf_counter() - started
         if not reachable:
             above = "" if len(tried) == len(grasps) else f" ({len(tried)} approach from above)"

@@ -6,7 +6,7 @@ stages through the robot's ports: each motion stage plans within the tick it sta
 while the world steps; gripper stages open or close and wait for the fingers to stop. The collision
 scene is built from the configuration (``CollisionScene.from_config``); the gripper opening the
 checks assume is the one the gripper reports when the stage plans (ExecuteGrasp opens fully on the
-floor, and in the basket only as wide as SelectGrasp checked the grasp). A ``stages`` output lists
+floor, and in the basket only as wide as SelectGrasp checked the grasp: ``grasp_opening``). A ``stages`` output lists
 each stage with its planner, planning time (wall s), trajectory duration and simulated start and end,
 and the stage that failed.
 
@@ -45,7 +45,7 @@ from typing import Any, ClassVar
 import numpy as np
 from py_trees.common import Status
 
-from autotrans.behaviours.grasping import SUPPORTS, pregrasp_distances, support_height
+from autotrans.behaviours.grasping import SUPPORTS, grasp_opening, pregrasp_distances, support_height
 from autotrans.behaviours.long_running import Abort, LongRunningAction, long_running_ports
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.interfaces import Grasp, PointCloud, Robot
@@ -479,11 +479,8 @@ class ExecuteGrasp(_ArmSequence):
         source = self.get_input("source")
         flanges, pregrasps = grasp_flange_poses([grasp], scene, pregrasp_distances(config, [grasp], source))
         cloud = self.get_input("cloud")
-        # In the basket the hand opens only as wide as SelectGrasp checked it (the grasp's width and
-        # feasibility.width_margin): fully open, a finger of a tilted hand meets the deck or a wall.
-        opening = None
-        if source == "basket":
-            opening = min(grasp.width + config.feasibility.width_margin, config.gripper.max_width)
+        # In the basket the hand opens only as wide as SelectGrasp checked it.
+        opening = grasp_opening(config, grasp, source)
         room = depth_room(
             grasp,
             None if cloud is None else cloud.points,
