@@ -1948,6 +1948,93 @@ class HandViewConfig:
 
 
 @dataclass(frozen=True)
+class GripConfig:
+    """Making grasps grip (issue 9, session 4): the executed approach's depth, the closing axis, the basket; ours.
+
+    See ``autotrans.skills.grasping.execution`` (depth) and ``autotrans.skills.grasping.selection`` (closing
+    tilt). Friction figures: Bullet multiplies the pads' 1.0 by the object's 0.4-0.6 (``sim.pad_friction``,
+    ``sim/objects.py``), so a squeeze whose line leaves the contact normals by more than atan(0.4) = 22 deg
+    pushes the object out.
+    """
+
+    extra_depth: float = param(
+        0.04,
+        "the approach may end this much deeper than the detector's grasp along its approach (m), ours: the "
+        "2F-85's pads cover only the fingers' last 37.5 mm, GPD's hand base stops 1-2 cm over a can's lid",
+        min=0.0,
+        max=0.2,
+    )
+    palm_clearance: float = param(
+        0.01,
+        "the deeper approach keeps the palm this far short of the nearest cloud point between the open "
+        "fingers (m), ours: a palm 4 mm over a can's lid pressed it over (tests/sim/test_execute_grasp.py)",
+        min=0.0,
+    )
+    finger_clearance: float = param(
+        0.01, "and the fingertips this far short of cloud points in front of them (m), ours", min=0.0
+    )
+    noise_share: float = param(
+        0.2,
+        "the nearest share of those points is set aside as depth noise, ours: the realistic profile puts a "
+        "can's lid up to 1 cm high, GPD's palm stops at the highest point",
+        min=0.0,
+        max=0.9,
+    )
+    support_clearance: float = param(
+        0.012,
+        "and every fingertip corner this far above the support (m), ours: the floor's depth noise and the pads' 6 mm",
+        min=0.0,
+    )
+    blocked_tolerance: float = param(
+        0.005,
+        "an approach stopped by the object still closes the fingers when the hand is within this of the "
+        "detector's grasp depth or deeper (m), ours: a bag's film, half seen, stops the deeper approach",
+        min=0.0,
+    )
+    prefer_level_closing: bool = param(
+        True, "prefer grasps whose closing axis lies within max_closing_tilt of horizontal, when any does"
+    )
+    max_closing_tilt_deg: float = param(
+        20.0,
+        "largest angle between a preferred grasp's closing axis and the horizontal (deg), ours: under "
+        "atan(0.4) = 22 deg, the weakest pad-object friction, since the objects' sides are mostly vertical",
+        min=0.0,
+        max=90.0,
+    )
+    basket_max_approach_deg: float = param(
+        40.0,
+        "grasping in the basket: only grasps approaching within this of straight down are tried (deg), ours: "
+        "the walls are 0.195 m high around objects 0.03-0.3 m across",
+        min=0.0,
+        max=90.0,
+    )
+    basket_opening_margin: float = param(
+        0.025,
+        "grasping in the basket: the hand opens to the grasp's width and this (m), and SelectGrasp checks it "
+        "so, ours: fully open, a finger met the deck; opened 1 cm wider than a bag's knot, the fingers closed on film",
+        min=0.0,
+    )
+    basket_support_fallback: bool = param(
+        True,
+        "grasping in the basket: when no reachable grasp has jaw support seen, rank the reachable ones without "
+        "it rather than fail (the hand-eye views from above see few sides: 5 of 8 tool scenes failed so)",
+    )
+    rim_clearance: float = param(
+        0.03,
+        "grasping in the basket: the pre-grasp lies back far enough for the open fingertips to be this far "
+        "over the rim (m), ours",
+        min=0.0,
+    )
+    basket_inside_margin: float = param(
+        0.025,
+        "grasping in the basket: points within this of the basket walls' inner faces (m, horizontally) are "
+        "the walls, not objects, ours: the hand camera's depth noise and the walls' seen rim",
+        min=0.0,
+        max=0.2,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1991,3 +2078,4 @@ class Config:
     task: TaskRunConfig = section(TaskRunConfig)
     drop_placement: DropPlacementConfig = section(DropPlacementConfig)
     hand_view: HandViewConfig = section(HandViewConfig)
+    grip: GripConfig = section(GripConfig)

@@ -279,8 +279,8 @@ class Arm(Protocol):
 class Gripper(Protocol):
     """A force-limited parallel gripper with a width reading."""
 
-    def open(self) -> None:
-        """Open fully."""
+    def open(self, width: float | None = None) -> None:
+        """Open fully, or move the pads to ``width`` metres apart (closing in from a wider opening, without force)."""
         ...
 
     def close(self, force: float) -> None:

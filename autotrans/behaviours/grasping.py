@@ -15,7 +15,9 @@ SelectGrasp (``SelectGraspError``): 0 NONE; 301 INVALID_INPUT (no grasps or clou
 
 from __future__ import annotations
 
+import dataclasses
 import enum
+import math
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -45,6 +47,77 @@ def support_height(config: Config, support: str) -> float:
     return config.feasibility.floor_height
 
 
+def support_region(config: Config, support: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where objects can lie on the support, (2,) lowest and highest x, y in the base frame; None on the floor.
+
+    In the basket: inside its walls, ``grip.basket_inside_margin`` clear of their inner faces (the walls
+    and their rim are the robot's, not objects).
+    """
+    if support != "basket":
+        return None
+    centre = np.asarray(config.robot.basket_xy, dtype=float)
+    half = np.asarray(config.robot.basket_size[:2], dtype=float) / 2.0 - config.grip.basket_inside_margin
+    half = np.maximum(half, 0.0)
+    return centre - half, centre + half
+
+
+def pregrasp_distances(config: Config, grasps: Sequence[Grasp], support: str) -> np.ndarray | None:
+    """Each grasp's pre-grasp distance (m); None on the floor, where ``feasibility.pregrasp_distance`` serves all.
+
+    In the basket at least enough to put the open fingertips ``grip.rim_clearance`` over its rim.
+    """
+    if support != "basket":
+        return None
+    rim = config.robot.base_size[2] + config.robot.basket_size[2] + config.grip.rim_clearance
+    distances = []
+    for grasp in grasps:
+        tips = float(grasp.position[2] + config.gripper.hand_depth * grasp.approach[2])
+        rise = max(-float(grasp.approach[2]), 1e-3)  # backing off against a downward approach rises
+        distances.append(max(config.feasibility.pregrasp_distance, (rim - tips) / rise))
+    return np.array(distances)
+
+
+def grasp_opening(config: Config, grasp: Grasp, support: str) -> float | None:
+    """How wide the hand opens for a grasp (m): fully (None) on the floor.
+
+    In the basket: the grasp's width and ``grip.basket_opening_margin`` (fully open, a finger of a
+    tilted hand meets the deck or a wall).
+    """
+    if support != "basket":
+        return None
+    return min(grasp.width + config.grip.basket_opening_margin, config.gripper.max_width)
+
+
+def checked_config(config: Config, support: str) -> Config:
+    """The configuration SelectGrasp's collision checks use: in the basket, the hand open as :func:`grasp_opening`."""
+    if support != "basket":
+        return config
+    feasibility = dataclasses.replace(config.feasibility, width_margin=config.grip.basket_opening_margin)
+    return dataclasses.replace(config, feasibility=feasibility)
+
+
+def approach_limit(config: Config, support: str) -> tuple[np.ndarray, float] | None:
+    """The detector's approach limit on the support: none on the floor.
+
+    In the basket: straight down, within ``grip.basket_max_approach_deg``.
+    """
+    if support != "basket":
+        return None
+    return np.array([0.0, 0.0, -1.0]), math.radians(config.grip.basket_max_approach_deg)
+
+
+def from_above(config: Config, grasps: Sequence[Grasp], support: str) -> list[Grasp]:
+    """The grasps that may be tried on the support: all on the floor, those from above in the basket.
+
+    From above: approaching within ``grip.basket_max_approach_deg`` of straight down (a hand reaching in
+    sideways meets the walls).
+    """
+    if support != "basket":
+        return list(grasps)
+    least_descent = math.cos(math.radians(config.grip.basket_max_approach_deg))
+    return [g for g in grasps if -float(g.approach[2]) >= least_descent - 1e-9]
+
+
 def support_problems(literals: Mapping[str, Any]) -> list[str]:
     """What the loader refuses in a literal ``support`` port: anything but floor or basket."""
     support = literals.get("support")
@@ -67,7 +140,9 @@ class DetectGrasps(ReportsErrors, Action):
     """Find grasps on the objects of a cloud: support plane removed, clusters kept, GPD-style candidates, the best K.
 
     The support (the floor, or the basket's bottom) is removed by a plane fit and the detector runs on
-    the object clusters above it only (:mod:`autotrans.skills.perception.segmentation`). FAILURE is what
+    the object clusters above it only (:mod:`autotrans.skills.perception.segmentation`); in the basket
+    only what lies inside its walls counts (:func:`support_region`) and only grasps from above are sought
+    (:func:`approach_limit`). The clusters go to ``objects``, for SelectGrasp. FAILURE is what
     ends the collect loops of the task trees: no object is left on the support (error code NO_OBJECTS,
     204) or nothing on it is graspable (NO_GRASP, 203).
     """
@@ -77,6 +152,9 @@ class DetectGrasps(ReportsErrors, Action):
         input_port("cloud", PointCloud, required=True, description="the registered cloud, robot base frame"),
         input_port("support", str, default="floor", description="what the objects lie on: floor or basket"),
         output_port("grasps", list, required=True, description="the best grasps, best first"),
+        output_port(
+            "objects", list, description="the object clusters grasps were sought on: (N, 3) points each, biggest first"
+        ),
         *error_ports(),
     )
     REQUIRES = ("config", "random")
@@ -102,7 +180,11 @@ class DetectGrasps(ReportsErrors, Action):
             return self.fail(DetectGraspsError.EMPTY_CLOUD, "the cloud holds no point")
         started = time.perf_counter()
         segmentation = segment_objects(
-            cloud, config.segmentation, self.resources.random("segmentation"), support_height(config, support)
+            cloud,
+            config.segmentation,
+            self.resources.random("segmentation"),
+            support_height(config, support),
+            support_region(config, support),
         )
         segmenting = time.perf_counter() - started
         objects = segmentation.objects
@@ -115,7 +197,7 @@ class DetectGrasps(ReportsErrors, Action):
             self.feedback_message += f" ({segmenting:.2f} s)"
             return status
         rng = self.resources.random("grasp_detection")
-        result = detect_grasps(objects, config.grasping, config.gripper, rng)
+        result = detect_grasps(objects, config.grasping, config.gripper, rng, approach_limit(config, support))
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"
         if not result.grasps:
@@ -125,6 +207,7 @@ class DetectGrasps(ReportsErrors, Action):
             self.feedback_message += f" ({seconds:.2f} s)"
             return status
         self.set_output("grasps", result.grasps)
+        self.set_output("objects", [segmentation.cluster(i).points for i in range(segmentation.cluster_count)])
         self._found = f"{len(result.grasps)} grasps from {result.candidates_total} candidates in {where}"
         self.feedback_message = f"{self._found} ({seconds:.2f} s)"
         return self.succeed()
@@ -147,9 +230,13 @@ class SelectGraspError(enum.IntEnum):
 class SelectGrasp(ReportsErrors, Action):
     """Keep the grasps the arm reaches without collision and choose by the paper's rank R = w*h*v among the good ones.
 
-    Good grasps (:mod:`autotrans.skills.grasping.selection`): jaw support seen on both jaws; on long
+    In the basket only grasps approaching from above are tried (``grip.basket_max_approach_deg``), each
+    pre-grasp lies far enough back for the fingertips to clear the rim, and when no reachable grasp has
+    jaw support seen the reachable ones are ranked without it (``grip.basket_support_fallback``). Good grasps
+    (:mod:`autotrans.skills.grasping.selection`): jaw support seen on both jaws; on long
     objects near the object's centroid and closing at or below its widest section, when any grasp is
-    (the objects are the clusters of ``cloud`` above the support); a detection score near the best.
+    (the objects are DetectGrasps' clusters on ``objects``, or, unbound, the clusters of ``cloud`` above
+    the support); a closing axis near horizontal, when any is; a detection score near the best.
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
     trajectory", error code NONE_REACHABLE, 304) or none reachable has jaw support (NO_SUPPORTED,
     305); the message says how many grasps were tried. With a robot, the arm's current joint
@@ -161,6 +248,11 @@ class SelectGrasp(ReportsErrors, Action):
         input_port("grasps", list, required=True, description="candidate grasps, robot base frame"),
         input_port("support", str, default="floor", description="what the objects lie on: floor or basket"),
         input_port("cloud", PointCloud, description="the registered cloud to avoid (robot base frame)"),
+        input_port(
+            "objects",
+            list,
+            description="DetectGrasps' object clusters ((N, 3) points each); unbound: the cloud is segmented again",
+        ),
         output_port(
             "grasp",
             FeasibleGrasp,
@@ -182,7 +274,7 @@ class SelectGrasp(ReportsErrors, Action):
 
     def setup(self, **kwargs: Any) -> None:
         super().setup(**kwargs)
-        self._scene: CollisionScene | None = None
+        self._scenes: dict[str, CollisionScene] = {}
 
     def initialise(self) -> None:
         self.clear_outcome()
@@ -198,29 +290,42 @@ class SelectGrasp(ReportsErrors, Action):
         if not grasps:
             return self.fail(SelectGraspError.NO_CANDIDATES, "the grasp list is empty")
         started = time.perf_counter()
-        if self._scene is None:
-            self._scene = CollisionScene.from_config(config)
-        self._scene.set_cloud(None if cloud is None else cloud.points)
+        scene = self._scenes.get(support)
+        if scene is None:
+            scene = self._scenes[support] = CollisionScene.from_config(checked_config(config, support))
+        scene.set_cloud(None if cloud is None else cloud.points)
         reference = None
         if self.resources.robot is not None:
             reference = np.asarray(self.resources.robot.arm.joint_state().positions, dtype=float)
         selection = config.selection
         height = support_height(config, support)
+        tried = from_above(config, grasps, support)
         reachable = feasible_grasps(
-            grasps,
-            self._scene,
+            tried,
+            scene,
             height,
             RankConstants.from_config(config),
             reference,
             pair_wrap=selection.pair_wrap,
             max_joint_step=selection.max_joint_step,
+            pregrasp_distances=pregrasp_distances(config, tried, support),
         )
-        shapes = self._object_shapes(cloud, height) if reachable else []
-        chosen = select_grasps(reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold).ordered
+        shapes = self._object_shapes(cloud, support) if reachable else []
+        chosen = select_grasps(
+            reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
+        ).ordered
+        if not chosen and support == "basket" and config.grip.basket_support_fallback:
+            # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
+            unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
+            chosen = select_grasps(
+                reachable, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+            ).ordered
         elapsed = time.perf_counter() - started
         if not reachable:
+            above = "" if len(tried) == len(grasps) else f" ({len(tried)} approach from above)"
             status = self.fail(
-                SelectGraspError.NONE_REACHABLE, f"none of {len(grasps)} grasps is reachable without collision"
+                SelectGraspError.NONE_REACHABLE,
+                f"none of {len(grasps)} grasps{above} is reachable without collision",
             )
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status
@@ -241,16 +346,24 @@ class SelectGrasp(ReportsErrors, Action):
         )
         return self.succeed()
 
-    def _object_shapes(self, cloud: PointCloud | None, height: float) -> list[ObjectShape]:
-        """The object clusters of ``cloud`` above the support, when a shape preference is on."""
+    def _object_shapes(self, cloud: PointCloud | None, support: str) -> list[ObjectShape]:
+        """The objects' shapes, when a shape preference is on: DetectGrasps' clusters, else the cloud's segmented."""
         config = self.resources.config
-        if cloud is None or len(cloud) == 0 or not (config.selection.prefer_centroid or config.selection.prefer_widest):
+        if not (config.selection.prefer_centroid or config.selection.prefer_widest):
             return []
-        segmentation = segment_objects(cloud, config.segmentation, self.resources.random("segmentation"), height)
-        return [
-            object_shape(segmentation.cluster(index).points, config.selection)
-            for index in range(segmentation.cluster_count)
-        ]
+        clusters: Sequence[np.ndarray] | None = self.get_input("objects")
+        if clusters is None:
+            if cloud is None or len(cloud) == 0:
+                return []
+            segmentation = segment_objects(
+                cloud,
+                config.segmentation,
+                self.resources.random("segmentation"),
+                support_height(config, support),
+                support_region(config, support),
+            )
+            clusters = [segmentation.cluster(index).points for index in range(segmentation.cluster_count)]
+        return [object_shape(np.asarray(points, dtype=float), config.selection) for points in clusters if len(points)]
 
     def summary(self) -> str:
         return self._chosen if self.error_code == SelectGraspError.NONE else ""

@@ -5,9 +5,10 @@ stages through the robot's ports: each motion stage plans within the tick it sta
 (:mod:`autotrans.skills.manipulation.motion`, wall time recorded) and then follows the trajectory
 while the world steps; gripper stages open or close and wait for the fingers to stop. The collision
 scene is built from the configuration (``CollisionScene.from_config``); the gripper opening the
-checks assume is the one the gripper reports when the stage plans (the Gripper port opens fully, it
-cannot open to a given width). A ``stages`` output lists each stage with its planner, planning time
-(wall s), trajectory duration and simulated start and end, and the stage that failed.
+checks assume is the one the gripper reports when the stage plans (ExecuteGrasp opens fully on the
+floor, and in the basket only as wide as SelectGrasp checked the grasp: ``grasp_opening``). A ``stages`` output lists
+each stage with its planner, planning time (wall s), trajectory duration and simulated start and end,
+and the stage that failed.
 
 MoveArm (``MoveArmError``): 0 NONE; 901 INVALID_INPUT; 902 TIMEOUT (``timeout_msec`` ran out); 903
 BAD_GOAL (``goal`` is neither home nor six joint values within the limits); 904 NO_TRAJECTORY (no
@@ -44,10 +45,12 @@ from typing import Any, ClassVar
 import numpy as np
 from py_trees.common import Status
 
+from autotrans.behaviours.grasping import SUPPORTS, grasp_opening, pregrasp_distances, support_height
 from autotrans.behaviours.long_running import Abort, LongRunningAction, long_running_ports
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import MotionConfig
 from autotrans.interfaces import Grasp, PointCloud, Robot
+from autotrans.skills.grasping.execution import deepened, depth_room
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
 from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, AttemptRecord
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -286,13 +289,15 @@ class _ArmSequence(LongRunningAction):
         )
         return self.follow(plan, what)
 
-    def gripper(self, close: bool) -> Waiter:
-        """Open, or close with the grasp force, and wait for the fingers to stop (or to meet: ``picking``)."""
+    def gripper(self, close: bool, width: float | None = None) -> Waiter:
+        """Open (fully, or to ``width``), or close with the grasp force; wait for the fingers to stop (or to meet)."""
         config = self.resources.config
         if close:
             self.robot.gripper.close(config.gripper.grasp_force)
-        else:
+        elif width is None:
             self.robot.gripper.open()
+        else:
+            self.robot.gripper.open(width)
         deadline = self.robot.clock.now() + config.motion.gripper_timeout
 
         picking = config.picking
@@ -438,9 +443,11 @@ class ExecuteGrasp(_ArmSequence):
 
     The pre-grasp is the grasp backed off ``feasibility.pregrasp_distance`` against its approach; the
     motion there avoids the registered ``cloud``. The approach is a straight hand move (checked against
-    the cloud but for the fingers, as grasp feasibility is); the lift rises ``motion.lift_height``
-    straight up, checked without the cloud (the object is in the hand). SUCCESS once lifted: whether
-    the object is held is for the hand-state check to say.
+    the cloud but for the fingers, as grasp feasibility is) that ends deeper than the grasp while the
+    cloud and the support (``source``: floor or basket) leave room, up to ``grip.extra_depth``
+    (:mod:`autotrans.skills.grasping.execution`), or at the grasp when the deeper pose is out of reach;
+    the lift rises ``motion.lift_height`` straight up, checked without the cloud (the object is in the
+    hand). SUCCESS once lifted: whether the object is held is for the hand-state check to say.
 
     It begins a grasp attempt at its start (perception time: the cloud was taken in the same tick or
     before, and computing takes no simulated time) and reports the close and the lift to the run's
@@ -469,8 +476,22 @@ class ExecuteGrasp(_ArmSequence):
         if grasp.frame != "base":
             raise Abort(ExecuteGraspError.INVALID_INPUT, f"the grasp is in frame {grasp.frame!r}, not base")
         scene, bare = self.scenes(self.get_input("cloud"))
-        flanges, pregrasps = grasp_flange_poses([grasp], scene)
-        lift = self.resources.config.motion.lift_height
+        config = self.resources.config
+        source = self.get_input("source")
+        flanges, pregrasps = grasp_flange_poses([grasp], scene, pregrasp_distances(config, [grasp], source))
+        cloud = self.get_input("cloud")
+        # In the basket the hand opens only as wide as SelectGrasp checked it.
+        opening = grasp_opening(config, grasp, source)
+        room = depth_room(
+            grasp,
+            None if cloud is None else cloud.points,
+            support_height(config, source if source in SUPPORTS else "floor"),
+            config.gripper,
+            config.grip,
+            opening,
+        )
+        deep_flanges, _ = grasp_flange_poses([deepened(grasp, room)], scene)
+        lift = config.motion.lift_height
         log = self.resources.attempts
         log.begin(grasp_point(grasp, self.resources.config.gripper.hand_depth), self.get_input("source"), self.now())
         self._attempt = log.open_attempt
@@ -484,12 +505,47 @@ class ExecuteGrasp(_ArmSequence):
             return self.move_to(goal, scene, "to the pre-grasp")
 
         return [
-            ("open", lambda: self.gripper(close=False)),
+            ("open", lambda: self.gripper(close=False, width=opening)),
             ("pregrasp", to_pregrasp),
-            ("approach", lambda: self.move_hand(flanges[0], scene, "approach")),
+            ("approach", lambda: self.approach(deep_flanges[0], flanges[0], scene)),
             ("close", lambda: self.gripper(close=True)),
             ("lift", lambda: self.move_hand(self.raised(lift), bare, "lift")),
         ]
+
+    def approach(self, deep: np.ndarray, grasp: np.ndarray, scene: CollisionScene) -> Waiter:
+        """Approach to the deepened grasp's flange pose ``deep``, or to the grasp's own when that cannot be reached.
+
+        An approach the object stops (a soft bag the cloud saw only in part, with holes in its film)
+        still ends well once the hand is as deep as the detector's grasp: the arm holds there and the
+        fingers close; stopped short of that, it fails as any motion does.
+        """
+        config = self.resources.config
+        for flange in (deep, grasp):
+            plan = plan_linear(
+                scene,
+                self.joints(),
+                [flange],
+                self.robot.gripper.width(),
+                config.motion,
+                config.arm,
+                config.feasibility.wrist_singularity_q6,
+            )
+            if plan.planned:
+                break
+        arrived = self.follow(plan, "approach")
+        approach_axis = grasp[:3, 2]  # the flange's z axis is the tool's: the grasp's approach
+
+        def deep_enough() -> bool:
+            try:
+                return arrived()
+            except Abort as abort:
+                short = float((grasp[:3, 3] - self.hand_flange()[:3, 3]) @ approach_axis)
+                if abort.code != self.code("ARM_TIMEOUT") or short > config.grip.blocked_tolerance:
+                    raise
+                self.robot.arm.cancel()
+                return True
+
+        return deep_enough
 
     def stage_done(self, name: str) -> None:
         log = self.resources.attempts

@@ -1,7 +1,9 @@
 """The 2F-85-like parallel gripper on PyBullet; implements ``autotrans.interfaces.Gripper``.
 
 Each pad rides a prismatic joint whose velocity motor moves it at half the closing speed,
-force-limited at the commanded grip force. Once the fingers stop (on an object or at the limit)
+force-limited at the commanded grip force. Once the fingers stop (on an object or at the limit: each
+finger slower than ``sim.gripper_stopped_speed`` for ``sim.gripper_stopped_time``, or the opening
+changing no faster than that over the same time, since fingers pressed on a tilted can jitter)
 the motor is released and the commanded force is applied as a joint force every step: measured
 here, a velocity motor blocked by contact squeezes with only about 30 N whatever its limit (the
 solver does not converge to the limit at a slow target speed), while a joint force gives the
@@ -9,7 +11,8 @@ commanded normal force to within 1 %. The fingers keep that force, so an object 
 them close further, as a real gripper's do. A gear constraint with ratio
 -1 keeps both pads at the same distance from the centre line: PyBullet ignores URDF <mimic>, and
 without the gear the two opposing motors let the fingers wander together (bullet3 #2101).
-Whether an object is held is then a matter of friction and force alone.
+Whether an object is held is then a matter of friction and force alone. An open to a width moves the
+fingers (out or in) and holds them once the opening reaches it.
 """
 
 from __future__ import annotations
@@ -51,15 +54,25 @@ class SimGripper:
         )
         self._since_command = 0.0
         self._stopped_for = 0.0
+        self._window_for = 0.0
+        self._window_width = 0.0
+        self._open_to: float | None = None
+        self._open_direction = 1.0
         self._done = True
         self._force = 0.0
         self._squeezing = False
         self._drive(+1.0, sim.gripper_open_force)
 
-    def open(self) -> None:
-        """Open fully, at the finger speed."""
+    def open(self, width: float | None = None) -> None:
+        """Open fully, or move the fingers to ``width`` (m) apart, at the finger speed."""
         self._force = 0.0
-        self._drive(+1.0, self._sim.gripper_open_force)
+        if width is None:
+            self._drive(+1.0, self._sim.gripper_open_force)
+            return
+        target = min(max(float(width), 0.0), self._config.max_width)
+        direction = +1.0 if self.width() < target else -1.0
+        self._drive(direction, self._sim.gripper_open_force)
+        self._open_to, self._open_direction = target, direction
 
     def close(self, force: float) -> None:
         """Close with at most ``force`` newtons per pad, clamped to the gripper's 20-235 N range."""
@@ -90,12 +103,25 @@ class SimGripper:
         if self._done:
             return
         states = p.getJointStates(self._body, self._joints, physicsClientId=self._client)
+        if self._open_to is not None and self._open_direction * (states[0][0] + states[1][0] - self._open_to) >= 0.0:
+            # Wide enough: hold the fingers where they are.
+            self._drive(0.0, self._sim.gripper_open_force)
+            self._done = True
+            return
         speed = max(abs(states[0][1]), abs(states[1][1]))
         self._since_command += dt
         self._stopped_for = self._stopped_for + dt if speed < self._sim.gripper_stopped_speed else 0.0
+        # Fingers pressed on an object jitter (a few mm/s each way) without closing any further: the
+        # opening's mean speed over the stopped time says they have stopped as well.
+        width = float(states[0][0] + states[1][0])
+        self._window_for += dt
+        settled = False
+        if self._window_for >= self._sim.gripper_stopped_time - 1e-9:
+            settled = abs(width - self._window_width) <= self._sim.gripper_stopped_speed * self._window_for
+            self._window_width, self._window_for = width, 0.0
         # A few steps in, the motors have had the chance to start moving; a finger still then has stopped.
         started = self._since_command > self._sim.gripper_start_steps * dt
-        if started and self._stopped_for >= self._sim.gripper_stopped_time:
+        if started and (self._stopped_for >= self._sim.gripper_stopped_time or settled):
             self._done = True
             if self._force > 0.0:
                 # Release the velocity motor; from the next step on the grip force acts as a joint force.
@@ -121,5 +147,8 @@ class SimGripper:
         )
         self._since_command = 0.0
         self._stopped_for = 0.0
+        self._window_for = 0.0
+        self._window_width = self.width()
+        self._open_to = None
         self._done = False
         self._squeezing = False
