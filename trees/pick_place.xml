@@ -12,7 +12,10 @@
       <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" objects="{objects}" grasp="{grasp}"/>
       <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
       <CheckHandState held="{held}"/>
-      <ComputeDropPoint target="{destination}" cloud="{cloud}" grasp="{grasp}" grasped_in="{cloud}" source="{source}"
+      <!-- The drop point over the bin comes from the fixed cameras' view of it (the paper's rule), not from the
+           cloud the grasp was found in (over the basket, the hand-eye camera's). -->
+      <RegisterCloud source="fixed" over="floor" cloud="{view}"/>
+      <ComputeDropPoint target="{destination}" cloud="{view}" grasp="{grasp}" grasped_in="{cloud}" source="{source}"
                         pose="{drop_pose}"/>
       <DropAt pose="{drop_pose}" cloud="{cloud}" container="{destination}" attempt="{attempt}"/>
     </Sequence>
