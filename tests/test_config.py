@@ -27,6 +27,8 @@ READ_ELSEWHERE = {
 SHARED_NAMES = {
     # quality.top_k is how many ranks AP averages over, grasping.top_k how many grasps the detector returns.
     "top_k",
+    # costmap_2d's obstacle layer has its obstacle_range in each costmap: the local window's and the planning one's.
+    "obstacle_range",
     # Each disturbance profile holds a value of every disturbance; one profile is active at a time.
     *(f.name for f in dataclasses.fields(config.DisturbanceProfileConfig)),
 }

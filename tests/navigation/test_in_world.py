@@ -6,6 +6,7 @@ Navigate summary that the three-goal trial exposed.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
@@ -138,11 +139,14 @@ def footprint_clearance(pose: Pose2D, box_centre: tuple[float, float], box_half:
     return 0.0 if inside_box else float(np.hypot(outside[:, 0], outside[:, 1]).min())
 
 
-def run_past_box(tmp_path: Path, height: float, budget: float = 90.0) -> tuple[Any, list[float]]:
+def run_past_box(
+    tmp_path: Path, height: float, budget: float = 90.0, config: Config | None = None
+) -> tuple[Any, list[float]]:
     """Navigate from the start (6, 8) to (20, 8) with a box across the main street at x = 16, 10 m ahead.
 
-    At the start the box is beyond the range the local costmap marks obstacles within, so the first plan
-    runs through it. Returns the trial and the true footprint's clearance to the box every period.
+    At the start the box is beyond the range the local costmap marks obstacles within; the planning costmap
+    sees it then only if its obstacle layer reaches 10 m (``global_costmap.obstacle_range``). Returns the
+    trial and the true footprint's clearance to the box every period.
     """
     centre, size = (16.0, 8.0), (0.6, 3.0, height)
     world = world_with_box(tmp_path, "barrier", centre, size)
@@ -152,14 +156,27 @@ def run_past_box(tmp_path: Path, height: float, budget: float = 90.0) -> tuple[A
         clearances.append(footprint_clearance(runner.resources.robot.base_pose(), centre, (size[0] / 2, size[1] / 2)))
 
     spec = TrialSpec(
-        str(NAVIGATE), world=str(world), blackboard=(("goal", "20;8;0"),), time_budget_s=budget, out=tmp_path / "run"
+        str(NAVIGATE),
+        config=config or Config(),
+        world=str(world),
+        blackboard=(("goal", "20;8;0"),),
+        time_budget_s=budget,
+        out=tmp_path / "run",
     )
     return run_trial(spec, on_tick=record), clearances
 
 
+def local_obstacles_only() -> Config:
+    """The planning costmap's obstacle layer no farther than the local costmap's (a box 10 m ahead unseen)."""
+    config = Config()
+    reach = config.local_costmap.obstacle_range
+    return dataclasses.replace(config, global_costmap=dataclasses.replace(config.global_costmap, obstacle_range=reach))
+
+
 @pytest.mark.slow
 def test_an_unmapped_box_across_the_street_is_seen_and_driven_around(tmp_path):
-    result, clearances = run_past_box(tmp_path, 1.0)  # taller than the lidar's mount: the lidar sees it
+    # Taller than the lidar's mount: the lidar sees it, but the first plan is made before it is in range.
+    result, clearances = run_past_box(tmp_path, 1.0, config=local_obstacles_only())
     board = result.blackboard
     reasons = reason_runs(board["plan_reasons"])
     assert reasons[:2] == ["initial", "blocked path"], reasons  # the local costmap saw it across the path
@@ -171,6 +188,15 @@ def test_an_unmapped_box_across_the_street_is_seen_and_driven_around(tmp_path):
     assert min(clearances) > 0.0
     final = parse_pose(result.world["robot_pose"])
     assert final.distance_to(Pose2D(20.0, 8.0, 0.0)) <= Config().local_planner.xy_goal_tolerance + LOCALISATION_XY
+
+
+@pytest.mark.slow
+def test_an_unmapped_box_the_lidar_sees_from_the_start_is_planned_around_at_once(tmp_path):
+    result, clearances = run_past_box(tmp_path, 1.0)  # the default obstacle layer reaches 20 m
+    assert result.succeeded, result.run.reason
+    assert result.blackboard["plans"] == 1, result.blackboard["plan_reasons"]
+    assert result.world is not None and result.world["robot_collisions"] == 0
+    assert min(clearances) > 0.0
 
 
 @pytest.mark.slow

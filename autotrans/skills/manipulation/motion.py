@@ -45,6 +45,9 @@ from autotrans.skills.manipulation.kinematics import base_to_arm, forward, inver
 
 #: Where a timed spline may leave the checked polyline (rad) before its samples are checked again.
 _SPLINE_DEVIATION = 1e-6
+# Waypoints nearer than this (rad, every joint) are one: TOPP-RA cannot time a segment of 1e-10 rad (a goal
+# reached to rounding error), and 1e-6 rad lies far below any joint's resolution.
+_SAME_POINT = 1e-6
 # OMPL logs an error when its seed is set after its first random numbers; setting it before each plan
 # still makes each plan repeatable in one process (the seeds of the generators made next follow from
 # it), so that message is silenced around it.
@@ -439,7 +442,7 @@ def resample(path: np.ndarray, spacing: float) -> np.ndarray:
     Repeated consecutive points are dropped. The original points are kept.
     """
     path = np.asarray(path, dtype=float).reshape(-1, JOINTS)
-    keep = np.concatenate([[True], np.max(np.abs(np.diff(path, axis=0)), axis=1) > 1e-12])
+    keep = np.concatenate([[True], np.max(np.abs(np.diff(path, axis=0)), axis=1) > _SAME_POINT])
     path = path[keep]
     points = [path[0]]
     for a, b in zip(path[:-1], path[1:], strict=True):
@@ -543,8 +546,10 @@ def _rest_to_rest(
     path: np.ndarray, config: MotionConfig, velocity: np.ndarray, acceleration: np.ndarray
 ) -> JointTrajectory:
     """Each segment of the polyline timed by TOPP-RA on its own, stopping at every waypoint."""
-    keep = np.concatenate([[True], np.max(np.abs(np.diff(path, axis=0)), axis=1) > 1e-12])
+    keep = np.concatenate([[True], np.max(np.abs(np.diff(path, axis=0)), axis=1) > _SAME_POINT])
     path = path[keep]
+    if len(path) == 1:
+        return JointTrajectory(np.array([config.sample_period]), path)
     all_times: list[np.ndarray] = []
     all_positions: list[np.ndarray] = []
     offset = 0.0

@@ -151,6 +151,10 @@ def test_timing_keeps_within_the_speed_and_acceleration_limits():
 def test_a_path_that_does_not_move_gives_one_sample():
     trajectory = time_parametrize(np.array([ARM.home, ARM.home]), MOTION, ARM)
     assert len(trajectory.times) == 1 and np.allclose(trajectory.positions[0], ARM.home)
+    # A goal reached to rounding error (seen in a run: 4e-10 rad, which TOPP-RA cannot time) does not move either.
+    nearly = np.asarray(ARM.home, dtype=float) + np.array([0.0, 3.5e-11, -1.9e-11, 4.1e-10, 4.8e-11, 2.4e-12])
+    trajectory = time_parametrize(np.array([nearly, ARM.home]), MOTION, ARM)
+    assert len(trajectory.times) == 1 and np.allclose(trajectory.positions[0], ARM.home)
 
 
 def test_a_straight_hand_move_keeps_the_hand_on_the_line_and_on_its_branch(scene):
