@@ -640,8 +640,9 @@ def _open_session(spec: TrialSpec, config: Config) -> Any:
         spec.seed,
         spec.world or config.scene.world,
         spec.objects or config.scene.object_set,
-        spec.pick,
-        spec.drop,
+        # The world places the pile and the bin at (x, y); a yaw is the heading the robot works at (work_poses).
+        None if spec.pick is None else spec.pick[:2],
+        None if spec.drop is None else spec.drop[:2],
         gui=spec.gui or config.sim.gui,
         robot_at=spec.start,
     )

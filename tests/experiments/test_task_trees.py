@@ -203,3 +203,13 @@ def test_the_work_poses_face_the_points_from_the_start_or_along_the_given_yaw():
     drop = poses["drop_goal"]
     assert drop.yaw == pytest.approx(math.pi / 2)
     assert (drop.x, drop.y) == (pytest.approx(50.0), pytest.approx(5.5 - back))
+
+
+@pytest.mark.slow
+def test_a_pick_point_with_a_heading_builds_the_world(tmp_path):
+    # The world takes (x, y) for the pile; the heading is the work pose's (a campaign passes all three).
+    spec = TrialSpec("plan_grasp", pick=(34.0, 17.5, 1.2), start="start", time_budget_s=1.0, out=tmp_path / "r")
+    result = run_trial(spec)
+    assert result.world is not None and result.world["pick"] == [34.0, 17.5]
+    saved = json.loads((result.folder / "result.json").read_text())
+    assert saved["trial"]["pick"] == [34.0, 17.5, 1.2]
