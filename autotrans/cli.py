@@ -510,6 +510,46 @@ def cmd_map_build(args: argparse.Namespace, config: Config) -> int:
 # --------------------------------------------------------------------------------------------------
 
 
+def cmd_experiment(args: argparse.Namespace, config: Config) -> int:
+    """Run (or resume) an experiment campaign and write its report."""
+    from autotrans.experiments.campaign import CampaignInterrupted, CampaignSpec, run_campaign, with_profile
+
+    sets = tuple(name.strip() for name in args.sets.split(",")) if args.sets is not None else ()
+    out = Path(args.out) if args.out else Path(config.run.runs_dir) / f"experiment-seed{args.seed}"
+    spec = CampaignSpec(
+        out=out,
+        config=with_profile(config, args.profile),
+        sets=sets,
+        trials=args.trials,
+        seed=args.seed,
+        workers=args.workers,
+        backend=args.backend,
+        address=args.address,
+        progress=not args.no_progress,
+    )
+    try:
+        summary = run_campaign(spec)
+    except CampaignInterrupted as stop:
+        print(f"{stop}; run the same command to resume")  # stderr gets main's one line
+        return EXIT_INTERRUPTED
+    counts = ", ".join(f"{count} {status}" for status, count in sorted(summary.statuses.items()))
+    print(f"campaign {summary.out}: {summary.total} trials ({summary.skipped} already recorded, {summary.ran} run now)")
+    print(f"  {counts}")
+    if summary.report is not None:
+        print(f"report: {summary.report / 'report.md'}")
+    return EXIT_OK
+
+
+def cmd_report(args: argparse.Namespace, config: Config) -> int:
+    """Write a campaign's report (Table I, Table II, failures, plots) and print its tables."""
+    from autotrans.experiments.report import write_report
+
+    folder = write_report(Path(args.folder), Path(args.out) if args.out else None)
+    print((folder / "report.md").read_text(encoding="utf-8"))
+    print(f"report: {folder}")
+    return EXIT_OK
+
+
 def _load(name: str, tree_id: str | None, config: Config) -> Any:
     from autotrans.engine.catalog import resolve
     from autotrans.engine.loader import load
@@ -1037,6 +1077,52 @@ def build_parser() -> argparse.ArgumentParser:
         [common],
     )
     sub.set_defaults(func=cmd_config)
+    sub = _add_command(
+        commands,
+        "experiment",
+        "run the paper's experiment campaign (Tables I and II), resumable",
+        "Run trials of the paper's protocol for each object set: the pile, the bin and the robot's start at "
+        "random free places of the world, bags collected one by one and the other sets all at once (the trees "
+        "per set: experiment.tree_<set>). Trials run in parallel worker processes, or as Ray tasks; each "
+        "finished trial is appended to OUT/results.jsonl at once, and the same command again resumes where "
+        "it stopped. The same seed gives the same results whatever the workers or the backend. At the end "
+        "the report is written into OUT/report (see `autotrans report`).",
+        [
+            "autotrans experiment --trials 5 --workers 2 --out runs/paper",
+            "autotrans experiment --sets garbage,fruits --trials 2 --seed 7 --profile ideal",
+            "autotrans experiment --backend ray --address ray://head:10001 --out runs/cluster",
+        ],
+        [common],
+    )
+    sub.add_argument(
+        "--sets", metavar="SET,...", help="object sets, comma-separated (default: experiment.sets, all four)"
+    )
+    sub.add_argument("--trials", type=_whole, help="trials per set (default: experiment.trials, 5)")
+    sub.add_argument("--seed", type=non_negative_int, default=0, help="the campaign seed (default 0)")
+    sub.add_argument("--workers", type=_whole, help="trials at once (default 1; with Ray: the cluster's CPUs)")
+    sub.add_argument("--backend", choices=("local", "ray"), default="local", help="where trials run (default local)")
+    sub.add_argument("--address", metavar="ADDR", help="with --backend ray: the cluster (default: a local Ray)")
+    sub.add_argument("--out", metavar="DIR", help="the campaign folder (default: <run.runs_dir>/experiment-seed<SEED>)")
+    sub.add_argument(
+        "--profile", choices=("ideal", "realistic"), help="disturbance profile (default: disturbances.profile)"
+    )
+    sub.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    sub.set_defaults(func=cmd_experiment)
+
+    sub = _add_command(
+        commands,
+        "report",
+        "write a campaign's report: Table I, Table II, failures by cause, plots",
+        "Read DIR/results.jsonl and write DIR/report: Table I (P-Nav, P-Grasp, D-Nav, D-Grasp, Task) and "
+        "Table II (time per stage) in the paper's layout with its figures beside ours, as markdown and CSV; "
+        "the failures by cause; and plots of the success per set, the time per stage and the pick and drop "
+        "points on the world.",
+        ["autotrans report runs/paper", "autotrans report runs/paper -o paper_report/"],
+        [common],
+    )
+    sub.add_argument("folder", metavar="DIR", help="a campaign folder (autotrans experiment --out DIR)")
+    sub.add_argument("-o", "--out", metavar="OUT", help="write the report here (default DIR/report)")
+    sub.set_defaults(func=cmd_report)
     return parser
 
 

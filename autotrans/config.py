@@ -1832,6 +1832,53 @@ class RecordingConfig:
 
 
 @dataclass(frozen=True)
+class ExperimentConfig:
+    """An experiment campaign (``autotrans experiment``): which tree runs each object set, how many trials, limits.
+
+    The paper's protocol (REFERENCE.md, "The paper": Table I): bags are collected one by one, the other
+    sets all at once; 5 trials per set (6 for garbage); the pile, the bin and the robot's start at
+    different places of the test area each trial (Fig. 9). The place rules below are ours.
+    """
+
+    sets: tuple[str, ...] = param(
+        ("bags", "garbage", "tools", "fruits"), "object sets of a campaign, in order (the paper's four, Table I)"
+    )
+    trials: int = param(5, "trials per object set (the paper's Table I: 5 per set, 6 for garbage)", min=1)
+    tree_bags: str = param(
+        "CollectOneByOne", "tree that collects the bags (the paper: one by one, a bag fills the basket)"
+    )
+    tree_garbage: str = param("CollectAll", "tree that collects the garbage (the paper: collect all)")
+    tree_tools: str = param("CollectAll", "tree that collects the tools (the paper: collect all)")
+    tree_fruits: str = param("CollectAll", "tree that collects the fruits (the paper: collect all)")
+    trial_wall_budget_s: float = param(
+        1800.0,
+        "wall-clock seconds one trial may take before its process is stopped and the trial recorded as over "
+        "budget, ours: the issue's 5 trials per set in 30 minutes on 2 cores leaves 3 min a trial; 10x that",
+        min=0.1,
+    )
+    place_tries: int = param(
+        2000, "random places drawn per trial before the campaign gives up finding free ones (ours)", min=1
+    )
+    place_margin: float = param(
+        0.5,
+        "extra free space (m) kept around the pile, the bin and the robot's footprint beyond what the world's own "
+        "checks ask, ours: room for the readjust manoeuvre and the localisation error",
+        min=0.0,
+    )
+    min_pick_drop_distance: float = param(
+        8.0, "the pick and drop points lie at least this far apart (m), ours: the paper's Fig. 9 spreads them", min=0.0
+    )
+    max_pick_drop_distance: float = param(
+        40.0, "the pick and drop points lie at most this far apart (m), ours: the paper's test area's size", min=0.0
+    )
+    min_start_distance: float = param(
+        3.0,
+        "the robot starts at least this far (m) from the pile's and the bin's free circles, ours: it drives to both",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -1872,3 +1919,4 @@ class Config:
     picking: PickingConfig = section(PickingConfig)
     selection: SelectionConfig = section(SelectionConfig)
     recording: RecordingConfig = section(RecordingConfig)
+    experiment: ExperimentConfig = section(ExperimentConfig)

@@ -1,0 +1,172 @@
+"""Where a campaign trial puts the pile, the bin and the robot: random free places of the world, checked first.
+
+The paper moved its pick and drop points and the robot's start about the test area from trial to
+trial (REFERENCE.md, "The paper"; its Fig. 9 maps them). A campaign does the same: each trial draws
+its places from its own random stream, and keeps a draw only when
+
+- the world's own clearance checks pass: the pile's circle (``scene.pile_radius``), the bin's
+  circumscribed circle and the base's circumscribed circle at the start each keep clear of every
+  obstacle and of the block's edge (:meth:`~autotrans.sim.worlds.WorldSpec.is_free`, the checks
+  ``open_session`` makes), with ``experiment.place_margin`` to spare;
+- the robot fits where it works: in front of the pick point facing it from the start, and in front of
+  the bin facing it from the start and from the pick point (``robot.camera_target`` ahead, as
+  :func:`~autotrans.sim.session.approach_pose` places it);
+- the prior map (``navigation.map_file``) agrees: the start and those working places lie on known free
+  cells that the base can drive between — one connected piece of the map's free space shrunk by the
+  base's half-width (scipy's distance transform and labelling);
+- the pick and drop points lie ``experiment.min_pick_drop_distance`` to ``max_pick_drop_distance`` apart,
+  and the start keeps ``experiment.min_start_distance`` from the pile and the bin.
+
+So a trial never starts with a place the trial itself would refuse.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+
+from autotrans.config import Config
+from autotrans.errors import InputError
+from autotrans.interfaces import Pose2D
+
+#: Places are rounded to this many decimals (mm, mrad): the JSON record and the trial see the same numbers.
+PLACE_DECIMALS = 3
+
+
+@dataclass(frozen=True)
+class TrialPlaces:
+    """A trial's places in world metres.
+
+    Attributes:
+        pick: the pile's centre (x, y).
+        drop: the bin's centre (x, y).
+        start: the robot's start pose (x, y, yaw).
+    """
+
+    pick: tuple[float, float]
+    drop: tuple[float, float]
+    start: Pose2D
+
+    def as_dict(self) -> dict[str, list[float]]:
+        """JSON-ready: ``{"pick": [x, y], "drop": [x, y], "start": [x, y, yaw]}``."""
+        return {
+            "pick": list(self.pick),
+            "drop": list(self.drop),
+            "start": [self.start.x, self.start.y, self.start.yaw],
+        }
+
+
+def _round(value: float) -> float:
+    return round(float(value), PLACE_DECIMALS)
+
+
+class PlaceSampler:
+    """Draws checked places for trials in one world (the world file and the prior map read once)."""
+
+    def __init__(self, config: Config, world: Any = None, prior_map: Any = None) -> None:
+        """Read the world and the map.
+
+        Args:
+            config: the configuration (``scene.world``, ``navigation.map_file``, ``experiment``, sizes).
+            world: the :class:`~autotrans.sim.worlds.WorldSpec`; None = ``scene.world`` loaded.
+            prior_map: the map's :class:`~autotrans.skills.navigation.grid.OccupancyGrid`; None = read
+                ``navigation.map_file``.
+
+        Raises:
+            InputError: for an unknown world, a missing map, or distance limits that cannot hold together.
+        """
+        from autotrans.experiments.trial import _navigation_map
+        from autotrans.sim.session import base_circumscribed_radius
+        from autotrans.sim.worlds import load_world
+
+        experiment = config.experiment
+        if experiment.min_pick_drop_distance > experiment.max_pick_drop_distance:
+            raise InputError(
+                f"experiment.min_pick_drop_distance = {experiment.min_pick_drop_distance:g} is above "
+                f"experiment.max_pick_drop_distance = {experiment.max_pick_drop_distance:g}; lower the first"
+            )
+        self.config = config
+        self.world = world if world is not None else load_world(config.scene.world)
+        grid = prior_map if prior_map is not None else _navigation_map(config)
+        self.geometry = grid.geometry
+        margin = experiment.place_margin
+        self.base_radius = base_circumscribed_radius(config)
+        self.pile_clearance = config.scene.pile_radius + margin
+        self.bin_clearance = math.hypot(*config.scene.bin_size[:2]) / 2.0 + margin
+        self.start_clearance = self.base_radius + margin
+        # Known free cells far enough from anything occupied or unknown for the base's half-width to pass.
+        free = ~(grid.occupied() | grid.unknown())
+        room = ndimage.distance_transform_edt(free) * grid.geometry.resolution
+        passable = room > config.robot.base_size[1] / 2.0
+        self.components, _ = ndimage.label(passable)
+
+    def _component(self, x: float, y: float) -> int:
+        """The label of the map's passable piece holding (x, y); 0 when off the map or not passable."""
+        rows, cols = self.geometry.world_to_cell(np.array([[x, y]]))
+        if not bool(self.geometry.contains(rows, cols)[0]):
+            return 0
+        return int(self.components[rows[0], cols[0]])
+
+    def _working_place(self, point: tuple[float, float], came_from: tuple[float, float]) -> tuple[float, float]:
+        """Where the base stands to work at ``point``, facing it from ``came_from`` (approach_pose's nominal place)."""
+        ahead = self.config.robot.camera_target[0]
+        yaw = math.atan2(point[1] - came_from[1], point[0] - came_from[0])
+        return point[0] - ahead * math.cos(yaw), point[1] - ahead * math.sin(yaw)
+
+    def check(self, places: TrialPlaces) -> list[str]:
+        """Every rule the places break, one line each (empty when they are good)."""
+        experiment = self.config.experiment
+        world = self.world
+        problems: list[str] = []
+        pick, drop, start = places.pick, places.drop, (places.start.x, places.start.y)
+        if not world.is_free(*pick, radius=self.pile_clearance):
+            problems.append(f"pick {pick}: no room for the pile (radius {self.pile_clearance:g} m)")
+        if not world.is_free(*drop, radius=self.bin_clearance):
+            problems.append(f"drop {drop}: no room for the bin (radius {self.bin_clearance:g} m)")
+        if not world.is_free(*start, radius=self.start_clearance):
+            problems.append(f"start {start}: no room for the base (radius {self.start_clearance:g} m)")
+        apart = math.dist(pick, drop)
+        if not experiment.min_pick_drop_distance <= apart <= experiment.max_pick_drop_distance:
+            problems.append(f"pick and drop {apart:.2f} m apart, outside the experiment's limits")
+        if math.dist(start, pick) < self.pile_clearance + self.base_radius + experiment.min_start_distance:
+            problems.append("start too near the pile")
+        if math.dist(start, drop) < self.bin_clearance + self.base_radius + experiment.min_start_distance:
+            problems.append("start too near the bin")
+        stands = {
+            "start": start,
+            "at the pile": self._working_place(pick, start),
+            "at the bin from the start": self._working_place(drop, start),
+            "at the bin from the pile": self._working_place(drop, pick),
+        }
+        for name, place in stands.items():
+            if name != "start" and not world.is_free(*place, radius=self.base_radius):
+                problems.append(f"the base does not fit {name} {place}")
+        pieces = {name: self._component(*place) for name, place in stands.items()}
+        if 0 in pieces.values():
+            problems.append("a place of the robot is not on the map's passable free space")
+        elif len(set(pieces.values())) > 1:
+            problems.append("the map's free space does not connect the robot's places")
+        return problems
+
+    def draw(self, rng: np.random.Generator) -> TrialPlaces:
+        """Draw places until they pass :meth:`check` (``experiment.place_tries`` at most).
+
+        Raises:
+            InputError: when no draw passes (the world has too little free space for these rules).
+        """
+        x0, y0, x1, y1 = self.world.bounds
+        tries = self.config.experiment.place_tries
+        for _ in range(tries):
+            values = rng.uniform([x0, y0, x0, y0, x0, y0, -math.pi], [x1, y1, x1, y1, x1, y1, math.pi])
+            x_pick, y_pick, x_drop, y_drop, x_start, y_start, yaw = (_round(v) for v in values)
+            places = TrialPlaces((x_pick, y_pick), (x_drop, y_drop), Pose2D(x_start, y_start, yaw))
+            if not self.check(places):
+                return places
+        raise InputError(
+            f"world {self.world.name!r}: no free places for the pile, the bin and the robot in {tries} draws; "
+            "lower experiment.place_margin, experiment.min_pick_drop_distance or experiment.min_start_distance"
+        )
