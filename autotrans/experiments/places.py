@@ -8,9 +8,9 @@ its places from its own random stream, and keeps a draw only when
   circumscribed circle and the base's circumscribed circle at the start each keep clear of every
   obstacle and of the block's edge (:meth:`~autotrans.sim.worlds.WorldSpec.is_free`, the checks
   ``open_session`` makes), with ``experiment.place_margin`` to spare;
-- the robot fits where it works: in front of the pick point facing it from the start, and in front of
-  the bin facing it from the start and from the pick point (``robot.camera_target`` ahead, as
-  :func:`~autotrans.sim.session.approach_pose` places it);
+- the robot fits where it works: in front of the pick point and in front of the bin, facing each from
+  the world's start, ``robot.camera_target`` ahead (where :func:`~autotrans.sim.session.approach_pose`
+  puts the trial's work poses);
 - the prior map (``navigation.map_file``) agrees: the start and those working places lie on known free
   cells that the base can drive between — one connected piece of the map's free space shrunk by the
   base's half-width (scipy's distance transform and labelling);
@@ -136,11 +136,12 @@ class PlaceSampler:
             problems.append("start too near the pile")
         if math.dist(start, drop) < self.bin_clearance + self.base_radius + experiment.min_start_distance:
             problems.append("start too near the bin")
+        # The trial's work poses face each point from the world's start (approach_pose), whatever the robot's.
+        approach = (world.start[0], world.start[1])
         stands = {
             "start": start,
-            "at the pile": self._working_place(pick, start),
-            "at the bin from the start": self._working_place(drop, start),
-            "at the bin from the pile": self._working_place(drop, pick),
+            "at the pile": self._working_place(pick, approach),
+            "at the bin": self._working_place(drop, approach),
         }
         for name, place in stands.items():
             if name != "start" and not world.is_free(*place, radius=self.base_radius):

@@ -410,6 +410,9 @@ def plot_success(records: Sequence[dict[str, Any]], path: Path) -> Path:
         positions = range(len(names))
         axis.bar([p - 0.2 for p in positions], [100 * (v or 0.0) for v in ours], 0.4, label="ours")
         axis.bar([p + 0.2 for p in positions], [100 * (v or 0.0) for v in paper], 0.4, label="paper")
+        for position, value in zip(positions, ours, strict=True):
+            if value is None:  # no attempts at all: say so rather than draw a bar of 0
+                axis.text(position - 0.2, 2.0, "no data", rotation=90, ha="center", va="bottom", fontsize=8)
         axis.set_xticks(list(positions), names)
         axis.set_ylim(0, 105)
         axis.set_ylabel("success (%)")
@@ -438,7 +441,7 @@ def plot_stage_times(records: Sequence[dict[str, Any]], path: Path) -> Path:
         axis.set_xticks(list(positions), [title.split()[0] for _, title in STAGES])
         axis.set_ylabel("simulated time (s)")
         axis.set_title(f"at the {place} point", fontsize=10)
-        axis.legend()
+        axis.legend(loc="upper left")
     figure.tight_layout()
     return _save(plt, figure, path)
 
@@ -475,7 +478,7 @@ def plot_places(records: Sequence[dict[str, Any]], world: Any, path: Path) -> Pa
 
 def _save(plt: Any, figure: Any, path: Path) -> Path:
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110)
+    figure.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
     plt.close(figure)
     write_atomic(path, buffer.getvalue())
     return path
