@@ -544,7 +544,7 @@ def cmd_report(args: argparse.Namespace, config: Config) -> int:
     """Write a campaign's report (Table I, Table II, failures, plots) and print its tables."""
     from autotrans.experiments.report import write_report
 
-    folder = write_report(Path(args.folder), Path(args.out) if args.out else None)
+    folder = write_report(Path(args.folder))
     print((folder / "report.md").read_text(encoding="utf-8"))
     print(f"report: {folder}")
     return EXIT_OK
@@ -1117,11 +1117,10 @@ def build_parser() -> argparse.ArgumentParser:
         "Table II (time per stage) in the paper's layout with its figures beside ours, as markdown and CSV; "
         "the failures by cause; and plots of the success per set, the time per stage and the pick and drop "
         "points on the world.",
-        ["autotrans report runs/paper", "autotrans report runs/paper -o paper_report/"],
+        ["autotrans report runs/paper"],
         [common],
     )
     sub.add_argument("folder", metavar="DIR", help="a campaign folder (autotrans experiment --out DIR)")
-    sub.add_argument("-o", "--out", metavar="OUT", help="write the report here (default DIR/report)")
     sub.set_defaults(func=cmd_report)
     return parser
 

@@ -1850,10 +1850,10 @@ class ExperimentConfig:
     tree_garbage: str = param("CollectAll", "tree that collects the garbage (the paper: collect all)")
     tree_tools: str = param("CollectAll", "tree that collects the tools (the paper: collect all)")
     tree_fruits: str = param("CollectAll", "tree that collects the fruits (the paper: collect all)")
-    trial_wall_budget_s: float = param(
+    trial_budget_s: float = param(
         1800.0,
         "wall-clock seconds one trial may take before its process is stopped and the trial recorded as over "
-        "budget, ours: the issue's 5 trials per set in 30 minutes on 2 cores leaves 3 min a trial; 10x that",
+        "budget, ours: issue 10's target (5 trials of each of 4 sets in 30 minutes) is 90 s a trial; 20x that",
         min=0.1,
     )
     place_tries: int = param(

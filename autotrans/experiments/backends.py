@@ -212,7 +212,7 @@ class LocalBackend:
             return {"status": CRASHED, "reason": reason, "wall_time_s": elapsed, "lost": True}
         if elapsed >= self.wall_budget_s:
             worker.process.kill()
-            reason = f"over the wall-clock budget of {self.wall_budget_s:g} s (experiment.trial_wall_budget_s)"
+            reason = f"over the wall-clock budget of {self.wall_budget_s:g} s (experiment.trial_budget_s)"
             return {"status": OVER_BUDGET, "reason": reason, "wall_time_s": elapsed, "lost": True}
         return None
 
@@ -285,9 +285,7 @@ class RayBackend:
                     if now - start >= self.wall_budget_s:
                         ray.cancel(ref, force=True)
                         del in_flight[ref]
-                        reason = (
-                            f"over the wall-clock budget of {self.wall_budget_s:g} s (experiment.trial_wall_budget_s)"
-                        )
+                        reason = f"over the wall-clock budget of {self.wall_budget_s:g} s (experiment.trial_budget_s)"
                         outcome = {"status": OVER_BUDGET, "reason": reason, "wall_time_s": round(now - start, 3)}
                         on_done(task, {**outcome, **folder_outcome(task.spec.out)})
         finally:

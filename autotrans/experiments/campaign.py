@@ -334,7 +334,7 @@ class ResultsFile:
 
 
 def _backend(spec: CampaignSpec, execute: Execute) -> LocalBackend | RayBackend:
-    budget = spec.config.experiment.trial_wall_budget_s
+    budget = spec.config.experiment.trial_budget_s
     if spec.backend == "ray":
         return RayBackend(spec.address, spec.workers, budget, execute)
     return LocalBackend(spec.workers or 1, budget, execute)

@@ -113,7 +113,7 @@ def test_a_trial_that_dies_raises_or_overruns_is_recorded_and_the_campaign_goes_
     monkeypatch.syspath_prepend(str(Path(__file__).parent))  # spawned workers get the parent's sys.path
     import campaign_fakes
 
-    config = cheap_config("experiment.trial_wall_budget_s=4")
+    config = cheap_config("experiment.trial_budget_s=4")
     spec = CampaignSpec(tmp_path / "c", config, sets=("fruits", "garbage", "tools", "bags"), trials=1, progress=False)
     summary = run_campaign(spec, execute=campaign_fakes.misbehave_by_set)
     by_set = {r["set"]: r for r in read_results(tmp_path / "c" / RESULTS_FILE)}
