@@ -167,8 +167,11 @@ class LocalBackend:
         try:
             pool = [_Worker(context, self.execute) for _ in range(min(self.workers, len(pending)))]
             while pending or any(worker.task is not None for worker in pool):
-                for worker in pool:
+                for index, worker in enumerate(pool):
                     if worker.task is None and pending:
+                        if not worker.process.is_alive():  # died while idle (killed from outside): replace it
+                            worker.stop()
+                            pool[index] = worker = _Worker(context, self.execute)
                         worker.give(pending.popleft())
                 self._wait(pool, context, on_done)
         finally:
