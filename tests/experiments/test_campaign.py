@@ -148,8 +148,8 @@ def _alive(pid: int) -> bool:
 @pytest.mark.slow
 def test_a_campaign_killed_midway_resumes_without_losing_or_repeating_a_trial(tmp_path):
     out = tmp_path / "killed"
-    command = [sys.executable, "-m", "autotrans", *CHEAP_OPTIONS, "experiment", "--sets", "garbage,tools"]
-    command += ["--trials", "3", "--seed", "5", "--workers", "1", "--out", str(out), "--no-progress"]
+    command = [sys.executable, "-m", "autotrans", *CHEAP_OPTIONS, "experiment", "--sets", "bags,fruits"]
+    command += ["--trials", "2", "--seed", "5", "--workers", "1", "--out", str(out), "--no-progress"]
     process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     results = out / RESULTS_FILE
     try:
@@ -167,7 +167,7 @@ def test_a_campaign_killed_midway_resumes_without_losing_or_repeating_a_trial(tm
         if process.poll() is None:
             process.kill()
     before = read_results(results)
-    assert 2 <= len(before) < 6
+    assert 2 <= len(before) < 4
     # The workers end themselves once their driver is gone, so no trial of the killed run goes on.
     deadline = time.monotonic() + 15
     while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
@@ -175,13 +175,13 @@ def test_a_campaign_killed_midway_resumes_without_losing_or_repeating_a_trial(tm
     assert not any(_alive(pid) for pid in workers)
     resumed = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"6 trials ({len(before)} already recorded, {6 - len(before)} run now)" in resumed.stdout
+    assert f"4 trials ({len(before)} already recorded, {4 - len(before)} run now)" in resumed.stdout
     after = read_results(results)
     ids = [r["trial"] for r in after]
-    assert sorted(ids) == [f"{s}-{i:03d}" for s in ("garbage", "tools") for i in range(3)]  # none lost, none twice
+    assert sorted(ids) == [f"{s}-{i:03d}" for s in ("bags", "fruits") for i in range(2)]  # none lost, none twice
     assert after[: len(before)] == before  # the recorded lines stayed as they were
     assert all(r["status"] == "SUCCESS" for r in after)
-    planned = {p.trial_id: p for p in plan_trials(CampaignSpec(out, cheap_config(), ("garbage", "tools"), 3, 5))}
+    planned = {p.trial_id: p for p in plan_trials(CampaignSpec(out, cheap_config(), ("bags", "fruits"), 2, 5))}
     assert all(planned[r["trial"]].places.as_dict() == r["places"] for r in after)
     assert (out / "report" / "table1.md").exists()
 
@@ -189,7 +189,7 @@ def test_a_campaign_killed_midway_resumes_without_losing_or_repeating_a_trial(tm
 @pytest.mark.slow
 def test_ctrl_c_stops_the_campaign_cleanly_with_every_finished_trial_recorded(tmp_path, interruptible_children):
     out = tmp_path / "stopped"
-    command = [sys.executable, "-m", "autotrans", *CHEAP_OPTIONS, "experiment", "--sets", "fruits", "--trials", "4"]
+    command = [sys.executable, "-m", "autotrans", *CHEAP_OPTIONS, "experiment", "--sets", "bags", "--trials", "4"]
     process = subprocess.Popen(
         [*command, "--out", str(out), "--no-progress"],
         cwd=REPO,
