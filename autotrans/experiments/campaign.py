@@ -282,8 +282,10 @@ def plan_trials(spec: CampaignSpec, sampler: PlaceSampler | None = None) -> list
                 config=spec.config,
                 seed=seed,
                 objects=object_set,
-                pick=places.pick,
-                drop=places.drop,
+                # The points without their yaw: run_trial hands a third number on to the scene, which takes
+                # two (ValueError); so the work poses face the points from the world's start for now.
+                pick=places.pick[:2],
+                drop=places.drop[:2],
                 start=places.start,
                 out=spec.out / TRIALS_DIR / name,
             )

@@ -8,9 +8,10 @@ its places from its own random stream, and keeps a draw only when
   circumscribed circle and the base's circumscribed circle at the start each keep clear of every
   obstacle and of the block's edge (:meth:`~autotrans.sim.worlds.WorldSpec.is_free`, the checks
   ``open_session`` makes), with ``experiment.place_margin`` to spare;
-- the robot fits where it works: in front of the pick point and in front of the bin, facing each from
-  the world's start, ``robot.camera_target`` ahead (where :func:`~autotrans.sim.session.approach_pose`
-  puts the trial's work poses);
+- the robot fits where it works: ``robot.camera_target`` before the pick point, facing it as it comes
+  from its start, and before the bin, facing it as it comes from the pick point (the places carry these
+  headings as the points' yaw), and also facing each from the world's start (where the trial puts its
+  work poses ``pick_goal`` and ``drop_goal`` when it is given the points without a yaw);
 - the prior map (``navigation.map_file``) agrees: the start and those working places lie on known free
   cells that the base can drive between — one connected piece of the map's free space shrunk by the
   base's half-width (scipy's distance transform and labelling);
@@ -42,17 +43,17 @@ class TrialPlaces:
     """A trial's places in world metres.
 
     Attributes:
-        pick: the pile's centre (x, y).
-        drop: the bin's centre (x, y).
+        pick: the pile's centre and the heading the robot works facing it along (x, y, yaw): from its start.
+        drop: the bin's centre and the heading the robot works facing it along (x, y, yaw): from the pick point.
         start: the robot's start pose (x, y, yaw).
     """
 
-    pick: tuple[float, float]
-    drop: tuple[float, float]
+    pick: tuple[float, float, float]
+    drop: tuple[float, float, float]
     start: Pose2D
 
     def as_dict(self) -> dict[str, list[float]]:
-        """JSON-ready: ``{"pick": [x, y], "drop": [x, y], "start": [x, y, yaw]}``."""
+        """JSON-ready: ``{"pick": [x, y, yaw], "drop": [x, y, yaw], "start": [x, y, yaw]}``."""
         return {
             "pick": list(self.pick),
             "drop": list(self.drop),
@@ -62,6 +63,11 @@ class TrialPlaces:
 
 def _round(value: float) -> float:
     return round(float(value), PLACE_DECIMALS)
+
+
+def _facing(point: tuple[float, float], came_from: tuple[float, float]) -> tuple[float, float, float]:
+    """``point`` with the heading from ``came_from`` toward it."""
+    return point[0], point[1], math.atan2(point[1] - came_from[1], point[0] - came_from[0])
 
 
 class PlaceSampler:
@@ -111,18 +117,17 @@ class PlaceSampler:
             return 0
         return int(self.components[rows[0], cols[0]])
 
-    def _working_place(self, point: tuple[float, float], came_from: tuple[float, float]) -> tuple[float, float]:
-        """Where the base stands to work at ``point``, facing it from ``came_from`` (approach_pose's nominal place)."""
+    def _working_place(self, point: tuple[float, float, float]) -> tuple[float, float]:
+        """Where the base stands to work at ``point``, facing it along its yaw (approach_pose's nominal place)."""
         ahead = self.config.robot.camera_target[0]
-        yaw = math.atan2(point[1] - came_from[1], point[0] - came_from[0])
-        return point[0] - ahead * math.cos(yaw), point[1] - ahead * math.sin(yaw)
+        return point[0] - ahead * math.cos(point[2]), point[1] - ahead * math.sin(point[2])
 
     def check(self, places: TrialPlaces) -> list[str]:
         """Every rule the places break, one line each (empty when they are good)."""
         experiment = self.config.experiment
         world = self.world
         problems: list[str] = []
-        pick, drop, start = places.pick, places.drop, (places.start.x, places.start.y)
+        pick, drop, start = places.pick[:2], places.drop[:2], (places.start.x, places.start.y)
         if not world.is_free(*pick, radius=self.pile_clearance):
             problems.append(f"pick {pick}: no room for the pile (radius {self.pile_clearance:g} m)")
         if not world.is_free(*drop, radius=self.bin_clearance):
@@ -136,12 +141,15 @@ class PlaceSampler:
             problems.append("start too near the pile")
         if math.dist(start, drop) < self.bin_clearance + self.base_radius + experiment.min_start_distance:
             problems.append("start too near the bin")
-        # The trial's work poses face each point from the world's start (approach_pose), whatever the robot's.
-        approach = (world.start[0], world.start[1])
+        # Given two numbers a point's work pose faces it from the world's start (approach_pose): both
+        # headings are checked, so the places hold whether the trial is given the yaw or not.
+        from_world_start = (world.start[0], world.start[1])
         stands = {
             "start": start,
-            "at the pile": self._working_place(pick, approach),
-            "at the bin": self._working_place(drop, approach),
+            "at the pile": self._working_place(places.pick),
+            "at the bin": self._working_place(places.drop),
+            "at the pile facing it from the world's start": self._working_place(_facing(pick, from_world_start)),
+            "at the bin facing it from the world's start": self._working_place(_facing(drop, from_world_start)),
         }
         for name, place in stands.items():
             if name != "start" and not world.is_free(*place, radius=self.base_radius):
@@ -164,7 +172,9 @@ class PlaceSampler:
         for _ in range(tries):
             values = rng.uniform([x0, y0, x0, y0, x0, y0, -math.pi], [x1, y1, x1, y1, x1, y1, math.pi])
             x_pick, y_pick, x_drop, y_drop, x_start, y_start, yaw = (_round(v) for v in values)
-            places = TrialPlaces((x_pick, y_pick), (x_drop, y_drop), Pose2D(x_start, y_start, yaw))
+            pick_yaw = _round(math.atan2(y_pick - y_start, x_pick - x_start))
+            drop_yaw = _round(math.atan2(y_drop - y_pick, x_drop - x_pick))
+            places = TrialPlaces((x_pick, y_pick, pick_yaw), (x_drop, y_drop, drop_yaw), Pose2D(x_start, y_start, yaw))
             if not self.check(places):
                 return places
         raise InputError(

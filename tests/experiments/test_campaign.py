@@ -95,7 +95,8 @@ def test_the_same_seed_gives_the_same_results_with_one_and_two_workers(one_worke
     trial = json.loads((out / "trials" / "fruits-001" / "result.json").read_text())
     record = next(r for r in one_worker if r["trial"] == "fruits-001")
     assert trial["seed"] == record["seed"] and trial["trial"]["objects"] == "fruits"
-    assert trial["trial"]["pick"] == record["places"]["pick"] and trial["trial"]["drop"] == record["places"]["drop"]
+    assert trial["trial"]["pick"] == record["places"]["pick"][:2]
+    assert trial["trial"]["drop"] == record["places"]["drop"][:2]
     assert trial["trial"]["start"] == record["places"]["start"] and trial["world"]["name"] == "dock"
 
 
@@ -296,7 +297,7 @@ def test_places_follow_the_world_and_the_map(tmp_path):
     sampler = PlaceSampler(cheap_config())
     good = sampler.draw(np.random.default_rng(0))
     assert sampler.check(good) == []
-    inside_building = TrialPlaces((10.0, 27.0), good.drop, good.start)  # building_west's centre
+    inside_building = TrialPlaces((10.0, 27.0, 0.0), good.drop, good.start)  # building_west's centre
     assert any("no room for the pile" in problem for problem in sampler.check(inside_building))
     on_the_pile = TrialPlaces(good.pick, good.drop, Pose2D(good.pick[0], good.pick[1], 0.0))
     assert "start too near the pile" in sampler.check(on_the_pile)
