@@ -342,8 +342,24 @@ def _backend(spec: CampaignSpec, execute: Execute) -> LocalBackend | RayBackend:
     return LocalBackend(spec.workers or 1, budget, execute)
 
 
+class _NoProgress:
+    """What the campaign calls on its progress bar, doing nothing (no bar: no tqdm monitor thread either)."""
+
+    def set_postfix_str(self, text: str) -> None:
+        """Nothing."""
+
+    def update(self, count: int) -> None:
+        """Nothing."""
+
+    def close(self) -> None:
+        """Nothing."""
+
+
 def _progress(spec: CampaignSpec, total: int, done: int) -> Any:
     import importlib
+
+    if not spec.progress:
+        return _NoProgress()
 
     # tqdm ships no type information: through import_module it is Any, as it would be untyped.
     tqdm = importlib.import_module("tqdm").tqdm
@@ -353,7 +369,6 @@ def _progress(spec: CampaignSpec, total: int, done: int) -> Any:
         desc="trials",
         unit="trial",
         file=sys.stderr,
-        disable=not spec.progress,
         dynamic_ncols=True,
     )
 
