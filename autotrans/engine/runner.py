@@ -5,7 +5,7 @@ while a node asked to be woken (up to ``engine.max_loops_per_tick`` ticks), then
 (or a plain clock when the tree needs no world) by one control period. It stops on SUCCESS or
 FAILURE, when the budget of simulated time is used up (then the tree is halted and the run counts
 as failed), or on a TreeError (a node returned INVALID, say: the tree is halted, the run is an
-ERROR naming the node).
+ERROR naming the node), or on any other exception out of a node (an ERROR too, its traceback in the trace).
 
 Every status change (node path, old and new status, simulated and wall time, feedback message,
 and the node's own fields such as an error code) and every blackboard write goes to a JSONL trace
@@ -349,6 +349,8 @@ class Runner:
             except TreeError as error:
                 self._halt()
                 return self._finish("ERROR", str(error))
+            except Exception as error:  # a fault in a node or a skill: the run ends, what it produced is kept
+                return self._fault(error)
             self.ticks += 1
             if self.on_tick is not None:
                 self.on_tick(self)
@@ -378,6 +380,20 @@ class Runner:
         else:
             self._record()
         return self._finish(INTERRUPTED, f"interrupted (Ctrl-C) at tick {self.ticks}")
+
+    def _fault(self, error: Exception) -> RunResult:
+        """End the run as an ERROR after an exception escaped a node; the trace keeps the traceback."""
+        import traceback
+
+        self._write({"type": "error", "error": f"{type(error).__name__}: {error}", "traceback": traceback.format_exc()})
+        try:
+            if self.root.status == Status.RUNNING:
+                self._halt()
+        except Exception:  # noqa: BLE001 - the halt met the same fault: the run ends all the same
+            pass
+        return self._finish(
+            "ERROR", f"internal error at tick {self.ticks}: {type(error).__name__}: {error} (traceback in the trace)"
+        )
 
     def _finish(self, status: str, reason: str) -> RunResult:
         result = RunResult(

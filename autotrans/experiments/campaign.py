@@ -282,10 +282,10 @@ def plan_trials(spec: CampaignSpec, sampler: PlaceSampler | None = None) -> list
                 config=spec.config,
                 seed=seed,
                 objects=object_set,
-                # The points without their yaw: run_trial hands a third number on to the scene, which takes
-                # two (ValueError); so the work poses face the points from the world's start for now.
-                pick=places.pick[:2],
-                drop=places.drop[:2],
+                # With their headings: the robot works facing the pile as it comes from its start, and the bin
+                # as it comes from the pile (the places are checked so).
+                pick=places.pick,
+                drop=places.drop,
                 start=places.start,
                 out=spec.out / TRIALS_DIR / name,
             )

@@ -99,7 +99,7 @@ ATTEMPT_CAUSES = {
 STATUS_CAUSES = {
     "FAILURE": "trial: the tree failed",
     "BUDGET": "trial: over the simulated-time budget",
-    "ERROR": "trial: a node broke a BT.CPP rule",
+    "ERROR": "trial: a node broke a BT.CPP rule or raised an exception",
     "INTERRUPTED": "trial: interrupted",
     "CRASHED": "trial: crashed (no metrics)",
     "OVER_BUDGET": "trial: over the wall-clock budget (no metrics)",

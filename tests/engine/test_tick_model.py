@@ -134,6 +134,29 @@ def test_the_runner_ends_a_run_whose_leaf_returns_invalid_as_an_error():
     assert result.status == "ERROR" and "Sleep returned INVALID" in result.reason and result.ticks == 0
 
 
+def test_an_exception_out_of_a_node_ends_the_run_as_an_error_with_its_traceback_in_the_trace():
+    class Trace:
+        records: list[dict] = []
+
+        def write(self, record: dict) -> None:
+            self.records.append(record)
+
+    text = doc('<BehaviorTree ID="A"><Sequence><Sleep msec="100"/><Sleep msec="100"/></Sequence></BehaviorTree>')
+    runner = runner_for(text)
+    runner.trace = Trace()
+    sleep = runner.root.children[1]
+
+    def broken() -> Status:
+        raise RuntimeError("TOPP-RA could not time a segment")
+
+    sleep.update = broken  # type: ignore[method-assign]
+    result = runner.run()
+    assert result.status == "ERROR" and "RuntimeError: TOPP-RA could not time a segment" in result.reason
+    errors = [r for r in Trace.records if r.get("type") == "error"]
+    assert len(errors) == 1 and "Traceback" in errors[0]["traceback"] and "broken" in errors[0]["traceback"]
+    assert Trace.records[-1]["type"] == "end" and Trace.records[-1]["status"] == "ERROR"
+
+
 # --- IfThenElse, WhileDoElse -----------------------------------------------------------------------
 
 

@@ -95,8 +95,8 @@ def test_the_same_seed_gives_the_same_results_with_one_and_two_workers(one_worke
     trial = json.loads((out / "trials" / "fruits-001" / "result.json").read_text())
     record = next(r for r in one_worker if r["trial"] == "fruits-001")
     assert trial["seed"] == record["seed"] and trial["trial"]["objects"] == "fruits"
-    assert trial["trial"]["pick"] == record["places"]["pick"][:2]
-    assert trial["trial"]["drop"] == record["places"]["drop"][:2]
+    assert trial["trial"]["pick"] == record["places"]["pick"]  # with the heading the robot works at
+    assert trial["trial"]["drop"] == record["places"]["drop"]
     assert trial["trial"]["start"] == record["places"]["start"] and trial["world"]["name"] == "dock"
 
 
