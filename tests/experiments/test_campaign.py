@@ -213,6 +213,10 @@ def test_ctrl_c_stops_the_campaign_cleanly_with_every_finished_trial_recorded(tm
     assert stderr.strip() == "autotrans: interrupted"
     assert "trials recorded in" in stdout and "run the same command to resume" in stdout
     assert 1 <= len(read_results(results)) < 4
+    # The workers (and multiprocessing's resource tracker) end within moments of the driver; none lingers.
+    deadline = time.monotonic() + 10.0
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
     assert not any(_alive(pid) for pid in workers if pid != process.pid)
 
 
