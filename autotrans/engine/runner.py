@@ -193,18 +193,36 @@ class Trace:
 
 
 class _SettledVisitor(py_trees.visitors.VisitorBase):
-    """Collects each node as it yields during a tick, with the status it settled on."""
+    """Collects each node as it yields during a tick, with the status it settled on and the wall time it took.
+
+    A leaf yields right after its own update, so the wall time since the previous yield of the tick is the
+    leaf's computation (composites yield after their children and are given none): simulated time does not
+    move during a tick, so this is the time a synchronous node blocks the robot's control loop.
+    """
 
     def __init__(self) -> None:
         super().__init__(full=False)
         self._seen: list[tuple[py_trees.behaviour.Behaviour, Status]] = []
+        self._busy: dict[Any, float] = {}
+        self._mark = time.perf_counter()
+
+    def initialise(self) -> None:
+        self._mark = time.perf_counter()
 
     def run(self, behaviour: py_trees.behaviour.Behaviour) -> None:
+        now = time.perf_counter()
+        if not behaviour.children:
+            self._busy[behaviour.id] = self._busy.get(behaviour.id, 0.0) + now - self._mark
+        self._mark = now
         self._seen.append((behaviour, behaviour.status))
 
     def take(self) -> list[tuple[py_trees.behaviour.Behaviour, Status]]:
         seen, self._seen = self._seen, []
         return seen
+
+    def take_busy(self, node_id: Any) -> float:
+        """The wall seconds ``node_id`` computed since the last call for it."""
+        return self._busy.pop(node_id, 0.0)
 
 
 def tick_period(tick: Callable[[], None], root: py_trees.behaviour.Behaviour, max_loops: int) -> int:
@@ -460,6 +478,8 @@ class Runner:
                 "from": previous.value,
                 "to": status.value,
                 "feedback": node.feedback_message,
+                # Wall seconds the node computed in its own ticks since its last status record.
+                "busy_s": round(self._visitor.take_busy(node.id), 6),
                 **fields,
             }
         )

@@ -20,7 +20,10 @@ is the contract the campaign's tables read (``docs``: the per-run metrics contra
   one part (one grasp request's calculation, one attempt's execution, one goal's drive and readjust). A
   node's stage is that of the last goal given before it started (before the first goal: the place the
   robot started at).
-- ``sim_time_s`` and ``wall_time_s`` (the only wall-clock field).
+- ``stage_compute_s``: the same entries in wall-clock seconds of the nodes' own computation (the trace's
+  ``busy_s``). Simulated time stands still while a node computes, so register and calculate take 0 s
+  simulated; a real robot waits this long for them.
+- ``sim_time_s`` and ``wall_time_s``. The wall-clock fields are :data:`WALL_CLOCK_FIELDS`.
 """
 
 from __future__ import annotations
@@ -55,7 +58,7 @@ PART_OF_NODE = {
 STAGE_OF_SOURCE = {"floor": "pick", "basket": "drop"}
 
 #: The fields that hold wall-clock time (they differ between two runs of one seed).
-WALL_CLOCK_FIELDS = ("wall_time_s",)
+WALL_CLOCK_FIELDS = ("wall_time_s", "stage_compute_s")
 
 _TERMINAL = ("SUCCESS", "FAILURE", "INVALID")
 
@@ -97,6 +100,9 @@ def run_metrics(
         "navigation": {**{stage: _navigation_totals(goals, stage) for stage in STAGES}, "goals": goals},
         "grasping": _grasping(attempts),
         "stage_times_s": stage_times(records, data.get("navigation") or [], goals, _start_stage(data)),
+        "stage_compute_s": stage_times(
+            records, data.get("navigation") or [], goals, _start_stage(data), clock="compute"
+        ),
         "sim_time_s": data["sim_time_s"],
         "wall_time_s": data["wall_time_s"],
     }
@@ -176,22 +182,30 @@ def node_executions(records: Iterable[Mapping[str, Any]]) -> list[tuple[str, str
 
     An execution starts when the node leaves INVALID (to RUNNING, or straight to SUCCESS/FAILURE within one
     tick) and ends when it reaches SUCCESS, FAILURE or INVALID (halted). One still open at the trace's end
-    ends at the last record's time.
+    ends at the last record's time. Times are simulated seconds.
     """
-    running: dict[str, tuple[str, float]] = {}
-    done: list[tuple[str, str, float, float]] = []
+    return [(node_type, path, start, end) for node_type, path, start, end, _ in _executions(records)]
+
+
+def _executions(records: Iterable[Mapping[str, Any]]) -> list[tuple[str, str, float, float, float]]:
+    """:func:`node_executions` with the wall seconds each execution computed (its records' ``busy_s``)."""
+    running: dict[str, tuple[str, float, float]] = {}
+    done: list[tuple[str, str, float, float, float]] = []
     last = 0.0
     for record in records:
         last = float(record.get("t_sim", last))
         if record.get("type") != "status" or record.get("id") not in PART_OF_NODE:
             continue
-        path, now = str(record["node"]), float(record["t_sim"])
+        path, now, busy = str(record["node"]), float(record["t_sim"]), float(record.get("busy_s", 0.0))
         if record["from"] == "INVALID" or path not in running:
-            running[path] = (str(record["id"]), now)
+            running[path] = (str(record["id"]), now, 0.0)
+        node_type, start, computed = running[path]
+        running[path] = (node_type, start, computed + busy)
         if record["to"] in _TERMINAL:
-            node_type, start = running.pop(path)
-            done.append((node_type, path, start, now))
-    done.extend((node_type, path, start, last) for path, (node_type, start) in running.items())
+            node_type, start, computed = running.pop(path)
+            done.append((node_type, path, start, now, computed))
+    for path, (node_type, start, computed) in running.items():
+        done.append((node_type, path, start, last, computed))
     return sorted(done, key=lambda execution: (execution[2], execution[3]))
 
 
@@ -200,28 +214,34 @@ def stage_times(
     goal_log: Sequence[Mapping[str, Any]],
     goals: Sequence[Mapping[str, Any]],
     start_stage: str = "pick",
+    clock: str = "sim",
 ) -> dict[str, dict[str, list[float]]]:
-    """Simulated seconds per stage and part (see the module docstring), from the trace's status changes.
+    """Seconds per stage and part (see the module docstring), from the trace's status changes.
 
     Args:
         records: the trace's records.
         goal_log: the goal log (``result.json``'s ``navigation``: each goal's ``start_s``).
         goals: the same goals with their stage (:func:`run_metrics`'s ``navigation.goals``), in the same order.
         start_stage: the stage before the first goal.
+        clock: ``sim`` for simulated seconds, ``compute`` for the wall seconds the nodes computed (the stages
+            are told apart by simulated time either way).
     """
+    if clock not in ("sim", "compute"):
+        raise ValueError(f"clock={clock!r}: sim or compute")
     starts = [(float(raw["start_s"]), goal["stage"]) for raw, goal in zip(goal_log, goals, strict=True)]
     times: dict[str, dict[str, list[float]]] = {stage: {part: [] for part in PARTS} for stage in STAGES}
     previous: tuple[str, str] | None = None
-    for node_type, _path, start, end in node_executions(records):
+    for node_type, _path, start, end, computed in _executions(records):
         stage = start_stage
         for goal_start, goal_stage_name in starts:
             if goal_start <= start + 1e-9:
                 stage = goal_stage_name
         part = PART_OF_NODE[node_type]
         entries = times[stage][part]
+        duration = end - start if clock == "sim" else computed
         if previous == (stage, part) and entries:
-            entries[-1] = round(entries[-1] + end - start, 6)
+            entries[-1] = round(entries[-1] + duration, 6)
         else:
-            entries.append(round(end - start, 6))
+            entries.append(round(duration, 6))
         previous = (stage, part)
     return times

@@ -258,13 +258,22 @@ def table_one(records: Sequence[dict[str, Any]]) -> tuple[list[str], list[list[s
     return header, rows
 
 
-def stage_samples(records: Sequence[dict[str, Any]], stage: str, place: str) -> list[float]:
-    """Every simulated time of one stage at one place, over the trials with metrics."""
+def stage_samples(
+    records: Sequence[dict[str, Any]], stage: str, place: str, field: str = "stage_times_s"
+) -> list[float]:
+    """Every time of one stage at one place, over the trials with metrics.
+
+    Args:
+        records: the campaign's records.
+        stage: register, calculate, execute or navigate.
+        place: pick or drop.
+        field: ``stage_times_s`` (simulated seconds) or ``stage_compute_s`` (wall seconds of computation).
+    """
     samples: list[float] = []
     for record in records:
         metrics = _metrics(record)
         if metrics is not None:
-            samples.extend(float(t) for t in metrics.get("stage_times_s", {}).get(place, {}).get(stage, []))
+            samples.extend(float(t) for t in metrics.get(field, {}).get(place, {}).get(stage, []))
     return samples
 
 
@@ -295,17 +304,30 @@ def seconds_per_object(records: Sequence[dict[str, Any]]) -> float | None:
 
 def table_two(records: Sequence[dict[str, Any]]) -> tuple[list[str], list[list[str]]]:
     """Table II's header and rows: each stage at the pick and the drop point, ours and the paper's."""
-    header = ["stage", "pick (ours)", "pick (paper)", "drop (ours)", "drop (paper)"]
+    header = [
+        "stage",
+        "pick (ours, simulated)",
+        "pick (ours, computing)",
+        "pick (paper)",
+        "drop (ours, simulated)",
+        "drop (ours, computing)",
+        "drop (paper)",
+    ]
     rows = []
     for stage, title in STAGES:
         row = [title]
         for place in PLACES:
-            samples = stage_samples(records, stage, place)
-            row += [_mean_sd_cell(mean_sd(samples), len(samples)), _mean_sd_cell(PAPER_TABLE_II[(stage, place)])]
+            simulated = stage_samples(records, stage, place)
+            computing = stage_samples(records, stage, place, "stage_compute_s")
+            row += [
+                _mean_sd_cell(mean_sd(simulated), len(simulated)),
+                _mean_sd_cell(mean_sd(computing), len(computing)),
+                _mean_sd_cell(PAPER_TABLE_II[(stage, place)]),
+            ]
         rows.append(row)
     ours = seconds_per_object(records)
     per_object = "-" if ours is None else f"{ours:.1f} s"
-    rows.append(["Moving one object (mean)", per_object, f"{PAPER_SECONDS_PER_OBJECT:.0f} s", "", ""])
+    rows.append(["Moving one object (mean)", per_object, "", f"{PAPER_SECONDS_PER_OBJECT:.0f} s", "", "", ""])
     return header, rows
 
 
@@ -512,7 +534,11 @@ def write_report(folder: Path, out: Path | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     sections = [
         ("Table I: success per set", "table1", table_one(records)),
-        ("Table II: time per stage (simulated seconds)", "table2", table_two(records)),
+        (
+            "Table II: time per stage (simulated seconds, and the wall seconds the nodes computed)",
+            "table2",
+            table_two(records),
+        ),
         ("Failures by cause", "failures", failure_table(records)),
     ]
     statuses = Counter(str(record.get("status")) for record in records)

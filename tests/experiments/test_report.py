@@ -76,6 +76,10 @@ RECORDS = [
                 "pick": {"register": [3.0, 4.0], "calculate": [10.0], "execute": [], "navigate": [90.0]},
                 "drop": {"register": [], "calculate": [], "execute": [], "navigate": [130.0]},
             },
+            stage_compute_s={
+                "pick": {"register": [0.5, 1.5], "calculate": [2.0], "execute": [], "navigate": [6.0]},
+                "drop": {"register": [], "calculate": [], "execute": [], "navigate": [8.0]},
+            },
             sim_time_s=800.0,
         ),
     },
@@ -187,16 +191,27 @@ def test_table_two_and_the_failure_breakdown_by_hand(campaign_folder):
     report = write_report(campaign_folder)
     table = {row[0]: row[1:] for row in rows(report / "table2.csv")[1:]}
     # pick registration: 3.0, 4.0 and 5.0 s -> mean 4.00, sample sd 1.00.
-    assert table["Register cloud"] == ["4.00 +- 1.00 s (n=3)", "3.78 +- 0.21 s", "-", "33.20 +- 9.00 s"]
+    # Columns: pick simulated, pick computing, pick paper, drop simulated, drop computing, drop paper. The bags
+    # trial has no computing times: that column holds the garbage trial's two only.
+    assert table["Register cloud"] == [
+        "4.00 +- 1.00 s (n=3)",
+        "1.00 +- 0.71 s (n=2)",
+        "3.78 +- 0.21 s",
+        "-",
+        "-",
+        "33.20 +- 9.00 s",
+    ]
     assert table["Navigate to point"] == [
         "90.00 +- 0.00 s (n=1)",
+        "6.00 +- 0.00 s (n=1)",
         "98.18 +- 25.73 s",
         "130.00 +- 0.00 s (n=1)",
+        "8.00 +- 0.00 s (n=1)",
         "137.86 +- 39.49 s",
     ]
     assert table["Execute grasp"][0] == "-"
-    # one object moved per 800/15 = 53.33 s and 300/2 = 150 s: mean 101.7 s.
-    assert table["Moving one object (mean)"][:2] == ["101.7 s", "118 s"]
+    # one object moved per 800/15 = 53.33 s and 300/2 = 150 s (simulated): mean 101.7 s.
+    assert table["Moving one object (mean)"][:4] == ["101.7 s", "", "118 s", ""]
     failures = rows(report / "failures.csv")
     assert failures[0] == ["cause", "bags", "garbage", "total"]
     counts = {row[0]: row[1:] for row in failures[1:]}
