@@ -253,3 +253,37 @@ def test_make_node_gives_its_resources_to_children_built_without_theirs():
     sleep = make_node("Sleep", ports={"msec": "50"}, setup=False)
     parent = make_node("Inverter", children=[sleep], resources={"clock": clock})
     assert sleep.resources.clock is clock and tick(parent) == R
+
+
+def test_status_records_carry_the_wall_seconds_each_leaf_computed():
+    import time
+
+    class Trace:
+        records: list[dict] = []
+
+        def write(self, record: dict) -> None:
+            self.records.append(record)
+
+    text = doc('<BehaviorTree ID="A"><Sequence><Sleep msec="100"/><Sleep msec="100"/></Sequence></BehaviorTree>')
+    runner = runner_for(text)
+    runner.trace = Trace()
+    slow = runner.root.children[1]
+    update = slow.update
+
+    def computing() -> Status:
+        time.sleep(0.03)  # wall time spent computing, while simulated time stands still
+        return update()
+
+    slow.update = computing  # type: ignore[method-assign]
+    assert runner.run().succeeded
+    busy = {}
+    for record in Trace.records:
+        if record.get("type") == "status":
+            busy[record["node"]] = busy.get(record["node"], 0.0) + record["busy_s"]
+    paths = sorted(busy)
+    sleeps = [path for path in paths if "Sleep" in path]
+    assert len(sleeps) == 2
+    first, second = sorted(sleeps, key=lambda path: busy[path])
+    assert busy[second] >= 0.03 * 4 * 0.9  # ticked about 4 times (100 ms at the tick rate) while RUNNING
+    # The other nodes barely compute (a quarter of it leaves room for a loaded machine's preemptions).
+    assert all(busy[path] < busy[second] / 4 for path in paths if path != second)
