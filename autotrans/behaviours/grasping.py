@@ -35,7 +35,7 @@ from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.grasping.selection import ObjectShape, object_shape, select_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
-from autotrans.skills.perception.segmentation import segment_objects
+from autotrans.skills.perception.segmentation import Segmentation, segment_objects
 
 SUPPORTS = ("floor", "basket")
 
@@ -59,6 +59,13 @@ def support_region(config: Config, support: str) -> tuple[np.ndarray, np.ndarray
     half = np.asarray(config.robot.basket_size[:2], dtype=float) / 2.0 - config.grip.basket_inside_margin
     half = np.maximum(half, 0.0)
     return centre - half, centre + half
+
+
+def segment_on_support(config: Config, cloud: PointCloud, support: str, rng: np.random.Generator) -> Segmentation:
+    """The cloud's objects above ``support`` (its height, and the basket's inside when it is the basket)."""
+    return segment_objects(
+        cloud, config.segmentation, rng, support_height(config, support), support_region(config, support)
+    )
 
 
 def pregrasp_distances(config: Config, grasps: Sequence[Grasp], support: str) -> np.ndarray | None:
@@ -179,13 +186,7 @@ class DetectGrasps(ReportsErrors, Action):
         if len(cloud) == 0:
             return self.fail(DetectGraspsError.EMPTY_CLOUD, "the cloud holds no point")
         started = time.perf_counter()
-        segmentation = segment_objects(
-            cloud,
-            config.segmentation,
-            self.resources.random("segmentation"),
-            support_height(config, support),
-            support_region(config, support),
-        )
+        segmentation = segment_on_support(config, cloud, support, self.resources.random("segmentation"))
         segmenting = time.perf_counter() - started
         objects = segmentation.objects
         if segmentation.cluster_count == 0:
@@ -355,13 +356,7 @@ class SelectGrasp(ReportsErrors, Action):
         if clusters is None:
             if cloud is None or len(cloud) == 0:
                 return []
-            segmentation = segment_objects(
-                cloud,
-                config.segmentation,
-                self.resources.random("segmentation"),
-                support_height(config, support),
-                support_region(config, support),
-            )
+            segmentation = segment_on_support(config, cloud, support, self.resources.random("segmentation"))
             clusters = [segmentation.cluster(index).points for index in range(segmentation.cluster_count)]
         return [object_shape(np.asarray(points, dtype=float), config.selection) for points in clusters if len(points)]
 

@@ -275,10 +275,10 @@ class _ArmSequence(LongRunningAction):
         )
         return self.follow(plan, what)
 
-    def move_hand(self, flange: np.ndarray, scene: CollisionScene, what: str) -> Waiter:
-        """Move the hand in a straight line to ``flange`` (robot base frame) against ``scene``."""
+    def hand_line(self, flange: np.ndarray, scene: CollisionScene) -> MotionPlan:
+        """The plan of a straight hand move from where the arm is to ``flange`` (robot base frame)."""
         config = self.resources.config
-        plan = plan_linear(
+        return plan_linear(
             scene,
             self.joints(),
             [flange],
@@ -287,7 +287,10 @@ class _ArmSequence(LongRunningAction):
             config.arm,
             config.feasibility.wrist_singularity_q6,
         )
-        return self.follow(plan, what)
+
+    def move_hand(self, flange: np.ndarray, scene: CollisionScene, what: str) -> Waiter:
+        """Move the hand in a straight line to ``flange`` (robot base frame) against ``scene``."""
+        return self.follow(self.hand_line(flange, scene), what)
 
     def gripper(self, close: bool, width: float | None = None) -> Waiter:
         """Open (fully, or to ``width``), or close with the grasp force; wait for the fingers to stop (or to meet)."""
@@ -519,17 +522,8 @@ class ExecuteGrasp(_ArmSequence):
         still ends well once the hand is as deep as the detector's grasp: the arm holds there and the
         fingers close; stopped short of that, it fails as any motion does.
         """
-        config = self.resources.config
         for flange in (deep, grasp):
-            plan = plan_linear(
-                scene,
-                self.joints(),
-                [flange],
-                self.robot.gripper.width(),
-                config.motion,
-                config.arm,
-                config.feasibility.wrist_singularity_q6,
-            )
+            plan = self.hand_line(flange, scene)
             if plan.planned:
                 break
         arrived = self.follow(plan, "approach")
@@ -540,7 +534,7 @@ class ExecuteGrasp(_ArmSequence):
                 return arrived()
             except Abort as abort:
                 short = float((grasp[:3, 3] - self.hand_flange()[:3, 3]) @ approach_axis)
-                if abort.code != self.code("ARM_TIMEOUT") or short > config.grip.blocked_tolerance:
+                if abort.code != self.code("ARM_TIMEOUT") or short > self.resources.config.grip.blocked_tolerance:
                     raise
                 self.robot.arm.cancel()
                 return True

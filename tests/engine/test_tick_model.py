@@ -134,16 +134,20 @@ def test_the_runner_ends_a_run_whose_leaf_returns_invalid_as_an_error():
     assert result.status == "ERROR" and "Sleep returned INVALID" in result.reason and result.ticks == 0
 
 
+class RecordingTrace:
+    """A trace that keeps its records in memory."""
+
+    def __init__(self) -> None:
+        self.records: list[dict] = []
+
+    def write(self, record: dict) -> None:
+        self.records.append(record)
+
+
 def test_an_exception_out_of_a_node_ends_the_run_as_an_error_with_its_traceback_in_the_trace():
-    class Trace:
-        records: list[dict] = []
-
-        def write(self, record: dict) -> None:
-            self.records.append(record)
-
     text = doc('<BehaviorTree ID="A"><Sequence><Sleep msec="100"/><Sleep msec="100"/></Sequence></BehaviorTree>')
     runner = runner_for(text)
-    runner.trace = Trace()
+    runner.trace = trace = RecordingTrace()
     sleep = runner.root.children[1]
 
     def broken() -> Status:
@@ -152,9 +156,9 @@ def test_an_exception_out_of_a_node_ends_the_run_as_an_error_with_its_traceback_
     sleep.update = broken  # type: ignore[method-assign]
     result = runner.run()
     assert result.status == "ERROR" and "RuntimeError: TOPP-RA could not time a segment" in result.reason
-    errors = [r for r in Trace.records if r.get("type") == "error"]
+    errors = [r for r in trace.records if r.get("type") == "error"]
     assert len(errors) == 1 and "Traceback" in errors[0]["traceback"] and "broken" in errors[0]["traceback"]
-    assert Trace.records[-1]["type"] == "end" and Trace.records[-1]["status"] == "ERROR"
+    assert trace.records[-1]["type"] == "end" and trace.records[-1]["status"] == "ERROR"
 
 
 # --- IfThenElse, WhileDoElse -----------------------------------------------------------------------
@@ -258,15 +262,9 @@ def test_make_node_gives_its_resources_to_children_built_without_theirs():
 def test_status_records_carry_the_wall_seconds_each_leaf_computed():
     import time
 
-    class Trace:
-        records: list[dict] = []
-
-        def write(self, record: dict) -> None:
-            self.records.append(record)
-
     text = doc('<BehaviorTree ID="A"><Sequence><Sleep msec="100"/><Sleep msec="100"/></Sequence></BehaviorTree>')
     runner = runner_for(text)
-    runner.trace = Trace()
+    runner.trace = trace = RecordingTrace()
     slow = runner.root.children[1]
     update = slow.update
 
@@ -277,7 +275,7 @@ def test_status_records_carry_the_wall_seconds_each_leaf_computed():
     slow.update = computing  # type: ignore[method-assign]
     assert runner.run().succeeded
     busy = {}
-    for record in Trace.records:
+    for record in trace.records:
         if record.get("type") == "status":
             busy[record["node"]] = busy.get(record["node"], 0.0) + record["busy_s"]
     paths = sorted(busy)
