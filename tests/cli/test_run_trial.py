@@ -138,10 +138,12 @@ def test_the_main_job_prints_what_it_found_and_records_a_tree_that_takes_no_time
 
 def test_sigint_during_a_run_writes_INTERRUPTED_closes_the_trace_and_exits_130(interruptible_children, tmp_path):
     out = tmp_path / "run"
-    # --watch paces the run to the wall clock, so it is still running when the signal comes.
-    command = [sys.executable, "-m", "autotrans", "run", wait_tree(tmp_path), "--bb", "wait=60000"]
+    # The output is a pipe, so --watch does not pace the run: a 60 s sleep ends in 0.05 s of wall time, and a
+    # signal sent after that lands in the interpreter's shutdown. A sleep of 10^6 simulated seconds runs for
+    # many wall minutes, so the run is still ticking when the signal comes.
+    command = [sys.executable, "-m", "autotrans", "run", wait_tree(tmp_path), "--bb", "wait=1000000000"]
     process = subprocess.Popen(
-        [*command, "--out", str(out), "--watch", "--speed", "1"],
+        [*command, "--out", str(out), "--watch"],
         cwd=REPO,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
