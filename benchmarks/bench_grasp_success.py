@@ -56,6 +56,9 @@ SOURCES = ("floor", "basket")
 DESTINATION = {"floor": "basket", "basket": "bin"}
 #: Objects moved into the basket for a basket scene: what fits the 0.51 x 0.605 m basket (ours).
 BASKET_LOAD = {"bags": 1, "garbage": 3, "tools": 1, "fruits": 3}
+#: Objects are laid this far inside the basket's walls (m) and this far above what is under them (m).
+BASKET_MARGIN = 0.02
+BASKET_DROP_GAP = 0.01
 #: The paper's Table I grasp success, pick (floor) and drop (basket) point.
 PAPER_SUCCESS = {
     "bags": ("15/19 (79%)", "15/15 (100%)"),
@@ -115,7 +118,12 @@ def node_wall_times() -> Iterator[dict[str, float]]:
 
 
 def load_basket(session: Any, config: Any, count: int, rng: np.random.Generator) -> list[str]:
-    """Move ``count`` pile objects (drawn by ``rng``) over the basket, one above the other, let them settle.
+    """Lay ``count`` pile objects (drawn by ``rng``) into the basket, one above the other, and let them settle.
+
+    Each keeps its pile orientation, turned by a random heading, and is set down inside the walls (its outline
+    within them where it fits, else its centre of mass over the middle and across the rim, as DropAt releases a
+    long tool) just above the basket's floor or the object under it: objects in the basket got there by the
+    robot's own drops, not by a fall onto its rim.
 
     Returns:
         The objects in the basket once settled.
@@ -124,23 +132,43 @@ def load_basket(session: Any, config: Any, count: int, rng: np.random.Generator)
 
     from autotrans.sim.frames import matrix_to_pose
 
+    client = session.world.client
     names = sorted(session.scene.objects)
     chosen = [names[i] for i in rng.choice(len(names), size=min(count, len(names)), replace=False)]
     base = session.robot.base_matrix()
-    inner = np.array(config.robot.basket_size[:2]) / 2.0 - 0.08
-    for level, name in enumerate(chosen):
-        pose = session.world.body_pose(session.scene.objects[name])
+    to_base = np.linalg.inv(base)
+    inner = np.array(config.robot.basket_size[:2]) / 2.0 - BASKET_MARGIN
+    centre = np.array(config.robot.basket_xy)
+    top = config.robot.base_size[2]  # the basket's floor, on the deck
+    rim = top + config.robot.basket_size[2]
+    for name in chosen:
+        body = session.scene.objects[name]
+        pose = session.world.body_pose(body)
         yaw = rng.uniform(-math.pi, math.pi)
         turn = np.array([[math.cos(yaw), -math.sin(yaw), 0.0], [math.sin(yaw), math.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
         local = np.eye(4)
-        local[:3, :3] = turn @ (np.linalg.inv(base[:3, :3]) @ pose[:3, :3])
-        offset = rng.uniform(-inner, inner)
-        height = config.robot.base_size[2] + 0.20 + 0.15 * level
-        local[:3, 3] = [config.robot.basket_xy[0] + offset[0], config.robot.basket_xy[1] + offset[1], height]
+        local[:3, :3] = turn @ (to_base[:3, :3] @ pose[:3, :3])
+        local[:3, 3] = [centre[0], centre[1], top + 1.0]
         position, orientation = matrix_to_pose(base @ local)
-        body = session.scene.objects[name]
-        p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=session.world.client)
-        p.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=session.world.client)
+        p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=client)
+        # The object's extent in the base frame, from its bounding box's corners.
+        low, high = (np.array(corner) for corner in p.getAABB(body, physicsClientId=client))
+        corners = np.array(
+            [[x, y, z, 1.0] for x in (low[0], high[0]) for y in (low[1], high[1]) for z in (low[2], high[2])]
+        )
+        seen = (to_base @ corners.T).T[:, :3]
+        half = (seen[:, :2].max(axis=0) - seen[:, :2].min(axis=0)) / 2.0
+        middle = (seen[:, :2].max(axis=0) + seen[:, :2].min(axis=0)) / 2.0 - local[:2, 3]
+        slack = np.clip(inner - half, 0.0, None)
+        fits = bool(np.all(half <= inner))
+        # One too long for the basket (a rake) lies across its rim with its centre of mass over the middle.
+        local[:2, 3] = centre + rng.uniform(-slack, slack) - (middle if fits else 0.0)
+        floor = top if fits else max(top, rim)
+        local[2, 3] += floor + BASKET_DROP_GAP - seen[:, 2].min()
+        position, orientation = matrix_to_pose(base @ local)
+        p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=client)
+        p.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=client)
+        top = floor + seen[:, 2].max() - seen[:, 2].min() + BASKET_DROP_GAP
     session.world.step_for(2.0)
     return sorted(set(session.in_basket()) & set(chosen))
 
