@@ -467,11 +467,12 @@ class RegistrationConfig:
     )
     hand_eye_camera: str = param("hand", "the hand-eye camera's name on the robot (autotrans.sim.sensors), issue 9")
     hand_eye_views_basket: tuple[float, float, float, float, float, float, float, float, float] = param(
-        (-0.18, -0.12, 1.38, -0.18, 0.12, 1.38, -0.05, 0.0, 1.43),
+        (-0.18, -0.12, 1.62, -0.18, 0.12, 1.62, -0.05, 0.0, 1.65),
         "hand-eye registration over the basket: the hand base's three positions x, y, z one after the other "
         "(base frame, m), tool straight down, "
-        "ours: 0.55-0.6 m over the basket's bottom (beyond the D415's Min-Z), spread across it; three as in "
-        "the paper",
+        "ours: the camera 0.85-0.9 m over the basket's bottom, so everything up to 0.4 m over it (a bag's knot "
+        "on top of the bag) lies beyond the D415's 0.45 m Min-Z (at 0.6 m it saw nothing above 0.2 m), near the "
+        "arm's reach; spread across it; three as in the paper",
     )
     hand_eye_views_floor: tuple[float, float, float, float, float, float, float, float, float] = param(
         (1.25, -0.15, 0.75, 1.25, 0.15, 0.75, 1.45, 0.0, 0.75),
