@@ -23,7 +23,7 @@ The other disturbances of a profile act elsewhere: depth noise and lidar bias in
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from functools import cache
 from pathlib import Path
 
@@ -90,6 +90,10 @@ class Wind:
         self.profile = config.active()
         self.rng = rng
         self.bodies = {body: spec for body, spec in bodies.items() if spec.mass <= config.max_wind_mass}
+        # Looked up once: this runs for every object at every physics step (a third of a run's time when the
+        # hull was looked up by its path at each call).
+        self._area_vectors = {body: _hull_area_vectors(spec.collision_mesh) for body, spec in self.bodies.items()}
+        self._drag = 0.5 * config.air_density * config.drag_coefficient
         self.speed = self.profile.wind_mean_speed
         self.direction = math.radians(self.profile.wind_direction_deg)
         height_factor(0.0, config)  # refuse an inconsistent profile before the first step
@@ -116,18 +120,24 @@ class Wind:
 
     def force_on(self, body: int) -> np.ndarray:
         """The drag force (3,) the current wind puts on one body, world frame (N)."""
-        spec = self.bodies.get(body)
-        if spec is None:
+        if body not in self.bodies:
             return np.zeros(3)
-        linear, _ = p.getBaseVelocity(body, physicsClientId=self.client)
         position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
-        relative = self.velocity_at(position[2]) - np.array([linear[0], linear[1], 0.0])
-        speed = float(np.linalg.norm(relative))
+        return self._force(body, position, orientation)
+
+    def _force(self, body: int, position: Sequence[float], orientation: Sequence[float]) -> np.ndarray:
+        linear, _ = p.getBaseVelocity(body, physicsClientId=self.client)
+        factor = height_factor(position[2], self.config)
+        wind_x = self.speed * math.cos(self.direction) * factor
+        wind_y = self.speed * math.sin(self.direction) * factor
+        relative = np.array([wind_x - linear[0], wind_y - linear[1], 0.0])
+        speed = math.hypot(relative[0], relative[1])
         if speed < 1e-9:
             return np.zeros(3)
         rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
-        area = projected_area(spec, rotation.T @ (relative / speed))
-        return 0.5 * self.config.air_density * self.config.drag_coefficient * area * speed * relative
+        in_object = rotation.T @ (relative / speed)
+        area = 0.5 * float(np.abs(self._area_vectors[body] @ in_object).sum())
+        return self._drag * area * speed * relative
 
     def __call__(self, dt: float) -> None:
         """Advance the gusts and push every light object for the coming step (forces last one step)."""
@@ -135,12 +145,10 @@ class Wind:
             return
         self.advance(dt)
         for body in self.bodies:
-            force = self.force_on(body)
-            if np.any(force):
-                position, _ = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
-                p.applyExternalForce(
-                    body, -1, force.tolist(), list(position), p.WORLD_FRAME, physicsClientId=self.client
-                )
+            position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            force = self._force(body, position, orientation)
+            if force[0] != 0.0 or force[1] != 0.0:
+                p.applyExternalForce(body, -1, force.tolist(), position, p.WORLD_FRAME, physicsClientId=self.client)
 
 
 def wind_for_scene(scene: Scene, config: DisturbanceConfig, rng: np.random.Generator) -> Wind:
