@@ -2082,6 +2082,39 @@ class ExperimentConfig:
 
 
 @dataclass(frozen=True)
+class DropCarryConfig:
+    """How DropAt carries a held object over its container, and how the bin is seen half hidden (issue 9); ours.
+
+    A straight joint motion between two tool-down configurations tilted the hand by up to 90 degrees halfway
+    (the wrist joints unwind on the way): an orange and a bag held by its knot fell out sideways. The carry is
+    a hand path instead: around the arm's base joint axis, the hand tool down all along.
+    """
+
+    ramp_fraction: float = param(
+        0.3,
+        "the hand reaches the release pose's distance from the arm's axis, height and tool-down heading within this "
+        "fraction of the turn about the base joint (1), ours: it rises and pulls in while leaving the pile, then swings "
+        "level",
+        min=0.01,
+        max=1.0,
+    )
+    arc_step_deg: float = param(
+        10.0,
+        "the carrying arc's waypoints are this far apart about the base joint's axis (deg), ours: its chords then "
+        "stray under 4 mm from the arc at the arm's 1 m reach",
+        min=0.5,
+        max=90.0,
+    )
+    max_tilt_deg: float = param(
+        30.0,
+        "a carrying motion may tilt the tool axis this far from straight down (deg), ours: as carry_tilt_deg; when "
+        "no hand path is found, the joint motion to the release pose is checked against it",
+        min=0.0,
+        max=90.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2127,3 +2160,4 @@ class Config:
     hand_view: HandViewConfig = section(HandViewConfig)
     grip: GripConfig = section(GripConfig)
     experiment: ExperimentConfig = section(ExperimentConfig)
+    drop_carry: DropCarryConfig = section(DropCarryConfig)

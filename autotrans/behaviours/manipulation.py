@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import abc
 import enum
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
@@ -54,7 +55,7 @@ from autotrans.skills.grasping.execution import deepened, depth_room
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
 from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, AttemptRecord
 from autotrans.skills.manipulation.collision import CollisionScene
-from autotrans.skills.manipulation.drop_point import DropPoint
+from autotrans.skills.manipulation.drop_point import DropPoint, carry_waypoints, tool_tilt
 from autotrans.skills.manipulation.kinematics import base_to_arm, forward, inverse_many
 from autotrans.skills.manipulation.motion import MotionOutcome, MotionPlan, load_libraries, plan_linear, plan_motion
 
@@ -727,21 +728,17 @@ class DropAt(_ArmSequence):
         def over() -> Waiter:
             if lower > 0.0:
                 release = self._release_over(flanges, ranks, lower, scene, bare, chosen)
-                plan = plan_motion(
-                    scene,
-                    self.joints(),
-                    release,
-                    self.robot.gripper.width(),
-                    carrying,
-                    config.arm,
-                    self.resources.random("arm_motion"),
-                )
-                return self.follow(plan, "over the drop point")
+                return self.follow(self._carry_plan(release, chosen, scene, bare, carrying), "over the drop point")
             candidates = self.free_solutions(flanges, scene, "over the drop point")
             # The nearest configuration from which the hand can also rise straight up (a folded arm may
             # fold into itself on the way up); the nearest one when none can.
+            # Motions that keep the tool upright first (the sort is stable: nearest first among them).
+            candidates.sort(key=lambda q: self._path_profile(self.joints(), q)[1] > 0.0)
             goal = next((q for q in candidates[: config.motion.drop_yaw_samples] if self.can_rise(q, bare)), None)
-            return self.move_to(candidates[0] if goal is None else goal, scene, "over the drop point")
+            return self.follow(
+                self._carry_plan(candidates[0] if goal is None else goal, [], scene, bare, config.motion),
+                "over the drop point",
+            )
 
         def down() -> Waiter:
             if not chosen:
@@ -832,14 +829,51 @@ class DropAt(_ArmSequence):
         size = (2.0 * float(opening.half[0]), 2.0 * float(opening.half[1]), opening.rim - opening.floor)
         return centre, size
 
-    def _peak_height(self, start: np.ndarray, goal: np.ndarray, samples: int = 8) -> float:
-        """The flange's highest point along the straight joint motion from ``start`` to ``goal``, to 0.1 m."""
+    def _carry_plan(
+        self,
+        goal: np.ndarray,
+        chosen: list[np.ndarray],
+        scene: CollisionScene,
+        bare: CollisionScene,
+        motion: MotionConfig,
+    ) -> MotionPlan:
+        """The motion carrying the held object to configuration ``goal`` over the release, tool down all along.
+
+        First the hand path around the base joint's axis (:func:`carry_waypoints`) as straight hand moves
+        against ``scene``, taken when it ends where the hand can still be lowered onto the release pose
+        (``chosen``, when given); else the joint motion to ``goal`` (straight or planned).
+        """
+        config = self.resources.config
+        arm = config.arm
+        here = self.joints()
+        mount = base_to_arm(arm)
+        width = self.robot.gripper.width()
+        target = mount @ forward(goal, arm)
+        waypoints = carry_waypoints(
+            self.hand_flange(), target, mount[:2, 3], float(goal[0] - here[0]), config.drop_carry
+        )
+        plan = plan_linear(scene, here, waypoints, width, motion, arm, config.feasibility.wrist_singularity_q6)
+        if plan.planned and (
+            not chosen
+            or plan_linear(
+                bare, plan.path[-1], [chosen[0]], width, motion, arm, config.feasibility.wrist_singularity_q6
+            ).planned
+        ):
+            return plan
+        return plan_motion(scene, here, goal, width, motion, arm, self.resources.random("arm_motion"))
+
+    def _path_profile(self, start: np.ndarray, goal: np.ndarray, samples: int = 8) -> tuple[float, float]:
+        """The flange's highest point (to 0.1 m) along the straight joint motion from ``start`` to ``goal``.
+
+        Also how far the tool tilts beyond both ``max_tilt_deg`` and its tilt at the start (rad, 0 when it
+        never does): a motion onto the other wrist branch turns the hand on its side halfway.
+        """
         arm = self.resources.config.arm
         mount = base_to_arm(arm)
-        heights = [
-            float((mount @ forward(start + (goal - start) * t, arm))[2, 3]) for t in np.linspace(0.0, 1.0, samples)
-        ]
-        return round(max(heights), 1)
+        poses = [mount @ forward(start + (goal - start) * t, arm) for t in np.linspace(0.0, 1.0, samples)]
+        allowed = max(math.radians(self.resources.config.drop_carry.max_tilt_deg), tool_tilt(poses[0]))
+        tipping = max(0.0, max(tool_tilt(pose) for pose in poses) - allowed)
+        return round(max(float(pose[2, 3]) for pose in poses), 1), tipping
 
     def _carrying_motion(self) -> MotionConfig:
         """The motion settings for carrying a placed object: slower and gentler by ``carry_speed_fraction``."""
@@ -863,7 +897,8 @@ class DropAt(_ArmSequence):
     ) -> np.ndarray:
         """The configuration over the first release pose the hand can be lowered onto and rise from.
 
-        Each release pose is tried with the hand ``lower`` above it, by its rank (``DropPoint.ranks``; among
+        Each release pose is tried with the hand ``lower`` above it: configurations whose straight joint motion
+        keeps the tool upright (:meth:`_path_profile`) first, then by the pose's rank (``DropPoint.ranks``; among
         equal ranks, the configuration whose straight joint motion keeps the hand lowest, then the nearest):
         a collision-free IK solution there from which the straight descent is free. When none can descend, the best pose
         reachable at the carrying height, or at 2/3, 1/3 or none of the way up from the release, is taken
@@ -873,7 +908,7 @@ class DropAt(_ArmSequence):
         width = self.robot.gripper.width()
         here = self.joints()
         ranks = np.zeros(len(flanges)) if ranks is None else np.asarray(ranks, dtype=float)
-        candidates: list[tuple[float, float, float, int, np.ndarray]] = []
+        candidates: list[tuple[float, float, float, float, int, np.ndarray]] = []
         for index, flange in enumerate(flanges):
             raised = flange.copy()
             raised[2, 3] += lower
@@ -881,13 +916,16 @@ class DropAt(_ArmSequence):
                 solutions = self.free_solutions(raised[None], scene, "over the drop point")
             except Abort:
                 continue
-            candidates.extend(
-                (float(ranks[index]), self._peak_height(here, q), float(np.linalg.norm(q - here)), index, q)
-                for q in solutions[:2]
-            )
-        # The best rank first; among equally good poses the one whose joint motion keeps the hand lowest (a
-        # shoulder swung over the top lifts the object 2.5 m and throws it), then the nearest.
-        for _, _, _, index, q in sorted(candidates, key=lambda c: (c[0], c[1], c[2], c[3])):
+            for q in solutions:
+                peak, tipping = self._path_profile(here, q)
+                candidates.append(
+                    (float(tipping > 0.0), float(ranks[index]), peak, float(np.linalg.norm(q - here)), index, q)
+                )
+        # Motions that keep the tool within max_tilt_deg of straight down first (a joint motion onto the other
+        # wrist branch turns the hand on its side halfway, and the object falls out); then the best rank; among
+        # equally good poses the one whose joint motion keeps the hand lowest (a shoulder swung over the top
+        # lifts the object 2.5 m and throws it), then the nearest.
+        for *_, index, q in sorted(candidates, key=lambda c: c[:5]):
             plan = plan_linear(
                 bare, q, [flanges[index]], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
             )

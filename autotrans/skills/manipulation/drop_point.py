@@ -7,7 +7,8 @@ down. When C_bin has fewer than ``bin_min_points`` points (scaled from the paper
 rendered image), the bin is not seen and a default pose in front of the robot is used instead. When
 the bin's highest points all lie on its near half, the cameras' view ends on its front wall and its rim
 is out of view (the 0.95 m cameras see the default 0.9 m bin only to 0.715 m): the height is the
-default pose's.
+default pose's, and the target lies over the middle of the bin's seen extent (its side walls reach to the far
+end) rather than at the points' mean, which the densely seen front wall drags toward the robot.
 
 Basket: spots on a grid over the basket's floor, above its rim: consecutive drops take consecutive
 spots (row by row, wrapping around), so objects do not pile on one spot.
@@ -22,6 +23,11 @@ tool longer than the basket's diagonal) is held over the container's middle at t
 the least and released just above the rim, across it. The object is carried with its lowest point above the
 rim (allowing it to pivot by ``carry_tilt_deg`` about the grasp) and lowered straight down before the
 gripper opens (``DropPoint.lower``).
+
+The carry (:func:`carry_waypoints`): hand poses around the arm's base joint axis from where the hand is to
+over the release pose, the hand rising, pulling in and turning tool down over the first part of the turn,
+then swinging level; followed as straight hand moves, the tool never tips over (a straight joint motion
+between two tool-down configurations tilted it up to 90 degrees halfway, and held objects fell out).
 """
 
 from __future__ import annotations
@@ -30,9 +36,11 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from autotrans.config import (
     PAPER_CAMERA_PIXELS,
+    DropCarryConfig,
     DropPlacementConfig,
     DropPointConfig,
     GripperConfig,
@@ -180,9 +188,13 @@ def bin_drop_point(
         # The view ends on the bin: what is seen is not its top. Its rim is taken at the default pose's height.
         default_top = config.bin_default_position[2] - config.bin_clearance
         target[2] = max(target[2], config.bin_default_position[2])
+        # The seen front wall outweighs the rest in the mean (0.26 m short of the middle of the 0.6 m bin here):
+        # the middle of the extent seen, which the side walls carry to the far end, is the opening's.
+        target[:2] = (bin_points[:, :2].min(axis=0) + bin_points[:, :2].max(axis=0)) / 2.0
         reason += (
             f"; its top is seen on its near half only (to {top:.3f} m): the view may end on its front wall; "
-            f"height of the default pose, rim taken at {max(top, default_top):.3f} m"
+            f"over the middle of its seen extent at the height of the default pose, rim taken at "
+            f"{max(top, default_top):.3f} m"
         )
         top = max(top, default_top)
     opening = Container(
@@ -391,3 +403,65 @@ def place_held_object(
         held=held,
         reason=f"{spot.reason}; {held}: {how}",
     )
+
+
+# -- the carry ---------------------------------------------------------------------------------------------
+
+
+def carry_waypoints(
+    start: np.ndarray, goal: np.ndarray, axis_xy: np.ndarray, turn: float, carry: DropCarryConfig
+) -> list[np.ndarray]:
+    """Flange poses carrying the hand from ``start`` to ``goal`` around the vertical axis through ``axis_xy``.
+
+    The hand turns about the axis by the angle between the two poses nearest ``turn`` (the base joint's change
+    from the start configuration to the goal's, so the arm swings the way its base joint goes). Over the
+    first ``carry.ramp_fraction`` of the turn it reaches the goal's distance from the axis and height, and its
+    orientation turns from the start's (carried round with the swing) to the goal's; the rest of the turn is
+    level, at the goal's orientation carried round. Waypoints are at most ``carry.arc_step_deg`` apart.
+
+    Args:
+        start: (4, 4) the flange now, robot base frame.
+        goal: (4, 4) the flange over the release, robot base frame.
+        axis_xy: (2,) where the base joint's vertical axis meets the floor plane, robot base frame (m).
+        turn: the base joint's change from the start to the goal configuration (rad).
+        carry: the ramp and the waypoints' spacing.
+
+    Returns:
+        The waypoints after ``start``, the last equal to ``goal``.
+    """
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    centre = np.asarray(axis_xy, dtype=float)
+    start_xy, goal_xy = start[:2, 3] - centre, goal[:2, 3] - centre
+    start_angle = math.atan2(start_xy[1], start_xy[0])
+    swing = math.atan2(goal_xy[1], goal_xy[0]) - start_angle
+    swing += 2.0 * math.pi * round((turn - swing) / (2.0 * math.pi))
+    start_radius, goal_radius = float(np.linalg.norm(start_xy)), float(np.linalg.norm(goal_xy))
+    start_rotation = Rotation.from_matrix(start[:3, :3])
+    # What is left of the orientation change once the start orientation is carried round with the swing.
+    residual = (
+        Rotation.from_matrix(goal[:3, :3]) * (Rotation.from_euler("z", swing) * start_rotation).inv()
+    ).as_rotvec()
+    steps = max(2, math.ceil(abs(swing) / math.radians(carry.arc_step_deg)))
+    fractions = sorted({*np.linspace(0.0, 1.0, steps + 1)[1:], carry.ramp_fraction})
+    waypoints = []
+    for fraction in fractions:
+        ramp = min(1.0, fraction / carry.ramp_fraction)
+        angle = start_angle + fraction * swing
+        radius = start_radius + ramp * (goal_radius - start_radius)
+        pose = np.eye(4)
+        pose[:3, :3] = (
+            Rotation.from_rotvec(ramp * residual) * Rotation.from_euler("z", fraction * swing) * start_rotation
+        ).as_matrix()
+        pose[:3, 3] = [
+            centre[0] + radius * math.cos(angle),
+            centre[1] + radius * math.sin(angle),
+            start[2, 3] + ramp * (goal[2, 3] - start[2, 3]),
+        ]
+        waypoints.append(pose)
+    waypoints[-1] = goal.copy()
+    return waypoints
+
+
+def tool_tilt(flange: np.ndarray) -> float:
+    """How far the tool axis (flange z) of ``flange`` points away from straight down (rad)."""
+    return float(math.acos(float(np.clip(-flange[2, 2], -1.0, 1.0))))

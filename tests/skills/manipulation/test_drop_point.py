@@ -101,7 +101,10 @@ def test_a_bin_whose_top_is_out_of_the_cameras_view_takes_the_default_height():
     assert point.position[2] == pytest.approx(CONFIG.drop_point.bin_default_position[2])
     assert point.container is not None and point.container.rim == pytest.approx(0.9)
     assert "near half only" in point.reason and not point.default
-    assert abs(point.position[0] - 1.35) < 0.25 and abs(point.position[1]) < 0.25
+    # Over the middle of the extent seen, not at the mean the dense front wall drags toward the robot.
+    assert abs(point.position[0] - 1.35) < 0.06 and abs(point.position[1]) < 0.06, point.position
+    # Over the middle of the extent seen, not at the mean the dense front wall drags toward the robot.
+    assert abs(point.position[0] - 1.35) < 0.06 and abs(point.position[1]) < 0.06, point.position
     # A low bin is seen to its rim all round: the paper's rule as it is.
     low = [Box(b.lo, (b.hi[0], b.hi[1], min(b.hi[2], 0.5))) for b in BIN]
     seen = bin_drop_point(fixed_cameras(low + WALL), CONFIG.drop_point, 0.0, PIXELS, band)
