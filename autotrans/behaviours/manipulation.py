@@ -916,11 +916,12 @@ class DropAt(_ArmSequence):
                 solutions = self.free_solutions(raised[None], scene, "over the drop point")
             except Abort:
                 continue
-            for q in solutions:
+            for order, q in enumerate(solutions):
                 peak, tipping = self._path_profile(here, q)
-                candidates.append(
-                    (float(tipping > 0.0), float(ranks[index]), peak, float(np.linalg.norm(q - here)), index, q)
-                )
+                # Beyond the two nearest, a solution is worth trying only when its motion keeps the tool upright.
+                if tipping == 0.0 or order < 2:
+                    distance = float(np.linalg.norm(q - here))
+                    candidates.append((float(tipping > 0.0), float(ranks[index]), peak, distance, index, q))
         # Motions that keep the tool within max_tilt_deg of straight down first (a joint motion onto the other
         # wrist branch turns the hand on its side halfway, and the object falls out); then the best rank; among
         # equally good poses the one whose joint motion keeps the hand lowest (a shoulder swung over the top

@@ -436,11 +436,14 @@ def carry_waypoints(
     swing = math.atan2(goal_xy[1], goal_xy[0]) - start_angle
     swing += 2.0 * math.pi * round((turn - swing) / (2.0 * math.pi))
     start_radius, goal_radius = float(np.linalg.norm(start_xy)), float(np.linalg.norm(goal_xy))
-    start_rotation = Rotation.from_matrix(start[:3, :3])
-    # What is left of the orientation change once the start orientation is carried round with the swing.
-    residual = (
-        Rotation.from_matrix(goal[:3, :3]) * (Rotation.from_euler("z", swing) * start_rotation).inv()
-    ).as_rotvec()
+    # The orientation as a tool axis and a heading: the tool axis turns along the great circle from the start's
+    # (carried round with the swing) to the goal's, so its tilt from straight down never grows on the way; the
+    # heading of the closing axis turns the shorter way.
+    lead = Rotation.from_euler("z", swing)
+    start_axis, goal_axis = lead.apply(start[:3, 2]), goal[:3, 2]
+    start_heading = lead.apply(start[:3, 1])
+    heading_turn = math.atan2(goal[1, 1], goal[0, 1]) - math.atan2(start_heading[1], start_heading[0])
+    heading_turn = math.remainder(heading_turn, 2.0 * math.pi)
     steps = max(2, math.ceil(abs(swing) / math.radians(carry.arc_step_deg)))
     fractions = sorted({*np.linspace(0.0, 1.0, steps + 1)[1:], carry.ramp_fraction})
     waypoints = []
@@ -448,10 +451,13 @@ def carry_waypoints(
         ramp = min(1.0, fraction / carry.ramp_fraction)
         angle = start_angle + fraction * swing
         radius = start_radius + ramp * (goal_radius - start_radius)
+        back = Rotation.from_euler("z", (fraction - 1.0) * swing)  # from the swing's end back to this point
+        tool = back.apply(_great_circle(start_axis, goal_axis, ramp))
+        heading = back.apply(Rotation.from_euler("z", ramp * heading_turn).apply(start_heading))
+        closing = heading - (heading @ tool) * tool
+        closing /= np.linalg.norm(closing)
         pose = np.eye(4)
-        pose[:3, :3] = (
-            Rotation.from_rotvec(ramp * residual) * Rotation.from_euler("z", fraction * swing) * start_rotation
-        ).as_matrix()
+        pose[:3, :3] = np.column_stack([np.cross(closing, tool), closing, tool])
         pose[:3, 3] = [
             centre[0] + radius * math.cos(angle),
             centre[1] + radius * math.sin(angle),
@@ -460,6 +466,14 @@ def carry_waypoints(
         waypoints.append(pose)
     waypoints[-1] = goal.copy()
     return waypoints
+
+
+def _great_circle(start: np.ndarray, end: np.ndarray, fraction: float) -> np.ndarray:
+    """The unit vector ``fraction`` of the way from ``start`` to ``end`` along the great circle between them."""
+    angle = math.acos(float(np.clip(start @ end, -1.0, 1.0)))
+    if angle < 1e-9:
+        return np.asarray(end, dtype=float)
+    return (math.sin((1.0 - fraction) * angle) * start + math.sin(fraction * angle) * end) / math.sin(angle)
 
 
 def tool_tilt(flange: np.ndarray) -> float:
