@@ -788,8 +788,10 @@ class DropAt(_ArmSequence):
                     config.arm,
                     config.feasibility.wrist_singularity_q6,
                 )
-            if not plan.planned and lower > 0.0:
-                return lambda: True  # no straight way up from a placed release: the planned way home leaves
+            if not plan.planned:
+                # No straight way up (the folded arm meets itself, forearm on wrist): the planned way home leaves,
+                # around what was set down.
+                return lambda: True
             return self.follow(plan, "retreat")
 
         home = np.array(config.arm.home, dtype=float)
@@ -853,13 +855,17 @@ class DropAt(_ArmSequence):
             self.hand_flange(), target, mount[:2, 3], float(goal[0] - here[0]), config.drop_carry
         )
         plan = plan_linear(scene, here, waypoints, width, motion, arm, config.feasibility.wrist_singularity_q6)
-        if plan.planned and (
-            not chosen
-            or plan_linear(
-                bare, plan.path[-1], [chosen[0]], width, motion, arm, config.feasibility.wrist_singularity_q6
-            ).planned
-        ):
-            return plan
+        if plan.planned:
+            end = plan.path[-1]
+            if chosen:
+                # The hand must still be lowered onto the release pose from where the path ends.
+                descent = plan_linear(
+                    bare, end, [chosen[0]], width, motion, arm, config.feasibility.wrist_singularity_q6
+                )
+                if descent.planned:
+                    return plan
+            elif self.can_rise(end, bare):
+                return plan
         return plan_motion(scene, here, goal, width, motion, arm, self.resources.random("arm_motion"))
 
     def _path_profile(self, start: np.ndarray, goal: np.ndarray, samples: int = 8) -> tuple[float, float]:
