@@ -2092,9 +2092,9 @@ class DropCarryConfig:
 
     ramp_fraction: float = param(
         0.3,
-        "the hand reaches the release pose's distance from the arm's axis, height and tool-down heading within this "
-        "fraction of the turn about the base joint (1), ours: it rises and pulls in while leaving the pile, then swings "
-        "level",
+        "the hand reaches the release pose's distance from the arm's axis, height and tool-down heading within "
+        "this fraction of the turn about the base joint (1), ours: it rises and pulls in while leaving the pile, "
+        "then swings level",
         min=0.01,
         max=1.0,
     )
@@ -2104,6 +2104,12 @@ class DropCarryConfig:
         "stray under 4 mm from the arc at the arm's 1 m reach",
         min=0.5,
         max=90.0,
+    )
+    max_tries: int = param(
+        6,
+        "when every joint motion to a release tips the tool, hand paths are tried to at most this many release "
+        "places (1), ours: each costs up to three straight-move plans of 2-3 m",
+        min=1,
     )
     max_tilt_deg: float = param(
         30.0,

@@ -55,7 +55,7 @@ from autotrans.skills.grasping.execution import deepened, depth_room
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
 from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, AttemptRecord
 from autotrans.skills.manipulation.collision import CollisionScene
-from autotrans.skills.manipulation.drop_point import DropPoint, carry_waypoints, tool_tilt
+from autotrans.skills.manipulation.drop_point import DropPoint, carry_swing, carry_waypoints, tool_tilt
 from autotrans.skills.manipulation.kinematics import base_to_arm, forward, inverse_many
 from autotrans.skills.manipulation.motion import MotionOutcome, MotionPlan, load_libraries, plan_linear, plan_motion
 
@@ -690,8 +690,10 @@ class DropAt(_ArmSequence):
         scene.set_bin(bin_box)
         lower = 0.0
         ranks: np.ndarray | None = None
+        clear = 0.0
         if isinstance(given, DropPoint) and given.flanges is not None and len(given.flanges):
             flanges, lower, ranks = np.asarray(given.flanges, dtype=float), given.lower, given.ranks
+            clear = given.clear
         elif pose.shape == (4, 4):
             flanges = pose[None]
         else:
@@ -727,8 +729,10 @@ class DropAt(_ArmSequence):
 
         def over() -> Waiter:
             if lower > 0.0:
-                release = self._release_over(flanges, ranks, lower, scene, bare, chosen)
-                return self.follow(self._carry_plan(release, chosen, scene, bare, carrying), "over the drop point")
+                release, carry = self._release_over(flanges, ranks, (lower, clear), (scene, bare), chosen, carrying)
+                if carry is None:
+                    carry = self._carry_plan(release, chosen, scene, bare, carrying)
+                return self.follow(carry, "over the drop point")
             candidates = self.free_solutions(flanges, scene, "over the drop point")
             # The nearest configuration from which the hand can also rise straight up (a folded arm may
             # fold into itself on the way up); the nearest one when none can.
@@ -831,6 +835,53 @@ class DropAt(_ArmSequence):
         size = (2.0 * float(opening.half[0]), 2.0 * float(opening.half[1]), opening.rim - opening.floor)
         return centre, size
 
+    def _upright_carry(
+        self,
+        ordered: list[tuple[float, float, float, float, int, np.ndarray]],
+        flanges: np.ndarray,
+        heights: tuple[float, float],
+        scene: CollisionScene,
+        bare: CollisionScene,
+        motion: MotionConfig,
+    ) -> tuple[int, MotionPlan] | None:
+        """A tool-down hand path (:func:`carry_waypoints`) to over one of the release poses, and which one.
+
+        The release poses are taken in the candidates' order (``ordered``: rank first), one per place and
+        swing (at most ``drop_carry.max_tries``); each at the carrying height ``heights[0]``, halfway down to
+        the least height that clears the rim (``heights[1]``), and at that one, since the arm reaches less far
+        higher up. The path must end where the hand can still be lowered onto the release. None: there is none.
+        """
+        config = self.resources.config
+        arm = config.arm
+        axis = base_to_arm(arm)[:2, 3]
+        here, start, width = self.joints(), self.hand_flange(), self.robot.gripper.width()
+        lower, clear = heights
+        levels = sorted({lower, (lower + clear) / 2.0, clear}, reverse=True)
+        tried: set[tuple[int, int, int]] = set()
+        for *_, index, q in ordered:
+            flange = flanges[index]
+            turn = float(q[0] - here[0])
+            way = int(np.sign(carry_swing(start, flange, axis, turn)))
+            place = (round(float(flange[0, 3]) / 0.02), round(float(flange[1, 3]) / 0.02), way)
+            if place in tried:
+                continue
+            if len(tried) == config.drop_carry.max_tries:
+                return None
+            tried.add(place)
+            for level in levels:
+                raised = flange.copy()
+                raised[2, 3] += level
+                waypoints = carry_waypoints(start, raised, axis, turn, config.drop_carry)
+                plan = plan_linear(scene, here, waypoints, width, motion, arm, config.feasibility.wrist_singularity_q6)
+                if not plan.planned:
+                    continue
+                descent = plan_linear(
+                    bare, plan.path[-1], [flange], width, motion, arm, config.feasibility.wrist_singularity_q6
+                )
+                if descent.planned:
+                    return index, plan
+        return None
+
     def _carry_plan(
         self,
         goal: np.ndarray,
@@ -896,20 +947,27 @@ class DropAt(_ArmSequence):
         self,
         flanges: np.ndarray,
         ranks: np.ndarray | None,
-        lower: float,
-        scene: CollisionScene,
-        bare: CollisionScene,
+        heights: tuple[float, float],
+        scenes: tuple[CollisionScene, CollisionScene],
         chosen: list[np.ndarray],
-    ) -> np.ndarray:
+        carrying: MotionConfig,
+    ) -> tuple[np.ndarray, MotionPlan | None]:
         """The configuration over the first release pose the hand can be lowered onto and rise from.
+
+        ``heights`` are how far above the release the hand is carried and the least of that which clears the rim
+        (``DropPoint.lower`` and ``clear``); ``scenes`` are the scene with the cloud and the bare one. Returns the
+        configuration and, when the carry there must be a hand path (:meth:`_upright_carry`), its plan.
 
         Each release pose is tried with the hand ``lower`` above it: configurations whose straight joint motion
         keeps the tool upright (:meth:`_path_profile`) first, then by the pose's rank (``DropPoint.ranks``; among
         equal ranks, the configuration whose straight joint motion keeps the hand lowest, then the nearest):
         a collision-free IK solution there from which the straight descent is free. When none can descend, the best pose
         reachable at the carrying height, or at 2/3, 1/3 or none of the way up from the release, is taken
-        and released there. Appends the release flange pose to ``chosen`` when the hand is to be lowered.
+        and released there. When every joint motion from here tips the tool, a hand path that keeps it down is
+        looked for first. Appends the release flange pose to ``chosen`` when the hand is to be lowered.
         """
+        lower, clear = heights
+        scene, bare = scenes
         config = self.resources.config
         width = self.robot.gripper.width()
         here = self.joints()
@@ -932,20 +990,32 @@ class DropAt(_ArmSequence):
         # wrist branch turns the hand on its side halfway, and the object falls out); then the best rank; among
         # equally good poses the one whose joint motion keeps the hand lowest (a shoulder swung over the top
         # lifts the object 2.5 m and throws it), then the nearest.
-        for *_, index, q in sorted(candidates, key=lambda c: c[:5]):
-            plan = plan_linear(
-                bare, q, [flanges[index]], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
-            )
-            if plan.planned:
-                chosen.append(flanges[index])
-                return q
+        ordered = sorted(candidates, key=lambda c: c[:5])
+        for tipped in (False, True):
+            if tipped:
+                # Every joint motion from here turns the hand on its side (the grasp left the arm on another
+                # wrist branch than the releases take): a hand path that keeps the tool down, if there is one.
+                carried = self._upright_carry(ordered, flanges, (lower, clear), scene, bare, carrying)
+                if carried is not None:
+                    index, carry = carried
+                    chosen.append(flanges[index])
+                    return carry.path[-1], carry
+            for tipping, *_, index, q in ordered:
+                if bool(tipping) != tipped:
+                    continue
+                plan = plan_linear(
+                    bare, q, [flanges[index]], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
+                )
+                if plan.planned:
+                    chosen.append(flanges[index])
+                    return q, None
         # None can be descended onto: release at the highest reachable of the carrying height and lower ones.
         failure: Abort | None = None
         for fraction in (1.0, 2.0 / 3.0, 1.0 / 3.0, 0.0):
             raised = np.asarray(flanges, dtype=float).copy()
             raised[:, 2, 3] += lower * fraction
             try:
-                return self.free_solutions(raised, scene, "over the drop point")[0]
+                return self.free_solutions(raised, scene, "over the drop point")[0], None
             except Abort as abort:
                 failure = failure or abort
         assert failure is not None

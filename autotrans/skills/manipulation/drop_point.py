@@ -117,6 +117,8 @@ class DropPoint:
             middle lies from its spot, or how far it overhangs; poses of equal rank are equally good, so the
             arm takes the nearest of them.
         lower: how far (m) the hand is lowered straight down onto the release pose from above it.
+        clear: the least of ``lower`` that still carries the object, hanging untilted, over the rim (m): a carry
+            may pass this low where the full height is out of the arm's reach.
         container: the opening the point lies over, as seen (None for a default pose).
         held: the held object the release poses were chosen for (flange frame), when they were.
     """
@@ -128,6 +130,7 @@ class DropPoint:
     flanges: np.ndarray | None = field(default=None, compare=False)
     ranks: np.ndarray | None = field(default=None, compare=False)
     lower: float = 0.0
+    clear: float = 0.0
     container: Container | None = field(default=None, compare=False)
     held: HeldObject | None = field(default=None, compare=False)
 
@@ -368,16 +371,24 @@ def place_held_object(
     fits = slack >= 0.0
     middle = (low + high) / 2.0
     if fits.any():
-        hands = np.clip(target - middle, first, last)
-        miss = np.linalg.norm(hands + middle - target, axis=1)
-        order = [int(k) for k in np.lexsort((-slack, np.round(miss, 2))) if fits[k]]
+        # Each fitting heading twice: as near the spot as it fits, and as near the container's middle (the arm
+        # may carry an object upright to the middle and not to a far corner); by how far from the spot.
+        near_spot = np.clip(target - middle, first, last)
+        near_middle = np.clip(container.centre - middle, first, last)
+        hands = np.vstack([near_spot, near_middle])
+        headings = np.concatenate([np.arange(len(yaws)), np.arange(len(yaws))])
+        miss = np.linalg.norm(hands + middle[headings] - target, axis=1)
+        fitting = np.concatenate([fits, fits])
+        fitting[len(yaws) :] &= np.linalg.norm(near_middle - near_spot, axis=1) > 0.01  # not the same pose twice
+        order = [int(k) for k in np.lexsort((-slack[headings], np.round(miss, 2))) if fitting[k]]
         ranks = np.round(miss[order], 2)
         hand_z = float(spot.position[2]) if release_lowest is None else release_lowest - lowest
-        how = f"fits at {len(order)} of {len(yaws)} headings"
+        how = f"fits at {int(fits.sum())} of {len(yaws)} headings"
     else:
         # The hand over the middle: a long object is gripped near its centroid (the selection prefers that),
         # so its weight rests over the container even when the outline seen is two touching objects.
         hands = np.tile(container.centre, (len(yaws), 1))
+        headings = np.arange(len(yaws))
         overhang = np.max(np.maximum(high - half, -half - low), axis=1)
         order = [int(k) for k in np.argsort(overhang, kind="stable")]
         ranks = np.round(overhang[order], 2)
@@ -390,8 +401,10 @@ def place_held_object(
     tilt = math.radians(placement.carry_tilt_deg)
     sunk = min(float(np.min(relative[0, :, 2] - reach * math.sin(tilt))), lowest)
     carry_z = max(hand_z, container.rim + placement.carry_clearance - sunk, float(spot.position[2]))
+    # The least carrying height: the object, hanging untilted, clears the rim by carry_clearance.
+    clear_z = min(max(hand_z, container.rim + placement.carry_clearance - lowest), carry_z)
     flanges = np.array(
-        [tool_down_flange(np.array([*hands[k], hand_z]), float(yaws[k]), gripper.palm_offset) for k in order]
+        [tool_down_flange(np.array([*hands[k], hand_z]), float(yaws[headings[k]]), gripper.palm_offset) for k in order]
     )
     position = np.array([*hands[order[0]], hand_z])
     return replace(
@@ -400,12 +413,21 @@ def place_held_object(
         flanges=flanges,
         ranks=ranks,
         lower=carry_z - hand_z,
+        clear=clear_z - hand_z,
         held=held,
         reason=f"{spot.reason}; {held}: {how}",
     )
 
 
 # -- the carry ---------------------------------------------------------------------------------------------
+
+
+def carry_swing(start: np.ndarray, goal: np.ndarray, axis_xy: np.ndarray, turn: float) -> float:
+    """The hand's turn about the vertical axis through ``axis_xy`` from ``start`` to ``goal`` nearest ``turn`` (rad)."""
+    centre = np.asarray(axis_xy, dtype=float)
+    start_xy, goal_xy = np.asarray(start)[:2, 3] - centre, np.asarray(goal)[:2, 3] - centre
+    swing = math.atan2(goal_xy[1], goal_xy[0]) - math.atan2(start_xy[1], start_xy[0])
+    return swing + 2.0 * math.pi * round((turn - swing) / (2.0 * math.pi))
 
 
 def carry_waypoints(
@@ -433,8 +455,7 @@ def carry_waypoints(
     centre = np.asarray(axis_xy, dtype=float)
     start_xy, goal_xy = start[:2, 3] - centre, goal[:2, 3] - centre
     start_angle = math.atan2(start_xy[1], start_xy[0])
-    swing = math.atan2(goal_xy[1], goal_xy[0]) - start_angle
-    swing += 2.0 * math.pi * round((turn - swing) / (2.0 * math.pi))
+    swing = carry_swing(start, goal, centre, turn)
     start_radius, goal_radius = float(np.linalg.norm(start_xy)), float(np.linalg.norm(goal_xy))
     # The orientation as a tool axis and a heading: the tool axis turns along the great circle from the start's
     # (carried round with the swing) to the goal's, so its tilt from straight down never grows on the way; the

@@ -85,12 +85,26 @@ def test_the_held_object_is_the_cluster_at_the_grasp_in_the_flange_frame():
     assert held_object(cloud, far, CONFIG.gripper, PLACEMENT, CONFIG.segmentation, rng, 0.0) is None
 
 
+def lowest_at(held: HeldObject, flange: np.ndarray) -> float:
+    """The lowest point of the held object or of the fingertips with the flange at ``flange``."""
+    hand_base = flange[2, 3] - CONFIG.gripper.palm_offset
+    return min(float(outline_at(held, flange)[:, 2].min()), hand_base - CONFIG.gripper.hand_depth)
+
+
 def test_a_small_object_goes_to_its_spot_and_is_lowered_near_the_basket_floor():
     held = held_box((0.07, 0.07, 0.12))
     spot = basket_drop_point(0, CONFIG.drop_point, CONFIG.robot)
     placed = place_held_object(spot, held, BASKET, BASKET.floor + PLACEMENT.release_height, CONFIG.gripper, PLACEMENT)
-    assert placed.flanges is not None and len(placed.flanges) == PLACEMENT.yaw_samples  # fits at every heading
+    # It fits at every heading: each at the spot, then each as near the basket's middle as it fits, farther.
+    assert placed.flanges is not None and len(placed.flanges) == 2 * PLACEMENT.yaw_samples
+    assert placed.ranks is not None and np.all(np.diff(placed.ranks) >= 0.0)
     np.testing.assert_allclose(placed.position[:2], spot.position[:2], atol=0.01)  # a corner spot: it fits there
+    at_middle = placed.flanges[PLACEMENT.yaw_samples :, :2, 3]
+    assert np.all(np.linalg.norm(at_middle - BASKET.centre, axis=1) < 0.05)
+    assert placed.ranks[PLACEMENT.yaw_samples] > 0.2 > placed.ranks[PLACEMENT.yaw_samples - 1]
+    # The least carrying height clears the rim with the object hanging straight.
+    assert 0.0 < placed.clear <= placed.lower
+    assert lowest_at(held, placed.flanges[0]) + placed.clear == pytest.approx(BASKET.rim + PLACEMENT.carry_clearance)
     for flange in placed.flanges:
         points = outline_at(held, flange)
         assert inside_footprint(points, PLACEMENT.fit_margin)
