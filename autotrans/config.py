@@ -2111,6 +2111,19 @@ class DropCarryConfig:
         "places (1), ours: each costs up to three straight-move plans of 2-3 m",
         min=1,
     )
+    moved_distance: float = param(
+        0.02,
+        "a point of the held object's cluster counts as lifted when the same cameras' view after the lift has no "
+        "point within this (m), ours: two of the clouds' 1 cm voxels",
+        min=0.001,
+    )
+    min_moved_fraction: float = param(
+        0.2,
+        "the lifted points stand for the held object only when they are at least this share of its cluster (1), "
+        "ours: fewer, and the view after the lift missed it (the arm in the way)",
+        min=0.0,
+        max=1.0,
+    )
     max_tilt_deg: float = param(
         30.0,
         "a carrying motion may tilt the tool axis this far from straight down (deg), ours: as carry_tilt_deg; when "

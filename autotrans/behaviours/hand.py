@@ -215,7 +215,12 @@ class ComputeDropPoint(ReportsErrors, Action):
     NODE_ID = "ComputeDropPoint"
     PORTS = (
         input_port("target", str, required=True, description="where to drop: basket or bin"),
-        input_port("cloud", PointCloud, description="the fixed cameras' cloud, robot base frame (for bin)"),
+        input_port(
+            "cloud",
+            PointCloud,
+            description="the fixed cameras' cloud after the lift, robot base frame (for bin; for either target, what "
+            "left the grasped_in cloud's cluster is the held object when the same cameras saw both)",
+        ),
         input_port("index", int, description="basket spot: objects dropped into it before; unbound, this node counts"),
         input_port("grasp", FeasibleGrasp, description="the executed grasp (SelectGrasp's): the held object is at it"),
         input_port(
@@ -308,6 +313,8 @@ class ComputeDropPoint(ReportsErrors, Action):
             config.segmentation,
             self.resources.random("drop_point"),
             support_height(config, source),
+            self.get_input("cloud"),
+            config.drop_carry,
         )
 
     def summary(self) -> str:

@@ -19,10 +19,11 @@ With it, :func:`place_held_object` turns a spot into release poses that fit it: 
 (tool down) the object's outline over the floor is a box whose extent the heading sets; the hand
 positions that keep that box inside the container's inner footprint form an interval per axis, so the fit
 is closed-form. A fitting object goes as near its spot as it still fits; one that fits at no heading (a
-tool longer than the basket's diagonal) is held over the container's middle at the heading that overhangs
-the least and released just above the rim, across it. The object is carried with its lowest point above the
-rim (allowing it to pivot by ``carry_tilt_deg`` about the grasp) and lowered straight down before the
-gripper opens (``DropPoint.lower``).
+tool longer than the basket's diagonal) is held with its points' centroid over the container's middle, at
+the heading that overhangs the least, and released just above the rim, across it. The object is carried
+with its lowest point above the rim (allowing it to pivot by ``carry_tilt_deg`` about the grasp) and
+lowered straight down before the gripper opens (``DropPoint.lower``). Seen again by the same cameras after
+the lift, the held object is what is no longer where it was (touching tools are one cluster before).
 
 The carry (:func:`carry_waypoints`): hand poses around the arm's base joint axis from where the hand is to
 over the release pose, the hand rising, pulling in and turning tool down over the first part of the turn,
@@ -36,6 +37,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from autotrans.config import (
@@ -265,8 +267,14 @@ def held_object(
     segmentation: SegmentationConfig,
     rng: np.random.Generator,
     support_height: float,
+    after: PointCloud | None = None,
+    carry: DropCarryConfig | None = None,
 ) -> HeldObject | None:
     """The grasped object's cluster in the registered cloud, in the flange frame at the grasp.
+
+    Given ``after``, the same cameras' view after the lift (same viewpoints), the cluster is cut down to the
+    points seen no more where they were (no point of ``after`` within ``carry.moved_distance``): what the
+    hand lifted, apart from the tools it touched in the pile (one cluster when seen before the grasp).
 
     Args:
         cloud: the registered cloud the grasp was chosen in, robot base frame.
@@ -276,6 +284,8 @@ def held_object(
         segmentation: the support plane and clustering of the cloud.
         rng: draws the plane fit's hypotheses.
         support_height: the support's known height (floor or basket bottom, m).
+        after: the cameras' view after the lift, robot base frame; ignored unless seen from the same viewpoints.
+        carry: how far a point must be from ``after`` to count as lifted, and the least lifted share to use.
 
     Returns:
         The held object, or None when no cluster comes within ``placement.cluster_distance`` of the grasp.
@@ -293,6 +303,10 @@ def held_object(
     if distances[nearest] > placement.cluster_distance:
         return None
     points = found.objects.points[found.labels == found.labels[nearest]]
+    if after is not None and carry is not None and same_view(cloud, after):
+        lifted = lifted_points(points, after, carry.moved_distance)
+        if lifted.sum() >= max(carry.min_moved_fraction * len(points), 1.0):
+            points = points[lifted]
     seen = len(points)
     stride = max(1, math.ceil(seen / placement.max_points))
     points = points[::stride]
@@ -303,6 +317,22 @@ def held_object(
     flange = flange_from_grasp(grasp.matrix(), gripper.palm_offset)
     local = (points - flange[:3, 3]) @ flange[:3, :3]
     return HeldObject(local, seen, offset)
+
+
+def same_view(first: PointCloud, second: PointCloud) -> bool:
+    """Whether two clouds were seen from the same viewpoints, in the same frame (so the same points match)."""
+    a, b = np.asarray(first.viewpoints, dtype=float), np.asarray(second.viewpoints, dtype=float)
+    return first.frame == second.frame and a.shape == b.shape and bool(np.allclose(a, b, atol=1e-3))
+
+
+def lifted_points(points: np.ndarray, after: PointCloud, distance: float) -> np.ndarray:
+    """A mask of ``points`` that ``after`` sees no more: none of its points lies within ``distance`` (m)."""
+    seen = np.asarray(after.points, dtype=float)
+    seen = seen[np.isfinite(seen).all(axis=1)]
+    if len(seen) == 0:
+        return np.ones(len(points), dtype=bool)
+    gaps, _ = cKDTree(seen).query(points, distance_upper_bound=distance)
+    return np.asarray(~np.isfinite(gaps), dtype=bool)
 
 
 def tool_down_flange(position: np.ndarray, yaw: float, palm_offset: float) -> np.ndarray:
@@ -387,9 +417,13 @@ def place_held_object(
     else:
         # The hand over the middle: a long object is gripped near its centroid (the selection prefers that),
         # so its weight rests over the container even when the outline seen is two touching objects.
-        hands = np.tile(container.centre, (len(yaws), 1))
+        # The object's middle of mass as seen (its points' centroid) over the container's middle, so that its
+        # weight rests inside when it lies across the rim: a tool gripped 0.3-0.4 m off its middle tipped out
+        # over the rim when the hand went over the middle.
+        centroid = relative[:, :, :2].mean(axis=1)
+        hands = container.centre - centroid
         headings = np.arange(len(yaws))
-        overhang = np.max(np.maximum(high - half, -half - low), axis=1)
+        overhang = np.max(np.maximum(high - centroid - half, -half - (low - centroid)), axis=1)
         order = [int(k) for k in np.argsort(overhang, kind="stable")]
         ranks = np.round(overhang[order], 2)
         hand_z = container.rim + placement.rest_gap - lowest
