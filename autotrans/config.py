@@ -2124,6 +2124,12 @@ class DropCarryConfig:
         min=0.0,
         max=1.0,
     )
+    bin_wall: float = param(
+        0.02,
+        "the bin's walls are taken this thick inside the outline the fixed cameras see (m), for its inner opening; "
+        "ours: a street bin's 2 cm (scene.bin_wall)",
+        min=0.0,
+    )
     max_tilt_deg: float = param(
         30.0,
         "a carrying motion may tilt the tool axis this far from straight down (deg), ours: as carry_tilt_deg; when "

@@ -283,7 +283,12 @@ class ComputeDropPoint(ReportsErrors, Action):
                 return self.fail(ComputeDropPointError.NO_CLOUD, "target bin needs the fixed cameras' cloud")
             pixels = config.camera.width * config.camera.height
             point = bin_drop_point(
-                cloud, config.drop_point, config.feasibility.floor_height, pixels, config.drop_placement.bin_top_band
+                cloud,
+                config.drop_point,
+                config.feasibility.floor_height,
+                pixels,
+                config.drop_placement.bin_top_band,
+                config.drop_carry.bin_wall,
             )
             container = point.container
         held = self._held_object(target)

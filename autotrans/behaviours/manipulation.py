@@ -632,12 +632,18 @@ class DropAt(_ArmSequence):
     A point with release poses for the held object (ComputeDropPoint's, given the grasp) is placed in
     stages, its motions timed slower (``drop_placement.carry_speed_fraction``): ``rise`` straight up to the
     carrying height (the object's lowest point over the rim; skipped when the hand is that high or cannot
-    rise straight), ``over`` to the best release pose (by rank, then the arm motion keeping the hand
-    lowest) that has a free IK solution at that height and a free straight descent, ``lower`` straight
-    down onto it (stopping short counts as set down), then open, retreat back up to the carrying height
-    (or ``motion.retreat_height``, or not at all, when that is out of reach straight up) and home around
-    the object as it was set down (its points added to the collision scene). When no release pose can be
-    descended onto, the best reachable one is released higher up.
+    rise straight), ``over`` to the best release pose (joint motions that keep the tool within
+    ``drop_carry.max_tilt_deg`` of down first, then by rank, then the arm motion keeping the hand lowest)
+    that has a free IK solution at that height and a free straight descent, ``lower`` straight down onto it
+    (stopping short counts as set down), then open, retreat back up to the carrying height (or
+    ``motion.retreat_height``, or not at all, when that is out of reach straight up: the way home is
+    planned) and home around the object as it was set down (its points added to the collision scene).
+    When every joint motion to a release tips the tool (the grasp left the arm on another wrist branch; a
+    held orange or bag fell out sideways halfway), ``over`` is a hand path around the base joint's axis
+    that keeps the tool down (:func:`~autotrans.skills.manipulation.drop_point.carry_waypoints`), to the
+    best release place it reaches, down to the least height that clears the rim. When no release pose can
+    be descended onto, the best reachable one is released higher up. Unplaced points (no release poses)
+    prefer, among the nearest headings, configurations whose joint motion keeps the tool upright.
 
     When it ends, it reports the release of the open grasp attempt over ``container`` (unbound: the
     basket when the point lies over the basket's footprint, else the bin); ``attempt`` gets the class.
@@ -731,7 +737,15 @@ class DropAt(_ArmSequence):
             if lower > 0.0:
                 release, carry = self._release_over(flanges, ranks, (lower, clear), (scene, bare), chosen, carrying)
                 if carry is None:
-                    carry = self._carry_plan(release, chosen, scene, bare, carrying)
+                    carry = plan_motion(
+                        scene,
+                        self.joints(),
+                        release,
+                        self.robot.gripper.width(),
+                        carrying,
+                        config.arm,
+                        self.resources.random("arm_motion"),
+                    )
                 return self.follow(carry, "over the drop point")
             candidates = self.free_solutions(flanges, scene, "over the drop point")
             # The nearest configuration from which the hand can also rise straight up (a folded arm may
@@ -739,10 +753,7 @@ class DropAt(_ArmSequence):
             # Motions that keep the tool upright first (the sort is stable: nearest first among them).
             candidates.sort(key=lambda q: self._path_profile(self.joints(), q)[1] > 0.0)
             goal = next((q for q in candidates[: config.motion.drop_yaw_samples] if self.can_rise(q, bare)), None)
-            return self.follow(
-                self._carry_plan(candidates[0] if goal is None else goal, [], scene, bare, config.motion),
-                "over the drop point",
-            )
+            return self.move_to(candidates[0] if goal is None else goal, scene, "over the drop point")
 
         def down() -> Waiter:
             if not chosen:
@@ -881,43 +892,6 @@ class DropAt(_ArmSequence):
                 if descent.planned:
                     return index, plan
         return None
-
-    def _carry_plan(
-        self,
-        goal: np.ndarray,
-        chosen: list[np.ndarray],
-        scene: CollisionScene,
-        bare: CollisionScene,
-        motion: MotionConfig,
-    ) -> MotionPlan:
-        """The motion carrying the held object to configuration ``goal`` over the release, tool down all along.
-
-        First the hand path around the base joint's axis (:func:`carry_waypoints`) as straight hand moves
-        against ``scene``, taken when it ends where the hand can still be lowered onto the release pose
-        (``chosen``, when given); else the joint motion to ``goal`` (straight or planned).
-        """
-        config = self.resources.config
-        arm = config.arm
-        here = self.joints()
-        mount = base_to_arm(arm)
-        width = self.robot.gripper.width()
-        target = mount @ forward(goal, arm)
-        waypoints = carry_waypoints(
-            self.hand_flange(), target, mount[:2, 3], float(goal[0] - here[0]), config.drop_carry
-        )
-        plan = plan_linear(scene, here, waypoints, width, motion, arm, config.feasibility.wrist_singularity_q6)
-        if plan.planned:
-            end = plan.path[-1]
-            if chosen:
-                # The hand must still be lowered onto the release pose from where the path ends.
-                descent = plan_linear(
-                    bare, end, [chosen[0]], width, motion, arm, config.feasibility.wrist_singularity_q6
-                )
-                if descent.planned:
-                    return plan
-            elif self.can_rise(end, bare):
-                return plan
-        return plan_motion(scene, here, goal, width, motion, arm, self.resources.random("arm_motion"))
 
     def _path_profile(self, start: np.ndarray, goal: np.ndarray, samples: int = 8) -> tuple[float, float]:
         """The flange's highest point (to 0.1 m) along the straight joint motion from ``start`` to ``goal``.

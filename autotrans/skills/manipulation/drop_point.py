@@ -153,6 +153,7 @@ def bin_drop_point(
     floor_height: float = 0.0,
     pixels: int = PAPER_CAMERA_PIXELS,
     top_band: float | None = None,
+    wall: float = 0.0,
 ) -> DropPoint:
     """The paper's drop point over the bin, from the fixed cameras' cloud.
 
@@ -164,6 +165,7 @@ def bin_drop_point(
         top_band: when given, the bin's points within this of its highest (m) are its top as seen; when
             they all lie on its near half (toward the robot), the cameras' view ends on its front wall, so
             its rim is out of view and the height comes from the default pose instead (said in the reason).
+        wall: the bin's walls are taken this thick inside the outline seen (m), for its inner opening.
 
     Returns:
         The target over the biggest cluster, or the default in front of the robot (flagged).
@@ -204,7 +206,7 @@ def bin_drop_point(
         top = max(top, default_top)
     opening = Container(
         (bin_points[:, :2].min(axis=0) + bin_points[:, :2].max(axis=0)) / 2.0,
-        np.ptp(bin_points[:, :2], axis=0) / 2.0,
+        np.maximum(np.ptp(bin_points[:, :2], axis=0) / 2.0 - wall, 0.0),
         floor_height,
         top,
     )
