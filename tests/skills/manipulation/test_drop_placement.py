@@ -152,3 +152,50 @@ def test_without_a_release_height_the_hand_keeps_the_rules_height():
     spot = basket_drop_point(0, CONFIG.drop_point, CONFIG.robot)
     placed = place_held_object(spot, held, BASKET, None, CONFIG.gripper, PLACEMENT)
     assert placed.position[2] == pytest.approx(spot.position[2])
+
+
+def test_a_tool_held_off_its_middle_is_released_with_its_centroid_over_the_middle():
+    centred = held_box((1.3, 0.04, 0.04))
+    # The same tool gripped 0.35 m from its middle along its length (flange y is the closing axis, x along it).
+    off = HeldObject(centred.points + np.array([0.35, 0.0, 0.0]), centred.seen, 0.35)
+    spot = basket_drop_point(0, CONFIG.drop_point, CONFIG.robot)
+    placed = place_held_object(spot, off, BASKET, BASKET.floor + PLACEMENT.release_height, CONFIG.gripper, PLACEMENT)
+    assert placed.flanges is not None and "fits at no heading" in placed.reason
+    points = outline_at(off, placed.flanges[0])
+    np.testing.assert_allclose(points[:, :2].mean(axis=0), BASKET.centre, atol=1e-9)
+    assert np.linalg.norm(placed.position[:2] - BASKET.centre) == pytest.approx(0.35, abs=1e-9)
+
+
+def test_seen_again_after_the_lift_the_held_object_is_what_left_its_place():
+    # Two tools touching in the pile: one cluster before the grasp.
+    held_tool = Box((1.30, -0.02, 0.0), (2.00, 0.02, 0.04))
+    other_tool = Box((1.30, 0.02, 0.0), (1.90, 0.06, 0.04))
+
+    def seen(shapes):
+        views = [
+            render(position, CONFIG.robot.camera_target, shapes, 320, 180, fov_deg=65.0)
+            for position in (CONFIG.robot.left_camera_position, CONFIG.robot.right_camera_position)
+        ]
+        return type(views[0])(np.vstack([v.points for v in views]), "base", viewpoints=views[0].viewpoints)
+
+    before = seen([held_tool, other_tool])
+    grasp = top_down_grasp(1.65, 0.0, 0.04)
+
+    def rng() -> np.random.Generator:
+        return np.random.default_rng(0)  # the same plane fit each time
+
+    merged = held_object(before, grasp, CONFIG.gripper, PLACEMENT, CONFIG.segmentation, rng(), 0.0)
+    assert merged is not None and merged.extent[1] > 0.06  # both tools
+    # After the lift the held tool hangs 0.3 m higher; the other lies where it was.
+    lifted = Box((1.30, -0.02, 0.30), (2.00, 0.02, 0.34))
+    after = seen([lifted, other_tool])
+    held = held_object(
+        before, grasp, CONFIG.gripper, PLACEMENT, CONFIG.segmentation, rng(), 0.0, after, CONFIG.drop_carry
+    )
+    assert held is not None and held.extent[1] < 0.06 and held.length > 0.5  # the held tool alone
+    # Seen from elsewhere (another robot pose, another camera), the clouds are not compared.
+    elsewhere = type(after)(after.points, "base", viewpoints=after.viewpoints + 1.0)
+    kept = held_object(
+        before, grasp, CONFIG.gripper, PLACEMENT, CONFIG.segmentation, rng(), 0.0, elsewhere, CONFIG.drop_carry
+    )
+    assert kept is not None and kept.seen == merged.seen
