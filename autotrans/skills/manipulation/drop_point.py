@@ -37,8 +37,6 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.spatial import cKDTree
-from scipy.spatial.transform import Rotation
 
 from autotrans.config import (
     PAPER_CAMERA_PIXELS,
@@ -329,6 +327,8 @@ def same_view(first: PointCloud, second: PointCloud) -> bool:
 
 def lifted_points(points: np.ndarray, after: PointCloud, distance: float) -> np.ndarray:
     """A mask of ``points`` that ``after`` sees no more: none of its points lies within ``distance`` (m)."""
+    from scipy.spatial import cKDTree  # here: the command line's listing imports this module without scipy
+
     seen = np.asarray(after.points, dtype=float)
     seen = seen[np.isfinite(seen).all(axis=1)]
     if len(seen) == 0:
@@ -487,6 +487,8 @@ def carry_waypoints(
     Returns:
         The waypoints after ``start``, the last equal to ``goal``.
     """
+    from scipy.spatial.transform import Rotation  # here: the command line's listing imports this module without scipy
+
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     centre = np.asarray(axis_xy, dtype=float)
     start_xy, goal_xy = start[:2, 3] - centre, goal[:2, 3] - centre
