@@ -696,10 +696,11 @@ class DropAt(_ArmSequence):
         scene.set_bin(bin_box)
         lower = 0.0
         ranks: np.ndarray | None = None
-        clear = 0.0
+        clear = -1.0  # no hand path: the object is laid across the rim, or no held object is known
         if isinstance(given, DropPoint) and given.flanges is not None and len(given.flanges):
             flanges, lower, ranks = np.asarray(given.flanges, dtype=float), given.lower, given.ranks
-            clear = given.clear
+            if not given.across:
+                clear = given.clear
         elif pose.shape == (4, 4):
             flanges = pose[None]
         else:
@@ -929,8 +930,10 @@ class DropAt(_ArmSequence):
         """The configuration over the first release pose the hand can be lowered onto and rise from.
 
         ``heights`` are how far above the release the hand is carried and the least of that which clears the rim
-        (``DropPoint.lower`` and ``clear``); ``scenes`` are the scene with the cloud and the bare one. Returns the
-        configuration and, when the carry there must be a hand path (:meth:`_upright_carry`), its plan.
+        (``DropPoint.lower`` and ``clear``; a negative ``clear``: no hand path, as for a long tool laid across the
+        rim, which turned in the fingers during the slower hand path); ``scenes`` are the scene with the cloud
+        and the bare one. Returns the configuration and, when the carry there must be a hand path
+        (:meth:`_upright_carry`), its plan.
 
         Each release pose is tried with the hand ``lower`` above it: configurations whose straight joint motion
         keeps the tool upright (:meth:`_path_profile`) first, then by the pose's rank (``DropPoint.ranks``; among
@@ -969,7 +972,9 @@ class DropAt(_ArmSequence):
             if tipped:
                 # Every joint motion from here turns the hand on its side (the grasp left the arm on another
                 # wrist branch than the releases take): a hand path that keeps the tool down, if there is one.
-                carried = self._upright_carry(ordered, flanges, (lower, clear), scene, bare, carrying)
+                carried = None
+                if clear >= 0.0:
+                    carried = self._upright_carry(ordered, flanges, (lower, clear), scene, bare, carrying)
                 if carried is not None:
                     index, carry = carried
                     chosen.append(flanges[index])

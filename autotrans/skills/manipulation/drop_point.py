@@ -19,8 +19,8 @@ With it, :func:`place_held_object` turns a spot into release poses that fit it: 
 (tool down) the object's outline over the floor is a box whose extent the heading sets; the hand
 positions that keep that box inside the container's inner footprint form an interval per axis, so the fit
 is closed-form. A fitting object goes as near its spot as it still fits; one that fits at no heading (a
-tool longer than the basket's diagonal) is held with its points' centroid over the container's middle, at
-the heading that overhangs the least, and released just above the rim, across it. The object is carried
+tool longer than the basket's diagonal) is held over the container's middle at the heading that overhangs
+the least and released just above the rim, across it (``DropPoint.across``). The object is carried
 with its lowest point above the rim (allowing it to pivot by ``carry_tilt_deg`` about the grasp) and
 lowered straight down before the gripper opens (``DropPoint.lower``). Seen again by the same cameras after
 the lift, the held object is what is no longer where it was (touching tools are one cluster before).
@@ -119,6 +119,7 @@ class DropPoint:
         lower: how far (m) the hand is lowered straight down onto the release pose from above it.
         clear: the least of ``lower`` that still carries the object, hanging untilted, over the rim (m): a carry
             may pass this low where the full height is out of the arm's reach.
+        across: the held object fits at no heading and is laid across the rim.
         container: the opening the point lies over, as seen (None for a default pose).
         held: the held object the release poses were chosen for (flange frame), when they were.
     """
@@ -131,6 +132,7 @@ class DropPoint:
     ranks: np.ndarray | None = field(default=None, compare=False)
     lower: float = 0.0
     clear: float = 0.0
+    across: bool = False
     container: Container | None = field(default=None, compare=False)
     held: HeldObject | None = field(default=None, compare=False)
 
@@ -419,13 +421,12 @@ def place_held_object(
     else:
         # The hand over the middle: a long object is gripped near its centroid (the selection prefers that),
         # so its weight rests over the container even when the outline seen is two touching objects.
-        # The object's middle of mass as seen (its points' centroid) over the container's middle, so that its
-        # weight rests inside when it lies across the rim: a tool gripped 0.3-0.4 m off its middle tipped out
-        # over the rim when the hand went over the middle.
-        centroid = relative[:, :, :2].mean(axis=1)
-        hands = container.centre - centroid
+        # The hand over the middle: the held part's centroid is no guide to where the weight hangs (a rake lifted
+        # at one end, its far end on the floor, is seen short; gripped 0.3 m off its middle, it turned 45-70
+        # degrees in the fingers during the carry), and a grasp near the middle is what the selection prefers.
+        hands = np.tile(container.centre, (len(yaws), 1))
         headings = np.arange(len(yaws))
-        overhang = np.max(np.maximum(high - centroid - half, -half - (low - centroid)), axis=1)
+        overhang = np.max(np.maximum(high - half, -half - low), axis=1)
         order = [int(k) for k in np.argsort(overhang, kind="stable")]
         ranks = np.round(overhang[order], 2)
         hand_z = container.rim + placement.rest_gap - lowest
@@ -450,6 +451,7 @@ def place_held_object(
         ranks=ranks,
         lower=carry_z - hand_z,
         clear=clear_z - hand_z,
+        across=not bool(fits.any()),
         held=held,
         reason=f"{spot.reason}; {held}: {how}",
     )

@@ -144,7 +144,7 @@ def test_a_tool_longer_than_the_basket_lies_along_its_diagonal_over_the_middle_a
     # Its lowest point, or the fingertips when they reach lower, just over the rim.
     lowest = min(points[:, 2].min(), placed.position[2] - CONFIG.gripper.hand_depth)
     assert lowest == pytest.approx(BASKET.rim + PLACEMENT.rest_gap, abs=1e-6)
-    assert "fits at no heading" in placed.reason
+    assert "fits at no heading" in placed.reason and placed.across
 
 
 def test_without_a_release_height_the_hand_keeps_the_rules_height():
@@ -152,18 +152,6 @@ def test_without_a_release_height_the_hand_keeps_the_rules_height():
     spot = basket_drop_point(0, CONFIG.drop_point, CONFIG.robot)
     placed = place_held_object(spot, held, BASKET, None, CONFIG.gripper, PLACEMENT)
     assert placed.position[2] == pytest.approx(spot.position[2])
-
-
-def test_a_tool_held_off_its_middle_is_released_with_its_centroid_over_the_middle():
-    centred = held_box((1.3, 0.04, 0.04))
-    # The same tool gripped 0.35 m from its middle along its length (flange y is the closing axis, x along it).
-    off = HeldObject(centred.points + np.array([0.35, 0.0, 0.0]), centred.seen, 0.35)
-    spot = basket_drop_point(0, CONFIG.drop_point, CONFIG.robot)
-    placed = place_held_object(spot, off, BASKET, BASKET.floor + PLACEMENT.release_height, CONFIG.gripper, PLACEMENT)
-    assert placed.flanges is not None and "fits at no heading" in placed.reason
-    points = outline_at(off, placed.flanges[0])
-    np.testing.assert_allclose(points[:, :2].mean(axis=0), BASKET.centre, atol=1e-9)
-    assert np.linalg.norm(placed.position[:2] - BASKET.centre) == pytest.approx(0.35, abs=1e-9)
 
 
 def test_seen_again_after_the_lift_the_held_object_is_what_left_its_place():
