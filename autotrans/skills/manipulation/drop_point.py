@@ -339,6 +339,20 @@ def lifted_points(points: np.ndarray, after: PointCloud, distance: float) -> np.
     return np.asarray(~np.isfinite(gaps), dtype=bool)
 
 
+def opened_fingers(gripper: GripperConfig) -> np.ndarray:
+    """(8, 3) the corners of the fully opened fingers' outer faces, flange frame (closing along y, approach z)."""
+    side = gripper.max_width / 2.0 + gripper.finger_width
+    across = gripper.pad_size[0] / 2.0
+    return np.array(
+        [
+            [x, y, gripper.palm_offset + depth]
+            for x in (-across, across)
+            for y in (-side, side)
+            for depth in (0.0, gripper.hand_depth)
+        ]
+    )
+
+
 def tool_down_flange(position: np.ndarray, yaw: float, palm_offset: float) -> np.ndarray:
     """The tool-down flange pose putting the hand base at ``position``, the fingers closing along heading ``yaw``."""
     closing = np.array([math.cos(yaw), math.sin(yaw), 0.0])
@@ -397,7 +411,12 @@ def place_held_object(
     # The object's points relative to the hand base at each heading (a turn about the vertical tool axis).
     at_origin = np.array([tool_down_flange(np.zeros(3), yaw, gripper.palm_offset) for yaw in yaws])
     relative = np.einsum("kij,nj->kni", at_origin[:, :3, :3], held.points) + at_origin[:, None, :3, 3]
-    low, high = relative[:, :, :2].min(axis=1), relative[:, :, :2].max(axis=1)
+    # The opened fingers must fit as well: an apple set down by a corner pinched between fingers that the
+    # basket's wall kept from opening, and was carried off again.
+    fingers = opened_fingers(gripper)
+    spread = np.einsum("kij,nj->kni", at_origin[:, :3, :3], fingers) + at_origin[:, None, :3, 3]
+    outline = np.concatenate([relative[:, :, :2], spread[:, :, :2]], axis=1)
+    low, high = outline.min(axis=1), outline.max(axis=1)
     lowest = min(float(relative[0, :, 2].min()), -gripper.hand_depth)  # the fingertips may reach below it
     first = container.centre - half - low  # hand positions keeping the outline inside, per axis
     last = container.centre + half - high

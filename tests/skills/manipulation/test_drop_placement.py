@@ -14,6 +14,7 @@ from autotrans.skills.manipulation.drop_point import (
     basket_container,
     basket_drop_point,
     held_object,
+    opened_fingers,
     place_held_object,
     tool_down_flange,
 )
@@ -108,6 +109,9 @@ def test_a_small_object_goes_to_its_spot_and_is_lowered_near_the_basket_floor():
     for flange in placed.flanges:
         points = outline_at(held, flange)
         assert inside_footprint(points, PLACEMENT.fit_margin)
+        # The fingers, opened to let go, stay clear of the walls too.
+        fingers = opened_fingers(CONFIG.gripper) @ flange[:3, :3].T + flange[:3, 3]
+        assert inside_footprint(fingers, PLACEMENT.fit_margin)
         assert flange[:3, 2] == pytest.approx([0.0, 0.0, -1.0])
     lowest = min(outline_at(held, placed.flanges[0])[:, 2].min(), placed.position[2] - CONFIG.gripper.hand_depth)
     assert lowest == pytest.approx(BASKET.floor + PLACEMENT.release_height, abs=1e-9)
