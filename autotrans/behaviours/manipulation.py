@@ -870,6 +870,17 @@ class DropAt(_ArmSequence):
         lower, clear = heights
         levels = sorted({lower, (lower + clear) / 2.0, clear}, reverse=True)
         tried: set[tuple[int, int, int]] = set()
+
+        def heading_change(candidate: tuple[float, float, float, float, int, np.ndarray]) -> float:
+            # How far the wrist turns the hand about the tool axis on the way, beyond the swing: a can held by a
+            # hand turning 150 degrees in the folded arm's ramp was knocked out of the fingers.
+            flange, q = flanges[candidate[4]], candidate[5]
+            swing = carry_swing(start, flange, axis, float(q[0] - here[0]))
+            carried = math.atan2(start[1, 1], start[0, 1]) + swing
+            return abs(math.remainder(math.atan2(flange[1, 1], flange[0, 1]) - carried, math.pi))
+
+        # By rank, then the least turn of the hand (the closing axis either way round: the fingers are alike).
+        ordered = sorted(ordered, key=lambda c: (c[1], round(heading_change(c), 1)))
         for *_, index, q in ordered:
             flange = flanges[index]
             turn = float(q[0] - here[0])
