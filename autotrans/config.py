@@ -2124,7 +2124,7 @@ class DropCarryConfig:
         min=0.0,
         max=1.0,
     )
-    bin_wall: float = param(
+    bin_wall_inset: float = param(
         0.02,
         "the bin's walls are taken this thick inside the outline the fixed cameras see (m), for its inner opening; "
         "ours: a street bin's 2 cm (scene.bin_wall)",

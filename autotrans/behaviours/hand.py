@@ -288,7 +288,7 @@ class ComputeDropPoint(ReportsErrors, Action):
                 config.feasibility.floor_height,
                 pixels,
                 config.drop_placement.bin_top_band,
-                config.drop_carry.bin_wall,
+                config.drop_carry.bin_wall_inset,
             )
             container = point.container
         held = self._held_object(target)
