@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import abc
 import enum
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
@@ -54,7 +55,7 @@ from autotrans.skills.grasping.execution import deepened, depth_room
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
 from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, AttemptRecord
 from autotrans.skills.manipulation.collision import CollisionScene
-from autotrans.skills.manipulation.drop_point import DropPoint
+from autotrans.skills.manipulation.drop_point import DropPoint, carry_swing, carry_waypoints, tool_tilt
 from autotrans.skills.manipulation.kinematics import base_to_arm, forward, inverse_many
 from autotrans.skills.manipulation.motion import MotionOutcome, MotionPlan, load_libraries, plan_linear, plan_motion
 
@@ -631,12 +632,18 @@ class DropAt(_ArmSequence):
     A point with release poses for the held object (ComputeDropPoint's, given the grasp) is placed in
     stages, its motions timed slower (``drop_placement.carry_speed_fraction``): ``rise`` straight up to the
     carrying height (the object's lowest point over the rim; skipped when the hand is that high or cannot
-    rise straight), ``over`` to the best release pose (by rank, then the arm motion keeping the hand
-    lowest) that has a free IK solution at that height and a free straight descent, ``lower`` straight
-    down onto it (stopping short counts as set down), then open, retreat back up to the carrying height
-    (or ``motion.retreat_height``, or not at all, when that is out of reach straight up) and home around
-    the object as it was set down (its points added to the collision scene). When no release pose can be
-    descended onto, the best reachable one is released higher up.
+    rise straight), ``over`` to the best release pose (joint motions that keep the tool within
+    ``drop_carry.max_tilt_deg`` of down first, then by rank, then the arm motion keeping the hand lowest)
+    that has a free IK solution at that height and a free straight descent, ``lower`` straight down onto it
+    (stopping short counts as set down), then open, retreat back up to the carrying height (or
+    ``motion.retreat_height``, or not at all, when that is out of reach straight up: the way home is
+    planned) and home around the object as it was set down (its points added to the collision scene).
+    When every joint motion to a release tips the tool (the grasp left the arm on another wrist branch; a
+    held orange or bag fell out sideways halfway), ``over`` is a hand path around the base joint's axis
+    that keeps the tool down (:func:`~autotrans.skills.manipulation.drop_point.carry_waypoints`), to the
+    best release place it reaches, down to the least height that clears the rim. When no release pose can
+    be descended onto, the best reachable one is released higher up. Unplaced points (no release poses)
+    prefer, among the nearest headings, configurations whose joint motion keeps the tool upright.
 
     When it ends, it reports the release of the open grasp attempt over ``container`` (unbound: the
     basket when the point lies over the basket's footprint, else the bin); ``attempt`` gets the class.
@@ -689,8 +696,11 @@ class DropAt(_ArmSequence):
         scene.set_bin(bin_box)
         lower = 0.0
         ranks: np.ndarray | None = None
+        clear = -1.0  # no hand path: the object is laid across the rim, or no held object is known
         if isinstance(given, DropPoint) and given.flanges is not None and len(given.flanges):
             flanges, lower, ranks = np.asarray(given.flanges, dtype=float), given.lower, given.ranks
+            if not given.across:
+                clear = given.clear
         elif pose.shape == (4, 4):
             flanges = pose[None]
         else:
@@ -726,20 +736,23 @@ class DropAt(_ArmSequence):
 
         def over() -> Waiter:
             if lower > 0.0:
-                release = self._release_over(flanges, ranks, lower, scene, bare, chosen)
-                plan = plan_motion(
-                    scene,
-                    self.joints(),
-                    release,
-                    self.robot.gripper.width(),
-                    carrying,
-                    config.arm,
-                    self.resources.random("arm_motion"),
-                )
-                return self.follow(plan, "over the drop point")
+                release, carry = self._release_over(flanges, ranks, (lower, clear), (scene, bare), chosen, carrying)
+                if carry is None:
+                    carry = plan_motion(
+                        scene,
+                        self.joints(),
+                        release,
+                        self.robot.gripper.width(),
+                        carrying,
+                        config.arm,
+                        self.resources.random("arm_motion"),
+                    )
+                return self.follow(carry, "over the drop point")
             candidates = self.free_solutions(flanges, scene, "over the drop point")
             # The nearest configuration from which the hand can also rise straight up (a folded arm may
             # fold into itself on the way up); the nearest one when none can.
+            # Motions that keep the tool upright first (the sort is stable: nearest first among them).
+            candidates.sort(key=lambda q: self._path_profile(self.joints(), q)[1] > 0.0)
             goal = next((q for q in candidates[: config.motion.drop_yaw_samples] if self.can_rise(q, bare)), None)
             return self.move_to(candidates[0] if goal is None else goal, scene, "over the drop point")
 
@@ -791,8 +804,10 @@ class DropAt(_ArmSequence):
                     config.arm,
                     config.feasibility.wrist_singularity_q6,
                 )
-            if not plan.planned and lower > 0.0:
-                return lambda: True  # no straight way up from a placed release: the planned way home leaves
+            if not plan.planned:
+                # No straight way up (the folded arm meets itself, forearm on wrist): the planned way home leaves,
+                # around what was set down.
+                return lambda: True
             return self.follow(plan, "retreat")
 
         home = np.array(config.arm.home, dtype=float)
@@ -832,14 +847,76 @@ class DropAt(_ArmSequence):
         size = (2.0 * float(opening.half[0]), 2.0 * float(opening.half[1]), opening.rim - opening.floor)
         return centre, size
 
-    def _peak_height(self, start: np.ndarray, goal: np.ndarray, samples: int = 8) -> float:
-        """The flange's highest point along the straight joint motion from ``start`` to ``goal``, to 0.1 m."""
+    def _upright_carry(
+        self,
+        ordered: list[tuple[float, float, float, float, int, np.ndarray]],
+        flanges: np.ndarray,
+        heights: tuple[float, float],
+        scene: CollisionScene,
+        bare: CollisionScene,
+        motion: MotionConfig,
+    ) -> tuple[int, MotionPlan] | None:
+        """A tool-down hand path (:func:`carry_waypoints`) to over one of the release poses, and which one.
+
+        The release poses are taken in the candidates' order (``ordered``: rank first), one per place and
+        swing (at most ``drop_carry.max_tries``); each at the carrying height ``heights[0]``, halfway down to
+        the least height that clears the rim (``heights[1]``), and at that one, since the arm reaches less far
+        higher up. The path must end where the hand can still be lowered onto the release. None: there is none.
+        """
+        config = self.resources.config
+        arm = config.arm
+        axis = base_to_arm(arm)[:2, 3]
+        here, start, width = self.joints(), self.hand_flange(), self.robot.gripper.width()
+        lower, clear = heights
+        levels = sorted({lower, (lower + clear) / 2.0, clear}, reverse=True)
+        tried: set[tuple[int, int, int]] = set()
+
+        def heading_change(candidate: tuple[float, float, float, float, int, np.ndarray]) -> float:
+            # How far the wrist turns the hand about the tool axis on the way, beyond the swing: a can held by a
+            # hand turning 150 degrees in the folded arm's ramp was knocked out of the fingers.
+            flange, q = flanges[candidate[4]], candidate[5]
+            swing = carry_swing(start, flange, axis, float(q[0] - here[0]))
+            carried = math.atan2(start[1, 1], start[0, 1]) + swing
+            return abs(math.remainder(math.atan2(flange[1, 1], flange[0, 1]) - carried, math.pi))
+
+        # By rank, then the least turn of the hand (the closing axis either way round: the fingers are alike).
+        ordered = sorted(ordered, key=lambda c: (c[1], round(heading_change(c), 1)))
+        for *_, index, q in ordered:
+            flange = flanges[index]
+            turn = float(q[0] - here[0])
+            way = int(np.sign(carry_swing(start, flange, axis, turn)))
+            place = (round(float(flange[0, 3]) / 0.02), round(float(flange[1, 3]) / 0.02), way)
+            if place in tried:
+                continue
+            if len(tried) == config.drop_carry.max_tries:
+                return None
+            tried.add(place)
+            for level in levels:
+                raised = flange.copy()
+                raised[2, 3] += level
+                waypoints = carry_waypoints(start, raised, axis, turn, config.drop_carry)
+                plan = plan_linear(scene, here, waypoints, width, motion, arm, config.feasibility.wrist_singularity_q6)
+                if not plan.planned:
+                    continue
+                descent = plan_linear(
+                    bare, plan.path[-1], [flange], width, motion, arm, config.feasibility.wrist_singularity_q6
+                )
+                if descent.planned:
+                    return index, plan
+        return None
+
+    def _path_profile(self, start: np.ndarray, goal: np.ndarray, samples: int = 8) -> tuple[float, float]:
+        """The flange's highest point (to 0.1 m) along the straight joint motion from ``start`` to ``goal``.
+
+        Also how far the tool tilts beyond both ``max_tilt_deg`` and its tilt at the start (rad, 0 when it
+        never does): a motion onto the other wrist branch turns the hand on its side halfway.
+        """
         arm = self.resources.config.arm
         mount = base_to_arm(arm)
-        heights = [
-            float((mount @ forward(start + (goal - start) * t, arm))[2, 3]) for t in np.linspace(0.0, 1.0, samples)
-        ]
-        return round(max(heights), 1)
+        poses = [mount @ forward(start + (goal - start) * t, arm) for t in np.linspace(0.0, 1.0, samples)]
+        allowed = max(math.radians(self.resources.config.drop_carry.max_tilt_deg), tool_tilt(poses[0]))
+        tipping = max(0.0, max(tool_tilt(pose) for pose in poses) - allowed)
+        return round(max(float(pose[2, 3]) for pose in poses), 1), tipping
 
     def _carrying_motion(self) -> MotionConfig:
         """The motion settings for carrying a placed object: slower and gentler by ``carry_speed_fraction``."""
@@ -856,24 +933,34 @@ class DropAt(_ArmSequence):
         self,
         flanges: np.ndarray,
         ranks: np.ndarray | None,
-        lower: float,
-        scene: CollisionScene,
-        bare: CollisionScene,
+        heights: tuple[float, float],
+        scenes: tuple[CollisionScene, CollisionScene],
         chosen: list[np.ndarray],
-    ) -> np.ndarray:
+        carrying: MotionConfig,
+    ) -> tuple[np.ndarray, MotionPlan | None]:
         """The configuration over the first release pose the hand can be lowered onto and rise from.
 
-        Each release pose is tried with the hand ``lower`` above it, by its rank (``DropPoint.ranks``; among
+        ``heights`` are how far above the release the hand is carried and the least of that which clears the rim
+        (``DropPoint.lower`` and ``clear``; a negative ``clear``: no hand path, as for a long tool laid across the
+        rim, which turned in the fingers during the slower hand path); ``scenes`` are the scene with the cloud
+        and the bare one. Returns the configuration and, when the carry there must be a hand path
+        (:meth:`_upright_carry`), its plan.
+
+        Each release pose is tried with the hand ``lower`` above it: configurations whose straight joint motion
+        keeps the tool upright (:meth:`_path_profile`) first, then by the pose's rank (``DropPoint.ranks``; among
         equal ranks, the configuration whose straight joint motion keeps the hand lowest, then the nearest):
         a collision-free IK solution there from which the straight descent is free. When none can descend, the best pose
         reachable at the carrying height, or at 2/3, 1/3 or none of the way up from the release, is taken
-        and released there. Appends the release flange pose to ``chosen`` when the hand is to be lowered.
+        and released there. When every joint motion from here tips the tool, a hand path that keeps it down is
+        looked for first. Appends the release flange pose to ``chosen`` when the hand is to be lowered.
         """
+        lower, clear = heights
+        scene, bare = scenes
         config = self.resources.config
         width = self.robot.gripper.width()
         here = self.joints()
         ranks = np.zeros(len(flanges)) if ranks is None else np.asarray(ranks, dtype=float)
-        candidates: list[tuple[float, float, float, int, np.ndarray]] = []
+        candidates: list[tuple[float, float, float, float, int, np.ndarray]] = []
         for index, flange in enumerate(flanges):
             raised = flange.copy()
             raised[2, 3] += lower
@@ -881,26 +968,44 @@ class DropAt(_ArmSequence):
                 solutions = self.free_solutions(raised[None], scene, "over the drop point")
             except Abort:
                 continue
-            candidates.extend(
-                (float(ranks[index]), self._peak_height(here, q), float(np.linalg.norm(q - here)), index, q)
-                for q in solutions[:2]
-            )
-        # The best rank first; among equally good poses the one whose joint motion keeps the hand lowest (a
-        # shoulder swung over the top lifts the object 2.5 m and throws it), then the nearest.
-        for _, _, _, index, q in sorted(candidates, key=lambda c: (c[0], c[1], c[2], c[3])):
-            plan = plan_linear(
-                bare, q, [flanges[index]], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
-            )
-            if plan.planned:
-                chosen.append(flanges[index])
-                return q
+            for order, q in enumerate(solutions):
+                peak, tipping = self._path_profile(here, q)
+                # Beyond the two nearest, a solution is worth trying only when its motion keeps the tool upright.
+                if tipping == 0.0 or order < 2:
+                    distance = float(np.linalg.norm(q - here))
+                    candidates.append((float(tipping > 0.0), float(ranks[index]), peak, distance, index, q))
+        # Motions that keep the tool within max_tilt_deg of straight down first (a joint motion onto the other
+        # wrist branch turns the hand on its side halfway, and the object falls out); then the best rank; among
+        # equally good poses the one whose joint motion keeps the hand lowest (a shoulder swung over the top
+        # lifts the object 2.5 m and throws it), then the nearest.
+        ordered = sorted(candidates, key=lambda c: c[:5])
+        for tipped in (False, True):
+            if tipped:
+                # Every joint motion from here turns the hand on its side (the grasp left the arm on another
+                # wrist branch than the releases take): a hand path that keeps the tool down, if there is one.
+                carried = None
+                if clear >= 0.0:
+                    carried = self._upright_carry(ordered, flanges, (lower, clear), scene, bare, carrying)
+                if carried is not None:
+                    index, carry = carried
+                    chosen.append(flanges[index])
+                    return carry.path[-1], carry
+            for tipping, *_, index, q in ordered:
+                if bool(tipping) != tipped:
+                    continue
+                plan = plan_linear(
+                    bare, q, [flanges[index]], width, config.motion, config.arm, config.feasibility.wrist_singularity_q6
+                )
+                if plan.planned:
+                    chosen.append(flanges[index])
+                    return q, None
         # None can be descended onto: release at the highest reachable of the carrying height and lower ones.
         failure: Abort | None = None
         for fraction in (1.0, 2.0 / 3.0, 1.0 / 3.0, 0.0):
             raised = np.asarray(flanges, dtype=float).copy()
             raised[:, 2, 3] += lower * fraction
             try:
-                return self.free_solutions(raised, scene, "over the drop point")[0]
+                return self.free_solutions(raised, scene, "over the drop point")[0], None
             except Abort as abort:
                 failure = failure or abort
         assert failure is not None

@@ -7,7 +7,8 @@ down. When C_bin has fewer than ``bin_min_points`` points (scaled from the paper
 rendered image), the bin is not seen and a default pose in front of the robot is used instead. When
 the bin's highest points all lie on its near half, the cameras' view ends on its front wall and its rim
 is out of view (the 0.95 m cameras see the default 0.9 m bin only to 0.715 m): the height is the
-default pose's.
+default pose's, and the target lies over the middle of the bin's seen extent (its side walls reach to the far
+end) rather than at the points' mean, which the densely seen front wall drags toward the robot.
 
 Basket: spots on a grid over the basket's floor, above its rim: consecutive drops take consecutive
 spots (row by row, wrapping around), so objects do not pile on one spot.
@@ -19,9 +20,15 @@ With it, :func:`place_held_object` turns a spot into release poses that fit it: 
 positions that keep that box inside the container's inner footprint form an interval per axis, so the fit
 is closed-form. A fitting object goes as near its spot as it still fits; one that fits at no heading (a
 tool longer than the basket's diagonal) is held over the container's middle at the heading that overhangs
-the least and released just above the rim, across it. The object is carried with its lowest point above the
-rim (allowing it to pivot by ``carry_tilt_deg`` about the grasp) and lowered straight down before the
-gripper opens (``DropPoint.lower``).
+the least and released just above the rim, across it (``DropPoint.across``). The object is carried
+with its lowest point above the rim (allowing it to pivot by ``carry_tilt_deg`` about the grasp) and
+lowered straight down before the gripper opens (``DropPoint.lower``). Seen again by the same cameras after
+the lift, the held object is what is no longer where it was (touching tools are one cluster before).
+
+The carry (:func:`carry_waypoints`): hand poses around the arm's base joint axis from where the hand is to
+over the release pose, the hand rising, pulling in and turning tool down over the first part of the turn,
+then swinging level; followed as straight hand moves, the tool never tips over (a straight joint motion
+between two tool-down configurations tilted it up to 90 degrees halfway, and held objects fell out).
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ import numpy as np
 
 from autotrans.config import (
     PAPER_CAMERA_PIXELS,
+    DropCarryConfig,
     DropPlacementConfig,
     DropPointConfig,
     GripperConfig,
@@ -109,6 +117,9 @@ class DropPoint:
             middle lies from its spot, or how far it overhangs; poses of equal rank are equally good, so the
             arm takes the nearest of them.
         lower: how far (m) the hand is lowered straight down onto the release pose from above it.
+        clear: the least of ``lower`` that still carries the object, hanging untilted, over the rim (m): a carry
+            may pass this low where the full height is out of the arm's reach.
+        across: the held object fits at no heading and is laid across the rim.
         container: the opening the point lies over, as seen (None for a default pose).
         held: the held object the release poses were chosen for (flange frame), when they were.
     """
@@ -120,6 +131,8 @@ class DropPoint:
     flanges: np.ndarray | None = field(default=None, compare=False)
     ranks: np.ndarray | None = field(default=None, compare=False)
     lower: float = 0.0
+    clear: float = 0.0
+    across: bool = False
     container: Container | None = field(default=None, compare=False)
     held: HeldObject | None = field(default=None, compare=False)
 
@@ -140,6 +153,7 @@ def bin_drop_point(
     floor_height: float = 0.0,
     pixels: int = PAPER_CAMERA_PIXELS,
     top_band: float | None = None,
+    wall: float = 0.0,
 ) -> DropPoint:
     """The paper's drop point over the bin, from the fixed cameras' cloud.
 
@@ -151,6 +165,7 @@ def bin_drop_point(
         top_band: when given, the bin's points within this of its highest (m) are its top as seen; when
             they all lie on its near half (toward the robot), the cameras' view ends on its front wall, so
             its rim is out of view and the height comes from the default pose instead (said in the reason).
+        wall: the bin's walls are taken this thick inside the outline seen (m), for its inner opening.
 
     Returns:
         The target over the biggest cluster, or the default in front of the robot (flagged).
@@ -180,14 +195,18 @@ def bin_drop_point(
         # The view ends on the bin: what is seen is not its top. Its rim is taken at the default pose's height.
         default_top = config.bin_default_position[2] - config.bin_clearance
         target[2] = max(target[2], config.bin_default_position[2])
+        # The seen front wall outweighs the rest in the mean (0.26 m short of the middle of the 0.6 m bin here):
+        # the middle of the extent seen, which the side walls carry to the far end, is the opening's.
+        target[:2] = (bin_points[:, :2].min(axis=0) + bin_points[:, :2].max(axis=0)) / 2.0
         reason += (
             f"; its top is seen on its near half only (to {top:.3f} m): the view may end on its front wall; "
-            f"height of the default pose, rim taken at {max(top, default_top):.3f} m"
+            f"over the middle of its seen extent at the height of the default pose, rim taken at "
+            f"{max(top, default_top):.3f} m"
         )
         top = max(top, default_top)
     opening = Container(
         (bin_points[:, :2].min(axis=0) + bin_points[:, :2].max(axis=0)) / 2.0,
-        np.ptp(bin_points[:, :2], axis=0) / 2.0,
+        np.maximum(np.ptp(bin_points[:, :2], axis=0) / 2.0 - wall, 0.0),
         floor_height,
         top,
     )
@@ -250,8 +269,14 @@ def held_object(
     segmentation: SegmentationConfig,
     rng: np.random.Generator,
     support_height: float,
+    after: PointCloud | None = None,
+    carry: DropCarryConfig | None = None,
 ) -> HeldObject | None:
     """The grasped object's cluster in the registered cloud, in the flange frame at the grasp.
+
+    Given ``after``, the same cameras' view after the lift (same viewpoints), the cluster is cut down to the
+    points seen no more where they were (no point of ``after`` within ``carry.moved_distance``): what the
+    hand lifted, apart from the tools it touched in the pile (one cluster when seen before the grasp).
 
     Args:
         cloud: the registered cloud the grasp was chosen in, robot base frame.
@@ -261,6 +286,8 @@ def held_object(
         segmentation: the support plane and clustering of the cloud.
         rng: draws the plane fit's hypotheses.
         support_height: the support's known height (floor or basket bottom, m).
+        after: the cameras' view after the lift, robot base frame; ignored unless seen from the same viewpoints.
+        carry: how far a point must be from ``after`` to count as lifted, and the least lifted share to use.
 
     Returns:
         The held object, or None when no cluster comes within ``placement.cluster_distance`` of the grasp.
@@ -278,6 +305,10 @@ def held_object(
     if distances[nearest] > placement.cluster_distance:
         return None
     points = found.objects.points[found.labels == found.labels[nearest]]
+    if after is not None and carry is not None and same_view(cloud, after):
+        lifted = lifted_points(points, after, carry.moved_distance)
+        if lifted.sum() >= max(carry.min_moved_fraction * len(points), 1.0):
+            points = points[lifted]
     seen = len(points)
     stride = max(1, math.ceil(seen / placement.max_points))
     points = points[::stride]
@@ -288,6 +319,38 @@ def held_object(
     flange = flange_from_grasp(grasp.matrix(), gripper.palm_offset)
     local = (points - flange[:3, 3]) @ flange[:3, :3]
     return HeldObject(local, seen, offset)
+
+
+def same_view(first: PointCloud, second: PointCloud) -> bool:
+    """Whether two clouds were seen from the same viewpoints, in the same frame (so the same points match)."""
+    a, b = np.asarray(first.viewpoints, dtype=float), np.asarray(second.viewpoints, dtype=float)
+    return first.frame == second.frame and a.shape == b.shape and bool(np.allclose(a, b, atol=1e-3))
+
+
+def lifted_points(points: np.ndarray, after: PointCloud, distance: float) -> np.ndarray:
+    """A mask of ``points`` that ``after`` sees no more: none of its points lies within ``distance`` (m)."""
+    from scipy.spatial import cKDTree  # here: the command line's listing imports this module without scipy
+
+    seen = np.asarray(after.points, dtype=float)
+    seen = seen[np.isfinite(seen).all(axis=1)]
+    if len(seen) == 0:
+        return np.ones(len(points), dtype=bool)
+    gaps, _ = cKDTree(seen).query(points, distance_upper_bound=distance)
+    return np.asarray(~np.isfinite(gaps), dtype=bool)
+
+
+def opened_fingers(gripper: GripperConfig) -> np.ndarray:
+    """(8, 3) the corners of the fully opened fingers' outer faces, flange frame (closing along y, approach z)."""
+    side = gripper.max_width / 2.0 + gripper.finger_width
+    across = gripper.pad_size[0] / 2.0
+    return np.array(
+        [
+            [x, y, gripper.palm_offset + depth]
+            for x in (-across, across)
+            for y in (-side, side)
+            for depth in (0.0, gripper.hand_depth)
+        ]
+    )
 
 
 def tool_down_flange(position: np.ndarray, yaw: float, palm_offset: float) -> np.ndarray:
@@ -348,7 +411,12 @@ def place_held_object(
     # The object's points relative to the hand base at each heading (a turn about the vertical tool axis).
     at_origin = np.array([tool_down_flange(np.zeros(3), yaw, gripper.palm_offset) for yaw in yaws])
     relative = np.einsum("kij,nj->kni", at_origin[:, :3, :3], held.points) + at_origin[:, None, :3, 3]
-    low, high = relative[:, :, :2].min(axis=1), relative[:, :, :2].max(axis=1)
+    # The opened fingers must fit as well: an apple set down by a corner pinched between fingers that the
+    # basket's wall kept from opening, and was carried off again.
+    fingers = opened_fingers(gripper)
+    spread = np.einsum("kij,nj->kni", at_origin[:, :3, :3], fingers) + at_origin[:, None, :3, 3]
+    outline = np.concatenate([relative[:, :, :2], spread[:, :, :2]], axis=1)
+    low, high = outline.min(axis=1), outline.max(axis=1)
     lowest = min(float(relative[0, :, 2].min()), -gripper.hand_depth)  # the fingertips may reach below it
     first = container.centre - half - low  # hand positions keeping the outline inside, per axis
     last = container.centre + half - high
@@ -356,16 +424,27 @@ def place_held_object(
     fits = slack >= 0.0
     middle = (low + high) / 2.0
     if fits.any():
-        hands = np.clip(target - middle, first, last)
-        miss = np.linalg.norm(hands + middle - target, axis=1)
-        order = [int(k) for k in np.lexsort((-slack, np.round(miss, 2))) if fits[k]]
+        # Each fitting heading twice: as near the spot as it fits, and as near the container's middle (the arm
+        # may carry an object upright to the middle and not to a far corner); by how far from the spot.
+        near_spot = np.clip(target - middle, first, last)
+        near_middle = np.clip(container.centre - middle, first, last)
+        hands = np.vstack([near_spot, near_middle])
+        headings = np.concatenate([np.arange(len(yaws)), np.arange(len(yaws))])
+        miss = np.linalg.norm(hands + middle[headings] - target, axis=1)
+        fitting = np.concatenate([fits, fits])
+        fitting[len(yaws) :] &= np.linalg.norm(near_middle - near_spot, axis=1) > 0.01  # not the same pose twice
+        order = [int(k) for k in np.lexsort((-slack[headings], np.round(miss, 2))) if fitting[k]]
         ranks = np.round(miss[order], 2)
         hand_z = float(spot.position[2]) if release_lowest is None else release_lowest - lowest
-        how = f"fits at {len(order)} of {len(yaws)} headings"
+        how = f"fits at {int(fits.sum())} of {len(yaws)} headings"
     else:
         # The hand over the middle: a long object is gripped near its centroid (the selection prefers that),
         # so its weight rests over the container even when the outline seen is two touching objects.
+        # The hand over the middle: the held part's centroid is no guide to where the weight hangs (a rake lifted
+        # at one end, its far end on the floor, is seen short; gripped 0.3 m off its middle, it turned 45-70
+        # degrees in the fingers during the carry), and a grasp near the middle is what the selection prefers.
         hands = np.tile(container.centre, (len(yaws), 1))
+        headings = np.arange(len(yaws))
         overhang = np.max(np.maximum(high - half, -half - low), axis=1)
         order = [int(k) for k in np.argsort(overhang, kind="stable")]
         ranks = np.round(overhang[order], 2)
@@ -378,8 +457,10 @@ def place_held_object(
     tilt = math.radians(placement.carry_tilt_deg)
     sunk = min(float(np.min(relative[0, :, 2] - reach * math.sin(tilt))), lowest)
     carry_z = max(hand_z, container.rim + placement.carry_clearance - sunk, float(spot.position[2]))
+    # The least carrying height: the object, hanging untilted, clears the rim by carry_clearance.
+    clear_z = min(max(hand_z, container.rim + placement.carry_clearance - lowest), carry_z)
     flanges = np.array(
-        [tool_down_flange(np.array([*hands[k], hand_z]), float(yaws[k]), gripper.palm_offset) for k in order]
+        [tool_down_flange(np.array([*hands[k], hand_z]), float(yaws[headings[k]]), gripper.palm_offset) for k in order]
     )
     position = np.array([*hands[order[0]], hand_z])
     return replace(
@@ -388,6 +469,93 @@ def place_held_object(
         flanges=flanges,
         ranks=ranks,
         lower=carry_z - hand_z,
+        clear=clear_z - hand_z,
+        across=not bool(fits.any()),
         held=held,
         reason=f"{spot.reason}; {held}: {how}",
     )
+
+
+# -- the carry ---------------------------------------------------------------------------------------------
+
+
+def carry_swing(start: np.ndarray, goal: np.ndarray, axis_xy: np.ndarray, turn: float) -> float:
+    """The hand's turn about the vertical axis through ``axis_xy`` from ``start`` to ``goal`` nearest ``turn`` (rad)."""
+    centre = np.asarray(axis_xy, dtype=float)
+    start_xy, goal_xy = np.asarray(start)[:2, 3] - centre, np.asarray(goal)[:2, 3] - centre
+    swing = math.atan2(goal_xy[1], goal_xy[0]) - math.atan2(start_xy[1], start_xy[0])
+    return swing + 2.0 * math.pi * round((turn - swing) / (2.0 * math.pi))
+
+
+def carry_waypoints(
+    start: np.ndarray, goal: np.ndarray, axis_xy: np.ndarray, turn: float, carry: DropCarryConfig
+) -> list[np.ndarray]:
+    """Flange poses carrying the hand from ``start`` to ``goal`` around the vertical axis through ``axis_xy``.
+
+    The hand turns about the axis by the angle between the two poses nearest ``turn`` (the base joint's change
+    from the start configuration to the goal's, so the arm swings the way its base joint goes). Over the
+    first ``carry.ramp_fraction`` of the turn it reaches the goal's distance from the axis and height, and its
+    orientation turns from the start's (carried round with the swing) to the goal's; the rest of the turn is
+    level, at the goal's orientation carried round. Waypoints are at most ``carry.arc_step_deg`` apart.
+
+    Args:
+        start: (4, 4) the flange now, robot base frame.
+        goal: (4, 4) the flange over the release, robot base frame.
+        axis_xy: (2,) where the base joint's vertical axis meets the floor plane, robot base frame (m).
+        turn: the base joint's change from the start to the goal configuration (rad).
+        carry: the ramp and the waypoints' spacing.
+
+    Returns:
+        The waypoints after ``start``, the last equal to ``goal``.
+    """
+    from scipy.spatial.transform import Rotation  # here: the command line's listing imports this module without scipy
+
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    centre = np.asarray(axis_xy, dtype=float)
+    start_xy, goal_xy = start[:2, 3] - centre, goal[:2, 3] - centre
+    start_angle = math.atan2(start_xy[1], start_xy[0])
+    swing = carry_swing(start, goal, centre, turn)
+    start_radius, goal_radius = float(np.linalg.norm(start_xy)), float(np.linalg.norm(goal_xy))
+    # The orientation as a tool axis and a heading: the tool axis turns along the great circle from the start's
+    # (carried round with the swing) to the goal's, so its tilt from straight down never grows on the way; the
+    # heading of the closing axis turns the shorter way.
+    lead = Rotation.from_euler("z", swing)
+    start_axis, goal_axis = lead.apply(start[:3, 2]), goal[:3, 2]
+    start_heading = lead.apply(start[:3, 1])
+    heading_turn = math.atan2(goal[1, 1], goal[0, 1]) - math.atan2(start_heading[1], start_heading[0])
+    heading_turn = math.remainder(heading_turn, 2.0 * math.pi)
+    steps = max(2, math.ceil(abs(swing) / math.radians(carry.arc_step_deg)))
+    fractions = sorted({*np.linspace(0.0, 1.0, steps + 1)[1:], carry.ramp_fraction})
+    waypoints = []
+    for fraction in fractions:
+        ramp = min(1.0, fraction / carry.ramp_fraction)
+        angle = start_angle + fraction * swing
+        radius = start_radius + ramp * (goal_radius - start_radius)
+        back = Rotation.from_euler("z", (fraction - 1.0) * swing)  # from the swing's end back to this point
+        tool = back.apply(_great_circle(start_axis, goal_axis, ramp))
+        heading = back.apply(Rotation.from_euler("z", ramp * heading_turn).apply(start_heading))
+        closing = heading - (heading @ tool) * tool
+        closing /= np.linalg.norm(closing)
+        pose = np.eye(4)
+        pose[:3, :3] = np.column_stack([np.cross(closing, tool), closing, tool])
+        pose[:3, 3] = [
+            centre[0] + radius * math.cos(angle),
+            centre[1] + radius * math.sin(angle),
+            start[2, 3] + ramp * (goal[2, 3] - start[2, 3]),
+        ]
+        waypoints.append(pose)
+    waypoints[-1] = goal.copy()
+    return waypoints
+
+
+def _great_circle(start: np.ndarray, end: np.ndarray, fraction: float) -> np.ndarray:
+    """The unit vector ``fraction`` of the way from ``start`` to ``end`` along the great circle between them."""
+    angle = math.acos(float(np.clip(start @ end, -1.0, 1.0)))
+    if angle < 1e-9:
+        return np.asarray(end, dtype=float)
+    return (math.sin((1.0 - fraction) * angle) * start + math.sin(fraction * angle) * end) / math.sin(angle)
+
+
+def tool_tilt(flange: np.ndarray) -> float:
+    """How far the tool axis (flange z) of ``flange`` points away from straight down (rad)."""
+    return float(math.acos(float(np.clip(-flange[2, 2], -1.0, 1.0))))

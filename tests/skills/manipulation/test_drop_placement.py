@@ -14,6 +14,7 @@ from autotrans.skills.manipulation.drop_point import (
     basket_container,
     basket_drop_point,
     held_object,
+    opened_fingers,
     place_held_object,
     tool_down_flange,
 )
@@ -85,15 +86,32 @@ def test_the_held_object_is_the_cluster_at_the_grasp_in_the_flange_frame():
     assert held_object(cloud, far, CONFIG.gripper, PLACEMENT, CONFIG.segmentation, rng, 0.0) is None
 
 
+def lowest_at(held: HeldObject, flange: np.ndarray) -> float:
+    """The lowest point of the held object or of the fingertips with the flange at ``flange``."""
+    hand_base = flange[2, 3] - CONFIG.gripper.palm_offset
+    return min(float(outline_at(held, flange)[:, 2].min()), hand_base - CONFIG.gripper.hand_depth)
+
+
 def test_a_small_object_goes_to_its_spot_and_is_lowered_near_the_basket_floor():
     held = held_box((0.07, 0.07, 0.12))
     spot = basket_drop_point(0, CONFIG.drop_point, CONFIG.robot)
     placed = place_held_object(spot, held, BASKET, BASKET.floor + PLACEMENT.release_height, CONFIG.gripper, PLACEMENT)
-    assert placed.flanges is not None and len(placed.flanges) == PLACEMENT.yaw_samples  # fits at every heading
+    # It fits at every heading: each at the spot, then each as near the basket's middle as it fits, farther.
+    assert placed.flanges is not None and len(placed.flanges) == 2 * PLACEMENT.yaw_samples
+    assert placed.ranks is not None and np.all(np.diff(placed.ranks) >= 0.0)
     np.testing.assert_allclose(placed.position[:2], spot.position[:2], atol=0.01)  # a corner spot: it fits there
+    at_middle = placed.flanges[PLACEMENT.yaw_samples :, :2, 3]
+    assert np.all(np.linalg.norm(at_middle - BASKET.centre, axis=1) < 0.05)
+    assert placed.ranks[PLACEMENT.yaw_samples] > 0.2 > placed.ranks[PLACEMENT.yaw_samples - 1]
+    # The least carrying height clears the rim with the object hanging straight.
+    assert 0.0 < placed.clear <= placed.lower
+    assert lowest_at(held, placed.flanges[0]) + placed.clear == pytest.approx(BASKET.rim + PLACEMENT.carry_clearance)
     for flange in placed.flanges:
         points = outline_at(held, flange)
         assert inside_footprint(points, PLACEMENT.fit_margin)
+        # The fingers, opened to let go, stay clear of the walls too.
+        fingers = opened_fingers(CONFIG.gripper) @ flange[:3, :3].T + flange[:3, 3]
+        assert inside_footprint(fingers, PLACEMENT.fit_margin)
         assert flange[:3, 2] == pytest.approx([0.0, 0.0, -1.0])
     lowest = min(outline_at(held, placed.flanges[0])[:, 2].min(), placed.position[2] - CONFIG.gripper.hand_depth)
     assert lowest == pytest.approx(BASKET.floor + PLACEMENT.release_height, abs=1e-9)
@@ -130,7 +148,7 @@ def test_a_tool_longer_than_the_basket_lies_along_its_diagonal_over_the_middle_a
     # Its lowest point, or the fingertips when they reach lower, just over the rim.
     lowest = min(points[:, 2].min(), placed.position[2] - CONFIG.gripper.hand_depth)
     assert lowest == pytest.approx(BASKET.rim + PLACEMENT.rest_gap, abs=1e-6)
-    assert "fits at no heading" in placed.reason
+    assert "fits at no heading" in placed.reason and placed.across
 
 
 def test_without_a_release_height_the_hand_keeps_the_rules_height():
@@ -138,3 +156,38 @@ def test_without_a_release_height_the_hand_keeps_the_rules_height():
     spot = basket_drop_point(0, CONFIG.drop_point, CONFIG.robot)
     placed = place_held_object(spot, held, BASKET, None, CONFIG.gripper, PLACEMENT)
     assert placed.position[2] == pytest.approx(spot.position[2])
+
+
+def test_seen_again_after_the_lift_the_held_object_is_what_left_its_place():
+    # Two tools touching in the pile: one cluster before the grasp.
+    held_tool = Box((1.30, -0.02, 0.0), (2.00, 0.02, 0.04))
+    other_tool = Box((1.30, 0.02, 0.0), (1.90, 0.06, 0.04))
+
+    def seen(shapes):
+        views = [
+            render(position, CONFIG.robot.camera_target, shapes, 320, 180, fov_deg=65.0)
+            for position in (CONFIG.robot.left_camera_position, CONFIG.robot.right_camera_position)
+        ]
+        return type(views[0])(np.vstack([v.points for v in views]), "base", viewpoints=views[0].viewpoints)
+
+    before = seen([held_tool, other_tool])
+    grasp = top_down_grasp(1.65, 0.0, 0.04)
+
+    def rng() -> np.random.Generator:
+        return np.random.default_rng(0)  # the same plane fit each time
+
+    merged = held_object(before, grasp, CONFIG.gripper, PLACEMENT, CONFIG.segmentation, rng(), 0.0)
+    assert merged is not None and merged.extent[1] > 0.06  # both tools
+    # After the lift the held tool hangs 0.3 m higher; the other lies where it was.
+    lifted = Box((1.30, -0.02, 0.30), (2.00, 0.02, 0.34))
+    after = seen([lifted, other_tool])
+    held = held_object(
+        before, grasp, CONFIG.gripper, PLACEMENT, CONFIG.segmentation, rng(), 0.0, after, CONFIG.drop_carry
+    )
+    assert held is not None and held.extent[1] < 0.06 and held.length > 0.5  # the held tool alone
+    # Seen from elsewhere (another robot pose, another camera), the clouds are not compared.
+    elsewhere = type(after)(after.points, "base", viewpoints=after.viewpoints + 1.0)
+    kept = held_object(
+        before, grasp, CONFIG.gripper, PLACEMENT, CONFIG.segmentation, rng(), 0.0, elsewhere, CONFIG.drop_carry
+    )
+    assert kept is not None and kept.seen == merged.seen
