@@ -31,7 +31,7 @@ from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
 from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping.detector import detect_grasps
-from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
+from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps, first_with_free_moves
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.grasping.selection import ObjectShape, object_shape, select_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -321,6 +321,8 @@ class SelectGrasp(ReportsErrors, Action):
             chosen = select_grasps(
                 reachable, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
             ).ordered
+        # The approach and the lift must be possible too (a palm sweeping a wall, a lift out of reach), best first.
+        best, passed_over = first_with_free_moves(chosen, scene, config.motion)
         elapsed = time.perf_counter() - started
         if not reachable:
             above = "" if len(tried) == len(grasps) else f" ({len(tried)} approach from above)"
@@ -338,11 +340,19 @@ class SelectGrasp(ReportsErrors, Action):
             )
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status
-        best = chosen[0]
+        if best is None:
+            status = self.fail(
+                SelectGraspError.NONE_REACHABLE,
+                f"none of the {len(chosen)} good grasps (of {len(grasps)}) has a free approach and lift "
+                f"(the best: {passed_over[0][1]})",
+            )
+            self.feedback_message += f" ({elapsed:.3f} s)"
+            return status
         self.set_output("grasp", best)
         self._chosen = describe_choice(best, grasps, len(reachable))
         self.feedback_message = (
-            f"{len(reachable)} of {len(grasps)} grasps reachable, {len(chosen)} good; best R = {best.rank:.4f} "
+            f"{len(reachable)} of {len(grasps)} grasps reachable, {len(chosen)} good, {len(passed_over)} passed over "
+            f"for their approach or lift; best R = {best.rank:.4f} "
             f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}, score {best.grasp.score:.3f}) in {elapsed:.3f} s"
         )
         return self.succeed()

@@ -14,6 +14,17 @@ the value nearest its pre-grasp, and where that leaves the +-2 pi limits both mo
 other way, so the approach never turns a joint by a full turn (wrapping the grasp alone within the
 limits did, for a pre-grasp near a limit). A branch on which some joint still moves more than
 ``max_joint_step`` between the two is refused.
+
+The two poses being free does not make the moves between and after them possible: a pre-grasp
+backed off along a tilted approach can lie over a basket wall, and the straight approach then sweeps
+the palm through the wall's top; a grasp at the basket's far side is near the arm's reach, and the
+straight lift after the close leaves it. :func:`first_with_free_moves` checks both hand moves as
+ExecuteGrasp makes them (``motion.linear_path``: the approach from the pre-grasp configuration to the
+grasp pose against the scene, the lift ``motion.lift_height`` straight up from the grasp configuration
+with the cloud left out, the object being in the hand) and passes over grasps that fail either. It
+runs on the selection's order, best first, and stops at the first that passes: a line costs some IK
+solutions and FCL checks per centimetre, so it is checked for the few grasps that could be chosen,
+not for every feasible one.
 """
 
 from __future__ import annotations
@@ -24,11 +35,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autotrans.config import ArmConfig
+from autotrans.config import ArmConfig, MotionConfig
 from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.rank import RankConstants, rank_terms
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.manipulation.kinematics import back_off, base_to_arm, flange_from_grasp, inverse_many
+from autotrans.skills.manipulation.motion import LinePath, MotionOutcome, linear_path
 
 
 @dataclass(frozen=True)
@@ -194,3 +206,81 @@ def feasible_grasps(
             break
     results.sort(key=lambda record: -record.rank)
     return results
+
+
+def approach_path(record: FeasibleGrasp, scene: CollisionScene, motion: MotionConfig) -> LinePath:
+    """The approach of a feasible grasp, checked: the straight hand move from its pre-grasp configuration to the grasp.
+
+    The move is the one ExecuteGrasp plans (``linear_path`` from ``q_pregrasp`` to the grasp's flange
+    pose), checked against ``scene`` with the gripper open as :func:`feasible_grasps` checks it (the
+    grasp's width plus the scene's ``width_margin``).
+
+    Args:
+        record: a feasible grasp.
+        scene: the collision scene the grasp was found feasible in.
+        motion: the Cartesian step, the joint jump bound and the collision resolution of straight moves.
+
+    Returns:
+        The checked path; its outcome says why the approach is not free when it is not.
+    """
+    [flange] = flange_from_grasp(record.grasp.matrix()[None], scene.gripper.palm_offset)
+    opening = min(record.grasp.width + scene.feasibility.width_margin, scene.gripper.max_width)
+    return linear_path(
+        scene, record.q_pregrasp, [flange], opening, motion, scene.arm, scene.feasibility.wrist_singularity_q6
+    )
+
+
+def lift_path(record: FeasibleGrasp, scene: CollisionScene, motion: MotionConfig) -> LinePath:
+    """The lift after a feasible grasp, checked: ``motion.lift_height`` straight up from its grasp configuration.
+
+    As ExecuteGrasp lifts: the cloud left out (the object is in the hand), the fingers closed to the
+    grasp's width.
+
+    Args:
+        record: a feasible grasp.
+        scene: the collision scene the grasp was found feasible in (its cloud is left out here).
+        motion: the lift height and the settings of straight moves.
+
+    Returns:
+        The checked path; its outcome says why the lift is not possible when it is not.
+    """
+    [flange] = flange_from_grasp(record.grasp.matrix()[None], scene.gripper.palm_offset)
+    flange[2, 3] += motion.lift_height
+    with scene.cloud_left_out():
+        return linear_path(
+            scene,
+            record.q_grasp,
+            [flange],
+            record.grasp.width,
+            motion,
+            scene.arm,
+            scene.feasibility.wrist_singularity_q6,
+        )
+
+
+def first_with_free_moves(
+    ordered: Sequence[FeasibleGrasp], scene: CollisionScene, motion: MotionConfig
+) -> tuple[FeasibleGrasp | None, list[tuple[FeasibleGrasp, str]]]:
+    """The first grasp of ``ordered`` whose approach and lift are free (:func:`approach_path`, :func:`lift_path`).
+
+    Args:
+        ordered: feasible grasps, best first (the selection's order).
+        scene: the collision scene they were found feasible in.
+        motion: the settings of straight hand moves and the lift height.
+
+    Returns:
+        ``(grasp, passed_over)``: the grasp (None when none passes) and each grasp before it with the reason
+        it was passed over ("approach: ..." or "lift: ...").
+    """
+    passed_over: list[tuple[FeasibleGrasp, str]] = []
+    for record in ordered:
+        failed = ""
+        for name, move in (("approach", approach_path), ("lift", lift_path)):
+            line = move(record, scene, motion)
+            if line.outcome is not MotionOutcome.PLANNED:
+                failed = f"{name}: {line.reason}"
+                break
+        if not failed:
+            return record, passed_over
+        passed_over.append((record, failed))
+    return None, passed_over

@@ -24,7 +24,8 @@ no more than moving and testing a few dozen primitives (``benchmarks/bench_kinem
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+from collections.abc import Iterator, Sequence
 
 import fcl
 import numpy as np
@@ -264,6 +265,21 @@ class CollisionScene:
             tree = octree_from_points(points, self.feasibility.octree_resolution)
             self._cloud = fcl.CollisionObject(tree, fcl.Transform())
         self._rebuild_pairs()
+
+    @contextlib.contextmanager
+    def cloud_left_out(self) -> Iterator[CollisionScene]:
+        """Within the block the scene checks nothing against its cloud (the lift, the object in the hand).
+
+        The cloud's octree is kept and comes back when the block ends, so this costs no rebuild.
+        """
+        cloud = self._cloud
+        self._cloud = None
+        self._rebuild_pairs()
+        try:
+            yield self
+        finally:
+            self._cloud = cloud
+            self._rebuild_pairs()
 
     def set_bin(self, bin_box: tuple[Sequence[float], Sequence[float]] | None) -> None:
         """Add, move or (with None) remove the bin box, given as ``(centre, size)`` in the robot base frame."""

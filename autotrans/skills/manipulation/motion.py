@@ -356,7 +356,24 @@ def line_poses(start: np.ndarray, targets: Sequence[np.ndarray], step: float) ->
     return np.array(poses).reshape(-1, 4, 4)
 
 
-def plan_linear(
+@dataclass(frozen=True)
+class LinePath:
+    """The joint path of a straight hand move, checked for collision but not timed, or why there is none.
+
+    Attributes:
+        outcome: PLANNED, or why not.
+        path: (N, 6) joint positions from the start to the end of the line (only the start when not planned).
+        reason: one line on what happened.
+        checks: configurations checked for collision.
+    """
+
+    outcome: MotionOutcome
+    path: np.ndarray
+    reason: str
+    checks: int
+
+
+def linear_path(
     scene: CollisionScene,
     start: np.ndarray,
     flange_poses: Sequence[np.ndarray],
@@ -364,29 +381,28 @@ def plan_linear(
     config: MotionConfig,
     arm: ArmConfig,
     q6_hint: float = 0.0,
-) -> MotionPlan:
-    """A straight move of the hand (flange) from where ``start`` puts it through ``flange_poses``.
+) -> LinePath:
+    """The checked joint path of a straight move of the hand from where ``start`` puts it through ``flange_poses``.
 
+    What :func:`plan_linear` follows, without the timing: grasp selection checks an approach with it.
     IK is solved at hand poses at most ``cartesian_step`` apart along the lines; at each, the
     solution nearest the previous configuration is taken, and the move fails (NO_IK) where there is
     none within the limits or the nearest one turns a joint more than ``max_joint_jump``. Every
-    configuration and the joint segments between them are checked for collision. To leave the cloud
-    out (the lift, with the object in the hand), pass a scene that has none.
+    configuration and the joint segments between them are checked for collision.
 
     Args:
         scene: the collision scene.
         start: (6,) joint positions now (rad).
         flange_poses: flange poses (4x4, robot base frame) the hand moves through in straight lines.
         opening: gripper opening (m) assumed along the move.
-        config: the Cartesian step, the joint jump bound, the collision resolution, timing limits.
+        config: the Cartesian step, the joint jump bound, the collision resolution.
         arm: DH parameters, limits and the mount.
         q6_hint: q6 at the wrist singularity, where it is free.
 
     Returns:
-        The plan ("linear"); NO_IK, START_IN_COLLISION or GOAL_IN_COLLISION / NO_PATH (a collision on
-        the way, the last when it is at the end) when there is no such move.
+        The path; NO_IK, START_IN_COLLISION or GOAL_IN_COLLISION / NO_PATH (a collision on the way, the
+        last when it is at the end) when there is no such move.
     """
-    began = time.perf_counter()
     start = _joint_vector(start, "start", arm)
     mount = base_to_arm(arm)
     to_arm = np.linalg.inv(mount)
@@ -395,11 +411,12 @@ def plan_linear(
     checker = SegmentChecker(scene, opening, config.check_resolution)
     only_start = start.reshape(1, JOINTS)
 
-    def failed(outcome: MotionOutcome, reason: str) -> MotionPlan:
-        return MotionPlan(outcome, only_start, None, "linear", time.perf_counter() - began, reason)
+    def failed(outcome: MotionOutcome, reason: str) -> LinePath:
+        return LinePath(outcome, only_start, reason, checker.checks)
 
     if not checker.free(start):
-        return failed(MotionOutcome.START_IN_COLLISION, "the start is in collision")
+        pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(start, opening))
+        return failed(MotionOutcome.START_IN_COLLISION, f"the start is in collision ({pairs})")
     solutions, valid = inverse_many(to_arm @ poses, arm, q6_hint=q6_hint)
     path = [start]
     travelled = np.linalg.norm(poses[:, :3, 3] - start_flange[:3, 3], axis=1)
@@ -428,7 +445,43 @@ def plan_linear(
             pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(points[k], opening))
             return failed(outcome, f"collision {at:.1f} cm along the move ({pairs or 'between two poses'})")
     reason = f"straight hand move of {travelled[-1] * 100:.1f} cm in {len(poses)} steps"
-    return _timed(points, "linear", reason, began, config, arm, checker)
+    return LinePath(MotionOutcome.PLANNED, points, reason, checker.checks)
+
+
+def plan_linear(
+    scene: CollisionScene,
+    start: np.ndarray,
+    flange_poses: Sequence[np.ndarray],
+    opening: float,
+    config: MotionConfig,
+    arm: ArmConfig,
+    q6_hint: float = 0.0,
+) -> MotionPlan:
+    """A straight move of the hand (flange) from where ``start`` puts it through ``flange_poses``, timed.
+
+    The path is :func:`linear_path`'s. To leave the cloud out (the lift, with the object in the hand),
+    pass a scene that has none.
+
+    Args:
+        scene: the collision scene.
+        start: (6,) joint positions now (rad).
+        flange_poses: flange poses (4x4, robot base frame) the hand moves through in straight lines.
+        opening: gripper opening (m) assumed along the move.
+        config: the Cartesian step, the joint jump bound, the collision resolution, timing limits.
+        arm: DH parameters, limits and the mount.
+        q6_hint: q6 at the wrist singularity, where it is free.
+
+    Returns:
+        The plan ("linear"); NO_IK, START_IN_COLLISION or GOAL_IN_COLLISION / NO_PATH (a collision on
+        the way, the last when it is at the end) when there is no such move.
+    """
+    began = time.perf_counter()
+    line = linear_path(scene, start, flange_poses, opening, config, arm, q6_hint)
+    if line.outcome is not MotionOutcome.PLANNED:
+        return MotionPlan(line.outcome, line.path, None, "linear", time.perf_counter() - began, line.reason)
+    checker = SegmentChecker(scene, opening, config.check_resolution)
+    checker.checks = line.checks
+    return _timed(line.path, "linear", line.reason, began, config, arm, checker)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -122,3 +122,83 @@ def test_grasps_must_be_in_the_base_frame(scene):
     with pytest.raises(ValueError):
         feasible_grasps([grasp], scene, 0.0, RANK)
     assert feasible_grasps([], scene, 0.0, RANK) == []
+
+
+def test_a_grasp_whose_approach_sweeps_a_basket_wall_is_passed_over():
+    # A grasp 10 cm inside the basket's +x wall, approached 32 degrees from straight down toward -x: both
+    # its poses are free, but its pre-grasp lies over the wall and the fingers cross the wall's top.
+    from autotrans.behaviours.grasping import checked_config, pregrasp_distances
+    from autotrans.skills.grasping.feasibility import approach_path, first_with_free_moves
+    from autotrans.skills.manipulation.motion import MotionOutcome
+
+    checked = checked_config(CONFIG, "basket")
+    basket = CollisionScene.from_config(checked)
+    deck = CONFIG.robot.base_size[2]
+    centre_x, centre_y = CONFIG.robot.basket_xy
+    tilt = np.radians(32.0)
+    near_wall = grasp_at(
+        (centre_x + CONFIG.robot.basket_size[0] / 2 - 0.1, centre_y, deck + 0.12),
+        approach=(-np.sin(tilt), 0.0, -np.cos(tilt)),
+        closing=(1.0, 0.0, 0.0),
+    )
+    middle = grasp_at((centre_x, centre_y, deck + 0.12))
+    grasps = [near_wall, middle]
+    records = feasible_grasps(
+        grasps, basket, deck, RANK, pregrasp_distances=pregrasp_distances(CONFIG, grasps, "basket")
+    )
+    assert len(records) == 2  # both poses of both grasps are free
+    by_grasp = {id(r.grasp): r for r in records}
+    blocked = approach_path(by_grasp[id(near_wall)], basket, CONFIG.motion)
+    assert blocked.outcome is not MotionOutcome.PLANNED
+    assert "basket" in blocked.reason
+    free = approach_path(by_grasp[id(middle)], basket, CONFIG.motion)
+    assert free.outcome is MotionOutcome.PLANNED
+    # The path ends at the grasp's configuration, on the pre-grasp's branch.
+    np.testing.assert_allclose(free.path[0], by_grasp[id(middle)].q_pregrasp)
+    np.testing.assert_allclose(free.path[-1], by_grasp[id(middle)].q_grasp, atol=1e-6)
+
+    chosen, passed_over = first_with_free_moves([by_grasp[id(near_wall)], by_grasp[id(middle)]], basket, CONFIG.motion)
+    assert chosen is by_grasp[id(middle)]
+    assert [record for record, _ in passed_over] == [by_grasp[id(near_wall)]]
+    none, all_passed = first_with_free_moves([by_grasp[id(near_wall)]], basket, CONFIG.motion)
+    assert none is None and len(all_passed) == 1
+
+
+def test_a_grasp_at_the_basket_s_far_side_that_cannot_be_lifted_is_passed_over():
+    # The grasp of bags seed 3 from the basket (issue 9): 0.98 m behind the mount, tilted 35 degrees; the
+    # approach is free, but 0.3 m straight up leaves the arm's reach some 20 cm up.
+    from autotrans.behaviours.grasping import checked_config, pregrasp_distances
+    from autotrans.skills.grasping.feasibility import approach_path, first_with_free_moves, lift_path
+    from autotrans.skills.manipulation.motion import MotionOutcome
+
+    basket = CollisionScene.from_config(checked_config(CONFIG, "basket"))
+    deck = CONFIG.robot.base_size[2]
+    far = grasp_at((-0.318, 0.018, 1.202), approach=(0.568, 0.074, -0.82), width=0.075)
+    middle = grasp_at((*CONFIG.robot.basket_xy, deck + 0.12))
+    grasps = [far, middle]
+    records = feasible_grasps(
+        grasps, basket, deck, RANK, pregrasp_distances=pregrasp_distances(CONFIG, grasps, "basket")
+    )
+    by_grasp = {id(r.grasp): r for r in records}
+    assert approach_path(by_grasp[id(far)], basket, CONFIG.motion).outcome is MotionOutcome.PLANNED
+    lift = lift_path(by_grasp[id(far)], basket, CONFIG.motion)
+    assert lift.outcome is MotionOutcome.NO_IK
+    chosen, passed_over = first_with_free_moves([by_grasp[id(far)], by_grasp[id(middle)]], basket, CONFIG.motion)
+    assert chosen is by_grasp[id(middle)]
+    assert [reason.split(":")[0] for _, reason in passed_over] == ["lift"]
+
+
+def test_the_lift_is_checked_without_the_cloud_and_the_scene_keeps_it(scene):
+    # A can on the floor: the object's own points are in the cloud; lifting it leaves them behind.
+    from autotrans.skills.grasping.feasibility import lift_path
+    from autotrans.skills.manipulation.motion import MotionOutcome
+
+    [record] = feasible_grasps([grasp_at((1.1, 0.0, 0.11))], scene, 0.0, RANK)
+    assert lift_path(record, scene, CONFIG.motion).outcome is MotionOutcome.PLANNED
+    # Points around the wrist at the grasp: in collision with them, free once the cloud is left out.
+    wrist = scene.link_poses(record.q_grasp, 0.06)["wrist_2"][:3, 3]
+    blocked = CollisionScene.from_config(CONFIG, cloud=wrist + np.random.default_rng(1).normal(0.0, 0.01, (200, 3)))
+    assert blocked.in_collision(record.q_grasp, 0.06)
+    with blocked.cloud_left_out():
+        assert not blocked.in_collision(record.q_grasp, 0.06)
+    assert blocked.in_collision(record.q_grasp, 0.06)
