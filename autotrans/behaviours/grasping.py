@@ -239,9 +239,10 @@ class SelectGrasp(ReportsErrors, Action):
     (the objects are DetectGrasps' clusters on ``objects``, or, unbound, the clusters of ``cloud`` above
     the support); a closing axis near horizontal, when any is; a detection score near the best.
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
-    trajectory", error code NONE_REACHABLE, 304) or none reachable has jaw support (NO_SUPPORTED,
-    305); the message says how many grasps were tried. With a robot, the arm's current joint
-    positions choose between equally good IK solutions.
+    trajectory", error code NONE_REACHABLE, 304; also when no reachable grasp's straight approach and lift
+    are free: :func:`~autotrans.skills.grasping.feasibility.first_with_free_moves`, in the selection's order)
+    or none reachable has jaw support (NO_SUPPORTED, 305); the message says how many grasps were tried. With a
+    robot, the arm's current joint positions choose between equally good IK solutions.
     """
 
     NODE_ID = "SelectGrasp"
@@ -312,17 +313,22 @@ class SelectGrasp(ReportsErrors, Action):
             pregrasp_distances=pregrasp_distances(config, tried, support),
         )
         shapes = self._object_shapes(cloud, support) if reachable else []
-        chosen = select_grasps(
-            reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
-        ).ordered
-        if not chosen and support == "basket" and config.grip.basket_support_fallback:
-            # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
-            unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
-            chosen = select_grasps(
-                reachable, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+
+        def order(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            ordered = select_grasps(
+                candidates, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
             ).ordered
+            if not ordered and support == "basket" and config.grip.basket_support_fallback:
+                # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
+                unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
+                ordered = select_grasps(
+                    candidates, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+                ).ordered
+            return ordered
+
+        chosen = order(reachable)
         # The approach and the lift must be possible too (a palm sweeping a wall, a lift out of reach), best first.
-        best, passed_over = first_with_free_moves(chosen, scene, config.motion)
+        best, passed_over = first_with_free_moves(reachable, order, scene, config.motion, chosen)
         elapsed = time.perf_counter() - started
         if not reachable:
             above = "" if len(tried) == len(grasps) else f" ({len(tried)} approach from above)"
@@ -343,8 +349,8 @@ class SelectGrasp(ReportsErrors, Action):
         if best is None:
             status = self.fail(
                 SelectGraspError.NONE_REACHABLE,
-                f"none of the {len(chosen)} good grasps (of {len(grasps)}) has a free approach and lift "
-                f"(the best: {passed_over[0][1]})",
+                f"none of the {len(passed_over)} grasps checked ({len(reachable)} reachable of {len(grasps)}) has a "
+                f"free approach and lift (the best: {passed_over[0][1]})",
             )
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status

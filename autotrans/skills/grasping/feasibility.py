@@ -30,7 +30,7 @@ not for every feasible one.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -259,28 +259,45 @@ def lift_path(record: FeasibleGrasp, scene: CollisionScene, motion: MotionConfig
 
 
 def first_with_free_moves(
-    ordered: Sequence[FeasibleGrasp], scene: CollisionScene, motion: MotionConfig
+    reachable: Sequence[FeasibleGrasp],
+    order: Callable[[Sequence[FeasibleGrasp]], Sequence[FeasibleGrasp]],
+    scene: CollisionScene,
+    motion: MotionConfig,
+    ordered: Sequence[FeasibleGrasp] | None = None,
 ) -> tuple[FeasibleGrasp | None, list[tuple[FeasibleGrasp, str]]]:
-    """The first grasp of ``ordered`` whose approach and lift are free (:func:`approach_path`, :func:`lift_path`).
+    """The best grasp by ``order`` whose approach and lift are free (:func:`approach_path`, :func:`lift_path`).
+
+    The grasps ``order`` keeps of ``reachable`` (the selection: preferences that apply when any grasp
+    meets them, best first) are checked in turn. When all it kept are passed over, it orders the grasps
+    not passed over yet, whose best may meet fewer preferences, and so on until a grasp passes or it keeps
+    none: each round passes over at least one grasp, so at most ``len(reachable)`` grasps are checked.
 
     Args:
-        ordered: feasible grasps, best first (the selection's order).
+        reachable: the feasible grasps.
+        order: the selection: the grasps of its argument it keeps, best first.
         scene: the collision scene they were found feasible in.
         motion: the settings of straight hand moves and the lift height.
+        ordered: ``order(reachable)`` when the caller has it already.
 
     Returns:
-        ``(grasp, passed_over)``: the grasp (None when none passes) and each grasp before it with the reason
-        it was passed over ("approach: ..." or "lift: ...").
+        ``(grasp, passed_over)``: the grasp (None when none passes) and each grasp checked before it with the
+        reason it was passed over ("approach: ..." or "lift: ...").
     """
     passed_over: list[tuple[FeasibleGrasp, str]] = []
-    for record in ordered:
-        failed = ""
-        for name, move in (("approach", approach_path), ("lift", lift_path)):
-            line = move(record, scene, motion)
-            if line.outcome is not MotionOutcome.PLANNED:
-                failed = f"{name}: {line.reason}"
-                break
-        if not failed:
-            return record, passed_over
-        passed_over.append((record, failed))
+    remaining = list(reachable)
+    kept = list(order(remaining) if ordered is None else ordered)
+    while kept:
+        for record in kept:
+            failed = ""
+            for name, move in (("approach", approach_path), ("lift", lift_path)):
+                line = move(record, scene, motion)
+                if line.outcome is not MotionOutcome.PLANNED:
+                    failed = f"{name}: {line.reason}"
+                    break
+            if not failed:
+                return record, passed_over
+            passed_over.append((record, failed))
+        refused = {id(record) for record, _ in passed_over}
+        remaining = [record for record in remaining if id(record) not in refused]
+        kept = list(order(remaining)) if remaining else []
     return None, passed_over

@@ -157,11 +157,23 @@ def test_a_grasp_whose_approach_sweeps_a_basket_wall_is_passed_over():
     np.testing.assert_allclose(free.path[0], by_grasp[id(middle)].q_pregrasp)
     np.testing.assert_allclose(free.path[-1], by_grasp[id(middle)].q_grasp, atol=1e-6)
 
-    chosen, passed_over = first_with_free_moves([by_grasp[id(near_wall)], by_grasp[id(middle)]], basket, CONFIG.motion)
+    blocked_first = [by_grasp[id(near_wall)], by_grasp[id(middle)]]
+    chosen, passed_over = first_with_free_moves(blocked_first, list, basket, CONFIG.motion)
     assert chosen is by_grasp[id(middle)]
     assert [record for record, _ in passed_over] == [by_grasp[id(near_wall)]]
-    none, all_passed = first_with_free_moves([by_grasp[id(near_wall)]], basket, CONFIG.motion)
+    none, all_passed = first_with_free_moves([by_grasp[id(near_wall)]], list, basket, CONFIG.motion)
     assert none is None and len(all_passed) == 1
+
+    # A selection that keeps only its preferred grasp (the first) is asked again once that one is passed over.
+    asked: list[int] = []
+
+    def preferred_only(candidates):
+        asked.append(len(candidates))
+        return list(candidates[:1])
+
+    chosen, passed_over = first_with_free_moves(blocked_first, preferred_only, basket, CONFIG.motion)
+    assert chosen is by_grasp[id(middle)] and len(passed_over) == 1
+    assert asked == [2, 1]
 
 
 def test_a_grasp_at_the_basket_s_far_side_that_cannot_be_lifted_is_passed_over():
@@ -183,7 +195,7 @@ def test_a_grasp_at_the_basket_s_far_side_that_cannot_be_lifted_is_passed_over()
     assert approach_path(by_grasp[id(far)], basket, CONFIG.motion).outcome is MotionOutcome.PLANNED
     lift = lift_path(by_grasp[id(far)], basket, CONFIG.motion)
     assert lift.outcome is MotionOutcome.NO_IK
-    chosen, passed_over = first_with_free_moves([by_grasp[id(far)], by_grasp[id(middle)]], basket, CONFIG.motion)
+    chosen, passed_over = first_with_free_moves([by_grasp[id(far)], by_grasp[id(middle)]], list, basket, CONFIG.motion)
     assert chosen is by_grasp[id(middle)]
     assert [reason.split(":")[0] for _, reason in passed_over] == ["lift"]
 
