@@ -22,9 +22,10 @@ which keeps to the polyline exactly.
 Determinism: with the same scene, start, goal, configuration and ``rng`` state, ``plan_motion``
 returns the same path and trajectory. OMPL's process-wide random seed is set from ``rng`` before the
 planner and its samplers are made (``ompl.util.RNG.setSeed``), and the simplifier runs a fixed
-number of rounds, not for a time. What is not fixed is the wall clock: RRT-Connect stops after
-``planning_time_limit`` wall seconds, so a search that ends near that limit on one machine may end
-without a path on a slower one. ``planning_time`` is wall time and varies from run to run.
+number of rounds, not for a time. What is not fixed is the clock: RRT-Connect stops after
+``planning_time_limit`` seconds of the planning thread's CPU time (other processes on the machine do
+not shorten it; ten times that of wall time at most), so a search that ends near that limit on one
+machine may end without a path on a slower one. ``planning_time`` is wall time and varies from run to run.
 """
 
 from __future__ import annotations
@@ -55,6 +56,9 @@ _OMPL_SEED_MAX = 2**31 - 1
 JOINTS = 6
 #: TOPP-RA grid points along a straight joint segment.
 _STRAIGHT_GRIDPOINTS = 50
+
+#: RRT-Connect searches for ``planning_time_limit`` of CPU time, and at most this many times that of wall time.
+_WALL_CAP_FACTOR = 10.0
 
 # OMPL, TOPP-RA and scipy are imported where they are used: the command line lists the node types
 # (importing this module) without paying for them.
@@ -207,7 +211,8 @@ def plan_motion(
         return failed(
             MotionOutcome.NO_PATH,
             "rrt_connect",
-            f"RRT-Connect found no collision-free path in {config.planning_time_limit:g} s ({checker.checks} checks)",
+            f"RRT-Connect found no collision-free path in {config.planning_time_limit:g} s of CPU time "
+            f"({checker.checks} checks)",
         )
     reason = f"RRT-Connect path of {len(planned)} waypoints"
     return _timed(planned, "rrt_connect", reason, began, config, arm, checker)
@@ -302,7 +307,15 @@ def _rrt_connect(
     planner = og.RRTConnect(si)
     planner.setProblemDefinition(problem)
     planner.setup()
-    status = planner.solve(float(config.planning_time_limit))
+    # The search's budget is this thread's CPU time, not the wall clock's: on a machine shared with other
+    # processes (a benchmark's workers, a CI runner) a wall-clock limit gave the search a fraction of its
+    # checks, and a path found alone was not found there. The wall clock still caps it.
+    limit = float(config.planning_time_limit)
+    cpu_end = time.thread_time() + limit
+    wall_end = time.perf_counter() + _WALL_CAP_FACTOR * limit
+    status = planner.solve(
+        ob.PlannerTerminationCondition(lambda: time.thread_time() > cpu_end or time.perf_counter() > wall_end)
+    )
     if not problem.hasExactSolution() or "Exact" not in str(status):
         return None
     solution = problem.getSolutionPath()
