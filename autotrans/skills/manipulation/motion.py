@@ -442,11 +442,19 @@ def linear_path(
         candidates = previous + np.mod(candidates - previous + np.pi, 2.0 * np.pi) - np.pi
         jumps = np.max(np.abs(candidates - previous), axis=1)
         best = int(np.argmin(jumps))
-        if jumps[best] > config.max_joint_jump or not _within_limits(candidates[best], arm):
+        if jumps[best] > config.max_joint_jump:
             return failed(
                 MotionOutcome.NO_IK,
                 f"the nearest IK solution {travelled[k] * 100:.1f} cm along the move turns a joint by "
-                f"{jumps[best]:.2f} rad (bound {config.max_joint_jump:g}) or leaves the limits",
+                f"{jumps[best]:.2f} rad (bound {config.max_joint_jump:g})",
+            )
+        if not _within_limits(candidates[best], arm):
+            low, high = _limits(arm)
+            joint = int(np.argmax(np.maximum(low - candidates[best], candidates[best] - high))) + 1
+            return failed(
+                MotionOutcome.NO_IK,
+                f"the nearest IK solution {travelled[k] * 100:.1f} cm along the move takes joint {joint} "
+                f"past its limit ({candidates[best][joint - 1]:.3f} rad)",
             )
         path.append(candidates[best])
     points = np.array(path)
