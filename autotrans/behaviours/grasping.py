@@ -31,7 +31,7 @@ from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
 from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping.detector import detect_grasps
-from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
+from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps, first_with_free_moves
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.grasping.selection import ObjectShape, object_shape, select_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -239,9 +239,10 @@ class SelectGrasp(ReportsErrors, Action):
     (the objects are DetectGrasps' clusters on ``objects``, or, unbound, the clusters of ``cloud`` above
     the support); a closing axis near horizontal, when any is; a detection score near the best.
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
-    trajectory", error code NONE_REACHABLE, 304) or none reachable has jaw support (NO_SUPPORTED,
-    305); the message says how many grasps were tried. With a robot, the arm's current joint
-    positions choose between equally good IK solutions.
+    trajectory", error code NONE_REACHABLE, 304; also when no reachable grasp's straight approach and lift
+    are free: :func:`~autotrans.skills.grasping.feasibility.first_with_free_moves`, in the selection's order)
+    or none reachable has jaw support (NO_SUPPORTED, 305); the message says how many grasps were tried. With a
+    robot, the arm's current joint positions choose between equally good IK solutions.
     """
 
     NODE_ID = "SelectGrasp"
@@ -312,15 +313,22 @@ class SelectGrasp(ReportsErrors, Action):
             pregrasp_distances=pregrasp_distances(config, tried, support),
         )
         shapes = self._object_shapes(cloud, support) if reachable else []
-        chosen = select_grasps(
-            reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
-        ).ordered
-        if not chosen and support == "basket" and config.grip.basket_support_fallback:
-            # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
-            unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
-            chosen = select_grasps(
-                reachable, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+
+        def order(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            ordered = select_grasps(
+                candidates, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
             ).ordered
+            if not ordered and support == "basket" and config.grip.basket_support_fallback:
+                # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
+                unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
+                ordered = select_grasps(
+                    candidates, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+                ).ordered
+            return ordered
+
+        chosen = order(reachable)
+        # The approach and the lift must be possible too (a palm sweeping a wall, a lift out of reach), best first.
+        best, passed_over = first_with_free_moves(reachable, order, scene, config.motion, chosen)
         elapsed = time.perf_counter() - started
         if not reachable:
             above = "" if len(tried) == len(grasps) else f" ({len(tried)} approach from above)"
@@ -338,11 +346,19 @@ class SelectGrasp(ReportsErrors, Action):
             )
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status
-        best = chosen[0]
+        if best is None:
+            status = self.fail(
+                SelectGraspError.NONE_REACHABLE,
+                f"none of the {len(passed_over)} grasps checked ({len(reachable)} reachable of {len(grasps)}) has a "
+                f"free approach and lift (the best: {passed_over[0][1]})",
+            )
+            self.feedback_message += f" ({elapsed:.3f} s)"
+            return status
         self.set_output("grasp", best)
         self._chosen = describe_choice(best, grasps, len(reachable))
         self.feedback_message = (
-            f"{len(reachable)} of {len(grasps)} grasps reachable, {len(chosen)} good; best R = {best.rank:.4f} "
+            f"{len(reachable)} of {len(grasps)} grasps reachable, {len(chosen)} good, {len(passed_over)} passed over "
+            f"for their approach or lift; best R = {best.rank:.4f} "
             f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}, score {best.grasp.score:.3f}) in {elapsed:.3f} s"
         )
         return self.succeed()

@@ -22,9 +22,10 @@ which keeps to the polyline exactly.
 Determinism: with the same scene, start, goal, configuration and ``rng`` state, ``plan_motion``
 returns the same path and trajectory. OMPL's process-wide random seed is set from ``rng`` before the
 planner and its samplers are made (``ompl.util.RNG.setSeed``), and the simplifier runs a fixed
-number of rounds, not for a time. What is not fixed is the wall clock: RRT-Connect stops after
-``planning_time_limit`` wall seconds, so a search that ends near that limit on one machine may end
-without a path on a slower one. ``planning_time`` is wall time and varies from run to run.
+number of rounds, not for a time. What is not fixed is the clock: RRT-Connect stops after
+``planning_time_limit`` seconds of the planning thread's CPU time (other processes on the machine do
+not shorten it; ten times that of wall time at most), so a search that ends near that limit on one
+machine may end without a path on a slower one. ``planning_time`` is wall time and varies from run to run.
 """
 
 from __future__ import annotations
@@ -55,6 +56,9 @@ _OMPL_SEED_MAX = 2**31 - 1
 JOINTS = 6
 #: TOPP-RA grid points along a straight joint segment.
 _STRAIGHT_GRIDPOINTS = 50
+
+#: RRT-Connect searches for ``planning_time_limit`` of CPU time, and at most this many times that of wall time.
+_WALL_CAP_FACTOR = 10.0
 
 # OMPL, TOPP-RA and scipy are imported where they are used: the command line lists the node types
 # (importing this module) without paying for them.
@@ -207,7 +211,8 @@ def plan_motion(
         return failed(
             MotionOutcome.NO_PATH,
             "rrt_connect",
-            f"RRT-Connect found no collision-free path in {config.planning_time_limit:g} s ({checker.checks} checks)",
+            f"RRT-Connect found no collision-free path in {config.planning_time_limit:g} s of CPU time "
+            f"({checker.checks} checks)",
         )
     reason = f"RRT-Connect path of {len(planned)} waypoints"
     return _timed(planned, "rrt_connect", reason, began, config, arm, checker)
@@ -302,7 +307,15 @@ def _rrt_connect(
     planner = og.RRTConnect(si)
     planner.setProblemDefinition(problem)
     planner.setup()
-    status = planner.solve(float(config.planning_time_limit))
+    # The search's budget is this thread's CPU time, not the wall clock's: on a machine shared with other
+    # processes (a benchmark's workers, a CI runner) a wall-clock limit gave the search a fraction of its
+    # checks, and a path found alone was not found there. The wall clock still caps it.
+    limit = float(config.planning_time_limit)
+    cpu_end = time.thread_time() + limit
+    wall_end = time.perf_counter() + _WALL_CAP_FACTOR * limit
+    status = planner.solve(
+        ob.PlannerTerminationCondition(lambda: time.thread_time() > cpu_end or time.perf_counter() > wall_end)
+    )
     if not problem.hasExactSolution() or "Exact" not in str(status):
         return None
     solution = problem.getSolutionPath()
@@ -356,6 +369,106 @@ def line_poses(start: np.ndarray, targets: Sequence[np.ndarray], step: float) ->
     return np.array(poses).reshape(-1, 4, 4)
 
 
+@dataclass(frozen=True)
+class LinePath:
+    """The joint path of a straight hand move, checked for collision but not timed, or why there is none.
+
+    Attributes:
+        outcome: PLANNED, or why not.
+        path: (N, 6) joint positions from the start to the end of the line (only the start when not planned).
+        reason: one line on what happened.
+        checks: configurations checked for collision.
+    """
+
+    outcome: MotionOutcome
+    path: np.ndarray
+    reason: str
+    checks: int
+
+
+def linear_path(
+    scene: CollisionScene,
+    start: np.ndarray,
+    flange_poses: Sequence[np.ndarray],
+    opening: float,
+    config: MotionConfig,
+    arm: ArmConfig,
+    q6_hint: float = 0.0,
+) -> LinePath:
+    """The checked joint path of a straight move of the hand from where ``start`` puts it through ``flange_poses``.
+
+    What :func:`plan_linear` follows, without the timing: grasp selection checks an approach with it.
+    IK is solved at hand poses at most ``cartesian_step`` apart along the lines; at each, the
+    solution nearest the previous configuration is taken, and the move fails (NO_IK) where there is
+    none within the limits or the nearest one turns a joint more than ``max_joint_jump``. Every
+    configuration and the joint segments between them are checked for collision.
+
+    Args:
+        scene: the collision scene.
+        start: (6,) joint positions now (rad).
+        flange_poses: flange poses (4x4, robot base frame) the hand moves through in straight lines.
+        opening: gripper opening (m) assumed along the move.
+        config: the Cartesian step, the joint jump bound, the collision resolution.
+        arm: DH parameters, limits and the mount.
+        q6_hint: q6 at the wrist singularity, where it is free.
+
+    Returns:
+        The path; NO_IK, START_IN_COLLISION or GOAL_IN_COLLISION / NO_PATH (a collision on the way, the
+        last when it is at the end) when there is no such move.
+    """
+    start = _joint_vector(start, "start", arm)
+    mount = base_to_arm(arm)
+    to_arm = np.linalg.inv(mount)
+    start_flange = mount @ forward(start, arm)
+    poses = line_poses(start_flange, list(flange_poses), config.cartesian_step)
+    checker = SegmentChecker(scene, opening, config.check_resolution)
+    only_start = start.reshape(1, JOINTS)
+
+    def failed(outcome: MotionOutcome, reason: str) -> LinePath:
+        return LinePath(outcome, only_start, reason, checker.checks)
+
+    if not checker.free(start):
+        pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(start, opening))
+        return failed(MotionOutcome.START_IN_COLLISION, f"the start is in collision ({pairs})")
+    solutions, valid = inverse_many(to_arm @ poses, arm, q6_hint=q6_hint)
+    path = [start]
+    travelled = np.linalg.norm(poses[:, :3, 3] - start_flange[:3, 3], axis=1)
+    for k in range(len(poses)):
+        previous = path[-1]
+        candidates = solutions[k][valid[k]]
+        if len(candidates) == 0:
+            return failed(MotionOutcome.NO_IK, f"no IK solution {travelled[k] * 100:.1f} cm along the move")
+        # Each angle as the representative (mod 2 pi) nearest the previous one.
+        candidates = previous + np.mod(candidates - previous + np.pi, 2.0 * np.pi) - np.pi
+        jumps = np.max(np.abs(candidates - previous), axis=1)
+        best = int(np.argmin(jumps))
+        if jumps[best] > config.max_joint_jump:
+            return failed(
+                MotionOutcome.NO_IK,
+                f"the nearest IK solution {travelled[k] * 100:.1f} cm along the move turns a joint by "
+                f"{jumps[best]:.2f} rad (bound {config.max_joint_jump:g})",
+            )
+        if not _within_limits(candidates[best], arm):
+            low, high = _limits(arm)
+            joint = int(np.argmax(np.maximum(low - candidates[best], candidates[best] - high))) + 1
+            return failed(
+                MotionOutcome.NO_IK,
+                f"the nearest IK solution {travelled[k] * 100:.1f} cm along the move takes joint {joint} "
+                f"past its limit ({candidates[best][joint - 1]:.3f} rad)",
+            )
+        path.append(candidates[best])
+    points = np.array(path)
+    for k in range(1, len(points)):
+        if not checker.segment_free(points[k - 1], points[k]):
+            at = travelled[k - 1] * 100
+            last = k == len(points) - 1
+            outcome = MotionOutcome.GOAL_IN_COLLISION if last else MotionOutcome.NO_PATH
+            pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(points[k], opening))
+            return failed(outcome, f"collision {at:.1f} cm along the move ({pairs or 'between two poses'})")
+    reason = f"straight hand move of {travelled[-1] * 100:.1f} cm in {len(poses)} steps"
+    return LinePath(MotionOutcome.PLANNED, points, reason, checker.checks)
+
+
 def plan_linear(
     scene: CollisionScene,
     start: np.ndarray,
@@ -365,13 +478,10 @@ def plan_linear(
     arm: ArmConfig,
     q6_hint: float = 0.0,
 ) -> MotionPlan:
-    """A straight move of the hand (flange) from where ``start`` puts it through ``flange_poses``.
+    """A straight move of the hand (flange) from where ``start`` puts it through ``flange_poses``, timed.
 
-    IK is solved at hand poses at most ``cartesian_step`` apart along the lines; at each, the
-    solution nearest the previous configuration is taken, and the move fails (NO_IK) where there is
-    none within the limits or the nearest one turns a joint more than ``max_joint_jump``. Every
-    configuration and the joint segments between them are checked for collision. To leave the cloud
-    out (the lift, with the object in the hand), pass a scene that has none.
+    The path is :func:`linear_path`'s. To leave the cloud out (the lift, with the object in the hand),
+    pass a scene that has none.
 
     Args:
         scene: the collision scene.
@@ -387,48 +497,12 @@ def plan_linear(
         the way, the last when it is at the end) when there is no such move.
     """
     began = time.perf_counter()
-    start = _joint_vector(start, "start", arm)
-    mount = base_to_arm(arm)
-    to_arm = np.linalg.inv(mount)
-    start_flange = mount @ forward(start, arm)
-    poses = line_poses(start_flange, list(flange_poses), config.cartesian_step)
+    line = linear_path(scene, start, flange_poses, opening, config, arm, q6_hint)
+    if line.outcome is not MotionOutcome.PLANNED:
+        return MotionPlan(line.outcome, line.path, None, "linear", time.perf_counter() - began, line.reason)
     checker = SegmentChecker(scene, opening, config.check_resolution)
-    only_start = start.reshape(1, JOINTS)
-
-    def failed(outcome: MotionOutcome, reason: str) -> MotionPlan:
-        return MotionPlan(outcome, only_start, None, "linear", time.perf_counter() - began, reason)
-
-    if not checker.free(start):
-        return failed(MotionOutcome.START_IN_COLLISION, "the start is in collision")
-    solutions, valid = inverse_many(to_arm @ poses, arm, q6_hint=q6_hint)
-    path = [start]
-    travelled = np.linalg.norm(poses[:, :3, 3] - start_flange[:3, 3], axis=1)
-    for k in range(len(poses)):
-        previous = path[-1]
-        candidates = solutions[k][valid[k]]
-        if len(candidates) == 0:
-            return failed(MotionOutcome.NO_IK, f"no IK solution {travelled[k] * 100:.1f} cm along the move")
-        # Each angle as the representative (mod 2 pi) nearest the previous one.
-        candidates = previous + np.mod(candidates - previous + np.pi, 2.0 * np.pi) - np.pi
-        jumps = np.max(np.abs(candidates - previous), axis=1)
-        best = int(np.argmin(jumps))
-        if jumps[best] > config.max_joint_jump or not _within_limits(candidates[best], arm):
-            return failed(
-                MotionOutcome.NO_IK,
-                f"the nearest IK solution {travelled[k] * 100:.1f} cm along the move turns a joint by "
-                f"{jumps[best]:.2f} rad (bound {config.max_joint_jump:g}) or leaves the limits",
-            )
-        path.append(candidates[best])
-    points = np.array(path)
-    for k in range(1, len(points)):
-        if not checker.segment_free(points[k - 1], points[k]):
-            at = travelled[k - 1] * 100
-            last = k == len(points) - 1
-            outcome = MotionOutcome.GOAL_IN_COLLISION if last else MotionOutcome.NO_PATH
-            pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(points[k], opening))
-            return failed(outcome, f"collision {at:.1f} cm along the move ({pairs or 'between two poses'})")
-    reason = f"straight hand move of {travelled[-1] * 100:.1f} cm in {len(poses)} steps"
-    return _timed(points, "linear", reason, began, config, arm, checker)
+    checker.checks = line.checks
+    return _timed(line.path, "linear", line.reason, began, config, arm, checker)
 
 
 # --------------------------------------------------------------------------------------------------
