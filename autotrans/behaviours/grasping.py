@@ -198,7 +198,9 @@ class DetectGrasps(ReportsErrors, Action):
             self.feedback_message += f" ({segmenting:.2f} s)"
             return status
         rng = self.resources.random("grasp_detection")
-        result = detect_grasps(objects, config.grasping, config.gripper, rng, approach_limit(config, support))
+        result = detect_grasps(
+            objects, config.grasping, config.gripper, rng, approach_limit(config, support), free_space=cloud
+        )
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"
         if not result.grasps:

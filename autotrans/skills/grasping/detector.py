@@ -90,6 +90,7 @@ def detect_grasps(
     gripper: GripperConfig,
     rng: np.random.Generator,
     approach_limit: tuple[np.ndarray, float] | None = None,
+    free_space: PointCloud | None = None,
 ) -> DetectionResult:
     """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
 
@@ -101,6 +102,9 @@ def detect_grasps(
         approach_limit: a direction (3,) and an angle (rad): only candidates approaching within that angle
             of it are scored and returned (GPD's approach-direction filter, before the best K are kept),
             e.g. straight down into a basket. None: every direction.
+        free_space: the whole registered view ``cloud`` was cut from (support included), same frame: the
+            fingers' seen-free space is read from it (None: from ``cloud``). On object clusters alone, a
+            finger going down beside an object looks at no surface, so it is not known to be free.
 
     Returns:
         The ranked grasps and the diagnostics.
@@ -145,7 +149,8 @@ def detect_grasps(
     closing_normals = normals.at(scored_set.closing_index)
     lap("normals")
     scored_set = cand.attach_normals(scored_set, closing_normals)
-    scores, parts = score_candidates(scored_set, processed, config, gripper)
+    seen = None if free_space is None else cand.preprocess(free_space, config)
+    scores, parts = score_candidates(scored_set, processed, config, gripper, seen)
     lap("scoring")
     kept = non_maximum_suppression(
         scored_set.positions,

@@ -54,7 +54,11 @@ LABEL_NONE, LABEL_HALF, LABEL_FULL = 0.0, 0.5, 1.0
 
 
 def score_candidates(
-    candidates: CandidateSet, cloud: PointCloud, config: GraspingConfig, gripper: GripperConfig
+    candidates: CandidateSet,
+    cloud: PointCloud,
+    config: GraspingConfig,
+    gripper: GripperConfig,
+    free_space: PointCloud | None = None,
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Score every candidate from its closing-region points and the space its fingers sweep.
 
@@ -63,6 +67,9 @@ def score_candidates(
         cloud: the cloud the candidates were found on (its viewpoints tell seen-free space).
         config: grasping parameters (contact thresholds, saturations, weights).
         gripper: the hand (pad length for the bite, widest opening).
+        free_space: the whole view the candidates' cloud was cut from, same frame, to tell seen-free space
+            (None: ``cloud``). With the support removed from ``cloud``, a finger beside an object looks at
+            no surface and is not known to be free; the support behind it shows the camera saw through.
 
     Returns:
         (scores, parts): scores (C,) in [0, 1]; parts maps each name of :data:`PART_NAMES` plus
@@ -123,7 +130,7 @@ def score_candidates(
     clearance = np.clip(candidates.clearance / config.clearance_full, 0.0, 1.0)
     margin = np.minimum(candidates.widths - config.min_width, gripper.max_width - candidates.widths)
     aperture = np.clip(margin / config.aperture_margin, 0.0, 1.0)
-    visibility = finger_visibility(candidates, cloud, config, gripper)
+    visibility = finger_visibility(candidates, cloud if free_space is None else free_space, config, gripper)
 
     stacked = np.stack([antipodal, support, bite, clearance, aperture, visibility])
     scores = visibility * (weights @ stacked[:-1]) / weights.sum()
