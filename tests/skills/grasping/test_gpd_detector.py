@@ -68,6 +68,22 @@ def test_grasps_are_ranked_well_formed_and_explained(floor_result, floor):
     assert counts["normals_estimated"] == counts["processed_points"]  # 500 seeds read most of this cloud
 
 
+def test_fingers_beside_objects_are_seen_free_in_the_whole_view(floor):
+    # DetectGrasps hands over the objects alone (the floor removed) and the whole view for free space:
+    # without it, every finger going down beside an object looks at no surface and scores visibility 0.
+    objects = PointCloud(
+        points=floor.points[floor.points[:, 2] > 0.005], frame=floor.frame, viewpoints=floor.viewpoints
+    )
+    few = dataclasses.replace(CONFIG.grasping, num_seeds=150)
+    cut = detect(objects, config=few)
+    whole = detect_grasps(objects, few, CONFIG.gripper, np.random.default_rng(0), free_space=floor)
+    seen_cut = np.mean([g.parts["visibility"] for g in cut.grasps])
+    seen_whole = np.mean([g.parts["visibility"] for g in whole.grasps])
+    assert seen_whole > seen_cut + 0.2
+    assert whole.grasps[0].score > cut.grasps[0].score
+    assert on_objects(whole.grasps[:10]).all()
+
+
 def test_few_seeds_estimate_normals_only_where_they_are_read(floor):
     result = detect(floor, config=dataclasses.replace(CONFIG.grasping, num_seeds=40))
     assert 0 < result.counts["normals_estimated"] < 0.4 * result.counts["processed_points"]

@@ -72,6 +72,18 @@ def test_fingers_in_unseen_space_lower_the_score():
     assert parts["visibility"] == 0.0 and unseen == 0.0 < seen
 
 
+def test_fingers_are_seen_free_in_the_whole_view_the_object_was_cut_from():
+    # The object alone (its support removed, as DetectGrasps hands it over): nothing lies behind the fingers.
+    sides = (face(-0.01, [0, -1, 0]), face(0.01, [0, 1, 0]))
+    found, cut, parts = scene(*sides)
+    assert parts["visibility"] == 0.0 and cut == 0.0
+    wall_points, _ = back_wall()
+    whole = PointCloud(points=np.vstack([found.closing_points, wall_points]), viewpoints=CAMERA)
+    object_only = PointCloud(points=np.vstack([np.zeros((1, 3)), sides[0][0], sides[1][0]]), viewpoints=CAMERA)
+    scores, seen = score_candidates(found, object_only, ONE_ORIENTATION, GRIPPER, free_space=whole)
+    assert seen["visibility"][0] == 1.0 and scores[0] > 0.0
+
+
 def test_aperture_margin_and_clearance_near_the_limit():
     ys = np.linspace(-0.0415, 0.0415, 25)
     points = np.column_stack([np.full(25, 0.01), ys, np.zeros(25)])
