@@ -2083,6 +2083,31 @@ class ExperimentConfig:
 
 
 @dataclass(frozen=True)
+class NormalScalesConfig:
+    """Grasp detection's normals on thin parts: a finer scale where GPD's 3 cm one bends (issue 9, tools; ours).
+
+    GPD's 3 cm normal radius spans the whole seen half of a 28-32 mm tool handle, so the normals at its
+    sides lean toward the camera and no jaw contact looks viable (1 of 6 reachable grasps had jaw support
+    seen on a floor of tools). Each normal is also estimated at ``fine_radius``; where the two differ by
+    more than ``bend_deg`` the surface curves within GPD's neighbourhood and the fine one is kept, elsewhere
+    GPD's (less depth noise on broad faces).
+    """
+
+    fine_radius: float = param(
+        0.015,
+        "radius of the finer normal estimate (m), ours: about a tool handle's radius (14-16 mm); 0 = GPD's radius only",
+        min=0.0,
+    )
+    bend_deg: float = param(
+        25.0,
+        "the fine normal replaces GPD's where they differ by more than this (deg), ours: above the fine "
+        "estimate's depth-noise scatter on a flat face",
+        min=0.0,
+        max=90.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2128,3 +2153,4 @@ class Config:
     hand_view: HandViewConfig = section(HandViewConfig)
     grip: GripConfig = section(GripConfig)
     experiment: ExperimentConfig = section(ExperimentConfig)
+    normal_scales: NormalScalesConfig = section(NormalScalesConfig)

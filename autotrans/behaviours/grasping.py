@@ -199,7 +199,13 @@ class DetectGrasps(ReportsErrors, Action):
             return status
         rng = self.resources.random("grasp_detection")
         result = detect_grasps(
-            objects, config.grasping, config.gripper, rng, approach_limit(config, support), free_space=cloud
+            objects,
+            config.grasping,
+            config.gripper,
+            rng,
+            approach_limit(config, support),
+            free_space=cloud,
+            normal_scales=config.normal_scales,
         )
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from autotrans.config import GraspingConfig, GripperConfig
+from autotrans.config import GraspingConfig, GripperConfig, NormalScalesConfig
 from autotrans.errors import InputError
 from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping import candidates as cand
@@ -91,6 +91,7 @@ def detect_grasps(
     rng: np.random.Generator,
     approach_limit: tuple[np.ndarray, float] | None = None,
     free_space: PointCloud | None = None,
+    normal_scales: NormalScalesConfig | None = None,
 ) -> DetectionResult:
     """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
 
@@ -105,6 +106,7 @@ def detect_grasps(
         free_space: the whole registered view ``cloud`` was cut from (support included), same frame: the
             fingers' seen-free space is read from it (None: from ``cloud``). On object clusters alone, a
             finger going down beside an object looks at no surface, so it is not known to be free.
+        normal_scales: a finer normal scale where GPD's bends (thin handles); None: GPD's scale only.
 
     Returns:
         The ranked grasps and the diagnostics.
@@ -130,7 +132,7 @@ def detect_grasps(
     lap("preprocess")
     # Normals are estimated only where they are read: around the seeds (frames) and between the
     # fingers (score). On a large floor most points are neither, so this saves most of the work.
-    normals = _LazyNormals(processed, config)
+    normals = _LazyNormals(processed, config, normal_scales)
     seeds = cand.sample_seeds(len(processed), config.num_seeds, rng)
     owner, members = cand.neighbourhoods(tree, processed.points[seeds], config.frame_radius)
     lap("frames")
@@ -199,13 +201,16 @@ class _LazyNormals:
     """Normals of a cloud, estimated on first request and remembered.
 
     When a request covers a large share of the cloud, all normals are estimated at once instead:
-    the all-points path lists each neighbour pair once and is about twice as fast per point.
+    the all-points path lists each neighbour pair once and is about twice as fast per point. With
+    ``normal_scales``, each normal is estimated at the fine radius too, and the fine one is kept where
+    the two differ by more than the bend angle.
     """
 
     _ALL_AT_ONCE = 0.4  # share of the cloud above which estimating everything is cheaper
 
-    def __init__(self, cloud: PointCloud, config: GraspingConfig):
+    def __init__(self, cloud: PointCloud, config: GraspingConfig, scales: NormalScalesConfig | None = None):
         self._cloud, self._config = cloud, config
+        self._scales = scales if scales is not None and scales.fine_radius > 0.0 else None
         self._normals = np.full((len(cloud), 3), np.nan)
         self._known = np.zeros(len(cloud), dtype=bool)
 
@@ -218,13 +223,21 @@ class _LazyNormals:
         """(len(rows), 3) normals of those points."""
         missing = np.unique(rows[~self._known[rows]])
         if len(missing) > self._ALL_AT_ONCE * len(self._cloud):
-            self._normals = pointcloud.normals_at(
-                self._cloud, self._config.normals_radius, None, self._config.normals_support_voxel
-            )
+            self._normals = self._estimate(None)
             self._known[:] = True
         elif len(missing):
-            self._normals[missing] = pointcloud.normals_at(
-                self._cloud, self._config.normals_radius, missing, self._config.normals_support_voxel
-            )
+            self._normals[missing] = self._estimate(missing)
             self._known[missing] = True
         return self._normals[rows]
+
+    def _estimate(self, rows: np.ndarray | None) -> np.ndarray:
+        """GPD's normals at ``rows`` (None: every point), the fine ones where GPD's bend away from them."""
+        support = self._config.normals_support_voxel
+        coarse = pointcloud.normals_at(self._cloud, self._config.normals_radius, rows, support)
+        if self._scales is None:
+            return coarse
+        fine = pointcloud.normals_at(self._cloud, self._scales.fine_radius, rows, support)
+        # Both face the point's camera, so their angle is the plain one.
+        bent = np.einsum("ij,ij->i", coarse, fine) < math.cos(math.radians(self._scales.bend_deg))
+        coarse[bent] = fine[bent]
+        return coarse
