@@ -4,10 +4,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from autotrans.config import Config
+from autotrans.config import Config, NormalScalesConfig
 from autotrans.errors import InputError
 from autotrans.interfaces import PointCloud
-from autotrans.skills.grasping.detector import STAGES, detect_grasps
+from autotrans.skills.grasping.detector import STAGES, _LazyNormals, detect_grasps
 from autotrans.skills.grasping.scoring import PART_NAMES
 from autotrans.skills.perception.cloud_io import read_cloud
 from autotrans.skills.perception.pointcloud import merge, transform
@@ -82,6 +82,49 @@ def test_fingers_beside_objects_are_seen_free_in_the_whole_view(floor):
     assert seen_whole > seen_cut + 0.2
     assert whole.grasps[0].score > cut.grasps[0].score
     assert on_objects(whole.grasps[:10]).all()
+
+
+def lying_handle(rng: np.random.Generator) -> tuple[PointCloud, PointCloud]:
+    """The seen upper half of a 30 mm handle lying along x on a floor, from a camera 0.9 m above: (handle, whole)."""
+    camera = np.array([0.0, 0.0, 0.9])
+    radius = 0.015
+    along, around = np.meshgrid(np.arange(-0.3, 0.3, 0.002), np.linspace(0.0, np.pi, 60))
+    handle = np.column_stack([along.ravel(), radius * np.cos(around.ravel()), radius + radius * np.sin(around.ravel())])
+    handle += rng.normal(0.0, 0.0005, handle.shape)
+    fx, fy = np.meshgrid(np.arange(-0.35, 0.35, 0.004), np.arange(-0.2, 0.2, 0.004))
+    floor_points = np.column_stack([fx.ravel(), fy.ravel(), np.zeros(fx.size)])
+    floor_points = floor_points[np.abs(floor_points[:, 1]) > radius]
+    return PointCloud(points=handle, viewpoints=camera), PointCloud(
+        points=np.vstack([handle, floor_points]), viewpoints=camera
+    )
+
+
+def test_fine_normals_on_a_thin_handle_give_its_sides_to_the_jaws():
+    handle, whole = lying_handle(np.random.default_rng(0))
+    few = dataclasses.replace(CONFIG.grasping, num_seeds=150)
+    results = [
+        detect_grasps(handle, few, CONFIG.gripper, np.random.default_rng(1), free_space=whole, normal_scales=scales)
+        for scales in (None, NormalScalesConfig())
+    ]
+    supported = [
+        sum(max(g.parts["viable_left"], g.parts["viable_right"]) >= 1 for g in result.grasps) for result in results
+    ]
+    antipodal = [np.mean([g.parts["antipodal"] for g in result.grasps]) for result in results]
+    # GPD's 3 cm normals lean toward the camera over the whole 15 mm radius; the fine ones face the jaws.
+    assert supported[1] > supported[0] + 10 and antipodal[1] > antipodal[0] + 0.2
+
+
+def test_fine_normals_leave_a_flat_face_to_gpds_scale():
+    rng = np.random.default_rng(3)
+    gx, gy = np.meshgrid(np.arange(-0.1, 0.1, 0.003), np.arange(-0.1, 0.1, 0.003))
+    flat = np.column_stack([gx.ravel(), gy.ravel(), rng.normal(0.0, 0.001, gx.size)])
+    cloud = PointCloud(points=flat, viewpoints=np.array([0.0, 0.0, 0.9]))
+    rows = np.arange(len(flat))
+    gpd = _LazyNormals(cloud, CONFIG.grasping).at(rows)
+    two_scales = _LazyNormals(cloud, CONFIG.grasping, NormalScalesConfig()).at(rows)
+    assert np.array_equal(gpd, two_scales)
+    only_gpd = _LazyNormals(cloud, CONFIG.grasping, NormalScalesConfig(fine_radius=0.0)).at(rows)
+    assert np.array_equal(gpd, only_gpd)
 
 
 def test_few_seeds_estimate_normals_only_where_they_are_read(floor):
