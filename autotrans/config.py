@@ -2089,8 +2089,8 @@ class NormalScalesConfig:
     GPD's 3 cm normal radius spans the whole seen half of a 28-32 mm tool handle, so the normals at its
     sides lean toward the camera and no jaw contact looks viable (1 of 6 reachable grasps had jaw support
     seen on a floor of tools). Each normal is also estimated at ``fine_radius``; where the two differ by
-    more than ``bend_deg`` the surface curves within GPD's neighbourhood and the fine one is kept, elsewhere
-    GPD's (less depth noise on broad faces).
+    more than ``bend_deg`` the surface curves within GPD's neighbourhood and the fine one is kept (where
+    ``fine_min_points`` make a surface), elsewhere GPD's (less depth noise on broad faces).
     """
 
     fine_radius: float = param(
@@ -2104,6 +2104,13 @@ class NormalScalesConfig:
         "estimate's depth-noise scatter on a flat face",
         min=0.0,
         max=90.0,
+    )
+    fine_min_points: int = param(
+        10,
+        "the fine normal is used only where at least this many points lie within fine_radius, ours: a seen "
+        "surface holds ~70 at 3 mm voxels, a line of points (a wire, a depth-hole's rim) 3, whose PCA normal is "
+        "any direction across it",
+        min=3,
     )
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,6 +27,9 @@ from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping import candidates as cand
 from autotrans.skills.grasping.scoring import non_maximum_suppression, score_candidates
 from autotrans.skills.perception import pointcloud
+
+if TYPE_CHECKING:  # scipy is imported where it is used: importing it costs 0.2 s
+    from scipy.spatial import cKDTree
 
 STAGES = ("preprocess", "normals", "frames", "hand_search", "scoring", "nms")
 
@@ -132,7 +136,7 @@ def detect_grasps(
     lap("preprocess")
     # Normals are estimated only where they are read: around the seeds (frames) and between the
     # fingers (score). On a large floor most points are neither, so this saves most of the work.
-    normals = _LazyNormals(processed, config, normal_scales)
+    normals = _LazyNormals(processed, config, normal_scales, tree)
     seeds = cand.sample_seeds(len(processed), config.num_seeds, rng)
     owner, members = cand.neighbourhoods(tree, processed.points[seeds], config.frame_radius)
     lap("frames")
@@ -203,13 +207,19 @@ class _LazyNormals:
     When a request covers a large share of the cloud, all normals are estimated at once instead:
     the all-points path lists each neighbour pair once and is about twice as fast per point. With
     ``normal_scales``, each normal is estimated at the fine radius too, and the fine one is kept where
-    the two differ by more than the bend angle.
+    the two differ by more than the bend angle and enough points lie within the fine radius.
     """
 
     _ALL_AT_ONCE = 0.4  # share of the cloud above which estimating everything is cheaper
 
-    def __init__(self, cloud: PointCloud, config: GraspingConfig, scales: NormalScalesConfig | None = None):
-        self._cloud, self._config = cloud, config
+    def __init__(
+        self,
+        cloud: PointCloud,
+        config: GraspingConfig,
+        scales: NormalScalesConfig | None = None,
+        tree: cKDTree | None = None,
+    ):
+        self._cloud, self._config, self._tree = cloud, config, tree
         self._scales = scales if scales is not None and scales.fine_radius > 0.0 else None
         self._normals = np.full((len(cloud), 3), np.nan)
         self._known = np.zeros(len(cloud), dtype=bool)
@@ -239,5 +249,12 @@ class _LazyNormals:
         fine = pointcloud.normals_at(self._cloud, self._scales.fine_radius, rows, support)
         # Both face the point's camera, so their angle is the plain one.
         bent = np.einsum("ij,ij->i", coarse, fine) < math.cos(math.radians(self._scales.bend_deg))
+        if self._tree is None:
+            from scipy.spatial import cKDTree  # here, not at the top: importing scipy costs 0.2 s
+
+            self._tree = cKDTree(self._cloud.points)
+        at = self._cloud.points if rows is None else self._cloud.points[rows]
+        around = self._tree.query_ball_point(at[bent], self._scales.fine_radius, return_length=True)
+        bent[bent] = np.asarray(around) >= self._scales.fine_min_points
         coarse[bent] = fine[bent]
         return coarse
