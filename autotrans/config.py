@@ -2115,6 +2115,30 @@ class NormalScalesConfig:
 
 
 @dataclass(frozen=True)
+class SlenderObjectConfig:
+    """Which clusters the selection's long-object rule holds near their centroid besides the long ones (ours).
+
+    A tool in the basket is cut off at its walls: its cluster is 0.41-0.61 m long, under the rule's
+    ``selection.long_object_length`` (0.7 m, above a bag), so the rule never applied there and a shovel was held
+    0.2 m from its centroid (issue 9, tools). Such a cluster is slender, a bag is not: the extent along its main
+    axis is many times the extent along its least one (the thickness, whatever the tilt across a rim).
+    """
+
+    min_length: float = param(
+        0.3,
+        "a slender cluster at least this long (m) is held near its centroid, ours: three and a half openings of "
+        "the hand; a bottle (0.21 m) is not",
+        min=0.0,
+    )
+    length_to_thickness: float = param(
+        5.0,
+        "slender: main-axis extent at least this many times the least principal extent, ours: tool clusters in "
+        "the basket measure 5.7-20, bags 2-2.5; 0 = no slender rule",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2161,3 +2185,4 @@ class Config:
     grip: GripConfig = section(GripConfig)
     experiment: ExperimentConfig = section(ExperimentConfig)
     normal_scales: NormalScalesConfig = section(NormalScalesConfig)
+    slender: SlenderObjectConfig = section(SlenderObjectConfig)

@@ -321,13 +321,25 @@ class SelectGrasp(ReportsErrors, Action):
         )
         shapes = self._object_shapes(cloud, support) if reachable else []
         chosen = select_grasps(
-            reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
+            reachable,
+            shapes,
+            selection,
+            config.gripper,
+            config.grasping.extremal_threshold,
+            config.grip,
+            config.slender,
         ).ordered
         if not chosen and support == "basket" and config.grip.basket_support_fallback:
             # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
             unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
             chosen = select_grasps(
-                reachable, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+                reachable,
+                shapes,
+                unsupported,
+                config.gripper,
+                config.grasping.extremal_threshold,
+                config.grip,
+                config.slender,
             ).ordered
         elapsed = time.perf_counter() - started
         if not reachable:

@@ -10,9 +10,9 @@ of the reachable grasps (:mod:`autotrans.skills.grasping.feasibility`):
    most tool and bag scenes in benchmarks/bench_grasp_selection.py);
 2. object shape, per grasp, from the object cluster its closing region holds most points of:
 
-   - a long object (horizontal extent above ``long_object_length``) is held near its centroid (within
-     ``centroid_distance``, or as near as any grasp on it comes): a tool gripped far from its centre of
-     mass pivots out;
+   - a long object (horizontal extent above ``long_object_length``, or slender: see :func:`is_long`) is held
+     near its centroid (within ``centroid_distance``, or as near as any grasp on it comes): a tool gripped far
+     from its centre of mass pivots out;
    - on a small object (no longer than ``round_object_size``), the closing line (the height of the
      contacts the jaws meet first) passes at or below the top of the object's widest horizontal
      section: a cap above a fruit's equator is squeezed out of the fingers (a bag, wider low down,
@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from autotrans.config import GripConfig, GripperConfig, SelectionConfig
+from autotrans.config import GripConfig, GripperConfig, SelectionConfig, SlenderObjectConfig
 from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.feasibility import FeasibleGrasp
 
@@ -51,12 +51,14 @@ class ObjectShape:
         centroid: (3,) their mean.
         length: extent along the main horizontal axis of the points (m).
         widest_top: height of the highest horizontal slice at least ``widest_share`` as wide as the widest (m).
+        thickness: extent along the points' least principal axis (m), whatever their tilt.
     """
 
     points: np.ndarray
     centroid: np.ndarray
     length: float
     widest_top: float
+    thickness: float = 0.0
 
 
 def horizontal_extent(points: np.ndarray) -> float:
@@ -67,6 +69,16 @@ def horizontal_extent(points: np.ndarray) -> float:
     centred = xy - xy.mean(axis=0)
     _, _, vt = np.linalg.svd(centred, full_matrices=False)
     along = centred @ vt[0]
+    return float(along.max() - along.min())
+
+
+def least_extent(points: np.ndarray) -> float:
+    """Extent of ``points`` (N, 3) along their least principal axis (m): a lying tool's thickness."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    if len(points) < 3:
+        return 0.0
+    centred = points - points.mean(axis=0)
+    along = centred @ np.linalg.svd(centred, full_matrices=False)[2][-1]
     return float(along.max() - along.min())
 
 
@@ -96,7 +108,13 @@ def object_shape(points: np.ndarray, config: SelectionConfig) -> ObjectShape:
         widest_top = float(np.asarray(heights)[wide].max())
     else:
         widest_top = float(z.max())
-    return ObjectShape(points, points.mean(axis=0), horizontal_extent(points), min(widest_top, float(z.max())))
+    return ObjectShape(
+        points,
+        points.mean(axis=0),
+        horizontal_extent(points),
+        min(widest_top, float(z.max())),
+        least_extent(points),
+    )
 
 
 @dataclass(frozen=True)
@@ -173,11 +191,28 @@ def centroid_offset(on_object: GraspOnObject, shapes: Sequence[ObjectShape]) -> 
     return float(np.linalg.norm(on_object.contact_centre[:2] - shapes[on_object.cluster].centroid[:2]))
 
 
+def is_long(shape: ObjectShape, config: SelectionConfig, slender: SlenderObjectConfig | None = None) -> bool:
+    """Whether the long-object rule holds an object near its centroid: longer than ``long_object_length``, or slender.
+
+    Slender (with ``slender``): at least ``min_length`` long and ``length_to_thickness`` times as long as thick,
+    as a tool cut off by the basket's walls is, and a bag is not.
+    """
+    if shape.length > config.long_object_length:
+        return True
+    return (
+        slender is not None
+        and slender.length_to_thickness > 0.0
+        and shape.length >= slender.min_length
+        and shape.length >= slender.length_to_thickness * shape.thickness
+    )
+
+
 def shape_preferred(
     on_object: GraspOnObject,
     shapes: Sequence[ObjectShape],
     config: SelectionConfig,
     nearest_offset: float = 0.0,
+    slender: SlenderObjectConfig | None = None,
 ) -> bool:
     """Whether a grasp meets the shape preferences of its object (True when it meets no known object).
 
@@ -188,11 +223,12 @@ def shape_preferred(
         nearest_offset: the smallest centroid offset of any grasp on the same object (m): on a long object
             a grasp is preferred within ``centroid_distance`` of its centroid, or of that nearest offset when
             no grasp comes that close.
+        slender: which shorter objects count as long too (:func:`is_long`); None: only the long ones.
     """
     if on_object.cluster < 0:
         return True
     shape = shapes[on_object.cluster]
-    if config.prefer_centroid and shape.length > config.long_object_length:
+    if config.prefer_centroid and is_long(shape, config, slender):
         allowed = config.centroid_distance + max(0.0, nearest_offset - config.centroid_distance)
         if centroid_offset(on_object, shapes) > allowed + 1e-12:
             return False
@@ -232,6 +268,7 @@ def select_grasps(
     gripper: GripperConfig,
     extremal_threshold: float,
     grip: GripConfig | None = None,
+    slender: SlenderObjectConfig | None = None,
 ) -> Selection:
     """Order reachable grasps: jaw support required, shape preferred, R among those near the best score.
 
@@ -242,6 +279,7 @@ def select_grasps(
         gripper: the hand geometry (the closing region).
         extremal_threshold: contact depth (m), ``grasping.extremal_threshold``.
         grip: the closing-tilt preference (None: no preference).
+        slender: slender objects held near their centroid like long ones (None: only long ones).
 
     Returns:
         The kept grasps, best first, and the counts at each step.
@@ -259,7 +297,7 @@ def select_grasps(
     preferred = [
         g
         for g, on_object in zip(supported, on_objects, strict=True)
-        if shape_preferred(on_object, shapes, config, nearest.get(on_object.cluster, 0.0))
+        if shape_preferred(on_object, shapes, config, nearest.get(on_object.cluster, 0.0), slender)
     ]
     pool = preferred if preferred else supported
     if grip is not None and grip.prefer_level_closing:

@@ -7,12 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from autotrans.config import Config, SelectionConfig
+from autotrans.config import Config, SelectionConfig, SlenderObjectConfig
 from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, pair_configurations
 from autotrans.skills.grasping.selection import (
     grasp_on_object,
     has_jaw_support,
+    is_long,
     object_shape,
     select_grasps,
 )
@@ -100,6 +101,28 @@ def test_a_long_tool_is_held_near_its_centroid_and_a_short_one_anywhere():
     short = object_shape(bar(0.3, 1.3), SelectionConfig())
     end_of_short = feasible(top_down(1.44, 0.0, 0.0), rank=0.05)
     assert select_grasps([end_of_short, middle], [short], config, CONFIG.gripper, 0.005).ordered[0] is end_of_short
+
+
+def test_a_slender_tool_cut_off_by_the_basket_walls_is_held_near_its_centroid_a_bag_anywhere():
+    # A handle's 0.45 m inside the basket (the rest beyond its walls), tilted across the rim: slender.
+    cut_off = bar(0.45, 1.3)
+    tilt = math.radians(15.0)
+    x = cut_off[:, 0] - 1.3
+    cut_off = np.column_stack([1.3 + x * math.cos(tilt), cut_off[:, 1], cut_off[:, 2] + x * math.sin(tilt)])
+    tool = object_shape(cut_off, SelectionConfig())
+    assert tool.length < SelectionConfig().long_object_length and tool.thickness < 0.06
+    assert is_long(tool, SelectionConfig(), SlenderObjectConfig()) and not is_long(tool, SelectionConfig())
+    end, middle = feasible(top_down(1.5, 0.0, 0.0), rank=0.05), feasible(top_down(1.31, 0.0, 0.0), rank=0.01)
+    config = SelectionConfig(score_fraction=0.0)
+    slender = SlenderObjectConfig()
+    assert select_grasps([end, middle], [tool], config, CONFIG.gripper, 0.005, slender=slender).ordered == [middle]
+    assert select_grasps([end, middle], [tool], config, CONFIG.gripper, 0.005).ordered[0] is end
+    off = SlenderObjectConfig(length_to_thickness=0.0)
+    assert select_grasps([end, middle], [tool], config, CONFIG.gripper, 0.005, slender=off).ordered[0] is end
+    rng = np.random.default_rng(2)
+    bag = object_shape(rng.uniform([1.1, -0.17, 0.0], [1.55, 0.17, 0.25], (4000, 3)), SelectionConfig())
+    assert not is_long(bag, SelectionConfig(), slender)
+    assert select_grasps([end, middle], [bag], config, CONFIG.gripper, 0.005, slender=slender).ordered[0] is end
 
 
 def test_on_a_long_tool_held_nowhere_near_its_centroid_the_nearest_grasps_are_preferred():
