@@ -1672,7 +1672,10 @@ class MotionConfig:
         max=0.5,
     )
     planning_time_limit: float = param(
-        1.0, "wall seconds RRT-Connect may search before the motion counts as impossible (ours)", min=0.01
+        1.0,
+        "seconds of the planning thread's CPU time RRT-Connect may search before the motion counts as impossible "
+        "(at most ten times that of wall time; ours: a wall-clock limit left it some 300 checks on a loaded machine)",
+        min=0.01,
     )
     simplify_path: bool = param(True, "simplify RRT-Connect's path with OMPL's path simplifier (MoveIt does)")
     max_acceleration: tuple[float, ...] = param(
@@ -2141,6 +2144,62 @@ class DropCarryConfig:
 
 
 @dataclass(frozen=True)
+class NormalScalesConfig:
+    """Grasp detection's normals on thin parts: a finer scale where GPD's 3 cm one bends (issue 9, tools; ours).
+
+    GPD's 3 cm normal radius spans the whole seen half of a 28-32 mm tool handle, so the normals at its
+    sides lean toward the camera and no jaw contact looks viable (1 of 6 reachable grasps had jaw support
+    seen on a floor of tools). Each normal is also estimated at ``fine_radius``; where the two differ by
+    more than ``bend_deg`` the surface curves within GPD's neighbourhood and the fine one is kept (where
+    ``fine_min_points`` make a surface), elsewhere GPD's (less depth noise on broad faces).
+    """
+
+    fine_radius: float = param(
+        0.015,
+        "radius of the finer normal estimate (m), ours: about a tool handle's radius (14-16 mm); 0 = GPD's radius only",
+        min=0.0,
+    )
+    bend_deg: float = param(
+        25.0,
+        "the fine normal replaces GPD's where they differ by more than this (deg), ours: above the fine "
+        "estimate's depth-noise scatter on a flat face",
+        min=0.0,
+        max=90.0,
+    )
+    fine_min_points: int = param(
+        10,
+        "the fine normal is used only where at least this many points lie within fine_radius, ours: a seen "
+        "surface holds ~70 at 3 mm voxels, a line of points (a wire, a depth-hole's rim) 3, whose PCA normal is "
+        "any direction across it",
+        min=3,
+    )
+
+
+@dataclass(frozen=True)
+class SlenderObjectConfig:
+    """Which clusters the selection's long-object rule holds near their centroid besides the long ones (ours).
+
+    A tool in the basket is cut off at its walls: its cluster is 0.41-0.61 m long, under the rule's
+    ``selection.long_object_length`` (0.7 m, above a bag), so the rule never applied there and a shovel was held
+    0.2 m from its centroid (issue 9, tools). Such a cluster is slender, a bag is not: the extent along its main
+    axis is many times the extent along its least one (the thickness, whatever the tilt across a rim).
+    """
+
+    min_length: float = param(
+        0.3,
+        "a slender cluster at least this long (m) is held near its centroid, ours: three and a half openings of "
+        "the hand; a bottle (0.21 m) is not",
+        min=0.0,
+    )
+    length_to_thickness: float = param(
+        5.0,
+        "slender: main-axis extent at least this many times the least principal extent, ours: tool clusters in "
+        "the basket measure 5.7-20, bags 2-2.5; 0 = no slender rule",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2187,3 +2246,5 @@ class Config:
     grip: GripConfig = section(GripConfig)
     experiment: ExperimentConfig = section(ExperimentConfig)
     drop_carry: DropCarryConfig = section(DropCarryConfig)
+    normal_scales: NormalScalesConfig = section(NormalScalesConfig)
+    slender: SlenderObjectConfig = section(SlenderObjectConfig)

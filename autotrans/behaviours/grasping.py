@@ -198,7 +198,15 @@ class DetectGrasps(ReportsErrors, Action):
             self.feedback_message += f" ({segmenting:.2f} s)"
             return status
         rng = self.resources.random("grasp_detection")
-        result = detect_grasps(objects, config.grasping, config.gripper, rng, approach_limit(config, support))
+        result = detect_grasps(
+            objects,
+            config.grasping,
+            config.gripper,
+            rng,
+            approach_limit(config, support),
+            free_space=cloud,
+            normal_scales=config.normal_scales,
+        )
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"
         if not result.grasps:
@@ -316,13 +324,25 @@ class SelectGrasp(ReportsErrors, Action):
 
         def order(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
             ordered = select_grasps(
-                candidates, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
+                candidates,
+                shapes,
+                selection,
+                config.gripper,
+                config.grasping.extremal_threshold,
+                config.grip,
+                config.slender,
             ).ordered
             if not ordered and support == "basket" and config.grip.basket_support_fallback:
                 # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
                 unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
                 ordered = select_grasps(
-                    candidates, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+                    candidates,
+                    shapes,
+                    unsupported,
+                    config.gripper,
+                    config.grasping.extremal_threshold,
+                    config.grip,
+                    config.slender,
                 ).ordered
             return ordered
 

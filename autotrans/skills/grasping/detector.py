@@ -17,15 +17,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from autotrans.config import GraspingConfig, GripperConfig
+from autotrans.config import GraspingConfig, GripperConfig, NormalScalesConfig
 from autotrans.errors import InputError
 from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping import candidates as cand
 from autotrans.skills.grasping.scoring import non_maximum_suppression, score_candidates
 from autotrans.skills.perception import pointcloud
+
+if TYPE_CHECKING:  # scipy is imported where it is used: importing it costs 0.2 s
+    from scipy.spatial import cKDTree
 
 STAGES = ("preprocess", "normals", "frames", "hand_search", "scoring", "nms")
 
@@ -90,6 +94,8 @@ def detect_grasps(
     gripper: GripperConfig,
     rng: np.random.Generator,
     approach_limit: tuple[np.ndarray, float] | None = None,
+    free_space: PointCloud | None = None,
+    normal_scales: NormalScalesConfig | None = None,
 ) -> DetectionResult:
     """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
 
@@ -101,6 +107,10 @@ def detect_grasps(
         approach_limit: a direction (3,) and an angle (rad): only candidates approaching within that angle
             of it are scored and returned (GPD's approach-direction filter, before the best K are kept),
             e.g. straight down into a basket. None: every direction.
+        free_space: the whole registered view ``cloud`` was cut from (support included), same frame: the
+            fingers' seen-free space is read from it (None: from ``cloud``). On object clusters alone, a
+            finger going down beside an object looks at no surface, so it is not known to be free.
+        normal_scales: a finer normal scale where GPD's bends (thin handles); None: GPD's scale only.
 
     Returns:
         The ranked grasps and the diagnostics.
@@ -126,7 +136,7 @@ def detect_grasps(
     lap("preprocess")
     # Normals are estimated only where they are read: around the seeds (frames) and between the
     # fingers (score). On a large floor most points are neither, so this saves most of the work.
-    normals = _LazyNormals(processed, config)
+    normals = _LazyNormals(processed, config, normal_scales, tree)
     seeds = cand.sample_seeds(len(processed), config.num_seeds, rng)
     owner, members = cand.neighbourhoods(tree, processed.points[seeds], config.frame_radius)
     lap("frames")
@@ -145,7 +155,8 @@ def detect_grasps(
     closing_normals = normals.at(scored_set.closing_index)
     lap("normals")
     scored_set = cand.attach_normals(scored_set, closing_normals)
-    scores, parts = score_candidates(scored_set, processed, config, gripper)
+    seen = None if free_space is None else cand.preprocess(free_space, config)
+    scores, parts = score_candidates(scored_set, processed, config, gripper, seen)
     lap("scoring")
     kept = non_maximum_suppression(
         scored_set.positions,
@@ -194,13 +205,22 @@ class _LazyNormals:
     """Normals of a cloud, estimated on first request and remembered.
 
     When a request covers a large share of the cloud, all normals are estimated at once instead:
-    the all-points path lists each neighbour pair once and is about twice as fast per point.
+    the all-points path lists each neighbour pair once and is about twice as fast per point. With
+    ``normal_scales``, each normal is estimated at the fine radius too, and the fine one is kept where
+    the two differ by more than the bend angle and enough points lie within the fine radius.
     """
 
     _ALL_AT_ONCE = 0.4  # share of the cloud above which estimating everything is cheaper
 
-    def __init__(self, cloud: PointCloud, config: GraspingConfig):
-        self._cloud, self._config = cloud, config
+    def __init__(
+        self,
+        cloud: PointCloud,
+        config: GraspingConfig,
+        scales: NormalScalesConfig | None = None,
+        tree: cKDTree | None = None,
+    ):
+        self._cloud, self._config, self._tree = cloud, config, tree
+        self._scales = scales if scales is not None and scales.fine_radius > 0.0 else None
         self._normals = np.full((len(cloud), 3), np.nan)
         self._known = np.zeros(len(cloud), dtype=bool)
 
@@ -213,13 +233,28 @@ class _LazyNormals:
         """(len(rows), 3) normals of those points."""
         missing = np.unique(rows[~self._known[rows]])
         if len(missing) > self._ALL_AT_ONCE * len(self._cloud):
-            self._normals = pointcloud.normals_at(
-                self._cloud, self._config.normals_radius, None, self._config.normals_support_voxel
-            )
+            self._normals = self._estimate(None)
             self._known[:] = True
         elif len(missing):
-            self._normals[missing] = pointcloud.normals_at(
-                self._cloud, self._config.normals_radius, missing, self._config.normals_support_voxel
-            )
+            self._normals[missing] = self._estimate(missing)
             self._known[missing] = True
         return self._normals[rows]
+
+    def _estimate(self, rows: np.ndarray | None) -> np.ndarray:
+        """GPD's normals at ``rows`` (None: every point), the fine ones where GPD's bend away from them."""
+        support = self._config.normals_support_voxel
+        coarse = pointcloud.normals_at(self._cloud, self._config.normals_radius, rows, support)
+        if self._scales is None:
+            return coarse
+        fine = pointcloud.normals_at(self._cloud, self._scales.fine_radius, rows, support)
+        # Both face the point's camera, so their angle is the plain one.
+        bent = np.einsum("ij,ij->i", coarse, fine) < math.cos(math.radians(self._scales.bend_deg))
+        if self._tree is None:
+            from scipy.spatial import cKDTree  # here, not at the top: importing scipy costs 0.2 s
+
+            self._tree = cKDTree(self._cloud.points)
+        at = self._cloud.points if rows is None else self._cloud.points[rows]
+        around = self._tree.query_ball_point(at[bent], self._scales.fine_radius, return_length=True)
+        bent[bent] = np.asarray(around) >= self._scales.fine_min_points
+        coarse[bent] = fine[bent]
+        return coarse
