@@ -2082,6 +2082,48 @@ class ExperimentConfig:
 
 
 @dataclass(frozen=True)
+class RecheckConfig:
+    """The look before the approach (issue 9, session 5): is the object still at the grasp? Ours.
+
+    See ``autotrans.skills.grasping.recheck``. ExecuteGrasp captures ``cameras`` at the pre-grasp and tests
+    the grasp's region of the registered cloud for seen-free space in them and in the registration's later
+    views; when the object has left, it fails with OBJECT_MOVED before any attempt begins.
+    """
+
+    enabled: bool = param(True, "look before the approach (False: approach on the registered cloud alone)")
+    cameras: tuple[str, ...] = param(
+        ("left", "right", "hand"),
+        "the cameras captured at the pre-grasp, ours: the fixed cameras see the pile (the arm hides part of it, "
+        "which then counts as unknown), the hand camera sees the floor beyond its 0.45 m Min-Z",
+    )
+    margin: float = param(
+        0.03,
+        "a later view sees a point free when its surface lies this much farther along the ray (m), ours: three "
+        "times the realistic profile's 1 cm depth noise at 1.5 m, so a still object is not taken for gone",
+        min=0.0,
+    )
+    width_margin: float = param(
+        0.01, "the closing region is the grasp's width and this across (m), ours: a few voxels", min=0.0
+    )
+    support_margin: float = param(
+        0.01,
+        "only points at least this far above the support count (m), ours: the floor's depth noise; the floor "
+        "seen through an object's old place must lie farther than margin behind it",
+        min=0.0,
+    )
+    min_points: int = param(
+        15, "fewer region points than this are not judged, ours: a few voxels of a clear bottle", min=1
+    )
+    max_points: int = param(400, "region points tested at most (evenly thinned), ours: the share is what counts", min=1)
+    max_free_share: float = param(
+        0.5,
+        "the object has moved when at least this share of the region's points is seen free, ours",
+        min=0.0,
+        max=1.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2127,3 +2169,4 @@ class Config:
     hand_view: HandViewConfig = section(HandViewConfig)
     grip: GripConfig = section(GripConfig)
     experiment: ExperimentConfig = section(ExperimentConfig)
+    recheck: RecheckConfig = section(RecheckConfig)

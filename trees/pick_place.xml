@@ -3,14 +3,20 @@
   <!-- Pick one object from {source} (floor|basket) and drop it into {destination} (basket|bin) -->
   <BehaviorTree ID="PickOne">
     <Sequence>
-      <!-- The arm out of the fixed cameras' view (after a failed attempt it may be over the pile). -->
-      <MoveArm goal="home"/>
-      <!-- The fixed cameras over the floor; over the basket, which they cannot see into, the hand-eye
-           camera from three view poses (source="auto" chooses by over). -->
-      <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
-      <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}" objects="{objects}"/>
-      <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" objects="{objects}" grasp="{grasp}"/>
-      <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
+      <!-- ExecuteGrasp looks from the pre-grasp and fails (OBJECT_MOVED) when the object has left the grasp
+           (the wind, a finger brushing it): then the robot registers and chooses again. -->
+      <RetryUntilSuccessful num_attempts="3">
+        <Sequence>
+          <!-- The arm out of the fixed cameras' view (after a failed attempt it may be over the pile). -->
+          <MoveArm goal="home"/>
+          <!-- The fixed cameras over the floor; over the basket, which they cannot see into, the hand-eye
+               camera from three view poses (source="auto" chooses by over). -->
+          <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
+          <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}" objects="{objects}"/>
+          <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" objects="{objects}" grasp="{grasp}"/>
+          <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
+        </Sequence>
+      </RetryUntilSuccessful>
       <CheckHandState held="{held}"/>
       <!-- The drop point over the bin comes from the fixed cameras' view of it (the paper's rule), not from the
            cloud the grasp was found in (over the basket, the hand-eye camera's). -->

@@ -19,7 +19,8 @@ ExecuteGrasp (``ExecuteGraspError``): 0 NONE; 701 INVALID_INPUT; 702 TIMEOUT; 70
 pose, or a pose along the approach or the lift, has no IK solution within the limits); 704 NO_TRAJECTORY
 (no collision-free motion to the pre-grasp, along the approach or along the lift, or every IK solution of
 the pre-grasp is in collision); 705 GRIPPER_TIMEOUT (the fingers did not
-stop within ``motion.gripper_timeout``); 706 ARM_TIMEOUT.
+stop within ``motion.gripper_timeout``); 706 ARM_TIMEOUT; 707 OBJECT_MOVED (the look from the pre-grasp saw
+the grasp's object gone: register again).
 
 DropAt (``DropAtError``): 0 NONE; 801 INVALID_INPUT; 802 TIMEOUT; 803 BAD_POSE (``pose`` is neither
 x;y;z nor a 4x4 pose); 804 NO_IK (no tool-down hand pose over the point has an IK solution);
@@ -52,6 +53,7 @@ from autotrans.config import MotionConfig
 from autotrans.interfaces import Grasp, PointCloud, Robot
 from autotrans.skills.grasping.execution import deepened, depth_room
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
+from autotrans.skills.grasping.recheck import recheck_grasp
 from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, AttemptRecord
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.manipulation.drop_point import DropPoint
@@ -439,10 +441,11 @@ class ExecuteGraspError(enum.IntEnum):
     NO_TRAJECTORY = 704
     GRIPPER_TIMEOUT = 705
     ARM_TIMEOUT = 706
+    OBJECT_MOVED = 707
 
 
 class ExecuteGrasp(_ArmSequence):
-    """Open, move to the pre-grasp, approach straight along the grasp's axis, close with the grasp force, lift.
+    """Open, move to the pre-grasp, look, approach straight along the grasp's axis, close with the grasp force, lift.
 
     The pre-grasp is the grasp backed off ``feasibility.pregrasp_distance`` against its approach; the
     motion there avoids the registered ``cloud``. The approach is a straight hand move (checked against
@@ -452,9 +455,16 @@ class ExecuteGrasp(_ArmSequence):
     the lift rises ``motion.lift_height`` straight up, checked without the cloud (the object is in the
     hand). SUCCESS once lifted: whether the object is held is for the hand-state check to say.
 
-    It begins a grasp attempt at its start (perception time: the cloud was taken in the same tick or
-    before, and computing takes no simulated time) and reports the close and the lift to the run's
-    attempt log; ``attempt`` gets the class when the attempt ends here.
+    At the pre-grasp it looks (``recheck``, :mod:`autotrans.skills.grasping.recheck`): the cameras of
+    ``recheck.cameras`` are captured and, with the registered cloud's later views, tested for seen-free
+    space where the grasp's object was; when the object has left (the wind, a finger brushing it on the
+    way), it fails with OBJECT_MOVED (707) before the hand goes in, so that the tree registers again.
+
+    It begins a grasp attempt once the look found the object in place (without the look: at its start),
+    with the attempt's perception time at its start (the cloud was taken in the same tick or before, and
+    computing takes no simulated time), and reports the close and the lift to the run's attempt log; a
+    motion failure on the way to the pre-grasp begins and ends one (no collision-free trajectory), a
+    grasp given up at the look is none. ``attempt`` gets the class when the attempt ends here.
     """
 
     NODE_ID = "ExecuteGrasp"
@@ -467,6 +477,15 @@ class ExecuteGrasp(_ArmSequence):
     )
     USES = ("ground_truth",)
     ERROR_CODES = ExecuteGraspError
+
+    def setup(self, **kwargs: Any) -> None:
+        super().setup(**kwargs)
+        self._begin_attempt: Callable[[], None] | None = None
+        self.look_message = ""
+
+    def summary_of_success(self) -> str:
+        look = f"; look: {self.look_message}" if self.look_message else ""
+        return super().summary_of_success() + look
 
     def stages(self) -> list[tuple[str, Callable[[], Waiter]]]:
         chosen = self.get_input("grasp")
@@ -496,8 +515,17 @@ class ExecuteGrasp(_ArmSequence):
         deep_flanges, _ = grasp_flange_poses([deepened(grasp, room)], scene)
         lift = config.motion.lift_height
         log = self.resources.attempts
-        log.begin(grasp_point(grasp, self.resources.config.gripper.hand_depth), self.get_input("source"), self.now())
-        self._attempt = log.open_attempt
+        started = self.now()
+
+        def begin_attempt() -> None:
+            if self._attempt is None:
+                log.begin(grasp_point(grasp, config.gripper.hand_depth), source, started)
+                self._attempt = log.open_attempt
+
+        self._begin_attempt = begin_attempt
+        self.look_message = ""
+        if not config.recheck.enabled:
+            begin_attempt()
 
         def to_pregrasp() -> Waiter:
             # SelectGrasp's configuration when it is free at the opening the gripper has, else the nearest free one.
@@ -510,10 +538,42 @@ class ExecuteGrasp(_ArmSequence):
         return [
             ("open", lambda: self.gripper(close=False, width=opening)),
             ("pregrasp", to_pregrasp),
+            ("look", lambda: self.look(grasp, cloud, source, begin_attempt)),
             ("approach", lambda: self.approach(deep_flanges[0], flanges[0], scene)),
             ("close", lambda: self.gripper(close=True)),
             ("lift", lambda: self.move_hand(self.raised(lift), bare, "lift")),
         ]
+
+    def look(self, grasp: Grasp, cloud: PointCloud | None, source: str, begin_attempt: Callable[[], None]) -> Waiter:
+        """Check that the grasp's object is still in place (``recheck``); begin the attempt when it is.
+
+        Raises:
+            Abort: OBJECT_MOVED when the registered points at the grasp are seen free now.
+        """
+        config = self.resources.config
+        if config.recheck.enabled and cloud is not None:
+            cameras = self.robot.cameras
+            fresh = [cameras[name].capture("base") for name in config.recheck.cameras if name in cameras]
+            found = recheck_grasp(
+                grasp,
+                cloud,
+                fresh,
+                config.gripper,
+                support_height(config, source if source in SUPPORTS else "floor"),
+                config.grasping.visibility_bin,
+                config.recheck,
+            )
+            self.look_message = (
+                f"{found.free} of {found.points} points at the grasp seen free in {found.later_views} later views"
+            )
+            if found.moved(config.recheck):
+                raise Abort(
+                    ExecuteGraspError.OBJECT_MOVED,
+                    f"the object left the grasp: {self.look_message} ({found.free_share:.0%} >= "
+                    f"{config.recheck.max_free_share:.0%})",
+                )
+        begin_attempt()
+        return lambda: True
 
     def approach(self, deep: np.ndarray, grasp: np.ndarray, scene: CollisionScene) -> Waiter:
         """Approach to the deepened grasp's flange pose ``deep``, or to the grasp's own when that cannot be reached.
@@ -552,6 +612,9 @@ class ExecuteGrasp(_ArmSequence):
             self.report_class(log.lifted(self.now()))
 
     def sequence_ended(self, abort: Abort | None, cancelled: bool) -> None:
+        begin, self._begin_attempt = self._begin_attempt, None
+        if self._attempt is None and begin is not None and abort is not None and self.motion_failure(abort):
+            begin()  # no way to the pre-grasp: an attempt, of no collision-free trajectory
         attempt, self._attempt = self._attempt, None
         if attempt is None:
             return
