@@ -96,7 +96,7 @@ def test_a_delivered_object_is_a_success_written_by_drop_at():
     assert (record.source, record.destination) == ("floor", "basket")
     assert list(record.times) == ["perception", "close", "lift", "drop", "end"]
     assert [s["name"] for s in record.stages] == [
-        *("open", "pregrasp", "approach", "close", "lift"),
+        *("open", "pregrasp", "look", "approach", "close", "lift"),
         *("over", "open", "retreat", "home"),
     ]
     assert record.as_dict()["class"] == "success"
@@ -108,7 +108,7 @@ def test_a_miss_is_decided_after_the_close_and_the_drop_records_nothing_more():
     assert after_grasp == "no_grip" and read_blackboard("attempt") == "no_grip"
     [record] = log.records
     assert record.ended_by == "after the close" and record.destination is None
-    assert len(record.stages) == 5  # DropAt had no attempt to report to
+    assert len(record.stages) == 6  # DropAt had no attempt to report to
 
 
 def test_an_object_pushed_away_before_the_close_moved_before_the_grasp():
@@ -169,12 +169,20 @@ def test_a_grasp_out_of_reach_is_no_trajectory():
 def test_a_halted_grasp_that_held_nothing_is_classified_when_it_stops():
     truth = FakeGroundTruth({"can": pose_at(CAN_AT)})
     robot, resources, log = world(truth, ScriptedGripper())
-    robot.arm.steps = 3  # still on the way to the pre-grasp after the first tick
+    robot.arm.steps = 3
     grasper = make_node("ExecuteGrasp", ports={"grasp": "{grasp}", "attempt": "{attempt}"}, resources=resources)
     seed_blackboard({"grasp": floor_grasp()})
     assert tick(grasper) == R
+    # Halted on the way to the pre-grasp, before the look: the hand never went in, no attempt.
+    grasper.stop(R.__class__.INVALID)
+    assert log.records == []
+    # Halted during the approach, after the look began the attempt: classified as the world is then.
+    assert tick(grasper) == R
+    while grasper.feedback_message != "stage approach":
+        assert tick(grasper) == R
     grasper.stop(R.__class__.INVALID)
     assert read_blackboard("attempt") == "no_grip" and log.records[0].ended_by == "cancelled"
+    assert log.records[0].times["perception"] == 0.0  # the attempt's perception: ExecuteGrasp's start
 
 
 @pytest.mark.parametrize("container", ["basket", "bin"])

@@ -71,7 +71,7 @@ class FakeGripper:
 
 def robot_and_clock():
     clock = FakeClock()
-    robot = SimpleNamespace(clock=clock, arm=FakeArm(), gripper=FakeGripper())
+    robot = SimpleNamespace(clock=clock, arm=FakeArm(), gripper=FakeGripper(), cameras={})
     return robot, clock
 
 
@@ -207,8 +207,9 @@ def test_execute_grasp_opens_moves_approaches_closes_and_lifts():
     assert seen == [f"stage {name}" for name in ("open", "pregrasp", "approach", "close", "lift")]
     assert robot.gripper.commands == ["open", f"close {CONFIG.gripper.grasp_force:g}"]
     stages = read_blackboard("stages")
-    assert [s["name"] for s in stages] == ["open", "pregrasp", "approach", "close", "lift"]
-    assert [s["planner"] for s in stages][2:] == ["linear", "", "linear"]
+    # The look (no cloud, nothing to check) finishes within the tick the pre-grasp ends in.
+    assert [s["name"] for s in stages] == ["open", "pregrasp", "look", "approach", "close", "lift"]
+    assert [s["planner"] for s in stages][3:] == ["linear", "", "linear"]
     mount = kinematics.base_to_arm(CONFIG.arm)
     hand = [mount @ kinematics.forward(t.positions[-1], CONFIG.arm) for t in robot.arm.followed]
     pregrasp, at_grasp, lifted = (pose[:3, 3] for pose in hand)
