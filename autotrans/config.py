@@ -2124,6 +2124,28 @@ class RecheckConfig:
 
 
 @dataclass(frozen=True)
+class GripCentringConfig:
+    """Centring a grasp's fingers on its object along the closing axis (issue 9, session 5), ours.
+
+    See ``autotrans.skills.grasping.centring``: the 2F-85's 85 mm leave 1-1.5 cm a side around a can or a
+    paper cup, and GPD's candidates lie up to a centimetre off the object's middle.
+    """
+
+    enabled: bool = param(True, "centre each grasp on its object's section before the feasibility checks")
+    end_share: float = param(
+        0.02,
+        "the section's ends are these quantiles of its points across the closing axis, ours: depth noise",
+        min=0.0,
+        max=0.49,
+    )
+    min_clearance: float = param(
+        0.004, "only sections that fit the open hand with this much room a side are centred (m), ours", min=0.0
+    )
+    max_shift: float = param(0.02, "a grasp moves at most this far (m), ours: a quarter of the opening", min=0.0)
+    min_points: int = param(20, "clusters with fewer points are left alone, ours", min=1)
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2170,3 +2192,4 @@ class Config:
     grip: GripConfig = section(GripConfig)
     experiment: ExperimentConfig = section(ExperimentConfig)
     recheck: RecheckConfig = section(RecheckConfig)
+    grip_centring: GripCentringConfig = section(GripCentringConfig)

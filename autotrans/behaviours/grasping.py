@@ -30,6 +30,7 @@ from autotrans.behaviours.long_running import ReportsErrors, error_ports
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
 from autotrans.interfaces import Grasp, PointCloud
+from autotrans.skills.grasping.centring import centred_on_clusters
 from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
 from autotrans.skills.grasping.rank import RankConstants
@@ -93,6 +94,12 @@ def grasp_opening(config: Config, grasp: Grasp, support: str) -> float | None:
     if support != "basket":
         return None
     return min(grasp.width + config.grip.basket_opening_margin, config.gripper.max_width)
+
+
+def opening_width(config: Config, grasp: Grasp, support: str) -> float:
+    """How wide the hand opens for a grasp (m): :func:`grasp_opening`, fully open as the gripper's widest."""
+    opening = grasp_opening(config, grasp, support)
+    return config.gripper.max_width if opening is None else opening
 
 
 def checked_config(config: Config, support: str) -> Config:
@@ -280,6 +287,7 @@ class SelectGrasp(ReportsErrors, Action):
     def initialise(self) -> None:
         self.clear_outcome()
         self._chosen = ""
+        self._segmented: tuple[PointCloud, list[np.ndarray]] | None = None
 
     def update(self) -> Status:
         config = self.resources.config
@@ -300,7 +308,13 @@ class SelectGrasp(ReportsErrors, Action):
             reference = np.asarray(self.resources.robot.arm.joint_state().positions, dtype=float)
         selection = config.selection
         height = support_height(config, support)
-        tried = from_above(config, grasps, support)
+        # Centred on their objects first (the open hand's room around a can is a centimetre a side).
+        from_top = from_above(config, grasps, support)
+        openings = [opening_width(config, g, support) for g in from_top]
+        tried, fits = centred_on_clusters(
+            from_top, self._clusters(cloud, support), config.gripper, openings, config.grip_centring
+        )
+        fitting = {id(grasp) for grasp, fit in zip(tried, fits, strict=True) if fit}
         reachable = feasible_grasps(
             tried,
             scene,
@@ -312,15 +326,24 @@ class SelectGrasp(ReportsErrors, Action):
             pregrasp_distances=pregrasp_distances(config, tried, support),
         )
         shapes = self._object_shapes(cloud, support) if reachable else []
-        chosen = select_grasps(
-            reachable, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
-        ).ordered
-        if not chosen and support == "basket" and config.grip.basket_support_fallback:
-            # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
-            unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
-            chosen = select_grasps(
-                reachable, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+
+        def ordered(records: list[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            good = select_grasps(
+                records, shapes, selection, config.gripper, config.grasping.extremal_threshold, config.grip
             ).ordered
+            if not good and support == "basket" and config.grip.basket_support_fallback:
+                # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
+                unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
+                good = select_grasps(
+                    records, shapes, unsupported, config.gripper, config.grasping.extremal_threshold, config.grip
+                ).ordered
+            return good
+
+        # Grasps whose object fits the open hand first: one wider than the hand is gripped along a chord.
+        fit_first = [record for record in reachable if id(record.grasp) in fitting]
+        chosen = ordered(fit_first) if fit_first else []
+        if not chosen:
+            chosen = ordered(reachable)
         elapsed = time.perf_counter() - started
         if not reachable:
             above = "" if len(tried) == len(grasps) else f" ({len(tried)} approach from above)"
@@ -340,7 +363,8 @@ class SelectGrasp(ReportsErrors, Action):
             return status
         best = chosen[0]
         self.set_output("grasp", best)
-        self._chosen = describe_choice(best, grasps, len(reachable))
+        centred_from = {id(original): moved for original, moved in zip(from_top, tried, strict=True)}
+        self._chosen = describe_choice(best, [centred_from.get(id(g), g) for g in grasps], len(reachable))
         self.feedback_message = (
             f"{len(reachable)} of {len(grasps)} grasps reachable, {len(chosen)} good; best R = {best.rank:.4f} "
             f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}, score {best.grasp.score:.3f}) in {elapsed:.3f} s"
@@ -352,13 +376,21 @@ class SelectGrasp(ReportsErrors, Action):
         config = self.resources.config
         if not (config.selection.prefer_centroid or config.selection.prefer_widest):
             return []
-        clusters: Sequence[np.ndarray] | None = self.get_input("objects")
-        if clusters is None:
-            if cloud is None or len(cloud) == 0:
-                return []
-            segmentation = segment_on_support(config, cloud, support, self.resources.random("segmentation"))
-            clusters = [segmentation.cluster(index).points for index in range(segmentation.cluster_count)]
+        clusters = self._clusters(cloud, support)
         return [object_shape(np.asarray(points, dtype=float), config.selection) for points in clusters if len(points)]
+
+    def _clusters(self, cloud: PointCloud | None, support: str) -> Sequence[np.ndarray]:
+        """The object clusters: DetectGrasps' on ``objects``, else the cloud's segmented (once per tick)."""
+        clusters: Sequence[np.ndarray] | None = self.get_input("objects")
+        if clusters is not None:
+            return clusters
+        if cloud is None or len(cloud) == 0:
+            return []
+        if self._segmented is None or self._segmented[0] is not cloud:
+            config = self.resources.config
+            segmentation = segment_on_support(config, cloud, support, self.resources.random("segmentation"))
+            self._segmented = (cloud, [segmentation.cluster(i).points for i in range(segmentation.cluster_count)])
+        return self._segmented[1]
 
     def summary(self) -> str:
         return self._chosen if self.error_code == SelectGraspError.NONE else ""
