@@ -2090,7 +2090,7 @@ class RecheckConfig:
     views; when the object has left, it fails with OBJECT_MOVED before any attempt begins.
     """
 
-    enabled: bool = param(True, "look before the approach (False: approach on the registered cloud alone)")
+    look: bool = param(True, "look before the approach (False: approach on the registered cloud alone)")
     cameras: tuple[str, ...] = param(
         ("left", "right", "hand"),
         "the cameras captured at the pre-grasp, ours: the fixed cameras see the pile (the arm hides part of it, "
@@ -2102,7 +2102,7 @@ class RecheckConfig:
         "times the realistic profile's 1 cm depth noise at 1.5 m, so a still object is not taken for gone",
         min=0.0,
     )
-    width_margin: float = param(
+    region_margin: float = param(
         0.01, "the closing region is the grasp's width and this across (m), ours: a few voxels", min=0.0
     )
     support_margin: float = param(
@@ -2111,10 +2111,12 @@ class RecheckConfig:
         "seen through an object's old place must lie farther than margin behind it",
         min=0.0,
     )
-    min_points: int = param(
+    least_points: int = param(
         15, "fewer region points than this are not judged, ours: a few voxels of a clear bottle", min=1
     )
-    max_points: int = param(400, "region points tested at most (evenly thinned), ours: the share is what counts", min=1)
+    tested_points: int = param(
+        400, "region points tested at most (evenly thinned), ours: the share is what counts", min=1
+    )
     max_free_share: float = param(
         0.5,
         "the object has moved when at least this share of the region's points is seen free, ours",
@@ -2124,14 +2126,14 @@ class RecheckConfig:
 
 
 @dataclass(frozen=True)
-class GripCentringConfig:
-    """Centring a grasp's fingers on its object along the closing axis (issue 9, session 5), ours.
+class HandFitConfig:
+    """How the open hand fits its object (issue 9, session 5), ours: centred, around a section it fits, pads parallel.
 
-    See ``autotrans.skills.grasping.centring``: the 2F-85's 85 mm leave 1-1.5 cm a side around a can or a
-    paper cup, and GPD's candidates lie up to a centimetre off the object's middle.
+    The 2F-85's 85 mm leave 1-1.5 cm a side around a 6.6 cm can or a 7-9 cm paper cup, and GPD's candidates
+    lie up to a centimetre off the object's middle. See ``autotrans.skills.grasping.centring`` and SelectGrasp.
     """
 
-    enabled: bool = param(True, "centre each grasp on its object's section before the feasibility checks")
+    centre: bool = param(True, "centre each grasp on its object's section before the feasibility checks")
     end_share: float = param(
         0.02,
         "the section's ends are these quantiles of its points across the closing axis, ours: depth noise",
@@ -2142,7 +2144,20 @@ class GripCentringConfig:
         0.004, "only sections that fit the open hand with this much room a side are centred (m), ours", min=0.0
     )
     max_shift: float = param(0.02, "a grasp moves at most this far (m), ours: a quarter of the opening", min=0.0)
-    min_points: int = param(20, "clusters with fewer points are left alone, ours", min=1)
+    cluster_points: int = param(20, "clusters with fewer points are left alone, ours", min=1)
+    prefer_fit: bool = param(
+        True,
+        "SelectGrasp tries first the grasps whose object section fits the open hand (one wider is gripped along a "
+        "chord, whose contact normals leave the closing line by more than the friction angle)",
+    )
+    parallel_tilt_deg: float = param(
+        5.0,
+        "and of those first the ones whose closing axis lies within this of horizontal (deg), ours: a fingertip "
+        "6 cm down a vertical wall drifts 6 cm x tan(tilt) sideways, under the 1 cm room a side around a can "
+        "(a 8 deg tilt pressed a standing can's lid edge and popped it out)",
+        min=0.0,
+        max=90.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -2192,4 +2207,4 @@ class Config:
     grip: GripConfig = section(GripConfig)
     experiment: ExperimentConfig = section(ExperimentConfig)
     recheck: RecheckConfig = section(RecheckConfig)
-    grip_centring: GripCentringConfig = section(GripCentringConfig)
+    hand_fit: HandFitConfig = section(HandFitConfig)

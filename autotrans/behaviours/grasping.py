@@ -34,7 +34,7 @@ from autotrans.skills.grasping.centring import centred_on_clusters
 from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps
 from autotrans.skills.grasping.rank import RankConstants
-from autotrans.skills.grasping.selection import ObjectShape, object_shape, select_grasps
+from autotrans.skills.grasping.selection import ObjectShape, closing_tilt_deg, object_shape, select_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.perception.segmentation import Segmentation, segment_objects
 
@@ -312,7 +312,7 @@ class SelectGrasp(ReportsErrors, Action):
         from_top = from_above(config, grasps, support)
         openings = [opening_width(config, g, support) for g in from_top]
         tried, fits = centred_on_clusters(
-            from_top, self._clusters(cloud, support), config.gripper, openings, config.grip_centring
+            from_top, self._clusters(cloud, support), config.gripper, openings, config.hand_fit
         )
         fitting = {id(grasp) for grasp, fit in zip(tried, fits, strict=True) if fit}
         reachable = feasible_grasps(
@@ -339,11 +339,16 @@ class SelectGrasp(ReportsErrors, Action):
                 ).ordered
             return good
 
-        # Grasps whose object fits the open hand first: one wider than the hand is gripped along a chord.
-        fit_first = [record for record in reachable if id(record.grasp) in fitting]
-        chosen = ordered(fit_first) if fit_first else []
-        if not chosen:
-            chosen = ordered(reachable)
+        # Grasps whose object fits the open hand first (one wider is gripped along a chord), of those first the
+        # ones with pads parallel to vertical walls; each tier only when it has a good grasp.
+        fit = config.hand_fit
+        fit_first = [r for r in reachable if id(r.grasp) in fitting] if fit.prefer_fit else []
+        parallel = [r for r in fit_first if closing_tilt_deg(r.grasp) <= fit.parallel_tilt_deg + 1e-9]
+        chosen: list[FeasibleGrasp] = []
+        for tier in (parallel, fit_first, reachable):
+            chosen = ordered(tier) if tier else []
+            if chosen:
+                break
         elapsed = time.perf_counter() - started
         if not reachable:
             above = "" if len(tried) == len(grasps) else f" ({len(tried)} approach from above)"

@@ -524,7 +524,7 @@ class ExecuteGrasp(_ArmSequence):
 
         self._begin_attempt = begin_attempt
         self.look_message = ""
-        if not config.recheck.enabled:
+        if not config.recheck.look:
             begin_attempt()
 
         def to_pregrasp() -> Waiter:
@@ -551,7 +551,7 @@ class ExecuteGrasp(_ArmSequence):
             Abort: OBJECT_MOVED when the registered points at the grasp are seen free now.
         """
         config = self.resources.config
-        if config.recheck.enabled and cloud is not None:
+        if config.recheck.look and cloud is not None:
             cameras = self.robot.cameras
             fresh = [cameras[name].capture("base") for name in config.recheck.cameras if name in cameras]
             found = recheck_grasp(

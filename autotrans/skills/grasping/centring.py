@@ -7,9 +7,9 @@ then puts a fingertip on the object's top as the hand goes down: the finger push
 rolled away, issue 9 session 5) or the close pinches it off-centre and squeezes it out. The grasp is
 therefore moved along its closing axis so that the object's section between the pads is centred: the
 section is the object cluster's points within the hand's slab (the fingers' height across, palm to
-fingertips along the approach) at any lateral distance, its ends taken at the ``grip_centring.end_share``
-quantiles (depth noise). Only sections that fit the open hand with ``grip_centring.min_clearance`` a side
-are centred, and by at most ``grip_centring.max_shift``. Feasibility is checked after, on the moved grasp.
+fingertips along the approach) at any lateral distance, its ends taken at the ``hand_fit.end_share``
+quantiles (depth noise). Only sections that fit the open hand with ``hand_fit.min_clearance`` a side
+are centred, and by at most ``hand_fit.max_shift``. Feasibility is checked after, on the moved grasp.
 
 A few numpy lines over the cluster: no library does this.
 """
@@ -21,7 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from autotrans.config import GripCentringConfig, GripperConfig
+from autotrans.config import GripperConfig, HandFitConfig
 from autotrans.interfaces import Grasp
 
 
@@ -50,9 +50,7 @@ def section_ends(
     return float(np.quantile(across, end_share)), float(np.quantile(across, 1.0 - end_share))
 
 
-def centred(
-    grasp: Grasp, points: np.ndarray, gripper: GripperConfig, opening: float, config: GripCentringConfig
-) -> Grasp:
+def centred(grasp: Grasp, points: np.ndarray, gripper: GripperConfig, opening: float, config: HandFitConfig) -> Grasp:
     """The grasp moved along its closing axis to centre the object's section between the open fingers.
 
     Args:
@@ -67,7 +65,7 @@ def centred(
         open fingers, or it is centred.
     """
     ends = section_ends(grasp, points, gripper, config.end_share)
-    if ends is None or len(points) < config.min_points:
+    if ends is None or len(points) < config.cluster_points:
         return grasp
     low, high = ends
     if high - low > opening - 2.0 * config.min_clearance or high < -0.5 * opening or low > 0.5 * opening:
@@ -99,7 +97,7 @@ def grasp_cluster(grasp: Grasp, clusters: Sequence[np.ndarray], gripper: Gripper
 
 
 def section_fits(
-    grasp: Grasp, points: np.ndarray | None, gripper: GripperConfig, opening: float, config: GripCentringConfig
+    grasp: Grasp, points: np.ndarray | None, gripper: GripperConfig, opening: float, config: HandFitConfig
 ) -> bool:
     """Whether the object's section in the hand's slab fits the open hand with ``min_clearance`` a side.
 
@@ -118,7 +116,7 @@ def centred_on_clusters(
     clusters: Sequence[np.ndarray],
     gripper: GripperConfig,
     openings: Sequence[float],
-    config: GripCentringConfig,
+    config: HandFitConfig,
 ) -> tuple[list[Grasp], list[bool]]:
     """Each grasp centred on its cluster (:func:`grasp_cluster`, unchanged without one), and whether its section fits.
 
@@ -132,7 +130,7 @@ def centred_on_clusters(
     Returns:
         The grasps, and for each whether its object's section fits the open hand (:func:`section_fits`).
     """
-    if not config.enabled or not clusters:
+    if not config.centre or not clusters:
         return list(grasps), [True] * len(grasps)
     moved, fits = [], []
     for grasp, opening in zip(grasps, openings, strict=True):

@@ -51,7 +51,7 @@ class Recheck:
 
     def moved(self, config: RecheckConfig) -> bool:
         """Whether the object left the grasp: enough points to judge and at least ``max_free_share`` seen free."""
-        return self.points >= config.min_points and self.free_share >= config.max_free_share - 1e-12
+        return self.points >= config.least_points and self.free_share >= config.max_free_share - 1e-12
 
 
 def closing_region(
@@ -60,7 +60,7 @@ def closing_region(
     """Which ``points`` lie in the grasp's closing region, at least ``config.support_margin`` above the support.
 
     The region is the hand's: from the hand base to the fingertips along the approach, the grasp's
-    width and ``config.width_margin`` across, the fingers' height along the hand axis.
+    width and ``config.region_margin`` across, the fingers' height along the hand axis.
 
     Args:
         grasp: the grasp (hand base, rotation [approach, closing, axis]), in the points' frame, z up.
@@ -74,7 +74,7 @@ def closing_region(
     """
     points = np.asarray(points, dtype=float).reshape(-1, 3)
     local = (points - np.asarray(grasp.position, dtype=float)) @ np.asarray(grasp.rotation, dtype=float)
-    half_width = 0.5 * min(grasp.width + config.width_margin, gripper.max_width)
+    half_width = 0.5 * min(grasp.width + config.region_margin, gripper.max_width)
     return (
         (local[:, 0] >= 0.0)
         & (local[:, 0] <= gripper.hand_depth)
@@ -122,9 +122,9 @@ def recheck_grasp(
     views = registered.view_index[inside]
     if not len(points):
         return Recheck(0, 0, 0)
-    if len(points) > config.max_points:
+    if len(points) > config.tested_points:
         # Evenly spread, deterministic thinning: the share is what matters, not every point.
-        keep = np.linspace(0, len(points) - 1, config.max_points).astype(np.int64)
+        keep = np.linspace(0, len(points) - 1, config.tested_points).astype(np.int64)
         points, views = points[keep], views[keep]
     free = np.zeros(len(points), dtype=bool)
     tested = 0

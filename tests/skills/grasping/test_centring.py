@@ -12,7 +12,7 @@ from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.centring import centred, centred_on_clusters, section_ends
 
 CONFIG = Config()
-CENTRING = CONFIG.grip_centring
+CENTRING = CONFIG.hand_fit
 GRIPPER = CONFIG.gripper
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # approach down, closing along y
 
@@ -55,7 +55,7 @@ def test_the_shift_is_bounded_and_a_section_too_wide_for_the_hand_is_left_alone(
 def test_without_points_in_the_hand_or_switched_off_nothing_moves():
     grasp = top_down(0.01, 0.066)
     assert centred(grasp, lying_cylinder(0.066, y=1.0), GRIPPER, GRIPPER.max_width, CENTRING) is grasp
-    off = dataclasses.replace(CENTRING, enabled=False)
+    off = dataclasses.replace(CENTRING, centre=False)
     assert centred_on_clusters([grasp], [lying_cylinder(0.066)], GRIPPER, [GRIPPER.max_width], off) == ([grasp], [True])
 
 

@@ -27,9 +27,9 @@ def box_surface(centre: np.ndarray, size: float, step: float = 0.004) -> np.ndar
     a, b = a.ravel(), b.ravel()
     top = np.column_stack([a, b, np.full_like(a, size)])
     heights = b + size / 2
-    sides = [
-        np.column_stack([np.full_like(a, sign * size / 2), a, heights]) for sign in (-1.0, 1.0)
-    ] + [np.column_stack([a, np.full_like(a, sign * size / 2), heights]) for sign in (-1.0, 1.0)]
+    sides = [np.column_stack([np.full_like(a, sign * size / 2), a, heights]) for sign in (-1.0, 1.0)] + [
+        np.column_stack([a, np.full_like(a, sign * size / 2), heights]) for sign in (-1.0, 1.0)
+    ]
     return np.vstack([top, *sides]) + centre
 
 
@@ -57,13 +57,13 @@ def test_the_closing_region_holds_the_object_between_the_fingers_above_the_suppo
     inside = closing_region(grasp_on_object(), points, CONFIG.gripper, 0.0, RECHECK)
     assert inside.sum() > 100
     assert np.all(points[inside, 2] >= RECHECK.support_margin)
-    assert np.all(np.abs(points[inside, 1] - OBJECT_AT[1]) <= 0.5 * (0.06 + RECHECK.width_margin) + 1e-9)
+    assert np.all(np.abs(points[inside, 1] - OBJECT_AT[1]) <= 0.5 * (0.06 + RECHECK.region_margin) + 1e-9)
 
 
 def test_an_object_still_in_place_passes_and_one_gone_is_seen_moved():
     grasp = grasp_on_object()
     still = recheck_grasp(grasp, registered(), [registered()], CONFIG.gripper, 0.0, BIN, RECHECK)
-    assert still.points > RECHECK.min_points and not still.moved(RECHECK)
+    assert still.points > RECHECK.least_points and not still.moved(RECHECK)
     assert still.free_share < 0.1 and still.later_views == 1
     # Blown away: the camera now sees the floor where the cube stood.
     gone = recheck_grasp(grasp, registered(), [cloud(floor(), CAMERA)], CONFIG.gripper, 0.0, BIN, RECHECK)
@@ -81,7 +81,7 @@ def test_a_view_hidden_by_the_arm_or_holes_does_not_condemn_the_grasp():
     hidden = recheck_grasp(
         grasp, registered(), [cloud(np.vstack([plate, floor()]), CAMERA)], CONFIG.gripper, 0.0, BIN, RECHECK
     )
-    assert hidden.points > RECHECK.min_points and not hidden.moved(RECHECK)
+    assert hidden.points > RECHECK.least_points and not hidden.moved(RECHECK)
     # A view with no depth at all there (a clear bottle's holes, Min-Z) tells nothing either.
     empty = recheck_grasp(grasp, registered(), [cloud(np.zeros((0, 3)), CAMERA)], CONFIG.gripper, 0.0, BIN, RECHECK)
     assert empty == Recheck(hidden.points, 0, 0)
@@ -102,14 +102,14 @@ def test_a_later_registered_view_that_looks_through_an_earlier_one_makes_it_stal
     assert stale.moved(RECHECK) and stale.later_views == 1
     # The grasp on where it went is fine: its points are the latest view's, nothing later saw through them.
     fresh = recheck_grasp(grasp_on_object(moved_to), stitched, [], CONFIG.gripper, 0.0, BIN, RECHECK)
-    assert fresh.points > RECHECK.min_points and not fresh.moved(RECHECK)
+    assert fresh.points > RECHECK.least_points and not fresh.moved(RECHECK)
 
 
 def test_too_few_points_at_the_grasp_are_not_judged():
     grasp = grasp_on_object(OBJECT_AT + [0.0, 0.3, 0.0])  # over bare floor: no point above the support
     nothing = recheck_grasp(grasp, registered(), [cloud(floor(), CAMERA)], CONFIG.gripper, 0.0, BIN, RECHECK)
     assert nothing.points == 0 and nothing.free_share == 0.0 and not nothing.moved(RECHECK)
-    strict = dataclasses.replace(RECHECK, min_points=10_000)
+    strict = dataclasses.replace(RECHECK, least_points=10_000)
     gone = recheck_grasp(grasp_on_object(), registered(), [cloud(floor(), CAMERA)], CONFIG.gripper, 0.0, BIN, strict)
     assert gone.free_share > 0.75 and not gone.moved(strict)
 
