@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -98,3 +100,37 @@ def test_fails_when_no_reachable_grasp_has_jaw_support():
     assert tick(node) == F
     assert read_blackboard("code") == 305
     assert "none of the 1 reachable grasps (of 1) has 1 viable contact(s) seen on a jaw" in node.feedback_message
+
+
+def standing_can(centre=(1.1, 0.0), diameter=0.066, height=0.122) -> np.ndarray:
+    """The side wall and the lid of a standing can on the floor."""
+    rng = np.random.default_rng(2)
+    angle, z = rng.uniform(0.0, 2.0 * np.pi, 3000), rng.uniform(0.0, height, 3000)
+    wall = np.column_stack([centre[0] + diameter / 2 * np.cos(angle), centre[1] + diameter / 2 * np.sin(angle), z])
+    radius = diameter / 2 * np.sqrt(rng.uniform(0.0, 1.0, 1000))
+    lid_angle = rng.uniform(0.0, 2.0 * np.pi, 1000)
+    lid = np.column_stack(
+        [centre[0] + radius * np.cos(lid_angle), centre[1] + radius * np.sin(lid_angle), np.full(1000, height)]
+    )
+    return np.vstack([wall, lid])
+
+
+def test_grasps_fitting_the_open_hand_with_level_pads_come_first_and_grasps_are_centred():
+    can = standing_can()
+    top = 0.122 + 0.01
+    tilt = np.radians(8.0)
+    # Both from above on the can: the better-scored one tilts its pads 8 degrees off the can's wall.
+    tilted = grasp_at((1.1, 0.0, top), approach=(0.0, -np.sin(tilt), -np.cos(tilt)), score=0.9)
+    level = grasp_at((1.1, 0.008, top), score=0.5)  # 8 mm off the can's axis
+    ports = {"grasps": "{grasps}", "cloud": "{cloud}", "objects": "{objects}", "grasp": "{grasp}"}
+    seed_blackboard({"grasps": [tilted, level], "cloud": PointCloud(can), "objects": [can]})
+    node = make_node("SelectGrasp", ports=ports, resources={"config": CONFIG})
+    assert tick(node) == S
+    chosen = read_blackboard("grasp").grasp
+    assert chosen.rotation == pytest.approx(level.rotation)
+    assert chosen.position[1] == pytest.approx(0.0, abs=0.002)  # centred on the can
+    # Without the preference the better-ranked tilted grasp wins.
+    plain = dataclasses.replace(CONFIG, hand_fit=dataclasses.replace(CONFIG.hand_fit, prefer_fit=False))
+    node = make_node("SelectGrasp", ports=ports, resources={"config": plain})
+    assert tick(node) == S
+    assert read_blackboard("grasp").grasp.rotation == pytest.approx(tilted.rotation)
