@@ -247,7 +247,11 @@ class SelectGrasp(ReportsErrors, Action):
     the support); a closing axis near horizontal, when any is; a detection score near the best.
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
     trajectory", error code NONE_REACHABLE, 304) or none reachable has jaw support (NO_SUPPORTED,
-    305); the message says how many grasps were tried. With a robot, the arm's current joint
+    305); the message says how many grasps were tried. Before the feasibility checks each grasp is
+    centred on its object's section along the closing axis (``hand_fit``,
+    :mod:`autotrans.skills.grasping.centring`); the good grasps are sought first among those whose section
+    fits the open hand and whose closing axis lies within ``hand_fit.parallel_tilt_deg`` of level, then
+    among those that fit, then among all. With a robot, the arm's current joint
     positions choose between equally good IK solutions.
     """
 
