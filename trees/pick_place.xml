@@ -4,19 +4,12 @@
   <BehaviorTree ID="PickOne">
     <Sequence>
       <!-- ExecuteGrasp looks from the pre-grasp and fails (OBJECT_MOVED) when the object has left the grasp
-           (the wind, a finger brushing it): then the robot registers and chooses again. -->
-      <RetryUntilSuccessful num_attempts="3">
-        <Sequence>
-          <!-- The arm out of the fixed cameras' view (after a failed attempt it may be over the pile). -->
-          <MoveArm goal="home"/>
-          <!-- The fixed cameras over the floor; over the basket, which they cannot see into, the hand-eye
-               camera from three view poses (source="auto" chooses by over). -->
-          <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
-          <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}" objects="{objects}"/>
-          <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" objects="{objects}" grasp="{grasp}"/>
-          <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
-        </Sequence>
-      </RetryUntilSuccessful>
+           (the wind, a finger brushing it): then the robot registers and chooses again, three times at most. -->
+      <Fallback>
+        <SubTree ID="RegisterAndGrasp" name="grasp" _autoremap="true"/>
+        <SubTree ID="RegisterAndGrasp" name="grasp_again" _autoremap="true"/>
+        <SubTree ID="RegisterAndGrasp" name="grasp_once_more" _autoremap="true"/>
+      </Fallback>
       <CheckHandState held="{held}"/>
       <!-- The drop point over the bin comes from the fixed cameras' view of it (the paper's rule), not from the
            cloud the grasp was found in (over the basket, the hand-eye camera's). -->
@@ -24,6 +17,20 @@
       <ComputeDropPoint target="{destination}" cloud="{view}" grasp="{grasp}" grasped_in="{cloud}" source="{source}"
                         pose="{drop_pose}"/>
       <DropAt pose="{drop_pose}" cloud="{cloud}" container="{destination}" attempt="{attempt}"/>
+    </Sequence>
+  </BehaviorTree>
+
+  <!-- Register {source}, find and choose a grasp, execute it up to the lift (PickOne's first half) -->
+  <BehaviorTree ID="RegisterAndGrasp">
+    <Sequence>
+      <!-- The arm out of the fixed cameras' view (after a failed attempt it may be over the pile). -->
+      <MoveArm goal="home"/>
+      <!-- The fixed cameras over the floor; over the basket, which they cannot see into, the hand-eye
+           camera from three view poses (source="auto" chooses by over). -->
+      <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
+      <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}" objects="{objects}"/>
+      <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" objects="{objects}" grasp="{grasp}"/>
+      <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
     </Sequence>
   </BehaviorTree>
 

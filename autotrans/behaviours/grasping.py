@@ -315,10 +315,16 @@ class SelectGrasp(ReportsErrors, Action):
         # Centred on their objects first (the open hand's room around a can is a centimetre a side).
         from_top = from_above(config, grasps, support)
         openings = [opening_width(config, g, support) for g in from_top]
-        tried, fits = centred_on_clusters(
-            from_top, self._clusters(cloud, support), config.gripper, openings, config.hand_fit
+        tried, fits, on_long = centred_on_clusters(
+            from_top,
+            self._clusters(cloud, support),
+            config.gripper,
+            openings,
+            config.hand_fit,
+            selection.long_object_length,
         )
         fitting = {id(grasp) for grasp, fit in zip(tried, fits, strict=True) if fit}
+        long_objects = {id(grasp) for grasp, long in zip(tried, on_long, strict=True) if long}
         reachable = feasible_grasps(
             tried,
             scene,
@@ -344,10 +350,16 @@ class SelectGrasp(ReportsErrors, Action):
             return good
 
         # Grasps whose object fits the open hand first (one wider is gripped along a chord), of those first the
-        # ones with pads parallel to vertical walls; each tier only when it has a good grasp.
+        # ones with pads parallel to vertical walls; each tier only when it has a good grasp. Grasps on long
+        # objects are in every tier: the centroid preference orders them (a tool gripped far from it pivots).
         fit = config.hand_fit
-        fit_first = [r for r in reachable if id(r.grasp) in fitting] if fit.prefer_fit else []
-        parallel = [r for r in fit_first if closing_tilt_deg(r.grasp) <= fit.parallel_tilt_deg + 1e-9]
+        exempt = long_objects | fitting
+        fit_first = [r for r in reachable if id(r.grasp) in exempt] if fit.prefer_fit else []
+        parallel = [
+            r
+            for r in fit_first
+            if id(r.grasp) in long_objects or closing_tilt_deg(r.grasp) <= fit.parallel_tilt_deg + 1e-9
+        ]
         chosen: list[FeasibleGrasp] = []
         for tier in (parallel, fit_first, reachable):
             chosen = ordered(tier) if tier else []

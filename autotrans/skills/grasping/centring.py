@@ -23,6 +23,7 @@ import numpy as np
 
 from autotrans.config import GripperConfig, HandFitConfig
 from autotrans.interfaces import Grasp
+from autotrans.skills.grasping.selection import horizontal_extent
 
 
 def section_ends(
@@ -117,8 +118,9 @@ def centred_on_clusters(
     gripper: GripperConfig,
     openings: Sequence[float],
     config: HandFitConfig,
-) -> tuple[list[Grasp], list[bool]]:
-    """Each grasp centred on its cluster (:func:`grasp_cluster`, unchanged without one), and whether its section fits.
+    long_length: float = float("inf"),
+) -> tuple[list[Grasp], list[bool], list[bool]]:
+    """Each grasp centred on its cluster (:func:`grasp_cluster`, unchanged without one), whether its section fits.
 
     Args:
         grasps: the grasps.
@@ -126,15 +128,18 @@ def centred_on_clusters(
         gripper: the hand geometry.
         openings: each grasp's opening on the approach (m).
         config: the centring's settings.
+        long_length: a cluster longer than this horizontally (m) is a long object (a tool).
 
     Returns:
-        The grasps, and for each whether its object's section fits the open hand (:func:`section_fits`).
+        The grasps; for each whether its object's section fits the open hand (:func:`section_fits`); for
+        each whether it lies on a long object.
     """
     if not config.centre or not clusters:
-        return list(grasps), [True] * len(grasps)
-    moved, fits = [], []
+        return list(grasps), [True] * len(grasps), [False] * len(grasps)
+    moved, fits, long = [], [], []
     for grasp, opening in zip(grasps, openings, strict=True):
         points = grasp_cluster(grasp, clusters, gripper)
         moved.append(grasp if points is None else centred(grasp, points, gripper, opening, config))
         fits.append(section_fits(moved[-1], points, gripper, opening, config))
-    return moved, fits
+        long.append(points is not None and horizontal_extent(points) > long_length)
+    return moved, fits, long

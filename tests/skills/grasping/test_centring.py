@@ -56,14 +56,19 @@ def test_without_points_in_the_hand_or_switched_off_nothing_moves():
     grasp = top_down(0.01, 0.066)
     assert centred(grasp, lying_cylinder(0.066, y=1.0), GRIPPER, GRIPPER.max_width, CENTRING) is grasp
     off = dataclasses.replace(CENTRING, centre=False)
-    assert centred_on_clusters([grasp], [lying_cylinder(0.066)], GRIPPER, [GRIPPER.max_width], off) == ([grasp], [True])
+    assert centred_on_clusters([grasp], [lying_cylinder(0.066)], GRIPPER, [GRIPPER.max_width], off) == (
+        [grasp],
+        [True],
+        [False],
+    )
 
 
 def test_each_grasp_is_centred_on_the_cluster_between_its_fingers():
     left, right = lying_cylinder(0.066, y=-0.2), lying_cylinder(0.066, y=0.2)
     grasps = [top_down(-0.21, 0.066), top_down(0.19, 0.066), top_down(0.6, 0.066)]
-    moved, fits = centred_on_clusters(grasps, [left, right], GRIPPER, [GRIPPER.max_width] * 3, CENTRING)
+    moved, fits, long = centred_on_clusters(grasps, [left, right], GRIPPER, [GRIPPER.max_width] * 3, CENTRING, 0.1)
     assert fits == [True, True, True]
+    assert long == [True, True, False]  # the 0.2 m cylinders are longer than 0.1 m; the third grasp is on nothing
     assert [g.position[1] for g in moved[:2]] == [pytest.approx(-0.2, abs=0.002), pytest.approx(0.2, abs=0.002)]
     assert moved[2] is grasps[2]  # over nothing
 
@@ -77,5 +82,5 @@ def test_a_section_wider_than_the_open_hand_does_not_fit():
     assert not section_fits(grasp, rim, GRIPPER, GRIPPER.max_width, CENTRING)
     assert section_fits(top_down(0.0, 0.066), lying_cylinder(0.066), GRIPPER, GRIPPER.max_width, CENTRING)
     assert section_fits(grasp, None, GRIPPER, GRIPPER.max_width, CENTRING)
-    [same], [fits] = centred_on_clusters([grasp], [rim], GRIPPER, [GRIPPER.max_width], CENTRING)
-    assert same is grasp and not fits
+    [same], [fits], [long] = centred_on_clusters([grasp], [rim], GRIPPER, [GRIPPER.max_width], CENTRING)
+    assert same is grasp and not fits and not long
