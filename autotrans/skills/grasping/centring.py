@@ -120,7 +120,7 @@ def centred_on_clusters(
     config: HandFitConfig,
     long_length: float = float("inf"),
 ) -> tuple[list[Grasp], list[bool], list[bool]]:
-    """Each grasp centred on its cluster (:func:`grasp_cluster`, unchanged without one), whether its section fits.
+    """Each grasp centred on its cluster (:func:`grasp_cluster`; unchanged without one or on a long object), and more.
 
     Args:
         grasps: the grasps.
@@ -139,7 +139,8 @@ def centred_on_clusters(
     moved, fits, long = [], [], []
     for grasp, opening in zip(grasps, openings, strict=True):
         points = grasp_cluster(grasp, clusters, gripper)
-        moved.append(grasp if points is None else centred(grasp, points, gripper, opening, config))
-        fits.append(section_fits(moved[-1], points, gripper, opening, config))
         long.append(points is not None and horizontal_extent(points) > long_length)
+        # A tool's handle leaves the hand room enough; moving its grasp moves the drop it was planned for.
+        moved.append(grasp if points is None or long[-1] else centred(grasp, points, gripper, opening, config))
+        fits.append(section_fits(moved[-1], points, gripper, opening, config))
     return moved, fits, long

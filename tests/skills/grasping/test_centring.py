@@ -66,11 +66,13 @@ def test_without_points_in_the_hand_or_switched_off_nothing_moves():
 def test_each_grasp_is_centred_on_the_cluster_between_its_fingers():
     left, right = lying_cylinder(0.066, y=-0.2), lying_cylinder(0.066, y=0.2)
     grasps = [top_down(-0.21, 0.066), top_down(0.19, 0.066), top_down(0.6, 0.066)]
-    moved, fits, long = centred_on_clusters(grasps, [left, right], GRIPPER, [GRIPPER.max_width] * 3, CENTRING, 0.1)
-    assert fits == [True, True, True]
-    assert long == [True, True, False]  # the 0.2 m cylinders are longer than 0.1 m; the third grasp is on nothing
+    moved, fits, long = centred_on_clusters(grasps, [left, right], GRIPPER, [GRIPPER.max_width] * 3, CENTRING)
+    assert fits == [True, True, True] and long == [False, False, False]
     assert [g.position[1] for g in moved[:2]] == [pytest.approx(-0.2, abs=0.002), pytest.approx(0.2, abs=0.002)]
     assert moved[2] is grasps[2]  # over nothing
+    # Counted as long objects (longer than 0.1 m), they are left where they are.
+    kept, _, long = centred_on_clusters(grasps, [left, right], GRIPPER, [GRIPPER.max_width] * 3, CENTRING, 0.1)
+    assert long == [True, True, False] and all(k is g for k, g in zip(kept, grasps, strict=True))
 
 
 def test_a_section_wider_than_the_open_hand_does_not_fit():
