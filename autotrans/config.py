@@ -2118,8 +2118,9 @@ class RecheckConfig:
         400, "region points tested at most (evenly thinned), ours: the share is what counts", min=1
     )
     max_free_share: float = param(
-        0.5,
-        "the object has moved when at least this share of the region's points is seen free, ours",
+        0.7,
+        "the object has moved when at least this share of the region's points is seen free, ours: objects that "
+        "left showed 88-100 %, a bag's thin knot standing still 51 % (tests/sim/test_pick_place.py)",
         min=0.0,
         max=1.0,
     )
@@ -2133,7 +2134,11 @@ class HandFitConfig:
     lie up to a centimetre off the object's middle. See ``autotrans.skills.grasping.centring`` and SelectGrasp.
     """
 
-    centre: bool = param(True, "centre each grasp on its object's section before the feasibility checks")
+    centre: bool = param(
+        False,
+        "centre each grasp on its object's section before the feasibility checks (measured on: garbage floor 7/8; "
+        "off by default: with it a can of tests/sim/test_pick_place.py was dropped beside the basket)",
+    )
     end_share: float = param(
         0.02,
         "the section's ends are these quantiles of its points across the closing axis, ours: depth noise",

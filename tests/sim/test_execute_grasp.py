@@ -63,7 +63,7 @@ def test_a_can_on_the_floor_is_grasped_lifted_and_dropped_into_the_basket():
         )
         assert run_node(session, grasper, budget=60.0) == S, read_blackboard("msg")
         stages = read_blackboard("stages")
-        assert [s["name"] for s in stages] == ["open", "pregrasp", "approach", "close", "lift"]
+        assert [s["name"] for s in stages] == ["open", "pregrasp", "look", "approach", "close", "lift"]
         world.step_for(0.5)
         assert world.body_pose(can)[2, 3] - start_z > 0.2  # lifted by the fingers' friction alone
         assert 0.01 < robot.gripper.width() < config.gripper.max_width  # stopped on the can, partly open

@@ -134,13 +134,16 @@ def centred_on_clusters(
         The grasps; for each whether its object's section fits the open hand (:func:`section_fits`); for
         each whether it lies on a long object.
     """
-    if not config.centre or not clusters:
+    if not clusters:
         return list(grasps), [True] * len(grasps), [False] * len(grasps)
     moved, fits, long = [], [], []
     for grasp, opening in zip(grasps, openings, strict=True):
         points = grasp_cluster(grasp, clusters, gripper)
         long.append(points is not None and horizontal_extent(points) > long_length)
         # A tool's handle leaves the hand room enough; moving its grasp moves the drop it was planned for.
-        moved.append(grasp if points is None or long[-1] else centred(grasp, points, gripper, opening, config))
+        if points is None or long[-1] or not config.centre:
+            moved.append(grasp)
+        else:
+            moved.append(centred(grasp, points, gripper, opening, config))
         fits.append(section_fits(moved[-1], points, gripper, opening, config))
     return moved, fits, long

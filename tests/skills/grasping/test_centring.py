@@ -12,7 +12,7 @@ from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.centring import centred, centred_on_clusters, section_ends
 
 CONFIG = Config()
-CENTRING = CONFIG.hand_fit
+CENTRING = dataclasses.replace(CONFIG.hand_fit, centre=True)
 GRIPPER = CONFIG.gripper
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # approach down, closing along y
 
