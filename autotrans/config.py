@@ -2200,6 +2200,90 @@ class SlenderObjectConfig:
 
 
 @dataclass(frozen=True)
+class RecheckConfig:
+    """The look before the approach (issue 9, session 5): is the object still at the grasp? Ours.
+
+    See ``autotrans.skills.grasping.recheck``. ExecuteGrasp captures ``cameras`` at the pre-grasp and tests
+    the grasp's region of the registered cloud for seen-free space in them and in the registration's later
+    views; when the object has left, it fails with OBJECT_MOVED before any attempt begins.
+    """
+
+    look: bool = param(True, "look before the approach (False: approach on the registered cloud alone)")
+    cameras: tuple[str, ...] = param(
+        ("left", "right", "hand"),
+        "the cameras captured at the pre-grasp, ours: the fixed cameras see the pile (the arm hides part of it, "
+        "which then counts as unknown), the hand camera sees the floor beyond its 0.45 m Min-Z",
+    )
+    margin: float = param(
+        0.03,
+        "a later view sees a point free when its surface lies this much farther along the ray (m), ours: three "
+        "times the realistic profile's 1 cm depth noise at 1.5 m, so a still object is not taken for gone",
+        min=0.0,
+    )
+    region_margin: float = param(
+        0.01, "the closing region is the grasp's width and this across (m), ours: a few voxels", min=0.0
+    )
+    support_margin: float = param(
+        0.01,
+        "only points at least this far above the support count (m), ours: the floor's depth noise; the floor "
+        "seen through an object's old place must lie farther than margin behind it",
+        min=0.0,
+    )
+    least_points: int = param(
+        15, "fewer region points than this are not judged, ours: a few voxels of a clear bottle", min=1
+    )
+    tested_points: int = param(
+        400, "region points tested at most (evenly thinned), ours: the share is what counts", min=1
+    )
+    max_free_share: float = param(
+        0.7,
+        "the object has moved when at least this share of the region's points is seen free, ours: objects that "
+        "left showed 88-100 %, a bag's thin knot standing still 51 % (tests/sim/test_pick_place.py)",
+        min=0.0,
+        max=1.0,
+    )
+
+
+@dataclass(frozen=True)
+class HandFitConfig:
+    """How the open hand fits its object (issue 9, session 5), ours: centred, around a section it fits, pads parallel.
+
+    The 2F-85's 85 mm leave 1-1.5 cm a side around a 6.6 cm can or a 7-9 cm paper cup, and GPD's candidates
+    lie up to a centimetre off the object's middle. See ``autotrans.skills.grasping.centring`` and SelectGrasp.
+    """
+
+    centre: bool = param(
+        False,
+        "centre each grasp on its object's section before the feasibility checks (measured on: garbage floor 7/8; "
+        "off by default: with it a can of tests/sim/test_pick_place.py was dropped beside the basket)",
+    )
+    end_share: float = param(
+        0.02,
+        "the section's ends are these quantiles of its points across the closing axis, ours: depth noise",
+        min=0.0,
+        max=0.49,
+    )
+    min_clearance: float = param(
+        0.004, "only sections that fit the open hand with this much room a side are centred (m), ours", min=0.0
+    )
+    max_shift: float = param(0.02, "a grasp moves at most this far (m), ours: a quarter of the opening", min=0.0)
+    cluster_points: int = param(20, "clusters with fewer points are left alone, ours", min=1)
+    prefer_fit: bool = param(
+        True,
+        "SelectGrasp tries first the grasps whose object section fits the open hand (one wider is gripped along a "
+        "chord, whose contact normals leave the closing line by more than the friction angle)",
+    )
+    parallel_tilt_deg: float = param(
+        5.0,
+        "and of those first the ones whose closing axis lies within this of horizontal (deg), ours: a fingertip "
+        "6 cm down a vertical wall drifts 6 cm x tan(tilt) sideways, under the 1 cm room a side around a can "
+        "(a 8 deg tilt pressed a standing can's lid edge and popped it out)",
+        min=0.0,
+        max=90.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2248,3 +2332,5 @@ class Config:
     drop_carry: DropCarryConfig = section(DropCarryConfig)
     normal_scales: NormalScalesConfig = section(NormalScalesConfig)
     slender: SlenderObjectConfig = section(SlenderObjectConfig)
+    recheck: RecheckConfig = section(RecheckConfig)
+    hand_fit: HandFitConfig = section(HandFitConfig)

@@ -30,10 +30,11 @@ from autotrans.behaviours.long_running import ReportsErrors, error_ports
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
 from autotrans.interfaces import Grasp, PointCloud
+from autotrans.skills.grasping.centring import centred_on_clusters
 from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps, first_with_free_moves
 from autotrans.skills.grasping.rank import RankConstants
-from autotrans.skills.grasping.selection import ObjectShape, object_shape, select_grasps
+from autotrans.skills.grasping.selection import ObjectShape, closing_tilt_deg, object_shape, select_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.perception.segmentation import Segmentation, segment_objects
 
@@ -93,6 +94,12 @@ def grasp_opening(config: Config, grasp: Grasp, support: str) -> float | None:
     if support != "basket":
         return None
     return min(grasp.width + config.grip.basket_opening_margin, config.gripper.max_width)
+
+
+def opening_width(config: Config, grasp: Grasp, support: str) -> float:
+    """How wide the hand opens for a grasp (m): :func:`grasp_opening`, fully open as the gripper's widest."""
+    opening = grasp_opening(config, grasp, support)
+    return config.gripper.max_width if opening is None else opening
 
 
 def checked_config(config: Config, support: str) -> Config:
@@ -249,8 +256,12 @@ class SelectGrasp(ReportsErrors, Action):
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
     trajectory", error code NONE_REACHABLE, 304; also when no reachable grasp's straight approach and lift
     are free: :func:`~autotrans.skills.grasping.feasibility.first_with_free_moves`, in the selection's order)
-    or none reachable has jaw support (NO_SUPPORTED, 305); the message says how many grasps were tried. With a
-    robot, the arm's current joint positions choose between equally good IK solutions.
+    or none reachable has jaw support (NO_SUPPORTED, 305); the message says how many grasps were tried. Before
+    the feasibility checks each grasp may be centred on its object's section along the closing axis
+    (``hand_fit.centre``, :mod:`autotrans.skills.grasping.centring`); the good grasps are sought first among
+    those whose section fits the open hand and whose closing axis lies within ``hand_fit.parallel_tilt_deg`` of
+    level, then among those that fit, then among all. With a robot, the arm's current joint positions choose
+    between equally good IK solutions.
     """
 
     NODE_ID = "SelectGrasp"
@@ -289,6 +300,7 @@ class SelectGrasp(ReportsErrors, Action):
     def initialise(self) -> None:
         self.clear_outcome()
         self._chosen = ""
+        self._segmented: tuple[PointCloud, list[np.ndarray]] | None = None
 
     def update(self) -> Status:
         config = self.resources.config
@@ -309,7 +321,19 @@ class SelectGrasp(ReportsErrors, Action):
             reference = np.asarray(self.resources.robot.arm.joint_state().positions, dtype=float)
         selection = config.selection
         height = support_height(config, support)
-        tried = from_above(config, grasps, support)
+        # Centred on their objects first (the open hand's room around a can is a centimetre a side).
+        from_top = from_above(config, grasps, support)
+        openings = [opening_width(config, g, support) for g in from_top]
+        tried, fits, on_long = centred_on_clusters(
+            from_top,
+            self._clusters(cloud, support),
+            config.gripper,
+            openings,
+            config.hand_fit,
+            selection.long_object_length,
+        )
+        fitting = {id(grasp) for grasp, fit in zip(tried, fits, strict=True) if fit}
+        long_objects = {id(grasp) for grasp, long in zip(tried, on_long, strict=True) if long}
         reachable = feasible_grasps(
             tried,
             scene,
@@ -322,8 +346,8 @@ class SelectGrasp(ReportsErrors, Action):
         )
         shapes = self._object_shapes(cloud, support) if reachable else []
 
-        def order(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
-            ordered = select_grasps(
+        def ranked(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            good = select_grasps(
                 candidates,
                 shapes,
                 selection,
@@ -332,10 +356,10 @@ class SelectGrasp(ReportsErrors, Action):
                 config.grip,
                 config.slender,
             ).ordered
-            if not ordered and support == "basket" and config.grip.basket_support_fallback:
+            if not good and support == "basket" and config.grip.basket_support_fallback:
                 # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
                 unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
-                ordered = select_grasps(
+                good = select_grasps(
                     candidates,
                     shapes,
                     unsupported,
@@ -344,7 +368,26 @@ class SelectGrasp(ReportsErrors, Action):
                     config.grip,
                     config.slender,
                 ).ordered
-            return ordered
+            return good
+
+        fit = config.hand_fit
+        exempt = long_objects | fitting
+
+        def order(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            # Grasps whose object fits the open hand first (one wider is gripped along a chord), of those first the
+            # ones with pads parallel to vertical walls; each tier only when it has a good grasp. Grasps on long
+            # objects are in every tier: the centroid preference orders them (a tool gripped far from it pivots).
+            fit_first = [r for r in candidates if id(r.grasp) in exempt] if fit.prefer_fit else []
+            parallel = [
+                r
+                for r in fit_first
+                if id(r.grasp) in long_objects or closing_tilt_deg(r.grasp) <= fit.parallel_tilt_deg + 1e-9
+            ]
+            for tier in (parallel, fit_first, list(candidates)):
+                good = ranked(tier) if tier else []
+                if good:
+                    return good
+            return []
 
         chosen = order(reachable)
         # The approach and the lift must be possible too (a palm sweeping a wall, a lift out of reach), best first.
@@ -375,7 +418,8 @@ class SelectGrasp(ReportsErrors, Action):
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status
         self.set_output("grasp", best)
-        self._chosen = describe_choice(best, grasps, len(reachable))
+        centred_from = {id(original): moved for original, moved in zip(from_top, tried, strict=True)}
+        self._chosen = describe_choice(best, [centred_from.get(id(g), g) for g in grasps], len(reachable))
         self.feedback_message = (
             f"{len(reachable)} of {len(grasps)} grasps reachable, {len(chosen)} good, {len(passed_over)} passed over "
             f"for their approach or lift; best R = {best.rank:.4f} "
@@ -388,13 +432,21 @@ class SelectGrasp(ReportsErrors, Action):
         config = self.resources.config
         if not (config.selection.prefer_centroid or config.selection.prefer_widest):
             return []
-        clusters: Sequence[np.ndarray] | None = self.get_input("objects")
-        if clusters is None:
-            if cloud is None or len(cloud) == 0:
-                return []
-            segmentation = segment_on_support(config, cloud, support, self.resources.random("segmentation"))
-            clusters = [segmentation.cluster(index).points for index in range(segmentation.cluster_count)]
+        clusters = self._clusters(cloud, support)
         return [object_shape(np.asarray(points, dtype=float), config.selection) for points in clusters if len(points)]
+
+    def _clusters(self, cloud: PointCloud | None, support: str) -> Sequence[np.ndarray]:
+        """The object clusters: DetectGrasps' on ``objects``, else the cloud's segmented (once per tick)."""
+        clusters: Sequence[np.ndarray] | None = self.get_input("objects")
+        if clusters is not None:
+            return clusters
+        if cloud is None or len(cloud) == 0:
+            return []
+        if self._segmented is None or self._segmented[0] is not cloud:
+            config = self.resources.config
+            segmentation = segment_on_support(config, cloud, support, self.resources.random("segmentation"))
+            self._segmented = (cloud, [segmentation.cluster(i).points for i in range(segmentation.cluster_count)])
+        return self._segmented[1]
 
     def summary(self) -> str:
         return self._chosen if self.error_code == SelectGraspError.NONE else ""
