@@ -2269,9 +2269,11 @@ class HandFitConfig:
     max_shift: float = param(0.02, "a grasp moves at most this far (m), ours: a quarter of the opening", min=0.0)
     cluster_points: int = param(20, "clusters with fewer points are left alone, ours", min=1)
     prefer_fit: bool = param(
-        True,
+        False,
         "SelectGrasp tries first the grasps whose object section fits the open hand (one wider is gripped along a "
-        "chord, whose contact normals leave the closing line by more than the friction angle)",
+        "chord, whose contact normals leave the closing line by more than the friction angle); off, measured: "
+        "without centring it chose grasps at a can's tapered top (tests/sim/test_pick_place.py), garbage from the "
+        "basket 2/8 on, 5/8 off (bench_grasp_success.py --scenes 8, floor 6/8 both)",
     )
     parallel_tilt_deg: float = param(
         5.0,

@@ -124,7 +124,7 @@ def test_grasps_fitting_the_open_hand_with_level_pads_come_first_and_grasps_are_
     level = grasp_at((1.1, 0.008, top), score=0.5)  # 8 mm off the can's axis
     ports = {"grasps": "{grasps}", "cloud": "{cloud}", "objects": "{objects}", "grasp": "{grasp}"}
     seed_blackboard({"grasps": [tilted, level], "cloud": PointCloud(can), "objects": [can]})
-    centring = dataclasses.replace(CONFIG, hand_fit=dataclasses.replace(CONFIG.hand_fit, centre=True))
+    centring = dataclasses.replace(CONFIG, hand_fit=dataclasses.replace(CONFIG.hand_fit, centre=True, prefer_fit=True))
     node = make_node("SelectGrasp", ports=ports, resources={"config": centring})
     assert tick(node) == S
     chosen = read_blackboard("grasp").grasp
