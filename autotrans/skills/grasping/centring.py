@@ -23,7 +23,7 @@ import numpy as np
 
 from autotrans.config import GripperConfig, HandFitConfig
 from autotrans.interfaces import Grasp
-from autotrans.skills.grasping.selection import horizontal_extent
+from autotrans.skills.grasping.selection import horizontal_extent, in_closing_region
 
 
 def section_ends(
@@ -85,13 +85,7 @@ def grasp_cluster(grasp: Grasp, clusters: Sequence[np.ndarray], gripper: Gripper
         local = (np.asarray(points, dtype=float) - np.asarray(grasp.position, dtype=float)) @ np.asarray(
             grasp.rotation, dtype=float
         )
-        inside = (
-            (local[:, 0] >= 0.0)
-            & (local[:, 0] <= gripper.hand_depth)
-            & (np.abs(local[:, 1]) <= 0.5 * gripper.max_width)
-            & (np.abs(local[:, 2]) <= 0.5 * gripper.hand_height)
-        )
-        count = int(np.count_nonzero(inside))
+        count = int(np.count_nonzero(in_closing_region(local, gripper)))
         if count > best_count:
             best, best_count = points, count
     return best

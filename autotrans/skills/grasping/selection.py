@@ -132,6 +132,20 @@ class GraspOnObject:
     closing_height: float = float("nan")
 
 
+def in_closing_region(local: np.ndarray, gripper: GripperConfig) -> np.ndarray:
+    """Which points (N, 3), in a grasp's hand frame, lie in the fully open hand's closing region (N,) bool.
+
+    The region is between palm and fingertips along the approach (x), between the open fingers (y) and
+    within the hand's height (z).
+    """
+    return (
+        (local[:, 0] >= 0.0)
+        & (local[:, 0] <= gripper.hand_depth)
+        & (np.abs(local[:, 1]) <= 0.5 * gripper.max_width)
+        & (np.abs(local[:, 2]) <= 0.5 * gripper.hand_height)
+    )
+
+
 def grasp_on_object(
     grasp: Grasp, shapes: Sequence[ObjectShape], gripper: GripperConfig, extremal_threshold: float
 ) -> GraspOnObject:
@@ -154,12 +168,7 @@ def grasp_on_object(
     best_points = np.zeros((0, 3))
     for index, shape in enumerate(shapes):
         local = (shape.points - grasp.position) @ grasp.rotation
-        inside = (
-            (local[:, 0] >= 0.0)
-            & (local[:, 0] <= gripper.hand_depth)
-            & (np.abs(local[:, 1]) <= 0.5 * gripper.max_width)
-            & (np.abs(local[:, 2]) <= 0.5 * gripper.hand_height)
-        )
+        inside = in_closing_region(local, gripper)
         count = int(np.count_nonzero(inside))
         if count > best_count:
             best, best_count, best_local, best_points = index, count, local[inside], shape.points[inside]
