@@ -393,30 +393,30 @@ class SelectGrasp(ReportsErrors, Action):
         # The approach and the lift must be possible too (a palm sweeping a wall, a lift out of reach), best first.
         best, passed_over = first_with_free_moves(reachable, order, scene, config.motion, chosen)
         elapsed = time.perf_counter() - started
+        failure: tuple[SelectGraspError, str] | None = None
         if not reachable:
             above = "" if len(tried) == len(grasps) else f" ({len(tried)} approach from above)"
-            status = self.fail(
+            failure = (
                 SelectGraspError.NONE_REACHABLE,
                 f"none of {len(grasps)} grasps{above} is reachable without collision",
             )
-            self.feedback_message += f" ({elapsed:.3f} s)"
-            return status
-        if not chosen:
-            status = self.fail(
+        elif not chosen:
+            failure = (
                 SelectGraspError.NO_SUPPORTED,
                 f"none of the {len(reachable)} reachable grasps (of {len(grasps)}) has "
                 f"{selection.min_jaw_contacts} viable contact(s) seen on a jaw",
             )
-            self.feedback_message += f" ({elapsed:.3f} s)"
-            return status
-        if best is None:
-            status = self.fail(
+        elif best is None:
+            failure = (
                 SelectGraspError.NONE_REACHABLE,
                 f"none of the {len(passed_over)} grasps checked ({len(reachable)} reachable of {len(grasps)}) has a "
                 f"free approach and lift (the best: {passed_over[0][1]})",
             )
+        if failure is not None:
+            status = self.fail(*failure)
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status
+        assert best is not None  # the last branch above fails when no grasp passed
         self.set_output("grasp", best)
         centred_from = {id(original): moved for original, moved in zip(from_top, tried, strict=True)}
         self._chosen = describe_choice(best, [centred_from.get(id(g), g) for g in grasps], len(reachable))
