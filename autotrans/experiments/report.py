@@ -541,6 +541,13 @@ def write_report(folder: Path, out: Path | None = None) -> Path:
         ),
         ("Failures by cause", "failures", failure_table(records)),
     ]
+    notes = {
+        # The error codes count every failed leaf, also the looks the trees expect to fail: without this
+        # line a reader takes the loops' ends for missed detections.
+        "failures": "The error codes count every leaf that failed, those the trees expect too: a look that finds "
+        "NO_OBJECTS ends the loops once the basket or the pick area is empty, and a missed object shows as "
+        "objects left at the pick point or in the basket.\n",
+    }
     statuses = Counter(str(record.get("status")) for record in records)
     text = [
         f"# Campaign report: {folder}\n",
@@ -553,6 +560,8 @@ def write_report(folder: Path, out: Path | None = None) -> Path:
         write_atomic(out / f"{stem}.md", table)
         write_atomic(out / f"{stem}.csv", csv_text(header, rows))
         text += [f"## {title}\n", table]
+        if stem in notes:
+            text.append(notes[stem])
     plot_success(records, out / "success.png")
     plot_stage_times(records, out / "stage_times.png")
     plot_places(records, _world(folder), out / "places.png")

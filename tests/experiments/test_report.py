@@ -239,6 +239,9 @@ def test_the_report_command_writes_markdown_csv_and_plots(campaign_folder, capsy
         assert (report / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = (report / "report.md").read_text()
     assert "| garbage (CollectAll) | ours | 2 | 1 |" in text and "![pick and drop points](places.png)" in text
+    # The loops' expected NO_OBJECTS are explained below the failures, not only counted.
+    failures = text.split("## Failures by cause")[1]
+    assert "ends the loops once the basket or the pick area is empty" in failures.split("## Plots")[0]
     assert set(PAPER_TABLE_I) == {"bags", "garbage", "tools", "fruits"}
 
 
