@@ -833,6 +833,18 @@ class GraspingConfig:
         0.005, "depth tolerance when testing whether a finger is in seen-free space (m; depth noise at ~1 m)", min=0.0
     )
     finger_samples: int = param(4, "points along each finger tested for seen-free space", min=1)
+    tip_margin: float = param(
+        0.008,
+        "a jaw's contacts nearer than this to the fingertips sit where the closing region is cut: the object "
+        "still widens past the tips (m), ours: about the 2F-85 pad's rounded tip, above the 3 mm extremal band",
+        min=0.0,
+    )
+    wrap_contacts: int = param(
+        3,
+        "contacts of a jaw shallower than the tip margin that show the fingers reach past the object's widest "
+        "section; fewer scale the score down (ours: a few points, above single noisy returns)",
+        min=1,
+    )
     weight_antipodal: float = param(
         2.0, "score weight of antipodal quality: force closure is what holds the object, so it counts double", min=0.0
     )

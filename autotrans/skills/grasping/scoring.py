@@ -25,11 +25,21 @@ score is built from the same hand-frame points the network would have seen. Ever
   or beyond the edge of the view may hit matter the camera could not see. GPD feeds this shadow
   to its network as an image channel; here it is scored directly.
 
-score = visibility * sum_k w_k part_k / sum_k w_k over the other five parts, with the weights in
+- ``wrap``: whether the fingers reach past the object's widest section: per jaw, its contacts lying
+  more than ``tip_margin`` shallower than the fingertips, saturating at ``wrap_contacts``; the lesser
+  of the two jaws. The
+  closing region ends at the tips, so when the object still widens beyond them (a lying cup or can
+  seen from above, the hand stopped over its equator) every contact sits at the cut: the pads touch
+  a surface that slopes away from the palm, and the squeeze pushes the object out of the hand as the
+  arm lifts (traced in the garbage benchmark: cups from the basket, no grip). A flat side or an
+  equator inside the pads puts contacts all along the pads.
+
+score = visibility * wrap * sum_k w_k part_k / sum_k w_k over the other five parts, with the weights in
 GraspingConfig (antipodal counts double as the one part about force closure; the other four are
 robustness margins). The weighted mean keeps the score graded: a grasp weak in one part still ranks
-by the others. Visibility multiplies instead: it is not a quality but the share of the fingers'
-path known to be free, and a finger that hits hidden matter fails the grasp whatever its quality
+by the others. Visibility and wrap multiply instead: visibility is not a quality but the share of the
+fingers' path known to be free, and a finger that hits hidden matter fails the grasp whatever its
+quality, as a squeeze that pushes the object out of the pads does
 (on table_mug.pcd, the hand slid onto the table at the edge of the camera's view, one finger under
 the table, would otherwise outrank grasps on the mug).
 
@@ -49,7 +59,7 @@ from autotrans.interfaces import PointCloud
 from autotrans.skills.grasping.candidates import CandidateSet
 from autotrans.skills.perception.pointcloud import seen_free
 
-PART_NAMES = ("antipodal", "support", "bite", "clearance", "aperture", "visibility")
+PART_NAMES = ("antipodal", "support", "bite", "clearance", "aperture", "visibility", "wrap")
 LABEL_NONE, LABEL_HALF, LABEL_FULL = 0.0, 0.5, 1.0
 
 
@@ -132,8 +142,16 @@ def score_candidates(
     aperture = np.clip(margin / config.aperture_margin, 0.0, 1.0)
     visibility = finger_visibility(candidates, cloud if free_space is None else free_space, config, gripper)
 
-    stacked = np.stack([antipodal, support, bite, clearance, aperture, visibility])
-    scores = visibility * (weights @ stacked[:-1]) / weights.sum()
+    # Contacts the fingers reach past: shallower than the tips by more than the margin.
+    inside = x < candidates.top[owner] - config.tip_margin
+
+    def reached_past(contact: np.ndarray) -> np.ndarray:
+        return np.minimum(per_candidate((contact & inside).astype(float)) / config.wrap_contacts, 1.0)
+
+    wrap = np.minimum(reached_past(left_contact), reached_past(right_contact))
+
+    stacked = np.stack([antipodal, support, bite, clearance, aperture, visibility, wrap])
+    scores = visibility * wrap * (weights @ stacked[:-2]) / weights.sum()
     parts = dict(zip(PART_NAMES, stacked, strict=True))
     parts.update(label=label, viable_left=n_left.astype(float), viable_right=n_right.astype(float))
     return scores, parts

@@ -252,7 +252,8 @@ def test_table_mug_gives_hundreds_of_candidates_mostly_on_the_mug(table_mug):
     centres = np.array([g.position + 0.5 * CONFIG.gripper.hand_depth * g.approach for g in result.grasps])
     on_mug = np.all((centres > lo) & (centres < hi), axis=1) & (centres @ normal + offset > 0.005)
     assert len(result.grasps) == 50
-    assert on_mug.sum() > 25
+    # The best ten all on the mug, and at least half of all; the tail's share moves with small score changes.
+    assert on_mug[:10].all() and on_mug.sum() >= 25
     assert on_mug[:5].all()
 
 

@@ -134,3 +134,33 @@ def test_nms_drops_near_duplicates_of_a_better_grasp():
     assert kept.tolist() == [4, 2, 3]
     assert non_maximum_suppression(positions, rotations, scores, 0.02, math.radians(20), 2).tolist() == [4, 2]
     assert non_maximum_suppression(positions, rotations, scores, 0.0, 0.0, 50).tolist() == [4, 0, 1, 2, 3]
+
+
+def lying_cylinder_front(radius: float = 0.03, step_deg: float = 3.0):
+    """The camera's half of a cylinder lying across the closing direction, its front at the seed."""
+    theta = np.radians(np.arange(-90.0, 90.0 + 1e-9, step_deg))
+    zs = np.arange(-0.01, 0.01 + 1e-9, 0.0025)
+    gt, gz = np.meshgrid(theta, zs)
+    gt, gz = gt.ravel(), gz.ravel()
+    points = np.column_stack([radius - radius * np.cos(gt), radius * np.sin(gt), gz])
+    normals = np.column_stack([-np.cos(gt), np.sin(gt), np.zeros_like(gt)])
+    return points, normals
+
+
+def wall_at(x: float):
+    points, normals = back_wall()
+    return points + [x - 0.2, 0.0, 0.0], normals
+
+
+@pytest.mark.parametrize(("wall", "wraps"), [(0.015, False), (0.2, True)])
+def test_wrap_tells_whether_the_fingertips_reach_past_the_widest_section(wall, wraps):
+    # A support 1.5 cm behind the cylinder's front stops the hand with its tips 1.5 cm short of the
+    # equator: every contact lies where the closing region is cut, facing the jaws well enough, and the
+    # squeeze would push the cylinder out of the hand. Without the support the tips pass the equator.
+    found, score, parts = scene(lying_cylinder_front(), wall_at(wall))
+    assert found.top[0] == pytest.approx(min(wall, GRIPPER.hand_depth))
+    assert parts["antipodal"] > 0.8
+    if wraps:
+        assert parts["wrap"] == 1.0 and score > 0.9
+    else:
+        assert parts["wrap"] == 0.0 and score == 0.0
