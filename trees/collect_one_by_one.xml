@@ -19,7 +19,7 @@
             </RetryUntilSuccessful>
             <SubTree ID="GoToBin" name="to_drop" goal="{drop_goal}" plans="{drop_plans}" plan_reasons="{drop_plan_reasons}"/>
             <SubTree ID="ClearArea" name="basket_to_bin" source="basket" destination="bin" attempt="{drop_attempt}"
-                     max_picks="{max_trips}" max_failures="{max_failures}"/>
+                     max_picks="{max_trips}" max_failures="{max_failures}" max_rounds="{max_rounds}"/>
             <!-- One trip done: fail the round so that the loop goes back to the pick point. -->
             <AlwaysFailure name="next_trip"/>
           </Sequence>
@@ -32,8 +32,9 @@
     <SubTree ID="CollectOneByOne">
       <input_port name="pick_goal">where the robot works at the pick point, map frame: x;y;yaw (the trial sets it)</input_port>
       <input_port name="drop_goal">where the robot works at the drop point, map frame: x;y;yaw (the trial sets it)</input_port>
-      <input_port name="max_trips" default="10">round trips at most (each moves one object when it goes well)</input_port>
+      <input_port name="max_trips" default="20">rounds at the pick point at most (each moves one object when it goes well; a failed drive or pick also takes one)</input_port>
       <input_port name="max_failures" default="3">attempts in a row that may fail before a pick is given up</input_port>
+      <input_port name="max_rounds" default="3">rounds (picks, then a look) at the basket at most while objects are still seen in it</input_port>
       <output_port name="pick_plans">how many plans the last pick goal needed</output_port>
       <output_port name="drop_plans">how many plans the last drop goal needed</output_port>
       <output_port name="pick_attempt">the last floor attempt's class</output_port>

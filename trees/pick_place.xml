@@ -34,21 +34,26 @@
     </Sequence>
   </BehaviorTree>
 
-  <!-- PickOne again and again until DetectGrasps finds nothing on {source}; at most {max_picks} picks, {max_failures} failed in a row -->
+  <!-- PickOne again and again until DetectGrasps finds nothing on {source}; at most {max_picks} picks, {max_failures} failed in a row, {max_rounds} rounds -->
   <BehaviorTree ID="ClearArea">
-    <Sequence>
-      <!-- The loop ends when the picks are done, when max_failures attempts in a row failed, or when
-           the area is empty (PickOne then fails at DetectGrasps until the retries run out). -->
-      <ForceSuccess>
-        <Repeat num_cycles="{max_picks}">
-          <RetryUntilSuccessful num_attempts="{max_failures}">
-            <SubTree ID="PickOne" name="pick" source="{source}" destination="{destination}" attempt="{attempt}"/>
-          </RetryUntilSuccessful>
-        </Repeat>
-      </ForceSuccess>
-      <!-- The verdict: SUCCESS only when nothing is left to detect. -->
-      <SubTree ID="AreaEmpty" name="empty" source="{source}"/>
-    </Sequence>
+    <!-- A round picks until the picks are done, max_failures attempts in a row failed, or the area is empty
+         (PickOne then fails at DetectGrasps until the retries run out), then looks. Failures in a row (an
+         object that slipped, one pushed to where no grasp reaches) do not end the clearing while something
+         is still seen: the next round tries again, and the area is left only when it looks empty or the
+         rounds run out. -->
+    <RetryUntilSuccessful num_attempts="{max_rounds}">
+      <Sequence>
+        <ForceSuccess>
+          <Repeat num_cycles="{max_picks}">
+            <RetryUntilSuccessful num_attempts="{max_failures}">
+              <SubTree ID="PickOne" name="pick" source="{source}" destination="{destination}" attempt="{attempt}"/>
+            </RetryUntilSuccessful>
+          </Repeat>
+        </ForceSuccess>
+        <!-- The verdict: SUCCESS only when nothing is left to detect. -->
+        <SubTree ID="AreaEmpty" name="empty" source="{source}"/>
+      </Sequence>
+    </RetryUntilSuccessful>
   </BehaviorTree>
 
   <!-- SUCCESS when DetectGrasps finds nothing on {source} (no object, no grasp) with the arm home -->
@@ -72,7 +77,8 @@
       <input_port name="source" default="floor">where the objects lie: floor or basket</input_port>
       <input_port name="destination" default="basket">where they go: basket or bin</input_port>
       <input_port name="max_picks" default="30">objects to deliver at most (attempts: at most max_picks x max_failures)</input_port>
-      <input_port name="max_failures" default="3">attempts in a row that may fail before it gives up</input_port>
+      <input_port name="max_failures" default="3">attempts in a row that may fail before a round ends with a look</input_port>
+      <input_port name="max_rounds" default="3">rounds (picks, then a look) at most before the area is given up while objects are seen</input_port>
       <output_port name="attempt">the last attempt's class (with the world's ground truth)</output_port>
     </SubTree>
     <SubTree ID="AreaEmpty">

@@ -40,7 +40,7 @@ def test_collect_all_goes_to_the_pile_clears_it_into_the_basket_then_the_basket_
         ("GoToBin", "to_drop"),
         ("ClearArea", "basket_to_bin"),
     ]
-    assert model_defaults(loaded) == {"/max_picks": "30", "/max_failures": "3"}
+    assert model_defaults(loaded) == {"/max_picks": "30", "/max_failures": "3", "/max_rounds": "3"}
 
 
 def test_collect_one_by_one_makes_round_trips_until_the_pick_point_looks_empty():
@@ -54,7 +54,7 @@ def test_collect_one_by_one_makes_round_trips_until_the_pick_point_looks_empty()
         ("GoToBin", "to_drop"),
         ("ClearArea", "basket_to_bin"),
     ]
-    assert model_defaults(loaded) == {"/max_trips": "10", "/max_failures": "3"}
+    assert model_defaults(loaded) == {"/max_trips": "20", "/max_failures": "3", "/max_rounds": "3"}
 
 
 @pytest.mark.parametrize("name", ["collect_all", "collect_one_by_one"])
