@@ -467,12 +467,14 @@ class RegistrationConfig:
     )
     hand_eye_camera: str = param("hand", "the hand-eye camera's name on the robot (autotrans.sim.sensors), issue 9")
     hand_eye_views_basket: tuple[float, float, float, float, float, float, float, float, float] = param(
-        (-0.18, -0.12, 1.62, -0.18, 0.12, 1.62, -0.05, 0.0, 1.65),
+        (-0.26, -0.12, 1.62, -0.26, 0.12, 1.62, -0.05, 0.0, 1.65),
         "hand-eye registration over the basket: the hand base's three positions x, y, z one after the other "
         "(base frame, m), tool straight down, "
         "ours: the camera 0.85-0.9 m over the basket's bottom, so everything up to 0.4 m over it (a bag's knot "
         "on top of the bag) lies beyond the D415's 0.45 m Min-Z (at 0.6 m it saw nothing above 0.2 m), near the "
-        "arm's reach; spread across it; three as in the paper",
+        "arm's reach; spread across it; three as in the paper; the two side views 8 cm toward the back wall "
+        "(session 6): from x = -0.18 a fruit in the back corner showed 164 points, a 3 cm cap gripped 2-4 cm "
+        "wide, and slipped or jammed a finger against the wall; from -0.26 it shows 489, no spot under 489",
     )
     hand_eye_views_floor: tuple[float, float, float, float, float, float, float, float, float] = param(
         (1.25, -0.15, 0.75, 1.25, 0.15, 0.75, 1.45, 0.0, 0.75),
@@ -2286,6 +2288,27 @@ class HandFitConfig:
 
 
 @dataclass(frozen=True)
+class ContactEscapeConfig:
+    """Leaving a contact the closed hand was left in (issue 10, session 6), ours.
+
+    See ``autotrans.skills.grasping.contact_escape``: a motion whose start is in collision (a finger a few
+    millimetres into the basket's wall after the squeeze) starts with a small unchecked shift of the hand to
+    the nearest free configuration, as MoveIt's FixStartStateCollision adapter samples a free start nearby.
+    """
+
+    distances: tuple[float, ...] = param(
+        (0.005, 0.01, 0.02, 0.03),
+        "hand shifts tried (m), shortest first, ours: the simulated contact and the arm's give under a 100 N "
+        "squeeze overlap bodies by millimetres; 3 cm at most is a move of the held object, not a sweep",
+        min=0.0,
+        max=0.1,
+    )
+    max_joint_change: float = param(
+        0.2, "the shift turns no joint more than this (rad), ours: a few centimetres at the hand", min=0.0
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2336,3 +2359,4 @@ class Config:
     slender: SlenderObjectConfig = section(SlenderObjectConfig)
     recheck: RecheckConfig = section(RecheckConfig)
     hand_fit: HandFitConfig = section(HandFitConfig)
+    contact_escape: ContactEscapeConfig = section(ContactEscapeConfig)

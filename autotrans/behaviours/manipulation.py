@@ -52,6 +52,7 @@ from autotrans.behaviours.long_running import Abort, LongRunningAction, long_run
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import MotionConfig
 from autotrans.interfaces import Grasp, PointCloud, Robot
+from autotrans.skills.grasping.contact_escape import free_nearby
 from autotrans.skills.grasping.execution import deepened, depth_room
 from autotrans.skills.grasping.feasibility import FeasibleGrasp, grasp_flange_poses
 from autotrans.skills.grasping.recheck import recheck_grasp
@@ -59,7 +60,14 @@ from autotrans.skills.manipulation.attempts import CONTAINERS, AttemptClass, Att
 from autotrans.skills.manipulation.collision import CollisionScene
 from autotrans.skills.manipulation.drop_point import DropPoint, carry_swing, carry_waypoints, tool_tilt
 from autotrans.skills.manipulation.kinematics import base_to_arm, forward, inverse_many
-from autotrans.skills.manipulation.motion import MotionOutcome, MotionPlan, load_libraries, plan_linear, plan_motion
+from autotrans.skills.manipulation.motion import (
+    MotionOutcome,
+    MotionPlan,
+    load_libraries,
+    plan_linear,
+    plan_motion,
+    time_parametrize,
+)
 
 #: A started stage's check: True once it is done; raises Abort when it fails.
 Waiter = Callable[[], bool]
@@ -265,31 +273,72 @@ class _ArmSequence(LongRunningAction):
         return arrived
 
     def move_to(self, goal: np.ndarray, scene: CollisionScene, what: str) -> Waiter:
-        """Plan a joint motion to ``goal`` against ``scene`` and follow it."""
+        """Plan a joint motion to ``goal`` against ``scene`` (out of a contact first: ``escaped``) and follow it."""
         config = self.resources.config
-        plan = plan_motion(
-            scene,
-            self.joints(),
-            goal,
-            self.robot.gripper.width(),
-            config.motion,
-            config.arm,
-            self.resources.random("arm_motion"),
-        )
-        return self.follow(plan, what)
+
+        def plan(start: np.ndarray) -> MotionPlan:
+            return plan_motion(
+                scene,
+                start,
+                goal,
+                self.robot.gripper.width(),
+                config.motion,
+                config.arm,
+                self.resources.random("arm_motion"),
+            )
+
+        return self.follow(self.escaped(plan, scene), what)
 
     def hand_line(self, flange: np.ndarray, scene: CollisionScene) -> MotionPlan:
-        """The plan of a straight hand move from where the arm is to ``flange`` (robot base frame)."""
+        """The plan of a straight hand move from where the arm is to ``flange`` (robot base frame).
+
+        From a start in collision the line starts where a small shift leaves the contact (``escaped``).
+        """
         config = self.resources.config
-        return plan_linear(
-            scene,
-            self.joints(),
-            [flange],
-            self.robot.gripper.width(),
-            config.motion,
+
+        def plan(start: np.ndarray) -> MotionPlan:
+            return plan_linear(
+                scene,
+                start,
+                [flange],
+                self.robot.gripper.width(),
+                config.motion,
+                config.arm,
+                config.feasibility.wrist_singularity_q6,
+            )
+
+        return self.escaped(plan, scene)
+
+    def escaped(self, plan: Callable[[np.ndarray], MotionPlan], scene: CollisionScene) -> MotionPlan:
+        """``plan`` from the joints now; when they are in collision, from a free configuration a shift away.
+
+        A hand closed beside the basket's wall can end millimetres into its model, and every motion from
+        there would be refused (:mod:`autotrans.skills.grasping.contact_escape`): the shift to the nearest
+        free configuration is prepended, unchecked, and the whole path timed again.
+        """
+        config = self.resources.config
+        here = self.joints()
+        first = plan(here)
+        if first.outcome is not MotionOutcome.START_IN_COLLISION:
+            return first
+        opening = self.robot.gripper.width()
+        free = free_nearby(
+            here,
+            lambda q: scene.in_collision(q, opening),
             config.arm,
+            config.contact_escape,
             config.feasibility.wrist_singularity_q6,
         )
+        if free is None:
+            return replace(first, reason=f"{first.reason}; no free configuration within a shift of the hand")
+        then = plan(free)
+        if not then.planned:
+            return replace(then, reason=f"after a shift out of the contact: {then.reason}")
+        path = np.vstack([here[None], then.path])
+        shift = float(np.linalg.norm((forward(free, config.arm) - forward(here, config.arm))[:3, 3]))
+        contact = first.reason.removeprefix("the start is in ")
+        reason = f"{shift * 100:.1f} cm out of the contact ({contact}), then {then.reason}"
+        return replace(then, path=path, trajectory=time_parametrize(path, config.motion, config.arm), reason=reason)
 
     def move_hand(self, flange: np.ndarray, scene: CollisionScene, what: str) -> Waiter:
         """Move the hand in a straight line to ``flange`` (robot base frame) against ``scene``."""
