@@ -147,6 +147,48 @@ def test_move_arm_fails_without_a_collision_free_trajectory():
     assert read_blackboard("stages")[0]["outcome"].startswith("move to")
 
 
+def hand_into_the_basket_wall(depth: float, z: float = 1.03) -> np.ndarray:
+    """Tool-down joints with the palm ``depth`` metres past where it first meets the basket's side wall."""
+    mount = kinematics.base_to_arm(CONFIG.arm)
+
+    def nearest(y: float, ref: np.ndarray) -> np.ndarray:
+        flange = np.eye(4)
+        flange[:3, :3] = np.diag([1.0, -1.0, -1.0])
+        flange[:3, 3] = (-0.18, y, z)
+        solutions = kinematics.inverse(np.linalg.inv(mount) @ flange, CONFIG.arm, q_ref=ref)
+        return min(solutions, key=lambda q: float(np.abs(q - ref).max()))
+
+    q = tool_down_joints((-0.18, 0.1, z))
+    for y in np.arange(0.1, 0.31, 0.001):
+        q = nearest(float(y), q)
+        if SCENE.in_collision(q, 0.06):
+            return nearest(float(y) + depth, q)
+    raise AssertionError("the hand never met the wall")
+
+
+def test_move_arm_from_a_hand_pressed_into_the_basket_wall_shifts_out_of_the_contact_first():
+    robot, clock = robot_and_clock()
+    start = hand_into_the_basket_wall(0.002)
+    robot.arm.positions, robot.gripper.opening = start, 0.06
+    assert ("palm", "basket") in SCENE.colliding_pairs(start, 0.06)  # every plan from here would be refused
+    mover = node("MoveArm", robot, clock, goal="home")
+    assert tick(mover) == R
+    trajectory = robot.arm.followed[0]
+    assert np.allclose(trajectory.positions[0], start, atol=0.02)
+    assert np.allclose(trajectory.positions[-1], CONFIG.arm.home)
+    robot.arm.arrive()
+    assert tick(mover) == S
+
+
+def test_move_arm_from_a_hand_deep_in_the_basket_wall_has_no_trajectory_and_says_why():
+    robot, clock = robot_and_clock()
+    robot.arm.positions, robot.gripper.opening = hand_into_the_basket_wall(0.05), 0.06
+    mover = node("MoveArm", robot, clock, goal="home")
+    assert tick(mover) == F and read_blackboard("code") == MoveArmError.NO_TRAJECTORY
+    message = read_blackboard("msg")
+    assert "the start is in collision" in message and "no free configuration within a shift of the hand" in message
+
+
 def test_move_arm_times_out_when_the_arm_does_not_settle_and_cancels_it():
     robot, clock = robot_and_clock()
     robot.arm.positions = tool_down_joints((1.2, 0.3, 0.6))
