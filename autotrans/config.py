@@ -2286,6 +2286,42 @@ class HandFitConfig:
 
 
 @dataclass(frozen=True)
+class RestConfig:
+    """Bodies at rest put to sleep (issue 10, session 6: a run's wall time), ours.
+
+    A pile object lying still costs a physics step as much as a moving one (its contacts are solved every
+    step). With sleeping on, Bullet stops simulating an object once its squared speed (linear plus angular)
+    has stayed under ``sleep_threshold`` for Bullet's 2 s, and wakes it when an awake body touches it (a
+    finger, a dropped object, the basket). The wind does not touch sleeping bodies in Bullet, so
+    ``autotrans.sim.disturbances.Wind`` wakes a sleeping object itself when its force there exceeds what the
+    object withstood in the same pose from the same direction. The robot never sleeps.
+    """
+
+    sleeping: bool = param(True, "put pile objects at rest to sleep (off: every object simulated every step)")
+    sleep_threshold: float = param(
+        1.0e-4,
+        "an object may sleep while its squared linear plus angular speed stays below this ((m/s)^2 + (rad/s)^2), "
+        "ours: 1 cm/s; Bullet's multibody default 0.05 (22 cm/s) would stop a sliding cup",
+        min=0.0,
+        max=1.0,
+    )
+    pose_tolerance: float = param(
+        0.001,
+        "an object that moved more than this from where it began to rest starts its record of the winds it "
+        "withstood anew (m), ours",
+        min=0.0,
+    )
+    angle_tolerance: float = param(0.01, "the same for its turn (rad), ours", min=0.0)
+    direction_bin_deg: float = param(
+        5.0,
+        "the wind directions an object's record tells apart (deg), ours: a force from within the same bin "
+        "pushes the same way to within 1 % of it (1 - cos 5 deg < 0.4 %, sin 5 deg = 9 % sideways)",
+        min=0.1,
+        max=360.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2336,3 +2372,4 @@ class Config:
     slender: SlenderObjectConfig = section(SlenderObjectConfig)
     recheck: RecheckConfig = section(RecheckConfig)
     hand_fit: HandFitConfig = section(HandFitConfig)
+    rest: RestConfig = section(RestConfig)

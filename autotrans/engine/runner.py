@@ -225,6 +225,32 @@ class _SettledVisitor(py_trees.visitors.VisitorBase):
         return self._busy.pop(node_id, 0.0)
 
 
+def tick_tree(tree: py_trees.trees.BehaviourTree) -> None:
+    """``tree.tick()`` as py_trees does it, without its walk of the whole tree when no visitor asks for one.
+
+    py_trees walks every node after each tick for its "full" visitors; the runner has none, and the walk
+    cost a run of the main job a few percent of its wall time.
+    """
+    for handler in tree.pre_tick_handlers:
+        handler(tree)
+    for visitor in tree.visitors:
+        visitor.initialise()
+    partial = [visitor for visitor in tree.visitors if not visitor.full]
+    full = [visitor for visitor in tree.visitors if visitor.full]
+    for node in tree.root.tick():
+        for visitor in partial:
+            node.visit(visitor)
+    if full:
+        for node in tree.root.iterate():
+            for visitor in full:
+                node.visit(visitor)
+    for visitor in tree.visitors:
+        visitor.finalise()
+    for handler in tree.post_tick_handlers:
+        handler(tree)
+    tree.count += 1
+
+
 def tick_period(tick: Callable[[], None], root: py_trees.behaviour.Behaviour, max_loops: int) -> int:
     """One control period of BT.CPP's ``Tree::tickOnce``: tick, and tick again while a node asked to be woken.
 
@@ -311,6 +337,10 @@ class Runner:
         self._errors: list[dict[str, Any]] = []
         self._visitor = _SettledVisitor()
         self.tree.visitors.append(self._visitor)
+        # The nodes whose last recorded status is not INVALID (only they can be halted unseen), and every
+        # node's place in a depth-first walk, so halts are recorded in the walk's order.
+        self._live: dict[Any, py_trees.behaviour.Behaviour] = {}
+        self._order = {node.id: index for index, node in enumerate(self._nodes())}
 
     @property
     def root(self) -> py_trees.behaviour.Behaviour:
@@ -384,7 +414,7 @@ class Runner:
             self.step()
 
     def _tick_and_record(self) -> None:
-        self.tree.tick()
+        tick_tree(self.tree)
         self._record()
 
     def _halt(self) -> None:
@@ -433,12 +463,19 @@ class Runner:
         # a node that was RUNNING and is INVALID now was halted without yielding.
         for node, status in self._visitor.take():
             self._note(node, status)
-        for node in self._nodes():
-            previous = self._last.get(node.id, Status.INVALID)
-            if node.status == Status.INVALID and previous == Status.RUNNING:
+        # Only a node last recorded RUNNING can have been halted, and only one last recorded as finished needs
+        # its reset: the others are INVALID in the record already (a walk of the whole tree each tick found
+        # the same, at a tenth of a millisecond per tick).
+        live = self._live
+        last = len(self._order)
+        for node in sorted(live.values(), key=lambda node: self._order.get(node.id, last)):
+            if node.status != Status.INVALID:
+                continue
+            if self._last.get(node.id, Status.INVALID) == Status.RUNNING:
                 self._note(node, Status.INVALID)
-            elif node.status == Status.INVALID:
+            else:
                 self._last[node.id] = Status.INVALID  # reset after finishing: not an event
+                del live[node.id]
         stream = py_trees.blackboard.Blackboard.activity_stream
         if stream is not None:
             for item in stream.data:
@@ -458,6 +495,10 @@ class Runner:
         if status == previous:
             return
         self._last[node.id] = status
+        if status == Status.INVALID:
+            self._live.pop(node.id, None)
+        else:
+            self._live[node.id] = node
         path = self.paths.get(node.id, node.name)
         if status == Status.FAILURE and node.feedback_message:
             self._last_failure = f"{path}: {node.feedback_message}"

@@ -16,6 +16,13 @@ mass (clamped to ``wind_min_height``). The gusts are scaled by the same factor, 
 in the surface layer the gusts' standard deviation stays nearly constant with height (about 2.4 u*),
 so near the ground the real wind is gustier relative to its mean than modelled here.
 
+Objects at rest may sleep (config ``rest``; Bullet then stops simulating them and ignores forces on
+them). A sleeping object still feels the wind: the wind wakes it, and pushes it from that step on, as soon
+as its force on the object exceeds the largest force the object withstood without moving, in the same pose,
+from the same direction (bins of ``rest.direction_bin_deg``). That record starts anew whenever the object
+moves more than ``rest.pose_tolerance`` (or turns more than ``rest.angle_tolerance``) from where it began to
+rest, so a sleeping object is only ever spared a wind it has been seen to stand.
+
 The other disturbances of a profile act elsewhere: depth noise and lidar bias in
 :mod:`autotrans.sim.sensors`, odometry drift in the robot's odometry (``odometry_drift`` scales it).
 """
@@ -30,7 +37,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
-from autotrans.config import DisturbanceConfig
+from autotrans.config import DisturbanceConfig, RestConfig
 from autotrans.errors import InputError
 from autotrans.sim.objects import ObjectSpec, load_mesh
 from autotrans.sim.scene import Scene
@@ -80,10 +87,16 @@ class Wind:
         bodies: the objects it may push, as {body id: spec}; those heavier than ``max_wind_mass`` are skipped.
         config: the disturbance section (air density, drag coefficient, the active profile's wind).
         rng: source of the gust process.
+        rest: how objects at rest sleep; None when they never sleep (then every object is pushed every step).
     """
 
     def __init__(
-        self, client: int, bodies: Mapping[int, ObjectSpec], config: DisturbanceConfig, rng: np.random.Generator
+        self,
+        client: int,
+        bodies: Mapping[int, ObjectSpec],
+        config: DisturbanceConfig,
+        rng: np.random.Generator,
+        rest: RestConfig | None = None,
     ):
         self.client = client
         self.config = config
@@ -97,6 +110,9 @@ class Wind:
         self.speed = self.profile.wind_mean_speed
         self.direction = math.radians(self.profile.wind_direction_deg)
         height_factor(0.0, config)  # refuse an inconsistent profile before the first step
+        self._rest_config = rest if rest is not None and rest.sleeping else None
+        bin_rad = math.radians(rest.direction_bin_deg) if rest is not None else 2.0 * math.pi
+        self._rests = {body: _Rest(bin_rad) for body in self.bodies}
 
     def velocity_at(self, height: float) -> np.ndarray:
         """The wind's current velocity (3,) at ``height`` above the ground (m/s): the profile applied."""
@@ -127,6 +143,11 @@ class Wind:
 
     def _force(self, body: int, position: Sequence[float], orientation: Sequence[float]) -> np.ndarray:
         linear, _ = p.getBaseVelocity(body, physicsClientId=self.client)
+        return self._force_moving(body, position, orientation, linear)
+
+    def _force_moving(
+        self, body: int, position: Sequence[float], orientation: Sequence[float], linear: Sequence[float]
+    ) -> np.ndarray:
         factor = height_factor(position[2], self.config)
         wind_x = self.speed * math.cos(self.direction) * factor
         wind_y = self.speed * math.sin(self.direction) * factor
@@ -140,17 +161,144 @@ class Wind:
         return self._drag * area * speed * relative
 
     def __call__(self, dt: float) -> None:
-        """Advance the gusts and push every light object for the coming step (forces last one step)."""
+        """Advance the gusts and push every light object for the coming step (forces last one step).
+
+        A sleeping object is woken first when the force exceeds what it withstood (see the module's docstring).
+        """
         if self.profile.wind_mean_speed <= 0.0 and self.profile.wind_gust_speed <= 0.0:
             return
         self.advance(dt)
+        rest_config = self._rest_config
+        client = self.client
         for body in self.bodies:
-            position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
-            force = self._force(body, position, orientation)
+            if rest_config is None:
+                position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
+                force = self._force(body, position, orientation)
+            else:
+                rest = self._rests[body]
+                linear, angular = p.getBaseVelocity(body, physicsClientId=client)
+                if linear == _STILL and angular == _STILL:
+                    # Asleep (Bullet zeroes a sleeping body's velocity): the wind meets it head on.
+                    if rest.calm_speeds is None:
+                        position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
+                        factor = height_factor(position[2], self.config)
+                        rest.settle(self._area_vectors[body], orientation, factor * factor * self._drag)
+                    if not rest.exceeded(self.speed, self.direction):
+                        continue
+                    p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP, physicsClientId=client)
+                rest.calm_speeds = None
+                position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
+                force = self._force_moving(body, position, orientation, linear)
+                rest.record(position, orientation, force, rest_config)
             if force[0] != 0.0 or force[1] != 0.0:
-                p.applyExternalForce(body, -1, force.tolist(), position, p.WORLD_FRAME, physicsClientId=self.client)
+                p.applyExternalForce(body, -1, force.tolist(), position, p.WORLD_FRAME, physicsClientId=client)
 
 
-def wind_for_scene(scene: Scene, config: DisturbanceConfig, rng: np.random.Generator) -> Wind:
-    """A :class:`Wind` over a scene's pile objects; register it with ``world.add_physics_callback``."""
-    return Wind(scene.client, {body: scene.specs[name] for name, body in scene.objects.items()}, config, rng)
+_STILL = (0.0, 0.0, 0.0)
+# Angles sampled per direction bin (its two edges included) for the largest area within it.
+_BIN_SAMPLES = 5
+
+
+def _direction_bin(angle: float, bin_rad: float) -> int:
+    """The index of the direction bin holding ``angle`` (rad), bins of ``bin_rad`` from angle 0."""
+    return int((angle % (2.0 * math.pi)) // bin_rad)
+
+
+class _Rest:
+    """What one object withstood at rest: where it rests, and the largest wind force per direction bin there."""
+
+    def __init__(self, bin_rad: float) -> None:
+        self.anchor: tuple[Sequence[float], Sequence[float]] | None = None  # position, quaternion at rest
+        self.withstood: dict[int, float] = {}
+        self.bin_rad = bin_rad  # the direction bins' width (rad)
+        # Set while the object sleeps, from its pose read once: per direction bin, the reference wind speed up
+        # to which the force stays within what the object withstood from that bin.
+        self.calm_speeds: dict[int, float] | None = None
+        self.across = np.zeros((0, 2))  # the hull's area vectors against the world's x and y (F, 2)
+        self.drag = 0.0  # the force per m^2 of area per (m/s)^2 of reference wind speed, at the object's height
+
+    def settle(self, area_vectors: np.ndarray, orientation: Sequence[float], drag: float) -> None:
+        """Work out the calm speeds of an object just found asleep; ``drag``: the force per m^2 per (m/s)^2.
+
+        The force is ``drag * area(angle) * speed^2``; within a bin the area is at most its largest value at
+        the bin's sampled angles plus the most it can grow between two samples (the area is Lipschitz in the
+        angle with constant half the sum of the area vectors' horizontal lengths), so the calm speed errs on
+        the side of waking.
+        """
+        rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+        # The hull's area vectors against the world's x and y (F, 2): the world's axes in the object frame are
+        # the first two rows of the rotation.
+        across = self.across = area_vectors @ rotation[:2, :].T
+        self.drag = drag
+        slope = 0.5 * float(np.hypot(across[:, 0], across[:, 1]).sum())
+        bins = np.array(sorted(self.withstood), dtype=float)
+        samples = _BIN_SAMPLES
+        angles = (bins[:, None] + np.linspace(0.0, 1.0, samples)[None, :]) * self.bin_rad
+        areas = 0.5 * np.abs(across @ np.stack([np.cos(angles.ravel()), np.sin(angles.ravel())])).sum(axis=0)
+        largest = areas.reshape(len(bins), samples).max(axis=1) + slope * self.bin_rad / (2.0 * (samples - 1))
+        self.calm_speeds = {
+            int(index): math.sqrt(self.withstood[int(index)] / (drag * area)) if drag * area > 0.0 else math.inf
+            for index, area in zip(bins, largest, strict=True)
+        }
+
+    def exceeded(self, speed: float, direction: float) -> bool:
+        """Whether a reference wind ``speed`` (m/s) from ``direction`` (rad) pushes harder than withstood there.
+
+        That is, harder than this sleeping object withstood from the direction's bin. The calm speeds answer
+        most steps; only above them is the force worked out exactly.
+        """
+        assert self.calm_speeds is not None
+        index = _direction_bin(direction, self.bin_rad)
+        if speed <= self.calm_speeds.get(index, 0.0):
+            return False
+        withstood = self.withstood.get(index, 0.0)
+        if withstood <= 0.0:
+            return speed > 0.0
+        area = 0.5 * float(np.abs(self.across @ np.array([math.cos(direction), math.sin(direction)])).sum())
+        return self.drag * area * speed * speed > withstood
+
+    def record(
+        self, position: Sequence[float], orientation: Sequence[float], force: np.ndarray, config: RestConfig
+    ) -> None:
+        """Count ``force`` as withstood in this pose; start anew when the object has left its resting pose."""
+        if self.anchor is None or not self._near(position, orientation, config):
+            self.anchor = (position, orientation)
+            self.withstood = {}
+        magnitude = math.hypot(force[0], force[1])
+        if magnitude > 0.0:
+            force_bin = _direction_bin(math.atan2(force[1], force[0]), self.bin_rad)
+            if magnitude > self.withstood.get(force_bin, 0.0):
+                self.withstood[force_bin] = magnitude
+
+    def _near(self, here: Sequence[float], turn: Sequence[float], config: RestConfig) -> bool:
+        assert self.anchor is not None
+        position, quaternion = self.anchor
+        offset = math.dist(here, position)
+        if offset > config.pose_tolerance:
+            return False
+        # The angle between two unit quaternions: 2 acos |<q1, q2>|.
+        dot = min(1.0, abs(sum(a * b for a, b in zip(turn, quaternion, strict=True))))
+        return 2.0 * math.acos(dot) <= config.angle_tolerance
+
+
+def wind_for_scene(
+    scene: Scene, config: DisturbanceConfig, rng: np.random.Generator, rest: RestConfig | None = None
+) -> Wind:
+    """A :class:`Wind` over a scene's pile objects; register it with ``world.add_physics_callback``.
+
+    ``rest``: how the objects sleep at rest (:func:`let_rest`), None when they never do.
+    """
+    return Wind(scene.client, {body: scene.specs[name] for name, body in scene.objects.items()}, config, rng, rest)
+
+
+def let_rest(client: int, bodies: Sequence[int], rest: RestConfig) -> None:
+    """Let ``bodies`` sleep once at rest (config ``rest``), or keep them always awake when sleeping is off."""
+    for body in bodies:
+        if rest.sleeping:
+            p.changeDynamics(
+                body,
+                -1,
+                activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
+                sleepThreshold=rest.sleep_threshold,
+                physicsClientId=client,
+            )

@@ -19,7 +19,7 @@ from autotrans.config import Config
 from autotrans.errors import InputError
 from autotrans.files import save_image_atomic
 from autotrans.interfaces import Pose2D
-from autotrans.sim.disturbances import Wind, wind_for_scene
+from autotrans.sim.disturbances import Wind, let_rest, wind_for_scene
 from autotrans.sim.scene import Scene, build_scene
 from autotrans.sim.sensors import robot_sensors
 from autotrans.sim.simulated_robot import SimRobot
@@ -270,7 +270,9 @@ def open_session(
             clock=sim.clock.now,
         )
         robot.attach_sensors(lidar, cameras)
-        wind = wind_for_scene(scene, config.disturbances, sim.rng("wind"))
+        # After the pile has settled: from here on an object lying still for Bullet's 2 s sleeps until woken.
+        let_rest(sim.client, list(scene.objects.values()), config.rest)
+        wind = wind_for_scene(scene, config.disturbances, sim.rng("wind"), config.rest)
         sim.add_physics_callback(wind)
     except BaseException:
         sim.close()
