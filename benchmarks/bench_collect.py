@@ -5,7 +5,9 @@ world's construction and the writing of the run folder count), with the default 
 and drop points, one seed per run. Per run: the exit status, what ended it, wall time (the process) and
 simulated time, the task's outcome (objects in the bin of the set), grasp attempts and successes, the plans
 per goal, and per stage (pick, drop) and part (register, calculate, execute, navigate, as the paper's
-Table II groups them) the simulated seconds from metrics.json; the real-time factor (simulated / wall).
+Table II groups them) the simulated seconds from metrics.json; the real-time factor (simulated / wall); and
+the CPU seconds the process used (user + system), which on a shared machine says more than the wall time
+(the wall time of a run beside other busy processes is its CPU time stretched by their share of the cores).
 Target on 2 cores: <= 90 s wall per run.
 
 Run: python benchmarks/bench_collect.py [--seeds 0] [--objects SET] [--tree collect_all] [--budget S]
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import subprocess
 import sys
 import time
@@ -42,9 +45,12 @@ def run_once(tree: str, seed: int, objects: str | None, budget: float | None, se
         command += ["--budget", str(budget)]
     for item in sets:
         command += ["--set", item]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
     finished = subprocess.run(command, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if finished.returncode == 2:
         raise SystemExit(f"autotrans refused the run: {finished.stderr.strip()}")
     metrics = json.loads((folder / "metrics.json").read_text(encoding="utf-8"))
@@ -54,6 +60,7 @@ def run_once(tree: str, seed: int, objects: str | None, budget: float | None, se
         "exit_status": finished.returncode,
         "ended_by": ended.removeprefix("what ended the run: "),
         "process_wall_s": round(wall, 2),
+        "process_cpu_s": round(cpu, 2),
         "metrics": metrics,
         "folder": str(folder),
     }
@@ -62,7 +69,7 @@ def run_once(tree: str, seed: int, objects: str | None, budget: float | None, se
 def print_table(rows: list[dict[str, Any]]) -> None:
     """One line per run, then the stage times of each."""
     print(
-        f"{'seed':>4} {'exit':>4} {'wall s':>8} {'sim s':>8} {'RTF':>5} {'in bin':>7} {'attempts':>9} "
+        f"{'seed':>4} {'exit':>4} {'wall s':>8} {'cpu s':>8} {'sim s':>8} {'RTF':>5} {'in bin':>7} {'attempts':>9} "
         f"{'plans':>6}  ended by"
     )
     for row in rows:
@@ -73,7 +80,8 @@ def print_table(rows: list[dict[str, Any]]) -> None:
         plans = "/".join(str(goal["plans"]) for goal in navigation["goals"]) or "-"
         rtf = metrics["sim_time_s"] / row["process_wall_s"] if row["process_wall_s"] else 0.0
         print(
-            f"{row['seed']:>4} {row['exit_status']:>4} {row['process_wall_s']:>8.1f} {metrics['sim_time_s']:>8.1f} "
+            f"{row['seed']:>4} {row['exit_status']:>4} {row['process_wall_s']:>8.1f} {row['process_cpu_s']:>8.1f} "
+            f"{metrics['sim_time_s']:>8.1f} "
             f"{rtf:>5.2f} {task['in_bin']:>3}/{task['objects_total']:<3} {successes:>4}/{attempts:<4} {plans:>6}  "
             f"{row['ended_by'][:90]}"
         )

@@ -5,10 +5,14 @@ Two scenes, headless (DIRECT):
   slalom at 0.5 m/s (the arm holds its stowed pose);
 - manipulating: the base still in front of the dock world's pick point, the arm sweeping back and forth
   low over the floor through the 15-item garbage pile (the generated meshes, with wind), and the
-  gripper closing and opening.
+  gripper closing and opening;
+- resting: the robot still at the dock world's start, the 15-item garbage pile lying at the pick point in
+  the realistic profile's gusting wind, as it lies while the robot drives or works at the drop point; once
+  with resting objects put to sleep (config ``rest``, the default) and once without (``resting_awake``).
 
 Each scene runs --repeats times; the table shows the best and the median real-time factor (the best
-is the machine's speed, the spread shows how busy it was).
+is the machine's speed, the spread shows how busy it was) and the real-time factor in CPU time (simulated
+seconds per CPU second of this process), which a machine shared with other work changes less.
 
 Run: python benchmarks/bench_sim.py [--seconds 30] [--repeats 3]
 Writes benchmarks/results/bench_sim.json.
@@ -17,6 +21,7 @@ Writes benchmarks/results/bench_sim.json.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -30,7 +35,9 @@ from autotrans.sim.session import open_session
 from autotrans.sim.simulated_robot import SimRobot
 from autotrans.sim.world import World
 
-TARGETS = {"driving": 20.0, "manipulating": 3.0}
+# Resting, ours: the main job's 475 simulated s in 90 s wall need 5.3 overall, and the pile lies untouched most
+# of the run.
+TARGETS = {"driving": 20.0, "manipulating": 3.0, "resting": 10.0, "resting_awake": 10.0}
 
 
 def _walls(world: World, count: int = 20) -> None:
@@ -43,17 +50,19 @@ def _walls(world: World, count: int = 20) -> None:
         )
 
 
-def _timed(world: World, seconds: float, before, after=lambda i: None) -> float:
-    """Wall time of the world's steps (with the commands sent before each); ``after`` runs untimed."""
+def _timed(world: World, seconds: float, before, after=lambda i: None) -> tuple[float, float]:
+    """Wall and CPU time of the world's steps (with the commands sent before each); ``after`` runs untimed."""
     periods = int(round(seconds * world.config.engine.tick_rate_hz))
     total = 0.0
+    cpu = 0.0
     for i in range(periods):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         before(i)
         world.step()
         total += time.perf_counter() - start
+        cpu += time.process_time() - start_cpu
         after(i)
-    return total
+    return total, cpu
 
 
 def bench_driving(config: Config, seconds: float) -> dict[str, float]:
@@ -67,11 +76,12 @@ def bench_driving(config: Config, seconds: float) -> dict[str, float]:
         def command(i: int) -> None:
             robot.base.command_velocity(0.5, 0.3 * np.cos(i / control_hz))  # heading swings +-0.3 rad
 
-        wall = _timed(world, seconds, command)
+        wall, cpu = _timed(world, seconds, command)
         return {
             "simulated_s": seconds,
             "wall_s": wall,
             "rtf": seconds / wall,
+            "rtf_cpu": seconds / cpu,
             "collisions": float(robot.collision_count),
         }
 
@@ -104,15 +114,51 @@ def bench_manipulating(config: Config, seconds: float) -> dict[str, float]:
             touching = any(p.getContactPoints(robot.body_id, body, physicsClientId=world.client) for body in objects)
             contacts["periods"] += int(touching)
 
-        wall = _timed(world, seconds, command, count)
+        wall, cpu = _timed(world, seconds, command, count)
         return {
             "simulated_s": seconds,
             "wall_s": wall,
             "rtf": seconds / wall,
+            "rtf_cpu": seconds / cpu,
             "arm_moves": float(state["next"]),
             "objects": float(len(objects)),
             "periods_with_robot_object_contact": float(contacts["periods"]),
         }
+
+
+def bench_resting(config: Config, seconds: float) -> dict[str, float]:
+    """Real-time factor while the garbage pile lies in the wind at the pick point and the robot stands at the start."""
+    with open_session(config, seed=0, object_set="garbage", robot_at="start") as session:
+        world = session.world
+        objects = list(session.scene.objects.values())
+        started = {body: p.getBasePositionAndOrientation(body, physicsClientId=world.client)[0] for body in objects}
+        asleep = {"samples": 0, "asleep": 0}
+
+        def sample(i: int) -> None:
+            for body in objects:
+                still = p.getBaseVelocity(body, physicsClientId=world.client) == ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+                asleep["samples"] += 1
+                asleep["asleep"] += int(still)
+
+        wall, cpu = _timed(world, seconds, lambda i: None, sample)
+        moved = [
+            float(np.linalg.norm(np.subtract(p.getBasePositionAndOrientation(b, physicsClientId=world.client)[0], s)))
+            for b, s in started.items()
+        ]
+        return {
+            "simulated_s": seconds,
+            "wall_s": wall,
+            "rtf": seconds / wall,
+            "rtf_cpu": seconds / cpu,
+            "objects": float(len(objects)),
+            "asleep_share": asleep["asleep"] / max(asleep["samples"], 1),
+            "largest_move_m": max(moved),
+        }
+
+
+def bench_resting_awake(config: Config, seconds: float) -> dict[str, float]:
+    """The resting scene with sleeping off (config ``rest.sleeping``): every object simulated every step."""
+    return bench_resting(dataclasses.replace(config, rest=dataclasses.replace(config.rest, sleeping=False)), seconds)
 
 
 def main() -> None:
@@ -123,7 +169,13 @@ def main() -> None:
     args = parser.parse_args()
     config = Config()
     results = {}
-    for name, bench in (("driving", bench_driving), ("manipulating", bench_manipulating)):
+    scenes = (
+        ("driving", bench_driving),
+        ("manipulating", bench_manipulating),
+        ("resting", bench_resting),
+        ("resting_awake", bench_resting_awake),
+    )
+    for name, bench in scenes:
         runs = [bench(config, args.seconds) for _ in range(max(args.repeats, 1))]
         rtfs = [run["rtf"] for run in runs]
         results[name] = {
@@ -132,12 +184,17 @@ def main() -> None:
             "rtf_median": float(np.median(rtfs)),
             "rtf_all": rtfs,
         }
-    print(f"{'scene':<14}{'sim s':>8}{'best wall s':>13}{'RTF best':>10}{'RTF median':>12}{'target':>8}")
+    print(f"{'scene':<14}{'sim s':>8}{'best wall s':>13}{'RTF best':>10}{'RTF median':>12}{'RTF cpu':>9}{'target':>8}")
     for name, row in results.items():
         print(
             f"{name:<14}{row['simulated_s']:>8.1f}{row['wall_s']:>13.2f}{row['rtf_best']:>10.1f}"
-            f"{row['rtf_median']:>12.1f}{TARGETS[name]:>8.1f}"
+            f"{row['rtf_median']:>12.1f}{row['rtf_cpu']:>9.1f}{TARGETS[name]:>8.1f}"
         )
+    resting = results["resting"]
+    print(
+        f"resting: objects asleep {100 * resting['asleep_share']:.0f} % of the time, largest move "
+        f"{1000 * resting['largest_move_m']:.1f} mm (awake: {1000 * results['resting_awake']['largest_move_m']:.1f} mm)"
+    )
     report.write(
         "bench_sim",
         {
@@ -145,6 +202,7 @@ def main() -> None:
             "physics_hz": config.sim.physics_hz,
             "control_hz": config.engine.tick_rate_hz,
             "solver_iterations": config.sim.solver_iterations,
+            "rest": dataclasses.asdict(config.rest),
             "targets_rtf": TARGETS,
             "results": results,
         },

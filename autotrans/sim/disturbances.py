@@ -272,13 +272,13 @@ class _Rest:
 
     def _near(self, here: Sequence[float], turn: Sequence[float], config: RestConfig) -> bool:
         assert self.anchor is not None
-        position, quaternion = self.anchor
-        offset = math.dist(here, position)
-        if offset > config.pose_tolerance:
+        position, q = self.anchor
+        if math.dist(here, position) > config.pose_tolerance:
             return False
-        # The angle between two unit quaternions: 2 acos |<q1, q2>|.
-        dot = min(1.0, abs(sum(a * b for a, b in zip(turn, quaternion, strict=True))))
-        return 2.0 * math.acos(dot) <= config.angle_tolerance
+        # The angle between two unit quaternions is 2 acos |<q1, q2>|: within the tolerance while the dot
+        # product is at least cos(tolerance / 2).
+        dot = abs(turn[0] * q[0] + turn[1] * q[1] + turn[2] * q[2] + turn[3] * q[3])
+        return dot >= math.cos(0.5 * min(config.angle_tolerance, math.pi))
 
 
 def wind_for_scene(
