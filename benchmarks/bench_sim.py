@@ -7,14 +7,15 @@ Two scenes, headless (DIRECT):
   low over the floor through the 15-item garbage pile (the generated meshes, with wind), and the
   gripper closing and opening;
 - resting: the robot still at the dock world's start, the 15-item garbage pile lying at the pick point in
-  the realistic profile's gusting wind, as it lies while the robot drives or works at the drop point; once
+  the realistic profile's gusting wind (timed after 30 s untimed), as it lies while the robot drives or works
+  at the drop point; once
   with resting objects put to sleep (config ``rest``, the default) and once without (``resting_awake``).
 
 Each scene runs --repeats times; the table shows the best and the median real-time factor (the best
 is the machine's speed, the spread shows how busy it was) and the real-time factor in CPU time (simulated
 seconds per CPU second of this process), which a machine shared with other work changes less.
 
-Run: python benchmarks/bench_sim.py [--seconds 30] [--repeats 3]
+Run: python benchmarks/bench_sim.py [--seconds 30] [--repeats 3] [--scenes driving,manipulating,resting,resting_awake]
 Writes benchmarks/results/bench_sim.json.
 """
 
@@ -37,6 +38,8 @@ from autotrans.sim.world import World
 
 # Resting, ours: the main job's 475 simulated s in 90 s wall need 5.3 overall, and the pile lies untouched most
 # of the run.
+# Simulated seconds the resting pile lies before the timing starts (untimed).
+RESTING_WARM_UP_S = 30.0
 TARGETS = {"driving": 20.0, "manipulating": 3.0, "resting": 10.0, "resting_awake": 10.0}
 
 
@@ -131,6 +134,7 @@ def bench_resting(config: Config, seconds: float) -> dict[str, float]:
     with open_session(config, seed=0, object_set="garbage", robot_at="start") as session:
         world = session.world
         objects = list(session.scene.objects.values())
+        world.step_for(RESTING_WARM_UP_S)  # the pile has lain a while when the robot is away: the first wakes are past
         started = {body: p.getBasePositionAndOrientation(body, physicsClientId=world.client)[0] for body in objects}
         asleep = {"samples": 0, "asleep": 0}
 
@@ -166,6 +170,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per scene")
     parser.add_argument("--repeats", type=int, default=3, help="runs per scene")
+    parser.add_argument("--scenes", default="driving,manipulating,resting,resting_awake", help="comma-separated")
     args = parser.parse_args()
     config = Config()
     results = {}
@@ -175,7 +180,8 @@ def main() -> None:
         ("resting", bench_resting),
         ("resting_awake", bench_resting_awake),
     )
-    for name, bench in scenes:
+    chosen = args.scenes.split(",")
+    for name, bench in (scene for scene in scenes if scene[0] in chosen):
         runs = [bench(config, args.seconds) for _ in range(max(args.repeats, 1))]
         rtfs = [run["rtf"] for run in runs]
         results[name] = {
@@ -190,11 +196,13 @@ def main() -> None:
             f"{name:<14}{row['simulated_s']:>8.1f}{row['wall_s']:>13.2f}{row['rtf_best']:>10.1f}"
             f"{row['rtf_median']:>12.1f}{row['rtf_cpu']:>9.1f}{TARGETS[name]:>8.1f}"
         )
-    resting = results["resting"]
-    print(
-        f"resting: objects asleep {100 * resting['asleep_share']:.0f} % of the time, largest move "
-        f"{1000 * resting['largest_move_m']:.1f} mm (awake: {1000 * results['resting_awake']['largest_move_m']:.1f} mm)"
-    )
+    for name in ("resting", "resting_awake"):
+        if name in results:
+            row = results[name]
+            print(
+                f"{name}: objects asleep {100 * row['asleep_share']:.0f} % of the time, largest move "
+                f"{1000 * row['largest_move_m']:.1f} mm"
+            )
     report.write(
         "bench_sim",
         {
