@@ -2286,6 +2286,67 @@ class HandFitConfig:
 
 
 @dataclass(frozen=True)
+class GoalApproachConfig:
+    """How a goal beside an obstacle is approached (autotrans.skills.navigation.approach), ours.
+
+    The base (1.52 x 1.38 m, circumscribed radius 1.03 m) works 1.35 m from the pile's or the bin's centre
+    (``robot.camera_target``): there it cannot turn in place without sweeping a corner into what it works at,
+    so it must arrive already facing it. As Nav2's docking server (opennav_docking: navigate to a staging pose,
+    then a straight approach), the plan goes to a staging pose behind the goal along its heading, where the
+    turn is clear, and ends with the straight drive in. A goal whose footprint overlaps an obstacle seen now
+    is moved back along its heading to the nearest clear pose (as the trial chooses the work poses,
+    ``scene.start_backoff_step``).
+    """
+
+    enabled: bool = param(True, "plan a staged, straight approach to a goal the base cannot turn at; ours")
+    staging_step: float = param(
+        0.25, "the staging pose is tried this far behind the goal, then in such steps (m); ours", min=0.01
+    )
+    max_staging_distance: float = param(
+        2.5,
+        "farthest the staging pose lies behind the goal (m); ours: a turn clear of a pile of 0.8 m radius "
+        "needs 1.0 + 0.8 m from its centre, 0.5 m behind a goal 1.35 m from it, with room to spare",
+        min=0.0,
+    )
+    turn_check_step: float = param(
+        0.05, "heading step of the in-place turn checks at the goal and the staging pose (rad); ours", min=1e-3
+    )
+    footprint_padding: float = param(
+        0.05,
+        "the footprint is grown by this for the approach's checks (m); ours: one local costmap cell, so the "
+        "local planner's conservative footprint test agrees with a pose the approach found clear",
+        min=0.0,
+    )
+    goal_backoff_step: float = param(
+        0.05,
+        "a goal whose footprint overlaps an obstacle moves back along its heading in these steps (m); ours",
+        min=0.005,
+    )
+    max_goal_backoff: float = param(
+        0.6,
+        "farthest a goal is moved back (m); ours: the base readjust may drive 1.0 m forward to make it up",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
+class ReplanningConfig:
+    """Bounds on move_base's replanning after controller failures (autotrans.skills.navigation.executive), ours.
+
+    move_base replans at every controller failure and starts its recoveries only after ``controller_patience``
+    without a valid command; a robot whose failed cycles alternate with valid ones (in and out of the goal
+    tolerance) replans for ever (the session-5 campaign: 606 plans in 286 s). Nav2 bounds the same loop with
+    its replanning rate and the recoveries' retry count.
+    """
+
+    max_controller_replans: int = param(
+        5,
+        "controller failures replanned within move_base.controller_patience_s before the recoveries start; ours",
+        min=1,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2336,3 +2397,5 @@ class Config:
     slender: SlenderObjectConfig = section(SlenderObjectConfig)
     recheck: RecheckConfig = section(RecheckConfig)
     hand_fit: HandFitConfig = section(HandFitConfig)
+    goal_approach: GoalApproachConfig = section(GoalApproachConfig)
+    replanning: ReplanningConfig = section(ReplanningConfig)

@@ -8,13 +8,15 @@ imported here and nowhere else in the stack.
 
 from __future__ import annotations
 
+import dataclasses
+import time
 from typing import Any
 
 import numpy as np
 
 from autotrans.config import Config
 from autotrans.interfaces import LaserScan, PointCloud, Pose2D, Robot
-from autotrans.skills.navigation import amcl, local_planner, readjust
+from autotrans.skills.navigation import amcl, approach, local_planner, readjust
 from autotrans.skills.navigation import costmap as costmaps
 from autotrans.skills.navigation import global_planner as planner_module
 from autotrans.skills.navigation.executive import MoveBase, NavigationError, PlanFailure, PlannedPath
@@ -68,13 +70,27 @@ def build_navigation_stack(
 
     overlay = ObstacleOverlay(static, reinflate, global_config.obstacle_range, global_config.static_tolerance)
 
+    chooser = approach.ApproachChooser(footprint, config.goal_approach)
+
     def plan(start: Pose2D, goal: Pose2D) -> PlannedPath:
         try:
             costmap = overlay.costmap(local.costmap(), local.last_observations)
-            path: PlannedPath = planner_module.plan_path(costmap, start, goal, planner_config)
+            if not config.goal_approach.enabled:
+                return planner_module.plan_path(costmap, start, goal, planner_config)
+            began = time.perf_counter()
+            chosen = chooser.choose(costmap, goal)
+            if chosen.staging is not None:
+                try:
+                    to_staging = planner_module.plan_path(costmap, start, chosen.staging, planner_config)
+                    staged = planner_module.with_straight_end(to_staging, chosen.staging, chosen.goal, planner_config)
+                    return dataclasses.replace(staged, planning_time_s=time.perf_counter() - began)
+                except planner_module.PlanningError:
+                    pass  # no way to the staging pose: plan to the goal itself
+            path = planner_module.plan_path(costmap, start, chosen.goal, planner_config)
+            end = chosen.goal if chosen.moved > 0.0 else None
+            return dataclasses.replace(path, end=end, planning_time_s=time.perf_counter() - began)
         except planner_module.PlanningError as error:
             raise PlanFailure(PLANNING_CODES.get(error.code.name, NavigationError.NO_PLAN), error.message) from None
-        return path
 
     period = 1.0 / config.engine.tick_rate_hz
     local_config = config.local_planner
@@ -91,6 +107,7 @@ def build_navigation_stack(
         min_rotation_speed=local_config.min_in_place_vel_theta,
         collision_cost=local_config.lethal_cost_threshold,
         path_clearance=max(inscribed - config.move_base.blocked_path_tolerance, 0.0),
+        max_controller_replans=config.replanning.max_controller_replans,
     )
 
     def cloud_to_scan(cloud: PointCloud) -> LaserScan:

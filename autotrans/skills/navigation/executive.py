@@ -266,6 +266,8 @@ class MoveBase:
             lethal_cost_threshold), in the rotate recovery's check.
         path_clearance: a path point nearer than this to a lethal cell of the local costmap blocks the path
             (m): the robot's inscribed radius less ``blocked_path_tolerance``; 0 checks the costs only.
+        max_controller_replans: controller failures replanned within ``controller_patience_s`` before the
+            recoveries start (ours); None: no bound, as move_base.
     """
 
     def __init__(
@@ -280,6 +282,7 @@ class MoveBase:
         min_rotation_speed: float = 0.0,
         collision_cost: int = LETHAL_OBSTACLE,
         path_clearance: float = 0.0,
+        max_controller_replans: int | None = None,
     ) -> None:
         self.planner = planner
         self.controller = controller
@@ -293,6 +296,7 @@ class MoveBase:
         self.min_rotation_speed = min(min_rotation_speed, max_rotation_speed)
         self.collision_cost = collision_cost
         self.path_clearance = max(path_clearance, 0.0)
+        self.max_controller_replans = max_controller_replans
         self.recoveries: tuple[Recovery, ...] = tuple(
             r for r in DEFAULT_RECOVERIES if config.clearing_rotation_allowed or r != Recovery.ROTATE
         )
@@ -378,7 +382,10 @@ class MoveBase:
         self._last_planning_error = NavigationError.NO_PLAN
         self._last_oscillation_reset = now
         self._oscillation_pose = pose
-        self._progress = 0  # index of the path point nearest the robot
+        self._progress = 0  # index of the leg's point nearest the robot
+        self._legs: list[tuple[np.ndarray, Pose2D]] = []
+        self._leg = 0
+        self._failure_replans: list[float] = []  # when the controller's failures were replanned
         self._checked: Costmap | None = None  # the local costmap the path was last checked against
 
     # -- one cycle ---------------------------------------------------------------------------------
@@ -441,21 +448,34 @@ class MoveBase:
             return False
         self._plans.append(PlanRecord(self._reason, now, float(path.length)))
         self._path = path
+        self._legs = path_legs(path, self._goal)
+        self._leg = 0
         self._progress = 0
         self._checked = None
         self.controller.reset()
         self._state = _State.CONTROLLING
-        self._message = f"following plan {len(self._plans)} ({self._reason.value}, {path.length:.1f} m)"
+        staged = ", staged approach" if len(self._legs) > 1 else ""
+        self._message = f"following plan {len(self._plans)} ({self._reason.value}, {path.length:.1f} m{staged})"
         if self._trigger == _Trigger.PLANNING:
             self._recovery_index = 0
         return True
 
     def _control(self, now: float, pose: Pose2D, velocity: tuple[float, float]) -> Command:
         assert self._goal is not None and self._path is not None
-        if self.controller.goal_reached(pose, velocity, self._goal):
-            self._status = NavigationStatus.SUCCEEDED
-            self._message = f"goal reached with {len(self._plans)} plan(s)"
-            return self._stop()
+        points, target = self._legs[self._leg]
+        if self.controller.goal_reached(pose, velocity, target):
+            if self._leg + 1 < len(self._legs):
+                # At the staging pose, facing the goal: the straight drive in, the same plan's last leg.
+                self._leg += 1
+                self._progress = 0
+                self._checked = None
+                self.controller.reset()
+                points, target = self._legs[self._leg]
+                self._message = f"at the staging pose; driving in along plan {len(self._plans)}"
+            else:
+                self._status = NavigationStatus.SUCCEEDED
+                self._message = f"goal reached with {len(self._plans)} plan(s)"
+                return self._stop()
         timeout = self.config.oscillation_timeout_s
         if timeout > 0.0 and now > self._last_oscillation_reset + timeout:
             self._enter_clearing(_Trigger.OSCILLATION)
@@ -463,28 +483,42 @@ class MoveBase:
             return self._stop()
         costmap = self.local_costmap.costmap()
         # The costmap changes only when its sensors update it: check each new one (a new plan resets the check).
-        if self.config.replan_on_blocked_path and costmap is not self._checked and self._path_blocked(pose, costmap):
+        if (
+            self.config.replan_on_blocked_path
+            and costmap is not self._checked
+            and self._path_blocked(pose, costmap, points)
+        ):
             self._message = "the path ahead is blocked; replanning"
             self._enter_planning(now, PlanReason.BLOCKED_PATH)
             return self._stop()
-        command = self.controller.compute_velocity(pose, velocity, self._path.points, costmap, self._goal.yaw)
+        command = self.controller.compute_velocity(pose, velocity, points, costmap, target.yaw)
+        patience = self.config.controller_patience_s
+        # Controller failures replanned within the patience: a plan that fails again and again, with valid
+        # commands in between, would otherwise be replanned without end (the campaign's 606 plans).
+        self._failure_replans = [t for t in self._failure_replans if t > now - patience]
         if command.valid:
             self._last_valid_control = now
-            if self._trigger == _Trigger.CONTROLLING:
+            # The recoveries start again from the first once the controller has stopped failing.
+            if self._trigger == _Trigger.CONTROLLING and not self._failure_replans:
                 self._recovery_index = 0
             return Command(float(command.linear), float(command.angular), self._status)
-        if now > self._last_valid_control + self.config.controller_patience_s:
+        if now > self._last_valid_control + patience:
             self._enter_clearing(_Trigger.CONTROLLING)
-            self._message = f"no valid control for {self.config.controller_patience_s:g} s: {command.reason}"
+            self._message = f"no valid control for {patience:g} s: {command.reason}"
+        elif self.max_controller_replans is not None and len(self._failure_replans) >= self.max_controller_replans:
+            self._enter_clearing(_Trigger.CONTROLLING)
+            self._message = (
+                f"the controller failed {len(self._failure_replans) + 1} times in {patience:g} s: {command.reason}"
+            )
         else:
+            self._failure_replans.append(now)
             self._enter_planning(now, PlanReason.CONTROLLER_FAILED)
             self._message = f"the controller failed ({command.reason}); replanning"
         return self._stop()
 
-    def _path_blocked(self, pose: Pose2D, costmap: Costmap) -> bool:
-        """Whether the path within the lookahead, from the point nearest the robot on, crosses an obstacle."""
-        assert self._path is not None
-        points = np.asarray(self._path.points, dtype=float).reshape(-1, 2)
+    def _path_blocked(self, pose: Pose2D, costmap: Costmap, leg: np.ndarray) -> bool:
+        """Whether the leg within the lookahead, from the point nearest the robot on, crosses an obstacle."""
+        points = np.asarray(leg, dtype=float).reshape(-1, 2)
         if len(points) == 0:
             return False
         # Progress only moves forward, so a path that loops back near the robot is not cut short.
@@ -581,6 +615,23 @@ class MoveBase:
         self._error = code
         self._message = message
         self._rotation = None
+
+
+def path_legs(path: PlannedPath, goal: Pose2D) -> list[tuple[np.ndarray, Pose2D]]:
+    """The legs the controller follows in turn, each (points, the pose it ends at).
+
+    A path with a ``staging_index`` (a staged approach) has two: to the staging point, arriving with the
+    goal's heading, then the straight drive in. A path with an ``end`` ends there instead of at ``goal``
+    (the goal moved clear of an obstacle). Other paths are one leg to ``goal``.
+    """
+    points = np.asarray(path.points, dtype=float).reshape(-1, 2)
+    end = getattr(path, "end", None)
+    target = end if isinstance(end, Pose2D) else goal
+    staging = getattr(path, "staging_index", None)
+    if isinstance(staging, int) and 0 < staging < len(points) - 1:
+        at = Pose2D(float(points[staging, 0]), float(points[staging, 1]), target.yaw)
+        return [(points[: staging + 1], at), (points[staging:], target)]
+    return [(points, target)]
 
 
 def densify(points: np.ndarray, spacing: float) -> np.ndarray:

@@ -76,12 +76,17 @@ class GlobalPath:
         length: the polyline's length (m).
         cost: the optimal path's cost in navfn units (cells crossed times their traversal cost).
         planning_time_s: wall time of the planning call (s).
+        staging_index: with a staged approach, the index of the point where the straight drive in begins
+            (the executive follows the path to it first, arriving with the goal's heading); None without.
+        end: the pose the path ends at, when it is not the goal asked for (moved clear of an obstacle).
     """
 
     points: np.ndarray
     length: float
     cost: float
     planning_time_s: float
+    staging_index: int | None = None
+    end: Pose2D | None = None
 
 
 def traversal_costs(costs: np.ndarray, config: GlobalPlannerConfig) -> np.ndarray:
@@ -158,6 +163,14 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D, config: GlobalPlann
     points = _densify(points, config.max_point_gap)
     length = float(np.hypot(*np.diff(points, axis=0).T).sum()) if len(points) > 1 else 0.0
     return GlobalPath(points, length, float(search.cost_to_come[end_cell]), time.perf_counter() - began)
+
+
+def with_straight_end(path: GlobalPath, staging: Pose2D, goal: Pose2D, config: GlobalPlannerConfig) -> GlobalPath:
+    """``path`` (which ends at ``staging``) followed by the straight drive from ``staging`` to ``goal``."""
+    segment = _densify(np.array([[staging.x, staging.y], [goal.x, goal.y]]), config.max_point_gap)
+    points = np.vstack([path.points, segment[1:]])
+    length = path.length + float(np.hypot(goal.x - staging.x, goal.y - staging.y))
+    return GlobalPath(points, length, path.cost, path.planning_time_s, len(path.points) - 1, goal)
 
 
 def _reached_goal(

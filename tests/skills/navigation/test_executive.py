@@ -725,3 +725,65 @@ def test_a_path_that_clears_the_local_band_but_not_the_footprint_counts_as_block
         assert local.costmap().cost_at(move_base.path.points).max() == 0  # the path's own cells are free
         move_base.step(PERIOD, Pose2D(0.0, 0.0, 0.0), (0.0, 0.0))
         assert (PlanReason.BLOCKED_PATH in move_base.plan_reasons) == blocked, (clearance, move_base.plan_reasons)
+
+
+@dataclass
+class StagedPath:
+    points: np.ndarray
+    length: float
+    staging_index: int | None
+    end: Pose2D | None = None
+
+
+def test_a_staged_plan_is_followed_to_the_staging_pose_with_the_goals_heading_then_straight_in_as_one_plan():
+    staging, goal = Pose2D(3.0, 0.0, math.pi / 2), Pose2D(3.0, 2.0, math.pi / 2)
+
+    def planner(start: Pose2D, _goal: Pose2D) -> StagedPath:
+        first = densify(np.array([[start.x, start.y], [staging.x, staging.y]]), 0.5)
+        second = densify(np.array([[staging.x, staging.y], [goal.x, goal.y]]), 0.5)
+        return StagedPath(np.vstack([first, second[1:]]), 5.0, len(first) - 1)
+
+    controller = FakeController()
+    move_base = MoveBase(planner, controller, FakeLocalCostmap(), MoveBaseConfig(), FOOTPRINT, 1.0, 3.2, 0.4)
+    move_base.start(goal, 0.0, Pose2D(0.0, 0.0, 0.0))
+    run = drive(move_base, FakePlanner(), Pose2D(0.0, 0.0, 0.0), 60.0)
+    assert move_base.status == NavigationStatus.SUCCEEDED and len(move_base.plans) == 1
+    assert run.pose.distance_to(goal) < 0.1
+    # The first leg went to the staging pose: the robot passed it before it drove in.
+    assert controller.resets >= 2 and set(controller.goal_yaws) == {math.pi / 2}
+
+
+def test_a_plan_ending_short_of_the_goal_succeeds_at_its_end():
+    goal, end = Pose2D(3.0, 0.0, 0.0), Pose2D(2.5, 0.0, 0.0)
+
+    def planner(start: Pose2D, _goal: Pose2D) -> StagedPath:
+        return StagedPath(densify(np.array([[start.x, start.y], [end.x, end.y]]), 0.5), 2.5, None, end)
+
+    move_base = MoveBase(planner, FakeController(), FakeLocalCostmap(), MoveBaseConfig(), FOOTPRINT, 1.0, 3.2, 0.4)
+    move_base.start(goal, 0.0, Pose2D(0.0, 0.0, 0.0))
+    run = drive(move_base, FakePlanner(), Pose2D(0.0, 0.0, 0.0), 30.0)
+    assert move_base.status == NavigationStatus.SUCCEEDED and run.pose.distance_to(end) < 0.1
+
+
+def test_controller_failures_between_valid_commands_are_replanned_a_bounded_number_of_times():
+    controller = FakeController(invalid=lambda call: call > 10 and call % 2 == 0)  # every other cycle fails
+    planner = FakePlanner()
+    settings = MoveBaseConfig()
+    unbounded = MoveBase(planner, controller, FakeLocalCostmap(), settings, FOOTPRINT, 1.0, 3.2, 0.4)
+    unbounded.start(Pose2D(10.0, 0.0, 0.0), 0.0, Pose2D(0.0, 0.0, 0.0))
+    drive(unbounded, planner, Pose2D(0.0, 0.0, 0.0), 5.0)
+    assert unbounded.plan_reasons.count(PlanReason.CONTROLLER_FAILED) > 50  # move_base's storm
+
+    controller = FakeController(invalid=lambda call: call > 10 and call % 2 == 0)
+    planner = FakePlanner()
+    bounded = MoveBase(
+        planner, controller, FakeLocalCostmap(), settings, FOOTPRINT, 1.0, 3.2, 0.4, max_controller_replans=5
+    )
+    bounded.start(Pose2D(10.0, 0.0, 0.0), 0.0, Pose2D(0.0, 0.0, 0.0))
+    drive(bounded, planner, Pose2D(0.0, 0.0, 0.0), 60.0)
+    # Five replans, then the four recoveries, each followed by a plan, and the abort.
+    assert bounded.plan_reasons == (PlanReason.INITIAL,) + (PlanReason.CONTROLLER_FAILED,) * 5 + (
+        PlanReason.AFTER_RECOVERY,
+    ) * 4
+    assert bounded.status == NavigationStatus.ABORTED and bounded.error == NavigationError.CONTROLLER_FAILED
+    assert "failed 6 times" in bounded.message
