@@ -2330,19 +2330,29 @@ class GoalApproachConfig:
 
 
 @dataclass(frozen=True)
-class ReplanningConfig:
-    """Bounds on move_base's replanning after controller failures (autotrans.skills.navigation.executive), ours.
+class NavigationRecoveryConfig:
+    """Bounds on move_base's replanning and a back-up recovery (autotrans.skills.navigation.executive).
 
     move_base replans at every controller failure and starts its recoveries only after ``controller_patience``
     without a valid command; a robot whose failed cycles alternate with valid ones (in and out of the goal
     tolerance) replans for ever (the session-5 campaign: 606 plans in 286 s). Nav2 bounds the same loop with
-    its replanning rate and the recoveries' retry count.
+    its replanning rate and the recoveries' retry count. Nav2's default recovery tree also backs up (BackUp,
+    0.30 m at 0.05 m/s in nav2_bt_navigator's navigate_to_pose_w_replanning_and_recovery.xml), which frees a
+    base whose corners would sweep into a pile it worked at when it turns.
     """
 
     max_controller_replans: int = param(
         5,
         "controller failures replanned within move_base.controller_patience_s before the recoveries start; ours",
         min=1,
+    )
+    back_up: bool = param(True, "a back-up recovery follows the first rotation (Nav2's BackUp)")
+    backup_distance: float = param(0.30, "how far the back-up recovery drives back (m), Nav2's BackUp", min=0.0)
+    backup_speed: float = param(0.05, "the back-up recovery's speed (m/s), Nav2's BackUp", min=0.001)
+    backup_timeout_s: float = param(
+        15.0,
+        "simulated seconds after which the back-up stops however far it got (s), ours: twice its drive",
+        min=0.0,
     )
 
 
@@ -2398,4 +2408,4 @@ class Config:
     recheck: RecheckConfig = section(RecheckConfig)
     hand_fit: HandFitConfig = section(HandFitConfig)
     goal_approach: GoalApproachConfig = section(GoalApproachConfig)
-    replanning: ReplanningConfig = section(ReplanningConfig)
+    navigation_recovery: NavigationRecoveryConfig = section(NavigationRecoveryConfig)

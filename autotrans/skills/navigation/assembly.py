@@ -19,7 +19,7 @@ from autotrans.interfaces import LaserScan, PointCloud, Pose2D, Robot
 from autotrans.skills.navigation import amcl, approach, local_planner, readjust
 from autotrans.skills.navigation import costmap as costmaps
 from autotrans.skills.navigation import global_planner as planner_module
-from autotrans.skills.navigation.executive import MoveBase, NavigationError, PlanFailure, PlannedPath
+from autotrans.skills.navigation.executive import BackUpSettings, MoveBase, NavigationError, PlanFailure, PlannedPath
 from autotrans.skills.navigation.grid import OccupancyGrid
 from autotrans.skills.navigation.navigation_stack import NavigationParts, NavigationStack, ObstacleOverlay
 from autotrans.skills.perception import cloud_to_scan as to_scan
@@ -95,6 +95,7 @@ def build_navigation_stack(
     period = 1.0 / config.engine.tick_rate_hz
     local_config = config.local_planner
     controller = local_planner.TrajectoryRollout(local_config, footprint, period, config.base)
+    recovery_config = config.navigation_recovery
     # RotateRecovery turns within the local planner's in-place limits (it reads them from its namespace).
     move_base = MoveBase(
         plan,
@@ -107,7 +108,15 @@ def build_navigation_stack(
         min_rotation_speed=local_config.min_in_place_vel_theta,
         collision_cost=local_config.lethal_cost_threshold,
         path_clearance=max(inscribed - config.move_base.blocked_path_tolerance, 0.0),
-        max_controller_replans=config.replanning.max_controller_replans,
+        max_controller_replans=recovery_config.max_controller_replans,
+        back_up=BackUpSettings(
+            recovery_config.backup_distance,
+            recovery_config.backup_speed,
+            recovery_config.backup_timeout_s,
+            config.local_costmap.window_resolution,
+        )
+        if recovery_config.back_up
+        else None,
     )
 
     def cloud_to_scan(cloud: PointCloud) -> LaserScan:

@@ -29,6 +29,9 @@ States and transitions, as move_base (``planner_frequency`` 0: plan once per goa
   at the first behaviour once the step that failed works again (a plan found after a planning
   trigger, a valid command after a control trigger, motion after an oscillation trigger).
 
+With back-up settings, a back-up recovery (Nav2's BackUp: straight back a short distance, slowly,
+stopping short of an obstacle on the local costmap) follows the first rotation.
+
 Both resets clear the whole local window (``clear()`` of the local costmap): move_base's
 conservative reset keeps the obstacles within 3 m of the robot, which a rolling window of a few
 metres would keep almost entirely anyway. The in-place rotation is RotateRecovery's: speed
@@ -215,10 +218,28 @@ class Recovery(enum.Enum):
     CONSERVATIVE_RESET = "conservative reset"
     ROTATE = "rotate"
     AGGRESSIVE_RESET = "aggressive reset"
+    BACK_UP = "back up"
 
 
 #: move_base's loadDefaultRecoveryBehaviors, in order; the rotations only when clearing_rotation_allowed.
 DEFAULT_RECOVERIES = (Recovery.CONSERVATIVE_RESET, Recovery.ROTATE, Recovery.AGGRESSIVE_RESET, Recovery.ROTATE)
+
+
+@dataclass(frozen=True)
+class BackUpSettings:
+    """Nav2's BackUp behaviour: drive straight back ``distance`` at ``speed``, stopping short of an obstacle.
+
+    Attributes:
+        distance: how far to back up (m).
+        speed: the backing speed (m/s, positive).
+        timeout_s: simulated seconds after which it stops, however far it got.
+        check_step: spacing of the footprint checks along the way back (m).
+    """
+
+    distance: float
+    speed: float
+    timeout_s: float
+    check_step: float
 
 
 @dataclass(frozen=True)
@@ -237,6 +258,14 @@ class PlanRecord:
     reason: PlanReason
     time: float
     length: float
+
+
+@dataclass
+class _BackingUp:
+    """A back-up recovery in progress."""
+
+    start: Pose2D
+    started: float
 
 
 @dataclass
@@ -268,6 +297,8 @@ class MoveBase:
             (m): the robot's inscribed radius less ``blocked_path_tolerance``; 0 checks the costs only.
         max_controller_replans: controller failures replanned within ``controller_patience_s`` before the
             recoveries start (ours); None: no bound, as move_base.
+        back_up: when given, a back-up recovery (Nav2's BackUp) follows the first rotation: a base whose
+            corners would sweep into what lies ahead (a pile it worked at) can neither turn nor drive on.
     """
 
     def __init__(
@@ -283,6 +314,7 @@ class MoveBase:
         collision_cost: int = LETHAL_OBSTACLE,
         path_clearance: float = 0.0,
         max_controller_replans: int | None = None,
+        back_up: BackUpSettings | None = None,
     ) -> None:
         self.planner = planner
         self.controller = controller
@@ -297,9 +329,14 @@ class MoveBase:
         self.collision_cost = collision_cost
         self.path_clearance = max(path_clearance, 0.0)
         self.max_controller_replans = max_controller_replans
+        recoveries = list(DEFAULT_RECOVERIES)
+        if back_up is not None:
+            recoveries.insert(recoveries.index(Recovery.ROTATE) + 1, Recovery.BACK_UP)
+        self.back_up = back_up
         self.recoveries: tuple[Recovery, ...] = tuple(
-            r for r in DEFAULT_RECOVERIES if config.clearing_rotation_allowed or r != Recovery.ROTATE
+            r for r in recoveries if config.clearing_rotation_allowed or r != Recovery.ROTATE
         )
+        self._backing_up: _BackingUp | None = None
         self._status = NavigationStatus.IDLE
         self._goal: Pose2D | None = None
         self._path: PlannedPath | None = None
@@ -369,6 +406,7 @@ class MoveBase:
             self._status = NavigationStatus.PREEMPTED
             self._message = "cancelled"
             self._rotation = None
+            self._backing_up = None
 
     def _reset_goal_state(self, now: float, pose: Pose2D | None) -> None:
         self._state = _State.PLANNING
@@ -376,6 +414,7 @@ class MoveBase:
         self._trigger = _Trigger.PLANNING
         self._recovery_index = 0
         self._rotation = None
+        self._backing_up = None
         self._last_valid_plan = now  # when PLANNING began (planner patience)
         self._last_valid_control = now  # controller patience
         self._next_planning_attempt = now
@@ -570,8 +609,8 @@ class MoveBase:
             )
             return self._stop()
         recovery = self.recoveries[self._recovery_index]
-        if recovery == Recovery.ROTATE:
-            command = self._rotate(now, pose)
+        if recovery in (Recovery.ROTATE, Recovery.BACK_UP):
+            command = self._rotate(now, pose) if recovery == Recovery.ROTATE else self._step_back(now, pose)
             if command is not None:
                 return command
         else:
@@ -604,6 +643,29 @@ class MoveBase:
         self._message = f"recovery: rotating in place ({math.degrees(rotation.turned):.0f} deg turned)"
         return Command(0.0, speed, self._status)
 
+    def _step_back(self, now: float, pose: Pose2D) -> Command | None:
+        """One cycle of the back-up recovery: the command, or None when it is over."""
+        settings = self.back_up
+        assert settings is not None
+        if self._backing_up is None:
+            self._backing_up = _BackingUp(pose, now)
+        backing = self._backing_up
+        remaining = settings.distance - pose.distance_to(backing.start)
+        timed_out = now - backing.started >= settings.timeout_s
+        if remaining <= 0.0 or timed_out or not self._can_back_up(pose, self.local_costmap.costmap()):
+            self._backing_up = None
+            return None
+        self._message = f"recovery: backing up ({settings.distance - remaining:.2f} m)"
+        return Command(-settings.speed, 0.0, self._status)
+
+    def _can_back_up(self, pose: Pose2D, costmap: Costmap) -> bool:
+        """Whether the footprint stays clear one check step straight back (it stops short of an obstacle)."""
+        assert self.back_up is not None
+        outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
+        step = self.back_up.check_step
+        behind = Pose2D(pose.x - step * math.cos(pose.yaw), pose.y - step * math.sin(pose.yaw), pose.yaw)
+        return footprint_clear(costmap, behind, outline, [pose.yaw], self.collision_cost)
+
     def _can_rotate(self, pose: Pose2D, remaining: float, costmap: Costmap) -> bool:
         """Whether the footprint stays clear at every heading still to come (counter-clockwise)."""
         steps = np.arange(0.0, max(remaining, 0.0) + 1e-9, self.config.rotate_check_step)
@@ -615,6 +677,7 @@ class MoveBase:
         self._error = code
         self._message = message
         self._rotation = None
+        self._backing_up = None
 
 
 def path_legs(path: PlannedPath, goal: Pose2D) -> list[tuple[np.ndarray, Pose2D]]:

@@ -19,6 +19,7 @@ from autotrans.skills.navigation.executive import (
     NavigationStatus,
     PlanFailure,
     PlanReason,
+    BackUpSettings,
     Recovery,
     densify,
     footprint_clear,
@@ -782,8 +783,43 @@ def test_controller_failures_between_valid_commands_are_replanned_a_bounded_numb
     bounded.start(Pose2D(10.0, 0.0, 0.0), 0.0, Pose2D(0.0, 0.0, 0.0))
     drive(bounded, planner, Pose2D(0.0, 0.0, 0.0), 60.0)
     # Five replans, then the four recoveries, each followed by a plan, and the abort.
-    assert bounded.plan_reasons == (PlanReason.INITIAL,) + (PlanReason.CONTROLLER_FAILED,) * 5 + (
-        PlanReason.AFTER_RECOVERY,
-    ) * 4
+    assert (
+        bounded.plan_reasons
+        == (PlanReason.INITIAL,) + (PlanReason.CONTROLLER_FAILED,) * 5 + (PlanReason.AFTER_RECOVERY,) * 4
+    )
     assert bounded.status == NavigationStatus.ABORTED and bounded.error == NavigationError.CONTROLLER_FAILED
     assert "failed 6 times" in bounded.message
+
+
+def backing_run(local: FakeLocalCostmap) -> tuple[MoveBase, Run]:
+    controller = FakeController(invalid=lambda call: True)
+    back_up = BackUpSettings(distance=0.3, speed=0.05, timeout_s=15.0, check_step=0.05)
+    move_base = MoveBase(FakePlanner(), controller, local, MoveBaseConfig(), FOOTPRINT, 1.0, 3.2, 0.4, back_up=back_up)
+    move_base.start(Pose2D(5.0, 0.0, 0.0), 0.0, Pose2D(0.0, 0.0, 0.0))
+    return move_base, drive(move_base, FakePlanner(), Pose2D(0.0, 0.0, 0.0), 300.0)
+
+
+def test_the_back_up_recovery_follows_the_first_rotation_and_backs_away_from_what_blocks_the_turn():
+    local = FakeLocalCostmap()
+    local.keep_after_clear = True
+    local.add_obstacle(0.85, -0.2, 1.0, 0.2)  # an object just ahead of the front edge: no turn, no way on
+    move_base, run = backing_run(local)
+    assert move_base.recoveries == (
+        Recovery.CONSERVATIVE_RESET,
+        Recovery.ROTATE,
+        Recovery.BACK_UP,
+        Recovery.AGGRESSIVE_RESET,
+        Recovery.ROTATE,
+    )
+    assert move_base.status == NavigationStatus.ABORTED  # the fake controller never finds a valid command
+    assert run.pose.x == pytest.approx(-0.3, abs=0.03) and run.pose.y == pytest.approx(0.0, abs=1e-6)
+    assert all(linear >= -0.05 - 1e-9 for linear, _ in run.commands)
+
+
+def test_the_back_up_recovery_stops_short_of_an_obstacle_behind():
+    local = FakeLocalCostmap()
+    local.keep_after_clear = True
+    local.add_obstacle(0.85, -0.2, 1.0, 0.2)
+    local.add_obstacle(-1.0, -0.2, -0.9, 0.2)  # 0.14 m behind the rear edge
+    _, run = backing_run(local)
+    assert -0.15 <= run.pose.x <= -0.05
