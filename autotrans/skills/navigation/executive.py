@@ -21,7 +21,12 @@ States and transitions, as move_base (``planner_frequency`` 0: plan once per goa
   (an inscribed cell, or nearer than the robot's inscribed radius less ``blocked_path_tolerance`` to a
   lethal one) within ``blocked_path_lookahead`` metres ahead also means a new plan (Nav2 replans so; move_base
   waits for the controller to fail). With ``oscillation_timeout_s`` > 0, not moving
-  ``oscillation_distance`` within that time also means CLEARING.
+  ``oscillation_distance`` within that time also means CLEARING. With ``max_controller_replans``, that many
+  controller failures replanned within ``controller_patience_s`` mean CLEARING at the next one (ours:
+  move_base replans each failure for as long as valid commands come in between).
+  A plan with a staged approach (a path with a ``staging_index``, see
+  :mod:`~autotrans.skills.navigation.approach`) is followed in two legs, as one plan: to the staging pose
+  with the goal's heading, then the straight drive in; a path with an ``end`` pose ends there.
 - CLEARING: run the next recovery behaviour, then PLANNING (a new plan). The behaviours are
   move_base's default list: clear the costmap (conservative reset), rotate in place 360 degrees,
   clear the costmap (aggressive reset), rotate again. When none is left, the goal is ABORTED with the
