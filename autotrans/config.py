@@ -2312,9 +2312,10 @@ class GoalApproachConfig:
         0.05, "heading step of the in-place turn checks at the goal and the staging pose (rad); ours", min=1e-3
     )
     footprint_padding: float = param(
-        0.05,
-        "the footprint is grown by this for the approach's checks (m); ours: one local costmap cell, so the "
-        "local planner's conservative footprint test agrees with a pose the approach found clear",
+        0.14,
+        "the footprint is grown by this for the approach's checks (m); ours: the local planner's footprint test "
+        "is conservative by up to half its footprint_cover_spacing plus half a cell's diagonal (0.1 + 0.035 m), "
+        "so a turn the approach finds clear is one the local planner allows",
         min=0.0,
     )
     goal_backoff_step: float = param(

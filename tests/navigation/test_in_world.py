@@ -226,3 +226,38 @@ def test_autotrans_run_goto_reaches_the_goal_and_saves_the_plan_count(tmp_path, 
     assert final.distance_to(Pose2D(14.0, 8.0, 0.0)) < 1.0  # the readjust may creep on after the goal
     assert saved["blackboard"]["plans"] == 1
     assert any(entry["node"].endswith("Navigate") and "1 plan(s)" in entry["summary"] for entry in saved["summaries"])
+
+
+def run_to_bin(tmp_path: Path, config: Config | None = None) -> tuple[Any, list[Pose2D]]:
+    """Navigate from the start (6, 8) to where the robot works at a bin: 1.35 m south of it, facing it (north).
+
+    The street's path arrives heading east; turning north there would sweep the base's front corner into the bin.
+    Returns the trial and the true poses every period.
+    """
+    world = world_with_box(tmp_path, "street_bin", (24.0, 8.0), (0.6, 0.6, 0.9))
+    poses: list[Pose2D] = []
+    spec = TrialSpec(
+        str(NAVIGATE),
+        config=config or Config(),
+        world=str(world),
+        blackboard=(("goal", f"24;6.65;{math.pi / 2}"),),
+        time_budget_s=150.0,
+        out=tmp_path / "run",
+    )
+    return run_trial(spec, on_tick=lambda runner: poses.append(runner.resources.robot.base_pose())), poses
+
+
+@pytest.mark.slow
+def test_a_goal_facing_a_bin_is_reached_by_a_staged_straight_approach_with_one_plan(tmp_path):
+    result, poses = run_to_bin(tmp_path)
+    assert result.succeeded, result.run.reason
+    assert result.blackboard["plans"] == 1, result.blackboard["plan_reasons"]
+    assert result.world is not None and result.world["robot_collisions"] == 0
+    goal = Pose2D(24.0, 6.65, math.pi / 2)
+    final = parse_pose(result.world["robot_pose"])
+    config = Config().local_planner
+    assert final.distance_to(goal) <= config.xy_goal_tolerance + LOCALISATION_XY
+    assert abs(wrap_angle(final.yaw - goal.yaw)) <= config.yaw_goal_tolerance + LOCALISATION_YAW
+    # It drove in facing the bin: every pose within 0.5 m of the goal already heads north.
+    near = [pose for pose in poses if pose.distance_to(goal) < 0.5]
+    assert near and max(abs(wrap_angle(pose.yaw - goal.yaw)) for pose in near) < 0.35

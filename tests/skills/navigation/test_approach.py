@@ -65,8 +65,8 @@ def test_a_goal_whose_footprint_covers_an_obstacle_moves_back_along_its_heading_
     chosen = ApproachChooser(FOOTPRINT, GoalApproachConfig()).choose(costmap, Pose2D(0.0, 0.0, math.pi))
     assert chosen.goal == Pose2D(0.0, 0.0, math.pi)  # facing away, the object lies behind: the rear edge covers it
     chosen = ApproachChooser(FOOTPRINT, GoalApproachConfig()).choose(costmap, Pose2D(0.0, 0.0, 0.0))
-    # Back until the grown front edge (0.81 m ahead) clears the box's near side (0.6 m, its cells from 0.575 m).
-    assert 0.2 <= chosen.moved <= 0.35 and chosen.goal.x == pytest.approx(-chosen.moved)
+    # Back until the grown front edge (0.90 m ahead) clears the box's near side (its cells from 0.575 m).
+    assert 0.3 <= chosen.moved <= 0.4 and chosen.goal.x == pytest.approx(-chosen.moved)
     assert chosen.goal.yaw == 0.0
 
 

@@ -14,12 +14,12 @@ import pytest
 from autotrans.config import Config, MoveBaseConfig
 from autotrans.interfaces import LaserScan, PointCloud, Pose2D, wrap_angle
 from autotrans.skills.navigation.executive import (
+    BackUpSettings,
     MoveBase,
     NavigationError,
     NavigationStatus,
     PlanFailure,
     PlanReason,
-    BackUpSettings,
     Recovery,
     densify,
     footprint_clear,
