@@ -2295,7 +2295,8 @@ class GoalApproachConfig:
     then a straight approach), the plan goes to a staging pose behind the goal along its heading, where the
     turn is clear, and ends with the straight drive in. A goal whose footprint overlaps an obstacle seen now
     is moved back along its heading to the nearest clear pose (as the trial chooses the work poses,
-    ``scene.start_backoff_step``).
+    ``scene.start_backoff_step``); a goal with neither a turn nor a staged approach (wedged between the bin and
+    a wall) turns about the point it faces to the nearest heading that has one.
     """
 
     enabled: bool = param(True, "plan a staged, straight approach to a goal the base cannot turn at; ours")
@@ -2317,6 +2318,22 @@ class GoalApproachConfig:
         "is conservative by up to half its footprint_cover_spacing plus half a cell's diagonal (0.1 + 0.035 m), "
         "so a turn the approach finds clear is one the local planner allows",
         min=0.0,
+    )
+    facing_distance: float = param(
+        1.35,
+        "a goal faces a point this far ahead (m; robot.camera_target, where the robot works at the pile or bin): "
+        "when neither a turn nor a staged approach works at the goal's heading, the goal turns about that point "
+        "to the nearest heading where one does",
+        min=0.0,
+    )
+    facing_turn_step_deg: float = param(
+        10.0, "heading step of the turn about the faced point (deg); ours", min=0.1, max=180.0
+    )
+    max_facing_turn_deg: float = param(
+        120.0,
+        "largest turn of the goal about the faced point (deg); ours: 0 keeps the goal's heading",
+        min=0.0,
+        max=180.0,
     )
     goal_backoff_step: float = param(
         0.05,

@@ -17,6 +17,10 @@ chooses such a staging pose on the planning costmap:
   turn at every heading and from which the straight drive to the goal, facing along it, stays clear. The
   plan is then the global planner's path to the staging pose followed by that straight segment; the
   executive follows the first leg to the staging pose with the goal's heading, then the second.
+- When there is no such staging pose either (the goal wedged between the bin and a wall behind it), the goal
+  turns about the point it faces (``facing_distance`` ahead: where the robot works at the pile or the bin),
+  in steps either way, to the nearest heading where the above works: the robot still works facing that
+  point, from another side.
 
 The checks test the base's footprint polygon, grown by a padding, over its whole area (points on a grid of
 the costmap's resolution inside it) against the costmap's cells of ``collision_cost`` or more; unknown cells
@@ -130,13 +134,40 @@ class ApproachChooser:
     def choose(self, costmap: Costmap, goal: Pose2D) -> Approach:
         """The goal to plan to and the staging pose before it (see the module docstring)."""
         cfg = self.config
+        first, works = self._at_heading(costmap, goal)
+        if works or cfg.max_facing_turn_deg <= 0.0:
+            return first
+        # Neither a turn nor a staged approach at the goal's heading: turn the goal about the point it faces.
+        ahead_x = goal.x + cfg.facing_distance * math.cos(goal.yaw)
+        ahead_y = goal.y + cfg.facing_distance * math.sin(goal.yaw)
+        step = math.radians(cfg.facing_turn_step_deg)
+        for k in range(1, int(math.floor(math.radians(cfg.max_facing_turn_deg) / step + 1e-9)) + 1):
+            for turn in (k * step, -k * step):
+                yaw = goal.yaw + turn
+                c, s = math.cos(yaw), math.sin(yaw)
+                turned = Pose2D(ahead_x - cfg.facing_distance * c, ahead_y - cfg.facing_distance * s, yaw)
+                chosen, works = self._at_heading(costmap, turned)
+                if works:
+                    return chosen
+        return first
+
+    def _at_heading(self, costmap: Costmap, goal: Pose2D) -> tuple[Approach, bool]:
+        """The approach to ``goal`` at its own heading, and whether it works.
+
+        The goal moves back to the nearest clear pose; it works when the base can turn there (no staging
+        pose) or a staging pose behind it can be driven from straight in. It does not work when no pose within
+        the back-off is clear (the goal is kept) or no staging pose is found.
+        """
+        cfg = self.config
         c, s = math.cos(goal.yaw), math.sin(goal.yaw)
         backs = np.arange(0.0, cfg.max_goal_backoff + 1e-9, cfg.goal_backoff_step)
         blocked = self.collides(costmap, goal.x - backs * c, goal.y - backs * s, np.full(len(backs), goal.yaw))
-        moved = float(backs[int(np.argmin(blocked))]) if not blocked.all() else 0.0
+        if blocked.all():
+            return Approach(goal, None, 0.0), False
+        moved = float(backs[int(np.argmin(blocked))])
         end = Pose2D(goal.x - moved * c, goal.y - moved * s, goal.yaw)
         if self.can_turn(costmap, end.x, end.y):
-            return Approach(end, None, moved)
+            return Approach(end, None, moved), True
         step = costmap.geometry.resolution
         distance = cfg.staging_step
         while distance <= cfg.max_staging_distance + 1e-9:
@@ -147,6 +178,6 @@ class ApproachChooser:
                 self.collides(costmap, staging.x + along * c, staging.y + along * s, heading).any()
             )
             if straight_clear and self.can_turn(costmap, staging.x, staging.y):
-                return Approach(end, staging, moved)
+                return Approach(end, staging, moved), True
             distance += cfg.staging_step
-        return Approach(end, None, moved)
+        return Approach(end, None, moved), False

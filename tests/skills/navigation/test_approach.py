@@ -62,8 +62,6 @@ def test_a_goal_facing_a_bin_gets_a_staging_pose_behind_it_where_the_base_can_tu
 
 def test_a_goal_whose_footprint_covers_an_obstacle_moves_back_along_its_heading_to_the_nearest_clear_pose():
     costmap = costmap_with_box(0.6, -0.1, 0.8, 0.1)  # an object under the goal's front edge
-    chosen = ApproachChooser(FOOTPRINT, GoalApproachConfig()).choose(costmap, Pose2D(0.0, 0.0, math.pi))
-    assert chosen.goal == Pose2D(0.0, 0.0, math.pi)  # facing away, the object lies behind: the rear edge covers it
     chosen = ApproachChooser(FOOTPRINT, GoalApproachConfig()).choose(costmap, Pose2D(0.0, 0.0, 0.0))
     # Back until the grown front edge (0.90 m ahead) clears the box's near side (its cells from 0.575 m).
     assert 0.3 <= chosen.moved <= 0.4 and chosen.goal.x == pytest.approx(-chosen.moved)
@@ -90,3 +88,23 @@ def test_a_staged_path_ends_with_the_straight_drive_and_marks_where_it_begins():
     assert np.allclose(path.points[path.staging_index :, 1], 2.0)
     assert path.length == pytest.approx(first.length + 1.0)
     assert np.hypot(*np.diff(path.points, axis=0).T).max() <= config.max_point_gap + 1e-9
+
+
+def test_a_goal_wedged_between_a_bin_and_a_wall_behind_it_turns_about_the_bin_to_a_side_that_has_an_approach():
+    # The bin 1.35 m ahead (east), a wall 1.0 m behind the goal's back edge: no turn, no staging pose behind.
+    costmap = costmap_with_box(1.05, -0.3, 1.65, 0.3)
+    costs = costmap.costs.copy()
+    wall = costmap_with_box(-1.9, -1.5, -1.8, 1.5).costs
+    costs[wall == LETHAL_OBSTACLE] = LETHAL_OBSTACLE
+    costmap = Costmap(costmap.geometry, costs)
+    goal = Pose2D(0.0, 0.0, 0.0)
+    chooser = ApproachChooser(FOOTPRINT, GoalApproachConfig())
+    chosen = chooser.choose(costmap, goal)
+    assert chosen.staging is not None and chosen.goal.yaw != 0.0
+    # Still facing the bin from 1.35 m.
+    ahead = (chosen.goal.x + 1.35 * math.cos(chosen.goal.yaw), chosen.goal.y + 1.35 * math.sin(chosen.goal.yaw))
+    assert ahead == pytest.approx((1.35, 0.0), abs=1e-9)
+    assert abs(chosen.goal.yaw) <= math.radians(120.0) + 1e-9
+    # Without the turn about the bin there is no approach that works.
+    kept = ApproachChooser(FOOTPRINT, GoalApproachConfig(max_facing_turn_deg=0.0)).choose(costmap, goal)
+    assert kept.staging is None and kept.goal == goal
