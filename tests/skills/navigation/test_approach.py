@@ -91,10 +91,10 @@ def test_a_staged_path_ends_with_the_straight_drive_and_marks_where_it_begins():
 
 
 def test_a_goal_wedged_between_a_bin_and_a_wall_behind_it_turns_about_the_bin_to_a_side_that_has_an_approach():
-    # The bin 1.35 m ahead (east), a wall 1.0 m behind the goal's back edge: no turn, no staging pose behind.
+    # The bin 1.35 m ahead (east), a wall 0.34 m behind the goal's back edge: no turn, no staging pose behind.
     costmap = costmap_with_box(1.05, -0.3, 1.65, 0.3)
     costs = costmap.costs.copy()
-    wall = costmap_with_box(-1.9, -1.5, -1.8, 1.5).costs
+    wall = costmap_with_box(-1.2, -1.5, -1.1, 1.5).costs
     costs[wall == LETHAL_OBSTACLE] = LETHAL_OBSTACLE
     costmap = Costmap(costmap.geometry, costs)
     goal = Pose2D(0.0, 0.0, 0.0)
