@@ -430,6 +430,7 @@ class MoveBase:
         self._legs: list[tuple[np.ndarray, Pose2D]] = []
         self._leg = 0
         self._failure_replans: list[float] = []  # when the controller's failures were replanned
+        self._end_replanned: list[Pose2D] = []  # plan ends whose footprint was found blocked
         self._checked: Costmap | None = None  # the local costmap the path was last checked against
 
     # -- one cycle ---------------------------------------------------------------------------------
@@ -527,14 +528,16 @@ class MoveBase:
             return self._stop()
         costmap = self.local_costmap.costmap()
         # The costmap changes only when its sensors update it: check each new one (a new plan resets the check).
-        if (
-            self.config.replan_on_blocked_path
-            and costmap is not self._checked
-            and self._path_blocked(pose, costmap, points)
-        ):
-            self._message = "the path ahead is blocked; replanning"
-            self._enter_planning(now, PlanReason.BLOCKED_PATH)
-            return self._stop()
+        if self.config.replan_on_blocked_path and costmap is not self._checked:
+            if self._path_blocked(pose, costmap, points):
+                self._message = "the path ahead is blocked; replanning"
+                self._enter_planning(now, PlanReason.BLOCKED_PATH)
+                return self._stop()
+            if self._end_blocked(pose, costmap):
+                self._message = "an obstacle lies under the footprint at the plan's end; replanning"
+                self._end_replanned.append(self._legs[-1][1])
+                self._enter_planning(now, PlanReason.BLOCKED_PATH)
+                return self._stop()
         command = self.controller.compute_velocity(pose, velocity, points, costmap, target.yaw)
         patience = self.config.controller_patience_s
         # Controller failures replanned within the patience: a plan that fails again and again, with valid
@@ -577,6 +580,22 @@ class MoveBase:
         if np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)):
             return True
         return self._passes_too_near(window, costmap)
+
+    def _end_blocked(self, pose: Pose2D, costmap: Costmap) -> bool:
+        """Whether the footprint at the plan's end pose, within the lookahead, covers an obstacle seen now.
+
+        A pile object under the goal's front edge is no nearer the path than the base's half-length, so the
+        path check misses it, and the robot would stop short of a goal it cannot reach; a new plan moves the
+        goal clear (:mod:`~autotrans.skills.navigation.approach`). Once per end pose: a plan that ends at the
+        same pose again had nowhere clearer to go.
+        """
+        end = self._legs[-1][1]
+        if pose.distance_to(end) > self.config.blocked_path_lookahead or any(
+            end.distance_to(seen) < 1e-6 and abs(wrap_angle(end.yaw - seen.yaw)) < 1e-6 for seen in self._end_replanned
+        ):
+            return False
+        outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
+        return not footprint_clear(costmap, end, outline, [end.yaw], self.collision_cost)
 
     def _passes_too_near(self, points: np.ndarray, costmap: Costmap) -> bool:
         """Whether a path point lies nearer than ``path_clearance`` to a lethal cell of ``costmap``.

@@ -823,3 +823,15 @@ def test_the_back_up_recovery_stops_short_of_an_obstacle_behind():
     local.add_obstacle(-1.0, -0.2, -0.9, 0.2)  # 0.14 m behind the rear edge
     _, run = backing_run(local)
     assert -0.15 <= run.pose.x <= -0.05
+
+
+def test_an_obstacle_under_the_footprint_at_the_plans_end_means_one_new_plan_per_end_pose():
+    local = FakeLocalCostmap()
+    local.add_obstacle(3.65, -0.1, 3.75, 0.1)  # under the goal's front edge (0.76 m ahead), 0.7 m off the path's end
+    move_base, planner, _, _ = make(local=local)
+    goal = Pose2D(3.0, 0.0, 0.0)
+    move_base.start(goal, 0.0, Pose2D(0.0, 0.0, 0.0))
+    drive(move_base, planner, Pose2D(0.0, 0.0, 0.0), 30.0)
+    assert move_base.status == NavigationStatus.SUCCEEDED
+    # Seen within the lookahead (2.5 m): one new plan; the fake planner ends at the same pose, so no more.
+    assert move_base.plan_reasons == (PlanReason.INITIAL, PlanReason.BLOCKED_PATH)
