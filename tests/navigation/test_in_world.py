@@ -258,6 +258,8 @@ def test_a_goal_facing_a_bin_is_reached_by_a_staged_straight_approach_with_one_p
     config = Config().local_planner
     assert final.distance_to(goal) <= config.xy_goal_tolerance + LOCALISATION_XY
     assert abs(wrap_angle(final.yaw - goal.yaw)) <= config.yaw_goal_tolerance + LOCALISATION_YAW
-    # It drove in facing the bin: every pose within 0.5 m of the goal already heads north.
-    near = [pose for pose in poses if pose.distance_to(goal) < 0.5]
-    assert near and max(abs(wrap_angle(pose.yaw - goal.yaw)) for pose in near) < 0.35
+    # It drove in facing the bin: from the last time it was 0.6 m away (its path may pass the goal on the way to
+    # the staging pose behind it), every pose already heads north.
+    last_far = max(i for i, pose in enumerate(poses) if pose.distance_to(goal) > 0.6)
+    drive_in = poses[last_far + 1 :]
+    assert drive_in and max(abs(wrap_angle(pose.yaw - goal.yaw)) for pose in drive_in) < 0.35
