@@ -2357,6 +2357,95 @@ class RestConfig:
 
 
 @dataclass(frozen=True)
+class GoalApproachConfig:
+    """How a goal beside an obstacle is approached (autotrans.skills.navigation.approach), ours.
+
+    The base (1.52 x 1.38 m, circumscribed radius 1.03 m) works 1.35 m from the pile's or the bin's centre
+    (``robot.camera_target``): there it cannot turn in place without sweeping a corner into what it works at,
+    so it must arrive already facing it. As Nav2's docking server (opennav_docking: navigate to a staging pose,
+    then a straight approach), the plan goes to a staging pose behind the goal along its heading, where the
+    turn is clear, and ends with the straight drive in. A goal whose footprint overlaps an obstacle seen now
+    is moved back along its heading to the nearest clear pose (as the trial chooses the work poses,
+    ``scene.start_backoff_step``); a goal with neither a turn nor a staged approach (wedged between the bin and
+    a wall) turns about the point it faces to the nearest heading that has one.
+    """
+
+    enabled: bool = param(True, "plan a staged, straight approach to a goal the base cannot turn at; ours")
+    staging_step: float = param(
+        0.25, "the staging pose is tried this far behind the goal, then in such steps (m); ours", min=0.01
+    )
+    max_staging_distance: float = param(
+        2.5,
+        "farthest the staging pose lies behind the goal (m); ours: a turn clear of a pile of 0.8 m radius "
+        "needs 1.0 + 0.8 m from its centre, 0.5 m behind a goal 1.35 m from it, with room to spare",
+        min=0.0,
+    )
+    turn_check_step: float = param(
+        0.05, "heading step of the in-place turn checks at the goal and the staging pose (rad); ours", min=1e-3
+    )
+    footprint_padding: float = param(
+        0.14,
+        "the footprint is grown by this for the approach's checks (m); ours: the local planner's footprint test "
+        "is conservative by up to half its footprint_cover_spacing plus half a cell's diagonal (0.1 + 0.035 m), "
+        "so a turn the approach finds clear is one the local planner allows",
+        min=0.0,
+    )
+    facing_distance: float = param(
+        1.35,
+        "a goal faces a point this far ahead (m; robot.camera_target, where the robot works at the pile or bin): "
+        "when neither a turn nor a staged approach works at the goal's heading, the goal turns about that point "
+        "to the nearest heading where one does",
+        min=0.0,
+    )
+    facing_turn_step_deg: float = param(
+        10.0, "heading step of the turn about the faced point (deg); ours", min=0.1, max=180.0
+    )
+    max_facing_turn_deg: float = param(
+        120.0,
+        "largest turn of the goal about the faced point (deg); ours: 0 keeps the goal's heading",
+        min=0.0,
+        max=180.0,
+    )
+    goal_backoff_step: float = param(
+        0.05,
+        "a goal whose footprint overlaps an obstacle moves back along its heading in these steps (m); ours",
+        min=0.005,
+    )
+    max_goal_backoff: float = param(
+        0.6,
+        "farthest a goal is moved back (m); ours: the base readjust may drive 1.0 m forward to make it up",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
+class NavigationRecoveryConfig:
+    """Bounds on move_base's replanning and a back-up recovery (autotrans.skills.navigation.executive).
+
+    move_base replans at every controller failure and starts its recoveries only after ``controller_patience``
+    without a valid command; a robot whose failed cycles alternate with valid ones (in and out of the goal
+    tolerance) replans for ever (the session-5 campaign: 606 plans in 286 s). Nav2 bounds the same loop with
+    its replanning rate and the recoveries' retry count. Nav2's default recovery tree also backs up (BackUp,
+    0.30 m at 0.05 m/s in nav2_bt_navigator's navigate_to_pose_w_replanning_and_recovery.xml), which frees a
+    base whose corners would sweep into a pile it worked at when it turns.
+    """
+
+    max_controller_replans: int = param(
+        5,
+        "controller failures replanned within move_base.controller_patience_s before the recoveries start; ours",
+        min=1,
+    )
+    back_up: bool = param(True, "a back-up recovery follows the first rotation (Nav2's BackUp)")
+    backup_distance: float = param(0.30, "how far the back-up recovery drives back (m), Nav2's BackUp", min=0.0)
+    backup_speed: float = param(0.05, "the back-up recovery's speed (m/s), Nav2's BackUp", min=0.001)
+    backup_timeout_s: float = param(
+        15.0,
+        "simulated seconds after which the back-up stops however far it got (s), ours: twice its drive",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2409,3 +2498,5 @@ class Config:
     hand_fit: HandFitConfig = section(HandFitConfig)
     contact_escape: ContactEscapeConfig = section(ContactEscapeConfig)
     rest: RestConfig = section(RestConfig)
+    goal_approach: GoalApproachConfig = section(GoalApproachConfig)
+    navigation_recovery: NavigationRecoveryConfig = section(NavigationRecoveryConfig)

@@ -21,13 +21,21 @@ States and transitions, as move_base (``planner_frequency`` 0: plan once per goa
   (an inscribed cell, or nearer than the robot's inscribed radius less ``blocked_path_tolerance`` to a
   lethal one) within ``blocked_path_lookahead`` metres ahead also means a new plan (Nav2 replans so; move_base
   waits for the controller to fail). With ``oscillation_timeout_s`` > 0, not moving
-  ``oscillation_distance`` within that time also means CLEARING.
+  ``oscillation_distance`` within that time also means CLEARING. With ``max_controller_replans``, that many
+  controller failures replanned within ``controller_patience_s`` mean CLEARING at the next one (ours:
+  move_base replans each failure for as long as valid commands come in between).
+  A plan with a staged approach (a path with a ``staging_index``, see
+  :mod:`~autotrans.skills.navigation.approach`) is followed in two legs, as one plan: to the staging pose
+  with the goal's heading, then the straight drive in; a path with an ``end`` pose ends there.
 - CLEARING: run the next recovery behaviour, then PLANNING (a new plan). The behaviours are
   move_base's default list: clear the costmap (conservative reset), rotate in place 360 degrees,
   clear the costmap (aggressive reset), rotate again. When none is left, the goal is ABORTED with the
   cause: the last planning error, CONTROLLER_FAILED or OSCILLATING. The recovery index starts again
   at the first behaviour once the step that failed works again (a plan found after a planning
   trigger, a valid command after a control trigger, motion after an oscillation trigger).
+
+With back-up settings, a back-up recovery (Nav2's BackUp: straight back a short distance, slowly,
+stopping short of an obstacle on the local costmap) follows the first rotation.
 
 Both resets clear the whole local window (``clear()`` of the local costmap): move_base's
 conservative reset keeps the obstacles within 3 m of the robot, which a rolling window of a few
@@ -215,10 +223,28 @@ class Recovery(enum.Enum):
     CONSERVATIVE_RESET = "conservative reset"
     ROTATE = "rotate"
     AGGRESSIVE_RESET = "aggressive reset"
+    BACK_UP = "back up"
 
 
 #: move_base's loadDefaultRecoveryBehaviors, in order; the rotations only when clearing_rotation_allowed.
 DEFAULT_RECOVERIES = (Recovery.CONSERVATIVE_RESET, Recovery.ROTATE, Recovery.AGGRESSIVE_RESET, Recovery.ROTATE)
+
+
+@dataclass(frozen=True)
+class BackUpSettings:
+    """Nav2's BackUp behaviour: drive straight back ``distance`` at ``speed``, stopping short of an obstacle.
+
+    Attributes:
+        distance: how far to back up (m).
+        speed: the backing speed (m/s, positive).
+        timeout_s: simulated seconds after which it stops, however far it got.
+        check_step: spacing of the footprint checks along the way back (m).
+    """
+
+    distance: float
+    speed: float
+    timeout_s: float
+    check_step: float
 
 
 @dataclass(frozen=True)
@@ -237,6 +263,14 @@ class PlanRecord:
     reason: PlanReason
     time: float
     length: float
+
+
+@dataclass
+class _BackingUp:
+    """A back-up recovery in progress."""
+
+    start: Pose2D
+    started: float
 
 
 @dataclass
@@ -266,6 +300,10 @@ class MoveBase:
             lethal_cost_threshold), in the rotate recovery's check.
         path_clearance: a path point nearer than this to a lethal cell of the local costmap blocks the path
             (m): the robot's inscribed radius less ``blocked_path_tolerance``; 0 checks the costs only.
+        max_controller_replans: controller failures replanned within ``controller_patience_s`` before the
+            recoveries start (ours); None: no bound, as move_base.
+        back_up: when given, a back-up recovery (Nav2's BackUp) follows the first rotation: a base whose
+            corners would sweep into what lies ahead (a pile it worked at) can neither turn nor drive on.
     """
 
     def __init__(
@@ -280,6 +318,8 @@ class MoveBase:
         min_rotation_speed: float = 0.0,
         collision_cost: int = LETHAL_OBSTACLE,
         path_clearance: float = 0.0,
+        max_controller_replans: int | None = None,
+        back_up: BackUpSettings | None = None,
     ) -> None:
         self.planner = planner
         self.controller = controller
@@ -293,9 +333,15 @@ class MoveBase:
         self.min_rotation_speed = min(min_rotation_speed, max_rotation_speed)
         self.collision_cost = collision_cost
         self.path_clearance = max(path_clearance, 0.0)
+        self.max_controller_replans = max_controller_replans
+        recoveries = list(DEFAULT_RECOVERIES)
+        if back_up is not None:
+            recoveries.insert(recoveries.index(Recovery.ROTATE) + 1, Recovery.BACK_UP)
+        self.back_up = back_up
         self.recoveries: tuple[Recovery, ...] = tuple(
-            r for r in DEFAULT_RECOVERIES if config.clearing_rotation_allowed or r != Recovery.ROTATE
+            r for r in recoveries if config.clearing_rotation_allowed or r != Recovery.ROTATE
         )
+        self._backing_up: _BackingUp | None = None
         self._status = NavigationStatus.IDLE
         self._goal: Pose2D | None = None
         self._path: PlannedPath | None = None
@@ -365,6 +411,7 @@ class MoveBase:
             self._status = NavigationStatus.PREEMPTED
             self._message = "cancelled"
             self._rotation = None
+            self._backing_up = None
 
     def _reset_goal_state(self, now: float, pose: Pose2D | None) -> None:
         self._state = _State.PLANNING
@@ -372,13 +419,18 @@ class MoveBase:
         self._trigger = _Trigger.PLANNING
         self._recovery_index = 0
         self._rotation = None
+        self._backing_up = None
         self._last_valid_plan = now  # when PLANNING began (planner patience)
         self._last_valid_control = now  # controller patience
         self._next_planning_attempt = now
         self._last_planning_error = NavigationError.NO_PLAN
         self._last_oscillation_reset = now
         self._oscillation_pose = pose
-        self._progress = 0  # index of the path point nearest the robot
+        self._progress = 0  # index of the leg's point nearest the robot
+        self._legs: list[tuple[np.ndarray, Pose2D]] = []
+        self._leg = 0
+        self._failure_replans: list[float] = []  # when the controller's failures were replanned
+        self._end_replanned: list[Pose2D] = []  # plan ends whose footprint was found blocked
         self._checked: Costmap | None = None  # the local costmap the path was last checked against
 
     # -- one cycle ---------------------------------------------------------------------------------
@@ -441,21 +493,34 @@ class MoveBase:
             return False
         self._plans.append(PlanRecord(self._reason, now, float(path.length)))
         self._path = path
+        self._legs = path_legs(path, self._goal)
+        self._leg = 0
         self._progress = 0
         self._checked = None
         self.controller.reset()
         self._state = _State.CONTROLLING
-        self._message = f"following plan {len(self._plans)} ({self._reason.value}, {path.length:.1f} m)"
+        staged = ", staged approach" if len(self._legs) > 1 else ""
+        self._message = f"following plan {len(self._plans)} ({self._reason.value}, {path.length:.1f} m{staged})"
         if self._trigger == _Trigger.PLANNING:
             self._recovery_index = 0
         return True
 
     def _control(self, now: float, pose: Pose2D, velocity: tuple[float, float]) -> Command:
         assert self._goal is not None and self._path is not None
-        if self.controller.goal_reached(pose, velocity, self._goal):
-            self._status = NavigationStatus.SUCCEEDED
-            self._message = f"goal reached with {len(self._plans)} plan(s)"
-            return self._stop()
+        points, target = self._legs[self._leg]
+        if self.controller.goal_reached(pose, velocity, target):
+            if self._leg + 1 < len(self._legs):
+                # At the staging pose, facing the goal: the straight drive in, the same plan's last leg.
+                self._leg += 1
+                self._progress = 0
+                self._checked = None
+                self.controller.reset()
+                points, target = self._legs[self._leg]
+                self._message = f"at the staging pose; driving in along plan {len(self._plans)}"
+            else:
+                self._status = NavigationStatus.SUCCEEDED
+                self._message = f"goal reached with {len(self._plans)} plan(s)"
+                return self._stop()
         timeout = self.config.oscillation_timeout_s
         if timeout > 0.0 and now > self._last_oscillation_reset + timeout:
             self._enter_clearing(_Trigger.OSCILLATION)
@@ -463,28 +528,44 @@ class MoveBase:
             return self._stop()
         costmap = self.local_costmap.costmap()
         # The costmap changes only when its sensors update it: check each new one (a new plan resets the check).
-        if self.config.replan_on_blocked_path and costmap is not self._checked and self._path_blocked(pose, costmap):
-            self._message = "the path ahead is blocked; replanning"
-            self._enter_planning(now, PlanReason.BLOCKED_PATH)
-            return self._stop()
-        command = self.controller.compute_velocity(pose, velocity, self._path.points, costmap, self._goal.yaw)
+        if self.config.replan_on_blocked_path and costmap is not self._checked:
+            if self._path_blocked(pose, costmap, points):
+                self._message = "the path ahead is blocked; replanning"
+                self._enter_planning(now, PlanReason.BLOCKED_PATH)
+                return self._stop()
+            if self._end_blocked(pose, costmap):
+                self._message = "an obstacle lies under the footprint at the plan's end; replanning"
+                self._end_replanned.append(self._legs[-1][1])
+                self._enter_planning(now, PlanReason.BLOCKED_PATH)
+                return self._stop()
+        command = self.controller.compute_velocity(pose, velocity, points, costmap, target.yaw)
+        patience = self.config.controller_patience_s
+        # Controller failures replanned within the patience: a plan that fails again and again, with valid
+        # commands in between, would otherwise be replanned without end (the campaign's 606 plans).
+        self._failure_replans = [t for t in self._failure_replans if t > now - patience]
         if command.valid:
             self._last_valid_control = now
-            if self._trigger == _Trigger.CONTROLLING:
+            # The recoveries start again from the first once the controller has stopped failing.
+            if self._trigger == _Trigger.CONTROLLING and not self._failure_replans:
                 self._recovery_index = 0
             return Command(float(command.linear), float(command.angular), self._status)
-        if now > self._last_valid_control + self.config.controller_patience_s:
+        if now > self._last_valid_control + patience:
             self._enter_clearing(_Trigger.CONTROLLING)
-            self._message = f"no valid control for {self.config.controller_patience_s:g} s: {command.reason}"
+            self._message = f"no valid control for {patience:g} s: {command.reason}"
+        elif self.max_controller_replans is not None and len(self._failure_replans) >= self.max_controller_replans:
+            self._enter_clearing(_Trigger.CONTROLLING)
+            self._message = (
+                f"the controller failed {len(self._failure_replans) + 1} times in {patience:g} s: {command.reason}"
+            )
         else:
+            self._failure_replans.append(now)
             self._enter_planning(now, PlanReason.CONTROLLER_FAILED)
             self._message = f"the controller failed ({command.reason}); replanning"
         return self._stop()
 
-    def _path_blocked(self, pose: Pose2D, costmap: Costmap) -> bool:
-        """Whether the path within the lookahead, from the point nearest the robot on, crosses an obstacle."""
-        assert self._path is not None
-        points = np.asarray(self._path.points, dtype=float).reshape(-1, 2)
+    def _path_blocked(self, pose: Pose2D, costmap: Costmap, leg: np.ndarray) -> bool:
+        """Whether the leg within the lookahead, from the point nearest the robot on, crosses an obstacle."""
+        points = np.asarray(leg, dtype=float).reshape(-1, 2)
         if len(points) == 0:
             return False
         # Progress only moves forward, so a path that loops back near the robot is not cut short.
@@ -499,6 +580,22 @@ class MoveBase:
         if np.any((costs >= INSCRIBED_INFLATED_OBSTACLE) & (costs != NO_INFORMATION)):
             return True
         return self._passes_too_near(window, costmap)
+
+    def _end_blocked(self, pose: Pose2D, costmap: Costmap) -> bool:
+        """Whether the footprint at the plan's end pose, within the lookahead, covers an obstacle seen now.
+
+        A pile object under the goal's front edge is no nearer the path than the base's half-length, so the
+        path check misses it, and the robot would stop short of a goal it cannot reach; a new plan moves the
+        goal clear (:mod:`~autotrans.skills.navigation.approach`). Once per end pose: a plan that ends at the
+        same pose again had nowhere clearer to go.
+        """
+        end = self._legs[-1][1]
+        if pose.distance_to(end) > self.config.blocked_path_lookahead or any(
+            end.distance_to(seen) < 1e-6 and abs(wrap_angle(end.yaw - seen.yaw)) < 1e-6 for seen in self._end_replanned
+        ):
+            return False
+        outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
+        return not footprint_clear(costmap, end, outline, [end.yaw], self.collision_cost)
 
     def _passes_too_near(self, points: np.ndarray, costmap: Costmap) -> bool:
         """Whether a path point lies nearer than ``path_clearance`` to a lethal cell of ``costmap``.
@@ -536,8 +633,8 @@ class MoveBase:
             )
             return self._stop()
         recovery = self.recoveries[self._recovery_index]
-        if recovery == Recovery.ROTATE:
-            command = self._rotate(now, pose)
+        if recovery in (Recovery.ROTATE, Recovery.BACK_UP):
+            command = self._rotate(now, pose) if recovery == Recovery.ROTATE else self._step_back(now, pose)
             if command is not None:
                 return command
         else:
@@ -570,6 +667,29 @@ class MoveBase:
         self._message = f"recovery: rotating in place ({math.degrees(rotation.turned):.0f} deg turned)"
         return Command(0.0, speed, self._status)
 
+    def _step_back(self, now: float, pose: Pose2D) -> Command | None:
+        """One cycle of the back-up recovery: the command, or None when it is over."""
+        settings = self.back_up
+        assert settings is not None
+        if self._backing_up is None:
+            self._backing_up = _BackingUp(pose, now)
+        backing = self._backing_up
+        remaining = settings.distance - pose.distance_to(backing.start)
+        timed_out = now - backing.started >= settings.timeout_s
+        if remaining <= 0.0 or timed_out or not self._can_back_up(pose, self.local_costmap.costmap()):
+            self._backing_up = None
+            return None
+        self._message = f"recovery: backing up ({settings.distance - remaining:.2f} m)"
+        return Command(-settings.speed, 0.0, self._status)
+
+    def _can_back_up(self, pose: Pose2D, costmap: Costmap) -> bool:
+        """Whether the footprint stays clear one check step straight back (it stops short of an obstacle)."""
+        assert self.back_up is not None
+        outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
+        step = self.back_up.check_step
+        behind = Pose2D(pose.x - step * math.cos(pose.yaw), pose.y - step * math.sin(pose.yaw), pose.yaw)
+        return footprint_clear(costmap, behind, outline, [pose.yaw], self.collision_cost)
+
     def _can_rotate(self, pose: Pose2D, remaining: float, costmap: Costmap) -> bool:
         """Whether the footprint stays clear at every heading still to come (counter-clockwise)."""
         steps = np.arange(0.0, max(remaining, 0.0) + 1e-9, self.config.rotate_check_step)
@@ -581,6 +701,24 @@ class MoveBase:
         self._error = code
         self._message = message
         self._rotation = None
+        self._backing_up = None
+
+
+def path_legs(path: PlannedPath, goal: Pose2D) -> list[tuple[np.ndarray, Pose2D]]:
+    """The legs the controller follows in turn, each (points, the pose it ends at).
+
+    A path with a ``staging_index`` (a staged approach) has two: to the staging point, arriving with the
+    goal's heading, then the straight drive in. A path with an ``end`` ends there instead of at ``goal``
+    (the goal moved clear of an obstacle). Other paths are one leg to ``goal``.
+    """
+    points = np.asarray(path.points, dtype=float).reshape(-1, 2)
+    end = getattr(path, "end", None)
+    target = end if isinstance(end, Pose2D) else goal
+    staging = getattr(path, "staging_index", None)
+    if isinstance(staging, int) and 0 < staging < len(points) - 1:
+        at = Pose2D(float(points[staging, 0]), float(points[staging, 1]), target.yaw)
+        return [(points[: staging + 1], at), (points[staging:], target)]
+    return [(points, target)]
 
 
 def densify(points: np.ndarray, spacing: float) -> np.ndarray:
