@@ -1234,6 +1234,12 @@ class MoveBaseConfig:
     )
     recovery_behavior_enabled: bool = param(True, "run recovery behaviours before aborting (move_base)")
     clearing_rotation_allowed: bool = param(True, "the recoveries include rotating in place (move_base)")
+    conservative_reset_dist: float = param(
+        3.0,
+        "the conservative reset forgets obstacles outside a square this wide around the robot (m), move_base's "
+        "conservative_reset_dist; the aggressive reset keeps a square 4 circumscribed radii wide, as move_base",
+        min=0.0,
+    )
     oscillation_timeout_s: float = param(
         30.0,
         "recover when the robot has not moved oscillation_distance in this time; 0 = off (move_base's default, "

@@ -318,9 +318,21 @@ class LocalCostmap:
         inside = (cross * math.copysign(1.0, area) >= 0.0).all(axis=1)
         return rows[inside], cols[inside]
 
-    def clear(self) -> None:
-        """Forget every mark of the obstacle layer (move_base's clear-costmap recovery); static walls stay."""
-        self._marked[:] = False
+    def clear(self, keep: tuple[float, float, float] | None = None) -> None:
+        """Forget the obstacle layer's marks (move_base's clear-costmap recovery); static walls stay.
+
+        Args:
+            keep: (x, y, width): marks inside the square this wide centred on (x, y) stay, as
+                ClearCostmapRecovery keeps a square of reset_distance around the robot; None forgets all.
+        """
+        if keep is None:
+            self._marked[:] = False
+        else:
+            x, y, width = keep
+            rows, cols = np.indices(self._marked.shape)
+            centres = self.geometry.cell_to_world(rows.ravel(), cols.ravel())
+            outside = (np.abs(centres[:, 0] - x) > width / 2.0) | (np.abs(centres[:, 1] - y) > width / 2.0)
+            self._marked[outside.reshape(self._marked.shape)] = False
         self._costmap = None
 
     def _static_in_window(self, geometry: GridGeometry) -> np.ndarray:

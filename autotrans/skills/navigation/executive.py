@@ -37,9 +37,10 @@ States and transitions, as move_base (``planner_frequency`` 0: plan once per goa
 With back-up settings, a back-up recovery (Nav2's BackUp: straight back a short distance, slowly,
 stopping short of an obstacle on the local costmap) follows the first rotation.
 
-Both resets clear the whole local window (``clear()`` of the local costmap): move_base's
-conservative reset keeps the obstacles within 3 m of the robot, which a rolling window of a few
-metres would keep almost entirely anyway. The in-place rotation is RotateRecovery's: speed
+Both resets clear the local window but a square around the robot, as move_base's ClearCostmapRecovery:
+``conservative_reset_dist`` wide (3 m) for the conservative reset, four circumscribed radii for the
+aggressive one. The obstacles beside the robot stay, so the rotation that follows checks against them.
+The in-place rotation is RotateRecovery's: speed
 ``sqrt(2 * a * remaining)`` clipped to the local planner's in-place rotation speeds (RotateRecovery
 reads min_in_place_vel_theta, max_vel_theta and acc_lim_theta from it), done when it
 has turned past half a turn and come back within ``rotate_yaw_tolerance`` of the start heading;
@@ -195,8 +196,8 @@ class ClearableCostmap(Protocol):
         """The current window."""
         ...
 
-    def clear(self) -> None:
-        """Forget every obstacle seen."""
+    def clear(self, keep: tuple[float, float, float] | None = None) -> None:
+        """Forget the obstacles seen, but those inside the square ``keep`` = (x, y, width) (None: all)."""
         ...
 
 
@@ -326,6 +327,7 @@ class MoveBase:
         self.local_costmap = local_costmap
         self.config = config
         self.footprint = np.asarray(footprint, dtype=float).reshape(-1, 2)
+        self._circumscribed_radius = float(np.hypot(self.footprint[:, 0], self.footprint[:, 1]).max())
         if len(self.footprint) < 3:
             raise ValueError("the footprint needs at least three corners")
         self.max_rotation_speed = max_rotation_speed
@@ -638,7 +640,14 @@ class MoveBase:
             if command is not None:
                 return command
         else:
-            self.local_costmap.clear()
+            # ClearCostmapRecovery keeps what lies near the robot: forgetting an obstacle beside it would let
+            # the rotation that follows turn a corner into it (one the lidar does not see, only the cameras).
+            width = (
+                self.config.conservative_reset_dist
+                if recovery == Recovery.CONSERVATIVE_RESET
+                else 4.0 * self._circumscribed_radius
+            )
+            self.local_costmap.clear(keep=(pose.x, pose.y, width))
         self._recovery_index += 1
         self._last_oscillation_reset = now  # give the robot time after the behaviour, as move_base does
         self._enter_planning(now, PlanReason.AFTER_RECOVERY)

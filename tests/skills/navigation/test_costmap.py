@@ -183,3 +183,18 @@ def test_marks_under_the_footprint_are_cleared():
     costs = local.costmap().cost_at(np.array(hits)).tolist()
     # (0.05, 0.45) lies under the turned footprint, (0.45, 0.05) beside it, (0.05, 0.75) ahead of it.
     assert costs == [0, LETHAL_OBSTACLE, LETHAL_OBSTACLE]
+
+
+def test_clear_keeps_the_square_around_the_robot_as_clear_costmap_recovery():
+    local = LocalCostmap(local_config(obstacle_range=3.0, raytrace_range=3.0), inscribed_radius=0.0)
+    near, far = [1.05, 0.05], [1.95, 0.05]  # inside and outside a 3 m square around the robot at the origin
+    local.update(Pose2D(0.0, 0.0, 0.0), [Observation((0.0, 0.0), [near, far], [])])
+
+    def marked() -> list[bool]:
+        return (local.costmap().cost_at(np.array([near, far])) == LETHAL_OBSTACLE).tolist()
+
+    assert marked() == [True, True]
+    local.clear(keep=(0.0, 0.0, 3.0))
+    assert marked() == [True, False]
+    local.clear()
+    assert marked() == [False, False]

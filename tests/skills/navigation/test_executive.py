@@ -113,6 +113,7 @@ class FakeLocalCostmap:
         self.geometry = GridGeometry(200, 200, 0.1, Pose2D(-10.0, -10.0, 0.0))
         self.costs = np.zeros(self.geometry.shape, dtype=np.uint8)
         self.clears = 0
+        self.kept: list[tuple[float, float, float] | None] = []
         self.keep_after_clear = False
 
     def add_obstacle(self, x0: float, y0: float, x1: float, y1: float) -> None:
@@ -124,8 +125,9 @@ class FakeLocalCostmap:
     def costmap(self) -> Costmap:
         return Costmap(self.geometry, self.costs)
 
-    def clear(self) -> None:
+    def clear(self, keep: tuple[float, float, float] | None = None) -> None:
         self.clears += 1
+        self.kept.append(keep)
         if not self.keep_after_clear:
             self.costs[:] = 0
 
@@ -205,9 +207,9 @@ def test_a_controller_that_keeps_failing_runs_the_recoveries_in_order_then_abort
     events = []
     original = local.clear
 
-    def clear() -> None:
+    def clear(keep=None) -> None:
         events.append("clear")
-        original()
+        original(keep)
 
     local.clear = clear
     move_base.start(Pose2D(10.0, 0.0, 0.0), 0.0, Pose2D(0.0, 0.0, 0.0))
@@ -222,6 +224,8 @@ def test_a_controller_that_keeps_failing_runs_the_recoveries_in_order_then_abort
         Recovery.ROTATE,
     )
     assert events == ["clear", "clear"] and local.clears == 2
+    # ClearCostmapRecovery keeps a square around the robot: 3 m, then four circumscribed radii.
+    assert [width for _, _, width in local.kept] == pytest.approx([3.0, 4.0 * math.hypot(0.76, 0.69)])
     # Two full turns in place (RotateRecovery ends within its tolerance of the start heading).
     assert run.turned == pytest.approx(4 * math.pi, abs=0.3)
     reasons = move_base.plan_reasons
