@@ -114,15 +114,16 @@ def test_a_trial_that_dies_raises_or_overruns_is_recorded_and_the_campaign_goes_
     monkeypatch.syspath_prepend(str(Path(__file__).parent))  # spawned workers get the parent's sys.path
     import campaign_fakes
 
-    config = cheap_config("experiment.trial_budget_s=4")
+    # The budget leaves the real garbage trial (about 1 s alone) room on a loaded machine.
+    config = cheap_config("experiment.trial_budget_s=10")
     spec = CampaignSpec(tmp_path / "c", config, sets=("fruits", "garbage", "tools", "bags"), trials=1, progress=False)
     summary = run_campaign(spec, execute=campaign_fakes.misbehave_by_set)
     by_set = {r["set"]: r for r in read_results(tmp_path / "c" / RESULTS_FILE)}
     assert by_set["fruits"]["status"] == "CRASHED"
     assert by_set["fruits"]["reason"] == "the worker process died (exit status 3) during the trial"
     assert by_set["garbage"]["status"] == "SUCCESS"
-    assert by_set["tools"]["status"] == "OVER_BUDGET" and "wall-clock budget of 4 s" in by_set["tools"]["reason"]
-    assert by_set["tools"]["wall_time_s"] >= 4.0
+    assert by_set["tools"]["status"] == "OVER_BUDGET" and "wall-clock budget of 10 s" in by_set["tools"]["reason"]
+    assert by_set["tools"]["wall_time_s"] >= 10.0
     assert by_set["bags"]["status"] == "CRASHED" and by_set["bags"]["reason"].startswith(
         "RuntimeError: a bug in a leaf"
     )
