@@ -536,7 +536,7 @@ class MoveBase:
                 self._enter_planning(now, PlanReason.BLOCKED_PATH)
                 return self._stop()
             if self._end_blocked(pose, costmap):
-                self._message = "an obstacle lies under the footprint at the plan's end; replanning"
+                self._message = "an obstacle lies under the footprint at the plan's end or its last turn; replanning"
                 self._end_replanned.append(self._legs[-1][1])
                 self._enter_planning(now, PlanReason.BLOCKED_PATH)
                 return self._stop()
@@ -584,20 +584,36 @@ class MoveBase:
         return self._passes_too_near(window, costmap)
 
     def _end_blocked(self, pose: Pose2D, costmap: Costmap) -> bool:
-        """Whether the footprint at the plan's end pose, within the lookahead, covers an obstacle seen now.
+        """Whether the plan's end, within the lookahead, is blocked by an obstacle seen now.
 
-        A pile object under the goal's front edge is no nearer the path than the base's half-length, so the
-        path check misses it, and the robot would stop short of a goal it cannot reach; a new plan moves the
-        goal clear (:mod:`~autotrans.skills.navigation.approach`). Once per end pose: a plan that ends at the
-        same pose again had nowhere clearer to go.
+        Blocked: the footprint at the end pose covers an obstacle, or the turn in place there, from the
+        heading the path arrives with to the goal's, sweeps a corner into one. A pile object under the
+        goal's front edge is no nearer the path than the base's half-length, so the path check misses it,
+        and the robot would stop short of a goal it cannot reach, or turn at it for ever (the first plan,
+        made before the cameras saw the pile, arrives beside it at another heading); a new plan moves the
+        goal clear or stages a straight approach (:mod:`~autotrans.skills.navigation.approach`). Once per end
+        pose: a plan that ends at the same pose again had nowhere clearer to go.
         """
-        end = self._legs[-1][1]
+        points, end = self._legs[-1]
         if pose.distance_to(end) > self.config.blocked_path_lookahead or any(
             end.distance_to(seen) < 1e-6 and abs(wrap_angle(end.yaw - seen.yaw)) < 1e-6 for seen in self._end_replanned
         ):
             return False
         outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
-        return not footprint_clear(costmap, end, outline, [end.yaw], self.collision_cost)
+        return not footprint_clear(costmap, end, outline, self._end_turn(points, end), self.collision_cost)
+
+    def _end_turn(self, points: np.ndarray, end: Pose2D) -> np.ndarray:
+        """The headings of the turn in place at the leg's end: from its last segment's to the end pose's."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        steps = np.hypot(*np.diff(points, axis=0).T) if len(points) > 1 else np.zeros(0)
+        moving = np.nonzero(steps > 1e-9)[0]
+        if len(moving) == 0:
+            return np.array([end.yaw])
+        last = moving[-1]
+        arrival = math.atan2(*(points[last + 1] - points[last])[::-1])
+        turn = wrap_angle(end.yaw - arrival)
+        count = int(math.ceil(abs(turn) / self.config.rotate_check_step)) + 1
+        return arrival + np.linspace(0.0, turn, count)
 
     def _passes_too_near(self, points: np.ndarray, costmap: Costmap) -> bool:
         """Whether a path point lies nearer than ``path_clearance`` to a lethal cell of ``costmap``.

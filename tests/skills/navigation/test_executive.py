@@ -839,3 +839,18 @@ def test_an_obstacle_under_the_footprint_at_the_plans_end_means_one_new_plan_per
     assert move_base.status == NavigationStatus.SUCCEEDED
     # Seen within the lookahead (2.5 m): one new plan; the fake planner ends at the same pose, so no more.
     assert move_base.plan_reasons == (PlanReason.INITIAL, PlanReason.BLOCKED_PATH)
+
+
+def test_an_obstacle_the_last_turn_at_the_plans_end_would_sweep_into_means_a_new_plan():
+    # The path arrives heading +x; the goal faces +y. Turning there swings the footprint's front-left corner
+    # (1.03 m out) through the obstacle ahead-left, which the footprint at either heading alone misses.
+    local = FakeLocalCostmap()
+    local.add_obstacle(3.5, 0.8, 3.6, 0.9)
+    move_base, planner, _, _ = make(local=local)
+    goal = Pose2D(3.0, 0.0, math.pi / 2)
+    outline = densify(np.vstack([FOOTPRINT, FOOTPRINT[:1]]), 0.1)
+    assert footprint_clear(local.costmap(), goal, outline, [0.0, math.pi / 2])
+    assert not footprint_clear(local.costmap(), goal, outline, np.linspace(0.0, math.pi / 2, 20))
+    move_base.start(goal, 0.0, Pose2D(0.0, 0.0, 0.0))
+    drive(move_base, planner, Pose2D(0.0, 0.0, 0.0), 30.0)
+    assert move_base.plan_reasons[:2] == (PlanReason.INITIAL, PlanReason.BLOCKED_PATH)
