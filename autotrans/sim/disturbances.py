@@ -51,11 +51,16 @@ def _hull_area_vectors(collision_mesh: Path) -> np.ndarray:
 
 
 def projected_area(spec: ObjectSpec, direction_in_object: np.ndarray) -> float:
-    """Area (m^2) of the object's silhouette seen along a unit direction given in the object frame.
+    """Area (m^2) of the object's silhouette seen along a unit direction given in the object frame."""
+    return silhouette_area(_hull_area_vectors(spec.collision_mesh), direction_in_object)
+
+
+def silhouette_area(area_vectors: np.ndarray, direction: np.ndarray) -> float:
+    """Area (m^2) of a convex hull's silhouette along a unit ``direction``, from its area vectors (F, d).
 
     For a convex body the silhouette area is half the sum over faces of |n . d| times the face area.
     """
-    return 0.5 * float(np.abs(_hull_area_vectors(spec.collision_mesh) @ direction_in_object).sum())
+    return 0.5 * float(np.abs(area_vectors @ direction).sum())
 
 
 def height_factor(height: float, config: DisturbanceConfig) -> float:
@@ -139,25 +144,19 @@ class Wind:
         if body not in self.bodies:
             return np.zeros(3)
         position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
-        return self._force(body, position, orientation)
-
-    def _force(self, body: int, position: Sequence[float], orientation: Sequence[float]) -> np.ndarray:
         linear, _ = p.getBaseVelocity(body, physicsClientId=self.client)
-        return self._force_moving(body, position, orientation, linear)
+        return self._force(body, position, orientation, linear)
 
-    def _force_moving(
+    def _force(
         self, body: int, position: Sequence[float], orientation: Sequence[float], linear: Sequence[float]
     ) -> np.ndarray:
-        factor = height_factor(position[2], self.config)
-        wind_x = self.speed * math.cos(self.direction) * factor
-        wind_y = self.speed * math.sin(self.direction) * factor
-        relative = np.array([wind_x - linear[0], wind_y - linear[1], 0.0])
+        """The drag on ``body`` in that pose moving at ``linear`` (m/s): the wind relative to it, horizontal."""
+        relative = self.velocity_at(position[2]) - np.array([linear[0], linear[1], 0.0])
         speed = math.hypot(relative[0], relative[1])
         if speed < 1e-9:
             return np.zeros(3)
         rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
-        in_object = rotation.T @ (relative / speed)
-        area = 0.5 * float(np.abs(self._area_vectors[body] @ in_object).sum())
+        area = silhouette_area(self._area_vectors[body], rotation.T @ (relative / speed))
         return self._drag * area * speed * relative
 
     def __call__(self, dt: float) -> None:
@@ -173,7 +172,8 @@ class Wind:
         for body in self.bodies:
             if rest_config is None:
                 position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
-                force = self._force(body, position, orientation)
+                linear, _ = p.getBaseVelocity(body, physicsClientId=client)
+                force = self._force(body, position, orientation, linear)
             else:
                 rest = self._rests[body]
                 linear, angular = p.getBaseVelocity(body, physicsClientId=client)
@@ -188,7 +188,7 @@ class Wind:
                     p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP, physicsClientId=client)
                 rest.calm_speeds = None
                 position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
-                force = self._force_moving(body, position, orientation, linear)
+                force = self._force(body, position, orientation, linear)
                 rest.record(position, orientation, force, rest_config)
             if force[0] != 0.0 or force[1] != 0.0:
                 p.applyExternalForce(body, -1, force.tolist(), position, p.WORLD_FRAME, physicsClientId=client)
@@ -254,7 +254,7 @@ class _Rest:
         withstood = self.withstood.get(index, 0.0)
         if withstood <= 0.0:
             return speed > 0.0
-        area = 0.5 * float(np.abs(self.across @ np.array([math.cos(direction), math.sin(direction)])).sum())
+        area = silhouette_area(self.across, np.array([math.cos(direction), math.sin(direction)]))
         return self.drag * area * speed * speed > withstood
 
     def record(

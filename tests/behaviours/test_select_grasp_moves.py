@@ -4,28 +4,13 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from autotrans.config import Config
 from autotrans.interfaces import Grasp
 from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard, tick
+from tests.behaviours.test_select_grasp import grasp_at
 
 CONFIG = Config()
 DECK = CONFIG.robot.base_size[2]
-
-
-def grasp_at(position, approach=(0.0, 0.0, -1.0), closing=(0.0, 1.0, 0.0), width=0.06) -> Grasp:
-    a = np.asarray(approach, dtype=float) / np.linalg.norm(approach)
-    c = np.asarray(closing, dtype=float)
-    c = c - a * (c @ a)
-    c /= np.linalg.norm(c)
-    return Grasp(
-        position=np.asarray(position, dtype=float),
-        rotation=np.column_stack([a, c, np.cross(a, c)]),
-        width=width,
-        score=0.5,
-        parts={"viable_left": 3.0, "viable_right": 3.0},
-    )
 
 
 def near_wall() -> Grasp:

@@ -38,14 +38,18 @@ def run(client: int, wind: Wind, seconds: float) -> None:
         p.stepSimulation(physicsClientId=client)
 
 
+def lying(client: int, name: str, height: float, rest: RestConfig, breeze: float) -> tuple[int, Wind]:
+    """A garbage object dropped from ``height`` on the floor, allowed to sleep, and a steady ``breeze`` (m/s)."""
+    add_floor(client)
+    spec = next(spec for spec in OBJECT_SETS["garbage"] if spec.name == name)
+    body = load_object(client, spec, planar_matrix(0.0, 0.0, 0.0, height))
+    let_rest(client, [body], rest)
+    return body, Wind(client, {body: spec}, steady(breeze), np.random.default_rng(0), rest)
+
+
 def test_a_cup_sleeps_in_a_breeze_it_stands_and_a_gale_wakes_it_and_blows_it_away():
-    rest = RestConfig()
     with bare_client() as client:
-        add_floor(client)
-        cup = next(spec for spec in OBJECT_SETS["garbage"] if spec.name == "cup_1")
-        body = load_object(client, cup, planar_matrix(0.0, 0.0, 0.0, 0.06))
-        let_rest(client, [body], rest)
-        wind = Wind(client, {body: cup}, steady(1.5), np.random.default_rng(0), rest)
+        body, wind = lying(client, "cup_1", 0.06, RestConfig(), breeze=1.5)
         run(client, wind, 4.0)
         assert asleep(client, body)
         start = np.array(p.getBasePositionAndOrientation(body, physicsClientId=client)[0])
@@ -61,12 +65,7 @@ def test_a_cup_sleeps_in_a_breeze_it_stands_and_a_gale_wakes_it_and_blows_it_awa
 
 
 def test_with_sleeping_off_nothing_sleeps():
-    rest = RestConfig(sleeping=False)
     with bare_client() as client:
-        add_floor(client)
-        can = next(spec for spec in OBJECT_SETS["garbage"] if spec.name == "can_1")
-        body = load_object(client, can, planar_matrix(0.0, 0.0, 0.0, 0.07))
-        let_rest(client, [body], rest)
-        wind = Wind(client, {body: can}, steady(1.0), np.random.default_rng(0), rest)
+        body, wind = lying(client, "can_1", 0.07, RestConfig(sleeping=False), breeze=1.0)
         run(client, wind, 4.0)
         assert not asleep(client, body)

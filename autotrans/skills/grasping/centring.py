@@ -17,13 +17,14 @@ A few numpy lines over the cluster: no library does this.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from autotrans.config import GripperConfig, HandFitConfig
 from autotrans.interfaces import Grasp
-from autotrans.skills.grasping.selection import horizontal_extent, in_closing_region
+from autotrans.skills.grasping.selection import hand_frame, horizontal_extent, in_closing_region
 
 
 def section_ends(
@@ -40,12 +41,9 @@ def section_ends(
     Returns:
         (low, high), or None when no point lies in the slab.
     """
-    local = (np.asarray(points, dtype=float).reshape(-1, 3) - np.asarray(grasp.position, dtype=float)) @ np.asarray(
-        grasp.rotation, dtype=float
-    )
-    depth, height = local[:, 0], np.abs(local[:, 2])
-    in_slab = (depth >= 0.0) & (depth <= gripper.hand_depth) & (height <= 0.5 * gripper.hand_height)
-    across = local[in_slab, 1]
+    local = hand_frame(grasp, points)
+    # The slab: the closing region without the fingers' limit across.
+    across = local[in_closing_region(local, gripper, math.inf), 1]
     if not len(across):
         return None
     return float(np.quantile(across, end_share)), float(np.quantile(across, 1.0 - end_share))
@@ -82,10 +80,7 @@ def grasp_cluster(grasp: Grasp, clusters: Sequence[np.ndarray], gripper: Gripper
     """The cluster the grasp's closing region (the fully open hand's) holds most points of; None when it holds none."""
     best, best_count = None, 0
     for points in clusters:
-        local = (np.asarray(points, dtype=float) - np.asarray(grasp.position, dtype=float)) @ np.asarray(
-            grasp.rotation, dtype=float
-        )
-        count = int(np.count_nonzero(in_closing_region(local, gripper)))
+        count = int(np.count_nonzero(in_closing_region(hand_frame(grasp, points), gripper)))
         if count > best_count:
             best, best_count = points, count
     return best

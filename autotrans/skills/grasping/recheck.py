@@ -27,6 +27,7 @@ import numpy as np
 
 from autotrans.config import GripperConfig, RecheckConfig
 from autotrans.interfaces import Grasp, PointCloud
+from autotrans.skills.grasping.selection import hand_frame, in_closing_region
 from autotrans.skills.perception.pointcloud import seen_free
 
 
@@ -73,15 +74,9 @@ def closing_region(
         (N,) boolean mask.
     """
     points = np.asarray(points, dtype=float).reshape(-1, 3)
-    local = (points - np.asarray(grasp.position, dtype=float)) @ np.asarray(grasp.rotation, dtype=float)
     half_width = 0.5 * min(grasp.width + config.region_margin, gripper.max_width)
-    return (
-        (local[:, 0] >= 0.0)
-        & (local[:, 0] <= gripper.hand_depth)
-        & (np.abs(local[:, 1]) <= half_width)
-        & (np.abs(local[:, 2]) <= 0.5 * gripper.hand_height)
-        & (points[:, 2] >= support_height + config.support_margin)
-    )
+    inside = in_closing_region(hand_frame(grasp, points), gripper, half_width)
+    return inside & (points[:, 2] >= support_height + config.support_margin)
 
 
 def _single_view(cloud: PointCloud, view: int) -> PointCloud:

@@ -132,16 +132,23 @@ class GraspOnObject:
     closing_height: float = float("nan")
 
 
-def in_closing_region(local: np.ndarray, gripper: GripperConfig) -> np.ndarray:
-    """Which points (N, 3), in a grasp's hand frame, lie in the fully open hand's closing region (N,) bool.
+def hand_frame(grasp: Grasp, points: np.ndarray) -> np.ndarray:
+    """``points`` (N, 3) in the grasp's hand frame: x along the approach, y the closing, z the hand axis."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    return np.asarray((points - np.asarray(grasp.position, dtype=float)) @ np.asarray(grasp.rotation, dtype=float))
 
-    The region is between palm and fingertips along the approach (x), between the open fingers (y) and
-    within the hand's height (z).
+
+def in_closing_region(local: np.ndarray, gripper: GripperConfig, half_width: float | None = None) -> np.ndarray:
+    """Which points (N, 3), in a grasp's hand frame, lie in the hand's closing region (N,) bool.
+
+    The region is between palm and fingertips along the approach (x), within ``half_width`` of the hand's
+    centre across (y; None: between the fully open fingers) and within the hand's height (z).
     """
+    half = 0.5 * gripper.max_width if half_width is None else half_width
     return (
         (local[:, 0] >= 0.0)
         & (local[:, 0] <= gripper.hand_depth)
-        & (np.abs(local[:, 1]) <= 0.5 * gripper.max_width)
+        & (np.abs(local[:, 1]) <= half)
         & (np.abs(local[:, 2]) <= 0.5 * gripper.hand_height)
     )
 
@@ -167,7 +174,7 @@ def grasp_on_object(
     best, best_count, best_local = -1, 0, np.zeros((0, 3))
     best_points = np.zeros((0, 3))
     for index, shape in enumerate(shapes):
-        local = (shape.points - grasp.position) @ grasp.rotation
+        local = hand_frame(grasp, shape.points)
         inside = in_closing_region(local, gripper)
         count = int(np.count_nonzero(inside))
         if count > best_count:

@@ -199,11 +199,13 @@ def plan_motion(
         return MotionPlan(outcome, only_start, None, planner, time.perf_counter() - began, reason)
 
     if not checker.free(start):
-        pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(start, opening))
-        return failed(MotionOutcome.START_IN_COLLISION, "straight", f"the start is in collision ({pairs})")
+        return failed(
+            MotionOutcome.START_IN_COLLISION, "straight", f"the start is in collision ({_pairs(scene, start, opening)})"
+        )
     if not checker.free(goal):
-        pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(goal, opening))
-        return failed(MotionOutcome.GOAL_IN_COLLISION, "straight", f"the goal is in collision ({pairs})")
+        return failed(
+            MotionOutcome.GOAL_IN_COLLISION, "straight", f"the goal is in collision ({_pairs(scene, goal, opening)})"
+        )
     if checker.segment_free(start, goal):
         return _timed(np.stack([start, goal]), "straight", "straight joint move", began, config, arm, checker)
     planned = _rrt_connect(checker, start, goal, config, arm, rng)
@@ -231,6 +233,11 @@ def _timed(
     trajectory = time_parametrize(path, config, arm, checker)
     elapsed = time.perf_counter() - began
     return MotionPlan(MotionOutcome.PLANNED, path, trajectory, planner, elapsed, f"{reason} ({checker.checks} checks)")
+
+
+def _pairs(scene: CollisionScene, q: np.ndarray, opening: float) -> str:
+    """The colliding body pairs at ``q``, as "a-b, c-d" for a message ("" when none)."""
+    return ", ".join("-".join(pair) for pair in scene.colliding_pairs(q, opening))
 
 
 def _joint_vector(q: np.ndarray, name: str, arm: ArmConfig) -> np.ndarray:
@@ -428,8 +435,7 @@ def linear_path(
         return LinePath(outcome, only_start, reason, checker.checks)
 
     if not checker.free(start):
-        pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(start, opening))
-        return failed(MotionOutcome.START_IN_COLLISION, f"the start is in collision ({pairs})")
+        return failed(MotionOutcome.START_IN_COLLISION, f"the start is in collision ({_pairs(scene, start, opening)})")
     solutions, valid = inverse_many(to_arm @ poses, arm, q6_hint=q6_hint)
     path = [start]
     travelled = np.linalg.norm(poses[:, :3, 3] - start_flange[:3, 3], axis=1)
@@ -463,8 +469,8 @@ def linear_path(
             at = travelled[k - 1] * 100
             last = k == len(points) - 1
             outcome = MotionOutcome.GOAL_IN_COLLISION if last else MotionOutcome.NO_PATH
-            pairs = ", ".join("-".join(pair) for pair in scene.colliding_pairs(points[k], opening))
-            return failed(outcome, f"collision {at:.1f} cm along the move ({pairs or 'between two poses'})")
+            pairs = _pairs(scene, points[k], opening) or "between two poses"
+            return failed(outcome, f"collision {at:.1f} cm along the move ({pairs})")
     reason = f"straight hand move of {travelled[-1] * 100:.1f} cm in {len(poses)} steps"
     return LinePath(MotionOutcome.PLANNED, points, reason, checker.checks)
 

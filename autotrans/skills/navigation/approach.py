@@ -37,7 +37,8 @@ import numpy as np
 
 from autotrans.config import GoalApproachConfig
 from autotrans.interfaces import Pose2D
-from autotrans.skills.navigation.grid import LETHAL_OBSTACLE, NO_INFORMATION, Costmap
+from autotrans.skills.navigation.executive import densify, footprint_hits
+from autotrans.skills.navigation.grid import LETHAL_OBSTACLE, Costmap, inside_convex
 
 
 @dataclass(frozen=True)
@@ -74,16 +75,7 @@ def footprint_points(polygon: np.ndarray, spacing: float) -> np.ndarray:
     xs = np.arange(low[0], high[0] + 1e-9, spacing)
     ys = np.arange(low[1], high[1] + 1e-9, spacing)
     grid = np.array(np.meshgrid(xs, ys)).reshape(2, -1).T
-    edges = np.roll(corners, -1, axis=0) - corners
-    cross = edges[None, :, 0] * (grid[:, None, 1] - corners[None, :, 1]) - edges[None, :, 1] * (
-        grid[:, None, 0] - corners[None, :, 0]
-    )
-    inside = grid[(cross >= 0.0).all(axis=1)]
-    outline = [corners[:1]]
-    for start, end in zip(corners, np.roll(corners, -1, axis=0), strict=True):
-        count = max(1, math.ceil(float(np.hypot(*(end - start))) / spacing))
-        outline.append(start + (np.arange(1, count + 1)[:, None] / count) * (end - start))
-    return np.vstack([inside, *outline])
+    return np.vstack([grid[inside_convex(grid, corners)], densify(np.vstack([corners, corners[:1]]), spacing)])
 
 
 def _counter_clockwise(polygon: np.ndarray) -> np.ndarray:
@@ -118,13 +110,7 @@ class ApproachChooser:
 
     def collides(self, costmap: Costmap, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
         """(P,) whether the footprint at each pose (x, y, yaw) covers a cell of ``collision_cost`` or more."""
-        points = self._points_for(costmap.geometry.resolution)
-        x, y, yaw = (np.asarray(v, dtype=float).reshape(-1, 1) for v in (x, y, yaw))
-        c, s = np.cos(yaw), np.sin(yaw)
-        xs = x + c * points[:, 0] - s * points[:, 1]
-        ys = y + s * points[:, 0] + c * points[:, 1]
-        costs = costmap.cost_at(np.column_stack([xs.ravel(), ys.ravel()])).reshape(xs.shape)
-        return np.asarray(((costs >= self.collision_cost) & (costs != NO_INFORMATION)).any(axis=1))
+        return footprint_hits(costmap, self._points_for(costmap.geometry.resolution), x, y, yaw, self.collision_cost)
 
     def can_turn(self, costmap: Costmap, x: float, y: float) -> bool:
         """Whether the base can turn in place at (x, y) through every heading."""

@@ -48,6 +48,7 @@ from autotrans.skills.navigation.grid import (
     Costmap,
     GridGeometry,
     OccupancyGrid,
+    inside_convex,
 )
 
 
@@ -309,13 +310,7 @@ class LocalCostmap:
         c, s = math.cos(pose.yaw), math.sin(pose.yaw)
         dx, dy = centres[:, 0] - pose.x, centres[:, 1] - pose.y
         local = np.column_stack([c * dx + s * dy, -s * dx + c * dy])
-        # Inside a convex polygon: on the same side of every edge as the polygon's own orientation says.
-        starts, ends = footprint, np.roll(footprint, -1, axis=0)
-        cross = (ends[:, 0] - starts[:, 0])[None, :] * (local[:, 1:2] - starts[None, :, 1]) - (
-            ends[:, 1] - starts[:, 1]
-        )[None, :] * (local[:, 0:1] - starts[None, :, 0])
-        area = float(np.sum(starts[:, 0] * ends[:, 1] - ends[:, 0] * starts[:, 1]))
-        inside = (cross * math.copysign(1.0, area) >= 0.0).all(axis=1)
+        inside = inside_convex(local, footprint)
         return rows[inside], cols[inside]
 
     def clear(self, keep: tuple[float, float, float] | None = None) -> None:

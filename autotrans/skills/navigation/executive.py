@@ -327,9 +327,10 @@ class MoveBase:
         self.local_costmap = local_costmap
         self.config = config
         self.footprint = np.asarray(footprint, dtype=float).reshape(-1, 2)
-        self._circumscribed_radius = float(np.hypot(self.footprint[:, 0], self.footprint[:, 1]).max())
         if len(self.footprint) < 3:
             raise ValueError("the footprint needs at least three corners")
+        self._circumscribed_radius = float(np.hypot(self.footprint[:, 0], self.footprint[:, 1]).max())
+        self._outlines: dict[float, np.ndarray] = {}
         self.max_rotation_speed = max_rotation_speed
         self.rotation_acceleration = rotation_acceleration
         self.min_rotation_speed = min(min_rotation_speed, max_rotation_speed)
@@ -599,7 +600,7 @@ class MoveBase:
             end.distance_to(seen) < 1e-6 and abs(wrap_angle(end.yaw - seen.yaw)) < 1e-6 for seen in self._end_replanned
         ):
             return False
-        outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
+        outline = self._outline(costmap.geometry.resolution)
         return not footprint_clear(costmap, end, outline, self._end_turn(points, end), self.collision_cost)
 
     def _end_turn(self, points: np.ndarray, end: Pose2D) -> np.ndarray:
@@ -710,7 +711,7 @@ class MoveBase:
     def _can_back_up(self, pose: Pose2D, costmap: Costmap) -> bool:
         """Whether the footprint stays clear one check step straight back (it stops short of an obstacle)."""
         assert self.back_up is not None
-        outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
+        outline = self._outline(costmap.geometry.resolution)
         step = self.back_up.check_step
         behind = Pose2D(pose.x - step * math.cos(pose.yaw), pose.y - step * math.sin(pose.yaw), pose.yaw)
         return footprint_clear(costmap, behind, outline, [pose.yaw], self.collision_cost)
@@ -718,8 +719,14 @@ class MoveBase:
     def _can_rotate(self, pose: Pose2D, remaining: float, costmap: Costmap) -> bool:
         """Whether the footprint stays clear at every heading still to come (counter-clockwise)."""
         steps = np.arange(0.0, max(remaining, 0.0) + 1e-9, self.config.rotate_check_step)
-        outline = densify(np.vstack([self.footprint, self.footprint[:1]]), costmap.geometry.resolution)
+        outline = self._outline(costmap.geometry.resolution)
         return footprint_clear(costmap, pose, outline, pose.yaw + steps, self.collision_cost)
+
+    def _outline(self, resolution: float) -> np.ndarray:
+        """The footprint's outline with points at most ``resolution`` apart (made once per resolution)."""
+        if resolution not in self._outlines:
+            self._outlines[resolution] = densify(np.vstack([self.footprint, self.footprint[:1]]), resolution)
+        return self._outlines[resolution]
 
     def _abort(self, code: NavigationError, message: str) -> None:
         self._status = NavigationStatus.ABORTED
@@ -771,9 +778,24 @@ def footprint_clear(
     An outline cell costing ``collision_cost`` or more is a collision (LETHAL by default, as Nav2 DWB's
     footprint check; INSCRIBED as costmap_2d's footprintCost); unknown cells are not.
     """
-    yaws = np.asarray(headings, dtype=float).reshape(-1, 1)
-    c, s = np.cos(yaws), np.sin(yaws)
-    xs = pose.x + c * outline[:, 0] - s * outline[:, 1]
-    ys = pose.y + s * outline[:, 0] + c * outline[:, 1]
-    costs = costmap.cost_at(np.column_stack([xs.ravel(), ys.ravel()]))
-    return not bool(np.any((costs >= collision_cost) & (costs != NO_INFORMATION)))
+    return not bool(footprint_hits(costmap, outline, pose.x, pose.y, headings, collision_cost).any())
+
+
+def footprint_hits(
+    costmap: Costmap,
+    points: np.ndarray,
+    x: float | np.ndarray,
+    y: float | np.ndarray,
+    yaw: float | Sequence[float] | np.ndarray,
+    collision_cost: int = LETHAL_OBSTACLE,
+) -> np.ndarray:
+    """(P,) whether ``points`` (base frame) at each pose (x, y, yaw; broadcast) touch an obstacle.
+
+    A cell costing ``collision_cost`` or more is an obstacle; unknown cells are not.
+    """
+    x, y, yaw = (np.asarray(v, dtype=float).reshape(-1, 1) for v in (x, y, yaw))
+    c, s = np.cos(yaw), np.sin(yaw)
+    xs = x + c * points[:, 0] - s * points[:, 1]
+    ys = y + s * points[:, 0] + c * points[:, 1]
+    costs = costmap.cost_at(np.column_stack([xs.ravel(), ys.ravel()])).reshape(xs.shape)
+    return np.asarray(((costs >= collision_cost) & (costs != NO_INFORMATION)).any(axis=1))

@@ -143,3 +143,15 @@ class Costmap:
         out = np.full(len(rows), NO_INFORMATION, dtype=np.uint8)
         out[inside] = self.costs[rows[inside], cols[inside]]
         return out
+
+
+def inside_convex(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """(N,) whether each point (N, 2) lies inside or on a convex polygon (K, 2) of either orientation."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    starts = np.asarray(polygon, dtype=float).reshape(-1, 2)
+    ends = np.roll(starts, -1, axis=0)
+    cross = (ends[:, 0] - starts[:, 0])[None, :] * (points[:, 1:2] - starts[None, :, 1]) - (ends[:, 1] - starts[:, 1])[
+        None, :
+    ] * (points[:, 0:1] - starts[None, :, 0])
+    area = float(np.sum(starts[:, 0] * ends[:, 1] - ends[:, 0] * starts[:, 1]))
+    return np.asarray((cross * math.copysign(1.0, area) >= 0.0).all(axis=1))
