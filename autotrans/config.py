@@ -2452,6 +2452,36 @@ class NavigationRecoveryConfig:
 
 
 @dataclass(frozen=True)
+class UprightDropConfig:
+    """Long objects into the bin upright, and the bin's rim where the fixed cameras cannot see it (issue 9); ours.
+
+    A rake (1.5 m), hoe (1.4 m) or shovel (1.05 m) laid flat over the 0.56 m opening comes to rest across the
+    rim, or tips out over it (the paper names long objects falling out of the bin). Hanging straight down over
+    the opening's middle, it passes through the opening whatever its length and leans inside. Seen in the
+    basket by the hand-eye camera, a tool is seen short (its ends stick out of the views), so the length that
+    sends an object upright is a lower bound on tools, above the garbage and fruit seen.
+    """
+
+    min_length: float = param(
+        0.40,
+        "a held object seen at least this long (m) is released into the bin hanging upright, ours: tools were seen "
+        "0.47-1.41 m long, bottles 0.30 m, fruits 0.21 m (two touching)",
+        min=0.0,
+    )
+    carry_height: float = param(
+        1.60,
+        "an upright object is carried over the bin with the hand base at least this high (m), ours: room under the "
+        "hand for the part of a tool the cameras did not see, within the arm's reach over the bin",
+        min=0.0,
+    )
+    rim_at_least_default: bool = param(
+        True,
+        "the bin's rim is taken at least at the default drop pose's height less drop_point.bin_clearance (0.9 m), "
+        "ours: the 0.95 m fixed cameras' view ends 0.64-0.72 m up on a 0.9 m bin, so its seen top is not its rim",
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2506,3 +2536,4 @@ class Config:
     rest: RestConfig = section(RestConfig)
     goal_approach: GoalApproachConfig = section(GoalApproachConfig)
     navigation_recovery: NavigationRecoveryConfig = section(NavigationRecoveryConfig)
+    upright_drop: UprightDropConfig = section(UprightDropConfig)

@@ -36,6 +36,7 @@ from autotrans.skills.manipulation.drop_point import (
     bin_drop_point,
     held_object,
     place_held_object,
+    upright_release,
 )
 from autotrans.skills.manipulation.hand_state import (
     HandState,
@@ -289,12 +290,18 @@ class ComputeDropPoint(ReportsErrors, Action):
                 pixels,
                 config.drop_placement.bin_top_band,
                 config.drop_carry.bin_wall_inset,
+                config.upright_drop.rim_at_least_default,
             )
             container = point.container
         held = self._held_object(target)
         if held is not None and container is not None:
             floor = container.floor + config.drop_placement.release_height if target == "basket" else None
-            point = place_held_object(point, held, container, floor, config.gripper, config.drop_placement)
+            if target == "bin" and held.length >= config.upright_drop.min_length:
+                point = upright_release(
+                    point, held, container, config.gripper, config.drop_placement, config.upright_drop
+                )
+            else:
+                point = place_held_object(point, held, container, floor, config.gripper, config.drop_placement)
         elapsed = time.perf_counter() - started
         self.set_output("pose", point)
         self._found = f"drop over the {target} at {point}"

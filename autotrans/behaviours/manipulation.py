@@ -811,7 +811,7 @@ class DropAt(_ArmSequence):
         clear = -1.0  # no hand path: the object is laid across the rim, or no held object is known
         if isinstance(given, DropPoint) and given.flanges is not None and len(given.flanges):
             flanges, lower, ranks = np.asarray(given.flanges, dtype=float), given.lower, given.ranks
-            if not given.across:
+            if not given.across and not given.upright:  # a tool-down hand path cannot end upright
                 clear = given.clear
         elif pose.shape == (4, 4):
             flanges = pose[None]

@@ -46,6 +46,7 @@ from autotrans.config import (
     GripperConfig,
     RobotConfig,
     SegmentationConfig,
+    UprightDropConfig,
 )
 from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.manipulation.kinematics import flange_from_grasp
@@ -120,6 +121,7 @@ class DropPoint:
         clear: the least of ``lower`` that still carries the object, hanging untilted, over the rim (m): a carry
             may pass this low where the full height is out of the arm's reach.
         across: the held object fits at no heading and is laid across the rim.
+        upright: the held object is long and hangs straight down over the opening's middle at the release.
         container: the opening the point lies over, as seen (None for a default pose).
         held: the held object the release poses were chosen for (flange frame), when they were.
     """
@@ -133,6 +135,7 @@ class DropPoint:
     lower: float = 0.0
     clear: float = 0.0
     across: bool = False
+    upright: bool = False
     container: Container | None = field(default=None, compare=False)
     held: HeldObject | None = field(default=None, compare=False)
 
@@ -154,6 +157,7 @@ def bin_drop_point(
     pixels: int = PAPER_CAMERA_PIXELS,
     top_band: float | None = None,
     wall: float = 0.0,
+    rim_at_least_default: bool = False,
 ) -> DropPoint:
     """The paper's drop point over the bin, from the fixed cameras' cloud.
 
@@ -166,6 +170,8 @@ def bin_drop_point(
             they all lie on its near half (toward the robot), the cameras' view ends on its front wall, so
             its rim is out of view and the height comes from the default pose instead (said in the reason).
         wall: the bin's walls are taken this thick inside the outline seen (m), for its inner opening.
+        rim_at_least_default: the bin's rim and the target are never taken lower than the default pose's (the
+            fixed cameras' view may end below the rim all round, not only on the near half).
 
     Returns:
         The target over the biggest cluster, or the default in front of the robot (flagged).
@@ -204,6 +210,12 @@ def bin_drop_point(
             f"{max(top, default_top):.3f} m"
         )
         top = max(top, default_top)
+    elif rim_at_least_default and top < config.bin_default_position[2] - config.bin_clearance:
+        top = config.bin_default_position[2] - config.bin_clearance
+        target[2] = top + config.bin_clearance
+        reason += (
+            f"; its rim taken at the default pose's {top:.3f} m, above the {float(bin_points[:, 2].max()):.3f} m seen"
+        )
     opening = Container(
         (bin_points[:, :2].min(axis=0) + bin_points[:, :2].max(axis=0)) / 2.0,
         np.maximum(np.ptp(bin_points[:, :2], axis=0) / 2.0 - wall, 0.0),
@@ -473,6 +485,85 @@ def place_held_object(
         across=not bool(fits.any()),
         held=held,
         reason=f"{spot.reason}; {held}: {how}",
+    )
+
+
+def upright_release(
+    spot: DropPoint,
+    held: HeldObject,
+    container: Container,
+    gripper: GripperConfig,
+    placement: DropPlacementConfig,
+    upright: UprightDropConfig,
+) -> DropPoint:
+    """Release poses that hang the long held object straight down over the middle of ``container``'s opening.
+
+    The object's longest axis (as seen, flange frame) is turned to point straight down, its longer seen part
+    below the grasp first, then the other way; at each of ``placement.yaw_samples`` headings about the
+    vertical, the hand is placed so that the object's outline over the floor is centred on the opening. The
+    hand is released as low as its opened fingers clear the rim by ``placement.carry_clearance`` (the object
+    then reaches into the bin) and carried with the object's seen lowest point that far over the rim, and the
+    hand base at least ``upright.carry_height`` high (the unseen part of a tool hangs lower).
+
+    Args:
+        spot: the drop point over the container (its height is not used).
+        held: the held object, flange frame.
+        container: the container's opening.
+        gripper: palm offset, finger length and opening.
+        placement: headings, clearance over the rim, release height over the floor.
+        upright: the least carrying height.
+
+    Returns:
+        ``spot`` with the release poses (``flanges``, the preferred way down first), the hand base at the first
+        (``position``), how far the hand is lowered onto them (``lower``), and ``upright`` set.
+    """
+    from scipy.spatial.transform import Rotation  # here: the command line's listing imports this module without scipy
+
+    centred = held.points - held.points.mean(axis=0)
+    _, _, axes = np.linalg.svd(centred, full_matrices=False)
+    axis = axes[0]
+    grip = np.array([0.0, 0.0, gripper.palm_offset + 0.5 * gripper.hand_depth])  # the closing region's middle
+    along = (held.points - grip) @ axis
+    if along.max() < -along.min():
+        axis = -axis  # the longer seen part hangs below the grasp
+    fingers = opened_fingers(gripper)
+    yaws = np.arange(placement.yaw_samples) * (2.0 * math.pi / placement.yaw_samples)
+    flanges, ranks, lowest = [], [], []
+    for way, direction in enumerate((axis, -axis)):
+        hanging = Rotation.align_vectors([[0.0, 0.0, -1.0]], [direction])[0]
+        for yaw in yaws:
+            rotation = (Rotation.from_euler("z", yaw) * hanging).as_matrix()
+            seen, spread = held.points @ rotation.T, fingers @ rotation.T
+            middle = (seen[:, :2].min(axis=0) + seen[:, :2].max(axis=0)) / 2.0
+            height = max(
+                container.rim + placement.carry_clearance - float(spread[:, 2].min()),
+                container.floor + placement.release_height - float(seen[:, 2].min()),
+            )
+            flange = np.eye(4)
+            flange[:3, :3] = rotation
+            flange[:3, 3] = [*(container.centre - middle), height]
+            flanges.append(flange)
+            ranks.append(float(way))
+            lowest.append(height + float(seen[:, 2].min()))
+    flanges_array = np.array(flanges)
+    # The hand base: the palm offset along the approach from the flange.
+    hands = flanges_array[:, :3, 3] + gripper.palm_offset * flanges_array[:, :3, 2]
+    release = float(np.max(hands[:, 2]))
+    carry = max(
+        upright.carry_height,
+        release + max(0.0, container.rim + placement.carry_clearance - float(np.min(lowest))),
+    )
+    return replace(
+        spot,
+        position=hands[0],
+        flanges=flanges_array,
+        ranks=np.asarray(ranks),
+        lower=max(0.0, carry - release),
+        clear=0.0,
+        across=False,
+        upright=True,
+        held=held,
+        reason=f"{spot.reason}; {held}: hung upright over the middle of the opening",
     )
 
 

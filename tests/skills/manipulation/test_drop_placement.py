@@ -10,6 +10,8 @@ import pytest
 from autotrans.config import Config
 from autotrans.interfaces import Grasp
 from autotrans.skills.manipulation.drop_point import (
+    Container,
+    DropPoint,
     HeldObject,
     basket_container,
     basket_drop_point,
@@ -17,6 +19,7 @@ from autotrans.skills.manipulation.drop_point import (
     opened_fingers,
     place_held_object,
     tool_down_flange,
+    upright_release,
 )
 from autotrans.skills.perception.synthetic import Box, render
 
@@ -149,6 +152,43 @@ def test_a_tool_longer_than_the_basket_lies_along_its_diagonal_over_the_middle_a
     lowest = min(points[:, 2].min(), placed.position[2] - CONFIG.gripper.hand_depth)
     assert lowest == pytest.approx(BASKET.rim + PLACEMENT.rest_gap, abs=1e-6)
     assert "fits at no heading" in placed.reason and placed.across
+
+
+BIN = Container(np.array([1.33, 0.0]), np.array([0.28, 0.28]), 0.0, 0.9)
+
+
+def test_a_long_tool_hangs_upright_over_the_middle_of_the_bin_its_longer_part_down():
+    # A 1.0 m handle between the fingers (across the closing axis), held 0.2 m off its middle.
+    held = held_box((0.04, 1.0, 0.03))
+    held = HeldObject(held.points + [0.2, 0.0, 0.0], len(held.points), 0.2)
+    spot = replace_position(BIN)
+    placed = upright_release(spot, held, BIN, CONFIG.gripper, PLACEMENT, CONFIG.upright_drop)
+    assert placed.upright and not placed.across and placed.flanges is not None and placed.ranks is not None
+    assert len(placed.flanges) == 2 * PLACEMENT.yaw_samples
+    fingers = opened_fingers(CONFIG.gripper)
+    for flange, rank in zip(placed.flanges, placed.ranks, strict=True):
+        points = outline_at(held, flange)
+        # Straight down, over the opening's middle, well inside its walls.
+        assert np.ptp(points[:, 0]) < 0.06 and np.ptp(points[:, 1]) < 0.06
+        np.testing.assert_allclose((points[:, :2].min(axis=0) + points[:, :2].max(axis=0)) / 2.0, BIN.centre, atol=1e-6)
+        # The opened fingers over the rim; the object reaching down into the bin.
+        spread = fingers @ flange[:3, :3].T + flange[:3, 3]
+        assert spread[:, 2].min() == pytest.approx(BIN.rim + PLACEMENT.carry_clearance, abs=1e-6)
+        hanging = flange[2, 3] - points[:, 2].min()
+        # The 0.7 m part below the grasp first, then the 0.3 m one.
+        assert hanging == pytest.approx(0.7 if rank == 0 else 0.3, abs=0.05)
+        assert points[:, 2].min() < BIN.rim
+    # Carried with the hand at the least carrying height or higher, its seen lowest point over the rim.
+    carry = placed.position[2] + placed.lower
+    assert carry >= CONFIG.upright_drop.carry_height - 1e-9
+    lowest = outline_at(held, placed.flanges[0])[:, 2].min() + placed.lower
+    assert lowest >= BIN.rim + PLACEMENT.carry_clearance - 1e-6
+    assert "upright" in placed.reason
+
+
+def replace_position(container: Container) -> DropPoint:
+    """The paper's bin point over ``container``'s middle, 0.30 m over its rim."""
+    return DropPoint(np.array([*container.centre, container.rim + 0.3]), False, "over the bin", container=container)
 
 
 def test_without_a_release_height_the_hand_keeps_the_rules_height():

@@ -111,3 +111,25 @@ def test_a_bin_whose_top_is_out_of_the_cameras_view_takes_the_default_height():
     assert seen.position[2] == pytest.approx(0.5 + CONFIG.drop_point.bin_clearance, abs=0.01)
     assert "near half" not in seen.reason
     assert seen.container is not None and seen.container.rim == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_bin_seen_short_all_round_is_taken_as_tall_as_the_default_bin_when_asked():
+    # A bin as tall as the default one whose rim the cameras miss even on the far half: they see it to 0.64 m.
+    cut = [Box(b.lo, (b.hi[0], b.hi[1], min(b.hi[2], 0.64))) for b in BIN]
+    cloud = fixed_cameras(cut + WALL)
+    trusted = bin_drop_point(cloud, CONFIG.drop_point, 0.0, PIXELS)
+    assert trusted.container is not None and trusted.container.rim == pytest.approx(0.64, abs=0.01)
+    point = bin_drop_point(cloud, CONFIG.drop_point, 0.0, PIXELS, rim_at_least_default=True)
+    default_rim = CONFIG.drop_point.bin_default_position[2] - CONFIG.drop_point.bin_clearance
+    assert point.container is not None and point.container.rim == pytest.approx(default_rim)
+    assert point.position[2] == pytest.approx(CONFIG.drop_point.bin_default_position[2])
+    assert "default pose's" in point.reason
+    # A bin seen taller than the default keeps its own rim.
+    tall = bin_drop_point(
+        fixed_cameras(cut + WALL),
+        dataclasses.replace(CONFIG.drop_point, bin_default_position=(1.35, 0.0, 0.5)),
+        0.0,
+        PIXELS,
+        rim_at_least_default=True,
+    )
+    assert tall.container is not None and tall.container.rim == pytest.approx(0.64, abs=0.01)
