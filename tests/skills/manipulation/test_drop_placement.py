@@ -184,6 +184,13 @@ def test_a_long_tool_hangs_upright_over_the_middle_of_the_bin_its_longer_part_do
     lowest = outline_at(held, placed.flanges[0])[:, 2].min() + placed.lower
     assert lowest >= BIN.rim + PLACEMENT.carry_clearance - 1e-6
     assert "upright" in placed.reason
+    # With a rake's head seen at the short end, the head goes down: it outweighs the handle about the grasp.
+    head = held_box((0.40, 0.12, 0.06)).points + [-0.3, 0.0, 0.0]
+    rake = HeldObject(np.vstack([held.points, head]), len(held.points) + len(head), 0.2)
+    placed = upright_release(spot, rake, BIN, CONFIG.gripper, PLACEMENT, CONFIG.upright_drop)
+    assert placed.flanges is not None
+    down = outline_at(rake, placed.flanges[0])
+    assert placed.flanges[0][2, 3] - down[:, 2].min() == pytest.approx(0.3 + 0.06, abs=0.05)
 
 
 def replace_position(container: Container) -> DropPoint:
