@@ -230,3 +230,43 @@ def test_compute_drop_point_fits_the_held_object_from_the_grasp_and_its_cloud():
     )
     seed_blackboard({"src": "table"})
     assert tick(bad) == F and read_blackboard("code") == ComputeDropPointError.INVALID_INPUT
+
+
+def test_compute_drop_point_hangs_a_long_object_upright_over_the_bin_and_lays_a_short_one():
+    from autotrans.interfaces import Grasp
+
+    bin_box = [Box((1.05, -0.3, 0.0), (1.65, 0.3, 0.9))]
+    rotation = np.column_stack([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # closing across a handle
+
+    def views(shapes):
+        rendered = [
+            render(pos, CONFIG.robot.camera_target, shapes, 320, 180, fov_deg=65.0)
+            for pos in (CONFIG.robot.left_camera_position, CONFIG.robot.right_camera_position)
+        ]
+        return PointCloud(np.vstack([v.points for v in rendered]), "base")
+
+    reasons = {}
+    for length in (0.7, 0.2):
+        handle = Box((1.0, -length / 2.0, 0.0), (1.04, length / 2.0, 0.04))  # on the floor, along y
+        grasp = Grasp(np.array([1.02, 0.0, 0.04 + 0.5 * CONFIG.gripper.hand_depth - 0.01]), rotation, 0.04)
+        seed_blackboard({"before": views([handle]), "after": views(bin_box), "grasp": grasp})
+        node = make_node(
+            "ComputeDropPoint",
+            ports={
+                "pose": "{drop_pose}",
+                "target": "bin",
+                "cloud": "{after}",
+                "grasp": "{grasp}",
+                "grasped_in": "{before}",
+                "source": "floor",
+            },
+            resources={"config": CONFIG},
+        )
+        assert tick(node) == S
+        pose = read_blackboard("drop_pose")
+        assert pose.flanges is not None
+        reasons[length] = pose.reason
+        # Upright: the hand's approach horizontal at the release; laid: tool down.
+        assert pose.upright == (length >= CONFIG.upright_drop.min_length)
+        assert abs(pose.flanges[0][2, 2]) < 0.1 if pose.upright else pose.flanges[0][2, 2] == pytest.approx(-1.0)
+    assert "upright" in reasons[0.7] and "fits at" in reasons[0.2]
