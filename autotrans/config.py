@@ -2452,7 +2452,7 @@ class NavigationRecoveryConfig:
 
 
 @dataclass(frozen=True)
-class UprightDropConfig:
+class DropReleaseConfig:
     """Long objects into the bin upright, and the bin's rim where the fixed cameras cannot see it (issue 9); ours.
 
     A rake (1.5 m), hoe (1.4 m) or shovel (1.05 m) laid flat over the 0.56 m opening comes to rest across the
@@ -2536,4 +2536,4 @@ class Config:
     rest: RestConfig = section(RestConfig)
     goal_approach: GoalApproachConfig = section(GoalApproachConfig)
     navigation_recovery: NavigationRecoveryConfig = section(NavigationRecoveryConfig)
-    upright_drop: UprightDropConfig = section(UprightDropConfig)
+    drop_release: DropReleaseConfig = section(DropReleaseConfig)

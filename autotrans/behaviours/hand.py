@@ -290,15 +290,15 @@ class ComputeDropPoint(ReportsErrors, Action):
                 pixels,
                 config.drop_placement.bin_top_band,
                 config.drop_carry.bin_wall_inset,
-                config.upright_drop.rim_at_least_default,
+                config.drop_release.rim_at_least_default,
             )
             container = point.container
         held = self._held_object(target)
         if held is not None and container is not None:
             floor = container.floor + config.drop_placement.release_height if target == "basket" else None
-            if target == "bin" and held.length >= config.upright_drop.min_length:
+            if target == "bin" and held.length >= config.drop_release.min_length:
                 point = upright_release(
-                    point, held, container, config.gripper, config.drop_placement, config.upright_drop
+                    point, held, container, config.gripper, config.drop_placement, config.drop_release
                 )
             else:
                 point = place_held_object(point, held, container, floor, config.gripper, config.drop_placement)

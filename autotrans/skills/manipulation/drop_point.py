@@ -43,10 +43,10 @@ from autotrans.config import (
     DropCarryConfig,
     DropPlacementConfig,
     DropPointConfig,
+    DropReleaseConfig,
     GripperConfig,
     RobotConfig,
     SegmentationConfig,
-    UprightDropConfig,
 )
 from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.manipulation.kinematics import flange_from_grasp
@@ -494,13 +494,12 @@ def upright_release(
     container: Container,
     gripper: GripperConfig,
     placement: DropPlacementConfig,
-    upright: UprightDropConfig,
+    upright: DropReleaseConfig,
 ) -> DropPoint:
     """Release poses that hang the long held object straight down over the middle of ``container``'s opening.
 
-    The object's longest axis (as seen, flange frame) is turned to point straight down, the side of the grasp
-    whose seen points weigh more about it (a tool's head, or the longer part of a handle) below first, then the
-    other way; at each of ``placement.yaw_samples`` headings about the
+    The object's longest axis (as seen, flange frame) is turned to point straight down, its longer seen part
+    below the grasp first, then the other way; at each of ``placement.yaw_samples`` headings about the
     vertical, the hand is placed so that the object's outline over the floor is centred on the opening. The
     hand is released as low as its opened fingers clear the rim by ``placement.carry_clearance`` (the object
     then reaches into the bin) and carried with the object's seen lowest point that far over the rim, and the
@@ -524,9 +523,10 @@ def upright_release(
     _, _, axes = np.linalg.svd(centred, full_matrices=False)
     axis = axes[0]
     grip = np.array([0.0, 0.0, gripper.palm_offset + 0.5 * gripper.hand_depth])  # the closing region's middle
-    # The side whose seen points weigh more about the grasp hangs below it: a tool's head (its points spread
-    # wide) outweighs its handle; of a bare handle, the longer part.
-    if float(np.sum((held.points - grip) @ axis)) < 0.0:
+    # The longer seen part hangs below the grasp. (Sending the side whose seen points weigh more about the grasp
+    # down, a tool's head, lost one more shovel of 7 in the benchmark's basket scenes: the unseen handle weighs too.)
+    along = (held.points - grip) @ axis
+    if along.max() < -along.min():
         axis = -axis
     fingers = opened_fingers(gripper)
     yaws = np.arange(placement.yaw_samples) * (2.0 * math.pi / placement.yaw_samples)

@@ -162,7 +162,7 @@ def test_a_long_tool_hangs_upright_over_the_middle_of_the_bin_its_longer_part_do
     held = held_box((0.04, 1.0, 0.03))
     held = HeldObject(held.points + [0.2, 0.0, 0.0], len(held.points), 0.2)
     spot = replace_position(BIN)
-    placed = upright_release(spot, held, BIN, CONFIG.gripper, PLACEMENT, CONFIG.upright_drop)
+    placed = upright_release(spot, held, BIN, CONFIG.gripper, PLACEMENT, CONFIG.drop_release)
     assert placed.upright and not placed.across and placed.flanges is not None and placed.ranks is not None
     assert len(placed.flanges) == 2 * PLACEMENT.yaw_samples
     fingers = opened_fingers(CONFIG.gripper)
@@ -180,17 +180,10 @@ def test_a_long_tool_hangs_upright_over_the_middle_of_the_bin_its_longer_part_do
         assert points[:, 2].min() < BIN.rim
     # Carried with the hand at the least carrying height or higher, its seen lowest point over the rim.
     carry = placed.position[2] + placed.lower
-    assert carry >= CONFIG.upright_drop.carry_height - 1e-9
+    assert carry >= CONFIG.drop_release.carry_height - 1e-9
     lowest = outline_at(held, placed.flanges[0])[:, 2].min() + placed.lower
     assert lowest >= BIN.rim + PLACEMENT.carry_clearance - 1e-6
     assert "upright" in placed.reason
-    # With a rake's head seen at the short end, the head goes down: it outweighs the handle about the grasp.
-    head = held_box((0.40, 0.12, 0.06)).points + [-0.3, 0.0, 0.0]
-    rake = HeldObject(np.vstack([held.points, head]), len(held.points) + len(head), 0.2)
-    placed = upright_release(spot, rake, BIN, CONFIG.gripper, PLACEMENT, CONFIG.upright_drop)
-    assert placed.flanges is not None
-    down = outline_at(rake, placed.flanges[0])
-    assert placed.flanges[0][2, 3] - down[:, 2].min() == pytest.approx(0.3 + 0.06, abs=0.05)
 
 
 def replace_position(container: Container) -> DropPoint:
