@@ -753,7 +753,8 @@ class DropAt(_ArmSequence):
     When every joint motion to a release tips the tool (the grasp left the arm on another wrist branch; a
     held orange or bag fell out sideways halfway), ``over`` is a hand path around the base joint's axis
     that keeps the tool down (:func:`~autotrans.skills.manipulation.drop_point.carry_waypoints`), to the
-    best release place it reaches, down to the least height that clears the rim. When no release pose can
+    best release place it reaches, down to the least height that clears the rim (not for a long object hung
+    upright over the bin, ``DropPoint.upright``, whose release turns the tool horizontal). When no release pose can
     be descended onto, the best reachable one is released higher up. Unplaced points (no release poses)
     prefer, among the nearest headings, configurations whose joint motion keeps the tool upright.
 

@@ -25,6 +25,11 @@ with its lowest point above the rim (allowing it to pivot by ``carry_tilt_deg`` 
 lowered straight down before the gripper opens (``DropPoint.lower``). Seen again by the same cameras after
 the lift, the held object is what is no longer where it was (touching tools are one cluster before).
 
+Long objects into the bin (:func:`upright_release`): a tool longer than the bin's opening laid flat comes to rest
+across the rim or tips out over it; hung straight down over the opening's middle it passes through whatever its
+unseen length, and leans inside. The fixed cameras' view ends below a 0.9 m bin's rim all round when the robot
+stands close, so the bin's rim may be taken at least at the default pose's height (``rim_at_least_default``).
+
 The carry (:func:`carry_waypoints`): hand poses around the arm's base joint axis from where the hand is to
 over the release pose, the hand rising, pulling in and turning tool down over the first part of the turn,
 then swinging level; followed as straight hand moves, the tool never tips over (a straight joint motion
