@@ -210,7 +210,9 @@ class ComputeDropPoint(ReportsErrors, Action):
     cloud's cluster at the grasp (what the robot saw, not the world's truth): the pose then carries release
     poses where the object's outline fits inside the container (as near the spot as it fits; a long object
     along the heading that overhangs least, over the middle, across the rim) and how far the hand is lowered
-    onto them (:func:`~autotrans.skills.manipulation.drop_point.place_held_object`).
+    onto them (:func:`~autotrans.skills.manipulation.drop_point.place_held_object`). Into the bin, a held
+    object seen at least ``drop_release.min_length`` long hangs upright over the opening's middle instead
+    (:func:`~autotrans.skills.manipulation.drop_point.upright_release`).
     """
 
     NODE_ID = "ComputeDropPoint"
