@@ -2462,7 +2462,7 @@ class DropReleaseConfig:
     sends an object upright is a lower bound on tools, above the garbage and fruit seen.
     """
 
-    min_length: float = param(
+    upright_min_length: float = param(
         0.40,
         "a held object seen at least this long (m) is released into the bin hanging upright, ours: tools were seen "
         "0.47-1.41 m long, bottles 0.30 m, fruits 0.21 m (two touching)",

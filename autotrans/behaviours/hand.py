@@ -211,7 +211,7 @@ class ComputeDropPoint(ReportsErrors, Action):
     poses where the object's outline fits inside the container (as near the spot as it fits; a long object
     along the heading that overhangs least, over the middle, across the rim) and how far the hand is lowered
     onto them (:func:`~autotrans.skills.manipulation.drop_point.place_held_object`). Into the bin, a held
-    object seen at least ``drop_release.min_length`` long hangs upright over the opening's middle instead
+    object seen at least ``drop_release.upright_min_length`` long hangs upright over the opening's middle instead
     (:func:`~autotrans.skills.manipulation.drop_point.upright_release`).
     """
 
@@ -298,7 +298,7 @@ class ComputeDropPoint(ReportsErrors, Action):
         held = self._held_object(target)
         if held is not None and container is not None:
             floor = container.floor + config.drop_placement.release_height if target == "basket" else None
-            if target == "bin" and held.length >= config.drop_release.min_length:
+            if target == "bin" and held.length >= config.drop_release.upright_min_length:
                 point = upright_release(
                     point, held, container, config.gripper, config.drop_placement, config.drop_release
                 )

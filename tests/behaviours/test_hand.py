@@ -267,6 +267,6 @@ def test_compute_drop_point_hangs_a_long_object_upright_over_the_bin_and_lays_a_
         assert pose.flanges is not None
         reasons[length] = pose.reason
         # Upright: the hand's approach horizontal at the release; laid: tool down.
-        assert pose.upright == (length >= CONFIG.drop_release.min_length)
+        assert pose.upright == (length >= CONFIG.drop_release.upright_min_length)
         assert abs(pose.flanges[0][2, 2]) < 0.1 if pose.upright else pose.flanges[0][2, 2] == pytest.approx(-1.0)
     assert "upright" in reasons[0.7] and "fits at" in reasons[0.2]
