@@ -440,6 +440,14 @@ class DisturbanceConfig:
         "and class 3 'open' (0.03) bracket a paved dock; EN 1991-1-4 Table 4.1 category I gives 0.01. Ours: class 2",
         min=1e-6,
     )
+    container_shelter: float = param(
+        0.2,
+        "wind speed inside an open container (the basket, the bin) below its rim, as a fraction of the speed "
+        "outside: the wind over an open cavity leaves a slow recirculating eddy inside it, whose speeds run at "
+        "about 0.1-0.3 of the outer flow for cavities as deep as the basket (depth/length about 0.4); ours, 0.2",
+        min=0.0,
+        max=1.0,
+    )
     wind_min_height: float = param(
         0.01,
         "heights below this take the speed at this height (m), ours: keeps the log law finite and above z0 for "

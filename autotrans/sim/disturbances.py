@@ -16,6 +16,11 @@ mass (clamped to ``wind_min_height``). The gusts are scaled by the same factor, 
 in the surface layer the gusts' standard deviation stays nearly constant with height (about 2.4 u*),
 so near the ground the real wind is gustier relative to its mean than modelled here.
 
+An object whose centre of mass lies inside an open container (the robot's basket, the bin) below its
+rim is sheltered by the walls: the wind over an open cavity leaves only a slow recirculating eddy
+inside it, so such an object feels the speed times ``container_shelter``. Objects heaped above the rim
+feel the full wind.
+
 Objects at rest may sleep (config ``rest``; Bullet then stops simulating them and ignores forces on
 them). A sleeping object still feels the wind: the wind wakes it, and pushes it from that step on, as soon
 as its force on the object exceeds the largest force the object withstood without moving, in the same pose,
@@ -30,7 +35,7 @@ The other disturbances of a profile act elsewhere: depth noise and lidar bias in
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from functools import cache
 from pathlib import Path
 
@@ -84,6 +89,10 @@ def height_factor(height: float, config: DisturbanceConfig) -> float:
     return math.log(z / z0) / math.log(config.wind_reference_height / z0)
 
 
+Container = Callable[[], tuple[np.ndarray, Sequence[float]]]
+"""An open container, as a function giving its inside bottom centre now (4x4, z up) and inside size (m)."""
+
+
 class Wind:
     """A gusting horizontal wind acting on light objects; call it once per physics step with ``dt``.
 
@@ -93,6 +102,7 @@ class Wind:
         config: the disturbance section (air density, drag coefficient, the active profile's wind).
         rng: source of the gust process.
         rest: how objects at rest sleep; None when they never sleep (then every object is pushed every step).
+        containers: open containers whose walls shelter the objects inside them below the rim.
     """
 
     def __init__(
@@ -102,8 +112,13 @@ class Wind:
         config: DisturbanceConfig,
         rng: np.random.Generator,
         rest: RestConfig | None = None,
+        containers: Sequence[Container] = (),
     ):
         self.client = client
+        self.containers = tuple(containers)
+        # Each step's containers as (world-to-container rotation rows, translation, half length, half width,
+        # depth), worked out once per step and only when an awake object needs them.
+        self._regions: list[tuple[np.ndarray, np.ndarray, float, float, float]] | None = None
         self.config = config
         self.profile = config.active()
         self.rng = rng
@@ -119,9 +134,33 @@ class Wind:
         bin_rad = math.radians(rest.direction_bin_deg) if rest is not None else 2.0 * math.pi
         self._rests = {body: _Rest(bin_rad) for body in self.bodies}
 
-    def velocity_at(self, height: float) -> np.ndarray:
-        """The wind's current velocity (3,) at ``height`` above the ground (m/s): the profile applied."""
-        return self.velocity * height_factor(height, self.config)
+    def velocity_at(self, position: Sequence[float]) -> np.ndarray:
+        """The wind's current velocity (3,) at a world ``position`` (m/s): the height profile and shelter applied."""
+        return self.velocity * self.speed_factor(position)
+
+    def speed_factor(self, position: Sequence[float]) -> float:
+        """The wind speed at a world ``position`` as a fraction of the reference speed: height, then shelter."""
+        factor = height_factor(position[2], self.config)
+        return factor * self.config.container_shelter if self.sheltered(position) else factor
+
+    def sheltered(self, position: Sequence[float]) -> bool:
+        """Whether ``position`` lies inside one of the open containers, over its floor and below its rim."""
+        if not self.containers:
+            return False
+        if self._regions is None:
+            self._regions = []
+            for container in self.containers:
+                pose, size = container()
+                rotation = np.asarray(pose[:3, :3], dtype=float).T
+                self._regions.append(
+                    (rotation, -rotation @ np.asarray(pose[:3, 3]), size[0] / 2.0, size[1] / 2.0, size[2])
+                )
+        point = np.asarray(position, dtype=float)
+        for rotation, offset, half_length, half_width, depth in self._regions:
+            local = rotation @ point + offset
+            if abs(local[0]) <= half_length and abs(local[1]) <= half_width and 0.0 <= local[2] <= depth:
+                return True
+        return False
 
     @property
     def velocity(self) -> np.ndarray:
@@ -143,6 +182,7 @@ class Wind:
         """The drag force (3,) the current wind puts on one body, world frame (N)."""
         if body not in self.bodies:
             return np.zeros(3)
+        self._regions = None  # asked between steps: the containers as they are now
         position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
         linear, _ = p.getBaseVelocity(body, physicsClientId=self.client)
         return self._force(body, position, orientation, linear)
@@ -151,7 +191,7 @@ class Wind:
         self, body: int, position: Sequence[float], orientation: Sequence[float], linear: Sequence[float]
     ) -> np.ndarray:
         """The drag on ``body`` in that pose moving at ``linear`` (m/s): the wind relative to it, horizontal."""
-        relative = self.velocity_at(position[2]) - np.array([linear[0], linear[1], 0.0])
+        relative = self.velocity_at(position) - np.array([linear[0], linear[1], 0.0])
         speed = math.hypot(relative[0], relative[1])
         if speed < 1e-9:
             return np.zeros(3)
@@ -167,6 +207,7 @@ class Wind:
         if self.profile.wind_mean_speed <= 0.0 and self.profile.wind_gust_speed <= 0.0:
             return
         self.advance(dt)
+        self._regions = None  # the basket moves with the robot
         rest_config = self._rest_config
         client = self.client
         for body in self.bodies:
@@ -181,7 +222,7 @@ class Wind:
                     # Asleep (Bullet zeroes a sleeping body's velocity): the wind meets it head on.
                     if rest.calm_speeds is None:
                         position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
-                        factor = height_factor(position[2], self.config)
+                        factor = self.speed_factor(position)
                         rest.settle(self._area_vectors[body], orientation, factor * factor * self._drag)
                     if not rest.exceeded(self.speed, self.direction):
                         continue
@@ -282,13 +323,19 @@ class _Rest:
 
 
 def wind_for_scene(
-    scene: Scene, config: DisturbanceConfig, rng: np.random.Generator, rest: RestConfig | None = None
+    scene: Scene,
+    config: DisturbanceConfig,
+    rng: np.random.Generator,
+    rest: RestConfig | None = None,
+    containers: Sequence[Container] = (),
 ) -> Wind:
     """A :class:`Wind` over a scene's pile objects; register it with ``world.add_physics_callback``.
 
-    ``rest``: how the objects sleep at rest (:func:`let_rest`), None when they never do.
+    ``rest``: how the objects sleep at rest (:func:`let_rest`), None when they never do. ``containers``: open
+    containers besides the scene's bin (the robot's basket) that shelter what lies in them.
     """
-    return Wind(scene.client, {body: scene.specs[name] for name, body in scene.objects.items()}, config, rng, rest)
+    bodies = {body: scene.specs[name] for name, body in scene.objects.items()}
+    return Wind(scene.client, bodies, config, rng, rest, (scene.bin_region, *containers))
 
 
 def let_rest(client: int, bodies: Sequence[int], rest: RestConfig) -> None:

@@ -7,7 +7,9 @@ of a compound shape, which keeps contacts cheap), ``<name>.urdf`` and one ``inde
 with the specs. Generation is deterministic: the same code writes the same bytes.
 
 Sizes and masses are those of the real things (REFERENCE.md, "The paper"; common product sizes:
-0.5 l PET bottle 6.5 x 21 cm and ~25 g, 330 ml can 6.6 x 12.2 cm and ~15 g, 12 oz paper cup).
+0.5 l PET bottle 6.5 x 21 cm and ~25 g, 330 ml can 6.6 x 12.2 cm and ~15 g, 8 oz paper cup 8.0 cm across the rim,
+5.6 cm at the bottom and 9.3 cm high: the paper chose every object to fit the 85 mm gripper, which
+a 12 oz cup's 9 cm rim would not).
 Masses of thin-walled things are given outright and spread over the solid collision volume;
 tools take their masses from steel, wood and rubber densities. Inertia comes from the collision
 pieces (trimesh's mass properties), written in the body's principal frame with its origin at the
@@ -210,7 +212,7 @@ def _can(crushed: float) -> tuple[trimesh.Trimesh, list[Part]]:
 
 
 def _cup(crushed: float) -> tuple[trimesh.Trimesh, list[Part]]:
-    cup = _revolve([(0.030, 0.0), (0.045, 0.11)])
+    cup = _revolve([(0.028, 0.0), (0.040, 0.093)])
     return _crush(cup, crushed, "paper")
 
 

@@ -98,11 +98,15 @@ class Scene:
                 inside.append(name)
         return inside
 
-    def in_bin(self) -> list[str]:
-        """Objects lying inside the collection bin."""
+    def bin_region(self) -> tuple[np.ndarray, tuple[float, float, float]]:
+        """The bin's inside: the 4x4 world pose of its inside bottom centre (z up) and its inside size (m)."""
         floor = self.bin_pose.copy()
         floor[:3, 3] += floor[:3, 2] * self.config.bin_wall
-        return self.in_region(floor, self.bin_inner)
+        return floor, self.bin_inner
+
+    def in_bin(self) -> list[str]:
+        """Objects lying inside the collection bin."""
+        return self.in_region(*self.bin_region())
 
     def lowest_point(self, name: str) -> float:
         """Height of an object's lowest collision-mesh vertex now (m).

@@ -6,6 +6,7 @@ so a session is a pure function of (config, seed, world, object set, pick and dr
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -15,7 +16,7 @@ import numpy as np
 import pybullet as p
 from PIL import Image, ImageDraw
 
-from autotrans.config import Config
+from autotrans.config import Config, RobotConfig
 from autotrans.errors import InputError
 from autotrans.files import save_image_atomic
 from autotrans.interfaces import Pose2D
@@ -52,10 +53,7 @@ class SimSession:
 
     def basket_pose(self) -> np.ndarray:
         """4x4 world pose of the basket's inside bottom centre (z up)."""
-        robot = self.world.config.robot
-        offset = np.eye(4)
-        offset[:3, 3] = [robot.basket_xy[0], robot.basket_xy[1], robot.base_size[2]]
-        return self.robot.base_matrix() @ offset
+        return basket_region(self.robot, self.world.config.robot)[0]
 
     def in_basket(self) -> list[str]:
         """The objects in the basket: centre over its floor, at most ``scene.basket_heap_height`` above its rim."""
@@ -109,6 +107,13 @@ class SimSession:
         draw.text((12, 10), "robot, basket and pile at the pick point", fill=(255, 255, 255))
         draw.text((panel[0] + 12, 10), "collection bin at the drop point", fill=(255, 255, 255))
         return save_image_atomic(image, path)
+
+
+def basket_region(robot: SimRobot, config: RobotConfig) -> tuple[np.ndarray, tuple[float, float, float]]:
+    """The basket's inside now: the 4x4 world pose of its inside bottom centre (z up) and its inside size (m)."""
+    offset = np.eye(4)
+    offset[:3, 3] = [config.basket_xy[0], config.basket_xy[1], config.base_size[2]]
+    return robot.base_matrix() @ offset, config.basket_size
 
 
 def approach_pose(scene: Scene, config: Config, at: str = "pick") -> Pose2D:
@@ -272,7 +277,8 @@ def open_session(
         robot.attach_sensors(lidar, cameras)
         # After the pile has settled: from here on an object lying still for Bullet's 2 s sleeps until woken.
         let_rest(sim.client, list(scene.objects.values()), config.rest)
-        wind = wind_for_scene(scene, config.disturbances, sim.rng("wind"), config.rest)
+        basket = functools.partial(basket_region, robot, config.robot)
+        wind = wind_for_scene(scene, config.disturbances, sim.rng("wind"), config.rest, containers=(basket,))
         sim.add_physics_callback(wind)
     except BaseException:
         sim.close()

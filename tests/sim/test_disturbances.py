@@ -134,3 +134,25 @@ def test_a_street_wind_rolls_a_can_metres_only_without_the_ground_profile():
     for seed in (0, 1):
         assert _roll_a_lying_can("uniform", seed) > 1.0
         assert _roll_a_lying_can("log", seed) < 0.3
+
+
+def test_an_open_container_shelters_what_lies_inside_it_below_the_rim():
+    with bare_client() as client:
+        add_floor(client)
+        can = spec("garbage", "can_1")
+        inside = load_object(client, can, planar_matrix(0.0, 0.0, 0.0, 0.2))
+        heaped = load_object(client, can, planar_matrix(0.0, 0.0, 0.0, 0.6))  # over the rim, same column
+        beside = load_object(client, can, planar_matrix(1.0, 0.0, 0.0, 0.2))
+        bodies = {inside: can, heaped: can, beside: can}
+        box = (planar_matrix(0.0, 0.0, 0.0, 0.1), (0.5, 0.6, 0.3))  # floor at 0.1 m, rim at 0.4 m
+        config = steady(4.0)
+        open_air = Wind(client, bodies, config, np.random.default_rng(0))
+        wind = Wind(client, bodies, config, np.random.default_rng(0), containers=(lambda: box,))
+        assert wind.sheltered((0.2, -0.25, 0.3)) and not wind.sheltered((0.3, 0.0, 0.3))
+        assert not wind.sheltered((0.0, 0.0, 0.05)) and not wind.sheltered((0.0, 0.0, 0.45))
+        # Drag goes with the speed squared: inside, the shelter's fraction of it squared.
+        shelter = config.container_shelter
+        assert wind.force_on(inside)[0] == pytest.approx(open_air.force_on(inside)[0] * shelter**2, rel=1e-9)
+        for body in (heaped, beside):
+            assert wind.force_on(body)[0] == pytest.approx(open_air.force_on(body)[0], rel=1e-9)
+            assert wind.force_on(body)[0] > 0.0

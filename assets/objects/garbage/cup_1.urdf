@@ -11,7 +11,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.01"/>
-      <inertia ixx="1.337121e-05" ixy="0" ixz="0" iyy="1.337121e-05" iyz="0" izz="7.410912e-06"/>
+      <inertia ixx="9.978081e-06" ixy="0" ixz="0" iyy="9.978081e-06" iyz="0" izz="6.008993e-06"/>
     </inertial>
     <visual>
       <geometry><mesh filename="cup_1.obj"/></geometry>

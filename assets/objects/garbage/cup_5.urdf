@@ -11,7 +11,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.01"/>
-      <inertia ixx="1.336951e-05" ixy="0" ixz="0" iyy="9.525818e-06" iyz="0" izz="6.085494e-06"/>
+      <inertia ixx="1.008937e-05" ixy="0" ixz="0" iyy="6.972784e-06" iyz="0" izz="4.934303e-06"/>
     </inertial>
     <visual>
       <geometry><mesh filename="cup_5.obj"/></geometry>
