@@ -153,19 +153,7 @@ class GripperConfig:
     min_force: float = param(20.0, "weakest grip (N)", min=0.0)
     max_force: float = param(235.0, "strongest grip (N)", min=0.0)
     grasp_force: float = param(100.0, "grip force of a grasp (N): the paper closes at 100 N (issue 9)", min=0.0)
-    close_speed: float = param(
-        0.05,
-        "closing speed of the opening (m/s): the 2F-85 moves at 20-150 mm/s; ours closes at 50 mm/s, since at "
-        "150 mm/s a 10 g paper cup squeezed between the pads was kicked out before the contacts settled (a lying "
-        "cup lifted in 1 of 3 grasps at 150 mm/s, 3 of 3 at 50 mm/s)",
-        min=0.001,
-    )
-    open_speed: float = param(
-        0.15,
-        "opening speed (m/s), also when the fingers move to a given width: the 2F-85's fastest, 150 mm/s, so a "
-        "release lets go at once",
-        min=0.001,
-    )
+    finger_speed: float = param(0.15, "pad closing speed (m/s)", min=0.001)
     pad_size: tuple[float, float, float] = param(
         (0.02, 0.00635, 0.0375),
         "pad box (m): width across the finger (GPD's hand height for an 85 mm hand, 0.02), thickness, "

@@ -1,18 +1,18 @@
 """The 2F-85-like parallel gripper on PyBullet; implements ``autotrans.interfaces.Gripper``.
 
-Each pad rides a prismatic joint whose velocity motor moves it at half the opening's speed (the close
-speed when closing, the open speed otherwise), force-limited at the commanded grip force. Once the
-fingers stop (on an object or at the limit: each finger slower than ``sim.gripper_stopped_speed`` for
-``sim.gripper_stopped_time``, or the opening changing no faster than that over the same time, since
-fingers pressed on a tilted can jitter) the motor is released and the commanded force is applied as a
-joint force every step: measured here, a velocity motor blocked by contact squeezes with only about 30 N
-whatever its limit (the solver does not converge to the limit at a slow target speed), while a joint
-force gives the commanded normal force to within 1 %. The fingers keep that force, so an object slipping
-out lets them close further, as a real gripper's do. A gear constraint with ratio -1 keeps both pads at
-the same distance from the centre line: PyBullet ignores URDF <mimic>, and without the gear the two
-opposing motors let the fingers wander together (bullet3 #2101). Whether an object is held is then a
-matter of friction and force alone. An open to a width moves the fingers (out or in) and holds them once
-the opening reaches it.
+Each pad rides a prismatic joint whose velocity motor moves it at half the closing speed,
+force-limited at the commanded grip force. Once the fingers stop (on an object or at the limit: each
+finger slower than ``sim.gripper_stopped_speed`` for ``sim.gripper_stopped_time``, or the opening
+changing no faster than that over the same time, since fingers pressed on a tilted can jitter)
+the motor is released and the commanded force is applied as a joint force every step: measured
+here, a velocity motor blocked by contact squeezes with only about 30 N whatever its limit (the
+solver does not converge to the limit at a slow target speed), while a joint force gives the
+commanded normal force to within 1 %. The fingers keep that force, so an object slipping out lets
+them close further, as a real gripper's do. A gear constraint with ratio
+-1 keeps both pads at the same distance from the centre line: PyBullet ignores URDF <mimic>, and
+without the gear the two opposing motors let the fingers wander together (bullet3 #2101).
+Whether an object is held is then a matter of friction and force alone. An open to a width moves the
+fingers (out or in) and holds them once the opening reaches it.
 """
 
 from __future__ import annotations
@@ -61,23 +61,23 @@ class SimGripper:
         self._done = True
         self._force = 0.0
         self._squeezing = False
-        self._drive(+1.0, sim.gripper_open_force, self._config.open_speed)
+        self._drive(+1.0, sim.gripper_open_force)
 
     def open(self, width: float | None = None) -> None:
-        """Open fully, or move the fingers to ``width`` (m) apart, at the open speed."""
+        """Open fully, or move the fingers to ``width`` (m) apart, at the finger speed."""
         self._force = 0.0
         if width is None:
-            self._drive(+1.0, self._sim.gripper_open_force, self._config.open_speed)
+            self._drive(+1.0, self._sim.gripper_open_force)
             return
         target = min(max(float(width), 0.0), self._config.max_width)
         direction = +1.0 if self.width() < target else -1.0
-        self._drive(direction, self._sim.gripper_open_force, self._config.open_speed)
+        self._drive(direction, self._sim.gripper_open_force)
         self._open_to, self._open_direction = target, direction
 
     def close(self, force: float) -> None:
         """Close with at most ``force`` newtons per pad, clamped to the gripper's 20-235 N range."""
         self._force = min(max(float(force), self._config.min_force), self._config.max_force)
-        self._drive(-1.0, self._force, self._config.close_speed)
+        self._drive(-1.0, self._force)
 
     @property
     def force(self) -> float:
@@ -105,7 +105,7 @@ class SimGripper:
         states = p.getJointStates(self._body, self._joints, physicsClientId=self._client)
         if self._open_to is not None and self._open_direction * (states[0][0] + states[1][0] - self._open_to) >= 0.0:
             # Wide enough: hold the fingers where they are.
-            self._drive(0.0, self._sim.gripper_open_force, 0.0)
+            self._drive(0.0, self._sim.gripper_open_force)
             self._done = True
             return
         speed = max(abs(states[0][1]), abs(states[1][1]))
@@ -135,8 +135,8 @@ class SimGripper:
                 )
                 self._squeezing = True
 
-    def _drive(self, direction: float, force: float, opening_speed: float) -> None:
-        speed = direction * opening_speed / 2.0
+    def _drive(self, direction: float, force: float) -> None:
+        speed = direction * self._config.finger_speed / 2.0
         p.setJointMotorControlArray(
             self._body,
             self._joints,

@@ -215,8 +215,7 @@ def build_urdf(config: Config) -> str:
         name: (arm.joint_min[i], arm.joint_max[i], arm.max_effort[i], arm.max_velocity[i])
         for i, name in enumerate(ARM_JOINTS)
     }
-    fastest = max(grip.close_speed, grip.open_speed)
-    limits |= {name: (0.0, grip.max_width / 2, grip.max_force, fastest) for name in FINGER_JOINTS}
+    limits |= {name: (0.0, grip.max_width / 2, grip.max_force, grip.finger_speed) for name in FINGER_JOINTS}
     materials = {
         "grey": "0.5 0.5 0.5 1",
         "yellow": "0.85 0.7 0.1 1",

@@ -54,13 +54,12 @@ def test_close_is_clamped_centred_and_reports_width(config):
         robot.gripper.close(1.0)
         assert robot.gripper.force == config.gripper.min_force
         assert not robot.gripper.is_done()
-        travel = config.gripper.max_width / config.gripper.close_speed  # 85 mm at 50 mm/s: 1.7 s
-        run_until(world, robot.gripper.is_done, travel + 1.0)
-        # Done a little after the travel time, fully closed.
-        assert travel - 0.02 < world.clock.now() < travel + 0.25
+        run_until(world, robot.gripper.is_done, 2.0)
+        # 85 mm at 150 mm/s: done a little after 0.57 s, fully closed.
+        assert 0.55 < world.clock.now() < 0.8
         assert robot.gripper.width() < 1e-3
         robot.gripper.open()
-        run_until(world, robot.gripper.is_done, travel + 1.0)
+        run_until(world, robot.gripper.is_done, 2.0)
         assert robot.gripper.width() == pytest.approx(config.gripper.max_width, abs=1e-3)
         left, right = (s[0] for s in p.getJointStates(robot.body_id, robot.finger_joints, physicsClientId=world.client))
         assert left == pytest.approx(right, abs=5e-4)

@@ -164,7 +164,7 @@ def test_a_bag_held_by_its_knot_passes_the_hand_state_check_and_an_empty_close_f
         # An empty close over the bare floor: fully closed, the hand-eye camera sees the ground.
         move_arm(session, given, tool_down((*IN_FRONT, 0.6), CONFIG.gripper.max_width))
         session.robot.gripper.close(CONFIG.gripper.grasp_force)
-        session.world.step_for(CONFIG.gripper.max_width / CONFIG.gripper.close_speed + 0.3)  # closed
+        session.world.step_for(1.0)
         check = node(session, "CheckHandState", given, held="{held}")
         assert run_node(session, check) == F and read_blackboard("code") == CheckHandStateError.NOT_HELD
         assert read_blackboard("held") is False
