@@ -625,6 +625,13 @@ class SimConfig:
         max=10000.0,
     )
     solver_iterations: int = param(50, "constraint solver iterations per step (PyBullet's default)", min=1)
+    grip_solver_iterations: int = param(
+        150,
+        "constraint solver iterations per step from a close until the next open, ours: a 10-15 g object between "
+        "two 100 N pads needs them (at 50 and 100 a held can was flung out of the hand on the swing to the "
+        "basket and a lying paper cup kicked out by the closing pads; at 150 both held)",
+        min=1,
+    )
     gravity: float = param(9.81, "gravity (m/s^2)", min=0.0)
     gui: bool = param(False, "open PyBullet's window (otherwise headless DIRECT mode)")
     ground_friction: float = param(

@@ -11,8 +11,10 @@ commanded normal force to within 1 %. The fingers keep that force, so an object 
 them close further, as a real gripper's do. A gear constraint with ratio
 -1 keeps both pads at the same distance from the centre line: PyBullet ignores URDF <mimic>, and
 without the gear the two opposing motors let the fingers wander together (bullet3 #2101).
-Whether an object is held is then a matter of friction and force alone. An open to a width moves the
-fingers (out or in) and holds them once the opening reaches it.
+Whether an object is held is then a matter of friction and force alone. From a close until the next
+open the world's solver runs ``sim.grip_solver_iterations`` per step: at PyBullet's 50 the contacts of
+a 10-15 g object squeezed at 100 N do not converge, and the residual kicks it out of the hand. An open
+to a width moves the fingers (out or in) and holds them once the opening reaches it.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ class SimGripper:
         self._robot = robot
         self._config = gripper
         self._sim = sim
+        self._world = robot.world
         self._client = robot.world.client
         self._body = robot.body_id
         self._joints = list(robot.finger_joints)
@@ -66,6 +69,7 @@ class SimGripper:
     def open(self, width: float | None = None) -> None:
         """Open fully, or move the fingers to ``width`` (m) apart, at the finger speed."""
         self._force = 0.0
+        self._world.set_solver_iterations(self._sim.solver_iterations)
         if width is None:
             self._drive(+1.0, self._sim.gripper_open_force)
             return
@@ -77,6 +81,8 @@ class SimGripper:
     def close(self, force: float) -> None:
         """Close with at most ``force`` newtons per pad, clamped to the gripper's 20-235 N range."""
         self._force = min(max(float(force), self._config.min_force), self._config.max_force)
+        # From here until the next open a light object may lie between the pads (sim.grip_solver_iterations).
+        self._world.set_solver_iterations(self._sim.grip_solver_iterations)
         self._drive(-1.0, self._force)
 
     @property

@@ -101,6 +101,7 @@ class World:
             )
             if gui:
                 p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
+            self._solver_iterations = sim.solver_iterations
             p.setPhysicsEngineParameter(
                 fixedTimeStep=self.dt,
                 numSolverIterations=sim.solver_iterations,
@@ -113,6 +114,12 @@ class World:
             # Whatever fails after connect (an EGL plugin that does not load, say) must not leak the client.
             self.close()
             raise
+
+    def set_solver_iterations(self, iterations: int) -> None:
+        """Run the constraint solver ``iterations`` times per step from now on (the gripper's grip needs more)."""
+        if iterations != self._solver_iterations:
+            p.setPhysicsEngineParameter(numSolverIterations=iterations, physicsClientId=self.client)
+            self._solver_iterations = iterations
 
     def set_ground_friction(self, friction: float) -> None:
         """Give the ground another friction coefficient (a world file's ``ground.friction``, say)."""
