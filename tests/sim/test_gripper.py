@@ -108,3 +108,19 @@ def test_gripper_lifts_a_can_and_loses_a_heavy_tool_at_low_force(config):
     held_z, held_width = outcomes[235.0]
     assert dropped_z < 0.05 and dropped_width < 0.005  # back on the floor, fingers closed on nothing
     assert held_z > 0.015 + 0.25 and held_width > 0.025
+
+
+def test_the_solver_runs_the_grip_iterations_from_a_close_until_the_next_open(config):
+    with World(config, seed=0) as world:
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
+
+        def iterations() -> int:
+            return p.getPhysicsEngineParameters(physicsClientId=world.client)["numSolverIterations"]
+
+        assert iterations() == config.sim.solver_iterations
+        robot.gripper.close(config.gripper.grasp_force)
+        assert iterations() == config.sim.grip_solver_iterations > config.sim.solver_iterations
+        run_until(world, robot.gripper.is_done, 2.0)
+        assert iterations() == config.sim.grip_solver_iterations  # squeezing
+        robot.gripper.open()
+        assert iterations() == config.sim.solver_iterations
