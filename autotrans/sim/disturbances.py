@@ -335,7 +335,9 @@ def wind_for_scene(
     containers besides the scene's bin (the robot's basket) that shelter what lies in them.
     """
     bodies = {body: scene.specs[name] for name, body in scene.objects.items()}
-    return Wind(scene.client, bodies, config, rng, rest, (scene.bin_region, *containers))
+    # The bin stands where the scene put it (and a map survey takes it out of the world): read its inside once.
+    bin_inside = scene.bin_region()
+    return Wind(scene.client, bodies, config, rng, rest, (lambda: bin_inside, *containers))
 
 
 def let_rest(client: int, bodies: Sequence[int], rest: RestConfig) -> None:
