@@ -440,6 +440,14 @@ class DisturbanceConfig:
         "and class 3 'open' (0.03) bracket a paved dock; EN 1991-1-4 Table 4.1 category I gives 0.01. Ours: class 2",
         min=1e-6,
     )
+    container_shelter: float = param(
+        0.2,
+        "wind speed inside an open container (the basket, the bin) below its rim, as a fraction of the speed "
+        "outside: the wind over an open cavity leaves a slow recirculating eddy inside it, whose speeds run at "
+        "about 0.1-0.3 of the outer flow for cavities as deep as the basket (depth/length about 0.4); ours, 0.2",
+        min=0.0,
+        max=1.0,
+    )
     wind_min_height: float = param(
         0.01,
         "heights below this take the speed at this height (m), ours: keeps the log law finite and above z0 for "
@@ -617,6 +625,13 @@ class SimConfig:
         max=10000.0,
     )
     solver_iterations: int = param(50, "constraint solver iterations per step (PyBullet's default)", min=1)
+    grip_solver_iterations: int = param(
+        150,
+        "constraint solver iterations per step from a close until the next open, ours: a 10-15 g object between "
+        "two 100 N pads needs them (at 50 and 100 a held can was flung out of the hand on the swing to the "
+        "basket and a lying paper cup kicked out by the closing pads; at 150 both held)",
+        min=1,
+    )
     gravity: float = param(9.81, "gravity (m/s^2)", min=0.0)
     gui: bool = param(False, "open PyBullet's window (otherwise headless DIRECT mode)")
     ground_friction: float = param(
