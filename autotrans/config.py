@@ -2452,6 +2452,35 @@ class NavigationRecoveryConfig:
 
 
 @dataclass(frozen=True)
+class ReachConfig:
+    """Grasps the arm can reach (issues 9 and 10, session 7): out of the support, in the workspace before the top K.
+
+    The detector searches the object clusters with the support removed, so nothing stops its fingers at the
+    floor, and it keeps the best K of all candidates wherever they lie: a tool lying half beyond the arm's
+    reach had 26 of its 50 grasps without an IK solution and 19 with the fingertips in the floor (campaign s6,
+    tools-001, 17 SelectGrasp failures in a row). GPD limits its grasps to a workspace before keeping the
+    best (``workspace_grasps``), and its fingers stop at the floor's points.
+    """
+
+    clear_support: bool = param(
+        True,
+        "a grasp whose open fingertips reach within grip.support_clearance of the support is backed off along "
+        "its approach until they do not (skills/grasping/execution.py, clear_of_support)",
+    )
+    min_bite_points: int = param(
+        1,
+        "a backed-off grasp is kept only when its closing region still holds this many of its object's points, "
+        "GPD's validity rule (at least one point between the fingers)",
+        min=1,
+    )
+    reachable_before_top_k: bool = param(
+        True,
+        "DetectGrasps keeps only candidates with an IK solution at the grasp and its pre-grasp on one branch "
+        "before choosing the best K (GPD's workspace filter, with the arm's own reach)",
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2506,3 +2535,4 @@ class Config:
     rest: RestConfig = section(RestConfig)
     goal_approach: GoalApproachConfig = section(GoalApproachConfig)
     navigation_recovery: NavigationRecoveryConfig = section(NavigationRecoveryConfig)
+    reach: ReachConfig = section(ReachConfig)

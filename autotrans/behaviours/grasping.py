@@ -19,7 +19,7 @@ import dataclasses
 import enum
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -32,7 +32,13 @@ from autotrans.config import Config
 from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping.centring import centred_on_clusters
 from autotrans.skills.grasping.detector import detect_grasps
-from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps, first_with_free_moves
+from autotrans.skills.grasping.execution import clear_of_support
+from autotrans.skills.grasping.feasibility import (
+    FeasibleGrasp,
+    feasible_grasps,
+    first_with_free_moves,
+    reachable_mask,
+)
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.grasping.selection import ObjectShape, closing_tilt_deg, object_shape, select_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -76,13 +82,42 @@ def pregrasp_distances(config: Config, grasps: Sequence[Grasp], support: str) ->
     """
     if support != "basket":
         return None
+    positions = np.array([g.position for g in grasps], dtype=float).reshape(-1, 3)
+    approaches = np.array([g.approach for g in grasps], dtype=float).reshape(-1, 3)
+    return pregrasp_distance_array(config, positions, approaches, support)
+
+
+def pregrasp_distance_array(config: Config, positions: np.ndarray, approaches: np.ndarray, support: str) -> np.ndarray:
+    """:func:`pregrasp_distances` of hand poses given as (N, 3) positions and approach axes; (N,) on any support."""
+    distances = np.full(len(positions), config.feasibility.pregrasp_distance)
+    if support != "basket":
+        return distances
     rim = config.robot.base_size[2] + config.robot.basket_size[2] + config.grip.rim_clearance
-    distances = []
-    for grasp in grasps:
-        tips = float(grasp.position[2] + config.gripper.hand_depth * grasp.approach[2])
-        rise = max(-float(grasp.approach[2]), 1e-3)  # backing off against a downward approach rises
-        distances.append(max(config.feasibility.pregrasp_distance, (rim - tips) / rise))
-    return np.array(distances)
+    tips = positions[:, 2] + config.gripper.hand_depth * approaches[:, 2]
+    rise = np.maximum(-approaches[:, 2], 1e-3)  # backing off against a downward approach rises
+    return np.maximum(distances, (rim - tips) / rise)
+
+
+def reach_filter(config: Config, support: str) -> Callable[[np.ndarray, np.ndarray], np.ndarray] | None:
+    """The detector's workspace test on ``support`` (``reach.reachable_before_top_k``): IK at grasp and pre-grasp.
+
+    See :func:`~autotrans.skills.grasping.feasibility.reachable_mask`; None when the setting is off.
+    """
+    if not config.reach.reachable_before_top_k:
+        return None
+
+    def reachable(positions: np.ndarray, rotations: np.ndarray) -> np.ndarray:
+        distances = pregrasp_distance_array(config, positions, rotations[:, :, 0], support)
+        return reachable_mask(
+            positions,
+            rotations,
+            config.arm,
+            config.gripper.palm_offset,
+            distances,
+            config.feasibility.wrist_singularity_q6,
+        )
+
+    return reachable
 
 
 def grasp_opening(config: Config, grasp: Grasp, support: str) -> float | None:
@@ -130,6 +165,28 @@ def from_above(config: Config, grasps: Sequence[Grasp], support: str) -> list[Gr
         return list(grasps)
     least_descent = math.cos(math.radians(config.grip.basket_max_approach_deg))
     return [g for g in grasps if -float(g.approach[2]) >= least_descent - 1e-9]
+
+
+def clear_of_support_all(
+    config: Config,
+    grasps: Sequence[Grasp],
+    clusters: Sequence[np.ndarray],
+    support: str,
+    openings: Sequence[float],
+) -> list[Grasp]:
+    """Each grasp with its open fingertips kept out of the support (``reach.clear_support``), in order.
+
+    See :func:`~autotrans.skills.grasping.execution.clear_of_support`; the bite is checked on all the
+    object clusters' points.
+    """
+    if not config.reach.clear_support:
+        return list(grasps)
+    points = np.concatenate([np.asarray(c, dtype=float).reshape(-1, 3) for c in clusters]) if clusters else None
+    height = support_height(config, support)
+    return [
+        clear_of_support(g, points, height, config.gripper, config.grip, opening, config.reach.min_bite_points)
+        for g, opening in zip(grasps, openings, strict=True)
+    ]
 
 
 def support_problems(literals: Mapping[str, Any]) -> list[str]:
@@ -213,6 +270,7 @@ class DetectGrasps(ReportsErrors, Action):
             approach_limit(config, support),
             free_space=cloud,
             normal_scales=config.normal_scales,
+            reachable=reach_filter(config, support),
         )
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"
@@ -321,12 +379,15 @@ class SelectGrasp(ReportsErrors, Action):
             reference = np.asarray(self.resources.robot.arm.joint_state().positions, dtype=float)
         selection = config.selection
         height = support_height(config, support)
-        # Centred on their objects first (the open hand's room around a can is a centimetre a side).
+        # Fingertips out of the support, then centred on their objects (the open hand's room around a can is a
+        # centimetre a side).
         from_top = from_above(config, grasps, support)
         openings = [opening_width(config, g, support) for g in from_top]
+        clusters = self._clusters(cloud, support)
+        lifted = clear_of_support_all(config, from_top, clusters, support, openings)
         tried, fits, on_long = centred_on_clusters(
-            from_top,
-            self._clusters(cloud, support),
+            lifted,
+            clusters,
             config.gripper,
             openings,
             config.hand_fit,

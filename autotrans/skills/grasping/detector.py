@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -43,7 +44,8 @@ class DetectionResult:
         candidates_total: valid candidates scored (inside the aperture limits), before NMS.
         timings: wall-clock seconds per stage (see :data:`STAGES`) and ``total``.
         counts: points and hypotheses at each step (input and processed points, seeds, hypotheses,
-            palm collisions, no free placement, empty closing region, valid, width out of range,
+            palm collisions, no free placement, empty closing region, valid, width out of range (or
+            approach outside the limit), out of the arm's reach,
             scored, FULL and HALF antipodal, returned, normals estimated).
         cloud: the processed cloud (cropped and voxelised) the grasps were found on. Normals that came
             with the input are passed through but not used: the detector estimates its own, only where it
@@ -96,6 +98,7 @@ def detect_grasps(
     approach_limit: tuple[np.ndarray, float] | None = None,
     free_space: PointCloud | None = None,
     normal_scales: NormalScalesConfig | None = None,
+    reachable: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> DetectionResult:
     """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
 
@@ -111,6 +114,9 @@ def detect_grasps(
             fingers' seen-free space is read from it (None: from ``cloud``). On object clusters alone, a
             finger going down beside an object looks at no surface, so it is not known to be free.
         normal_scales: a finer normal scale where GPD's bends (thin handles); None: GPD's scale only.
+        reachable: given hand-base positions (N, 3) and rotations (N, 3, 3), which the arm reaches (N,) bool;
+            only those are scored and returned (GPD's workspace filter, before the best K are kept: the K best
+            of a tool lying half out of reach were otherwise spent on its far half). None: all.
 
     Returns:
         The ranked grasps and the diagnostics.
@@ -150,6 +156,12 @@ def detect_grasps(
         direction, angle = approach_limit
         direction = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
         in_range &= found.rotations[:, :, 0] @ direction >= math.cos(angle) - 1e-12
+    out_of_reach = 0
+    if reachable is not None and in_range.any():
+        rows = np.flatnonzero(in_range)
+        reached = np.asarray(reachable(found.positions[rows], found.rotations[rows]), dtype=bool)
+        out_of_reach = int(np.count_nonzero(~reached))
+        in_range[rows] = reached
     scored_set = found.select(in_range)
     lap("hand_search")
     closing_normals = normals.at(scored_set.closing_index)
@@ -189,7 +201,8 @@ def detect_grasps(
         "no_free_placement": search.no_free_placement,
         "empty_closing_region": search.empty_closing_region,
         "valid": search.valid,
-        "width_out_of_range": int(np.count_nonzero(~in_range)),
+        "width_out_of_range": int(np.count_nonzero(~in_range)) - out_of_reach,
+        "out_of_reach": out_of_reach,
         "scored": len(scored_set),
         "full_antipodal": int(np.count_nonzero(label == 1.0)),
         "half_antipodal": int(np.count_nonzero(label == 0.5)),

@@ -26,6 +26,7 @@ import numpy as np
 
 from autotrans.config import GripConfig, GripperConfig
 from autotrans.interfaces import Grasp
+from autotrans.skills.grasping.selection import hand_frame, in_closing_region
 
 
 def depth_room(
@@ -51,7 +52,6 @@ def depth_room(
     """
     room = grip.extra_depth
     rotation = np.asarray(grasp.rotation, dtype=float)
-    approach, closing, axis = rotation[:, 0], rotation[:, 1], rotation[:, 2]
     half_open = 0.5 * (gripper.max_width if opening is None else opening)
     half_height = 0.5 * gripper.hand_height
     if points is not None and len(points):
@@ -67,15 +67,81 @@ def depth_room(
         in_front = in_slab & (x >= tips) & (lateral > half_open) & (lateral <= half_open + gripper.finger_width)
         if in_front.any():
             room = min(room, _robust_nearest(x[in_front], grip.noise_share) - tips - grip.finger_clearance)
+    return max(0.0, min(room, support_room(grasp, support_height, gripper, grip, opening)))
+
+
+def support_room(
+    grasp: Grasp, support_height: float, gripper: GripperConfig, grip: GripConfig, opening: float | None = None
+) -> float:
+    """How much further (m) a descending open hand can go before a fingertip corner nears the support.
+
+    Near: within ``grip.support_clearance``. Negative when the grasp itself is that deep already.
+
+    Args:
+        grasp: the grasp (hand base position, rotation [approach, closing, axis]), z up.
+        support_height: the support's height (m) in the grasp's frame.
+        gripper: the hand geometry.
+        grip: the support clearance.
+        opening: the hand's opening (m); None: fully open.
+
+    Returns:
+        The room, ``inf`` for an approach that does not descend.
+    """
+    rotation = np.asarray(grasp.rotation, dtype=float)
+    approach, closing, axis = rotation[:, 0], rotation[:, 1], rotation[:, 2]
     descent = -float(approach[2])
-    if descent > 1e-9:
-        tip = np.asarray(grasp.position, dtype=float) + gripper.hand_depth * approach
-        reach = half_open + 0.5 * gripper.finger_width
-        corners_z = [
-            tip[2] + s * reach * closing[2] + t * half_height * axis[2] for s in (-1.0, 1.0) for t in (-1.0, 1.0)
-        ]
-        room = min(room, (min(corners_z) - support_height - grip.support_clearance) / descent)
-    return max(0.0, room)
+    if descent <= 1e-9:
+        return float("inf")
+    half_open = 0.5 * (gripper.max_width if opening is None else opening)
+    half_height = 0.5 * gripper.hand_height
+    tip = np.asarray(grasp.position, dtype=float) + gripper.hand_depth * approach
+    reach = half_open + 0.5 * gripper.finger_width
+    lowest = min(tip[2] + s * reach * closing[2] + t * half_height * axis[2] for s in (-1.0, 1.0) for t in (-1.0, 1.0))
+    return float((lowest - support_height - grip.support_clearance) / descent)
+
+
+def clear_of_support(
+    grasp: Grasp,
+    object_points: np.ndarray | None,
+    support_height: float,
+    gripper: GripperConfig,
+    grip: GripConfig,
+    opening: float | None = None,
+    min_points: int = 1,
+) -> Grasp:
+    """The grasp backed off along its approach until its fingertips are ``grip.support_clearance`` over the support.
+
+    The detector searches the object clusters alone, the support removed (DetectGrasps), so nothing stops
+    its deepening at the floor: on a tool blade 3 cm high, a grasp from above ends with its 6 cm fingers
+    in the floor, and the arm cannot reach it without collision (tools-001 of campaign s6: a third of the
+    50 grasps on a shovel). GPD on the unsegmented cloud stops the fingers at the floor's points; this
+    does the same afterwards. The backed-off grasp is kept only when its closing region still holds at
+    least ``min_points`` of the object's points; otherwise (and when the fingertips are clear
+    already) the grasp is returned as it is.
+
+    Args:
+        grasp: the grasp, z up.
+        object_points: (N, 3) the points of the grasp's object (or the cloud's objects), same frame; None:
+            the bite is not checked.
+        support_height: the support's height (m).
+        gripper: the hand geometry.
+        grip: the clearance.
+        opening: the hand's opening on the approach (m); None: fully open.
+        min_points: the fewest object points the backed-off grasp's closing region must hold.
+
+    Returns:
+        The backed-off grasp, or ``grasp`` itself.
+    """
+    room = support_room(grasp, support_height, gripper, grip, opening)
+    if room >= 0.0:
+        return grasp
+    backed = deepened(grasp, room)
+    if object_points is not None:
+        local = hand_frame(backed, object_points)
+        half_open = 0.5 * (gripper.max_width if opening is None else opening)
+        if np.count_nonzero(in_closing_region(local, gripper, half_open)) < max(1, min_points):
+            return grasp
+    return backed
 
 
 def _robust_nearest(x: np.ndarray, noise_share: float) -> float:

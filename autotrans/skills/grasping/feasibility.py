@@ -97,6 +97,46 @@ def grasp_flange_poses(
     return flanges, pregrasps
 
 
+def reachable_mask(
+    positions: np.ndarray,
+    rotations: np.ndarray,
+    arm: ArmConfig,
+    palm_offset: float,
+    pregrasp_distances: np.ndarray,
+    q6_hint: float = 0.0,
+) -> np.ndarray:
+    """Which hand poses the arm reaches at all: an IK solution at the grasp and at its pre-grasp on one branch.
+
+    No collision is checked: this is the cheap workspace test run on every candidate before the best K are
+    kept (GPD's ``workspace_grasps``, with the arm's own reach instead of a box), a few microseconds a pose.
+
+    Args:
+        positions: (N, 3) hand-base positions, robot base frame.
+        rotations: (N, 3, 3) hand rotations (columns approach, closing, axis).
+        arm: the arm (DH parameters, limits, mount).
+        palm_offset: flange to hand base along the approach (m).
+        pregrasp_distances: (N,) or scalar, how far each pre-grasp backs off (m).
+        q6_hint: q6 at the wrist singularity (rad).
+
+    Returns:
+        (N,) bool.
+    """
+    count = len(positions)
+    if count == 0:
+        return np.zeros(0, dtype=bool)
+    poses = np.tile(np.eye(4), (count, 1, 1))
+    poses[:, :3, :3] = rotations
+    poses[:, :3, 3] = positions
+    flanges = flange_from_grasp(poses, palm_offset)
+    pregrasps = flanges.copy()
+    distances = np.broadcast_to(np.asarray(pregrasp_distances, dtype=float), (count,))
+    pregrasps[:, :3, 3] -= distances[:, None] * flanges[:, :3, 2]
+    to_arm = np.linalg.inv(base_to_arm(arm))
+    _, ok_pre = inverse_many(to_arm @ pregrasps, arm, q6_hint=q6_hint)
+    _, ok_grasp = inverse_many(to_arm @ flanges, arm, q6_hint=q6_hint)
+    return np.asarray((ok_pre & ok_grasp).any(axis=-1))
+
+
 def pair_configurations(
     q_pregrasp: np.ndarray, q_grasp: np.ndarray, arm: ArmConfig
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
