@@ -135,3 +135,25 @@ def test_grasps_fitting_the_open_hand_with_level_pads_come_first_and_grasps_are_
     node = make_node("SelectGrasp", ports=ports, resources={"config": plain})
     assert tick(node) == S
     assert read_blackboard("grasp").grasp.rotation == pytest.approx(tilted.rotation)
+
+
+def test_a_grasp_with_its_fingertips_in_the_basket_bottom_is_backed_off_and_chosen():
+    # A hand fork lying flat on the basket's bottom, 2-5 cm high; the detector (run on the object alone)
+    # deepened its grasp until the fingertips were 2 cm into the deck (campaign s6, tools-001).
+    deck = CONFIG.robot.base_size[2]
+    rng = np.random.default_rng(2)
+    fork = np.column_stack(
+        [rng.uniform(-0.26, -0.13, 800), rng.uniform(-0.02, 0.02, 800), deck + rng.uniform(0.02, 0.05, 800)]
+    )
+    x = -0.2
+    deep = grasp_at((x, 0.0, deck - 0.02 + CONFIG.gripper.hand_depth), width=0.04)
+    ports = {"grasps": "{grasps}", "support": "basket", "objects": "{objects}", "grasp": "{g}"}
+    off = dataclasses.replace(CONFIG, reach=dataclasses.replace(CONFIG.reach, clear_support=False))
+    for config, status in ((off, F), (CONFIG, S)):
+        seed_blackboard({"grasps": [deep], "objects": [fork]})
+        node = make_node("SelectGrasp", ports=ports, resources={"config": config})
+        assert tick(node) == status, node.feedback_message
+    chosen = read_blackboard("g").grasp
+    tips = chosen.position[2] - CONFIG.gripper.hand_depth
+    assert tips == pytest.approx(deck + CONFIG.grip.support_clearance, abs=1e-6)
+    np.testing.assert_allclose(chosen.position[:2], deep.position[:2], atol=0.02)  # centring may move it across

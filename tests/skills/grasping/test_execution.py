@@ -9,7 +9,7 @@ import pytest
 
 from autotrans.config import Config
 from autotrans.interfaces import Grasp
-from autotrans.skills.grasping.execution import deepened, depth_room
+from autotrans.skills.grasping.execution import clear_of_support, deepened, depth_room, support_room
 
 CONFIG = Config()
 GRIP = CONFIG.grip
@@ -68,3 +68,37 @@ def test_deepened_moves_the_hand_base_along_the_approach():
     np.testing.assert_allclose(deeper.position, grasp.position + [0.0, 0.0, -0.03])
     np.testing.assert_allclose(deeper.rotation, grasp.rotation)
     assert deeper.width == grasp.width
+
+
+def blade(top: float, count: int = 300) -> np.ndarray:
+    """Points of a flat blade 6 cm across lying on the floor, ``top`` high, under the hand at (1, 0)."""
+    rng = np.random.default_rng(5)
+    return np.column_stack(
+        [1.0 + rng.uniform(-0.03, 0.03, count), rng.uniform(-0.02, 0.02, count), rng.uniform(0.0, top, count)]
+    )
+
+
+def test_a_grasp_with_its_fingertips_in_the_floor_is_backed_off_until_they_clear_it():
+    grasp = hand_over(-0.02)  # the detector deepened past the removed floor
+    assert support_room(grasp, 0.0, CONFIG.gripper, GRIP) == pytest.approx(-0.02 - GRIP.support_clearance)
+    backed = clear_of_support(grasp, blade(0.03), 0.0, CONFIG.gripper, GRIP)
+    assert backed.position[2] == pytest.approx(GRIP.support_clearance + CONFIG.gripper.hand_depth)
+    np.testing.assert_allclose(backed.position[:2], grasp.position[:2])
+    assert support_room(backed, 0.0, CONFIG.gripper, GRIP) == pytest.approx(0.0, abs=1e-12)
+    # The same on the basket's bottom; a grasp clear already is returned as it is.
+    raised = dataclasses.replace(grasp, position=grasp.position + [0.0, 0.0, 0.83])
+    assert clear_of_support(raised, blade(0.03) + [0.0, 0.0, 0.83], 0.83, CONFIG.gripper, GRIP).position[
+        2
+    ] == pytest.approx(0.83 + GRIP.support_clearance + CONFIG.gripper.hand_depth)
+    clear = hand_over(0.02)
+    assert clear_of_support(clear, blade(0.03), 0.0, CONFIG.gripper, GRIP) is clear
+
+
+def test_a_grasp_is_not_backed_off_off_its_object():
+    # A blade 5 mm thin: with the fingertips 12 mm over the floor no point of it is left between the fingers.
+    grasp = hand_over(-0.02)
+    assert clear_of_support(grasp, blade(0.005), 0.0, CONFIG.gripper, GRIP) is grasp
+    assert clear_of_support(grasp, blade(0.03), 0.0, CONFIG.gripper, GRIP, min_points=10**6) is grasp
+    # A sideways approach does not descend: nothing to back off.
+    side = Grasp(np.array([1.0, 0.0, 0.05]), np.eye(3), width=0.04)
+    assert support_room(side, 0.0, CONFIG.gripper, GRIP) == float("inf")

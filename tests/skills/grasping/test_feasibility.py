@@ -5,7 +5,7 @@ import pytest
 
 from autotrans.config import Config
 from autotrans.interfaces import Grasp
-from autotrans.skills.grasping.feasibility import feasible_grasps, grasp_flange_poses
+from autotrans.skills.grasping.feasibility import feasible_grasps, grasp_flange_poses, reachable_mask
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.manipulation import kinematics as kin
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -214,3 +214,22 @@ def test_the_lift_is_checked_without_the_cloud_and_the_scene_keeps_it(scene):
     with blocked.cloud_left_out():
         assert not blocked.in_collision(record.q_grasp, 0.06)
     assert blocked.in_collision(record.q_grasp, 0.06)
+
+
+def test_the_reach_mask_keeps_hands_within_the_arms_reach_at_grasp_and_pre_grasp():
+    near, far = grasp_at((1.1, 0.0, 0.1)), grasp_at((2.4, 0.0, 0.1))
+    # Within reach at the grasp, but not its pre-grasp backed off 3 m up.
+    edge = grasp_at((1.3, 0.0, 0.1))
+    grasps = [near, far, edge]
+    positions = np.array([g.position for g in grasps])
+    rotations = np.array([g.rotation for g in grasps])
+    arm, palm = CONFIG.arm, CONFIG.gripper.palm_offset
+    short = reachable_mask(positions, rotations, arm, palm, np.array([0.1, 0.1, 0.0]))
+    assert short.tolist() == [True, False, True]
+    assert reachable_mask(positions, rotations, arm, palm, np.array([0.1, 0.1, 3.0])).tolist() == [True, False, False]
+    assert reachable_mask(np.zeros((0, 3)), np.zeros((0, 3, 3)), arm, palm, 0.1).shape == (0,)
+    # It agrees with the IK the feasibility check solves (no collision asked).
+    to_arm = np.linalg.inv(kin.base_to_arm(arm))
+    flanges, _ = grasp_flange_poses(grasps, CollisionScene.from_config(CONFIG))
+    _, ok = kin.inverse_many(to_arm @ flanges, arm)
+    assert ok.any(axis=1).tolist() == [True, False, True]

@@ -209,6 +209,24 @@ def test_workspace_crop_removes_grasps_outside(floor):
     assert on_objects(result.grasps[:10], [CYLINDER]).all()  # only the cylinder is left inside the box
 
 
+def test_a_reach_filter_spends_the_top_k_on_the_grasps_it_keeps(floor, floor_result):
+    # Keep only hands on one side of the scene (y > 0.07: the cylinder's side, as the crop above).
+    kept_side = []
+
+    def reachable(positions: np.ndarray, rotations: np.ndarray) -> np.ndarray:
+        assert positions.shape[1:] == (3,) and rotations.shape[1:] == (3, 3)
+        kept_side.append(len(positions))
+        return positions[:, 1] > 0.07
+
+    result = detect_grasps(floor, CONFIG.grasping, CONFIG.gripper, np.random.default_rng(0), reachable=reachable)
+    assert kept_side and result.counts["out_of_reach"] > 0
+    assert all(g.position[1] > 0.07 for g in result.grasps)
+    # The K best among those kept, more of them than the unfiltered detection has on that side.
+    on_side = sum(g.position[1] > 0.07 for g in floor_result.grasps)
+    assert len(result.grasps) > on_side
+    assert floor_result.counts["out_of_reach"] == 0
+
+
 # --------------------------------------------------------------------------------------------------
 # Real data: GPD's tutorial scene (a mug on a table, one view, camera at the origin)
 # --------------------------------------------------------------------------------------------------
