@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from autotrans.config import Config
 from autotrans.interfaces import Grasp
 from autotrans.testing import F, S, make_node, read_blackboard, seed_blackboard, tick
@@ -33,7 +35,10 @@ def test_the_best_ranked_grasp_is_passed_over_when_its_approach_sweeps_a_wall():
     low_in_the_middle = grasp_at((*CONFIG.robot.basket_xy, DECK + 0.07))
     node, status = select([near_wall(), low_in_the_middle])
     assert status == S
-    assert read_blackboard("g").grasp is low_in_the_middle
+    chosen = read_blackboard("g").grasp
+    # The same grasp, its fingertips 1 cm over the deck backed off to reach.clear_support's clearance.
+    assert chosen.position[:2] == pytest.approx(low_in_the_middle.position[:2])
+    assert chosen.position[2] - CONFIG.gripper.hand_depth == pytest.approx(DECK + CONFIG.grip.support_clearance)
     assert "1 passed over for their approach or lift" in node.feedback_message
 
 
