@@ -282,7 +282,9 @@ class DetectGrasps(ReportsErrors, Action):
             return status
         self.set_output("grasps", result.grasps)
         self.set_output("objects", [segmentation.cluster(i).points for i in range(segmentation.cluster_count)])
-        self._found = f"{len(result.grasps)} grasps from {result.candidates_total} candidates in {where}"
+        beyond = result.counts.get("out_of_reach", 0)
+        reach = f" ({beyond} more out of the arm's reach)" if beyond else ""
+        self._found = f"{len(result.grasps)} grasps from {result.candidates_total} candidates{reach} in {where}"
         self.feedback_message = f"{self._found} ({seconds:.2f} s)"
         return self.succeed()
 
@@ -481,8 +483,10 @@ class SelectGrasp(ReportsErrors, Action):
         self.set_output("grasp", best)
         centred_from = {id(original): moved for original, moved in zip(from_top, tried, strict=True)}
         self._chosen = describe_choice(best, [centred_from.get(id(g), g) for g in grasps], len(reachable))
+        backed_off = sum(1 for a, b in zip(from_top, lifted, strict=True) if a is not b)
         self.feedback_message = (
-            f"{len(reachable)} of {len(grasps)} grasps reachable, {len(chosen)} good, {len(passed_over)} passed over "
+            f"{len(reachable)} of {len(grasps)} grasps reachable ({backed_off} backed off the support), "
+            f"{len(chosen)} good, {len(passed_over)} passed over "
             f"for their approach or lift; best R = {best.rank:.4f} "
             f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}, score {best.grasp.score:.3f}) in {elapsed:.3f} s"
         )
