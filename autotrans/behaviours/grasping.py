@@ -213,7 +213,8 @@ class DetectGrasps(ReportsErrors, Action):
     The support (the floor, or the basket's bottom) is removed by a plane fit and the detector runs on
     the object clusters above it only (:mod:`autotrans.skills.perception.segmentation`); in the basket
     only what lies inside its walls counts (:func:`support_region`) and only grasps from above are sought
-    (:func:`approach_limit`). The clusters go to ``objects``, for SelectGrasp. FAILURE is what
+    (:func:`approach_limit`). Only candidates the arm reaches at grasp and pre-grasp compete for the best K
+    (:func:`reach_filter`, ``reach.reachable_before_top_k``). The clusters go to ``objects``, for SelectGrasp. FAILURE is what
     ends the collect loops of the task trees: no object is left on the support (error code NO_OBJECTS,
     204) or nothing on it is graspable (NO_GRASP, 203).
     """
@@ -308,7 +309,9 @@ class SelectGrasp(ReportsErrors, Action):
 
     In the basket only grasps approaching from above are tried (``grip.basket_max_approach_deg``), each
     pre-grasp lies far enough back for the fingertips to clear the rim, and when no reachable grasp has
-    jaw support seen the reachable ones are ranked without it (``grip.basket_support_fallback``). Good grasps
+    jaw support seen the reachable ones are ranked without it (``grip.basket_support_fallback``). A grasp whose
+    open fingertips reach into the support (the detector never saw the removed floor or basket bottom) is
+    first backed off along its approach until they clear it (:func:`clear_of_support_all`). Good grasps
     (:mod:`autotrans.skills.grasping.selection`): jaw support seen on both jaws; on long
     objects near the object's centroid and closing at or below its widest section, when any grasp is
     (the objects are DetectGrasps' clusters on ``objects``, or, unbound, the clusters of ``cloud`` above
