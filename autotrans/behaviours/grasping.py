@@ -214,8 +214,8 @@ class DetectGrasps(ReportsErrors, Action):
     the object clusters above it only (:mod:`autotrans.skills.perception.segmentation`); in the basket
     only what lies inside its walls counts (:func:`support_region`) and only grasps from above are sought
     (:func:`approach_limit`). Only candidates the arm reaches at grasp and pre-grasp compete for the best K
-    (:func:`reach_filter`, ``reach.reachable_before_top_k``). The clusters go to ``objects``, for SelectGrasp. FAILURE is what
-    ends the collect loops of the task trees: no object is left on the support (error code NO_OBJECTS,
+    (:func:`reach_filter`, ``reach.reachable_before_top_k``). The clusters go to ``objects``, for SelectGrasp.
+    FAILURE is what ends the collect loops of the task trees: no object is left on the support (error code NO_OBJECTS,
     204) or nothing on it is graspable (NO_GRASP, 203).
     """
 
