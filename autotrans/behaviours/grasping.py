@@ -19,7 +19,7 @@ import dataclasses
 import enum
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -32,7 +32,13 @@ from autotrans.config import Config
 from autotrans.interfaces import Grasp, PointCloud
 from autotrans.skills.grasping.centring import centred_on_clusters
 from autotrans.skills.grasping.detector import detect_grasps
-from autotrans.skills.grasping.feasibility import FeasibleGrasp, feasible_grasps, first_with_free_moves
+from autotrans.skills.grasping.execution import clear_of_support
+from autotrans.skills.grasping.feasibility import (
+    FeasibleGrasp,
+    feasible_grasps,
+    first_with_free_moves,
+    reachable_mask,
+)
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.grasping.selection import ObjectShape, closing_tilt_deg, object_shape, select_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -76,13 +82,42 @@ def pregrasp_distances(config: Config, grasps: Sequence[Grasp], support: str) ->
     """
     if support != "basket":
         return None
+    positions = np.array([g.position for g in grasps], dtype=float).reshape(-1, 3)
+    approaches = np.array([g.approach for g in grasps], dtype=float).reshape(-1, 3)
+    return pregrasp_distance_array(config, positions, approaches, support)
+
+
+def pregrasp_distance_array(config: Config, positions: np.ndarray, approaches: np.ndarray, support: str) -> np.ndarray:
+    """:func:`pregrasp_distances` of hand poses given as (N, 3) positions and approach axes; (N,) on any support."""
+    distances = np.full(len(positions), config.feasibility.pregrasp_distance)
+    if support != "basket":
+        return distances
     rim = config.robot.base_size[2] + config.robot.basket_size[2] + config.grip.rim_clearance
-    distances = []
-    for grasp in grasps:
-        tips = float(grasp.position[2] + config.gripper.hand_depth * grasp.approach[2])
-        rise = max(-float(grasp.approach[2]), 1e-3)  # backing off against a downward approach rises
-        distances.append(max(config.feasibility.pregrasp_distance, (rim - tips) / rise))
-    return np.array(distances)
+    tips = positions[:, 2] + config.gripper.hand_depth * approaches[:, 2]
+    rise = np.maximum(-approaches[:, 2], 1e-3)  # backing off against a downward approach rises
+    return np.maximum(distances, (rim - tips) / rise)
+
+
+def reach_filter(config: Config, support: str) -> Callable[[np.ndarray, np.ndarray], np.ndarray] | None:
+    """The detector's workspace test on ``support`` (``reach.reachable_before_top_k``): IK at grasp and pre-grasp.
+
+    See :func:`~autotrans.skills.grasping.feasibility.reachable_mask`; None when the setting is off.
+    """
+    if not config.reach.reachable_before_top_k:
+        return None
+
+    def reachable(positions: np.ndarray, rotations: np.ndarray) -> np.ndarray:
+        distances = pregrasp_distance_array(config, positions, rotations[:, :, 0], support)
+        return reachable_mask(
+            positions,
+            rotations,
+            config.arm,
+            config.gripper.palm_offset,
+            distances,
+            config.feasibility.wrist_singularity_q6,
+        )
+
+    return reachable
 
 
 def grasp_opening(config: Config, grasp: Grasp, support: str) -> float | None:
@@ -132,6 +167,28 @@ def from_above(config: Config, grasps: Sequence[Grasp], support: str) -> list[Gr
     return [g for g in grasps if -float(g.approach[2]) >= least_descent - 1e-9]
 
 
+def clear_of_support_all(
+    config: Config,
+    grasps: Sequence[Grasp],
+    clusters: Sequence[np.ndarray],
+    support: str,
+    openings: Sequence[float],
+) -> list[Grasp]:
+    """Each grasp with its open fingertips kept out of the support (``reach.clear_support``), in order.
+
+    See :func:`~autotrans.skills.grasping.execution.clear_of_support`; the bite is checked on all the
+    object clusters' points.
+    """
+    if not config.reach.clear_support:
+        return list(grasps)
+    points = np.concatenate([np.asarray(c, dtype=float).reshape(-1, 3) for c in clusters]) if clusters else None
+    height = support_height(config, support)
+    return [
+        clear_of_support(g, points, height, config.gripper, config.grip, opening, config.reach.min_bite_points)
+        for g, opening in zip(grasps, openings, strict=True)
+    ]
+
+
 def support_problems(literals: Mapping[str, Any]) -> list[str]:
     """What the loader refuses in a literal ``support`` port: anything but floor or basket."""
     support = literals.get("support")
@@ -156,8 +213,9 @@ class DetectGrasps(ReportsErrors, Action):
     The support (the floor, or the basket's bottom) is removed by a plane fit and the detector runs on
     the object clusters above it only (:mod:`autotrans.skills.perception.segmentation`); in the basket
     only what lies inside its walls counts (:func:`support_region`) and only grasps from above are sought
-    (:func:`approach_limit`). The clusters go to ``objects``, for SelectGrasp. FAILURE is what
-    ends the collect loops of the task trees: no object is left on the support (error code NO_OBJECTS,
+    (:func:`approach_limit`). Only candidates the arm reaches at grasp and pre-grasp compete for the best K
+    (:func:`reach_filter`, ``reach.reachable_before_top_k``). The clusters go to ``objects``, for SelectGrasp.
+    FAILURE is what ends the collect loops of the task trees: no object is left on the support (error code NO_OBJECTS,
     204) or nothing on it is graspable (NO_GRASP, 203).
     """
 
@@ -213,6 +271,7 @@ class DetectGrasps(ReportsErrors, Action):
             approach_limit(config, support),
             free_space=cloud,
             normal_scales=config.normal_scales,
+            reachable=reach_filter(config, support),
         )
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"
@@ -224,7 +283,9 @@ class DetectGrasps(ReportsErrors, Action):
             return status
         self.set_output("grasps", result.grasps)
         self.set_output("objects", [segmentation.cluster(i).points for i in range(segmentation.cluster_count)])
-        self._found = f"{len(result.grasps)} grasps from {result.candidates_total} candidates in {where}"
+        beyond = result.counts.get("out_of_reach", 0)
+        reach = f" ({beyond} more out of the arm's reach)" if beyond else ""
+        self._found = f"{len(result.grasps)} grasps from {result.candidates_total} candidates{reach} in {where}"
         self.feedback_message = f"{self._found} ({seconds:.2f} s)"
         return self.succeed()
 
@@ -248,7 +309,9 @@ class SelectGrasp(ReportsErrors, Action):
 
     In the basket only grasps approaching from above are tried (``grip.basket_max_approach_deg``), each
     pre-grasp lies far enough back for the fingertips to clear the rim, and when no reachable grasp has
-    jaw support seen the reachable ones are ranked without it (``grip.basket_support_fallback``). Good grasps
+    jaw support seen the reachable ones are ranked without it (``grip.basket_support_fallback``). A grasp whose
+    open fingertips reach into the support (the detector never saw the removed floor or basket bottom) is
+    first backed off along its approach until they clear it (:func:`clear_of_support_all`). Good grasps
     (:mod:`autotrans.skills.grasping.selection`): jaw support seen on both jaws; on long
     objects near the object's centroid and closing at or below its widest section, when any grasp is
     (the objects are DetectGrasps' clusters on ``objects``, or, unbound, the clusters of ``cloud`` above
@@ -321,12 +384,15 @@ class SelectGrasp(ReportsErrors, Action):
             reference = np.asarray(self.resources.robot.arm.joint_state().positions, dtype=float)
         selection = config.selection
         height = support_height(config, support)
-        # Centred on their objects first (the open hand's room around a can is a centimetre a side).
+        # Fingertips out of the support, then centred on their objects (the open hand's room around a can is a
+        # centimetre a side).
         from_top = from_above(config, grasps, support)
         openings = [opening_width(config, g, support) for g in from_top]
+        clusters = self._clusters(cloud, support)
+        lifted = clear_of_support_all(config, from_top, clusters, support, openings)
         tried, fits, on_long = centred_on_clusters(
-            from_top,
-            self._clusters(cloud, support),
+            lifted,
+            clusters,
             config.gripper,
             openings,
             config.hand_fit,
@@ -420,8 +486,10 @@ class SelectGrasp(ReportsErrors, Action):
         self.set_output("grasp", best)
         centred_from = {id(original): moved for original, moved in zip(from_top, tried, strict=True)}
         self._chosen = describe_choice(best, [centred_from.get(id(g), g) for g in grasps], len(reachable))
+        backed_off = sum(1 for a, b in zip(from_top, lifted, strict=True) if a is not b)
         self.feedback_message = (
-            f"{len(reachable)} of {len(grasps)} grasps reachable, {len(chosen)} good, {len(passed_over)} passed over "
+            f"{len(reachable)} of {len(grasps)} grasps reachable ({backed_off} backed off the support), "
+            f"{len(chosen)} good, {len(passed_over)} passed over "
             f"for their approach or lift; best R = {best.rank:.4f} "
             f"(w {best.w:.2f}, h {best.h:.3f}, v {best.v:.3f}, score {best.grasp.score:.3f}) in {elapsed:.3f} s"
         )
