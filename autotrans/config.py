@@ -1085,6 +1085,28 @@ class ReadjustConfig:
         1.0, "farthest the base may drive forward while readjusting (m), ours: about the arm's reach", min=0.0
     )
     readjust_angle_limit: float = param(1.047198, "largest turn while readjusting (rad), ours: 60 degrees", min=0.0)
+    stall_time_s: float = param(
+        2.0,
+        "a phase whose odometry shows under stall_fraction of the commanded motion over this long is blocked (s), "
+        "ours: something at the bumper (the sim base stops 2 cm short of any body), so the base goes no nearer",
+        min=0.1,
+    )
+    stall_fraction: float = param(
+        0.25, "share of the commanded motion below which a phase counts as blocked, ours", min=0.0, max=1.0
+    )
+    within_reach_sum: float = param(
+        2.1,
+        "a readjust stopped by a bound or a block still succeeds when mu_left + mu_right is at most this (m), ours: "
+        "objects about 1.65 m ahead of the base centre on its axis (the arm's mount at 0.66 m plus 1.0 m of floor "
+        "reach, robot.mount_xyz) lie 1.07 m from each camera at (0.72, +-0.52) m",
+        min=0.0,
+    )
+    within_reach_difference: float = param(
+        0.6,
+        "... and |mu_left - mu_right| at most this (m), ours: a pile 1.5 m ahead and 0.5 m to one side (1 m from "
+        "the arm's mount) gives about 0.5 m",
+        min=0.0,
+    )
 
 
 @dataclass(frozen=True)

@@ -152,15 +152,22 @@ class ReadjustBaseError(enum.IntEnum):
     DISTANCE_LIMIT = 605
     ANGLE_LIMIT = 606
     CANCELLED = 607
+    BLOCKED = 608
+
+
+#: The readjuster's outcomes that end ReadjustBase with SUCCESS (readjust.ReadjustOutcome's names).
+SUCCESSFUL_READJUSTS = ("SATISFIED", "WITHIN_REACH")
 
 
 class ReadjustBase(LongRunningAction):
     """Creep and turn until the objects (or the bin) sit in front of the arm, by the paper's rule on the camera scans.
 
     The two fixed cameras' clouds become scans; with their mean distances mu_l and mu_r the base
-    drives forward until mu_l + mu_r < 1.75 m (unless a camera sees nothing), then turns toward the
-    nearer side until |mu_l - mu_r| < 0.3 m. FAILURE when the readjust's time, distance or angle bound
-    stops it first.
+    drives forward until mu_l + mu_r < 1.75 m (unless a camera sees nothing, or something at the bumper
+    holds the base), then turns toward the nearer side until |mu_l - mu_r| < 0.3 m. SUCCESS when the rule
+    holds, and when a bound or a held turn stopped it with the objects already within the arm's reach
+    (the readjust is a best-effort correction before the picks); FAILURE when the readjust's time,
+    distance or angle bound, or a held turn, stops it with the objects out of reach.
     """
 
     NODE_ID = "ReadjustBase"
@@ -191,7 +198,7 @@ class ReadjustBase(LongRunningAction):
         self.feedback_message = state.message
         if state.running:
             return Status.RUNNING
-        if state.outcome == "SATISFIED":
+        if state.outcome in SUCCESSFUL_READJUSTS:
             self._done = state.message
             return Status.SUCCESS
         code = ReadjustBaseError.__members__.get(state.outcome, ReadjustBaseError.CANCELLED)

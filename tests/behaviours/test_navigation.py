@@ -178,12 +178,22 @@ def test_readjust_succeeds_when_the_rule_holds():
     assert node.summary() == "readjusted toward the bin in 0.0 s: satisfied (mu_l 0.80 m, mu_r 0.85 m)"
 
 
+def test_readjust_stopped_with_the_objects_within_reach_succeeds():
+    navigation = FakeNavigation()
+    node = readjust(navigation)
+    assert tick(node) == R
+    navigation.readjust = ReadjustState("WITHIN_REACH", "within reach (mu_l 1.05 m, mu_r 0.95 m)", 1.05, 0.95)
+    assert tick(node) == S and read_blackboard("code") == 0
+    assert node.summary().endswith(": within reach (mu_l 1.05 m, mu_r 0.95 m)")
+
+
 @pytest.mark.parametrize(
     ("outcome", "code"),
     [
         ("TIME_LIMIT", ReadjustBaseError.TIME_LIMIT),
         ("DISTANCE_LIMIT", ReadjustBaseError.DISTANCE_LIMIT),
         ("ANGLE_LIMIT", ReadjustBaseError.ANGLE_LIMIT),
+        ("BLOCKED", ReadjustBaseError.BLOCKED),
         (CANCELLED, ReadjustBaseError.CANCELLED),
         ("SOMETHING_NEW", ReadjustBaseError.CANCELLED),
     ],

@@ -12,8 +12,20 @@ ranges. The paper's rule, in order:
 
 :func:`readjust_step` is the rule as a pure function; :class:`BaseReadjuster` applies it over time
 (forward phase, then turn phase, as the paper orders them) from successive means and odometry, and
-stops when the rule holds or a time, distance or angle bound is reached, saying which. Written for
-autotrans from the paper's description; no library implements it.
+stops when the rule holds or a time, distance or angle bound is reached, saying which.
+
+Two things the paper leaves to the robot, ours:
+
+- A phase whose odometry shows (almost) none of the commanded motion is blocked: something at the bumper
+  (a tool's handle, a bag) holds the base, and pressing on would only wait out the time bound. A blocked
+  forward phase ends there (the base is as near as it gets) and the turn phase follows; a blocked turn ends
+  the readjust.
+- The readjust is a best-effort correction before the picks: one stopped by a bound or a block still ends
+  as WITHIN_REACH when both cameras see the objects, ``mu_left + mu_right`` is at most
+  ``within_reach_sum`` and ``|mu_left - mu_right|`` at most ``within_reach_difference`` (the pile lies
+  inside the arm's floor reach), so the picks can try; otherwise it ends with the bound that stopped it.
+
+Written for autotrans from the paper's description; no library implements it.
 """
 
 from __future__ import annotations
@@ -38,9 +50,15 @@ class ReadjustAction(Enum):
 
 
 class ReadjustOutcome(Enum):
-    """Why a readjust ended."""
+    """Why a readjust ended.
+
+    SATISFIED (the rule holds) and WITHIN_REACH (stopped short of it, the objects within the arm's reach) are
+    successes; BLOCKED (a turn held by something) and the bounds are not.
+    """
 
     SATISFIED = "satisfied"
+    WITHIN_REACH = "within_reach"
+    BLOCKED = "blocked"
     TIME_LIMIT = "time_limit"
     DISTANCE_LIMIT = "distance_limit"
     ANGLE_LIMIT = "angle_limit"
@@ -69,6 +87,19 @@ def turn_action(mu_left: float, mu_right: float, config: ReadjustConfig) -> Read
     if abs(mu_left - mu_right) < config.turn_difference_threshold:
         return ReadjustAction.DONE
     return ReadjustAction.TURN_CLOCKWISE if mu_left > mu_right else ReadjustAction.TURN_COUNTERCLOCKWISE
+
+
+def within_reach(mu_left: float, mu_right: float, config: ReadjustConfig) -> bool:
+    """Whether both cameras see the objects and their means put them within the arm's floor reach.
+
+    Raises:
+        ValueError: a mean is NaN or negative.
+    """
+    _check_mean("mu_left", mu_left)
+    _check_mean("mu_right", mu_right)
+    if math.isinf(mu_left) or math.isinf(mu_right):
+        return False
+    return mu_left + mu_right <= config.within_reach_sum and abs(mu_left - mu_right) <= config.within_reach_difference
 
 
 def readjust_step(mu_left: float, mu_right: float, config: ReadjustConfig) -> ReadjustAction:
@@ -131,9 +162,11 @@ class ReadjustCommand:
 class BaseReadjuster:
     """Applies the rule over successive scans: forward phase, then turn phase, within the bounds.
 
-    The forward phase runs while :func:`needs_forward` holds; after it the readjuster only turns (the
-    paper's "then"), so a turn that changes the sum does not start the forward phase again.
-    Odometry gives the distance driven and the angle turned since :meth:`start`.
+    The forward phase runs while :func:`needs_forward` holds and the base is not blocked; after it the
+    readjuster only turns (the paper's "then"), so a turn that changes the sum does not start the forward
+    phase again. Odometry gives the distance driven and the angle turned since :meth:`start`, and the
+    progress of the current phase: over each ``stall_time_s`` it must show at least ``stall_fraction`` of
+    the commanded motion, or the phase is blocked.
     """
 
     def __init__(self, config: ReadjustConfig) -> None:
@@ -144,11 +177,20 @@ class BaseReadjuster:
         self._turned = 0.0
         self._forward_done = False
         self._outcome: ReadjustOutcome | None = None
+        self._forward_blocked = False
+        # The stall check's window: the action it watches, when and where (distance, turned) it began.
+        self._window_action = ReadjustAction.DONE
+        self._window_start = (0.0, 0.0, 0.0)
 
     @property
     def outcome(self) -> ReadjustOutcome | None:
         """Why the readjust ended, or None while it runs (or before it started)."""
         return self._outcome
+
+    @property
+    def forward_blocked(self) -> bool:
+        """Whether the forward phase ended because something held the base (rather than by the rule)."""
+        return self._forward_blocked
 
     def start(self, now: float, odom_pose: Pose2D) -> None:
         """Begin a readjust at simulated time ``now`` from the odometry pose ``odom_pose``."""
@@ -158,6 +200,9 @@ class BaseReadjuster:
         self._turned = 0.0
         self._forward_done = False
         self._outcome = None
+        self._forward_blocked = False
+        self._window_action = ReadjustAction.DONE
+        self._window_start = (now, 0.0, 0.0)
 
     def update(self, now: float, mu_left: float, mu_right: float, odom_pose: Pose2D) -> ReadjustCommand:
         """One control period: the command for the current means and pose.
@@ -175,19 +220,57 @@ class BaseReadjuster:
 
         if not self._forward_done and needs_forward(mu_left, mu_right, self._config):
             action = ReadjustAction.FORWARD
+            if self._stalled(now, odom_pose, action):
+                self._forward_blocked = True  # something at the bumper: the base is as near as it gets
+                action = ReadjustAction.DONE
         else:
+            action = ReadjustAction.DONE
+        if action is ReadjustAction.DONE:
             self._forward_done = True
             action = turn_action(mu_left, mu_right, self._config)
+            if action is not ReadjustAction.DONE and self._stalled(now, odom_pose, action):
+                return self._stop(ReadjustOutcome.BLOCKED, action, mu_left, mu_right)
 
         if action is ReadjustAction.DONE:
             return self._finish(ReadjustOutcome.SATISFIED)
         bound = self._bound_reached(now, odom_pose, action)
         if bound is not None:
-            return self._finish(bound, action)
+            return self._stop(bound, action, mu_left, mu_right)
         if action is ReadjustAction.FORWARD:
             return ReadjustCommand(self._config.readjust_speed, 0.0, action)
         rate = self._config.readjust_turn_rate
         return ReadjustCommand(0.0, -rate if action is ReadjustAction.TURN_CLOCKWISE else rate, action)
+
+    def _stalled(self, now: float, odom_pose: Pose2D, action: ReadjustAction) -> bool:
+        """Whether ``action`` has shown under ``stall_fraction`` of its commanded motion over ``stall_time_s``.
+
+        The window restarts whenever the action changes and after each window that did show progress.
+        """
+        driven = self._start_pose.distance_to(odom_pose)
+        if action is not self._window_action:
+            self._window_action = action
+            self._window_start = (now, driven, self._turned)
+            return False
+        began, driven_then, turned_then = self._window_start
+        elapsed = now - began
+        if elapsed < self._config.stall_time_s:
+            return False
+        if action is ReadjustAction.FORWARD:
+            progress, expected = driven - driven_then, self._config.readjust_speed * elapsed
+        else:
+            progress, expected = self._turned - turned_then, self._config.readjust_turn_rate * elapsed
+        if progress < self._config.stall_fraction * expected:
+            return True
+        self._window_start = (now, driven, self._turned)
+        return False
+
+    def _stop(
+        self, outcome: ReadjustOutcome, action: ReadjustAction, mu_left: float, mu_right: float
+    ) -> ReadjustCommand:
+        """End short of the rule: WITHIN_REACH when the objects are within the arm's reach, else ``outcome``."""
+        return self._finish(
+            ReadjustOutcome.WITHIN_REACH if within_reach(mu_left, mu_right, self._config) else outcome, action
+        )
 
     def _bound_reached(self, now: float, odom_pose: Pose2D, action: ReadjustAction) -> ReadjustOutcome | None:
         assert self._start_time is not None

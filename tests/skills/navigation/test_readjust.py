@@ -16,6 +16,7 @@ from autotrans.skills.navigation.readjust import (
     ReadjustOutcome,
     mean_scan_distance,
     readjust_step,
+    within_reach,
 )
 
 CONFIG = ReadjustConfig()
@@ -146,19 +147,76 @@ def test_the_angle_bound_stops_the_turn():
     assert pose.yaw == pytest.approx(-0.2, abs=config.readjust_turn_rate * 0.025 + 1e-9)
 
 
-def test_the_time_bound_stops_a_readjust_that_makes_no_progress():
-    config = replace(CONFIG, readjust_time_limit_s=2.0)
+def drive(readjuster: BaseReadjuster, means, share: float, seconds: float = 60.0, period: float = 0.5):
+    """Run against fixed means with a base that moves ``share`` of what is commanded (0: held fast)."""
+    pose, now = Pose2D(0.0, 0.0, 0.0), 10.0
+    readjuster.start(now, pose)
+    while now < 10.0 + seconds:
+        command = readjuster.update(now, *means, pose)
+        if command.finished:
+            return command, now - 10.0
+        yaw = pose.yaw + share * command.angular * period
+        step = share * command.linear * period
+        pose = Pose2D(pose.x + step * math.cos(yaw), pose.y + step * math.sin(yaw), yaw)
+        now += period
+    raise AssertionError("the readjust never ended")
+
+
+def test_the_time_bound_stops_a_slow_readjust_with_the_objects_out_of_reach():
+    config = replace(CONFIG, readjust_time_limit_s=6.0)
     readjuster = BaseReadjuster(config)
-    readjuster.start(10.0, Pose2D(0.0, 0.0, 0.0))
-    # The base does not move (blocked wheels): the means stay as they are.
-    for step in range(200):
-        command = readjuster.update(10.0 + 0.025 * step, 1.0, 1.0, Pose2D(0.0, 0.0, 0.0))
+    # The base creeps at 40 % of the command (above the stall share): no block, so the time bound ends it.
+    command, elapsed = drive(readjuster, (1.4, 1.4), share=0.4)
+    assert command.outcome is ReadjustOutcome.TIME_LIMIT and readjuster.outcome is ReadjustOutcome.TIME_LIMIT
+    assert elapsed == pytest.approx(6.0) and not readjuster.forward_blocked
+    # Once ended, it stays ended with a zero command.
+    assert readjuster.update(99.0, 1.4, 1.4, Pose2D(0.0, 0.0, 0.0)).outcome is ReadjustOutcome.TIME_LIMIT
+
+
+def test_a_bound_with_the_objects_within_reach_ends_as_within_reach():
+    config = replace(CONFIG, readjust_time_limit_s=6.0)
+    # Sum 2.0 m (forward wanted, 1.75 m not reached) but within the 2.1 m reach: the picks may try.
+    command, _ = drive(BaseReadjuster(config), (0.95, 1.05), share=0.4)
+    assert command.outcome is ReadjustOutcome.WITHIN_REACH and (command.linear, command.angular) == (0.0, 0.0)
+
+
+def test_a_forward_drive_held_at_the_bumper_goes_on_to_the_turn():
+    readjuster = BaseReadjuster(CONFIG)
+    # Balanced means, base held fast: the forward phase is blocked after stall_time_s, the turn rule holds.
+    command, elapsed = drive(readjuster, (1.2, 1.1), share=0.0)
+    assert command.outcome is ReadjustOutcome.SATISFIED and readjuster.forward_blocked
+    assert elapsed == pytest.approx(CONFIG.stall_time_s, abs=0.5)
+    # Unbalanced: after the block the base turns (here it turns freely until the angle bound).
+    readjuster = BaseReadjuster(CONFIG)
+    pose, now = Pose2D(0.0, 0.0, 0.0), 0.0
+    readjuster.start(now, pose)
+    actions = []
+    while now < 20.0:
+        command = readjuster.update(now, 1.6, 1.0, pose)
+        actions.append(command.action)
         if command.finished:
             break
-    assert command.outcome is ReadjustOutcome.TIME_LIMIT and readjuster.outcome is ReadjustOutcome.TIME_LIMIT
-    assert 0.025 * step == pytest.approx(2.0)
-    # Once ended, it stays ended with a zero command.
-    assert readjuster.update(20.0, 1.0, 1.0, Pose2D(0.0, 0.0, 0.0)).outcome is ReadjustOutcome.TIME_LIMIT
+        if command.linear == 0.0:  # held forward, free to turn
+            pose = Pose2D(pose.x, pose.y, pose.yaw + command.angular * 0.5)
+        now += 0.5
+    assert actions[0] is ReadjustAction.FORWARD and ReadjustAction.TURN_CLOCKWISE in actions
+    assert command.outcome is ReadjustOutcome.ANGLE_LIMIT and pose.yaw < 0.0
+
+
+def test_a_held_turn_is_blocked_unless_the_objects_are_within_reach():
+    # Sum below 1.75 m (no forward), difference 0.8 m (turn), base held: blocked after stall_time_s.
+    command, elapsed = drive(BaseReadjuster(CONFIG), (1.2, 0.4), share=0.0)
+    assert command.outcome is ReadjustOutcome.BLOCKED and elapsed == pytest.approx(CONFIG.stall_time_s, abs=0.5)
+    command, _ = drive(BaseReadjuster(CONFIG), (1.0, 0.55), share=0.0)  # difference 0.45 m: within reach
+    assert command.outcome is ReadjustOutcome.WITHIN_REACH
+
+
+@pytest.mark.parametrize(
+    ("mu_left", "mu_right", "expected"),
+    [(1.0, 1.0, True), (1.05, 1.05, True), (1.1, 1.1, False), (1.25, 0.7, True), (1.4, 0.6, False), (INF, 0.5, False)],
+)
+def test_within_reach_bounds_the_sum_and_the_difference(mu_left, mu_right, expected):
+    assert within_reach(mu_left, mu_right, CONFIG) is expected
 
 
 def test_update_before_start_is_an_error():
