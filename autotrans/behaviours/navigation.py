@@ -15,7 +15,8 @@ cancelled or replaced the goal).
 
 ReadjustBase (``ReadjustBaseError``): 0 NONE; 601 INVALID_INPUT; 602 TIMEOUT; 603 BAD_TARGET (``target``
 is neither objects nor bin); 604 TIME_LIMIT, 605 DISTANCE_LIMIT, 606 ANGLE_LIMIT (the readjust's
-bounds stopped it before the rule held); 607 CANCELLED (someone else stopped it).
+bounds stopped it before the rule held, with the objects out of the arm's reach); 607 CANCELLED (someone
+else stopped it); 608 BLOCKED (something held the turn, the objects out of reach).
 """
 
 from __future__ import annotations
