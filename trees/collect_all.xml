@@ -11,11 +11,11 @@
       <!-- As the paper's planner: grasp requests until none is found, then off to the drop point with what the
            basket holds, even when the last attempts at the pile failed (the run's ground truth judges the task). -->
       <ForceSuccess>
-        <SubTree ID="ClearArea" name="floor_to_basket" source="floor" destination="basket" attempt="{pick_attempt}"
+        <SubTree ID="ClearArea" name="floor_to_basket" source="floor" destination="basket" attempt="{pick_attempt}" readjust_target="objects"
                  max_picks="{max_picks}" max_failures="{max_failures}" max_rounds="{max_rounds}"/>
       </ForceSuccess>
       <SubTree ID="GoToBin" name="to_drop" goal="{drop_goal}" plans="{drop_plans}" plan_reasons="{drop_plan_reasons}"/>
-      <SubTree ID="ClearArea" name="basket_to_bin" source="basket" destination="bin" attempt="{drop_attempt}"
+      <SubTree ID="ClearArea" name="basket_to_bin" source="basket" destination="bin" attempt="{drop_attempt}" readjust_target="bin"
                max_picks="{max_picks}" max_failures="{max_failures}" max_rounds="{max_rounds}"/>
     </Sequence>
   </BehaviorTree>

@@ -18,7 +18,7 @@
                        attempt="{pick_attempt}"/>
             </RetryUntilSuccessful>
             <SubTree ID="GoToBin" name="to_drop" goal="{drop_goal}" plans="{drop_plans}" plan_reasons="{drop_plan_reasons}"/>
-            <SubTree ID="ClearArea" name="basket_to_bin" source="basket" destination="bin" attempt="{drop_attempt}"
+            <SubTree ID="ClearArea" name="basket_to_bin" source="basket" destination="bin" attempt="{drop_attempt}" readjust_target="bin"
                      max_picks="{max_trips}" max_failures="{max_failures}" max_rounds="{max_rounds}"/>
             <!-- One trip done: fail the round so that the loop goes back to the pick point. -->
             <AlwaysFailure name="next_trip"/>

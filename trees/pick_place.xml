@@ -37,10 +37,12 @@
   <!-- PickOne again and again until DetectGrasps finds nothing on {source}; at most {max_picks} picks, {max_failures} failed in a row, {max_rounds} rounds -->
   <BehaviorTree ID="ClearArea">
     <!-- A round picks until the picks are done, max_failures attempts in a row failed, or the area is empty
-         (PickOne then fails at DetectGrasps until the retries run out), then looks. Failures in a row (an
-         object that slipped, one pushed to where no grasp reaches) do not end the clearing while something
-         is still seen: the next round tries again, and the area is left only when it looks empty or the
-         rounds run out. -->
+         (PickOne then fails at DetectGrasps until the retries run out), then readjusts the base toward
+         {readjust_target} and looks. Failures in a row (an object that slipped, one pushed to where no grasp
+         reaches) do not end the clearing while something is still seen: the readjust brings what is left
+         (objects the picks pushed away, what lay beyond the first ones) nearer the arm, the next round tries
+         again, and the area is left only when it looks empty or the rounds run out. The readjust is best
+         effort: one stopped by its bounds still lets the look and the next round go on. -->
     <RetryUntilSuccessful num_attempts="{max_rounds}">
       <Sequence>
         <ForceSuccess>
@@ -49,6 +51,11 @@
               <SubTree ID="PickOne" name="pick" source="{source}" destination="{destination}" attempt="{attempt}"/>
             </RetryUntilSuccessful>
           </Repeat>
+        </ForceSuccess>
+        <!-- The arm out of the fixed cameras' view before they steer the base. -->
+        <MoveArm goal="home"/>
+        <ForceSuccess>
+          <ReadjustBase target="{readjust_target}"/>
         </ForceSuccess>
         <!-- The verdict: SUCCESS only when nothing is left to detect. -->
         <SubTree ID="AreaEmpty" name="empty" source="{source}"/>
@@ -78,7 +85,8 @@
       <input_port name="destination" default="basket">where they go: basket or bin</input_port>
       <input_port name="max_picks" default="30">objects to deliver at most (attempts: at most max_picks x max_failures)</input_port>
       <input_port name="max_failures" default="3">attempts in a row that may fail before a round ends with a look</input_port>
-      <input_port name="max_rounds" default="3">rounds (picks, then a look) at most before the area is given up while objects are seen</input_port>
+      <input_port name="max_rounds" default="3">rounds (picks, then a readjust and a look) at most before the area is given up while objects are seen</input_port>
+      <input_port name="readjust_target" default="objects">what the readjust between rounds turns the base toward: objects (at the pick point) or bin (at the drop point)</input_port>
       <output_port name="attempt">the last attempt's class (with the world's ground truth)</output_port>
     </SubTree>
     <SubTree ID="AreaEmpty">
