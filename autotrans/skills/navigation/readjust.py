@@ -21,9 +21,11 @@ Two things the paper leaves to the robot, ours:
   forward phase ends there (the base is as near as it gets) and the turn phase follows; a blocked turn ends
   the readjust.
 - The readjust is a best-effort correction before the picks: one stopped by a bound or a block still ends
-  as WITHIN_REACH when both cameras see the objects, ``mu_left + mu_right`` is at most
-  ``within_reach_sum`` and ``|mu_left - mu_right|`` at most ``within_reach_difference`` (the pile lies
-  inside the arm's floor reach), so the picks can try; otherwise it ends with the bound that stopped it.
+  as WITHIN_REACH when its forward creep was held at the bumper (what it crept toward is at the front,
+  under the arm, and no readjust brings it nearer), or when both cameras see the objects,
+  ``mu_left + mu_right`` is at most ``within_reach_sum`` and ``|mu_left - mu_right|`` at most
+  ``within_reach_difference`` (the pile lies inside the arm's floor reach), so the picks can try;
+  otherwise it ends with the bound that stopped it.
 
 Written for autotrans from the paper's description; no library implements it.
 """
@@ -267,7 +269,13 @@ class BaseReadjuster:
     def _stop(
         self, outcome: ReadjustOutcome, action: ReadjustAction, mu_left: float, mu_right: float
     ) -> ReadjustCommand:
-        """End short of the rule: WITHIN_REACH when the objects are within the arm's reach, else ``outcome``."""
+        """End short of the rule: WITHIN_REACH when the objects are within the arm's reach, else ``outcome``.
+
+        A base held at its bumper on the forward creep has what it creeps toward at its front, under the arm,
+        so that also counts as within reach: no readjust can bring it nearer, and the picks judge what they reach.
+        """
+        if self._forward_blocked:
+            return self._finish(ReadjustOutcome.WITHIN_REACH, action)
         return self._finish(
             ReadjustOutcome.WITHIN_REACH if within_reach(mu_left, mu_right, self._config) else outcome, action
         )

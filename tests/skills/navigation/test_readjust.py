@@ -200,7 +200,19 @@ def test_a_forward_drive_held_at_the_bumper_goes_on_to_the_turn():
             pose = Pose2D(pose.x, pose.y, pose.yaw + command.angular * 0.5)
         now += 0.5
     assert actions[0] is ReadjustAction.FORWARD and ReadjustAction.TURN_CLOCKWISE in actions
-    assert command.outcome is ReadjustOutcome.ANGLE_LIMIT and pose.yaw < 0.0
+    # The angle bound ends the turn; held at the bumper, the base is as near as it gets: within reach.
+    assert command.outcome is ReadjustOutcome.WITHIN_REACH and command.action is ReadjustAction.TURN_CLOCKWISE
+    assert pose.yaw == pytest.approx(-CONFIG.readjust_angle_limit, abs=CONFIG.readjust_turn_rate * 0.5 + 1e-9)
+
+
+def test_a_base_held_at_the_bumper_on_its_forward_creep_and_its_turn_ends_within_reach():
+    # Sum 2.3 m and difference 0.35 m (a long tool from the bumper out to 1.9 m, tools-002): out of the reach
+    # the means give, but the creep was held by what lies at the front, so the picks may try.
+    readjuster = BaseReadjuster(CONFIG)
+    command, elapsed = drive(readjuster, (1.32, 0.97), share=0.0)
+    assert command.outcome is ReadjustOutcome.WITHIN_REACH and readjuster.forward_blocked
+    assert command.action is ReadjustAction.TURN_CLOCKWISE
+    assert elapsed == pytest.approx(2 * CONFIG.stall_time_s, abs=1.0)
 
 
 def test_a_held_turn_is_blocked_unless_the_objects_are_within_reach():
