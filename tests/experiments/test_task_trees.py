@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from autotrans.behaviours.navigation import ReadjustBase
 from autotrans.behaviours.ports import Ref
 from autotrans.cli import main
 from autotrans.engine.decorators import Repeat, RetryUntilSuccessful
@@ -55,6 +56,33 @@ def test_collect_one_by_one_makes_round_trips_until_the_pick_point_looks_empty()
         ("ClearArea", "basket_to_bin"),
     ]
     assert model_defaults(loaded) == {"/max_trips": "20", "/max_failures": "3", "/max_rounds": "3"}
+
+
+@pytest.mark.parametrize(
+    ("name", "targets"),
+    [
+        ("collect_all", {"floor_to_basket": "objects", "basket_to_bin": "bin"}),
+        ("collect_one_by_one", {"basket_to_bin": "bin"}),
+    ],
+)
+def test_each_clearing_round_readjusts_the_base_toward_its_area_before_it_looks_again(name, targets):
+    loaded = load(TREES / f"{name}.xml")
+    clearings = [node for node in loaded.root.iterate() if getattr(node, "subtree_id", None) == "ClearArea"]
+    assert {node.name: node.remapping["readjust_target"] for node in clearings} == targets
+    for clearing in clearings:
+        [round_] = [
+            node
+            for node in clearing.iterate()
+            if node.name == "Sequence" and node.parent.name == "RetryUntilSuccessful"
+        ]
+        steps = [
+            type(child).__name__ if not getattr(child, "subtree_id", None) else child.subtree_id
+            for child in round_.children
+        ]
+        # Picks, the arm home, a best-effort readjust, then the look that decides.
+        assert steps == ["ForceSuccess", "MoveArm", "ForceSuccess", "AreaEmpty"]
+        [readjust] = [node for node in round_.children[2].iterate() if isinstance(node, ReadjustBase)]
+        assert isinstance(readjust.bindings["target"], Ref)
 
 
 @pytest.mark.parametrize("name", ["collect_all", "collect_one_by_one"])
