@@ -2452,6 +2452,69 @@ class NavigationRecoveryConfig:
 
 
 @dataclass(frozen=True)
+class BaseGrazeConfig:
+    """When the simulated base may move on along a body it has stopped beside (autotrans.sim.base).
+
+    The base stops before it comes within ``sim.base_stop_margin`` of anything. Beside a body at that margin, a
+    motion along the body's surface has a closing speed of zero, but Bullet's closest-point normal jitters by a
+    few degrees between steps, so half the steps look like closing and the base backs 1 cm in 15 s (the
+    campaign's garbage-000: a bottle lying along the chassis side). Ours.
+    """
+
+    max_angle_deg: float = param(
+        5.0,
+        "a motion within this angle of the body's surface at its closest point grazes it and is not refused "
+        "(deg); ours: above the normal's jitter, far below a corner turning into the body",
+        min=0.0,
+        max=90.0,
+    )
+    floor_fraction: float = param(
+        0.5,
+        "a graze may bring the base down to this fraction of the stop margin, never nearer; ours",
+        min=0.0,
+        max=1.0,
+    )
+
+
+@dataclass(frozen=True)
+class LowObstacleConfig:
+    """Obstacles below the lidar's plane near the base, and a base that does not move when driven.
+
+    A pile object lying on the floor is lower than the lidar (0.40 m up); only the fixed cameras see it, and
+    only in front. ROS robots give a depth camera its own obstacle (voxel) layer beside the laser's, so the
+    laser's rays, which pass over it, do not clear it. A base held by something no sensor sees (commanded,
+    but its odometry does not move) is stalled; move_base would wait out its oscillation timeout.
+    Sources: costmap_2d's layered costmap (one obstacle layer per sensor); Nav2's progress checker for the
+    stall idea; the thresholds are ours.
+    """
+
+    camera_obstacle_layer: bool = param(
+        True,
+        "the fixed cameras mark and clear an obstacle layer of their own, which the lidar's rays do not clear "
+        "(ROS: a depth camera's layer beside the laser's); false: one layer shared with the lidar",
+    )
+    stall_timeout_s: float = param(
+        3.0,
+        "a base commanded to move whose odometry shows no motion for this long is stalled: the controller "
+        "fails at once (recoveries follow) instead of waiting out the oscillation timeout (s); 0 = off; ours",
+        min=0.0,
+    )
+    stall_command_linear: float = param(
+        0.03, "commands faster than this forward speed (m/s) count as asking the base to move; ours", min=0.0
+    )
+    stall_command_angular: float = param(
+        0.05, "commands faster than this turn rate (rad/s) count as asking the base to move; ours", min=0.0
+    )
+    stall_fraction: float = param(
+        0.1,
+        "the base is not moving while its measured speed and turn rate are both below this fraction of the "
+        "command's; ours",
+        min=0.0,
+        max=1.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2506,3 +2569,5 @@ class Config:
     rest: RestConfig = section(RestConfig)
     goal_approach: GoalApproachConfig = section(GoalApproachConfig)
     navigation_recovery: NavigationRecoveryConfig = section(NavigationRecoveryConfig)
+    low_obstacles: LowObstacleConfig = section(LowObstacleConfig)
+    base_graze: BaseGrazeConfig = section(BaseGrazeConfig)

@@ -8,7 +8,10 @@ path follows the commanded (v, w) exactly. Because a strong motor would shove an
 the base never relies on contact to stop: before every physics step it looks a little ahead,
 and when moving on would bring its chassis closer than ``sim.base_stop_margin`` to any other
 body, or its basket, arm or hand that close to a static one (a wall, a kerb, the bin: the arm at
-home sticks out past the chassis front), it stops dead and reports the collision instead.
+home sticks out past the chassis front), it stops dead and reports the collision instead. A motion
+nearly parallel to the body's surface there (within ``base_graze.max_angle_deg``) is a graze, not a
+collision: it may go on while it keeps ``base_graze.floor_fraction`` of the margin, so a base stopped
+beside a bottle can back away along it.
 """
 
 from __future__ import annotations
@@ -37,6 +40,9 @@ class SimBase:
         self._config = config
         self._sim = sim
         self._margin = sim.base_stop_margin
+        graze = robot.world.config.base_graze
+        self._graze_ratio = math.sin(math.radians(graze.max_angle_deg))
+        self._graze_floor = graze.floor_fraction * self._margin
         self._force = sim.base_motor_force
         self._client = robot.world.client
         self._target = (0.0, 0.0)
@@ -196,8 +202,14 @@ class SimBase:
                 offset = np.asarray(point[5]) - centre
                 velocity = v * heading + w * np.array([-offset[1], offset[0], 0.0])
                 closing = -float(velocity @ normal)  # speed toward B
-                if closing > 0.0 and distance - closing * lookahead < self._margin:
-                    blocked = True
+                ahead = distance - closing * lookahead
+                if closing > 0.0 and ahead < self._margin:
+                    # Driving along a body at the margin (backing off beside it) is not driving into it: the
+                    # closest point's normal jitters by a few degrees between steps, and that alone would hold
+                    # the base for ever. Such a graze may go on down to the graze floor, never into contact.
+                    speed = float(np.linalg.norm(velocity))
+                    grazing = closing <= self._graze_ratio * speed and ahead > self._graze_floor
+                    blocked = blocked or not grazing
         self._touching = touching
         self._near = near
         return blocked

@@ -19,7 +19,14 @@ from autotrans.interfaces import LaserScan, PointCloud, Pose2D, Robot
 from autotrans.skills.navigation import amcl, approach, local_planner, readjust
 from autotrans.skills.navigation import costmap as costmaps
 from autotrans.skills.navigation import global_planner as planner_module
-from autotrans.skills.navigation.executive import BackUpSettings, MoveBase, NavigationError, PlanFailure, PlannedPath
+from autotrans.skills.navigation.executive import (
+    BackUpSettings,
+    MoveBase,
+    NavigationError,
+    PlanFailure,
+    PlannedPath,
+    StallSettings,
+)
 from autotrans.skills.navigation.grid import OccupancyGrid
 from autotrans.skills.navigation.navigation_stack import NavigationParts, NavigationStack, ObstacleOverlay
 from autotrans.skills.perception import cloud_to_scan as to_scan
@@ -96,6 +103,7 @@ def build_navigation_stack(
     local_config = config.local_planner
     controller = local_planner.TrajectoryRollout(local_config, footprint, period, config.base)
     recovery_config = config.navigation_recovery
+    low = config.low_obstacles
     # RotateRecovery turns within the local planner's in-place limits (it reads them from its namespace).
     move_base = MoveBase(
         plan,
@@ -116,6 +124,11 @@ def build_navigation_stack(
             config.local_costmap.window_resolution,
         )
         if recovery_config.back_up
+        else None,
+        stall=StallSettings(
+            low.stall_timeout_s, low.stall_command_linear, low.stall_command_angular, low.stall_fraction
+        )
+        if low.stall_timeout_s > 0.0
         else None,
     )
 

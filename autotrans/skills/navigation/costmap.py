@@ -18,6 +18,11 @@ Written here (no maintained Python library does costmap_2d's layers) after costm
   end cell included), then mark each hit nearer than ``obstacle_range``, so a hit stays lethal although
   its own ray cleared it. Marks persist until a ray clears them or :meth:`LocalCostmap.clear`.
   Given the footprint, the cells under the robot are then cleared (costmap_2d's footprint clearing).
+- **One obstacle layer per sensor height** (``Observation.layer``): each layer keeps its own marks and a
+  layer's rays clear only its own, as a ROS robot configures a laser obstacle layer beside a depth-camera
+  (voxel) layer; the master window is lethal where any layer is. The lidar's plane (0.40 m up) passes over
+  a can lying on the floor: in one shared layer its rays erase what only the cameras saw once the cameras
+  look elsewhere, and the robot turns a corner into it (the campaign's base wedged at the pile).
 - **Rolling window**: the local map is a square window whose corner stays on whole cells of the world
   (costmap_2d's ``updateOrigin``), so marks keep their cells while the window moves with the robot;
   marks that leave the window are forgotten. The static map's lethal cells inside the window are added,
@@ -147,11 +152,13 @@ class Observation:
         clear_to: (M, 2) ray ends; the cells from the origin to each (within raytrace_range) are cleared.
             A source that clears along its hits (costmap_2d's ``clearing: true``) lists them here too;
             "no return" beams belong here only when they should clear (costmap_2d's ``inf_is_valid``).
+        layer: the obstacle layer it marks and clears (see the module docstring); one per sensor height.
     """
 
     origin: tuple[float, float]
     points: np.ndarray
     clear_to: np.ndarray
+    layer: str = "obstacles"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "points", np.asarray(self.points, dtype=float).reshape(-1, 2))
@@ -217,7 +224,7 @@ class LocalCostmap:
         self._static_lethal = None if static_map is None else static_map.data >= static_lethal_threshold
         self._resolution = config.window_resolution
         self._cells = max(1, round(config.window_size / self._resolution))
-        self._marked = np.zeros((self._cells, self._cells), dtype=bool)
+        self._layers: dict[str, np.ndarray] = {}  # each obstacle layer's marks
         self._corner = self._corner_for(Pose2D(0.0, 0.0, 0.0))  # (col, row) of the window's corner in world cells
         self._footprint = None if footprint is None else np.asarray(footprint, dtype=float).reshape(-1, 2)
         self._costmap: Costmap | None = None
@@ -238,16 +245,17 @@ class LocalCostmap:
         shift_col, shift_row = corner[0] - self._corner[0], corner[1] - self._corner[1]
         if shift_col == 0 and shift_row == 0:
             return
-        moved = np.zeros_like(self._marked)
         n = self._cells
         # A cell keeps its world position: new index = old index - shift.
         old_rows = slice(max(0, shift_row), min(n, n + shift_row))
         new_rows = slice(max(0, -shift_row), min(n, n - shift_row))
         old_cols = slice(max(0, shift_col), min(n, n + shift_col))
         new_cols = slice(max(0, -shift_col), min(n, n - shift_col))
-        if old_rows.start < old_rows.stop and old_cols.start < old_cols.stop:
-            moved[new_rows, new_cols] = self._marked[old_rows, old_cols]
-        self._marked = moved
+        for name, marked in self._layers.items():
+            moved = np.zeros_like(marked)
+            if old_rows.start < old_rows.stop and old_cols.start < old_cols.stop:
+                moved[new_rows, new_cols] = marked[old_rows, old_cols]
+            self._layers[name] = moved
         self._corner = corner
 
     def _clip_rays(self, origin: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -282,7 +290,7 @@ class LocalCostmap:
                 np.array([start_cols[0], start_rows[0]]), np.column_stack([end_cols, end_rows])
             )
             inside = geometry.contains(rows, cols)
-            self._marked[rows[inside], cols[inside]] = False
+            self._layer(observation.layer)[rows[inside], cols[inside]] = False
         for observation in observations:
             points = observation.points
             if len(points) == 0:
@@ -290,10 +298,25 @@ class LocalCostmap:
             near = np.hypot(*(points - np.array(observation.origin)).T) < self._config.obstacle_range
             rows, cols = geometry.world_to_cell(points[near])
             inside = geometry.contains(rows, cols)
-            self._marked[rows[inside], cols[inside]] = True
+            self._layer(observation.layer)[rows[inside], cols[inside]] = True
         if self._footprint is not None:
-            self._marked[self._under_footprint(robot_pose, self._footprint)] = False
+            under = self._under_footprint(robot_pose, self._footprint)
+            for marked in self._layers.values():
+                marked[under] = False
         self._costmap = None
+
+    def _layer(self, name: str) -> np.ndarray:
+        """The marks of the obstacle layer ``name``, made empty the first time it is named."""
+        if name not in self._layers:
+            self._layers[name] = np.zeros((self._cells, self._cells), dtype=bool)
+        return self._layers[name]
+
+    def _marked(self) -> np.ndarray:
+        """The cells some obstacle layer marks."""
+        marked = np.zeros((self._cells, self._cells), dtype=bool)
+        for layer in self._layers.values():
+            marked |= layer
+        return marked
 
     def _under_footprint(self, pose: Pose2D, footprint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(rows, cols) of the window cells whose centres lie inside the footprint at ``pose``."""
@@ -321,13 +344,14 @@ class LocalCostmap:
                 ClearCostmapRecovery keeps a square of reset_distance around the robot; None forgets all.
         """
         if keep is None:
-            self._marked[:] = False
+            self._layers.clear()
         else:
             x, y, width = keep
-            rows, cols = np.indices(self._marked.shape)
+            rows, cols = np.indices((self._cells, self._cells))
             centres = self.geometry.cell_to_world(rows.ravel(), cols.ravel())
             outside = (np.abs(centres[:, 0] - x) > width / 2.0) | (np.abs(centres[:, 1] - y) > width / 2.0)
-            self._marked[outside.reshape(self._marked.shape)] = False
+            for marked in self._layers.values():
+                marked[outside.reshape(marked.shape)] = False
         self._costmap = None
 
     def _static_in_window(self, geometry: GridGeometry) -> np.ndarray:
@@ -350,7 +374,7 @@ class LocalCostmap:
         """The window as a costmap: static walls and marks lethal, inflated by the local inflation radius."""
         if self._costmap is None:
             geometry = self.geometry
-            lethal = self._marked | self._static_in_window(geometry)
+            lethal = self._marked() | self._static_in_window(geometry)
             inflation = inflate(
                 lethal,
                 geometry,

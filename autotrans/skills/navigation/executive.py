@@ -249,6 +249,24 @@ class BackUpSettings:
 
 
 @dataclass(frozen=True)
+class StallSettings:
+    """When a base commanded to move counts as stalled (held by something no sensor sees).
+
+    Attributes:
+        timeout_s: how long (simulated s) the base must fail to move before it is stalled.
+        command_linear: a command faster than this forward speed (m/s) asks the base to move.
+        command_angular: a command faster than this turn rate (rad/s) asks the base to move.
+        fraction: the base does not move while its measured speed and turn rate are both below this fraction
+            of the command's (at least of the two thresholds above).
+    """
+
+    timeout_s: float
+    command_linear: float
+    command_angular: float
+    fraction: float
+
+
+@dataclass(frozen=True)
 class Command:
     """One cycle's output: the velocity to send and the goal's status after the cycle."""
 
@@ -305,6 +323,8 @@ class MoveBase:
             recoveries start (ours); None: no bound, as move_base.
         back_up: when given, a back-up recovery (Nav2's BackUp) follows the first rotation: a base whose
             corners would sweep into what lies ahead (a pile it worked at) can neither turn nor drive on.
+        stall: when given, a base that does not move while commanded to (held by something no sensor sees)
+            starts the recoveries at once, and a rotation or back-up that does not move ends (ours).
     """
 
     def __init__(
@@ -321,6 +341,7 @@ class MoveBase:
         path_clearance: float = 0.0,
         max_controller_replans: int | None = None,
         back_up: BackUpSettings | None = None,
+        stall: StallSettings | None = None,
     ) -> None:
         self.planner = planner
         self.controller = controller
@@ -341,6 +362,9 @@ class MoveBase:
         if back_up is not None:
             recoveries.insert(recoveries.index(Recovery.ROTATE) + 1, Recovery.BACK_UP)
         self.back_up = back_up
+        self.stall = stall
+        self._last_command = (0.0, 0.0)
+        self._unmoved_since: float | None = None  # since when the base has not moved although commanded to
         self.recoveries: tuple[Recovery, ...] = tuple(
             r for r in recoveries if config.clearing_rotation_allowed or r != Recovery.ROTATE
         )
@@ -423,6 +447,8 @@ class MoveBase:
         self._recovery_index = 0
         self._rotation = None
         self._backing_up = None
+        self._last_command = (0.0, 0.0)
+        self._unmoved_since = None
         self._last_valid_plan = now  # when PLANNING began (planner patience)
         self._last_valid_control = now  # controller patience
         self._next_planning_attempt = now
@@ -448,6 +474,12 @@ class MoveBase:
         """
         if self._status != NavigationStatus.ACTIVE or self._goal is None:
             return self._stop()
+        self._watch_stall(now, velocity)
+        command = self._cycle(now, pose, velocity)
+        self._last_command = (command.linear, command.angular)
+        return command
+
+    def _cycle(self, now: float, pose: Pose2D, velocity: tuple[float, float]) -> Command:
         self._check_oscillation_progress(now, pose)
         if self._state == _State.CLEARING:
             return self._clear(now, pose)
@@ -455,6 +487,29 @@ class MoveBase:
             if not self._plan(now, pose):
                 return self._stop()
         return self._control(now, pose, velocity)
+
+    def _watch_stall(self, now: float, velocity: tuple[float, float]) -> None:
+        """Note since when the base has not moved although the last command asked it to."""
+        settings = self.stall
+        if settings is None:
+            return
+        linear, angular = self._last_command
+        asked = abs(linear) > settings.command_linear or abs(angular) > settings.command_angular
+        moving = abs(velocity[0]) > settings.fraction * max(abs(linear), settings.command_linear) or abs(
+            velocity[1]
+        ) > settings.fraction * max(abs(angular), settings.command_angular)
+        if asked and not moving:
+            if self._unmoved_since is None:
+                self._unmoved_since = now
+        else:
+            self._unmoved_since = None
+
+    def _stalled(self, now: float) -> bool:
+        """Whether the base has not moved for the stall timeout although commanded to (then the watch restarts)."""
+        if self.stall is None or self._unmoved_since is None or now - self._unmoved_since < self.stall.timeout_s:
+            return False
+        self._unmoved_since = None
+        return True
 
     def _stop(self) -> Command:
         return Command(0.0, 0.0, self._status)
@@ -524,6 +579,11 @@ class MoveBase:
                 self._status = NavigationStatus.SUCCEEDED
                 self._message = f"goal reached with {len(self._plans)} plan(s)"
                 return self._stop()
+        if self._stalled(now):
+            self._enter_clearing(_Trigger.OSCILLATION)
+            assert self.stall is not None
+            self._message = f"stalled: the base did not move for {self.stall.timeout_s:g} s while commanded to"
+            return self._stop()
         timeout = self.config.oscillation_timeout_s
         if timeout > 0.0 and now > self._last_oscillation_reset + timeout:
             self._enter_clearing(_Trigger.OSCILLATION)
@@ -684,7 +744,7 @@ class MoveBase:
             rotation.past_half = True
         remaining = (2.0 * math.pi - back) if not rotation.past_half else back
         done = rotation.past_half and back < tolerance
-        timed_out = now - rotation.started >= self.config.rotate_timeout_s
+        timed_out = now - rotation.started >= self.config.rotate_timeout_s or self._stalled(now)
         if done or timed_out or not self._can_rotate(pose, remaining, costmap=self.local_costmap.costmap()):
             self._rotation = None
             return None
@@ -701,7 +761,7 @@ class MoveBase:
             self._backing_up = _BackingUp(pose, now)
         backing = self._backing_up
         remaining = settings.distance - pose.distance_to(backing.start)
-        timed_out = now - backing.started >= settings.timeout_s
+        timed_out = now - backing.started >= settings.timeout_s or self._stalled(now)
         if remaining <= 0.0 or timed_out or not self._can_back_up(pose, self.local_costmap.costmap()):
             self._backing_up = None
             return None

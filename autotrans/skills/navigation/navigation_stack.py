@@ -19,7 +19,9 @@ Each update:
    s (each source's latest observation, as costmap_2d's observation buffers with persistence 0).
    A lidar beam clears from the sensor to its hit; a beam with no return clears to the range limit
    only with ``navigation.clear_along_no_return`` (costmap_2d's inf_is_valid); camera beams with no
-   return never clear (a camera bin is empty also where the camera does not look).
+   return never clear (a camera bin is empty also where the camera does not look). The lidar and the
+   cameras mark and clear separate obstacle layers (``low_obstacles.camera_obstacle_layer``), so the
+   lidar's plane, which passes over what lies lower, does not erase what only the cameras saw.
 3. move_base (:class:`~autotrans.skills.navigation.executive.MoveBase`) or the base readjuster gives
    the velocity, which goes to the base; a finished goal leaves the base stopped.
 
@@ -48,6 +50,10 @@ from autotrans.skills.navigation.executive import (
     PlanReason,
 )
 from autotrans.skills.navigation.grid import LETHAL_OBSTACLE, Costmap
+
+#: The local costmap's obstacle layers: the lidar's plane, and the fixed cameras' height band below it.
+LIDAR_LAYER = "lidar"
+CAMERA_LAYER = "cameras"
 
 # --------------------------------------------------------------------------------------------------
 # The parts, as the stack sees them
@@ -81,8 +87,8 @@ class LocalCostmapLike(ClearableCostmap, Protocol):
 class ObservationFactory(Protocol):
     """Makes one local-costmap observation: the sensor's origin, the hits to mark, the ray ends to clear to."""
 
-    def __call__(self, origin: tuple[float, float], points: np.ndarray, clear_to: np.ndarray) -> Any:
-        """The observation (world frame)."""
+    def __call__(self, origin: tuple[float, float], points: np.ndarray, clear_to: np.ndarray, layer: str) -> Any:
+        """The observation (world frame) for the obstacle layer ``layer``."""
         ...
 
 
@@ -312,6 +318,8 @@ class NavigationStack:
         # Each camera's last scan (base frame) and where the camera stands in that frame.
         self._camera_scans: dict[str, tuple[LaserScan, tuple[float, float]]] = {}
         self._camera_observations: dict[str, Any] = {}
+        # The cameras see below the lidar's plane: their own obstacle layer, unless configured to share the lidar's.
+        self._camera_layer = CAMERA_LAYER if config.low_obstacles.camera_obstacle_layer else LIDAR_LAYER
         self._readjuster: Readjuster | None = None
         self._readjust_target = ""
         self._readjust = ReadjustState(CANCELLED, "no readjust yet")
@@ -431,7 +439,7 @@ class NavigationStack:
             sensor = pose.compose(self.lidar_in_base)
             hits, clear_to = scan_points(self._scan, sensor, self.config.clear_along_no_return)
             self._lidar_observation = self.parts.make_observation(
-                origin=(sensor.x, sensor.y), points=hits, clear_to=clear_to
+                origin=(sensor.x, sensor.y), points=hits, clear_to=clear_to, layer=LIDAR_LAYER
             )
             observations = [self._lidar_observation, *self._camera_observations.values()]
             self.parts.local_costmap.update(pose, observations)
@@ -451,7 +459,7 @@ class NavigationStack:
             origin = pose.compose(Pose2D(float(viewpoint[0]), float(viewpoint[1]), 0.0))
             hits, _ = scan_points(scan, pose, clear_no_return=False)
             self._camera_observations[name] = self.parts.make_observation(
-                origin=(origin.x, origin.y), points=hits, clear_to=hits
+                origin=(origin.x, origin.y), points=hits, clear_to=hits, layer=self._camera_layer
             )
         self._fresh_cameras = True
 

@@ -469,6 +469,7 @@ class Observation:
     origin: tuple[float, float]
     points: np.ndarray
     clear_to: np.ndarray
+    layer: str
 
 
 @dataclass(frozen=True)
@@ -593,6 +594,8 @@ def test_with_a_goal_the_costmap_and_cameras_update_at_their_rates_and_the_base_
     assert len(lidar.points) == 2 and len(lidar.clear_to) == 2  # the no-return beam neither marks nor clears
     left = observations[1]
     assert left.origin == pytest.approx((0.7, 0.4)) and np.allclose(left.points, [[1.5, 0.4]])
+    # The cameras see below the lidar's plane: their marks live in a layer the lidar's rays do not clear.
+    assert lidar.layer != left.layer == observations[2].layer
     assert len(robot.base.commands) == 40 and robot.base.commands[-1][0] > 0.0
     run(stack, robot, 10.0)
     assert stack.status() == NavigationStatus.SUCCEEDED and stack.plans() == 1
