@@ -195,3 +195,34 @@ def test_the_vertical_normal_threshold_comes_from_the_config(config):
                 seen = seen or robot.base.in_collision()
             touched[name] = seen
     assert touched == {"default": False, "strict": True}
+
+
+def test_a_base_stopped_beside_a_lying_bottle_backs_away_along_it_but_does_not_turn_into_it(config):
+    # The campaign's garbage-000: a bottle lying along the chassis side near its front corner, within the stop
+    # margin. Turning toward it sweeps the side into it (refused); backing off runs along it (a graze, allowed).
+    with World(config, seed=0) as world:
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
+        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.035, height=0.25, physicsClientId=world.client)
+        side = config.robot.base_size[1] / 2 + 0.035 + 0.75 * config.sim.base_stop_margin
+        bottle = p.createMultiBody(
+            0.3,
+            shape,
+            basePosition=[0.62, side, 0.035],
+            baseOrientation=p.getQuaternionFromEuler([0.0, math.pi / 2, 0.0]),
+            physicsClientId=world.client,
+        )
+        world.step_for(0.5)
+        robot.base.command_velocity(0.0, 0.2)
+        world.step_for(1.0)
+        assert abs(robot.base_pose().yaw) < 0.01 and robot.base.in_collision()
+        robot.base.command_velocity(-0.05, 0.0)
+        nearest = math.inf
+        for _ in range(6 * 40):
+            world.step()
+            points = p.getClosestPoints(
+                robot.body_id, bottle, 0.1, linkIndexA=robot.base_link, physicsClientId=world.client
+            )
+            nearest = min([nearest, *[point[8] for point in points]])
+        assert robot.base_pose().x < -0.25  # 0.30 m commanded; before, it crept 5 mm
+        assert nearest >= config.base_graze.floor_fraction * config.sim.base_stop_margin  # never into it
+        assert robot.collision_count == 1  # the refused turn

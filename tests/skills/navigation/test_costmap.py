@@ -142,6 +142,25 @@ def test_rays_clear_only_within_raytrace_range_and_marks_come_after_clearing():
     assert local.costmap().cost_at(np.array([[0.55, 0.05], [1.55, 0.05]])).tolist() == [0, LETHAL_OBSTACLE]
 
 
+def test_a_layers_rays_clear_only_its_own_marks_and_every_layer_rolls_and_resets():
+    local = LocalCostmap(local_config(), inscribed_radius=0.0)
+    robot = Pose2D(0.0, 0.0, 0.0)
+    # A can on the floor, seen by a camera; the lidar's plane passes over it to a wall behind.
+    local.update(robot, [Observation((0.0, 0.0), [[1.05, 0.05]], [[1.05, 0.05]], layer="cameras")])
+    wall = Observation((0.0, 0.0), [[1.75, 0.05]], [[1.75, 0.05]], layer="lidar")
+    local.update(robot, [wall])
+    assert local.costmap().cost_at(np.array([[1.05, 0.05], [1.75, 0.05]])).tolist() == [LETHAL_OBSTACLE] * 2
+    # The same ray in the camera's own layer clears it (the can was taken away).
+    local.update(robot, [wall, Observation((0.0, 0.0), [], [[1.75, 0.05]], layer="cameras")])
+    assert local.costmap().cost_at(np.array([[1.05, 0.05], [1.75, 0.05]])).tolist() == [0, LETHAL_OBSTACLE]
+    # Both layers keep their marks' world cells as the window rolls, and a reset forgets every layer.
+    local.update(robot, [Observation((0.0, 0.0), [[1.05, 0.05]], [], layer="cameras")])
+    local.update(Pose2D(0.3, 0.2, 0.0), [])
+    assert local.costmap().cost_at(np.array([[1.05, 0.05], [1.75, 0.05]])).tolist() == [LETHAL_OBSTACLE] * 2
+    local.clear()
+    assert (local.costmap().costs == 0).all()
+
+
 def test_window_rolls_with_the_robot_and_keeps_marks_in_place():
     local = LocalCostmap(local_config(), inscribed_radius=0.0)
     local.update(Pose2D(0.0, 0.0, 0.0), [Observation((0.0, 0.0), [[1.0, 1.0]], [])])

@@ -21,6 +21,7 @@ from autotrans.skills.navigation.executive import (
     PlanFailure,
     PlanReason,
     Recovery,
+    StallSettings,
     densify,
     footprint_clear,
 )
@@ -347,6 +348,61 @@ def test_an_oscillation_timeout_starts_the_recoveries_when_the_robot_does_not_mo
     assert move_base.recoveries == (Recovery.CONSERVATIVE_RESET, Recovery.AGGRESSIVE_RESET)
     assert move_base.status == NavigationStatus.ABORTED and move_base.error == NavigationError.OSCILLATING
     assert move_base.plan_reasons == (PlanReason.INITIAL, PlanReason.AFTER_RECOVERY, PlanReason.AFTER_RECOVERY)
+
+
+def held_run(
+    stall: StallSettings | None, moves: bool, seconds: float = 60.0
+) -> tuple[MoveBase, list[tuple[float, PlanReason]]]:
+    """A base commanded to turn toward the goal heading; held in place unless ``moves`` (then it turns)."""
+
+    class TurningToGoal(FakeController):
+        def compute_velocity(self, pose, velocity, path, costmap, goal_yaw=None):
+            return Velocity(0.0, 0.08, True, "")  # valid every cycle: only the odometry shows no progress
+
+        def goal_reached(self, pose, velocity, goal) -> bool:
+            return False  # the goal's heading is never reached
+
+    back_up = BackUpSettings(distance=0.3, speed=0.05, timeout_s=15.0, check_step=0.05)
+    move_base = MoveBase(
+        FakePlanner(),
+        TurningToGoal(),
+        FakeLocalCostmap(),
+        MoveBaseConfig(),
+        FOOTPRINT,
+        1.0,
+        3.2,
+        0.4,
+        back_up=back_up,
+        stall=stall,
+    )
+    pose = Pose2D(0.0, 0.0, 0.0)
+    move_base.start(Pose2D(0.05, 0.0, 1.0), 0.0, pose)
+    now, velocity, plans = 0.0, (0.0, 0.0), []
+    while now < seconds and move_base.status == NavigationStatus.ACTIVE:
+        command = move_base.step(now, pose, velocity)
+        if len(move_base.plans) > len(plans):
+            plans.append((now, move_base.plans[-1].reason))
+        velocity = (command.linear, command.angular) if moves else (0.0, 0.0)
+        now += PERIOD
+    return move_base, plans
+
+
+def test_a_base_that_does_not_move_when_commanded_is_stalled_and_recovers_at_once():
+    stall = StallSettings(timeout_s=3.0, command_linear=0.03, command_angular=0.05, fraction=0.1)
+    move_base, plans = held_run(stall, moves=False)
+    assert move_base.status == NavigationStatus.ABORTED and move_base.error == NavigationError.OSCILLATING
+    assert "stalled" in move_base.message
+    # Following a plan, and each rotation and back-up, ends one stall timeout after it began, not after the
+    # 30 s oscillation timeout (or the rotation's own): a plan follows a reset after 3 s, a move after 6 s.
+    gaps = np.diff([t for t, _ in plans])
+    assert gaps == pytest.approx([3.1, 6.1, 6.1, 3.1, 6.1], abs=0.1)
+    assert [reason for _, reason in plans[1:]] == [PlanReason.AFTER_RECOVERY] * 5
+    # Without the watch, the same base waits out the oscillation timeout at each stage.
+    move_base, plans = held_run(None, moves=False, seconds=31.0)
+    assert plans[1][0] >= MoveBaseConfig().oscillation_timeout_s
+    # A base that turns as commanded is not stalled (it only turns in place: the oscillation timeout ends it).
+    move_base, plans = held_run(stall, moves=True, seconds=31.0)
+    assert len(plans) == 1 or plans[1][0] >= MoveBaseConfig().oscillation_timeout_s
 
 
 def test_recoveries_can_be_disabled_so_a_failure_past_patience_aborts_directly():
