@@ -34,6 +34,12 @@ States and transitions, as move_base (``planner_frequency`` 0: plan once per goa
   at the first behaviour once the step that failed works again (a plan found after a planning
   trigger, a valid command after a control trigger, motion after an oscillation trigger).
 
+With stall settings (ours), a base that is commanded to move but whose measured velocity shows no motion
+for the stall timeout is stalled: held by something no sensor sees (a can lying below the lidar, beside the
+chassis where the cameras do not look). Following a plan, that starts the recoveries at once (trigger
+OSCILLATION) instead of after the 30 s oscillation timeout; a rotation or back-up that stalls ends, and the
+next behaviour runs. Nav2's progress checker watches for the same lack of motion.
+
 With back-up settings, a back-up recovery (Nav2's BackUp: straight back a short distance, slowly,
 stopping short of an obstacle on the local costmap) follows the first rotation.
 
