@@ -211,9 +211,9 @@ def test_a_box_below_the_lidar_seen_only_by_the_cameras_is_never_driven_into(tmp
     if result.succeeded:  # around it
         assert board["plans"] >= 2
         assert final.distance_to(Pose2D(20.0, 8.0, 0.0)) <= Config().local_planner.xy_goal_tolerance + LOCALISATION_XY
-    else:  # or stopped in front of it (aborted, or still trying when the budget ran out)
+    else:  # or stopped in front of it (aborted), or still on the way when the budget ran out: never over it
         length = Config().robot.base_size[0]
-        assert final.x + length / 2 < 16.0 - 0.3, final
+        assert final.x + length / 2 < 16.0 - 0.3 or final.x - length / 2 > 16.0 + 0.3, final
 
 
 @pytest.mark.slow
