@@ -1102,11 +1102,11 @@ class ReadjustConfig:
     readjust_angle_limit: float = param(1.047198, "largest turn while readjusting (rad), ours: 60 degrees", min=0.0)
     stall_time_s: float = param(
         2.0,
-        "a phase whose odometry shows under stall_fraction of the commanded motion over this long is blocked (s), "
-        "ours: something at the bumper (the sim base stops 2 cm short of any body), so the base goes no nearer",
+        "a phase whose odometry shows under min_progress_fraction of the commanded motion over this long is blocked "
+        "(s), ours: something at the bumper (the sim base stops 2 cm short of any body), so the base goes no nearer",
         min=0.1,
     )
-    stall_fraction: float = param(
+    min_progress_fraction: float = param(
         0.25, "share of the commanded motion below which a phase counts as blocked, ours", min=0.0, max=1.0
     )
     within_reach_sum: float = param(

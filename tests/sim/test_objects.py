@@ -57,7 +57,7 @@ def test_sets_have_the_papers_counts():
     [
         ("bottle_1", (0.065, 0.065, 0.21), 0.025),
         ("can_1", (0.066, 0.066, 0.122), 0.015),
-        ("cup_1", (0.09, 0.09, 0.11), 0.010),
+        ("cup_1", (0.08, 0.08, 0.093), 0.010),  # 8 oz: it fits the 85 mm gripper across the rim
     ],
 )
 def test_garbage_sizes_and_masses(name, size, mass):

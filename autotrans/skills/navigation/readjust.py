@@ -167,7 +167,7 @@ class BaseReadjuster:
     The forward phase runs while :func:`needs_forward` holds and the base is not blocked; after it the
     readjuster only turns (the paper's "then"), so a turn that changes the sum does not start the forward
     phase again. Odometry gives the distance driven and the angle turned since :meth:`start`, and the
-    progress of the current phase: over each ``stall_time_s`` it must show at least ``stall_fraction`` of
+    progress of the current phase: over each ``stall_time_s`` it must show at least ``min_progress_fraction`` of
     the commanded motion, or the phase is blocked.
     """
 
@@ -244,7 +244,7 @@ class BaseReadjuster:
         return ReadjustCommand(0.0, -rate if action is ReadjustAction.TURN_CLOCKWISE else rate, action)
 
     def _stalled(self, now: float, odom_pose: Pose2D, action: ReadjustAction) -> bool:
-        """Whether ``action`` has shown under ``stall_fraction`` of its commanded motion over ``stall_time_s``.
+        """Whether ``action`` has shown under ``min_progress_fraction`` of its commanded motion over ``stall_time_s``.
 
         The window restarts whenever the action changes and after each window that did show progress.
         """
@@ -261,7 +261,7 @@ class BaseReadjuster:
             progress, expected = driven - driven_then, self._config.readjust_speed * elapsed
         else:
             progress, expected = self._turned - turned_then, self._config.readjust_turn_rate * elapsed
-        if progress < self._config.stall_fraction * expected:
+        if progress < self._config.min_progress_fraction * expected:
             return True
         self._window_start = (now, driven, self._turned)
         return False
