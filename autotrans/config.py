@@ -1887,6 +1887,16 @@ class SelectionConfig:
         "the closing line may pass this far above the widest section's top (m), ours: half a slice",
         min=0.0,
     )
+    retry_elsewhere_radius: float = param(
+        0.04,
+        "a grasp within this distance (m) of one of the last retry_elsewhere_count chosen grasps (odometry "
+        "frame) is tried only when no other good grasp is left, ours: a crushed cup was gripped 8 times "
+        "running while 6 other objects lay by (autotrans run collect_all, seed 0)",
+        min=0.0,
+    )
+    retry_elsewhere_count: int = param(
+        2, "how many of the latest chosen grasps retry_elsewhere_radius keeps clear of; 0: off, ours", min=0
+    )
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ from autotrans.behaviours.base import Action
 from autotrans.behaviours.long_running import ReportsErrors, error_ports
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
-from autotrans.interfaces import Grasp, PointCloud
+from autotrans.interfaces import Grasp, PointCloud, Pose2D
 from autotrans.skills.grasping.centring import centred_on_clusters
 from autotrans.skills.grasping.detector import detect_grasps
 from autotrans.skills.grasping.execution import clear_of_support
@@ -39,6 +39,7 @@ from autotrans.skills.grasping.feasibility import (
     first_with_free_moves,
     reachable_mask,
 )
+from autotrans.skills.grasping.memory import base_to_odom
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.grasping.selection import ObjectShape, closing_tilt_deg, object_shape, select_grasps
 from autotrans.skills.manipulation.collision import CollisionScene
@@ -455,9 +456,27 @@ class SelectGrasp(ReportsErrors, Action):
                     return good
             return []
 
-        chosen = order(reachable)
+        # Where the odometry puts the base: the chosen grasps are remembered there, to try another object first.
+        odometry = self.resources.robot.odometry.pose() if self.resources.robot is not None else Pose2D(0, 0, 0)
+        memory = self.resources.chosen_grasps
+
+        def fresh_first(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            # The selection among grasps away from the latest chosen ones; among all when it keeps none of them.
+            fresh = [
+                r
+                for r in candidates
+                if not memory.near(
+                    base_to_odom(r.grasp.position, odometry),
+                    selection.retry_elsewhere_radius,
+                    selection.retry_elsewhere_count,
+                )
+            ]
+            kept = order(fresh) if len(fresh) < len(candidates) else []
+            return kept if kept else order(candidates)
+
+        chosen = fresh_first(reachable)
         # The approach and the lift must be possible too (a palm sweeping a wall, a lift out of reach), best first.
-        best, passed_over = first_with_free_moves(reachable, order, scene, config.motion, chosen)
+        best, passed_over = first_with_free_moves(reachable, fresh_first, scene, config.motion, chosen)
         elapsed = time.perf_counter() - started
         failure: tuple[SelectGraspError, str] | None = None
         if not reachable:
@@ -483,6 +502,7 @@ class SelectGrasp(ReportsErrors, Action):
             self.feedback_message += f" ({elapsed:.3f} s)"
             return status
         assert best is not None  # the last branch above fails when no grasp passed
+        memory.remember(base_to_odom(best.grasp.position, odometry))
         self.set_output("grasp", best)
         centred_from = {id(original): moved for original, moved in zip(from_top, tried, strict=True)}
         self._chosen = describe_choice(best, [centred_from.get(id(g), g) for g in grasps], len(reachable))

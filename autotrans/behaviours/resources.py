@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from autotrans.config import Config
 from autotrans.interfaces import Clock, GroundTruth, Pose2D, Robot
 from autotrans.randomness import RandomStreams
+from autotrans.skills.grasping.memory import ChosenGrasps
 from autotrans.skills.manipulation.attempts import AttemptLog
 
 if TYPE_CHECKING:
@@ -171,6 +172,7 @@ class RunResources:
         attempts: the run's grasp attempts, kept by the arm leaves; it records only once the trial
             attaches the ground truth to it (metrics only, as ``ground_truth``).
         goals: the run's navigation goals, kept by Navigate (always recorded: the robot's own account).
+        chosen_grasps: the grasps SelectGrasp chose in the run, so a failed one gives way to another object.
     """
 
     clock: Clock | None = None
@@ -181,6 +183,7 @@ class RunResources:
     ground_truth: GroundTruth | None = None
     attempts: AttemptLog = field(default_factory=AttemptLog)
     goals: GoalLog = field(default_factory=GoalLog)
+    chosen_grasps: ChosenGrasps = field(default_factory=ChosenGrasps)
 
     @classmethod
     def names(cls) -> frozenset[str]:

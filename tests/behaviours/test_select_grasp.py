@@ -157,3 +157,29 @@ def test_a_grasp_with_its_fingertips_in_the_basket_bottom_is_backed_off_and_chos
     tips = chosen.position[2] - CONFIG.gripper.hand_depth
     assert tips == pytest.approx(deck + CONFIG.grip.support_clearance, abs=1e-6)
     np.testing.assert_allclose(chosen.position[:2], deep.position[:2], atol=0.02)  # centring may move it across
+
+
+def test_a_grasp_next_to_the_last_chosen_one_gives_way_to_another_object_until_none_is_left():
+    from autotrans.skills.grasping.memory import ChosenGrasps
+
+    memory = ChosenGrasps()
+    resources = {"config": CONFIG, "chosen_grasps": memory}
+    first = grasp_at((1.1, 0.1, 0.10))  # the best: chosen first, say it fails by physics
+    again = grasp_at((1.1, 0.11, 0.10))  # the same object, 1 cm away: detected once more after the failure
+    other = grasp_at((1.1, -0.2, 0.07))  # another object, ranked lower
+    ports = {"grasps": "{grasps}", "cloud": "{cloud}", "grasp": "{grasp}"}
+
+    def choose(grasps: list[Grasp], config: Config = CONFIG) -> Grasp:
+        # Which of ``grasps`` was chosen (the chosen one may be backed off the floor by a few millimetres).
+        seed_blackboard({"grasps": grasps, "cloud": floor_cloud()})
+        node = make_node("SelectGrasp", ports=ports, resources={**resources, "config": config})
+        assert tick(node) == S
+        position = read_blackboard("grasp").grasp.position
+        return min(grasps, key=lambda g: float(np.linalg.norm(g.position[:2] - position[:2])))
+
+    assert choose([first, other]) is first
+    assert len(memory) == 1
+    assert choose([again, other]) is other  # not the failed spot again while another object has a good grasp
+    assert choose([again]) is again  # nothing else is left: tried again
+    off = dataclasses.replace(CONFIG, selection=dataclasses.replace(CONFIG.selection, retry_elsewhere_count=0))
+    assert choose([again, other], off) is again  # off: the rank alone
