@@ -158,8 +158,8 @@ def test_a_missing_resource_is_reported_before_the_run_with_node_and_file_line()
 
 def test_run_resources_know_their_names_and_what_a_run_provides():
     resources = RunResources.from_mapping({"config": CONFIG})
-    # the attempt log (detached) and the goal log are always there
-    assert resources.provided() == {"config", "random", "attempts", "goals"}
+    # the attempt log (detached), the goal log and the chosen grasps are always there
+    assert resources.provided() == {"config", "random", "attempts", "goals", "chosen_grasps"}
     with pytest.raises(KeyError, match="no run resource"):
         RunResources.from_mapping({"map": object()})
     with pytest.raises(RuntimeError, match="no robot"):
