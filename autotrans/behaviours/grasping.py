@@ -460,17 +460,19 @@ class SelectGrasp(ReportsErrors, Action):
         odometry = self.resources.robot.odometry.pose() if self.resources.robot is not None else Pose2D(0, 0, 0)
         memory = self.resources.chosen_grasps
 
+        recent = {
+            id(r)
+            for r in reachable
+            if memory.near(
+                base_to_odom(r.grasp.position, odometry),
+                selection.retry_elsewhere_radius,
+                selection.retry_elsewhere_count,
+            )
+        }
+
         def fresh_first(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
             # The selection among grasps away from the latest chosen ones; among all when it keeps none of them.
-            fresh = [
-                r
-                for r in candidates
-                if not memory.near(
-                    base_to_odom(r.grasp.position, odometry),
-                    selection.retry_elsewhere_radius,
-                    selection.retry_elsewhere_count,
-                )
-            ]
+            fresh = [r for r in candidates if id(r) not in recent]
             kept = order(fresh) if len(fresh) < len(candidates) else []
             return kept if kept else order(candidates)
 

@@ -59,7 +59,7 @@ class SimSession:
         """The objects in the basket: centre over its floor, at most ``scene.basket_heap_height`` above its rim."""
         config = self.world.config
         # Objects heaped above the shallow basket's rim are in it too.
-        return self.scene.in_region(self.basket_pose(), config.robot.basket_size, above=config.scene.basket_heap_height)
+        return self.scene.in_region(*basket_region(self.robot, config.robot), above=config.scene.basket_heap_height)
 
     def ground_truth(self) -> dict[str, object]:
         """Where every object is now (in the bin, in the basket, on the floor) and the robot's collisions."""
