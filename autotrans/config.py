@@ -454,6 +454,13 @@ class DisturbanceConfig:
         "flat objects whose centre is nearly on the ground; must exceed wind_roughness_length",
         min=1e-6,
     )
+    wind_update_hz: float = param(
+        40.0,
+        "how often the drag on each object is worked out anew (Hz); in between each object keeps its last force, "
+        "applied at its centre of mass as it moves. Ours: the control rate; the drag changes with a time constant "
+        "m / (rho Cd A |v|), 0.4 s for a 10 g cup in a 3 m/s wind, 16 control periods",
+        min=1e-3,
+    )
 
     def active(self) -> DisturbanceProfileConfig:
         """The values of the selected profile."""

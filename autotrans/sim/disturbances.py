@@ -2,7 +2,9 @@
 
 Each physics step the wind applies the drag force F = 0.5 * rho * Cd * A * |v| v at every light
 object's centre of mass, with v the wind's velocity relative to the object and A the object's
-area projected across the wind (from its convex hull, Cauchy's formula). The wind speed follows an
+area projected across the wind (from its convex hull, Cauchy's formula). The forces are worked out
+anew at ``wind_update_hz`` (the control rate) for all objects in one numpy pass, and held between
+updates: the drag changes far more slowly than a control period. The wind speed follows an
 Ornstein-Uhlenbeck process about the profile's mean (standard deviation = the gust speed,
 correlation time = the gust time) and its direction wanders about the mean direction the same way;
 both draw from the generator given, so a seed fixes the weather.
@@ -126,11 +128,25 @@ class Wind:
         # Looked up once: this runs for every object at every physics step (a third of a run's time when the
         # hull was looked up by its path at each call).
         self._area_vectors = {body: _hull_area_vectors(spec.collision_mesh) for body, spec in self.bodies.items()}
+        # All hulls' area vectors stacked, so one numpy pass gives every object's silhouette at a step (the
+        # per-object loop in Python cost a fifth of a run's wall time): each object's rows start at its offset.
+        self._order = list(self.bodies)
+        self._index = {body: i for i, body in enumerate(self._order)}
+        counts = [len(self._area_vectors[body]) for body in self._order]
+        self._stacked = (
+            np.concatenate([self._area_vectors[body] for body in self._order]) if counts else np.zeros((0, 3))
+        )
+        self._starts = np.cumsum([0, *counts[:-1]]) if counts else np.zeros(0, dtype=int)
+        self._rows_of = np.repeat(np.arange(len(counts)), counts)
         self._drag = 0.5 * config.air_density * config.drag_coefficient
         self.speed = self.profile.wind_mean_speed
         self.direction = math.radians(self.profile.wind_direction_deg)
         height_factor(0.0, config)  # refuse an inconsistent profile before the first step
         self._rest_config = rest if rest is not None and rest.sleeping else None
+        self._period = 1.0 / config.wind_update_hz
+        self._since_update = 0.0  # simulated seconds since the forces were last worked out
+        self._held: list[tuple[int, list[float]]] = []  # the forces held until the next update: (body, force)
+        self._updated = False
         bin_rad = math.radians(rest.direction_bin_deg) if rest is not None else 2.0 * math.pi
         self._rests = {body: _Rest(bin_rad) for body in self.bodies}
 
@@ -145,8 +161,13 @@ class Wind:
 
     def sheltered(self, position: Sequence[float]) -> bool:
         """Whether ``position`` lies inside one of the open containers, over its floor and below its rim."""
+        return bool(self._sheltered(np.asarray(position, dtype=float)[None, :])[0])
+
+    def _sheltered(self, points: np.ndarray) -> np.ndarray:
+        """Which of the world ``points`` (N, 3) lie inside an open container below its rim, as a mask (N,)."""
+        inside = np.zeros(len(points), dtype=bool)
         if not self.containers:
-            return False
+            return inside
         if self._regions is None:
             self._regions = []
             for container in self.containers:
@@ -155,12 +176,25 @@ class Wind:
                 self._regions.append(
                     (rotation, -rotation @ np.asarray(pose[:3, 3]), size[0] / 2.0, size[1] / 2.0, size[2])
                 )
-        point = np.asarray(position, dtype=float)
         for rotation, offset, half_length, half_width, depth in self._regions:
-            local = rotation @ point + offset
-            if abs(local[0]) <= half_length and abs(local[1]) <= half_width and 0.0 <= local[2] <= depth:
-                return True
-        return False
+            local = points @ rotation.T + offset
+            inside |= (
+                (np.abs(local[:, 0]) <= half_length)
+                & (np.abs(local[:, 1]) <= half_width)
+                & (local[:, 2] >= 0.0)
+                & (local[:, 2] <= depth)
+            )
+        return inside
+
+    def _speed_factors(self, points: np.ndarray) -> np.ndarray:
+        """:meth:`speed_factor` at each of the world ``points`` (N, 3)."""
+        if self.config.wind_profile == "uniform":
+            factors = np.ones(len(points))
+        else:
+            z0 = self.config.wind_roughness_length
+            heights = np.maximum(points[:, 2], self.config.wind_min_height)
+            factors = np.log(heights / z0) / math.log(self.config.wind_reference_height / z0)
+        return np.where(self._sheltered(points), factors * self.config.container_shelter, factors)
 
     @property
     def velocity(self) -> np.ndarray:
@@ -185,39 +219,80 @@ class Wind:
         self._regions = None  # asked between steps: the containers as they are now
         position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
         linear, _ = p.getBaseVelocity(body, physicsClientId=self.client)
-        return self._force(body, position, orientation, linear)
+        return self._forces([body], [position], [orientation], [linear])[0]
 
-    def _force(
-        self, body: int, position: Sequence[float], orientation: Sequence[float], linear: Sequence[float]
+    def _forces(
+        self,
+        bodies: Sequence[int],
+        positions: Sequence[Sequence[float]],
+        orientations: Sequence[Sequence[float]],
+        linears: Sequence[Sequence[float]],
     ) -> np.ndarray:
-        """The drag on ``body`` in that pose moving at ``linear`` (m/s): the wind relative to it, horizontal."""
-        relative = self.velocity_at(position) - np.array([linear[0], linear[1], 0.0])
-        speed = math.hypot(relative[0], relative[1])
-        if speed < 1e-9:
-            return np.zeros(3)
-        rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
-        area = silhouette_area(self._area_vectors[body], rotation.T @ (relative / speed))
-        return self._drag * area * speed * relative
+        """The drag (N, 3) on each of ``bodies`` in those poses moving at ``linears`` (m/s), in one numpy pass.
+
+        The wind relative to each body, horizontal, on the body's silhouette across that relative wind.
+        """
+        if not bodies:
+            return np.zeros((0, 3))
+        points = np.asarray(positions, dtype=float)
+        moving = np.asarray(linears, dtype=float)
+        relative = self.velocity[None, :] * self._speed_factors(points)[:, None]
+        relative[:, :2] -= moving[:, :2]
+        speeds = np.hypot(relative[:, 0], relative[:, 1])
+        calm = speeds < 1e-9
+        unit = relative / np.where(calm, 1.0, speeds)[:, None]
+        # Each relative wind in its object's frame: R^T u, with R from the quaternion (x, y, z, w).
+        x, y, z, w = np.asarray(orientations, dtype=float).T
+        rotations = np.stack(
+            [
+                np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
+                np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
+                np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
+            ],
+            axis=1,
+        )
+        in_object = np.einsum("nji,nj->ni", rotations, unit)
+        # Every object's direction, zero for the objects not asked about, against all stacked hull faces.
+        directions = np.zeros((len(self._order), 3))
+        slots = np.array([self._index[body] for body in bodies])
+        directions[slots] = in_object
+        face_areas = np.abs(np.einsum("fi,fi->f", self._stacked, directions[self._rows_of]))
+        areas = 0.5 * np.add.reduceat(face_areas, self._starts)[slots]
+        forces = (self._drag * areas * speeds)[:, None] * relative
+        forces[calm] = 0.0
+        return forces
 
     def __call__(self, dt: float) -> None:
-        """Advance the gusts and push every light object for the coming step (forces last one step).
+        """Push every light object for the coming step of ``dt`` seconds (Bullet clears forces after each step).
 
-        A sleeping object is woken first when the force exceeds what it withstood (see the module's docstring).
+        Every ``1 / wind_update_hz`` seconds the gusts advance and each object's drag is worked out anew; in
+        between each object keeps its force, applied at its centre of mass where it is now. A sleeping object is
+        woken first when the force exceeds what it withstood (see the module's docstring).
         """
         if self.profile.wind_mean_speed <= 0.0 and self.profile.wind_gust_speed <= 0.0:
             return
-        self.advance(dt)
+        client = self.client
+        self._since_update += dt
+        # Half a step's slack, so a period that is a whole number of steps updates on that step.
+        if self._updated and self._since_update < self._period - 0.5 * dt:
+            for body, force in self._held:
+                position, _ = p.getBasePositionAndOrientation(body, physicsClientId=client)
+                p.applyExternalForce(body, -1, force, position, p.WORLD_FRAME, physicsClientId=client)
+            return
+        self.advance(self._since_update)
+        self._since_update = 0.0
+        self._updated = True
+        self._held = []
         self._regions = None  # the basket moves with the robot
         rest_config = self._rest_config
-        client = self.client
-        for body in self.bodies:
-            if rest_config is None:
-                position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
-                linear, _ = p.getBaseVelocity(body, physicsClientId=client)
-                force = self._force(body, position, orientation, linear)
-            else:
+        pushed: list[int] = []
+        positions: list[Sequence[float]] = []
+        orientations: list[Sequence[float]] = []
+        linears: list[Sequence[float]] = []
+        for body in self._order:
+            linear, angular = p.getBaseVelocity(body, physicsClientId=client)
+            if rest_config is not None:
                 rest = self._rests[body]
-                linear, angular = p.getBaseVelocity(body, physicsClientId=client)
                 if linear == _STILL and angular == _STILL:
                     # Asleep (Bullet zeroes a sleeping body's velocity): the wind meets it head on.
                     if rest.calm_speeds is None:
@@ -228,11 +303,18 @@ class Wind:
                         continue
                     p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP, physicsClientId=client)
                 rest.calm_speeds = None
-                position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
-                force = self._force(body, position, orientation, linear)
-                rest.record(position, orientation, force, rest_config)
+            position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
+            pushed.append(body)
+            positions.append(position)
+            orientations.append(orientation)
+            linears.append(linear)
+        forces = self._forces(pushed, positions, orientations, linears)
+        for body, position, orientation, force in zip(pushed, positions, orientations, forces, strict=True):
+            if rest_config is not None:
+                self._rests[body].record(position, orientation, force, rest_config)
             if force[0] != 0.0 or force[1] != 0.0:
-                p.applyExternalForce(body, -1, force.tolist(), position, p.WORLD_FRAME, physicsClientId=client)
+                self._held.append((body, force.tolist()))
+                p.applyExternalForce(body, -1, self._held[-1][1], position, p.WORLD_FRAME, physicsClientId=client)
 
 
 _STILL = (0.0, 0.0, 0.0)

@@ -156,3 +156,25 @@ def test_an_open_container_shelters_what_lies_inside_it_below_the_rim():
         for body in (heaped, beside):
             assert wind.force_on(body)[0] == pytest.approx(open_air.force_on(body)[0], rel=1e-9)
             assert wind.force_on(body)[0] > 0.0
+
+
+def test_the_forces_are_worked_out_at_the_update_rate_and_held_in_between():
+    with bare_client() as client:
+        add_floor(client)
+        cups = [spec("garbage", "cup_1"), spec("garbage", "can_1")]
+        bodies = {load_object(client, s, planar_matrix(0.5 * k, 0.0, 0.3 * k, 0.3)): s for k, s in enumerate(cups)}
+        config = dataclasses.replace(DisturbanceConfig(), wind_update_hz=40.0)  # every 6 steps of 240 Hz
+        wind = Wind(client, bodies, config, np.random.default_rng(3))
+        # Together and one by one, the same forces: the one numpy pass mixes no object's hull with another's.
+        alone = {b: Wind(client, {b: s}, config, np.random.default_rng(3)).force_on(b) for b, s in bodies.items()}
+        for body in bodies:
+            np.testing.assert_allclose(wind.force_on(body), alone[body], rtol=1e-12)
+        speeds = []
+        for _ in range(13):
+            wind(1.0 / 240.0)
+            speeds.append(wind.speed)
+            p.stepSimulation(physicsClientId=client)
+        # The gusts advance (by the whole period) only at steps 0, 6 and 12.
+        changes = [k for k in range(1, 13) if speeds[k] != speeds[k - 1]]
+        assert changes == [6, 12]
+        assert len(wind._held) == 2 and all(any(force) for _, force in wind._held)
