@@ -2621,6 +2621,30 @@ class LowObstacleConfig:
 
 
 @dataclass(frozen=True)
+class ArmRecoveryConfig:
+    """What MoveArm does when the arm stops short of its goal (blocked by contact), ours.
+
+    A real arm pressed against something (a held long tool against its own links, a bag caught on the basket)
+    stops short again on every identical retry. MoveArm frees it once (opens the gripper, so that a held or
+    pinched object is let go; rises straight up, out of the contact) and tries the move again from the joints
+    it actually has; when that stops short too, the arm counts as blocked (ARM_BLOCKED) and the trees stop
+    retrying (``ArmFree``) instead of repeating the move until the run's budget ends.
+    """
+
+    enabled: bool = param(True, "free a blocked arm once and try the move again before it fails; ours")
+    open_gripper: bool = param(
+        True, "the recovery opens the gripper first: whatever it holds or pinches is let go; ours"
+    )
+    rise_height: float = param(
+        0.1,
+        "how far the hand rises straight up (m), as far as the scene allows, before the move is tried again; "
+        "ours: clears a contact under the hand or a link resting on an object",
+        min=0.0,
+        max=0.5,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2679,3 +2703,4 @@ class Config:
     reach: ReachConfig = section(ReachConfig)
     low_obstacles: LowObstacleConfig = section(LowObstacleConfig)
     base_graze: BaseGrazeConfig = section(BaseGrazeConfig)
+    arm_recovery: ArmRecoveryConfig = section(ArmRecoveryConfig)

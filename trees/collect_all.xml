@@ -14,6 +14,8 @@
         <SubTree ID="ClearArea" name="floor_to_basket" source="floor" destination="basket" attempt="{pick_attempt}" readjust_target="objects"
                  max_picks="{max_picks}" max_failures="{max_failures}" max_rounds="{max_rounds}"/>
       </ForceSuccess>
+      <!-- Not off to the drop point with a blocked arm (MoveArm's recovery did not free it): the task fails here. -->
+      <ArmFree/>
       <SubTree ID="GoToBin" name="to_drop" goal="{drop_goal}" plans="{drop_plans}" plan_reasons="{drop_plan_reasons}"/>
       <SubTree ID="ClearArea" name="basket_to_bin" source="basket" destination="bin" attempt="{drop_attempt}" readjust_target="bin"
                max_picks="{max_picks}" max_failures="{max_failures}" max_rounds="{max_rounds}"/>

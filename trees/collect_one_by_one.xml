@@ -9,6 +9,8 @@
     <!-- At most max_trips round trips; the loop ends with SUCCESS only when the pick point looks empty. -->
     <RetryUntilSuccessful num_attempts="{max_trips}">
       <Sequence>
+        <!-- A blocked arm (MoveArm's recovery did not free it) ends every trip at once: no drive, no pick. -->
+        <ArmFree/>
         <SubTree ID="GoTo" name="to_pick" goal="{pick_goal}" plans="{pick_plans}" plan_reasons="{pick_plan_reasons}"/>
         <Fallback>
           <SubTree ID="AreaEmpty" name="nothing_left" source="floor"/>

@@ -23,6 +23,8 @@
   <!-- Register {source}, find and choose a grasp, execute it up to the lift (PickOne's first half) -->
   <BehaviorTree ID="RegisterAndGrasp">
     <Sequence>
+      <!-- A blocked arm (MoveArm's recovery did not free it) fails each try at once: grasping again cannot free it. -->
+      <ArmFree/>
       <!-- The arm out of the fixed cameras' view (after a failed attempt it may be over the pile). -->
       <MoveArm goal="home"/>
       <!-- The fixed cameras over the floor; over the basket, which they cannot see into, the hand-eye
@@ -42,9 +44,12 @@
          reaches) do not end the clearing while something is still seen: the readjust brings what is left
          (objects the picks pushed away, what lay beyond the first ones) nearer the arm, the next round tries
          again, and the area is left only when it looks empty or the rounds run out. The readjust is best
-         effort: one stopped by its bounds still lets the look and the next round go on. -->
+         effort: one stopped by its bounds still lets the look and the next round go on. A blocked arm (ArmFree:
+         MoveArm's recovery did not free it) fails each pick and each round at once, so the clearing fails within
+         the tick instead of repeating the stuck move max_rounds x max_picks x max_failures times. -->
     <RetryUntilSuccessful num_attempts="{max_rounds}">
       <Sequence>
+        <ArmFree/>
         <ForceSuccess>
           <Repeat num_cycles="{max_picks}">
             <RetryUntilSuccessful num_attempts="{max_failures}">
@@ -63,9 +68,10 @@
     </RetryUntilSuccessful>
   </BehaviorTree>
 
-  <!-- SUCCESS when DetectGrasps finds nothing on {source} (no object, no grasp) with the arm home -->
+  <!-- SUCCESS when DetectGrasps finds nothing on {source} (no object, no grasp) with the arm home (a blocked arm cannot look) -->
   <BehaviorTree ID="AreaEmpty">
     <Sequence>
+      <ArmFree/>
       <MoveArm goal="home"/>
       <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
       <Inverter>

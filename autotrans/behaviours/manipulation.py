@@ -13,7 +13,9 @@ and the stage that failed.
 MoveArm (``MoveArmError``): 0 NONE; 901 INVALID_INPUT; 902 TIMEOUT (``timeout_msec`` ran out); 903
 BAD_GOAL (``goal`` is neither home nor six joint values within the limits); 904 NO_TRAJECTORY (no
 collision-free motion: start or goal in collision, or no path); 905 ARM_TIMEOUT (the arm did not
-settle within the trajectory's duration plus ``motion.arm_timeout_margin``, or stopped short of the goal).
+settle within the trajectory's duration plus ``motion.arm_timeout_margin``, or stopped short of the goal,
+with ``arm_recovery`` off); 906 ARM_BLOCKED (it stopped short again after the recovery: ``ArmFree`` fails
+until a MoveArm arrives).
 
 ExecuteGrasp (``ExecuteGraspError``): 0 NONE; 701 INVALID_INPUT; 702 TIMEOUT; 703 NO_IK (the pre-grasp
 pose, or a pose along the approach or the lift, has no IK solution within the limits); 704 NO_TRAJECTORY
@@ -47,9 +49,10 @@ from typing import Any, ClassVar
 import numpy as np
 from py_trees.common import Status
 
+from autotrans.behaviours.base import Condition, InputUnavailable
 from autotrans.behaviours.grasping import SUPPORTS, grasp_opening, pregrasp_distances, support_height
 from autotrans.behaviours.long_running import Abort, LongRunningAction, long_running_ports
-from autotrans.behaviours.ports import input_port, output_port
+from autotrans.behaviours.ports import inout_port, input_port, output_port
 from autotrans.config import MotionConfig
 from autotrans.interfaces import Grasp, PointCloud, Robot
 from autotrans.skills.grasping.contact_escape import free_nearby
@@ -454,15 +457,31 @@ class MoveArmError(enum.IntEnum):
     BAD_GOAL = 903
     NO_TRAJECTORY = 904
     ARM_TIMEOUT = 905
+    ARM_BLOCKED = 906
 
 
 class MoveArm(_ArmSequence):
-    """Move the arm to ``goal`` (home, or six joint values) on a collision-free trajectory; wait until it settles."""
+    """Move the arm to ``goal`` (home, or six joint values) on a collision-free trajectory; wait until it settles.
+
+    When the arm stops short of the goal (or does not settle: blocked by a contact the collision scene does
+    not hold, such as a held long tool against the arm's own links or an object standing out of the basket),
+    the same move tried again stops at the same place. So MoveArm frees the arm once (``arm_recovery``):
+    it opens the gripper (whatever it holds or pinches is let go), rises the hand straight up as far as the
+    scene allows, and plans the move again from the joints the arm has. When that stops short too it fails
+    with ARM_BLOCKED (906) and writes ``blocked`` (true; false after a move that arrived), for ``ArmFree`` to
+    end the trees' retries; without the recovery a stop short is ARM_TIMEOUT (905).
+    """
 
     NODE_ID = "MoveArm"
     PORTS = (
         input_port("goal", str, default="home", description="home, or six joint positions (rad) separated by ';'"),
         input_port("cloud", PointCloud, description="the registered cloud to avoid (robot base frame)"),
+        output_port(
+            "blocked",
+            bool,
+            default="{@arm_blocked}",
+            description="whether the arm stayed blocked after the recovery (false once a move arrived)",
+        ),
         *_stage_ports(),
     )
     ERROR_CODES = MoveArmError
@@ -478,7 +497,119 @@ class MoveArm(_ArmSequence):
         if np.any(goal < low) or np.any(goal > high):
             raise Abort(MoveArmError.BAD_GOAL, f"goal {text!r} is outside the joint limits")
         scene, _ = self.scenes(self.get_input("cloud"))
-        return [("move", lambda: self.move_to(goal, scene, f"move to {text}"))]
+        what = f"move to {text}"
+        self.recovered_from = ""
+        if not config.arm_recovery.enabled:
+            return [("move", lambda: self.move_to(goal, scene, what))]
+        return [("move", lambda: self.short_is_recovered(self.move_to(goal, scene, what), goal, scene, what))]
+
+    def short_is_recovered(self, arrived: Waiter, goal: np.ndarray, scene: CollisionScene, what: str) -> Waiter:
+        """``arrived``, but a stop short (ARM_TIMEOUT) adds the recovery stages instead of failing."""
+
+        def waiter() -> bool:
+            try:
+                return arrived()
+            except Abort as abort:
+                if abort.code != MoveArmError.ARM_TIMEOUT:
+                    raise
+                self.robot.arm.cancel()  # hold where it stopped
+                self.recovered_from = abort.message
+                self._steps.extend(self.recovery(goal, scene, what, abort.message))
+                return True
+
+        return waiter
+
+    def recovery(
+        self, goal: np.ndarray, scene: CollisionScene, what: str, first: str
+    ) -> list[tuple[str, Callable[[], Waiter]]]:
+        """Open the gripper, rise, and the move again from where the arm is; that one stopping short is ARM_BLOCKED."""
+        recovery = self.resources.config.arm_recovery
+        done: list[str] = []
+        steps: list[tuple[str, Callable[[], Waiter]]] = []
+        if recovery.open_gripper:
+
+            def release() -> Waiter:
+                done.append("opened the gripper")
+                return self.gripper(close=False)
+
+            steps.append(("release", release))
+        if recovery.rise_height > 0.0:
+            steps.append(("rise", lambda: self.rise(recovery.rise_height, scene, done)))
+
+        def again() -> Waiter:
+            arrived = self.move_to(goal, scene, f"{what} again")
+
+            def blocked_when_short() -> bool:
+                try:
+                    return arrived()
+                except Abort as abort:
+                    if abort.code != MoveArmError.ARM_TIMEOUT:
+                        raise
+                    freed = ", ".join(done) or "nothing freed"
+                    raise Abort(
+                        MoveArmError.ARM_BLOCKED, f"{first}; after a recovery ({freed}): {abort.message}"
+                    ) from None
+
+            return blocked_when_short
+
+        steps.append(("again", again))
+        return steps
+
+    def rise(self, height: float, scene: CollisionScene, done: list[str]) -> Waiter:
+        """The hand straight up ``height``, or half or a quarter of it where the scene stops that (best effort)."""
+        plans = (self.hand_line(self.raised(height * fraction), scene) for fraction in (1.0, 0.5, 0.25))
+        plan = next((plan for plan in plans if plan.trajectory is not None), None)
+        if plan is None:
+            done.append("no room to rise")
+            return lambda: True
+        arm = self.resources.config.arm
+        rise = float((forward(plan.path[-1], arm) - forward(self.joints(), arm))[2, 3])
+        done.append(f"rose {rise:.2f} m")
+        arrived = self.follow(plan, "rise")
+
+        def as_far_as_it_goes() -> bool:
+            try:
+                return arrived()
+            except Abort as abort:
+                if abort.code != MoveArmError.ARM_TIMEOUT:
+                    raise
+                self.robot.arm.cancel()
+                return True  # the move again starts from wherever the rise stopped
+
+        return as_far_as_it_goes
+
+    def summary_of_success(self) -> str:
+        recovered = f"; recovered: {self.recovered_from}" if self.recovered_from else ""
+        return super().summary_of_success() + recovered
+
+    def sequence_ended(self, abort: Abort | None, cancelled: bool) -> None:
+        if cancelled:
+            return
+        if abort is None:
+            self.set_output("blocked", False)
+        elif abort.code == MoveArmError.ARM_BLOCKED:
+            self.set_output("blocked", True)
+
+
+class ArmFree(Condition):
+    """SUCCESS unless the last MoveArm left the arm blocked (``blocked``, MoveArm's output; unwritten: free).
+
+    The trees check it where they would try again: a blocked arm stops short of every move, so a retry
+    of the same pick or round only repeats the failure until the run's budget ends.
+    """
+
+    NODE_ID = "ArmFree"
+    PORTS = (
+        inout_port("blocked", bool, default="{@arm_blocked}", description="MoveArm's blocked output (unwritten: free)"),
+    )
+
+    def update(self) -> Status:
+        try:
+            blocked = bool(self.get_input("blocked"))
+        except InputUnavailable:
+            blocked = False
+        self.feedback_message = "the arm is blocked" if blocked else "the arm is free"
+        return Status.FAILURE if blocked else Status.SUCCESS
 
 
 class ExecuteGraspError(enum.IntEnum):

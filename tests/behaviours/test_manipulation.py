@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -75,9 +75,9 @@ def robot_and_clock():
     return robot, clock
 
 
-def node(node_id: str, robot, clock, **ports: str):
+def node(node_id: str, robot, clock, config: Config = CONFIG, **ports: str):
     bound = {"error_code": "{code}", "error_msg": "{msg}", "stages": "{stages}", **ports}
-    return make_node(node_id, ports=bound, resources={"clock": clock, "robot": robot, "config": CONFIG})
+    return make_node(node_id, ports=bound, resources={"clock": clock, "robot": robot, "config": config})
 
 
 def tool_down_joints(xyz) -> np.ndarray:
@@ -189,24 +189,81 @@ def test_move_arm_from_a_hand_deep_in_the_basket_wall_has_no_trajectory_and_says
     assert "the start is in collision" in message and "no free configuration within a shift of the hand" in message
 
 
+NO_RECOVERY = replace(CONFIG, arm_recovery=replace(CONFIG.arm_recovery, enabled=False))
+
+
 def test_move_arm_times_out_when_the_arm_does_not_settle_and_cancels_it():
     robot, clock = robot_and_clock()
     robot.arm.positions = tool_down_joints((1.2, 0.3, 0.6))
-    mover = node("MoveArm", robot, clock, goal="home")
+    mover = node("MoveArm", robot, clock, goal="home", config=NO_RECOVERY)
     assert tick(mover) == R
     clock.advance(robot.arm.followed[0].times[-1] + CONFIG.motion.arm_timeout_margin + 0.1)
     assert tick(mover) == F and read_blackboard("code") == MoveArmError.ARM_TIMEOUT
     assert robot.arm.cancels == 1
 
 
-def test_move_arm_fails_when_the_arm_stops_short():
+def test_move_arm_without_the_recovery_fails_when_the_arm_stops_short():
     robot, clock = robot_and_clock()
     robot.arm.positions = tool_down_joints((1.2, 0.3, 0.6))
-    mover = node("MoveArm", robot, clock, goal="home")
+    mover = node("MoveArm", robot, clock, goal="home", config=NO_RECOVERY)
     assert tick(mover) == R
     robot.arm.arrive(offset=0.2)
     assert tick(mover) == F and read_blackboard("code") == MoveArmError.ARM_TIMEOUT
     assert "stopped 0.200 rad from its goal" in read_blackboard("msg")
+
+
+def stopped_short_then(robot, clock, mover, offset_again: float) -> list[str]:
+    """Stop the first move 0.2 rad short, let the recovery run, end the move again ``offset_again`` off its goal."""
+    assert tick(mover) == R
+    robot.arm.arrive(offset=0.2)
+    assert tick(mover) == R  # the recovery began: the gripper opens
+    assert robot.gripper.commands == ["open"]
+    robot.gripper.done = True
+    assert tick(mover) == R  # rising
+    assert len(robot.arm.followed) == 2
+    rise = robot.arm.followed[1].positions
+    arm = CONFIG.arm
+    up = kinematics.forward(rise[-1], arm)[2, 3] - kinematics.forward(rise[0], arm)[2, 3]
+    assert up == pytest.approx(CONFIG.arm_recovery.rise_height, abs=2e-3)
+    robot.arm.arrive()
+    assert tick(mover) == R  # the move again, planned from where the rise left the arm
+    assert len(robot.arm.followed) == 3
+    np.testing.assert_allclose(robot.arm.followed[2].positions[-1], CONFIG.arm.home, atol=1e-9)
+    robot.arm.arrive(offset=offset_again)
+    tick(mover)
+    return [stage["name"] for stage in read_blackboard("stages")]
+
+
+def test_move_arm_stopped_short_opens_the_gripper_rises_and_arrives_on_the_move_again():
+    robot, clock = robot_and_clock()
+    robot.arm.positions = tool_down_joints((1.2, 0.3, 0.6))
+    mover = node("MoveArm", robot, clock, goal="home", blocked="{blocked}")
+    assert stopped_short_then(robot, clock, mover, 0.0) == ["move", "release", "rise", "again"]
+    assert mover.status == S and read_blackboard("blocked") is False
+    assert "recovered: move to home: the arm stopped 0.200 rad" in mover.summary_of_success()
+
+
+def test_move_arm_stopped_short_again_after_the_recovery_is_blocked():
+    robot, clock = robot_and_clock()
+    robot.arm.positions = tool_down_joints((1.2, 0.3, 0.6))
+    mover = node("MoveArm", robot, clock, goal="home", blocked="{blocked}")
+    stopped_short_then(robot, clock, mover, 0.1)
+    assert mover.status == F and read_blackboard("code") == MoveArmError.ARM_BLOCKED
+    assert read_blackboard("blocked") is True
+    message = read_blackboard("msg")
+    assert message.startswith("move to home: the arm stopped 0.200 rad")
+    assert (
+        "after a recovery (opened the gripper, rose 0.10 m): move to home again: the arm stopped 0.100 rad" in message
+    )
+
+
+def test_arm_free_until_a_move_arm_says_the_arm_is_blocked():
+    free = make_node("ArmFree", ports={"blocked": "{blocked}"})
+    assert tick(free) == S  # nothing has said otherwise
+    seed_blackboard({"blocked": True})
+    assert tick(free) == F and "blocked" in free.feedback_message
+    seed_blackboard({"blocked": False})
+    assert tick(free) == S
 
 
 def test_move_arm_halted_cancels_the_arm():

@@ -6,16 +6,20 @@ truth, the same seed gives the same metrics.json apart from the wall clock, and 
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from autotrans.behaviours.navigation import ReadjustBase
 from autotrans.behaviours.ports import Ref
 from autotrans.cli import main
+from autotrans.config import Config
 from autotrans.engine.decorators import Repeat, RetryUntilSuccessful
 from autotrans.engine.loader import load
+from autotrans.engine.runner import PlainClock, Runner, Trace
 from autotrans.experiments import TrialSpec, run_trial
 from autotrans.experiments.metrics import WALL_CLOCK_FIELDS
 from autotrans.experiments.trial import model_defaults
@@ -79,9 +83,9 @@ def test_each_clearing_round_readjusts_the_base_toward_its_area_before_it_looks_
             type(child).__name__ if not getattr(child, "subtree_id", None) else child.subtree_id
             for child in round_.children
         ]
-        # Picks, the arm home, a best-effort readjust, then the look that decides.
-        assert steps == ["ForceSuccess", "MoveArm", "ForceSuccess", "AreaEmpty"]
-        [readjust] = [node for node in round_.children[2].iterate() if isinstance(node, ReadjustBase)]
+        # A blocked arm ends the round at once; else picks, the arm home, a best-effort readjust, the look that decides.
+        assert steps == ["ArmFree", "ForceSuccess", "MoveArm", "ForceSuccess", "AreaEmpty"]
+        [readjust] = [node for node in round_.children[3].iterate() if isinstance(node, ReadjustBase)]
         assert isinstance(readjust.bindings["target"], Ref)
 
 
@@ -95,6 +99,30 @@ def test_every_loop_of_the_task_trees_is_bounded_by_a_port_with_a_default(name):
         binding = loop.bindings["num_cycles" if isinstance(loop, Repeat) else "num_attempts"]
         # Each bound reaches a root entry that the main tree's model fills with a positive default: no -1 (forever).
         assert isinstance(binding, Ref) and int(defaults[binding.key]) > 0, (loop.name, binding)
+
+
+@pytest.mark.parametrize("name", ["collect_one_by_one", "pick_place"])
+def test_a_blocked_arm_ends_the_task_trees_loops_within_the_first_tick_without_moving(name):
+    # MoveArm wrote that its recovery did not free the arm: no drive, pick, round or trip may try again.
+    loaded = load(TREES / f"{name}.xml")
+    clock = PlainClock(40.0)
+    stream = io.StringIO()
+    runner = Runner(
+        loaded,
+        Config(),
+        clock,
+        clock.step,
+        robot=SimpleNamespace(clock=clock),  # type: ignore[arg-type]
+        navigation=SimpleNamespace(),  # type: ignore[arg-type]
+        trace=Trace(stream),
+    )
+    defaults = {key.removeprefix("/"): value for key, value in model_defaults(loaded).items()}
+    runner.seed_blackboard({**defaults, "@arm_blocked": True, "pick_goal": "1;0;0", "drop_goal": "2;0;0"})
+    result = runner.run()
+    assert result.status == "FAILURE" and runner.ticks == 1
+    records = [json.loads(line) for line in stream.getvalue().splitlines()]
+    ticked = {record["id"] for record in records if record["type"] == "status"}
+    assert "ArmFree" in ticked and not ticked & {"MoveArm", "Navigate", "RegisterCloud", "ExecuteGrasp"}
 
 
 def test_autotrans_check_accepts_both_task_trees_and_list_names_them(capsys):
