@@ -15,7 +15,7 @@ BAD_GOAL (``goal`` is neither home nor six joint values within the limits); 904 
 collision-free motion: start or goal in collision, or no path); 905 ARM_TIMEOUT (the arm did not
 settle within the trajectory's duration plus ``motion.arm_timeout_margin``, or stopped short of the goal,
 with ``arm_recovery`` off); 906 ARM_BLOCKED (it stopped short again after the recovery: ``ArmFree`` fails
-until a MoveArm arrives).
+until a MoveArm arrives); 907 GRIPPER_TIMEOUT (the recovery's open did not end within ``motion.gripper_timeout``).
 
 ExecuteGrasp (``ExecuteGraspError``): 0 NONE; 701 INVALID_INPUT; 702 TIMEOUT; 703 NO_IK (the pre-grasp
 pose, or a pose along the approach or the lift, has no IK solution within the limits); 704 NO_TRAJECTORY
@@ -458,6 +458,7 @@ class MoveArmError(enum.IntEnum):
     NO_TRAJECTORY = 904
     ARM_TIMEOUT = 905
     ARM_BLOCKED = 906
+    GRIPPER_TIMEOUT = 907
 
 
 class MoveArm(_ArmSequence):

@@ -12,6 +12,8 @@ every collision shape of every link, posed where the link is. In the robot base 
 
 What is checked against what: every moving link against the static links, the bin and the floor;
 the arm links and a shortened palm against the cloud; non-adjacent moving links against each other.
+A held object (``set_held``) is a box on the flange, checked against the shoulder, the upper arm, the
+forearm, the chassis and the arm's base.
 Not checked: links that touch at their joints (``_ADJACENT``), and the **fingers against the cloud**:
 the fingers close around cloud points by design (grasp detection already kept the finger slots
 empty), and the palm used against the cloud stops ``palm_cloud_clearance`` short of the hand base,
@@ -70,6 +72,8 @@ _ADJACENT = {
 }
 
 Pair = tuple[str, str, fcl.CollisionObject, fcl.CollisionObject]
+#: What a held object is checked against: the links away from the hand it hangs from.
+_HELD_AGAINST = ("shoulder", "upper_arm", "forearm", "base", "arm_base")
 
 
 def octree_stream(points: np.ndarray, resolution: float) -> bytes:
@@ -226,6 +230,9 @@ class CollisionScene:
         self._static.append(("floor", fcl.CollisionObject(floor, fcl.Transform())))
         self._bin: fcl.CollisionObject | None = None
         self._cloud: fcl.CollisionObject | None = None
+        self._held: fcl.CollisionObject | None = None
+        self._held_local = np.eye(4)  # the held object's box in the flange frame
+        self._flange_from_palm = np.linalg.inv(self._palm_origin)
         self._request = fcl.CollisionRequest()
 
         # Self-collision pairs among non-adjacent moving links.
@@ -286,6 +293,32 @@ class CollisionScene:
         self._bin = None if bin_box is None else _box_object(bin_box[1], bin_box[0])
         self._rebuild_pairs()
 
+    def set_held(self, points: np.ndarray | None) -> None:
+        """Carry the held object's points ((N, 3) in the flange frame) as their bounding box; None lets go.
+
+        The box (along the points' principal axes) moves with the flange and is checked against the arm
+        links away from the hand (shoulder, upper arm, forearm), the chassis and the arm's base, as MoveIt's
+        attached collision objects are: a long tool held off its middle otherwise swings through the arm's
+        own links on a carry (the campaign's tools-003: a hoe pressed on the upper arm until the arm stalled).
+        Not against the basket, the bin, the floor or the cloud, which a held object is lowered into or onto.
+        """
+        pts = np.zeros((0, 3)) if points is None else np.asarray(points, dtype=float).reshape(-1, 3)
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        if len(pts) < 2:
+            self._held = None
+        else:
+            centre = pts.mean(axis=0)
+            _, _, axes = np.linalg.svd(pts - centre, full_matrices=False)
+            axes = axes if np.linalg.det(axes) > 0 else axes * np.array([[1.0], [1.0], [-1.0]])
+            local = (pts - centre) @ axes.T
+            low, high = local.min(axis=0), local.max(axis=0)
+            size = np.maximum(high - low, 1e-3)
+            self._held_local = np.eye(4)
+            self._held_local[:3, :3] = axes.T
+            self._held_local[:3, 3] = centre + axes.T @ ((low + high) / 2.0)
+            self._held = fcl.CollisionObject(fcl.Box(*map(float, size)), fcl.Transform())
+        self._rebuild_pairs()
+
     def _rebuild_pairs(self) -> None:
         static = list(self._static) + ([("bin", self._bin)] if self._bin is not None else [])
         gripper = [(n, o) for n, o in self._moving if n in HAND_LINKS]
@@ -302,10 +335,16 @@ class CollisionScene:
 
         # Cheap, likely hits first: the gripper against the cloud and the floor.
         self._gripper_pairs = against(cloud_palm, cloud) + against(gripper, list(reversed(static)))
+        held: list[Pair] = []
+        if self._held is not None:
+            near_arm = [(n, o) for n, o in self._moving if n in _HELD_AGAINST]
+            near_arm += [(n, o) for n, o in self._static if n in _HELD_AGAINST]
+            held = [("held", name, self._held, other) for name, other in near_arm]
         self._arm_pairs = (
             against(list(reversed(arm)), cloud)
             + against(list(reversed(arm)), list(reversed(static)))
             + self._self_pairs
+            + held
         )
 
     def link_poses(self, q: np.ndarray, opening: float) -> dict[str, np.ndarray]:
@@ -356,8 +395,11 @@ class CollisionScene:
         moving = [obj for (_, obj), keep in zip(self._moving, rows, strict=True) if keep]
         for obj, pose in zip(moving, poses, strict=True):
             obj.setTransform(_fcl_transform(pose))
+        palm = links[self._palm_index - first_link]
         if self._cloud_palm is not None:
-            self._cloud_palm.setTransform(_fcl_transform(links[self._palm_index - first_link] @ self._cloud_palm_local))
+            self._cloud_palm.setTransform(_fcl_transform(palm @ self._cloud_palm_local))
+        if self._held is not None:
+            self._held.setTransform(_fcl_transform(palm @ self._flange_from_palm @ self._held_local))
 
     def _place_arm(self, q: np.ndarray, opening: float) -> None:
         self._place(self._moving_link_poses(np.asarray(q, dtype=float), opening))

@@ -198,3 +198,27 @@ def test_a_palm_clearance_beyond_the_palm_leaves_the_palm_out_of_the_cloud_check
     cleared = dataclasses.replace(CONFIG.feasibility, palm_cloud_clearance=CONFIG.gripper.palm_offset)
     scene = CollisionScene(CONFIG.arm, CONFIG.gripper, CONFIG.robot, cleared, cloud=inside_palm)
     assert not scene.in_collision(REACH, 0.05)
+
+
+def test_a_held_object_is_carried_on_the_flange_and_checked_against_the_arm_away_from_the_hand():
+    scene = CollisionScene.from_config(CONFIG)
+    f = frames(REACH)
+    forearm_middle = (f[2, :3, 3] + f[3, :3, 3]) / 2.0 + FOREARM_LATERAL * f[3, :3, 2]
+    flange = f[6]
+    to_flange = np.linalg.inv(flange)
+    middle_in_flange = (to_flange @ np.append(forearm_middle, 1.0))[:3]
+    hand_end = np.array([0.0, 0.0, 0.2])  # between the fingers
+    # A tool held at one end whose other end reaches through the forearm (a hoe held off its middle).
+    long_tool = np.linspace(hand_end, middle_in_flange + 0.1 * (middle_in_flange - hand_end), 50)
+    scene.set_held(long_tool)
+    assert ("held", "forearm") in scene.colliding_pairs(REACH, 0.03)
+    assert scene.in_collision(REACH, 0.03)
+    # A short object between the fingers is free, and so is the arm once the hand has let go.
+    scene.set_held(np.linspace(hand_end, hand_end + np.array([0.1, 0.0, 0.0]), 10))
+    assert not scene.in_collision(REACH, 0.03)
+    scene.set_held(None)
+    assert not scene.in_collision(REACH, 0.03)
+    # The box turns with the flange: with the wrist turned half a turn the tool points away from the forearm.
+    scene.set_held(long_tool)
+    turned = REACH + np.array([0.0, 0.0, 0.0, 0.0, 0.0, np.pi])
+    assert ("held", "forearm") not in scene.colliding_pairs(turned, 0.03)
