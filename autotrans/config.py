@@ -2631,7 +2631,7 @@ class ArmRecoveryConfig:
     retrying (``ArmFree``) instead of repeating the move until the run's budget ends.
     """
 
-    enabled: bool = param(True, "free a blocked arm once and try the move again before it fails; ours")
+    free_and_retry: bool = param(True, "free a blocked arm once and try the move again before it fails; ours")
     open_gripper: bool = param(
         True, "the recovery opens the gripper first: whatever it holds or pinches is let go; ours"
     )

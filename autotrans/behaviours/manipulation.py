@@ -14,7 +14,7 @@ MoveArm (``MoveArmError``): 0 NONE; 901 INVALID_INPUT; 902 TIMEOUT (``timeout_ms
 BAD_GOAL (``goal`` is neither home nor six joint values within the limits); 904 NO_TRAJECTORY (no
 collision-free motion: start or goal in collision, or no path); 905 ARM_TIMEOUT (the arm did not
 settle within the trajectory's duration plus ``motion.arm_timeout_margin``, or stopped short of the goal,
-with ``arm_recovery`` off); 906 ARM_BLOCKED (it stopped short again after the recovery: ``ArmFree`` fails
+with ``arm_recovery.free_and_retry`` off); 906 ARM_BLOCKED (it stopped short again after the recovery: ``ArmFree`` fails
 until a MoveArm arrives); 907 GRIPPER_TIMEOUT (the recovery's open did not end within ``motion.gripper_timeout``).
 
 ExecuteGrasp (``ExecuteGraspError``): 0 NONE; 701 INVALID_INPUT; 702 TIMEOUT; 703 NO_IK (the pre-grasp
@@ -500,7 +500,7 @@ class MoveArm(_ArmSequence):
         scene, _ = self.scenes(self.get_input("cloud"))
         what = f"move to {text}"
         self.recovered_from = ""
-        if not config.arm_recovery.enabled:
+        if not config.arm_recovery.free_and_retry:
             return [("move", lambda: self.move_to(goal, scene, what))]
         return [("move", lambda: self.short_is_recovered(self.move_to(goal, scene, what), goal, scene, what))]
 

@@ -189,7 +189,7 @@ def test_move_arm_from_a_hand_deep_in_the_basket_wall_has_no_trajectory_and_says
     assert "the start is in collision" in message and "no free configuration within a shift of the hand" in message
 
 
-NO_RECOVERY = replace(CONFIG, arm_recovery=replace(CONFIG.arm_recovery, enabled=False))
+NO_RECOVERY = replace(CONFIG, arm_recovery=replace(CONFIG.arm_recovery, free_and_retry=False))
 
 
 def test_move_arm_times_out_when_the_arm_does_not_settle_and_cancels_it():
