@@ -2621,6 +2621,33 @@ class LowObstacleConfig:
 
 
 @dataclass(frozen=True)
+class ScoreFloorConfig:
+    """Floors under the detection score of the grasp SelectGrasp chooses (issue 9, session 8); ours.
+
+    The preferences (jaw support, object fit, level closing) each keep the best grasps they can find, so a tier of
+    weak grasps could win over a strong grasp elsewhere. In campaign s7 (attempt classes against the chosen grasp's
+    score; /work/diag/s8/grasp/NOTES.md) the chosen grasps held their object: garbage 41 of 47 scoring 0.7 or more,
+    17 of 30 at 0.5-0.7, 16 of 60 under 0.5; tools 13 of 13, 3 of 15, 5 of 13; bags 13 of 15 at 0.5 or more, 8 of
+    101 under. The grasps at or above the highest floor are ordered first (the selection's preferences among them),
+    then those above the next, and only when none is left the weaker ones, as before.
+    """
+
+    floors: tuple[float, ...] = param(
+        (0.7, 0.5),
+        "detection-score floors, tried highest first: the grasps scoring at least one are preferred to every "
+        "weaker grasp whatever their other preferences; () = off (the preferences alone, as in session 7), ours "
+        "from campaign s7 (see the class docstring)",
+        min=0.0,
+        max=1.0,
+    )
+    within_tiers: bool = param(
+        False,
+        "apply the floors within each tier of the hand-fit preference (hand_fit.prefer_fit: level pads on an "
+        "object fitting the open hand first) instead of above it; ours",
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2679,3 +2706,4 @@ class Config:
     reach: ReachConfig = section(ReachConfig)
     low_obstacles: LowObstacleConfig = section(LowObstacleConfig)
     base_graze: BaseGrazeConfig = section(BaseGrazeConfig)
+    score_floor: ScoreFloorConfig = section(ScoreFloorConfig)

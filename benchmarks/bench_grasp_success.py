@@ -23,7 +23,7 @@ The basket branch registers with the hand-eye camera from three view poses (Regi
 over the basket); the floor branch with the fixed cameras.
 
 Run: python benchmarks/bench_grasp_success.py [--scenes 20] [--seed 0] [--workers 1] [--sets bags,garbage]
-[--sources floor,basket] [--budget 180]. Prints a table and writes benchmarks/results/bench_grasp_success.json.
+[--sources floor,basket] [--budget 180] [--set KEY=VALUE ...]. Prints a table and writes benchmarks/results/bench_grasp_success.json.
 """
 
 from __future__ import annotations
@@ -173,9 +173,9 @@ def load_basket(session: Any, config: Any, count: int, rng: np.random.Generator)
     return sorted(set(session.in_basket()) & set(chosen))
 
 
-def run_scene(scene: Scene, budget: float) -> dict[str, Any]:
-    """One PickOne in a fresh world for ``scene``; the row of the results."""
-    config = config_loading.load(overrides=["disturbances.profile=realistic"])
+def run_scene(scene: Scene, budget: float, overrides: tuple[str, ...] = ()) -> dict[str, Any]:
+    """One PickOne in a fresh world for ``scene`` (config ``overrides`` as KEY=VALUE); the row of the results."""
+    config = config_loading.load(overrides=["disturbances.profile=realistic", *overrides])
     began = time.perf_counter()
     row: dict[str, Any] = {"set": scene.object_set, "source": scene.source, "seed": scene.seed}
     at = "pick" if scene.source == "floor" else "drop"
@@ -302,7 +302,13 @@ def main() -> None:
     parser.add_argument("--sets", default=",".join(SETS), help="object sets, separated by commas")
     parser.add_argument("--sources", default=",".join(SOURCES), help="floor, basket or both, separated by commas")
     parser.add_argument("--budget", type=float, default=180.0, help="simulated-time budget per scene (s)")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="a config override (repeatable), to compare"
+    )
+    parser.add_argument("--name", default="bench_grasp_success", help="results file: benchmarks/results/NAME.json")
     args = parser.parse_args()
+    overrides = tuple(args.set)
+    config_loading.load(overrides=list(overrides))  # a bad override fails here, before any scene
     sets = tuple(s for s in args.sets.split(",") if s)
     sources = tuple(s for s in args.sources.split(",") if s)
     if args.scenes < 1 or args.workers < 1:
@@ -319,11 +325,11 @@ def main() -> None:
     if args.workers == 1:
         rows = []
         for scene in scenes:
-            rows.append(run_scene(scene, args.budget))
+            rows.append(run_scene(scene, args.budget, overrides))
             print(f"  {scene.object_set}/{scene.source} seed {scene.seed}: {rows[-1]['outcome']}", flush=True)
     else:
         with concurrent.futures.ProcessPoolExecutor(max_workers=args.workers) as pool:
-            futures = [pool.submit(run_scene, scene, args.budget) for scene in scenes]
+            futures = [pool.submit(run_scene, scene, args.budget, overrides) for scene in scenes]
             rows = []
             for scene, future in zip(scenes, futures, strict=True):
                 rows.append(future.result())
@@ -334,13 +340,14 @@ def main() -> None:
     met = bool(floor_and_basket) and min(floor_and_basket) >= TARGET_SUCCESS
     print(f"\ntarget >= {TARGET_SUCCESS:.0%} for every set and source: {'met' if met else 'not met'}")
     report.write(
-        "bench_grasp_success",
+        args.name,
         {
             "scenes_per_group": args.scenes,
             "first_seed": args.seed,
             "sets": list(sets),
             "sources": list(sources),
             "budget_s": args.budget,
+            "overrides": list(overrides),
             "disturbance_profile": "realistic",
             "basket_load": BASKET_LOAD,
             "target_success": TARGET_SUCCESS,

@@ -451,10 +451,28 @@ class SelectGrasp(ReportsErrors, Action):
                 if id(r.grasp) in long_objects or closing_tilt_deg(r.grasp) <= fit.parallel_tilt_deg + 1e-9
             ]
             for tier in (parallel, fit_first, list(candidates)):
-                good = ranked(tier) if tier else []
+                good = (strong_first(tier, ranked) if within else ranked(tier)) if tier else []
                 if good:
                     return good
             return []
+
+        floors = sorted(set(config.score_floor.floors), reverse=True)
+        within = config.score_floor.within_tiers
+
+        def strong_first(
+            candidates: Sequence[FeasibleGrasp], select: Callable[[Sequence[FeasibleGrasp]], list[FeasibleGrasp]]
+        ) -> list[FeasibleGrasp]:
+            # A weak grasp (a jaw on a bag's body) meeting every preference is not worth more than a strong one
+            # meeting fewer: the grasps above the highest floor any of them reaches are selected first.
+            for floor in floors:
+                strong = [r for r in candidates if r.grasp.score >= floor - 1e-12]
+                kept = select(strong) if 0 < len(strong) < len(candidates) else []
+                if kept:
+                    return kept
+            return select(candidates)
+
+        def preferred(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            return order(candidates) if within else strong_first(candidates, order)
 
         # Where the odometry puts the base: the chosen grasps are remembered there, to try another object first.
         odometry = self.resources.robot.odometry.pose() if self.resources.robot is not None else Pose2D(0, 0, 0)
@@ -473,8 +491,8 @@ class SelectGrasp(ReportsErrors, Action):
         def fresh_first(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
             # The selection among grasps away from the latest chosen ones; among all when it keeps none of them.
             fresh = [r for r in candidates if id(r) not in recent]
-            kept = order(fresh) if len(fresh) < len(candidates) else []
-            return kept if kept else order(candidates)
+            kept = preferred(fresh) if len(fresh) < len(candidates) else []
+            return kept if kept else preferred(candidates)
 
         chosen = fresh_first(reachable)
         # The approach and the lift must be possible too (a palm sweeping a wall, a lift out of reach), best first.

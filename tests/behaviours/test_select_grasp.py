@@ -183,3 +183,24 @@ def test_a_grasp_next_to_the_last_chosen_one_gives_way_to_another_object_until_n
     assert choose([again]) is again  # nothing else is left: tried again
     off = dataclasses.replace(CONFIG, selection=dataclasses.replace(CONFIG.selection, retry_elsewhere_count=0))
     assert choose([again, other], off) is again  # off: the rank alone
+
+
+def test_a_strong_grasp_is_chosen_before_weak_ones_meeting_more_preferences():
+    # Jaw support seen on both jaws is preferred; a grasp scoring 0.3 has it, one scoring 0.8 has one jaw seen.
+    weak = grasp_at((1.1, 0.1, 0.10), score=0.3, contacts=(3, 3))
+    strong = grasp_at((1.1, -0.2, 0.07), score=0.8, contacts=(3, 0))
+    ports = {"grasps": "{grasps}", "cloud": "{cloud}", "grasp": "{grasp}"}
+    off = dataclasses.replace(CONFIG, score_floor=dataclasses.replace(CONFIG.score_floor, floors=()))
+    within = dataclasses.replace(CONFIG, score_floor=dataclasses.replace(CONFIG.score_floor, within_tiers=True))
+    for config, expected in ((CONFIG, strong), (within, strong), (off, weak)):
+        seed_blackboard({"grasps": [weak, strong], "cloud": floor_cloud()})
+        node = make_node("SelectGrasp", ports=ports, resources={"config": config})
+        assert tick(node) == S, node.feedback_message
+        chosen = read_blackboard("grasp").grasp
+        assert chosen.score == expected.score
+        np.testing.assert_allclose(chosen.position[:2], expected.position[:2], atol=0.01)
+    # Only weak grasps: the preferences choose among them as before.
+    seed_blackboard({"grasps": [weak, dataclasses.replace(strong, score=0.25)], "cloud": floor_cloud()})
+    node = make_node("SelectGrasp", ports=ports, resources={"config": CONFIG})
+    assert tick(node) == S
+    assert read_blackboard("grasp").grasp.score == weak.score
