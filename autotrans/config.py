@@ -2628,8 +2628,9 @@ class ScoreFloorConfig:
     weak grasps could win over a strong grasp elsewhere. In campaign s7 (attempt classes against the chosen grasp's
     score; /work/diag/s8/grasp/NOTES.md) the chosen grasps held their object: garbage 41 of 47 scoring 0.7 or more,
     17 of 30 at 0.5-0.7, 16 of 60 under 0.5; tools 13 of 13, 3 of 15, 5 of 13; bags 13 of 15 at 0.5 or more, 8 of
-    101 under. The grasps at or above the highest floor are ordered first (the selection's preferences among them),
-    then those above the next, and only when none is left the weaker ones, as before.
+    101 under. Within each tier of the hand-fit preference, the grasps at or above the highest floor are ordered
+    first (the selection's preferences among them), then those above the next, and only when none is left the
+    weaker ones, as before. From the floor, grasps under ``least_floor`` are not tried at all.
     """
 
     floors: tuple[float, ...] = param(
@@ -2640,10 +2641,26 @@ class ScoreFloorConfig:
         min=0.0,
         max=1.0,
     )
+    least_floor: float = param(
+        0.2,
+        "a grasp from the floor scoring under this is refused, as one without jaw support is (SelectGrasp fails "
+        "NO_SUPPORTED when none is left), as GPD drops candidates under its classifier's min_score_diff; ours: in "
+        "campaign s7 such grasps held 2 of 77 bags and 1 of 7 tools",
+        min=0.0,
+        max=1.0,
+    )
+    least_basket: float = param(
+        0.0,
+        "the same in the basket, ours: the hand-eye views show few sides, and low-scored grasps held there "
+        "(garbage 7 of 7 and fruits 8 of 8 under 0.5 in campaign s7)",
+        min=0.0,
+        max=1.0,
+    )
     within_tiers: bool = param(
-        False,
+        True,
         "apply the floors within each tier of the hand-fit preference (hand_fit.prefer_fit: level pads on an "
-        "object fitting the open hand first) instead of above it; ours",
+        "object fitting the open hand first, which a score does not see: a standing can's lid edge pressed by "
+        "pads tilted 8 deg popped it out) rather than above the tiers; ours",
     )
 
 

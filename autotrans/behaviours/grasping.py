@@ -412,8 +412,11 @@ class SelectGrasp(ReportsErrors, Action):
             pregrasp_distances=pregrasp_distances(config, tried, support),
         )
         shapes = self._object_shapes(cloud, support) if reachable else []
+        least_score = config.score_floor.least_floor if support == "floor" else config.score_floor.least_basket
 
         def ranked(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            # Grasps scoring under the least score are refused as those without jaw support are.
+            candidates = [c for c in candidates if c.grasp.score >= least_score - 1e-12]
             good = select_grasps(
                 candidates,
                 shapes,
@@ -506,10 +509,12 @@ class SelectGrasp(ReportsErrors, Action):
                 f"none of {len(grasps)} grasps{above} is reachable without collision",
             )
         elif not chosen:
+            scored = sum(1 for r in reachable if r.grasp.score >= least_score - 1e-12)
             failure = (
                 SelectGraspError.NO_SUPPORTED,
                 f"none of the {len(reachable)} reachable grasps (of {len(grasps)}) has "
-                f"{selection.min_jaw_contacts} viable contact(s) seen on a jaw",
+                f"{selection.min_jaw_contacts} viable contact(s) seen on a jaw"
+                + (f" and a score of at least {least_score:.2f} ({scored} have)" if least_score > 0.0 else ""),
             )
         elif best is None:
             failure = (

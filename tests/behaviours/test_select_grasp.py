@@ -191,8 +191,8 @@ def test_a_strong_grasp_is_chosen_before_weak_ones_meeting_more_preferences():
     strong = grasp_at((1.1, -0.2, 0.07), score=0.8, contacts=(3, 0))
     ports = {"grasps": "{grasps}", "cloud": "{cloud}", "grasp": "{grasp}"}
     off = dataclasses.replace(CONFIG, score_floor=dataclasses.replace(CONFIG.score_floor, floors=()))
-    within = dataclasses.replace(CONFIG, score_floor=dataclasses.replace(CONFIG.score_floor, within_tiers=True))
-    for config, expected in ((CONFIG, strong), (within, strong), (off, weak)):
+    above = dataclasses.replace(CONFIG, score_floor=dataclasses.replace(CONFIG.score_floor, within_tiers=False))
+    for config, expected in ((CONFIG, strong), (above, strong), (off, weak)):
         seed_blackboard({"grasps": [weak, strong], "cloud": floor_cloud()})
         node = make_node("SelectGrasp", ports=ports, resources={"config": config})
         assert tick(node) == S, node.feedback_message
@@ -204,3 +204,17 @@ def test_a_strong_grasp_is_chosen_before_weak_ones_meeting_more_preferences():
     node = make_node("SelectGrasp", ports=ports, resources={"config": CONFIG})
     assert tick(node) == S
     assert read_blackboard("grasp").grasp.score == weak.score
+
+
+def test_a_grasp_from_the_floor_scoring_under_the_least_score_is_refused():
+    hopeless = grasp_at((1.1, 0.1, 0.10), score=0.1)
+    ports = {"grasps": "{grasps}", "cloud": "{cloud}", "grasp": "{grasp}", "support": "floor"}
+    seed_blackboard({"grasps": [hopeless], "cloud": floor_cloud()})
+    node = make_node("SelectGrasp", ports=ports, resources={"config": CONFIG})
+    assert tick(node) == F
+    assert node.error_code == 305  # NO_SUPPORTED
+    assert "and a score of at least 0.20 (0 have)" in node.feedback_message
+    off = dataclasses.replace(CONFIG, score_floor=dataclasses.replace(CONFIG.score_floor, least_floor=0.0))
+    seed_blackboard({"grasps": [hopeless], "cloud": floor_cloud()})
+    node = make_node("SelectGrasp", ports=ports, resources={"config": off})
+    assert tick(node) == S
