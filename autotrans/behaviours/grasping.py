@@ -190,6 +190,15 @@ def clear_of_support_all(
     ]
 
 
+def scores_at_least(grasp: Grasp, least: float) -> bool:
+    """Whether a grasp's detection score reaches ``least``; True for a grasp the detector did not score.
+
+    A grasp without the score's parts (written by hand, as in tests and scripted runs) has an unknown
+    score, not a low one, as :func:`~autotrans.skills.grasping.selection.has_jaw_support` treats its support.
+    """
+    return not grasp.parts or grasp.score >= least - 1e-12
+
+
 def support_problems(literals: Mapping[str, Any]) -> list[str]:
     """What the loader refuses in a literal ``support`` port: anything but floor or basket."""
     support = literals.get("support")
@@ -416,7 +425,7 @@ class SelectGrasp(ReportsErrors, Action):
 
         def ranked(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
             # Grasps scoring under the least score are refused as those without jaw support are.
-            candidates = [c for c in candidates if c.grasp.score >= least_score - 1e-12]
+            candidates = [c for c in candidates if scores_at_least(c.grasp, least_score)]
             good = select_grasps(
                 candidates,
                 shapes,
@@ -468,7 +477,7 @@ class SelectGrasp(ReportsErrors, Action):
             # A weak grasp (a jaw on a bag's body) meeting every preference is not worth more than a strong one
             # meeting fewer: the grasps above the highest floor any of them reaches are selected first.
             for floor in floors:
-                strong = [r for r in candidates if r.grasp.score >= floor - 1e-12]
+                strong = [r for r in candidates if scores_at_least(r.grasp, floor)]
                 kept = select(strong) if 0 < len(strong) < len(candidates) else []
                 if kept:
                     return kept
@@ -509,7 +518,7 @@ class SelectGrasp(ReportsErrors, Action):
                 f"none of {len(grasps)} grasps{above} is reachable without collision",
             )
         elif not chosen:
-            scored = sum(1 for r in reachable if r.grasp.score >= least_score - 1e-12)
+            scored = sum(1 for r in reachable if scores_at_least(r.grasp, least_score))
             failure = (
                 SelectGraspError.NO_SUPPORTED,
                 f"none of the {len(reachable)} reachable grasps (of {len(grasps)}) has "
