@@ -23,7 +23,8 @@ The basket branch registers with the hand-eye camera from three view poses (Regi
 over the basket); the floor branch with the fixed cameras.
 
 Run: python benchmarks/bench_grasp_success.py [--scenes 20] [--seed 0] [--workers 1] [--sets bags,garbage]
-[--sources floor,basket] [--budget 180] [--set KEY=VALUE ...]. Prints a table and writes benchmarks/results/bench_grasp_success.json.
+[--sources floor,basket] [--budget 180] [--set KEY=VALUE ...] [--name NAME]. Prints a table and writes
+benchmarks/results/NAME.json (default bench_grasp_success.json); --set overrides the config to compare variants.
 """
 
 from __future__ import annotations
@@ -221,8 +222,18 @@ def run_scene(scene: Scene, budget: float, overrides: tuple[str, ...] = ()) -> d
         row["outcome"] = f"no_attempt:{node}:{first.get('error_name', first.get('error_code', run.reason))}"
         row["ended_by"] = first.get("error_msg", run.reason)
         row["success"] = False
+    # The chosen grasp's detection score, to weigh the selection against the outcome.
+    chosen = [v for v in result.blackboard.values() if isinstance(v, dict) and v.get("type") == "FeasibleGrasp"]
+    if chosen:
+        row["grasp_score"] = chosen[0]["grasp"]["score"]
     row["wall_s"] = time.perf_counter() - began
     return row
+
+
+def describe_row(row: dict[str, Any]) -> str:
+    """A scene's outcome, with the chosen grasp's score when one was chosen."""
+    score = row.get("grasp_score")
+    return row["outcome"] if score is None else f"{row['outcome']} (grasp score {score:.2f})"
 
 
 def summarise(rows: list[dict[str, Any]], sets: tuple[str, ...], sources: tuple[str, ...]) -> dict[str, Any]:
@@ -326,14 +337,14 @@ def main() -> None:
         rows = []
         for scene in scenes:
             rows.append(run_scene(scene, args.budget, overrides))
-            print(f"  {scene.object_set}/{scene.source} seed {scene.seed}: {rows[-1]['outcome']}", flush=True)
+            print(f"  {scene.object_set}/{scene.source} seed {scene.seed}: {describe_row(rows[-1])}", flush=True)
     else:
         with concurrent.futures.ProcessPoolExecutor(max_workers=args.workers) as pool:
             futures = [pool.submit(run_scene, scene, args.budget, overrides) for scene in scenes]
             rows = []
             for scene, future in zip(scenes, futures, strict=True):
                 rows.append(future.result())
-                print(f"  {scene.object_set}/{scene.source} seed {scene.seed}: {rows[-1]['outcome']}", flush=True)
+                print(f"  {scene.object_set}/{scene.source} seed {scene.seed}: {describe_row(rows[-1])}", flush=True)
     groups = summarise(rows, sets, sources)
     print_table(groups, sets, sources)
     floor_and_basket = [g["success_rate"] for g in groups.values() if g["success_rate"] is not None]
