@@ -329,7 +329,10 @@ class SelectGrasp(ReportsErrors, Action):
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
     trajectory", error code NONE_REACHABLE, 304; also when no reachable grasp's straight approach and lift
     are free: :func:`~autotrans.skills.grasping.feasibility.first_with_free_moves`, in the selection's order)
-    or none reachable has jaw support (NO_SUPPORTED, 305); the message says how many grasps were tried. Before
+    or none reachable has jaw support (NO_SUPPORTED, 305; also when, from the floor, none scores at least
+    ``score_floor.least_floor``); the message says how many grasps were tried. Within each tier below, the
+    grasps scoring at least the highest of ``score_floor.floors`` any of them reaches are chosen among first,
+    so a weak grasp meeting more preferences does not win over a strong one (``score_floor``). Before
     the feasibility checks each grasp may be centred on its object's section along the closing axis
     (``hand_fit.centre``, :mod:`autotrans.skills.grasping.centring`); the good grasps are sought first among
     those whose section fits the open hand and whose closing axis lies within ``hand_fit.parallel_tilt_deg`` of
