@@ -23,7 +23,8 @@ The basket branch registers with the hand-eye camera from three view poses (Regi
 over the basket); the floor branch with the fixed cameras.
 
 Run: python benchmarks/bench_grasp_success.py [--scenes 20] [--seed 0] [--workers 1] [--sets bags,garbage]
-[--sources floor,basket] [--budget 180]. Prints a table and writes benchmarks/results/bench_grasp_success.json.
+[--sources floor,basket] [--budget 180] [--set KEY=VALUE ...] [--name NAME]. Prints a table and writes
+benchmarks/results/NAME.json (default bench_grasp_success.json); --set overrides the config to compare variants.
 """
 
 from __future__ import annotations
@@ -173,9 +174,9 @@ def load_basket(session: Any, config: Any, count: int, rng: np.random.Generator)
     return sorted(set(session.in_basket()) & set(chosen))
 
 
-def run_scene(scene: Scene, budget: float) -> dict[str, Any]:
-    """One PickOne in a fresh world for ``scene``; the row of the results."""
-    config = config_loading.load(overrides=["disturbances.profile=realistic"])
+def run_scene(scene: Scene, budget: float, overrides: tuple[str, ...] = ()) -> dict[str, Any]:
+    """One PickOne in a fresh world for ``scene`` (config ``overrides`` as KEY=VALUE); the row of the results."""
+    config = config_loading.load(overrides=["disturbances.profile=realistic", *overrides])
     began = time.perf_counter()
     row: dict[str, Any] = {"set": scene.object_set, "source": scene.source, "seed": scene.seed}
     at = "pick" if scene.source == "floor" else "drop"
@@ -221,8 +222,18 @@ def run_scene(scene: Scene, budget: float) -> dict[str, Any]:
         row["outcome"] = f"no_attempt:{node}:{first.get('error_name', first.get('error_code', run.reason))}"
         row["ended_by"] = first.get("error_msg", run.reason)
         row["success"] = False
+    # The chosen grasp's detection score, to weigh the selection against the outcome.
+    chosen = [v for v in result.blackboard.values() if isinstance(v, dict) and v.get("type") == "FeasibleGrasp"]
+    if chosen:
+        row["grasp_score"] = chosen[0]["grasp"]["score"]
     row["wall_s"] = time.perf_counter() - began
     return row
+
+
+def describe_row(row: dict[str, Any]) -> str:
+    """A scene's outcome, with the chosen grasp's score when one was chosen."""
+    score = row.get("grasp_score")
+    return row["outcome"] if score is None else f"{row['outcome']} (grasp score {score:.2f})"
 
 
 def summarise(rows: list[dict[str, Any]], sets: tuple[str, ...], sources: tuple[str, ...]) -> dict[str, Any]:
@@ -302,7 +313,13 @@ def main() -> None:
     parser.add_argument("--sets", default=",".join(SETS), help="object sets, separated by commas")
     parser.add_argument("--sources", default=",".join(SOURCES), help="floor, basket or both, separated by commas")
     parser.add_argument("--budget", type=float, default=180.0, help="simulated-time budget per scene (s)")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="a config override (repeatable), to compare"
+    )
+    parser.add_argument("--name", default="bench_grasp_success", help="results file: benchmarks/results/NAME.json")
     args = parser.parse_args()
+    overrides = tuple(args.set)
+    config_loading.load(overrides=list(overrides))  # a bad override fails here, before any scene
     sets = tuple(s for s in args.sets.split(",") if s)
     sources = tuple(s for s in args.sources.split(",") if s)
     if args.scenes < 1 or args.workers < 1:
@@ -319,28 +336,29 @@ def main() -> None:
     if args.workers == 1:
         rows = []
         for scene in scenes:
-            rows.append(run_scene(scene, args.budget))
-            print(f"  {scene.object_set}/{scene.source} seed {scene.seed}: {rows[-1]['outcome']}", flush=True)
+            rows.append(run_scene(scene, args.budget, overrides))
+            print(f"  {scene.object_set}/{scene.source} seed {scene.seed}: {describe_row(rows[-1])}", flush=True)
     else:
         with concurrent.futures.ProcessPoolExecutor(max_workers=args.workers) as pool:
-            futures = [pool.submit(run_scene, scene, args.budget) for scene in scenes]
+            futures = [pool.submit(run_scene, scene, args.budget, overrides) for scene in scenes]
             rows = []
             for scene, future in zip(scenes, futures, strict=True):
                 rows.append(future.result())
-                print(f"  {scene.object_set}/{scene.source} seed {scene.seed}: {rows[-1]['outcome']}", flush=True)
+                print(f"  {scene.object_set}/{scene.source} seed {scene.seed}: {describe_row(rows[-1])}", flush=True)
     groups = summarise(rows, sets, sources)
     print_table(groups, sets, sources)
     floor_and_basket = [g["success_rate"] for g in groups.values() if g["success_rate"] is not None]
     met = bool(floor_and_basket) and min(floor_and_basket) >= TARGET_SUCCESS
     print(f"\ntarget >= {TARGET_SUCCESS:.0%} for every set and source: {'met' if met else 'not met'}")
     report.write(
-        "bench_grasp_success",
+        args.name,
         {
             "scenes_per_group": args.scenes,
             "first_seed": args.seed,
             "sets": list(sets),
             "sources": list(sources),
             "budget_s": args.budget,
+            "overrides": list(overrides),
             "disturbance_profile": "realistic",
             "basket_load": BASKET_LOAD,
             "target_success": TARGET_SUCCESS,

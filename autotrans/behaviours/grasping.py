@@ -190,6 +190,15 @@ def clear_of_support_all(
     ]
 
 
+def scores_at_least(grasp: Grasp, least: float) -> bool:
+    """Whether a grasp's detection score reaches ``least``; True for a grasp the detector did not score.
+
+    A grasp without the score's parts (written by hand, as in tests and scripted runs) has an unknown
+    score, not a low one, as :func:`~autotrans.skills.grasping.selection.has_jaw_support` treats its support.
+    """
+    return not grasp.parts or grasp.score >= least - 1e-12
+
+
 def support_problems(literals: Mapping[str, Any]) -> list[str]:
     """What the loader refuses in a literal ``support`` port: anything but floor or basket."""
     support = literals.get("support")
@@ -320,7 +329,10 @@ class SelectGrasp(ReportsErrors, Action):
     FAILURE when no grasp is reachable without collision (the paper's "no collision-free
     trajectory", error code NONE_REACHABLE, 304; also when no reachable grasp's straight approach and lift
     are free: :func:`~autotrans.skills.grasping.feasibility.first_with_free_moves`, in the selection's order)
-    or none reachable has jaw support (NO_SUPPORTED, 305); the message says how many grasps were tried. Before
+    or none reachable has jaw support (NO_SUPPORTED, 305; also when, from the floor, none scores at least
+    ``score_floor.least_floor``); the message says how many grasps were tried. Within each tier below, the
+    grasps scoring at least the highest of ``score_floor.floors`` any of them reaches are chosen among first,
+    so a weak grasp meeting more preferences does not win over a strong one (``score_floor``). Before
     the feasibility checks each grasp may be centred on its object's section along the closing axis
     (``hand_fit.centre``, :mod:`autotrans.skills.grasping.centring`); the good grasps are sought first among
     those whose section fits the open hand and whose closing axis lies within ``hand_fit.parallel_tilt_deg`` of
@@ -412,8 +424,11 @@ class SelectGrasp(ReportsErrors, Action):
             pregrasp_distances=pregrasp_distances(config, tried, support),
         )
         shapes = self._object_shapes(cloud, support) if reachable else []
+        least_score = config.score_floor.least_floor if support == "floor" else config.score_floor.least_basket
 
         def ranked(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            # Grasps scoring under the least score are refused as those without jaw support are.
+            candidates = [c for c in candidates if scores_at_least(c.grasp, least_score)]
             good = select_grasps(
                 candidates,
                 shapes,
@@ -451,10 +466,28 @@ class SelectGrasp(ReportsErrors, Action):
                 if id(r.grasp) in long_objects or closing_tilt_deg(r.grasp) <= fit.parallel_tilt_deg + 1e-9
             ]
             for tier in (parallel, fit_first, list(candidates)):
-                good = ranked(tier) if tier else []
+                good = (strong_first(tier, ranked) if within else ranked(tier)) if tier else []
                 if good:
                     return good
             return []
+
+        floors = sorted(set(config.score_floor.floors), reverse=True)
+        within = config.score_floor.within_tiers
+
+        def strong_first(
+            candidates: Sequence[FeasibleGrasp], select: Callable[[Sequence[FeasibleGrasp]], list[FeasibleGrasp]]
+        ) -> list[FeasibleGrasp]:
+            # A weak grasp (a jaw on a bag's body) meeting every preference is not worth more than a strong one
+            # meeting fewer: the grasps above the highest floor any of them reaches are selected first.
+            for floor in floors:
+                strong = [r for r in candidates if scores_at_least(r.grasp, floor)]
+                kept = select(strong) if 0 < len(strong) < len(candidates) else []
+                if kept:
+                    return kept
+            return select(candidates)
+
+        def preferred(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            return order(candidates) if within else strong_first(candidates, order)
 
         # Where the odometry puts the base: the chosen grasps are remembered there, to try another object first.
         odometry = self.resources.robot.odometry.pose() if self.resources.robot is not None else Pose2D(0, 0, 0)
@@ -473,8 +506,8 @@ class SelectGrasp(ReportsErrors, Action):
         def fresh_first(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
             # The selection among grasps away from the latest chosen ones; among all when it keeps none of them.
             fresh = [r for r in candidates if id(r) not in recent]
-            kept = order(fresh) if len(fresh) < len(candidates) else []
-            return kept if kept else order(candidates)
+            kept = preferred(fresh) if len(fresh) < len(candidates) else []
+            return kept if kept else preferred(candidates)
 
         chosen = fresh_first(reachable)
         # The approach and the lift must be possible too (a palm sweeping a wall, a lift out of reach), best first.
@@ -488,10 +521,12 @@ class SelectGrasp(ReportsErrors, Action):
                 f"none of {len(grasps)} grasps{above} is reachable without collision",
             )
         elif not chosen:
+            scored = sum(1 for r in reachable if scores_at_least(r.grasp, least_score))
             failure = (
                 SelectGraspError.NO_SUPPORTED,
                 f"none of the {len(reachable)} reachable grasps (of {len(grasps)}) has "
-                f"{selection.min_jaw_contacts} viable contact(s) seen on a jaw",
+                f"{selection.min_jaw_contacts} viable contact(s) seen on a jaw"
+                + (f" and a score of at least {least_score:.2f} ({scored} have)" if least_score > 0.0 else ""),
             )
         elif best is None:
             failure = (
