@@ -2621,6 +2621,23 @@ class LowObstacleConfig:
 
 
 @dataclass(frozen=True)
+class DropSpillConfig:
+    """Keeping dropped objects in the basket and the bin (session 8, "spill"); ours.
+
+    The upright bin release (``drop_release``) is for long, thin tools: a full trash bag is seen 0.55 x 0.45 m
+    across but 0.20-0.22 m thick, the tools 0.05-0.12 m (campaign s7's drop points); hung upright a bag is
+    carried 1.6 m high and swung into the bin by its knot, and one fell out of it.
+    """
+
+    upright_max_thickness: float = param(
+        0.16,
+        "a held object is hung upright into the bin only when its smallest seen extent is at most this (m), ours: "
+        "between the tools' 0.05-0.12 m and the bags' 0.20-0.22 m in campaign s7",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2679,3 +2696,4 @@ class Config:
     reach: ReachConfig = section(ReachConfig)
     low_obstacles: LowObstacleConfig = section(LowObstacleConfig)
     base_graze: BaseGrazeConfig = section(BaseGrazeConfig)
+    drop_spill: DropSpillConfig = section(DropSpillConfig)

@@ -35,6 +35,7 @@ from autotrans.skills.manipulation.drop_point import (
     basket_drop_point,
     bin_drop_point,
     held_object,
+    is_long_and_thin,
     place_held_object,
     upright_release,
 )
@@ -212,7 +213,8 @@ class ComputeDropPoint(ReportsErrors, Action):
     along the heading that overhangs least, over the middle, across the rim) and how far the hand is lowered
     onto them (:func:`~autotrans.skills.manipulation.drop_point.place_held_object`). Into the bin, a held
     object seen at least ``drop_release.upright_min_length`` long hangs upright over the opening's middle instead
-    (:func:`~autotrans.skills.manipulation.drop_point.upright_release`).
+    (:func:`~autotrans.skills.manipulation.drop_point.upright_release`), when it is thin as well
+    (``drop_spill.upright_max_thickness``: a full bag is as long, but not thin).
     """
 
     NODE_ID = "ComputeDropPoint"
@@ -298,7 +300,7 @@ class ComputeDropPoint(ReportsErrors, Action):
         held = self._held_object(target)
         if held is not None and container is not None:
             floor = container.floor + config.drop_placement.release_height if target == "basket" else None
-            if target == "bin" and held.length >= config.drop_release.upright_min_length:
+            if target == "bin" and is_long_and_thin(held, config.drop_release, config.drop_spill):
                 point = upright_release(
                     point, held, container, config.gripper, config.drop_placement, config.drop_release
                 )

@@ -232,7 +232,7 @@ def test_compute_drop_point_fits_the_held_object_from_the_grasp_and_its_cloud():
     assert tick(bad) == F and read_blackboard("code") == ComputeDropPointError.INVALID_INPUT
 
 
-def test_compute_drop_point_hangs_a_long_object_upright_over_the_bin_and_lays_a_short_one():
+def test_compute_drop_point_hangs_a_long_thin_object_upright_over_the_bin_and_lays_a_short_or_thick_one():
     from autotrans.interfaces import Grasp
 
     bin_box = [Box((1.05, -0.3, 0.0), (1.65, 0.3, 0.9))]
@@ -246,9 +246,11 @@ def test_compute_drop_point_hangs_a_long_object_upright_over_the_bin_and_lays_a_
         return PointCloud(np.vstack([v.points for v in rendered]), "base")
 
     reasons = {}
-    for length in (0.7, 0.2):
-        handle = Box((1.0, -length / 2.0, 0.0), (1.04, length / 2.0, 0.04))  # on the floor, along y
-        grasp = Grasp(np.array([1.02, 0.0, 0.04 + 0.5 * CONFIG.gripper.hand_depth - 0.01]), rotation, 0.04)
+    # A tool's handle (long, thin), a short one, and a full bag (as long, but thick): only the first hangs upright.
+    for length, width, height in ((0.7, 0.04, 0.04), (0.2, 0.04, 0.04), (0.55, 0.45, 0.22)):
+        handle = Box((1.0, -length / 2.0, 0.0), (1.0 + width, length / 2.0, height))  # on the floor, along y
+        top = height + 0.5 * CONFIG.gripper.hand_depth - 0.01
+        grasp = Grasp(np.array([1.0 + width / 2.0, 0.0, top]), rotation, 0.04)
         seed_blackboard({"before": views([handle]), "after": views(bin_box), "grasp": grasp})
         node = make_node(
             "ComputeDropPoint",
@@ -267,6 +269,6 @@ def test_compute_drop_point_hangs_a_long_object_upright_over_the_bin_and_lays_a_
         assert pose.flanges is not None
         reasons[length] = pose.reason
         # Upright: the hand's approach horizontal at the release; laid: tool down.
-        assert pose.upright == (length >= CONFIG.drop_release.upright_min_length)
+        assert pose.upright == (length >= CONFIG.drop_release.upright_min_length and height < 0.1)
         assert abs(pose.flanges[0][2, 2]) < 0.1 if pose.upright else pose.flanges[0][2, 2] == pytest.approx(-1.0)
-    assert "upright" in reasons[0.7] and "fits at" in reasons[0.2]
+    assert "upright" in reasons[0.7] and "fits at" in reasons[0.2] and "upright" not in reasons[0.55]

@@ -49,6 +49,7 @@ from autotrans.config import (
     DropPlacementConfig,
     DropPointConfig,
     DropReleaseConfig,
+    DropSpillConfig,
     GripperConfig,
     RobotConfig,
     SegmentationConfig,
@@ -491,6 +492,15 @@ def place_held_object(
         held=held,
         reason=f"{spot.reason}; {held}: {how}",
     )
+
+
+def is_long_and_thin(held: HeldObject, release: DropReleaseConfig, spill: DropSpillConfig) -> bool:
+    """Whether ``held`` goes into the bin hanging upright: seen long (a tool, not a bottle) and thin (not a bag).
+
+    A full trash bag is seen as long as a tool held in the basket (0.55 m), but 0.20 m thick; hung upright it is
+    carried 1.6 m high by its knot and swung, and may fall out of the bin's opening.
+    """
+    return held.length >= release.upright_min_length and float(held.extent[2]) <= spill.upright_max_thickness
 
 
 def upright_release(
