@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -624,14 +625,18 @@ def carry_waypoints(
     start_angle = math.atan2(start_xy[1], start_xy[0])
     swing = carry_swing(start, goal, centre, turn)
     start_radius, goal_radius = float(np.linalg.norm(start_xy)), float(np.linalg.norm(goal_xy))
-    # The orientation as a tool axis and a heading: the tool axis turns along the great circle from the start's
-    # (carried round with the swing) to the goal's, so its tilt from straight down never grows on the way; the
-    # heading of the closing axis turns the shorter way.
+    # The orientation: the least rotation that takes the tool axis (carried round with the swing) to the goal's,
+    # along the great circle, so its tilt from straight down never grows on the way; followed by a turn about the
+    # goal's tool axis (straight down) to the goal's heading, which keeps the tilt and how high the closing axis
+    # points. A side grasp's closing axis is level, so an object hanging from the fingers swings under them: a
+    # heading turned in the tilted hand's own frame stood the closing axis on end, and a bag held by its knot fell
+    # out (bench bags/floor seed 3).
     lead = Rotation.from_euler("z", swing)
     start_axis, goal_axis = lead.apply(start[:3, 2]), goal[:3, 2]
+    pitch = _least_rotation(start_axis, goal_axis)
     start_heading = lead.apply(start[:3, 1])
-    heading_turn = math.atan2(goal[1, 1], goal[0, 1]) - math.atan2(start_heading[1], start_heading[0])
-    heading_turn = math.remainder(heading_turn, 2.0 * math.pi)
+    pitched = pitch.apply(start_heading)
+    heading_turn = math.atan2(float(np.cross(pitched, goal[:3, 1]) @ goal_axis), float(pitched @ goal[:3, 1]))
     steps = max(2, math.ceil(abs(swing) / math.radians(carry.arc_step_deg)))
     fractions = sorted({*np.linspace(0.0, 1.0, steps + 1)[1:], carry.ramp_fraction})
     waypoints = []
@@ -640,8 +645,9 @@ def carry_waypoints(
         angle = start_angle + fraction * swing
         radius = start_radius + ramp * (goal_radius - start_radius)
         back = Rotation.from_euler("z", (fraction - 1.0) * swing)  # from the swing's end back to this point
-        tool = back.apply(_great_circle(start_axis, goal_axis, ramp))
-        heading = back.apply(Rotation.from_euler("z", ramp * heading_turn).apply(start_heading))
+        turned = Rotation.from_rotvec(ramp * heading_turn * goal_axis) * Rotation.from_rotvec(ramp * pitch.as_rotvec())
+        tool = back.apply(turned.apply(start_axis))
+        heading = back.apply(turned.apply(start_heading))
         closing = heading - (heading @ tool) * tool
         closing /= np.linalg.norm(closing)
         pose = np.eye(4)
@@ -656,12 +662,20 @@ def carry_waypoints(
     return waypoints
 
 
-def _great_circle(start: np.ndarray, end: np.ndarray, fraction: float) -> np.ndarray:
-    """The unit vector ``fraction`` of the way from ``start`` to ``end`` along the great circle between them."""
-    angle = math.acos(float(np.clip(start @ end, -1.0, 1.0)))
-    if angle < 1e-9:
-        return np.asarray(end, dtype=float)
-    return (math.sin((1.0 - fraction) * angle) * start + math.sin(fraction * angle) * end) / math.sin(angle)
+def _least_rotation(start: np.ndarray, end: np.ndarray) -> Any:
+    """The least rotation (a scipy ``Rotation``) taking the unit vector ``start`` to ``end``."""
+    from scipy.spatial.transform import Rotation
+
+    axis = np.cross(start, end)
+    sine, cosine = float(np.linalg.norm(axis)), float(np.clip(start @ end, -1.0, 1.0))
+    if sine < 1e-9:
+        if cosine > 0.0:
+            return Rotation.identity()
+        # Opposite: half a turn about any axis square to them.
+        other = np.array([1.0, 0.0, 0.0]) if abs(start[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        axis = np.cross(start, other)
+        return Rotation.from_rotvec(math.pi * axis / np.linalg.norm(axis))
+    return Rotation.from_rotvec(math.atan2(sine, cosine) * axis / sine)
 
 
 def tool_tilt(flange: np.ndarray) -> float:

@@ -89,3 +89,20 @@ def test_the_arm_follows_the_carry_from_the_pile_to_over_the_basket_with_the_too
     tilts = [tool_tilt(MOUNT @ forward(q, arm)) for q in plan.path]
     assert max(tilts) < math.radians(1.0)
     np.testing.assert_allclose((MOUNT @ forward(plan.path[-1], arm))[:3, 3], goal[:3, 3], atol=1e-6)
+
+
+def test_the_carry_keeps_a_side_grasps_level_closing_axis_level_so_a_hanging_object_swings_under_the_fingers():
+    # A side grasp: the tool axis forward and level, the closing axis level across it (a bag held by its knot).
+    start = tool_down_flange(np.array([1.5, 0.0, 1.5]), 0.3, 0.0)
+    start[:3, :3] = start[:3, :3] @ np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])  # about closing
+    assert abs(start[2, 1]) < 1e-9 and abs(start[2, 2]) < 1e-9
+    goal = tool_down_flange(np.array([-0.25, 0.05, 1.45]), 2.2, 0.0)
+    for turn in (-2.9, 2.9):
+        waypoints = carry_waypoints(start, goal, AXIS, turn, CARRY)
+        np.testing.assert_allclose(waypoints[-1], goal)
+        tilts = [tool_tilt(w) for w in waypoints]
+        assert all(later <= earlier + 1e-9 for earlier, later in zip(tilts, tilts[1:], strict=False))
+        # The closing axis never points up or down on the way (it stood on end, and the bag fell out).
+        assert max(abs(w[2, 1]) for w in waypoints) < 1e-6
+        for w in waypoints:
+            np.testing.assert_allclose(w[:3, :3].T @ w[:3, :3], np.eye(3), atol=1e-9)
