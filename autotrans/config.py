@@ -2624,9 +2624,6 @@ class LowObstacleConfig:
 class DropSpillConfig:
     """Keeping dropped objects in the basket and the bin (session 8, "spill"); ours.
 
-    A long tool laid across the basket's rim stays only with its weight between the walls: its steel head, the wide
-    end seen, holds most of it (a hoe released with the hand over the middle tipped over the rear wall).
-
     The upright bin release (``drop_release``) is for long, thin tools: a full trash bag is seen 0.55 x 0.45 m
     across but 0.20-0.22 m thick, the tools 0.05-0.12 m (campaign s7's drop points); hung upright a bag is
     carried 1.6 m high and swung into the bin by its knot, and one fell out of it.
@@ -2637,21 +2634,6 @@ class DropSpillConfig:
         "a held object is hung upright into the bin only when its smallest seen extent is at most this (m), ours: "
         "between the tools' 0.05-0.12 m and the bags' 0.20-0.22 m in campaign s7",
         min=0.0,
-    )
-    head_weight_distance: float = param(
-        0.30,
-        "a long object with a wide end (a garden tool's steel head) has its weight this far from that end (m), "
-        "ours: the generated rake, shovel and hoe have their centres of mass 0.28-0.31 m from the head's end",
-        min=0.0,
-    )
-    head_width_ratio: float = param(
-        2.0,
-        "one end of a long held object is its head when its points spread this many times wider across the object "
-        "than at the other end (1), ours: a rake's head 0.36 m, a shovel's blade 0.20 m, their handles 0.03 m",
-        min=1.0,
-    )
-    end_band: float = param(
-        0.10, "the width of a held object's end is measured over this much of its length (m), ours", min=0.01
     )
 
 

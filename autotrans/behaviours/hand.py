@@ -305,9 +305,7 @@ class ComputeDropPoint(ReportsErrors, Action):
                     point, held, container, config.gripper, config.drop_placement, config.drop_release
                 )
             else:
-                point = place_held_object(
-                    point, held, container, floor, config.gripper, config.drop_placement, config.drop_spill
-                )
+                point = place_held_object(point, held, container, floor, config.gripper, config.drop_placement)
         elapsed = time.perf_counter() - started
         self.set_output("pose", point)
         self._found = f"drop over the {target} at {point}"

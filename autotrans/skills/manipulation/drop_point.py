@@ -402,7 +402,6 @@ def place_held_object(
     release_lowest: float | None,
     gripper: GripperConfig,
     placement: DropPlacementConfig,
-    spill: DropSpillConfig | None = None,
 ) -> DropPoint:
     """Release poses that put the held object inside ``container``, as near ``spot`` as it fits.
 
@@ -410,8 +409,7 @@ def place_held_object(
     positions that keep it ``placement.fit_margin`` inside the container's walls are an interval per axis.
     Headings where it fits come first, the box's middle as near ``spot`` as the interval allows, the roomier
     fit first among equally near ones. When it fits at no heading, the headings that overhang the least come
-    first, the hand over the container's middle, released ``placement.rest_gap`` above the rim; given ``spill``,
-    the poses that put the object's estimated centre of mass (:func:`weight_point`) over the middle come first.
+    first, the hand over the container's middle, released ``placement.rest_gap`` above the rim.
 
     Args:
         spot: where the object would go (its outline's middle), without regard to its size.
@@ -421,7 +419,6 @@ def place_held_object(
             released at ``spot``'s height (the paper's bin rule gives the hand's height).
         gripper: palm offset and finger length.
         placement: headings, margin, gaps.
-        spill: where a long object's weight lies (None: the hand over the middle).
 
     Returns:
         ``spot`` with the release poses (``flanges``), the hand base at the first (``position``) and how far
@@ -470,24 +467,10 @@ def place_held_object(
         overhang = np.max(np.maximum(high - half, -half - low), axis=1)
         order = [int(k) for k in np.argsort(overhang, kind="stable")]
         ranks = np.round(overhang[order], 2)
-        how = f"fits at no heading: overhangs {overhang[order[0]]:.2f} m at least, laid across the rim"
-        weight = None if spill is None else weight_point(held, spill)
-        if spill is not None and weight is not None:
-            # A hoe laid across the rim with the hand over the middle tipped over the wall beyond which its steel head
-            # lay (tools-002): the poses putting its weight over the middle first, each heading by how far it
-            # overhangs; the hand over the middle after them.
-            weights = np.einsum("kij,j->ki", at_origin[:, :3, :3], weight) + at_origin[:, :3, 3]
-            offset = -weights[:, :2]
-            shifted_overhang = np.max(np.maximum(high + offset - half, -half - low - offset), axis=1)
-            first = [int(k) for k in np.argsort(shifted_overhang, kind="stable")]
-            hands = np.vstack([container.centre + offset, hands])
-            headings = np.concatenate([headings, headings])
-            ranks = np.concatenate([np.round(shifted_overhang[first], 2), ranks + 1.0])
-            order = first + [len(yaws) + k for k in order]
-            how += f", its weight (seen {weight_reason(held, spill)}) over the middle"
         hand_z = container.rim + placement.rest_gap - lowest
         if release_lowest is None:
             hand_z = max(hand_z, float(spot.position[2]))
+        how = f"fits at no heading: overhangs {overhang[order[0]]:.2f} m at least, laid across the rim"
     # Carried, the object may pivot about the grasp: a point r from the tool axis then sinks by up to r sin(tilt).
     reach = np.hypot(relative[0, :, 0], relative[0, :, 1])
     tilt = math.radians(placement.carry_tilt_deg)
@@ -519,39 +502,6 @@ def is_long_and_thin(held: HeldObject, release: DropReleaseConfig, spill: DropSp
     carried 1.6 m high by its knot and swung, and may fall out of the bin's opening.
     """
     return held.length >= release.upright_min_length and float(held.extent[2]) <= spill.upright_max_thickness
-
-
-def _ends(held: HeldObject, spill: DropSpillConfig) -> tuple[np.ndarray, np.ndarray, float, float, list[float]]:
-    """The held object's centroid, longest axis, extreme positions along it and the width of each end."""
-    points = held.points
-    centre = points.mean(axis=0)
-    _, _, axes = np.linalg.svd(points - centre, full_matrices=False)
-    along, across = (points - centre) @ axes[0], (points - centre) @ axes[1]
-    low, high = float(along.min()), float(along.max())
-    widths = [float(np.ptp(across[band])) for band in (along <= low + spill.end_band, along >= high - spill.end_band)]
-    return centre, axes[0], low, high, widths
-
-
-def weight_point(held: HeldObject, spill: DropSpillConfig) -> np.ndarray | None:
-    """Where a long held object's weight lies, estimated from its seen shape (flange frame), or None.
-
-    A garden tool's steel head is its wide end and most of its weight: along the object's longest axis, the end
-    whose points spread at least ``spill.head_width_ratio`` times wider across it than at the other end is the
-    head, and the weight lies ``spill.head_weight_distance`` from that end (at most halfway). None: the ends are
-    alike (a stick, a handle whose head was not seen) or the object is short.
-    """
-    centre, axis, low, high, widths = _ends(held, spill)
-    if high - low < 2.0 * spill.end_band or max(widths) < spill.head_width_ratio * max(min(widths), 1e-3):
-        return None
-    distance = min(spill.head_weight_distance, (high - low) / 2.0)
-    at = low + distance if widths[0] > widths[1] else high - distance
-    return np.asarray(centre + at * axis, dtype=float)
-
-
-def weight_reason(held: HeldObject, spill: DropSpillConfig) -> str:
-    """How :func:`weight_point` found the weight, for the drop point's reason."""
-    *_, widths = _ends(held, spill)
-    return f"head {max(widths):.2f} m wide, the other end {min(widths):.2f} m"
 
 
 def upright_release(

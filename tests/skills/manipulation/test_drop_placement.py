@@ -20,7 +20,6 @@ from autotrans.skills.manipulation.drop_point import (
     place_held_object,
     tool_down_flange,
     upright_release,
-    weight_point,
 )
 from autotrans.skills.perception.synthetic import Box, render
 
@@ -232,37 +231,3 @@ def test_seen_again_after_the_lift_the_held_object_is_what_left_its_place():
         before, grasp, CONFIG.gripper, PLACEMENT, CONFIG.segmentation, rng(), 0.0, elsewhere, CONFIG.drop_carry
     )
     assert kept is not None and kept.seen == merged.seen
-
-
-def held_tool(head: bool, grasp_from_head: float = 0.7) -> HeldObject:
-    """A 1.2 m handle (and a 0.36 m wide head at its x = 0 end) held by a tool-down hand ``grasp_from_head`` along."""
-    handle = box_points((1.2, 0.03, 0.03)) + np.array([0.6, 0.0, 0.0])
-    parts = [handle, box_points((0.03, 0.36, 0.03)) + np.array([0.0, 0.0, 0.0])] if head else [handle]
-    points = np.vstack(parts) - np.array([grasp_from_head, 0.0, 0.03])  # the handle just under the hand base
-    flange = tool_down_flange(np.zeros(3), 0.0, CONFIG.gripper.palm_offset)
-    local = (points - flange[:3, 3]) @ flange[:3, :3]
-    return HeldObject(local, len(local), 0.0)
-
-
-def test_a_long_tool_laid_across_the_rim_has_its_seen_heads_weight_over_the_middle():
-    spill = CONFIG.drop_spill
-    spot = basket_drop_point(0, CONFIG.drop_point, CONFIG.robot)
-    tool = held_tool(head=True)
-    weight = weight_point(tool, spill)
-    assert weight is not None
-    placed = place_held_object(spot, tool, BASKET, None, CONFIG.gripper, PLACEMENT, spill)
-    assert placed.across and "its weight" in placed.reason
-    # The weight lies head_weight_distance from the head's end; the first release puts it over the middle.
-    flange = placed.flanges[0]
-    at = flange[:3, :3] @ weight + flange[:3, 3]
-    np.testing.assert_allclose(at[:2], BASKET.centre, atol=1e-9)
-    head = outline_at(tool, flange)[-len(box_points((0.03, 0.36, 0.03))) :].mean(axis=0)  # the head's points last
-    assert np.linalg.norm(head[:2] - at[:2]) == pytest.approx(spill.head_weight_distance, abs=0.04)
-    # The hand over the middle stays a later choice; a handle with no head seen is laid with the hand there.
-    hands = placed.flanges[:, :3, 3] + CONFIG.gripper.palm_offset * placed.flanges[:, :3, 2]
-    assert np.linalg.norm(hands[0, :2] - BASKET.centre) > 0.2
-    assert np.any(np.linalg.norm(hands[:, :2] - BASKET.centre, axis=1) < 1e-9)
-    stick = held_tool(head=False)
-    assert weight_point(stick, spill) is None
-    laid = place_held_object(spot, stick, BASKET, None, CONFIG.gripper, PLACEMENT, spill)
-    np.testing.assert_allclose(laid.position[:2], BASKET.centre, atol=1e-9)
