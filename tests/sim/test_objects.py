@@ -138,4 +138,4 @@ def test_a_bags_knot_passes_between_the_opened_fingers():
     for bag in OBJECT_SETS["bags"]:
         vertices = np.asarray(load_mesh(bag.collision_mesh).vertices)
         knot = vertices[vertices[:, 2] > vertices[:, 2].max() - 0.05]  # the ears and the neck's top, above the body
-        assert np.ptp(knot[:, 0]) < opened - 0.005 and np.ptp(knot[:, 1]) < opened - 0.005, bag.name
+        assert np.ptp(knot[:, 0]) < opened - 0.01 and np.ptp(knot[:, 1]) < opened - 0.01, bag.name
