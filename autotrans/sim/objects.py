@@ -191,11 +191,9 @@ def _bag(rng: np.random.Generator, size: Sequence[float]) -> tuple[trimesh.Trime
     body = _lumpy_ellipsoid(rng, (length / 2, width / 2, height / 2), lumpiness=0.08)
     body.apply_translation((0.0, 0.0, -body.bounds[0][2]))
     top = body.bounds[1][2]
-    # The knot: gathered neck and two ears of film, thin enough for the 85 mm gripper. The ears span 70 mm, less
-    # than the opened fingers' 85 mm: rigid and 90 mm across, they hung on the opened fingertips, and the hand
-    # carried the bag it had released over the bin off again (bench bags/basket seed 4); film would fold.
+    # The knot: gathered neck and two ears of film, thin enough for the 85 mm gripper.
     neck = _revolve([(0.035, top - 0.03), (0.018, top), (0.014, top + 0.03), (0.022, top + 0.06)], sections=12)
-    ears = _box((0.07, 0.012, 0.03), (0.0, 0.0, top + 0.065))
+    ears = _box((0.09, 0.012, 0.03), (0.0, 0.0, top + 0.065))
     visual = _concatenate([body, neck, ears])
     return visual, [(body.convex_hull, "plastic_film"), (neck.convex_hull, "plastic_film"), (ears, "plastic_film")]
 

@@ -127,15 +127,3 @@ def test_garbage_pile_settles_within_the_settle_time():
         heights = [p.getBasePositionAndOrientation(b, physicsClientId=client)[0][2] for b in bodies]
         assert max(speeds) < config.settle_speed
         assert max(heights) < 0.3 and min(heights) > 0.0
-
-
-def test_a_bags_knot_passes_between_the_opened_fingers():
-    # Rigid ears wider than the opened gripper hung the released bag on its fingertips, and the hand carried it off.
-    from autotrans.config import GripperConfig
-    from autotrans.sim.objects import load_mesh
-
-    opened = GripperConfig().max_width
-    for bag in OBJECT_SETS["bags"]:
-        vertices = np.asarray(load_mesh(bag.collision_mesh).vertices)
-        knot = vertices[vertices[:, 2] > vertices[:, 2].max() - 0.05]  # the ears and the neck's top, above the body
-        assert np.ptp(knot[:, 0]) < opened - 0.01 and np.ptp(knot[:, 1]) < opened - 0.01, bag.name

@@ -11,7 +11,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="3"/>
-      <inertia ixx="6.131298e-02" ixy="0" ixz="0" iyy="4.458430e-02" iyz="0" izz="8.216081e-02"/>
+      <inertia ixx="6.132367e-02" ixy="0" ixz="0" iyy="4.459895e-02" iyz="0" izz="8.214664e-02"/>
     </inertial>
     <visual>
       <geometry><mesh filename="bag_large.obj"/></geometry>

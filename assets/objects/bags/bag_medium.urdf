@@ -11,7 +11,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="1.5"/>
-      <inertia ixx="1.370129e-02" ixy="0" ixz="0" iyy="1.750212e-02" iyz="0" izz="2.007668e-02"/>
+      <inertia ixx="1.371795e-02" ixy="0" ixz="0" iyy="1.751822e-02" iyz="0" izz="2.006987e-02"/>
     </inertial>
     <visual>
       <geometry><mesh filename="bag_medium.obj"/></geometry>

@@ -11,7 +11,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.6"/>
-      <inertia ixx="3.642479e-03" ixy="0" ixz="0" iyy="4.208278e-03" iyz="0" izz="4.489042e-03"/>
+      <inertia ixx="3.653106e-03" ixy="0" ixz="0" iyy="4.218351e-03" iyz="0" izz="4.487148e-03"/>
     </inertial>
     <visual>
       <geometry><mesh filename="bag_small.obj"/></geometry>
