@@ -939,6 +939,7 @@ class DropAt(_ArmSequence):
         scene, bare = self.scenes(self.get_input("cloud"))
         bin_box = self._bin_box(given, container)
         scene.set_bin(bin_box)
+        self._attach_held(given, (scene, bare))
         lower = 0.0
         ranks: np.ndarray | None = None
         clear = -1.0  # no hand path: the object is laid across the rim, or no held object is known
@@ -1055,16 +1056,35 @@ class DropAt(_ArmSequence):
                 return lambda: True
             return self.follow(plan, "retreat")
 
+        def release() -> Waiter:
+            self._attach_held(None, (scene, bare))  # let go: what was held stays where it was set down
+            return self.gripper(close=False)
+
         home = np.array(config.arm.home, dtype=float)
         steps: list[tuple[str, Callable[[], Waiter]]] = [("over", over)]
         if lower > 0.0:
             steps = [("rise", rise), ("over", over), ("lower", down)]
         return [
             *steps,
-            ("open", lambda: self.gripper(close=False)),
+            ("open", release),
             ("retreat", retreat),
             ("home", lambda: self.move_to(home, self._set_down_scene(given, chosen, scene), "home")),
         ]
+
+    def _attach_held(self, given: Any, scenes: tuple[CollisionScene, ...]) -> None:
+        """Carry the held object ComputeDropPoint saw (``given.held``) on the flange in ``scenes``; None: let go.
+
+        As MoveIt's attached objects: the carries then keep a long tool held off its middle clear of the arm's
+        own links and the chassis (the campaign's tools-003: a hoe pressed on the upper arm until the arm
+        stalled). Not attached when the arm, holding it, is already in collision where it stands (the object
+        seen before the grasp may have shifted in the fingers): no motion could start then.
+        """
+        held = given.held if isinstance(given, DropPoint) else None
+        for scene in scenes:
+            scene.set_held(None if held is None else held.points)
+        if held is not None and scenes and scenes[-1].in_collision(self.joints(), self.robot.gripper.width()):
+            for scene in scenes:
+                scene.set_held(None)
 
     def _set_down_scene(self, given: Any, chosen: list[np.ndarray], scene: CollisionScene) -> CollisionScene:
         """``scene`` with the object just set down added to its cloud, so the way home goes around it.

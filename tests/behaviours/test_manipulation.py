@@ -433,7 +433,11 @@ def test_drop_at_carries_a_placed_object_over_the_rim_and_lowers_it_before_openi
     placed = place_held_object(spot, held, basket, release, CONFIG.gripper, CONFIG.drop_placement)
     dropper = node("DropAt", robot, clock, pose="{drop}")
     seed_blackboard({"drop": placed})
+    assert tick(dropper) == R and dropper.feedback_message == "stage rise"
+    # Carried as MoveIt's attached objects are, in both scenes, until the release lets go of it.
+    assert all(scene.holding for scene in dropper.scenes(None))
     seen = run_grasp_to_the_end(robot, clock, dropper)
+    assert not any(scene.holding for scene in dropper.scenes(None))
     assert dropper.status == S, read_blackboard("msg")
     assert seen == [f"stage {name}" for name in ("rise", "over", "lower", "open", "retreat", "home")]
     mount = kinematics.base_to_arm(CONFIG.arm)

@@ -293,6 +293,11 @@ class CollisionScene:
         self._bin = None if bin_box is None else _box_object(bin_box[1], bin_box[0])
         self._rebuild_pairs()
 
+    @property
+    def holding(self) -> bool:
+        """Whether a held object rides on the flange (:meth:`set_held`)."""
+        return self._held is not None
+
     def set_held(self, points: np.ndarray | None) -> None:
         """Carry the held object's points ((N, 3) in the flange frame) as their bounding box; None lets go.
 
