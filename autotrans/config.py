@@ -2621,6 +2621,45 @@ class LowObstacleConfig:
 
 
 @dataclass(frozen=True)
+class BasePushConfig:
+    """Light loose bodies the simulated base pushes aside instead of stopping for (autotrans.sim.base); ours.
+
+    A 280 kg base on its tyres (friction about 0.8) drives with some 2 kN of traction; sliding a 3 kg bag on
+    the floor takes under 30 N. The sim base stops before touching any body, so a 15 g cup at its bumper held
+    it for good (the session-7 campaign's drop legs from the pile: garbage-003 and tools-002 stalled). Bodies
+    this light are left to the contact solver: the chassis shoves them as a real base does.
+    """
+
+    max_mass_kg: float = param(
+        5.0,
+        "a loose (dynamic) body of at most this mass does not stop the chassis: it is pushed by contact (kg); ours: "
+        "the heaviest pile object is a 3 kg bag, under 2 % of the base's 280 kg",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
+class NavigationEscapeConfig:
+    """A way out for a robot whose start the low obstacles around it cut off (autotrans.skills.navigation); ours.
+
+    The cameras mark the pile's objects around a robot working at the pile; with the basket full their marks
+    enclose its start, so no plan leaves (the session-7 campaign's garbage-002 and -004: NO_PLAN with 0 plans).
+    Nav2's ClearCostmapAroundRobot forgets the marks within a reset distance of the robot; here the marks of the
+    cameras' layer (obstacles below the lidar's plane: light objects a 280 kg base pushes aside) within
+    ``radius`` of the start are ignored for the rest of that goal when no plan leaves otherwise. What the lidar
+    sees and the static map always count.
+    """
+
+    enabled: bool = param(True, "plan through the low obstacles around an enclosed start; false: NO_PLAN as before")
+    radius: float = param(
+        2.0,
+        "the cameras' marks within this distance of the enclosed start are ignored for the goal (m); ours: the "
+        "robot's circumscribed radius (1.03 m) and the 1 m its cameras see ahead of the bumper",
+        min=0.0,
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2679,3 +2718,5 @@ class Config:
     reach: ReachConfig = section(ReachConfig)
     low_obstacles: LowObstacleConfig = section(LowObstacleConfig)
     base_graze: BaseGrazeConfig = section(BaseGrazeConfig)
+    base_push: BasePushConfig = section(BasePushConfig)
+    navigation_escape: NavigationEscapeConfig = section(NavigationEscapeConfig)

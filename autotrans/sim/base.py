@@ -11,7 +11,9 @@ body, or its basket, arm or hand that close to a static one (a wall, a kerb, the
 home sticks out past the chassis front), it stops dead and reports the collision instead. A motion
 nearly parallel to the body's surface there (within ``base_graze.max_angle_deg``) is a graze, not a
 collision: it may go on while it keeps ``base_graze.floor_fraction`` of the margin, so a base stopped
-beside a bottle can back away along it.
+beside a bottle can back away along it. A loose body no heavier than ``base_push.max_mass_kg`` (a cup, a
+tool, a bag) never stops the chassis: the contact solver lets the chassis shove it aside, as a 280 kg base
+does, instead of the base standing held for good by a 15 g cup at its bumper.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ class SimBase:
         graze = robot.world.config.base_graze
         self._graze_ratio = math.sin(math.radians(graze.max_angle_deg))
         self._graze_floor = graze.floor_fraction * self._margin
+        self._push_mass = robot.world.config.base_push.max_mass_kg
         self._force = sim.base_motor_force
         self._client = robot.world.client
         self._target = (0.0, 0.0)
@@ -57,7 +60,7 @@ class SimBase:
         self._candidates: list[int] = []
         self._candidates_until = -1
         self._radius = corner_radius  # the whole robot's horizontal reach from the base centre, set by _nearby
-        self._static: dict[int, bool] = {}
+        self._mass: dict[int, float] = {}
         # Hold still from the start (PyBullet's default joint motors are weak); physics_step only re-sends on change.
         p.setJointMotorControlArray(
             robot.body_id,
@@ -152,18 +155,19 @@ class SimBase:
             self._candidates_until = world.clock.steps + world.substeps
         return self._candidates
 
-    def _is_static(self, uid: int) -> bool:
-        """Whether a body is static (mass 0: walls, kerbs, parked obstacles, the bin); cached per body."""
-        static = self._static.get(uid)
-        if static is None:
-            static = self._static[uid] = p.getDynamicsInfo(uid, -1, physicsClientId=self._client)[0] == 0.0
-        return static
+    def _body_mass(self, uid: int) -> float:
+        """A body's base mass (kg; 0 for a static body: walls, kerbs, parked obstacles, the bin); cached per body."""
+        mass = self._mass.get(uid)
+        if mass is None:
+            mass = self._mass[uid] = float(p.getDynamicsInfo(uid, -1, physicsClientId=self._client)[0])
+        return mass
 
     def _would_collide(self, v: float, w: float, dt: float) -> bool:
         """Whether moving at (v, w) would bring the robot within the stop margin of another body.
 
-        The chassis is checked against every body; the basket, the arm and the hand only against static
-        ones, so what the hand holds or the basket carries (dynamic objects) never blocks the base.
+        The chassis is checked against every body but the light loose ones it pushes; the basket, the arm and
+        the hand only against static ones, so what the hand holds or the basket carries (dynamic objects) never
+        blocks the base.
         """
         lookahead = self._sim.base_lookahead_steps * dt
         # Look as far as the near zone: within it the base counts as still at the obstacle it stopped at.
@@ -183,7 +187,10 @@ class SimBase:
         touching = False
         near = False
         for uid in nearby:
-            if self._is_static(uid):
+            mass = self._body_mass(uid)
+            if 0.0 < mass <= self._push_mass:
+                continue  # pushed aside by contact
+            if mass == 0.0:
                 # One query for every link; the links that do not count are skipped below.
                 points = p.getClosestPoints(self._robot.body_id, uid, reach, physicsClientId=self._client)
             else:

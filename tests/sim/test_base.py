@@ -109,17 +109,33 @@ def test_base_stops_in_front_of_a_wall_and_reports_it(config):
         assert robot.collision_count == 1
 
 
-def test_base_does_not_push_small_objects(config):
+def test_base_stops_for_a_loose_body_too_heavy_to_push(config):
     with World(config, seed=0) as world:
         robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
-        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.033, height=0.12, physicsClientId=world.client)
-        can = p.createMultiBody(0.05, shape, basePosition=[2.0, 0.3, 0.06], physicsClientId=world.client)
+        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.2, height=0.5, physicsClientId=world.client)
+        mass = 2.0 * config.base_push.max_mass_kg
+        drum = p.createMultiBody(mass, shape, basePosition=[2.0, 0.3, 0.25], physicsClientId=world.client)
         world.step_for(0.5)
-        before = world.body_pose(can)[:3, 3]
+        before = world.body_pose(drum)[:3, 3]
         robot.base.command_velocity(0.8, 0.0)
         world.step_for(4.0)
         assert robot.base.in_collision() and robot.collision_count == 1
-        np.testing.assert_allclose(world.body_pose(can)[:3, 3], before, atol=1e-4)
+        np.testing.assert_allclose(world.body_pose(drum)[:3, 3], before, atol=1e-4)
+
+
+def test_base_pushes_a_light_can_aside_and_drives_on(config):
+    # The campaign's drop legs from the pile: a 15 g can at the bumper held a 280 kg base for good.
+    with World(config, seed=0) as world:
+        robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
+        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.033, height=0.12, physicsClientId=world.client)
+        can = p.createMultiBody(0.015, shape, basePosition=[1.2, 0.3, 0.06], physicsClientId=world.client)
+        world.step_for(0.5)
+        robot.base.command_velocity(0.5, 0.0)
+        world.step_for(4.0)
+        assert robot.base_pose().x > 1.5  # drove on past where the can stood
+        assert robot.collision_count == 0 and not robot.base.in_collision()
+        pushed = world.body_pose(can)[:3, 3]
+        assert pushed[0] > 1.2 + 0.3  # shoved ahead of the bumper (or aside), not left in place
 
 
 def test_velocity_follows_the_command_with_the_caster_lag(config):
@@ -184,8 +200,9 @@ def test_the_vertical_normal_threshold_comes_from_the_config(config):
             robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
             basket = robot.link_matrix("basket")[:3, 3]
             shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.05] * 3, physicsClientId=world.client)
+            heavy = 2.0 * cfg.base_push.max_mass_kg  # a body the chassis would push is not checked at all
             p.createMultiBody(
-                0.5, shape, basePosition=(basket + [0.0, 0.0, 0.06]).tolist(), physicsClientId=world.client
+                heavy, shape, basePosition=(basket + [0.0, 0.0, 0.06]).tolist(), physicsClientId=world.client
             )
             world.step_for(0.5)
             robot.base.command_velocity(0.3, 0.0)
@@ -200,6 +217,10 @@ def test_the_vertical_normal_threshold_comes_from_the_config(config):
 def test_a_base_stopped_beside_a_lying_bottle_backs_away_along_it_but_does_not_turn_into_it(config):
     # The campaign's garbage-000: a bottle lying along the chassis side near its front corner, within the stop
     # margin. Turning toward it sweeps the side into it (refused); backing off runs along it (a graze, allowed).
+    # A body too heavy to push, so the stop rule (not the contact solver) decides.
+    import dataclasses
+
+    config = dataclasses.replace(config, base_push=dataclasses.replace(config.base_push, max_mass_kg=0.0))
     with World(config, seed=0) as world:
         robot = SimRobot(world, Pose2D(0.0, 0.0, 0.0))
         shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=0.035, height=0.25, physicsClientId=world.client)
