@@ -16,7 +16,7 @@ import numpy as np
 
 from autotrans.config import Config
 from autotrans.interfaces import LaserScan, PointCloud, Pose2D, Robot
-from autotrans.skills.navigation import amcl, approach, local_planner, readjust
+from autotrans.skills.navigation import amcl, approach, escape, local_planner, readjust
 from autotrans.skills.navigation import costmap as costmaps
 from autotrans.skills.navigation import global_planner as planner_module
 from autotrans.skills.navigation.executive import (
@@ -28,7 +28,7 @@ from autotrans.skills.navigation.executive import (
     StallSettings,
 )
 from autotrans.skills.navigation.grid import OccupancyGrid
-from autotrans.skills.navigation.navigation_stack import NavigationParts, NavigationStack, ObstacleOverlay
+from autotrans.skills.navigation.navigation_stack import CAMERA_LAYER, NavigationParts, NavigationStack, ObstacleOverlay
 from autotrans.skills.perception import cloud_to_scan as to_scan
 
 #: The global planner's PlanningErrorCode names, as the executive's codes.
@@ -66,6 +66,7 @@ def build_navigation_stack(
         inscribed,
         static_map=grid,
         static_lethal_threshold=global_config.lethal_threshold,
+        footprint=footprint,  # costmap_2d's footprint_clearing_enabled (default true): the robot's own cells are free
     )
 
     def reinflate(lethal: np.ndarray) -> np.ndarray:
@@ -79,25 +80,44 @@ def build_navigation_stack(
 
     chooser = approach.ApproachChooser(footprint, config.goal_approach)
 
+    def attempt(start: Pose2D, goal: Pose2D) -> PlannedPath:
+        costmap = overlay.costmap(local.costmap(), local.last_observations)
+        if not config.goal_approach.enabled:
+            return planner_module.plan_path(costmap, start, goal, planner_config)
+        began = time.perf_counter()
+        chosen = chooser.choose(costmap, goal)
+        if chosen.staging is not None:
+            try:
+                to_staging = planner_module.plan_path(costmap, start, chosen.staging, planner_config)
+                staged = planner_module.with_straight_end(to_staging, chosen.staging, chosen.goal, planner_config)
+                return dataclasses.replace(staged, planning_time_s=time.perf_counter() - began)
+            except planner_module.PlanningError:
+                pass  # no way to the staging pose: plan to the goal itself
+        path = planner_module.plan_path(costmap, start, chosen.goal, planner_config)
+        end = chosen.goal if chosen.moved > 0.0 else None
+        return dataclasses.replace(path, end=end, planning_time_s=time.perf_counter() - began)
+
+    escape_config = config.navigation_escape
+    # Only the cameras' own layer holds nothing but low obstacles; shared with the lidar's, it holds walls too.
+    planner: Any = attempt
+    if escape_config.enabled and config.low_obstacles.camera_obstacle_layer:
+        planner = escape.EscapingPlanner(
+            attempt,
+            lambda error: (
+                isinstance(error, planner_module.PlanningError)
+                and error.code == planner_module.PlanningErrorCode.NO_PATH
+            ),
+            local,
+            CAMERA_LAYER,
+            escape_config.radius,
+        )
+
     def plan(start: Pose2D, goal: Pose2D) -> PlannedPath:
         try:
-            costmap = overlay.costmap(local.costmap(), local.last_observations)
-            if not config.goal_approach.enabled:
-                return planner_module.plan_path(costmap, start, goal, planner_config)
-            began = time.perf_counter()
-            chosen = chooser.choose(costmap, goal)
-            if chosen.staging is not None:
-                try:
-                    to_staging = planner_module.plan_path(costmap, start, chosen.staging, planner_config)
-                    staged = planner_module.with_straight_end(to_staging, chosen.staging, chosen.goal, planner_config)
-                    return dataclasses.replace(staged, planning_time_s=time.perf_counter() - began)
-                except planner_module.PlanningError:
-                    pass  # no way to the staging pose: plan to the goal itself
-            path = planner_module.plan_path(costmap, start, chosen.goal, planner_config)
-            end = chosen.goal if chosen.moved > 0.0 else None
-            return dataclasses.replace(path, end=end, planning_time_s=time.perf_counter() - began)
+            path: PlannedPath = planner(start, goal)
         except planner_module.PlanningError as error:
             raise PlanFailure(PLANNING_CODES.get(error.code.name, NavigationError.NO_PLAN), error.message) from None
+        return path
 
     period = 1.0 / config.engine.tick_rate_hz
     local_config = config.local_planner

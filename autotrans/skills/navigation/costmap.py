@@ -28,6 +28,11 @@ Written here (no maintained Python library does costmap_2d's layers) after costm
   marks that leave the window are forgotten. The static map's lethal cells inside the window are added,
   so known walls are there before the sensors see them.
 
+- **Pass-through zone** (ours, after Nav2's ClearCostmapAroundRobot): :meth:`LocalCostmap.pass_through` forgets
+  one layer's marks within a radius of a point and marks none there again until :meth:`LocalCostmap.end_pass_through`;
+  the hits reported by :attr:`LocalCostmap.last_observations` leave them out too. A robot enclosed by the
+  light objects of a pile, which only the cameras see, so drives out through them.
+
 The local inflation radius of the paper (0.5 m) is below the Warthog's inscribed radius (0.69 m):
 every inflated local cell is 253 and there is no decaying band, so the local planner must check the
 footprint polygon rather than the centre cell.
@@ -229,6 +234,7 @@ class LocalCostmap:
         self._footprint = None if footprint is None else np.asarray(footprint, dtype=float).reshape(-1, 2)
         self._costmap: Costmap | None = None
         self._observations: tuple[Observation, ...] = ()
+        self._pass_zone: tuple[str, float, float, float] | None = None  # (layer, x, y, radius)
 
     @property
     def geometry(self) -> GridGeometry:
@@ -274,9 +280,50 @@ class LocalCostmap:
             scale = np.minimum(scale, np.minimum(to_high, to_low))
         return np.asarray(origin + np.maximum(scale, 0.0)[:, None] * delta)
 
+    def pass_through(self, layer: str, x: float, y: float, radius: float) -> None:
+        """Forget the marks of ``layer`` within ``radius`` of (x, y) and mark none there until :meth:`end_pass_through`.
+
+        Args:
+            layer: the obstacle layer (e.g. the cameras').
+            x: the zone's centre, world frame (m).
+            y: the zone's centre, world frame (m).
+            radius: the zone's radius (m).
+        """
+        if not (math.isfinite(radius) and radius >= 0.0):
+            raise ValueError(f"a pass-through zone needs a finite radius >= 0, not {radius}")
+        self._pass_zone = (layer, float(x), float(y), float(radius))
+        if layer in self._layers:
+            rows, cols = np.indices((self._cells, self._cells))
+            centres = self.geometry.cell_to_world(rows.ravel(), cols.ravel())
+            inside = np.hypot(centres[:, 0] - x, centres[:, 1] - y) <= radius
+            self._layers[layer][inside.reshape(self._cells, self._cells)] = False
+        self._observations = tuple(self._outside_zone(observation) for observation in self._observations)
+        self._costmap = None
+
+    def end_pass_through(self) -> None:
+        """Mark every layer everywhere again (the zone's forgotten marks come back only when seen again)."""
+        self._pass_zone = None
+
+    @property
+    def pass_zone(self) -> tuple[str, float, float, float] | None:
+        """The pass-through zone (layer, x, y, radius), or None."""
+        return self._pass_zone
+
+    def _outside_zone(self, observation: Observation) -> Observation:
+        """``observation`` without the hits inside the pass-through zone (the same object when it has none there)."""
+        zone = self._pass_zone
+        if zone is None or observation.layer != zone[0] or len(observation.points) == 0:
+            return observation
+        points = observation.points
+        outside = np.hypot(points[:, 0] - zone[1], points[:, 1] - zone[2]) > zone[3]
+        if outside.all():
+            return observation
+        return Observation(observation.origin, points[outside], observation.clear_to, observation.layer)
+
     def update(self, robot_pose: Pose2D, observations: Sequence[Observation]) -> None:
         """Move the window to the robot, clear along every observation's rays, then mark every hit."""
-        self._observations = tuple(observations)
+        observations = tuple(self._outside_zone(observation) for observation in observations)
+        self._observations = observations
         self._move_to(robot_pose)
         geometry = self.geometry
         for observation in observations:
@@ -367,7 +414,7 @@ class LocalCostmap:
 
     @property
     def last_observations(self) -> tuple[Observation, ...]:
-        """The observations of the last update, as given (hits beyond the window included)."""
+        """The observations of the last update (hits beyond the window included), less the pass-through zone's."""
         return self._observations
 
     def costmap(self) -> Costmap:

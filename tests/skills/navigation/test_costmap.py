@@ -217,3 +217,30 @@ def test_clear_keeps_the_square_around_the_robot_as_clear_costmap_recovery():
     assert marked() == [True, False]
     local.clear()
     assert marked() == [False, False]
+
+
+def test_a_pass_through_zone_forgets_one_layers_marks_near_a_point_and_marks_none_there_until_it_ends():
+    local = LocalCostmap(local_config(obstacle_range=3.0, raytrace_range=3.0), inscribed_radius=0.0)
+    robot = Pose2D(0.0, 0.0, 0.0)
+    can, far_can, wall = [0.95, 0.05], [1.85, 0.05], [0.95, -0.55]
+    cameras = Observation((0.0, 0.0), [can, far_can], [], layer="cameras")
+    lidar = Observation((0.0, 0.0), [wall], [], layer="lidar")
+    local.update(robot, [cameras, lidar])
+
+    def marked() -> list[bool]:
+        return (local.costmap().cost_at(np.array([can, far_can, wall])) == LETHAL_OBSTACLE).tolist()
+
+    assert marked() == [True, True, True]
+    local.pass_through("cameras", 0.0, 0.0, 1.5)
+    assert local.pass_zone == ("cameras", 0.0, 0.0, 1.5)
+    assert marked() == [False, True, True]  # the lidar's mark inside the zone stays
+    hits = np.concatenate([o.points for o in local.last_observations if o.layer == "cameras"])
+    np.testing.assert_allclose(hits, [far_can])  # the planner's overlay does not see it either
+    local.update(robot, [cameras, lidar])
+    assert marked() == [False, True, True]  # seen again, not marked inside the zone
+    local.end_pass_through()
+    assert marked() == [False, True, True]  # back only when seen again
+    local.update(robot, [cameras, lidar])
+    assert marked() == [True, True, True]
+    with pytest.raises(ValueError, match="radius"):
+        local.pass_through("cameras", 0.0, 0.0, math.nan)
