@@ -100,6 +100,7 @@ def build_navigation_stack(
     escape_config = config.navigation_escape
     # Only the cameras' own layer holds nothing but low obstacles; shared with the lidar's, it holds walls too.
     planner: Any = attempt
+    last_resort = None
     if escape_config.enabled and config.low_obstacles.camera_obstacle_layer:
         planner = escape.EscapingPlanner(
             attempt,
@@ -111,6 +112,7 @@ def build_navigation_stack(
             CAMERA_LAYER,
             escape_config.radius,
         )
+        last_resort = planner.open_zone
 
     def plan(start: Pose2D, goal: Pose2D) -> PlannedPath:
         try:
@@ -150,6 +152,7 @@ def build_navigation_stack(
         )
         if low.stall_timeout_s > 0.0
         else None,
+        last_resort=last_resort,
     )
 
     def cloud_to_scan(cloud: PointCloud) -> LaserScan:

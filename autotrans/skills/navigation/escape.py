@@ -7,7 +7,9 @@ NO_PLAN with 0 plans). ROS navfn frees only the robot's own cell. These objects 
 light things a 280 kg base pushes aside. When a goal's plan fails with "no path" from the start, the cameras'
 marks within a radius of the start become a pass-through zone of the local costmap for the rest of that goal
 (forgotten, and not marked again there), and the plan is tried once more. What the lidar sees and the static
-map always count; a new goal ends the zone.
+map always count; a new goal ends the zone. The same zone is move_base's last resort (:meth:`EscapingPlanner.open_zone`)
+when its recoveries are spent on a goal whose start was not enclosed for the planner but is for the controller
+(every trajectory, turn and back-up out of it touches a mark).
 """
 
 from __future__ import annotations
@@ -69,7 +71,14 @@ class EscapingPlanner:
         except Exception as error:
             if self._escaped_for is not None or not self._is_enclosed(error):
                 raise
+        self.open_zone(start, goal)
+        return self._plan(start, goal)
+
+    def open_zone(self, start: Pose2D, goal: Pose2D) -> bool:
+        """Open the pass-through zone around ``start`` for ``goal``; False when one is open for it already."""
+        if self._escaped_for == goal:
+            return False
         self._local.pass_through(self._layer, start.x, start.y, self._radius)
         self._escaped_for = goal
         self.escapes += 1
-        return self._plan(start, goal)
+        return True

@@ -61,7 +61,7 @@ from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -329,6 +329,9 @@ class MoveBase:
             recoveries start (ours); None: no bound, as move_base.
         back_up: when given, a back-up recovery (Nav2's BackUp) follows the first rotation: a base whose
             corners would sweep into what lies ahead (a pile it worked at) can neither turn nor drive on.
+        last_resort: when given, called (pose, goal) once the recoveries are spent, before the goal is aborted; True
+            when it opened a way out (see :mod:`~autotrans.skills.navigation.escape`): then one more plan, once
+            per goal.
         stall: when given, a base that does not move while commanded to (held by something no sensor sees)
             starts the recoveries at once, and a rotation or back-up that does not move ends (ours).
     """
@@ -348,8 +351,10 @@ class MoveBase:
         max_controller_replans: int | None = None,
         back_up: BackUpSettings | None = None,
         stall: StallSettings | None = None,
+        last_resort: Callable[[Pose2D, Pose2D], bool] | None = None,
     ) -> None:
         self.planner = planner
+        self.last_resort = last_resort
         self.controller = controller
         self.local_costmap = local_costmap
         self.config = config
@@ -467,6 +472,7 @@ class MoveBase:
         self._failure_replans: list[float] = []  # when the controller's failures were replanned
         self._end_replanned: list[Pose2D] = []  # plan ends whose footprint was found blocked
         self._checked: Costmap | None = None  # the local costmap the path was last checked against
+        self._last_resort_used = False
 
     # -- one cycle ---------------------------------------------------------------------------------
 
@@ -702,7 +708,15 @@ class MoveBase:
         return bool(np.isfinite(distances).any())
 
     def _clear(self, now: float, pose: Pose2D) -> Command:
-        if not self.config.recovery_behavior_enabled or self._recovery_index >= len(self.recoveries):
+        spent = not self.config.recovery_behavior_enabled or self._recovery_index >= len(self.recoveries)
+        if spent and not self._last_resort_used and self.last_resort is not None and self._goal is not None:
+            self._last_resort_used = True
+            if self.last_resort(pose, self._goal):
+                self._last_oscillation_reset = now
+                self._enter_planning(now, PlanReason.AFTER_RECOVERY)
+                self._message = f"recoveries spent ({self._message}); a way out opened, replanning"
+                return self._stop()
+        if spent:
             code = {
                 _Trigger.PLANNING: self._last_planning_error,
                 _Trigger.CONTROLLING: NavigationError.CONTROLLER_FAILED,

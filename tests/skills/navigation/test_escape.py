@@ -66,3 +66,12 @@ def test_a_start_that_is_not_enclosed_opens_no_zone():
     planner = make(zones, enclosed_without_zone=False)
     assert planner(Pose2D(0.0, 0.0, 0.0), Pose2D(3.0, 0.0, 0.0)) == "path to 3"
     assert zones.calls == [] and planner.escapes == 0
+
+
+def test_open_zone_opens_once_per_goal():
+    zones = Zones()
+    planner = make(zones, enclosed_without_zone=False)
+    goal = Pose2D(3.0, 0.0, 0.0)
+    assert planner.open_zone(Pose2D(0.5, 0.5, 0.0), goal) is True
+    assert planner.open_zone(Pose2D(0.5, 0.5, 0.0), goal) is False
+    assert zones.calls == [("pass", "cameras", 0.5, 0.5, 2.0)] and planner.escapes == 1

@@ -913,3 +913,31 @@ def test_an_obstacle_the_last_turn_at_the_plans_end_would_sweep_into_means_a_new
     move_base.start(goal, 0.0, Pose2D(0.0, 0.0, 0.0))
     drive(move_base, planner, Pose2D(0.0, 0.0, 0.0), 30.0)
     assert move_base.plan_reasons[:2] == (PlanReason.INITIAL, PlanReason.BLOCKED_PATH)
+
+
+def test_spent_recoveries_call_the_last_resort_once_and_a_way_out_it_opens_gets_one_more_plan():
+    # The controller fails from its 11th cycle until the last resort opens a way out (the cameras' marks around
+    # an enclosed start forgotten), then drives on to the goal.
+    opened: list[tuple[Pose2D, Pose2D]] = []
+    controller = FakeController(invalid=lambda call: call > 10 and not opened)
+    move_base, planner, _, _ = make(controller=controller)
+    move_base.last_resort = lambda pose, goal: opened.append((pose, goal)) is None
+    goal = Pose2D(10.0, 0.0, 0.0)
+    move_base.start(goal, 0.0, Pose2D(0.0, 0.0, 0.0))
+    drive(move_base, planner, Pose2D(0.0, 0.0, 0.0), 300.0)
+    assert move_base.status == NavigationStatus.SUCCEEDED
+    assert len(opened) == 1 and opened[0][1] == goal
+    assert move_base.plan_reasons[-1] == PlanReason.AFTER_RECOVERY
+
+
+def test_a_last_resort_that_opens_nothing_or_was_used_leaves_the_abort_as_before():
+    for answer in (False, True):
+        calls: list[Pose2D] = []
+        controller = FakeController(invalid=lambda call: call > 10)
+        move_base, planner, _, _ = make(controller=controller)
+        move_base.last_resort = lambda pose, goal, answer=answer, calls=calls: calls.append(pose) is None and answer
+        move_base.start(Pose2D(10.0, 0.0, 0.0), 0.0, Pose2D(0.0, 0.0, 0.0))
+        drive(move_base, planner, Pose2D(0.0, 0.0, 0.0), 300.0)
+        assert move_base.status == NavigationStatus.ABORTED
+        assert move_base.error == NavigationError.CONTROLLER_FAILED
+        assert len(calls) == 1  # once per goal
