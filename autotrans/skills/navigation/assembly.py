@@ -104,9 +104,11 @@ def build_navigation_stack(
     if escape_config.enabled and config.low_obstacles.camera_obstacle_layer:
         planner = escape.EscapingPlanner(
             attempt,
-            lambda error: (
+            lambda error, radius: (
                 isinstance(error, planner_module.PlanningError)
                 and error.code == planner_module.PlanningErrorCode.NO_PATH
+                and error.reach is not None
+                and error.reach <= radius
             ),
             local,
             CAMERA_LAYER,

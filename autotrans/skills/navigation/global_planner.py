@@ -59,11 +59,14 @@ class PlanningError(Exception):
     Args:
         code: why.
         message: one line for a person.
+        reach: with NO_PATH, how far (m) the farthest cell reachable from the start lies from it (a start the
+            obstacles around it enclose reaches little); None otherwise.
     """
 
-    def __init__(self, code: PlanningErrorCode, message: str) -> None:
+    def __init__(self, code: PlanningErrorCode, message: str, reach: float | None = None) -> None:
         self.code = code
         self.message = message
+        self.reach = reach
         super().__init__(message)
 
 
@@ -153,7 +156,7 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D, config: GlobalPlann
     search = shortest_paths(cell_cost, start_cell, goal_cell)
     width = costmap.geometry.width
     goal_index = goal_cell[0] * width + goal_cell[1]
-    end_cell = _reached_goal(costmap, goal, goal_cell, search.cost_to_come, config)
+    end_cell = _reached_goal(costmap, start_cell, goal, goal_cell, search.cost_to_come, config)
     rows, cols = np.divmod(search.path_to(end_cell), width)
     points = _path_points(costmap, cell_cost, rows, cols, start, config)
     if end_cell == goal_index:
@@ -175,6 +178,7 @@ def with_straight_end(path: GlobalPath, staging: Pose2D, goal: Pose2D, config: G
 
 def _reached_goal(
     costmap: Costmap,
+    start_cell: tuple[int, int],
     goal: Pose2D,
     goal_cell: tuple[int, int],
     cost_to_come: np.ndarray,
@@ -200,9 +204,14 @@ def _reached_goal(
             centres = costmap.geometry.cell_to_world(rows.ravel()[ok], cols.ravel()[ok])
             nearest = int(np.argmin(np.hypot(centres[:, 0] - goal.x, centres[:, 1] - goal.y)))
             return int(cells[ok][nearest])
+    reached_rows, reached_cols = np.divmod(np.flatnonzero(np.isfinite(cost_to_come)), width)
+    farthest = np.hypot(reached_rows - start_cell[0], reached_cols - start_cell[1]).max()
+    start_reach = float(farthest) * costmap.geometry.resolution
     raise PlanningError(
         PlanningErrorCode.NO_PATH,
-        f"no path to the goal ({goal.x:g}, {goal.y:g}): obstacles or their inscribed bands cut it off from the start",
+        f"no path to the goal ({goal.x:g}, {goal.y:g}): obstacles or their inscribed bands cut it off from the start "
+        f"(reachable within {start_reach:.1f} m of it)",
+        start_reach,
     )
 
 

@@ -32,7 +32,10 @@ def make(zones: Zones, enclosed_without_zone: bool = True, enclosed_with_zone: b
             raise ValueError("goal off the map")
         return f"path to {goal.x:g}"
 
-    return EscapingPlanner(plan, lambda error: isinstance(error, Enclosed), zones, "cameras", 2.0)
+    def enclosed(error: Exception, radius: float) -> bool:
+        return isinstance(error, Enclosed) and radius == 2.0
+
+    return EscapingPlanner(plan, enclosed, zones, "cameras", 2.0)
 
 
 def test_an_enclosed_start_opens_a_zone_around_it_once_per_goal_and_a_new_goal_ends_it():
@@ -68,10 +71,12 @@ def test_a_start_that_is_not_enclosed_opens_no_zone():
     assert zones.calls == [] and planner.escapes == 0
 
 
-def test_open_zone_opens_once_per_goal():
+def test_open_zone_opens_once_per_goal_and_only_near_where_the_goal_began():
     zones = Zones()
     planner = make(zones, enclosed_without_zone=False)
     goal = Pose2D(3.0, 0.0, 0.0)
+    planner(Pose2D(0.0, 0.0, 0.0), goal)  # the goal's first plan: it began at the origin
+    assert planner.open_zone(Pose2D(2.5, 0.0, 0.0), goal) is False  # on its way: what stopped it stays
     assert planner.open_zone(Pose2D(0.5, 0.5, 0.0), goal) is True
     assert planner.open_zone(Pose2D(0.5, 0.5, 0.0), goal) is False
     assert zones.calls == [("pass", "cameras", 0.5, 0.5, 2.0)] and planner.escapes == 1

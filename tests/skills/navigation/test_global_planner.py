@@ -191,3 +191,21 @@ def test_a_changed_costmap_is_planned_on_afresh_not_from_the_kept_graph():
     # A cheaper traversal model is a different graph too.
     cheap = plan_path(costmap, start, goal, GlobalPlannerConfig(neutral_cost=10.0))
     assert cheap.cost == pytest.approx(20 * 10)
+
+
+def test_no_path_says_how_far_the_start_reaches():
+    from autotrans.config import GlobalPlannerConfig
+    from autotrans.skills.navigation.global_planner import PlanningError, PlanningErrorCode, plan_path
+    from autotrans.skills.navigation.grid import LETHAL_OBSTACLE, Costmap, GridGeometry
+
+    costs = np.zeros((40, 40), dtype=np.uint8)
+    costs[10:21, 10] = costs[10:21, 20] = costs[10, 10:21] = costs[20, 10:21] = LETHAL_OBSTACLE  # a closed ring
+    costmap = Costmap(GridGeometry(40, 40, 0.1, Pose2D(0.0, 0.0, 0.0)), costs)
+    with pytest.raises(PlanningError) as enclosed:
+        plan_path(costmap, Pose2D(1.55, 1.55, 0.0), Pose2D(3.5, 3.5, 0.0), GlobalPlannerConfig())
+    assert enclosed.value.code == PlanningErrorCode.NO_PATH
+    assert enclosed.value.reach == pytest.approx(0.4 * math.sqrt(2.0), abs=1e-9)  # the ring's inner corners
+    assert "within 0.6 m" in enclosed.value.message
+    with pytest.raises(PlanningError) as cut_off:  # the goal inside, the start outside: the start reaches far
+        plan_path(costmap, Pose2D(3.5, 3.5, 0.0), Pose2D(1.55, 1.55, 0.0), GlobalPlannerConfig())
+    assert cut_off.value.reach is not None and cut_off.value.reach > 3.0
