@@ -2650,7 +2650,9 @@ class NavigationEscapeConfig:
     sees and the static map always count.
     """
 
-    enabled: bool = param(True, "plan through the low obstacles around an enclosed start; false: NO_PLAN as before")
+    pass_through: bool = param(
+        True, "plan through the low obstacles around an enclosed start; false: NO_PLAN as before"
+    )
     radius: float = param(
         2.0,
         "the cameras' marks within this distance of the enclosed start are ignored for the goal (m); ours: the "

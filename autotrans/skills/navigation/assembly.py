@@ -101,7 +101,7 @@ def build_navigation_stack(
     # Only the cameras' own layer holds nothing but low obstacles; shared with the lidar's, it holds walls too.
     planner: Any = attempt
     last_resort = None
-    if escape_config.enabled and config.low_obstacles.camera_obstacle_layer:
+    if escape_config.pass_through and config.low_obstacles.camera_obstacle_layer:
         planner = escape.EscapingPlanner(
             attempt,
             lambda error, radius: (
