@@ -2653,6 +2653,12 @@ class NavigationEscapeConfig:
     pass_through: bool = param(
         True, "plan through the low obstacles around an enclosed start; false: NO_PLAN as before"
     )
+    last_resort: bool = param(
+        False,
+        "also open the zone when move_base's recoveries are spent near the goal's start; ours: off, in its one trial "
+        "(s8 re-run of tools-004) it hid the marks of a kerb, which only the cameras see and the prior map lacks, "
+        "and the base turned into it",
+    )
     radius: float = param(
         2.0,
         "the cameras' marks within this distance of the enclosed start are ignored for the goal (m); ours: the "

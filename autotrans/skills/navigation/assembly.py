@@ -114,7 +114,7 @@ def build_navigation_stack(
             CAMERA_LAYER,
             escape_config.radius,
         )
-        last_resort = planner.open_zone
+        last_resort = planner.open_zone if escape_config.last_resort else None
 
     def plan(start: Pose2D, goal: Pose2D) -> PlannedPath:
         try:
