@@ -8,11 +8,14 @@ light things a 280 kg base pushes aside. When a goal's plan fails with "no path"
 radius from the start is reachable (the start is enclosed, not the goal cut off), the cameras' marks within
 the radius of the start become a pass-through zone of the local costmap for the rest of that goal
 (forgotten, and not marked again there), and the plan is tried once more. What the lidar sees and the static
-map always count; a new goal ends the zone. With ``navigation_escape.last_resort`` the same zone is move_base's last resort (:meth:`EscapingPlanner.open_zone`)
-when its recoveries are spent on a goal whose start was not enclosed for the planner but is for the controller
-(every trajectory, turn and back-up out of it touches a mark), while the robot is still within the radius of where
-it stood when the goal's first plan was asked for: a robot stopped in front of a low obstacle on its way keeps
-it.
+map always count; a new goal ends the zone.
+
+With ``navigation_escape.last_resort`` the same zone is move_base's last resort
+(:meth:`EscapingPlanner.open_zone`) when its recoveries are spent on a goal whose start was not enclosed for
+the planner but is for the controller (every trajectory, turn and back-up out of it touches a mark), while the
+robot is still within the radius of where it stood when the goal's first plan was asked for: a robot stopped
+in front of a low obstacle on its way keeps it. Off by default: the cameras cannot tell a kerb (static, not in
+the prior map) from a lying tool.
 """
 
 from __future__ import annotations
