@@ -342,6 +342,15 @@ class SceneConfig:
         "an object resting on one in the basket (the hand at home is outside the basket's footprint)",
         min=0.0,
     )
+    side_by_side_sets: tuple[str, ...] = param(
+        ("bags",),
+        "object sets whose objects are set down side by side around the pick point rather than dropped onto "
+        "each other, as trash bags are put out standing for collection (the paper's bags stand knot up); "
+        "dropped onto each other, 12 of 30 rigid bags (seeds 0-9) tumbled and lay tilted, most knot down. Ours",
+    )
+    side_by_side_gap: float = param(
+        0.02, "side by side: the least gap between two objects' footprints (m), ours", min=0.0
+    )
     start_clearance: float = param(
         0.10,
         "the robot placed at work in front of the pick or drop point keeps its base's footprint at least this "

@@ -294,6 +294,7 @@ def build_scene(
     order = rng.permutation(len(specs))
     objects: dict[str, int] = {}
     placed: list[int] = []
+    side_by_side = object_set in config.side_by_side_sets
     for index in order:
         spec = specs[int(index)]
         rotation = _object_rotation(spec, rng)
@@ -304,6 +305,12 @@ def build_scene(
         pose[:3, :3], pose[:3, 3] = rotation, (xy[0], xy[1], 0.0)
         body = load_object(client, spec, pose)
         apply_friction(client, body, spec, friction)
+        if side_by_side:
+            free_xy = _beside(client, world, body, placed, np.array(pick_xy), xy, config, rng)
+            if free_xy is not None:
+                pose[:2, 3] = free_xy
+                position, orientation = matrix_to_pose(pose)
+                p.resetBasePositionAndOrientation(body, position, orientation, physicsClientId=client)
         # The object frame is its centre of mass, not its box centre: lift it by its actual lowest point.
         lo, hi = p.getAABB(body, physicsClientId=client)
         pose[2, 3] = _spawn_height(client, placed, lo, hi) + config.drop_height - lo[2]
@@ -327,6 +334,52 @@ def build_scene(
         start=Pose2D(*world.start),
         config=config,
     )
+
+
+# Side by side: rings of candidate places, each this much (m) farther out than the last, this many per ring.
+_RING_STEP = 0.05
+_RING_PLACES = 16
+_RINGS = 30
+
+
+def _beside(
+    client: int,
+    world: WorldSpec,
+    body: int,
+    placed: Sequence[int],
+    pick: np.ndarray,
+    first: np.ndarray,
+    config: SceneConfig,
+    rng: np.random.Generator,
+) -> np.ndarray | None:
+    """The place (x, y) for ``body`` nearest the pick point where its footprint clears every placed one's.
+
+    ``first`` (the place drawn for a heap) when it is clear already; else rings farther and farther out
+    from the pick point, at angles drawn from ``rng``, each place in free space of the world. None when
+    no place up to the last ring is clear (the body is then heaped as in any other set).
+    """
+    lo, hi = (np.array(v[:2]) for v in p.getAABB(body, physicsClientId=client))
+    centre = np.array(p.getBasePositionAndOrientation(body, physicsClientId=client)[0][:2])
+    low, high = lo - centre, hi - centre  # the footprint about the body's position
+    others = [tuple(np.array(v[:2]) for v in p.getAABB(b, physicsClientId=client)) for b in placed]
+    gap = config.side_by_side_gap
+    reach = float(np.linalg.norm(np.maximum(-low, high)))
+
+    def clear(xy: np.ndarray) -> bool:
+        a0, a1 = xy + low - gap, xy + high + gap
+        if any(bool(np.all(a0 <= b1) and np.all(a1 >= b0)) for b0, b1 in others):
+            return False
+        return world.is_free(float(xy[0]), float(xy[1]), radius=reach)
+
+    if clear(first):
+        return first
+    for ring in range(1, _RINGS + 1):
+        radius = ring * _RING_STEP
+        for angle in rng.uniform(-math.pi, math.pi, _RING_PLACES):
+            xy = pick + radius * np.array([math.cos(angle), math.sin(angle)])
+            if clear(xy):
+                return xy
+    return None
 
 
 def _settle(client: int, bodies: Sequence[int], config: SceneConfig, dt: float) -> None:

@@ -59,6 +59,25 @@ def test_pile_settles_around_the_pick_point(object_set):
         assert scene.in_bin() == []
 
 
+def test_bags_stand_side_by_side_knot_up():
+    # Dropped onto each other (side_by_side_sets empty) rigid bags tumble: some lie on their side or knot down.
+    def tilts(config):
+        angles = []
+        for seed in (0, 1):
+            with bare_client() as client:
+                scene = build_scene(client, WORLD, "bags", seed, config=config)
+                for body in scene.objects.values():
+                    _, q = p.getBasePositionAndOrientation(body, physicsClientId=client)
+                    up = np.array(p.getMatrixFromQuaternion(q)).reshape(3, 3)[2, 2]
+                    angles.append(np.degrees(np.arccos(np.clip(up, -1.0, 1.0))))
+                if config.side_by_side_sets:
+                    assert len(scene.on_floor()) == 3  # none on another
+        return np.array(angles)
+
+    assert tilts(SceneConfig()).max() < 20.0
+    assert tilts(SceneConfig(side_by_side_sets=())).max() > 90.0
+
+
 def test_bin_and_basket_queries():
     with bare_client() as client:
         scene = build_scene(client, WORLD, "fruits", 5)
