@@ -248,6 +248,24 @@ class _ArmSequence(LongRunningAction):
         """The arm's joint positions now."""
         return np.asarray(self.robot.arm.joint_state().positions, dtype=float)
 
+    def follow_until_stopped(self, plan: MotionPlan, what: str) -> Waiter:
+        """:meth:`follow`, with the arm stopping short of the goal counting as arrived (cancelled where it stopped).
+
+        For moves that end where something stops them: a rise as far as it goes, a lowering onto what lies below.
+        """
+        arrived = self.follow(plan, what)
+
+        def as_far_as_it_goes() -> bool:
+            try:
+                return arrived()
+            except Abort as abort:
+                if abort.code != self.code("ARM_TIMEOUT"):
+                    raise
+                self.robot.arm.cancel()
+                return True
+
+        return as_far_as_it_goes
+
     def follow(self, plan: MotionPlan, what: str) -> Waiter:
         """Record the plan, fail when there is none, else start following it and return its waiter."""
         record = self.records[-1]
@@ -566,18 +584,8 @@ class MoveArm(_ArmSequence):
         arm = self.resources.config.arm
         rise = float((forward(plan.path[-1], arm) - forward(self.joints(), arm))[2, 3])
         done.append(f"rose {rise:.2f} m")
-        arrived = self.follow(plan, "rise")
-
-        def as_far_as_it_goes() -> bool:
-            try:
-                return arrived()
-            except Abort as abort:
-                if abort.code != MoveArmError.ARM_TIMEOUT:
-                    raise
-                self.robot.arm.cancel()
-                return True  # the move again starts from wherever the rise stopped
-
-        return as_far_as_it_goes
+        # The move again starts from wherever the rise stopped.
+        return self.follow_until_stopped(plan, "rise")
 
     def summary_of_success(self) -> str:
         recovered = f"; recovered: {self.recovered_from}" if self.recovered_from else ""
@@ -1014,19 +1022,8 @@ class DropAt(_ArmSequence):
                 config.arm,
                 config.feasibility.wrist_singularity_q6,
             )
-            arrived = self.follow(plan, "lower onto the release pose")
-
-            def touched_down() -> bool:
-                # The held object meeting what is under it stops the hand short: it has been set down.
-                try:
-                    return arrived()
-                except Abort as abort:
-                    if abort.code != DropAtError.ARM_TIMEOUT:
-                        raise
-                    self.robot.arm.cancel()
-                    return True
-
-            return touched_down
+            # The held object meeting what is under it stops the hand short: it has been set down.
+            return self.follow_until_stopped(plan, "lower onto the release pose")
 
         def retreat() -> Waiter:
             # Back up to the carrying height after a lowered release, so the way home passes over what was set down.

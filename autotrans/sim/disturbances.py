@@ -79,16 +79,21 @@ def height_factor(height: float, config: DisturbanceConfig) -> float:
         InputError: when ``wind_min_height`` is not above ``wind_roughness_length`` (the law would be
             zero or negative there) or the reference height is not.
     """
+    return float(height_factors(np.array([height], dtype=float), config)[0])
+
+
+def height_factors(heights: np.ndarray, config: DisturbanceConfig) -> np.ndarray:
+    """:func:`height_factor` at each of ``heights`` (N,), in one numpy pass."""
     if config.wind_profile == "uniform":
-        return 1.0
+        return np.ones(len(heights))
     z0 = config.wind_roughness_length
     if config.wind_min_height <= z0 or config.wind_reference_height <= z0:
         raise InputError(
             f"config: disturbances.wind_min_height = {config.wind_min_height:g} and wind_reference_height = "
             f"{config.wind_reference_height:g} must both exceed wind_roughness_length = {z0:g} (the log law's zero)"
         )
-    z = max(height, config.wind_min_height)
-    return math.log(z / z0) / math.log(config.wind_reference_height / z0)
+    z = np.maximum(heights, config.wind_min_height)
+    return np.log(z / z0) / math.log(config.wind_reference_height / z0)
 
 
 Container = Callable[[], tuple[np.ndarray, Sequence[float]]]
@@ -156,8 +161,7 @@ class Wind:
 
     def speed_factor(self, position: Sequence[float]) -> float:
         """The wind speed at a world ``position`` as a fraction of the reference speed: height, then shelter."""
-        factor = height_factor(position[2], self.config)
-        return factor * self.config.container_shelter if self.sheltered(position) else factor
+        return float(self._speed_factors(np.asarray(position, dtype=float)[None, :])[0])
 
     def sheltered(self, position: Sequence[float]) -> bool:
         """Whether ``position`` lies inside one of the open containers, over its floor and below its rim."""
@@ -188,12 +192,7 @@ class Wind:
 
     def _speed_factors(self, points: np.ndarray) -> np.ndarray:
         """:meth:`speed_factor` at each of the world ``points`` (N, 3)."""
-        if self.config.wind_profile == "uniform":
-            factors = np.ones(len(points))
-        else:
-            z0 = self.config.wind_roughness_length
-            heights = np.maximum(points[:, 2], self.config.wind_min_height)
-            factors = np.log(heights / z0) / math.log(self.config.wind_reference_height / z0)
+        factors = height_factors(points[:, 2], self.config)
         return np.where(self._sheltered(points), factors * self.config.container_shelter, factors)
 
     @property
