@@ -13,11 +13,11 @@
         <ArmFree/>
         <SubTree ID="GoTo" name="to_pick" goal="{pick_goal}" plans="{pick_plans}" plan_reasons="{pick_plan_reasons}"/>
         <Fallback>
-          <SubTree ID="AreaEmpty" name="nothing_left" source="floor"/>
+          <SubTree ID="AreaEmpty" name="nothing_left" source="floor" detect_error="{floor_detect_error}"/>
           <Sequence>
             <RetryUntilSuccessful num_attempts="{max_failures}">
               <SubTree ID="PickOne" name="floor_to_basket" source="floor" destination="basket"
-                       attempt="{pick_attempt}"/>
+                       attempt="{pick_attempt}" detect_error="{floor_detect_error}"/>
             </RetryUntilSuccessful>
             <SubTree ID="GoToBin" name="to_drop" goal="{drop_goal}" plans="{drop_plans}" plan_reasons="{drop_plan_reasons}"/>
             <SubTree ID="ClearArea" name="basket_to_bin" source="basket" destination="bin" attempt="{drop_attempt}" readjust_target="bin"

@@ -5,10 +5,17 @@
     <Sequence>
       <!-- ExecuteGrasp looks from the pre-grasp and fails (OBJECT_MOVED) when the object has left the grasp
            (the wind, a finger brushing it): then the robot registers and chooses again, three times at most. -->
+      <!-- Not again where the last look found nothing (ObjectsSeen: DetectGrasps said NO_OBJECTS). -->
       <Fallback>
         <SubTree ID="RegisterAndGrasp" name="grasp" _autoremap="true"/>
-        <SubTree ID="RegisterAndGrasp" name="grasp_again" _autoremap="true"/>
-        <SubTree ID="RegisterAndGrasp" name="grasp_once_more" _autoremap="true"/>
+        <Sequence>
+          <ObjectsSeen detect_error="{detect_error}"/>
+          <SubTree ID="RegisterAndGrasp" name="grasp_again" _autoremap="true"/>
+        </Sequence>
+        <Sequence>
+          <ObjectsSeen detect_error="{detect_error}"/>
+          <SubTree ID="RegisterAndGrasp" name="grasp_once_more" _autoremap="true"/>
+        </Sequence>
       </Fallback>
       <CheckHandState held="{held}"/>
       <!-- The drop point over the bin comes from the fixed cameras' view of it (the paper's rule), not from the
@@ -30,7 +37,7 @@
       <!-- The fixed cameras over the floor; over the basket, which they cannot see into, the hand-eye
            camera from three view poses (source="auto" chooses by over). -->
       <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
-      <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}" objects="{objects}"/>
+      <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}" objects="{objects}" error_code="{detect_error}"/>
       <SelectGrasp grasps="{grasps}" support="{source}" cloud="{cloud}" objects="{objects}" grasp="{grasp}"/>
       <ExecuteGrasp grasp="{grasp}" cloud="{cloud}" source="{source}" attempt="{attempt}"/>
     </Sequence>
@@ -47,25 +54,34 @@
          effort: one stopped by its bounds still lets the look and the next round go on. A blocked arm (ArmFree:
          MoveArm's recovery did not free it) fails each pick and each round at once, so the clearing fails within
          the tick instead of repeating the stuck move max_rounds x max_picks x max_failures times. -->
-    <RetryUntilSuccessful num_attempts="{max_rounds}">
-      <Sequence>
-        <ArmFree/>
-        <ForceSuccess>
-          <Repeat num_cycles="{max_picks}">
-            <RetryUntilSuccessful num_attempts="{max_failures}">
-              <SubTree ID="PickOne" name="pick" source="{source}" destination="{destination}" attempt="{attempt}"/>
-            </RetryUntilSuccessful>
-          </Repeat>
-        </ForceSuccess>
-        <!-- The arm out of the fixed cameras' view before they steer the base. -->
-        <MoveArm goal="home"/>
-        <ForceSuccess>
-          <ReadjustBase target="{readjust_target}"/>
-        </ForceSuccess>
-        <!-- The verdict: SUCCESS only when nothing is left to detect. -->
-        <SubTree ID="AreaEmpty" name="empty" source="{source}"/>
-      </Sequence>
-    </RetryUntilSuccessful>
+    <Sequence>
+      <!-- No look at this area yet (a ClearArea of one trip is the same subtree in the next). -->
+      <SetBlackboard output_key="detect_error" value="0"/>
+      <RetryUntilSuccessful num_attempts="{max_rounds}">
+        <Sequence>
+          <ArmFree/>
+          <ForceSuccess>
+            <Repeat num_cycles="{max_picks}">
+              <!-- A pick found the area empty: the round goes on to its readjust and look at once. -->
+              <RetryUntilSuccessful num_attempts="{max_failures}">
+                <Sequence>
+                  <ObjectsSeen detect_error="{detect_error}"/>
+                  <SubTree ID="PickOne" name="pick" source="{source}" destination="{destination}" attempt="{attempt}"
+                           detect_error="{detect_error}"/>
+                </Sequence>
+              </RetryUntilSuccessful>
+            </Repeat>
+          </ForceSuccess>
+          <!-- The arm out of the fixed cameras' view before they steer the base. -->
+          <MoveArm goal="home"/>
+          <ForceSuccess>
+            <ReadjustBase target="{readjust_target}"/>
+          </ForceSuccess>
+          <!-- The verdict: SUCCESS only when nothing is left to detect. -->
+          <SubTree ID="AreaEmpty" name="empty" source="{source}" detect_error="{detect_error}"/>
+        </Sequence>
+      </RetryUntilSuccessful>
+    </Sequence>
   </BehaviorTree>
 
   <!-- SUCCESS when DetectGrasps finds nothing on {source} (no object, no grasp) with the arm home (a blocked arm cannot look) -->
@@ -75,7 +91,7 @@
       <MoveArm goal="home"/>
       <RegisterCloud source="auto" over="{source}" cloud="{cloud}"/>
       <Inverter>
-        <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}"/>
+        <DetectGrasps cloud="{cloud}" support="{source}" grasps="{grasps}" error_code="{detect_error}"/>
       </Inverter>
     </Sequence>
   </BehaviorTree>
@@ -85,6 +101,7 @@
       <input_port name="source" default="floor">where the object lies: floor or basket</input_port>
       <input_port name="destination" default="basket">where it goes: basket or bin</input_port>
       <output_port name="attempt">the attempt's class (with the world's ground truth)</output_port>
+      <output_port name="detect_error">the last DetectGrasps' error code (204 NO_OBJECTS: the look found nothing)</output_port>
     </SubTree>
     <SubTree ID="ClearArea">
       <input_port name="source" default="floor">where the objects lie: floor or basket</input_port>
@@ -97,6 +114,7 @@
     </SubTree>
     <SubTree ID="AreaEmpty">
       <input_port name="source" default="floor">where to look: floor or basket</input_port>
+      <output_port name="detect_error">the look's DetectGrasps error code (204 NO_OBJECTS: nothing there)</output_port>
     </SubTree>
   </TreeNodesModel>
 </root>

@@ -8,6 +8,9 @@ DetectGrasps (``DetectGraspsError``): 0 NONE; 201 INVALID_INPUT (no cloud to rea
 cloud holds no point); 203 NO_GRASP (no graspable spot in the cloud); 204 NO_OBJECTS (nothing lies on the
 support once its plane is removed: an empty floor or an empty basket).
 
+ObjectsSeen is the trees' test of DetectGrasps' last ``error_code``: it fails once a look found nothing on the
+support (NO_OBJECTS), so that the retries of a pick stop there instead of looking again at an empty area.
+
 SelectGrasp (``SelectGraspError``): 0 NONE; 301 INVALID_INPUT (no grasps or cloud to read); 302 BAD_SUPPORT
 (``support`` is neither floor nor basket); 303 NO_CANDIDATES (the grasp list is empty); 304 NONE_REACHABLE
 (no grasp is reachable without collision); 305 NO_SUPPORTED (no reachable grasp has jaw support seen).
@@ -25,7 +28,7 @@ from typing import Any
 import numpy as np
 from py_trees.common import Status
 
-from autotrans.behaviours.base import Action
+from autotrans.behaviours.base import Action, Condition, InputUnavailable
 from autotrans.behaviours.long_running import ReportsErrors, error_ports
 from autotrans.behaviours.ports import input_port, output_port
 from autotrans.config import Config
@@ -301,6 +304,35 @@ class DetectGrasps(ReportsErrors, Action):
 
     def summary(self) -> str:
         return self._found if self.error_code == DetectGraspsError.NONE else ""
+
+
+class ObjectsSeen(Condition):
+    """SUCCESS unless the last DetectGrasps found nothing on its support (``detect_error`` NO_OBJECTS, 204).
+
+    The pick trees test it before they try again: a retry of a pick registers and detects anew, which
+    over the basket means three hand-eye views, and an area the last look found empty stays empty until
+    something moves (the round's readjust and its look decide that). Any other outcome (objects found, a
+    grasp that failed for another reason, no look yet) lets the retry go on.
+    """
+
+    NODE_ID = "ObjectsSeen"
+    PORTS = (
+        input_port(
+            "detect_error",
+            int,
+            default="{detect_error}",
+            description="DetectGrasps' error_code output (unwritten: nothing has looked yet)",
+        ),
+    )
+
+    def update(self) -> Status:
+        try:
+            code = int(self.get_input("detect_error"))
+        except InputUnavailable:
+            code = int(DetectGraspsError.NONE)
+        empty = code == DetectGraspsError.NO_OBJECTS
+        self.feedback_message = "the last look found no object" if empty else "objects may be left"
+        return Status.FAILURE if empty else Status.SUCCESS
 
 
 class SelectGraspError(enum.IntEnum):

@@ -121,3 +121,15 @@ def test_the_object_clusters_go_to_the_objects_port_for_select_grasp():
     assert len(clusters) == 2 and all(c.shape[1] == 3 for c in clusters)
     assert len(clusters[0]) >= len(clusters[1])
     assert on_shapes(np.vstack(clusters), [BOX, CYLINDER], margin=0.01).all()
+
+
+def test_objects_seen_fails_only_once_a_look_found_nothing_on_the_support():
+    # DetectGrasps' error code on the blackboard: the retries of a pick stop after an empty look.
+    seen = make_node("ObjectsSeen", ports={"detect_error": "{code}"})
+    assert tick(seen) == S  # no look yet
+    seed_blackboard({"cloud": PointCloud(np.random.default_rng(0).uniform(-0.01, 0.01, (5, 3)), "base")})
+    assert tick(detector()) == F and read_blackboard("code") == DetectGraspsError.NO_OBJECTS
+    assert tick(seen) == F and "no object" in seen.feedback_message
+    for other in (DetectGraspsError.NONE, DetectGraspsError.NO_GRASP, DetectGraspsError.EMPTY_CLOUD):
+        seed_blackboard({"code": int(other)})
+        assert tick(seen) == S, other

@@ -8,17 +8,25 @@ from __future__ import annotations
 
 import io
 import json
+from collections import Counter
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
+from autotrans.behaviours.base import Action
+from autotrans.behaviours.grasping import DetectGrasps, DetectGraspsError, ObjectsSeen, SelectGrasp
+from autotrans.behaviours.hand import CheckHandState, ComputeDropPoint
+from autotrans.behaviours.long_running import ReportsErrors
+from autotrans.behaviours.manipulation import ArmFree, DropAt, ExecuteGrasp, MoveArm
 from autotrans.behaviours.navigation import ReadjustBase
+from autotrans.behaviours.perception import RegisterCloud
 from autotrans.behaviours.ports import Ref
 from autotrans.cli import main
 from autotrans.config import Config
 from autotrans.engine.decorators import Repeat, RetryUntilSuccessful
 from autotrans.engine.loader import load
+from autotrans.engine.registry import BUILTIN_MODULES, Registry, node_classes
 from autotrans.engine.runner import PlainClock, Runner, Trace
 from autotrans.experiments import TrialSpec, run_trial
 from autotrans.experiments.metrics import WALL_CLOCK_FIELDS
@@ -77,7 +85,9 @@ def test_each_clearing_round_readjusts_the_base_toward_its_area_before_it_looks_
         [round_] = [
             node
             for node in clearing.iterate()
-            if node.name == "Sequence" and node.parent.name == "RetryUntilSuccessful"
+            if node.name == "Sequence"
+            and node.parent.name == "RetryUntilSuccessful"
+            and type(node.children[0]).__name__ == "ArmFree"
         ]
         steps = [
             type(child).__name__ if not getattr(child, "subtree_id", None) else child.subtree_id
@@ -123,6 +133,58 @@ def test_a_blocked_arm_ends_the_task_trees_loops_within_the_first_tick_without_m
     records = [json.loads(line) for line in stream.getvalue().splitlines()]
     ticked = {record["id"] for record in records if record["type"] == "status"}
     assert "ArmFree" in ticked and not ticked & {"MoveArm", "Navigate", "RegisterCloud", "ExecuteGrasp"}
+
+
+def fake_leaves(detect_codes: list[int]) -> tuple[Registry, Counter[str]]:
+    """The registry with the pick trees' leaves faked: each counts its ticks and succeeds, but DetectGrasps
+    fails with ``detect_codes`` one after the other (the last one repeated) and the grasp's own steps,
+    which an empty area must never reach, fail."""
+    ticks: Counter[str] = Counter()
+    registry = Registry()
+    for cls in node_classes(BUILTIN_MODULES):
+        registry.register(cls, builtin=True)
+    for real in (ArmFree, ObjectsSeen):
+        registry.register(real)
+
+    def fake(real: type, update) -> type:
+        def counted(self):
+            ticks[real.NODE_ID] += 1
+            return update(self)
+
+        attributes = {"NODE_ID": real.NODE_ID, "PORTS": real.PORTS, "ERROR_CODES": real.ERROR_CODES}
+        attributes |= {"update": counted, "initialise": lambda self: self.clear_outcome()}
+        return type(f"Fake{real.NODE_ID}", (ReportsErrors, Action), attributes)
+
+    def detect(self):
+        code = detect_codes[min(ticks["DetectGrasps"], len(detect_codes)) - 1]
+        return self.fail(DetectGraspsError(code), "faked") if code else self.succeed()
+
+    for real in (MoveArm, RegisterCloud, ReadjustBase):
+        registry.register(fake(real, lambda self: self.succeed()))
+    registry.register(fake(DetectGrasps, detect))
+    for real in (SelectGrasp, ExecuteGrasp, CheckHandState, ComputeDropPoint, DropAt):
+        registry.register(fake(real, lambda self: self.fail(self.ERROR_CODES["INVALID_INPUT"], "faked")))
+    return registry, ticks
+
+
+def run_clear_area(registry: Registry, source: str) -> str:
+    loaded = load(TREES / "pick_place.xml", tree_id="ClearArea", registry=registry)
+    clock = PlainClock(40.0)
+    runner = Runner(loaded, Config(), clock, clock.step, robot=SimpleNamespace(clock=clock))  # type: ignore[arg-type]
+    defaults = {key.removeprefix("/"): value for key, value in model_defaults(loaded).items()}
+    runner.seed_blackboard({**defaults, "source": source, "destination": "bin", "readjust_target": "bin"})
+    return runner.run().status
+
+
+def test_an_area_found_empty_is_looked_at_once_more_after_the_readjust_and_not_again_by_each_retry():
+    # Over the basket each look is three hand-eye views: retrying the picks on an empty basket cost 9 of them.
+    registry, ticks = fake_leaves([DetectGraspsError.NO_OBJECTS])
+    assert run_clear_area(registry, "basket") == "SUCCESS"
+    assert ticks["RegisterCloud"] == 2 and ticks["ReadjustBase"] == 1  # the pick's look, the verdict's look
+    # A grasp that failed for another reason (NO_GRASP) is still tried again, three times per round.
+    registry, ticks = fake_leaves([DetectGraspsError.NO_GRASP] * 9 + [DetectGraspsError.NO_OBJECTS])
+    assert run_clear_area(registry, "basket") == "SUCCESS"
+    assert ticks["DetectGrasps"] == 10 and ticks["ReadjustBase"] == 1
 
 
 def test_autotrans_check_accepts_both_task_trees_and_list_names_them(capsys):
