@@ -2349,6 +2349,12 @@ class HandFitConfig:
     min_clearance: float = param(
         0.004, "only sections that fit the open hand with this much room a side are centred (m), ours", min=0.0
     )
+    max_slide: float = param(
+        0.08,
+        "and slid at most this far along its hand axis toward the object's centroid (m), ours: half a crushed "
+        "bottle's 18 cm (at a can's end its 2.7 cm bevel let the pads close past it)",
+        min=0.0,
+    )
     max_shift: float = param(0.02, "a grasp moves at most this far (m), ours: a quarter of the opening", min=0.0)
     cluster_points: int = param(20, "clusters with fewer points are left alone, ours", min=1)
     prefer_fit: bool = param(
@@ -2769,6 +2775,77 @@ class NavigationEscapeConfig:
 
 
 @dataclass(frozen=True)
+class FlatObjectConfig:
+    """Crushed garbage lying flat on the floor, 2-4 cm high (session 9, "crushed"); ours.
+
+    GPD turns the hand about the axes its ``hand_axes`` lists (0 normal, 1 binormal, 2 curvature axis); its
+    default is the curvature axis alone. On a flat top every normal is the same, so the curvature axis is any
+    horizontal direction the depth noise picks, and the one hand pointing straight down closes along it: rarely
+    across the object's narrow width. Turning about the normal as well tries straight-down hands closing every
+    180 / ``normal_turns`` degrees. On a low object a hand whose closing axis is tilted keeps one finger high
+    once its lowest fingertip is held over the floor (``autotrans.skills.grasping.low_objects``), so the
+    grasps with both fingertips low are tried first there.
+    """
+
+    normal_turns: int = param(
+        8,
+        "hand turns about each seed's normal over the half turn (GPD's hand_axes 0, its num_orientations 8; the "
+        "zero turn is the curvature axis' own); 0 = the curvature axis alone (GPD's default); ours: in the "
+        "session-8 campaign every chosen grasp on crushed lying garbage was tilted 15-40 deg and none held",
+        min=0,
+    )
+    prefer_low_pads: bool = param(
+        True,
+        "on a low object SelectGrasp tries first the grasps whose both fingertips reach low; ours",
+    )
+    max_height: float = param(
+        0.06,
+        "an object whose seen top is at most this over the support is low (m), ours: the 2F-85's 37.5 mm pads "
+        "over the 12 mm support clearance cover four fifths of it (a crushed cup's rim is 4.8 cm high)",
+        min=0.0,
+    )
+    top_share: float = param(
+        0.02, "the highest share of an object's points set aside as depth noise for its height, ours", min=0.0, max=0.5
+    )
+    level_max_tilt_deg: float = param(
+        30.0,
+        "a grasp on a low object is levelled when it approaches within this of straight down and closes within it of "
+        "level (deg), ours: the detector's near-vertical hands on crushed garbage leaned 2-25 deg (session 8 dumps)",
+        min=0.0,
+        max=90.0,
+    )
+    end_share: float = param(
+        0.02,
+        "the object's section ends are these quantiles across the closing axis, ours: depth noise",
+        min=0.0,
+        max=0.5,
+    )
+    fit_margin: float = param(
+        0.0015,
+        "a levelled grasp fits when its object's section leaves this much room a side in the open hand (m), ours: a "
+        "crushed can is 8.0 cm across in the 8.5 cm hand, and a finger landing on its rounded edge slides down it",
+        min=0.0,
+    )
+    max_slide: float = param(
+        0.08,
+        "and slid at most this far along its hand axis toward the object's centroid (m), ours: half a crushed "
+        "bottle's 18 cm (at a can's end its 2.7 cm bevel let the pads close past it)",
+        min=0.0,
+    )
+    max_shift: float = param(0.03, "a levelled grasp is moved at most this far to centre its object (m), ours", min=0.0)
+    support_unseen: bool = param(
+        True,
+        "rank the suited levelled grasps without the jaw support the detector saw (a 2-4 cm body's sides are "
+        "rarely seen, as in the basket: grip.basket_support_fallback) when none of them has it; ours",
+    )
+    in_basket: bool = param(
+        False,
+        "level the grasps on low objects in the basket as well as on the floor; ours: off, not measured there (the "
+        "basket's grasps come from above already, grip.basket_max_approach_deg)",
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2832,3 +2909,4 @@ class Config:
     drop_spill: DropSpillConfig = section(DropSpillConfig)
     base_push: BasePushConfig = section(BasePushConfig)
     navigation_escape: NavigationEscapeConfig = section(NavigationEscapeConfig)
+    flat_objects: FlatObjectConfig = section(FlatObjectConfig)

@@ -39,6 +39,7 @@ from autotrans.skills.grasping.feasibility import (
     first_with_free_moves,
     reachable_mask,
 )
+from autotrans.skills.grasping.low_objects import low_object_grasps
 from autotrans.skills.grasping.memory import base_to_odom
 from autotrans.skills.grasping.rank import RankConstants
 from autotrans.skills.grasping.selection import ObjectShape, closing_tilt_deg, object_shape, select_grasps
@@ -282,6 +283,7 @@ class DetectGrasps(ReportsErrors, Action):
             free_space=cloud,
             normal_scales=config.normal_scales,
             reachable=reach_filter(config, support),
+            normal_turns=config.flat_objects.normal_turns,
         )
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"
@@ -411,6 +413,15 @@ class SelectGrasp(ReportsErrors, Action):
             config.hand_fit,
             selection.long_object_length,
         )
+        # On a low object (crushed, lying) the near-vertical grasps are levelled, fingertips low; the others on it,
+        # a fingertip held high over it, come last.
+        flat = config.flat_objects
+        if support == "basket" and not flat.in_basket:
+            flat = dataclasses.replace(flat, prefer_low_pads=False)
+        low = low_object_grasps(tried, clusters, height, config.gripper, config.grip, flat, openings)
+        tried = low.grasps
+        deferred = {id(grasp) for grasp, flag in zip(tried, low.deferred, strict=True) if flag}
+        levelled = {id(grasp) for grasp, flag in zip(tried, low.suited, strict=True) if flag}
         fitting = {id(grasp) for grasp, fit in zip(tried, fits, strict=True) if fit}
         long_objects = {id(grasp) for grasp, long in zip(tried, on_long, strict=True) if long}
         reachable = feasible_grasps(
@@ -438,7 +449,11 @@ class SelectGrasp(ReportsErrors, Action):
                 config.grip,
                 config.slender,
             ).ordered
-            if not good and support == "basket" and config.grip.basket_support_fallback:
+            unseen_sides = support == "basket" and config.grip.basket_support_fallback
+            # A levelled grasp on a low object: its 2-4 cm sides are rarely seen by the detector.
+            if config.flat_objects.support_unseen and candidates and all(id(c.grasp) in levelled for c in candidates):
+                unseen_sides = True
+            if not good and unseen_sides:
                 # Seen from above, the hand-eye views rarely show an object's sides: rank the reachable grasps.
                 unsupported = dataclasses.replace(selection, min_jaw_contacts=0)
                 good = select_grasps(
@@ -509,9 +524,15 @@ class SelectGrasp(ReportsErrors, Action):
             kept = preferred(fresh) if len(fresh) < len(candidates) else []
             return kept if kept else preferred(candidates)
 
-        chosen = fresh_first(reachable)
+        def low_pads_first(candidates: Sequence[FeasibleGrasp]) -> list[FeasibleGrasp]:
+            # The selection among the grasps not deferred on low objects; among all when it keeps none of them.
+            suited = [r for r in candidates if id(r.grasp) not in deferred]
+            kept = fresh_first(suited) if 0 < len(suited) < len(candidates) else []
+            return kept if kept else fresh_first(candidates)
+
+        chosen = low_pads_first(reachable)
         # The approach and the lift must be possible too (a palm sweeping a wall, a lift out of reach), best first.
-        best, passed_over = first_with_free_moves(reachable, fresh_first, scene, config.motion, chosen)
+        best, passed_over = first_with_free_moves(reachable, low_pads_first, scene, config.motion, chosen)
         elapsed = time.perf_counter() - started
         failure: tuple[SelectGraspError, str] | None = None
         if not reachable:

@@ -77,6 +77,41 @@ def orientation_rotations(count: int) -> np.ndarray:
     return _FLIP_Y @ rot_z
 
 
+def normal_rotations(count: int) -> np.ndarray:
+    """Hand frames turned about the seed's normal (GPD's ``hand_axes`` 0), in the local frame.
+
+    The approach stays straight into the surface while the closing direction turns: ``count`` angles over
+    [-pi/2, pi/2), as :func:`orientation_angles`, the zero turn left out (it is the curvature axis' zero turn).
+
+    Args:
+        count: number of angles over the half turn; 0 or 1 gives none.
+
+    Returns:
+        (count - 1, 3, 3): ``Rot_y(pi) @ Rot_x(angle)`` for each non-zero angle (Rot_x turns about the normal).
+    """
+    if count <= 1:
+        return np.zeros((0, 3, 3))
+    angles = orientation_angles(count)
+    angles = angles[np.abs(angles) > 1e-12]
+    c, s = np.cos(angles), np.sin(angles)
+    rot_x = np.zeros((len(angles), 3, 3))
+    rot_x[:, 0, 0], rot_x[:, 1, 1], rot_x[:, 1, 2], rot_x[:, 2, 1], rot_x[:, 2, 2] = 1.0, c, -s, s, c
+    return _FLIP_Y @ rot_x
+
+
+def hand_rotations(config: GraspingConfig, normal_turns: int = 0) -> np.ndarray:
+    """Every hand frame tried at a seed, in the local frame: the curvature-axis turns, then the normal turns.
+
+    Args:
+        config: grasping parameters (``num_orientations`` about the curvature axis).
+        normal_turns: angles over the half turn about the normal (:func:`normal_rotations`); 0: none (GPD's default).
+
+    Returns:
+        (K, 3, 3); a candidate's ``orientation`` indexes this array.
+    """
+    return np.concatenate([orientation_rotations(config.num_orientations), normal_rotations(normal_turns)])
+
+
 def finger_slots(gripper: GripperConfig, placements: int) -> tuple[np.ndarray, np.ndarray]:
     """Lower lateral edges of the left and right finger for each finger placement.
 
@@ -293,6 +328,7 @@ def hand_search(
     frames: np.ndarray,
     config: GraspingConfig,
     gripper: GripperConfig,
+    normal_turns: int = 0,
 ) -> tuple[CandidateSet, SearchCounts]:
     """Try the hand at every seed and orientation; keep the valid candidates.
 
@@ -310,6 +346,8 @@ def hand_search(
         frames: (S, 3, 3) local frames from :func:`local_frames`.
         config: grasping parameters.
         gripper: the hand geometry.
+        normal_turns: also turn the hand about each seed's normal at this many angles over the half turn
+            (:func:`hand_rotations`); 0: about the curvature axis alone, as GPD's default.
 
     Returns:
         The valid candidates (orientation-major order) and the outcome counts. Their closing-point
@@ -318,19 +356,22 @@ def hand_search(
     """
     n_seeds, n_place = len(seeds), config.num_finger_placements
     finger, depth, height = gripper.finger_width, gripper.hand_depth, gripper.hand_height
-    counts = SearchCounts(hypotheses=n_seeds * config.num_orientations)
+    rotations = hand_rotations(config, normal_turns)
+    counts = SearchCounts(hypotheses=n_seeds * len(rotations))
     if n_seeds == 0:
         return _empty_set(cloud.frame), counts
 
     # Local coordinates [along normal, binormal, curvature] of every neighbour, one seed at a time (a
     # small product per seed is cheaper than gathering a 3 x 3 frame per neighbour). Turning about the
     # hand axis never changes z, so the height slab |z| < hand height is cut here, once for all orientations.
+    # Turns about the normal do change z: with those, the whole ball is kept and each orientation cuts its own slab.
+    cut_once = len(rotations) == config.num_orientations
     neighbours = tree.query_ball_point(cloud.points[seeds], search_radius(gripper), return_sorted=False)
     member_parts, local_parts = [], []
     for s, around in enumerate(neighbours):
         index = np.asarray(around, dtype=np.intp)
         coords = (cloud.points[index] - cloud.points[seeds[s]]) @ frames[s]
-        in_slab = np.abs(coords[:, 2]) < height
+        in_slab = np.abs(coords[:, 2]) < height if cut_once else np.ones(len(index), dtype=bool)
         member_parts.append(index[in_slab])
         local_parts.append(coords[in_slab])
     lengths = np.array([len(part) for part in member_parts], dtype=np.intp)
@@ -341,7 +382,6 @@ def hand_search(
     left, right = finger_slots(gripper, n_place)
     # Both fingers' slots lie on one evenly spaced grid: right[i] = left[i + n - 1].
     slot_spacing = (right[-1] - right[0]) / (n_place - 1)
-    rotations = orientation_rotations(config.num_orientations)
     max_steps = math.floor((depth - config.init_bite) / config.deepen_step + _STEP_EPS)
 
     parts: list[dict[str, np.ndarray]] = []
@@ -349,6 +389,10 @@ def hand_search(
         # Written out: a (P, 3) @ (3,) product is several times slower than three scaled rows.
         x_all = along_normal * turn[0, 0] + along_binormal * turn[1, 0] + along_axis * turn[2, 0]
         y_all = along_normal * turn[0, 1] + along_binormal * turn[1, 1] + along_axis * turn[2, 1]
+        if not cut_once:
+            # Points outside this orientation's slab neither block nor fill the hand (x beyond any reach).
+            z_all = along_normal * turn[0, 2] + along_binormal * turn[1, 2] + along_axis * turn[2, 2]
+            x_all[np.abs(z_all) >= height] = np.inf
         nearest_all = np.minimum.reduceat(x_all, starts)
         palm_free = nearest_all >= config.init_bite - depth
         counts.palm_collision += int(np.count_nonzero(~palm_free))

@@ -99,6 +99,7 @@ def detect_grasps(
     free_space: PointCloud | None = None,
     normal_scales: NormalScalesConfig | None = None,
     reachable: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    normal_turns: int = 0,
 ) -> DetectionResult:
     """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
 
@@ -117,6 +118,8 @@ def detect_grasps(
         reachable: given hand-base positions (N, 3) and rotations (N, 3, 3), which the arm reaches (N,) bool;
             only those are scored and returned (GPD's workspace filter, before the best K are kept: the K best
             of a tool lying half out of reach were otherwise spent on its far half). None: all.
+        normal_turns: hand turns about each seed's normal as well (GPD's ``hand_axes`` 0), this many angles
+            over the half turn; 0: about the curvature axis alone (see ``candidates.hand_rotations``).
 
     Returns:
         The ranked grasps and the diagnostics.
@@ -150,7 +153,7 @@ def detect_grasps(
     lap("normals")
     frames = cand.frames_from_normals(around_seeds, owner, len(seeds))
     lap("frames")
-    found, search = cand.hand_search(processed, tree, seeds, frames, config, gripper)
+    found, search = cand.hand_search(processed, tree, seeds, frames, config, gripper, normal_turns)
     in_range = (found.widths >= config.min_width) & (found.widths <= gripper.max_width)
     if approach_limit is not None:
         direction, angle = approach_limit
