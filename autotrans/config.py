@@ -2794,6 +2794,13 @@ class FlatObjectConfig:
         "session-8 campaign every chosen grasp on crushed lying garbage was tilted 15-40 deg and none held",
         min=0,
     )
+    normal_max_tilt_deg: float = param(
+        30.0,
+        "the turns about the normal are tried only at seeds whose normal lies within this of straight up (deg), "
+        "ours: flat tops; everywhere they made the detection 2.5 times slower (1.7 -> 4.4 s on the garbage pile)",
+        min=0.0,
+        max=180.0,
+    )
     prefer_low_pads: bool = param(
         True,
         "on a low object SelectGrasp tries first the grasps whose both fingertips reach low; ours",

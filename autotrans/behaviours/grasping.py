@@ -284,6 +284,7 @@ class DetectGrasps(ReportsErrors, Action):
             normal_scales=config.normal_scales,
             reachable=reach_filter(config, support),
             normal_turns=config.flat_objects.normal_turns,
+            normal_max_tilt_deg=config.flat_objects.normal_max_tilt_deg,
         )
         seconds = segmenting + result.timings.get("total", 0.0)
         where = f"{len(objects)} points of {segmentation.cluster_count} objects"

@@ -329,6 +329,7 @@ def hand_search(
     config: GraspingConfig,
     gripper: GripperConfig,
     normal_turns: int = 0,
+    normal_max_tilt_deg: float = 180.0,
 ) -> tuple[CandidateSet, SearchCounts]:
     """Try the hand at every seed and orientation; keep the valid candidates.
 
@@ -348,24 +349,60 @@ def hand_search(
         gripper: the hand geometry.
         normal_turns: also turn the hand about each seed's normal at this many angles over the half turn
             (:func:`hand_rotations`); 0: about the curvature axis alone, as GPD's default.
+        normal_max_tilt_deg: only at seeds whose normal lies within this of straight up (+z; 180: all).
 
     Returns:
         The valid candidates (orientation-major order) and the outcome counts. Their closing-point
         normals are the cloud's, turned into each hand frame; if the cloud has no normals they are
         NaN until :func:`attach_normals` supplies them.
     """
-    n_seeds, n_place = len(seeds), config.num_finger_placements
-    finger, depth, height = gripper.finger_width, gripper.hand_depth, gripper.hand_height
-    rotations = hand_rotations(config, normal_turns)
-    counts = SearchCounts(hypotheses=n_seeds * len(rotations))
+    n_seeds = len(seeds)
+    curvature_turns = orientation_rotations(config.num_orientations)
+    turns_about_normal = normal_rotations(normal_turns)
+    # Turns about the normal only where the normal points up: on a flat top, whose curvature axis is noise.
+    upward = np.flatnonzero(frames[:, 2, 0] >= math.cos(math.radians(normal_max_tilt_deg)) - 1e-12)
+    if not len(turns_about_normal):
+        upward = upward[:0]
+    counts = SearchCounts(hypotheses=n_seeds * len(curvature_turns) + len(upward) * len(turns_about_normal))
     if n_seeds == 0:
         return _empty_set(cloud.frame), counts
+    parts = _search_parts(cloud, tree, seeds, frames, curvature_turns, True, config, gripper, counts)
+    if len(upward):
+        extra = _search_parts(
+            cloud, tree, seeds[upward], frames[upward], turns_about_normal, False, config, gripper, counts
+        )
+        for part in extra:
+            part["seed_row"] = upward[part["seed_row"]]
+            part["orientation"] = part["orientation"] + len(curvature_turns)
+        parts += extra
+    if not parts:
+        return _empty_set(cloud.frame), counts
+    return _assemble(parts, cloud, seeds, frames, hand_rotations(config, normal_turns), counts)
 
+
+def _search_parts(
+    cloud: PointCloud,
+    tree: cKDTree,
+    seeds: np.ndarray,
+    frames: np.ndarray,
+    rotations: np.ndarray,
+    cut_once: bool,
+    config: GraspingConfig,
+    gripper: GripperConfig,
+    counts: SearchCounts,
+) -> list[dict[str, np.ndarray]]:
+    """:func:`hand_search` for the given hand turns (local frame); ``cut_once``: they all turn about the curvature axis.
+
+    Returns:
+        One dict of arrays per orientation with valid candidates (``seed_row`` indexes ``seeds``,
+        ``orientation`` indexes ``rotations``); ``counts`` is updated (all but ``hypotheses``).
+    """
+    n_seeds, n_place = len(seeds), config.num_finger_placements
+    finger, depth, height = gripper.finger_width, gripper.hand_depth, gripper.hand_height
     # Local coordinates [along normal, binormal, curvature] of every neighbour, one seed at a time (a
     # small product per seed is cheaper than gathering a 3 x 3 frame per neighbour). Turning about the
     # hand axis never changes z, so the height slab |z| < hand height is cut here, once for all orientations.
-    # Turns about the normal do change z: with those, the whole ball is kept and each orientation cuts its own slab.
-    cut_once = len(rotations) == config.num_orientations
+    # Turns about the normal do change z: for those the whole ball is kept and each orientation cuts its own slab.
     neighbours = tree.query_ball_point(cloud.points[seeds], search_radius(gripper), return_sorted=False)
     member_parts, local_parts = [], []
     for s, around in enumerate(neighbours):
@@ -459,9 +496,7 @@ def hand_search(
                 "members": members[rows[keep_point]],
             }
         )
-    if not parts:
-        return _empty_set(cloud.frame), counts
-    return _assemble(parts, cloud, seeds, frames, rotations, counts)
+    return parts
 
 
 def _restrict(keep: np.ndarray, owner: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

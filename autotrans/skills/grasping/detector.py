@@ -100,6 +100,7 @@ def detect_grasps(
     normal_scales: NormalScalesConfig | None = None,
     reachable: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
     normal_turns: int = 0,
+    normal_max_tilt_deg: float = 180.0,
 ) -> DetectionResult:
     """Detect parallel-jaw grasps on any cloud, in any frame, given the viewpoints that saw it.
 
@@ -120,6 +121,7 @@ def detect_grasps(
             of a tool lying half out of reach were otherwise spent on its far half). None: all.
         normal_turns: hand turns about each seed's normal as well (GPD's ``hand_axes`` 0), this many angles
             over the half turn; 0: about the curvature axis alone (see ``candidates.hand_rotations``).
+        normal_max_tilt_deg: those turns only at seeds whose normal lies within this of straight up (180: all).
 
     Returns:
         The ranked grasps and the diagnostics.
@@ -153,7 +155,7 @@ def detect_grasps(
     lap("normals")
     frames = cand.frames_from_normals(around_seeds, owner, len(seeds))
     lap("frames")
-    found, search = cand.hand_search(processed, tree, seeds, frames, config, gripper, normal_turns)
+    found, search = cand.hand_search(processed, tree, seeds, frames, config, gripper, normal_turns, normal_max_tilt_deg)
     in_range = (found.widths >= config.min_width) & (found.widths <= gripper.max_width)
     if approach_limit is not None:
         direction, angle = approach_limit
