@@ -2814,6 +2814,14 @@ class FlatObjectConfig:
     top_share: float = param(
         0.02, "the highest share of an object's points set aside as depth noise for its height, ours", min=0.0, max=0.5
     )
+    tip_clearance: float = param(
+        0.005,
+        "a levelled grasp's fingertips end this far over the support (m), ours: a crushed can's widest section is "
+        "1.3-1.6 cm up; with the pads' lower edge at grip.support_clearance (12 mm) the squeeze rolled it out of "
+        "the hand 3 times in 8 (focused scene), at 4-5 mm it held (the straight-down hand has no corner lower "
+        "than its tips, and the floor under a base standing on it is where the robot's geometry puts it)",
+        min=0.0,
+    )
     level_max_tilt_deg: float = param(
         30.0,
         "a grasp on a low object is levelled when it approaches within this of straight down and closes within it of "

@@ -5,13 +5,15 @@ its lowest fingertip corner is ``grip.support_clearance`` over the support (``ex
 A hand tilted about its approach then keeps the other finger high: with the 2F-85's fingers 9.5 cm apart,
 a closing axis 12 deg off level raises it 2 cm, above most of a 3 cm body, and the pads close over it (the
 session-8 campaign: no grip on every crushed lying object, chosen grasps tilted 15-40 deg). A hand straight
-down, closing level across the object's narrow width with its fingertips 4-12 mm over the floor, lifted
-each of them (/work/diag/s9/crushed/NOTES.md). On a flat top the normals all point up, so the detector's
+down, closing level across the object's narrow width with its fingertips 4-5 mm over the floor, lifted each
+of them (/work/diag/s9/crushed/NOTES.md). On a flat top the normals all point up, so the detector's
 near-vertical hands lean by the depth noise; on an object whose seen top is within ``flat_objects.max_height``
 of the support such a grasp (approach within ``flat_objects.level_max_tilt_deg`` of straight down) is
-levelled: turned straight down with its closing axis made horizontal, its fingertips put at the lowest
-allowed height and its fingers centred on the object's section across the closing axis. A levelled grasp
-whose section fits between the open fingers is suited; the other grasps on low objects are tried last.
+levelled: turned straight down with its closing axis made horizontal, its fingertips put
+``flat_objects.tip_clearance`` over the support (a straight-down hand has no corner lower than its tips; a
+crushed can's widest section is 1.3-1.6 cm up, and pads from 12 mm let the squeeze roll it out), slid
+toward the object's centroid and centred on its section across the closing axis. A levelled grasp whose
+section fits between the open fingers is suited; the other grasps on low objects are tried last.
 A few numpy lines on the cluster and the hand's frame: no library computes this.
 """
 
@@ -23,7 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from autotrans.config import FlatObjectConfig, GripConfig, GripperConfig
+from autotrans.config import FlatObjectConfig, GripperConfig
 from autotrans.interfaces import Grasp
 from autotrans.skills.grasping.centring import grasp_cluster, section_ends
 
@@ -44,9 +46,9 @@ def object_height(points: np.ndarray, support_height: float, top_share: float) -
 
 
 def levelled(
-    grasp: Grasp, support_height: float, gripper: GripperConfig, grip: GripConfig, max_tilt_deg: float
+    grasp: Grasp, support_height: float, gripper: GripperConfig, tip_clearance: float, max_tilt_deg: float
 ) -> Grasp | None:
-    """The grasp turned straight down, closing level, fingertips ``grip.support_clearance`` over the support.
+    """The grasp turned straight down, closing level, fingertips ``tip_clearance`` over the support.
 
     The fingertips' centre keeps its place across; the closing axis is the old one's horizontal part.
 
@@ -54,7 +56,7 @@ def levelled(
         grasp: the grasp (hand base position, rotation [approach, closing, axis]), z up.
         support_height: the support's height (m).
         gripper: the hand geometry.
-        grip: the support clearance.
+        tip_clearance: the fingertips' height over the support (m).
         max_tilt_deg: only a grasp approaching within this of straight down, closing within it of level, is levelled.
 
     Returns:
@@ -69,7 +71,7 @@ def levelled(
     level /= np.linalg.norm(level)
     down = np.array([0.0, 0.0, -1.0])
     tip = np.asarray(grasp.position, dtype=float) + gripper.hand_depth * approach
-    position = np.array([tip[0], tip[1], support_height + grip.support_clearance + gripper.hand_depth])
+    position = np.array([tip[0], tip[1], support_height + tip_clearance + gripper.hand_depth])
     return dataclasses.replace(grasp, position=position, rotation=np.column_stack([down, level, np.cross(down, level)]))
 
 
@@ -130,7 +132,6 @@ def low_object_grasps(
     clusters: Sequence[np.ndarray],
     support_height: float,
     gripper: GripperConfig,
-    grip: GripConfig,
     config: FlatObjectConfig,
     openings: Sequence[float],
 ) -> LowObjectGrasps:
@@ -141,7 +142,6 @@ def low_object_grasps(
         clusters: the object clusters, same frame.
         support_height: the support's height (m).
         gripper: the hand geometry.
-        grip: the support clearance.
         config: the low-object settings; with ``prefer_low_pads`` off every grasp is returned as it is.
         openings: each grasp's opening on the approach (m).
 
@@ -161,7 +161,7 @@ def low_object_grasps(
             heights[key] = object_height(points, support_height, config.top_share)
         if heights[key] > config.max_height:
             continue
-        flat = levelled(grasp, support_height, gripper, grip, config.level_max_tilt_deg)
+        flat = levelled(grasp, support_height, gripper, config.tip_clearance, config.level_max_tilt_deg)
         placed = None if flat is None else fitted(flat, points, gripper, opening, config)
         if placed is None:
             deferred[i] = True

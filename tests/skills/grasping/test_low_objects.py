@@ -15,7 +15,7 @@ from autotrans.skills.grasping import candidates as cand
 from autotrans.skills.grasping.low_objects import fitted, levelled, low_object_grasps, object_height
 
 CONFIG = Config()
-GRIPPER, GRIP, FLAT = CONFIG.gripper, CONFIG.grip, CONFIG.flat_objects
+GRIPPER, FLAT = CONFIG.gripper, CONFIG.flat_objects
 
 
 def flat_top(length: float = 0.14, width: float = 0.07, step: float = 0.003) -> np.ndarray:
@@ -62,17 +62,19 @@ def test_a_leaning_grasp_is_levelled_with_its_fingertips_at_the_support_clearanc
     closing /= np.linalg.norm(closing)
     rotation = np.column_stack([approach, closing, np.cross(approach, closing)])
     grasp = Grasp(np.array([1.0, 0.0, 0.08]), rotation, width=0.07)
-    flat = levelled(grasp, 0.0, GRIPPER, GRIP, FLAT.level_max_tilt_deg)
+    flat = levelled(grasp, 0.0, GRIPPER, FLAT.tip_clearance, FLAT.level_max_tilt_deg)
     assert flat is not None
     assert np.allclose(flat.approach, [0, 0, -1]) and abs(flat.closing[2]) < 1e-12
     assert np.isclose(np.linalg.det(flat.rotation), 1.0)
-    assert flat.position[2] + GRIPPER.hand_depth * flat.approach[2] == pytest.approx(GRIP.support_clearance)
+    assert flat.position[2] + GRIPPER.hand_depth * flat.approach[2] == pytest.approx(FLAT.tip_clearance)
     tip = grasp.position + GRIPPER.hand_depth * approach
     assert np.allclose(flat.position[:2], tip[:2])
     steep = np.column_stack(
         [[0.0, 0.0, -1.0], [0.0, math.cos(0.7), math.sin(0.7)], [0.0, -math.sin(0.7), math.cos(0.7)]]
     )
-    assert levelled(Grasp(grasp.position, steep, width=0.07), 0.0, GRIPPER, GRIP, 30.0) is None  # closing 40 deg
+    assert (
+        levelled(Grasp(grasp.position, steep, width=0.07), 0.0, GRIPPER, FLAT.tip_clearance, 30.0) is None
+    )  # closing 40 deg
 
 
 def lying_can(centre=(1.0, 0.0), length=0.11, width=0.075, height=0.03, step=0.003) -> np.ndarray:
@@ -103,22 +105,22 @@ def test_a_levelled_grasp_slides_to_the_centroid_and_centres_the_section_or_is_r
 def test_low_objects_get_levelled_grasps_tilted_ones_deferred_tall_objects_untouched():
     can = lying_can()
     assert object_height(can, 0.0, FLAT.top_share) == pytest.approx(0.03)
-    leaning = levelled(Grasp(np.array([1.0, 0.0, 0.09]), down(), width=0.07), 0.0, GRIPPER, GRIP, 30.0)
+    leaning = levelled(Grasp(np.array([1.0, 0.0, 0.09]), down(), width=0.07), 0.0, GRIPPER, FLAT.tip_clearance, 30.0)
     assert leaning is not None
     tilt = math.radians(50.0)
     approach = np.array([0.0, math.sin(tilt), -math.cos(tilt)])
     closing = np.array([0.0, math.cos(tilt), math.sin(tilt)])
     side = Grasp(np.array([1.0, -0.04, 0.07]), np.column_stack([approach, closing, np.cross(approach, closing)]), 0.06)
     straight = Grasp(np.array([1.0, 0.0, 0.08]), down(), width=0.07)
-    result = low_object_grasps([straight, side], [can], 0.0, GRIPPER, GRIP, FLAT, [GRIPPER.max_width] * 2)
+    result = low_object_grasps([straight, side], [can], 0.0, GRIPPER, FLAT, [GRIPPER.max_width] * 2)
     assert result.suited == [True, False] and result.deferred == [False, True]
-    assert result.grasps[0].position[2] == pytest.approx(GRIP.support_clearance + GRIPPER.hand_depth)
+    assert result.grasps[0].position[2] == pytest.approx(FLAT.tip_clearance + GRIPPER.hand_depth)
     assert result.grasps[1] is side
     tall = can + np.array([0.0, 0.0, 0.09])  # a standing can's top, 12 cm up
-    result = low_object_grasps([straight], [tall], 0.0, GRIPPER, GRIP, FLAT, [GRIPPER.max_width])
+    result = low_object_grasps([straight], [tall], 0.0, GRIPPER, FLAT, [GRIPPER.max_width])
     assert result.grasps[0] is straight and result.suited == [False] and result.deferred == [False]
     off = dataclasses.replace(FLAT, prefer_low_pads=False)
-    result = low_object_grasps([straight, side], [can], 0.0, GRIPPER, GRIP, off, [GRIPPER.max_width] * 2)
+    result = low_object_grasps([straight, side], [can], 0.0, GRIPPER, off, [GRIPPER.max_width] * 2)
     assert result.grasps == [straight, side] and not any(result.deferred)
 
 
