@@ -218,3 +218,43 @@ def test_a_grasp_from_the_floor_scoring_under_the_least_score_is_refused():
     seed_blackboard({"grasps": [hopeless], "cloud": floor_cloud()})
     node = make_node("SelectGrasp", ports=ports, resources={"config": off})
     assert tick(node) == S
+
+
+def lying_can_cloud(centre=(1.1, 0.0), length=0.11, width=0.075, height=0.03) -> np.ndarray:
+    """A crushed can's seen top and near side, long along x, 3 cm over the floor."""
+    xs = np.arange(-length / 2, length / 2 + 1e-9, 0.003) + centre[0]
+    ys = np.arange(-width / 2, width / 2 + 1e-9, 0.003) + centre[1]
+    x, y = np.meshgrid(xs, ys)
+    top = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, height)])
+    zs = np.arange(0.005, height, 0.003)
+    x, z = np.meshgrid(xs, zs)
+    side = np.column_stack([x.ravel(), np.full(x.size, centre[1] - width / 2), z.ravel()])
+    return np.concatenate([top, side])
+
+
+@pytest.mark.parametrize("prefer", [True, False])
+def test_on_a_low_object_a_near_vertical_grasp_is_levelled_fingertips_low_and_chosen_first(prefer):
+    can = lying_can_cloud()
+    floor = floor_cloud().points
+    # Tilted 20 deg about x: the stronger grasp, with jaw support seen; its high finger would close over the can.
+    tilted = grasp_at((1.1, -0.02, 0.09), approach=(0.0, 0.34, -0.94), closing=(0.0, 0.94, 0.34), score=0.6)
+    # Leaning 8 deg, weaker, no contact seen on either jaw (the can's 3 cm sides are rarely seen).
+    leaning = grasp_at(
+        (1.1, 0.005, 0.1), approach=(0.14, 0.0, -0.99), closing=(0.0, 1.0, 0.1), score=0.4, contacts=(0, 0)
+    )
+    config = dataclasses.replace(CONFIG, flat_objects=dataclasses.replace(CONFIG.flat_objects, prefer_low_pads=prefer))
+    seed_blackboard({"grasps": [tilted, leaning], "cloud": PointCloud(np.concatenate([floor, can])), "objects": [can]})
+    node = make_node(
+        "SelectGrasp",
+        ports={"grasps": "{grasps}", "cloud": "{cloud}", "objects": "{objects}", "grasp": "{grasp}"},
+        resources={"config": config},
+    )
+    assert tick(node) == S, node.feedback_message
+    chosen = read_blackboard("grasp").grasp
+    if not prefer:
+        assert chosen is tilted  # the leaning grasp has no jaw support
+        return
+    assert np.allclose(chosen.approach, [0.0, 0.0, -1.0]) and abs(chosen.closing[2]) < 1e-9
+    tips = chosen.position + CONFIG.gripper.hand_depth * chosen.approach
+    assert tips[2] == pytest.approx(CONFIG.flat_objects.tip_clearance)
+    assert np.allclose(tips[:2], [1.1, 0.0], atol=0.004)  # slid to the can's middle, centred across it
