@@ -2349,12 +2349,6 @@ class HandFitConfig:
     min_clearance: float = param(
         0.004, "only sections that fit the open hand with this much room a side are centred (m), ours", min=0.0
     )
-    max_slide: float = param(
-        0.08,
-        "and slid at most this far along its hand axis toward the object's centroid (m), ours: half a crushed "
-        "bottle's 18 cm (at a can's end its 2.7 cm bevel let the pads close past it)",
-        min=0.0,
-    )
     max_shift: float = param(0.02, "a grasp moves at most this far (m), ours: a quarter of the opening", min=0.0)
     cluster_points: int = param(20, "clusters with fewer points are left alone, ours", min=1)
     prefer_fit: bool = param(
@@ -2829,13 +2823,7 @@ class FlatObjectConfig:
         min=0.0,
         max=90.0,
     )
-    end_share: float = param(
-        0.02,
-        "the object's section ends are these quantiles across the closing axis, ours: depth noise",
-        min=0.0,
-        max=0.5,
-    )
-    fit_margin: float = param(
+    room_a_side: float = param(
         0.0015,
         "a levelled grasp fits when its object's section leaves this much room a side in the open hand (m), ours: a "
         "crushed can is 8.0 cm across in the 8.5 cm hand, and a finger landing on its rounded edge slides down it",
@@ -2847,7 +2835,9 @@ class FlatObjectConfig:
         "bottle's 18 cm (at a can's end its 2.7 cm bevel let the pads close past it)",
         min=0.0,
     )
-    max_shift: float = param(0.03, "a levelled grasp is moved at most this far to centre its object (m), ours", min=0.0)
+    max_centring: float = param(
+        0.03, "a levelled grasp is moved at most this far across to centre its object (m), ours", min=0.0
+    )
     support_unseen: bool = param(
         True,
         "rank the suited levelled grasps without the jaw support the detector saw (a 2-4 cm body's sides are "

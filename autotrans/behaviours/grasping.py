@@ -419,7 +419,7 @@ class SelectGrasp(ReportsErrors, Action):
         flat = config.flat_objects
         if support == "basket" and not flat.in_basket:
             flat = dataclasses.replace(flat, prefer_low_pads=False)
-        low = low_object_grasps(tried, clusters, height, config.gripper, flat, openings)
+        low = low_object_grasps(tried, clusters, height, config.gripper, flat, openings, config.hand_fit.end_share)
         tried = low.grasps
         deferred = {id(grasp) for grasp, flag in zip(tried, low.deferred, strict=True) if flag}
         levelled = {id(grasp) for grasp, flag in zip(tried, low.suited, strict=True) if flag}

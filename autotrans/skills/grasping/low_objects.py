@@ -76,20 +76,21 @@ def levelled(
 
 
 def fitted(
-    grasp: Grasp, points: np.ndarray, gripper: GripperConfig, opening: float, config: FlatObjectConfig
+    grasp: Grasp, points: np.ndarray, gripper: GripperConfig, opening: float, config: FlatObjectConfig, end_share: float
 ) -> Grasp | None:
     """The grasp moved along its closing axis to centre the object's section; None when it does not fit.
 
     First slid along its hand axis toward the cluster's centroid, by at most ``flat_objects.max_slide``.
-    Fits: the section (``flat_objects.end_share`` quantiles at each end) is at most the opening less
-    ``flat_objects.fit_margin`` a side, and lies within ``flat_objects.max_shift`` of the hand's centre.
+    Fits: the section (its ``end_share`` quantiles across) is at most the opening less
+    ``flat_objects.room_a_side`` a side, and lies within ``flat_objects.max_centring`` of the hand's centre.
 
     Args:
         grasp: a levelled grasp.
         points: (N, 3) its object's cluster.
         gripper: the hand geometry.
         opening: the hand's opening (m).
-        config: the margin, quantiles and largest shift.
+        config: the room a side and the largest moves.
+        end_share: the share of the section's points set aside at each end (``hand_fit.end_share``: depth noise).
 
     Returns:
         The centred grasp, or None.
@@ -101,12 +102,12 @@ def fitted(
     offset = np.asarray(points, dtype=float).reshape(-1, 3).mean(axis=0) - np.asarray(grasp.position, dtype=float)
     slide = float(np.clip(offset @ axis, -config.max_slide, config.max_slide))
     grasp = dataclasses.replace(grasp, position=np.asarray(grasp.position, dtype=float) + slide * axis)
-    ends = section_ends(grasp, points, gripper, config.end_share)
+    ends = section_ends(grasp, points, gripper, end_share)
     if ends is None:
         return None
     low, high = ends
     middle = 0.5 * (low + high)
-    if high - low > opening - 2.0 * config.fit_margin or abs(middle) > config.max_shift:
+    if high - low > opening - 2.0 * config.room_a_side or abs(middle) > config.max_centring:
         return None
     position = np.asarray(grasp.position, dtype=float) + middle * np.asarray(grasp.closing, dtype=float)
     return dataclasses.replace(grasp, position=position)
@@ -134,6 +135,7 @@ def low_object_grasps(
     gripper: GripperConfig,
     config: FlatObjectConfig,
     openings: Sequence[float],
+    end_share: float,
 ) -> LowObjectGrasps:
     """Level the grasps on low objects (:func:`levelled`, :func:`fitted`) and mark the others on them deferred.
 
@@ -144,6 +146,7 @@ def low_object_grasps(
         gripper: the hand geometry.
         config: the low-object settings; with ``prefer_low_pads`` off every grasp is returned as it is.
         openings: each grasp's opening on the approach (m).
+        end_share: the section ends' noise share (``hand_fit.end_share``).
 
     Returns:
         The grasps and their flags.
@@ -162,7 +165,7 @@ def low_object_grasps(
         if heights[key] > config.max_height:
             continue
         flat = levelled(grasp, support_height, gripper, config.tip_clearance, config.level_max_tilt_deg)
-        placed = None if flat is None else fitted(flat, points, gripper, opening, config)
+        placed = None if flat is None else fitted(flat, points, gripper, opening, config, end_share)
         if placed is None:
             deferred[i] = True
         else:

@@ -15,7 +15,7 @@ from autotrans.skills.grasping import candidates as cand
 from autotrans.skills.grasping.low_objects import fitted, levelled, low_object_grasps, object_height
 
 CONFIG = Config()
-GRIPPER, FLAT = CONFIG.gripper, CONFIG.flat_objects
+GRIPPER, FLAT, END = CONFIG.gripper, CONFIG.flat_objects, CONFIG.hand_fit.end_share
 
 
 def flat_top(length: float = 0.14, width: float = 0.07, step: float = 0.003) -> np.ndarray:
@@ -94,11 +94,12 @@ def down(closing_y: float = 1.0) -> np.ndarray:
 def test_a_levelled_grasp_slides_to_the_centroid_and_centres_the_section_or_is_refused():
     can = lying_can()
     near_end = Grasp(np.array([1.05, 0.01, 0.072]), down(), width=0.07)
-    placed = fitted(near_end, can, GRIPPER, GRIPPER.max_width, FLAT)
+    placed = fitted(near_end, can, GRIPPER, GRIPPER.max_width, FLAT, END)
     assert placed is not None and np.allclose(placed.position[:2], [1.0, 0.0], atol=2e-3)
     wide = lying_can(width=0.084)
     assert (
-        fitted(Grasp(np.array([1.0, 0.0, 0.072]), down(), width=0.08), wide, GRIPPER, GRIPPER.max_width, FLAT) is None
+        fitted(Grasp(np.array([1.0, 0.0, 0.072]), down(), width=0.08), wide, GRIPPER, GRIPPER.max_width, FLAT, END)
+        is None
     )
 
 
@@ -112,15 +113,15 @@ def test_low_objects_get_levelled_grasps_tilted_ones_deferred_tall_objects_untou
     closing = np.array([0.0, math.cos(tilt), math.sin(tilt)])
     side = Grasp(np.array([1.0, -0.04, 0.07]), np.column_stack([approach, closing, np.cross(approach, closing)]), 0.06)
     straight = Grasp(np.array([1.0, 0.0, 0.08]), down(), width=0.07)
-    result = low_object_grasps([straight, side], [can], 0.0, GRIPPER, FLAT, [GRIPPER.max_width] * 2)
+    result = low_object_grasps([straight, side], [can], 0.0, GRIPPER, FLAT, [GRIPPER.max_width] * 2, END)
     assert result.suited == [True, False] and result.deferred == [False, True]
     assert result.grasps[0].position[2] == pytest.approx(FLAT.tip_clearance + GRIPPER.hand_depth)
     assert result.grasps[1] is side
     tall = can + np.array([0.0, 0.0, 0.09])  # a standing can's top, 12 cm up
-    result = low_object_grasps([straight], [tall], 0.0, GRIPPER, FLAT, [GRIPPER.max_width])
+    result = low_object_grasps([straight], [tall], 0.0, GRIPPER, FLAT, [GRIPPER.max_width], END)
     assert result.grasps[0] is straight and result.suited == [False] and result.deferred == [False]
     off = dataclasses.replace(FLAT, prefer_low_pads=False)
-    result = low_object_grasps([straight, side], [can], 0.0, GRIPPER, off, [GRIPPER.max_width] * 2)
+    result = low_object_grasps([straight, side], [can], 0.0, GRIPPER, off, [GRIPPER.max_width] * 2, END)
     assert result.grasps == [straight, side] and not any(result.deferred)
 
 
@@ -130,7 +131,7 @@ def test_low_objects_get_levelled_grasps_tilted_ones_deferred_tall_objects_untou
         "flat_objects.normal_turns=-1",
         "flat_objects.max_height=nan",
         "flat_objects.level_max_tilt_deg=95",
-        "flat_objects.fit_margin=-1",
+        "flat_objects.room_a_side=-1",
     ],
 )
 def test_flat_object_settings_refuse_bad_values(override):
