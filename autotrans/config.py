@@ -2845,8 +2845,9 @@ class FlatObjectConfig:
     )
     in_basket: bool = param(
         False,
-        "level the grasps on low objects in the basket as well as on the floor; ours: off, not measured there (the "
-        "basket's grasps come from above already, grip.basket_max_approach_deg)",
+        "turn hands about the normal and level the grasps on low objects in the basket as well as on the floor; "
+        "ours: off: with the turns bench_grasp_success garbage/basket (8 scenes) fell from 8/8 to 5/8 (different "
+        "top-50 grasps, no_grip and slip on standing objects), and the basket's grasps come from above already",
     )
 
 
