@@ -2846,8 +2846,8 @@ class FlatObjectConfig:
     in_basket: bool = param(
         False,
         "turn hands about the normal and level the grasps on low objects in the basket as well as on the floor; "
-        "ours: off: with the turns bench_grasp_success garbage/basket (8 scenes) fell from 8/8 to 5/8 (different "
-        "top-50 grasps, no_grip and slip on standing objects), and the basket's grasps come from above already",
+        "ours: off: with the turns bench_grasp_success garbage/basket (8 scenes) fell from 8/8 to 6/8 (different "
+        "top-50 grasps: a no_grip and a slip), and the basket's grasps come from above already",
     )
 
 
