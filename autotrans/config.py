@@ -2776,16 +2776,17 @@ class FlatObjectConfig:
     default is the curvature axis alone. On a flat top every normal is the same, so the curvature axis is any
     horizontal direction the depth noise picks, and the one hand pointing straight down closes along it: rarely
     across the object's narrow width. Turning about the normal as well tries straight-down hands closing every
-    180 / ``normal_turns`` degrees. On a low object a hand whose closing axis is tilted keeps one finger high
+    180 / ``normal_turns`` degrees (off by default: levelling the grasps does the job). On a low object a hand whose closing axis is tilted keeps one finger high
     once its lowest fingertip is held over the floor (``autotrans.skills.grasping.low_objects``), so the
     grasps with both fingertips low are tried first there.
     """
 
     normal_turns: int = param(
-        8,
+        0,
         "hand turns about each seed's normal over the half turn (GPD's hand_axes 0, its num_orientations 8; the "
-        "zero turn is the curvature axis' own); 0 = the curvature axis alone (GPD's default); ours: in the "
-        "session-8 campaign every chosen grasp on crushed lying garbage was tilted 15-40 deg and none held",
+        "zero turn is the curvature axis' own); 0 = the curvature axis alone (GPD's default); ours: 8 held 15 of 16 "
+        "crushed objects alone on the floor against 14 of 16 with the levelling alone, but lost 2 of 8 "
+        "bench_grasp_success garbage/floor scenes (other top-50 grasps) and added 0.7-1 s per detection",
         min=0,
     )
     normal_max_tilt_deg: float = param(
