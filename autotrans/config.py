@@ -2776,9 +2776,9 @@ class FlatObjectConfig:
     default is the curvature axis alone. On a flat top every normal is the same, so the curvature axis is any
     horizontal direction the depth noise picks, and the one hand pointing straight down closes along it: rarely
     across the object's narrow width. Turning about the normal as well tries straight-down hands closing every
-    180 / ``normal_turns`` degrees (off by default: levelling the grasps does the job). On a low object a hand whose closing axis is tilted keeps one finger high
-    once its lowest fingertip is held over the floor (``autotrans.skills.grasping.low_objects``), so the
-    grasps with both fingertips low are tried first there.
+    180 / ``normal_turns`` degrees (off by default: levelling does the job). On a low object a hand whose
+    closing axis is tilted keeps one finger high once its lowest fingertip is held over the floor, so the
+    near-vertical grasps are levelled and tried first there (``autotrans.skills.grasping.low_objects``).
     """
 
     normal_turns: int = param(
