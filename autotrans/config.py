@@ -2769,6 +2769,24 @@ class NavigationEscapeConfig:
 
 
 @dataclass(frozen=True)
+class FinalApproachConfig:
+    """How the local planner covers the last stretch to a goal (autotrans.skills.navigation.local_planner); ours.
+
+    base_local_planner samples no forward speed below ``local_planner.min_vel_x`` (0.1 m/s), so within
+    ``min_vel_x * sim_time`` (0.17 m) of the goal every trajectory runs past it; with heading scoring off, one
+    that ends a cell past the goal scores worse than turning in place where the robot stands, and the robot
+    turned in place 0.13 m short of a pick goal (outside the 0.10 m tolerance) until move_base's oscillation
+    timeout started the recoveries (campaign s8, bags-002: 2 to 4 plans per pick goal).
+    """
+
+    slow_near_goal: bool = param(
+        True,
+        "near the goal, sample forward speeds down to the distance to the goal over sim_time, so the shortest "
+        "trajectory ends at the goal; false: ROS's floor at local_planner.min_vel_x",
+    )
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration."""
 
@@ -2832,3 +2850,4 @@ class Config:
     drop_spill: DropSpillConfig = section(DropSpillConfig)
     base_push: BasePushConfig = section(BasePushConfig)
     navigation_escape: NavigationEscapeConfig = section(NavigationEscapeConfig)
+    final_approach: FinalApproachConfig = section(FinalApproachConfig)

@@ -125,7 +125,9 @@ def build_navigation_stack(
 
     period = 1.0 / config.engine.tick_rate_hz
     local_config = config.local_planner
-    controller = local_planner.TrajectoryRollout(local_config, footprint, period, config.base)
+    controller = local_planner.TrajectoryRollout(
+        local_config, footprint, period, config.base, slow_final_approach=config.final_approach.slow_near_goal
+    )
     recovery_config = config.navigation_recovery
     low = config.low_obstacles
     # RotateRecovery turns within the local planner's in-place limits (it reads them from its namespace).

@@ -47,6 +47,10 @@ Differences from ROS, on purpose:
   (``valid=False``) on which move_base replans.
 - A path with other points than the last call's is a new plan: it clears the oscillation, escape and
   latch state (ROS's setPlan clears the latch only).
+- With ``slow_final_approach``, within ``min_vel_x * sim_time`` of the goal the slowest forward sample is the
+  distance to the goal over ``sim_time`` (ROS keeps ``min_vel_x``): every ROS trajectory there runs past
+  the goal, and with heading scoring off one that ends a cell past it scores worse than turning in place,
+  so the robot turned in place 0.13 m short of a pick goal until the oscillation timeout (s8 bags-002).
 - Each step of a trajectory moves along its midpoint heading (exact for the step's arc chord direction).
 - Of trajectories of equal cost the gentlest turn wins (ROS keeps the first sampled, the hardest right turn).
 
@@ -260,6 +264,8 @@ class TrajectoryRollout:
         control_period: seconds between calls of :meth:`compute_velocity` (1 / 40 s in the paper).
         base: the base's limits; the acceleration limits bound the sampled velocities and the speed
             limits cap navigation's. Defaults to the default base.
+        slow_final_approach: near the goal, sample forward speeds below ``min_vel_x`` down to the distance
+            to the goal over ``sim_time`` (ours, see the module docstring); False: ROS's floor at ``min_vel_x``.
     """
 
     def __init__(
@@ -268,11 +274,13 @@ class TrajectoryRollout:
         footprint: np.ndarray,
         control_period: float,
         base: BaseConfig | None = None,
+        slow_final_approach: bool = False,
     ) -> None:
         if not (math.isfinite(control_period) and control_period > 0.0):
             raise ValueError(f"control_period must be a positive number of seconds, not {control_period}")
         base = base if base is not None else BaseConfig()
         self._config = config
+        self._slow_final_approach = slow_final_approach
         self._period = control_period
         self._linear_acceleration = base.linear_acceleration
         self._angular_acceleration = base.angular_acceleration
@@ -476,8 +484,10 @@ class TrajectoryRollout:
         in_place: list[bool] = []
         if not self._escaping:
             # base_local_planner caps the speed so that a trajectory does not run past the goal.
-            top = max(min(self._max_linear, goal_distance / cfg.sim_time), cfg.min_vel_x)
-            v_lo, v_hi = _window(v, self._linear_acceleration, horizon, cfg.min_vel_x, top)
+            cap = min(self._max_linear, goal_distance / cfg.sim_time)
+            slowest = min(cfg.min_vel_x, cap) if self._slow_final_approach else cfg.min_vel_x
+            top = max(cap, slowest)
+            v_lo, v_hi = _window(v, self._linear_acceleration, horizon, slowest, top)
             w_lo, w_hi = _window(w, self._angular_acceleration, horizon, -self._max_angular, self._max_angular)
             turns = np.linspace(w_lo, w_hi, cfg.vtheta_samples)
             if w_lo <= 0.0 <= w_hi:
