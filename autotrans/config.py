@@ -2769,20 +2769,51 @@ class NavigationEscapeConfig:
 
 
 @dataclass(frozen=True)
-class FinalApproachConfig:
-    """How the local planner covers the last stretch to a goal (autotrans.skills.navigation.local_planner); ours.
+class RolloutExtrasConfig:
+    """Two departures of the trajectory rollout from base_local_planner (skills.navigation.local_planner); ours.
 
-    base_local_planner samples no forward speed below ``local_planner.min_vel_x`` (0.1 m/s), so within
-    ``min_vel_x * sim_time`` (0.17 m) of the goal every trajectory runs past it; with heading scoring off, one
-    that ends a cell past the goal scores worse than turning in place where the robot stands, and the robot
-    turned in place 0.13 m short of a pick goal (outside the 0.10 m tolerance) until move_base's oscillation
-    timeout started the recoveries (campaign s8, bags-002: 2 to 4 plans per pick goal).
+    - base_local_planner samples no forward speed below ``local_planner.min_vel_x`` (0.1 m/s), so within
+      ``min_vel_x * sim_time`` (0.17 m) of the goal every trajectory runs past it; with heading scoring off, one
+      that ends a cell past the goal scores worse than turning in place where the robot stands, and the robot
+      turned in place 0.13 m short of a pick goal (outside the 0.10 m tolerance) until move_base's oscillation
+      timeout started the recoveries (campaign s8, bags-002: 2 to 4 plans per pick goal).
+    - The rollout's footprint test is conservative (up to half ``footprint_cover_spacing`` plus half a cell's
+      diagonal), and costmap_2d's footprint clearing frees only the cells under the footprint itself: a robot
+      that stopped a few centimetres beside a kerb only the cameras see already "touched" it at its own pose,
+      so every trajectory, the escape back-up and each recovery were refused at once (s8 garbage-001: 11 plans
+      in 0.4 s, CONTROLLER_FAILED with 10 objects in the basket).
     """
 
     slow_near_goal: bool = param(
         True,
         "near the goal, sample forward speeds down to the distance to the goal over sim_time, so the shortest "
         "trajectory ends at the goal; false: ROS's floor at local_planner.min_vel_x",
+    )
+    keep_start_clearance: bool = param(
+        True,
+        "an obstacle the conservative test finds touching at the robot's own pose, though outside the footprint's "
+        "circles, refuses only motions that bring a circle nearer to it than it is now; false: refuses every motion",
+    )
+
+
+@dataclass(frozen=True)
+class WorkTargetConfig:
+    """The approach to a pick or drop goal chosen as if the cameras already saw what it faces; ours.
+
+    A pick goal faces the pile and a drop goal the bin, ``goal_approach.facing_distance`` ahead (the trial
+    gives the robot those points). The first plan is made far away, before the cameras see either; close
+    to the goal they do, and move_base replanned with a staged approach (the base cannot turn in place
+    beside them): campaign s8, 9 goals "blocked path". As Nav2's docking server knows the dock's pose and
+    stages its approach from the first plan, the planner marks a disc of the target's radius at the faced
+    point for the goal's plans; the cameras' marks of the real pile or bin then add to it.
+    """
+
+    anticipate: bool = param(True, "mark the faced target for the plans of a pick or drop goal; false: as before")
+    radius: float = param(
+        0.30,
+        "radius of the target's disc (m); ours: scene.pile_radius (0.3 m) and the default bin's half width (0.3 m), "
+        "so the disc keeps clear of the footprint at the goal (its goal is not moved) yet bars the turn there",
+        min=0.0,
     )
 
 
@@ -2850,4 +2881,5 @@ class Config:
     drop_spill: DropSpillConfig = section(DropSpillConfig)
     base_push: BasePushConfig = section(BasePushConfig)
     navigation_escape: NavigationEscapeConfig = section(NavigationEscapeConfig)
-    final_approach: FinalApproachConfig = section(FinalApproachConfig)
+    rollout_extras: RolloutExtrasConfig = section(RolloutExtrasConfig)
+    work_target: WorkTargetConfig = section(WorkTargetConfig)

@@ -5,18 +5,18 @@
     <SubTree ID="GoTo" goal="{goal}" plans="{plans}" plan_reasons="{plan_reasons}"/>
   </BehaviorTree>
 
-  <!-- To the pick point: navigate, then readjust toward the objects -->
+  <!-- To the pick point: navigate (the goal faces the objects), then readjust toward them -->
   <BehaviorTree ID="GoTo">
     <Sequence>
-      <Navigate goal="{goal}" plans="{plans}" plan_reasons="{plan_reasons}"/>
+      <Navigate goal="{goal}" target="objects" plans="{plans}" plan_reasons="{plan_reasons}"/>
       <ReadjustBase target="objects"/>
     </Sequence>
   </BehaviorTree>
 
-  <!-- To the drop point: navigate, then readjust toward the bin -->
+  <!-- To the drop point: navigate (the goal faces the bin), then readjust toward it -->
   <BehaviorTree ID="GoToBin">
     <Sequence>
-      <Navigate goal="{goal}" plans="{plans}" plan_reasons="{plan_reasons}"/>
+      <Navigate goal="{goal}" target="bin" plans="{plans}" plan_reasons="{plan_reasons}"/>
       <ReadjustBase target="bin"/>
     </Sequence>
   </BehaviorTree>

@@ -78,6 +78,12 @@ class Navigate(LongRunningAction):
     NODE_ID = "Navigate"
     PORTS = (
         input_port("goal", Pose2D, required=True, description="where to go, map frame: x;y;yaw"),
+        input_port(
+            "target",
+            str,
+            default="",
+            description="what the goal faces: objects (a pick goal), bin (a drop goal), or empty: nothing known",
+        ),
         output_port("plans", int, description="how many plans the goal needed"),
         output_port(
             "plan_reasons",
@@ -89,11 +95,22 @@ class Navigate(LongRunningAction):
     REQUIRES = ("clock", "navigation")
     ERROR_CODES = NavigateError
 
+    @classmethod
+    def check(cls, literals: Mapping[str, Any], children: int) -> list[str]:
+        problems = super().check(literals, children)
+        target = literals.get("target")
+        if target is not None and target not in ("", *TARGETS):
+            problems.append(f"target={target!r} must be empty or one of {', '.join(TARGETS)}")
+        return problems
+
     def start(self) -> None:
         self.goal: Pose2D = self.get_input("goal")
+        target: str = self.get_input("target")
+        if target not in ("", *TARGETS):
+            raise Abort(NavigateError.INVALID_INPUT, f"target {target!r} is not empty nor one of {', '.join(TARGETS)}")
         self._reported = -1
         self._success: tuple[int, str, Pose2D, float] = (0, "", Pose2D(0.0, 0.0, 0.0), 0.0)
-        self.resources.need_navigation().start(self.goal)
+        self.resources.need_navigation().start(self.goal, target or None)
         self.resources.goals.begin(self.goal, self.name, self.resources.need_clock().now())
 
     def _report_plans(self) -> int:

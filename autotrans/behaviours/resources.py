@@ -30,8 +30,8 @@ if TYPE_CHECKING:
 class Navigation(Protocol):
     """The navigation stack as nodes drive it (``autotrans.skills.navigation.navigation_stack.NavigationStack``)."""
 
-    def start(self, goal: Pose2D) -> None:
-        """Drive to ``goal`` (map frame), replacing any goal or readjust in progress."""
+    def start(self, goal: Pose2D, target: str | None = None) -> None:
+        """Drive to ``goal`` (map frame), replacing any goal or readjust in progress; ``target``: what it faces."""
         ...
 
     def status(self) -> NavigationStatus:

@@ -37,9 +37,11 @@ class FakeNavigation:
     targets: list[str] = field(default_factory=list)
     readjust: ReadjustState = ReadjustState(CANCELLED, "none")
     readjust_cancels: int = 0
+    faced: list[str | None] = field(default_factory=list)
 
-    def start(self, goal: Pose2D) -> None:
+    def start(self, goal: Pose2D, target: str | None = None) -> None:
         self.goals.append(goal)
+        self.faced.append(target)
         self.state = NavigationStatus.ACTIVE
         self.reasons = ()
 
@@ -239,7 +241,22 @@ def test_goto_xml_defines_goto_and_gotobin_with_navigate_then_readjust():
         loaded = load(GOTO, tree_id)
         leaves = [node for node in loaded.root.iterate() if isinstance(node, (Navigate, ReadjustBase))]
         assert [type(node) for node in leaves] == [Navigate, ReadjustBase]
-        assert leaves[1].get_input("target") == target
+        assert leaves[0].get_input("target") == leaves[1].get_input("target") == target
+
+
+def test_navigate_tells_the_stack_what_its_goal_faces_and_refuses_an_unknown_target():
+    navigation = FakeNavigation()
+    node = navigate(navigation, target="bin")
+    seed_blackboard({"goal": "3;-1.5;0.25"})
+    assert tick(node) == R and navigation.faced == ["bin"]
+    plain = FakeNavigation()
+    seed_blackboard({"goal": "3;-1.5;0.25"})
+    assert tick(navigate(plain)) == R and plain.faced == [None]  # no target: nothing known
+    assert Navigate.check({"target": "shelf"}, 0) == ["target='shelf' must be empty or one of objects, bin"]
+    wrong = FakeNavigation()
+    seed_blackboard({"goal": "3;-1.5;0.25", "target": "shelf"})
+    assert tick(navigate(wrong, target="{target}")) == F and read_blackboard("code") == NavigateError.INVALID_INPUT
+    assert wrong.goals == []
 
 
 def test_a_trial_that_navigates_without_its_map_is_refused_naming_the_file_and_how_to_build_it(tmp_path):

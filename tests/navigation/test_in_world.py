@@ -52,7 +52,7 @@ class SteppedNavigation:
         self.state = NavigationStatus.IDLE
         self.reasons: tuple[PlanReason, ...] = ()
 
-    def start(self, goal: Pose2D) -> None:
+    def start(self, goal: Pose2D, target: str | None = None) -> None:
         self.state = NavigationStatus.ACTIVE
         self.reasons = ()
 

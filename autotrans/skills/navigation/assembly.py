@@ -9,6 +9,7 @@ imported here and nowhere else in the stack.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Any
 
@@ -80,8 +81,28 @@ def build_navigation_stack(
 
     chooser = approach.ApproachChooser(footprint, config.goal_approach)
 
+    target_config = config.work_target
+    expected: dict[str, str | None] = {"target": None}
+
+    def expect_target(target: str | None) -> None:
+        expected["target"] = target if target_config.anticipate else None
+
+    def expected_observations(goal: Pose2D) -> list[costmaps.Observation]:
+        """A disc of hits where the goal's target stands, as if the cameras saw it (see WorkTargetConfig)."""
+        target = expected["target"]
+        if target is None:
+            return []
+        radius = target_config.radius
+        ahead = config.goal_approach.facing_distance
+        centre = np.array([goal.x + ahead * math.cos(goal.yaw), goal.y + ahead * math.sin(goal.yaw)])
+        step = static.geometry.resolution
+        offsets = np.arange(-radius, radius + 1e-9, step)
+        grid = np.array(np.meshgrid(offsets, offsets)).reshape(2, -1).T
+        disc = centre + grid[np.hypot(grid[:, 0], grid[:, 1]) <= radius + 1e-9]
+        return [costmaps.Observation(origin=(float(centre[0]), float(centre[1])), points=disc, clear_to=disc)]
+
     def attempt(start: Pose2D, goal: Pose2D) -> PlannedPath:
-        costmap = overlay.costmap(local.costmap(), local.last_observations)
+        costmap = overlay.costmap(local.costmap(), [*local.last_observations, *expected_observations(goal)])
         if not config.goal_approach.enabled:
             return planner_module.plan_path(costmap, start, goal, planner_config)
         began = time.perf_counter()
@@ -126,7 +147,12 @@ def build_navigation_stack(
     period = 1.0 / config.engine.tick_rate_hz
     local_config = config.local_planner
     controller = local_planner.TrajectoryRollout(
-        local_config, footprint, period, config.base, slow_final_approach=config.final_approach.slow_near_goal
+        local_config,
+        footprint,
+        period,
+        config.base,
+        slow_final_approach=config.rollout_extras.slow_near_goal,
+        keep_start_clearance=config.rollout_extras.keep_start_clearance,
     )
     recovery_config = config.navigation_recovery
     low = config.low_obstacles
@@ -178,5 +204,6 @@ def build_navigation_stack(
         mean_distance=mean_distance,
         make_readjuster=make_readjuster,
         make_observation=costmaps.Observation,
+        expect_target=expect_target,
     )
     return NavigationStack(robot, parts, config)

@@ -275,12 +275,14 @@ class TrajectoryRollout:
         control_period: float,
         base: BaseConfig | None = None,
         slow_final_approach: bool = False,
+        keep_start_clearance: bool = False,
     ) -> None:
         if not (math.isfinite(control_period) and control_period > 0.0):
             raise ValueError(f"control_period must be a positive number of seconds, not {control_period}")
         base = base if base is not None else BaseConfig()
         self._config = config
         self._slow_final_approach = slow_final_approach
+        self._keep_start_clearance = keep_start_clearance
         self._period = control_period
         self._linear_acceleration = base.linear_acceleration
         self._angular_acceleration = base.angular_acceleration
@@ -369,7 +371,7 @@ class TrajectoryRollout:
         if path_view is None:
             return VelocityCommand(0.0, 0.0, False, "the plan does not cross the local costmap")
         samples = self._sample(pose, velocity, pose.distance_to(goal))
-        cost = self._score(samples, view, path_view)
+        cost = self._score(samples, view, path_view, pose)
         if np.isfinite(cost).any():
             return self._choose(pose, samples, cost)
         return self._escape(pose, view)
@@ -575,7 +577,15 @@ class TrajectoryRollout:
         cols = np.clip((gx * (1.0 / resolution) + (2 - clearance.col0)).astype(np.int64), 0, width - 1)
         return np.asarray(clearance.ringed_flat[rows * width + cols])
 
-    def _collisions(self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, view: _CostmapView) -> np.ndarray:
+    def _collisions(
+        self, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, view: _CostmapView, start: Pose2D | None = None
+    ) -> np.ndarray:
+        """Whether the footprint at each pose may touch a blocked cell; ``start``: the robot's own pose.
+
+        With ``keep_start_clearance`` and ``start``, a circle that touches at ``start`` by the conservative test
+        alone (no blocked cell centre inside the circle itself) touches at another pose only when it is nearer
+        to a blocked cell there than at ``start``.
+        """
         shape = x.shape
         hit = np.zeros(x.size, dtype=bool)
         if x.size == 0:
@@ -586,9 +596,23 @@ class TrajectoryRollout:
         dx, dy = x.reshape(-1) - origin.x, y.reshape(-1) - origin.y
         gx, gy = c0 * dx + s0 * dy, -s0 * dx + c0 * dy  # the poses in the grid's frame
         gyaw = yaw.reshape(-1) - origin.yaw
-        clearance = self._clearance(view, gx, gy)
+        start_grid = None
+        if start is not None and self._keep_start_clearance:
+            sdx, sdy = start.x - origin.x, start.y - origin.y
+            start_grid = (c0 * sdx + s0 * sdy, -s0 * sdx + c0 * sdy, start.yaw - origin.yaw)
+            clearance = self._clearance(view, np.append(gx, start_grid[0]), np.append(gy, start_grid[1]))
+        else:
+            clearance = self._clearance(view, gx, gy)
         # A pose's cell centre lies up to half a cell's diagonal from the pose.
         slack = resolution * math.sqrt(0.5)
+        kept = None  # per circle: the clearance at the start it must keep (inf: the normal test)
+        if start_grid is not None:
+            sgx, sgy, syaw = start_grid
+            sc, ss = math.cos(syaw), math.sin(syaw)
+            ox, oy = self._cover.centres[:, 0], self._cover.centres[:, 1]
+            at_start = self._clearance_at(sgx + sc * ox - ss * oy, sgy + ss * ox + sc * oy, clearance, resolution)
+            radii = self._cover.radii
+            kept = np.where((at_start <= radii + slack) & (at_start > radii), at_start, np.inf)
         centre = self._clearance_at(gx, gy, clearance, resolution)
         near = np.flatnonzero(centre <= self._cover.circumscribed_radius + slack)  # farther poses are clear
         if len(near):
@@ -603,6 +627,8 @@ class TrajectoryRollout:
                 gx[pose_index] + c * ox - s * oy, gy[pose_index] + s * ox + c * oy, clearance, resolution
             )
             touching = d <= self._cover.radii[circle] + slack
+            if kept is not None:
+                touching &= ~(np.isfinite(kept[circle]) & (d >= kept[circle]))
             hit[pose_index[touching]] = True
         return hit.reshape(shape)
 
@@ -625,13 +651,15 @@ class TrajectoryRollout:
         costs = view.costmap.cost_at(np.column_stack([wx.reshape(-1), wy.reshape(-1)])).reshape(wx.shape)
         return costs.reshape(len(samples.linear), -1).max(axis=1).astype(float)
 
-    def _score(self, samples: _Samples, view: _CostmapView, path_view: _PathView) -> np.ndarray:
-        """Each trajectory's cost; inf for invalid ones."""
+    def _score(
+        self, samples: _Samples, view: _CostmapView, path_view: _PathView, start: Pose2D | None = None
+    ) -> np.ndarray:
+        """Each trajectory's cost; inf for invalid ones; ``start``: the robot's pose (see :meth:`_collisions`)."""
         if len(samples.linear) == 0:
             return np.zeros(0)
         cfg = self._config
         geometry = view.costmap.geometry
-        invalid = self._collisions(samples.x, samples.y, samples.yaw, view).any(axis=1)
+        invalid = self._collisions(samples.x, samples.y, samples.yaw, view, start).any(axis=1)
         end = np.column_stack([samples.x[:, -1], samples.y[:, -1]])
         rows, cols = geometry.world_to_cell(end)
         inside = geometry.contains(rows, cols)
@@ -711,7 +739,7 @@ class TrajectoryRollout:
     def _escape(self, pose: Pose2D, view: _CostmapView) -> VelocityCommand:
         """No valid trajectory: back up at escape_vel if that is clear (valid), else fail (see the module docstring)."""
         back = self._simulate(pose, np.array([self._config.escape_vel]), np.zeros(1), np.zeros(1, dtype=bool))
-        if self._config.escape_vel < 0.0 and not self._collisions(back.x, back.y, back.yaw, view).any():
+        if self._config.escape_vel < 0.0 and not self._collisions(back.x, back.y, back.yaw, view, pose).any():
             if not self._escaping:
                 self._escaping = True
                 self._escape_origin = pose
@@ -736,7 +764,7 @@ class TrajectoryRollout:
             linear = math.copysign(max(0.0, abs(v) - self._linear_acceleration * self._period), v)
             angular = math.copysign(max(0.0, abs(w) - self._angular_acceleration * self._period), w)
             braking = self._simulate(pose, np.array([linear]), np.array([angular]), np.zeros(1, dtype=bool))
-            if self._collisions(braking.x, braking.y, braking.yaw, view).any():
+            if self._collisions(braking.x, braking.y, braking.yaw, view, pose).any():
                 return VelocityCommand(0.0, 0.0, False, "cannot brake at the goal without touching an obstacle")
             return VelocityCommand(linear, angular, True, "braking at the goal")
         # ROS's rotateToGoal: the heading error as a rate, within [min_in_place_vel_theta, max_vel_theta],
@@ -748,7 +776,7 @@ class TrajectoryRollout:
         # Checked over the turn still to go (ROS checks one sim_time of the turn).
         steps = max(int(math.ceil(abs(error) / cfg.angular_sim_granularity)), 1)
         yaws = pose.yaw + error * np.arange(1, steps + 1) / steps
-        if self._collisions(np.full(steps, pose.x), np.full(steps, pose.y), yaws, view).any():
+        if self._collisions(np.full(steps, pose.x), np.full(steps, pose.y), yaws, view, pose).any():
             return VelocityCommand(0.0, 0.0, False, "cannot turn to the goal heading")
         self._rotating_to_goal = True
         return VelocityCommand(0.0, rate, True, "turning to the goal heading")

@@ -141,6 +141,8 @@ class NavigationParts:
             has no return (the readjust rule's mu).
         make_readjuster: a fresh readjuster for a target ("objects" or "bin"), started by the stack.
         make_observation: builds the local costmap's observations.
+        expect_target: tells the global planner what the next goal faces ("objects", "bin" or None: nothing
+            known), so that the approach is chosen as if the cameras already saw it; None: not supported.
     """
 
     localiser: Localiser
@@ -150,6 +152,7 @@ class NavigationParts:
     mean_distance: Callable[[LaserScan, tuple[float, float]], float]
     make_readjuster: Callable[[str], Readjuster]
     make_observation: ObservationFactory
+    expect_target: Callable[[str | None], None] | None = None
 
 
 #: The readjust's outcome while it runs, and when it was cancelled (the readjuster's own outcomes end it otherwise).
@@ -355,8 +358,16 @@ class NavigationStack:
 
     # -- goals -------------------------------------------------------------------------------------
 
-    def start(self, goal: Pose2D) -> None:
-        """Drive to ``goal`` (map frame), replacing any goal or readjust in progress."""
+    def start(self, goal: Pose2D, target: str | None = None) -> None:
+        """Drive to ``goal`` (map frame), replacing any goal or readjust in progress.
+
+        Args:
+            goal: where to go.
+            target: what the goal faces, ``facing_distance`` ahead ("objects" at a pick point, "bin" at a drop
+                point); None: nothing known.
+        """
+        if self.parts.expect_target is not None:
+            self.parts.expect_target(target)
         self._stop_readjust()
         now = self.robot.clock.now()
         self.move_base.start(goal, now, self.pose())

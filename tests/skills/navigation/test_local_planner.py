@@ -404,3 +404,60 @@ def test_turning_to_the_goal_heading_settles_despite_the_base_s_lag():
     commands = drive(rollout, robot, path, lambda _pose: empty_costmap(10.0, (4.0, 0.0)), goal, 15.0)
     assert rollout.goal_reached(robot.pose, robot.velocity, goal), (robot.pose, robot.velocity)
     assert len(commands) * PERIOD < 8.0
+
+
+@pytest.mark.parametrize("slow", [False, True])
+def test_near_the_goal_the_slowest_forward_trajectory_ends_at_it_instead_of_turning_in_place(slow):
+    # 0.13 m short of a goal near its cell's far edge: at min_vel_x every trajectory runs 0.17 m, a cell past the
+    # goal, and scores worse than turning in place (s8 bags-002); the slow final approach drives the 0.13 m.
+    goal = Pose2D(0.045, 0.0, 0.0)
+    path = np.column_stack([np.linspace(goal.x - 3.0, goal.x, 13), np.zeros(13)])
+    rollout = TrajectoryRollout(LocalPlannerConfig(), FOOTPRINT, PERIOD, slow_final_approach=slow)
+    robot = Unicycle(Pose2D(goal.x - 0.13, 0.0, 0.0), BaseConfig())
+    first = rollout.compute_velocity(robot.pose, robot.velocity, path, empty_costmap(), goal.yaw)
+    commands = drive(rollout, robot, path, lambda p: empty_costmap(), goal, seconds=10.0)
+    if slow:
+        assert first.valid and first.reason == "following the plan"
+        assert first.linear == pytest.approx(0.13 / LocalPlannerConfig().sim_time)  # ends at the goal
+        assert rollout.goal_reached(robot.pose, robot.velocity, goal) and len(commands) < 40
+    else:
+        assert first.reason == "turning in place"  # ROS's floor at min_vel_x
+        assert not rollout.goal_reached(robot.pose, robot.velocity, goal)
+
+
+def beside_wall(gap: float) -> Costmap:
+    """A lethal band ``gap`` beside the footprint's left side (y > 0), inflated as the local costmap."""
+    costmap = empty_costmap()
+    centres = costmap.geometry.cell_to_world(*np.indices(costmap.geometry.shape).reshape(2, -1))
+    y = centres[:, 1].reshape(costmap.geometry.shape)
+    costs = costmap.costs.copy()
+    edge = WIDTH / 2 + gap
+    costs[(y >= edge - 0.5) & (y <= edge + 0.65)] = INSCRIBED_INFLATED_OBSTACLE
+    costs[(y >= edge) & (y <= edge + 0.15)] = LETHAL_OBSTACLE
+    return Costmap(costmap.geometry, costs)
+
+
+@pytest.mark.slow
+def test_a_robot_stopped_a_few_centimetres_beside_an_obstacle_may_move_but_not_nearer_to_it():
+    costmap = beside_wall(0.02)  # within the conservative test's margin, outside the footprint
+    start = Pose2D(0.0, 0.0, 0.0)
+    ahead = np.column_stack([np.linspace(0.0, 3.0, 13), np.zeros(13)])
+    before = TrajectoryRollout(LocalPlannerConfig(), FOOTPRINT, PERIOD)
+    assert not before.compute_velocity(start, (0.0, 0.0), ahead, costmap, 0.0).valid  # everything refused
+    rollout = TrajectoryRollout(LocalPlannerConfig(), FOOTPRINT, PERIOD, keep_start_clearance=True)
+    robot = Unicycle(start, BaseConfig())
+    commands = drive(rollout, robot, ahead, lambda p: costmap, Pose2D(3.0, 0.0, 0.0), seconds=2.0)
+    assert commands[0].valid and robot.pose.x > 0.5  # drives along the wall
+    # A path into the wall: every pose nearer to it than the start is refused, so the robot never touches it.
+    into = np.column_stack([np.linspace(0.0, 3.0, 13), np.linspace(0.0, 1.5, 13)])
+    robot = Unicycle(start, BaseConfig())
+    drive(
+        rollout,
+        robot,
+        into,
+        lambda p: costmap,
+        Pose2D(3.0, 1.5, 0.0),
+        seconds=2.0,
+        on_command=lambda pose, command: not footprint_touches(pose, costmap, LETHAL_OBSTACLE) or pytest.fail(),
+    )
+    assert not footprint_touches(robot.pose, costmap, LETHAL_OBSTACLE) and robot.pose.y < 0.02
