@@ -42,6 +42,17 @@ PLANNING_CODES = {
 }
 
 
+def target_disc(goal: Pose2D, facing_distance: float, radius: float, spacing: float) -> np.ndarray:
+    """(N, 2) points filling a disc of ``radius`` centred ``facing_distance`` ahead of ``goal``, ``spacing`` apart.
+
+    The target a pick or drop goal faces (the pile, the bin), as if the cameras saw it (see WorkTargetConfig).
+    """
+    centre = np.array([goal.x + facing_distance * math.cos(goal.yaw), goal.y + facing_distance * math.sin(goal.yaw)])
+    offsets = np.arange(-radius, radius + 1e-9, spacing)
+    grid = np.array(np.meshgrid(offsets, offsets)).reshape(2, -1).T
+    return np.asarray(centre + grid[np.hypot(grid[:, 0], grid[:, 1]) <= radius + 1e-9])
+
+
 def build_navigation_stack(
     robot: Robot, grid: OccupancyGrid, config: Config, rng: np.random.Generator
 ) -> NavigationStack:
@@ -88,18 +99,12 @@ def build_navigation_stack(
         expected["target"] = target if target_config.anticipate else None
 
     def expected_observations(goal: Pose2D) -> list[costmaps.Observation]:
-        """A disc of hits where the goal's target stands, as if the cameras saw it (see WorkTargetConfig)."""
         target = expected["target"]
         if target is None:
             return []
-        radius = target_config.radius
-        ahead = config.goal_approach.facing_distance
-        centre = np.array([goal.x + ahead * math.cos(goal.yaw), goal.y + ahead * math.sin(goal.yaw)])
-        step = static.geometry.resolution
-        offsets = np.arange(-radius, radius + 1e-9, step)
-        grid = np.array(np.meshgrid(offsets, offsets)).reshape(2, -1).T
-        disc = centre + grid[np.hypot(grid[:, 0], grid[:, 1]) <= radius + 1e-9]
-        return [costmaps.Observation(origin=(float(centre[0]), float(centre[1])), points=disc, clear_to=disc)]
+        disc = target_disc(goal, config.goal_approach.facing_distance, target_config.radius, static.geometry.resolution)
+        centre = (float(disc[:, 0].mean()), float(disc[:, 1].mean())) if len(disc) else (goal.x, goal.y)
+        return [costmaps.Observation(origin=centre, points=disc, clear_to=disc)]
 
     def attempt(start: Pose2D, goal: Pose2D) -> PlannedPath:
         costmap = overlay.costmap(local.costmap(), [*local.last_observations, *expected_observations(goal)])

@@ -108,3 +108,24 @@ def test_a_goal_wedged_between_a_bin_and_a_wall_behind_it_turns_about_the_bin_to
     # Without the turn about the bin there is no approach that works.
     kept = ApproachChooser(FOOTPRINT, GoalApproachConfig(max_facing_turn_deg=0.0)).choose(costmap, goal)
     assert kept.staging is None and kept.goal == goal
+
+
+def test_a_goal_facing_its_target_disc_is_approached_staged_from_the_first_plan_without_moving():
+    from autotrans.config import WorkTargetConfig
+    from autotrans.skills.navigation.assembly import target_disc
+
+    goal = Pose2D(0.0, 0.0, 0.3)
+    config = GoalApproachConfig()
+    disc = target_disc(goal, config.facing_distance, WorkTargetConfig().radius, 0.05)
+    centre = np.array([config.facing_distance * math.cos(0.3), config.facing_distance * math.sin(0.3)])
+    assert np.hypot(*(disc - centre).T).max() <= WorkTargetConfig().radius + 1e-9 and len(disc) > 100
+    free = costmap_with_box(5.0, 5.0, 5.1, 5.1)
+    chooser = ApproachChooser(FOOTPRINT, config)
+    assert chooser.choose(free, goal).staging is None  # nothing seen: the base turns at the goal
+    rows, cols = free.geometry.world_to_cell(disc)
+    costs = free.costs.copy()
+    costs[rows, cols] = LETHAL_OBSTACLE
+    chosen = chooser.choose(Costmap(free.geometry, costs), goal)
+    # The disc keeps clear of the footprint at the goal (not moved) but bars the turn there: a staged approach.
+    assert chosen.moved == 0.0 and chosen.goal == goal and chosen.staging is not None
+    assert chosen.staging.yaw == goal.yaw and chosen.staging.distance_to(goal) <= config.max_staging_distance

@@ -941,3 +941,13 @@ def test_a_last_resort_that_opens_nothing_or_was_used_leaves_the_abort_as_before
         assert move_base.status == NavigationStatus.ABORTED
         assert move_base.error == NavigationError.CONTROLLER_FAILED
         assert len(calls) == 1  # once per goal
+
+
+def test_the_stack_tells_the_planner_what_a_goal_faces_before_it_starts_the_goal():
+    stack, robot, _, _, _ = make_stack()
+    told: list[str | None] = []
+    stack.parts.expect_target = told.append
+    stack.initialise(Pose2D(0.0, 0.0, 0.0))
+    stack.start(Pose2D(5.0, 0.0, 0.0), "bin")
+    stack.start(Pose2D(6.0, 0.0, 0.0))
+    assert told == ["bin", None]
