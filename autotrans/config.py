@@ -2781,7 +2781,8 @@ class RolloutExtrasConfig:
       diagonal), and costmap_2d's footprint clearing frees only the cells under the footprint itself: a robot
       that stopped a few centimetres beside a kerb only the cameras see already "touched" it at its own pose,
       so every trajectory, the escape back-up and each recovery were refused at once (s8 garbage-001: 11 plans
-      in 0.4 s, CONTROLLER_FAILED with 10 objects in the basket).
+      in 0.4 s, CONTROLLER_FAILED with 10 objects in the basket). ``keep_start_clearance`` lets such a robot
+      move but not nearer; off by default (see the field).
     """
 
     slow_near_goal: bool = param(
@@ -2790,9 +2791,10 @@ class RolloutExtrasConfig:
         "trajectory ends at the goal; false: ROS's floor at local_planner.min_vel_x",
     )
     keep_start_clearance: bool = param(
-        True,
-        "an obstacle the conservative test finds touching at the robot's own pose, though outside the footprint's "
-        "circles, refuses only motions that bring a circle nearer to it than it is now; false: refuses every motion",
+        False,
+        "an obstacle the conservative test finds touching at the robot's own pose, outside the footprint's outline, "
+        "refuses only motions that bring a circle nearer to it than it is now; ours, off: in garbage-001's wedge "
+        "(kerb marks 1-7 cm beside both sides) it freed no trajectory, and it is unmeasured in trials",
     )
 
 

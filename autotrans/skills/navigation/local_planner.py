@@ -290,6 +290,12 @@ class TrajectoryRollout:
         self._max_angular = min(config.max_vel_theta, base.max_angular)
         self._cover = footprint_cover(footprint, config.footprint_cover_spacing)
         self._circle_reach = np.hypot(self._cover.centres[:, 0], self._cover.centres[:, 1]) + self._cover.radii
+        # Each circle centre's distance to the polygon's outline (a convex polygon: the nearest edge line).
+        corners = _convex_check(np.asarray(footprint, dtype=float))
+        edges = np.roll(corners, -1, axis=0) - corners
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.hypot(edges[:, 0], edges[:, 1])[:, None]
+        offsets = self._cover.centres[:, None, :] - corners[None, :, :]
+        self._outline_distance = np.abs(np.einsum("cke,ke->ck", offsets, normals)).min(axis=1)
         self._costmap_view: _CostmapView | None = None
         self._path_key: tuple[GridGeometry, bytes] | None = None
         self._path_view: _PathView | None = None
@@ -582,9 +588,9 @@ class TrajectoryRollout:
     ) -> np.ndarray:
         """Whether the footprint at each pose may touch a blocked cell; ``start``: the robot's own pose.
 
-        With ``keep_start_clearance`` and ``start``, a circle that touches at ``start`` by the conservative test
-        alone (no blocked cell centre inside the circle itself) touches at another pose only when it is nearer
-        to a blocked cell there than at ``start``.
+        With ``keep_start_clearance`` and ``start``, a circle that touches at ``start`` while its nearest blocked
+        cell lies outside the footprint's outline (within half a cell's diagonal) touches at another pose only
+        when it is nearer to a blocked cell there than at ``start``.
         """
         shape = x.shape
         hit = np.zeros(x.size, dtype=bool)
@@ -612,7 +618,10 @@ class TrajectoryRollout:
             ox, oy = self._cover.centres[:, 0], self._cover.centres[:, 1]
             at_start = self._clearance_at(sgx + sc * ox - ss * oy, sgy + ss * ox + sc * oy, clearance, resolution)
             radii = self._cover.radii
-            kept = np.where((at_start <= radii + slack) & (at_start > radii), at_start, np.inf)
+            # Touching at the start, with the nearest blocked cell not inside the outline (footprint clearing
+            # frees the cells under it): that clearance is kept; an obstacle under the footprint refuses as before.
+            outside = at_start > self._outline_distance - slack
+            kept = np.where((at_start <= radii + slack) & outside, at_start, np.inf)
         centre = self._clearance_at(gx, gy, clearance, resolution)
         near = np.flatnonzero(centre <= self._cover.circumscribed_radius + slack)  # farther poses are clear
         if len(near):
