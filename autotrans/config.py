@@ -2811,7 +2811,7 @@ class WorkTargetConfig:
     """
 
     anticipate: bool = param(True, "mark the faced target for the plans of a pick or drop goal; false: as before")
-    radius: float = param(
+    disc_radius: float = param(
         0.30,
         "radius of the target's disc (m); ours: scene.pile_radius (0.3 m) and the default bin's half width (0.3 m), "
         "so the disc keeps clear of the footprint at the goal (its goal is not moved) yet bars the turn there",

@@ -102,7 +102,9 @@ def build_navigation_stack(
         target = expected["target"]
         if target is None:
             return []
-        disc = target_disc(goal, config.goal_approach.facing_distance, target_config.radius, static.geometry.resolution)
+        disc = target_disc(
+            goal, config.goal_approach.facing_distance, target_config.disc_radius, static.geometry.resolution
+        )
         centre = (float(disc[:, 0].mean()), float(disc[:, 1].mean())) if len(disc) else (goal.x, goal.y)
         return [costmaps.Observation(origin=centre, points=disc, clear_to=disc)]
 

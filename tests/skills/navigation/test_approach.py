@@ -116,9 +116,9 @@ def test_a_goal_facing_its_target_disc_is_approached_staged_from_the_first_plan_
 
     goal = Pose2D(0.0, 0.0, 0.3)
     config = GoalApproachConfig()
-    disc = target_disc(goal, config.facing_distance, WorkTargetConfig().radius, 0.05)
+    disc = target_disc(goal, config.facing_distance, WorkTargetConfig().disc_radius, 0.05)
     centre = np.array([config.facing_distance * math.cos(0.3), config.facing_distance * math.sin(0.3)])
-    assert np.hypot(*(disc - centre).T).max() <= WorkTargetConfig().radius + 1e-9 and len(disc) > 100
+    assert np.hypot(*(disc - centre).T).max() <= WorkTargetConfig().disc_radius + 1e-9 and len(disc) > 100
     free = costmap_with_box(5.0, 5.0, 5.1, 5.1)
     chooser = ApproachChooser(FOOTPRINT, config)
     assert chooser.choose(free, goal).staging is None  # nothing seen: the base turns at the goal
