@@ -9,6 +9,7 @@ imported here and nowhere else in the stack.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Any
 
@@ -39,6 +40,17 @@ PLANNING_CODES = {
     "GOAL_IN_OBSTACLE": NavigationError.GOAL_IN_OBSTACLE,
     "NO_PATH": NavigationError.NO_PLAN,
 }
+
+
+def target_disc(goal: Pose2D, facing_distance: float, radius: float, spacing: float) -> np.ndarray:
+    """(N, 2) points filling a disc of ``radius`` centred ``facing_distance`` ahead of ``goal``, ``spacing`` apart.
+
+    The target a pick or drop goal faces (the pile, the bin), as if the cameras saw it (see WorkTargetConfig).
+    """
+    centre = np.array([goal.x + facing_distance * math.cos(goal.yaw), goal.y + facing_distance * math.sin(goal.yaw)])
+    offsets = np.arange(-radius, radius + 1e-9, spacing)
+    grid = np.array(np.meshgrid(offsets, offsets)).reshape(2, -1).T
+    return np.asarray(centre + grid[np.hypot(grid[:, 0], grid[:, 1]) <= radius + 1e-9])
 
 
 def build_navigation_stack(
@@ -80,8 +92,24 @@ def build_navigation_stack(
 
     chooser = approach.ApproachChooser(footprint, config.goal_approach)
 
+    target_config = config.work_target
+    expected: dict[str, str | None] = {"target": None}
+
+    def expect_target(target: str | None) -> None:
+        expected["target"] = target if target_config.anticipate else None
+
+    def expected_observations(goal: Pose2D) -> list[costmaps.Observation]:
+        target = expected["target"]
+        if target is None:
+            return []
+        disc = target_disc(
+            goal, config.goal_approach.facing_distance, target_config.disc_radius, static.geometry.resolution
+        )
+        centre = (float(disc[:, 0].mean()), float(disc[:, 1].mean())) if len(disc) else (goal.x, goal.y)
+        return [costmaps.Observation(origin=centre, points=disc, clear_to=disc)]
+
     def attempt(start: Pose2D, goal: Pose2D) -> PlannedPath:
-        costmap = overlay.costmap(local.costmap(), local.last_observations)
+        costmap = overlay.costmap(local.costmap(), [*local.last_observations, *expected_observations(goal)])
         if not config.goal_approach.enabled:
             return planner_module.plan_path(costmap, start, goal, planner_config)
         began = time.perf_counter()
@@ -125,7 +153,14 @@ def build_navigation_stack(
 
     period = 1.0 / config.engine.tick_rate_hz
     local_config = config.local_planner
-    controller = local_planner.TrajectoryRollout(local_config, footprint, period, config.base)
+    controller = local_planner.TrajectoryRollout(
+        local_config,
+        footprint,
+        period,
+        config.base,
+        slow_final_approach=config.rollout_extras.slow_near_goal,
+        keep_start_clearance=config.rollout_extras.keep_start_clearance,
+    )
     recovery_config = config.navigation_recovery
     low = config.low_obstacles
     # RotateRecovery turns within the local planner's in-place limits (it reads them from its namespace).
@@ -176,5 +211,6 @@ def build_navigation_stack(
         mean_distance=mean_distance,
         make_readjuster=make_readjuster,
         make_observation=costmaps.Observation,
+        expect_target=expect_target,
     )
     return NavigationStack(robot, parts, config)
