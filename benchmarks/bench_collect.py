@@ -10,8 +10,14 @@ the CPU seconds the process used (user + system), which on a shared machine says
 (the wall time of a run beside other busy processes is its CPU time stretched by their share of the cores).
 Target on 2 cores: <= 90 s wall per run.
 
+With --profile each run goes under cProfile (``python -m cProfile``; the profiler itself adds some 20 %) and the
+table is followed by where the run's time went, as a tree: the world's stepping (the physics engine, the wind,
+the robot's controllers), the navigation stack (the lidar, the cameras' scans, the local planner), the tree's
+ticks (the cameras' clouds for registration, grasping, motion planning) and the rest; seconds of the profiled
+process, so shares say more than the seconds on a shared machine.
+
 Run: python benchmarks/bench_collect.py [--seeds 0] [--objects SET] [--tree collect_all] [--budget S]
-    [--set KEY=VALUE] [--label NAME]
+    [--set KEY=VALUE] [--label NAME] [--profile]
 Prints a table and writes benchmarks/results/bench_collect.json (bench_collect_NAME.json with --label); run
 folders go to
 benchmarks/results/collect_runs/<tree>-seed-<seed>.
@@ -21,10 +27,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import pstats
 import resource
 import subprocess
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import report  # benchmarks/report.py, beside this script
@@ -32,12 +40,37 @@ import report  # benchmarks/report.py, beside this script
 RUNS = report.RESULTS / "collect_runs"
 TARGET_WALL_S = 90.0
 PARTS = ("register", "calculate", "execute", "navigate")
+# Where a profiled run's time went: (depth, label, how the time is read from the profile). "cum" is a function's
+# time with everything it called, "own" a built-in's own time; a function is named by the end of its file's path
+# and its name, as pstats keys them.
+BREAKDOWN: tuple[tuple[int, str, str, str, str], ...] = (
+    (0, "world stepping", "cum", "autotrans/sim/world.py", "step"),
+    (1, "physics engine (stepSimulation)", "own", "~", "<built-in method pybullet.stepSimulation>"),
+    (1, "wind", "cum", "autotrans/sim/disturbances.py", "__call__"),
+    (1, "robot controllers", "cum", "autotrans/sim/simulated_robot.py", "_physics_step"),
+    (0, "navigation stack", "cum", "autotrans/skills/navigation/navigation_stack.py", "update"),
+    (1, "lidar scans", "cum", "autotrans/sim/sensors.py", "scan"),
+    (1, "camera scans", "cum", "autotrans/skills/navigation/navigation_stack.py", "_observe_cameras"),
+    (1, "local planner", "cum", "autotrans/skills/navigation/local_planner.py", "compute_velocity"),
+    (0, "tree ticks", "cum", "autotrans/engine/runner.py", "tick_tree"),
+    (0, "camera renders, all", "cum", "autotrans/sim/sensors.py", "render"),
+)
 
 
-def run_once(tree: str, seed: int, objects: str | None, budget: float | None, sets: list[str]) -> dict[str, Any]:
-    """One ``autotrans run`` of ``tree`` with ``seed``; its metrics.json and how long the process took."""
+def run_once(
+    tree: str, seed: int, objects: str | None, budget: float | None, sets: list[str], profile: bool = False
+) -> dict[str, Any]:
+    """One ``autotrans run`` of ``tree`` with ``seed``; its metrics.json and how long the process took.
+
+    With ``profile`` the process runs under cProfile and the row holds the time ``breakdown`` (see BREAKDOWN).
+    """
     folder = RUNS / f"{tree}-{objects or 'default'}-seed-{seed}{'-overrides' if sets else ''}"
-    command = [sys.executable, "-m", "autotrans", "run", tree, "--seed", str(seed), "--out", str(folder), "--force"]
+    profile_file = folder.with_name(folder.name + ".prof")
+    command = [sys.executable]
+    if profile:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        command += ["-m", "cProfile", "-o", str(profile_file)]
+    command += ["-m", "autotrans", "run", tree, "--seed", str(seed), "--out", str(folder), "--force"]
     command += ["--quiet"]
     if objects is not None:
         command += ["--objects", objects]
@@ -55,7 +88,7 @@ def run_once(tree: str, seed: int, objects: str | None, budget: float | None, se
         raise SystemExit(f"autotrans refused the run: {finished.stderr.strip()}")
     metrics = json.loads((folder / "metrics.json").read_text(encoding="utf-8"))
     ended = next((line for line in finished.stdout.splitlines() if line.startswith("what ended the run:")), "")
-    return {
+    row = {
         "seed": seed,
         "exit_status": finished.returncode,
         "ended_by": ended.removeprefix("what ended the run: "),
@@ -64,6 +97,37 @@ def run_once(tree: str, seed: int, objects: str | None, budget: float | None, se
         "metrics": metrics,
         "folder": str(folder),
     }
+    if profile:
+        row["breakdown_s"] = breakdown(profile_file)
+        row["profile"] = str(profile_file)
+    return row
+
+
+def breakdown(profile_file: Path) -> dict[str, float]:
+    """Seconds of the profiled run per line of BREAKDOWN, and the whole run's (``total``)."""
+    stats = pstats.Stats(str(profile_file))
+    table = stats.stats  # type: ignore[attr-defined]  # pstats keeps its table in an attribute typeshed omits
+    seconds = {"total": round(float(stats.total_tt), 2)}  # type: ignore[attr-defined]
+    for _, label, kind, file_end, name in BREAKDOWN:
+        found = 0.0
+        for (file, _line, function), (_calls, _primitive, own, cumulative, _callers) in table.items():
+            if file.endswith(file_end) and function == name:
+                found += own if kind == "own" else cumulative
+        seconds[label] = round(found, 2)
+    return seconds
+
+
+def print_breakdown(rows: list[dict[str, Any]]) -> None:
+    """The profiled runs' time per part, indented under the part holding it, with its share of the run."""
+    for row in rows:
+        if "breakdown_s" not in row:
+            continue
+        seconds = row["breakdown_s"]
+        total = seconds["total"] or 1.0
+        print(f"\nseed {row['seed']}: where the profiled {seconds['total']:.1f} s went")
+        for depth, label, *_ in BREAKDOWN:
+            share = 100 * seconds[label] / total
+            print(f"  {'  ' * depth}{label:<{36 - 2 * depth}}{seconds[label]:>9.1f} s {share:>5.1f} %")
 
 
 def print_table(rows: list[dict[str, Any]]) -> None:
@@ -101,10 +165,12 @@ def main() -> None:
     parser.add_argument("--budget", type=float, help="simulated-time budget (default: run.time_budget_s)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override")
     parser.add_argument("--label", help="write bench_collect_LABEL.json (a run with overrides beside the default one)")
+    parser.add_argument("--profile", action="store_true", help="run under cProfile and say where the time went")
     args = parser.parse_args()
     seeds = [int(seed) for seed in args.seeds.split(",")]
-    rows = [run_once(args.tree, seed, args.objects, args.budget, args.set) for seed in seeds]
+    rows = [run_once(args.tree, seed, args.objects, args.budget, args.set, args.profile) for seed in seeds]
     print_table(rows)
+    print_breakdown(rows)
     report.write(
         f"bench_collect_{args.label}" if args.label else "bench_collect",
         {
