@@ -16,7 +16,8 @@ is the machine's speed, the spread shows how busy it was) and the real-time fact
 seconds per CPU second of this process), which a machine shared with other work changes less.
 
 Run: python benchmarks/bench_sim.py [--seconds 30] [--repeats 3] [--scenes driving,manipulating,resting,resting_awake]
-Writes benchmarks/results/bench_sim.json.
+[--set KEY=VALUE ...] [--label NAME]. Writes benchmarks/results/bench_sim.json (bench_sim_NAME.json with --label);
+--set overrides the config (``sim.physics_hz=120``, say) to compare a variant with the default.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import pybullet as p
 import report  # benchmarks/report.py, beside this script
 from arm_poses import tool_down
 
+from autotrans import config_loading
 from autotrans.config import Config
 from autotrans.interfaces import JointTrajectory, Pose2D
 from autotrans.sim.session import open_session
@@ -171,8 +173,10 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per scene")
     parser.add_argument("--repeats", type=int, default=3, help="runs per scene")
     parser.add_argument("--scenes", default="driving,manipulating,resting,resting_awake", help="comma-separated")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override")
+    parser.add_argument("--label", help="write bench_sim_LABEL.json (a variant beside the default)")
     args = parser.parse_args()
-    config = Config()
+    config: Config = config_loading.load(overrides=args.set)
     results = {}
     scenes = (
         ("driving", bench_driving),
@@ -204,8 +208,9 @@ def main() -> None:
                 f"{1000 * row['largest_move_m']:.1f} mm"
             )
     report.write(
-        "bench_sim",
+        f"bench_sim_{args.label}" if args.label else "bench_sim",
         {
+            "overrides": args.set,
             "pybullet_api": p.getAPIVersion(),
             "physics_hz": config.sim.physics_hz,
             "control_hz": config.engine.tick_rate_hz,
