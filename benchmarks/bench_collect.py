@@ -40,20 +40,27 @@ import report  # benchmarks/report.py, beside this script
 RUNS = report.RESULTS / "collect_runs"
 TARGET_WALL_S = 90.0
 PARTS = ("register", "calculate", "execute", "navigate")
-# Where a profiled run's time went: (depth, label, how the time is read from the profile). "cum" is a function's
-# time with everything it called, "own" a built-in's own time; a function is named by the end of its file's path
-# and its name, as pstats keys them.
-BREAKDOWN: tuple[tuple[int, str, str, str, str], ...] = (
-    (0, "world stepping", "cum", "autotrans/sim/world.py", "step"),
-    (1, "physics engine (stepSimulation)", "own", "~", "<built-in method pybullet.stepSimulation>"),
-    (1, "wind", "cum", "autotrans/sim/disturbances.py", "__call__"),
-    (1, "robot controllers", "cum", "autotrans/sim/simulated_robot.py", "_physics_step"),
-    (0, "navigation stack", "cum", "autotrans/skills/navigation/navigation_stack.py", "update"),
-    (1, "lidar scans", "cum", "autotrans/sim/sensors.py", "scan"),
-    (1, "camera scans", "cum", "autotrans/skills/navigation/navigation_stack.py", "_observe_cameras"),
-    (1, "local planner", "cum", "autotrans/skills/navigation/local_planner.py", "compute_velocity"),
-    (0, "tree ticks", "cum", "autotrans/engine/runner.py", "tick_tree"),
-    (0, "camera renders, all", "cum", "autotrans/sim/sensors.py", "render"),
+# Where a profiled run's time went: (depth, label, function, caller). A function is named by the end of its file's
+# path and its name as pstats keys them (a built-in by "~" and its name); its time is the time with everything it
+# called, counting only the calls from ``caller`` when one is given.
+Function = tuple[str, str]
+BREAKDOWN: tuple[tuple[int, str, Function, Function | None], ...] = (
+    (0, "building the world (pile settling)", ("autotrans/sim/session.py", "open_session"), None),
+    (0, "world stepping", ("autotrans/sim/world.py", "physics_step"), None),
+    (
+        1,
+        "physics engine (stepSimulation)",
+        ("~", "<built-in method pybullet.stepSimulation>"),
+        ("autotrans/sim/world.py", "physics_step"),
+    ),
+    (1, "wind", ("autotrans/sim/disturbances.py", "__call__"), None),
+    (1, "robot controllers", ("autotrans/sim/simulated_robot.py", "_physics_step"), None),
+    (0, "navigation stack", ("autotrans/skills/navigation/navigation_stack.py", "update"), None),
+    (1, "lidar scans", ("autotrans/sim/sensors.py", "scan"), None),
+    (1, "camera scans", ("autotrans/skills/navigation/navigation_stack.py", "_observe_cameras"), None),
+    (1, "local planner", ("autotrans/skills/navigation/local_planner.py", "compute_velocity"), None),
+    (0, "tree ticks", ("autotrans/engine/runner.py", "tick_tree"), None),
+    (0, "camera renders, all", ("autotrans/sim/sensors.py", "render"), None),
 )
 
 
@@ -108,11 +115,19 @@ def breakdown(profile_file: Path) -> dict[str, float]:
     stats = pstats.Stats(str(profile_file))
     table = stats.stats  # type: ignore[attr-defined]  # pstats keeps its table in an attribute typeshed omits
     seconds = {"total": round(float(stats.total_tt), 2)}  # type: ignore[attr-defined]
-    for _, label, kind, file_end, name in BREAKDOWN:
+
+    def named(key: tuple[str, int, str], function: Function) -> bool:
+        return key[0].endswith(function[0]) and key[2] == function[1]
+
+    for _, label, function, caller in BREAKDOWN:
         found = 0.0
-        for (file, _line, function), (_calls, _primitive, own, cumulative, _callers) in table.items():
-            if file.endswith(file_end) and function == name:
-                found += own if kind == "own" else cumulative
+        for key, (_calls, _primitive, _own, cumulative, callers) in table.items():
+            if not named(key, function):
+                continue
+            if caller is None:
+                found += cumulative
+            else:
+                found += sum(timing[3] for by, timing in callers.items() if named(by, caller))
         seconds[label] = round(found, 2)
     return seconds
 
