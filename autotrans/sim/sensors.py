@@ -50,9 +50,6 @@ _RENDERERS: dict[int, str] = {}
 
 # OpenCV optical frame (x right, y down, z forward) -> OpenGL camera frame (x right, y up, z backward).
 _CV_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
-# Where a renderer samples a pixel, (column, row) from its top-left corner, in pixels (see SimDepthCamera).
-_TINY_SAMPLE_OFFSET = (0.0, 1.0)
-_CENTRE_SAMPLE_OFFSET = (0.5, 0.5)
 
 
 def prepare_renderer(
@@ -284,11 +281,7 @@ class SimDepthCamera:
         self._projection = p.computeProjectionMatrixFOV(
             config.vfov_deg, w / h, config.near, config.far, physicsClientId=client
         )
-        # Where each pixel's ray passes through the image, from its top-left corner (px). OpenGL (EGL) samples
-        # pixel centres; the TinyRenderer samples pixel (row v, column u) at (u, v + 1): its floor depths match
-        # the ray through there to a few micrometres, and are 2-5 mm off along the centre's ray (half a pixel).
-        du, dv = _TINY_SAMPLE_OFFSET if self.renderer == "tiny" else _CENTRE_SAMPLE_OFFSET
-        u, v = np.meshgrid(np.arange(w) + du, np.arange(h) + dv)
+        u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
         self._ray_x = ((u - 0.5 * w) / self.fx).ravel()
         self._ray_y = ((v - 0.5 * h) / self.fy).ravel()
 

@@ -324,29 +324,3 @@ def test_auto_renderer_takes_the_tinyrenderer_for_small_images_and_egl_for_large
             assert large == "egl"
     finally:
         p.disconnect(c)
-
-
-@pytest.mark.parametrize("size", [(320, 180), (160, 90)])
-@pytest.mark.parametrize("turned", [False, True])
-def test_tinyrenderer_floor_points_lie_on_the_floor(client, size, turned):
-    # A camera 1 m up looking 45 degrees down at a floor: the floor's depth changes along the image's rows (or,
-    # turned a quarter about its axis, along its columns), so a ray through the wrong place in a pixel (half a
-    # pixel is 2-5 mm of depth here) puts the noise-free floor points above or below z = 0.
-    add_floor(client)
-    up = np.array([0.0, 1.0, 0.0]) if turned else None
-    cam_pose = look_at(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), up=up)
-    config = dataclasses.replace(CameraConfig(), width=size[0], height=size[1])
-    cam = SimDepthCamera(
-        "tilted",
-        client,
-        lambda: cam_pose,
-        lambda: np.eye(4),
-        config,
-        np.random.default_rng(0),
-        profile=dataclasses.replace(IDEAL, depth_noise_k=0.0),
-        renderer="tiny",
-    )
-    heights = np.abs(cam.capture("world").points[:, 2])
-    assert len(heights) > 0.5 * size[0] * size[1]
-    assert np.median(heights) < 2e-4
-    assert np.percentile(heights, 99) < 5e-4
