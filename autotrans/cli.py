@@ -818,7 +818,7 @@ def _world_options(with_yaw: bool) -> argparse.ArgumentParser:
     world.add_argument(
         "--objects",
         choices=("bags", "garbage", "tools", "fruits"),
-        help="the object set piled at the pick point (default: scene.object_set, garbage)",
+        help="the object set piled at the pick point (default: scene.object_set, fruits)",
     )
     world.add_argument(
         "--seed", type=non_negative_int, default=0, help="fixes the pile, sensor noise, wind, odometry (default 0)"

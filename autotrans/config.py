@@ -305,8 +305,9 @@ class SceneConfig:
 
     world: str = param("dock", "world description in assets/worlds/ (file stem) or a path to one")
     object_set: str = param(
-        "garbage",
-        "object set of the paper: bags, garbage, tools, fruits",
+        "fruits",
+        "object set of the paper: bags, garbage, tools, fruits; ours: the default pile is the fruit set, the one of "
+        "the four that the main job (`autotrans run collect_all`) moves into the bin today",
         choices=("bags", "garbage", "tools", "fruits"),
     )
     pile_radius: float = param(0.30, "objects are dropped within this radius of the pick point (m)", min=0.0)
