@@ -2846,10 +2846,11 @@ class FlatObjectConfig:
         "rarely seen, as in the basket: grip.basket_support_fallback) when none of them has it; ours",
     )
     in_basket: bool = param(
-        False,
-        "turn hands about the normal and level the grasps on low objects in the basket as well as on the floor; "
-        "ours: off: with the turns bench_grasp_success garbage/basket (8 scenes) fell from 8/8 to 6/8 (different "
-        "top-50 grasps: a no_grip and a slip), and the basket's grasps come from above already",
+        True,
+        "turn hands about the normal (when normal_turns > 0) and level the grasps on low objects in the basket as "
+        "well as on the floor; ours: levelling alone held a crushed can, cup or bottle lying in the basket 8 times "
+        "in 8 (4 objects, 2 places; without it 0 in 8) and kept bench_grasp_success garbage/basket at 8/8; the "
+        "turns there had lost 2 of those 8 scenes",
     )
 
 

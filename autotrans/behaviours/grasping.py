@@ -286,7 +286,7 @@ class DetectGrasps(ReportsErrors, Action):
             free_space=cloud,
             normal_scales=config.normal_scales,
             reachable=reach_filter(config, support),
-            # In the basket as on the floor only when flat_objects.in_basket says so (measured on the floor only).
+            # In the basket as on the floor only when flat_objects.in_basket says so.
             normal_turns=config.flat_objects.normal_turns if support == "floor" or config.flat_objects.in_basket else 0,
             normal_max_tilt_deg=config.flat_objects.normal_max_tilt_deg,
         )

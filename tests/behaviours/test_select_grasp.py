@@ -148,8 +148,10 @@ def test_a_grasp_with_its_fingertips_in_the_basket_bottom_is_backed_off_and_chos
     x = -0.2
     deep = grasp_at((x, 0.0, deck - 0.02 + CONFIG.gripper.hand_depth), width=0.04)
     ports = {"grasps": "{grasps}", "support": "basket", "objects": "{objects}", "grasp": "{g}"}
-    off = dataclasses.replace(CONFIG, reach=dataclasses.replace(CONFIG.reach, clear_support=False))
-    for config, status in ((off, F), (CONFIG, S)):
+    # The back-off alone (reach.clear_support), without the levelling of low objects that also lifts the tips.
+    unlevelled = dataclasses.replace(CONFIG, flat_objects=dataclasses.replace(CONFIG.flat_objects, in_basket=False))
+    off = dataclasses.replace(unlevelled, reach=dataclasses.replace(CONFIG.reach, clear_support=False))
+    for config, status in ((off, F), (unlevelled, S)):
         seed_blackboard({"grasps": [deep], "objects": [fork]})
         node = make_node("SelectGrasp", ports=ports, resources={"config": config})
         assert tick(node) == status, node.feedback_message
