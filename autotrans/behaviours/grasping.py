@@ -194,6 +194,11 @@ def clear_of_support_all(
     ]
 
 
+def low_objects_apply(config: Config, support: str) -> bool:
+    """Whether the low-object handling (``flat_objects``) applies on ``support``: the floor, the basket if enabled."""
+    return support == "floor" or config.flat_objects.in_basket
+
+
 def scores_at_least(grasp: Grasp, least: float) -> bool:
     """Whether a grasp's detection score reaches ``least``; True for a grasp the detector did not score.
 
@@ -286,8 +291,7 @@ class DetectGrasps(ReportsErrors, Action):
             free_space=cloud,
             normal_scales=config.normal_scales,
             reachable=reach_filter(config, support),
-            # In the basket as on the floor only when flat_objects.in_basket says so.
-            normal_turns=config.flat_objects.normal_turns if support == "floor" or config.flat_objects.in_basket else 0,
+            normal_turns=config.flat_objects.normal_turns if low_objects_apply(config, support) else 0,
             normal_max_tilt_deg=config.flat_objects.normal_max_tilt_deg,
         )
         seconds = segmenting + result.timings.get("total", 0.0)
@@ -450,7 +454,7 @@ class SelectGrasp(ReportsErrors, Action):
         # On a low object (crushed, lying) the near-vertical grasps are levelled, fingertips low; the others on it,
         # a fingertip held high over it, come last.
         flat = config.flat_objects
-        if support == "basket" and not flat.in_basket:
+        if not low_objects_apply(config, support):
             flat = dataclasses.replace(flat, prefer_low_pads=False)
         low = low_object_grasps(tried, clusters, height, config.gripper, flat, openings, config.hand_fit.end_share)
         tried = low.grasps

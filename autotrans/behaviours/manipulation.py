@@ -253,18 +253,25 @@ class _ArmSequence(LongRunningAction):
 
         For moves that end where something stops them: a rise as far as it goes, a lowering onto what lies below.
         """
-        arrived = self.follow(plan, what)
 
-        def as_far_as_it_goes() -> bool:
+        def as_far_as_it_goes(_: Abort) -> bool:
+            self.robot.arm.cancel()
+            return True
+
+        return self.when_short(self.follow(plan, what), as_far_as_it_goes)
+
+    def when_short(self, arrived: Waiter, short: Callable[[Abort], bool]) -> Waiter:
+        """``arrived``, but its stop short of the goal (ARM_TIMEOUT) goes to ``short``, which answers or raises."""
+
+        def waiter() -> bool:
             try:
                 return arrived()
             except Abort as abort:
                 if abort.code != self.code("ARM_TIMEOUT"):
                     raise
-                self.robot.arm.cancel()
-                return True
+                return short(abort)
 
-        return as_far_as_it_goes
+        return waiter
 
     def follow(self, plan: MotionPlan, what: str) -> Waiter:
         """Record the plan, fail when there is none, else start following it and return its waiter."""
@@ -525,18 +532,13 @@ class MoveArm(_ArmSequence):
     def short_is_recovered(self, arrived: Waiter, goal: np.ndarray, scene: CollisionScene, what: str) -> Waiter:
         """``arrived``, but a stop short (ARM_TIMEOUT) adds the recovery stages instead of failing."""
 
-        def waiter() -> bool:
-            try:
-                return arrived()
-            except Abort as abort:
-                if abort.code != MoveArmError.ARM_TIMEOUT:
-                    raise
-                self.robot.arm.cancel()  # hold where it stopped
-                self.recovered_from = abort.message
-                self._steps.extend(self.recovery(goal, scene, what, abort.message))
-                return True
+        def recover(abort: Abort) -> bool:
+            self.robot.arm.cancel()  # hold where it stopped
+            self.recovered_from = abort.message
+            self._steps.extend(self.recovery(goal, scene, what, abort.message))
+            return True
 
-        return waiter
+        return self.when_short(arrived, recover)
 
     def recovery(
         self, goal: np.ndarray, scene: CollisionScene, what: str, first: str
@@ -555,21 +557,12 @@ class MoveArm(_ArmSequence):
         if recovery.rise_height > 0.0:
             steps.append(("rise", lambda: self.rise(recovery.rise_height, scene, done)))
 
+        def blocked(abort: Abort) -> bool:
+            freed = ", ".join(done) or "nothing freed"
+            raise Abort(MoveArmError.ARM_BLOCKED, f"{first}; after a recovery ({freed}): {abort.message}") from None
+
         def again() -> Waiter:
-            arrived = self.move_to(goal, scene, f"{what} again")
-
-            def blocked_when_short() -> bool:
-                try:
-                    return arrived()
-                except Abort as abort:
-                    if abort.code != MoveArmError.ARM_TIMEOUT:
-                        raise
-                    freed = ", ".join(done) or "nothing freed"
-                    raise Abort(
-                        MoveArmError.ARM_BLOCKED, f"{first}; after a recovery ({freed}): {abort.message}"
-                    ) from None
-
-            return blocked_when_short
+            return self.when_short(self.move_to(goal, scene, f"{what} again"), blocked)
 
         steps.append(("again", again))
         return steps

@@ -1,19 +1,21 @@
-"""Low objects on the floor (a crushed can, bottle or cup lying 2-4 cm high): gripped straight down, fingertips low.
+"""Low objects (a crushed can, bottle or cup lying 2-4 cm high): gripped straight down, fingertips low.
 
-The detector searches the object clusters with the floor removed, and SelectGrasp backs a grasp off until
-its lowest fingertip corner is ``grip.support_clearance`` over the support (``execution.clear_of_support``).
-A hand tilted about its approach then keeps the other finger high: with the 2F-85's fingers 9.5 cm apart,
-a closing axis 12 deg off level raises it 2 cm, above most of a 3 cm body, and the pads close over it (the
+On the floor, and on the basket's bottom when ``flat_objects.in_basket`` is on.
+
+The detector searches the object clusters with the floor removed, and SelectGrasp backs a grasp off until its
+lowest fingertip corner is ``grip.support_clearance`` over the support (``execution.clear_of_support``). A
+hand tilted about its approach then keeps the other finger high: with the 2F-85's fingers 9.5 cm apart, a
+closing axis 12 deg off level raises it 2 cm, above most of a 3 cm body, and the pads close over it (the
 session-8 campaign: no grip on every crushed lying object, chosen grasps tilted 15-40 deg). A hand straight
-down, closing level across the object's narrow width with its fingertips 4-5 mm over the floor, lifted each
-of them (/work/diag/s9/crushed/NOTES.md). On a flat top the normals all point up, so the detector's
-near-vertical hands lean by the depth noise; on an object whose seen top is within ``flat_objects.max_height``
-of the support such a grasp (approach within ``flat_objects.level_max_tilt_deg`` of straight down) is
-levelled: turned straight down with its closing axis made horizontal, its fingertips put
+down, closing level across the object's narrow width with its fingertips 4-5 mm over the floor, lifted each of
+them (a focused scene of four crushed objects alone on the floor). On a flat top the normals all point up, so
+the detector's near-vertical hands lean by the depth noise; on an object whose seen top is within
+``flat_objects.max_height`` of the support such a grasp (approach within ``flat_objects.level_max_tilt_deg``
+of straight down) is levelled: turned straight down with its closing axis made horizontal, its fingertips put
 ``flat_objects.tip_clearance`` over the support (a straight-down hand has no corner lower than its tips; a
-crushed can's widest section is 1.3-1.6 cm up, and pads from 12 mm let the squeeze roll it out), slid
-toward the object's centroid and centred on its section across the closing axis. A levelled grasp whose
-section fits between the open fingers is suited; the other grasps on low objects are tried last.
+crushed can's widest section is 1.3-1.6 cm up, and pads from 12 mm let the squeeze roll it out), slid toward
+the object's centroid and centred on its section across the closing axis. A levelled grasp whose section fits
+between the open fingers is suited; the other grasps on low objects are tried last.
 A few numpy lines on the cluster and the hand's frame: no library computes this.
 """
 
